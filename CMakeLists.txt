@@ -1,0 +1,36 @@
+cmake_minimum_required(VERSION 3.25)
+project(slabcast VERSION 0.1.0 LANGUAGES C CXX)
+
+set(CMAKE_CXX_STANDARD 20)
+set(CMAKE_CXX_STANDARD_REQUIRED ON)
+set(CMAKE_CXX_EXTENSIONS OFF)
+set(CMAKE_EXPORT_COMPILE_COMMANDS ON)
+if(NOT CMAKE_BUILD_TYPE AND NOT CMAKE_CONFIGURATION_TYPES)
+  set(CMAKE_BUILD_TYPE RelWithDebInfo CACHE STRING "Build type" FORCE)
+endif()
+
+option(SLABCAST_WERROR "Treat warnings as errors" OFF)
+option(SLABCAST_BUILD_TESTS "Build the tests" ON)
+
+# Warnings live in one INTERFACE target that every slabcast target links privately.
+add_library(slabcast_warnings INTERFACE)
+target_compile_options(slabcast_warnings INTERFACE -Wall -Wextra -Wpedantic -Wshadow -Wnon-virtual-dtor
+                                                   $<$<BOOL:${SLABCAST_WERROR}>:-Werror>)
+
+list(APPEND CMAKE_MODULE_PATH ${CMAKE_CURRENT_SOURCE_DIR}/cmake)
+include(EmbedFile)
+
+find_package(PkgConfig REQUIRED)
+find_package(glm CONFIG QUIET)
+find_package(nlohmann_json 3 CONFIG REQUIRED)
+find_package(Threads REQUIRED)
+
+add_subdirectory(proto)
+add_subdirectory(shaders)
+add_subdirectory(server)
+add_subdirectory(client)
+
+if(SLABCAST_BUILD_TESTS)
+  enable_testing()
+  add_subdirectory(tests)
+endif()

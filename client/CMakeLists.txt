@@ -1,0 +1,1 @@
+# client: the native viewer, the browser client and the load tester (later issues).

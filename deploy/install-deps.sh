@@ -1,0 +1,41 @@
+#!/usr/bin/env bash
+# Installs exactly what slabcast needs to build, test and run on Debian 12, from Debian's packages.
+# Idempotent: packages already present are left alone, and apt-get update runs only when something is
+# missing. Usage: sudo deploy/install-deps.sh   (root needed; CI runs it as root)
+set -euo pipefail
+
+packages=(
+  # build
+  build-essential cmake pkg-config ca-certificates
+  # rendering: EGL (GPU or Mesa surfaceless llvmpipe), OSMesa fallback, GLM
+  libegl-dev libegl-mesa0 libgl1-mesa-dri libosmesa6-dev libopengl-dev libgles-dev libglm-dev
+  # volumes: DICOM, NIfTI, NRRD, gzip
+  libgdcm-dev libnifti2-dev libteem-dev zlib1g-dev
+  # images, protocol, server
+  libopenimageio-dev openimageio-tools nlohmann-json3-dev libwebsockets-dev libzstd-dev
+  # command lines and logs
+  libcli11-dev libspdlog-dev
+  # tests and benchmarks
+  libgtest-dev libgmock-dev libbenchmark-dev
+)
+
+missing=()
+for p in "${packages[@]}"; do
+  if ! dpkg-query -W -f='${Status}' "$p" 2>/dev/null | grep -q "install ok installed"; then
+    missing+=("$p")
+  fi
+done
+
+if [ ${#missing[@]} -eq 0 ]; then
+  echo "install-deps: all ${#packages[@]} packages present"
+  exit 0
+fi
+
+if [ "$(id -u)" -ne 0 ]; then
+  echo "install-deps: missing packages (${missing[*]}); run as root" >&2
+  exit 1
+fi
+echo "install-deps: installing ${missing[*]}"
+export DEBIAN_FRONTEND=noninteractive
+apt-get update -qq
+apt-get install -y --no-install-recommends "${missing[@]}"

@@ -1,0 +1,14 @@
+# proto: what every side agrees on. The view schema (messages.json), its codec, the projection
+# geometry and Result<T>. Pure C++ with GLM and nlohmann-json only.
+slabcast_embed_files(slabcast_proto_embedded slabcast::proto::embedded messages.json)
+
+add_library(slabcast_proto STATIC
+  src/Result.cpp
+  src/ViewCodec.cpp
+  src/Geometry.cpp)
+add_library(slabcast::proto ALIAS slabcast_proto)
+target_include_directories(slabcast_proto PUBLIC include)
+target_link_libraries(slabcast_proto
+  PUBLIC nlohmann_json::nlohmann_json $<TARGET_NAME_IF_EXISTS:glm::glm>
+  PRIVATE slabcast_proto_embedded slabcast_warnings)
+target_compile_definitions(slabcast_proto PUBLIC GLM_FORCE_CXX17)

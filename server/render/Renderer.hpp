@@ -1,0 +1,44 @@
+#pragma once
+// The one interface every renderer implements (the float64 reference, GL through EGL or OSMesa, and
+// later a SIMD CPU renderer). A renderer is owned and called by one thread at a time (for GL: the
+// thread that owns its context). Volumes are made resident once with addVolume and stay resident;
+// render() turns a view of a resident volume into a stereo pair.
+
+#include <memory>
+#include <string>
+
+#include "render/StereoPair.hpp"
+#include "slabcast/proto/Result.hpp"
+#include "slabcast/proto/View.hpp"
+#include "volume/Volume.hpp"
+
+namespace slabcast::render {
+
+struct RenderOptions {
+    // Reuse a cached HU projection when only the window changed (mip/minip with no falloff, mean always).
+    // Benchmarks turn it off to measure full casts.
+    bool useProjectionCache = true;
+};
+
+struct RenderStats {
+    bool fromProjectionCache = false;  // only the window/level pass ran
+    int planesCast = 0;                // planes each ray visited (those inside the volume's z range)
+    int eyesCast = 0;                  // 1 when parallax is 0, else 2
+};
+
+class Renderer {
+public:
+    virtual ~Renderer() = default;
+
+    // e.g. "reference", "gl-egl (llvmpipe ...)".
+    virtual std::string name() const = 0;
+
+    // Uploads (or adopts) a volume; the returned id is what render() takes. Uploading the same
+    // shared_ptr twice returns the same id without a second upload.
+    virtual proto::Result<int> addVolume(std::shared_ptr<const volume::Volume> volume) = 0;
+
+    virtual proto::Result<StereoPair> render(int volumeId, const proto::View& view, const RenderOptions& options,
+                                             RenderStats* stats = nullptr) = 0;
+};
+
+}  // namespace slabcast::render

@@ -1,0 +1,24 @@
+# One executable per test file, labelled (unit, protocol, render, integration, e2e, gpu).
+# CI runs everything but the gpu label. Every test has a timeout.
+find_package(GTest CONFIG REQUIRED)
+include(GoogleTest)
+
+# slabcast_add_gtest(<name> SOURCES ... LIBS ... LABELS ... [TIMEOUT s])
+function(slabcast_add_gtest name)
+  cmake_parse_arguments(T "" "TIMEOUT" "SOURCES;LIBS;LABELS" ${ARGN})
+  if(NOT T_TIMEOUT)
+    set(T_TIMEOUT 300)
+  endif()
+  add_executable(${name} ${T_SOURCES})
+  target_link_libraries(${name} PRIVATE ${T_LIBS} GTest::gtest GTest::gtest_main slabcast_warnings)
+  target_include_directories(${name} PRIVATE ${CMAKE_SOURCE_DIR}/tests/support)
+  target_compile_definitions(${name} PRIVATE SLABCAST_TEST_DATA_DIR="${CMAKE_SOURCE_DIR}/tests/data"
+                                             SLABCAST_BINARY_DIR="${CMAKE_BINARY_DIR}")
+  add_test(NAME ${name} COMMAND ${name})
+  set_tests_properties(${name} PROPERTIES LABELS "${T_LABELS}" TIMEOUT ${T_TIMEOUT} SKIP_RETURN_CODE 77)
+endfunction()
+
+add_subdirectory(proto)
+add_subdirectory(volume)
+add_subdirectory(render)
+add_subdirectory(app)
