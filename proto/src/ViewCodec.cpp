@@ -288,8 +288,12 @@ Result<void> applyViewPatch(View& view, const json& patch, std::vector<std::stri
         return r;
     }
     View updated = view;
-    for (const auto& [path, value] : assignments) {
-        bindings().at(path).set(updated, value);
+    try {
+        for (const auto& [path, value] : assignments) {
+            bindings().at(path).set(updated, value);
+        }
+    } catch (const json::exception& e) {  // checkValue admitted something a binding cannot hold: a bug
+        return makeError(ErrorCode::Internal, std::string("view codec: ") + e.what());
     }
     view = updated;
     return {};
@@ -299,7 +303,7 @@ Result<void> applyViewPatchText(View& view, const std::string& text, std::vector
     json patch;
     try {
         patch = json::parse(text);
-    } catch (const json::parse_error& e) {
+    } catch (const json::exception& e) {  // parse_error, and out_of_range for numbers like 1e400
         return makeError(ErrorCode::BadJson, std::string("view is not valid JSON: ") + e.what());
     }
     return applyViewPatch(view, patch, ignored);

@@ -16,24 +16,29 @@ struct View {
     struct Window {
         double level = 0;
         double width = 0;
+        bool operator==(const Window&) const = default;
     };
     struct Slab {
         double centerMm = 0;
         std::optional<double> thicknessMm;  // empty: one slice of the volume
         double samplesPerSlice = 0;
+        bool operator==(const Slab&) const = default;
     };
     struct Rotation {
         double xDeg = 0;
         double yDeg = 0;
+        bool operator==(const Rotation&) const = default;
     };
     struct Stereo {
         double parallaxDeg = 0;
         double distanceMm = 0;
+        bool operator==(const Stereo&) const = default;
     };
     struct Image {
         int width = 0;
         int height = 0;
         int bits = 8;
+        bool operator==(const Image&) const = default;
     };
 
     Window window;

@@ -1,0 +1,64 @@
+#pragma once
+// The parts of proto/messages.json that are data rather than checks: the websocket endpoint, the pair
+// encodings, the named window presets and the server limits with their defaults and ranges. Parsed
+// once from the embedded copy of messages.json on first use; immutable afterwards, so any thread may
+// call these.
+
+#include <optional>
+#include <string>
+#include <string_view>
+#include <vector>
+
+#include <nlohmann/json_fwd.hpp>
+
+#include "slabcast/proto/Result.hpp"
+
+namespace slabcast::proto {
+
+// The whole parsed messages.json.
+const nlohmann::json& protocolDefinition();
+
+int protocolVersion();
+
+// "/stream", "slabcast", and how a token travels.
+struct Endpoint {
+    std::string path;
+    std::string subprotocol;
+    std::string tokenQueryParameter;
+    std::string tokenSubprotocolPrefix;
+};
+const Endpoint& endpoint();
+
+// The wire ids are the enum values (messages.json "encodings" ids; never renumbered).
+enum class Encoding : int { Raw = 0, Zstd = 1, ZstdDelta = 2, Png = 3, Jpeg = 4 };
+inline constexpr int ENCODING_COUNT = 5;
+
+std::string_view encodingName(Encoding encoding);
+std::optional<Encoding> encodingFromName(std::string_view name);
+std::optional<Encoding> encodingFromId(int id);
+bool encodingIsLossless(Encoding encoding);
+
+struct WindowPreset {
+    std::string name;
+    double level = 0;  // HU
+    double width = 0;  // HU
+};
+const std::vector<WindowPreset>& windowPresets();
+std::optional<WindowPreset> findWindowPreset(std::string_view name);
+
+// One server limit: its default and its allowed range (messages.json "limits").
+struct LimitSpec {
+    std::string name;
+    double defaultValue = 0;
+    double min = 0;
+    double max = 0;
+    std::string unit;
+    std::string doc;
+};
+const std::vector<LimitSpec>& limitSpecs();
+// Throws std::out_of_range for a name messages.json does not define (a bug, not input).
+const LimitSpec& limitSpec(std::string_view name);
+// Checks a configured value against its range; the error names the limit, its range and the value.
+Result<void> checkLimit(std::string_view name, double value);
+
+}  // namespace slabcast::proto

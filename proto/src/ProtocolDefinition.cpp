@@ -1,0 +1,119 @@
+#include "slabcast/proto/ProtocolDefinition.hpp"
+
+#include <sstream>
+#include <stdexcept>
+
+#include <nlohmann/json.hpp>
+
+#include "slabcast_proto_embedded.hpp"
+
+namespace slabcast::proto {
+
+using nlohmann::json;
+
+namespace {
+
+struct Parsed {
+    json doc;
+    Endpoint endpoint;
+    std::vector<WindowPreset> presets;
+    std::vector<LimitSpec> limits;
+    std::vector<std::string> encodingNames;
+    std::vector<bool> encodingLossless;
+};
+
+const Parsed& parsed() {
+    static const Parsed instance = [] {
+        Parsed p;
+        p.doc = json::parse(embedded::messages_json);
+        const json& e = p.doc.at("endpoint");
+        p.endpoint = {e.at("path"), e.at("subprotocol"), e.at("token_query_parameter"),
+                      e.at("token_subprotocol_prefix")};
+        for (const auto& preset : p.doc.at("presets")) {
+            p.presets.push_back({preset.at("name"), preset.at("level"), preset.at("width")});
+        }
+        for (const auto& [name, value] : p.doc.at("limits").items()) {
+            if (!value.is_object()) {
+                continue;  // "doc"
+            }
+            p.limits.push_back({name, value.at("default"), value.at("min"), value.at("max"), value.value("unit", ""),
+                                value.value("doc", "")});
+        }
+        p.encodingNames.resize(ENCODING_COUNT);
+        p.encodingLossless.resize(ENCODING_COUNT);
+        for (const auto& enc : p.doc.at("encodings")) {
+            const int id = enc.at("id");
+            if (id < 0 || id >= ENCODING_COUNT) {
+                throw std::logic_error("messages.json encoding id without a C++ enum value: " + std::to_string(id));
+            }
+            p.encodingNames[id] = enc.at("name");
+            p.encodingLossless[id] = enc.at("lossless");
+        }
+        return p;
+    }();
+    return instance;
+}
+
+}  // namespace
+
+const json& protocolDefinition() { return parsed().doc; }
+
+int protocolVersion() { return parsed().doc.at("protocol_version"); }
+
+const Endpoint& endpoint() { return parsed().endpoint; }
+
+std::string_view encodingName(Encoding encoding) { return parsed().encodingNames.at(static_cast<int>(encoding)); }
+
+std::optional<Encoding> encodingFromName(std::string_view name) {
+    const auto& names = parsed().encodingNames;
+    for (int i = 0; i < ENCODING_COUNT; ++i) {
+        if (names[i] == name) {
+            return static_cast<Encoding>(i);
+        }
+    }
+    return std::nullopt;
+}
+
+std::optional<Encoding> encodingFromId(int id) {
+    if (id < 0 || id >= ENCODING_COUNT) {
+        return std::nullopt;
+    }
+    return static_cast<Encoding>(id);
+}
+
+bool encodingIsLossless(Encoding encoding) { return parsed().encodingLossless.at(static_cast<int>(encoding)); }
+
+const std::vector<WindowPreset>& windowPresets() { return parsed().presets; }
+
+std::optional<WindowPreset> findWindowPreset(std::string_view name) {
+    for (const auto& p : parsed().presets) {
+        if (p.name == name) {
+            return p;
+        }
+    }
+    return std::nullopt;
+}
+
+const std::vector<LimitSpec>& limitSpecs() { return parsed().limits; }
+
+const LimitSpec& limitSpec(std::string_view name) {
+    for (const auto& l : parsed().limits) {
+        if (l.name == name) {
+            return l;
+        }
+    }
+    throw std::out_of_range("messages.json defines no limit " + std::string(name));
+}
+
+Result<void> checkLimit(std::string_view name, double value) {
+    const LimitSpec& spec = limitSpec(name);
+    if (!(value >= spec.min && value <= spec.max)) {
+        std::ostringstream out;
+        out << spec.name << " must be in [" << spec.min << ", " << spec.max << "]" << (spec.unit.empty() ? "" : " ")
+            << spec.unit << ", got " << value;
+        return makeError(ErrorCode::OutOfRange, out.str());
+    }
+    return {};
+}
+
+}  // namespace slabcast::proto
