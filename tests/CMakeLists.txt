@@ -20,5 +20,6 @@ endfunction()
 
 add_subdirectory(proto)
 add_subdirectory(volume)
+add_subdirectory(reference)
 add_subdirectory(render)
 add_subdirectory(app)

@@ -156,7 +156,10 @@ double displayValue(double hu, double level, double width) {
 
 int quantize(double x, int bits) {
     const double scale = bits == 16 ? 65535.0 : 255.0;
-    return static_cast<int>(std::lround(std::clamp(x, 0.0, 1.0) * scale));
+    if (!(x > 0)) {
+        return 0;  // also NaN: never reaches an image
+    }
+    return static_cast<int>(std::lround(std::min(x, 1.0) * scale));
 }
 
 }  // namespace slabcast::proto
