@@ -24,6 +24,10 @@ find_package(PkgConfig REQUIRED)
 find_package(glm CONFIG QUIET)
 find_package(nlohmann_json 3 CONFIG REQUIRED)
 find_package(Threads REQUIRED)
+# Debian 12's OpenImageIO CMake config points at /usr/include/opencv4 and PyImath files that are not
+# installed; its pkg-config file is clean, so every target uses this one: slabcast::oiio.
+pkg_check_modules(OIIO REQUIRED IMPORTED_TARGET GLOBAL OpenImageIO)
+add_library(slabcast::oiio ALIAS PkgConfig::OIIO)
 
 add_subdirectory(proto)
 add_subdirectory(shaders)

@@ -1,0 +1,137 @@
+#include "app/Benchmark.hpp"
+
+#include <algorithm>
+#include <chrono>
+#include <cstdio>
+#include <vector>
+
+namespace slabcast::app {
+
+namespace {
+
+using Clock = std::chrono::steady_clock;
+
+double percentile(std::vector<double> v, double q) {
+    if (v.empty()) {
+        return 0;
+    }
+    std::sort(v.begin(), v.end());
+    const std::size_t i = static_cast<std::size_t>(q * static_cast<double>(v.size() - 1) + 0.5);
+    return v[std::min(i, v.size() - 1)];
+}
+
+// The paper's frame rates (stereo pairs per second, Quadro FX 1100): Table 1 GPU and CPU columns;
+// Table 2's rotation column equals the GPU column. VTK: the measurement of VTK 9.1's GPU
+// ray-cast mapper on this machine's Mesa (only N = 1, 9, 45 were measured).
+struct PaperRow {
+    int planes;
+    double gpu;
+    double cpu;  // < 0: not reported
+    double vtk;  // < 0: not measured
+};
+constexpr PaperRow PAPER_ROWS[] = {{1, 103.3, -1, 26},  {3, 44.4, -1, -1},  {5, 33.7, -1, -1},  {9, 20.1, 1.3, 19},
+                                   {15, 13.2, 0.8, -1}, {21, 10.1, 0.5, -1}, {33, 6.6, 0.3, -1}, {45, 5.0, 0.2, 8}};
+
+std::string cell(double v) {
+    if (v < 0) {
+        return "-";
+    }
+    char buf[32];
+    std::snprintf(buf, sizeof buf, "%.1f", v);
+    return buf;
+}
+
+}  // namespace
+
+proto::Result<BenchResult> benchmarkView(render::Renderer& renderer, int volumeId, const proto::View& view,
+                                         bool windowOnly, const BenchLimits& limits) {
+    render::RenderOptions options;
+    options.useProjectionCache = windowOnly;
+    proto::View v = view;
+    const double baseLevel = view.window.level;
+    for (int i = 0; i < limits.warmupPairs; ++i) {
+        auto pair = renderer.render(volumeId, v, options);
+        if (!pair) {
+            return pair.error();
+        }
+    }
+    std::vector<double> ms;
+    const auto start = Clock::now();
+    for (int i = 0; i < limits.maxPairs; ++i) {
+        if (windowOnly) {
+            v.window.level = baseLevel + ((i % 2) ? 7.0 : -7.0);  // a window/level drag
+        }
+        const auto t0 = Clock::now();
+        auto pair = renderer.render(volumeId, v, options);
+        const auto t1 = Clock::now();
+        if (!pair) {
+            return pair.error();
+        }
+        ms.push_back(std::chrono::duration<double, std::milli>(t1 - t0).count());
+        if (std::chrono::duration<double>(t1 - start).count() > limits.maxSeconds && ms.size() >= 3) {
+            break;
+        }
+    }
+    BenchResult r;
+    r.pairs = static_cast<int>(ms.size());
+    r.medianMs = percentile(ms, 0.5);
+    r.p10Ms = percentile(ms, 0.1);
+    r.p90Ms = percentile(ms, 0.9);
+    return r;
+}
+
+nlohmann::json benchToJson(const BenchResult& r) {
+    return {{"pairs", r.pairs},
+            {"pairs_per_s", r.pairsPerS()},
+            {"ms_per_pair", r.medianMs},
+            {"ms_p10", r.p10Ms},
+            {"ms_p90", r.p90Ms}};
+}
+
+proto::Result<nlohmann::json> paperTables(render::Renderer& renderer, int volumeId, double sliceSpacingMm,
+                                          const proto::View& base, const BenchLimits& limits) {
+    nlohmann::json rows = nlohmann::json::array();
+    std::printf("| N  | paper GPU | paper CPU | VTK 9.1 | mip | mip rot | mean | mean rot | window-only |\n");
+    std::printf("|----|-----------|-----------|---------|-----|---------|------|----------|-------------|\n");
+    for (const PaperRow& row : PAPER_ROWS) {
+        proto::View v = base;
+        // N planes at the paper's 3 samples per slice: t = N sz / s (on the paper's case, 45 planes
+        // are 15 slices of 2.5 mm).
+        v.slab.samplesPerSlice = 3;
+        v.slab.thicknessMm = row.planes * sliceSpacingMm / 3.0;
+        nlohmann::json out = {{"planes", row.planes}, {"paper_gpu", row.gpu}};
+        double cells[5] = {0, 0, 0, 0, 0};
+        int c = 0;
+        for (auto mode : {proto::ProjectionMode::Mip, proto::ProjectionMode::Mean}) {
+            for (bool rotated : {false, true}) {
+                v.mode = mode;
+                v.rotation = rotated ? proto::View::Rotation{20, 30} : proto::View::Rotation{0, 0};
+                auto r = benchmarkView(renderer, volumeId, v, false, limits);
+                if (!r) {
+                    return r.error();
+                }
+                cells[c++] = r->pairsPerS();
+            }
+        }
+        v.mode = proto::ProjectionMode::Mip;
+        v.rotation = {0, 0};
+        auto w = benchmarkView(renderer, volumeId, v, true, limits);
+        if (!w) {
+            return w.error();
+        }
+        cells[4] = w->pairsPerS();
+        out["mip"] = cells[0];
+        out["mip_rotated"] = cells[1];
+        out["mean"] = cells[2];
+        out["mean_rotated"] = cells[3];
+        out["window_only"] = cells[4];
+        rows.push_back(out);
+        std::printf("| %-2d | %9s | %9s | %7s | %s | %s | %s | %s | %s |\n", row.planes, cell(row.gpu).c_str(),
+                    cell(row.cpu).c_str(), cell(row.vtk).c_str(), cell(cells[0]).c_str(), cell(cells[1]).c_str(),
+                    cell(cells[2]).c_str(), cell(cells[3]).c_str(), cell(cells[4]).c_str());
+        std::fflush(stdout);
+    }
+    return nlohmann::json{{"renderer", renderer.name()}, {"rows", rows}};
+}
+
+}  // namespace slabcast::app

@@ -1,0 +1,40 @@
+#pragma once
+// Render benchmarks: a view rendered repeatedly (both eyes, read back) after a warm-up, timed per
+// pair; medians, not means, because the machines are shared and noisy. Bounded in pairs and seconds.
+
+#include <string>
+
+#include <nlohmann/json.hpp>
+
+#include "render/Renderer.hpp"
+
+namespace slabcast::app {
+
+struct BenchLimits {
+    int maxPairs = 200;
+    double maxSeconds = 5;
+    int warmupPairs = 2;
+};
+
+struct BenchResult {
+    int pairs = 0;
+    double medianMs = 0;
+    double p10Ms = 0;
+    double p90Ms = 0;
+    double pairsPerS() const { return medianMs > 0 ? 1000.0 / medianMs : 0; }
+};
+
+// windowOnly=false: every pair cast anew with every cache off. windowOnly=true: each pair changes
+// only the window level (alternating by a few HU), through the cached projection.
+proto::Result<BenchResult> benchmarkView(render::Renderer& renderer, int volumeId, const proto::View& view,
+                                         bool windowOnly, const BenchLimits& limits);
+
+nlohmann::json benchToJson(const BenchResult& result);
+
+// The reference paper's Tables 1 and 2 next to this renderer: N = 1..45 planes, MIP and mean, with
+// and without rotation, plus window-only re-maps at each N. Prints a table to stdout and returns it
+// as JSON.
+proto::Result<nlohmann::json> paperTables(render::Renderer& renderer, int volumeId, double sliceSpacingMm,
+                                          const proto::View& base, const BenchLimits& limits);
+
+}  // namespace slabcast::app

@@ -1,0 +1,4 @@
+// slabcast-render: see app/RenderCommand.hpp.
+#include "app/RenderCommand.hpp"
+
+int main(int argc, char** argv) { return slabcast::app::runRenderCommand(argc, argv); }
