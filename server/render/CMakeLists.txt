@@ -1,6 +1,20 @@
-# slabcast_render: the Renderer interface and its implementations (float64 reference, GL).
+# slabcast_render: the Renderer interface and its implementations (float64 reference, GL through EGL
+# or OSMesa) and the factory that picks one. GL entry points come from the backend's GetProcAddress
+# (gl/GlFunctions.hpp), so neither libGL nor libOpenGL is linked: only libEGL and libOSMesa.
+pkg_check_modules(EGL REQUIRED IMPORTED_TARGET egl)
+pkg_check_modules(OSMESA REQUIRED IMPORTED_TARGET osmesa)
+
 add_library(slabcast_render STATIC
-  ReferenceRenderer.cpp)
+  ReferenceRenderer.cpp
+  RendererFactory.cpp
+  gl/EglContext.cpp
+  gl/GlFunctions.cpp
+  gl/GlProgram.cpp
+  gl/GlRenderer.cpp
+  gl/OsMesaContext.cpp
+  gl/ProjectionCache.cpp)
 add_library(slabcast::render ALIAS slabcast_render)
 target_include_directories(slabcast_render PUBLIC ${CMAKE_SOURCE_DIR}/server)
-target_link_libraries(slabcast_render PUBLIC slabcast::proto slabcast::volume Threads::Threads PRIVATE slabcast_warnings)
+target_link_libraries(slabcast_render
+  PUBLIC slabcast::proto slabcast::volume Threads::Threads
+  PRIVATE PkgConfig::EGL PkgConfig::OSMESA slabcast::shaders slabcast_warnings)

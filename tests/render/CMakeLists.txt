@@ -1,0 +1,11 @@
+# GL renderer tests: GL against the float64 reference on generated volumes (Mesa llvmpipe in CI).
+slabcast_add_gtest(GlRendererTest SOURCES GlRendererTest.cpp LIBS slabcast::render LABELS render TIMEOUT 600)
+slabcast_add_gtest(ProjectionCacheTest SOURCES ProjectionCacheTest.cpp LIBS slabcast::render LABELS unit render)
+
+# The EGL device platform (a GPU). Not a gtest: it exits 77, ctest's skip code, where there is no
+# EGL device that is a GPU, so a CI without one reads "skipped", not "passed".
+add_executable(GlDeviceTest GlDeviceTest.cpp)
+target_link_libraries(GlDeviceTest PRIVATE slabcast::render slabcast_warnings)
+target_include_directories(GlDeviceTest PRIVATE ${CMAKE_SOURCE_DIR}/tests/support)
+add_test(NAME GlDeviceTest COMMAND GlDeviceTest)
+set_tests_properties(GlDeviceTest PROPERTIES LABELS gpu TIMEOUT 300 SKIP_RETURN_CODE 77)

@@ -1,0 +1,66 @@
+#include "render/RendererFactory.hpp"
+
+#include "render/ReferenceRenderer.hpp"
+#include "render/gl/EglContext.hpp"
+#include "render/gl/GlRenderer.hpp"
+#include "render/gl/OsMesaContext.hpp"
+
+namespace slabcast::render {
+
+using proto::ErrorCode;
+using proto::makeError;
+
+namespace {
+
+template <class Context>
+proto::Result<std::unique_ptr<Renderer>> glOn(proto::Result<std::unique_ptr<Context>> context) {
+    if (!context) {
+        return context.error();
+    }
+    auto renderer = gl::GlRenderer::create(std::move(*context));
+    if (!renderer) {
+        return renderer.error();
+    }
+    return std::unique_ptr<Renderer>(std::move(*renderer));
+}
+
+}  // namespace
+
+proto::Result<std::unique_ptr<Renderer>> makeRenderer(const std::string& backend, const std::string& glApi,
+                                                      const std::function<void(const std::string&)>& log) {
+    auto say = [&](const std::string& s) {
+        if (log) {
+            log(s);
+        }
+    };
+    if (backend == "reference") {
+        return std::unique_ptr<Renderer>(std::make_unique<ReferenceRenderer>());
+    }
+    if (backend != "gl") {
+        return makeError(ErrorCode::OutOfRange, "backend must be gl or reference, got '" + backend + "'");
+    }
+    if (glApi == "egl") {
+        return glOn(gl::EglContext::create());
+    }
+    if (glApi == "osmesa") {
+        return glOn(gl::OsMesaContext::create());
+    }
+    if (glApi != "auto") {
+        return makeError(ErrorCode::OutOfRange, "gl api must be auto, egl or osmesa, got '" + glApi + "'");
+    }
+    auto egl = glOn(gl::EglContext::create());
+    if (egl) {
+        say("gl: using EGL: " + (*egl)->name());
+        return egl;
+    }
+    say("gl: EGL failed (" + egl.error().message + "); trying OSMesa");
+    auto osmesa = glOn(gl::OsMesaContext::create());
+    if (osmesa) {
+        say("gl: using OSMesa: " + (*osmesa)->name());
+        return osmesa;
+    }
+    return makeError(ErrorCode::BackendError, "gl: EGL failed (" + egl.error().message +
+                                                  "); OSMesa failed (" + osmesa.error().message + ")");
+}
+
+}  // namespace slabcast::render

@@ -1,0 +1,471 @@
+#include "render/gl/GlRenderer.hpp"
+
+#include <algorithm>
+#include <cmath>
+
+#include "slabcast_shaders.hpp"
+
+namespace slabcast::render::gl {
+
+using proto::ErrorCode;
+using proto::Eye;
+using proto::makeError;
+using proto::ProjectionMode;
+
+namespace {
+
+// The context current on this thread as far as slabcast knows; with EGL and OSMesa in one process
+// neither API can tell whether the GL dispatch points at its own context, so we track it here.
+thread_local const GlContext* tCurrent = nullptr;
+
+constexpr std::size_t CACHE_ENTRIES = 4;
+constexpr std::size_t CACHE_BYTES = 256u << 20;
+
+int castIndex(ProjectionMode mode, bool weighted, bool hu) {
+    return static_cast<int>(mode) * 4 + (weighted ? 2 : 0) + (hu ? 1 : 0);
+}
+
+// The mode can be cast once in HU and re-windowed: g is monotone, so max g = g(max hu) and
+// min g = g(min hu); the mean is windowed after averaging anyway. Weighted mip is not: max w g(v)
+// depends on the window.
+bool cacheable(ProjectionMode mode, double falloffPerPlane) {
+    return mode != ProjectionMode::Mip || falloffPerPlane == 0.0;
+}
+
+const char* modeDefine(ProjectionMode mode) {
+    switch (mode) {
+        case ProjectionMode::Mip:
+            return "0";
+        case ProjectionMode::MinIp:
+            return "1";
+        case ProjectionMode::Mean:
+            return "2";
+    }
+    return "0";
+}
+
+}  // namespace
+
+GlRenderer::GlRenderer(std::unique_ptr<GlContext> context)
+    : mContext(std::move(context)), mCache(CACHE_ENTRIES, CACHE_BYTES) {}
+
+proto::Result<std::unique_ptr<GlRenderer>> GlRenderer::create(std::unique_ptr<GlContext> context) {
+    if (!context) {
+        return makeError(ErrorCode::Internal, "GlRenderer::create: no context");
+    }
+    std::unique_ptr<GlRenderer> renderer(new GlRenderer(std::move(context)));
+    if (auto r = renderer->init(); !r) {
+        return r.error();
+    }
+    return renderer;
+}
+
+proto::Result<void> GlRenderer::ensureCurrent() {
+    if (tCurrent == mContext.get()) {
+        return {};
+    }
+    if (auto r = mContext->makeCurrent(); !r) {
+        return r;
+    }
+    tCurrent = mContext.get();
+    return {};
+}
+
+proto::Result<void> GlRenderer::checkGl(const std::string& what) {
+    const GLenum e = mGl.GetError();
+    if (e != GL_NO_ERROR) {
+        // Drain the queue so that the next call starts clean.
+        while (mGl.GetError() != GL_NO_ERROR) {
+        }
+        return makeError(ErrorCode::BackendError, what + ": " + glErrorName(e));
+    }
+    return {};
+}
+
+proto::Result<void> GlRenderer::init() {
+    tCurrent = nullptr;  // the context was just made current by its create(); record it
+    if (auto r = ensureCurrent(); !r) {
+        return r;
+    }
+    if (auto r = mGl.load(*mContext); !r) {
+        return r;
+    }
+    auto str = [&](GLenum e) {
+        const auto* s = reinterpret_cast<const char*>(mGl.GetString(e));
+        return std::string(s ? s : "?");
+    };
+    mGlRenderer = str(GL_RENDERER);
+    const std::string version = str(GL_VERSION);
+    mName = "gl-" + mContext->apiName() + " (" + mGlRenderer + ", GL " +
+            version.substr(0, version.find(' ')) + ")";
+    GLint major = 0, minor = 0;
+    mGl.GetIntegerv(GL_MAJOR_VERSION, &major);
+    mGl.GetIntegerv(GL_MINOR_VERSION, &minor);
+    if (major * 10 + minor < 33) {
+        return makeError(ErrorCode::BackendError,
+                         mContext->apiName() + ": GL " + version + " is older than 3.3");
+    }
+    mGl.GetIntegerv(GL_MAX_3D_TEXTURE_SIZE, &mMax3dTextureSize);
+    mGl.GetIntegerv(GL_MAX_TEXTURE_SIZE, &mMaxTextureSize);
+    GLint viewport[2] = {0, 0};
+    mGl.GetIntegerv(GL_MAX_VIEWPORT_DIMS, viewport);
+    mMaxTextureSize = std::min({mMaxTextureSize, viewport[0], viewport[1]});
+
+    mGl.GenVertexArrays(1, &mVertexArray);
+    mGl.BindVertexArray(mVertexArray);
+    mGl.GenFramebuffers(1, &mFramebuffer);
+    mGl.BindFramebuffer(GL_FRAMEBUFFER, mFramebuffer);
+    mGl.Disable(GL_DEPTH_TEST);
+    mGl.Disable(GL_BLEND);
+    mGl.Disable(GL_DITHER);  // dithering may perturb the unorm conversion
+    mGl.PixelStorei(GL_PACK_ALIGNMENT, 1);
+    mGl.PixelStorei(GL_UNPACK_ALIGNMENT, 1);
+
+    const ShaderSource vs{"fullscreen.vert", shaders::fullscreen_vert};
+    const ShaderSource castFs{"slab_project.frag", shaders::slab_project_frag};
+    mCastPrograms.resize(12);
+    for (ProjectionMode mode : {ProjectionMode::Mip, ProjectionMode::MinIp, ProjectionMode::Mean}) {
+        for (bool weighted : {false, true}) {
+            for (bool hu : {false, true}) {
+                if ((mode == ProjectionMode::MinIp && weighted) ||
+                    (mode == ProjectionMode::Mip && weighted && hu)) {
+                    continue;  // minip ignores weights; weighted mip cannot be re-windowed
+                }
+                const std::string defines = std::string("#define MODE ") + modeDefine(mode) +
+                                            "\n#define WEIGHTED " + (weighted ? "1" : "0") +
+                                            "\n#define OUTPUT_HU " + (hu ? "1" : "0") + "\n";
+                auto program = GlProgram::build(mGl, vs, castFs, defines);
+                if (!program) {
+                    return program.error();
+                }
+                CastProgram& c = mCastPrograms[static_cast<std::size_t>(castIndex(mode, weighted, hu))];
+                c.program = std::move(*program);
+                const GlProgram& p = c.program;
+                c.volume = p.uniform("uVolume");
+                c.ray0 = p.uniform("uRay0");
+                c.stepU = p.uniform("uStepU");
+                c.stepV = p.uniform("uStepV");
+                c.eye = p.uniform("uEye");
+                c.halfExtent = p.uniform("uHalfExtent");
+                c.invExtent = p.uniform("uInvExtent");
+                c.zeta0 = p.uniform("uZeta0");
+                c.dz = p.uniform("uDz");
+                c.lastM = p.uniform("uLastM");
+                c.frontM = p.uniform("uFrontM");
+                c.weight0 = p.uniform("uWeight0");
+                c.log2Decay = p.uniform("uLog2Decay");
+                c.window = p.uniform("uWindow");
+                c.scale = p.uniform("uScale");
+            }
+        }
+    }
+    auto windowProgram = GlProgram::build(mGl, vs, {"window_level.frag", shaders::window_level_frag}, "");
+    if (!windowProgram) {
+        return windowProgram.error();
+    }
+    mWindowProgram.emplace();
+    mWindowProgram->program = std::move(*windowProgram);
+    mWindowProgram->projection = mWindowProgram->program.uniform("uProjection");
+    mWindowProgram->layer = mWindowProgram->program.uniform("uLayer");
+    mWindowProgram->window = mWindowProgram->program.uniform("uWindow");
+    mWindowProgram->scale = mWindowProgram->program.uniform("uScale");
+    return checkGl(mContext->apiName() + ": GL set-up");
+}
+
+GlRenderer::~GlRenderer() {
+    if (!mContext || mGl.GetError == nullptr || !ensureCurrent()) {
+        return;
+    }
+    std::vector<unsigned> textures;
+    mCache.clear(textures);
+    for (const auto& [id, v] : mVolumes) {
+        textures.push_back(v.texture);
+    }
+    if (mDisplayTexture) {
+        textures.push_back(mDisplayTexture);
+    }
+    if (!textures.empty()) {
+        mGl.DeleteTextures(static_cast<GLsizei>(textures.size()), textures.data());
+    }
+    mCastPrograms.clear();
+    mWindowProgram.reset();
+    mGl.DeleteFramebuffers(1, &mFramebuffer);
+    mGl.DeleteVertexArrays(1, &mVertexArray);
+    mGl.Finish();
+    tCurrent = nullptr;
+}
+
+proto::Result<int> GlRenderer::addVolume(std::shared_ptr<const volume::Volume> volume) {
+    if (!volume || volume->voxelCount() == 0 || volume->hu.size() != volume->voxelCount()) {
+        return makeError(ErrorCode::CorruptData, "gl renderer: empty or inconsistent volume");
+    }
+    for (const auto& [id, v] : mVolumes) {
+        if (v.volume == volume) {
+            return id;
+        }
+    }
+    const glm::ivec3 dims = volume->dims;
+    if (std::max({dims.x, dims.y, dims.z}) > mMax3dTextureSize) {
+        return makeError(ErrorCode::TooLarge, "gl renderer: volume " + std::to_string(dims.x) + "x" +
+                                                  std::to_string(dims.y) + "x" + std::to_string(dims.z) +
+                                                  " exceeds GL_MAX_3D_TEXTURE_SIZE " +
+                                                  std::to_string(mMax3dTextureSize) + " of " + mGlRenderer);
+    }
+    if (auto r = ensureCurrent(); !r) {
+        return r.error();
+    }
+    // R16 unorm of hu + 32768: texel t gives hu = t * 65535 - 32768 exactly, and the hardware filters it.
+    std::vector<uint16_t> texels(volume->hu.size());
+    std::transform(volume->hu.begin(), volume->hu.end(), texels.begin(),
+                   [](int16_t hu) { return static_cast<uint16_t>(static_cast<int>(hu) + 32768); });
+    GLuint texture = 0;
+    mGl.GenTextures(1, &texture);
+    mGl.ActiveTexture(GL_TEXTURE0);
+    mGl.BindTexture(GL_TEXTURE_3D, texture);
+    mGl.TexParameteri(GL_TEXTURE_3D, GL_TEXTURE_MIN_FILTER, GL_LINEAR);
+    mGl.TexParameteri(GL_TEXTURE_3D, GL_TEXTURE_MAG_FILTER, GL_LINEAR);
+    mGl.TexParameteri(GL_TEXTURE_3D, GL_TEXTURE_WRAP_S, GL_CLAMP_TO_EDGE);
+    mGl.TexParameteri(GL_TEXTURE_3D, GL_TEXTURE_WRAP_T, GL_CLAMP_TO_EDGE);
+    mGl.TexParameteri(GL_TEXTURE_3D, GL_TEXTURE_WRAP_R, GL_CLAMP_TO_EDGE);
+    mGl.TexParameteri(GL_TEXTURE_3D, GL_TEXTURE_BASE_LEVEL, 0);
+    mGl.TexParameteri(GL_TEXTURE_3D, GL_TEXTURE_MAX_LEVEL, 0);
+    mGl.TexImage3D(GL_TEXTURE_3D, 0, GL_R16, dims.x, dims.y, dims.z, 0, GL_RED, GL_UNSIGNED_SHORT,
+                   texels.data());
+    if (auto r = checkGl("glTexImage3D(GL_R16, " + std::to_string(dims.x) + "x" + std::to_string(dims.y) +
+                         "x" + std::to_string(dims.z) + ")");
+        !r) {
+        mGl.DeleteTextures(1, &texture);
+        return r.error();
+    }
+    const int id = mVolumes.empty() ? 1 : mVolumes.rbegin()->first + 1;
+    mVolumes[id] = ResidentVolume{std::move(volume), texture};
+    return id;
+}
+
+proto::Result<void> GlRenderer::bindTarget(GLuint texture, int layer) {
+    if (layer < 0) {
+        mGl.FramebufferTexture2D(GL_FRAMEBUFFER, GL_COLOR_ATTACHMENT0, GL_TEXTURE_2D, texture, 0);
+    } else {
+        mGl.FramebufferTextureLayer(GL_FRAMEBUFFER, GL_COLOR_ATTACHMENT0, texture, 0, layer);
+    }
+    const GLenum status = mGl.CheckFramebufferStatus(GL_FRAMEBUFFER);
+    if (status != GL_FRAMEBUFFER_COMPLETE) {
+        return makeError(
+            ErrorCode::BackendError, "glCheckFramebufferStatus: 0x" + [&] {
+                char buf[16];
+                std::snprintf(buf, sizeof buf, "%04X", status);
+                return std::string(buf);
+            }());
+    }
+    return {};
+}
+
+proto::Result<void> GlRenderer::ensureDisplayTarget(int width, int height, int bits) {
+    if (mDisplayTexture && mDisplayWidth == width && mDisplayHeight == height && mDisplayBits == bits) {
+        return {};
+    }
+    if (!mDisplayTexture) {
+        mGl.GenTextures(1, &mDisplayTexture);
+    }
+    mGl.BindTexture(GL_TEXTURE_2D, mDisplayTexture);
+    mGl.TexParameteri(GL_TEXTURE_2D, GL_TEXTURE_MIN_FILTER, GL_NEAREST);
+    mGl.TexParameteri(GL_TEXTURE_2D, GL_TEXTURE_MAG_FILTER, GL_NEAREST);
+    mGl.TexImage2D(GL_TEXTURE_2D, 0, bits == 16 ? GL_R16 : GL_R8, width, height, 0, GL_RED,
+                   bits == 16 ? GL_UNSIGNED_SHORT : GL_UNSIGNED_BYTE, nullptr);
+    if (auto r = checkGl("glTexImage2D(display target " + std::to_string(width) + "x" +
+                         std::to_string(height) + ")");
+        !r) {
+        mGl.DeleteTextures(1, &mDisplayTexture);
+        mDisplayTexture = 0;
+        return r;
+    }
+    mDisplayWidth = width;
+    mDisplayHeight = height;
+    mDisplayBits = bits;
+    return {};
+}
+
+proto::Result<GLuint> GlRenderer::makeProjectionTexture(int width, int height) {
+    GLuint texture = 0;
+    mGl.GenTextures(1, &texture);
+    mGl.BindTexture(GL_TEXTURE_2D_ARRAY, texture);
+    mGl.TexParameteri(GL_TEXTURE_2D_ARRAY, GL_TEXTURE_MIN_FILTER, GL_NEAREST);
+    mGl.TexParameteri(GL_TEXTURE_2D_ARRAY, GL_TEXTURE_MAG_FILTER, GL_NEAREST);
+    mGl.TexImage3D(GL_TEXTURE_2D_ARRAY, 0, GL_R32F, width, height, 2, 0, GL_RED, GL_FLOAT, nullptr);
+    if (auto r = checkGl("glTexImage3D(projection cache " + std::to_string(width) + "x" +
+                         std::to_string(height) + "x2 GL_R32F)");
+        !r) {
+        mGl.DeleteTextures(1, &texture);
+        return r.error();
+    }
+    return texture;
+}
+
+void GlRenderer::cast(const CastProgram& c, GLuint volumeTexture, const proto::StereoGeometry& g,
+                      const proto::View& view, Eye eye) {
+    const proto::EyeRays& rays = g.eye(eye);
+    const proto::SlabPlanes& planes = g.planes;
+    const glm::dvec3 half = g.volume.extentMm() * 0.5;
+    const glm::dvec3 invExtent = 1.0 / g.volume.extentMm();
+    // Everything in float64 here; the shader gets values relative to the eye so that float keeps
+    // the precision where it matters.
+    const glm::dvec3 ray0 = rays.pixelOriginMm - rays.eyeMm;
+    const int first = planes.empty() ? 0 : planes.firstInside;
+    const double lastM = planes.empty() ? -1.0 : planes.lastInside - planes.firstInside;
+    const double zeta0 = planes.planeZMm(first) - rays.eyeMm.z;
+    // zeta_m = zeta0 + m dz changes sign at m = -zeta0 / dz: the first m strictly in front of an eye
+    // looking up z, and the last one for an eye looking down.
+    const double cross = std::clamp(-zeta0 / planes.stepMm, -1e7, 1e7);
+    const double frontLo = std::floor(cross) + 1, frontHi = std::ceil(cross) - 1;
+    const double ln2 = std::log(2.0);
+
+    mGl.UseProgram(c.program.id());
+    mGl.Uniform1i(c.volume, 0);
+    mGl.Uniform3f(c.ray0, float(ray0.x), float(ray0.y), float(ray0.z));
+    mGl.Uniform3f(c.stepU, float(rays.pixelStepUMm.x), float(rays.pixelStepUMm.y),
+                  float(rays.pixelStepUMm.z));
+    mGl.Uniform3f(c.stepV, float(rays.pixelStepVMm.x), float(rays.pixelStepVMm.y),
+                  float(rays.pixelStepVMm.z));
+    mGl.Uniform3f(c.eye, float(rays.eyeMm.x), float(rays.eyeMm.y), float(rays.eyeMm.z));
+    mGl.Uniform3f(c.halfExtent, float(half.x), float(half.y), float(half.z));
+    mGl.Uniform3f(c.invExtent, float(invExtent.x), float(invExtent.y), float(invExtent.z));
+    mGl.Uniform1f(c.zeta0, float(zeta0));
+    mGl.Uniform1f(c.dz, float(planes.stepMm));
+    mGl.Uniform1f(c.lastM, float(lastM));
+    mGl.Uniform2f(c.frontM, float(frontLo), float(frontHi));
+    mGl.Uniform1f(c.weight0, float(-planes.falloffPerPlane * (first + 0.5) / ln2));
+    mGl.Uniform1f(c.log2Decay, float(-planes.falloffPerPlane / ln2));
+    mGl.Uniform2f(c.window, float(view.window.level), float(1.0 / view.window.width));
+    mGl.Uniform1f(c.scale, view.image.bits == 16 ? 65535.0f : 255.0f);
+    mGl.ActiveTexture(GL_TEXTURE0);
+    mGl.BindTexture(GL_TEXTURE_3D, volumeTexture);
+    mGl.Viewport(0, 0, view.image.width, view.image.height);
+    mGl.DrawArrays(GL_TRIANGLES, 0, 3);
+}
+
+void GlRenderer::windowPass(GLuint projection, int layer, const proto::View& view) {
+    const WindowProgram& w = *mWindowProgram;
+    mGl.UseProgram(w.program.id());
+    mGl.Uniform1i(w.projection, 1);
+    mGl.Uniform1i(w.layer, layer);
+    mGl.Uniform2f(w.window, float(view.window.level), float(1.0 / view.window.width));
+    mGl.Uniform1f(w.scale, view.image.bits == 16 ? 65535.0f : 255.0f);
+    mGl.ActiveTexture(GL_TEXTURE1);
+    mGl.BindTexture(GL_TEXTURE_2D_ARRAY, projection);
+    mGl.Viewport(0, 0, view.image.width, view.image.height);
+    mGl.DrawArrays(GL_TRIANGLES, 0, 3);
+}
+
+void GlRenderer::readDisplay(GreyImage& image) {
+    const std::size_t n = static_cast<std::size_t>(image.width) * image.height;
+    image.pixels.resize(n);
+    mGl.ReadBuffer(GL_COLOR_ATTACHMENT0);
+    if (image.bits == 16) {
+        mGl.ReadPixels(0, 0, image.width, image.height, GL_RED, GL_UNSIGNED_SHORT, image.pixels.data());
+        return;
+    }
+    mReadback8.resize(n);
+    mGl.ReadPixels(0, 0, image.width, image.height, GL_RED, GL_UNSIGNED_BYTE, mReadback8.data());
+    std::copy(mReadback8.begin(), mReadback8.end(), image.pixels.begin());
+}
+
+proto::Result<StereoPair> GlRenderer::render(int volumeId, const proto::View& view,
+                                             const RenderOptions& options, RenderStats* stats) {
+    const auto it = mVolumes.find(volumeId);
+    if (it == mVolumes.end()) {
+        return makeError(ErrorCode::UnknownVolume,
+                         "gl renderer: no volume with id " + std::to_string(volumeId));
+    }
+    auto geometry = proto::stereoGeometry(view, it->second.volume->shape());
+    if (!geometry) {
+        return geometry.error();
+    }
+    const proto::StereoGeometry& g = *geometry;
+    const int w = view.image.width, h = view.image.height;
+    if (w < 1 || h < 1 || w > mMaxTextureSize || h > mMaxTextureSize) {
+        return makeError(ErrorCode::TooLarge, "gl renderer: image " + std::to_string(w) + "x" +
+                                                  std::to_string(h) + " outside 1.." +
+                                                  std::to_string(mMaxTextureSize) + " of " + mGlRenderer);
+    }
+    if (view.image.bits != 8 && view.image.bits != 16) {
+        return makeError(ErrorCode::OutOfRange, "gl renderer: image.bits must be 8 or 16");
+    }
+    if (auto r = ensureCurrent(); !r) {
+        return r.error();
+    }
+    if (auto r = ensureDisplayTarget(w, h, view.image.bits); !r) {
+        return r.error();
+    }
+    const int eyes = g.monoscopic ? 1 : 2;
+    const bool useCache = options.useProjectionCache && cacheable(view.mode, g.planes.falloffPerPlane);
+    const bool weighted = g.planes.falloffPerPlane != 0.0 && view.mode != ProjectionMode::MinIp;
+    bool fromCache = false;
+
+    StereoPair pair;
+    GreyImage* images[2] = {&pair.left, &pair.right};
+    for (GreyImage* img : images) {
+        img->width = w;
+        img->height = h;
+        img->bits = view.image.bits;
+    }
+    if (useCache) {
+        const ProjectionKey key = ProjectionKey::of(volumeId, view);
+        ProjectionCache::Entry* entry = mCache.find(key);
+        fromCache = entry != nullptr;
+        if (!entry) {
+            std::vector<unsigned> released;
+            entry = &mCache.insert(key, w, h, released);
+            if (!released.empty()) {
+                mGl.DeleteTextures(static_cast<GLsizei>(released.size()), released.data());
+            }
+            if (entry->texture == 0) {
+                auto texture = makeProjectionTexture(w, h);
+                if (!texture) {
+                    std::vector<unsigned> none;
+                    mCache.clear(none);
+                    mGl.DeleteTextures(static_cast<GLsizei>(none.size()), none.data());
+                    return texture.error();
+                }
+                entry->texture = *texture;
+            }
+            const CastProgram& c =
+                mCastPrograms[static_cast<std::size_t>(castIndex(view.mode, weighted, true))];
+            for (int e = 0; e < eyes; ++e) {
+                if (auto r = bindTarget(entry->texture, e); !r) {
+                    return r.error();
+                }
+                cast(c, it->second.texture, g, view, static_cast<Eye>(e));
+            }
+        }
+        if (auto r = bindTarget(mDisplayTexture, -1); !r) {
+            return r.error();
+        }
+        for (int e = 0; e < eyes; ++e) {
+            windowPass(entry->texture, e, view);
+            readDisplay(*images[e]);
+        }
+    } else {
+        if (auto r = bindTarget(mDisplayTexture, -1); !r) {
+            return r.error();
+        }
+        const CastProgram& c = mCastPrograms[static_cast<std::size_t>(castIndex(view.mode, weighted, false))];
+        for (int e = 0; e < eyes; ++e) {
+            cast(c, it->second.texture, g, view, static_cast<Eye>(e));
+            readDisplay(*images[e]);
+        }
+    }
+    if (auto r = checkGl(mContext->apiName() + ": render"); !r) {
+        return r.error();
+    }
+    if (g.monoscopic) {
+        pair.right.pixels = pair.left.pixels;
+    }
+    if (stats) {
+        stats->fromProjectionCache = fromCache;
+        stats->planesCast = g.planes.empty() ? 0 : g.planes.lastInside - g.planes.firstInside + 1;
+        stats->eyesCast = eyes;
+    }
+    return pair;
+}
+
+}  // namespace slabcast::render::gl

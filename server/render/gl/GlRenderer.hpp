@@ -1,0 +1,88 @@
+#pragma once
+// The GL renderer: slab projections cast in a fragment shader (shaders/slab_project.frag), one
+// fullscreen triangle per eye, on a GL 3.3 core context from EGL or OSMesa. Volumes live on the GPU
+// as R16 unorm 3-D textures (hu + 32768, hardware trilinear, clamp to edge) from addVolume on.
+// Where the mode allows it (mip without falloff, minip, mean) the cast writes HU into a small LRU of
+// float projections, and a window/level change only runs the window pass (shaders/window_level.frag).
+// Owns its context; one thread at a time (in practice the render thread) calls it, and it makes its
+// context current on that thread when another context was.
+
+#include <map>
+#include <memory>
+#include <optional>
+#include <vector>
+
+#include "render/Renderer.hpp"
+#include "render/gl/GlContext.hpp"
+#include "render/gl/GlFunctions.hpp"
+#include "render/gl/GlProgram.hpp"
+#include "render/gl/ProjectionCache.hpp"
+
+namespace slabcast::render::gl {
+
+class GlRenderer final : public Renderer {
+  public:
+    // Takes a current context, loads the function table, compiles every shader variant.
+    static proto::Result<std::unique_ptr<GlRenderer>> create(std::unique_ptr<GlContext> context);
+    ~GlRenderer() override;
+    GlRenderer(const GlRenderer&) = delete;
+    GlRenderer& operator=(const GlRenderer&) = delete;
+
+    // e.g. "gl-egl (llvmpipe (LLVM 15.0.6, 256 bits), GL 4.5)".
+    std::string name() const override { return mName; }
+    proto::Result<int> addVolume(std::shared_ptr<const volume::Volume> volume) override;
+    proto::Result<StereoPair> render(int volumeId, const proto::View& view, const RenderOptions& options,
+                                     RenderStats* stats = nullptr) override;
+
+    const GlContext& context() const { return *mContext; }
+    std::string glRenderer() const { return mGlRenderer; }
+    int max3dTextureSize() const { return mMax3dTextureSize; }
+
+  private:
+    struct ResidentVolume {
+        std::shared_ptr<const volume::Volume> volume;
+        GLuint texture = 0;
+    };
+    // Cast programs, by mode (mip, minip, mean) x weighted x HU output.
+    struct CastProgram {
+        GlProgram program;
+        GLint volume, ray0, stepU, stepV, eye, halfExtent, invExtent, zeta0, dz, lastM, frontM, weight0,
+            log2Decay, window, scale;
+    };
+    struct WindowProgram {
+        GlProgram program;
+        GLint projection, layer, window, scale;
+    };
+
+    explicit GlRenderer(std::unique_ptr<GlContext> context);
+    proto::Result<void> init();
+    proto::Result<void> ensureCurrent();
+    proto::Result<void> ensureDisplayTarget(int width, int height, int bits);
+    proto::Result<GLuint> makeProjectionTexture(int width, int height);
+    proto::Result<void> bindTarget(GLuint texture, int layer);
+    void cast(const CastProgram& program, GLuint volumeTexture, const proto::StereoGeometry& g,
+              const proto::View& view, proto::Eye eye);
+    void windowPass(GLuint projection, int layer, const proto::View& view);
+    void readDisplay(GreyImage& image);
+    proto::Result<void> checkGl(const std::string& what);
+
+    std::unique_ptr<GlContext> mContext;
+    GlFunctions mGl;
+    std::string mName;
+    std::string mGlRenderer;
+    int mMax3dTextureSize = 0;
+    int mMaxTextureSize = 0;
+    GLuint mVertexArray = 0;
+    GLuint mFramebuffer = 0;
+    std::vector<CastProgram> mCastPrograms;  // index: mode * 4 + weighted * 2 + hu
+    std::optional<WindowProgram> mWindowProgram;
+
+    GLuint mDisplayTexture = 0;  // R8 or R16, one eye, reused
+    int mDisplayWidth = 0, mDisplayHeight = 0, mDisplayBits = 0;
+    std::vector<uint8_t> mReadback8;
+
+    std::map<int, ResidentVolume> mVolumes;
+    ProjectionCache mCache;
+};
+
+}  // namespace slabcast::render::gl

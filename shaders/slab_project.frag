@@ -1,0 +1,134 @@
+#version 330 core
+// One eye's slab projection (proto/include/slabcast/proto/Geometry.hpp). Fragment (u, v) is image
+// pixel (u, v), row 0 at the top (glReadPixels returns row 0 first). The geometry comes from the CPU
+// in float64 and arrives as float uniforms relative to the eye; no trig happens here.
+//
+// Specialised by #defines inserted after #version:
+//   MODE        0 mip, 1 minip, 2 mean
+//   WEIGHTED    1 when the depth falloff is non-zero (mip: w_n g(v_n); mean: weighted average)
+//   OUTPUT_HU   1: write the projection in HU (or NO_SAMPLE) into an R32F target for the window pass;
+//               0: write the quantised display value into the R8/R16 target
+//
+// The ray of pixel (u, v) is eye + t d. Plane n sits at z_n; with m = n - firstInside the crossing
+// is affine in m: p_m = p_0 + m dp. The planes where the crossing lies in the box and in front of
+// the eye form one interval of m, worked out per pixel, so the loop only samples and accumulates.
+
+uniform sampler3D uVolume;     // R16 unorm, texel = (hu + 32768) / 65535, GL_LINEAR, clamp to edge
+uniform vec3 uRay0;            // pixel origin - eye (mm): d(u, v) = uRay0 + (u + .5) uStepU + (v + .5) uStepV
+uniform vec3 uStepU;
+uniform vec3 uStepV;
+uniform vec3 uEye;             // eye position (mm)
+uniform vec3 uHalfExtent;      // half the box (mm)
+uniform vec3 uInvExtent;       // 1 / box (1/mm): texcoord = p / extent + 0.5
+uniform float uZeta0;          // z of plane firstInside minus eye z (mm)
+uniform float uDz;             // plane step (mm), > 0
+uniform float uLastM;          // lastInside - firstInside (>= 0)
+uniform vec2 uFrontM;          // first m with zeta > 0, last m with zeta < 0 (exact, from the CPU)
+uniform float uWeight0;        // log2 of the first sampled plane's weight base (see below)
+uniform float uLog2Decay;      // -falloffPerPlane / ln 2: w_n = exp2(uWeight0 + uLog2Decay n')
+uniform vec2 uWindow;          // level (HU), 1 / width (1/HU)
+uniform float uScale;          // 255 or 65535
+
+out vec4 fragColor;
+
+const float NO_SAMPLE = -1.0e30;
+const float BIG = 1.0e30;
+
+// The m interval where |x0 + m dx| <= h (empty as lo > hi).
+vec2 axisRange(float x0, float dx, float h) {
+    if (dx == 0.0) {
+        return abs(x0) <= h ? vec2(-BIG, BIG) : vec2(BIG, -BIG);
+    }
+    float a = (-h - x0) / dx;
+    float b = (h - x0) / dx;
+    return vec2(min(a, b), max(a, b));
+}
+
+float display(float hu) {
+    return clamp((hu - uWindow.x) * uWindow.y + 0.5, 0.0, 1.0);
+}
+
+// round(scale g), written so that the target's float -> unorm conversion gives exactly that count
+// whether the driver rounds or truncates.
+float quantised(float g) {
+    return (floor(g * uScale + 0.5) + 0.25) / uScale;
+}
+
+void main() {
+    vec3 d = uRay0 + gl_FragCoord.x * uStepU + gl_FragCoord.y * uStepV;
+    float lo = BIG, hi = -BIG;
+    vec3 p0 = vec3(0.0), dp = vec3(0.0);
+    // Parallel rays give no sample (the reference's |d.z| <= 1e-12 |d|).
+    if (abs(d.z) > 1.0e-12 * length(d)) {
+        vec2 q = d.xy / d.z;
+        vec2 xy0 = uEye.xy + uZeta0 * q;
+        vec2 dxy = uDz * q;
+        vec2 rx = axisRange(xy0.x, dxy.x, uHalfExtent.x);
+        vec2 ry = axisRange(xy0.y, dxy.y, uHalfExtent.y);
+        lo = max(max(rx.x, ry.x), 0.0);
+        hi = min(min(rx.y, ry.y), uLastM);
+        // In front of the eye: t = zeta / d.z > 0.
+        if (d.z > 0.0) {
+            lo = max(lo, uFrontM.x);
+        } else {
+            hi = min(hi, uFrontM.y);
+        }
+        lo = ceil(lo);
+        hi = floor(hi);
+        p0 = vec3(xy0 + lo * dxy, uEye.z + uZeta0 + lo * uDz);
+        dp = vec3(dxy, uDz);
+    }
+    int count = lo <= hi ? int(hi - lo) + 1 : 0;
+    vec3 tc0 = p0 * uInvExtent + 0.5;
+    vec3 dtc = dp * uInvExtent;
+
+#if MODE == 0 && WEIGHTED
+    // max_n w_n g(v_n), w_n = exp(-b'(n + 0.5)); uWeight0 is log2 w at m = 0.
+    float acc = 0.0;
+    float lw = uWeight0 + uLog2Decay * lo;
+    for (int k = 0; k < count; ++k) {
+        float t = textureLod(uVolume, tc0 + float(k) * dtc, 0.0).r;
+        float w = exp2(lw + uLog2Decay * float(k));
+        acc = max(acc, w * display(t * 65535.0 - 32768.0));
+    }
+    fragColor = vec4(quantised(acc), 0.0, 0.0, 1.0);
+#else
+#if MODE == 0
+    float acc = 0.0;
+    for (int k = 0; k < count; ++k) {
+        acc = max(acc, textureLod(uVolume, tc0 + float(k) * dtc, 0.0).r);
+    }
+    float t = acc;
+#elif MODE == 1
+    float acc = 1.0;
+    for (int k = 0; k < count; ++k) {
+        acc = min(acc, textureLod(uVolume, tc0 + float(k) * dtc, 0.0).r);
+    }
+    float t = acc;
+#else
+    // Weights relative to the first valid plane (w = 1 there), as the reference does, so that the
+    // sum cannot underflow to 0 when the falloff is steep.
+    float sum = 0.0, weights = 0.0;
+    for (int k = 0; k < count; ++k) {
+        float v = textureLod(uVolume, tc0 + float(k) * dtc, 0.0).r;
+#if WEIGHTED
+        float w = exp2(uLog2Decay * float(k));
+        sum += w * v;
+        weights += w;
+#else
+        sum += v;
+#endif
+    }
+#if !WEIGHTED
+    weights = float(count);
+#endif
+    float t = count > 0 ? sum / weights : 0.0;
+#endif
+    float hu = count > 0 ? t * 65535.0 - 32768.0 : NO_SAMPLE;
+#if OUTPUT_HU
+    fragColor = vec4(hu, 0.0, 0.0, 1.0);
+#else
+    fragColor = vec4(count > 0 ? quantised(display(hu)) : 0.0, 0.0, 0.0, 1.0);
+#endif
+#endif
+}
