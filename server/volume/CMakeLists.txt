@@ -29,6 +29,7 @@ add_library(slabcast_volume STATIC
   NiftiLoader.cpp
   NrrdLoader.cpp
   Orientation.cpp
+  PhantomAnatomy.cpp
   PhantomSpec.cpp
   VolumeLoader.cpp)
 add_library(slabcast::volume ALIAS slabcast_volume)

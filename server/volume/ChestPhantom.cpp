@@ -1,14 +1,239 @@
-// Placeholder until the phantom lands: a uniform water cube. (Being replaced in this session.)
 #include "volume/ChestPhantom.hpp"
+
+#include <algorithm>
+#include <array>
+#include <cmath>
+#include <memory>
+#include <thread>
+#include <vector>
+
+#include "volume/PhantomAnatomy.hpp"
+#include "volume/PhantomRandom.hpp"
 
 namespace slabcast::volume {
 
+namespace {
+
+// Voxel centres along one axis, in volume space: (n + 0.5 - count / 2) * spacing.
+std::vector<double> axisCentres(int count, double spacing) {
+    std::vector<double> c(static_cast<std::size_t>(count));
+    for (int n = 0; n < count; ++n) {
+        c[static_cast<std::size_t>(n)] = (n + 0.5 - count * 0.5) * spacing;
+    }
+    return c;
+}
+
+// Paints one axial slice at a time: the background, then every shape whose z range meets the slice,
+// each only over its bounding box in that slice. Any thread may paint any slice.
+class SlicePainter {
+  public:
+    SlicePainter(const PhantomAnatomy& anatomy, glm::ivec3 dims, glm::dvec3 spacing)
+        : mAnatomy(anatomy),
+          mDims(dims),
+          mSpacing(spacing),
+          mXs(axisCentres(dims.x, spacing.x)),
+          mYs(axisCentres(dims.y, spacing.y)) {}
+
+    void paint(int k, int16_t* slice) const {
+        const double z = (k + 0.5 - mDims.z * 0.5) * mSpacing.z;
+        for (int j = 0; j < mDims.y; ++j) {
+            mAnatomy.backgroundRow(mYs[static_cast<std::size_t>(j)], z, mXs.data(), mDims.x,
+                                   slice + static_cast<std::ptrdiff_t>(j) * mDims.x);
+        }
+        for (const PhantomShape& s : mAnatomy.shapes()) {
+            if (z < s.zMinMm() || z > s.zMaxMm()) {
+                continue;
+            }
+            std::visit([&](const auto& g) { paintShape(g, s.hu, z, slice); }, s.geometry);
+        }
+    }
+
+  private:
+    struct Range {
+        int lo = 0, hi = -1;  // inclusive; empty when lo > hi
+    };
+
+    // The voxel indices whose centres lie in [loMm, hiMm] along an axis.
+    static Range indexRange(double loMm, double hiMm, int count, double spacing) {
+        const double half = count * 0.5 - 0.5;
+        const double lo = std::clamp(std::ceil(loMm / spacing + half), 0.0, static_cast<double>(count));
+        const double hi = std::clamp(std::floor(hiMm / spacing + half), -1.0, static_cast<double>(count - 1));
+        return {static_cast<int>(lo), static_cast<int>(hi)};
+    }
+
+    template <typename Inside>
+    void fillBox(glm::dvec2 lo, glm::dvec2 hi, int16_t hu, int16_t* slice, Inside&& inside) const {
+        const Range ri = indexRange(lo.x, hi.x, mDims.x, mSpacing.x);
+        const Range rj = indexRange(lo.y, hi.y, mDims.y, mSpacing.y);
+        for (int j = rj.lo; j <= rj.hi; ++j) {
+            const double y = mYs[static_cast<std::size_t>(j)];
+            int16_t* row = slice + static_cast<std::ptrdiff_t>(j) * mDims.x;
+            for (int i = ri.lo; i <= ri.hi; ++i) {
+                if (inside(mXs[static_cast<std::size_t>(i)], y)) {
+                    row[i] = hu;
+                }
+            }
+        }
+    }
+
+    void paintShape(const PhantomCapsule& c, int16_t hu, double z, int16_t* slice) const {
+        const glm::dvec3 d = c.bMm - c.aMm;
+        const double r = c.radiusMm;
+        // Only the part of the segment within r of the plane can reach it.
+        double t0 = 0, t1 = 1;
+        if (std::abs(d.z) > 1e-12) {
+            double ta = (z - r - c.aMm.z) / d.z, tb = (z + r - c.aMm.z) / d.z;
+            if (ta > tb) {
+                std::swap(ta, tb);
+            }
+            t0 = std::max(0.0, ta);
+            t1 = std::min(1.0, tb);
+            if (t0 > t1) {
+                return;
+            }
+        } else if (std::abs(z - c.aMm.z) > r) {
+            return;
+        }
+        const glm::dvec2 p0 = glm::dvec2(c.aMm + t0 * d), p1 = glm::dvec2(c.aMm + t1 * d);
+        const double dd = glm::dot(d, d);
+        const double inv = dd > 0 ? 1.0 / dd : 0.0;
+        const double r2 = r * r;
+        const double wz = z - c.aMm.z;
+        fillBox(glm::min(p0, p1) - r, glm::max(p0, p1) + r, hu, slice, [&](double x, double y) {
+            const glm::dvec3 w{x - c.aMm.x, y - c.aMm.y, wz};
+            const double t = std::clamp(glm::dot(w, d) * inv, 0.0, 1.0);
+            const glm::dvec3 e = w - t * d;
+            return glm::dot(e, e) <= r2;
+        });
+    }
+
+    void paintShape(const PhantomEllipsoid& e, int16_t hu, double z, int16_t* slice) const {
+        const double dz = (z - e.centreMm.z) / e.semiAxesMm.z;
+        const double f = 1 - dz * dz;
+        if (f < 0) {
+            return;
+        }
+        const double reach = std::max(e.semiAxesMm.x, e.semiAxesMm.y) * std::sqrt(f);
+        const glm::dvec2 c{e.centreMm};
+        const double cs = std::cos(e.angleRad), sn = std::sin(e.angleRad);
+        const double ia = 1 / e.semiAxesMm.x, ib = 1 / e.semiAxesMm.y;
+        fillBox(c - reach, c + reach, hu, slice, [&](double x, double y) {
+            const double dx = x - c.x, dy = y - c.y;
+            const double u = (cs * dx + sn * dy) * ia, v = (-sn * dx + cs * dy) * ib;
+            return u * u + v * v <= f;
+        });
+    }
+
+    void paintShape(const PhantomCylinder& c, int16_t hu, double z, int16_t* slice) const {
+        if (z < c.zMinMm || z > c.zMaxMm) {
+            return;
+        }
+        const bool hollow = c.innerSemiAxesMm.x > 0 && c.innerSemiAxesMm.y > 0;
+        fillBox(c.centreMm - c.semiAxesMm, c.centreMm + c.semiAxesMm, hu, slice, [&](double x, double y) {
+            const glm::dvec2 d{x - c.centreMm.x, y - c.centreMm.y};
+            const glm::dvec2 q = d / c.semiAxesMm;
+            if (glm::dot(q, q) > 1) {
+                return false;
+            }
+            if (!hollow) {
+                return true;
+            }
+            const glm::dvec2 qi = d / c.innerSemiAxesMm;
+            return glm::dot(qi, qi) > 1;
+        });
+    }
+
+    const PhantomAnatomy& mAnatomy;
+    glm::ivec3 mDims;
+    glm::dvec3 mSpacing;
+    std::vector<double> mXs, mYs;
+};
+
+// Gaussian noise, drawn per voxel from a table of 65536 Box-Muller samples already scaled to sigma
+// and rounded to whole HU: adding a whole number to the whole-number tissue value rounds exactly as
+// rounding the sum would, and one 64-bit hash of (seed, index / 4) picks the entries of four voxels.
+// The table keeps libm's transcendental functions (whose last bit can differ between CPUs and libm
+// builds) out of the per-voxel path, where they also cost most of the generation time.
+class NoiseTable {
+  public:
+    NoiseTable(uint32_t seed, double sigma)
+        : mKey(PhantomRandom::mix(static_cast<uint64_t>(seed) ^ 0x6E6F697365ull)) {
+        PhantomRandom random(PhantomRandom::mix(static_cast<uint64_t>(seed) ^ 0x7461626C65ull));
+        for (std::size_t n = 0; n < mValues.size(); n += 2) {
+            double a = 0, b = 0;
+            random.gaussianPair(a, b);
+            mValues[n] = toHu(sigma * a);
+            mValues[n + 1] = toHu(sigma * b);
+        }
+    }
+
+    // Adds noise to the voxels [first, first + count) of the volume, whose first voxel is out[0].
+    void add(int16_t* out, std::size_t first, std::size_t count) const {
+        for (std::size_t n = 0; n < count; ++n) {
+            const std::size_t index = first + n;
+            const uint64_t h = PhantomRandom::hash(mKey, index >> 2);
+            const int noise = mValues[(h >> (16 * (index & 3))) & 0xFFFF];
+            out[n] =
+                static_cast<int16_t>(std::clamp(out[n] + noise, int(PHANTOM_MIN_HU), int(PHANTOM_MAX_HU)));
+        }
+    }
+
+  private:
+    static int16_t toHu(double v) {
+        return static_cast<int16_t>(std::clamp(std::floor(v + 0.5), -32767.0, 32767.0));
+    }
+
+    uint64_t mKey;
+    std::array<int16_t, 65536> mValues{};
+};
+
+}  // namespace
+
 Volume makeChestPhantom(const PhantomOptions& options) {
     Volume v;
-    v.dims = options.dims;
+    v.dims = glm::max(options.dims, glm::ivec3(0));
     v.spacingMm = options.spacingMm;
-    v.hu.assign(v.voxelCount(), 0);
+    for (int a = 0; a < 3; ++a) {
+        if (!(std::isfinite(v.spacingMm[a]) && v.spacingMm[a] > 0)) {
+            v.spacingMm[a] = 1.0;
+        }
+    }
+    // Volume space is patient space here: this is voxel (0, 0, 0)'s centre.
+    v.originLpsMm = (0.5 - glm::dvec3(v.dims) * 0.5) * v.spacingMm;
     v.name = "phantom";
+    v.hu.assign(v.voxelCount(), PHANTOM_AIR_HU);
+    if (v.hu.empty()) {
+        return v;
+    }
+
+    const PhantomAnatomy anatomy;
+    const SlicePainter painter(anatomy, v.dims, v.spacingMm);
+    const double sigma = std::isfinite(options.noiseHu) ? std::max(0.0, options.noiseHu) : 0.0;
+    const auto noise = sigma > 0 ? std::make_unique<NoiseTable>(options.seed, sigma) : nullptr;
+    const std::size_t sliceVoxels = static_cast<std::size_t>(v.dims.x) * v.dims.y;
+
+    const auto paintSlices = [&](int k0, int k1) {
+        for (int k = k0; k < k1; ++k) {
+            const std::size_t first = static_cast<std::size_t>(k) * sliceVoxels;
+            painter.paint(k, v.hu.data() + first);
+            if (noise) {
+                noise->add(v.hu.data() + first, first, sliceVoxels);
+            }
+        }
+    };
+
+    // Two threads on disjoint slabs of slices; every voxel is a function of its index alone, so the
+    // split cannot change the result.
+    const bool split =
+        v.voxelCount() >= (std::size_t(1) << 20) && v.dims.z >= 2 && std::thread::hardware_concurrency() >= 2;
+    if (split) {
+        const int mid = v.dims.z / 2;
+        std::thread upper(paintSlices, mid, v.dims.z);
+        paintSlices(0, mid);
+        upper.join();
+    } else {
+        paintSlices(0, v.dims.z);
+    }
     return v;
 }
 
