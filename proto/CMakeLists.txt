@@ -5,7 +5,10 @@ slabcast_embed_files(slabcast_proto_embedded slabcast::proto::embedded messages.
 add_library(slabcast_proto STATIC
   src/Result.cpp
   src/ViewCodec.cpp
-  src/Geometry.cpp)
+  src/Geometry.cpp
+  src/ProtocolDefinition.cpp
+  src/FrameHeader.cpp
+  src/MessageCodec.cpp)
 add_library(slabcast::proto ALIAS slabcast_proto)
 target_include_directories(slabcast_proto PUBLIC include)
 target_link_libraries(slabcast_proto

@@ -3,3 +3,7 @@
 add_subdirectory(volume)
 add_subdirectory(render)
 add_subdirectory(app)
+add_subdirectory(encode)
+add_subdirectory(session)
+add_subdirectory(net)
+add_subdirectory(app-server)

@@ -36,15 +36,16 @@ const Parsed& parsed() {
             if (!value.is_object()) {
                 continue;  // "doc"
             }
-            p.limits.push_back({name, value.at("default"), value.at("min"), value.at("max"), value.value("unit", ""),
-                                value.value("doc", "")});
+            p.limits.push_back({name, value.at("default"), value.at("min"), value.at("max"),
+                                value.value("unit", ""), value.value("doc", "")});
         }
         p.encodingNames.resize(ENCODING_COUNT);
         p.encodingLossless.resize(ENCODING_COUNT);
         for (const auto& enc : p.doc.at("encodings")) {
             const int id = enc.at("id");
             if (id < 0 || id >= ENCODING_COUNT) {
-                throw std::logic_error("messages.json encoding id without a C++ enum value: " + std::to_string(id));
+                throw std::logic_error("messages.json encoding id without a C++ enum value: " +
+                                       std::to_string(id));
             }
             p.encodingNames[id] = enc.at("name");
             p.encodingLossless[id] = enc.at("lossless");
@@ -56,13 +57,21 @@ const Parsed& parsed() {
 
 }  // namespace
 
-const json& protocolDefinition() { return parsed().doc; }
+const json& protocolDefinition() {
+    return parsed().doc;
+}
 
-int protocolVersion() { return parsed().doc.at("protocol_version"); }
+int protocolVersion() {
+    return parsed().doc.at("protocol_version");
+}
 
-const Endpoint& endpoint() { return parsed().endpoint; }
+const Endpoint& endpoint() {
+    return parsed().endpoint;
+}
 
-std::string_view encodingName(Encoding encoding) { return parsed().encodingNames.at(static_cast<int>(encoding)); }
+std::string_view encodingName(Encoding encoding) {
+    return parsed().encodingNames.at(static_cast<int>(encoding));
+}
 
 std::optional<Encoding> encodingFromName(std::string_view name) {
     const auto& names = parsed().encodingNames;
@@ -81,9 +90,13 @@ std::optional<Encoding> encodingFromId(int id) {
     return static_cast<Encoding>(id);
 }
 
-bool encodingIsLossless(Encoding encoding) { return parsed().encodingLossless.at(static_cast<int>(encoding)); }
+bool encodingIsLossless(Encoding encoding) {
+    return parsed().encodingLossless.at(static_cast<int>(encoding));
+}
 
-const std::vector<WindowPreset>& windowPresets() { return parsed().presets; }
+const std::vector<WindowPreset>& windowPresets() {
+    return parsed().presets;
+}
 
 std::optional<WindowPreset> findWindowPreset(std::string_view name) {
     for (const auto& p : parsed().presets) {
@@ -94,7 +107,9 @@ std::optional<WindowPreset> findWindowPreset(std::string_view name) {
     return std::nullopt;
 }
 
-const std::vector<LimitSpec>& limitSpecs() { return parsed().limits; }
+const std::vector<LimitSpec>& limitSpecs() {
+    return parsed().limits;
+}
 
 const LimitSpec& limitSpec(std::string_view name) {
     for (const auto& l : parsed().limits) {
@@ -109,8 +124,8 @@ Result<void> checkLimit(std::string_view name, double value) {
     const LimitSpec& spec = limitSpec(name);
     if (!(value >= spec.min && value <= spec.max)) {
         std::ostringstream out;
-        out << spec.name << " must be in [" << spec.min << ", " << spec.max << "]" << (spec.unit.empty() ? "" : " ")
-            << spec.unit << ", got " << value;
+        out << spec.name << " must be in [" << spec.min << ", " << spec.max << "]"
+            << (spec.unit.empty() ? "" : " ") << spec.unit << ", got " << value;
         return makeError(ErrorCode::OutOfRange, out.str());
     }
     return {};

@@ -1,0 +1,268 @@
+#include "ServerCommand.hpp"
+
+#include <pthread.h>
+#include <signal.h>
+
+#include <atomic>
+#include <cstdio>
+#include <ctime>
+#include <fstream>
+#include <iostream>
+#include <thread>
+
+#include <libwebsockets.h>
+#include <spdlog/sinks/stdout_color_sinks.h>
+#include <spdlog/spdlog.h>
+#include <CLI/CLI.hpp>
+
+#include "net/StreamServer.hpp"
+#include "render/ReferenceRenderer.hpp"
+#include "session/Catalog.hpp"
+#include "session/RenderService.hpp"
+#include "slabcast/proto/ProtocolDefinition.hpp"
+
+#if __has_include("render/RendererFactory.hpp")
+#include "render/RendererFactory.hpp"
+#define SLABCAST_HAVE_RENDERER_FACTORY 1
+#else
+#define SLABCAST_HAVE_RENDERER_FACTORY 0
+#endif
+
+namespace slabcast::server {
+
+namespace {
+
+constexpr const char* SERVER_VERSION = "0.1.0";
+
+proto::Result<std::unique_ptr<render::Renderer>> makeServerRenderer(const std::string& backend,
+                                                                    const std::string& glApi) {
+#if SLABCAST_HAVE_RENDERER_FACTORY
+    return render::makeRenderer(backend, glApi,
+                                [](const std::string& line) { spdlog::info("renderer: {}", line); });
+#else
+    (void)glApi;
+    if (backend != "reference") {
+        return proto::makeError(proto::ErrorCode::Unsupported, "backend " + backend + " is not built in");
+    }
+    return std::unique_ptr<render::Renderer>(std::make_unique<render::ReferenceRenderer>());
+#endif
+}
+
+std::string readTokenFile(const std::string& path) {
+    std::ifstream in(path);
+    std::string token;
+    std::getline(in, token);
+    while (!token.empty() && (token.back() == '\r' || token.back() == ' ' || token.back() == '\t')) {
+        token.pop_back();
+    }
+    return token;
+}
+
+bool isLoopback(const std::string& address) {
+    return address == "127.0.0.1" || address == "::1" || address == "localhost";
+}
+
+}  // namespace
+
+int runServerCommand(int argc, char** argv) {
+    CLI::App app{"slabcast-server: streams stereo thick-slab projections of CT volumes over websockets"};
+    std::vector<std::string> volumes;
+    std::string catalogDir;
+    net::ServerConfig config;
+    config.serverVersion = SERVER_VERSION;
+    std::string backend = SLABCAST_HAVE_RENDERER_FACTORY ? "gl" : "reference";
+    std::string glApi = "auto";
+    std::string tokenFile;
+    bool allowNoToken = false;
+    std::string logLevel = "info";
+    std::string finalEncoding = "zstd_delta";
+    std::string interactiveEncoding = "jpeg";
+    bool noInteractive = false;
+    auto limit = [](const char* name) { return proto::limitSpec(name).defaultValue; };
+    config.maxSessions = static_cast<int>(limit("max_sessions"));
+    config.maxMessageBytes = static_cast<std::size_t>(limit("max_message_bytes"));
+    config.maxImagePixels = static_cast<int64_t>(limit("max_image_pixels"));
+    config.maxCommandsPerS = limit("max_commands_per_s");
+    config.commandBurst = limit("command_burst");
+    config.idleFinalMs = static_cast<int>(limit("idle_final_ms"));
+
+    app.add_option("--volume", volumes,
+                   "A volume to serve: phantom, phantom:NXxNYxNZ, a NIfTI/NRRD file or a "
+                   "DICOM folder (repeatable; default: phantom)");
+    app.add_option("--catalog", catalogDir, "Also serve every loadable volume in this folder");
+    app.add_option("--port", config.port, "TCP port (0: any free port; the readiness line says which)")
+        ->check(CLI::Range(0, 65535));
+    app.add_option("--bind", config.bindAddress, "Address to listen on");
+    app.add_option("--backend", backend, "Renderer: gl or reference")
+        ->check(CLI::IsMember({"gl", "reference"}));
+    app.add_option("--gl", glApi, "GL API: auto, egl or osmesa")
+        ->check(CLI::IsMember({"auto", "egl", "osmesa"}));
+    app.add_option("--token", config.token,
+                   "Token clients must present (?token= or subprotocol slabcast.token.T)");
+    app.add_option("--token-file", tokenFile, "Read the token from the first line of this file")
+        ->check(CLI::ExistingFile);
+    app.add_flag("--allow-no-token", allowNoToken, "Serve a non-loopback address without a token");
+    app.add_option("--allow-origin", config.allowedOrigins,
+                   "Allowed browser Origin (repeatable; default: any)");
+    app.add_option("--tls-cert", config.tlsCertPath,
+                   "TLS certificate (PEM); with --tls-key, serves wss/https")
+        ->check(CLI::ExistingFile);
+    app.add_option("--tls-key", config.tlsKeyPath, "TLS private key (PEM)")->check(CLI::ExistingFile);
+    app.add_option("--web-root", config.webRoot, "Serve the browser client's files from this folder at /")
+        ->check(CLI::ExistingDirectory);
+    app.add_option("--max-sessions", config.maxSessions, proto::limitSpec("max_sessions").doc);
+    app.add_option("--max-message-bytes", config.maxMessageBytes, proto::limitSpec("max_message_bytes").doc);
+    app.add_option("--max-image-pixels", config.maxImagePixels, proto::limitSpec("max_image_pixels").doc);
+    app.add_option("--max-commands-per-s", config.maxCommandsPerS,
+                   proto::limitSpec("max_commands_per_s").doc);
+    app.add_option("--command-burst", config.commandBurst, proto::limitSpec("command_burst").doc);
+    app.add_option("--idle-final-ms", config.idleFinalMs, proto::limitSpec("idle_final_ms").doc);
+    app.add_option("--encoding", finalEncoding, "Default encoding of final pairs")
+        ->check(CLI::IsMember({"raw", "zstd", "zstd_delta", "png", "jpeg"}));
+    app.add_option("--interactive-encoding", interactiveEncoding, "Default encoding of interactive pairs")
+        ->check(CLI::IsMember({"raw", "zstd", "zstd_delta", "png", "jpeg"}));
+    app.add_option("--jpeg-quality", config.defaults.jpegQuality, "Default JPEG quality")
+        ->check(CLI::Range(1, 100));
+    app.add_option("--interactive-scale", config.defaults.interactiveScale,
+                   "Default downscale of interactive pairs (1, 2 or 4)")
+        ->check(CLI::IsMember({1, 2, 4}));
+    app.add_flag("--no-interactive", noInteractive, "Send only final-quality pairs by default");
+    app.add_option("--log-level", logLevel, "trace, debug, info, warn, error")
+        ->check(CLI::IsMember({"trace", "debug", "info", "warn", "error"}));
+    app.set_version_flag("--version", SERVER_VERSION);
+    try {
+        app.parse(argc, argv);
+    } catch (const CLI::ParseError& e) {
+        return app.exit(e) == 0 ? 0 : 2;
+    }
+
+    auto logger = spdlog::stderr_color_mt("slabcast-server");
+    spdlog::set_default_logger(logger);
+    spdlog::set_level(spdlog::level::from_str(logLevel));
+
+    auto usageError = [&](const std::string& message) {
+        std::cerr << "slabcast-server: " << message << "\nUsage: " << app.get_name()
+                  << " [OPTIONS]; see --help\n";
+        return 2;
+    };
+    for (const auto& [name, value] : std::vector<std::pair<const char*, double>>{
+             {"max_sessions", config.maxSessions},
+             {"max_message_bytes", static_cast<double>(config.maxMessageBytes)},
+             {"max_image_pixels", static_cast<double>(config.maxImagePixels)},
+             {"max_commands_per_s", config.maxCommandsPerS},
+             {"command_burst", config.commandBurst},
+             {"idle_final_ms", config.idleFinalMs}}) {
+        if (auto r = proto::checkLimit(name, value); !r) {
+            return usageError(r.error().message);
+        }
+    }
+    if (!tokenFile.empty()) {
+        config.token = readTokenFile(tokenFile);
+        if (config.token.empty()) {
+            return usageError("--token-file " + tokenFile + " holds no token on its first line");
+        }
+    }
+    if (config.tlsCertPath.empty() != config.tlsKeyPath.empty()) {
+        return usageError("--tls-cert and --tls-key go together");
+    }
+    if (config.token.empty() && !isLoopback(config.bindAddress) && !allowNoToken) {
+        return usageError("--bind " + config.bindAddress +
+                          " is not loopback: give --token or --token-file (or --allow-no-token)");
+    }
+    config.defaults.finalEncoding = *proto::encodingFromName(finalEncoding);
+    config.defaults.interactiveEncoding = *proto::encodingFromName(interactiveEncoding);
+    config.defaults.interactive = !noInteractive;
+    if (volumes.empty() && catalogDir.empty()) {
+        volumes.push_back("phantom");
+    }
+
+    // SIGINT and SIGTERM are taken by one thread with sigwait; every other thread blocks them, so a
+    // signal never interrupts lws or the renderer.
+    sigset_t signals;
+    sigemptyset(&signals);
+    sigaddset(&signals, SIGINT);
+    sigaddset(&signals, SIGTERM);
+    pthread_sigmask(SIG_BLOCK, &signals, nullptr);
+    ::signal(SIGPIPE, SIG_IGN);
+
+    spdlog::info("loading {} volume(s){}", volumes.size(),
+                 catalogDir.empty() ? "" : " and catalogue " + catalogDir);
+    auto catalog =
+        session::Catalog::load(volumes, catalogDir, [](const std::string& w) { spdlog::warn("{}", w); });
+    if (!catalog) {
+        spdlog::error("{}", catalog.error().message);
+        return 1;
+    }
+    if (catalog->entries().empty()) {
+        spdlog::error("no volume to serve");
+        return 1;
+    }
+
+    session::ServerMetrics metrics;
+    session::RenderService render(
+        catalog.value(), metrics, [&] { return makeServerRenderer(backend, glApi); },
+        std::chrono::milliseconds(config.idleFinalMs));
+    net::StreamServer* serverPointer = nullptr;
+    std::atomic<net::StreamServer*> wakeTarget{nullptr};
+    auto started = render.start([&wakeTarget] {
+        if (auto* s = wakeTarget.load()) {
+            s->wake();
+        }
+    });
+    if (!started) {
+        spdlog::error("renderer: {}", started.error().message);
+        return 1;
+    }
+    spdlog::info("renderer {}", started.value());
+
+    lws_set_log_level(LLL_ERR | LLL_WARN, [](int level, const char* line) {
+        std::string text = line;
+        while (!text.empty() && text.back() == '\n') {
+            text.pop_back();
+        }
+        if (level == LLL_ERR) {
+            spdlog::error("lws: {}", text);
+        } else {
+            spdlog::warn("lws: {}", text);
+        }
+    });
+    net::StreamServer server(config, catalog.value(), render, metrics, started.value());
+    serverPointer = &server;
+    auto port = server.listen();
+    if (!port) {
+        spdlog::error("{}", port.error().message);
+        render.stop();
+        return 1;
+    }
+    wakeTarget = serverPointer;
+
+    std::atomic<bool> done{false};
+    std::thread signalThread([&] {
+        const timespec poll{0, 200'000'000};
+        while (!done.load()) {
+            const int s = sigtimedwait(&signals, nullptr, &poll);
+            if (s == SIGINT || s == SIGTERM) {
+                spdlog::info("signal {}: stopping", s);
+                server.requestStop();
+                return;
+            }
+        }
+    });
+
+    const std::string host = config.bindAddress.empty() ? "0.0.0.0" : config.bindAddress;
+    const char* scheme = config.tlsCertPath.empty() ? "http" : "https";
+    std::printf("slabcast-server ready port=%d url=%s://%s:%d/ stream=%s://%s:%d/stream backend=\"%s\"\n",
+                port.value(), scheme, host.c_str(), port.value(), config.tlsCertPath.empty() ? "ws" : "wss",
+                host.c_str(), port.value(), started.value().c_str());
+    std::fflush(stdout);
+
+    server.run();
+    done = true;
+    signalThread.join();
+    wakeTarget = nullptr;
+    render.stop();
+    spdlog::info("stopped");
+    return 0;
+}
+
+}  // namespace slabcast::server

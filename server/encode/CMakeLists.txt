@@ -1,0 +1,12 @@
+# slabcast_encode: pair payload encoders (raw, zstd, zstd with a row-delta filter, PNG, JPEG) and the
+# matching decoder that clients, tests and slabcast-load use.
+pkg_check_modules(ZSTD REQUIRED IMPORTED_TARGET libzstd)
+
+add_library(slabcast_encode STATIC
+  ImageEncoder.cpp
+  ImageDecoder.cpp)
+add_library(slabcast::encode ALIAS slabcast_encode)
+target_include_directories(slabcast_encode PUBLIC ${CMAKE_SOURCE_DIR}/server)
+target_link_libraries(slabcast_encode
+  PUBLIC slabcast::proto
+  PRIVATE slabcast::oiio PkgConfig::ZSTD slabcast_warnings)

@@ -1,0 +1,149 @@
+#include "encode/ImageEncoder.hpp"
+
+#include <cstring>
+#include <string>
+
+#include <OpenImageIO/filesystem.h>
+#include <OpenImageIO/imageio.h>
+#include <zstd.h>
+
+namespace slabcast::encode {
+
+using proto::Encoding;
+using proto::ErrorCode;
+using proto::makeError;
+
+struct ImageEncoder::Contexts {
+    ZSTD_CCtx* zstd = ZSTD_createCCtx();
+    ~Contexts() { ZSTD_freeCCtx(zstd); }
+};
+
+ImageEncoder::ImageEncoder() : mContexts(std::make_unique<Contexts>()) {}
+
+ImageEncoder::~ImageEncoder() = default;
+
+void ImageEncoder::rawBytes(const render::GreyImage& image, std::vector<uint8_t>& out) {
+    const std::size_t n = image.pixels.size();
+    if (image.bits == 8) {
+        out.resize(n);
+        for (std::size_t i = 0; i < n; ++i) {
+            out[i] = static_cast<uint8_t>(image.pixels[i]);
+        }
+        return;
+    }
+    out.resize(2 * n);
+    for (std::size_t i = 0; i < n; ++i) {
+        out[2 * i] = static_cast<uint8_t>(image.pixels[i]);
+        out[2 * i + 1] = static_cast<uint8_t>(image.pixels[i] >> 8);
+    }
+}
+
+void ImageEncoder::rowDelta(const render::GreyImage& image, std::vector<uint8_t>& out) {
+    const std::size_t w = static_cast<std::size_t>(image.width);
+    const bool wide = image.bits == 16;
+    out.resize(image.pixels.size() * (wide ? 2 : 1));
+    for (std::size_t row = 0; row < static_cast<std::size_t>(image.height); ++row) {
+        uint16_t previous = 0;
+        for (std::size_t col = 0; col < w; ++col) {
+            const std::size_t i = row * w + col;
+            const uint16_t v = image.pixels[i];
+            const auto d = static_cast<uint16_t>(v - previous);
+            previous = v;
+            if (wide) {
+                out[2 * i] = static_cast<uint8_t>(d);
+                out[2 * i + 1] = static_cast<uint8_t>(d >> 8);
+            } else {
+                out[i] = static_cast<uint8_t>(d);
+            }
+        }
+    }
+}
+
+namespace {
+
+proto::Result<EncodedImage> writeWithOiio(const render::GreyImage& image, const char* fileName, int bits,
+                                          int jpegQuality) {
+    EncodedImage result;
+    result.bits = bits;
+    OIIO::Filesystem::IOVecOutput proxy(result.bytes);
+    auto out = OIIO::ImageOutput::create(fileName, &proxy);
+    if (!out) {
+        return makeError(ErrorCode::Internal,
+                         std::string("OIIO ImageOutput::create(") + fileName + "): " + OIIO::geterror());
+    }
+    OIIO::ImageSpec spec(image.width, image.height, 1,
+                         bits == 16 ? OIIO::TypeDesc::UINT16 : OIIO::TypeDesc::UINT8);
+    if (std::strcmp(fileName, "pair.jpg") == 0) {
+        spec.attribute("CompressionQuality", jpegQuality);
+        spec.attribute("Compression", "jpeg:" + std::to_string(jpegQuality));
+    } else {
+        // Fastest zlib level: frames are sent once, so encode time matters more than a few bytes.
+        spec.attribute("png:compressionLevel", 1);
+    }
+    if (!out->open(fileName, spec)) {
+        return makeError(ErrorCode::Internal, std::string("OIIO open(") + fileName + "): " + out->geterror());
+    }
+    bool ok = false;
+    if (bits == 16) {
+        ok = out->write_image(OIIO::TypeDesc::UINT16, image.pixels.data());
+    } else {
+        std::vector<uint8_t> narrow(image.pixels.size());
+        for (std::size_t i = 0; i < narrow.size(); ++i) {
+            // A 16-bit image sent as JPEG is reduced with rounding; an 8-bit one is copied.
+            narrow[i] =
+                static_cast<uint8_t>(image.bits == 16 ? (image.pixels[i] + 128u) / 257u : image.pixels[i]);
+        }
+        ok = out->write_image(OIIO::TypeDesc::UINT8, narrow.data());
+    }
+    if (!ok || !out->close()) {
+        return makeError(ErrorCode::Internal,
+                         std::string("OIIO write_image(") + fileName + "): " + out->geterror());
+    }
+    return result;
+}
+
+}  // namespace
+
+proto::Result<EncodedImage> ImageEncoder::encode(const render::GreyImage& image, Encoding encoding,
+                                                 int jpegQuality) {
+    if (image.width <= 0 || image.height <= 0 ||
+        image.pixels.size() != static_cast<std::size_t>(image.width) * image.height) {
+        return makeError(ErrorCode::Internal, "ImageEncoder: image of " + std::to_string(image.width) + "x" +
+                                                  std::to_string(image.height) + " with " +
+                                                  std::to_string(image.pixels.size()) + " pixels");
+    }
+    switch (encoding) {
+        case Encoding::Raw: {
+            EncodedImage result;
+            result.bits = image.bits;
+            rawBytes(image, result.bytes);
+            return result;
+        }
+        case Encoding::Zstd:
+        case Encoding::ZstdDelta: {
+            if (encoding == Encoding::Zstd) {
+                rawBytes(image, mScratch);
+            } else {
+                rowDelta(image, mScratch);
+            }
+            EncodedImage result;
+            result.bits = image.bits;
+            result.bytes.resize(ZSTD_compressBound(mScratch.size()));
+            const std::size_t n = ZSTD_compressCCtx(mContexts->zstd, result.bytes.data(), result.bytes.size(),
+                                                    mScratch.data(), mScratch.size(), 1);
+            if (ZSTD_isError(n)) {
+                return makeError(ErrorCode::Internal,
+                                 std::string("ZSTD_compressCCtx: ") + ZSTD_getErrorName(n));
+            }
+            result.bytes.resize(n);
+            return result;
+        }
+        case Encoding::Png:
+            return writeWithOiio(image, "pair.png", image.bits, jpegQuality);
+        case Encoding::Jpeg:
+            return writeWithOiio(image, "pair.jpg", 8, jpegQuality);
+    }
+    return makeError(ErrorCode::Internal, "ImageEncoder: unknown encoding");
+}
+
+}  // namespace slabcast::encode

@@ -1,0 +1,13 @@
+# slabcast_net: slabcast-server's network side over libwebsockets (websocket /stream and HTTP on one
+# port). The lws callback lives in one file, StreamServer.cpp.
+pkg_check_modules(LWS REQUIRED IMPORTED_TARGET libwebsockets)
+find_package(spdlog CONFIG REQUIRED)
+
+add_library(slabcast_net STATIC
+  StaticFiles.cpp
+  StreamServer.cpp)
+add_library(slabcast::net ALIAS slabcast_net)
+target_include_directories(slabcast_net PUBLIC ${CMAKE_SOURCE_DIR}/server)
+target_link_libraries(slabcast_net
+  PUBLIC slabcast::session
+  PRIVATE PkgConfig::LWS spdlog::spdlog slabcast_warnings)

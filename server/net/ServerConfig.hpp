@@ -1,0 +1,33 @@
+#pragma once
+// Everything slabcast-server's command line configures about the network side. Plain data; the
+// limits' defaults and ranges come from proto/messages.json "limits".
+
+#include <cstdint>
+#include <string>
+#include <vector>
+
+#include "session/StreamSettings.hpp"
+
+namespace slabcast::net {
+
+struct ServerConfig {
+    std::string bindAddress = "127.0.0.1";
+    int port = 8765;    // 0: any free port (the readiness line says which)
+    std::string token;  // empty: no token required (only allowed on loopback unless told otherwise)
+    std::vector<std::string> allowedOrigins;  // empty: any Origin
+    std::string tlsCertPath;
+    std::string tlsKeyPath;
+    std::string webRoot;  // empty: a built-in placeholder page at /
+
+    int maxSessions = 32;
+    std::size_t maxMessageBytes = 65536;
+    int64_t maxImagePixels = 4194304;
+    double maxCommandsPerS = 240;
+    double commandBurst = 120;
+    int idleFinalMs = 150;
+
+    session::StreamSettings defaults;
+    std::string serverVersion;
+};
+
+}  // namespace slabcast::net

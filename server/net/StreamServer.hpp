@@ -1,0 +1,79 @@
+#pragma once
+// The network side of slabcast-server, over libwebsockets: the websocket endpoint /stream
+// (subprotocol "slabcast") and, on the same port, HTTP: static files or a placeholder page at /,
+// /healthz and /metrics (Prometheus text).
+//
+// Threads: one lws service thread runs run(); every lws callback happens there and catches
+// everything. It never renders: view commands go to the RenderService, whose render thread fills each
+// session's outbox and calls wake() (lws_cancel_service), after which this thread asks lws for a
+// WRITEABLE callback and writes the pair there (one lws_write per callback, LWS_PRE headroom).
+// requestStop() is the only call safe from other threads (and signal-handling threads).
+
+#include <atomic>
+#include <map>
+#include <memory>
+#include <string>
+
+#include "net/ServerConfig.hpp"
+#include "session/Catalog.hpp"
+#include "session/RenderService.hpp"
+#include "session/ServerMetrics.hpp"
+#include "slabcast/proto/Result.hpp"
+
+struct lws;
+struct lws_context;
+struct lws_vhost;
+
+namespace slabcast::net {
+
+struct Connection;
+
+class StreamServer {
+  public:
+    StreamServer(ServerConfig config, const session::Catalog& catalog, session::RenderService& render,
+                 session::ServerMetrics& metrics, std::string backendName);
+    ~StreamServer();
+    StreamServer(const StreamServer&) = delete;
+    StreamServer& operator=(const StreamServer&) = delete;
+
+    // Creates the lws context and binds; returns the port bound (useful with port 0).
+    proto::Result<int> listen();
+    // Services until requestStop(); then closes every session.
+    void run();
+    void requestStop();
+    // Wakes the service thread (lws_cancel_service); any thread.
+    void wake();
+
+    // The lws protocol callback; public only so that the C callback table can reach it.
+    int callback(lws* wsi, int reason, void* user, void* in, std::size_t len);
+
+  private:
+    int onHttp(lws* wsi, void* user, const char* uri);
+    int onHttpWriteable(lws* wsi, void* user);
+    int onFilter(lws* wsi);
+    int onEstablished(lws* wsi, void* user);
+    int onReceive(Connection& c, const void* in, std::size_t len);
+    int onWriteable(Connection& c);
+    void onClosed(void* user);
+    void onWakeUp();
+
+    void handleMessage(Connection& c, const std::string& text);
+    void queueText(Connection& c, std::string text);
+    void queueError(Connection& c, const proto::Error& error, std::optional<uint32_t> seq);
+    bool takeCommandToken(Connection& c);
+    std::string helloMessage() const;
+    std::string statsMessage(const Connection& c) const;
+
+    ServerConfig mConfig;
+    const session::Catalog& mCatalog;
+    session::RenderService& mRender;
+    session::ServerMetrics& mMetrics;
+    std::string mBackendName;
+
+    std::atomic<lws_context*> mContext{nullptr};
+    lws_vhost* mVhost = nullptr;
+    std::atomic<bool> mStop{false};
+    std::map<uint64_t, Connection*> mConnections;  // service thread only
+};
+
+}  // namespace slabcast::net

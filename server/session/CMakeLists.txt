@@ -1,0 +1,12 @@
+# slabcast_session: the volume catalogue, per-session stream settings, the render thread with its
+# latest-wins session slots, and the server's metrics. No networking here (that is server/net).
+add_library(slabcast_session STATIC
+  Catalog.cpp
+  StreamSettings.cpp
+  ServerMetrics.cpp
+  RenderService.cpp)
+add_library(slabcast::session ALIAS slabcast_session)
+target_include_directories(slabcast_session PUBLIC ${CMAKE_SOURCE_DIR}/server)
+target_link_libraries(slabcast_session
+  PUBLIC slabcast::proto slabcast::volume slabcast::render slabcast::encode Threads::Threads
+  PRIVATE slabcast_warnings)

@@ -1,0 +1,362 @@
+#include "session/RenderService.hpp"
+
+#include <algorithm>
+#include <future>
+
+#include <nlohmann/json.hpp>
+
+#include "encode/ImageEncoder.hpp"
+#include "slabcast/proto/ViewCodec.hpp"
+
+namespace slabcast::session {
+
+using proto::Encoding;
+
+namespace {
+
+// Encoded pairs kept for sessions arriving at a state just rendered for another.
+constexpr std::size_t CACHE_BYTES = 64u << 20;
+constexpr std::size_t CACHE_ENTRIES = 32;
+
+uint32_t microseconds(std::chrono::steady_clock::duration d) {
+    return static_cast<uint32_t>(std::min<int64_t>(
+        std::chrono::duration_cast<std::chrono::microseconds>(d).count(), int64_t{UINT32_MAX}));
+}
+
+double seconds(std::chrono::steady_clock::duration d) {
+    return std::chrono::duration<double>(d).count();
+}
+
+}  // namespace
+
+RenderService::RenderService(const Catalog& catalog, ServerMetrics& metrics, RendererMaker makeRenderer,
+                             std::chrono::milliseconds idleFinal)
+    : mCatalog(catalog), mMetrics(metrics), mMakeRenderer(std::move(makeRenderer)), mIdleFinal(idleFinal) {}
+
+RenderService::~RenderService() {
+    stop();
+}
+
+proto::Result<std::string> RenderService::start(std::function<void()> wake) {
+    std::promise<proto::Result<std::string>> ready;
+    auto readyFuture = ready.get_future();
+    {
+        std::lock_guard lock(mMutex);
+        mRunning = true;
+    }
+    mThread = std::thread([this, wake = std::move(wake), &ready] {
+        // Made here, on the thread that uses it: a GL context is bound to the thread that created it.
+        auto renderer = mMakeRenderer();
+        if (!renderer) {
+            ready.set_value(renderer.error());
+            return;
+        }
+        for (const auto& entry : mCatalog.entries()) {
+            auto id = renderer.value()->addVolume(entry.volume);
+            if (!id) {
+                ready.set_value(
+                    proto::makeError(id.error().code, "uploading " + entry.id + ": " + id.error().message));
+                return;
+            }
+            mRendererVolumeIds.push_back(id.value());
+        }
+        ready.set_value(renderer.value()->name());
+        run(*renderer.value(), wake);
+    });
+    auto result = readyFuture.get();
+    if (!result) {
+        mThread.join();
+        std::lock_guard lock(mMutex);
+        mRunning = false;
+    }
+    return result;
+}
+
+void RenderService::stop() {
+    {
+        std::lock_guard lock(mMutex);
+        mRunning = false;
+    }
+    mWakeRender.notify_all();
+    if (mThread.joinable()) {
+        mThread.join();
+    }
+}
+
+uint64_t RenderService::addSession() {
+    std::lock_guard lock(mMutex);
+    const uint64_t id = mNextSession++;
+    mSlots.emplace(id, Slot{});
+    return id;
+}
+
+void RenderService::removeSession(uint64_t id) {
+    std::lock_guard lock(mMutex);
+    mSlots.erase(id);
+}
+
+void RenderService::submit(uint64_t id, const SessionRequest& request, bool isCommand) {
+    {
+        std::lock_guard lock(mMutex);
+        const auto it = mSlots.find(id);
+        if (it == mSlots.end()) {
+            return;
+        }
+        Slot& slot = it->second;
+        const auto now = Clock::now();
+        if (slot.version == slot.renderedVersion) {
+            slot.firstUnrendered = now;
+        }
+        slot.request = request;
+        ++slot.version;
+        if (isCommand) {
+            slot.lastCommand = now;
+            ++slot.commandsSinceRender;
+        }
+    }
+    mWakeRender.notify_one();
+}
+
+RenderService::Delivery RenderService::take(uint64_t id) {
+    Delivery d;
+    {
+        std::lock_guard lock(mMutex);
+        const auto it = mSlots.find(id);
+        if (it == mSlots.end()) {
+            return d;
+        }
+        d.pair = std::move(it->second.outbox);
+        d.error = std::move(it->second.error);
+        it->second.outbox.reset();
+        it->second.error.reset();
+    }
+    // The outbox is empty again: the render thread may make this session's next pair.
+    mWakeRender.notify_one();
+    return d;
+}
+
+std::vector<uint64_t> RenderService::takeReady() {
+    std::lock_guard lock(mMutex);
+    std::vector<uint64_t> out;
+    out.swap(mReady);
+    return out;
+}
+
+std::vector<RenderService::Job> RenderService::pickJobs(Clock::time_point now,
+                                                        std::optional<Clock::time_point>& wakeAt) {
+    struct Candidate {
+        uint64_t id;
+        Quality quality;
+        Clock::time_point due;
+    };
+    std::vector<Candidate> candidates;
+    for (auto& [id, slot] : mSlots) {
+        if (slot.request.volumeIndex < 0 || slot.busy || slot.outbox || slot.error) {
+            continue;
+        }
+        const auto finalAt = slot.lastCommand + mIdleFinal;
+        const bool idle = now >= finalAt;
+        if (slot.version != slot.renderedVersion) {
+            const bool interactive = slot.request.settings.interactive && !idle;
+            candidates.push_back(
+                {id, interactive ? Quality::Interactive : Quality::Final, slot.firstUnrendered});
+        } else if (slot.finalOwed) {
+            if (idle) {
+                candidates.push_back({id, Quality::Final, finalAt});
+            } else if (!wakeAt || finalAt < *wakeAt) {
+                wakeAt = finalAt;
+            }
+        }
+    }
+    if (candidates.empty()) {
+        return {};
+    }
+    auto makeJob = [&](const Candidate& c) {
+        Slot& slot = mSlots.at(c.id);
+        Job job;
+        job.sessionId = c.id;
+        job.version = slot.version;
+        job.quality = c.quality;
+        job.request = slot.request;
+        job.effectiveView = slot.request.view;
+        const StreamSettings& s = slot.request.settings;
+        if (c.quality == Quality::Interactive) {
+            job.effectiveView.image.width = std::max(1, job.effectiveView.image.width / s.interactiveScale);
+            job.effectiveView.image.height = std::max(1, job.effectiveView.image.height / s.interactiveScale);
+            job.encoding = s.interactiveEncoding;
+        } else {
+            job.encoding = s.finalEncoding;
+        }
+        job.jpegQuality = job.encoding == Encoding::Jpeg ? s.jpegQuality : 0;
+        job.renderKey =
+            std::to_string(slot.request.volumeIndex) + "|" + proto::viewToJson(job.effectiveView).dump();
+        job.encodeKey = job.renderKey + "|" + std::to_string(static_cast<int>(job.encoding)) + "|" +
+                        std::to_string(job.jpegQuality) + "|" + (c.quality == Quality::Final ? "f" : "i");
+        return job;
+    };
+    // The most overdue session goes first; every other session wanting the same render joins it.
+    const auto first = std::min_element(candidates.begin(), candidates.end(),
+                                        [](const Candidate& a, const Candidate& b) { return a.due < b.due; });
+    std::vector<Job> jobs;
+    jobs.push_back(makeJob(*first));
+    for (const auto& c : candidates) {
+        if (c.id == first->id) {
+            continue;
+        }
+        Job j = makeJob(c);
+        if (j.renderKey == jobs.front().renderKey) {
+            jobs.push_back(std::move(j));
+        }
+    }
+    for (const auto& j : jobs) {
+        Slot& slot = mSlots.at(j.sessionId);
+        slot.busy = true;
+        if (slot.commandsSinceRender > 1) {
+            mMetrics.pairsCoalesced += slot.commandsSinceRender - 1;
+        }
+        slot.commandsSinceRender = 0;
+    }
+    return jobs;
+}
+
+std::shared_ptr<const EncodedPair> RenderService::findCached(const std::string& key) {
+    for (auto it = mCache.begin(); it != mCache.end(); ++it) {
+        if (it->first == key) {
+            mCache.splice(mCache.begin(), mCache, it);
+            return mCache.front().second;
+        }
+    }
+    return nullptr;
+}
+
+void RenderService::putCached(const std::string& key, std::shared_ptr<const EncodedPair> pair) {
+    mCacheBytes += pair->left.size() + pair->right.size();
+    mCache.emplace_front(key, std::move(pair));
+    while (!mCache.empty() && (mCacheBytes > CACHE_BYTES || mCache.size() > CACHE_ENTRIES)) {
+        mCacheBytes -= mCache.back().second->left.size() + mCache.back().second->right.size();
+        mCache.pop_back();
+    }
+}
+
+void RenderService::run(render::Renderer& renderer, const std::function<void()>& wake) {
+    encode::ImageEncoder encoder;
+    std::unique_lock lock(mMutex);
+    while (mRunning) {
+        std::optional<Clock::time_point> wakeAt;
+        std::vector<Job> jobs = pickJobs(Clock::now(), wakeAt);
+        if (jobs.empty()) {
+            if (wakeAt) {
+                mWakeRender.wait_until(lock, *wakeAt);
+            } else {
+                mWakeRender.wait(lock);
+            }
+            continue;
+        }
+        lock.unlock();
+
+        // One render for the group; one encoding per distinct encoding asked for.
+        std::map<std::string, std::shared_ptr<const EncodedPair>> encoded;
+        std::optional<proto::Error> failure;
+        std::optional<render::StereoPair> images;
+        render::RenderStats stats;
+        uint32_t renderUs = 0;
+        for (const Job& job : jobs) {
+            if (failure || encoded.count(job.encodeKey)) {
+                continue;
+            }
+            if (auto cached = findCached(job.encodeKey)) {
+                encoded[job.encodeKey] = cached;
+                continue;
+            }
+            if (!images) {
+                const auto t0 = Clock::now();
+                auto r = renderer.render(mRendererVolumeIds.at(job.request.volumeIndex), job.effectiveView,
+                                         render::RenderOptions{}, &stats);
+                const auto dt = Clock::now() - t0;
+                if (!r) {
+                    failure = r.error();
+                    break;
+                }
+                images = std::move(r.value());
+                renderUs = microseconds(dt);
+                mMetrics.renders++;
+                mMetrics.renderSeconds.observe(seconds(dt));
+                if (stats.fromProjectionCache) {
+                    mMetrics.projectionCacheHits++;
+                }
+            }
+            const auto t0 = Clock::now();
+            const bool mono = job.effectiveView.stereo.parallaxDeg == 0;
+            auto left = encoder.encode(images->left, job.encoding, job.jpegQuality);
+            if (!left) {
+                failure = left.error();
+                break;
+            }
+            auto pair = std::make_shared<EncodedPair>();
+            if (mono) {
+                pair->right = left.value().bytes;
+            } else {
+                auto right = encoder.encode(images->right, job.encoding, job.jpegQuality);
+                if (!right) {
+                    failure = right.error();
+                    break;
+                }
+                pair->right = std::move(right.value().bytes);
+            }
+            pair->left = std::move(left.value().bytes);
+            const auto encodeDt = Clock::now() - t0;
+            mMetrics.encodeSeconds.observe(seconds(encodeDt));
+            proto::FrameHeader& h = pair->header;
+            h.width = static_cast<uint32_t>(images->left.width);
+            h.height = static_cast<uint32_t>(images->left.height);
+            h.bits = static_cast<uint8_t>(left.value().bits);
+            h.encoding = job.encoding;
+            h.flags = static_cast<uint8_t>((job.quality == Quality::Final ? proto::FRAME_FINAL : 0) |
+                                           (mono ? proto::FRAME_MONO : 0) |
+                                           (stats.fromProjectionCache ? proto::FRAME_CACHED_PROJECTION : 0));
+            h.quality = static_cast<uint8_t>(job.jpegQuality);
+            h.leftBytes = static_cast<uint32_t>(pair->left.size());
+            h.rightBytes = static_cast<uint32_t>(pair->right.size());
+            h.renderUs = renderUs;
+            h.encodeUs = microseconds(encodeDt);
+            putCached(job.encodeKey, pair);
+            encoded[job.encodeKey] = std::move(pair);
+        }
+        if (failure) {
+            mMetrics.renderErrors++;
+        }
+
+        lock.lock();
+        bool delivered = false;
+        for (std::size_t i = 0; i < jobs.size(); ++i) {
+            const Job& job = jobs[i];
+            const auto it = mSlots.find(job.sessionId);
+            if (it == mSlots.end()) {
+                continue;  // closed meanwhile
+            }
+            Slot& slot = it->second;
+            slot.busy = false;
+            // A failed request is not retried until the client changes it, so a bad view cannot spin.
+            slot.renderedVersion = job.version;
+            slot.finalOwed = job.quality == Quality::Interactive;
+            if (failure) {
+                slot.error = failure;
+                slot.finalOwed = false;
+            } else {
+                slot.outbox = OutgoingPair{encoded.at(job.encodeKey), job.request.seq};
+                if (i > 0) {
+                    mMetrics.renderShares++;
+                }
+            }
+            mReady.push_back(job.sessionId);
+            delivered = true;
+        }
+        if (delivered) {
+            lock.unlock();
+            wake();
+            lock.lock();
+        }
+    }
+}
+
+}  // namespace slabcast::session

@@ -1,0 +1,49 @@
+#pragma once
+// The server's counters and histograms, rendered as Prometheus text for /metrics. Every member is an
+// atomic, so the lws thread and the render thread update them without a lock; a scrape reads each
+// atomically (the set as a whole is not one snapshot, which Prometheus does not need).
+
+#include <array>
+#include <atomic>
+#include <cstdint>
+#include <string>
+
+namespace slabcast::session {
+
+class Histogram {
+  public:
+    static constexpr std::array<double, 12> BOUNDS_S = {0.001, 0.002, 0.005, 0.01, 0.02, 0.05,
+                                                        0.1,   0.2,   0.5,   1,    2,    5};
+    void observe(double seconds);
+    // Appends the _bucket, _sum and _count lines of a Prometheus histogram.
+    void write(std::string& out, const std::string& name, const std::string& help) const;
+    double meanSeconds() const;
+
+  private:
+    std::array<std::atomic<uint64_t>, BOUNDS_S.size() + 1> mBuckets{};  // the last is +Inf
+    std::atomic<uint64_t> mCount{0};
+    std::atomic<uint64_t> mSumNs{0};
+};
+
+struct ServerMetrics {
+    std::atomic<int64_t> sessions{0};
+    std::atomic<uint64_t> sessionsTotal{0};
+    std::atomic<uint64_t> commands{0};
+    std::atomic<uint64_t> pairsFinal{0};
+    std::atomic<uint64_t> pairsInteractive{0};
+    std::atomic<uint64_t> pairsCoalesced{0};  // view commands superseded before they were rendered
+    std::atomic<uint64_t> pairsReplaced{0};   // rendered pairs replaced by a newer one before sending
+    std::atomic<uint64_t> renders{0};
+    std::atomic<uint64_t> renderShares{0};  // pairs that reused another session's render or encoding
+    std::atomic<uint64_t> projectionCacheHits{0};
+    std::atomic<uint64_t> bytesSent{0};
+    std::atomic<uint64_t> errors{0};
+    std::atomic<uint64_t> renderErrors{0};
+    std::atomic<uint64_t> refusedConnections{0};
+    Histogram renderSeconds;
+    Histogram encodeSeconds;
+
+    std::string prometheusText() const;
+};
+
+}  // namespace slabcast::session
