@@ -79,6 +79,10 @@ proto::Result<PhantomOptions> parsePhantomSpec(const std::string& source) {
                                                                 " voxels is over the limit of " +
                                                                 std::to_string(MAX_PHANTOM_VOXELS));
     }
+    // Other sizes show the same chest (the default box, 358.4 x 358.4 x 250 mm) on a coarser or finer
+    // grid, so small test phantoms still hold every organ.
+    const PhantomOptions defaults;
+    options.spacingMm = defaults.spacingMm * glm::dvec3(defaults.dims) / glm::dvec3(options.dims);
     return options;
 }
 

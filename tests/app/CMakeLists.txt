@@ -1,0 +1,4 @@
+slabcast_add_gtest(RenderCommandTest SOURCES RenderCommandTest.cpp
+  LIBS slabcast::render slabcast::volume slabcast::oiio nlohmann_json::nlohmann_json LABELS integration render)
+add_dependencies(RenderCommandTest slabcast-render)
+target_compile_definitions(RenderCommandTest PRIVATE SLABCAST_RENDER_EXE="$<TARGET_FILE:slabcast-render>")
