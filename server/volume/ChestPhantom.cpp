@@ -24,13 +24,21 @@ std::vector<double> axisCentres(int count, double spacing) {
 }
 
 // Paints one axial slice at a time: the background, then every shape whose z range meets the slice,
-// each only over its bounding box in that slice. Any thread may paint any slice.
+// each only over its bounding box in that slice. Shapes are painted with partial-volume edges: a
+// voxel's coverage by a shape is estimated from its signed distance d to the surface and the voxel
+// box's half-extent h along the surface normal (see coverage()), and the voxel moves
+// that fraction of the way to the shape's value. This is what a scanner's slice profile does to thin
+// structures: a 1 mm vessel lying between two 2.5 mm slices shows faintly in both instead of vanishing,
+// so MIPs of thin slabs show continuous vessels, and any grid samples the same anatomy. Any thread may
+// paint any slice.
 class SlicePainter {
   public:
     SlicePainter(const PhantomAnatomy& anatomy, glm::ivec3 dims, glm::dvec3 spacing)
         : mAnatomy(anatomy),
           mDims(dims),
           mSpacing(spacing),
+          mPad(0.5 * glm::length(spacing)),
+          mPadXy(0.5 * glm::length(glm::dvec2(spacing))),
           mXs(axisCentres(dims.x, spacing.x)),
           mYs(axisCentres(dims.y, spacing.y)) {}
 
@@ -41,7 +49,7 @@ class SlicePainter {
                                    slice + static_cast<std::ptrdiff_t>(j) * mDims.x);
         }
         for (const PhantomShape& s : mAnatomy.shapes()) {
-            if (z < s.zMinMm() || z > s.zMaxMm()) {
+            if (z < s.zMinMm() - mPad || z > s.zMaxMm() + mPad) {
                 continue;
             }
             std::visit([&](const auto& g) { paintShape(g, s.hu, z, slice); }, s.geometry);
@@ -61,16 +69,32 @@ class SlicePainter {
         return {static_cast<int>(lo), static_cast<int>(hi)};
     }
 
-    template <typename Inside>
-    void fillBox(glm::dvec2 lo, glm::dvec2 hi, int16_t hu, int16_t* slice, Inside&& inside) const {
+    // Half the voxel box's extent along the unit vector n (its support function).
+    double halfExtent(glm::dvec3 n) const {
+        return 0.5 * (std::abs(n.x) * mSpacing.x + std::abs(n.y) * mSpacing.y + std::abs(n.z) * mSpacing.z);
+    }
+    // The fraction of the voxel's extent [rho - h, rho + h] along the normal that lies inside a solid
+    // spanning [-radius, radius] there (a tube's or sphere's diameter): unlike clamp(1/2 - d / 2h) it
+    // does not inflate structures thinner than a voxel, so coarse grids keep the same mean.
+    static double coverage(double rhoMm, double radiusMm, double h) {
+        return std::clamp((std::min(rhoMm + h, radiusMm) - std::max(rhoMm - h, -radiusMm)) / (2 * h), 0.0,
+                          1.0);
+    }
+
+    // Calls coverageAt(x, y) for each voxel of the box and blends the voxel towards hu by it.
+    template <typename Coverage>
+    void blendBox(glm::dvec2 lo, glm::dvec2 hi, int16_t hu, int16_t* slice, Coverage&& coverageAt) const {
         const Range ri = indexRange(lo.x, hi.x, mDims.x, mSpacing.x);
         const Range rj = indexRange(lo.y, hi.y, mDims.y, mSpacing.y);
         for (int j = rj.lo; j <= rj.hi; ++j) {
             const double y = mYs[static_cast<std::size_t>(j)];
             int16_t* row = slice + static_cast<std::ptrdiff_t>(j) * mDims.x;
             for (int i = ri.lo; i <= ri.hi; ++i) {
-                if (inside(mXs[static_cast<std::size_t>(i)], y)) {
+                const double c = coverageAt(mXs[static_cast<std::size_t>(i)], y);
+                if (c >= 1) {
                     row[i] = hu;
+                } else if (c > 0) {
+                    row[i] = static_cast<int16_t>(std::floor(row[i] + c * (hu - row[i]) + 0.5));
                 }
             }
         }
@@ -78,11 +102,11 @@ class SlicePainter {
 
     void paintShape(const PhantomCapsule& c, int16_t hu, double z, int16_t* slice) const {
         const glm::dvec3 d = c.bMm - c.aMm;
-        const double r = c.radiusMm;
-        // Only the part of the segment within r of the plane can reach it.
+        const double reach = c.radiusMm + mPad;
+        // Only the part of the segment within reach of the plane can touch it.
         double t0 = 0, t1 = 1;
         if (std::abs(d.z) > 1e-12) {
-            double ta = (z - r - c.aMm.z) / d.z, tb = (z + r - c.aMm.z) / d.z;
+            double ta = (z - reach - c.aMm.z) / d.z, tb = (z + reach - c.aMm.z) / d.z;
             if (ta > tb) {
                 std::swap(ta, tb);
             }
@@ -91,61 +115,114 @@ class SlicePainter {
             if (t0 > t1) {
                 return;
             }
-        } else if (std::abs(z - c.aMm.z) > r) {
+        } else if (std::abs(z - c.aMm.z) > reach) {
             return;
         }
         const glm::dvec2 p0 = glm::dvec2(c.aMm + t0 * d), p1 = glm::dvec2(c.aMm + t1 * d);
         const double dd = glm::dot(d, d);
         const double inv = dd > 0 ? 1.0 / dd : 0.0;
-        const double r2 = r * r;
+        const double r = c.radiusMm;
+        const double reach2 = reach * reach;
+        const double inner = std::max(0.0, r - mPad);
+        const double inner2 = inner * inner;
         const double wz = z - c.aMm.z;
-        fillBox(glm::min(p0, p1) - r, glm::max(p0, p1) + r, hu, slice, [&](double x, double y) {
+        const bool thin = r < mPad;
+        const glm::dvec3 axis = dd > 0 ? d / std::sqrt(dd) : glm::dvec3(0, 0, 1);
+        const glm::dvec3 across = std::abs(axis.z) < 0.9
+                                      ? glm::normalize(glm::cross(axis, glm::dvec3(0, 0, 1)))
+                                      : glm::dvec3(1, 0, 0);
+        blendBox(glm::min(p0, p1) - reach, glm::max(p0, p1) + reach, hu, slice, [&](double x, double y) {
             const glm::dvec3 w{x - c.aMm.x, y - c.aMm.y, wz};
             const double t = std::clamp(glm::dot(w, d) * inv, 0.0, 1.0);
             const glm::dvec3 e = w - t * d;
-            return glm::dot(e, e) <= r2;
+            const double e2 = glm::dot(e, e);
+            if (e2 >= reach2) {
+                return 0.0;
+            }
+            if (e2 <= inner2 && inner > 0) {
+                return 1.0;
+            }
+            const double dist = std::sqrt(e2);
+            const glm::dvec3 n = dist > 1e-9 ? e / dist : across;
+            const double cover = coverage(dist, r, halfExtent(n));
+            if (!thin) {
+                return cover;
+            }
+            // A tube thinner than the voxel also fills only part of it across both the axis and n.
+            const glm::dvec3 b = glm::cross(axis, n);
+            const double bl = glm::length(b);
+            return bl > 1e-9 ? cover * std::min(1.0, r / halfExtent(b / bl)) : cover;
         });
     }
 
     void paintShape(const PhantomEllipsoid& e, int16_t hu, double z, int16_t* slice) const {
-        const double dz = (z - e.centreMm.z) / e.semiAxesMm.z;
-        const double f = 1 - dz * dz;
+        const glm::dvec3 a = e.semiAxesMm;
+        const double dzPad = (z - e.centreMm.z) / (a.z + mPad);
+        const double f = 1 - dzPad * dzPad;
         if (f < 0) {
             return;
         }
-        const double reach = std::max(e.semiAxesMm.x, e.semiAxesMm.y) * std::sqrt(f);
+        const double reach = (std::max(a.x, a.y) + mPad) * std::sqrt(f);
         const glm::dvec2 c{e.centreMm};
         const double cs = std::cos(e.angleRad), sn = std::sin(e.angleRad);
-        const double ia = 1 / e.semiAxesMm.x, ib = 1 / e.semiAxesMm.y;
-        fillBox(c - reach, c + reach, hu, slice, [&](double x, double y) {
+        const glm::dvec3 inv2 = 1.0 / (a * a);
+        const double lw = z - e.centreMm.z;
+        const double minAxis = std::min({a.x, a.y, a.z});
+        blendBox(c - reach, c + reach, hu, slice, [&](double x, double y) {
             const double dx = x - c.x, dy = y - c.y;
-            const double u = (cs * dx + sn * dy) * ia, v = (-sn * dx + cs * dy) * ib;
-            return u * u + v * v <= f;
+            const glm::dvec3 l{cs * dx + sn * dy, -sn * dx + cs * dy, lw};
+            const double q2 = glm::dot(l * l, inv2);
+            if (q2 < 1e-18) {
+                return coverage(0, minAxis, halfExtent(glm::dvec3(0, 0, 1)));
+            }
+            const double q = std::sqrt(q2);
+            // To first order the ellipsoid is, along grad q, a sphere of radius 1 / |grad q| whose
+            // surface is (q - 1) / |grad q| away.
+            const glm::dvec3 g = l * inv2 / q;
+            const double gl = glm::length(g);
+            const glm::dvec3 n{(cs * g.x - sn * g.y) / gl, (sn * g.x + cs * g.y) / gl, g.z / gl};
+            const double radius = 1 / gl;
+            const double cover = coverage(q / gl, radius, halfExtent(n));
+            // A sphere smaller than the voxel fills only part of it across n too (roughly, in both
+            // directions across).
+            return radius < mPad ? cover * (radius / mPad) * (radius / mPad) : cover;
         });
     }
 
     void paintShape(const PhantomCylinder& c, int16_t hu, double z, int16_t* slice) const {
-        if (z < c.zMinMm || z > c.zMaxMm) {
+        const double halfLength = 0.5 * (c.zMaxMm - c.zMinMm);
+        const double coverZ = coverage(z - 0.5 * (c.zMinMm + c.zMaxMm), halfLength, 0.5 * mSpacing.z);
+        if (coverZ <= 0) {
             return;
         }
         const bool hollow = c.innerSemiAxesMm.x > 0 && c.innerSemiAxesMm.y > 0;
-        fillBox(c.centreMm - c.semiAxesMm, c.centreMm + c.semiAxesMm, hu, slice, [&](double x, double y) {
+        const auto radial = [&](glm::dvec2 d, glm::dvec2 semi) {
+            const glm::dvec2 inv2 = 1.0 / (semi * semi);
+            const double q2 = glm::dot(d * d, inv2);
+            if (q2 < 1e-18) {
+                return coverage(0, std::min(semi.x, semi.y), halfExtent(glm::dvec3(1, 0, 0)));
+            }
+            const double q = std::sqrt(q2);
+            const glm::dvec2 g = d * inv2 / q;
+            const double gl = glm::length(g);
+            return coverage(q / gl, 1 / gl, halfExtent(glm::dvec3(g / gl, 0)));
+        };
+        const glm::dvec2 reach = c.semiAxesMm + mPadXy;
+        blendBox(c.centreMm - reach, c.centreMm + reach, hu, slice, [&](double x, double y) {
             const glm::dvec2 d{x - c.centreMm.x, y - c.centreMm.y};
-            const glm::dvec2 q = d / c.semiAxesMm;
-            if (glm::dot(q, q) > 1) {
-                return false;
+            double cover = std::min(coverZ, radial(d, c.semiAxesMm));
+            if (hollow && cover > 0) {
+                cover = std::min(cover, 1 - radial(d, c.innerSemiAxesMm));
             }
-            if (!hollow) {
-                return true;
-            }
-            const glm::dvec2 qi = d / c.innerSemiAxesMm;
-            return glm::dot(qi, qi) > 1;
+            return cover;
         });
     }
 
     const PhantomAnatomy& mAnatomy;
     glm::ivec3 mDims;
     glm::dvec3 mSpacing;
+    double mPad;    // half the voxel's diagonal: no voxel farther than this from a shape is touched
+    double mPadXy;  // the same within a slice
     std::vector<double> mXs, mYs;
 };
 

@@ -43,8 +43,8 @@ double thoraxScaleX(double z) {
 // Half-width of the mediastinum (and the spine's paravertebral tissue) by depth: the lungs lie
 // outside it. Piecewise linear in y.
 double mediastinumHalfWidth(double y) {
-    static constexpr std::array<glm::dvec2, 8> TABLE{
-        {{-60, 6}, {-30, 14}, {-10, 20}, {20, 20}, {30, 26}, {60, 26}, {80, 44}, {100, 70}}};
+    static constexpr std::array<glm::dvec2, 9> TABLE{
+        {{-60, 6}, {-30, 14}, {-10, 20}, {20, 20}, {30, 24}, {60, 26}, {75, 34}, {85, 40}, {100, 48}}};
     if (y <= TABLE.front().x) {
         return TABLE.front().y;
     }
@@ -92,7 +92,7 @@ struct BackgroundRow {
     bool belowDomes = false;  // some x of this row may lie under the diaphragm
     int16_t lungValue = PHANTOM_LUNG_HU;
 
-    static constexpr double APEX_X = 62, APEX_START_Z = 30, APEX_TOP_Z = 114;
+    static constexpr double APEX_X = 62, APEX_START_Z = 10, APEX_TOP_Z = 114;
 
     BackgroundRow(double yMm, double zMm) : y(yMm), z(zMm) {
         const double dy = y - BODY_Y;
@@ -200,22 +200,36 @@ glm::dvec3 rotateAbout(glm::dvec3 v, glm::dvec3 unitAxis, double angle) {
 class TreeGrower {
   public:
     TreeGrower(const TreeParams& params, PhantomRandom& random,
-               std::function<bool(glm::dvec3, double)> allowed, std::vector<PhantomCapsule>& out)
+               std::function<bool(const PhantomCapsule&)> allowed, std::vector<PhantomCapsule>& out)
         : mParams(params), mRandom(random), mAllowed(std::move(allowed)), mOut(out) {}
 
     void grow(glm::dvec3 hilum, glm::dvec3 start, glm::dvec3 dir, double radius, double phi, int depth) {
         if (radius < mParams.minRadiusMm || depth > mParams.maxDepth || mOut.size() > 60000) {
             return;
         }
-        double length = (mParams.lengthPerRadius * radius + mParams.minLengthMm) * mRandom.uniform(0.8, 1.2);
-        glm::dvec3 end = start + dir * length;
-        const double margin = radius + 1.0;
-        if (depth > 0 && !(mAllowed(end, margin) && mAllowed(0.5 * (start + end), margin))) {
-            length *= 0.5;
-            end = start + dir * length;
-            if (!(mAllowed(end, margin) && mAllowed(0.5 * (start + end), margin))) {
-                return;
+        const double nominal =
+            (mParams.lengthPerRadius * radius + mParams.minLengthMm) * mRandom.uniform(0.8, 1.2);
+        // A branch that would leave the lung first tries a few nearby directions and shorter lengths,
+        // which lets the trees fill the lung up to the pleura instead of dying at the first wall.
+        glm::dvec3 end = start + dir * nominal;
+        bool found = depth == 0;
+        for (int attempt = 0; attempt < 4 && !found; ++attempt) {
+            glm::dvec3 d = dir;
+            if (attempt > 0) {
+                const glm::dvec3 h = std::abs(dir.z) < 0.9 ? glm::dvec3(0, 0, 1) : glm::dvec3(1, 0, 0);
+                const glm::dvec3 axis =
+                    rotateAbout(glm::normalize(glm::cross(dir, h)), dir, mRandom.uniform(0, 2 * PI));
+                d = rotateAbout(dir, axis, (10.0 + 8.0 * attempt) * PI / 180);
             }
+            const double length = nominal * (attempt < 3 ? 1.0 : 0.6);
+            end = start + d * length;
+            if (mAllowed(PhantomCapsule{start, end, radius})) {
+                found = true;
+                dir = d;
+            }
+        }
+        if (!found) {
+            return;
         }
         mOut.push_back({start, end, radius});
 
@@ -245,7 +259,7 @@ class TreeGrower {
   private:
     const TreeParams& mParams;
     PhantomRandom& mRandom;
-    std::function<bool(glm::dvec3, double)> mAllowed;
+    std::function<bool(const PhantomCapsule&)> mAllowed;
     std::vector<PhantomCapsule>& mOut;
 };
 
@@ -448,7 +462,18 @@ PhantomAnatomy::PhantomAnatomy() {
     }
 
     PhantomRandom random(ANATOMY_SEED);
-    const auto allowed = [this](glm::dvec3 p, double marginMm) {
+    // The trees keep clear of the nodules and of the lung landmarks, so that those read their own value
+    // at any resolution.
+    std::vector<PhantomShape> keepOut;
+    for (const PhantomNodule& n : phantomNodules()) {
+        keepOut.emplace_back(PhantomEllipsoid{n.centreMm, glm::dvec3(n.diameterMm / 2 + 3), 0}, n.hu);
+    }
+    for (const PhantomLandmark& l : phantomLandmarks()) {
+        if (isLung(l.pointMm)) {
+            keepOut.emplace_back(PhantomEllipsoid{l.pointMm, glm::dvec3(10), 0}, l.hu);
+        }
+    }
+    const auto inLung = [this](glm::dvec3 p, double marginMm) {
         for (const glm::dvec3 d :
              {glm::dvec3(0), glm::dvec3(1, 0, 0), glm::dvec3(-1, 0, 0), glm::dvec3(0, 1, 0),
               glm::dvec3(0, -1, 0), glm::dvec3(0, 0, 1), glm::dvec3(0, 0, -1)}) {
@@ -459,9 +484,22 @@ PhantomAnatomy::PhantomAnatomy() {
         return std::none_of(mMediastinum.begin(), mMediastinum.end(),
                             [&](const PhantomShape& s) { return s.contains(p, marginMm); });
     };
+    const auto allowed = [&](const PhantomCapsule& c) {
+        // Ends keep a few mm from the pleura, which leaves the subpleural lung nearly free of visible
+        // vessels as in real scans.
+        if (!inLung(c.bMm, c.radiusMm + 2.5) || !inLung(0.5 * (c.aMm + c.bMm), c.radiusMm + 1.0)) {
+            return false;
+        }
+        // A sphere is clear of the tube when its centre is farther than both radii from the axis.
+        return std::none_of(keepOut.begin(), keepOut.end(), [&](const PhantomShape& s) {
+            const auto& e = std::get<PhantomEllipsoid>(s.geometry);
+            return PhantomShape(c, 0).contains(e.centreMm, e.semiAxesMm.x);
+        });
+    };
 
-    // Pulmonary arteries and veins: asymmetric (monopodial) branching from the hila down to 0.6 mm.
-    const TreeParams vesselParams{0.6, 4.0, 3.0, 0.82, 0.9, 0.55, 0.75, 8, 20, 35, 60, 0.25, 24};
+    // Pulmonary arteries and veins: asymmetric (monopodial) branching from the hila down to 0.45 mm,
+    // one root per bronchopulmonary segment (directions for the right lung; the left mirrors them).
+    const TreeParams vesselParams{0.45, 4.0, 3.0, 0.8, 0.9, 0.6, 0.8, 8, 20, 35, 60, 0.25, 30};
     std::vector<PhantomCapsule> vessels;
     TreeGrower vesselGrower(vesselParams, random, allowed, vessels);
     const auto growAll = [&](TreeGrower& grower, glm::dvec3 hilum, const std::vector<TreeRoot>& roots) {
@@ -469,26 +507,29 @@ PhantomAnatomy::PhantomAnatomy() {
             grower.grow(hilum, hilum, glm::normalize(r.dir), r.radiusMm, random.uniform(0, 2 * PI), 0);
         }
     };
-    growAll(vesselGrower, {-44, -6, 4},
-            {{{-0.4, 0.0, 0.9}, 5.5},
-             {{-0.5, -0.6, 0.6}, 4.5},
-             {{-0.5, -0.7, -0.3}, 4.5},
-             {{-0.3, 0.4, -0.85}, 5.5},
-             {{-0.4, 0.7, -0.5}, 5}});
-    growAll(vesselGrower, {44, 2, 22},
-            {{{0.4, 0.0, 0.9}, 5.5},
-             {{0.5, -0.6, 0.5}, 4.5},
-             {{0.5, -0.7, -0.4}, 4.5},
-             {{0.3, 0.4, -0.85}, 5.5},
-             {{0.4, 0.7, -0.5}, 5}});
-    growAll(vesselGrower, {-40, 14, -24},
-            {{{-0.45, -0.3, 0.85}, 5},
-             {{-0.6, -0.7, -0.2}, 4},
-             {{-0.4, 0.5, -0.75}, 5},
-             {{-0.7, 0.3, 0.1}, 4.5}});
-    growAll(
-        vesselGrower, {42, 16, -22},
-        {{{0.45, -0.3, 0.85}, 5}, {{0.6, -0.7, -0.2}, 4}, {{0.4, 0.5, -0.75}, 5}, {{0.7, 0.3, 0.1}, 4.5}});
+    static constexpr std::array<glm::dvec3, 10> SEGMENTS{{{-0.3, -0.2, 1.0},
+                                                          {-0.6, 0.4, 0.8},
+                                                          {-0.5, -0.8, 0.5},
+                                                          {-0.9, -0.4, 0.1},
+                                                          {-0.4, -0.9, -0.3},
+                                                          {-0.3, 0.95, 0.1},
+                                                          {-0.6, 0.2, -0.8},
+                                                          {-0.4, -0.4, -0.9},
+                                                          {-0.2, 0.7, -0.7},
+                                                          {-0.9, 0.3, -0.4}}};
+    const auto segmentRoots = [&](double side, double radiusMm) {
+        std::vector<TreeRoot> roots;
+        for (const glm::dvec3& d : SEGMENTS) {
+            const glm::dvec3 jitter{random.uniform(-0.15, 0.15), random.uniform(-0.15, 0.15),
+                                    random.uniform(-0.15, 0.15)};
+            roots.push_back({glm::dvec3(-side * d.x, d.y, d.z) + jitter, radiusMm});
+        }
+        return roots;
+    };
+    growAll(vesselGrower, {-44, -6, 4}, segmentRoots(-1, 3.4));    // right pulmonary artery
+    growAll(vesselGrower, {44, 2, 22}, segmentRoots(1, 3.4));      // left pulmonary artery
+    growAll(vesselGrower, {-40, 14, -24}, segmentRoots(-1, 3.2));  // right pulmonary veins
+    growAll(vesselGrower, {42, 16, -22}, segmentRoots(1, 3.2));    // left pulmonary veins
     for (const PhantomCapsule& c : vessels) {
         mShapes.emplace_back(c, PHANTOM_BLOOD_HU);
     }
@@ -506,7 +547,8 @@ PhantomAnatomy::PhantomAnatomy() {
         mShapes.emplace_back(c, PHANTOM_MUSCLE_HU);
     }
     for (PhantomCapsule c : airways) {
-        c.radiusMm -= std::max(0.7, 0.18 * c.radiusMm);
+        // Trachea and main bronchi have a 2.5 mm wall (cartilage rings), smaller airways a thinner one.
+        c.radiusMm -= c.radiusMm >= 6.5 ? 2.5 : std::max(0.8, 0.2 * c.radiusMm);
         mShapes.emplace_back(c, PHANTOM_AIR_HU);
     }
     mAirwaySegments = airways.size();
