@@ -4,6 +4,7 @@
 #include <array>
 #include <cmath>
 #include <memory>
+#include <system_error>
 #include <thread>
 #include <vector>
 
@@ -305,9 +306,17 @@ Volume makeChestPhantom(const PhantomOptions& options) {
         v.voxelCount() >= (std::size_t(1) << 20) && v.dims.z >= 2 && std::thread::hardware_concurrency() >= 2;
     if (split) {
         const int mid = v.dims.z / 2;
-        std::thread upper(paintSlices, mid, v.dims.z);
+        std::thread upper;
+        try {
+            upper = std::thread(paintSlices, mid, v.dims.z);
+        } catch (const std::system_error&) {
+            // No thread to be had: paint the upper half here too, the result is the same.
+            paintSlices(mid, v.dims.z);
+        }
         paintSlices(0, mid);
-        upper.join();
+        if (upper.joinable()) {
+            upper.join();
+        }
     } else {
         paintSlices(0, v.dims.z);
     }

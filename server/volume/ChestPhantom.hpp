@@ -18,6 +18,11 @@ struct PhantomOptions {
     double noiseHu = 20;  // standard deviation of the scanner-like noise
 };
 
+// The anatomy (PhantomAnatomy.hpp) is defined in mm about the volume's centre, so any dims and spacing
+// sample the same patient; the seed changes only the noise (Gaussian, std noiseHu, clipped to
+// [-1024, 3071]). dims <= 0 give an empty volume; a spacing that is not a positive number becomes 1 mm;
+// noiseHu <= 0 (or NaN) gives a noise-free volume. Takes about 0.7 CPU-seconds for the default grid,
+// split over two threads from 2^20 voxels; any thread may call it.
 Volume makeChestPhantom(const PhantomOptions& options = {});
 
 }  // namespace slabcast::volume
