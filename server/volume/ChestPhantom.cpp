@@ -284,7 +284,8 @@ Volume makeChestPhantom(const PhantomOptions& options) {
         return v;
     }
 
-    const PhantomAnatomy anatomy;
+    // Built once (tens of ms) and shared: it is immutable and the same for every grid and seed.
+    static const PhantomAnatomy anatomy;
     const SlicePainter painter(anatomy, v.dims, v.spacingMm);
     const double sigma = std::isfinite(options.noiseHu) ? std::max(0.0, options.noiseHu) : 0.0;
     const auto noise = sigma > 0 ? std::make_unique<NoiseTable>(options.seed, sigma) : nullptr;

@@ -7,7 +7,7 @@
 //
 // The anatomy is a background function (air, skin, fat, muscle, lungs, mediastinal fat, diaphragm,
 // liver, stomach) painted over by an ordered list of shapes (heart, great vessels, pulmonary vessel
-// trees, airways, nodules, spine, ribs, sternum, clavicles, scapulae). Building it takes a few ms.
+// trees, airways, nodules, spine, ribs, sternum, clavicles, scapulae). Building it takes tens of ms.
 // Immutable after construction, so any thread may read it.
 
 #include <cstdint>

@@ -1,9 +1,10 @@
 #pragma once
-// The chest phantom's random numbers: a splitmix64 stream for building the anatomy and a counter-based
-// Gaussian for the noise. Both are written out here rather than taken from <random> because the
-// standard distributions (std::normal_distribution, std::uniform_real_distribution) are not specified
-// bit for bit and give different numbers under libstdc++, libc++ and MSVC; the phantom must give the
-// same voxels everywhere. Pure functions and a value type: any thread may use them.
+// The chest phantom's random numbers: a splitmix64 stream (anatomy jitter, and the Box-Muller normals
+// of the noise table) and a counter-based hash (which table entry each voxel gets). They are written
+// out here rather than taken from <random> because the standard distributions (std::normal_distribution,
+// std::uniform_real_distribution) are not specified bit for bit and give different numbers under
+// libstdc++, libc++ and MSVC; the phantom must give the same voxels everywhere. A value type and pure
+// functions: any thread may use them, one PhantomRandom object per thread.
 
 #include <cmath>
 #include <cstdint>
