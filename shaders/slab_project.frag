@@ -95,22 +95,28 @@ void main() {
 #else
 #if MODE == 0
     float acc = 0.0;
+    vec3 tc = tc0;
     for (int k = 0; k < count; ++k) {
-        acc = max(acc, textureLod(uVolume, tc0 + float(k) * dtc, 0.0).r);
+        acc = max(acc, textureLod(uVolume, tc, 0.0).r);
+        tc += dtc;
     }
     float t = acc;
 #elif MODE == 1
     float acc = 1.0;
+    vec3 tc = tc0;
     for (int k = 0; k < count; ++k) {
-        acc = min(acc, textureLod(uVolume, tc0 + float(k) * dtc, 0.0).r);
+        acc = min(acc, textureLod(uVolume, tc, 0.0).r);
+        tc += dtc;
     }
     float t = acc;
 #else
     // Weights relative to the first valid plane (w = 1 there), as the reference does, so that the
     // sum cannot underflow to 0 when the falloff is steep.
     float sum = 0.0, weights = 0.0;
+    vec3 tc = tc0;
     for (int k = 0; k < count; ++k) {
-        float v = textureLod(uVolume, tc0 + float(k) * dtc, 0.0).r;
+        float v = textureLod(uVolume, tc, 0.0).r;
+        tc += dtc;
 #if WEIGHTED
         float w = exp2(uLog2Decay * float(k));
         sum += w * v;

@@ -3,7 +3,7 @@
 // with and without rotation, plus the window/level-only rate from the projection cache.
 //
 // Usage: slabcast-gl-bench [--gl auto|egl|osmesa] [--volume phantom] [--runs 5] [--min-seconds 0.3]
-//                          [--planes 1,3,5,9,15,21,33,45]
+//                          [--planes 1,3,5,9,15,21,33,45] [--pairs K] [--only mip|mean] [--no-window]
 // Each number is the median over --runs runs; a run renders repeatedly for at least --min-seconds.
 #include <algorithm>
 #include <thread>
@@ -19,6 +19,7 @@ using proto::ProjectionMode;
 namespace {
 
 double gCpuRate = 0;  // pairs per CPU-second of the last pairsPerSecond()
+int gFixedPairs = 0;  // --pairs: a fixed count per run (for perf stat), instead of a minimum time
 
 // Median pairs/s of `runs` runs of at least minSeconds each; next(i) gives the i-th view.
 template <class Next>
@@ -35,7 +36,7 @@ double pairsPerSecond(render::Renderer& r, int id, int runs, double minSeconds,
         const double t0 = bench::nowSeconds(), c0 = bench::cpuSeconds();
         int pairs = 0;
         double t1 = t0;
-        while (t1 - t0 < minSeconds || pairs < 2) {
+        while (gFixedPairs > 0 ? pairs < gFixedPairs : (t1 - t0 < minSeconds || pairs < 2)) {
             if (auto p = r.render(id, next(i++), o); !p) {
                 std::fprintf(stderr, "render: %s\n", p.error().message.c_str());
                 std::exit(1);
@@ -59,6 +60,8 @@ int main(int argc, char** argv) {
     const std::string source = bench::argValue(argc, argv, "--volume", "phantom");
     const int runs = std::max(1, std::atoi(bench::argValue(argc, argv, "--runs", "5")));
     const double minSeconds = std::atof(bench::argValue(argc, argv, "--min-seconds", "0.3"));
+    gFixedPairs = std::atoi(bench::argValue(argc, argv, "--pairs", "0"));
+    const std::string only = bench::argValue(argc, argv, "--only", "");  // e.g. "mip": one column
 
     auto renderer =
         render::makeRenderer("gl", api, [](const std::string& s) { std::printf("# %s\n", s.c_str()); });
@@ -98,7 +101,13 @@ int main(int argc, char** argv) {
     for (int n : planeCounts) {
         std::printf("%4d", n);
         for (ProjectionMode mode : {ProjectionMode::Mip, ProjectionMode::Mean}) {
+            if (!only.empty() && only != proto::projectionModeName(mode)) {
+                continue;
+            }
             for (bool rotated : {false, true}) {
+                if (!only.empty() && rotated) {
+                    continue;
+                }
                 const proto::View view = bench::slabView(v, n, rotated, mode);
                 const double rate = pairsPerSecond(r, *id, runs, minSeconds, full, [&](int) { return view; });
                 std::printf(" %6.1f/%6.1f", rate, gCpuRate * cores);
@@ -106,6 +115,9 @@ int main(int argc, char** argv) {
             }
         }
         std::printf("\n");
+    }
+    if (bench::hasFlag(argc, argv, "--no-window")) {
+        return 0;
     }
     std::printf("# window/level-only changes (projection cache), N = 45\n");
     std::printf("%4s %13s %13s %13s %13s\n", "N", "mip", "mip rot", "mean", "mean rot");

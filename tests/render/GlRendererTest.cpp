@@ -372,6 +372,33 @@ TEST_P(GlRendererTest, BigImageOfATinyVolume) {
     EXPECT_EQ(stats.eyesCast, 1);
 }
 
+// round(255 g), not truncation: with W = 1000 around L = 0, hu = 1 gives 255 g = 127.755 (128, where
+// truncation gives 127) and hu = -1 gives 127.245 (127); likewise at 16 bits. A uniform volume makes
+// every sample exactly hu, so GL must equal the reference exactly here, through both paths.
+TEST_P(GlRendererTest, RoundsToNearestLikeTheReference) {
+    for (int hu = -3; hu <= 3; ++hu) {
+        auto vol = testvol::uniformVolume({6, 5, 4}, {1, 1, 1}, static_cast<int16_t>(hu));
+        for (int bits : {8, 16}) {
+            for (ProjectionMode mode : {ProjectionMode::Mip, ProjectionMode::MinIp, ProjectionMode::Mean}) {
+                for (bool cache : {false, true}) {
+                    View v = baseView();
+                    v.image = {8, 6, bits};
+                    v.window = {0, 1000};
+                    v.mode = mode;
+                    v.zoom = 2;  // every pixel inside the volume
+                    v.stereo.parallaxDeg = 0;
+                    v.slab.thicknessMm = 2;
+                    const int expected = proto::quantize(proto::displayValue(hu, 0, 1000), bits);
+                    const StereoPair p = renderGl(vol, v, {.useProjectionCache = cache});
+                    for (auto px : p.left.pixels) {
+                        ASSERT_EQ(px, expected) << "hu " << hu << " bits " << bits << " cache " << cache;
+                    }
+                }
+            }
+        }
+    }
+}
+
 TEST_P(GlRendererTest, EmptySlabGivesBlack) {
     const auto vol = structuredVolume();
     View v = baseView();

@@ -358,15 +358,15 @@ void GlRenderer::windowPass(GLuint projection, int layer, const proto::View& vie
 
 void GlRenderer::readDisplay(GreyImage& image) {
     const std::size_t n = static_cast<std::size_t>(image.width) * image.height;
-    image.pixels.resize(n);
     mGl.ReadBuffer(GL_COLOR_ATTACHMENT0);
     if (image.bits == 16) {
+        image.pixels.resize(n);
         mGl.ReadPixels(0, 0, image.width, image.height, GL_RED, GL_UNSIGNED_SHORT, image.pixels.data());
         return;
     }
     mReadback8.resize(n);
     mGl.ReadPixels(0, 0, image.width, image.height, GL_RED, GL_UNSIGNED_BYTE, mReadback8.data());
-    std::copy(mReadback8.begin(), mReadback8.end(), image.pixels.begin());
+    image.pixels.assign(mReadback8.begin(), mReadback8.end());  // widened; no zero fill first
 }
 
 proto::Result<StereoPair> GlRenderer::render(int volumeId, const proto::View& view,
