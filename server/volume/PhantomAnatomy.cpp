@@ -197,14 +197,17 @@ glm::dvec3 rotateAbout(glm::dvec3 v, glm::dvec3 unitAxis, double angle) {
            unitAxis * glm::dot(unitAxis, v) * (1 - std::cos(angle));
 }
 
+// Grows one tree depth first into out: a capsule per branch, in a fixed order for a given random stream.
 class TreeGrower {
   public:
+    static constexpr std::size_t MAX_SEGMENTS = 60000;  // a bound on memory and time, never reached
+
     TreeGrower(const TreeParams& params, PhantomRandom& random,
                std::function<bool(const PhantomCapsule&)> allowed, std::vector<PhantomCapsule>& out)
         : mParams(params), mRandom(random), mAllowed(std::move(allowed)), mOut(out) {}
 
     void grow(glm::dvec3 hilum, glm::dvec3 start, glm::dvec3 dir, double radius, double phi, int depth) {
-        if (radius < mParams.minRadiusMm || depth > mParams.maxDepth || mOut.size() > 60000) {
+        if (radius < mParams.minRadiusMm || depth > mParams.maxDepth || mOut.size() > MAX_SEGMENTS) {
             return;
         }
         const double nominal =
@@ -284,7 +287,7 @@ void addBoneChain(std::vector<PhantomShape>& shapes, const std::vector<glm::dvec
 
 void addSpine(std::vector<PhantomShape>& shapes) {
     constexpr double BODY_CY = 45, CANAL_CY = 72;
-    constexpr int16_t DISC_HU = 80, CANAL_HU = 25;
+    constexpr int16_t DISC_HU = 80, CANAL_HU = 25, ARCH_HU = 800;  // the thin arch is mostly cortex
     constexpr double cortexMm = 1.6;
     shapes.emplace_back(PhantomCylinder{{0, CANAL_CY}, {8, 8}, -200, 200}, CANAL_HU);
     for (int n = 0; n < 12; ++n) {
@@ -296,10 +299,10 @@ void addSpine(std::vector<PhantomShape>& shapes) {
             PhantomCylinder{{0, BODY_CY}, semi - cortexMm, zc - 9.5 + cortexMm, zc + 9.5 - cortexMm},
             PHANTOM_MARROW_HU);
         // Neural arch (pedicles and laminae) around the canal, spinous and transverse processes.
-        shapes.emplace_back(PhantomCylinder{{0, CANAL_CY}, {14, 13.5}, zc - 7, zc + 7, {8, 8}}, 800);
-        addBoneChain(shapes, {{0, 84, zc}, {0, 104, zc - 14}}, 4.5, 2.5, 800);
+        shapes.emplace_back(PhantomCylinder{{0, CANAL_CY}, {14, 13.5}, zc - 7, zc + 7, {8, 8}}, ARCH_HU);
+        addBoneChain(shapes, {{0, 84, zc}, {0, 104, zc - 14}}, 4.5, 2.5, ARCH_HU);
         for (const double s : {-1.0, 1.0}) {
-            addBoneChain(shapes, {{s * 8, 74, zc + 1}, {s * 30, 84, zc + 3}}, 4.5, 2.5, 800);
+            addBoneChain(shapes, {{s * 8, 74, zc + 1}, {s * 30, 84, zc + 3}}, 4.5, 2.5, ARCH_HU);
         }
     }
 }
@@ -369,11 +372,14 @@ void addSternumAndShoulders(std::vector<PhantomShape>& shapes) {
                                             p.zMax - cortexMm},
                             PHANTOM_MARROW_HU);
     }
+    constexpr int16_t SCAPULA_HU = 700;  // a plate thinner than cortex plus marrow would resolve
     for (const double s : {-1.0, 1.0}) {
+        // Clavicle, from the sternoclavicular joint out to the acromion.
         addBoneChain(shapes, {{s * 22, -92, 82}, {s * 70, -86, 98}, {s * 110, -72, 108}, {s * 130, -55, 112}},
                      6, 3.5);
         // Scapula: a thin plate behind the upper ribs, tangent to the back.
-        shapes.emplace_back(PhantomEllipsoid{{s * 92, 82, 70}, {50, 3.5, 55}, -s * 34 * PI / 180}, 700);
+        shapes.emplace_back(PhantomEllipsoid{{s * 92, 82, 70}, {50, 3.5, 55}, -s * 34 * PI / 180},
+                            SCAPULA_HU);
     }
 }
 
