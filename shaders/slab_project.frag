@@ -8,6 +8,8 @@
 //   WEIGHTED    1 when the depth falloff is non-zero (mip: w_n g(v_n); mean: weighted average)
 //   OUTPUT_HU   1: write the projection in HU (or NO_SAMPLE) into an R32F target for the window pass;
 //               0: write the quantised display value into the R8/R16 target
+//   MANUAL_FILTER 1: trilinear from 8 texelFetch with float32 weights (the reference's filter, for
+//               GPUs whose texture units use 8-bit weights); 0: the texture unit's GL_LINEAR
 //
 // The ray of pixel (u, v) is eye + t d. Plane n sits at z_n; with m = n - firstInside the crossing
 // is affine in m: p_m = p_0 + m dp. The planes where the crossing lies in the box and in front of
@@ -28,6 +30,7 @@ uniform float uWeight0;        // log2 of the first sampled plane's weight base 
 uniform float uLog2Decay;      // -falloffPerPlane / ln 2: w_n = exp2(uWeight0 + uLog2Decay n')
 uniform vec2 uWindow;          // level (HU), 1 / width (1/HU)
 uniform float uScale;          // 255 or 65535
+uniform vec3 uDims;            // volume size in voxels (MANUAL_FILTER)
 
 out vec4 fragColor;
 
@@ -42,6 +45,31 @@ vec2 axisRange(float x0, float dx, float h) {
     float a = (-h - x0) / dx;
     float b = (h - x0) / dx;
     return vec2(min(a, b), max(a, b));
+}
+
+// The texel value t at texture coordinate tc: hu = t * 65535 - 32768.
+float sampleVolume(vec3 tc) {
+#if MANUAL_FILTER
+    // As the reference: continuous index clamped to the outermost centres, then 8 neighbours.
+    vec3 c = clamp(tc * uDims - 0.5, vec3(0.0), uDims - 1.0);
+    vec3 c0 = floor(c);
+    vec3 f = c - c0;
+    ivec3 i0 = ivec3(c0);
+    ivec3 i1 = min(i0 + 1, ivec3(uDims) - 1);
+    float v000 = texelFetch(uVolume, i0, 0).r;
+    float v100 = texelFetch(uVolume, ivec3(i1.x, i0.y, i0.z), 0).r;
+    float v010 = texelFetch(uVolume, ivec3(i0.x, i1.y, i0.z), 0).r;
+    float v110 = texelFetch(uVolume, ivec3(i1.x, i1.y, i0.z), 0).r;
+    float v001 = texelFetch(uVolume, ivec3(i0.x, i0.y, i1.z), 0).r;
+    float v101 = texelFetch(uVolume, ivec3(i1.x, i0.y, i1.z), 0).r;
+    float v011 = texelFetch(uVolume, ivec3(i0.x, i1.y, i1.z), 0).r;
+    float v111 = texelFetch(uVolume, i1, 0).r;
+    float y0 = mix(mix(v000, v100, f.x), mix(v010, v110, f.x), f.y);
+    float y1 = mix(mix(v001, v101, f.x), mix(v011, v111, f.x), f.y);
+    return mix(y0, y1, f.z);
+#else
+    return textureLod(uVolume, tc, 0.0).r;
+#endif
 }
 
 float display(float hu) {
@@ -87,7 +115,7 @@ void main() {
     float acc = 0.0;
     float lw = uWeight0 + uLog2Decay * lo;
     for (int k = 0; k < count; ++k) {
-        float t = textureLod(uVolume, tc0 + float(k) * dtc, 0.0).r;
+        float t = sampleVolume(tc0 + float(k) * dtc);
         float w = exp2(lw + uLog2Decay * float(k));
         acc = max(acc, w * display(t * 65535.0 - 32768.0));
     }
@@ -97,7 +125,7 @@ void main() {
     float acc = 0.0;
     vec3 tc = tc0;
     for (int k = 0; k < count; ++k) {
-        acc = max(acc, textureLod(uVolume, tc, 0.0).r);
+        acc = max(acc, sampleVolume(tc));
         tc += dtc;
     }
     float t = acc;
@@ -105,7 +133,7 @@ void main() {
     float acc = 1.0;
     vec3 tc = tc0;
     for (int k = 0; k < count; ++k) {
-        acc = min(acc, textureLod(uVolume, tc, 0.0).r);
+        acc = min(acc, sampleVolume(tc));
         tc += dtc;
     }
     float t = acc;
@@ -115,7 +143,7 @@ void main() {
     float sum = 0.0, weights = 0.0;
     vec3 tc = tc0;
     for (int k = 0; k < count; ++k) {
-        float v = textureLod(uVolume, tc, 0.0).r;
+        float v = sampleVolume(tc);
         tc += dtc;
 #if WEIGHTED
         float w = exp2(uLog2Decay * float(k));

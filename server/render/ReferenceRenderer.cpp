@@ -16,7 +16,8 @@ ReferenceRenderer::ReferenceRenderer(int threads)
 
 proto::Result<int> ReferenceRenderer::addVolume(std::shared_ptr<const volume::Volume> volume) {
     if (!volume || volume->voxelCount() == 0 || volume->hu.size() != volume->voxelCount()) {
-        return proto::makeError(proto::ErrorCode::CorruptData, "reference renderer: empty or inconsistent volume");
+        return proto::makeError(proto::ErrorCode::CorruptData,
+                                "reference renderer: empty or inconsistent volume");
     }
     for (const auto& [id, v] : mVolumes) {
         if (v == volume) {
@@ -99,8 +100,8 @@ double ReferenceRenderer::pixelValue(const volume::Volume& vol, const proto::Ste
     return best;
 }
 
-proto::Result<StereoPair> ReferenceRenderer::render(int volumeId, const proto::View& view, const RenderOptions&,
-                                                    RenderStats* stats) {
+proto::Result<StereoPair> ReferenceRenderer::render(int volumeId, const proto::View& view,
+                                                    const RenderOptions&, RenderStats* stats) {
     const auto it = mVolumes.find(volumeId);
     if (it == mVolumes.end()) {
         return proto::makeError(proto::ErrorCode::UnknownVolume,

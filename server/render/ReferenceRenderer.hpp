@@ -12,7 +12,7 @@
 namespace slabcast::render {
 
 class ReferenceRenderer final : public Renderer {
-public:
+  public:
     explicit ReferenceRenderer(int threads = 0);  // 0: one per hardware thread
 
     std::string name() const override { return "reference"; }
@@ -28,7 +28,7 @@ public:
     static double pixelValue(const volume::Volume& volume, const proto::StereoGeometry& geometry,
                              const proto::View& view, proto::Eye eye, int u, int v);
 
-private:
+  private:
     int mThreads;
     std::map<int, std::shared_ptr<const volume::Volume>> mVolumes;
 };

@@ -27,7 +27,7 @@ struct RenderStats {
 };
 
 class Renderer {
-public:
+  public:
     virtual ~Renderer() = default;
 
     // e.g. "reference", "gl-egl (llvmpipe ...)".
@@ -37,8 +37,8 @@ public:
     // shared_ptr twice returns the same id without a second upload.
     virtual proto::Result<int> addVolume(std::shared_ptr<const volume::Volume> volume) = 0;
 
-    virtual proto::Result<StereoPair> render(int volumeId, const proto::View& view, const RenderOptions& options,
-                                             RenderStats* stats = nullptr) = 0;
+    virtual proto::Result<StereoPair> render(int volumeId, const proto::View& view,
+                                             const RenderOptions& options, RenderStats* stats = nullptr) = 0;
 };
 
 }  // namespace slabcast::render

@@ -1,5 +1,7 @@
 #include "render/RendererFactory.hpp"
 
+#include <cstdlib>
+
 #include "render/ReferenceRenderer.hpp"
 #include "render/gl/EglContext.hpp"
 #include "render/gl/GlRenderer.hpp"
@@ -12,12 +14,22 @@ using proto::makeError;
 
 namespace {
 
+// SLABCAST_GL_FILTER=hardware|manual overrides the automatic choice (gl/GlRenderer.hpp), for
+// measurements on one device.
+gl::VolumeFilter filterFromEnvironment() {
+    const char* env = std::getenv("SLABCAST_GL_FILTER");
+    const std::string f = env ? env : "";
+    return f == "hardware" ? gl::VolumeFilter::Hardware
+           : f == "manual" ? gl::VolumeFilter::Manual
+                           : gl::VolumeFilter::Auto;
+}
+
 template <class Context>
 proto::Result<std::unique_ptr<Renderer>> glOn(proto::Result<std::unique_ptr<Context>> context) {
     if (!context) {
         return context.error();
     }
-    auto renderer = gl::GlRenderer::create(std::move(*context));
+    auto renderer = gl::GlRenderer::create(std::move(*context), filterFromEnvironment());
     if (!renderer) {
         return renderer.error();
     }

@@ -59,14 +59,21 @@ View baseView() {
     return v;
 }
 
-std::unique_ptr<render::gl::GlRenderer> makeGl(const std::string& api, std::string& why) {
+struct Backend {
+    std::string api;  // egl or osmesa
+    render::gl::VolumeFilter filter = render::gl::VolumeFilter::Auto;
+    std::string label;
+};
+
+std::unique_ptr<render::gl::GlRenderer> makeGl(const std::string& api, render::gl::VolumeFilter filter,
+                                               std::string& why) {
     if (api == "egl") {
         auto ctx = render::gl::EglContext::create(render::gl::EglPlatform::Any);
         if (!ctx) {
             why = ctx.error().message;
             return nullptr;
         }
-        auto r = render::gl::GlRenderer::create(std::move(*ctx));
+        auto r = render::gl::GlRenderer::create(std::move(*ctx), filter);
         if (!r) {
             why = r.error().message;
             return nullptr;
@@ -78,7 +85,7 @@ std::unique_ptr<render::gl::GlRenderer> makeGl(const std::string& api, std::stri
         why = ctx.error().message;
         return nullptr;
     }
-    auto r = render::gl::GlRenderer::create(std::move(*ctx));
+    auto r = render::gl::GlRenderer::create(std::move(*ctx), filter);
     if (!r) {
         why = r.error().message;
         return nullptr;
@@ -86,13 +93,13 @@ std::unique_ptr<render::gl::GlRenderer> makeGl(const std::string& api, std::stri
     return std::move(*r);
 }
 
-class GlRendererTest : public ::testing::TestWithParam<std::string> {
+class GlRendererTest : public ::testing::TestWithParam<Backend> {
   protected:
     void SetUp() override {
         std::string why;
-        mGl = makeGl(GetParam(), why);
+        mGl = makeGl(GetParam().api, GetParam().filter, why);
         if (!mGl) {
-            GTEST_SKIP() << GetParam() << " backend cannot start here: " << why;
+            GTEST_SKIP() << GetParam().api << " backend cannot start here: " << why;
         }
     }
 
@@ -147,7 +154,8 @@ std::shared_ptr<const volume::Volume> structuredVolume() {
 }  // namespace
 
 TEST_P(GlRendererTest, NameSaysBackendAndRenderer) {
-    EXPECT_EQ(mGl->name().rfind("gl-" + GetParam() + " (", 0), 0u) << mGl->name();
+    EXPECT_EQ(mGl->name().rfind("gl-" + GetParam().api + " (", 0), 0u) << mGl->name();
+    EXPECT_EQ(mGl->manualFilter(), GetParam().filter == render::gl::VolumeFilter::Manual);
     EXPECT_NE(mGl->name().find(mGl->glRenderer()), std::string::npos);
 }
 
@@ -414,6 +422,39 @@ TEST_P(GlRendererTest, EmptySlabGivesBlack) {
     }
 }
 
+// Each EGL platform on its own (the parameterised tests take the first that starts: the device
+// platform, which on Mesa is its software device).
+TEST(EglPlatformTest, EachPlatformRendersLikeTheReference) {
+    int started = 0;
+    for (auto platform : {render::gl::EglPlatform::Device, render::gl::EglPlatform::Surfaceless}) {
+        auto ctx = render::gl::EglContext::create(platform);
+        if (!ctx) {
+            std::printf("EGL platform %d cannot start: %s\n", int(platform), ctx.error().message.c_str());
+            continue;
+        }
+        const std::string how = (*ctx)->description();
+        auto gl = render::gl::GlRenderer::create(std::move(*ctx));
+        ASSERT_TRUE(gl) << how << ": " << gl.error().message;
+        ++started;
+        const auto vol = structuredVolume();
+        View v = baseView();
+        v.rotation = {20, 30};
+        auto id = (*gl)->addVolume(vol);
+        ASSERT_TRUE(id);
+        auto a = (*gl)->render(*id, v, {});
+        ASSERT_TRUE(a) << how << ": " << a.error().message;
+        render::ReferenceRenderer ref(2);
+        auto b = ref.render(*ref.addVolume(vol), v, {});
+        ASSERT_TRUE(b);
+        const Difference d = compare(a->left, b->left);
+        EXPECT_LE(d.shareOverOne, 0.001) << how;
+        EXPECT_LE(d.maxCounts, 8) << how;
+    }
+    if (started == 0) {
+        GTEST_SKIP() << "no EGL platform starts here";
+    }
+}
+
 TEST(RendererFactoryTest, MakesWhatItIsAskedFor) {
     auto ref = render::makeRenderer("reference", "auto");
     ASSERT_TRUE(ref);
@@ -429,5 +470,11 @@ TEST(RendererFactoryTest, MakesWhatItIsAskedFor) {
     EXPECT_NE(log.find("using"), std::string::npos) << log;
 }
 
-INSTANTIATE_TEST_SUITE_P(Backends, GlRendererTest, ::testing::Values("egl", "osmesa"),
-                         [](const auto& p) { return p.param; });
+// Hardware filtering on both backends (what llvmpipe uses by default), and the manual filter (what
+// GPUs use by default) on EGL.
+INSTANTIATE_TEST_SUITE_P(Backends, GlRendererTest,
+                         ::testing::Values(Backend{"egl", render::gl::VolumeFilter::Hardware, "egl"},
+                                           Backend{"osmesa", render::gl::VolumeFilter::Hardware, "osmesa"},
+                                           Backend{"egl", render::gl::VolumeFilter::Manual,
+                                                   "egl_manual_filter"}),
+                         [](const auto& p) { return p.param.label; });

@@ -49,12 +49,13 @@ const char* modeDefine(ProjectionMode mode) {
 GlRenderer::GlRenderer(std::unique_ptr<GlContext> context)
     : mContext(std::move(context)), mCache(CACHE_ENTRIES, CACHE_BYTES) {}
 
-proto::Result<std::unique_ptr<GlRenderer>> GlRenderer::create(std::unique_ptr<GlContext> context) {
+proto::Result<std::unique_ptr<GlRenderer>> GlRenderer::create(std::unique_ptr<GlContext> context,
+                                                              VolumeFilter filter) {
     if (!context) {
         return makeError(ErrorCode::Internal, "GlRenderer::create: no context");
     }
     std::unique_ptr<GlRenderer> renderer(new GlRenderer(std::move(context)));
-    if (auto r = renderer->init(); !r) {
+    if (auto r = renderer->init(filter); !r) {
         return r.error();
     }
     return renderer;
@@ -82,7 +83,7 @@ proto::Result<void> GlRenderer::checkGl(const std::string& what) {
     return {};
 }
 
-proto::Result<void> GlRenderer::init() {
+proto::Result<void> GlRenderer::init(VolumeFilter filter) {
     tCurrent = nullptr;  // the context was just made current by its create(); record it
     if (auto r = ensureCurrent(); !r) {
         return r;
@@ -96,8 +97,14 @@ proto::Result<void> GlRenderer::init() {
     };
     mGlRenderer = str(GL_RENDERER);
     const std::string version = str(GL_VERSION);
+    // llvmpipe and softpipe filter unorm16 textures with float weights (the accuracy bench shows at
+    // most one count against the reference); GPU texture units use 8-bit weights, which is visible in
+    // narrow windows, so there the shader filters by hand.
+    const bool software = mGlRenderer.find("llvmpipe") != std::string::npos ||
+                          mGlRenderer.find("softpipe") != std::string::npos;
+    mManualFilter = filter == VolumeFilter::Manual || (filter == VolumeFilter::Auto && !software);
     mName = "gl-" + mContext->apiName() + " (" + mGlRenderer + ", GL " +
-            version.substr(0, version.find(' ')) + ")";
+            version.substr(0, version.find(' ')) + (mManualFilter ? ", manual filter" : "") + ")";
     GLint major = 0, minor = 0;
     mGl.GetIntegerv(GL_MAJOR_VERSION, &major);
     mGl.GetIntegerv(GL_MINOR_VERSION, &minor);
@@ -133,7 +140,8 @@ proto::Result<void> GlRenderer::init() {
                 }
                 const std::string defines = std::string("#define MODE ") + modeDefine(mode) +
                                             "\n#define WEIGHTED " + (weighted ? "1" : "0") +
-                                            "\n#define OUTPUT_HU " + (hu ? "1" : "0") + "\n";
+                                            "\n#define OUTPUT_HU " + (hu ? "1" : "0") +
+                                            "\n#define MANUAL_FILTER " + (mManualFilter ? "1" : "0") + "\n";
                 auto program = GlProgram::build(mGl, vs, castFs, defines);
                 if (!program) {
                     return program.error();
@@ -156,6 +164,7 @@ proto::Result<void> GlRenderer::init() {
                 c.log2Decay = p.uniform("uLog2Decay");
                 c.window = p.uniform("uWindow");
                 c.scale = p.uniform("uScale");
+                c.dims = p.uniform("uDims");
             }
         }
     }
@@ -337,6 +346,7 @@ void GlRenderer::cast(const CastProgram& c, GLuint volumeTexture, const proto::S
     mGl.Uniform1f(c.log2Decay, float(-planes.falloffPerPlane / ln2));
     mGl.Uniform2f(c.window, float(view.window.level), float(1.0 / view.window.width));
     mGl.Uniform1f(c.scale, view.image.bits == 16 ? 65535.0f : 255.0f);
+    mGl.Uniform3f(c.dims, float(g.volume.dims.x), float(g.volume.dims.y), float(g.volume.dims.z));
     mGl.ActiveTexture(GL_TEXTURE0);
     mGl.BindTexture(GL_TEXTURE_3D, volumeTexture);
     mGl.Viewport(0, 0, view.image.width, view.image.height);

@@ -20,10 +20,18 @@
 
 namespace slabcast::render::gl {
 
+// How the volume is filtered between voxel centres.
+enum class VolumeFilter {
+    Auto,      // Hardware on Mesa's software rasterizers (float weights there), Manual elsewhere
+    Hardware,  // the texture unit's GL_LINEAR: fast; GPUs quantise its weights to 8 bits
+    Manual,    // 8 texelFetch and float32 weights in the shader: the reference's filter on any device
+};
+
 class GlRenderer final : public Renderer {
   public:
     // Takes a current context, loads the function table, compiles every shader variant.
-    static proto::Result<std::unique_ptr<GlRenderer>> create(std::unique_ptr<GlContext> context);
+    static proto::Result<std::unique_ptr<GlRenderer>> create(std::unique_ptr<GlContext> context,
+                                                             VolumeFilter filter = VolumeFilter::Auto);
     ~GlRenderer() override;
     GlRenderer(const GlRenderer&) = delete;
     GlRenderer& operator=(const GlRenderer&) = delete;
@@ -37,6 +45,7 @@ class GlRenderer final : public Renderer {
     const GlContext& context() const { return *mContext; }
     std::string glRenderer() const { return mGlRenderer; }
     int max3dTextureSize() const { return mMax3dTextureSize; }
+    bool manualFilter() const { return mManualFilter; }
 
   private:
     struct ResidentVolume {
@@ -47,7 +56,7 @@ class GlRenderer final : public Renderer {
     struct CastProgram {
         GlProgram program;
         GLint volume, ray0, stepU, stepV, eye, halfExtent, invExtent, zeta0, dz, lastM, frontM, weight0,
-            log2Decay, window, scale;
+            log2Decay, window, scale, dims;
     };
     struct WindowProgram {
         GlProgram program;
@@ -55,7 +64,7 @@ class GlRenderer final : public Renderer {
     };
 
     explicit GlRenderer(std::unique_ptr<GlContext> context);
-    proto::Result<void> init();
+    proto::Result<void> init(VolumeFilter filter);
     proto::Result<void> ensureCurrent();
     proto::Result<void> ensureDisplayTarget(int width, int height, int bits);
     proto::Result<GLuint> makeProjectionTexture(int width, int height);
@@ -72,6 +81,7 @@ class GlRenderer final : public Renderer {
     std::string mGlRenderer;
     int mMax3dTextureSize = 0;
     int mMaxTextureSize = 0;
+    bool mManualFilter = false;
     GLuint mVertexArray = 0;
     GLuint mFramebuffer = 0;
     std::vector<CastProgram> mCastPrograms;  // index: mode * 4 + weighted * 2 + hu
