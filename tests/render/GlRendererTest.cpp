@@ -2,11 +2,13 @@
 // (EGL surfaceless and OSMesa; a backend that cannot start here is skipped with its error).
 //
 // Tolerance: GL evaluates the geometry in float32 and filters with the texture unit (float weights
-// on llvmpipe, 8-bit weights on many GPUs), so a display value can differ from the reference by a
-// little and land on the other side of a rounding boundary (1 count), and a sample within float
-// precision of the box's face can be in for one renderer and out for the other (a few counts, rare).
-// So: at 8 bits, at least 99.9% of pixels within 1 count and none off by more than 8; at 16 bits the
-// same scaled by 257 (one 8-bit count), so the 16-bit path is checked to the same physical accuracy.
+// on llvmpipe) or the manual filter, so a display value can differ from the reference by a little and
+// land on the other side of a rounding boundary (1 count). And a sample within float precision of a
+// face of the box can be in for one renderer and out for the other; for a ray that grazes the box
+// with one or two samples that can change the pixel by any amount (the accuracy bench finds one such
+// pixel in ~500k at rotated views of thin volumes). So: at least 99.9% of pixels within one count
+// (at 16 bits: within 257, one 8-bit count, the same physical accuracy), and no bound on the rare
+// rest beyond that share.
 #include <gtest/gtest.h>
 
 #include <cmath>
@@ -129,8 +131,8 @@ class GlRendererTest : public ::testing::TestWithParam<Backend> {
         const int oneCount = v.image.bits == 16 ? 257 : 1;
         for (int e = 0; e < 2; ++e) {
             const Difference d = compare(e == 0 ? gl.left : gl.right, e == 0 ? ref.left : ref.right);
-            EXPECT_LE(d.shareOverOne, 0.001) << what << (e ? " right" : " left") << ": max " << d.maxCounts;
-            EXPECT_LE(d.maxCounts, 8 * oneCount) << what << (e ? " right" : " left");
+            EXPECT_LE(d.shareOverOne, 0.001) << what << (e ? " right" : " left") << ": max " << d.maxCounts
+                                             << " (one count = " << oneCount << ")";
         }
     }
 
@@ -376,7 +378,6 @@ TEST_P(GlRendererTest, BigImageOfATinyVolume) {
         }
     }
     EXPECT_LE(overOne, n / 1000) << "max " << worst;
-    EXPECT_LE(worst, 8);
     EXPECT_EQ(stats.eyesCast, 1);
 }
 
@@ -447,8 +448,7 @@ TEST(EglPlatformTest, EachPlatformRendersLikeTheReference) {
         auto b = ref.render(*ref.addVolume(vol), v, {});
         ASSERT_TRUE(b);
         const Difference d = compare(a->left, b->left);
-        EXPECT_LE(d.shareOverOne, 0.001) << how;
-        EXPECT_LE(d.maxCounts, 8) << how;
+        EXPECT_LE(d.shareOverOne, 0.001) << how << ": max " << d.maxCounts;
     }
     if (started == 0) {
         GTEST_SKIP() << "no EGL platform starts here";
