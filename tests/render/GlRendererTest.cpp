@@ -18,6 +18,7 @@
 #include "render/ReferenceRenderer.hpp"
 #include "render/RendererFactory.hpp"
 #include "render/gl/EglContext.hpp"
+#include "render/gl/GlProgram.hpp"
 #include "render/gl/GlRenderer.hpp"
 #include "render/gl/OsMesaContext.hpp"
 
@@ -453,6 +454,26 @@ TEST(EglPlatformTest, EachPlatformRendersLikeTheReference) {
     if (started == 0) {
         GTEST_SKIP() << "no EGL platform starts here";
     }
+}
+
+// A shader that does not compile: the error names the call, the file and carries the driver's log.
+TEST(GlProgramTest, CompileErrorNamesFileAndLog) {
+    auto ctx = render::gl::OsMesaContext::create();
+    if (!ctx) {
+        GTEST_SKIP() << ctx.error().message;
+    }
+    render::gl::GlFunctions gl;
+    ASSERT_TRUE(gl.load(**ctx));
+    const render::gl::ShaderSource vs{"fullscreen.vert",
+                                      "#version 330 core\nvoid main() { gl_Position = vec4(0.0); }\n"};
+    const render::gl::ShaderSource fs{"broken.frag",
+                                      "#version 330 core\nout vec4 c;\nvoid main() { c = nope; }\n"};
+    auto program = render::gl::GlProgram::build(gl, vs, fs, "#define X 1\n");
+    ASSERT_FALSE(program);
+    EXPECT_EQ(program.error().code, proto::ErrorCode::BackendError);
+    EXPECT_NE(program.error().message.find("glCompileShader(broken.frag)"), std::string::npos)
+        << program.error().message;
+    EXPECT_NE(program.error().message.find("nope"), std::string::npos) << program.error().message;
 }
 
 TEST(RendererFactoryTest, MakesWhatItIsAskedFor) {
