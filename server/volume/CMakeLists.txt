@@ -24,6 +24,7 @@ endif()
 
 add_library(slabcast_volume STATIC
   ChestPhantom.cpp
+  DicomFileCheck.cpp
   DicomSeriesLoader.cpp
   DicomSlice.cpp
   NiftiLoader.cpp

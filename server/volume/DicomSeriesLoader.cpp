@@ -5,7 +5,6 @@
 #include <cstdio>
 #include <exception>
 #include <filesystem>
-#include <map>
 #include <system_error>
 #include <vector>
 
@@ -36,6 +35,14 @@ std::string mm(double v) {
     char buf[32];
     std::snprintf(buf, sizeof buf, "%.3f mm", v);
     return buf;
+}
+
+// "series 3 CT axial": enough to tell series apart in a warning, nothing patient-identifying.
+std::string describe(const DicomSlice& s) {
+    const glm::dvec3 n = glm::abs(s.normal());
+    const char* plane = n.z >= n.x && n.z >= n.y ? "axial" : (n.y >= n.x ? "coronal" : "sagittal");
+    return "series " + (s.seriesNumber.empty() ? std::string("?") : s.seriesNumber) + " " +
+           (s.modality.empty() ? std::string("?") : s.modality) + " " + plane;
 }
 
 std::string sizeText(int columns, int rows) {
@@ -90,7 +97,10 @@ proto::Result<std::vector<DicomSlice>> Loader::scanFolder() const {
             slices.push_back(std::move(*slice));
             continue;
         }
-        warn(path + ": skipping " + files[n].filename().string() + ": " + slice.error().message);
+        if (slice.error().code != ErrorCode::Unsupported) {
+            return slice.error();
+        }
+        warn("skipping " + slice.error().message);
         if (firstSkip.empty()) {
             firstSkip = slice.error().message;
         }
@@ -104,31 +114,41 @@ proto::Result<std::vector<DicomSlice>> Loader::scanFolder() const {
     return slices;
 }
 
+// A series is one SeriesInstanceUID and one orientation: scanners often put localizers (another
+// orientation) into the same series as the axial stack.
+bool sameSeries(const DicomSlice& a, const DicomSlice& b) {
+    return a.seriesUid == b.seriesUid && glm::length(a.rowDir - b.rowDir) <= ORIENTATION_TOLERANCE &&
+           glm::length(a.colDir - b.colDir) <= ORIENTATION_TOLERANCE;
+}
+
 proto::Result<std::vector<DicomSlice>> Loader::pickSeries(std::vector<DicomSlice> slices) const {
-    std::map<std::string, std::vector<DicomSlice>> bySeries;
+    std::vector<std::vector<DicomSlice>> groups;
     for (auto& s : slices) {
-        bySeries[s.seriesUid].push_back(std::move(s));
+        auto group = std::find_if(groups.begin(), groups.end(),
+                                  [&](const std::vector<DicomSlice>& g) { return sameSeries(g.front(), s); });
+        if (group == groups.end()) {
+            groups.emplace_back();
+            group = groups.end() - 1;
+        }
+        group->push_back(std::move(s));
     }
-    if (bySeries.size() == 1) {
-        return std::move(bySeries.begin()->second);
+    if (groups.size() == 1) {
+        return std::move(groups.front());
     }
-    // The largest series wins; on a tie the first UID in sort order, so the choice is repeatable.
-    auto best = bySeries.begin();
+    // The largest wins; on a tie the first met in file-name order, so the choice is repeatable.
+    auto best = groups.begin();
     std::string counts;
-    for (auto it = bySeries.begin(); it != bySeries.end(); ++it) {
-        if (it->second.size() > best->second.size()) {
+    for (auto it = groups.begin(); it != groups.end(); ++it) {
+        if (it->size() > best->size()) {
             best = it;
         }
-        const DicomSlice& first = it->second.front();
-        counts += (counts.empty() ? "" : ", ") + std::string("series ") +
-                  (first.seriesNumber.empty() ? "?" : first.seriesNumber) + " " + first.modality + ": " +
-                  std::to_string(it->second.size()) + " slices";
+        counts += (counts.empty() ? "" : ", ") + describe(it->front()) + ": " + std::to_string(it->size()) +
+                  (it->size() == 1 ? " slice" : " slices");
     }
-    const DicomSlice& chosen = best->second.front();
-    warn(path + ": the folder holds " + std::to_string(bySeries.size()) + " series (" + counts +
-         "); loading the largest, series " + (chosen.seriesNumber.empty() ? "?" : chosen.seriesNumber) +
-         " with " + std::to_string(best->second.size()) + " slices");
-    return std::move(best->second);
+    warn(path + ": the folder holds " + std::to_string(groups.size()) + " series or orientations (" + counts +
+         "); loading the largest, " + describe(best->front()) + " with " + std::to_string(best->size()) +
+         " slices");
+    return std::move(*best);
 }
 
 proto::Result<void> Loader::checkConsistent(const std::vector<DicomSlice>& series) const {

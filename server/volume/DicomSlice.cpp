@@ -12,6 +12,8 @@
 #include <gdcmStringFilter.h>
 #include <gdcmTag.h>
 
+#include "volume/DicomFileCheck.hpp"
+
 namespace slabcast::volume {
 
 namespace {
@@ -83,6 +85,11 @@ void convertPixels(const char* buffer, std::size_t n, const gdcm::PixelFormat& p
 }  // namespace
 
 proto::Result<DicomSlice> readDicomSliceHeader(const std::filesystem::path& file) {
+    if (const DicomFileVerdict v = checkDicomFile(file); v.kind != DicomFileVerdict::Kind::Ok) {
+        return makeError(
+            v.kind == DicomFileVerdict::Kind::NotDicom ? ErrorCode::Unsupported : ErrorCode::CorruptData,
+            fileName(file) + ": " + v.problem);
+    }
     try {
         gdcm::Reader reader;
         reader.SetFileName(file.c_str());
@@ -117,7 +124,15 @@ proto::Result<DicomSlice> readDicomSliceHeader(const std::filesystem::path& file
                                                          ": not a greyscale image (SamplesPerPixel " +
                                                          std::to_string(static_cast<int>(samples[0])) + ")");
         }
+        // GDCM's ImageReader asserts (aborts) on a FrameIncrementPointer without NumberOfFrames, as in
+        // pydicom's rtdose_1frame.dcm.
         const auto frames = numbers(0x0028, 0x0008);
+        if (frames.empty() && reader.GetFile().GetDataSet().FindDataElement(gdcm::Tag(0x0028, 0x0009))) {
+            return makeError(
+                ErrorCode::CorruptData,
+                fileName(file) +
+                    ": malformed multi-frame header (FrameIncrementPointer without NumberOfFrames)");
+        }
         if (!frames.empty() && frames[0] > 1) {
             return makeError(ErrorCode::Unsupported, fileName(file) + ": multi-frame images (" +
                                                          std::to_string(static_cast<int>(frames[0])) +
@@ -195,8 +210,8 @@ proto::Result<void> readDicomSlicePixels(const DicomSlice& slice, HuClamp& clamp
         }
         const std::size_t n = static_cast<std::size_t>(slice.rows) * slice.columns;
         const std::size_t expected = n * (bitsAllocated / 8);
-        // A raw (uncompressed) element shorter than the image means the file was cut short; GDCM may
-        // still hand back a buffer for it.
+        // checkDicomFile (in readDicomSliceHeader) caught files cut short; this catches an element
+        // that is complete but declares too few bytes for Rows x Columns.
         const gdcm::DataSet& ds = reader.GetFile().GetDataSet();
         if (!ds.FindDataElement(PIXEL_DATA)) {
             return makeError(ErrorCode::CorruptData, name + ": no pixel data");

@@ -33,8 +33,10 @@ struct DicomSlice {
     glm::dvec3 normal() const { return glm::cross(rowDir, colDir); }
 };
 
-// The slice's header, or an error saying why the file is not a usable image slice (the series loader
-// turns those into "skipped" warnings). Never throws.
+// The slice's header, or an error saying why not: ErrorCode::Unsupported for a file that is not an
+// image slice at all (not DICOM, a DICOMDIR, no position, colour, multi-frame: the series loader
+// skips those with a warning), CorruptData for a DICOM file that is cut short or malformed (an error:
+// skipping it could silently drop a slice). Never throws.
 proto::Result<DicomSlice> readDicomSliceHeader(const std::filesystem::path& file);
 
 // Decodes the slice's pixels into rows * columns HU values (row by row), applying its rescale and

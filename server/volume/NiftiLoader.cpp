@@ -30,6 +30,24 @@ double mmPerUnit(int xyzUnits) {
     }
 }
 
+// nifti_image_load zero-fills a file cut short and only prints a warning; this reads the last byte.
+bool voxelDataComplete(const nifti_image& nim) {
+    if (nim.iname == nullptr) {
+        return false;
+    }
+    znzFile f = znzopen(nim.iname, "rb", nifti_is_gzfile(nim.iname));
+    if (znz_isnull(f)) {
+        return false;
+    }
+    const auto last =
+        static_cast<znz_off_t>(nim.iname_offset) + static_cast<znz_off_t>(nim.nvox * nim.nbyper) - 1;
+    char byte = 0;
+    // znzseek returns fseek's 0 or gzseek's new offset; both are >= 0 on success.
+    const bool complete = znzseek(f, last, SEEK_SET) >= 0 && znzread(&byte, 1, 1, f) == 1;
+    znzclose(f);
+    return complete;
+}
+
 template <class T>
 void convertAs(const void* data, std::size_t n, double slope, double inter, HuClamp& clamp, int16_t* out) {
     clamp.convert(static_cast<const T*>(data), n, slope, inter, out);
@@ -102,6 +120,11 @@ proto::Result<std::shared_ptr<const Volume>> loadNifti(const std::string& path, 
     if (nim->dim[0] > 3 && nim->nvox > static_cast<std::size_t>(nx) * ny * nz) {
         warn(path + ": NIfTI file has " + std::to_string(nim->dim[0]) +
              " dimensions; using its first volume");
+    }
+    if (!voxelDataComplete(*nim)) {
+        return makeError(ErrorCode::CorruptData,
+                         path + ": NIfTI voxel data cut short (the file ends before " +
+                             std::to_string(nim->nvox * nim->nbyper) + " bytes of voxels)");
     }
     if (nifti_image_load(nim.get()) != 0 || nim->data == nullptr) {
         return makeError(ErrorCode::CorruptData,

@@ -1,0 +1,78 @@
+// NIfTI-1 round trips: every voxel order, sform and qform, .nii and .nii.gz, scaling.
+#include <fstream>
+#include <string>
+#include <vector>
+
+#include <gtest/gtest.h>
+
+#include "TestFileWriters.hpp"
+#include "VolumeTestSupport.hpp"
+#include "volume/VolumeLoader.hpp"
+
+using namespace slabcast::volume;
+using namespace slabcast::volume::test;
+using slabcast::proto::ErrorCode;
+
+TEST(NiftiLoader, EveryVoxelOrderWithSformComesBack) {
+    TempDir dir;
+    const Volume truth = makeTruth({4, 3, 5}, {0.75, 0.5, 2.0}, {-10.0, 20.0, -30.5});
+    int n = 0;
+    for (const FileLayout& layout : allLayouts()) {
+        const std::string path = dir / ("v" + std::to_string(n++) + ".nii");
+        writeNifti(path, layOut(truth, layout));
+        auto v = loadVolume(path);
+        ASSERT_TRUE(v) << v.error().message;
+        expectSameGrid(truth, **v);
+    }
+}
+
+TEST(NiftiLoader, QformInGzipComesBack) {
+    TempDir dir;
+    const Volume truth = makeTruth({6, 5, 4}, {0.8, 0.8, 1.5}, {100.0, -50.0, 12.0});
+    FileLayout ras;  // the usual NIfTI order: i to the right, j anterior
+    ras.reversed = {true, true, false};
+    for (const FileLayout& layout : {ras, FileLayout{{2, 0, 1}, {false, true, true}}}) {
+        const std::string path = dir / "q.nii.gz";
+        writeNifti(path, layOut(truth, layout), {NiftiTransform::Qform, DT_INT16});
+        ASSERT_TRUE(std::filesystem::exists(path));
+        auto v = loadVolume(path);
+        ASSERT_TRUE(v) << v.error().message;
+        expectSameGrid(truth, **v, 1e-3);  // the quaternion is stored in float
+    }
+}
+
+TEST(NiftiLoader, AppliesSclSlopeAndInter) {
+    TempDir dir;
+    const Volume truth = makeTruth();
+    writeNifti(dir / "u.nii", layOut(truth, {}), {NiftiTransform::Sform, DT_UINT16});
+    auto v = loadVolume(dir / "u.nii");
+    ASSERT_TRUE(v) << v.error().message;
+    expectSameGrid(truth, **v);
+}
+
+TEST(NiftiLoader, NoTransformUsesPixdimWithAWarning) {
+    TempDir dir;
+    const Volume truth = makeTruth();
+    writeNifti(dir / "p.nii", layOut(truth, {}), {NiftiTransform::None, DT_INT16});
+    std::vector<std::string> warnings;
+    LoadOptions o;
+    o.warn = [&](const std::string& m) { warnings.push_back(m); };
+    auto v = loadVolume(dir / "p.nii", o);
+    ASSERT_TRUE(v) << v.error().message;
+    EXPECT_EQ((*v)->dims, truth.dims);
+    EXPECT_NEAR((*v)->spacingMm.z, truth.spacingMm.z, 1e-6);
+    ASSERT_EQ(warnings.size(), 1u);
+    EXPECT_NE(warnings[0].find("neither sform nor qform"), std::string::npos) << warnings[0];
+}
+
+TEST(NiftiLoader, TruncatedFileIsAnError) {
+    TempDir dir;
+    for (const std::string name : {"t.nii", "t.nii.gz"}) {
+        writeNifti(dir / name, layOut(makeTruth({20, 20, 20}), {}));
+        std::filesystem::resize_file(dir / name, std::filesystem::file_size(dir / name) - 30);
+        auto v = loadVolume(dir / name);
+        ASSERT_FALSE(v) << name;
+        EXPECT_EQ(v.error().code, ErrorCode::CorruptData);
+        EXPECT_NE(v.error().message.find(dir / name), std::string::npos) << v.error().message;
+    }
+}

@@ -1,0 +1,94 @@
+// NRRD round trips: every voxel order, LPS / RAS / LAS spaces, raw and gzip, detached .nhdr.
+#include <string>
+#include <vector>
+
+#include <gtest/gtest.h>
+
+#include "TestFileWriters.hpp"
+#include "VolumeTestSupport.hpp"
+#include "volume/VolumeLoader.hpp"
+
+using namespace slabcast::volume;
+using namespace slabcast::volume::test;
+using slabcast::proto::ErrorCode;
+
+TEST(NrrdLoader, EveryVoxelOrderInEverySpaceComesBack) {
+    TempDir dir;
+    const Volume truth = makeTruth({4, 3, 5}, {0.75, 0.5, 2.0}, {-10.0, 20.0, -30.5});
+    int n = 0;
+    for (const char* space :
+         {"left-posterior-superior", "right-anterior-superior", "left-anterior-superior"}) {
+        for (const FileLayout& layout : allLayouts()) {
+            const std::string path = dir / ("v" + std::to_string(n++) + ".nrrd");
+            NrrdSpec spec;
+            spec.space = space;
+            writeNrrd(path, layOut(truth, layout), spec);
+            auto v = loadVolume(path);
+            ASSERT_TRUE(v) << space << ": " << v.error().message;
+            expectSameGrid(truth, **v);
+        }
+    }
+}
+
+TEST(NrrdLoader, GzipAndDetachedHeaders) {
+    TempDir dir;
+    const Volume truth = makeTruth({6, 5, 4}, {0.8, 0.8, 1.5}, {100.0, -50.0, 12.0});
+    const FileLayout layout{{1, 2, 0}, {true, false, true}};
+    const struct {
+        const char* name;
+        NrrdEncoding encoding;
+        bool detached;
+    } cases[] = {{"g.nrrd", NrrdEncoding::Gzip, false},
+                 {"r.nhdr", NrrdEncoding::Raw, true},
+                 {"gz.nhdr", NrrdEncoding::Gzip, true}};
+    for (const auto& c : cases) {
+        NrrdSpec spec;
+        spec.encoding = c.encoding;
+        spec.detached = c.detached;
+        spec.space = "right-anterior-superior";
+        writeNrrd(dir / c.name, layOut(truth, layout), spec);
+        auto v = loadVolume(dir / c.name);
+        ASSERT_TRUE(v) << c.name << ": " << v.error().message;
+        expectSameGrid(truth, **v);
+    }
+}
+
+TEST(NrrdLoader, NoSpaceUsesSpacingsWithAWarning) {
+    TempDir dir;
+    const Volume truth = makeTruth();
+    NrrdSpec spec;
+    spec.withSpace = false;
+    writeNrrd(dir / "s.nrrd", layOut(truth, {}), spec);
+    std::vector<std::string> warnings;
+    LoadOptions o;
+    o.warn = [&](const std::string& m) { warnings.push_back(m); };
+    auto v = loadVolume(dir / "s.nrrd", o);
+    ASSERT_TRUE(v) << v.error().message;
+    EXPECT_EQ((*v)->hu, truth.hu);
+    EXPECT_NEAR((*v)->spacingMm.y, truth.spacingMm.y, 1e-9);
+    ASSERT_EQ(warnings.size(), 1u);
+    EXPECT_NE(warnings[0].find("no space"), std::string::npos) << warnings[0];
+}
+
+TEST(NrrdLoader, MissingDetachedDataIsAnErrorNamingTheHeader) {
+    TempDir dir;
+    NrrdSpec spec;
+    spec.detached = true;
+    writeNrrd(dir / "d.nhdr", layOut(makeTruth(), {}), spec);
+    std::filesystem::remove(dir / "d.raw");
+    auto v = loadVolume(dir / "d.nhdr");
+    ASSERT_FALSE(v);
+    EXPECT_EQ(v.error().code, ErrorCode::CorruptData);
+    EXPECT_NE(v.error().message.find("d.nhdr"), std::string::npos) << v.error().message;
+}
+
+TEST(NrrdLoader, ObliqueSpaceDirectionsAreRefused) {
+    TempDir dir;
+    FileGrid g = layOut(makeTruth(), {});
+    g.stepLpsMm[0] = glm::dvec3(0.7 * std::cos(0.2), 0.7 * std::sin(0.2), 0);  // 11.5 deg
+    writeNrrd(dir / "o.nrrd", g);
+    auto v = loadVolume(dir / "o.nrrd");
+    ASSERT_FALSE(v);
+    EXPECT_EQ(v.error().code, ErrorCode::Unsupported);
+    EXPECT_NE(v.error().message.find("11.5 deg"), std::string::npos) << v.error().message;
+}
