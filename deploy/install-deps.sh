@@ -17,6 +17,9 @@ packages=(
   libcli11-dev libspdlog-dev
   # tests and benchmarks
   libgtest-dev libgmock-dev libbenchmark-dev
+  # clients: slabcast-view's window (GLFW, DejaVu for its overlay text); their e2e tests (Chromium for
+  # the browser client, Xvfb and xdotool for the viewer's window)
+  libglfw3-dev fonts-dejavu-core chromium xvfb xauth xdotool
 )
 
 missing=()

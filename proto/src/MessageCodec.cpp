@@ -210,7 +210,8 @@ Result<ClientMessage> parseClientMessage(std::string_view text, std::optional<ui
 
 Result<void> applyViewCommand(View& view, const ClientMessage& message) {
     View updated = view;
-    if (const auto it = message.body.find("preset"); it != message.body.end()) {
+    // Only "view" defines preset; in any other message it is an unknown field, ignored.
+    if (const auto it = message.body.find("preset"); message.type == "view" && it != message.body.end()) {
         const auto preset = findWindowPreset(it->get<std::string>());
         if (!preset) {
             std::string names;

@@ -452,7 +452,16 @@ void StreamServer::handleMessage(Connection& c, const std::string& text) {
                        seq);
             return;
         }
+        if (m.body.contains("view")) {
+            proto::View updated = c.request.view;
+            if (auto r = applyViewChecked(updated, m); !r) {
+                queueError(c, r.error(), seq);
+                return;
+            }
+            c.request.view = updated;
+        }
         c.request.volumeIndex = *index;
+        c.request.seq = seq.value_or(c.request.seq);
         c.opened = true;
         queueText(
             c, json{{"type", "opened"}, {"volume", id}, {"view", proto::viewToJson(c.request.view)}}.dump());
@@ -466,19 +475,8 @@ void StreamServer::handleMessage(Connection& c, const std::string& text) {
             return;
         }
         proto::View updated = c.request.view;
-        if (auto r = proto::applyViewCommand(updated, m); !r) {
+        if (auto r = applyViewChecked(updated, m); !r) {
             queueError(c, r.error(), seq);
-            return;
-        }
-        const int64_t pixels = int64_t{updated.image.width} * updated.image.height;
-        if (pixels > mConfig.maxImagePixels) {
-            queueError(
-                c,
-                makeError(ErrorCode::TooLarge, "view.image width x height must be at most " +
-                                                   std::to_string(mConfig.maxImagePixels) + " pixels, got " +
-                                                   std::to_string(updated.image.width) + "x" +
-                                                   std::to_string(updated.image.height)),
-                seq);
             return;
         }
         c.request.view = updated;
@@ -504,6 +502,22 @@ void StreamServer::handleMessage(Connection& c, const std::string& text) {
     } else if (m.type == "stats") {
         queueText(c, statsMessage(c));
     }
+}
+
+proto::Result<void> StreamServer::applyViewChecked(proto::View& view, const proto::ClientMessage& m) const {
+    proto::View updated = view;
+    if (auto r = proto::applyViewCommand(updated, m); !r) {
+        return r;
+    }
+    const int64_t pixels = int64_t{updated.image.width} * updated.image.height;
+    if (pixels > mConfig.maxImagePixels) {
+        return makeError(ErrorCode::TooLarge, "view.image width x height must be at most " +
+                                                  std::to_string(mConfig.maxImagePixels) + " pixels, got " +
+                                                  std::to_string(updated.image.width) + "x" +
+                                                  std::to_string(updated.image.height));
+    }
+    view = updated;
+    return {};
 }
 
 void StreamServer::queueText(Connection& c, std::string text) {

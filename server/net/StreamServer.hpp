@@ -18,6 +18,7 @@
 #include "session/Catalog.hpp"
 #include "session/RenderService.hpp"
 #include "session/ServerMetrics.hpp"
+#include "slabcast/proto/MessageCodec.hpp"
 #include "slabcast/proto/Result.hpp"
 
 struct lws;
@@ -58,6 +59,8 @@ class StreamServer {
     void onWakeUp();
 
     void handleMessage(Connection& c, const std::string& text);
+    // A view or open message's preset and partial view, within the image size limit; all or nothing.
+    proto::Result<void> applyViewChecked(proto::View& view, const proto::ClientMessage& m) const;
     void queueText(Connection& c, std::string text);
     void queueError(Connection& c, const proto::Error& error, std::optional<uint32_t> seq);
     bool takeCommandToken(Connection& c);

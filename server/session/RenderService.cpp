@@ -265,6 +265,7 @@ void RenderService::run(render::Renderer& renderer, const std::function<void()>&
                 continue;
             }
             if (auto cached = findCached(job.encodeKey)) {
+                mMetrics.renderShares++;
                 encoded[job.encodeKey] = cached;
                 continue;
             }

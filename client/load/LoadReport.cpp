@@ -1,0 +1,172 @@
+#include "LoadReport.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <cstdio>
+
+namespace slabcast::load {
+
+double percentile(std::vector<double> values, double p) {
+    if (values.empty()) {
+        return 0;
+    }
+    std::sort(values.begin(), values.end());
+    const auto rank = static_cast<std::size_t>(std::ceil(p / 100.0 * static_cast<double>(values.size())));
+    return values[std::min(values.size() - 1, rank == 0 ? 0 : rank - 1)];
+}
+
+namespace {
+
+struct Summary {
+    uint64_t commands = 0, pairs = 0, finals = 0, interactives = 0, distinct = 0, bytes = 0, errors = 0,
+             wrong = 0, unanswered = 0;
+    double seconds = 0;
+    double renderMs = 0, encodeMs = 0;
+    std::vector<double> latencies;
+};
+
+Summary summarise(const std::vector<const ClientResult*>& clients) {
+    Summary s;
+    for (const ClientResult* c : clients) {
+        s.commands += c->commandsSent;
+        s.pairs += c->pairs;
+        s.finals += c->pairsFinal;
+        s.interactives += c->pairsInteractive;
+        s.distinct += c->distinctSeqs;
+        s.bytes += c->bytes;
+        s.errors += c->errors + (c->connected ? 0 : 1);
+        s.wrong += c->wrongPairs;
+        s.unanswered += c->unanswered;
+        s.seconds = std::max(s.seconds, c->seconds);
+        s.renderMs += c->renderMsSum;
+        s.encodeMs += c->encodeMsSum;
+        s.latencies.insert(s.latencies.end(), c->latenciesMs.begin(), c->latenciesMs.end());
+    }
+    return s;
+}
+
+nlohmann::json summaryJson(const Summary& s, double seconds) {
+    const double t = seconds > 0 ? seconds : 1;
+    return {{"commands", s.commands},
+            {"pairs", s.pairs},
+            {"pairs_final", s.finals},
+            {"pairs_interactive", s.interactives},
+            {"pairs_per_s", static_cast<double>(s.pairs) / t},
+            {"bytes", s.bytes},
+            {"bytes_per_s", static_cast<double>(s.bytes) / t},
+            // 1 - (commands that got a pair of their own) / commands
+            {"coalescing_ratio",
+             s.commands ? 1.0 - static_cast<double>(s.distinct) / static_cast<double>(s.commands) : 0.0},
+            {"latency_ms",
+             {{"p50", percentile(s.latencies, 50)},
+              {"p95", percentile(s.latencies, 95)},
+              {"p99", percentile(s.latencies, 99)},
+              {"max", s.latencies.empty() ? 0 : *std::max_element(s.latencies.begin(), s.latencies.end())},
+              {"samples", s.latencies.size()}}},
+            {"render_ms_mean", s.pairs ? s.renderMs / static_cast<double>(s.pairs) : 0.0},
+            {"encode_ms_mean", s.pairs ? s.encodeMs / static_cast<double>(s.pairs) : 0.0},
+            {"errors", s.errors},
+            {"wrong_pairs", s.wrong},
+            {"unanswered_commands", s.unanswered},
+            {"seconds", seconds}};
+}
+
+}  // namespace
+
+nlohmann::json LoadReport::toJson() const {
+    std::vector<const ClientResult*> all;
+    for (const auto& c : clients) {
+        all.push_back(&c);
+    }
+    nlohmann::json perClient = nlohmann::json::array();
+    for (const auto& c : clients) {
+        auto j = summaryJson(summarise({&c}), c.seconds);
+        j["client"] = c.client;
+        j["connected"] = c.connected;
+        if (!c.failure.empty()) {
+            j["failure"] = c.failure;
+        }
+        if (!c.errorSamples.empty()) {
+            j["error_samples"] = c.errorSamples;
+        }
+        perClient.push_back(j);
+    }
+    return {{"settings", settings},
+            {"total", summaryJson(summarise(all), wallSeconds)},
+            {"clients", perClient},
+            {"clean", clean()}};
+}
+
+std::string LoadReport::table() const {
+    const auto j = toJson();
+    std::string out;
+    char line[256];
+    std::snprintf(line, sizeof line, "%-7s %8s %7s %8s %6s %6s %9s %8s %8s %8s %8s %6s %5s\n", "client",
+                  "commands", "pairs", "pairs/s", "final", "inter", "MB/s", "p50 ms", "p95 ms", "p99 ms",
+                  "max ms", "coal", "err");
+    out += line;
+    auto row = [&](const std::string& name, const nlohmann::json& s) {
+        std::snprintf(line, sizeof line,
+                      "%-7s %8llu %7llu %8.1f %6llu %6llu %9.2f %8.1f %8.1f %8.1f %8.1f %6.2f %5llu\n",
+                      name.c_str(), s["commands"].get<unsigned long long>(),
+                      s["pairs"].get<unsigned long long>(), s["pairs_per_s"].get<double>(),
+                      s["pairs_final"].get<unsigned long long>(),
+                      s["pairs_interactive"].get<unsigned long long>(), s["bytes_per_s"].get<double>() / 1e6,
+                      s["latency_ms"]["p50"].get<double>(), s["latency_ms"]["p95"].get<double>(),
+                      s["latency_ms"]["p99"].get<double>(), s["latency_ms"]["max"].get<double>(),
+                      s["coalescing_ratio"].get<double>(),
+                      s["errors"].get<unsigned long long>() + s["wrong_pairs"].get<unsigned long long>());
+        out += line;
+    };
+    for (const auto& c : j["clients"]) {
+        row(std::to_string(c["client"].get<int>()), c);
+    }
+    row("total", j["total"]);
+    const auto& t = j["total"];
+    std::snprintf(line, sizeof line,
+                  "wrong pairs %llu, unanswered commands %llu, errors %llu, render %.2f ms, encode %.2f ms a "
+                  "pair: %s\n",
+                  t["wrong_pairs"].get<unsigned long long>(),
+                  t["unanswered_commands"].get<unsigned long long>(), t["errors"].get<unsigned long long>(),
+                  t["render_ms_mean"].get<double>(), t["encode_ms_mean"].get<double>(),
+                  clean() ? "clean" : "NOT CLEAN");
+    out += line;
+    return out;
+}
+
+std::string LoadReport::csv() const {
+    const auto j = toJson();
+    std::string out =
+        "client,commands,pairs,pairs_per_s,pairs_final,pairs_interactive,bytes_per_s,coalescing_ratio,p50_ms,"
+        "p95_ms,"
+        "p99_ms,max_ms,errors,wrong_pairs,unanswered_commands\n";
+    auto row = [&](const std::string& name, const nlohmann::json& s) {
+        char line[512];
+        std::snprintf(
+            line, sizeof line, "%s,%llu,%llu,%.3f,%llu,%llu,%.1f,%.4f,%.3f,%.3f,%.3f,%.3f,%llu,%llu,%llu\n",
+            name.c_str(), s["commands"].get<unsigned long long>(), s["pairs"].get<unsigned long long>(),
+            s["pairs_per_s"].get<double>(), s["pairs_final"].get<unsigned long long>(),
+            s["pairs_interactive"].get<unsigned long long>(), s["bytes_per_s"].get<double>(),
+            s["coalescing_ratio"].get<double>(), s["latency_ms"]["p50"].get<double>(),
+            s["latency_ms"]["p95"].get<double>(), s["latency_ms"]["p99"].get<double>(),
+            s["latency_ms"]["max"].get<double>(), s["errors"].get<unsigned long long>(),
+            s["wrong_pairs"].get<unsigned long long>(), s["unanswered_commands"].get<unsigned long long>());
+        out += line;
+    };
+    for (const auto& c : j["clients"]) {
+        row(std::to_string(c["client"].get<int>()), c);
+    }
+    row("total", j["total"]);
+    return out;
+}
+
+bool LoadReport::clean() const {
+    for (const auto& c : clients) {
+        if (!c.connected || c.errors || c.wrongPairs || c.unanswered) {
+            return false;
+        }
+    }
+    return !clients.empty();
+}
+
+}  // namespace slabcast::load

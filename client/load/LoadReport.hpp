@@ -1,0 +1,48 @@
+#pragma once
+// What slabcast-load measured, per client and in total, and how it is printed: a table for people,
+// JSON and CSV for tools. Plain data plus formatting; one thread.
+
+#include <cstdint>
+#include <string>
+#include <vector>
+
+#include <nlohmann/json.hpp>
+
+namespace slabcast::load {
+
+struct ClientResult {
+    int client = 0;
+    bool connected = false;
+    std::string failure;
+    uint64_t commandsSent = 0;
+    uint64_t pairs = 0;
+    uint64_t pairsFinal = 0;
+    uint64_t pairsInteractive = 0;
+    uint64_t distinctSeqs = 0;  // commands that got a pair of their own
+    uint64_t bytes = 0;
+    uint64_t errors = 0;
+    uint64_t wrongPairs = 0;  // bad frame, seq out of order or never sent, wrong size, content mismatch
+    uint64_t unanswered = 0;  // commands no pair ever reflected (at the end of the drain)
+    std::vector<double> latenciesMs;  // command sent -> first pair whose seq is at least its seq
+    double renderMsSum = 0;
+    double encodeMsSum = 0;
+    double seconds = 0;  // from the first command to the end of the drain
+    std::vector<std::string> errorSamples;
+};
+
+struct LoadReport {
+    nlohmann::json settings;
+    double wallSeconds = 0;
+    std::vector<ClientResult> clients;
+
+    nlohmann::json toJson() const;
+    std::string table() const;
+    std::string csv() const;
+    // Lost, mismatched or torn pairs, failed connections or error messages: the run is not clean.
+    bool clean() const;
+};
+
+// The p-th percentile (0..100) of the values, nearest rank; 0 for none.
+double percentile(std::vector<double> values, double p);
+
+}  // namespace slabcast::load

@@ -1,0 +1,116 @@
+// slabcast-load: N concurrent websocket clients replaying a reading-room interaction against a
+// slabcast-server; prints a table, writes JSON and CSV. Exit 0 for a clean run, 1 when any pair was
+// lost, wrong or any error came, 2 for a bad command line.
+
+#include <arpa/inet.h>
+
+#include <fstream>
+#include <iostream>
+
+#include <CLI/CLI.hpp>
+
+#include "LoadRunner.hpp"
+
+namespace {
+
+bool isLoopbackHost(const std::string& host) {
+    if (host == "localhost" || host == "::1") {
+        return true;
+    }
+    in_addr a{};
+    return inet_pton(AF_INET, host.c_str(), &a) == 1 && (ntohl(a.s_addr) >> 24) == 127;
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+    using slabcast::load::LoadOptions;
+    CLI::App app{"slabcast-load: measures how many stereo pairs a slabcast-server streams"};
+    LoadOptions o;
+    bool allowRemote = false;
+    std::string jsonPath, csvPath, encoding, interactiveEncoding;
+    int jpegQuality = 0;
+    bool noInteractive = false;
+    app.add_option("--host", o.host, "Server address (loopback unless --allow-remote)");
+    app.add_option("--port", o.port, "Server port")->required()->check(CLI::Range(1, 65535));
+    app.add_option("--token", o.token, "Token, when the server requires one");
+    app.add_flag("--allow-remote", allowRemote, "Allow a non-loopback server address");
+    app.add_option("--clients", o.clients, "Concurrent clients")->check(CLI::Range(1, 1024));
+    app.add_option("--rate", o.commandsPerS, "View commands a second, per client")
+        ->check(CLI::Range(0.1, 10000.0));
+    app.add_option("--duration", o.durationS, "Seconds of commands")->check(CLI::Range(0.1, 86400.0));
+    app.add_option("--count", o.maxCommands, "At most this many commands per client (0: no limit)")
+        ->check(CLI::NonNegativeNumber);
+    app.add_option("--drain", o.drainS, "Seconds to wait for the last command's final pair")
+        ->check(CLI::Range(0.0, 600.0));
+    app.add_option("--volume", o.volume, "Catalogue id (default: the first)");
+    app.add_option("--script", o.script.name,
+                   "Interaction: reading-room, wl-drag, slab-scroll, rotate, static")
+        ->check(CLI::IsMember(slabcast::load::scriptNames()));
+    app.add_option("--width", o.script.width, "Image width")->check(CLI::Range(1, 8192));
+    app.add_option("--height", o.script.height, "Image height")->check(CLI::Range(1, 8192));
+    app.add_option("--bits", o.script.bits, "Bits a pixel")->check(CLI::IsMember({8, 16}));
+    app.add_option("--samples-per-slice", o.script.samplesPerSlice, "Planes per slice spacing");
+    app.add_option("--thickness", o.script.thicknessMm,
+                   "Slab thickness in mm (the thickness phase varies it)");
+    app.add_option("--stagger", o.stagger, "Script offset between clients (0: all look at the same state)");
+    app.add_option("--encoding", encoding, "Final pairs' encoding")
+        ->check(CLI::IsMember({"raw", "zstd", "zstd_delta", "png", "jpeg"}));
+    app.add_option("--interactive-encoding", interactiveEncoding, "Interactive pairs' encoding")
+        ->check(CLI::IsMember({"raw", "zstd", "zstd_delta", "png", "jpeg"}));
+    app.add_option("--jpeg-quality", jpegQuality, "JPEG quality")->check(CLI::Range(1, 100));
+    app.add_option("--interactive-scale", o.interactiveScale, "Interactive downscale")
+        ->check(CLI::IsMember({1, 2, 4}));
+    app.add_flag("--no-interactive", noInteractive, "Ask for final-quality pairs only");
+    app.add_option("--json", jsonPath, "Write the report as JSON here");
+    app.add_option("--csv", csvPath, "Write per-client rows and the total as CSV here");
+    try {
+        app.parse(argc, argv);
+    } catch (const CLI::ParseError& e) {
+        return app.exit(e) == 0 ? 0 : 2;
+    }
+    if (!allowRemote && !isLoopbackHost(o.host)) {
+        std::cerr << "slabcast-load: " << o.host
+                  << " is not a loopback address; pass --allow-remote to load it\n";
+        return 2;
+    }
+    if (!encoding.empty()) {
+        o.settings["encoding"] = encoding;
+    }
+    if (!interactiveEncoding.empty()) {
+        o.settings["interactive_encoding"] = interactiveEncoding;
+    }
+    if (jpegQuality > 0) {
+        o.settings["jpeg_quality"] = jpegQuality;
+    }
+    o.settings["interactive_scale"] = o.interactiveScale;
+    if (noInteractive) {
+        o.settings["interactive"] = false;
+    }
+    auto report = slabcast::load::runLoad(o);
+    if (!report) {
+        std::cerr << "slabcast-load: " << report.error().message << "\n";
+        return 1;
+    }
+    report->settings = {{"host", o.host},
+                        {"port", o.port},
+                        {"clients", o.clients},
+                        {"commands_per_s", o.commandsPerS},
+                        {"duration_s", o.durationS},
+                        {"max_commands", o.maxCommands},
+                        {"script", o.script.name},
+                        {"width", o.script.width},
+                        {"height", o.script.height},
+                        {"bits", o.script.bits},
+                        {"samples_per_slice", o.script.samplesPerSlice},
+                        {"stagger", o.stagger},
+                        {"stream_settings", o.settings}};
+    std::cout << report->table();
+    if (!jsonPath.empty()) {
+        std::ofstream(jsonPath) << report->toJson().dump(2) << "\n";
+    }
+    if (!csvPath.empty()) {
+        std::ofstream(csvPath) << report->csv();
+    }
+    return report->clean() ? 0 : 1;
+}

@@ -1,0 +1,70 @@
+// Decodes one eye's payload (messages.json "encodings") to 8-bit grey, width x height, rows from the
+// top. 16-bit eyes are shown at 8 bits (the top byte): a screen shows 8.
+
+import { decompress } from '../vendor/fzstd.mjs';
+
+function rawToGrey(raw, width, height, bits) {
+  const n = width * height;
+  const expected = n * (bits / 8);
+  if (raw.length !== expected) throw new Error(`decoded eye has ${raw.length} bytes, ${width}x${height}x${bits} needs ${expected}`);
+  if (bits === 8) return new Uint8ClampedArray(raw.buffer, raw.byteOffset, n);
+  const grey = new Uint8ClampedArray(n);
+  for (let i = 0; i < n; i++) grey[i] = raw[2 * i + 1];
+  return grey;
+}
+
+// Undoes the row-delta filter: each value was stored minus its left neighbour, modulo 2^bits.
+function undoRowDelta(raw, width, height, bits) {
+  if (bits === 8) {
+    for (let y = 0; y < height; y++) {
+      let previous = 0;
+      for (let x = 0, i = y * width; x < width; x++, i++) {
+        previous = (previous + raw[i]) & 0xff;
+        raw[i] = previous;
+      }
+    }
+  } else {
+    for (let y = 0; y < height; y++) {
+      let previous = 0;
+      for (let x = 0, i = 2 * y * width; x < width; x++, i += 2) {
+        previous = (previous + (raw[i] | (raw[i + 1] << 8))) & 0xffff;
+        raw[i] = previous & 0xff;
+        raw[i + 1] = previous >> 8;
+      }
+    }
+  }
+  return raw;
+}
+
+async function imageFileToGrey(payload, type, width, height) {
+  const bitmap = await createImageBitmap(new Blob([payload], { type }));
+  if (bitmap.width !== width || bitmap.height !== height) {
+    throw new Error(`${type} eye is ${bitmap.width}x${bitmap.height}, the header says ${width}x${height}`);
+  }
+  const canvas = new OffscreenCanvas(width, height);
+  const context = canvas.getContext('2d', { willReadFrequently: true });
+  context.drawImage(bitmap, 0, 0);
+  bitmap.close();
+  const rgba = context.getImageData(0, 0, width, height).data;
+  const grey = new Uint8ClampedArray(width * height);
+  for (let i = 0; i < grey.length; i++) grey[i] = rgba[4 * i];
+  return grey;
+}
+
+/** Resolves to a Uint8ClampedArray of width*height grey values. */
+export async function decodeEye(payload, encoding, width, height, bits) {
+  switch (encoding) {
+    case 'raw':
+      return rawToGrey(payload, width, height, bits);
+    case 'zstd':
+      return rawToGrey(decompress(payload), width, height, bits);
+    case 'zstd_delta':
+      return rawToGrey(undoRowDelta(decompress(payload), width, height, bits), width, height, bits);
+    case 'png':
+      return imageFileToGrey(payload, 'image/png', width, height);
+    case 'jpeg':
+      return imageFileToGrey(payload, 'image/jpeg', width, height);
+    default:
+      throw new Error(`encoding ${encoding} is not one this client decodes`);
+  }
+}

@@ -1,0 +1,99 @@
+// ViewerSession without a network: what it answers to hello, how it refuses another protocol version
+// or an unknown volume, how view changes become commands and a reconnection restores the view.
+
+#include <gtest/gtest.h>
+#include <nlohmann/json.hpp>
+
+#include "ViewerSession.hpp"
+#include "slabcast/proto/ViewCodec.hpp"
+
+namespace slabcast::viewer {
+namespace {
+
+using nlohmann::json;
+
+json hello(int version = 1) {
+    return {{"type", "hello"},
+            {"protocol", "slabcast"},
+            {"protocol_version", version},
+            {"volumes", json::array({{{"id", "a"}, {"dims", {4, 4, 4}}, {"spacing_mm", {1, 1, 2}}},
+                                     {{"id", "b"}, {"dims", {4, 4, 4}}, {"spacing_mm", {1, 1, 1}}}})}};
+}
+
+struct Fixture {
+    std::vector<json> sent;
+    ViewerSession session;
+    explicit Fixture(ViewerSession::Config config = {})
+        : session(std::move(config), [this](std::string text) { sent.push_back(json::parse(text)); }) {}
+};
+
+TEST(ViewerSessionTest, HelloIsAnsweredWithOpenOfTheFirstVolumeAndTheWholeView) {
+    Fixture f;
+    f.session.onConnected();
+    f.session.onText(hello().dump());
+    ASSERT_EQ(f.sent.size(), 1u);
+    EXPECT_EQ(f.sent[0]["type"], "open");
+    EXPECT_EQ(f.sent[0]["volume"], "a");
+    EXPECT_EQ(f.sent[0]["view"], proto::viewToJson(proto::View::defaults()));
+    EXPECT_FALSE(f.session.fatalError());
+}
+
+TEST(ViewerSessionTest, AnotherProtocolVersionIsFatalAndNamesBothVersions) {
+    Fixture f;
+    f.session.onText(hello(7).dump());
+    ASSERT_TRUE(f.session.fatalError());
+    EXPECT_NE(f.session.fatalError()->message.find("version 7"), std::string::npos);
+    EXPECT_NE(f.session.fatalError()->message.find("version 1"), std::string::npos);
+    EXPECT_TRUE(f.sent.empty());
+}
+
+TEST(ViewerSessionTest, UnknownVolumeIsFatalAndListsTheCatalogue) {
+    ViewerSession::Config c;
+    c.volumeId = "zzz";
+    Fixture f(c);
+    f.session.onText(hello().dump());
+    ASSERT_TRUE(f.session.fatalError());
+    EXPECT_NE(f.session.fatalError()->message.find("zzz"), std::string::npos);
+    EXPECT_NE(f.session.fatalError()->message.find("a, b"), std::string::npos);
+}
+
+TEST(ViewerSessionTest, ViewChangesAreCheckedLocallyAndCarryIncreasingSeqs) {
+    Fixture f;
+    f.session.onText(hello().dump());
+    f.session.onText(json{{"type", "opened"}, {"volume", "a"}}.dump());
+    auto s1 = f.session.changeView({{"window", {{"level", 10}}}});
+    auto s2 = f.session.changeView({}, "bone");
+    ASSERT_TRUE(s1 && s2);
+    EXPECT_LT(s1.value(), s2.value());
+    EXPECT_EQ(f.sent.back()["preset"], "bone");
+    EXPECT_EQ(f.session.view().window.level, 400);
+    const auto before = f.sent.size();
+    EXPECT_FALSE(f.session.changeView({{"zoom", -3}}));
+    EXPECT_EQ(f.sent.size(), before) << "an invalid patch is not sent";
+}
+
+TEST(ViewerSessionTest, ReconnectionRestoresTheView) {
+    Fixture f;
+    f.session.onText(hello().dump());
+    f.session.onText(json{{"type", "opened"}, {"volume", "a"}}.dump());
+    ASSERT_TRUE(f.session.changeView({{"slab", {{"center_mm", 12.5}}}, {"mode", "minip"}}));
+    f.session.onConnected();
+    f.session.onText(hello().dump());
+    ASSERT_EQ(f.sent.back()["type"], "open");
+    EXPECT_EQ(f.sent.back()["view"]["slab"]["center_mm"], 12.5);
+    EXPECT_EQ(f.sent.back()["view"]["mode"], "minip");
+}
+
+TEST(ViewerSessionTest, ServerErrorsAreKeptAndOtherTypesIgnored) {
+    Fixture f;
+    f.session.onText(R"({"type":"error","code":"rate_limited","message":"slow down"})");
+    f.session.onText(R"({"type":"future_message","x":1})");
+    f.session.onText("not json");
+    const auto e = f.session.takeLastError();
+    ASSERT_TRUE(e);
+    EXPECT_NE(e->find("not JSON"), std::string::npos);
+    EXPECT_FALSE(f.session.fatalError());
+}
+
+}  // namespace
+}  // namespace slabcast::viewer

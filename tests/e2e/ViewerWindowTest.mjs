@@ -1,0 +1,154 @@
+// slabcast-view in a real window under Xvfb against a real slabcast-server on 127.0.0.1: the viewer's
+// own framebuffer screenshots (--screenshot-dir) show the stereo compositions as they should be
+// (anaglyph red = left eye, green and blue = right; row-interlaced even rows = left, odd = right;
+// side-by-side halves), keys switch them, and a mouse drag through xdotool changes the view.
+// Usage: node ViewerWindowTest.mjs VIEWER_PATH SERVER_PATH. Exits 0 when every check passes, 1 when
+// one fails, 77 (ctest's skip) when Xvfb or xdotool is missing.
+import { execFileSync, spawn } from 'node:child_process';
+import { existsSync, mkdtempSync, readFileSync, readdirSync, rmSync } from 'node:fs';
+import { tmpdir } from 'node:os';
+import { join } from 'node:path';
+
+import { readPng } from './png.mjs';
+import { startServer } from './ServerLauncher.mjs';
+
+const SKIP = 77;
+const [viewerPath, serverPath] = process.argv.slice(2);
+const which = (p) => ['/usr/bin', '/usr/local/bin', '/bin'].map((d) => join(d, p)).find((f) => existsSync(f));
+const xvfb = which('Xvfb');
+const xdotool = which('xdotool');
+if (!xvfb || !xdotool) {
+  console.log('SKIP: Xvfb or xdotool is not installed (apt-get install xvfb xdotool)');
+  process.exit(SKIP);
+}
+
+let passed = 0;
+let failed = 0;
+function check(condition, what) {
+  if (condition) passed++;
+  else failed++;
+  console.log(`${condition ? 'ok  ' : 'FAIL'} ${what}`);
+}
+
+// Xvfb tells the display it took on the fd given to -displayfd, once it accepts clients.
+function startXvfb() {
+  return new Promise((resolve, reject) => {
+    const child = spawn(xvfb, ['-displayfd', '3', '-screen', '0', '640x480x24', '-nolisten', 'tcp'], {
+      stdio: ['ignore', 'ignore', 'pipe', 'pipe'],
+    });
+    let text = '';
+    const timer = setTimeout(() => reject(new Error('Xvfb did not report a display in 30 s')), 30000);
+    child.stdio[3].on('data', (d) => {
+      text += d;
+      if (text.includes('\n')) {
+        clearTimeout(timer);
+        resolve({ display: `:${text.trim()}`, child });
+      }
+    });
+    child.on('exit', (code) => reject(new Error(`Xvfb exited with ${code}`)));
+  });
+}
+
+const dir = mkdtempSync(join(tmpdir(), 'slabcast-view-window-'));
+const VIEW = JSON.stringify({ image: { width: 96, height: 96 }, slab: { thickness_mm: 40 }, stereo: { parallax_deg: 4 } });
+let x;
+let server;
+let viewer;
+let viewerLog = '';
+try {
+  x = await startXvfb();
+  server = await startServer(serverPath, ['--volume', 'phantom:64x64x16', '--backend', 'reference']);
+  const env = { ...process.env, DISPLAY: x.display };
+  viewer = spawn(viewerPath, [`ws://127.0.0.1:${server.port}`, '--stereo', 'left', '--no-overlay', '--width', '320',
+    '--height', '240', '--screenshot-dir', dir, '--view', VIEW], { env, stdio: ['ignore', 'pipe', 'pipe'] });
+  viewer.stdout.on('data', (d) => (viewerLog += d));
+  viewer.stderr.on('data', (d) => (viewerLog += d));
+  let exited = null;
+  viewer.on('exit', (code) => (exited = code));
+
+  let seen = 0;
+  // The next screenshot's sidecar (screen-NNNN.json, written after its PNG), within a timeout.
+  async function nextShot(what, timeoutMs = 30000) {
+    const deadline = Date.now() + timeoutMs;
+    while (Date.now() < deadline) {
+      if (exited !== null) throw new Error(`slabcast-view exited with ${exited}:\n${viewerLog}`);
+      const names = readdirSync(dir).filter((n) => /^screen-\d+\.json$/.test(n)).sort();
+      if (names.length > seen) {
+        const name = names[names.length - 1];
+        seen = names.length;
+        const meta = JSON.parse(readFileSync(join(dir, name), 'utf8'));
+        return { meta, image: readPng(readFileSync(join(dir, name.replace('.json', '.png')))) };
+      }
+      await new Promise((r) => setTimeout(r, 50)); // polling for a file, bounded by the deadline
+    }
+    throw new Error(`no screenshot for ${what} within ${timeoutMs} ms:\n${viewerLog}`);
+  }
+  const xdo = (...args) => execFileSync(xdotool, args, { env, timeout: 20000 }).toString().trim();
+  const px = (img, x0, y0, c) => img.data[(y0 * img.width + x0) * img.channels + c];
+  const maxDiff = (a, ca, b, cb, rows = () => true) => {
+    let worst = 0;
+    for (let y = 0; y < a.height; y++) {
+      if (!rows(y)) continue;
+      for (let x1 = 0; x1 < a.width; x1++) worst = Math.max(worst, Math.abs(px(a, x1, y, ca) - px(b, x1, y, cb)));
+    }
+    return worst;
+  };
+
+  const left = await nextShot('the first final pair');
+  check(left.meta.stereo === 'left' && left.meta.final, `a final pair in the window (${JSON.stringify(left.meta.stereo)})`);
+  const windowId = xdo('search', '--sync', '--name', 'slabcast-view').split('\n')[0];
+  xdo('windowfocus', '--sync', windowId);
+  const key = async (k, mode) => {
+    xdo('key', '--window', windowId, k);
+    const shot = await nextShot(`key ${k}`);
+    check(shot.meta.stereo === mode, `key ${k} switches to ${mode} (${shot.meta.stereo})`);
+    return shot;
+  };
+  const right = await key('r', 'right');
+  check(maxDiff(left.image, 0, right.image, 0) > 30, 'the eyes differ (parallax)');
+  const anaglyph = await key('a', 'anaglyph');
+  const r0 = maxDiff(anaglyph.image, 0, left.image, 0);
+  const g0 = maxDiff(anaglyph.image, 1, right.image, 1);
+  const b0 = maxDiff(anaglyph.image, 2, right.image, 2);
+  check(r0 <= 1 && g0 <= 1 && b0 <= 1, `anaglyph: red = left eye, green and blue = right eye (${r0}, ${g0}, ${b0})`);
+  const rows = await key('i', 'row-interlaced');
+  const even = maxDiff(rows.image, 0, left.image, 0, (y) => y % 2 === 0);
+  const odd = maxDiff(rows.image, 0, right.image, 0, (y) => y % 2 === 1);
+  check(even <= 1 && odd <= 1, `row-interlaced: even rows left, odd rows right (${even}, ${odd})`);
+  const swapped = await (async () => {
+    xdo('key', '--window', windowId, 'e');
+    return nextShot('eye swap');
+  })();
+  check(swapped.meta.swap === true && maxDiff(swapped.image, 0, right.image, 0, (y) => y % 2 === 0) <= 1,
+    'eye swap: even rows show the right eye');
+  xdo('key', '--window', windowId, 'e');
+  await nextShot('swap back');
+  const sbs = await key('b', 'side-by-side');
+  check(maxDiff(sbs.image, 0, left.image, 0) > 30, 'side-by-side differs from left only');
+
+  await key('l', 'left');
+  const before = left.meta.view.window;
+  xdo('mousemove', '--window', windowId, '160', '120');
+  xdo('mousedown', '1');
+  for (let i = 1; i <= 8; i++) xdo('mousemove', '--window', windowId, String(160 - 10 * i), String(120 - 6 * i));
+  xdo('mouseup', '1');
+  let dragged;
+  for (let i = 0; i < 20; i++) {
+    dragged = await nextShot('the drag');
+    if (dragged.meta.view.window.width !== before.width) break;
+  }
+  const after = dragged.meta.view.window;
+  check(after.width < before.width && after.level < before.level,
+    `a drag changes window/level (${before.width}/${before.level} -> ${after.width.toFixed(0)}/${after.level.toFixed(0)})`);
+  check(maxDiff(dragged.image, 0, left.image, 0) > 20, 'the picture changes after the drag');
+} catch (e) {
+  failed++;
+  console.log(`FAIL ${e.stack || e}`);
+} finally {
+  if (viewer && viewer.exitCode === null) viewer.kill('SIGTERM');
+  if (server) await server.stop();
+  if (x) x.child.kill('SIGTERM');
+  rmSync(dir, { recursive: true, force: true });
+}
+console.log(`${passed} passed, ${failed} failed`);
+process.exit(failed === 0 ? 0 : 1);

@@ -1,0 +1,18 @@
+# Integration tests: the real slabcast-server process on 127.0.0.1, real libwebsockets clients.
+pkg_check_modules(LWS REQUIRED IMPORTED_TARGET libwebsockets)
+
+add_library(slabcast_test_net STATIC ServerProcess.cpp TestClient.cpp)
+target_include_directories(slabcast_test_net PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
+target_link_libraries(slabcast_test_net
+  PUBLIC slabcast::proto GTest::gtest nlohmann_json::nlohmann_json Threads::Threads
+  PRIVATE PkgConfig::LWS slabcast_warnings)
+target_compile_definitions(slabcast_test_net PUBLIC SLABCAST_SERVER_PATH="$<TARGET_FILE:slabcast-server>"
+                                                    SLABCAST_LOAD_PATH="$<TARGET_FILE:slabcast-load>")
+
+slabcast_add_gtest(StreamServerTest SOURCES StreamServerTest.cpp
+  LIBS slabcast_test_net slabcast::encode slabcast::render slabcast::volume
+  LABELS integration TIMEOUT 240)
+add_dependencies(StreamServerTest slabcast-server)
+
+slabcast_add_gtest(LoadToolTest SOURCES LoadToolTest.cpp LIBS slabcast_test_net LABELS integration TIMEOUT 180)
+add_dependencies(LoadToolTest slabcast-server slabcast-load)

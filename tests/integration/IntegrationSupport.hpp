@@ -1,0 +1,116 @@
+#pragma once
+// Shared helpers of the integration tests: opening a session, decoding pairs, the expected images.
+
+#include <optional>
+#include <string>
+
+#include <gtest/gtest.h>
+#include <nlohmann/json.hpp>
+
+#include "TestClient.hpp"
+#include "encode/ImageDecoder.hpp"
+#include "render/ReferenceRenderer.hpp"
+#include "slabcast/proto/FrameHeader.hpp"
+#include "slabcast/proto/ViewCodec.hpp"
+#include "volume/VolumeLoader.hpp"
+
+namespace slabcast::testing {
+
+inline constexpr const char* SMALL_PHANTOM = "phantom:64x64x16";
+inline constexpr const char* SMALL_PHANTOM_ID = "phantom-64x64x16";
+
+struct DecodedPair {
+    proto::FrameHeader header;
+    render::StereoPair images;
+};
+
+inline std::optional<DecodedPair> decodePair(const TestClient::Message& m) {
+    auto frame = proto::decodeFrame(m.data);
+    EXPECT_TRUE(frame.hasValue()) << (frame ? "" : frame.error().message);
+    if (!frame) {
+        return std::nullopt;
+    }
+    const auto& h = frame->header;
+    auto left = encode::ImageDecoder::decode(frame->left, h.encoding, static_cast<int>(h.width),
+                                             static_cast<int>(h.height), h.bits);
+    auto right = encode::ImageDecoder::decode(frame->right, h.encoding, static_cast<int>(h.width),
+                                              static_cast<int>(h.height), h.bits);
+    EXPECT_TRUE(left.hasValue() && right.hasValue());
+    if (!left || !right) {
+        return std::nullopt;
+    }
+    return DecodedPair{h, {std::move(left.value()), std::move(right.value())}};
+}
+
+// Reads pairs until a final one with this seq; counts every pair read (also the final one).
+inline std::optional<DecodedPair> waitFinal(TestClient& client, uint32_t seq, int* pairsRead = nullptr,
+                                            std::vector<std::string>* texts = nullptr,
+                                            std::chrono::milliseconds timeout = std::chrono::seconds(60)) {
+    const auto deadline = std::chrono::steady_clock::now() + timeout;
+    while (std::chrono::steady_clock::now() < deadline) {
+        auto m = client.nextPair(std::chrono::duration_cast<std::chrono::milliseconds>(
+                                     deadline - std::chrono::steady_clock::now()),
+                                 texts);
+        if (!m) {
+            return std::nullopt;
+        }
+        if (pairsRead) {
+            ++*pairsRead;
+        }
+        auto pair = decodePair(*m);
+        if (!pair) {
+            return std::nullopt;
+        }
+        if (pair->header.isFinal() && pair->header.seq == seq) {
+            return pair;
+        }
+    }
+    return std::nullopt;
+}
+
+// Reads hello, opens the volume, reads opened; leaves the first pair unread.
+inline void openVolume(TestClient& client, const std::string& id = SMALL_PHANTOM_ID) {
+    auto hello = client.nextJson();
+    ASSERT_TRUE(hello.has_value());
+    ASSERT_EQ(hello->at("type"), "hello");
+    client.sendJson({{"type", "open"}, {"volume", id}});
+    auto opened = client.nextJson();
+    while (opened && opened->value("type", "") == "settings") {
+        opened = client.nextJson();  // the reply to a settings message sent before open
+    }
+    ASSERT_TRUE(opened.has_value());
+    ASSERT_EQ(opened->at("type"), "opened") << opened->dump();
+}
+
+// The float64 reference's pair for a view of the small phantom: what the server's reference backend
+// must send, bit for bit, in a raw (or any lossless) final pair.
+class ExpectedRenders {
+  public:
+    ExpectedRenders() {
+        auto v = volume::loadVolume(SMALL_PHANTOM);
+        EXPECT_TRUE(v.hasValue());
+        if (v) {
+            mVolume = v.value();
+            mId = mRenderer.addVolume(mVolume).value();
+        }
+    }
+    render::StereoPair render(const proto::View& view) {
+        auto r = mRenderer.render(mId, view, render::RenderOptions{});
+        EXPECT_TRUE(r.hasValue()) << (r ? "" : r.error().message);
+        return r ? r.value() : render::StereoPair{};
+    }
+
+  private:
+    std::shared_ptr<const volume::Volume> mVolume;
+    render::ReferenceRenderer mRenderer{2};
+    int mId = 0;
+};
+
+inline proto::View viewFrom(const nlohmann::json& patch) {
+    proto::View v = proto::View::defaults();
+    auto r = proto::applyViewPatch(v, patch);
+    EXPECT_TRUE(r.hasValue());
+    return v;
+}
+
+}  // namespace slabcast::testing

@@ -1,0 +1,75 @@
+// slabcast-load against a real server: a short bounded run must be clean (no lost, wrong or
+// unanswered pairs, no errors) and report what it measured.
+
+#include <unistd.h>
+
+#include <filesystem>
+#include <fstream>
+
+#include <gtest/gtest.h>
+#include <nlohmann/json.hpp>
+
+#include "ServerProcess.hpp"
+
+namespace slabcast::testing {
+namespace {
+
+using namespace std::chrono_literals;
+
+TEST(LoadTool, BoundedRunIsCleanAndReported) {
+    ServerProcess server({"--volume", "phantom:64x64x16", "--backend", "reference"});
+    ASSERT_GT(server.port(), 0);
+    const auto dir = std::filesystem::temp_directory_path();
+    const auto json = dir / ("slabcast-load-" + std::to_string(getpid()) + ".json");
+    const auto csv = dir / ("slabcast-load-" + std::to_string(getpid()) + ".csv");
+    const auto run = runProgram({SLABCAST_LOAD_PATH,
+                                 "--port",
+                                 std::to_string(server.port()),
+                                 "--clients",
+                                 "3",
+                                 "--rate",
+                                 "40",
+                                 "--duration",
+                                 "1.5",
+                                 "--count",
+                                 "50",
+                                 "--width",
+                                 "32",
+                                 "--height",
+                                 "32",
+                                 "--stagger",
+                                 "0",
+                                 "--json",
+                                 json.string(),
+                                 "--csv",
+                                 csv.string()},
+                                90s);
+    EXPECT_EQ(run.status, 0) << run.out;
+    std::ifstream in(json);
+    ASSERT_TRUE(in.good());
+    const auto report = nlohmann::json::parse(in);
+    const auto& total = report.at("total");
+    EXPECT_TRUE(report.at("clean").get<bool>());
+    EXPECT_EQ(report.at("clients").size(), 3u);
+    EXPECT_GT(total.at("commands").get<int>(), 10);
+    EXPECT_GT(total.at("pairs").get<int>(), 3);
+    EXPECT_GT(total.at("pairs_final").get<int>(), 0);
+    EXPECT_EQ(total.at("wrong_pairs"), 0);
+    EXPECT_EQ(total.at("errors"), 0);
+    EXPECT_GT(total.at("latency_ms").at("samples").get<int>(), 0);
+    EXPECT_GE(total.at("latency_ms").at("p99").get<double>(), total.at("latency_ms").at("p50").get<double>());
+    std::ifstream csvIn(csv);
+    std::string header;
+    std::getline(csvIn, header);
+    EXPECT_EQ(header.rfind("client,commands,pairs", 0), 0u);
+    std::filesystem::remove(json);
+    std::filesystem::remove(csv);
+}
+
+TEST(LoadTool, RefusesRemoteTargetsUnlessAllowed) {
+    const auto run = runProgram({SLABCAST_LOAD_PATH, "--host", "192.0.2.1", "--port", "9"}, 20s);
+    EXPECT_EQ(run.status, 2);
+}
+
+}  // namespace
+}  // namespace slabcast::testing

@@ -1,0 +1,1 @@
+# Protocol conformance tests: the vectors through the C++ and the JavaScript codecs.
