@@ -1,5 +1,7 @@
 #include "ViewerWindow.hpp"
 
+// GL comes from GlApi (glcorearb.h); GLFW must not pull in the old GL/gl.h.
+#define GLFW_INCLUDE_NONE
 #include <GLFW/glfw3.h>
 
 #include <chrono>
