@@ -66,7 +66,7 @@ struct Loader {
     std::string leaf(const DicomSlice& s) const { return s.file.filename().string(); }
 
     proto::Result<std::vector<DicomSlice>> scanFolder() const;
-    proto::Result<std::vector<DicomSlice>> pickSeries(std::vector<DicomSlice> slices) const;
+    std::vector<DicomSlice> pickSeries(std::vector<DicomSlice> slices) const;
     proto::Result<void> checkConsistent(const std::vector<DicomSlice>& series) const;
     proto::Result<glm::dvec3> sortAndStep(std::vector<DicomSlice>& series) const;
     proto::Result<std::shared_ptr<const Volume>> load() const;
@@ -121,7 +121,7 @@ bool sameSeries(const DicomSlice& a, const DicomSlice& b) {
            glm::length(a.colDir - b.colDir) <= ORIENTATION_TOLERANCE;
 }
 
-proto::Result<std::vector<DicomSlice>> Loader::pickSeries(std::vector<DicomSlice> slices) const {
+std::vector<DicomSlice> Loader::pickSeries(std::vector<DicomSlice> slices) const {
     std::vector<std::vector<DicomSlice>> groups;
     for (auto& s : slices) {
         auto group = std::find_if(groups.begin(), groups.end(),
@@ -160,12 +160,7 @@ proto::Result<void> Loader::checkConsistent(const std::vector<DicomSlice>& serie
                                  leaf(ref) + " is " + sizeText(ref.columns, ref.rows) +
                                  " (slices of one series must have one size)");
         }
-        if (glm::length(s.rowDir - ref.rowDir) > ORIENTATION_TOLERANCE ||
-            glm::length(s.colDir - ref.colDir) > ORIENTATION_TOLERANCE) {
-            return makeError(ErrorCode::CorruptData, path + ": " + leaf(s) +
-                                                         " has a different ImageOrientationPatient from " +
-                                                         leaf(ref) + " (slices of one series must share it)");
-        }
+        // Orientation already keys the series (pickSeries).
         const glm::dvec2 d = glm::abs(s.pixelSpacingMm - ref.pixelSpacingMm);
         if (d.x > SPACING_TOLERANCE_FRACTION * ref.pixelSpacingMm.x ||
             d.y > SPACING_TOLERANCE_FRACTION * ref.pixelSpacingMm.y) {
@@ -228,11 +223,7 @@ proto::Result<std::shared_ptr<const Volume>> Loader::load() const {
         if (!scanned) {
             return scanned.error();
         }
-        auto picked = pickSeries(std::move(*scanned));
-        if (!picked) {
-            return picked.error();
-        }
-        series = std::move(*picked);
+        series = pickSeries(std::move(*scanned));
     } else {
         auto slice = readDicomSliceHeader(path);
         if (!slice) {

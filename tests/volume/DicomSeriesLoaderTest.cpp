@@ -401,3 +401,14 @@ TEST(DicomSeriesLoader, NoPatientIdentifierInAnyMessageOrName) {
     ASSERT_FALSE(broken);
     EXPECT_FALSE(containsPatientData(broken.error().message)) << broken.error().message;
 }
+
+TEST(DicomSeriesLoader, PixelDataShorterThanTheImageIsAnError) {
+    TempDir dir;
+    DicomSliceSpec s;  // 5 x 4 pixels declared
+    s.stored.assign(10, 0);
+    writeDicomSlice(dir / "short.dcm", s);
+    auto v = loadVolume(dir / "short.dcm");
+    ASSERT_FALSE(v);
+    EXPECT_EQ(v.error().code, ErrorCode::CorruptData);
+    EXPECT_NE(v.error().message.find("short.dcm"), std::string::npos) << v.error().message;
+}
