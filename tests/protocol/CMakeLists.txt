@@ -1,1 +1,15 @@
-# Protocol conformance tests: the vectors through the C++ and the JavaScript codecs.
+# Protocol conformance: the vectors (proto/vectors) through the C++ codec and, with node, the
+# JavaScript one; the pair encodings' round trips.
+slabcast_add_gtest(ProtocolVectorsTest SOURCES ProtocolVectorsTest.cpp LIBS slabcast::proto nlohmann_json::nlohmann_json
+  LABELS unit protocol TIMEOUT 60)
+target_compile_definitions(ProtocolVectorsTest PRIVATE SLABCAST_VECTORS_DIR="${CMAKE_SOURCE_DIR}/proto/vectors")
+
+slabcast_add_gtest(ImageCodecTest SOURCES ImageCodecTest.cpp LIBS slabcast::encode LABELS unit protocol TIMEOUT 60)
+
+find_program(SLABCAST_NODE node)
+if(SLABCAST_NODE)
+  add_test(NAME ProtocolVectorsJs COMMAND ${SLABCAST_NODE} --test ${CMAKE_CURRENT_SOURCE_DIR}/vectors.test.mjs)
+  set_tests_properties(ProtocolVectorsJs PROPERTIES LABELS "unit;protocol" TIMEOUT 60)
+else()
+  message(STATUS "node not found: the JavaScript protocol vectors will not run")
+endif()

@@ -1,0 +1,91 @@
+// Every pair encoding round-trips through ImageDecoder (JPEG within a tolerance), for 8 and 16 bits.
+
+#include <random>
+
+#include <gtest/gtest.h>
+
+#include "encode/ImageDecoder.hpp"
+#include "encode/ImageEncoder.hpp"
+
+namespace slabcast::encode {
+namespace {
+
+render::GreyImage testImage(int w, int h, int bits) {
+    render::GreyImage image{w, h, bits, std::vector<uint16_t>(static_cast<std::size_t>(w) * h)};
+    std::mt19937 rng(7);
+    const int maxValue = bits == 16 ? 65535 : 255;
+    for (int v = 0; v < h; ++v) {
+        for (int u = 0; u < w; ++u) {
+            // A smooth ramp with noise and one hard edge: what projections look like.
+            const double x = (u + v) / static_cast<double>(w + h);
+            int value = static_cast<int>(x * maxValue * 0.8) + static_cast<int>(rng() % 8) * (maxValue / 255);
+            if (u > w / 2) {
+                value = maxValue - value / 2;
+            }
+            image.pixels[static_cast<std::size_t>(v) * w + u] =
+                static_cast<uint16_t>(std::clamp(value, 0, maxValue));
+        }
+    }
+    return image;
+}
+
+TEST(ImageCodec, LosslessEncodingsRoundTrip) {
+    ImageEncoder encoder;
+    for (int bits : {8, 16}) {
+        const auto image = testImage(37, 21, bits);
+        for (auto e : {proto::Encoding::Raw, proto::Encoding::Zstd, proto::Encoding::ZstdDelta,
+                       proto::Encoding::Png}) {
+            SCOPED_TRACE(std::string(proto::encodingName(e)) + " " + std::to_string(bits));
+            auto encoded = encoder.encode(image, e, 85);
+            ASSERT_TRUE(encoded.hasValue()) << encoded.error().message;
+            EXPECT_EQ(encoded->bits, bits);
+            auto decoded = ImageDecoder::decode(encoded->bytes, e, image.width, image.height, bits);
+            ASSERT_TRUE(decoded.hasValue()) << decoded.error().message;
+            EXPECT_EQ(decoded->pixels, image.pixels);
+        }
+    }
+}
+
+TEST(ImageCodec, RawLayoutIsLittleEndianRowsFromTheTop) {
+    render::GreyImage image{2, 1, 16, {0x0102, 0xa0b0}};
+    std::vector<uint8_t> raw;
+    ImageEncoder::rawBytes(image, raw);
+    EXPECT_EQ(raw, (std::vector<uint8_t>{0x02, 0x01, 0xb0, 0xa0}));
+    ImageEncoder::rowDelta(image, raw);
+    const uint16_t delta = static_cast<uint16_t>(0xa0b0 - 0x0102);
+    EXPECT_EQ(raw, (std::vector<uint8_t>{0x02, 0x01, static_cast<uint8_t>(delta),
+                                         static_cast<uint8_t>(delta >> 8)}));
+}
+
+TEST(ImageCodec, JpegIsCloseAndEightBits) {
+    ImageEncoder encoder;
+    for (int bits : {8, 16}) {
+        const auto image = testImage(64, 48, bits);
+        auto encoded = encoder.encode(image, proto::Encoding::Jpeg, 90);
+        ASSERT_TRUE(encoded.hasValue()) << encoded.error().message;
+        EXPECT_EQ(encoded->bits, 8);
+        auto decoded = ImageDecoder::decode(encoded->bytes, proto::Encoding::Jpeg, 64, 48, 8);
+        ASSERT_TRUE(decoded.hasValue()) << decoded.error().message;
+        double error = 0;
+        for (std::size_t i = 0; i < image.pixels.size(); ++i) {
+            const double want = bits == 16 ? image.pixels[i] / 257.0 : image.pixels[i];
+            error += std::abs(want - decoded->pixels[i]);
+        }
+        EXPECT_LT(error / static_cast<double>(image.pixels.size()), 4.0);
+    }
+}
+
+TEST(ImageCodec, DecoderRefusesWhatDoesNotFit) {
+    const std::vector<uint8_t> junk = {1, 2, 3};
+    for (auto e : {proto::Encoding::Raw, proto::Encoding::Zstd, proto::Encoding::ZstdDelta,
+                   proto::Encoding::Png, proto::Encoding::Jpeg}) {
+        EXPECT_FALSE(ImageDecoder::decode(junk, e, 4, 4, 8).hasValue()) << proto::encodingName(e);
+    }
+    ImageEncoder encoder;
+    auto png = encoder.encode(testImage(8, 8, 8), proto::Encoding::Png, 0);
+    ASSERT_TRUE(png.hasValue());
+    EXPECT_FALSE(ImageDecoder::decode(png->bytes, proto::Encoding::Png, 9, 8, 8).hasValue());
+}
+
+}  // namespace
+}  // namespace slabcast::encode
