@@ -4,8 +4,16 @@
 // as R16 unorm 3-D textures (hu + 32768, hardware trilinear, clamp to edge) from addVolume on.
 // Where the mode allows it (mip without falloff, minip, mean) the cast writes HU into a small LRU of
 // float projections, and a window/level change only runs the window pass (shaders/window_level.frag).
-// Owns its context; one thread at a time (in practice the render thread) calls it, and it makes its
-// context current on that thread when another context was.
+// Owns its context; one thread at a time (in practice the render thread, which should also create
+// it: an EGL context current on one thread cannot be made current on another) calls it. It makes
+// its context current when another GlRenderer's was (tracked per thread, since with EGL and OSMesa in
+// one process neither API knows where the GL dispatch points); code that makes a context current
+// behind its back must not then call it.
+//
+// Per render: the geometry in float64 on the CPU, then per eye one fullscreen triangle into a
+// target of the image size and one glReadPixels (GL_PACK_ALIGNMENT 1). Cacheable modes cast HU into
+// the cache entry's layer for the eye and then run the window pass; the others cast display counts
+// directly. Parallax 0 casts the left eye only and copies it.
 
 #include <map>
 #include <memory>
