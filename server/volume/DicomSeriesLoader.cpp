@@ -5,6 +5,7 @@
 #include <cstdio>
 #include <exception>
 #include <filesystem>
+#include <mutex>
 #include <system_error>
 #include <vector>
 
@@ -281,9 +282,13 @@ proto::Result<std::shared_ptr<const Volume>> Loader::load() const {
 proto::Result<std::shared_ptr<const Volume>> loadDicomSeries(const std::string& path,
                                                              const LoadOptions& options) {
     // GDCM reports every oddity on stderr; the loader turns what matters into warnings and errors.
-    gdcm::Trace::WarningOff();
-    gdcm::Trace::ErrorOff();
-    gdcm::Trace::DebugOff();
+    // The switches are process-wide, so they are set once, not raced by concurrent loads.
+    static std::once_flag quiet;
+    std::call_once(quiet, [] {
+        gdcm::Trace::WarningOff();
+        gdcm::Trace::ErrorOff();
+        gdcm::Trace::DebugOff();
+    });
     try {
         return Loader{path, options}.load();
     } catch (const std::bad_alloc&) {

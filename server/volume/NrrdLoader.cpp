@@ -5,6 +5,7 @@
 #include <cstdlib>
 #include <filesystem>
 #include <memory>
+#include <mutex>
 
 #include <teem/nrrd.h>
 
@@ -103,8 +104,13 @@ proto::Result<std::shared_ptr<const Volume>> loadNrrd(const std::string& path, c
     };
 
     NrrdPtr nrrd(nrrdNew());
-    if (nrrdLoad(nrrd.get(), path.c_str(), nullptr) != 0) {
-        return makeError(ErrorCode::CorruptData, path + ": nrrdLoad: " + takeNrrdError());
+    {
+        // teem keeps its error messages (biff) in process-wide state: one load at a time.
+        static std::mutex teemMutex;
+        std::lock_guard<std::mutex> lock(teemMutex);
+        if (nrrdLoad(nrrd.get(), path.c_str(), nullptr) != 0) {
+            return makeError(ErrorCode::CorruptData, path + ": nrrdLoad: " + takeNrrdError());
+        }
     }
     const unsigned dim = nrrd->dim;
     if (dim < 2 || dim > 3) {

@@ -1,4 +1,6 @@
 // NIfTI-1 round trips: every voxel order, sform and qform, .nii and .nii.gz, scaling.
+#include <algorithm>
+#include <cmath>
 #include <fstream>
 #include <string>
 #include <vector>
@@ -75,4 +77,53 @@ TEST(NiftiLoader, TruncatedFileIsAnError) {
         EXPECT_EQ(v.error().code, ErrorCode::CorruptData);
         EXPECT_NE(v.error().message.find(dir / name), std::string::npos) << v.error().message;
     }
+}
+
+TEST(NiftiLoader, ObliqueAffineIsRefusedNamingFileAndAngle) {
+    TempDir dir;
+    FileGrid g = layOut(makeTruth(), {});
+    const double r = 8.0 * M_PI / 180.0;
+    g.stepLpsMm[1] = glm::dvec3(0, std::cos(r), std::sin(r)) * 0.9;
+    g.stepLpsMm[2] = glm::dvec3(0, -std::sin(r), std::cos(r)) * 2.5;
+    writeNifti(dir / "tilted.nii", g);
+    auto v = loadVolume(dir / "tilted.nii");
+    ASSERT_FALSE(v);
+    EXPECT_EQ(v.error().code, ErrorCode::Unsupported);
+    EXPECT_NE(v.error().message.find("tilted.nii: oblique"), std::string::npos) << v.error().message;
+    EXPECT_NE(v.error().message.find("8.0 deg"), std::string::npos) << v.error().message;
+}
+
+TEST(NiftiLoader, FourDimensionalFileGivesItsFirstVolumeWithAWarning) {
+    TempDir dir;
+    const Volume truth = makeTruth();
+    const FileGrid g = layOut(truth, {});
+    const int dims[8] = {4, g.dims.x, g.dims.y, g.dims.z, 2, 1, 1, 1};
+    nifti_image* nim = nifti_make_new_nim(dims, DT_INT16, 1);
+    auto* d = static_cast<int16_t*>(nim->data);
+    for (std::size_t n = 0; n < g.hu.size(); ++n) {
+        d[n] = g.hu[n];
+        d[n + g.hu.size()] = 5;  // the second volume
+    }
+    nim->pixdim[1] = nim->dx = static_cast<float>(truth.spacingMm.x);
+    nim->pixdim[2] = nim->dy = static_cast<float>(truth.spacingMm.y);
+    nim->pixdim[3] = nim->dz = static_cast<float>(truth.spacingMm.z);
+    nim->sform_code = NIFTI_XFORM_SCANNER_ANAT;  // LPS axes: x and y negated in NIfTI's RAS
+    nim->sto_xyz = mat44{};
+    nim->sto_xyz.m[0][0] = -nim->dx;
+    nim->sto_xyz.m[1][1] = -nim->dy;
+    nim->sto_xyz.m[2][2] = nim->dz;
+    nim->sto_xyz.m[3][3] = 1.0f;
+    nim->nifti_type = NIFTI_FTYPE_NIFTI1_1;
+    ASSERT_EQ(nifti_set_filenames(nim, (dir / "four.nii").c_str(), 0, 1), 0);
+    nifti_image_write(nim);
+    nifti_image_free(nim);
+    std::vector<std::string> warnings;
+    LoadOptions o;
+    o.warn = [&](const std::string& m) { warnings.push_back(m); };
+    auto v = loadVolume(dir / "four.nii", o);
+    ASSERT_TRUE(v) << v.error().message;
+    EXPECT_EQ((*v)->hu, truth.hu);
+    EXPECT_TRUE(std::any_of(warnings.begin(), warnings.end(), [](const std::string& w) {
+        return w.find("first volume") != std::string::npos;
+    }));
 }

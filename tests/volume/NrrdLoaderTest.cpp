@@ -1,4 +1,6 @@
 // NRRD round trips: every voxel order, LPS / RAS / LAS spaces, raw and gzip, detached .nhdr.
+#include <cmath>
+#include <fstream>
 #include <string>
 #include <vector>
 
@@ -91,4 +93,21 @@ TEST(NrrdLoader, ObliqueSpaceDirectionsAreRefused) {
     ASSERT_FALSE(v);
     EXPECT_EQ(v.error().code, ErrorCode::Unsupported);
     EXPECT_NE(v.error().message.find("11.5 deg"), std::string::npos) << v.error().message;
+}
+
+TEST(NrrdLoader, TwoDimensionalImageIsOneSlice) {
+    TempDir dir;
+    {
+        std::ofstream h(dir / "slice.nrrd", std::ios::binary);
+        h << "NRRD0004\ntype: short\ndimension: 2\nsizes: 3 2\nspace: left-posterior-superior\n"
+             "space directions: (-0.5,0,0) (0,0.5,0)\nspace origin: (10,20,30)\nendian: little\nencoding: "
+             "raw\n\n";
+        const int16_t values[6] = {1, 2, 3, 4, 5, 6};
+        h.write(reinterpret_cast<const char*>(values), sizeof values);
+    }
+    auto v = loadVolume(dir / "slice.nrrd");
+    ASSERT_TRUE(v) << v.error().message;
+    EXPECT_EQ((*v)->dims, glm::ivec3(3, 2, 1));
+    EXPECT_EQ((*v)->hu, (std::vector<int16_t>{3, 2, 1, 6, 5, 4}));  // i ran to the right: flipped
+    EXPECT_NEAR((*v)->originLpsMm.x, 9.0, 1e-12);
 }
