@@ -4,6 +4,7 @@
 //
 // Usage: slabcast-gl-bench [--gl auto|egl|osmesa] [--volume phantom] [--runs 5] [--min-seconds 0.3]
 //                          [--planes 1,3,5,9,15,21,33,45] [--pairs K] [--only mip|mean] [--no-window]
+//                          [--parallax 1]
 // Each number is the median over --runs runs; a run renders repeatedly for at least --min-seconds.
 #include <algorithm>
 #include <thread>
@@ -61,6 +62,7 @@ int main(int argc, char** argv) {
     const int runs = std::max(1, std::atoi(bench::argValue(argc, argv, "--runs", "5")));
     const double minSeconds = std::atof(bench::argValue(argc, argv, "--min-seconds", "0.3"));
     gFixedPairs = std::atoi(bench::argValue(argc, argv, "--pairs", "0"));
+    const double parallaxDeg = std::atof(bench::argValue(argc, argv, "--parallax", "1"));  // 0: one eye cast
     const std::string only = bench::argValue(argc, argv, "--only", "");  // e.g. "mip": one column
 
     auto renderer =
@@ -81,9 +83,9 @@ int main(int argc, char** argv) {
         return 2;
     }
     const volume::Volume& v = **vol;
-    std::printf("# %s; volume %s %dx%dx%d (%.2fx%.2fx%.2f mm); 512x512 per eye, parallax 1 deg, 8 bits\n",
+    std::printf("# %s; volume %s %dx%dx%d (%.2fx%.2fx%.2f mm); 512x512 per eye, parallax %g deg, 8 bits\n",
                 r.name().c_str(), source.c_str(), v.dims.x, v.dims.y, v.dims.z, v.spacingMm.x, v.spacingMm.y,
-                v.spacingMm.z);
+                v.spacingMm.z, parallaxDeg);
     const double cores = std::max(1u, std::thread::hardware_concurrency());
     std::printf("# stereo pairs/s, median of %d runs of >= %.2f s, full casts (projection cache off)\n", runs,
                 minSeconds);
@@ -108,7 +110,8 @@ int main(int argc, char** argv) {
                 if (!only.empty() && rotated) {
                     continue;
                 }
-                const proto::View view = bench::slabView(v, n, rotated, mode);
+                proto::View view = bench::slabView(v, n, rotated, mode);
+                view.stereo.parallaxDeg = parallaxDeg;
                 const double rate = pairsPerSecond(r, *id, runs, minSeconds, full, [&](int) { return view; });
                 std::printf(" %6.1f/%6.1f", rate, gCpuRate * cores);
                 std::fflush(stdout);
