@@ -190,8 +190,12 @@ try {
   // A wrong token: the state says so.
   const refused = await browser.newPage();
   await refused.goto(`http://127.0.0.1:${server.port}/?token=wrong`);
-  await refused.waitForFunction(() => window.slabcast?.state === 'disconnected');
-  const refusedText = await refused.textContent('#state');
+  // The page retries with back-off, so the state moves on: take the text while it says "disconnected".
+  const refusedHandle = await refused.waitForFunction(() => {
+    const text = document.querySelector('#state')?.textContent || '';
+    return text.startsWith('disconnected') ? text : null;
+  });
+  const refusedText = await refusedHandle.jsonValue();
   check(/refused/.test(refusedText) && /token/.test(refusedText), `a wrong token is reported ("${refusedText}")`);
 } catch (e) {
   failed++;
