@@ -72,6 +72,14 @@ proto::Result<void> GlRenderer::ensureCurrent() {
     return {};
 }
 
+void GlRenderer::dropCache() {
+    std::vector<unsigned> released;
+    mCache.clear(released);
+    if (!released.empty()) {
+        mGl.DeleteTextures(static_cast<GLsizei>(released.size()), released.data());
+    }
+}
+
 proto::Result<void> GlRenderer::checkGl(const std::string& what) {
     const GLenum e = mGl.GetError();
     if (e != GL_NO_ERROR) {
@@ -431,9 +439,7 @@ proto::Result<StereoPair> GlRenderer::render(int volumeId, const proto::View& vi
             if (entry->texture == 0) {
                 auto texture = makeProjectionTexture(w, h);
                 if (!texture) {
-                    std::vector<unsigned> none;
-                    mCache.clear(none);
-                    mGl.DeleteTextures(static_cast<GLsizei>(none.size()), none.data());
+                    dropCache();
                     return texture.error();
                 }
                 entry->texture = *texture;
@@ -442,6 +448,7 @@ proto::Result<StereoPair> GlRenderer::render(int volumeId, const proto::View& vi
                 mCastPrograms[static_cast<std::size_t>(castIndex(view.mode, weighted, true))];
             for (int e = 0; e < eyes; ++e) {
                 if (auto r = bindTarget(entry->texture, e); !r) {
+                    dropCache();  // the new entry holds no projection
                     return r.error();
                 }
                 cast(c, it->second.texture, g, view, static_cast<Eye>(e));
@@ -465,6 +472,7 @@ proto::Result<StereoPair> GlRenderer::render(int volumeId, const proto::View& vi
         }
     }
     if (auto r = checkGl(mContext->apiName() + ": render"); !r) {
+        dropCache();  // a failed cast may have left an entry with no projection in it
         return r.error();
     }
     if (g.monoscopic) {

@@ -82,6 +82,7 @@ class GlRenderer final : public Renderer {
     void windowPass(GLuint projection, int layer, const proto::View& view);
     void readDisplay(GreyImage& image);
     proto::Result<void> checkGl(const std::string& what);
+    void dropCache();
 
     std::unique_ptr<GlContext> mContext;
     GlFunctions mGl;
