@@ -6,7 +6,7 @@
 //   pair   {frame, latencyMs}  (frame from parsePairFrame)
 //   error  {code, message, seq}
 
-import { endpoint, parsePairFrame, protocolDefinition } from './protocol.js';
+import { applyViewPatch, endpoint, parsePairFrame, protocolDefinition } from './protocol.js';
 
 const FIRST_BACKOFF_MS = 250;
 const MAX_BACKOFF_MS = 8000;
@@ -177,14 +177,23 @@ export class SlabcastConnection extends EventTarget {
     this.send({ type: 'open', volume: this.volume.id, view: this.view, seq: this.nextSeq() });
   }
 
-  /** Applies a partial view locally and sends it; returns its seq (null when not open). */
+  /**
+   * Applies a partial view locally (checked by proto/js first: an invalid one is reported, not sent)
+   * and sends it; returns its seq (null when not sent).
+   */
   sendView(patch, preset = null) {
     if (!this.view) return null;
+    let view = this.view;
     if (preset) {
       const p = (this.hello?.presets || []).find((x) => x.name === preset);
-      if (p) this.view = mergeView(this.view, { window: { level: p.level, width: p.width } });
+      if (p) view = mergeView(view, { window: { level: p.level, width: p.width } });
     }
-    this.view = mergeView(this.view, patch);
+    const checked = applyViewPatch(view, patch);
+    if (!checked.ok) {
+      this.emit('error', { code: checked.code, message: checked.message });
+      return null;
+    }
+    this.view = checked.view;
     if (!this.opened) return null; // the next open carries the whole view
     const message = { type: 'view', seq: this.nextSeq(), view: patch };
     if (preset) message.preset = preset;
