@@ -1,10 +1,10 @@
-// Starts slabcast-server on 127.0.0.1 with --port 0 and resolves with the port once its readiness
+// Starts slabcast-server on 127.0.0.1 with --port 0 (or a given port, to restart one) and resolves with the port once its readiness
 // line arrives (never a sleep); rejects after the timeout. stop() sends SIGTERM and waits.
 import { spawn } from 'node:child_process';
 
-export function startServer(serverPath, args, timeoutMs = 60000) {
+export function startServer(serverPath, args, timeoutMs = 60000, port = 0) {
   return new Promise((resolve, reject) => {
-    const child = spawn(serverPath, ['--port', '0', '--bind', '127.0.0.1', ...args], {
+    const child = spawn(serverPath, ['--port', String(port), '--bind', '127.0.0.1', ...args], {
       stdio: ['ignore', 'pipe', 'pipe'],
     });
     let out = '';

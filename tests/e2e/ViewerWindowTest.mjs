@@ -1,7 +1,8 @@
 // slabcast-view in a real window under Xvfb against a real slabcast-server on 127.0.0.1: the viewer's
 // own framebuffer screenshots (--screenshot-dir) show the stereo compositions as they should be
 // (anaglyph red = left eye, green and blue = right; row-interlaced even rows = left, odd = right;
-// side-by-side halves), keys switch them, and a mouse drag through xdotool changes the view.
+// side-by-side halves), keys switch them, a mouse drag through xdotool changes the view, and after
+// the server restarts the viewer reconnects and restores its view.
 // Usage: node ViewerWindowTest.mjs VIEWER_PATH SERVER_PATH. Exits 0 when every check passes, 1 when
 // one fails, 77 (ctest's skip) when Xvfb or xdotool is missing.
 import { execFileSync, spawn } from 'node:child_process';
@@ -141,6 +142,19 @@ try {
   check(after.width < before.width && after.level < before.level,
     `a drag changes window/level (${before.width}/${before.level} -> ${after.width.toFixed(0)}/${after.level.toFixed(0)})`);
   check(maxDiff(dragged.image, 0, left.image, 0) > 20, 'the picture changes after the drag');
+
+  // The server goes away and comes back on the same port: the viewer reconnects with back-off and
+  // opens with its whole view, so the new server's first pair is the dragged picture again.
+  const port = server.port;
+  await server.stop();
+  server = null;
+  server = await startServer(serverPath, ['--volume', 'phantom:64x64x16', '--backend', 'reference'], 60000, port);
+  const restored = await nextShot('the pair after reconnecting', 60000);
+  check(restored.meta.frame_id < dragged.meta.frame_id, `a new session (frame ${restored.meta.frame_id})`);
+  check(restored.meta.view.window.width === after.width && restored.meta.view.window.level === after.level,
+    `the view is restored after reconnecting (${restored.meta.view.window.width.toFixed(0)}/${restored.meta.view.window.level.toFixed(0)})`);
+  const restoredDiff = maxDiff(restored.image, 0, dragged.image, 0);
+  check(restoredDiff <= 1, `the same picture after reconnecting (max difference ${restoredDiff})`);
 } catch (e) {
   failed++;
   console.log(`FAIL ${e.stack || e}`);
