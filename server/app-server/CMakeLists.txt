@@ -9,6 +9,7 @@ target_include_directories(slabcast_server_app PUBLIC ${CMAKE_CURRENT_SOURCE_DIR
 target_link_libraries(slabcast_server_app
   PUBLIC slabcast::net slabcast::session slabcast::render
   PRIVATE CLI11::CLI11 spdlog::spdlog PkgConfig::LWS slabcast_warnings)
+target_compile_definitions(slabcast_server_app PRIVATE SLABCAST_DEFAULT_WEB_ROOT="${CMAKE_BINARY_DIR}/web")
 
 add_executable(slabcast-server main.cpp)
 target_link_libraries(slabcast-server PRIVATE slabcast::server_app slabcast_warnings)

@@ -6,6 +6,7 @@
 #include <atomic>
 #include <cstdio>
 #include <ctime>
+#include <filesystem>
 #include <fstream>
 #include <iostream>
 #include <thread>
@@ -70,6 +71,9 @@ int runServerCommand(int argc, char** argv) {
     std::string catalogDir;
     net::ServerConfig config;
     config.serverVersion = SERVER_VERSION;
+#ifdef SLABCAST_DEFAULT_WEB_ROOT  // the browser client assembled in the build tree (client/web/CMakeLists.txt)
+    config.webRoot = std::filesystem::is_directory(SLABCAST_DEFAULT_WEB_ROOT) ? SLABCAST_DEFAULT_WEB_ROOT : "";
+#endif
     std::string backend = SLABCAST_HAVE_RENDERER_FACTORY ? "gl" : "reference";
     std::string glApi = "auto";
     std::string tokenFile;
