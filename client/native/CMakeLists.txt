@@ -6,6 +6,7 @@ find_package(CLI11 CONFIG QUIET)
 
 add_library(slabcast_viewer STATIC
   ConnectionMessages.cpp
+  InteractionController.cpp
   KeyHelp.cpp
   PngWriter.cpp
   SnapshotRunner.cpp
@@ -25,7 +26,6 @@ if(GLFW_FOUND)
   target_sources(slabcast_viewer PRIVATE
     GlApi.cpp
     GlProgramBuilder.cpp
-    InteractionController.cpp
     OverlayText.cpp
     StereoPresenter.cpp
     ViewerWindow.cpp)
