@@ -68,7 +68,7 @@ try {
     args: ['--no-sandbox', '--disable-gpu', '--disable-quic', '--no-first-run', '--disable-background-networking',
       '--disable-component-update', '--disable-sync', '--force-color-profile=srgb'],
   });
-  page = await browser.newPage({ viewport: { width: 640, height: 480 }, deviceScaleFactor: 1 });
+  page = await browser.newPage({ viewport: { width: 640, height: 480 }, deviceScaleFactor: 1, hasTouch: true });
   page.setDefaultTimeout(30000);
   const consoleErrors = [];
   page.on('console', (m) => m.type() === 'error' && consoleErrors.push(m.text()));
@@ -182,6 +182,25 @@ try {
   await page.waitForFunction((c) => window.slabcast.input.host.view().slab.center_mm !== c, slabBefore);
   await settled();
   check(true, 'the wheel moves the slab and a final pair follows');
+
+  // Touch, as a tablet sends it (CDP touch events): a two-finger pinch zooms in, one finger drags
+  // window/level.
+  const cdp = await page.context().newCDPSession(page);
+  const touch = (type, points) => cdp.send('Input.dispatchTouchEvent', { type, touchPoints: points.map(([x0, y0]) => ({ x: x0, y: y0 })) });
+  const zoomBefore = await page.evaluate(() => window.slabcast.input.host.view().zoom);
+  await touch('touchStart', [[cx - 20, cy], [cx + 20, cy]]);
+  for (let i = 1; i <= 5; i++) await touch('touchMove', [[cx - 20 - 10 * i, cy], [cx + 20 + 10 * i, cy]]);
+  await touch('touchEnd', []);
+  await page.waitForFunction((z) => window.slabcast.input.host.view().zoom > z, zoomBefore);
+  const zoomAfter = await page.evaluate(() => window.slabcast.input.host.view().zoom);
+  check(zoomAfter > 1.5 * zoomBefore, `a pinch zooms in (${zoomBefore} -> ${zoomAfter.toFixed(2)})`);
+  const widthBefore = await page.evaluate(() => window.slabcast.input.host.view().window.width);
+  await touch('touchStart', [[cx, cy]]);
+  for (let i = 1; i <= 5; i++) await touch('touchMove', [[cx + 12 * i, cy]]);
+  await touch('touchEnd', []);
+  await page.waitForFunction((w) => window.slabcast.input.host.view().window.width > w, widthBefore);
+  await settled();
+  check(true, 'a one-finger drag widens the window and a final pair follows');
 
   const readout = await page.textContent('#readout');
   check(/pairs\/s/.test(readout) && /latency \d+ ms/.test(readout), `fps and latency readout ("${readout.slice(0, 60)}...")`);
