@@ -86,13 +86,20 @@ try {
   }
   const xdo = (...args) => execFileSync(xdotool, args, { env, timeout: 20000 }).toString().trim();
   const px = (img, x0, y0, c) => img.data[(y0 * img.width + x0) * img.channels + c];
-  const maxDiff = (a, ca, b, cb, rows = () => true) => {
+  // The largest difference of channel ca of a and cb of b over the pixels keep(y, x) accepts.
+  const maxDiff = (a, ca, b, cb, keep = () => true) => {
     let worst = 0;
     for (let y = 0; y < a.height; y++) {
-      if (!rows(y)) continue;
-      for (let x1 = 0; x1 < a.width; x1++) worst = Math.max(worst, Math.abs(px(a, x1, y, ca) - px(b, x1, y, cb)));
+      for (let x1 = 0; x1 < a.width; x1++) {
+        if (keep(y, x1)) worst = Math.max(worst, Math.abs(px(a, x1, y, ca) - px(b, x1, y, cb)));
+      }
     }
     return worst;
+  };
+  const bright = (img, keep) => {
+    let n = 0;
+    for (let y = 0; y < img.height; y++) for (let x1 = 0; x1 < img.width; x1++) if (keep(y, x1) && px(img, x1, y, 0) > 20) n++;
+    return n;
   };
 
   const left = await nextShot('the first final pair');
@@ -126,7 +133,33 @@ try {
   await nextShot('swap back');
   const sbs = await key('b', 'side-by-side');
   check(maxDiff(sbs.image, 0, left.image, 0) > 30, 'side-by-side differs from left only');
+  const halfW = sbs.image.width / 2;
+  check(bright(sbs.image, (y, x1) => x1 < halfW) > 50 && bright(sbs.image, (y, x1) => x1 >= halfW) > 50,
+    'side-by-side: both halves show an eye');
+  const tb = await key('b', 'top-bottom');
+  const halfH = tb.image.height / 2;
+  check(bright(tb.image, (y) => y < halfH) > 50 && bright(tb.image, (y) => y >= halfH) > 50,
+    'top-bottom: both halves show an eye');
+  await key('i', 'row-interlaced');
+  const columns = await key('i', 'column-interlaced');
+  const evenColumns = maxDiff(columns.image, 0, left.image, 0, (y, x1) => x1 % 2 === 0);
+  const oddColumns = maxDiff(columns.image, 0, right.image, 0, (y, x1) => x1 % 2 === 1);
+  check(evenColumns <= 1 && oddColumns <= 1, `column-interlaced: even columns left, odd right (${evenColumns}, ${oddColumns})`);
+  const checker = await key('c', 'checkerboard');
+  const cl = maxDiff(checker.image, 0, left.image, 0, (y, x1) => (x1 + y) % 2 === 0);
+  const cr = maxDiff(checker.image, 0, right.image, 0, (y, x1) => (x1 + y) % 2 === 1);
+  check(cl <= 1 && cr <= 1, `checkerboard: (x + y) even left, odd right (${cl}, ${cr})`);
+  await key('a', 'anaglyph');
+  const magenta = await key('a', 'anaglyph');
+  const gm = [maxDiff(magenta.image, 1, left.image, 0), maxDiff(magenta.image, 0, right.image, 0),
+    maxDiff(magenta.image, 2, right.image, 0)];
+  check(magenta.meta.mask === 'green-magenta' && Math.max(...gm) <= 1,
+    `anaglyph green-magenta: green = left, red and blue = right (${gm.join(', ')})`);
 
+  await key('l', 'left');
+  // Xvfb offers no stereo visual: quad-buffer says so and falls back to anaglyph.
+  await key('q', 'anaglyph');
+  check(/quad-buffered stereo needs a stereo visual/.test(viewerLog), 'quad-buffer without a stereo visual says so');
   await key('l', 'left');
   const before = left.meta.view.window;
   xdo('mousemove', '--window', windowId, '160', '120');
