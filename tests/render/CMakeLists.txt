@@ -1,5 +1,10 @@
 # GL renderer tests: GL against the float64 reference on generated volumes (Mesa llvmpipe in CI).
 slabcast_add_gtest(GlRendererTest SOURCES GlRendererTest.cpp LIBS slabcast::render LABELS render TIMEOUT 600)
+# The factory's EGL -> OSMesa fallback: glvnd pointed at no EGL vendor makes EGL fail as it does on a
+# machine without one.
+add_test(NAME GlAutoFallbackTest COMMAND GlRendererTest --gtest_filter=RendererFactoryTest.AutoFallsBackToOsMesaWhenEglFails)
+set_tests_properties(GlAutoFallbackTest PROPERTIES LABELS render TIMEOUT 120
+                     ENVIRONMENT "SLABCAST_TEST_NO_EGL=1;__EGL_VENDOR_LIBRARY_FILENAMES=/nonexistent/egl_vendor.json")
 slabcast_add_gtest(ProjectionCacheTest SOURCES ProjectionCacheTest.cpp LIBS slabcast::render LABELS unit render)
 
 # The EGL device platform (a GPU). Not a gtest: it exits 77, ctest's skip code, where there is no

@@ -493,6 +493,23 @@ TEST(RendererFactoryTest, MakesWhatItIsAskedFor) {
 
 // Hardware filtering on both backends (what llvmpipe uses by default), and the manual filter (what
 // GPUs use by default) on EGL.
+// Run by ctest as GlAutoFallbackTest with glvnd pointed at no EGL vendor (tests/render/CMakeLists.txt),
+// so EGL fails the way it does on a machine without one; skipped in the normal run.
+TEST(RendererFactoryTest, AutoFallsBackToOsMesaWhenEglFails) {
+    if (!std::getenv("SLABCAST_TEST_NO_EGL")) {
+        GTEST_SKIP() << "only with SLABCAST_TEST_NO_EGL (ctest's GlAutoFallbackTest)";
+    }
+    std::string log;
+    auto gl = render::makeRenderer("gl", "auto", [&](const std::string& s) { log += s + "\n"; });
+    ASSERT_TRUE(gl) << gl.error().message;
+    EXPECT_EQ((*gl)->name().rfind("gl-osmesa (", 0), 0u) << (*gl)->name();
+    EXPECT_NE(log.find("EGL failed (egl"), std::string::npos) << log;  // names the EGL call
+    EXPECT_NE(log.find("using OSMesa"), std::string::npos) << log;
+    auto egl = render::makeRenderer("gl", "egl");
+    ASSERT_FALSE(egl);
+    EXPECT_EQ(egl.error().code, proto::ErrorCode::BackendError);
+}
+
 INSTANTIATE_TEST_SUITE_P(Backends, GlRendererTest,
                          ::testing::Values(Backend{"egl", render::gl::VolumeFilter::Hardware, "egl"},
                                            Backend{"osmesa", render::gl::VolumeFilter::Hardware, "osmesa"},
