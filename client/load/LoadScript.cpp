@@ -34,7 +34,17 @@ nlohmann::json scriptView(const ScriptOptions& o, long index) {
         o.name == "reading-room"
             ? std::vector<std::string>{"wl-drag", "slab-scroll", "thickness", "rotate", "mode"}[phase]
             : o.name;
-    if (part == "wl-drag") {
+    // The single-part scripts never revisit a state (a benchmark must not be served from the server's
+    // cache of recent pairs); the reading-room script drags back and forth like a hand does.
+    const bool sweep = o.name != "reading-room";
+    if (sweep && part == "wl-drag") {
+        level = -800 + std::fmod(static_cast<double>(index) * 1.37, 600.0);
+        width = 800 + std::fmod(static_cast<double>(index) * 2.91, 1200.0);
+    } else if (sweep && part == "slab-scroll") {
+        center = -60 + std::fmod(static_cast<double>(index) * 0.173, 120.0);
+    } else if (sweep && part == "rotate") {
+        yDeg = -180 + std::fmod(static_cast<double>(index) * 0.37, 360.0);
+    } else if (part == "wl-drag") {
         level = -800 + 600 * triangle(index, PHASE);
         width = 800 + 1200 * triangle(index + PHASE / 4, PHASE);
     } else if (part == "slab-scroll") {

@@ -2,7 +2,8 @@
 // The scripted reading-room interaction slabcast-load replays: a window/level drag, a slab scroll, a
 // thickness change, a rotation sweep and a mode switch, over and over. Command i sets every field the
 // script touches, so the view after command i depends on i alone: clients replaying the same index
-// must receive identical pairs, which is how wrong pairs are caught. Pure; any thread.
+// must receive identical pairs, which is how wrong pairs are caught. The single-part scripts
+// (wl-drag, slab-scroll, rotate) sweep without revisiting a state, for benchmarks. Pure; any thread.
 
 #include <string>
 #include <vector>

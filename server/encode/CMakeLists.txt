@@ -10,3 +10,9 @@ target_include_directories(slabcast_encode PUBLIC ${CMAKE_SOURCE_DIR}/server)
 target_link_libraries(slabcast_encode
   PUBLIC slabcast::proto
   PRIVATE slabcast::oiio PkgConfig::ZSTD slabcast_warnings)
+
+# The measurement behind the default encodings (README.md).
+find_package(CLI11 CONFIG REQUIRED)
+add_executable(slabcast-encode-bench encode_bench.cpp)
+target_link_libraries(slabcast-encode-bench PRIVATE slabcast::encode slabcast::render slabcast::volume CLI11::CLI11
+                                                    slabcast_warnings)

@@ -340,6 +340,11 @@ void RenderService::run(render::Renderer& renderer, const std::function<void()>&
             // A failed request is not retried until the client changes it, so a bad view cannot spin.
             slot.renderedVersion = job.version;
             slot.finalOwed = job.quality == Quality::Interactive;
+            if (slot.version != slot.renderedVersion) {
+                // Commands came during the render: the session queues again behind those that have been
+                // waiting, rather than keeping the age of its older request (which would starve them).
+                slot.firstUnrendered = Clock::now();
+            }
             if (failure) {
                 slot.error = failure;
                 slot.finalOwed = false;
