@@ -13,6 +13,7 @@
 
 #include <cmath>
 #include <cstdlib>
+#include <ostream>
 
 #include "TestVolumes.hpp"
 #include "render/ReferenceRenderer.hpp"
@@ -67,6 +68,10 @@ struct Backend {
     render::gl::VolumeFilter filter = render::gl::VolumeFilter::Auto;
     std::string label;
 };
+
+void PrintTo(const Backend& b, std::ostream* os) {
+    *os << b.label;
+}
 
 std::unique_ptr<render::gl::GlRenderer> makeGl(const std::string& api, render::gl::VolumeFilter filter,
                                                std::string& why) {
