@@ -4,7 +4,9 @@
 #define GLFW_INCLUDE_NONE
 #include <GLFW/glfw3.h>
 
+#include <algorithm>
 #include <chrono>
+#include <cmath>
 #include <cstdio>
 #include <deque>
 #include <filesystem>
@@ -277,6 +279,201 @@ proto::Result<void> saveScreenshot(const GlApi& gl, const WindowState& s, int fb
     return {};
 }
 
+// The window's life between its creation and its destruction; returns the exit code.
+int runInWindow(GLFWwindow* window, const GlApi* gl, const WindowOptions& options) {
+    int code = 0;
+    WindowState s;
+    s.options = options;
+    s.window = window;
+    GLboolean stereo = GL_FALSE;
+    gl->GetBooleanv(GL_STEREO, &stereo);
+    s.stereoContext = stereo == GL_TRUE;
+    s.mask = options.mask;
+    s.swap = options.swapEyes;
+    s.overlay = options.overlay;
+    setStereo(s, options.stereo);
+    std::cerr << "slabcast-view: OpenGL " << reinterpret_cast<const char*>(gl->GetString(GL_VERSION))
+              << " on " << reinterpret_cast<const char*>(gl->GetString(GL_RENDERER))
+              << (s.stereoContext ? ", stereo visual (quad-buffered)" : ", no stereo visual") << "\n";
+
+    auto presenter = StereoPresenter::create(*gl);
+    auto overlay = OverlayText::create(*gl, 14);
+    if (!presenter || !overlay) {
+        std::cerr << "slabcast-view: " << (!presenter ? presenter.error().message : overlay.error().message)
+                  << "\n";
+        return 1;
+    }
+    if (!overlay.value()->available()) {
+        std::cerr << "slabcast-view: no font for the overlay (install fonts-dejavu-core); the window "
+                     "title shows it\n";
+    }
+    glfwSetWindowUserPointer(window, &s);
+    glfwSetKeyCallback(window, onKey);
+    glfwSetMouseButtonCallback(window, onMouseButton);
+    glfwSetCursorPosCallback(window, onCursor);
+    glfwSetScrollCallback(window, onScroll);
+    glfwSetFramebufferSizeCallback(window, [](GLFWwindow* w, int, int) { stateOf(w).dirty = true; });
+
+    ViewerSession::Config config;
+    config.volumeId = options.volumeId;
+    if (auto r = proto::applyViewPatch(config.view, options.view); !r) {
+        std::cerr << "slabcast-view: --view: " << r.error().message << "\n";
+        return 2;
+    }
+    config.settings = options.settings;
+    StreamClient client(options.client);
+    ViewerSession session(config, [&client](std::string text) { client.sendText(std::move(text)); });
+    if (auto r = client.start([] { glfwPostEmptyEvent(); }); !r) {
+        std::cerr << "slabcast-view: " << r.error().message << "\n";
+        return 1;
+    }
+
+    std::optional<ShownPair> shown;
+    std::optional<double> latencyMs;
+    std::deque<Clock::time_point> shownTimes;
+    Clock::time_point lastSend{};
+    int screenshots = 0;
+    uint32_t lastShotFrame = 0;
+    std::string lastShotComposition;
+    std::string lastTitle;
+    if (!options.screenshotDir.empty()) {
+        std::error_code ec;
+        std::filesystem::create_directories(options.screenshotDir, ec);
+    }
+    while (!glfwWindowShouldClose(window)) {
+        glfwWaitEventsTimeout(s.input.pending() ? 0.008 : 0.25);
+        for (const auto& event : client.takeEvents()) {
+            switch (event.kind) {
+                case StreamClient::Event::Kind::Connected:
+                    session.onConnected();
+                    s.status = "connected to " + options.client.address.host;
+                    s.lastError.clear();
+                    break;
+                case StreamClient::Event::Kind::Text:
+                    session.onText(event.text);
+                    if (session.opened()) {
+                        s.status = "volume " + session.volumeId() + " (" +
+                                   session.hello().value("backend", "") + ")";
+                    }
+                    if (auto e = session.takeLastError()) {
+                        s.lastError = "server: " + *e;
+                        std::cerr << "slabcast-view: server error: " << *e << "\n";
+                    }
+                    break;
+                case StreamClient::Event::Kind::Disconnected:
+                case StreamClient::Event::Kind::Failed: {
+                    const std::string why = describeConnectionFailure(event.text, options.client);
+                    s.status = "disconnected; reconnecting in " +
+                               fixed(static_cast<double>(client.currentBackoff().count()) / 1000.0, 1) + " s";
+                    if (why != s.lastError) {
+                        std::cerr << "slabcast-view: " << why << "; reconnecting with back-off\n";
+                    }
+                    s.lastError = why;
+                    break;
+                }
+            }
+            s.dirty = true;
+        }
+        if (session.fatalError()) {
+            std::cerr << "slabcast-view: " << session.fatalError()->message << "\n";
+            code = 1;
+            break;
+        }
+        if (auto message = client.takeLatestPair()) {
+            auto pair = session.decodePair(*message);
+            if (!pair) {
+                s.lastError = "bad pair: " + pair.error().message;
+            } else {
+                presenter.value()->upload(pair->images);
+                if (pair->latencyMs) {
+                    latencyMs = pair->latencyMs;
+                }
+                shown = std::move(pair.value());
+                shownTimes.push_back(Clock::now());
+            }
+            s.dirty = true;
+        }
+        const auto now = Clock::now();
+        while (!shownTimes.empty() && now - shownTimes.front() > std::chrono::seconds(1)) {
+            shownTimes.pop_front();
+        }
+        // One command per 8 ms at most: a fast drag is coalesced here, never queued.
+        if (s.input.pending() && session.opened() && now - lastSend >= std::chrono::milliseconds(8)) {
+            auto command = s.input.take();
+            if (auto r = session.changeView(command->patch, command->preset); !r) {
+                s.lastError = r.error().message;
+            }
+            lastSend = now;
+            s.dirty = true;
+        }
+        s.input.setContext(session.view(), session.volumeInfo(), s.displayWidthPx);
+
+        int fbW = 0;
+        int fbH = 0;
+        glfwGetFramebufferSize(window, &fbW, &fbH);
+        if (shown) {
+            s.displayWidthPx =
+                std::max(1, std::min(fbW, fbH * static_cast<int>(shown->header.width) /
+                                              std::max(1, static_cast<int>(shown->header.height))));
+        }
+        const std::string text =
+            overlayText(s, session, static_cast<double>(shownTimes.size()), latencyMs, shown);
+        // Without a font for the overlay, its first line goes to the title.
+        const std::string title =
+            "slabcast-view: " + s.status +
+            (overlay.value()->available() ? "" : " | " + text.substr(0, text.find('\n')));
+        if (title != lastTitle) {
+            glfwSetWindowTitle(window, title.c_str());
+            lastTitle = title;
+        }
+        if (!s.dirty && !s.screenshotNow) {
+            continue;
+        }
+        s.dirty = false;
+        presenter.value()->draw(s.stereo, s.swap, s.mask, fbW, fbH, s.stereoContext);
+        if (s.overlay || s.help) {
+            overlay.value()->setText(text);
+            overlay.value()->draw(fbW, fbH);
+        }
+        const std::string composition = std::string(stereoModeName(s.stereo)) + "/" +
+                                        std::string(anaglyphMaskName(s.mask)) + (s.swap ? "/swapped" : "");
+        const bool automatic = !options.screenshotDir.empty() && shown && shown->header.isFinal() &&
+                               (shown->header.frameId != lastShotFrame || composition != lastShotComposition);
+        if (automatic || s.screenshotNow) {
+            char name[32];
+            std::snprintf(name, sizeof name, "%s-%04d.png", automatic ? "screen" : "viewer", ++screenshots);
+            const auto dir = options.screenshotDir.empty() ? std::filesystem::path(".")
+                                                           : std::filesystem::path(options.screenshotDir);
+            json sidecar;
+            if (shown) {
+                sidecar = {{"stereo", stereoModeName(s.stereo)},
+                           {"mask", anaglyphMaskName(s.mask)},
+                           {"swap", s.swap},
+                           {"quad_buffer", s.stereoContext},
+                           {"seq", shown->header.seq},
+                           {"frame_id", shown->header.frameId},
+                           {"final", shown->header.isFinal()},
+                           {"width", fbW},
+                           {"height", fbH},
+                           {"view", proto::viewToJson(session.view())}};
+            }
+            if (auto r = saveScreenshot(*gl, s, fbW, fbH, (dir / name).string(), sidecar); !r) {
+                std::cerr << "slabcast-view: screenshot: " << r.error().message << "\n";
+            } else if (s.screenshotNow) {
+                std::cerr << "slabcast-view: saved " << (dir / name).string() << "\n";
+            }
+            if (shown) {
+                lastShotFrame = shown->header.frameId;
+            }
+            lastShotComposition = composition;
+            s.screenshotNow = false;
+        }
+        glfwSwapBuffers(window);
+    }
+    glfwSetWindowUserPointer(window, nullptr);
+    return code;
+}
+
 }  // namespace
 
 int runWindow(const WindowOptions& options) {
@@ -317,201 +514,7 @@ int runWindow(const WindowOptions& options) {
         glfwTerminate();
         return 1;
     }
-    int code = 0;
-    {
-        WindowState s;
-        s.options = options;
-        s.window = window;
-        GLboolean stereo = GL_FALSE;
-        gl->GetBooleanv(GL_STEREO, &stereo);
-        s.stereoContext = stereo == GL_TRUE;
-        s.mask = options.mask;
-        s.swap = options.swapEyes;
-        s.overlay = options.overlay;
-        setStereo(s, options.stereo);
-        std::cerr << "slabcast-view: OpenGL " << reinterpret_cast<const char*>(gl->GetString(GL_VERSION))
-                  << " on " << reinterpret_cast<const char*>(gl->GetString(GL_RENDERER))
-                  << (s.stereoContext ? ", stereo visual (quad-buffered)" : ", no stereo visual") << "\n";
-
-        auto presenter = StereoPresenter::create(gl.value());
-        auto overlay = OverlayText::create(gl.value(), 14);
-        if (!presenter || !overlay) {
-            std::cerr << "slabcast-view: "
-                      << (!presenter ? presenter.error().message : overlay.error().message) << "\n";
-            glfwDestroyWindow(window);
-            glfwTerminate();
-            return 1;
-        }
-        if (!overlay.value()->available()) {
-            std::cerr << "slabcast-view: no font for the overlay (install fonts-dejavu-core); the window "
-                         "title shows it\n";
-        }
-        glfwSetWindowUserPointer(window, &s);
-        glfwSetKeyCallback(window, onKey);
-        glfwSetMouseButtonCallback(window, onMouseButton);
-        glfwSetCursorPosCallback(window, onCursor);
-        glfwSetScrollCallback(window, onScroll);
-        glfwSetFramebufferSizeCallback(window, [](GLFWwindow* w, int, int) { stateOf(w).dirty = true; });
-
-        ViewerSession::Config config;
-        config.volumeId = options.volumeId;
-        if (auto r = proto::applyViewPatch(config.view, options.view); !r) {
-            std::cerr << "slabcast-view: --view: " << r.error().message << "\n";
-            return 2;
-        }
-        config.settings = options.settings;
-        StreamClient client(options.client);
-        ViewerSession session(config, [&client](std::string text) { client.sendText(std::move(text)); });
-        if (auto r = client.start([] { glfwPostEmptyEvent(); }); !r) {
-            std::cerr << "slabcast-view: " << r.error().message << "\n";
-            return 1;
-        }
-
-        std::optional<ShownPair> shown;
-        std::optional<double> latencyMs;
-        std::deque<Clock::time_point> shownTimes;
-        Clock::time_point lastSend{};
-        int screenshots = 0;
-        uint32_t lastShotFrame = 0;
-        std::string lastShotComposition;
-        std::string lastTitle;
-        if (!options.screenshotDir.empty()) {
-            std::error_code ec;
-            std::filesystem::create_directories(options.screenshotDir, ec);
-        }
-        while (!glfwWindowShouldClose(window)) {
-            glfwWaitEventsTimeout(s.input.pending() ? 0.008 : 0.25);
-            for (const auto& event : client.takeEvents()) {
-                switch (event.kind) {
-                    case StreamClient::Event::Kind::Connected:
-                        session.onConnected();
-                        s.status = "connected to " + options.client.address.host;
-                        s.lastError.clear();
-                        break;
-                    case StreamClient::Event::Kind::Text:
-                        session.onText(event.text);
-                        if (session.opened()) {
-                            s.status = "volume " + session.volumeId() + " (" +
-                                       session.hello().value("backend", "") + ")";
-                        }
-                        if (auto e = session.takeLastError()) {
-                            s.lastError = "server: " + *e;
-                            std::cerr << "slabcast-view: server error: " << *e << "\n";
-                        }
-                        break;
-                    case StreamClient::Event::Kind::Disconnected:
-                    case StreamClient::Event::Kind::Failed: {
-                        const std::string why = describeConnectionFailure(event.text, options.client);
-                        s.status = "disconnected; reconnecting in " +
-                                   fixed(static_cast<double>(client.currentBackoff().count()) / 1000.0, 1) +
-                                   " s";
-                        if (why != s.lastError) {
-                            std::cerr << "slabcast-view: " << why << "; reconnecting with back-off\n";
-                        }
-                        s.lastError = why;
-                        break;
-                    }
-                }
-                s.dirty = true;
-            }
-            if (session.fatalError()) {
-                std::cerr << "slabcast-view: " << session.fatalError()->message << "\n";
-                code = 1;
-                break;
-            }
-            if (auto message = client.takeLatestPair()) {
-                auto pair = session.decodePair(*message);
-                if (!pair) {
-                    s.lastError = "bad pair: " + pair.error().message;
-                } else {
-                    presenter.value()->upload(pair->images);
-                    if (pair->latencyMs) {
-                        latencyMs = pair->latencyMs;
-                    }
-                    shown = std::move(pair.value());
-                    shownTimes.push_back(Clock::now());
-                }
-                s.dirty = true;
-            }
-            const auto now = Clock::now();
-            while (!shownTimes.empty() && now - shownTimes.front() > std::chrono::seconds(1)) {
-                shownTimes.pop_front();
-            }
-            // One command per 8 ms at most: a fast drag is coalesced here, never queued.
-            if (s.input.pending() && session.opened() && now - lastSend >= std::chrono::milliseconds(8)) {
-                auto command = s.input.take();
-                if (auto r = session.changeView(command->patch, command->preset); !r) {
-                    s.lastError = r.error().message;
-                }
-                lastSend = now;
-                s.dirty = true;
-            }
-            s.input.setContext(session.view(), session.volumeInfo(), s.displayWidthPx);
-
-            int fbW = 0;
-            int fbH = 0;
-            glfwGetFramebufferSize(window, &fbW, &fbH);
-            if (shown) {
-                s.displayWidthPx =
-                    std::max(1, std::min(fbW, fbH * static_cast<int>(shown->header.width) /
-                                                  std::max(1, static_cast<int>(shown->header.height))));
-            }
-            const std::string text =
-                overlayText(s, session, static_cast<double>(shownTimes.size()), latencyMs, shown);
-            const std::string title = "slabcast-view: " + s.status;
-            if (title != lastTitle) {
-                glfwSetWindowTitle(window, title.c_str());
-                lastTitle = title;
-            }
-            if (!s.dirty && !s.screenshotNow) {
-                continue;
-            }
-            s.dirty = false;
-            presenter.value()->draw(s.stereo, s.swap, s.mask, fbW, fbH, s.stereoContext);
-            if (s.overlay || s.help) {
-                overlay.value()->setText(text);
-                overlay.value()->draw(fbW, fbH);
-            }
-            const std::string composition = std::string(stereoModeName(s.stereo)) + "/" +
-                                            std::string(anaglyphMaskName(s.mask)) +
-                                            (s.swap ? "/swapped" : "");
-            const bool automatic =
-                !options.screenshotDir.empty() && shown && shown->header.isFinal() &&
-                (shown->header.frameId != lastShotFrame || composition != lastShotComposition);
-            if (automatic || s.screenshotNow) {
-                char name[32];
-                std::snprintf(name, sizeof name, "%s-%04d.png", automatic ? "screen" : "viewer",
-                              ++screenshots);
-                const auto dir = options.screenshotDir.empty() ? std::filesystem::path(".")
-                                                               : std::filesystem::path(options.screenshotDir);
-                json sidecar;
-                if (shown) {
-                    sidecar = {{"stereo", stereoModeName(s.stereo)},
-                               {"mask", anaglyphMaskName(s.mask)},
-                               {"swap", s.swap},
-                               {"quad_buffer", s.stereoContext},
-                               {"seq", shown->header.seq},
-                               {"frame_id", shown->header.frameId},
-                               {"final", shown->header.isFinal()},
-                               {"width", fbW},
-                               {"height", fbH},
-                               {"view", proto::viewToJson(session.view())}};
-                }
-                if (auto r = saveScreenshot(gl.value(), s, fbW, fbH, (dir / name).string(), sidecar); !r) {
-                    std::cerr << "slabcast-view: screenshot: " << r.error().message << "\n";
-                } else if (s.screenshotNow) {
-                    std::cerr << "slabcast-view: saved " << (dir / name).string() << "\n";
-                }
-                if (shown) {
-                    lastShotFrame = shown->header.frameId;
-                }
-                lastShotComposition = composition;
-                s.screenshotNow = false;
-            }
-            glfwSwapBuffers(window);
-        }
-        glfwSetWindowUserPointer(window, nullptr);
-    }
+    const int code = runInWindow(window, &gl.value(), options);
     glfwDestroyWindow(window);
     glfwTerminate();
     return code;

@@ -159,7 +159,13 @@ try {
   await key('l', 'left');
   // Xvfb offers no stereo visual: quad-buffer says so and falls back to anaglyph.
   await key('q', 'anaglyph');
-  check(/quad-buffered stereo needs a stereo visual/.test(viewerLog), 'quad-buffer without a stereo visual says so');
+  // Its stderr may reach us after the screenshot: wait for the sentence, bounded.
+  const saysSo = async (pattern, timeoutMs = 10000) => {
+    const deadline = Date.now() + timeoutMs;
+    while (!pattern.test(viewerLog) && Date.now() < deadline) await new Promise((r) => setTimeout(r, 50));
+    return pattern.test(viewerLog);
+  };
+  check(await saysSo(/quad-buffered stereo needs a stereo visual/), 'quad-buffer without a stereo visual says so');
   await key('l', 'left');
   const before = left.meta.view.window;
   xdo('mousemove', '--window', windowId, '160', '120');
