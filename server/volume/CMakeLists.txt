@@ -15,6 +15,7 @@ function(slabcast_import_library target header)
   endforeach()
 endfunction()
 
+find_package(ZLIB REQUIRED)
 if(NOT TARGET slabcast_gdcm)
   slabcast_import_library(slabcast_gdcm gdcmReader.h PATH_SUFFIXES gdcm-3.0
                           LIBS gdcmMSFF gdcmDSED gdcmIOD gdcmDICT gdcmCommon)
@@ -36,4 +37,4 @@ add_library(slabcast_volume STATIC
 add_library(slabcast::volume ALIAS slabcast_volume)
 target_include_directories(slabcast_volume PUBLIC ${CMAKE_SOURCE_DIR}/server)
 target_link_libraries(slabcast_volume PUBLIC slabcast::proto
-                                      PRIVATE slabcast_gdcm slabcast_nifti slabcast_teem slabcast_warnings)
+                                      PRIVATE slabcast_gdcm slabcast_nifti slabcast_teem ZLIB::ZLIB slabcast_warnings)

@@ -7,6 +7,9 @@
 #include <fstream>
 #include <string_view>
 #include <system_error>
+#include <vector>
+
+#include <zlib.h>
 
 namespace slabcast::volume {
 
@@ -76,6 +79,7 @@ class Walker {
     std::string walkDataSet(std::uint64_t& p, std::uint64_t end, bool untilDelimiter, int depth);
     // Walks the items of an undefined-length sequence (or encapsulated pixel data) starting at p.
     std::string walkItems(std::uint64_t& p, bool fragments, int depth);
+    bool deflateStreamComplete(std::uint64_t from);
     std::string truncated(const std::string& where) const {
         return "cut short: the file ends (at " + std::to_string(mSize) + " bytes) inside " + where;
     }
@@ -188,6 +192,32 @@ std::string Walker::walkDataSet(std::uint64_t& p, std::uint64_t end, bool untilD
     return {};
 }
 
+bool Walker::deflateStreamComplete(std::uint64_t from) {
+    z_stream z{};
+    if (inflateInit2(&z, -MAX_WBITS) != Z_OK) {
+        return false;
+    }
+    std::vector<unsigned char> in(64 * 1024);
+    std::vector<unsigned char> out(256 * 1024);
+    int rc = Z_OK;
+    for (std::uint64_t p = from; rc == Z_OK && p < mSize;) {
+        const std::size_t n = static_cast<std::size_t>(std::min<std::uint64_t>(in.size(), mSize - p));
+        if (!read(p, in.data(), n)) {
+            break;
+        }
+        p += n;
+        z.next_in = in.data();
+        z.avail_in = static_cast<uInt>(n);
+        do {
+            z.next_out = out.data();
+            z.avail_out = static_cast<uInt>(out.size());
+            rc = inflate(&z, Z_NO_FLUSH);
+        } while (rc == Z_OK && z.avail_in > 0);
+    }
+    inflateEnd(&z);
+    return rc == Z_STREAM_END;
+}
+
 DicomFileVerdict Walker::run() {
     unsigned char b[PREAMBLE + 4];
     std::uint64_t p = 0;
@@ -239,7 +269,12 @@ DicomFileVerdict Walker::run() {
             return {Kind::Broken, "cut short: no data set after the file meta group"};
         }
         if (transferSyntax == DEFLATED) {
-            return {};  // the data set is zlib-compressed: only GDCM can walk it
+            // The data set is raw-deflated: GDCM asserts on a cut-short stream, so it must inflate to
+            // its end here. (Its elements are not walked: a complete stream holds a whole data set.)
+            if (!deflateStreamComplete(p)) {
+                return {Kind::Broken, "cut short: the deflated data set does not inflate to its end"};
+            }
+            return {};
         }
         mExplicit = transferSyntax != IMPLICIT_LITTLE;
         mLittle = transferSyntax != EXPLICIT_BIG;

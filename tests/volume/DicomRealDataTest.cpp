@@ -127,15 +127,20 @@ TEST(DicomRealData, EveryPydicomTestFileLoadsOrFailsCleanly) {
     EXPECT_GT(refused, 3);
 }
 
-TEST(DicomRealData, CtSmallCutShortAnywhereNeverCrashes) {
+TEST(DicomRealData, FilesCutShortAnywhereNeverCrash) {
     REQUIRE_TEST_DATA();
-    std::ifstream in(path("CT_small.dcm"), std::ios::binary);
-    const std::string bytes((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+    // Each of these made Debian's GDCM abort on an assertion when cut short, before checkDicomFile:
+    // explicit little endian, deflated, RLE and JPEG 2000 encapsulated.
     TempDir dir;
     const std::string cut = dir / "cut.dcm";
-    for (std::size_t n = 0; n + 1 < bytes.size(); n += 61) {
-        std::ofstream(cut, std::ios::binary).write(bytes.data(), static_cast<std::streamsize>(n));
-        auto v = loadVolume(cut);
-        EXPECT_FALSE(v) << "CT_small.dcm cut to " << n << " bytes loaded";
+    for (const char* name : {"CT_small.dcm", "image_dfl.dcm", "MR_small_RLE.dcm", "JPEG2000.dcm"}) {
+        std::ifstream in(path(name), std::ios::binary);
+        const std::string bytes((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+        ASSERT_FALSE(bytes.empty()) << name;
+        for (std::size_t n = 0; n + 1 < bytes.size(); n += 29) {
+            std::ofstream(cut, std::ios::binary).write(bytes.data(), static_cast<std::streamsize>(n));
+            auto v = loadVolume(cut);
+            EXPECT_FALSE(v) << name << " cut to " << n << " bytes loaded";
+        }
     }
 }
