@@ -31,6 +31,14 @@ std::string tagText(std::uint16_t group, std::uint16_t element) {
     return buf;
 }
 
+// The VRs GDCM 3.0 knows (the standard's, less the 64-bit SV/UV); its parser trips over others.
+bool isKnownVr(const char* vr) {
+    constexpr std::array<std::string_view, 32> KNOWN{
+        "AE", "AS", "AT", "CS", "DA", "DS", "DT", "FL", "FD", "IS", "LO", "LT", "OB", "OD", "OF", "OL",
+        "OV", "OW", "PN", "SH", "SL", "SQ", "SS", "ST", "TM", "UC", "UI", "UL", "UN", "UR", "US", "UT"};
+    return std::find(KNOWN.begin(), KNOWN.end(), std::string_view(vr, 2)) != KNOWN.end();
+}
+
 // Explicit VRs whose length field is 4 bytes after 2 reserved ones.
 bool hasLongLength(const char* vr) {
     constexpr std::array<std::string_view, 11> LONG{"OB", "OW", "OF", "SQ", "UT", "UN",
@@ -106,7 +114,7 @@ std::string Walker::readHeader(std::uint64_t p, bool explicitVr, bool little, He
     }
     h.vr[0] = static_cast<char>(b[4]);
     h.vr[1] = static_cast<char>(b[5]);
-    if (h.vr[0] < 'A' || h.vr[0] > 'Z' || h.vr[1] < 'A' || h.vr[1] > 'Z') {
+    if (!isKnownVr(h.vr)) {
         return "malformed: element " + tagText(h.group, h.element) + " at byte " + std::to_string(p) +
                " has no VR";
     }
