@@ -180,7 +180,12 @@ std::string Walker::walkDataSet(std::uint64_t& p, std::uint64_t end, bool untilD
             if (!pixelData && !sequence) {
                 return "malformed: " + tagText(h.group, h.element) + " has an undefined length";
             }
-            if (std::string e = walkItems(p, pixelData, depth); !e.empty()) {
+            // An undefined-length UN is a sequence whose items are encoded implicit VR (PS3.5 6.2.2).
+            const bool wasExplicit = mExplicit;
+            mExplicit = mExplicit && std::string_view(h.vr, 2) != "UN";
+            std::string e = walkItems(p, pixelData, depth);
+            mExplicit = wasExplicit;
+            if (!e.empty()) {
                 return e;
             }
             continue;
@@ -269,10 +274,7 @@ DicomFileVerdict Walker::run() {
             return {Kind::Broken,
                     "malformed: the file meta group length (0002,0000) disagrees with the group"};
         }
-        // GDCM asserts on a Part 10 file whose meta group or data set is missing altogether.
-        if (transferSyntax.empty()) {
-            return {Kind::Broken, "malformed: no transfer syntax (0002,0010) in the file meta group"};
-        }
+        // GDCM asserts on a Part 10 file with no data set at all.
         if (p >= mSize) {
             return {Kind::Broken, "cut short: no data set after the file meta group"};
         }
@@ -286,6 +288,13 @@ DicomFileVerdict Walker::run() {
         }
         mExplicit = transferSyntax != IMPLICIT_LITTLE;
         mLittle = transferSyntax != EXPLICIT_BIG;
+        // Like GDCM, believe the data set over the meta group (or its missing transfer syntax): some
+        // writers declare explicit VR and write implicit.
+        unsigned char first[6];
+        if (mExplicit && read(p, first, sizeof first) && u16(first, mLittle) != 0xfffe) {
+            const char vr[2] = {static_cast<char>(first[4]), static_cast<char>(first[5])};
+            mExplicit = isKnownVr(vr);
+        }
     } else {
         // No Part 10 preamble: an old ACR-NEMA style data set starts straight with group 0008 (or
         // 0002), little or big endian. Anything else is not DICOM and never reaches GDCM.
