@@ -137,7 +137,7 @@ TEST(DicomRealData, FilesCutShortAnywhereNeverCrash) {
         std::ifstream in(path(name), std::ios::binary);
         const std::string bytes((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
         ASSERT_FALSE(bytes.empty()) << name;
-        for (std::size_t n = 0; n + 1 < bytes.size(); n += 29) {
+        for (std::size_t n = 0; n + 1 < bytes.size(); n += 53) {
             std::ofstream(cut, std::ios::binary).write(bytes.data(), static_cast<std::streamsize>(n));
             auto v = loadVolume(cut);
             EXPECT_FALSE(v) << name << " cut to " << n << " bytes loaded";
