@@ -26,7 +26,9 @@ struct ClientResult {
     std::vector<double> latenciesMs;  // command sent -> first pair whose seq is at least its seq
     double renderMsSum = 0;
     double encodeMsSum = 0;
-    double seconds = 0;  // from the first command to the end of the drain
+    double seconds = 0;  // from the first command to the last pair
+    double startS = 0;   // the first command, in seconds since the run started
+    double endS = 0;     // the last pair, in seconds since the run started
     std::vector<std::string> errorSamples;
 };
 

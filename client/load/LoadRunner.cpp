@@ -60,7 +60,12 @@ void finish(Client& c) {
     c.phase = Client::Phase::Done;
     // Rates are over the time pairs were arriving: from the first command to the last pair, not the
     // idle end of the drain.
+    if (c.lastPairAt < c.started) {
+        c.lastPairAt = c.started;  // no pair came
+    }
     c.result.seconds = std::chrono::duration<double>(c.lastPairAt - c.started).count();
+    c.result.startS = std::chrono::duration<double>(c.started - c.runner->runStart).count();
+    c.result.endS = std::chrono::duration<double>(c.lastPairAt - c.runner->runStart).count();
     c.result.unanswered = c.pending.size();
     c.runner->done++;
     lws_sul_cancel(&c.sul);
@@ -200,6 +205,9 @@ void onText(Client& c, const std::string& text) {
     const std::string type = m.value("type", "");
     if (type == "hello" && c.phase == Client::Phase::Hello) {
         Runner& r = *c.runner;
+        if (r.options.interactiveScale == 0) {
+            r.options.interactiveScale = m.value(json::json_pointer("/defaults/interactive_scale"), 1);
+        }
         if (r.volume.empty() && !m["volumes"].empty()) {
             r.volume = m["volumes"][0].value("id", "");
         }
@@ -371,12 +379,19 @@ proto::Result<LoadReport> runLoad(const LoadOptions& options) {
     lws_sul_cancel(&watchdog.sul);
     lws_context_destroy(runner.context);
 
+    // The total rate is over the union of the clients' windows (they start one after another), so
+    // that pairs are not counted over a shorter time than they took.
     LoadReport report;
-    report.wallSeconds = 0;
+    double first = 1e300;
+    double last = 0;
     for (auto& c : runner.clients) {
-        report.wallSeconds = std::max(report.wallSeconds, c->result.seconds);
+        if (c->result.connected && c->result.pairs > 0) {
+            first = std::min(first, c->result.startS);
+            last = std::max(last, c->result.endS);
+        }
         report.clients.push_back(std::move(c->result));
     }
+    report.wallSeconds = last > first ? last - first : 0;
     return report;
 }
 

@@ -28,7 +28,7 @@ struct LoadOptions {
     ScriptOptions script;
     long stagger = 97;  // client k starts at script index k * stagger, so clients look at different states
     nlohmann::json settings = nlohmann::json::object();  // sent as a settings message
-    int interactiveScale = 1;                            // what settings asks for (to check sizes)
+    int interactiveScale = 0;  // what settings asks for (to check sizes); 0: the server's default, from hello
 };
 
 proto::Result<LoadReport> runLoad(const LoadOptions& options);

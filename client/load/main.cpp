@@ -59,7 +59,7 @@ int main(int argc, char** argv) {
     app.add_option("--interactive-encoding", interactiveEncoding, "Interactive pairs' encoding")
         ->check(CLI::IsMember({"raw", "zstd", "zstd_delta", "png", "jpeg"}));
     app.add_option("--jpeg-quality", jpegQuality, "JPEG quality")->check(CLI::Range(1, 100));
-    app.add_option("--interactive-scale", o.interactiveScale, "Interactive downscale")
+    app.add_option("--interactive-scale", o.interactiveScale, "Interactive downscale (default: the server's)")
         ->check(CLI::IsMember({1, 2, 4}));
     app.add_flag("--no-interactive", noInteractive, "Ask for final-quality pairs only");
     app.add_option("--json", jsonPath, "Write the report as JSON here");
@@ -83,7 +83,9 @@ int main(int argc, char** argv) {
     if (jpegQuality > 0) {
         o.settings["jpeg_quality"] = jpegQuality;
     }
-    o.settings["interactive_scale"] = o.interactiveScale;
+    if (o.interactiveScale > 0) {
+        o.settings["interactive_scale"] = o.interactiveScale;
+    }
     if (noInteractive) {
         o.settings["interactive"] = false;
     }

@@ -71,8 +71,10 @@ int runServerCommand(int argc, char** argv) {
     std::string catalogDir;
     net::ServerConfig config;
     config.serverVersion = SERVER_VERSION;
-#ifdef SLABCAST_DEFAULT_WEB_ROOT  // the browser client assembled in the build tree (client/web/CMakeLists.txt)
-    config.webRoot = std::filesystem::is_directory(SLABCAST_DEFAULT_WEB_ROOT) ? SLABCAST_DEFAULT_WEB_ROOT : "";
+#ifdef SLABCAST_DEFAULT_WEB_ROOT  // the browser client assembled in the build tree
+                                  // (client/web/CMakeLists.txt)
+    config.webRoot =
+        std::filesystem::is_directory(SLABCAST_DEFAULT_WEB_ROOT) ? SLABCAST_DEFAULT_WEB_ROOT : "";
 #endif
     std::string backend = SLABCAST_HAVE_RENDERER_FACTORY ? "gl" : "reference";
     std::string glApi = "auto";
@@ -128,7 +130,7 @@ int runServerCommand(int argc, char** argv) {
     app.add_option("--jpeg-quality", config.defaults.jpegQuality, "Default JPEG quality")
         ->check(CLI::Range(1, 100));
     app.add_option("--interactive-scale", config.defaults.interactiveScale,
-                   "Default downscale of interactive pairs (1, 2 or 4)")
+                   "Default downscale of interactive pairs (1, 2 or 4; 2 measured best)")
         ->check(CLI::IsMember({1, 2, 4}));
     app.add_flag("--no-interactive", noInteractive, "Send only final-quality pairs by default");
     app.add_option("--log-level", logLevel, "trace, debug, info, warn, error")

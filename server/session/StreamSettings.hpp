@@ -12,7 +12,7 @@ struct StreamSettings {
     proto::Encoding interactiveEncoding = proto::Encoding::Jpeg;
     int jpegQuality = 85;      // [1, 100]
     bool interactive = true;   // false: every pair is final quality
-    int interactiveScale = 1;  // 1, 2 or 4: interactive pairs at 1/scale of the view's image size
+    int interactiveScale = 2;  // 1, 2 or 4: interactive pairs at 1/scale of the view's image size
 
     bool operator==(const StreamSettings&) const = default;
 };
