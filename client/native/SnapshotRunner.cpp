@@ -3,6 +3,8 @@
 #include <cstdio>
 #include <filesystem>
 #include <iostream>
+#include <optional>
+#include <vector>
 
 #include "ConnectionMessages.hpp"
 #include "PngWriter.hpp"
@@ -48,11 +50,18 @@ int runSnapshot(const SnapshotOptions& options) {
     int saved = 0;
     uint32_t wantedSeq = 0;  // the seq of the open, then of each view command
     bool haveWanted = false;
+    std::string lastReceived = "none";
+    std::optional<std::vector<uint8_t>> held;
     while (saved < options.count) {
         const auto now = std::chrono::steady_clock::now();
         if (now >= deadline) {
             std::cerr << "slabcast-view: timed out after " << options.timeout.count() / 1000.0 << " s with "
-                      << saved << " of " << options.count << " pairs saved\n";
+                      << saved << " of " << options.count << " pairs saved, waiting for a final pair of seq "
+                      << wantedSeq << " (last pair received: " << lastReceived << "; "
+                      << (session.hello().is_null() ? "no hello"
+                          : session.opened()        ? "opened"
+                                                    : "hello, not opened")
+                      << ")\n";
             return 1;
         }
         client.waitForActivity(std::chrono::duration_cast<std::chrono::milliseconds>(deadline - now));
@@ -82,15 +91,23 @@ int runSnapshot(const SnapshotOptions& options) {
                     return 1;
             }
         }
-        auto message = client.takeLatestPair();
-        if (!message || !haveWanted) {
+        // A pair may be taken in the same turn as the text before it (opened) is still unread: keep it
+        // until that text has been handled, or the pair we wait for would be lost.
+        if (auto newest = client.takeLatestPair()) {
+            held = std::move(newest);
+        }
+        if (!held || !haveWanted) {
             continue;
         }
-        auto pair = session.decodePair(*message);
+        const std::vector<uint8_t> message = std::move(*held);
+        held.reset();
+        auto pair = session.decodePair(message);
         if (!pair) {
             std::cerr << "slabcast-view: bad pair from the server: " << pair.error().message << "\n";
             return 1;
         }
+        lastReceived =
+            "seq " + std::to_string(pair->header.seq) + (pair->header.isFinal() ? " final" : " interactive");
         if (!pair->header.isFinal() || pair->header.seq != wantedSeq) {
             continue;
         }

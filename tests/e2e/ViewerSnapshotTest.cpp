@@ -65,7 +65,7 @@ class ViewerSnapshotTest : public ::testing::Test {
 
     ProgramResult snapshot(const std::vector<std::string>& extra) {
         std::vector<std::string> args{SLABCAST_VIEW_PATH,       url(),       "--snapshot",
-                                      (mDir / "snap").string(), "--timeout", "60"};
+                                      (mDir / "snap").string(), "--timeout", "45"};
         args.insert(args.end(), extra.begin(), extra.end());
         return run(args);
     }
