@@ -44,7 +44,8 @@ proto::Result<std::string> RenderService::start(std::function<void()> wake) {
         std::lock_guard lock(mMutex);
         mRunning = true;
     }
-    mThread = std::thread([this, wake = std::move(wake), &ready] {
+    mEncodeThread = std::thread([this, wake = std::move(wake)] { encodeLoop(wake); });
+    mThread = std::thread([this, &ready] {
         // Made here, on the thread that uses it: a GL context is bound to the thread that created it.
         auto renderer = mMakeRenderer();
         if (!renderer) {
@@ -61,13 +62,11 @@ proto::Result<std::string> RenderService::start(std::function<void()> wake) {
             mRendererVolumeIds.push_back(id.value());
         }
         ready.set_value(renderer.value()->name());
-        run(*renderer.value(), wake);
+        renderLoop(*renderer.value());
     });
     auto result = readyFuture.get();
     if (!result) {
-        mThread.join();
-        std::lock_guard lock(mMutex);
-        mRunning = false;
+        stop();
     }
     return result;
 }
@@ -78,8 +77,13 @@ void RenderService::stop() {
         mRunning = false;
     }
     mWakeRender.notify_all();
+    mWakeEncoder.notify_all();
+    mEncoderFree.notify_all();
     if (mThread.joinable()) {
         mThread.join();
+    }
+    if (mEncodeThread.joinable()) {
+        mEncodeThread.join();
     }
 }
 
@@ -220,6 +224,7 @@ std::vector<RenderService::Job> RenderService::pickJobs(Clock::time_point now,
 }
 
 std::shared_ptr<const EncodedPair> RenderService::findCached(const std::string& key) {
+    std::lock_guard lock(mCacheMutex);
     for (auto it = mCache.begin(); it != mCache.end(); ++it) {
         if (it->first == key) {
             mCache.splice(mCache.begin(), mCache, it);
@@ -230,6 +235,7 @@ std::shared_ptr<const EncodedPair> RenderService::findCached(const std::string& 
 }
 
 void RenderService::putCached(const std::string& key, std::shared_ptr<const EncodedPair> pair) {
+    std::lock_guard lock(mCacheMutex);
     mCacheBytes += pair->left.size() + pair->right.size();
     mCache.emplace_front(key, std::move(pair));
     while (!mCache.empty() && (mCacheBytes > CACHE_BYTES || mCache.size() > CACHE_ENTRIES)) {
@@ -238,8 +244,7 @@ void RenderService::putCached(const std::string& key, std::shared_ptr<const Enco
     }
 }
 
-void RenderService::run(render::Renderer& renderer, const std::function<void()>& wake) {
-    encode::ImageEncoder encoder;
+void RenderService::renderLoop(render::Renderer& renderer) {
     std::unique_lock lock(mMutex);
     while (mRunning) {
         std::optional<Clock::time_point> wakeAt;
@@ -254,41 +259,71 @@ void RenderService::run(render::Renderer& renderer, const std::function<void()>&
         }
         lock.unlock();
 
-        // One render for the group; one encoding per distinct encoding asked for.
-        std::map<std::string, std::shared_ptr<const EncodedPair>> encoded;
-        std::optional<proto::Error> failure;
-        std::optional<render::StereoPair> images;
-        render::RenderStats stats;
-        uint32_t renderUs = 0;
-        for (const Job& job : jobs) {
-            if (failure || encoded.count(job.encodeKey)) {
+        // One render for the group, unless every encoding it needs is in the cache.
+        EncodeWork work;
+        work.jobs = std::move(jobs);
+        for (const Job& job : work.jobs) {
+            if (work.encoded.count(job.encodeKey)) {
                 continue;
             }
             if (auto cached = findCached(job.encodeKey)) {
                 mMetrics.renderShares++;
-                encoded[job.encodeKey] = cached;
+                work.encoded[job.encodeKey] = cached;
                 continue;
             }
-            if (!images) {
+            if (!work.images) {
                 const auto t0 = Clock::now();
                 auto r = renderer.render(mRendererVolumeIds.at(job.request.volumeIndex), job.effectiveView,
-                                         render::RenderOptions{}, &stats);
+                                         render::RenderOptions{}, &work.stats);
                 const auto dt = Clock::now() - t0;
                 if (!r) {
-                    failure = r.error();
+                    work.failure = r.error();
                     break;
                 }
-                images = std::move(r.value());
-                renderUs = microseconds(dt);
+                work.images = std::move(r.value());
+                work.renderUs = microseconds(dt);
                 mMetrics.renders++;
                 mMetrics.renderSeconds.observe(seconds(dt));
-                if (stats.fromProjectionCache) {
+                if (work.stats.fromProjectionCache) {
                     mMetrics.projectionCacheHits++;
                 }
             }
+        }
+
+        // Hand over to the encoder thread (one group in flight: the render thread waits rather than
+        // queue), and go on rendering the next group while it encodes.
+        lock.lock();
+        mEncoderFree.wait(lock, [&] { return !mEncodeSlot || !mRunning; });
+        if (!mRunning) {
+            break;
+        }
+        mEncodeSlot = std::move(work);
+        mWakeEncoder.notify_one();
+    }
+}
+
+void RenderService::encodeLoop(const std::function<void()>& wake) {
+    encode::ImageEncoder encoder;
+    std::unique_lock lock(mMutex);
+    while (true) {
+        mWakeEncoder.wait(lock, [&] { return mEncodeSlot.has_value() || !mRunning; });
+        if (!mRunning) {
+            return;
+        }
+        EncodeWork work = std::move(*mEncodeSlot);
+        mEncodeSlot.reset();
+        mEncoderFree.notify_one();
+        lock.unlock();
+
+        std::optional<proto::Error>& failure = work.failure;
+        for (const Job& job : work.jobs) {
+            if (failure || work.encoded.count(job.encodeKey) || !work.images) {
+                continue;
+            }
+            const render::StereoPair& images = *work.images;
             const auto t0 = Clock::now();
             const bool mono = job.effectiveView.stereo.parallaxDeg == 0;
-            auto left = encoder.encode(images->left, job.encoding, job.jpegQuality);
+            auto left = encoder.encode(images.left, job.encoding, job.jpegQuality);
             if (!left) {
                 failure = left.error();
                 break;
@@ -297,7 +332,7 @@ void RenderService::run(render::Renderer& renderer, const std::function<void()>&
             if (mono) {
                 pair->right = left.value().bytes;
             } else {
-                auto right = encoder.encode(images->right, job.encoding, job.jpegQuality);
+                auto right = encoder.encode(images.right, job.encoding, job.jpegQuality);
                 if (!right) {
                     failure = right.error();
                     break;
@@ -308,20 +343,20 @@ void RenderService::run(render::Renderer& renderer, const std::function<void()>&
             const auto encodeDt = Clock::now() - t0;
             mMetrics.encodeSeconds.observe(seconds(encodeDt));
             proto::FrameHeader& h = pair->header;
-            h.width = static_cast<uint32_t>(images->left.width);
-            h.height = static_cast<uint32_t>(images->left.height);
+            h.width = static_cast<uint32_t>(images.left.width);
+            h.height = static_cast<uint32_t>(images.left.height);
             h.bits = static_cast<uint8_t>(left.value().bits);
             h.encoding = job.encoding;
-            h.flags = static_cast<uint8_t>((job.quality == Quality::Final ? proto::FRAME_FINAL : 0) |
-                                           (mono ? proto::FRAME_MONO : 0) |
-                                           (stats.fromProjectionCache ? proto::FRAME_CACHED_PROJECTION : 0));
+            h.flags = static_cast<uint8_t>(
+                (job.quality == Quality::Final ? proto::FRAME_FINAL : 0) | (mono ? proto::FRAME_MONO : 0) |
+                (work.stats.fromProjectionCache ? proto::FRAME_CACHED_PROJECTION : 0));
             h.quality = static_cast<uint8_t>(job.jpegQuality);
             h.leftBytes = static_cast<uint32_t>(pair->left.size());
             h.rightBytes = static_cast<uint32_t>(pair->right.size());
-            h.renderUs = renderUs;
+            h.renderUs = work.renderUs;
             h.encodeUs = microseconds(encodeDt);
             putCached(job.encodeKey, pair);
-            encoded[job.encodeKey] = std::move(pair);
+            work.encoded[job.encodeKey] = std::move(pair);
         }
         if (failure) {
             mMetrics.renderErrors++;
@@ -329,8 +364,8 @@ void RenderService::run(render::Renderer& renderer, const std::function<void()>&
 
         lock.lock();
         bool delivered = false;
-        for (std::size_t i = 0; i < jobs.size(); ++i) {
-            const Job& job = jobs[i];
+        for (std::size_t i = 0; i < work.jobs.size(); ++i) {
+            const Job& job = work.jobs[i];
             const auto it = mSlots.find(job.sessionId);
             if (it == mSlots.end()) {
                 continue;  // closed meanwhile
@@ -349,7 +384,7 @@ void RenderService::run(render::Renderer& renderer, const std::function<void()>&
                 slot.error = failure;
                 slot.finalOwed = false;
             } else {
-                slot.outbox = OutgoingPair{encoded.at(job.encodeKey), job.request.seq};
+                slot.outbox = OutgoingPair{work.encoded.at(job.encodeKey), job.request.seq};
                 if (i > 0) {
                     mMetrics.renderShares++;
                 }
@@ -357,6 +392,8 @@ void RenderService::run(render::Renderer& renderer, const std::function<void()>&
             mReady.push_back(job.sessionId);
             delivered = true;
         }
+        // The sessions' slots are free again: the render thread may pick them.
+        mWakeRender.notify_one();
         if (delivered) {
             lock.unlock();
             wake();

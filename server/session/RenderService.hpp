@@ -15,8 +15,10 @@
 // without a command, the render thread makes the final pair: full size, final encoding.
 //
 // Threads: submit/addSession/removeSession/take/takeReady are for the service thread (any one
-// thread, in fact); everything else runs on the render thread. `wake` is called from the render
-// thread whenever a session has something to take (it is lws_cancel_service).
+// thread, in fact). The render thread renders; an encoder thread encodes the group just rendered
+// (one group at a time between them, so encoding overlaps the next render and nothing queues) and
+// fills the outboxes. `wake` is called from the encoder thread whenever a session has something to
+// take (it is lws_cancel_service).
 
 #include <chrono>
 #include <condition_variable>
@@ -119,7 +121,20 @@ class RenderService {
         int jpegQuality = 0;
     };
 
-    void run(render::Renderer& renderer, const std::function<void()>& wake);
+    // What the render thread hands the encoder thread: one group's render (or its failure) and the
+    // encodings the cache already had.
+    struct EncodeWork {
+        std::vector<Job> jobs;
+        std::map<std::string, std::shared_ptr<const EncodedPair>> encoded;
+        std::optional<render::StereoPair> images;
+        render::RenderStats stats;
+        uint32_t renderUs = 0;
+        std::optional<proto::Error> failure;
+    };
+
+    void renderLoop(render::Renderer& renderer);
+    // Encodes, fills the sessions' outboxes and calls wake.
+    void encodeLoop(const std::function<void()>& wake);
     // Under mMutex: the jobs of the most overdue render key, or none; `wakeAt` gets the next time a
     // final pair falls due.
     std::vector<Job> pickJobs(Clock::time_point now, std::optional<Clock::time_point>& wakeAt);
@@ -137,10 +152,17 @@ class RenderService {
     uint64_t mNextSession = 1;
     std::map<uint64_t, Slot> mSlots;
     std::vector<uint64_t> mReady;
-    std::thread mThread;
+    std::optional<EncodeWork> mEncodeSlot;  // at most one group between render and encode
+    std::condition_variable mWakeEncoder;
+    std::condition_variable mEncoderFree;
+    std::thread mThread;        // render
+    std::thread mEncodeThread;  // encode and deliver
 
     // Render thread only.
     std::vector<int> mRendererVolumeIds;  // catalogue index -> renderer volume id
+
+    // Looked up by the render thread, filled by the encoder thread.
+    std::mutex mCacheMutex;
     std::list<std::pair<std::string, std::shared_ptr<const EncodedPair>>> mCache;  // most recent first
     std::size_t mCacheBytes = 0;
 };
