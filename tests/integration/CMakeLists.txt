@@ -12,7 +12,8 @@ target_compile_definitions(slabcast_test_net PUBLIC SLABCAST_SERVER_PATH="$<TARG
 slabcast_add_gtest(StreamServerTest SOURCES StreamServerTest.cpp
   LIBS slabcast_test_net slabcast::encode slabcast::render slabcast::volume
   LABELS integration TIMEOUT 240)
-add_dependencies(StreamServerTest slabcast-server)
+add_dependencies(StreamServerTest slabcast-server slabcast-render)
+target_compile_definitions(StreamServerTest PRIVATE SLABCAST_RENDER_PATH="$<TARGET_FILE:slabcast-render>")
 
 slabcast_add_gtest(LoadToolTest SOURCES LoadToolTest.cpp LIBS slabcast_test_net LABELS integration TIMEOUT 180)
 add_dependencies(LoadToolTest slabcast-server slabcast-load)

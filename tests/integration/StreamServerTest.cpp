@@ -89,6 +89,44 @@ TEST(StreamServer, RawPairIsBitIdenticalToTheRenderer) {
     EXPECT_NE(pair->images.left.pixels, pair->images.right.pixels);  // parallax 1 degree: two eyes
 }
 
+// The same view through slabcast-server (GL backend, raw encoding) and slabcast-render (GL backend,
+// 16-bit PNG files) gives the same pixels.
+TEST(StreamServer, RawPairIsBitIdenticalToSlabcastRender) {
+    ServerProcess server({"--volume", SMALL_PHANTOM, "--backend", "gl"});
+    if (server.port() == 0) {
+        GTEST_SKIP() << "slabcast-server could not start with the GL backend here";
+    }
+    auto client = TestClient::connect(server.port());
+    ASSERT_TRUE(client);
+    client->sendJson({{"type", "settings"}, {"encoding", "raw"}, {"interactive", false}});
+    openVolume(*client);
+    const json patch = {{"image", {{"width", 56}, {"height", 44}, {"bits", 16}}},
+                        {"rotation", {{"x_deg", -12}, {"y_deg", 25}}},
+                        {"slab", {{"thickness_mm", 9}}},
+                        {"mode", "mean"},
+                        {"window", {{"level", 0}, {"width", 800}}}};
+    client->sendJson({{"type", "view"}, {"seq", 3}, {"view", patch}});
+    auto pair = waitFinal(*client, 3);
+    ASSERT_TRUE(pair);
+    const auto dir = std::filesystem::temp_directory_path();
+    const auto left = dir / ("slabcast-render-left-" + std::to_string(getpid()) + ".png");
+    const auto right = dir / ("slabcast-render-right-" + std::to_string(getpid()) + ".png");
+    const auto run = runProgram({SLABCAST_RENDER_PATH, "--volume", SMALL_PHANTOM, "--backend", "gl", "--view",
+                                 patch.dump(), "--left", left.string(), "--right", right.string(), "--quiet"},
+                                120s);
+    ASSERT_EQ(run.status, 0) << run.out;
+    for (const auto& [file, image] :
+         {std::pair{left, &pair->images.left}, std::pair{right, &pair->images.right}}) {
+        std::ifstream in(file, std::ios::binary);
+        const std::vector<uint8_t> bytes((std::istreambuf_iterator<char>(in)),
+                                         std::istreambuf_iterator<char>());
+        auto png = encode::ImageDecoder::decode(bytes, proto::Encoding::Png, 56, 44, 16);
+        ASSERT_TRUE(png.hasValue()) << png.error().message;
+        EXPECT_EQ(png->pixels, image->pixels) << file;
+        std::filesystem::remove(file);
+    }
+}
+
 TEST(StreamServer, LosslessEncodingsDecodeToTheRawImages) {
     ServerProcess server(BASE_ARGS);
     ASSERT_GT(server.port(), 0);
