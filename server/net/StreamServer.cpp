@@ -121,6 +121,8 @@ proto::Result<int> StreamServer::listen() {
     }
     vhostInfo.protocols = PROTOCOLS;
     if (tls) {
+        // lws reads the TLS switch from the vhost's options too, not only the context's.
+        vhostInfo.options |= LWS_SERVER_OPTION_DO_SSL_GLOBAL_INIT;
         vhostInfo.ssl_cert_filepath = mConfig.tlsCertPath.c_str();
         vhostInfo.ssl_private_key_filepath = mConfig.tlsKeyPath.c_str();
     }

@@ -467,6 +467,34 @@ TEST(StreamServer, HttpEndpoints) {
     EXPECT_NE(httpGet(placeholder.port(), "/").body.find("slabcast"), std::string::npos);
 }
 
+TEST(StreamServer, ServesWssWithACertificateAndKey) {
+    const auto dir = std::filesystem::temp_directory_path() / ("slabcast-tls-" + std::to_string(getpid()));
+    std::filesystem::create_directories(dir);
+    const auto cert = (dir / "cert.pem").string();
+    const auto key = (dir / "key.pem").string();
+    const auto made = runProgram({"/usr/bin/openssl", "req", "-x509", "-newkey", "rsa:2048", "-nodes",
+                                  "-keyout", key, "-out", cert, "-days", "2", "-subj", "/CN=127.0.0.1"},
+                                 60s);
+    if (made.status != 0) {
+        std::filesystem::remove_all(dir);
+        GTEST_SKIP() << "openssl could not make a test certificate";
+    }
+    {
+        ServerProcess server(withArgs({"--tls-cert", cert, "--tls-key", key}));
+        ASSERT_GT(server.port(), 0);
+        EXPECT_NE(server.readyLine().find("wss://"), std::string::npos) << server.readyLine();
+        TestClient::Options tls;
+        tls.tls = true;
+        std::string error;
+        auto client = TestClient::connect(server.port(), tls, &error);
+        ASSERT_TRUE(client) << error;
+        openVolume(*client);
+        ASSERT_TRUE(client->nextPair());
+        EXPECT_FALSE(TestClient::connect(server.port(), {}, &error, 10s));  // plain ws is refused
+    }
+    std::filesystem::remove_all(dir);
+}
+
 TEST(StreamServer, StopsGracefullyOnSigterm) {
     ServerProcess server(BASE_ARGS);
     ASSERT_GT(server.port(), 0);

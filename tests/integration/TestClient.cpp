@@ -30,6 +30,9 @@ std::unique_ptr<TestClient> TestClient::connect(int port, const Options& options
     info.port = CONTEXT_PORT_NO_LISTEN;
     info.protocols = CLIENT_PROTOCOLS;
     info.user = client.get();
+    if (options.tls) {
+        info.options |= LWS_SERVER_OPTION_DO_SSL_GLOBAL_INIT;
+    }
     client->mContext = lws_create_context(&info);
     if (!client->mContext) {
         if (error) {
@@ -48,6 +51,9 @@ std::unique_ptr<TestClient> TestClient::connect(int port, const Options& options
     ci.protocol = options.subprotocols.c_str();
     ci.local_protocol_name = "slabcast";
     ci.pwsi = &client->mWsi;
+    if (options.tls) {
+        ci.ssl_connection = LCCSCF_USE_SSL | LCCSCF_ALLOW_SELFSIGNED | LCCSCF_SKIP_SERVER_CERT_HOSTNAME_CHECK;
+    }
     if (!lws_client_connect_via_info(&ci)) {
         if (error) {
             *error = "lws_client_connect_via_info failed";

@@ -29,6 +29,7 @@ class TestClient {
         std::string path = "/stream";
         std::string subprotocols = "slabcast";  // the Sec-WebSocket-Protocol list
         std::string origin;
+        bool tls = false;  // wss, accepting a self-signed certificate
     };
     struct Message {
         bool binary = false;
