@@ -36,6 +36,25 @@ function allFinite(v) {
   return true;
 }
 
+// Nesting deeper than this is refused before parsing, as the C++ codec does.
+const MAX_JSON_DEPTH = 32;
+
+function tooDeep(text) {
+  let depth = 0;
+  let inString = false;
+  for (let i = 0; i < text.length; ++i) {
+    const c = text[i];
+    if (inString) {
+      if (c === "\\") ++i;
+      else if (c === '"') inString = false;
+    } else if (c === '"') inString = true;
+    else if (c === "[" || c === "{") {
+      if (++depth > MAX_JSON_DEPTH) return true;
+    } else if (c === "]" || c === "}") --depth;
+  }
+  return false;
+}
+
 function collectViewFields(node, prefix, out) {
   for (const [key, value] of sortedEntries(node)) {
     const path = prefix ? `${prefix}.${key}` : key;
@@ -179,6 +198,7 @@ export function createProtocol(definition) {
   }
 
   function parseClientMessage(text) {
+    if (tooDeep(text)) return fail("bad_message", `a message may nest arrays and objects at most ${MAX_JSON_DEPTH} deep`);
     let doc;
     try {
       doc = JSON.parse(text);

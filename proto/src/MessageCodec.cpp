@@ -150,10 +150,43 @@ Result<void> checkField(const std::string& type, const MessageField& f, const js
     return {};
 }
 
+// Deepest array/object nesting in JSON text, outside strings. No message needs more than a few
+// levels; refusing deep text before parsing keeps every later recursion (error messages dump the
+// value they name) shallow, whatever the message size limit is.
+constexpr int MAX_JSON_DEPTH = 32;
+
+bool tooDeep(std::string_view text) {
+    int depth = 0;
+    bool inString = false;
+    for (std::size_t i = 0; i < text.size(); ++i) {
+        const char c = text[i];
+        if (inString) {
+            if (c == '\\') {
+                ++i;
+            } else if (c == '"') {
+                inString = false;
+            }
+        } else if (c == '"') {
+            inString = true;
+        } else if (c == '[' || c == '{') {
+            if (++depth > MAX_JSON_DEPTH) {
+                return true;
+            }
+        } else if (c == ']' || c == '}') {
+            --depth;
+        }
+    }
+    return false;
+}
+
 }  // namespace
 
 Result<ClientMessage> parseClientMessage(std::string_view text, std::optional<uint32_t>& seq) {
     seq.reset();
+    if (tooDeep(text)) {
+        return makeError(ErrorCode::BadMessage, "a message may nest arrays and objects at most " +
+                                                    std::to_string(MAX_JSON_DEPTH) + " deep");
+    }
     json doc;
     try {
         doc = json::parse(text.begin(), text.end());

@@ -75,6 +75,11 @@ MESSAGES = [
     ("interactive scale 3", '{"type": "settings", "interactive_scale": 3}', "out_of_range", None, None),
     ("jpeg quality 0", '{"type": "settings", "jpeg_quality": 0, "seq": 26}', "out_of_range", 26, None),
     ("ping id a string", '{"type": "ping", "id": "a"}', "bad_field", None, None),
+    ("nested 33 deep", '{"type": "view", "seq": 27, "view": {"zoom": ' + "[" * 32 + "]" * 32 + '}}', "bad_message", None, None),
+    ("nested 32 deep is only a bad field", '{"type": "view", "seq": 28, "view": {"zoom": ' + "[" * 30 + "]" * 30 + '}}',
+     "bad_field", 28, None),
+    ("brackets inside strings do not count", json.dumps({"type": "open", "volume": "[" * 100}), "ok",
+     None, None),
 ]
 
 

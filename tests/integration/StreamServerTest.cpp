@@ -325,6 +325,10 @@ TEST(StreamServer, EveryKindOfBadMessageGetsAnErrorAndTheSessionStaysOpen) {
         {"volume not a string", R"({"type": "open", "volume": 3})", "bad_field", std::nullopt},
         {"bad encoding", R"({"type": "settings", "encoding": "gif", "seq": 15})", "out_of_range", 15},
         {"bad jpeg quality", R"({"type": "settings", "jpeg_quality": 101})", "out_of_range", std::nullopt},
+        {"nested too deep",
+         "{\"type\": \"view\", \"seq\": 16, \"view\": {\"zoom\": " + std::string(40, '[') +
+             std::string(40, ']') + "}}",
+         "bad_message", std::nullopt},
         {"huge message", "{\"type\": \"ping\", \"pad\": \"" + std::string(100000, 'x') + "\"}", "too_large",
          std::nullopt},
     };

@@ -24,8 +24,9 @@ struct ClientMessage {
 
 // Parses and checks one text message. `seq` receives the message's seq as soon as it is readable
 // (also when a later check fails), so that an error reply can carry it.
-// bad_json: not JSON (or not UTF-8); bad_message: not an object, no string type, a required field
-// missing; unknown_type; bad_field: a field of the wrong type; out_of_range.
+// bad_json: not JSON (or not UTF-8); bad_message: nested deeper than 32 levels (checked before
+// parsing), not an object, no string type, a required field missing; unknown_type; bad_field: a field of the
+// wrong type; out_of_range.
 Result<ClientMessage> parseClientMessage(std::string_view text, std::optional<uint32_t>& seq);
 
 // Applies a checked "view" message to a view: its preset's window first, then its partial view.
