@@ -11,7 +11,9 @@ bool VolumeShape::contains(glm::dvec3 pMm) const {
     return std::abs(pMm.x) <= half.x && std::abs(pMm.y) <= half.y && std::abs(pMm.z) <= half.z;
 }
 
-double SlabPlanes::weight(int n) const { return std::exp(-falloffPerPlane * (n + 0.5)); }
+double SlabPlanes::weight(int n) const {
+    return std::exp(-falloffPerPlane * (n + 0.5));
+}
 
 double reduceDegrees(double deg) {
     double r = std::fmod(deg, 360.0);  // exact
@@ -100,9 +102,9 @@ Result<StereoGeometry> stereoGeometry(const View& view, const VolumeShape& volum
     g.planes = slabPlanes(view, volume);
     if (g.planes.count > MAX_SLAB_PLANES) {
         return makeError(ErrorCode::OutOfRange,
-                         "view.slab gives " + std::to_string(static_cast<long long>(std::round(
-                                                  g.planes.thicknessMm * view.slab.samplesPerSlice /
-                                                  volume.spacingMm.z))) +
+                         "view.slab gives " +
+                             std::to_string(static_cast<long long>(std::round(
+                                 g.planes.thicknessMm * view.slab.samplesPerSlice / volume.spacingMm.z))) +
                              " planes (thickness_mm * samples_per_slice / slice spacing); at most " +
                              std::to_string(MAX_SLAB_PLANES) + " are allowed");
     }
@@ -119,7 +121,8 @@ Result<StereoGeometry> stereoGeometry(const View& view, const VolumeShape& volum
     // world = R (p - (0,0,c))  =>  p = R^T world + (0,0,c); R is orthonormal.
     const glm::dmat3 toVolume = glm::transpose(g.rotation);
     const glm::dvec3 centre(0, 0, view.slab.centerMm);
-    const glm::dvec3 origin = toVolume * glm::dvec3(-fx / 2 + view.panMm[0], -fy / 2 + view.panMm[1], 0) + centre;
+    const glm::dvec3 origin =
+        toVolume * glm::dvec3(-fx / 2 + view.panMm[0], -fy / 2 + view.panMm[1], 0) + centre;
     const glm::dvec3 stepU = toVolume * glm::dvec3(fx / view.image.width, 0, 0);
     const glm::dvec3 stepV = toVolume * glm::dvec3(0, fy / view.image.height, 0);
     for (Eye e : {Eye::Left, Eye::Right}) {

@@ -51,7 +51,9 @@ const std::map<std::string, Binding>& bindings() {
         {"mode",
          {[](View& v, const json& j) {
               const auto s = j.get<std::string>();
-              v.mode = s == "minip" ? ProjectionMode::MinIp : s == "mean" ? ProjectionMode::Mean : ProjectionMode::Mip;
+              v.mode = s == "minip"  ? ProjectionMode::MinIp
+                       : s == "mean" ? ProjectionMode::Mean
+                                     : ProjectionMode::Mip;
           },
           [](const View& v) { return json(std::string(projectionModeName(v.mode))); }}},
         {"depth_falloff_per_mm", member(&View::depthFalloffPerMm)},
@@ -59,8 +61,12 @@ const std::map<std::string, Binding>& bindings() {
         {"stereo.distance_mm", nested(&View::stereo, &View::Stereo::distanceMm)},
         {"zoom", member(&View::zoom)},
         {"pan_mm",
-         {[](View& v, const json& j) { v.panMm = {j[0].get<double>(), j[1].get<double>()}; },
-          [](const View& v) { return json::array({v.panMm[0], v.panMm[1]}); }}},
+         {[](View& v, const json& j) {
+              v.panMm = {j[0].get<double>(), j[1].get<double>()};
+          },
+          [](const View& v) {
+              return json::array({v.panMm[0], v.panMm[1]});
+          }}},
         {"image.width", nested(&View::image, &View::Image::width)},
         {"image.height", nested(&View::image, &View::Image::height)},
         {"image.bits", nested(&View::image, &View::Image::bits)},
@@ -181,9 +187,9 @@ Result<void> checkValue(const FieldSpec& spec, const json& v) {
             return fieldError(ErrorCode::OutOfRange, spec, v);
         }
     } else if (spec.type == "integer") {
-        const bool integral = v.is_number_integer() ||
-                              (v.is_number_float() && std::isfinite(v.get<double>()) &&
-                               v.get<double>() == std::floor(v.get<double>()));
+        const bool integral =
+            v.is_number_integer() || (v.is_number_float() && std::isfinite(v.get<double>()) &&
+                                      v.get<double>() == std::floor(v.get<double>()));
         if (!integral) {
             return fieldError(ErrorCode::BadField, spec, v);
         }
@@ -252,7 +258,8 @@ Result<void> walk(const json& node, const std::string& prefix, std::vector<std::
         }
         if (isGroup) {
             if (!value.is_object()) {
-                return makeError(ErrorCode::BadField, "view." + path + " must be an object, got " + value.dump());
+                return makeError(ErrorCode::BadField,
+                                 "view." + path + " must be an object, got " + value.dump());
             }
             if (auto r = walk(value, path, out, ignored); !r) {
                 return r;
@@ -268,16 +275,23 @@ Result<void> walk(const json& node, const std::string& prefix, std::vector<std::
 
 std::string_view projectionModeName(ProjectionMode mode) {
     switch (mode) {
-        case ProjectionMode::Mip: return "mip";
-        case ProjectionMode::MinIp: return "minip";
-        case ProjectionMode::Mean: return "mean";
+        case ProjectionMode::Mip:
+            return "mip";
+        case ProjectionMode::MinIp:
+            return "minip";
+        case ProjectionMode::Mean:
+            return "mean";
     }
     return "mip";
 }
 
-const View& View::defaults() { return schema().defaultView; }
+const View& View::defaults() {
+    return schema().defaultView;
+}
 
-const std::vector<FieldSpec>& viewFieldSpecs() { return schema().fields; }
+const std::vector<FieldSpec>& viewFieldSpecs() {
+    return schema().fields;
+}
 
 Result<void> applyViewPatch(View& view, const json& patch, std::vector<std::string>* ignored) {
     if (!patch.is_object()) {

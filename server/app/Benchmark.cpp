@@ -29,8 +29,9 @@ struct PaperRow {
     double cpu;  // < 0: not reported
     double vtk;  // < 0: not measured
 };
-constexpr PaperRow PAPER_ROWS[] = {{1, 103.3, -1, 26},  {3, 44.4, -1, -1},  {5, 33.7, -1, -1},  {9, 20.1, 1.3, 19},
-                                   {15, 13.2, 0.8, -1}, {21, 10.1, 0.5, -1}, {33, 6.6, 0.3, -1}, {45, 5.0, 0.2, 8}};
+constexpr PaperRow PAPER_ROWS[] = {{1, 103.3, -1, 26}, {3, 44.4, -1, -1},   {5, 33.7, -1, -1},
+                                   {9, 20.1, 1.3, 19}, {15, 13.2, 0.8, -1}, {21, 10.1, 0.5, -1},
+                                   {33, 6.6, 0.3, -1}, {45, 5.0, 0.2, 8}};
 
 std::string cell(double v) {
     if (v < 0) {
@@ -126,9 +127,10 @@ proto::Result<nlohmann::json> paperTables(render::Renderer& renderer, int volume
         out["mean_rotated"] = cells[3];
         out["window_only"] = cells[4];
         rows.push_back(out);
-        std::printf("| %-2d | %9s | %9s | %7s | %s | %s | %s | %s | %s |\n", row.planes, cell(row.gpu).c_str(),
-                    cell(row.cpu).c_str(), cell(row.vtk).c_str(), cell(cells[0]).c_str(), cell(cells[1]).c_str(),
-                    cell(cells[2]).c_str(), cell(cells[3]).c_str(), cell(cells[4]).c_str());
+        std::printf("| %-2d | %9s | %9s | %7s | %s | %s | %s | %s | %s |\n", row.planes,
+                    cell(row.gpu).c_str(), cell(row.cpu).c_str(), cell(row.vtk).c_str(),
+                    cell(cells[0]).c_str(), cell(cells[1]).c_str(), cell(cells[2]).c_str(),
+                    cell(cells[3]).c_str(), cell(cells[4]).c_str());
         std::fflush(stdout);
     }
     return nlohmann::json{{"renderer", renderer.name()}, {"rows", rows}};

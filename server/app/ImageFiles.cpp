@@ -24,13 +24,14 @@ proto::Result<void> checkWritable(const std::string& path) {
     }
     auto out = OIIO::ImageOutput::create(path);
     if (!out) {
-        return makeError(ErrorCode::Unsupported, path + ": no image writer for this extension (" + OIIO::geterror() + ")");
+        return makeError(ErrorCode::Unsupported,
+                         path + ": no image writer for this extension (" + OIIO::geterror() + ")");
     }
     return {};
 }
 
-proto::Result<void> writeImage(const std::string& path, const render::StereoPair& pair, Composition composition,
-                               bool leftEye) {
+proto::Result<void> writeImage(const std::string& path, const render::StereoPair& pair,
+                               Composition composition, bool leftEye) {
     const render::GreyImage& l = pair.left;
     const render::GreyImage& r = pair.right;
     const int w = composition == Composition::SideBySide ? l.width * 2 : l.width;
@@ -43,8 +44,12 @@ proto::Result<void> writeImage(const std::string& path, const render::StereoPair
         for (int u = 0; u < w; ++u) {
             uint16_t* px = &pixels[(static_cast<std::size_t>(v) * w + u) * channels];
             switch (composition) {
-                case Composition::Grey: px[0] = (leftEye ? l : r).at(u, v); break;
-                case Composition::SideBySide: px[0] = u < l.width ? l.at(u, v) : r.at(u - l.width, v); break;
+                case Composition::Grey:
+                    px[0] = (leftEye ? l : r).at(u, v);
+                    break;
+                case Composition::SideBySide:
+                    px[0] = u < l.width ? l.at(u, v) : r.at(u - l.width, v);
+                    break;
                 case Composition::Anaglyph:
                     px[0] = l.at(u, v);
                     px[1] = px[2] = r.at(u, v);

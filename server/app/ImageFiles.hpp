@@ -13,8 +13,8 @@ namespace slabcast::app {
 enum class Composition { Grey, Anaglyph, SideBySide };
 
 // eye is used for Grey; both eyes for the others. The format follows the extension (.png, .tif, ...).
-proto::Result<void> writeImage(const std::string& path, const render::StereoPair& pair, Composition composition,
-                               bool leftEye = true);
+proto::Result<void> writeImage(const std::string& path, const render::StereoPair& pair,
+                               Composition composition, bool leftEye = true);
 
 // Fails early (before any rendering) when a path's folder does not exist or the extension has no
 // OpenImageIO writer.

@@ -92,25 +92,32 @@ proto::Result<std::shared_ptr<const volume::Volume>> loadWithProgress(const std:
 int runRenderCommand(int argc, char** argv) {
     Options o;
     CLI::App app{
-        "slabcast-render: renders a stereo pair of thick-slab projections (MIP, MinIP, mean) of a CT volume.\n"
+        "slabcast-render: renders a stereo pair of thick-slab projections (MIP, MinIP, mean) of a CT "
+        "volume.\n"
         "The view is the protocol's JSON view object (proto/messages.json); a partial object changes only\n"
         "what it names, e.g. --view '{\"slab\": {\"thickness_mm\": 37.5}, \"mode\": \"mean\"}'."};
-    app.add_option("--volume", o.volume, "DICOM series folder, .nii/.nii.gz, .nrrd/.nhdr, or phantom[:NXxNYxNZ[:SEED]]")
+    app.add_option("--volume", o.volume,
+                   "DICOM series folder, .nii/.nii.gz, .nrrd/.nhdr, or phantom[:NXxNYxNZ[:SEED]]")
         ->capture_default_str();
     app.add_option("--view", o.view, "view JSON, or @FILE");
     app.add_option("--left", o.left, "left eye image file (.png, 8 or 16 bits per the view)");
     app.add_option("--right", o.right, "right eye image file");
     app.add_option("--anaglyph", o.anaglyph, "red-cyan anaglyph image file (red = left eye)");
     app.add_option("--side-by-side", o.sideBySide, "side-by-side image file (left | right)");
-    app.add_option("--backend", o.backend, "renderer")->check(CLI::IsMember({"gl", "reference"}))->capture_default_str();
+    app.add_option("--backend", o.backend, "renderer")
+        ->check(CLI::IsMember({"gl", "reference"}))
+        ->capture_default_str();
     app.add_option("--gl", o.glApi, "GL context API (auto: EGL, then OSMesa)")
         ->check(CLI::IsMember({"auto", "egl", "osmesa"}))
         ->capture_default_str();
     app.add_flag("--bench", o.bench, "render the view repeatedly with every cache off; last line JSON");
-    app.add_flag("--bench-window", o.benchWindow, "benchmark window/level-only changes via the cached projection");
-    app.add_flag("--bench-tables", o.benchTables, "the paper's Tables 1 and 2 (N = 1..45, mip/mean, rotation)");
+    app.add_flag("--bench-window", o.benchWindow,
+                 "benchmark window/level-only changes via the cached projection");
+    app.add_flag("--bench-tables", o.benchTables,
+                 "the paper's Tables 1 and 2 (N = 1..45, mip/mean, rotation)");
     app.add_option("--bench-pairs", o.benchPairs, "most pairs per benchmark")->check(CLI::Range(1, 100000));
-    app.add_option("--bench-seconds", o.benchSeconds, "most seconds per benchmark")->check(CLI::Range(0.01, 3600.0));
+    app.add_option("--bench-seconds", o.benchSeconds, "most seconds per benchmark")
+        ->check(CLI::Range(0.01, 3600.0));
     app.add_flag("--quiet", o.quiet, "no progress output");
     try {
         app.parse(argc, argv);
@@ -146,7 +153,8 @@ int runRenderCommand(int argc, char** argv) {
         }
     }
     if (!anyOutput && !benchmarking) {
-        return fail(EXIT_BAD_INPUT, "nothing to do: give --left/--right, --anaglyph, --side-by-side or --bench");
+        return fail(EXIT_BAD_INPUT,
+                    "nothing to do: give --left/--right, --anaglyph, --side-by-side or --bench");
     }
 
     auto volume = loadWithProgress(o.volume, o.quiet);

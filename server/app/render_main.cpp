@@ -1,4 +1,6 @@
 // slabcast-render: see app/RenderCommand.hpp.
 #include "app/RenderCommand.hpp"
 
-int main(int argc, char** argv) { return slabcast::app::runRenderCommand(argc, argv); }
+int main(int argc, char** argv) {
+    return slabcast::app::runRenderCommand(argc, argv);
+}

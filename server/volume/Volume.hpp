@@ -27,9 +27,7 @@ struct Volume {
         return (static_cast<std::size_t>(k) * dims.y + j) * dims.x + i;
     }
     int16_t at(int i, int j, int k) const { return hu[index(i, j, k)]; }
-    std::size_t voxelCount() const {
-        return static_cast<std::size_t>(dims.x) * dims.y * dims.z;
-    }
+    std::size_t voxelCount() const { return static_cast<std::size_t>(dims.x) * dims.y * dims.z; }
     proto::VolumeShape shape() const { return {dims, spacingMm}; }
 };
 

@@ -19,6 +19,7 @@ struct LoadOptions {
     std::function<void(const std::string& message)> warn;
 };
 
-proto::Result<std::shared_ptr<const Volume>> loadVolume(const std::string& source, const LoadOptions& options = {});
+proto::Result<std::shared_ptr<const Volume>> loadVolume(const std::string& source,
+                                                        const LoadOptions& options = {});
 
 }  // namespace slabcast::volume

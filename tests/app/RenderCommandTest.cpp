@@ -66,7 +66,7 @@ Image readImage(const fs::path& path) {
 }
 
 class RenderCommand : public ::testing::Test {
-protected:
+  protected:
     void SetUp() override {
         mDir = fs::temp_directory_path() / ("slabcast-render-test-" + std::to_string(::getpid()) + "-" +
                                             ::testing::UnitTest::GetInstance()->current_test_info()->name());
@@ -79,20 +79,22 @@ protected:
 };
 
 const char* PHANTOM = "phantom:48x40x12";
-const char* VIEW = R"('{"image": {"width": 40, "height": 32, "bits": 16}, "slab": {"thickness_mm": 120}, "stereo": {"parallax_deg": 3}}')";
+const char* VIEW =
+    R"('{"image": {"width": 40, "height": 32, "bits": 16}, "slab": {"thickness_mm": 120}, "stereo": {"parallax_deg": 3}}')";
 
 }  // namespace
 
 TEST_F(RenderCommand, ReferencePairMatchesTheReferenceRendererBitForBit) {
-    const CommandRun r = run(std::string("--quiet --backend reference --volume ") + PHANTOM + " --view " + VIEW +
-                      " --left " + path("l.png") + " --right " + path("r.png"));
+    const CommandRun r = run(std::string("--quiet --backend reference --volume ") + PHANTOM + " --view " +
+                             VIEW + " --left " + path("l.png") + " --right " + path("r.png"));
     ASSERT_EQ(r.exitCode, 0) << r.output;
 
     auto volume = volume::loadVolume(PHANTOM);
     ASSERT_TRUE(volume);
     proto::View view = proto::View::defaults();
     ASSERT_TRUE(proto::applyViewPatchText(
-        view, R"({"image": {"width": 40, "height": 32, "bits": 16}, "slab": {"thickness_mm": 120}, "stereo": {"parallax_deg": 3}})"));
+        view,
+        R"({"image": {"width": 40, "height": 32, "bits": 16}, "slab": {"thickness_mm": 120}, "stereo": {"parallax_deg": 3}})"));
     render::ReferenceRenderer ref;
     auto id = ref.addVolume(*volume);
     ASSERT_TRUE(id);
@@ -110,9 +112,9 @@ TEST_F(RenderCommand, ReferencePairMatchesTheReferenceRendererBitForBit) {
 }
 
 TEST_F(RenderCommand, CompositionsAreLaidOutAsDocumented) {
-    const CommandRun r = run(std::string("--quiet --backend reference --volume ") + PHANTOM + " --view " + VIEW +
-                      " --left " + path("l.png") + " --right " + path("r.png") + " --anaglyph " +
-                      path("a.png") + " --side-by-side " + path("s.png"));
+    const CommandRun r = run(std::string("--quiet --backend reference --volume ") + PHANTOM + " --view " +
+                             VIEW + " --left " + path("l.png") + " --right " + path("r.png") +
+                             " --anaglyph " + path("a.png") + " --side-by-side " + path("s.png"));
     ASSERT_EQ(r.exitCode, 0) << r.output;
     const Image l = readImage(path("l.png")), rr = readImage(path("r.png"));
     const Image a = readImage(path("a.png")), s = readImage(path("s.png"));
@@ -121,7 +123,7 @@ TEST_F(RenderCommand, CompositionsAreLaidOutAsDocumented) {
     for (int v = 0; v < l.height; ++v) {
         for (int u = 0; u < l.width; ++u) {
             const std::size_t i = static_cast<std::size_t>(v) * l.width + u;
-            ASSERT_EQ(a.pixels[i * 3 + 0], l.pixels[i]);  // red: left eye
+            ASSERT_EQ(a.pixels[i * 3 + 0], l.pixels[i]);   // red: left eye
             ASSERT_EQ(a.pixels[i * 3 + 1], rr.pixels[i]);  // green and blue: right eye
             ASSERT_EQ(a.pixels[i * 3 + 2], rr.pixels[i]);
             ASSERT_EQ(s.pixels[static_cast<std::size_t>(v) * 80 + u], l.pixels[i]);
@@ -137,8 +139,10 @@ TEST_F(RenderCommand, BadInputExitsTwoNamesTheProblemAndWritesNothing) {
     };
     const std::string out = " --left " + path("l.png") + " --right " + path("r.png");
     const std::vector<Case> cases = {
-        {R"(--view '{"window": {"width": -1}}')", "view.window.width must be a number in [1e-06, 10000000] HU, got -1"},
-        {R"(--view '{"mode": "brightest"}')", "view.mode must be one of \"mip\" \"minip\" \"mean\", got \"brightest\""},
+        {R"(--view '{"window": {"width": -1}}')",
+         "view.window.width must be a number in [1e-06, 10000000] HU, got -1"},
+        {R"(--view '{"mode": "brightest"}')",
+         "view.mode must be one of \"mip\" \"minip\" \"mean\", got \"brightest\""},
         {R"(--view '{"image": {"bits": 12}}')", "view.image.bits must be one of 8 16, got 12"},
         {R"(--view '{"zoom": NaN}')", "not valid JSON"},
         {R"(--view '{"slab": {"thickness_mm": "thick"}}')", "view.slab.thickness_mm"},
@@ -151,7 +155,9 @@ TEST_F(RenderCommand, BadInputExitsTwoNamesTheProblemAndWritesNothing) {
     };
     for (const Case& c : cases) {
         const bool ownVolume = c.args.rfind("--volume", 0) == 0;
-        const CommandRun r = run("--quiet " + (ownVolume ? std::string() : std::string("--volume ") + PHANTOM + " ") + c.args + out);
+        const CommandRun r =
+            run("--quiet " + (ownVolume ? std::string() : std::string("--volume ") + PHANTOM + " ") + c.args +
+                out);
         EXPECT_EQ(r.exitCode, 2) << c.args << "\n" << r.output;
         EXPECT_NE(r.output.find(c.mentions), std::string::npos) << c.args << "\n" << r.output;
         EXPECT_TRUE(emptyDir()) << c.args;
@@ -166,10 +172,11 @@ TEST_F(RenderCommand, BadInputExitsTwoNamesTheProblemAndWritesNothing) {
 
 TEST_F(RenderCommand, BenchEndsWithAJsonLine) {
     const CommandRun r = run(std::string("--quiet --backend reference --volume ") + PHANTOM +
-                      R"( --view '{"image": {"width": 16, "height": 16}}' --bench --bench-pairs 3)");
+                             R"( --view '{"image": {"width": 16, "height": 16}}' --bench --bench-pairs 3)");
     ASSERT_EQ(r.exitCode, 0) << r.output;
     const auto lastNewline = r.output.find_last_of('\n', r.output.size() - 2);
-    const auto last = nlohmann::json::parse(r.output.substr(lastNewline == std::string::npos ? 0 : lastNewline + 1));
+    const auto last =
+        nlohmann::json::parse(r.output.substr(lastNewline == std::string::npos ? 0 : lastNewline + 1));
     EXPECT_EQ(last.at("pairs"), 3);
     EXPECT_GT(last.at("pairs_per_s").get<double>(), 0);
     EXPECT_GT(last.at("ms_per_pair").get<double>(), 0);

@@ -14,8 +14,8 @@ using proto::View;
 
 namespace {
 
-render::StereoPair renderOrDie(render::Renderer& r, const std::shared_ptr<const volume::Volume>& vol, const View& v,
-                               render::RenderStats* stats = nullptr) {
+render::StereoPair renderOrDie(render::Renderer& r, const std::shared_ptr<const volume::Volume>& vol,
+                               const View& v, render::RenderStats* stats = nullptr) {
     auto id = r.addVolume(vol);
     EXPECT_TRUE(id);
     auto pair = r.render(*id, v, {}, stats);
@@ -120,7 +120,9 @@ TEST(ReferenceRenderer, OnePlaneEqualsTheResampledSlice) {
             const double y = (pv + 0.5) / v.image.height * fy - fy / 2 + v.panMm[1];
             int expected = 0;
             if (std::abs(x) <= dims.x * sp.x / 2 && std::abs(y) <= dims.y * sp.y / 2) {
-                auto idx = [](double p, double s, int n) { return std::clamp(p / s + n / 2.0 - 0.5, 0.0, n - 1.0); };
+                auto idx = [](double p, double s, int n) {
+                    return std::clamp(p / s + n / 2.0 - 0.5, 0.0, n - 1.0);
+                };
                 const double hu = ramp(idx(x, sp.x, dims.x), idx(y, sp.y, dims.y), idx(3.3, sp.z, dims.z));
                 expected = static_cast<int>(std::lround(std::clamp((hu - 40) / 400 + 0.5, 0.0, 1.0) * 65535));
                 ++checked;

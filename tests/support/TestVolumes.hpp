@@ -32,8 +32,9 @@ inline std::shared_ptr<volume::Volume> randomVolume(glm::ivec3 dims, glm::dvec3 
 }
 
 // A dark volume with one bright cube of side `half*2+1` voxels centred on voxel `centre`.
-inline std::shared_ptr<volume::Volume> blobVolume(glm::ivec3 dims, glm::dvec3 spacing, glm::ivec3 centre, int half,
-                                                  int16_t background = -1000, int16_t bright = 1000) {
+inline std::shared_ptr<volume::Volume> blobVolume(glm::ivec3 dims, glm::dvec3 spacing, glm::ivec3 centre,
+                                                  int half, int16_t background = -1000,
+                                                  int16_t bright = 1000) {
     auto v = uniformVolume(dims, spacing, background);
     for (int k = centre.z - half; k <= centre.z + half; ++k) {
         for (int j = centre.y - half; j <= centre.y + half; ++j) {

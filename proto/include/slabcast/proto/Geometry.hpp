@@ -25,19 +25,23 @@ struct VolumeShape {
 
     glm::dvec3 extentMm() const { return glm::dvec3(dims) * spacingMm; }
     // Centre of voxel (i, j, k) in volume space.
-    glm::dvec3 voxelCenterMm(glm::dvec3 index) const { return (index + 0.5 - glm::dvec3(dims) * 0.5) * spacingMm; }
+    glm::dvec3 voxelCenterMm(glm::dvec3 index) const {
+        return (index + 0.5 - glm::dvec3(dims) * 0.5) * spacingMm;
+    }
     // Continuous voxel index of a point (inverse of voxelCenterMm).
-    glm::dvec3 continuousIndex(glm::dvec3 pMm) const { return pMm / spacingMm + glm::dvec3(dims) * 0.5 - 0.5; }
+    glm::dvec3 continuousIndex(glm::dvec3 pMm) const {
+        return pMm / spacingMm + glm::dvec3(dims) * 0.5 - 0.5;
+    }
     // Inside the volume's box (closed): a sample exists there.
     bool contains(glm::dvec3 pMm) const;
 };
 
 // The slab's N planes: plane n (0 nearest the viewer) at volume z = firstZMm + n * stepMm.
 struct SlabPlanes {
-    int count = 1;             // N = max(1, round(t s / sz))
-    double thicknessMm = 0;    // t, resolved (a null thickness is one slice)
-    double firstZMm = 0;       // c - t/2 + 0.5 t/N
-    double stepMm = 0;         // t / N
+    int count = 1;           // N = max(1, round(t s / sz))
+    double thicknessMm = 0;  // t, resolved (a null thickness is one slice)
+    double firstZMm = 0;     // c - t/2 + 0.5 t/N
+    double stepMm = 0;       // t / N
     // The planes that can meet the volume's box at all: [firstInside, lastInside]. Rotation turns the
     // planes with the volume, so in volume space every plane is axial and those outside the box's z
     // range give no sample for any ray. Empty when firstInside > lastInside.

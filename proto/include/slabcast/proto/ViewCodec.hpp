@@ -32,10 +32,12 @@ const std::vector<FieldSpec>& viewFieldSpecs();
 // Applies a partial view object: only the fields it names change. On error the view is unchanged and
 // the message names the field, its range and the value received. Unknown fields are ignored (the
 // protocol's evolution rule) and listed in `ignored` when it is given.
-Result<void> applyViewPatch(View& view, const nlohmann::json& patch, std::vector<std::string>* ignored = nullptr);
+Result<void> applyViewPatch(View& view, const nlohmann::json& patch,
+                            std::vector<std::string>* ignored = nullptr);
 
 // Parses JSON text and applies it (the CLI's --view).
-Result<void> applyViewPatchText(View& view, const std::string& text, std::vector<std::string>* ignored = nullptr);
+Result<void> applyViewPatchText(View& view, const std::string& text,
+                                std::vector<std::string>* ignored = nullptr);
 
 // The full view as JSON, in the protocol's field names.
 nlohmann::json viewToJson(const View& view);
