@@ -89,24 +89,28 @@ nlohmann::json benchToJson(const BenchResult& r) {
             {"ms_p90", r.p90Ms}};
 }
 
+proto::View paperSlabView(const proto::View& base, double sliceSpacingMm, int planes, bool rotated,
+                          proto::ProjectionMode mode) {
+    proto::View v = base;
+    v.slab.samplesPerSlice = 3;
+    v.slab.thicknessMm = planes * sliceSpacingMm / 3.0;
+    v.mode = mode;
+    v.rotation = rotated ? proto::View::Rotation{20, 30} : proto::View::Rotation{0, 0};
+    return v;
+}
+
 proto::Result<nlohmann::json> paperTables(render::Renderer& renderer, int volumeId, double sliceSpacingMm,
                                           const proto::View& base, const BenchLimits& limits) {
     nlohmann::json rows = nlohmann::json::array();
     std::printf("| N  | paper GPU | paper CPU | VTK 9.1 | mip | mip rot | mean | mean rot | window-only |\n");
     std::printf("|----|-----------|-----------|---------|-----|---------|------|----------|-------------|\n");
     for (const PaperRow& row : PAPER_ROWS) {
-        proto::View v = base;
-        // N planes at the paper's 3 samples per slice: t = N sz / s (on the paper's case, 45 planes
-        // are 15 slices of 2.5 mm).
-        v.slab.samplesPerSlice = 3;
-        v.slab.thicknessMm = row.planes * sliceSpacingMm / 3.0;
         nlohmann::json out = {{"planes", row.planes}, {"paper_gpu", row.gpu}};
         double cells[5] = {0, 0, 0, 0, 0};
         int c = 0;
         for (auto mode : {proto::ProjectionMode::Mip, proto::ProjectionMode::Mean}) {
             for (bool rotated : {false, true}) {
-                v.mode = mode;
-                v.rotation = rotated ? proto::View::Rotation{20, 30} : proto::View::Rotation{0, 0};
+                const proto::View v = paperSlabView(base, sliceSpacingMm, row.planes, rotated, mode);
                 auto r = benchmarkView(renderer, volumeId, v, false, limits);
                 if (!r) {
                     return r.error();
@@ -114,9 +118,9 @@ proto::Result<nlohmann::json> paperTables(render::Renderer& renderer, int volume
                 cells[c++] = r->pairsPerS();
             }
         }
-        v.mode = proto::ProjectionMode::Mip;
-        v.rotation = {0, 0};
-        auto w = benchmarkView(renderer, volumeId, v, true, limits);
+        const proto::View flat =
+            paperSlabView(base, sliceSpacingMm, row.planes, false, proto::ProjectionMode::Mip);
+        auto w = benchmarkView(renderer, volumeId, flat, true, limits);
         if (!w) {
             return w.error();
         }

@@ -31,6 +31,12 @@ proto::Result<BenchResult> benchmarkView(render::Renderer& renderer, int volumeI
 
 nlohmann::json benchToJson(const BenchResult& result);
 
+// The view of one cell of the paper's tables: `base` with a slab of `planes` planes at the paper's 3
+// planes per slice (thickness planes * sz / 3; on its case 45 planes are 15 slices of 2.5 mm), the
+// given mode, and either no rotation or the benchmarks' rotation of (20, 30) degrees.
+proto::View paperSlabView(const proto::View& base, double sliceSpacingMm, int planes, bool rotated,
+                          proto::ProjectionMode mode);
+
 // The reference paper's Tables 1 and 2 next to this renderer: N = 1..45 planes, MIP and mean, with
 // and without rotation, plus window-only re-maps at each N. Prints a table to stdout and returns it
 // as JSON.

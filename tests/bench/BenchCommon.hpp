@@ -1,6 +1,6 @@
 #pragma once
 // What the GL benchmark and the accuracy bench share: command-line scraps, the views of the
-// reference paper's tables (N planes at 3 planes per slice), and a stopwatch.
+// reference paper's tables, and a stopwatch.
 
 #include <sys/resource.h>
 
@@ -9,6 +9,7 @@
 #include <cstdlib>
 #include <string>
 
+#include "app/Benchmark.hpp"
 #include "slabcast/proto/View.hpp"
 #include "volume/Volume.hpp"
 
@@ -32,16 +33,10 @@ inline bool hasFlag(int argc, char** argv, const std::string& name) {
     return false;
 }
 
-// A 512x512 stereo view with a slab of N planes at 3 planes per slice (thickness N sz / 3), as in the
-// paper's Tables 1 and 2.
+// The views of the paper's tables come from app::paperSlabView (server/app/Benchmark.hpp), the same
+// function slabcast-render --bench-tables uses, on the default 512x512 8-bit stereo view.
 inline proto::View slabView(const volume::Volume& vol, int planes, bool rotated, proto::ProjectionMode mode) {
-    proto::View v = proto::View::defaults();
-    v.image = {512, 512, 8};
-    v.mode = mode;
-    v.slab.samplesPerSlice = 3;
-    v.slab.thicknessMm = planes * vol.spacingMm.z / 3.0;
-    v.rotation = rotated ? proto::View::Rotation{20, 30} : proto::View::Rotation{0, 0};
-    return v;
+    return app::paperSlabView(proto::View::defaults(), vol.spacingMm.z, planes, rotated, mode);
 }
 
 inline double nowSeconds() {
