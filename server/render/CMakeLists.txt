@@ -7,6 +7,7 @@ pkg_check_modules(OSMESA REQUIRED IMPORTED_TARGET osmesa)
 add_library(slabcast_render STATIC
   ReferenceRenderer.cpp
   RendererFactory.cpp
+  WindowMap.cpp
   gl/EglContext.cpp
   gl/GlFunctions.cpp
   gl/GlProgram.cpp
@@ -14,6 +15,9 @@ add_library(slabcast_render STATIC
   gl/OsMesaContext.cpp
   gl/ProjectionCache.cpp)
 add_library(slabcast::render ALIAS slabcast_render)
+# The window loop is worth vectorizing at -O2 too (GCC's default "very cheap" model declines it).
+set_source_files_properties(WindowMap.cpp PROPERTIES
+  COMPILE_OPTIONS "$<$<CXX_COMPILER_ID:GNU>:-fvect-cost-model=dynamic>")
 target_include_directories(slabcast_render PUBLIC ${CMAKE_SOURCE_DIR}/server)
 target_link_libraries(slabcast_render
   PUBLIC slabcast::proto slabcast::volume Threads::Threads

@@ -6,6 +6,7 @@ add_test(NAME GlAutoFallbackTest COMMAND GlRendererTest --gtest_filter=RendererF
 set_tests_properties(GlAutoFallbackTest PROPERTIES LABELS render TIMEOUT 120
                      ENVIRONMENT "SLABCAST_TEST_NO_EGL=1;__EGL_VENDOR_LIBRARY_FILENAMES=/nonexistent/egl_vendor.json")
 slabcast_add_gtest(ProjectionCacheTest SOURCES ProjectionCacheTest.cpp LIBS slabcast::render LABELS unit render)
+slabcast_add_gtest(WindowMapTest SOURCES WindowMapTest.cpp LIBS slabcast::render LABELS unit render)
 
 # The EGL device platform (a GPU). Not a gtest: it exits 77, ctest's skip code, where there is no
 # EGL device that is a GPU, so a CI without one reads "skipped", not "passed".

@@ -297,6 +297,16 @@ TEST_P(GlRendererTest, ZeroParallaxCastsOneEyeAndCopiesIt) {
         const StereoPair p = renderGl(vol, v, {.useProjectionCache = cache}, &stats);
         EXPECT_EQ(stats.eyesCast, 1);
         EXPECT_EQ(p.left.pixels, p.right.pixels);
+        if (cache) {
+            // A window change windows the one cached eye on the host, for both.
+            View w = v;
+            w.window = {300, 900};
+            const StereoPair windowed = renderGl(vol, w, {}, &stats);
+            EXPECT_TRUE(stats.fromProjectionCache);
+            EXPECT_EQ(windowed.left.pixels, windowed.right.pixels);
+            const StereoPair full = renderGl(vol, w, {.useProjectionCache = false}, &stats);
+            EXPECT_LE(compare(windowed.left, full.left).maxCounts, 1);
+        }
     }
     v.stereo.parallaxDeg = 2;
     RenderStats stats;

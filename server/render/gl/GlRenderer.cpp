@@ -2,7 +2,9 @@
 
 #include <algorithm>
 #include <cmath>
+#include <span>
 
+#include "render/WindowMap.hpp"
 #include "slabcast_shaders.hpp"
 
 namespace slabcast::render::gl {
@@ -387,6 +389,28 @@ void GlRenderer::readDisplay(GreyImage& image) {
     image.pixels.assign(mReadback8.begin(), mReadback8.end());  // widened; no zero fill first
 }
 
+proto::Result<void> GlRenderer::readProjection(ProjectionCache::Entry& entry, int eyes) {
+    const std::size_t n = static_cast<std::size_t>(entry.width) * entry.height;
+    if (entry.hostHu.size() == n * static_cast<std::size_t>(eyes)) {
+        return {};
+    }
+    entry.hostHu.resize(n * static_cast<std::size_t>(eyes));
+    for (int e = 0; e < eyes; ++e) {
+        if (auto r = bindTarget(entry.texture, e); !r) {
+            entry.hostHu.clear();
+            return r;
+        }
+        mGl.ReadBuffer(GL_COLOR_ATTACHMENT0);
+        mGl.ReadPixels(0, 0, entry.width, entry.height, GL_RED, GL_FLOAT,
+                       entry.hostHu.data() + static_cast<std::size_t>(e) * n);
+    }
+    if (auto r = checkGl(mContext->apiName() + ": reading back the projection"); !r) {
+        entry.hostHu.clear();
+        return r;
+    }
+    return {};
+}
+
 proto::Result<StereoPair> GlRenderer::render(int volumeId, const proto::View& view,
                                              const RenderOptions& options, RenderStats* stats) {
     const auto it = mVolumes.find(volumeId);
@@ -454,12 +478,26 @@ proto::Result<StereoPair> GlRenderer::render(int volumeId, const proto::View& vi
                 cast(c, it->second.texture, g, view, static_cast<Eye>(e));
             }
         }
-        if (auto r = bindTarget(mDisplayTexture, -1); !r) {
-            return r.error();
-        }
-        for (int e = 0; e < eyes; ++e) {
-            windowPass(entry->texture, e, view);
-            readDisplay(*images[e]);
+        if (fromCache) {
+            // A window-only change: window the host copy of the projection, reading it back first if
+            // this is the first such change for the entry.
+            if (auto r = readProjection(*entry, eyes); !r) {
+                return r.error();
+            }
+            const std::size_t n = static_cast<std::size_t>(w) * h;
+            for (int e = 0; e < eyes; ++e) {
+                images[e]->pixels.resize(n);
+                windowMap(std::span<const float>(entry->hostHu).subspan(static_cast<std::size_t>(e) * n, n),
+                          view.window, view.image.bits, images[e]->pixels);
+            }
+        } else {
+            if (auto r = bindTarget(mDisplayTexture, -1); !r) {
+                return r.error();
+            }
+            for (int e = 0; e < eyes; ++e) {
+                windowPass(entry->texture, e, view);
+                readDisplay(*images[e]);
+            }
         }
     } else {
         if (auto r = bindTarget(mDisplayTexture, -1); !r) {

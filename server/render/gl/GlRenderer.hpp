@@ -3,7 +3,9 @@
 // fullscreen triangle per eye, on a GL 3.3 core context from EGL or OSMesa. Volumes live on the GPU
 // as R16 unorm 3-D textures (hu + 32768, hardware trilinear, clamp to edge) from addVolume on.
 // Where the mode allows it (mip without falloff, minip, mean) the cast writes HU into a small LRU of
-// float projections, and a window/level change only runs the window pass (shaders/window_level.frag).
+// float projections. The cast that fills an entry is windowed by the window pass
+// (shaders/window_level.frag); a later window/level-only change reads the projection back once and
+// windows it on the CPU (render/WindowMap.hpp), with the same arithmetic.
 // Owns its context; one thread at a time (in practice the render thread, which should also create
 // it: an EGL context current on one thread cannot be made current on another) calls it. It makes
 // its context current when another GlRenderer's was (tracked per thread, since with EGL and OSMesa in
@@ -81,6 +83,8 @@ class GlRenderer final : public Renderer {
               const proto::View& view, proto::Eye eye);
     void windowPass(GLuint projection, int layer, const proto::View& view);
     void readDisplay(GreyImage& image);
+    // Fills entry.hostHu from the entry's texture (its first `eyes` layers) unless it is filled.
+    proto::Result<void> readProjection(ProjectionCache::Entry& entry, int eyes);
     proto::Result<void> checkGl(const std::string& what);
     void dropCache();
 

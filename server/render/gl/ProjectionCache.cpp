@@ -25,7 +25,7 @@ ProjectionCache::Entry* ProjectionCache::find(const ProjectionKey& key) {
 
 ProjectionCache::Entry& ProjectionCache::insert(const ProjectionKey& key, int width, int height,
                                                 std::vector<unsigned>& released) {
-    Entry fresh{key, 0, width, height};
+    Entry fresh{key, 0, width, height, {}};
     std::size_t bytes = fresh.bytes();
     for (const Entry& e : mEntries) {
         bytes += e.bytes();
@@ -41,7 +41,7 @@ ProjectionCache::Entry& ProjectionCache::insert(const ProjectionKey& key, int wi
         }
         mEntries.pop_back();
     }
-    mEntries.push_front(fresh);
+    mEntries.push_front(std::move(fresh));
     return mEntries.front();
 }
 

@@ -3,6 +3,8 @@
 // change of window level or width re-maps a cached projection instead of casting rays again. Keyed
 // by the volume and every view field but the window (image size and bits included). Holds GL texture
 // names but makes no GL calls: the renderer allocates and deletes them on its context's thread.
+// An entry also holds a host copy of its projection once the renderer has read it back (at the
+// first window-only change), so the rest of a window/level drag is windowed on the CPU.
 
 #include <cstddef>
 #include <list>
@@ -27,7 +29,11 @@ class ProjectionCache {
         unsigned texture = 0;  // 0: the caller must allocate one of width x height x 2
         int width = 0;
         int height = 0;
-        std::size_t bytes() const { return static_cast<std::size_t>(width) * height * 2 * sizeof(float); }
+        std::vector<float> hostHu;  // empty, or both layers read back: left eye rows, then right
+        std::size_t bytes() const {
+            return static_cast<std::size_t>(width) * height * 2 * sizeof(float) +
+                   hostHu.size() * sizeof(float);
+        }
     };
 
     // At most maxEntries entries and, beyond the newest one, maxBytes of textures.
