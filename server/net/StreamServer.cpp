@@ -532,7 +532,7 @@ void StreamServer::queueText(Connection& c, std::string text) {
 }
 
 void StreamServer::queueError(Connection& c, const proto::Error& error, std::optional<uint32_t> seq) {
-    mMetrics.errors++;
+    mMetrics.countError(error.code);
     c.stats.errors++;
     queueText(c, proto::errorMessage(error, seq).dump(-1, ' ', false, json::error_handler_t::replace));
 }

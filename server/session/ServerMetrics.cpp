@@ -1,6 +1,11 @@
 #include "session/ServerMetrics.hpp"
 
 #include <cstdio>
+#include <ctime>
+#include <fstream>
+
+#include <sys/resource.h>
+#include <unistd.h>
 
 namespace slabcast::session {
 
@@ -48,6 +53,30 @@ void counter(std::string& out, const char* name, const char* help, uint64_t valu
            std::to_string(value) + "\n";
 }
 
+// Taken while the program starts (dynamic initialisation, before main).
+const uint64_t PROCESS_START_S = static_cast<uint64_t>(std::time(nullptr));
+
+// The standard process_* metrics of Prometheus client libraries, from getrusage and /proc.
+void writeProcessMetrics(std::string& out) {
+    rusage usage{};
+    getrusage(RUSAGE_SELF, &usage);
+    const double cpu = static_cast<double>(usage.ru_utime.tv_sec + usage.ru_stime.tv_sec) +
+                       static_cast<double>(usage.ru_utime.tv_usec + usage.ru_stime.tv_usec) * 1e-6;
+    char line[128];
+    std::snprintf(line, sizeof line, "%.6f", cpu);
+    out +=
+        "# HELP process_cpu_seconds_total User and system CPU time spent, in seconds.\n"
+        "# TYPE process_cpu_seconds_total counter\nprocess_cpu_seconds_total " +
+        std::string(line) + "\n";
+    long pages = 0, residentPages = 0;
+    if (std::ifstream statm("/proc/self/statm"); statm >> pages >> residentPages) {
+        counter(out, "process_resident_memory_bytes", "Resident memory size in bytes.",
+                static_cast<uint64_t>(residentPages) * static_cast<uint64_t>(sysconf(_SC_PAGESIZE)), "gauge");
+    }
+    counter(out, "process_start_time_seconds", "Start time of the process since the Unix epoch, in seconds.",
+            PROCESS_START_S, "gauge");
+}
+
 }  // namespace
 
 std::string ServerMetrics::prometheusText() const {
@@ -72,12 +101,20 @@ std::string ServerMetrics::prometheusText() const {
     counter(out, "slabcast_projection_cache_hits_total", "Renders that only re-mapped the cached projection.",
             projectionCacheHits.load());
     counter(out, "slabcast_bytes_sent_total", "Bytes of pair frames sent.", bytesSent.load());
-    counter(out, "slabcast_errors_total", "Error messages sent to clients.", errors.load());
+    out +=
+        "# HELP slabcast_errors_total Error messages sent to clients, by code.\n"
+        "# TYPE slabcast_errors_total counter\n";
+    for (std::size_t i = 0; i < errors.size(); ++i) {
+        out += "slabcast_errors_total{code=\"" +
+               std::string(proto::errorCodeName(static_cast<proto::ErrorCode>(i))) + "\"} " +
+               std::to_string(errors[i].load(std::memory_order_relaxed)) + "\n";
+    }
     counter(out, "slabcast_render_errors_total", "Renders or encodings that failed.", renderErrors.load());
     counter(out, "slabcast_refused_connections_total", "Connections refused (token, origin, session limit).",
             refusedConnections.load());
     renderSeconds.write(out, "slabcast_render_seconds", "Time one render took.");
     encodeSeconds.write(out, "slabcast_encode_seconds", "Time encoding one pair took.");
+    writeProcessMetrics(out);
     return out;
 }
 

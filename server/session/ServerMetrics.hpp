@@ -8,6 +8,8 @@
 #include <cstdint>
 #include <string>
 
+#include "slabcast/proto/Result.hpp"
+
 namespace slabcast::session {
 
 class Histogram {
@@ -37,12 +39,19 @@ struct ServerMetrics {
     std::atomic<uint64_t> renderShares{0};  // pairs that reused another session's render or encoding
     std::atomic<uint64_t> projectionCacheHits{0};
     std::atomic<uint64_t> bytesSent{0};
-    std::atomic<uint64_t> errors{0};
+    std::array<std::atomic<uint64_t>, static_cast<std::size_t>(proto::ErrorCode::Internal) + 1> errors{};
     std::atomic<uint64_t> renderErrors{0};
     std::atomic<uint64_t> refusedConnections{0};
     Histogram renderSeconds;
     Histogram encodeSeconds;
 
+    // An error message sent to a client, by its code.
+    void countError(proto::ErrorCode code) {
+        errors[static_cast<std::size_t>(code)].fetch_add(1, std::memory_order_relaxed);
+    }
+
+    // The metrics above, then the process's own (CPU seconds, resident memory, start time), which
+    // let an operator turn pairs/s into CPU per pair.
     std::string prometheusText() const;
 };
 

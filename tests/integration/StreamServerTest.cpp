@@ -5,6 +5,7 @@
 
 #include <filesystem>
 #include <fstream>
+#include <map>
 #include <regex>
 
 #include <gtest/gtest.h>
@@ -369,6 +370,18 @@ TEST(StreamServer, EveryKindOfBadMessageGetsAnErrorAndTheSessionStaysOpen) {
     ASSERT_TRUE(other);
     openVolume(*other);
     ASSERT_TRUE(other->nextPair());
+    // /metrics counts each of those errors under its code.
+    std::map<std::string, int> expected = {{"bad_message", 2}};  // view before open, binary
+    for (const auto& c : cases) {
+        expected[c.code]++;
+    }
+    const std::string metrics = httpGet(server.port(), "/metrics").body;
+    for (const auto& [code, count] : expected) {
+        const std::string line =
+            "slabcast_errors_total{code=\"" + code + "\"} " + std::to_string(count) + "\n";
+        EXPECT_NE(metrics.find(line), std::string::npos) << line << metrics;
+    }
+    EXPECT_NE(metrics.find("slabcast_errors_total{code=\"internal\"} 0\n"), std::string::npos);
 }
 
 TEST(StreamServer, TokenIsRequiredWhenConfigured) {
@@ -452,7 +465,8 @@ TEST(StreamServer, HttpEndpoints) {
         for (const char* name :
              {"slabcast_sessions", "slabcast_pairs_sent_total", "slabcast_pairs_coalesced_total",
               "slabcast_render_seconds_bucket", "slabcast_encode_seconds_count", "slabcast_bytes_sent_total",
-              "slabcast_errors_total"}) {
+              "slabcast_errors_total{code=\"bad_json\"}", "process_cpu_seconds_total",
+              "process_resident_memory_bytes", "process_start_time_seconds"}) {
             EXPECT_NE(metrics.body.find(name), std::string::npos) << name;
         }
         EXPECT_EQ(httpGet(server.port(), "/").body, "<p>client</p>");
