@@ -91,9 +91,28 @@ nlohmann::json LoadReport::toJson() const {
         }
         perClient.push_back(j);
     }
+    const Summary total = summarise(all);
+    const auto perPairMs = [](double seconds, double pairs) {
+        return pairs > 0 ? seconds * 1e3 / pairs : 0.0;
+    };
+    nlohmann::json resourcesJson = {
+        {"load_cpu_s", resources.loadCpuS},
+        {"load_cpu_ms_per_pair", perPairMs(resources.loadCpuS, static_cast<double>(total.pairs))}};
+    if (resources.serverKnown) {
+        resourcesJson["server"] = {
+            {"cpu_s", resources.serverCpuS},
+            {"pairs_sent", resources.serverPairs},
+            {"renders", resources.serverRenders},
+            {"projection_cache_hits", resources.serverProjectionCacheHits},
+            {"commands_coalesced", resources.serverCoalesced},
+            {"cpu_ms_per_pair", perPairMs(resources.serverCpuS, resources.serverPairs)}};
+    } else {
+        resourcesJson["server_unavailable"] = resources.serverUnavailable;
+    }
     return {{"settings", settings},
-            {"total", summaryJson(summarise(all), wallSeconds)},
+            {"total", summaryJson(total, wallSeconds)},
             {"clients", perClient},
+            {"resources", resourcesJson},
             {"clean", clean()}};
 }
 
@@ -130,6 +149,21 @@ std::string LoadReport::table() const {
                   t["unanswered_commands"].get<unsigned long long>(), t["errors"].get<unsigned long long>(),
                   t["render_ms_mean"].get<double>(), t["encode_ms_mean"].get<double>(),
                   clean() ? "clean" : "NOT CLEAN");
+    out += line;
+    const auto& r = j["resources"];
+    if (r.contains("server")) {
+        const auto& sv = r["server"];
+        std::snprintf(line, sizeof line,
+                      "server: %.2f CPU ms a pair (%.0f pairs sent, %.0f renders, %.0f from the cached "
+                      "projection); slabcast-load: %.2f CPU ms a pair\n",
+                      sv["cpu_ms_per_pair"].get<double>(), sv["pairs_sent"].get<double>(),
+                      sv["renders"].get<double>(), sv["projection_cache_hits"].get<double>(),
+                      r["load_cpu_ms_per_pair"].get<double>());
+    } else {
+        std::snprintf(
+            line, sizeof line, "server metrics unavailable (%s); slabcast-load: %.2f CPU ms a pair\n",
+            r["server_unavailable"].get<std::string>().c_str(), r["load_cpu_ms_per_pair"].get<double>());
+    }
     out += line;
     return out;
 }

@@ -32,10 +32,24 @@ struct ClientResult {
     std::vector<std::string> errorSamples;
 };
 
+// What the run cost: the server's counters from /metrics before and after (every session's work in
+// that time, not only this run's, if others use the server), and this process's own CPU time.
+struct ResourceUse {
+    bool serverKnown = false;
+    std::string serverUnavailable;  // why not, when !serverKnown
+    double serverCpuS = 0;
+    double serverPairs = 0;
+    double serverRenders = 0;
+    double serverProjectionCacheHits = 0;
+    double serverCoalesced = 0;
+    double loadCpuS = 0;  // slabcast-load, all threads
+};
+
 struct LoadReport {
     nlohmann::json settings;
     double wallSeconds = 0;
     std::vector<ClientResult> clients;
+    ResourceUse resources;
 
     nlohmann::json toJson() const;
     std::string table() const;

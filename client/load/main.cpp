@@ -3,6 +3,7 @@
 // lost, wrong or any error came, 2 for a bad command line.
 
 #include <arpa/inet.h>
+#include <sys/resource.h>
 
 #include <fstream>
 #include <iostream>
@@ -10,6 +11,7 @@
 #include <CLI/CLI.hpp>
 
 #include "LoadRunner.hpp"
+#include "MetricsScrape.hpp"
 
 namespace {
 
@@ -19,6 +21,13 @@ bool isLoopbackHost(const std::string& host) {
     }
     in_addr a{};
     return inet_pton(AF_INET, host.c_str(), &a) == 1 && (ntohl(a.s_addr) >> 24) == 127;
+}
+
+double processCpuSeconds() {
+    rusage u{};
+    getrusage(RUSAGE_SELF, &u);
+    return static_cast<double>(u.ru_utime.tv_sec + u.ru_stime.tv_sec) +
+           static_cast<double>(u.ru_utime.tv_usec + u.ru_stime.tv_usec) * 1e-6;
 }
 
 }  // namespace
@@ -89,10 +98,29 @@ int main(int argc, char** argv) {
     if (noInteractive) {
         o.settings["interactive"] = false;
     }
+    const auto before = slabcast::load::scrapeMetrics(o.host, o.port);
+    const double cpuBefore = processCpuSeconds();
     auto report = slabcast::load::runLoad(o);
     if (!report) {
         std::cerr << "slabcast-load: " << report.error().message << "\n";
         return 1;
+    }
+    report->resources.loadCpuS = processCpuSeconds() - cpuBefore;
+    const auto after = slabcast::load::scrapeMetrics(o.host, o.port);
+    if (before && after) {
+        auto delta = [&](const char* name) {
+            const auto a = after.value().find(name), b = before.value().find(name);
+            return a == after.value().end() || b == before.value().end() ? 0.0 : a->second - b->second;
+        };
+        auto& r = report->resources;
+        r.serverKnown = true;
+        r.serverCpuS = delta("process_cpu_seconds_total");
+        r.serverPairs = delta("slabcast_pairs_sent_total");
+        r.serverRenders = delta("slabcast_renders_total");
+        r.serverProjectionCacheHits = delta("slabcast_projection_cache_hits_total");
+        r.serverCoalesced = delta("slabcast_pairs_coalesced_total");
+    } else {
+        report->resources.serverUnavailable = !before ? before.error().message : after.error().message;
     }
     report->settings = {{"host", o.host},
                         {"port", o.port},

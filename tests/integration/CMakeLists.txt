@@ -16,4 +16,5 @@ add_dependencies(StreamServerTest slabcast-server slabcast-render)
 target_compile_definitions(StreamServerTest PRIVATE SLABCAST_RENDER_PATH="$<TARGET_FILE:slabcast-render>")
 
 slabcast_add_gtest(LoadToolTest SOURCES LoadToolTest.cpp LIBS slabcast_test_net LABELS integration TIMEOUT 180)
+slabcast_add_gtest(PrometheusTextTest SOURCES PrometheusTextTest.cpp LIBS slabcast::load LABELS unit)
 add_dependencies(LoadToolTest slabcast-server slabcast-load)

@@ -58,6 +58,17 @@ TEST(LoadTool, BoundedRunIsCleanAndReported) {
     EXPECT_EQ(total.at("errors"), 0);
     EXPECT_GT(total.at("latency_ms").at("samples").get<int>(), 0);
     EXPECT_GE(total.at("latency_ms").at("p99").get<double>(), total.at("latency_ms").at("p50").get<double>());
+    // What the run cost, from the server's /metrics: every pair the clients got was sent by it (and
+    // no other client used this server), and it spent CPU on them.
+    const auto& resources = report.at("resources");
+    ASSERT_TRUE(resources.contains("server")) << resources.dump();
+    const auto& srv = resources.at("server");
+    EXPECT_EQ(srv.at("pairs_sent").get<double>(), total.at("pairs").get<double>());
+    EXPECT_GT(srv.at("renders").get<double>(), 0);
+    EXPECT_GT(srv.at("cpu_s").get<double>(), 0);
+    EXPECT_GT(srv.at("cpu_ms_per_pair").get<double>(), 0);
+    EXPECT_GT(resources.at("load_cpu_s").get<double>(), 0);
+    EXPECT_NE(run.out.find("CPU ms a pair"), std::string::npos) << run.out;
     std::ifstream csvIn(csv);
     std::string header;
     std::getline(csvIn, header);

@@ -1,0 +1,26 @@
+#pragma once
+// Reads a slabcast-server's /metrics (Prometheus text) before and after a load run, so that the
+// report can say what the run cost the server: CPU seconds a pair, renders, cached-projection hits.
+// The load tester shares the machine with the server on loopback, so its pairs/s alone cannot tell
+// a slow server from a saturated client; the server's own CPU per pair can.
+
+#include <map>
+#include <string>
+#include <string_view>
+
+#include "slabcast/proto/Result.hpp"
+
+namespace slabcast::load {
+
+// Each sample's value summed over its labels, by metric name: "slabcast_pairs_sent_total" is the
+// sum of its final and interactive series; histogram lines keep their suffixed names. Comments and
+// lines that do not parse are skipped.
+std::map<std::string, double> parsePrometheusText(std::string_view text);
+
+// GET http://host:port/metrics with libwebsockets' HTTP client, in a context of its own (a few
+// milliseconds; called outside the run). Fails on a connection error, a status other than 200 or
+// after timeoutS.
+proto::Result<std::map<std::string, double>> scrapeMetrics(const std::string& host, int port,
+                                                           double timeoutS = 5);
+
+}  // namespace slabcast::load
