@@ -6,6 +6,9 @@ add_library(slabcast_encode STATIC
   ImageEncoder.cpp
   ImageDecoder.cpp)
 add_library(slabcast::encode ALIAS slabcast_encode)
+# The raw narrowing loop is worth vectorizing at -O2 too (GCC's default "very cheap" model declines it).
+set_source_files_properties(ImageEncoder.cpp PROPERTIES
+  COMPILE_OPTIONS "$<$<CXX_COMPILER_ID:GNU>:-fvect-cost-model=dynamic>")
 target_include_directories(slabcast_encode PUBLIC ${CMAKE_SOURCE_DIR}/server)
 target_link_libraries(slabcast_encode
   PUBLIC slabcast::proto

@@ -1,5 +1,6 @@
 #include "encode/ImageEncoder.hpp"
 
+#include <bit>
 #include <cstring>
 #include <string>
 
@@ -22,19 +23,35 @@ ImageEncoder::ImageEncoder() : mContexts(std::make_unique<Contexts>()) {}
 
 ImageEncoder::~ImageEncoder() = default;
 
+namespace {
+
+// Restrict parameters: a uint8_t store may alias anything, and without them GCC will not vectorize
+// (CMakeLists.txt asks for the dynamic cost model for this file, as -O2's declines the loop).
+void narrowTo8(const uint16_t* __restrict in, uint8_t* __restrict out, std::size_t n) {
+    for (std::size_t i = 0; i < n; ++i) {
+        out[i] = static_cast<uint8_t>(in[i]);
+    }
+}
+
+}  // namespace
+
 void ImageEncoder::rawBytes(const render::GreyImage& image, std::vector<uint8_t>& out) {
     const std::size_t n = image.pixels.size();
+    const uint16_t* in = image.pixels.data();
     if (image.bits == 8) {
         out.resize(n);
-        for (std::size_t i = 0; i < n; ++i) {
-            out[i] = static_cast<uint8_t>(image.pixels[i]);
-        }
+        narrowTo8(in, out.data(), n);
         return;
     }
     out.resize(2 * n);
+    if constexpr (std::endian::native == std::endian::little) {
+        std::memcpy(out.data(), in, 2 * n);  // the wire's little-endian order already
+        return;
+    }
+    uint8_t* __restrict o = out.data();
     for (std::size_t i = 0; i < n; ++i) {
-        out[2 * i] = static_cast<uint8_t>(image.pixels[i]);
-        out[2 * i + 1] = static_cast<uint8_t>(image.pixels[i] >> 8);
+        o[2 * i] = static_cast<uint8_t>(in[i]);
+        o[2 * i + 1] = static_cast<uint8_t>(in[i] >> 8);
     }
 }
 

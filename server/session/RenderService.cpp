@@ -108,7 +108,7 @@ void RenderService::submit(uint64_t id, const SessionRequest& request, bool isCo
         }
         Slot& slot = it->second;
         const auto now = Clock::now();
-        if (slot.version == slot.renderedVersion) {
+        if (slot.version == slot.pickedVersion) {
             slot.firstUnrendered = now;
         }
         slot.request = request;
@@ -155,12 +155,14 @@ std::vector<RenderService::Job> RenderService::pickJobs(Clock::time_point now,
     };
     std::vector<Candidate> candidates;
     for (auto& [id, slot] : mSlots) {
-        if (slot.request.volumeIndex < 0 || slot.busy || slot.outbox || slot.error) {
+        // Not while one of its renders is in progress or waiting for the encoder, nor while the
+        // client has not taken its last pair (a slow reader costs no renders).
+        if (slot.request.volumeIndex < 0 || slot.rendering || slot.outbox || slot.error) {
             continue;
         }
         const auto finalAt = slot.lastCommand + mIdleFinal;
         const bool idle = now >= finalAt;
-        if (slot.version != slot.renderedVersion) {
+        if (slot.version != slot.pickedVersion) {
             const bool interactive = slot.request.settings.interactive && !idle;
             candidates.push_back(
                 {id, interactive ? Quality::Interactive : Quality::Final, slot.firstUnrendered});
@@ -214,7 +216,9 @@ std::vector<RenderService::Job> RenderService::pickJobs(Clock::time_point now,
     }
     for (const auto& j : jobs) {
         Slot& slot = mSlots.at(j.sessionId);
-        slot.busy = true;
+        slot.rendering = true;
+        slot.pickedVersion = j.version;
+        slot.finalOwed = j.quality == Quality::Interactive;
         if (slot.commandsSinceRender > 1) {
             mMetrics.pairsCoalesced += slot.commandsSinceRender - 1;
         }
@@ -312,7 +316,14 @@ void RenderService::encodeLoop(const std::function<void()>& wake) {
         }
         EncodeWork work = std::move(*mEncodeSlot);
         mEncodeSlot.reset();
+        // Being encoded now: the render thread may render these sessions' next requests meanwhile.
+        for (const Job& job : work.jobs) {
+            if (const auto it = mSlots.find(job.sessionId); it != mSlots.end()) {
+                it->second.rendering = false;
+            }
+        }
         mEncoderFree.notify_one();
+        mWakeRender.notify_one();
         lock.unlock();
 
         std::optional<proto::Error>& failure = work.failure;
@@ -371,18 +382,20 @@ void RenderService::encodeLoop(const std::function<void()>& wake) {
                 continue;  // closed meanwhile
             }
             Slot& slot = it->second;
-            slot.busy = false;
-            // A failed request is not retried until the client changes it, so a bad view cannot spin.
-            slot.renderedVersion = job.version;
-            slot.finalOwed = job.quality == Quality::Interactive;
-            if (slot.version != slot.renderedVersion) {
-                // Commands came during the render: the session queues again behind those that have been
-                // waiting, rather than keeping the age of its older request (which would starve them).
-                slot.firstUnrendered = Clock::now();
+            // The newest result replaces an older one the client has not taken, pair or error alike.
+            if (slot.outbox) {
+                mMetrics.pairsReplaced++;
+                slot.outbox.reset();
             }
+            slot.error.reset();
             if (failure) {
+                // Not retried until the client changes the request (pickedVersion is its version
+                // already), so a bad view cannot spin; nor is a final owed for it, unless a newer
+                // job has been picked since.
                 slot.error = failure;
-                slot.finalOwed = false;
+                if (slot.pickedVersion == job.version) {
+                    slot.finalOwed = false;
+                }
             } else {
                 slot.outbox = OutgoingPair{work.encoded.at(job.encodeKey), job.request.seq};
                 if (i > 0) {
@@ -392,7 +405,7 @@ void RenderService::encodeLoop(const std::function<void()>& wake) {
             mReady.push_back(job.sessionId);
             delivered = true;
         }
-        // The sessions' slots are free again: the render thread may pick them.
+        // The sessions' outboxes changed: the render thread may have sessions to pick again.
         mWakeRender.notify_one();
         if (delivered) {
             lock.unlock();

@@ -10,6 +10,13 @@
 // volume share one render (and one encoding per encoding asked for); a small cache of encoded pairs
 // serves a session that arrives at a state another session has just been sent.
 //
+// Pipelined: a session's next request may be rendered while its previous pair is still being
+// encoded (never while another of its renders is waiting for the encoder), so a session's rate is
+// set by the slower of render and encode, not their sum, and a new command waits for at most the
+// render in progress. At most three of a session's pairs exist at once: in the outbox, in encoding,
+// in rendering. An encoded pair that finds the outbox still full replaces the older pair there
+// (metric pairs_replaced).
+//
 // Interactive and final quality: while a session's commands keep coming (less than idleFinal apart)
 // its pairs are interactive (its settings' interactive encoding and scale); once idleFinal passes
 // without a command, the render thread makes the final pair: full size, final encoding.
@@ -98,13 +105,15 @@ class RenderService {
 
     struct Slot {
         SessionRequest request;
-        uint64_t version = 0;          // bumps at every submit
-        uint64_t renderedVersion = 0;  // the version the last pair was made from
-        bool finalOwed = false;        // the last pair was interactive
+        uint64_t version = 0;        // bumps at every submit
+        uint64_t pickedVersion = 0;  // the version the last job was made from
+        bool finalOwed = false;      // the last job picked was interactive
         Clock::time_point lastCommand{};
-        Clock::time_point firstUnrendered{};  // when version first moved past renderedVersion
+        Clock::time_point firstUnrendered{};  // when version first moved past pickedVersion
         uint64_t commandsSinceRender = 0;
-        bool busy = false;  // the render thread is working on it
+        // A job of its is being rendered or waits for the encoder (not yet being encoded): no other
+        // job is picked for it meanwhile.
+        bool rendering = false;
         std::optional<OutgoingPair> outbox;
         std::optional<proto::Error> error;
     };
