@@ -1,5 +1,6 @@
 #include "LoadRunner.hpp"
 
+#include <algorithm>
 #include <chrono>
 #include <cstring>
 #include <deque>
@@ -393,6 +394,22 @@ proto::Result<LoadReport> runLoad(const LoadOptions& options) {
     }
     report.wallSeconds = last > first ? last - first : 0;
     return report;
+}
+
+std::vector<json> scriptedViews(const LoadOptions& options) {
+    // As scheduleNext sends them: command n (from 1) at n / rate, while the duration lasts.
+    long perClient = static_cast<long>(options.commandsPerS * options.durationS) + 1;
+    if (options.maxCommands > 0) {
+        perClient = std::min(perClient, options.maxCommands);
+    }
+    std::vector<json> views;
+    views.reserve(static_cast<std::size_t>(perClient) * static_cast<std::size_t>(options.clients));
+    for (long seq = 1; seq <= perClient; ++seq) {
+        for (int k = 0; k < options.clients; ++k) {
+            views.push_back(scriptView(options.script, static_cast<long>(k) * options.stagger + seq));
+        }
+    }
+    return views;
 }
 
 }  // namespace slabcast::load

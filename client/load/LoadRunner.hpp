@@ -5,6 +5,7 @@
 // pair and reports. One lws context, one thread: every client is serviced by the caller's thread.
 
 #include <string>
+#include <vector>
 
 #include <nlohmann/json.hpp>
 
@@ -32,5 +33,10 @@ struct LoadOptions {
 };
 
 proto::Result<LoadReport> runLoad(const LoadOptions& options);
+
+// The view patches a run with these options sends (about rate x duration a client, at most
+// maxCommands), interleaved by command: client 0's first, client 1's first, ..., then everyone's
+// second. slabcast-render --bench-views renders them, for a benchmark of the same views.
+std::vector<nlohmann::json> scriptedViews(const LoadOptions& options);
 
 }  // namespace slabcast::load

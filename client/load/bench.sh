@@ -1,7 +1,9 @@
 #!/usr/bin/env bash
 # The issue's streaming bars: slabcast-load with 1, 4 and 16 clients against one slabcast-server on the
-# phantom at 512x512, N = 9 and 45 planes, raw and JPEG final pairs, next to slabcast-render --bench
-# for the same kind of view; then a window/level drag against --bench-window.
+# phantom at 512x512, N = 9 and 45 planes, raw and JPEG final pairs, next to slabcast-render
+# --bench-views over the very views each run sends (slabcast-load --print-views); then a window/level
+# drag against --bench-window. The server's CPU a pair (from /metrics) against the bench's says what
+# streaming costs the server apart from the load tester's share of the machine.
 # Usage: client/load/bench.sh BUILD_DIR [SECONDS_PER_RUN] [OUT_DIR]
 set -euo pipefail
 build=${1:?usage: bench.sh BUILD_DIR [SECONDS] [OUT_DIR]}
@@ -12,7 +14,9 @@ server=$build/server/app-server/slabcast-server
 load=$build/client/load/slabcast-load
 render=$build/server/app/slabcast-render
 
-"$server" --port 0 --volume phantom --log-level warn >"$out/server.out" 2>"$out/server.err" &
+# The command-rate limit is raised so that the 1000 commands/s drag below is not refused.
+"$server" --port 0 --volume phantom --log-level warn --max-commands-per-s 5000 --command-burst 500 \
+  >"$out/server.out" 2>"$out/server.err" &
 pid=$!
 trap 'kill $pid 2>/dev/null || true' EXIT
 for _ in $(seq 600); do grep -q "ready port=" "$out/server.out" 2>/dev/null && break; sleep 0.1; done
@@ -24,20 +28,29 @@ for n in 9 45; do
   t=$(python3 -c "print($n * 2.5 / 3)")  # N = round(t * 3 / 2.5) with the phantom's 2.5 mm slices
   view="{\"slab\": {\"thickness_mm\": $t}, \"rotation\": {\"y_deg\": 10}}"
   "$render" --volume phantom --view "$view" --bench --bench-seconds "$seconds" --quiet 2>/dev/null | tail -1 >"$out/render-N$n.json"
-  echo "N=$n slabcast-render --bench: $(python3 -c "import json;d=json.load(open('$out/render-N$n.json'));print(f\"{d['pairs_per_s']:.2f} pairs/s, {d['ms_per_pair']:.1f} ms/pair\")")"
-  for enc in raw jpeg; do
-    for clients in 1 4 16; do
+  echo "N=$n slabcast-render --bench (one view, y 10 degrees): $(python3 -c "import json;d=json.load(open('$out/render-N$n.json'));print(f\"{d['pairs_per_s']:.2f} pairs/s, {d['ms_per_pair']:.1f} ms/pair\")")"
+  for clients in 1 4 16; do
+    args=(--clients "$clients" --rate 30 --duration "$seconds" --script rotate --thickness "$t" --samples-per-slice 3)
+    # The same views, rendered back to back without streaming: the reference rate for this run.
+    "$load" "${args[@]}" --print-views >"$out/views-N$n-c$clients.jsonl"
+    "$render" --volume phantom --bench-views "$out/views-N$n-c$clients.jsonl" --bench-seconds "$seconds" \
+      --bench-pairs 100000 --quiet 2>/dev/null | tail -1 >"$out/render-N$n-c$clients.json"
+    for enc in raw jpeg; do
       name="N$n-$enc-c$clients"
-      "$load" --port "$port" --clients "$clients" --rate 30 --duration "$seconds" --script rotate \
-        --thickness "$t" --samples-per-slice 3 --no-interactive --encoding "$enc" \
+      "$load" --port "$port" "${args[@]}" --no-interactive --encoding "$enc" \
         --json "$out/$name.json" --csv "$out/$name.csv" >"$out/$name.txt" || true
-      python3 - "$out/$name.json" "$name" <<'PY'
+      python3 - "$out/$name.json" "$name" "$out/render-N$n-c$clients.json" <<'PY'
 import json, sys
-d = json.load(open(sys.argv[1]))["total"]
+j = json.load(open(sys.argv[1]))
+b = json.load(open(sys.argv[3]))
+d, r = j["total"], j["resources"]
 l = d["latency_ms"]
-print(f"{sys.argv[2]:>16}: {d['pairs_per_s']:7.2f} pairs/s  p50 {l['p50']:7.1f}  p99 {l['p99']:7.1f}  max {l['max']:7.1f} ms"
-      f"  render {d['render_ms_mean']:6.1f} ms  encode {d['encode_ms_mean']:5.1f} ms  coalescing {d['coalescing_ratio']:.2f}"
-      f"  wrong {d['wrong_pairs']} unanswered {d['unanswered_commands']} errors {d['errors']}")
+srv = r.get("server", {})
+bar = 2 * d["render_ms_mean"] + 20
+print(f"{sys.argv[2]:>14}: {d['pairs_per_s']:6.2f} pairs/s = {100 * d['pairs_per_s'] / b['pairs_per_s']:5.1f} % of the same views' bench ({b['pairs_per_s']:.2f});"
+      f" CPU a pair: server {srv.get('cpu_ms_per_pair', float('nan')):5.1f} ms, bench {b['cpu_ms_per_pair']:5.1f} ms;"
+      f" render {d['render_ms_mean']:5.1f} encode {d['encode_ms_mean']:4.1f} ms; p50 {l['p50']:6.1f} p99 {l['p99']:6.1f} (2 renders + 20: {bar:5.1f}) max {l['max']:6.1f} ms;"
+      f" coalescing {d['coalescing_ratio']:.2f}; wrong {d['wrong_pairs']} unanswered {d['unanswered_commands']} errors {d['errors']}")
 PY
     done
   done
@@ -47,12 +60,28 @@ done
 view='{"slab": {"thickness_mm": 37.5}}'
 "$render" --volume phantom --view "$view" --bench-window --bench-seconds "$seconds" --quiet 2>/dev/null | tail -1 >"$out/render-window.json"
 echo "window-only slabcast-render --bench-window: $(python3 -c "import json;d=json.load(open('$out/render-window.json'));print(f\"{d['pairs_per_s']:.2f} pairs/s, {d['ms_per_pair']:.1f} ms/pair\")")"
-"$load" --port "$port" --clients 1 --rate 200 --duration "$seconds" --script wl-drag --thickness 37.5 \
-  --no-interactive --encoding raw --json "$out/wl-drag.json" >"$out/wl-drag.txt" || true
-python3 - "$out/wl-drag.json" <<'PY'
+half='{"slab": {"thickness_mm": 37.5}, "image": {"width": 256, "height": 256}}'
+"$render" --volume phantom --view "$half" --bench-window --bench-seconds "$seconds" --quiet 2>/dev/null | tail -1 >"$out/render-window-half.json"
+echo "window-only, 256 x 256 (the interactive size): $(python3 -c "import json;d=json.load(open('$out/render-window-half.json'));print(f\"{d['pairs_per_s']:.2f} pairs/s, {d['ms_per_pair']:.2f} ms/pair\")")"
+# 240 commands/s (a fast mouse) and 1000 (a saturating script), final pairs only (raw) and with the
+# default interactive pairs; the server's CPU a pair says what the drag costs it, apart from the load
+# tester's share of the two cores.
+for run in "240 raw final" "1000 raw final" "1000 zstd_delta final" "240 raw interactive" "1000 raw interactive"; do
+  set -- $run
+  extra=()
+  [ "$3" = final ] && extra=(--no-interactive)
+  "$load" --port "$port" --clients 1 --rate "$1" --duration "$seconds" --script wl-drag --thickness 37.5 \
+    --encoding "$2" "${extra[@]}" --json "$out/wl-drag-$1-$2-$3.json" >"$out/wl-drag-$1-$2-$3.txt" || true
+  python3 - "$out/wl-drag-$1-$2-$3.json" "$run" <<'PY'
 import json, sys
-d = json.load(open(sys.argv[1]))["total"]
+j = json.load(open(sys.argv[1]))
+d, r = j["total"], j["resources"]
 l = d["latency_ms"]
-print(f"wl-drag 1 client raw at 200 commands/s: {d['pairs_per_s']:.2f} pairs/s, render {d['render_ms_mean']:.1f} ms, p50 {l['p50']:.1f} p99 {l['p99']:.1f} ms")
+srv = r.get("server", {})
+print(f"wl-drag {sys.argv[2]:>22}: {d['pairs_per_s']:7.1f} pairs/s for {d['commands'] / max(d['seconds'], 1e-9):6.1f} commands/s,"
+      f" p50 {l['p50']:5.1f} p99 {l['p99']:5.1f} ms, render {d['render_ms_mean']:.2f} encode {d['encode_ms_mean']:.2f} ms;"
+      f" CPU a pair: server {srv.get('cpu_ms_per_pair', float('nan')):.2f} ms, slabcast-load {r['load_cpu_ms_per_pair']:.2f} ms;"
+      f" cached {srv.get('projection_cache_hits', 0):.0f}/{srv.get('renders', 0):.0f} renders; wrong {d['wrong_pairs']} errors {d['errors']}")
 PY
-curl -s "http://127.0.0.1:$port/metrics" | grep -E "^slabcast_(renders|projection_cache_hits|pairs_sent|pairs_coalesced|render_shares)" || true
+done
+curl -s "http://127.0.0.1:$port/metrics" | grep -E "^slabcast_(renders|projection_cache_hits|pairs_sent|pairs_coalesced|pairs_replaced|render_shares)" || true

@@ -37,11 +37,13 @@ int main(int argc, char** argv) {
     CLI::App app{"slabcast-load: measures how many stereo pairs a slabcast-server streams"};
     LoadOptions o;
     bool allowRemote = false;
+    bool printViews = false;
     std::string jsonPath, csvPath, encoding, interactiveEncoding;
     int jpegQuality = 0;
     bool noInteractive = false;
     app.add_option("--host", o.host, "Server address (loopback unless --allow-remote)");
-    app.add_option("--port", o.port, "Server port")->required()->check(CLI::Range(1, 65535));
+    auto* portOption = app.add_option("--port", o.port, "Server port (required but with --print-views)")
+                           ->check(CLI::Range(1, 65535));
     app.add_option("--token", o.token, "Token, when the server requires one");
     app.add_flag("--allow-remote", allowRemote, "Allow a non-loopback server address");
     app.add_option("--clients", o.clients, "Concurrent clients")->check(CLI::Range(1, 1024));
@@ -71,12 +73,25 @@ int main(int argc, char** argv) {
     app.add_option("--interactive-scale", o.interactiveScale, "Interactive downscale (default: the server's)")
         ->check(CLI::IsMember({1, 2, 4}));
     app.add_flag("--no-interactive", noInteractive, "Ask for final-quality pairs only");
+    app.add_flag("--print-views", printViews,
+                 "Print the view patches the run would send, as JSON lines, and exit (no server needed; "
+                 "for slabcast-render --bench-views)");
     app.add_option("--json", jsonPath, "Write the report as JSON here");
     app.add_option("--csv", csvPath, "Write per-client rows and the total as CSV here");
     try {
         app.parse(argc, argv);
     } catch (const CLI::ParseError& e) {
         return app.exit(e) == 0 ? 0 : 2;
+    }
+    if (printViews) {
+        for (const auto& v : slabcast::load::scriptedViews(o)) {
+            std::cout << v.dump() << "\n";
+        }
+        return 0;
+    }
+    if (portOption->count() == 0) {
+        std::cerr << "slabcast-load: --port is required\n" << app.help();
+        return 2;
     }
     if (!allowRemote && !isLoopbackHost(o.host)) {
         std::cerr << "slabcast-load: " << o.host

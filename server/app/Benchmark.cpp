@@ -5,6 +5,8 @@
 #include <cstdio>
 #include <vector>
 
+#include <sys/resource.h>
+
 namespace slabcast::app {
 
 namespace {
@@ -18,6 +20,13 @@ double percentile(std::vector<double> v, double q) {
     std::sort(v.begin(), v.end());
     const std::size_t i = static_cast<std::size_t>(q * static_cast<double>(v.size() - 1) + 0.5);
     return v[std::min(i, v.size() - 1)];
+}
+
+double processCpuMs() {
+    rusage u{};
+    getrusage(RUSAGE_SELF, &u);
+    return 1e3 * (static_cast<double>(u.ru_utime.tv_sec + u.ru_stime.tv_sec) +
+                  static_cast<double>(u.ru_utime.tv_usec + u.ru_stime.tv_usec) * 1e-6);
 }
 
 // The paper's frame rates (stereo pairs per second, Quadro FX 1100): Table 1 GPU and CPU columns;
@@ -78,6 +87,45 @@ proto::Result<BenchResult> benchmarkView(render::Renderer& renderer, int volumeI
     r.medianMs = percentile(ms, 0.5);
     r.p10Ms = percentile(ms, 0.1);
     r.p90Ms = percentile(ms, 0.9);
+    return r;
+}
+
+proto::Result<SequenceResult> benchmarkViews(render::Renderer& renderer, int volumeId,
+                                             const std::vector<proto::View>& views,
+                                             const BenchLimits& limits) {
+    if (views.empty()) {
+        return proto::makeError(proto::ErrorCode::BadMessage, "no views to benchmark");
+    }
+    const render::RenderOptions options{.useProjectionCache = false};
+    for (int i = 0; i < limits.warmupPairs; ++i) {
+        if (auto pair = renderer.render(volumeId, views.front(), options); !pair) {
+            return pair.error();
+        }
+    }
+    std::vector<double> ms;
+    const double cpuStart = processCpuMs();
+    const auto start = Clock::now();
+    for (int i = 0; i < limits.maxPairs; ++i) {
+        const proto::View& v = views[static_cast<std::size_t>(i) % views.size()];
+        const auto t0 = Clock::now();
+        auto pair = renderer.render(volumeId, v, options);
+        const auto t1 = Clock::now();
+        if (!pair) {
+            return pair.error();
+        }
+        ms.push_back(std::chrono::duration<double, std::milli>(t1 - t0).count());
+        if (std::chrono::duration<double>(t1 - start).count() > limits.maxSeconds && ms.size() >= 3) {
+            break;
+        }
+    }
+    SequenceResult r;
+    r.cpuMs = processCpuMs() - cpuStart;
+    r.pairs = static_cast<int>(ms.size());
+    r.distinctViews = static_cast<int>(std::min(ms.size(), views.size()));
+    for (double m : ms) {
+        r.totalMs += m;
+    }
+    r.medianMs = percentile(ms, 0.5);
     return r;
 }
 

@@ -3,6 +3,7 @@
 // pair; medians, not means, because the machines are shared and noisy. Bounded in pairs and seconds.
 
 #include <string>
+#include <vector>
 
 #include <nlohmann/json.hpp>
 
@@ -28,6 +29,23 @@ struct BenchResult {
 // only the window level (alternating by a few HU), through the cached projection.
 proto::Result<BenchResult> benchmarkView(render::Renderer& renderer, int volumeId, const proto::View& view,
                                          bool windowOnly, const BenchLimits& limits);
+
+// A sequence of views (say, the ones a slabcast-load run sends), each cast anew with every cache
+// off, in order and round again until the limits; warm-up on the first. Since the views differ in
+// cost, pairsPerS here is pairs over their total time (what streaming them back to back would
+// reach), and the median is reported beside it. The CPU time a pair compares with the server's
+// (slabcast-load reports it from /metrics): the difference is what streaming costs.
+struct SequenceResult {
+    int pairs = 0;
+    int distinctViews = 0;
+    double totalMs = 0;
+    double medianMs = 0;
+    double cpuMs = 0;  // process CPU time over the timed pairs, every thread (llvmpipe's too)
+    double pairsPerS() const { return totalMs > 0 ? 1000.0 * pairs / totalMs : 0; }
+};
+proto::Result<SequenceResult> benchmarkViews(render::Renderer& renderer, int volumeId,
+                                             const std::vector<proto::View>& views,
+                                             const BenchLimits& limits);
 
 nlohmann::json benchToJson(const BenchResult& result);
 

@@ -35,6 +35,7 @@ struct Options {
     bool bench = false;
     bool benchWindow = false;
     bool benchTables = false;
+    std::string benchViews;
     int benchPairs = 200;
     double benchSeconds = 5;
     bool quiet = false;
@@ -115,6 +116,10 @@ int runRenderCommand(int argc, char** argv) {
                  "benchmark window/level-only changes via the cached projection");
     app.add_flag("--bench-tables", o.benchTables,
                  "the paper's Tables 1 and 2 (N = 1..45, mip/mean, rotation)");
+    app.add_option("--bench-views", o.benchViews,
+                   "benchmark a sequence of views: FILE of JSON lines, each a view patch on --view "
+                   "(e.g. slabcast-load --print-views); last line JSON")
+        ->check(CLI::ExistingFile);
     app.add_option("--bench-pairs", o.benchPairs, "most pairs per benchmark")->check(CLI::Range(1, 100000));
     app.add_option("--bench-seconds", o.benchSeconds, "most seconds per benchmark")
         ->check(CLI::Range(0.01, 3600.0));
@@ -140,7 +145,26 @@ int runRenderCommand(int argc, char** argv) {
     for (const auto& field : ignored) {
         std::fprintf(stderr, "warning: unknown view field %s ignored\n", field.c_str());
     }
-    const bool benchmarking = o.bench || o.benchWindow || o.benchTables;
+    std::vector<proto::View> benchViews;
+    if (!o.benchViews.empty()) {
+        std::ifstream in(o.benchViews);
+        std::string line;
+        for (int number = 1; std::getline(in, line); ++number) {
+            if (line.find_first_not_of(" \t\r") == std::string::npos) {
+                continue;
+            }
+            proto::View v = view;
+            if (auto r = proto::applyViewPatchText(v, line); !r) {
+                return fail(EXIT_BAD_INPUT, "--bench-views " + o.benchViews + " line " +
+                                                std::to_string(number) + ": " + r.error().message);
+            }
+            benchViews.push_back(v);
+        }
+        if (benchViews.empty()) {
+            return fail(EXIT_BAD_INPUT, "--bench-views " + o.benchViews + ": no views in it");
+        }
+    }
+    const bool benchmarking = o.bench || o.benchWindow || o.benchTables || !benchViews.empty();
     const std::vector<std::string> outputs = {o.left, o.right, o.anaglyph, o.sideBySide};
     bool anyOutput = false;
     for (const auto& path : outputs) {
@@ -163,6 +187,12 @@ int runRenderCommand(int argc, char** argv) {
     }
     if (auto g = proto::stereoGeometry(view, (*volume)->shape()); !g) {
         return fail(EXIT_BAD_INPUT, g.error().message);
+    }
+    for (std::size_t i = 0; i < benchViews.size(); ++i) {
+        if (auto g = proto::stereoGeometry(benchViews[i], (*volume)->shape()); !g) {
+            return fail(EXIT_BAD_INPUT,
+                        "--bench-views view " + std::to_string(i + 1) + ": " + g.error().message);
+        }
     }
 
     auto renderer = render::makeRenderer(o.backend, o.glApi);
@@ -213,6 +243,22 @@ int runRenderCommand(int argc, char** argv) {
             return fail(EXIT_RENDER_FAILED, tables.error().message);
         }
         std::printf("%s\n", tables->dump().c_str());
+    }
+    if (!benchViews.empty()) {
+        auto r = benchmarkViews(**renderer, *id, benchViews, limits);
+        if (!r) {
+            return fail(EXIT_RENDER_FAILED, r.error().message);
+        }
+        nlohmann::json j = {{"pairs", r->pairs},
+                            {"views", benchViews.size()},
+                            {"distinct_views_rendered", r->distinctViews},
+                            {"pairs_per_s", r->pairsPerS()},
+                            {"ms_per_pair_mean", r->pairs ? r->totalMs / r->pairs : 0.0},
+                            {"ms_per_pair_median", r->medianMs},
+                            {"cpu_ms_per_pair", r->pairs ? r->cpuMs / r->pairs : 0.0},
+                            {"renderer", (*renderer)->name()},
+                            {"bench_views", o.benchViews}};
+        std::printf("%s\n", j.dump().c_str());
     }
     for (bool windowOnly : {false, true}) {
         if (windowOnly ? !o.benchWindow : !o.bench) {

@@ -8,6 +8,7 @@
 #include <array>
 #include <cstdio>
 #include <filesystem>
+#include <fstream>
 #include <string>
 #include <vector>
 
@@ -181,4 +182,39 @@ TEST_F(RenderCommand, BenchEndsWithAJsonLine) {
     EXPECT_GT(last.at("pairs_per_s").get<double>(), 0);
     EXPECT_GT(last.at("ms_per_pair").get<double>(), 0);
     EXPECT_EQ(last.at("window_only"), false);
+}
+
+TEST_F(RenderCommand, BenchViewsRendersEachViewOfTheFile) {
+    {
+        std::ofstream views(path("views.jsonl"));
+        views << R"({"rotation": {"y_deg": 10}})"
+              << "\n\n"
+              << R"({"mode": "mean", "zoom": 2})"
+              << "\n";
+    }
+    const CommandRun r = run(std::string("--quiet --backend reference --volume ") + PHANTOM +
+                             R"( --view '{"image": {"width": 16, "height": 16}}' --bench-views )" +
+                             path("views.jsonl") + " --bench-pairs 5");
+    ASSERT_EQ(r.exitCode, 0) << r.output;
+    const auto lastNewline = r.output.find_last_of('\n', r.output.size() - 2);
+    const auto last =
+        nlohmann::json::parse(r.output.substr(lastNewline == std::string::npos ? 0 : lastNewline + 1));
+    EXPECT_EQ(last.at("views"), 2);  // the blank line is skipped
+    EXPECT_EQ(last.at("pairs"), 5);  // round the two views again
+    EXPECT_EQ(last.at("distinct_views_rendered"), 2);
+    EXPECT_GT(last.at("pairs_per_s").get<double>(), 0);
+    EXPECT_GE(last.at("cpu_ms_per_pair").get<double>(), 0);
+    // A bad line is refused by number, before anything is rendered.
+    {
+        std::ofstream views(path("bad.jsonl"));
+        views << R"({"zoom": 2})"
+              << "\n"
+              << R"({"zoom": -1})"
+              << "\n";
+    }
+    const CommandRun bad = run(std::string("--quiet --backend reference --volume ") + PHANTOM +
+                               " --bench-views " + path("bad.jsonl"));
+    EXPECT_EQ(bad.exitCode, 2) << bad.output;
+    EXPECT_NE(bad.output.find("line 2"), std::string::npos) << bad.output;
+    EXPECT_NE(bad.output.find("view.zoom"), std::string::npos) << bad.output;
 }

@@ -5,6 +5,8 @@
 
 #include <filesystem>
 #include <fstream>
+#include <sstream>
+#include <vector>
 
 #include <gtest/gtest.h>
 #include <nlohmann/json.hpp>
@@ -75,6 +77,28 @@ TEST(LoadTool, BoundedRunIsCleanAndReported) {
     EXPECT_EQ(header.rfind("client,commands,pairs", 0), 0u);
     std::filesystem::remove(json);
     std::filesystem::remove(csv);
+}
+
+TEST(LoadTool, PrintViewsListsWhatARunSendsInterleavedByCommand) {
+    const auto run = runProgram({SLABCAST_LOAD_PATH, "--print-views", "--clients", "3", "--rate", "10",
+                                 "--duration", "1", "--script", "rotate", "--stagger", "97"},
+                                30s);
+    ASSERT_EQ(run.status, 0) << run.out;
+    std::istringstream lines(run.out);
+    std::vector<nlohmann::json> views;
+    for (std::string line; std::getline(lines, line);) {
+        if (!line.empty() && line[0] == '{') {
+            views.push_back(nlohmann::json::parse(line));
+        }
+    }
+    ASSERT_EQ(views.size(), 33u);  // 11 commands (at 0, 0.1, ... 1 s) for each of 3 clients
+    // Command 1 of client 0, then of client 1 (script index 97 + 1), then client 2 (2 * 97 + 1).
+    EXPECT_NEAR(views[0].at("rotation").at("y_deg").get<double>(), -180 + 1 * 0.37, 1e-9);
+    EXPECT_NEAR(views[1].at("rotation").at("y_deg").get<double>(), -180 + 98 * 0.37, 1e-9);
+    EXPECT_NEAR(views[2].at("rotation").at("y_deg").get<double>(), -180 + 195 * 0.37, 1e-9);
+    EXPECT_NEAR(views[3].at("rotation").at("y_deg").get<double>(), -180 + 2 * 0.37, 1e-9);
+    // No port needed for it, but a run without one is refused.
+    EXPECT_EQ(runProgram({SLABCAST_LOAD_PATH, "--clients", "1"}, 30s).status, 2);
 }
 
 TEST(LoadTool, RefusesRemoteTargetsUnlessAllowed) {
