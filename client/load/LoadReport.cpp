@@ -23,6 +23,7 @@ struct Summary {
     double seconds = 0;
     double renderMs = 0, encodeMs = 0;
     std::vector<double> latencies;
+    std::vector<double> beyondTwoRenders;
 };
 
 Summary summarise(const std::vector<const ClientResult*>& clients) {
@@ -41,6 +42,8 @@ Summary summarise(const std::vector<const ClientResult*>& clients) {
         s.renderMs += c->renderMsSum;
         s.encodeMs += c->encodeMsSum;
         s.latencies.insert(s.latencies.end(), c->latenciesMs.begin(), c->latenciesMs.end());
+        s.beyondTwoRenders.insert(s.beyondTwoRenders.end(), c->beyondTwoRendersMs.begin(),
+                                  c->beyondTwoRendersMs.end());
     }
     return s;
 }
@@ -63,6 +66,12 @@ nlohmann::json summaryJson(const Summary& s, double seconds) {
               {"p99", percentile(s.latencies, 99)},
               {"max", s.latencies.empty() ? 0 : *std::max_element(s.latencies.begin(), s.latencies.end())},
               {"samples", s.latencies.size()}}},
+            {"latency_beyond_two_renders_ms",
+             {{"p50", percentile(s.beyondTwoRenders, 50)},
+              {"p99", percentile(s.beyondTwoRenders, 99)},
+              {"max", s.beyondTwoRenders.empty()
+                          ? 0
+                          : *std::max_element(s.beyondTwoRenders.begin(), s.beyondTwoRenders.end())}}},
             {"render_ms_mean", s.pairs ? s.renderMs / static_cast<double>(s.pairs) : 0.0},
             {"encode_ms_mean", s.pairs ? s.encodeMs / static_cast<double>(s.pairs) : 0.0},
             {"errors", s.errors},
@@ -149,6 +158,12 @@ std::string LoadReport::table() const {
                   t["unanswered_commands"].get<unsigned long long>(), t["errors"].get<unsigned long long>(),
                   t["render_ms_mean"].get<double>(), t["encode_ms_mean"].get<double>(),
                   clean() ? "clean" : "NOT CLEAN");
+    out += line;
+    const auto& beyond = t["latency_beyond_two_renders_ms"];
+    std::snprintf(line, sizeof line,
+                  "latency beyond the answering pair's render and the one before it: p50 %.1f, p99 %.1f, "
+                  "max %.1f ms\n",
+                  beyond["p50"].get<double>(), beyond["p99"].get<double>(), beyond["max"].get<double>());
     out += line;
     const auto& r = j["resources"];
     if (r.contains("server")) {

@@ -24,6 +24,9 @@ struct ClientResult {
     uint64_t wrongPairs = 0;  // bad frame, seq out of order or never sent, wrong size, content mismatch
     uint64_t unanswered = 0;  // commands no pair ever reflected (at the end of the drain)
     std::vector<double> latenciesMs;  // command sent -> first pair whose seq is at least its seq
+    // Each latency less the render times of the pair that answered it and of the pair before (the
+    // render a command may have had to wait for): what streaming added. Meaningful for one client.
+    std::vector<double> beyondTwoRendersMs;
     double renderMsSum = 0;
     double encodeMsSum = 0;
     double seconds = 0;  // from the first command to the last pair

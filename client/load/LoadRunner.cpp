@@ -40,6 +40,7 @@ struct Client {
     std::optional<uint32_t> lastPairSeq;
     std::optional<uint32_t> lastDistinctSeq;
     bool finalForLast = false;
+    double previousRenderMs = 0;  // the render time in the last pair's header
     ClientResult result;
 };
 
@@ -178,11 +179,17 @@ void onPair(Client& c, std::span<const uint8_t> message) {
             c.result.distinctSeqs++;
         }
     }
+    // A command waits at worst for the render in progress when it came (for one client, the render
+    // of the pair before this one) and for its own; the rest of its latency is the streaming's.
+    const double ownRenderMs = h.renderUs / 1000.0;
     while (!c.pending.empty() && c.pending.front().first <= h.seq) {
-        c.result.latenciesMs.push_back(
-            std::chrono::duration<double, std::milli>(now - c.pending.front().second).count());
+        const double latency =
+            std::chrono::duration<double, std::milli>(now - c.pending.front().second).count();
+        c.result.latenciesMs.push_back(latency);
+        c.result.beyondTwoRendersMs.push_back(latency - ownRenderMs - c.previousRenderMs);
         c.pending.pop_front();
     }
+    c.previousRenderMs = ownRenderMs;
     if (h.isFinal() && h.seq == c.lastSent) {
         c.finalForLast = true;
     }
@@ -331,6 +338,8 @@ proto::Result<LoadReport> runLoad(const LoadOptions& options) {
     std::memset(&info, 0, sizeof info);
     info.port = CONTEXT_PORT_NO_LISTEN;
     info.protocols = PROTOCOLS;
+    // lws reads the socket in chunks of this size (4 KiB by default): 128 reads a 512 KiB pair.
+    info.pt_serv_buf_size = 256 * 1024;
     runner.context = lws_create_context(&info);
     if (!runner.context) {
         return proto::makeError(proto::ErrorCode::Internal, "lws_create_context failed");

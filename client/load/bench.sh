@@ -30,7 +30,9 @@ for n in 9 45; do
   "$render" --volume phantom --view "$view" --bench --bench-seconds "$seconds" --quiet 2>/dev/null | tail -1 >"$out/render-N$n.json"
   echo "N=$n slabcast-render --bench (one view, y 10 degrees): $(python3 -c "import json;d=json.load(open('$out/render-N$n.json'));print(f\"{d['pairs_per_s']:.2f} pairs/s, {d['ms_per_pair']:.1f} ms/pair\")")"
   for clients in 1 4 16; do
-    args=(--clients "$clients" --rate 30 --duration "$seconds" --script rotate --thickness "$t" --samples-per-slice 3)
+    # 100 commands/s a client (a quick drag) is above the render rate, so each run can saturate the
+    # render thread and its pairs/s measures the server, not the script.
+    args=(--clients "$clients" --rate 100 --duration "$seconds" --script rotate --thickness "$t" --samples-per-slice 3)
     # The same views, rendered back to back without streaming: the reference rate for this run.
     "$load" "${args[@]}" --print-views >"$out/views-N$n-c$clients.jsonl"
     "$render" --volume phantom --bench-views "$out/views-N$n-c$clients.jsonl" --bench-seconds "$seconds" \
@@ -47,9 +49,11 @@ d, r = j["total"], j["resources"]
 l = d["latency_ms"]
 srv = r.get("server", {})
 bar = 2 * d["render_ms_mean"] + 20
+beyond = d["latency_beyond_two_renders_ms"]
 print(f"{sys.argv[2]:>14}: {d['pairs_per_s']:6.2f} pairs/s = {100 * d['pairs_per_s'] / b['pairs_per_s']:5.1f} % of the same views' bench ({b['pairs_per_s']:.2f});"
       f" CPU a pair: server {srv.get('cpu_ms_per_pair', float('nan')):5.1f} ms, bench {b['cpu_ms_per_pair']:5.1f} ms;"
-      f" render {d['render_ms_mean']:5.1f} encode {d['encode_ms_mean']:4.1f} ms; p50 {l['p50']:6.1f} p99 {l['p99']:6.1f} (2 renders + 20: {bar:5.1f}) max {l['max']:6.1f} ms;"
+      f" render {d['render_ms_mean']:5.1f} encode {d['encode_ms_mean']:4.1f} ms; p50 {l['p50']:6.1f} p99 {l['p99']:6.1f} (2 renders + 20: {bar:5.1f}) max {l['max']:6.1f} ms,"
+      f" beyond two renders p99 {beyond['p99']:5.1f} ms;"
       f" coalescing {d['coalescing_ratio']:.2f}; wrong {d['wrong_pairs']} unanswered {d['unanswered_commands']} errors {d['errors']}")
 PY
     done

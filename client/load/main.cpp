@@ -90,7 +90,7 @@ int main(int argc, char** argv) {
         return 0;
     }
     if (portOption->count() == 0) {
-        std::cerr << "slabcast-load: --port is required\n" << app.help();
+        std::cerr << "slabcast-load: --port is required (see --help)\n";
         return 2;
     }
     if (!allowRemote && !isLoopbackHost(o.host)) {

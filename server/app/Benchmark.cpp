@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <chrono>
 #include <cstdio>
+#include <numeric>
 #include <vector>
 
 #include <sys/resource.h>
@@ -102,11 +103,19 @@ proto::Result<SequenceResult> benchmarkViews(render::Renderer& renderer, int vol
             return pair.error();
         }
     }
+    // Visit the views in a golden-ratio stride, so that a run cut short by the time limit still
+    // samples the whole list evenly (a sweep's views differ in cost from one end to the other).
+    const std::size_t n = views.size();
+    std::size_t stride =
+        std::max<std::size_t>(1, static_cast<std::size_t>(0.6180339887 * static_cast<double>(n)));
+    while (std::gcd(stride, n) != 1) {
+        ++stride;
+    }
     std::vector<double> ms;
     const double cpuStart = processCpuMs();
     const auto start = Clock::now();
     for (int i = 0; i < limits.maxPairs; ++i) {
-        const proto::View& v = views[static_cast<std::size_t>(i) % views.size()];
+        const proto::View& v = views[(static_cast<std::size_t>(i) * stride) % n];
         const auto t0 = Clock::now();
         auto pair = renderer.render(volumeId, v, options);
         const auto t1 = Clock::now();

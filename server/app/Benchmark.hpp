@@ -31,7 +31,8 @@ proto::Result<BenchResult> benchmarkView(render::Renderer& renderer, int volumeI
                                          bool windowOnly, const BenchLimits& limits);
 
 // A sequence of views (say, the ones a slabcast-load run sends), each cast anew with every cache
-// off, in order and round again until the limits; warm-up on the first. Since the views differ in
+// off, in an order that samples the whole list evenly, round again until the limits; warm-up on the
+// first. Since the views differ in
 // cost, pairsPerS here is pairs over their total time (what streaming them back to back would
 // reach), and the median is reported beside it. The CPU time a pair compares with the server's
 // (slabcast-load reports it from /metrics): the difference is what streaming costs.
