@@ -30,28 +30,42 @@ for n in 9 45; do
   "$render" --volume phantom --view "$view" --bench --bench-seconds "$seconds" --quiet 2>/dev/null | tail -1 >"$out/render-N$n.json"
   echo "N=$n slabcast-render --bench (one view, y 10 degrees): $(python3 -c "import json;d=json.load(open('$out/render-N$n.json'));print(f\"{d['pairs_per_s']:.2f} pairs/s, {d['ms_per_pair']:.1f} ms/pair\")")"
   for clients in 1 4 16; do
-    # 100 commands/s a client (a quick drag) is above the render rate, so each run can saturate the
-    # render thread and its pairs/s measures the server, not the script.
-    args=(--clients "$clients" --rate 100 --duration "$seconds" --script rotate --thickness "$t" --samples-per-slice 3)
+    # About the same total command rate for 1, 4 and 16 clients (100, 120, 160 a second), above the
+    # render rate, so each run saturates the render thread and measures the server; the load tester's
+    # own CPU (it shares the machine) stays about the same from run to run.
+    rate=$(case $clients in 1) echo 100;; 4) echo 30;; *) echo 10;; esac)
+    args=(--clients "$clients" --rate "$rate" --duration "$seconds" --script rotate --thickness "$t" --samples-per-slice 3)
     # The same views, rendered back to back without streaming: the reference rate for this run.
     "$load" "${args[@]}" --print-views >"$out/views-N$n-c$clients.jsonl"
     "$render" --volume phantom --bench-views "$out/views-N$n-c$clients.jsonl" --bench-seconds "$seconds" \
       --bench-pairs 100000 --quiet 2>/dev/null | tail -1 >"$out/render-N$n-c$clients.json"
     for enc in raw jpeg; do
-      name="N$n-$enc-c$clients"
       "$load" --port "$port" "${args[@]}" --no-interactive --encoding "$enc" \
-        --json "$out/$name.json" --csv "$out/$name.csv" >"$out/$name.txt" || true
-      python3 - "$out/$name.json" "$name" "$out/render-N$n-c$clients.json" <<'PY'
+        --json "$out/N$n-$enc-c$clients.json" --csv "$out/N$n-$enc-c$clients.csv" >"$out/N$n-$enc-c$clients.txt" || true
+    done
+    "$render" --volume phantom --bench-views "$out/views-N$n-c$clients.jsonl" --bench-seconds "$seconds" \
+      --bench-pairs 100000 --quiet 2>/dev/null | tail -1 >"$out/render-N$n-c$clients-again.json"
+    for enc in raw jpeg; do
+      name="N$n-$enc-c$clients"
+      python3 - "$out/$name.json" "$name" "$out/render-N$n-c$clients.json" "$out/render-N$n-c$clients-again.json" <<'PY'
 import json, sys
 j = json.load(open(sys.argv[1]))
 b = json.load(open(sys.argv[3]))
+# The same views' bench, run before the raw and JPEG runs and again after them: this machine's rates
+# drift 10 to 20 % between runs, so the rate compared with is their mean and both are shown.
+again = json.load(open(sys.argv[4]))
+bench_rate = (b["pairs_per_s"] + again["pairs_per_s"]) / 2
+bench_cpu = (b["cpu_ms_per_pair"] + again["cpu_ms_per_pair"]) / 2
 d, r = j["total"], j["resources"]
+busy = d["pairs_per_s"] * d["render_ms_mean"] / 10  # % of the render thread's time spent rendering
 l = d["latency_ms"]
 srv = r.get("server", {})
 bar = 2 * d["render_ms_mean"] + 20
 beyond = d["latency_beyond_two_renders_ms"]
-print(f"{sys.argv[2]:>14}: {d['pairs_per_s']:6.2f} pairs/s = {100 * d['pairs_per_s'] / b['pairs_per_s']:5.1f} % of the same views' bench ({b['pairs_per_s']:.2f});"
-      f" CPU a pair: server {srv.get('cpu_ms_per_pair', float('nan')):5.1f} ms, bench {b['cpu_ms_per_pair']:5.1f} ms;"
+lcpu = r.get("load_cpu_ms_per_pair", float("nan"))
+print(f"{sys.argv[2]:>14}: {d['pairs_per_s']:6.2f} pairs/s = {100 * d['pairs_per_s'] / bench_rate:5.1f} % of the same views' bench ({b['pairs_per_s']:.2f}, {again['pairs_per_s']:.2f});"
+      f" render thread busy {busy:5.1f} %;"
+      f" CPU a pair: server {srv.get('cpu_ms_per_pair', float('nan')):5.1f} ms, bench {bench_cpu:5.1f} ms, slabcast-load {lcpu:4.1f} ms;"
       f" render {d['render_ms_mean']:5.1f} encode {d['encode_ms_mean']:4.1f} ms; p50 {l['p50']:6.1f} p99 {l['p99']:6.1f} (2 renders + 20: {bar:5.1f}) max {l['max']:6.1f} ms,"
       f" beyond two renders p99 {beyond['p99']:5.1f} ms;"
       f" coalescing {d['coalescing_ratio']:.2f}; wrong {d['wrong_pairs']} unanswered {d['unanswered_commands']} errors {d['errors']}")
