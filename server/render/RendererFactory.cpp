@@ -24,12 +24,20 @@ gl::VolumeFilter filterFromEnvironment() {
                            : gl::VolumeFilter::Auto;
 }
 
+// SLABCAST_GL_WINDOW=gpu|host overrides where fresh casts are windowed (gl/GlRenderer.hpp).
+gl::WindowStage windowFromEnvironment() {
+    const char* env = std::getenv("SLABCAST_GL_WINDOW");
+    const std::string w = env ? env : "";
+    return w == "gpu" ? gl::WindowStage::Gpu : w == "host" ? gl::WindowStage::Host : gl::WindowStage::Auto;
+}
+
 template <class Context>
 proto::Result<std::unique_ptr<Renderer>> glOn(proto::Result<std::unique_ptr<Context>> context) {
     if (!context) {
         return context.error();
     }
-    auto renderer = gl::GlRenderer::create(std::move(*context), filterFromEnvironment());
+    auto renderer =
+        gl::GlRenderer::create(std::move(*context), filterFromEnvironment(), windowFromEnvironment());
     if (!renderer) {
         return renderer.error();
     }

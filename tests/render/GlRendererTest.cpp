@@ -67,6 +67,7 @@ struct Backend {
     std::string api;  // egl or osmesa
     render::gl::VolumeFilter filter = render::gl::VolumeFilter::Auto;
     std::string label;
+    render::gl::WindowStage window = render::gl::WindowStage::Auto;  // Host here (llvmpipe)
 };
 
 void PrintTo(const Backend& b, std::ostream* os) {
@@ -74,14 +75,14 @@ void PrintTo(const Backend& b, std::ostream* os) {
 }
 
 std::unique_ptr<render::gl::GlRenderer> makeGl(const std::string& api, render::gl::VolumeFilter filter,
-                                               std::string& why) {
+                                               render::gl::WindowStage window, std::string& why) {
     if (api == "egl") {
         auto ctx = render::gl::EglContext::create(render::gl::EglPlatform::Any);
         if (!ctx) {
             why = ctx.error().message;
             return nullptr;
         }
-        auto r = render::gl::GlRenderer::create(std::move(*ctx), filter);
+        auto r = render::gl::GlRenderer::create(std::move(*ctx), filter, window);
         if (!r) {
             why = r.error().message;
             return nullptr;
@@ -93,7 +94,7 @@ std::unique_ptr<render::gl::GlRenderer> makeGl(const std::string& api, render::g
         why = ctx.error().message;
         return nullptr;
     }
-    auto r = render::gl::GlRenderer::create(std::move(*ctx), filter);
+    auto r = render::gl::GlRenderer::create(std::move(*ctx), filter, window);
     if (!r) {
         why = r.error().message;
         return nullptr;
@@ -105,7 +106,7 @@ class GlRendererTest : public ::testing::TestWithParam<Backend> {
   protected:
     void SetUp() override {
         std::string why;
-        mGl = makeGl(GetParam().api, GetParam().filter, why);
+        mGl = makeGl(GetParam().api, GetParam().filter, GetParam().window, why);
         if (!mGl) {
             GTEST_SKIP() << GetParam().api << " backend cannot start here: " << why;
         }
@@ -164,6 +165,8 @@ std::shared_ptr<const volume::Volume> structuredVolume() {
 TEST_P(GlRendererTest, NameSaysBackendAndRenderer) {
     EXPECT_EQ(mGl->name().rfind("gl-" + GetParam().api + " (", 0), 0u) << mGl->name();
     EXPECT_EQ(mGl->manualFilter(), GetParam().filter == render::gl::VolumeFilter::Manual);
+    // Mesa's software rasterizers window fresh casts on the host unless told otherwise.
+    EXPECT_EQ(mGl->hostWindow(), GetParam().window != render::gl::WindowStage::Gpu);
     EXPECT_NE(mGl->name().find(mGl->glRenderer()), std::string::npos);
 }
 
@@ -529,5 +532,8 @@ INSTANTIATE_TEST_SUITE_P(Backends, GlRendererTest,
                          ::testing::Values(Backend{"egl", render::gl::VolumeFilter::Hardware, "egl"},
                                            Backend{"osmesa", render::gl::VolumeFilter::Hardware, "osmesa"},
                                            Backend{"egl", render::gl::VolumeFilter::Manual,
-                                                   "egl_manual_filter"}),
+                                                   "egl_manual_filter"},
+                                           // What a GPU does: the window pass for fresh casts.
+                                           Backend{"egl", render::gl::VolumeFilter::Hardware,
+                                                   "egl_gpu_window_stage", render::gl::WindowStage::Gpu}),
                          [](const auto& p) { return p.param.label; });

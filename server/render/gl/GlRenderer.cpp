@@ -52,12 +52,12 @@ GlRenderer::GlRenderer(std::unique_ptr<GlContext> context)
     : mContext(std::move(context)), mCache(CACHE_ENTRIES, CACHE_BYTES) {}
 
 proto::Result<std::unique_ptr<GlRenderer>> GlRenderer::create(std::unique_ptr<GlContext> context,
-                                                              VolumeFilter filter) {
+                                                              VolumeFilter filter, WindowStage window) {
     if (!context) {
         return makeError(ErrorCode::Internal, "GlRenderer::create: no context");
     }
     std::unique_ptr<GlRenderer> renderer(new GlRenderer(std::move(context)));
-    if (auto r = renderer->init(filter); !r) {
+    if (auto r = renderer->init(filter, window); !r) {
         return r.error();
     }
     return renderer;
@@ -93,7 +93,7 @@ proto::Result<void> GlRenderer::checkGl(const std::string& what) {
     return {};
 }
 
-proto::Result<void> GlRenderer::init(VolumeFilter filter) {
+proto::Result<void> GlRenderer::init(VolumeFilter filter, WindowStage window) {
     tCurrent = nullptr;  // the context was just made current by its create(); record it
     if (auto r = ensureCurrent(); !r) {
         return r;
@@ -113,8 +113,12 @@ proto::Result<void> GlRenderer::init(VolumeFilter filter) {
     const bool software = mGlRenderer.find("llvmpipe") != std::string::npos ||
                           mGlRenderer.find("softpipe") != std::string::npos;
     mManualFilter = filter == VolumeFilter::Manual || (filter == VolumeFilter::Auto && !software);
+    // On llvmpipe the window pass costs about 1.2 ms an eye at 512 x 512, the R32F readback and the
+    // host map about 0.3 ms together; a GPU's window pass is nearly free and its readback is not.
+    mHostWindow = window == WindowStage::Host || (window == WindowStage::Auto && software);
     mName = "gl-" + mContext->apiName() + " (" + mGlRenderer + ", GL " +
-            version.substr(0, version.find(' ')) + (mManualFilter ? ", manual filter" : "") + ")";
+            version.substr(0, version.find(' ')) + (mManualFilter ? ", manual filter" : "") +
+            (mHostWindow ? ", host window" : "") + ")";
     GLint major = 0, minor = 0;
     mGl.GetIntegerv(GL_MAJOR_VERSION, &major);
     mGl.GetIntegerv(GL_MINOR_VERSION, &minor);
@@ -478,9 +482,9 @@ proto::Result<StereoPair> GlRenderer::render(int volumeId, const proto::View& vi
                 cast(c, it->second.texture, g, view, static_cast<Eye>(e));
             }
         }
-        if (fromCache) {
-            // A window-only change: window the host copy of the projection, reading it back first if
-            // this is the first such change for the entry.
+        if (fromCache || mHostWindow) {
+            // A window-only change (or a fresh cast, with the host window stage): window the host
+            // copy of the projection, reading it back first if it is not there yet.
             if (auto r = readProjection(*entry, eyes); !r) {
                 return r.error();
             }

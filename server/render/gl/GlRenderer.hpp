@@ -3,9 +3,9 @@
 // fullscreen triangle per eye, on a GL 3.3 core context from EGL or OSMesa. Volumes live on the GPU
 // as R16 unorm 3-D textures (hu + 32768, hardware trilinear, clamp to edge) from addVolume on.
 // Where the mode allows it (mip without falloff, minip, mean) the cast writes HU into a small LRU of
-// float projections. The cast that fills an entry is windowed by the window pass
-// (shaders/window_level.frag); a later window/level-only change reads the projection back once and
-// windows it on the CPU (render/WindowMap.hpp), with the same arithmetic.
+// float projections. A window/level-only change windows the entry's host copy of the projection on
+// the CPU (render/WindowMap.hpp); the cast that fills an entry is windowed either by the window pass
+// (shaders/window_level.frag, same arithmetic) or on the host as well (WindowStage).
 // Owns its context; one thread at a time (in practice the render thread, which should also create
 // it: an EGL context current on one thread cannot be made current on another) calls it. It makes
 // its context current when another GlRenderer's was (tracked per thread, since with EGL and OSMesa in
@@ -37,11 +37,21 @@ enum class VolumeFilter {
     Manual,    // 8 texelFetch and float32 weights in the shader: the reference's filter on any device
 };
 
+// Where a freshly cast HU projection is windowed (a cache hit is always windowed on the host).
+enum class WindowStage {
+    Auto,  // Host on Mesa's software rasterizers, Gpu elsewhere
+    Gpu,   // the window pass (shaders/window_level.frag), then an 8- or 16-bit readback; the HU is
+           // read back only at the entry's first window-only change
+    Host,  // read the HU back at once and window it on the CPU: on llvmpipe the window pass costs
+           // more than the 4-byte readback and the host map together
+};
+
 class GlRenderer final : public Renderer {
   public:
     // Takes a current context, loads the function table, compiles every shader variant.
     static proto::Result<std::unique_ptr<GlRenderer>> create(std::unique_ptr<GlContext> context,
-                                                             VolumeFilter filter = VolumeFilter::Auto);
+                                                             VolumeFilter filter = VolumeFilter::Auto,
+                                                             WindowStage window = WindowStage::Auto);
     ~GlRenderer() override;
     GlRenderer(const GlRenderer&) = delete;
     GlRenderer& operator=(const GlRenderer&) = delete;
@@ -56,6 +66,7 @@ class GlRenderer final : public Renderer {
     std::string glRenderer() const { return mGlRenderer; }
     int max3dTextureSize() const { return mMax3dTextureSize; }
     bool manualFilter() const { return mManualFilter; }
+    bool hostWindow() const { return mHostWindow; }
 
   private:
     struct ResidentVolume {
@@ -74,7 +85,7 @@ class GlRenderer final : public Renderer {
     };
 
     explicit GlRenderer(std::unique_ptr<GlContext> context);
-    proto::Result<void> init(VolumeFilter filter);
+    proto::Result<void> init(VolumeFilter filter, WindowStage window);
     proto::Result<void> ensureCurrent();
     proto::Result<void> ensureDisplayTarget(int width, int height, int bits);
     proto::Result<GLuint> makeProjectionTexture(int width, int height);
@@ -95,6 +106,7 @@ class GlRenderer final : public Renderer {
     int mMax3dTextureSize = 0;
     int mMaxTextureSize = 0;
     bool mManualFilter = false;
+    bool mHostWindow = false;
     GLuint mVertexArray = 0;
     GLuint mFramebuffer = 0;
     std::vector<CastProgram> mCastPrograms;  // index: mode * 4 + weighted * 2 + hu
