@@ -10,12 +10,25 @@ build=${1:?usage: bench.sh BUILD_DIR [SECONDS] [OUT_DIR]}
 seconds=${2:-8}
 out=${3:-$build/load-bench}
 mkdir -p "$out"
+# The load tester gets cores of its own (half of them; SPLIT_CORES=0 shares them all), so that it is
+# like clients on other machines: the server and the reference benches run on the other half.
+ncpu=$(nproc)
+if [ "${SPLIT_CORES:-1}" = 1 ] && [ "$ncpu" -ge 2 ]; then
+  first=$((ncpu / 2))
+  on_server=(taskset -c "0-$((first - 1))")
+  on_load=(taskset -c "$first-$((ncpu - 1))")
+  echo "server and benches on cores 0-$((first - 1)), slabcast-load on cores $first-$((ncpu - 1))"
+else
+  on_server=()
+  on_load=()
+  echo "server, benches and slabcast-load share all $ncpu cores"
+fi
 server=$build/server/app-server/slabcast-server
 load=$build/client/load/slabcast-load
 render=$build/server/app/slabcast-render
 
 # The command-rate limit is raised so that the 1000 commands/s drag below is not refused.
-"$server" --port 0 --volume phantom --log-level warn --max-commands-per-s 5000 --command-burst 500 \
+"${on_server[@]}" "$server" --port 0 --volume phantom --log-level warn --max-commands-per-s 5000 --command-burst 500 \
   >"$out/server.out" 2>"$out/server.err" &
 pid=$!
 trap 'kill $pid 2>/dev/null || true' EXIT
@@ -27,7 +40,7 @@ echo "server on port $port: $(head -1 "$out/server.out")"
 for n in 9 45; do
   t=$(python3 -c "print($n * 2.5 / 3)")  # N = round(t * 3 / 2.5) with the phantom's 2.5 mm slices
   view="{\"slab\": {\"thickness_mm\": $t}, \"rotation\": {\"y_deg\": 10}}"
-  "$render" --volume phantom --view "$view" --bench --bench-seconds "$seconds" --quiet 2>/dev/null | tail -1 >"$out/render-N$n.json"
+  "${on_server[@]}" "$render" --volume phantom --view "$view" --bench --bench-seconds "$seconds" --quiet 2>/dev/null | tail -1 >"$out/render-N$n.json"
   echo "N=$n slabcast-render --bench (one view, y 10 degrees): $(python3 -c "import json;d=json.load(open('$out/render-N$n.json'));print(f\"{d['pairs_per_s']:.2f} pairs/s, {d['ms_per_pair']:.1f} ms/pair\")")"
   for clients in 1 4 16; do
     # About the same total command rate for 1, 4 and 16 clients (100, 120, 160 a second), above the
@@ -37,13 +50,13 @@ for n in 9 45; do
     args=(--clients "$clients" --rate "$rate" --duration "$seconds" --script rotate --thickness "$t" --samples-per-slice 3)
     # The same views, rendered back to back without streaming: the reference rate for this run.
     "$load" "${args[@]}" --print-views >"$out/views-N$n-c$clients.jsonl"
-    "$render" --volume phantom --bench-views "$out/views-N$n-c$clients.jsonl" --bench-seconds "$seconds" \
+    "${on_server[@]}" "$render" --volume phantom --bench-views "$out/views-N$n-c$clients.jsonl" --bench-seconds "$seconds" \
       --bench-pairs 100000 --quiet 2>/dev/null | tail -1 >"$out/render-N$n-c$clients.json"
     for enc in raw jpeg; do
-      "$load" --port "$port" "${args[@]}" --no-interactive --encoding "$enc" \
+      "${on_load[@]}" "$load" --port "$port" "${args[@]}" --no-interactive --encoding "$enc" \
         --json "$out/N$n-$enc-c$clients.json" --csv "$out/N$n-$enc-c$clients.csv" >"$out/N$n-$enc-c$clients.txt" || true
     done
-    "$render" --volume phantom --bench-views "$out/views-N$n-c$clients.jsonl" --bench-seconds "$seconds" \
+    "${on_server[@]}" "$render" --volume phantom --bench-views "$out/views-N$n-c$clients.jsonl" --bench-seconds "$seconds" \
       --bench-pairs 100000 --quiet 2>/dev/null | tail -1 >"$out/render-N$n-c$clients-again.json"
     for enc in raw jpeg; do
       name="N$n-$enc-c$clients"
@@ -76,10 +89,10 @@ done
 
 # Window/level drag: answered from the cached projection.
 view='{"slab": {"thickness_mm": 37.5}}'
-"$render" --volume phantom --view "$view" --bench-window --bench-seconds "$seconds" --quiet 2>/dev/null | tail -1 >"$out/render-window.json"
+"${on_server[@]}" "$render" --volume phantom --view "$view" --bench-window --bench-seconds "$seconds" --quiet 2>/dev/null | tail -1 >"$out/render-window.json"
 echo "window-only slabcast-render --bench-window: $(python3 -c "import json;d=json.load(open('$out/render-window.json'));print(f\"{d['pairs_per_s']:.2f} pairs/s, {d['ms_per_pair']:.1f} ms/pair\")")"
 half='{"slab": {"thickness_mm": 37.5}, "image": {"width": 256, "height": 256}}'
-"$render" --volume phantom --view "$half" --bench-window --bench-seconds "$seconds" --quiet 2>/dev/null | tail -1 >"$out/render-window-half.json"
+"${on_server[@]}" "$render" --volume phantom --view "$half" --bench-window --bench-seconds "$seconds" --quiet 2>/dev/null | tail -1 >"$out/render-window-half.json"
 echo "window-only, 256 x 256 (the interactive size): $(python3 -c "import json;d=json.load(open('$out/render-window-half.json'));print(f\"{d['pairs_per_s']:.2f} pairs/s, {d['ms_per_pair']:.2f} ms/pair\")")"
 # 240 commands/s (a fast mouse) and 1000 (a saturating script), final pairs only (raw) and with the
 # default interactive pairs; the server's CPU a pair says what the drag costs it, apart from the load
@@ -88,7 +101,7 @@ for run in "240 raw final" "1000 raw final" "1000 zstd_delta final" "240 raw int
   set -- $run
   extra=()
   [ "$3" = final ] && extra=(--no-interactive)
-  "$load" --port "$port" --clients 1 --rate "$1" --duration "$seconds" --script wl-drag --thickness 37.5 \
+  "${on_load[@]}" "$load" --port "$port" --clients 1 --rate "$1" --duration "$seconds" --script wl-drag --thickness 37.5 \
     --encoding "$2" "${extra[@]}" --json "$out/wl-drag-$1-$2-$3.json" >"$out/wl-drag-$1-$2-$3.txt" || true
   python3 - "$out/wl-drag-$1-$2-$3.json" "$run" <<'PY'
 import json, sys
