@@ -54,24 +54,25 @@ std::string cell(double v) {
 
 }  // namespace
 
-proto::Result<BenchResult> benchmarkView(render::Renderer& renderer, int volumeId, const proto::View& view,
-                                         bool windowOnly, const BenchLimits& limits) {
-    render::RenderOptions options;
-    options.useProjectionCache = windowOnly;
-    proto::View v = view;
-    const double baseLevel = view.window.level;
+namespace {
+
+// Warms up on viewAt(0), then renders viewAt(i) for i = 0, 1, ... until the limits, timing each
+// pair (milliseconds, in order); cpuMs, if given, gets the process CPU time of the timed pairs.
+template <class ViewAt>
+proto::Result<std::vector<double>> timeRenders(render::Renderer& renderer, int volumeId,
+                                               const render::RenderOptions& options,
+                                               const BenchLimits& limits, ViewAt viewAt,
+                                               double* cpuMs = nullptr) {
     for (int i = 0; i < limits.warmupPairs; ++i) {
-        auto pair = renderer.render(volumeId, v, options);
-        if (!pair) {
+        if (auto pair = renderer.render(volumeId, viewAt(0), options); !pair) {
             return pair.error();
         }
     }
     std::vector<double> ms;
+    const double cpuStart = processCpuMs();
     const auto start = Clock::now();
     for (int i = 0; i < limits.maxPairs; ++i) {
-        if (windowOnly) {
-            v.window.level = baseLevel + ((i % 2) ? 7.0 : -7.0);  // a window/level drag
-        }
+        const proto::View& v = viewAt(i);
         const auto t0 = Clock::now();
         auto pair = renderer.render(volumeId, v, options);
         const auto t1 = Clock::now();
@@ -83,11 +84,33 @@ proto::Result<BenchResult> benchmarkView(render::Renderer& renderer, int volumeI
             break;
         }
     }
+    if (cpuMs) {
+        *cpuMs = processCpuMs() - cpuStart;
+    }
+    return ms;
+}
+
+}  // namespace
+
+proto::Result<BenchResult> benchmarkView(render::Renderer& renderer, int volumeId, const proto::View& view,
+                                         bool windowOnly, const BenchLimits& limits) {
+    render::RenderOptions options;
+    options.useProjectionCache = windowOnly;
+    proto::View v = view;
+    auto ms = timeRenders(renderer, volumeId, options, limits, [&](int i) -> const proto::View& {
+        if (windowOnly) {
+            v.window.level = view.window.level + ((i % 2) ? 7.0 : -7.0);  // a window/level drag
+        }
+        return v;
+    });
+    if (!ms) {
+        return ms.error();
+    }
     BenchResult r;
-    r.pairs = static_cast<int>(ms.size());
-    r.medianMs = percentile(ms, 0.5);
-    r.p10Ms = percentile(ms, 0.1);
-    r.p90Ms = percentile(ms, 0.9);
+    r.pairs = static_cast<int>(ms->size());
+    r.medianMs = percentile(*ms, 0.5);
+    r.p10Ms = percentile(*ms, 0.1);
+    r.p90Ms = percentile(*ms, 0.9);
     return r;
 }
 
@@ -97,12 +120,6 @@ proto::Result<SequenceResult> benchmarkViews(render::Renderer& renderer, int vol
     if (views.empty()) {
         return proto::makeError(proto::ErrorCode::BadMessage, "no views to benchmark");
     }
-    const render::RenderOptions options{.useProjectionCache = false};
-    for (int i = 0; i < limits.warmupPairs; ++i) {
-        if (auto pair = renderer.render(volumeId, views.front(), options); !pair) {
-            return pair.error();
-        }
-    }
     // Visit the views in a golden-ratio stride, so that a run cut short by the time limit still
     // samples the whole list evenly (a sweep's views differ in cost from one end to the other).
     const std::size_t n = views.size();
@@ -111,30 +128,22 @@ proto::Result<SequenceResult> benchmarkViews(render::Renderer& renderer, int vol
     while (std::gcd(stride, n) != 1) {
         ++stride;
     }
-    std::vector<double> ms;
-    const double cpuStart = processCpuMs();
-    const auto start = Clock::now();
-    for (int i = 0; i < limits.maxPairs; ++i) {
-        const proto::View& v = views[(static_cast<std::size_t>(i) * stride) % n];
-        const auto t0 = Clock::now();
-        auto pair = renderer.render(volumeId, v, options);
-        const auto t1 = Clock::now();
-        if (!pair) {
-            return pair.error();
-        }
-        ms.push_back(std::chrono::duration<double, std::milli>(t1 - t0).count());
-        if (std::chrono::duration<double>(t1 - start).count() > limits.maxSeconds && ms.size() >= 3) {
-            break;
-        }
+    double cpuMs = 0;
+    auto ms = timeRenders(
+        renderer, volumeId, render::RenderOptions{.useProjectionCache = false}, limits,
+        [&](int i) -> const proto::View& { return views[(static_cast<std::size_t>(i) * stride) % n]; },
+        &cpuMs);
+    if (!ms) {
+        return ms.error();
     }
     SequenceResult r;
-    r.cpuMs = processCpuMs() - cpuStart;
-    r.pairs = static_cast<int>(ms.size());
-    r.distinctViews = static_cast<int>(std::min(ms.size(), views.size()));
-    for (double m : ms) {
+    r.cpuMs = cpuMs;
+    r.pairs = static_cast<int>(ms->size());
+    r.distinctViews = static_cast<int>(std::min(ms->size(), n));
+    for (double m : *ms) {
         r.totalMs += m;
     }
-    r.medianMs = percentile(ms, 0.5);
+    r.medianMs = percentile(*ms, 0.5);
     return r;
 }
 
