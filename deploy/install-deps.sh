@@ -15,6 +15,8 @@ packages=(
   libopenimageio-dev openimageio-tools nlohmann-json3-dev libwebsockets-dev libzstd-dev
   # command lines and logs
   libcli11-dev libspdlog-dev
+  # the CPU renderer: thread pool and portable SIMD with runtime dispatch
+  libtbb-dev libhwy-dev
   # tests and benchmarks
   libgtest-dev libgmock-dev libbenchmark-dev
   # clients: slabcast-view's window (GLFW, DejaVu for its overlay text); their e2e tests (Chromium for

@@ -100,7 +100,7 @@ int runServerCommand(int argc, char** argv) {
         ->check(CLI::Range(0, 65535));
     app.add_option("--bind", config.bindAddress, "Address to listen on");
     app.add_option("--backend", backend, "Renderer: gl or reference")
-        ->check(CLI::IsMember({"gl", "reference"}));
+        ->check(CLI::IsMember({"gl", "cpu", "reference"}));
     app.add_option("--gl", glApi, "GL API: auto, egl or osmesa")
         ->check(CLI::IsMember({"auto", "egl", "osmesa"}));
     app.add_option("--token", config.token,

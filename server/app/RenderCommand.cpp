@@ -106,7 +106,7 @@ int runRenderCommand(int argc, char** argv) {
     app.add_option("--anaglyph", o.anaglyph, "red-cyan anaglyph image file (red = left eye)");
     app.add_option("--side-by-side", o.sideBySide, "side-by-side image file (left | right)");
     app.add_option("--backend", o.backend, "renderer")
-        ->check(CLI::IsMember({"gl", "reference"}))
+        ->check(CLI::IsMember({"gl", "cpu", "reference"}))
         ->capture_default_str();
     app.add_option("--gl", o.glApi, "GL context API (auto: EGL, then OSMesa)")
         ->check(CLI::IsMember({"auto", "egl", "osmesa"}))

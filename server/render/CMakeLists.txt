@@ -1,19 +1,23 @@
 # slabcast_render: the Renderer interface and its implementations (float64 reference, GL through EGL
-# or OSMesa) and the factory that picks one. GL entry points come from the backend's GetProcAddress
+# or OSMesa, the CPU renderer with oneTBB and Google Highway) and the factory that picks one. GL entry points come from the backend's GetProcAddress
 # (gl/GlFunctions.hpp), so neither libGL nor libOpenGL is linked: only libEGL and libOSMesa.
 pkg_check_modules(EGL REQUIRED IMPORTED_TARGET egl)
 pkg_check_modules(OSMESA REQUIRED IMPORTED_TARGET osmesa)
+find_package(TBB CONFIG REQUIRED)
+find_package(hwy CONFIG REQUIRED)
 
 add_library(slabcast_render STATIC
+  HeapTuning.cpp
   ReferenceRenderer.cpp
   RendererFactory.cpp
   WindowMap.cpp
+  cpu/CpuRenderer.cpp
+  cpu/RayCastKernel.cpp
   gl/EglContext.cpp
   gl/GlFunctions.cpp
   gl/GlProgram.cpp
   gl/GlRenderer.cpp
-  gl/OsMesaContext.cpp
-  gl/ProjectionCache.cpp)
+  gl/OsMesaContext.cpp)
 add_library(slabcast::render ALIAS slabcast_render)
 # The window loop is worth vectorizing at -O2 too (GCC's default "very cheap" model declines it).
 set_source_files_properties(WindowMap.cpp PROPERTIES
@@ -21,4 +25,4 @@ set_source_files_properties(WindowMap.cpp PROPERTIES
 target_include_directories(slabcast_render PUBLIC ${CMAKE_SOURCE_DIR}/server)
 target_link_libraries(slabcast_render
   PUBLIC slabcast::proto slabcast::volume Threads::Threads
-  PRIVATE PkgConfig::EGL PkgConfig::OSMESA slabcast::shaders slabcast_warnings)
+  PRIVATE PkgConfig::EGL PkgConfig::OSMESA TBB::tbb hwy::hwy slabcast::shaders slabcast_warnings)

@@ -2,7 +2,9 @@
 
 #include <cstdlib>
 
+#include "render/HeapTuning.hpp"
 #include "render/ReferenceRenderer.hpp"
+#include "render/cpu/CpuRenderer.hpp"
 #include "render/gl/EglContext.hpp"
 #include "render/gl/GlRenderer.hpp"
 #include "render/gl/OsMesaContext.hpp"
@@ -53,11 +55,15 @@ proto::Result<std::unique_ptr<Renderer>> makeRenderer(const std::string& backend
             log(s);
         }
     };
+    keepFrameBuffersOnHeap();
     if (backend == "reference") {
         return std::unique_ptr<Renderer>(std::make_unique<ReferenceRenderer>());
     }
+    if (backend == "cpu") {
+        return std::unique_ptr<Renderer>(std::make_unique<cpu::CpuRenderer>());
+    }
     if (backend != "gl") {
-        return makeError(ErrorCode::OutOfRange, "backend must be gl or reference, got '" + backend + "'");
+        return makeError(ErrorCode::OutOfRange, "backend must be gl, cpu or reference, got '" + backend + "'");
     }
     if (glApi == "egl") {
         return glOn(gl::EglContext::create());

@@ -1,12 +1,32 @@
-// The projection cache's bookkeeping (no GL): keys ignore only the window, least recent goes first,
-// textures of evicted entries are reused when the size fits and released otherwise.
+// The projection cache's bookkeeping (no renderer): keys ignore only the window, least recent goes
+// first, evicted payloads come back to the caller (oldest first), and the byte budget always keeps
+// the newest entry.
 #include <gtest/gtest.h>
 
-#include "render/gl/ProjectionCache.hpp"
+#include "render/ProjectionCache.hpp"
 
+using slabcast::proto::ProjectionMode;
 using slabcast::proto::View;
-using slabcast::render::gl::ProjectionCache;
-using slabcast::render::gl::ProjectionKey;
+using slabcast::render::projectionCacheable;
+using slabcast::render::ProjectionKey;
+
+namespace {
+
+// A payload like a backend's: a handle and a size.
+struct TestPayload {
+    int handle = 0;
+    std::size_t size = 0;
+    std::size_t bytes() const { return size; }
+};
+using Cache = slabcast::render::ProjectionCache<TestPayload>;
+
+ProjectionKey keyAt(double centre) {
+    View w = View::defaults();
+    w.slab.centerMm = centre;
+    return ProjectionKey::of(1, w);
+}
+
+}  // namespace
 
 TEST(ProjectionCacheTest, KeyIgnoresOnlyTheWindow) {
     View a = View::defaults(), b = a;
@@ -20,47 +40,48 @@ TEST(ProjectionCacheTest, KeyIgnoresOnlyTheWindow) {
     EXPECT_FALSE(ProjectionKey::of(1, a) == ProjectionKey::of(1, b));
 }
 
-TEST(ProjectionCacheTest, LeastRecentIsEvictedAndItsTextureReused) {
-    ProjectionCache cache(2, 1u << 30);
-    std::vector<unsigned> released;
-    View v = View::defaults();
-    auto key = [&](double centre) {
-        View w = v;
-        w.slab.centerMm = centre;
-        return ProjectionKey::of(1, w);
-    };
-    cache.insert(key(1), 10, 10, released).texture = 11;
-    cache.insert(key(2), 10, 10, released).texture = 22;
-    ASSERT_NE(cache.find(key(1)), nullptr);  // 1 is now the most recent
-    auto& third = cache.insert(key(3), 10, 10, released);
-    EXPECT_EQ(third.texture, 22u);  // 2's texture, same size
-    EXPECT_TRUE(released.empty());
-    EXPECT_EQ(cache.find(key(2)), nullptr);
-    EXPECT_NE(cache.find(key(1)), nullptr);
-    // Another size: the evicted texture cannot be reused, so it is released.
-    auto& fourth = cache.insert(key(4), 20, 10, released);
-    EXPECT_EQ(fourth.texture, 0u);
-    EXPECT_EQ(released, std::vector<unsigned>{22u});
-    cache.clear(released);
+TEST(ProjectionCacheTest, OnlyWeightedMipIsNotCacheable) {
+    EXPECT_TRUE(projectionCacheable(ProjectionMode::Mip, 0.0));
+    EXPECT_FALSE(projectionCacheable(ProjectionMode::Mip, 0.01));
+    EXPECT_TRUE(projectionCacheable(ProjectionMode::MinIp, 0.01));
+    EXPECT_TRUE(projectionCacheable(ProjectionMode::Mean, 5.0));
+}
+
+TEST(ProjectionCacheTest, LeastRecentIsEvictedAndItsPayloadReturned) {
+    Cache cache(2, 1u << 30);
+    std::vector<TestPayload> evicted;
+    cache.insert(keyAt(1), {11, 100}, evicted);
+    cache.insert(keyAt(2), {22, 100}, evicted);
+    ASSERT_NE(cache.find(keyAt(1)), nullptr);  // 1 is now the most recent
+    cache.insert(keyAt(3), {33, 100}, evicted);
+    ASSERT_EQ(evicted.size(), 1u);
+    EXPECT_EQ(evicted[0].handle, 22);
+    EXPECT_EQ(cache.find(keyAt(2)), nullptr);
+    ASSERT_NE(cache.find(keyAt(1)), nullptr);
+    EXPECT_EQ(cache.find(keyAt(1))->payload.handle, 11);
+    EXPECT_EQ(cache.bytes(), 200u);
+    evicted.clear();
+    cache.erase(keyAt(3), evicted);
+    EXPECT_EQ(cache.size(), 1u);
+    ASSERT_EQ(evicted.size(), 1u);
+    EXPECT_EQ(evicted[0].handle, 33);
+    cache.clear(evicted);
     EXPECT_EQ(cache.size(), 0u);
-    EXPECT_EQ(released.size(), 2u);  // 22, then 11 (fourth had none)
+    EXPECT_EQ(evicted.size(), 2u);
 }
 
 TEST(ProjectionCacheTest, ByteBudgetKeepsAtLeastTheNewest) {
-    ProjectionCache cache(8, 100 * 100 * 8);  // room for one 100x100 entry besides the newest
-    std::vector<unsigned> released;
-    View v = View::defaults();
+    Cache cache(8, 80000);  // room for one 80000-byte entry besides the newest
+    std::vector<TestPayload> evicted;
     for (int i = 0; i < 4; ++i) {
-        v.slab.centerMm = i;
-        cache.insert(ProjectionKey::of(1, v), 100, 100, released).texture = 100 + i;
+        cache.insert(keyAt(i), {100 + i, 80000}, evicted);
     }
     EXPECT_EQ(cache.size(), 2u);
     // A huge newest entry stays; the older ones within the budget beside it too.
-    v.image.width = 5000;
-    cache.insert(ProjectionKey::of(1, v), 5000, 5000, released);
+    cache.insert(keyAt(10), {200, 200000000}, evicted);
     EXPECT_EQ(cache.size(), 2u);
     // A second huge one pushes out everything else.
-    v.image.height = 5000;
-    cache.insert(ProjectionKey::of(1, v), 5000, 5000, released);
+    cache.insert(keyAt(11), {201, 200000000}, evicted);
     EXPECT_EQ(cache.size(), 1u);
+    EXPECT_EQ(evicted.size(), 5u);
 }

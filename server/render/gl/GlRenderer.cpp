@@ -27,13 +27,6 @@ int castIndex(ProjectionMode mode, bool weighted, bool hu) {
     return static_cast<int>(mode) * 4 + (weighted ? 2 : 0) + (hu ? 1 : 0);
 }
 
-// The mode can be cast once in HU and re-windowed: g is monotone, so max g = g(max hu) and
-// min g = g(min hu); the mean is windowed after averaging anyway. Weighted mip is not: max w g(v)
-// depends on the window.
-bool cacheable(ProjectionMode mode, double falloffPerPlane) {
-    return mode != ProjectionMode::Mip || falloffPerPlane == 0.0;
-}
-
 const char* modeDefine(ProjectionMode mode) {
     switch (mode) {
         case ProjectionMode::Mip:
@@ -74,12 +67,23 @@ proto::Result<void> GlRenderer::ensureCurrent() {
     return {};
 }
 
-void GlRenderer::dropCache() {
-    std::vector<unsigned> released;
-    mCache.clear(released);
-    if (!released.empty()) {
-        mGl.DeleteTextures(static_cast<GLsizei>(released.size()), released.data());
+void GlRenderer::releaseProjections(std::vector<GlProjection>& evicted) {
+    std::vector<GLuint> textures;
+    for (const GlProjection& p : evicted) {
+        if (p.texture != 0) {
+            textures.push_back(p.texture);
+        }
     }
+    if (!textures.empty()) {
+        mGl.DeleteTextures(static_cast<GLsizei>(textures.size()), textures.data());
+    }
+    evicted.clear();
+}
+
+void GlRenderer::dropCache() {
+    std::vector<GlProjection> evicted;
+    mCache.clear(evicted);
+    releaseProjections(evicted);
 }
 
 proto::Result<void> GlRenderer::checkGl(const std::string& what) {
@@ -199,8 +203,14 @@ GlRenderer::~GlRenderer() {
     if (!mContext || mGl.GetError == nullptr || !ensureCurrent()) {
         return;
     }
-    std::vector<unsigned> textures;
-    mCache.clear(textures);
+    std::vector<GlProjection> evicted;
+    mCache.clear(evicted);
+    std::vector<GLuint> textures;
+    for (const GlProjection& p : evicted) {
+        if (p.texture != 0) {
+            textures.push_back(p.texture);
+        }
+    }
     for (const auto& [id, v] : mVolumes) {
         textures.push_back(v.texture);
     }
@@ -393,7 +403,7 @@ void GlRenderer::readDisplay(GreyImage& image) {
     image.pixels.assign(mReadback8.begin(), mReadback8.end());  // widened; no zero fill first
 }
 
-proto::Result<void> GlRenderer::readProjection(ProjectionCache::Entry& entry, int eyes) {
+proto::Result<void> GlRenderer::readProjection(GlProjection& entry, int eyes) {
     const std::size_t n = static_cast<std::size_t>(entry.width) * entry.height;
     if (entry.hostHu.size() == n * static_cast<std::size_t>(eyes)) {
         return {};
@@ -443,7 +453,7 @@ proto::Result<StereoPair> GlRenderer::render(int volumeId, const proto::View& vi
         return r.error();
     }
     const int eyes = g.monoscopic ? 1 : 2;
-    const bool useCache = options.useProjectionCache && cacheable(view.mode, g.planes.falloffPerPlane);
+    const bool useCache = options.useProjectionCache && projectionCacheable(view.mode, g.planes.falloffPerPlane);
     const bool weighted = g.planes.falloffPerPlane != 0.0 && view.mode != ProjectionMode::MinIp;
     bool fromCache = false;
 
@@ -456,14 +466,22 @@ proto::Result<StereoPair> GlRenderer::render(int volumeId, const proto::View& vi
     }
     if (useCache) {
         const ProjectionKey key = ProjectionKey::of(volumeId, view);
-        ProjectionCache::Entry* entry = mCache.find(key);
-        fromCache = entry != nullptr;
-        if (!entry) {
-            std::vector<unsigned> released;
-            entry = &mCache.insert(key, w, h, released);
-            if (!released.empty()) {
-                mGl.DeleteTextures(static_cast<GLsizei>(released.size()), released.data());
+        auto* cached = mCache.find(key);
+        fromCache = cached != nullptr;
+        if (!cached) {
+            std::vector<GlProjection> evicted;
+            cached = &mCache.insert(key, GlProjection{0, w, h, {}}, evicted);
+            // An evicted texture of the same size is reused; the others are deleted.
+            for (GlProjection& old : evicted) {
+                if (cached->payload.texture == 0 && old.width == w && old.height == h) {
+                    cached->payload.texture = old.texture;
+                    old.texture = 0;
+                }
             }
+            releaseProjections(evicted);
+        }
+        GlProjection* entry = &cached->payload;
+        if (!fromCache) {
             if (entry->texture == 0) {
                 auto texture = makeProjectionTexture(w, h);
                 if (!texture) {

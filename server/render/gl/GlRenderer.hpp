@@ -26,7 +26,7 @@
 #include "render/gl/GlContext.hpp"
 #include "render/gl/GlFunctions.hpp"
 #include "render/gl/GlProgram.hpp"
-#include "render/gl/ProjectionCache.hpp"
+#include "render/ProjectionCache.hpp"
 
 namespace slabcast::render::gl {
 
@@ -44,6 +44,18 @@ enum class WindowStage {
            // read back only at the entry's first window-only change
     Host,  // read the HU back at once and window it on the CPU: on llvmpipe the window pass costs
            // more than the 4-byte readback and the host map together
+};
+
+// A projection cache entry's payload: the 2-layer R32F texture the cast writes (left eye, right eye)
+// and, once read back, its host copy (left eye rows, then right).
+struct GlProjection {
+    GLuint texture = 0;
+    int width = 0;
+    int height = 0;
+    std::vector<float> hostHu;
+    std::size_t bytes() const {
+        return static_cast<std::size_t>(width) * height * 2 * sizeof(float) + hostHu.size() * sizeof(float);
+    }
 };
 
 class GlRenderer final : public Renderer {
@@ -95,7 +107,9 @@ class GlRenderer final : public Renderer {
     void windowPass(GLuint projection, int layer, const proto::View& view);
     void readDisplay(GreyImage& image);
     // Fills entry.hostHu from the entry's texture (its first `eyes` layers) unless it is filled.
-    proto::Result<void> readProjection(ProjectionCache::Entry& entry, int eyes);
+    proto::Result<void> readProjection(GlProjection& entry, int eyes);
+    // Deletes the textures of evicted cache entries and empties the list.
+    void releaseProjections(std::vector<GlProjection>& evicted);
     proto::Result<void> checkGl(const std::string& what);
     void dropCache();
 
@@ -117,7 +131,7 @@ class GlRenderer final : public Renderer {
     std::vector<uint8_t> mReadback8;
 
     std::map<int, ResidentVolume> mVolumes;
-    ProjectionCache mCache;
+    ProjectionCache<GlProjection> mCache;
 };
 
 }  // namespace slabcast::render::gl

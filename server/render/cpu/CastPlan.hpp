@@ -1,0 +1,55 @@
+#pragma once
+// What the CPU renderer's kernel needs for one render, worked out once per render in float64 by
+// CpuRenderer from proto::StereoGeometry (proto/GEOMETRY.md) and handed to castRows
+// (RayCastKernel.hpp). Plain data: the kernel reads it from every thread and nothing writes it.
+//
+// Index space: the continuous voxel index of a point, ix = x / sx + nx/2 - 0.5 (and so for y).
+// Plane m (0 .. planeCount - 1) is the slab's plane firstInside + m (GEOMETRY.md, "Slab planes"),
+// which is axial in volume space; on it the z interpolation is one weight between two slices.
+
+#include <cstdint>
+#include <vector>
+
+namespace slabcast::render::cpu {
+
+enum class CastMode {
+    MaxHu,               // mip without falloff: max HU, or PROJECTION_NO_SAMPLE
+    MinHu,               // minip: min HU, or PROJECTION_NO_SAMPLE
+    MeanHu,              // mean without falloff
+    WeightedMeanHu,      // mean with falloff: weights relative to each ray's first valid plane
+    WeightedMaxDisplay,  // mip with falloff: max w_n g(v_n), the display value in [0, 1]
+};
+
+// One eye. Pixel (u, v)'s ray direction is d = rayOrigin + (u + 0.5) stepU + (v + 0.5) stepV (mm,
+// volume space, from the eye); it crosses plane m at eye + (zeta0 + m dz) / d.z * d.
+struct CastEye {
+    double eyeMm[3] = {0, 0, 0};
+    double rayOrigin[3] = {0, 0, 0};
+    double stepU[3] = {0, 0, 0};
+    double stepV[3] = {0, 0, 0};
+    double zeta0 = 0;    // plane 0's z minus the eye's z (mm)
+    double frontLo = 0;  // the first m in front of an eye whose rays run up z (d.z > 0)
+    double frontHi = 0;  // the last m in front of an eye whose rays run down z (d.z < 0)
+};
+
+struct CastPlan {
+    const int16_t* voxels = nullptr;  // nx * ny * nz, i fastest; nx >= 2 (see CpuRenderer)
+    int nx = 0, ny = 0, nz = 0;
+    double sx = 1, sy = 1;  // voxel spacing in x and y (mm)
+    int width = 0, height = 0;
+    // Both eyes' pixel rows run along volume x (stepU has no y or z), so a row's rays share their y
+    // and z on every plane: true without rotation or with rotation about x only.
+    bool rowsAlongX = false;
+    CastMode mode = CastMode::MaxHu;
+    int planeCount = 0;  // > 0
+    double dz = 0;       // plane step (mm), > 0
+    // Per plane: the element offsets of its two slices and the weight of the second.
+    std::vector<std::int64_t> slice0, slice1;
+    std::vector<float> sliceWeight;
+    std::vector<float> mipWeight;  // WeightedMaxDisplay: w_n = exp(-b t / N (n + 0.5))
+    float decay = 1;               // WeightedMeanHu: exp(-b t / N), the weight ratio of consecutive planes
+    float level = 0, invWidth = 1;  // WeightedMaxDisplay's window
+    CastEye eyes[2];
+};
+
+}  // namespace slabcast::render::cpu

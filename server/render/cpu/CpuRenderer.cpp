@@ -1,0 +1,260 @@
+#include "render/cpu/CpuRenderer.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <span>
+#include <string>
+
+#include <tbb/blocked_range.h>
+#include <tbb/parallel_for.h>
+#include <tbb/task_arena.h>
+
+#include "render/HeapTuning.hpp"
+#include "render/WindowMap.hpp"
+#include "render/cpu/RayCastKernel.hpp"
+
+namespace slabcast::render::cpu {
+
+using proto::ErrorCode;
+using proto::makeError;
+using proto::ProjectionMode;
+
+namespace {
+
+constexpr std::size_t CACHE_ENTRIES = 4;
+constexpr std::size_t CACHE_BYTES = 256u << 20;
+// Rows a task casts: small enough that two cores share a 512-row eye evenly (64 tasks an eye),
+// large enough that a task's set-up and TBB's own cost stay under 1 % (measured: 4 to 16 rows are
+// within noise of each other at 512x512; 1 row is 5 % slower).
+constexpr int ROWS_PER_TASK = 8;
+// The largest image side the renderer accepts (the view's own limit is lower; this guards the
+// arithmetic and the allocation).
+constexpr int MAX_IMAGE_SIDE = 16384;
+
+CastMode castMode(ProjectionMode mode, bool weighted) {
+    switch (mode) {
+        case ProjectionMode::Mip:
+            return weighted ? CastMode::WeightedMaxDisplay : CastMode::MaxHu;
+        case ProjectionMode::MinIp:
+            return CastMode::MinHu;
+        case ProjectionMode::Mean:
+            return weighted ? CastMode::WeightedMeanHu : CastMode::MeanHu;
+    }
+    return CastMode::MaxHu;
+}
+
+// The plan for a view whose slab meets the volume (planes not empty).
+CastPlan makePlan(const proto::StereoGeometry& g, const proto::View& view, const int16_t* voxels) {
+    const proto::SlabPlanes& planes = g.planes;
+    const glm::ivec3 n = g.volume.dims;
+    CastPlan p;
+    p.voxels = voxels;
+    p.nx = n.x;
+    p.ny = n.y;
+    p.nz = n.z;
+    p.sx = g.volume.spacingMm.x;
+    p.sy = g.volume.spacingMm.y;
+    p.width = view.image.width;
+    p.height = view.image.height;
+    const bool weighted = planes.falloffPerPlane != 0.0 && view.mode != ProjectionMode::MinIp;
+    p.mode = castMode(view.mode, weighted);
+    p.planeCount = planes.lastInside - planes.firstInside + 1;
+    p.dz = planes.stepMm;
+    const auto count = static_cast<std::size_t>(p.planeCount);
+    p.slice0.resize(count);
+    p.slice1.resize(count);
+    p.sliceWeight.resize(count);
+    p.mipWeight.resize(count);
+    const std::int64_t sliceSize = static_cast<std::int64_t>(n.x) * n.y;
+    for (int m = 0; m < p.planeCount; ++m) {
+        const int plane = planes.firstInside + m;
+        // The plane's continuous slice index, clamped to the outermost centres as the reference does.
+        const double kz = std::clamp(planes.planeZMm(plane) / g.volume.spacingMm.z + n.z * 0.5 - 0.5, 0.0,
+                                     double(n.z - 1));
+        const int k0 = static_cast<int>(std::floor(kz));
+        const int k1 = std::min(k0 + 1, n.z - 1);
+        const auto i = static_cast<std::size_t>(m);
+        p.slice0[i] = k0 * sliceSize;
+        p.slice1[i] = k1 * sliceSize;
+        p.sliceWeight[i] = k1 == k0 ? 0.0f : static_cast<float>(kz - k0);
+        p.mipWeight[i] = static_cast<float>(planes.weight(plane));
+    }
+    p.decay = static_cast<float>(std::exp(-planes.falloffPerPlane));
+    p.level = static_cast<float>(view.window.level);
+    p.invWidth = static_cast<float>(1.0 / view.window.width);
+    for (int e = 0; e < 2; ++e) {
+        const proto::EyeRays& rays = g.eyes[static_cast<std::size_t>(e)];
+        CastEye& c = p.eyes[e];
+        const glm::dvec3 origin = rays.pixelOriginMm - rays.eyeMm;
+        for (int a = 0; a < 3; ++a) {
+            c.eyeMm[a] = rays.eyeMm[a];
+            c.rayOrigin[a] = origin[a];
+            c.stepU[a] = rays.pixelStepUMm[a];
+            c.stepV[a] = rays.pixelStepVMm[a];
+        }
+        c.zeta0 = planes.planeZMm(planes.firstInside) - rays.eyeMm.z;
+        // zeta_m = zeta0 + m dz changes sign at m = -zeta0 / dz: the first m strictly in front of an
+        // eye looking up z, and the last one for an eye looking down (as the GL path).
+        const double cross = std::clamp(-c.zeta0 / planes.stepMm, -1e7, 1e7);
+        c.frontLo = std::floor(cross) + 1;
+        c.frontHi = std::ceil(cross) - 1;
+    }
+    p.rowsAlongX = p.eyes[0].stepU[1] == 0 && p.eyes[0].stepU[2] == 0 && p.eyes[1].stepU[1] == 0 &&
+                   p.eyes[1].stepU[2] == 0;
+    return p;
+}
+
+// round(scale g) of display values in [0, 1] (WeightedMaxDisplay's output).
+void quantizeDisplay(std::span<const float> g, int bits, std::span<uint16_t> out) {
+    const float scale = bits == 16 ? 65535.0f : 255.0f;
+    for (std::size_t i = 0; i < out.size(); ++i) {
+        out[i] = static_cast<uint16_t>(static_cast<int>(g[i] * scale + 0.5f));
+    }
+}
+
+}  // namespace
+
+struct CpuRenderer::Arena {
+    explicit Arena(int threads) : arena(threads) {}
+    tbb::task_arena arena;
+};
+
+CpuRenderer::CpuRenderer(int threads)
+    : mThreads(threads > 0 ? threads : tbb::this_task_arena::max_concurrency()),
+      mArena(std::make_unique<Arena>(mThreads)),
+      mCache(CACHE_ENTRIES, CACHE_BYTES) {
+    keepFrameBuffersOnHeap();
+}
+
+CpuRenderer::~CpuRenderer() = default;
+
+std::string CpuRenderer::name() const {
+    return "cpu (" + kernelTarget() + ", " + std::to_string(mThreads) + (mThreads == 1 ? " thread)" : " threads)");
+}
+
+proto::Result<int> CpuRenderer::addVolume(std::shared_ptr<const volume::Volume> volume) {
+    if (!volume || volume->voxelCount() == 0 || volume->hu.size() != volume->voxelCount()) {
+        return makeError(ErrorCode::CorruptData, "cpu renderer: empty or inconsistent volume");
+    }
+    // The kernel's gather offsets are int32 bytes within a slice.
+    if (static_cast<std::uint64_t>(volume->dims.x) * volume->dims.y * 2 > 0x7fffffffu) {
+        return makeError(ErrorCode::TooLarge, "cpu renderer: a slice of " + std::to_string(volume->dims.x) +
+                                                  "x" + std::to_string(volume->dims.y) +
+                                                  " voxels is over 2 GiB");
+    }
+    for (const auto& [id, v] : mVolumes) {
+        if (v.volume == volume) {
+            return id;
+        }
+    }
+    const int id = mVolumes.empty() ? 1 : mVolumes.rbegin()->first + 1;
+    ResidentVolume resident{volume, {}};
+    if (volume->dims.x == 1) {
+        resident.padded.reserve(volume->hu.size() + 1);
+        resident.padded.assign(volume->hu.begin(), volume->hu.end());
+        resident.padded.push_back(0);
+    }
+    mVolumes.emplace(id, std::move(resident));
+    return id;
+}
+
+void CpuRenderer::cast(const CastPlan& plan, int eyes, float* hu) {
+    const int bands = (plan.height + ROWS_PER_TASK - 1) / ROWS_PER_TASK;
+    const std::size_t eyePixels = static_cast<std::size_t>(plan.width) * plan.height;
+    mArena->arena.execute([&] {
+        tbb::parallel_for(tbb::blocked_range<int>(0, eyes * bands), [&](const tbb::blocked_range<int>& r) {
+            for (int task = r.begin(); task != r.end(); ++task) {
+                const int eye = task / bands;
+                const int v0 = (task % bands) * ROWS_PER_TASK;
+                castRows(plan, eye, v0, std::min(v0 + ROWS_PER_TASK, plan.height),
+                         hu + static_cast<std::size_t>(eye) * eyePixels);
+            }
+        });
+    });
+}
+
+proto::Result<StereoPair> CpuRenderer::render(int volumeId, const proto::View& view,
+                                              const RenderOptions& options, RenderStats* stats) {
+    const auto it = mVolumes.find(volumeId);
+    if (it == mVolumes.end()) {
+        return makeError(ErrorCode::UnknownVolume, "cpu renderer: no volume with id " + std::to_string(volumeId));
+    }
+    auto geometry = proto::stereoGeometry(view, it->second.volume->shape());
+    if (!geometry) {
+        return geometry.error();
+    }
+    const proto::StereoGeometry& g = *geometry;
+    const int w = view.image.width, h = view.image.height;
+    if (w < 1 || h < 1 || w > MAX_IMAGE_SIDE || h > MAX_IMAGE_SIDE) {
+        return makeError(ErrorCode::TooLarge, "cpu renderer: image " + std::to_string(w) + "x" +
+                                                  std::to_string(h) + " outside 1.." +
+                                                  std::to_string(MAX_IMAGE_SIDE));
+    }
+    if (view.image.bits != 8 && view.image.bits != 16) {
+        return makeError(ErrorCode::OutOfRange, "cpu renderer: image.bits must be 8 or 16");
+    }
+    const int eyes = g.monoscopic ? 1 : 2;
+    const std::size_t n = static_cast<std::size_t>(w) * h;
+    const bool weightedMip = view.mode == ProjectionMode::Mip && g.planes.falloffPerPlane != 0.0;
+    const bool useCache = options.useProjectionCache && projectionCacheable(view.mode, g.planes.falloffPerPlane);
+
+    // The projection: from the cache, or cast into a cache entry or the reused uncached buffer.
+    const float* projection = nullptr;
+    bool fromCache = false;
+    float* target = nullptr;
+    if (useCache) {
+        const ProjectionKey key = ProjectionKey::of(volumeId, view);
+        if (auto* entry = mCache.find(key)) {
+            fromCache = true;
+            projection = entry->payload.hu.data();
+        } else {
+            std::vector<HostProjection> evicted;
+            auto& fresh = mCache.insert(key, HostProjection{w, h, {}}, evicted).payload;
+            if (!evicted.empty()) {
+                fresh.hu = std::move(evicted.front().hu);  // reuse its memory
+            }
+            fresh.hu.resize(n * static_cast<std::size_t>(eyes));
+            target = fresh.hu.data();
+        }
+    } else {
+        mUncached.resize(n * static_cast<std::size_t>(eyes));
+        target = mUncached.data();
+    }
+    if (target) {
+        if (g.planes.empty()) {
+            std::fill(target, target + n * static_cast<std::size_t>(eyes),
+                      weightedMip ? 0.0f : PROJECTION_NO_SAMPLE);
+        } else {
+            cast(makePlan(g, view, it->second.voxels()), eyes, target);
+        }
+        projection = target;
+    }
+
+    StereoPair pair;
+    GreyImage* images[2] = {&pair.left, &pair.right};
+    for (int e = 0; e < 2; ++e) {
+        images[e]->width = w;
+        images[e]->height = h;
+        images[e]->bits = view.image.bits;
+    }
+    for (int e = 0; e < eyes; ++e) {
+        const std::span<const float> eyeProjection(projection + static_cast<std::size_t>(e) * n, n);
+        images[e]->pixels.resize(n);
+        if (weightedMip) {
+            quantizeDisplay(eyeProjection, view.image.bits, images[e]->pixels);
+        } else {
+            windowMap(eyeProjection, view.window, view.image.bits, images[e]->pixels);
+        }
+    }
+    if (g.monoscopic) {
+        pair.right.pixels = pair.left.pixels;
+    }
+    if (stats) {
+        stats->fromProjectionCache = fromCache;
+        stats->planesCast = g.planes.empty() ? 0 : g.planes.lastInside - g.planes.firstInside + 1;
+        stats->eyesCast = eyes;
+    }
+    return pair;
+}
+
+}  // namespace slabcast::render::cpu

@@ -1,0 +1,65 @@
+#pragma once
+// The CPU renderer: slab projections cast on the host's cores, for servers without a GPU. Renders
+// what the GL and reference renderers render (proto/GEOMETRY.md: every mode, depth falloff, 8 and 16
+// bits, stereo and parallax 0) with its own algorithm: per eye, rows of pixels are cast in SIMD
+// vectors through the slab's axial planes (RayCastKernel.hpp), the rows spread over a oneTBB arena.
+// Volumes are not copied: the renderer keeps the shared_ptr and reads its int16 voxels in place.
+// Where the mode allows it (mip without falloff, minip, mean) the cast keeps HU in a small LRU of
+// host projections, and a window/level-only change re-maps the cached one (render/WindowMap.hpp).
+// One thread at a time calls it (in the server, the render thread); the casting itself runs on the
+// arena's threads, and render() returns when the pair is done.
+
+#include <map>
+#include <memory>
+#include <vector>
+
+#include "render/ProjectionCache.hpp"
+#include "render/Renderer.hpp"
+#include "render/cpu/CastPlan.hpp"
+
+namespace slabcast::render::cpu {
+
+class CpuRenderer final : public Renderer {
+  public:
+    // threads: how many cores cast (0: all of them).
+    explicit CpuRenderer(int threads = 0);
+    ~CpuRenderer() override;
+    CpuRenderer(const CpuRenderer&) = delete;
+    CpuRenderer& operator=(const CpuRenderer&) = delete;
+
+    // e.g. "cpu (AVX3, 2 threads)": the SIMD target the kernel runs on and the arena's size.
+    std::string name() const override;
+    proto::Result<int> addVolume(std::shared_ptr<const volume::Volume> volume) override;
+    proto::Result<StereoPair> render(int volumeId, const proto::View& view, const RenderOptions& options,
+                                     RenderStats* stats = nullptr) override;
+
+    int threads() const { return mThreads; }
+
+  private:
+    struct ResidentVolume {
+        std::shared_ptr<const volume::Volume> volume;
+        // Only for volumes one voxel wide: the kernel reads x-neighbours as one 32-bit pair, so the
+        // last voxel needs one more int16 after it (nx >= 2 volumes read at most to their last voxel).
+        std::vector<int16_t> padded;
+        const int16_t* voxels() const { return padded.empty() ? volume->hu.data() : padded.data(); }
+    };
+    // A cache entry: eyes x width x height HU (left eye rows, then right).
+    struct HostProjection {
+        int width = 0;
+        int height = 0;
+        std::vector<float> hu;
+        std::size_t bytes() const { return hu.capacity() * sizeof(float); }
+    };
+    struct Arena;
+
+    // Casts `eyes` eyes of the plan into hu (eyes x width x height).
+    void cast(const CastPlan& plan, int eyes, float* hu);
+
+    int mThreads;
+    std::unique_ptr<Arena> mArena;
+    std::map<int, ResidentVolume> mVolumes;
+    ProjectionCache<HostProjection> mCache;
+    std::vector<float> mUncached;  // the projection of a view that is not cached, reused
+};
+
+}  // namespace slabcast::render::cpu

@@ -1,0 +1,452 @@
+// The ray-cast kernel (RayCastKernel.hpp), one vector of pixels at a time, in ray order: a vector of
+// adjacent pixels of one row walks the slab's planes front to back with its accumulator, ray tables
+// and plane range in registers, as the GL shader does per fragment.
+//
+// Why this shape (measured; server/render/cpu/README.md has the numbers):
+// - Planes are axial in volume space, so on plane m the z interpolation is one weight between two
+//   slices (no per-sample z index), and the crossing is affine in m: ix = ax + m bx per pixel, one
+//   FMA a sample whatever the rotation (the "homography" costs one division a pixel, not a sample).
+// - The planes where a ray's crossing lies in the box (and in front of the eye) form one interval of
+//   m, worked out per pixel at set-up; a vector walks only the union of its lanes' intervals, so
+//   rows and columns outside the volume's projection cost nothing but the set-up.
+// - x-neighbours are read as one 32-bit gather of two int16 voxels (i0 and i0 + 1, little-endian),
+//   straight from the volume: four gathers a sample and no per-plane copy of the slices. An earlier
+//   design interpolated each plane's two slices into a float scratch image first; its cost follows
+//   the plane's footprint on the slice, which is unbounded at grazing rotations.
+#undef HWY_TARGET_INCLUDE
+#define HWY_TARGET_INCLUDE "render/cpu/RayCastKernel.cpp"
+#include <hwy/foreach_target.h>  // IWYU pragma: keep
+
+#include <hwy/highway.h>
+
+#include <algorithm>
+#include <cmath>
+#include <cstdint>
+#include <vector>
+
+#include "render/WindowMap.hpp"
+#include "render/cpu/RayCastKernel.hpp"
+
+HWY_BEFORE_NAMESPACE();
+namespace slabcast::render::cpu {
+namespace HWY_NAMESPACE {
+namespace hn = hwy::HWY_NAMESPACE;
+
+constexpr float BIG = 1.0e30f;
+
+// The m interval where lo <= a + m b <= hi, per lane ([BIG, -BIG] when empty).
+template <class D, class V>
+HWY_INLINE void axisRange(D d, V a, V b, V lo, V hi, V& mLo, V& mHi) {
+    const V inv = hn::Div(hn::Set(d, 1.0f), b);
+    const V t1 = hn::Mul(hn::Sub(lo, a), inv);
+    const V t2 = hn::Mul(hn::Sub(hi, a), inv);
+    const auto flat = hn::Eq(b, hn::Zero(d));
+    const auto inside = hn::And(hn::Ge(a, lo), hn::Le(a, hi));
+    const V big = hn::Set(d, BIG), negBig = hn::Set(d, -BIG);
+    mLo = hn::IfThenElse(flat, hn::IfThenElse(inside, negBig, big), hn::Min(t1, t2));
+    mHi = hn::IfThenElse(flat, hn::IfThenElse(inside, big, negBig), hn::Max(t1, t2));
+}
+
+// Per-thread state of one band of rows: per pixel the ray tables (ax, bx, ay, by: the crossing of
+// plane m is (ax + m bx, ay + m by) in index space), the valid plane range and the accumulators.
+struct BandState {
+    std::vector<float> ax, bx, ay, by, mLo, mHi, acc, acc2, weight;
+    std::vector<float> vecLo, vecHi;  // per vector: the union of its lanes' plane ranges
+
+    void resize(std::size_t pixels, std::size_t vectors) {
+        for (auto* v : {&ax, &bx, &ay, &by, &mLo, &mHi, &acc, &acc2, &weight}) {
+            v->resize(pixels);
+        }
+        vecLo.resize(vectors);
+        vecHi.resize(vectors);
+    }
+};
+
+// Planes a pass of the band walks before moving to the next vector. In ray order (all planes for a
+// vector, then the next vector) an unrotated view reads the same (i, j) of every slice in turn, and
+// slices 512 KiB apart all map to the same cache sets: measured 22.6 pairs/s at N = 45 straight
+// against 42.6 rotated. Walking the band a few planes at a time keeps each pass's slices few (and
+// the accumulators of a band of rows stay in L1/L2 between passes).
+constexpr int PLANES_PER_PASS = 6;
+
+template <CastMode MODE>
+void CastRowsMode(const CastPlan& p, int eyeIndex, int v0, int v1, float* HWY_RESTRICT out) {
+    const hn::ScalableTag<float> df;
+    const hn::RebindToSigned<decltype(df)> di;
+    using VF = hn::Vec<decltype(df)>;
+    using VI = hn::Vec<decltype(di)>;
+    const int lanes = static_cast<int>(hn::Lanes(df));
+    const CastEye& e = p.eyes[eyeIndex];
+    const int rowVectors = (p.width + lanes - 1) / lanes;
+    const int rows = v1 - v0;
+    const std::size_t stride = static_cast<std::size_t>(rowVectors) * lanes;
+    thread_local BandState band;
+    band.resize(stride * rows, static_cast<std::size_t>(rowVectors) * rows);
+
+    // Index-space mapping of the crossing of plane m: ix = ax + m bx with
+    // ax = ex + zx qx, bx = dzx qx, q = d.xy / d.z (and the same in y).
+    const VF ex = hn::Set(df, static_cast<float>(e.eyeMm[0] / p.sx + p.nx * 0.5 - 0.5));
+    const VF ey = hn::Set(df, static_cast<float>(e.eyeMm[1] / p.sy + p.ny * 0.5 - 0.5));
+    const VF zx = hn::Set(df, static_cast<float>(e.zeta0 / p.sx));
+    const VF zy = hn::Set(df, static_cast<float>(e.zeta0 / p.sy));
+    const VF dzx = hn::Set(df, static_cast<float>(p.dz / p.sx));
+    const VF dzy = hn::Set(df, static_cast<float>(p.dz / p.sy));
+    const VF boxLo = hn::Set(df, -0.5f);
+    const VF boxHiX = hn::Set(df, static_cast<float>(p.nx - 0.5));
+    const VF boxHiY = hn::Set(df, static_cast<float>(p.ny - 0.5));
+    const VF frontLo = hn::Set(df, static_cast<float>(e.frontLo));
+    const VF frontHi = hn::Set(df, static_cast<float>(e.frontHi));
+    const VF lastM = hn::Set(df, static_cast<float>(p.planeCount - 1));
+    const VF zero = hn::Zero(df), one = hn::Set(df, 1.0f);
+    const VF big = hn::Set(df, BIG), negBig = hn::Set(df, -BIG);
+    const VF stepUx = hn::Set(df, static_cast<float>(e.stepU[0]));
+    const VF stepUy = hn::Set(df, static_cast<float>(e.stepU[1]));
+    const VF stepUz = hn::Set(df, static_cast<float>(e.stepU[2]));
+    const VF laneOffset = hn::Iota(df, 0.5f);  // u + 0.5 within a vector
+    const VF parallelShare = hn::Set(df, 1.0e-24f);
+    const VF noSample = hn::Set(df, PROJECTION_NO_SAMPLE);
+    VF initial = zero;
+    if constexpr (MODE == CastMode::MaxHu) {
+        initial = noSample;
+    } else if constexpr (MODE == CastMode::MinHu) {
+        initial = big;
+    }
+
+    // Set-up: each pixel's ray tables and plane range.
+    float bandLo = BIG, bandHi = -BIG;
+    for (int r = 0; r < rows; ++r) {
+        // The row's ray base in float64, then float: d = row + (u + 0.5) stepU.
+        const double vc = v0 + r + 0.5;
+        const VF rowX = hn::Set(df, static_cast<float>(e.rayOrigin[0] + vc * e.stepV[0]));
+        const VF rowY = hn::Set(df, static_cast<float>(e.rayOrigin[1] + vc * e.stepV[1]));
+        const VF rowZ = hn::Set(df, static_cast<float>(e.rayOrigin[2] + vc * e.stepV[2]));
+        for (int k = 0; k < rowVectors; ++k) {
+            const int u0 = k * lanes;
+            const std::size_t at = static_cast<std::size_t>(r) * stride + static_cast<std::size_t>(u0);
+            const VF uc = hn::Add(hn::Set(df, static_cast<float>(u0)), laneOffset);
+            const VF dx = hn::MulAdd(uc, stepUx, rowX);
+            const VF dy = hn::MulAdd(uc, stepUy, rowY);
+            const VF dzv = hn::MulAdd(uc, stepUz, rowZ);
+            // Rays parallel to the planes (|d.z| <= 1e-12 |d|) and lanes past the row's end: none.
+            const VF len2 = hn::MulAdd(dx, dx, hn::MulAdd(dy, dy, hn::Mul(dzv, dzv)));
+            const auto live = hn::And(hn::Gt(hn::Mul(dzv, dzv), hn::Mul(parallelShare, len2)),
+                                      hn::FirstN(df, static_cast<std::size_t>(p.width - u0)));
+            const VF invZ = hn::Div(one, dzv);
+            const VF qx = hn::Mul(dx, invZ), qy = hn::Mul(dy, invZ);
+            const VF ax = hn::MulAdd(zx, qx, ex), bx = hn::Mul(dzx, qx);
+            const VF ay = hn::MulAdd(zy, qy, ey), by = hn::Mul(dzy, qy);
+            VF xLo, xHi, yLo, yHi;
+            axisRange(df, ax, bx, boxLo, boxHiX, xLo, xHi);
+            axisRange(df, ay, by, boxLo, boxHiY, yLo, yHi);
+            // In front of the eye: t = zeta_m / d.z > 0.
+            const auto upZ = hn::Gt(dzv, zero);
+            VF mLo = hn::Max(hn::Max(xLo, yLo), hn::Max(hn::IfThenElse(upZ, frontLo, negBig), zero));
+            VF mHi = hn::Min(hn::Min(xHi, yHi), hn::Min(hn::IfThenElse(upZ, big, frontHi), lastM));
+            mLo = hn::IfThenElse(live, hn::Ceil(mLo), big);
+            mHi = hn::IfThenElse(live, hn::Floor(mHi), negBig);
+            hn::StoreU(ax, df, &band.ax[at]);
+            hn::StoreU(bx, df, &band.bx[at]);
+            hn::StoreU(ay, df, &band.ay[at]);
+            hn::StoreU(by, df, &band.by[at]);
+            hn::StoreU(mLo, df, &band.mLo[at]);
+            hn::StoreU(mHi, df, &band.mHi[at]);
+            hn::StoreU(initial, df, &band.acc[at]);
+            hn::StoreU(zero, df, &band.acc2[at]);
+            hn::StoreU(one, df, &band.weight[at]);
+            const float lo = hn::GetLane(hn::MinOfLanes(df, mLo));
+            const float hi = hn::GetLane(hn::MaxOfLanes(df, mHi));
+            const std::size_t vec = static_cast<std::size_t>(r) * rowVectors + static_cast<std::size_t>(k);
+            band.vecLo[vec] = lo;
+            band.vecHi[vec] = hi;
+            if (lo <= hi) {
+                bandLo = std::min(bandLo, lo);
+                bandHi = std::max(bandHi, hi);
+            }
+        }
+    }
+
+    // The passes: each vector walks PLANES_PER_PASS planes (of those its lanes can see) at a time.
+    const VF nxm1 = hn::Set(df, static_cast<float>(p.nx - 1));
+    const VF nym1 = hn::Set(df, static_cast<float>(p.ny - 1));
+    const VI nxm2i = hn::Set(di, std::max(p.nx - 2, 0));
+    const VI nym1i = hn::Set(di, p.ny - 1);
+    const VI nxi = hn::Set(di, p.nx);
+    const VI onei = hn::Set(di, 1);
+    const VF decay = hn::Set(df, p.decay);
+    const VF tiny = hn::Set(df, 1.0e-30f);
+    const VF level = hn::Set(df, p.level), invWidth = hn::Set(df, p.invWidth), half = hn::Set(df, 0.5f);
+    // Adds plane m's sample (value where valid) to a vector's accumulators.
+    const auto accumulate = [&](VF value, auto valid, int m, VF& acc, VF& acc2, VF& weight) HWY_ATTR {
+        if constexpr (MODE == CastMode::MaxHu) {
+            acc = hn::Max(acc, hn::IfThenElse(valid, value, noSample));
+        } else if constexpr (MODE == CastMode::MinHu) {
+            acc = hn::Min(acc, hn::IfThenElse(valid, value, big));
+        } else if constexpr (MODE == CastMode::MeanHu) {
+            acc = hn::Add(acc, hn::IfThenElseZero(valid, value));
+            acc2 = hn::Add(acc2, hn::IfThenElseZero(valid, one));
+        } else if constexpr (MODE == CastMode::WeightedMeanHu) {
+            // weight = decay^(m - first valid m): 1 until the first valid plane, then decaying (valid
+            // planes are consecutive); flushed to 0 before it goes subnormal.
+            acc = hn::Add(acc, hn::IfThenElseZero(valid, hn::Mul(weight, value)));
+            acc2 = hn::Add(acc2, hn::IfThenElseZero(valid, weight));
+            weight = hn::IfThenElse(valid, hn::Mul(weight, decay), weight);
+            weight = hn::IfThenElseZero(hn::Ge(weight, tiny), weight);
+        } else {
+            const VF g = hn::Min(hn::Max(hn::MulAdd(hn::Sub(value, level), invWidth, half), zero), one);
+            const VF w = hn::Set(df, p.mipWeight[static_cast<std::size_t>(m)]);
+            acc = hn::Max(acc, hn::IfThenElseZero(valid, hn::Mul(w, g)));
+        }
+    };
+    if (bandLo <= bandHi && p.rowsAlongX) {
+        // Rows along volume x (no rotation, or about x only): every lane of a row crosses plane m at
+        // the same y, so the row's y and z interpolation is one float row of the plane, built once
+        // with contiguous loads and shared by the row's vectors, which then gather two neighbours
+        // from it (in L1) instead of four pairs from the volume.
+        const hn::Rebind<int16_t, decltype(df)> d16;
+        thread_local std::vector<float> planeRows;
+        const std::size_t rowLength = static_cast<std::size_t>(p.nx) + 1;  // + a copy of the last voxel
+        planeRows.resize(rowLength * PLANES_PER_PASS);
+        for (int pass = static_cast<int>(bandLo); pass <= static_cast<int>(bandHi); pass += PLANES_PER_PASS) {
+            const int passEnd = pass + PLANES_PER_PASS - 1;
+            for (int r = 0; r < rows; ++r) {
+                float rowLo = BIG, rowHi = -BIG;
+                for (int k = 0; k < rowVectors; ++k) {
+                    const std::size_t vec = static_cast<std::size_t>(r) * rowVectors + static_cast<std::size_t>(k);
+                    if (band.vecLo[vec] <= band.vecHi[vec]) {
+                        rowLo = std::min(rowLo, band.vecLo[vec]);
+                        rowHi = std::max(rowHi, band.vecHi[vec]);
+                    }
+                }
+                const int mFirst = std::max(pass, static_cast<int>(std::min(rowLo, 1.0e9f)));
+                const int mLast = std::min(passEnd, static_cast<int>(std::max(rowHi, -1.0f)));
+                if (mFirst > mLast) {
+                    continue;
+                }
+                const std::size_t row0 = static_cast<std::size_t>(r) * stride;
+                const float ayRow = band.ay[row0], byRow = band.by[row0];
+                for (int m = mFirst; m <= mLast; ++m) {
+                    // The same float arithmetic as the vector path: cy = clamp(ay + m by).
+                    const float cy = std::min(std::max(std::fma(static_cast<float>(m), byRow, ayRow), 0.0f),
+                                              static_cast<float>(p.ny - 1));
+                    const int j0 = static_cast<int>(cy);
+                    const int j1 = std::min(j0 + 1, p.ny - 1);
+                    const float fy = cy - static_cast<float>(j0);
+                    const float fz = p.sliceWeight[static_cast<std::size_t>(m)];
+                    const int16_t* s0 = p.voxels + p.slice0[static_cast<std::size_t>(m)];
+                    const int16_t* s1 = p.voxels + p.slice1[static_cast<std::size_t>(m)];
+                    const int16_t* a0 = s0 + static_cast<std::size_t>(j0) * p.nx;
+                    const int16_t* a1 = s0 + static_cast<std::size_t>(j1) * p.nx;
+                    const int16_t* b0 = s1 + static_cast<std::size_t>(j0) * p.nx;
+                    const int16_t* b1 = s1 + static_cast<std::size_t>(j1) * p.nx;
+                    float* HWY_RESTRICT built = &planeRows[static_cast<std::size_t>(m - pass) * rowLength];
+                    const VF fyv = hn::Set(df, fy), fzv = hn::Set(df, fz);
+                    const auto load = [&](const int16_t* q) HWY_ATTR {
+                        return hn::ConvertTo(df, hn::PromoteTo(di, hn::LoadU(d16, q)));
+                    };
+                    int i = 0;
+                    for (; i + lanes <= p.nx; i += lanes) {
+                        const VF top = load(a0 + i);
+                        VF value = hn::MulAdd(fyv, hn::Sub(load(a1 + i), top), top);
+                        if (fz != 0.0f) {
+                            const VF top1 = load(b0 + i);
+                            const VF upper = hn::MulAdd(fyv, hn::Sub(load(b1 + i), top1), top1);
+                            value = hn::MulAdd(fzv, hn::Sub(upper, value), value);
+                        }
+                        hn::StoreU(value, df, built + i);
+                    }
+                    for (; i < p.nx; ++i) {
+                        const float top = a0[i];
+                        float value = std::fma(fy, static_cast<float>(a1[i]) - top, top);
+                        if (fz != 0.0f) {
+                            const float top1 = b0[i];
+                            const float upper = std::fma(fy, static_cast<float>(b1[i]) - top1, top1);
+                            value = std::fma(fz, upper - value, value);
+                        }
+                        built[i] = value;
+                    }
+                    built[p.nx] = built[p.nx - 1];
+                }
+                for (int k = 0; k < rowVectors; ++k) {
+                    const std::size_t vec = static_cast<std::size_t>(r) * rowVectors + static_cast<std::size_t>(k);
+                    const int mBegin = std::max(mFirst, static_cast<int>(std::min(band.vecLo[vec], 1.0e9f)));
+                    const int mEnd = std::min(mLast, static_cast<int>(std::max(band.vecHi[vec], -1.0f)));
+                    if (mBegin > mEnd) {
+                        continue;
+                    }
+                    const std::size_t at = row0 + static_cast<std::size_t>(k) * lanes;
+                    const VF ax = hn::LoadU(df, &band.ax[at]), bx = hn::LoadU(df, &band.bx[at]);
+                    const VF mLo = hn::LoadU(df, &band.mLo[at]), mHi = hn::LoadU(df, &band.mHi[at]);
+                    VF acc = hn::LoadU(df, &band.acc[at]);
+                    VF acc2 = hn::LoadU(df, &band.acc2[at]);
+                    VF weight = hn::LoadU(df, &band.weight[at]);
+                    for (int m = mBegin; m <= mEnd; ++m) {
+                        const VF mf = hn::Set(df, static_cast<float>(m));
+                        const VF cx = hn::Min(hn::Max(hn::MulAdd(mf, bx, ax), zero), nxm1);
+                        const VI i0 = hn::Min(hn::ConvertTo(di, cx), nxm2i);
+                        const VF fx = hn::Sub(cx, hn::ConvertTo(df, i0));
+                        const float* planeRow = &planeRows[static_cast<std::size_t>(m - pass) * rowLength];
+                        const VF a = hn::GatherIndex(df, planeRow, i0);
+                        const VF b = hn::GatherIndex(df, planeRow, hn::Add(i0, onei));
+                        accumulate(hn::MulAdd(fx, hn::Sub(b, a), a), hn::And(hn::Ge(mf, mLo), hn::Le(mf, mHi)), m,
+                                   acc, acc2, weight);
+                    }
+                    hn::StoreU(acc, df, &band.acc[at]);
+                    if constexpr (MODE == CastMode::MeanHu || MODE == CastMode::WeightedMeanHu) {
+                        hn::StoreU(acc2, df, &band.acc2[at]);
+                    }
+                    if constexpr (MODE == CastMode::WeightedMeanHu) {
+                        hn::StoreU(weight, df, &band.weight[at]);
+                    }
+                }
+            }
+        }
+    } else if (bandLo <= bandHi) {
+        for (int pass = static_cast<int>(bandLo); pass <= static_cast<int>(bandHi); pass += PLANES_PER_PASS) {
+            const int passEnd = pass + PLANES_PER_PASS - 1;
+            for (int r = 0; r < rows; ++r) {
+                for (int k = 0; k < rowVectors; ++k) {
+                    const std::size_t vec = static_cast<std::size_t>(r) * rowVectors + static_cast<std::size_t>(k);
+                    const int mBegin = std::max(pass, static_cast<int>(std::min(band.vecLo[vec], 1.0e9f)));
+                    const int mEnd = std::min(passEnd, static_cast<int>(std::max(band.vecHi[vec], -1.0f)));
+                    if (mBegin > mEnd) {
+                        continue;
+                    }
+                    const std::size_t at = static_cast<std::size_t>(r) * stride + static_cast<std::size_t>(k) * lanes;
+                    const VF ax = hn::LoadU(df, &band.ax[at]), bx = hn::LoadU(df, &band.bx[at]);
+                    const VF ay = hn::LoadU(df, &band.ay[at]), by = hn::LoadU(df, &band.by[at]);
+                    const VF mLo = hn::LoadU(df, &band.mLo[at]), mHi = hn::LoadU(df, &band.mHi[at]);
+                    VF acc = hn::LoadU(df, &band.acc[at]);
+                    VF acc2 = hn::LoadU(df, &band.acc2[at]);
+                    VF weight = hn::LoadU(df, &band.weight[at]);
+                    for (int m = mBegin; m <= mEnd; ++m) {
+                        const VF mf = hn::Set(df, static_cast<float>(m));
+                        const VF cx = hn::Min(hn::Max(hn::MulAdd(mf, bx, ax), zero), nxm1);
+                        const VF cy = hn::Min(hn::Max(hn::MulAdd(mf, by, ay), zero), nym1);
+                        // i0 <= nx - 2 so that the pair (i0, i0 + 1) exists; at cx = nx - 1, fx = 1.
+                        const VI i0 = hn::Min(hn::ConvertTo(di, cx), nxm2i);
+                        const VF fx = hn::Sub(cx, hn::ConvertTo(df, i0));
+                        const VI j0 = hn::ConvertTo(di, cy);
+                        const VF fy = hn::Sub(cy, hn::ConvertTo(df, j0));
+                        const VI j1 = hn::Min(hn::Add(j0, onei), nym1i);
+                        const VI o0 = hn::ShiftLeft<1>(hn::Add(hn::Mul(j0, nxi), i0));
+                        const VI o1 = hn::ShiftLeft<1>(hn::Add(hn::Mul(j1, nxi), i0));
+                        const auto rowValue = [&](const int16_t* slice, VI offset) {
+                            const VI pair =
+                                hn::GatherOffset(di, reinterpret_cast<const int32_t*>(slice), offset);
+                            const VF a = hn::ConvertTo(df, hn::ShiftRight<16>(hn::ShiftLeft<16>(pair)));
+                            const VF b = hn::ConvertTo(df, hn::ShiftRight<16>(pair));
+                            return hn::MulAdd(fx, hn::Sub(b, a), a);
+                        };
+                        const int16_t* s0 = p.voxels + p.slice0[static_cast<std::size_t>(m)];
+                        const VF r00 = rowValue(s0, o0), r01 = rowValue(s0, o1);
+                        VF value = hn::MulAdd(fy, hn::Sub(r01, r00), r00);
+                        const float fz = p.sliceWeight[static_cast<std::size_t>(m)];
+                        if (fz != 0.0f) {
+                            const int16_t* s1 = p.voxels + p.slice1[static_cast<std::size_t>(m)];
+                            const VF r10 = rowValue(s1, o0), r11 = rowValue(s1, o1);
+                            const VF upper = hn::MulAdd(fy, hn::Sub(r11, r10), r10);
+                            value = hn::MulAdd(hn::Set(df, fz), hn::Sub(upper, value), value);
+                        }
+                        accumulate(value, hn::And(hn::Ge(mf, mLo), hn::Le(mf, mHi)), m, acc, acc2, weight);
+                    }
+                    hn::StoreU(acc, df, &band.acc[at]);
+                    if constexpr (MODE == CastMode::MeanHu || MODE == CastMode::WeightedMeanHu) {
+                        hn::StoreU(acc2, df, &band.acc2[at]);
+                    }
+                    if constexpr (MODE == CastMode::WeightedMeanHu) {
+                        hn::StoreU(weight, df, &band.weight[at]);
+                    }
+                }
+            }
+        }
+    }
+
+    // The results.
+    for (int r = 0; r < rows; ++r) {
+        float* HWY_RESTRICT row = out + static_cast<std::size_t>(v0 + r) * p.width;
+        for (int k = 0; k < rowVectors; ++k) {
+            const int u0 = k * lanes;
+            const std::size_t at = static_cast<std::size_t>(r) * stride + static_cast<std::size_t>(u0);
+            const VF acc = hn::LoadU(df, &band.acc[at]);
+            VF result = acc;
+            if constexpr (MODE == CastMode::MinHu) {
+                result = hn::IfThenElse(hn::Ge(acc, hn::Set(df, 1.0e29f)), noSample, acc);
+            } else if constexpr (MODE == CastMode::MeanHu || MODE == CastMode::WeightedMeanHu) {
+                const VF acc2 = hn::LoadU(df, &band.acc2[at]);
+                result = hn::IfThenElse(hn::Gt(acc2, zero), hn::Div(acc, acc2), noSample);
+            }
+            const int count = std::min(lanes, p.width - u0);
+            if (count == lanes) {
+                hn::StoreU(result, df, row + u0);
+            } else {
+                hn::BlendedStore(result, hn::FirstN(df, static_cast<std::size_t>(count)), df, row + u0);
+            }
+        }
+    }
+}
+
+void CastRowsImpl(const CastPlan& p, int eye, int v0, int v1, float* out) {
+    switch (p.mode) {
+        case CastMode::MaxHu:
+            return CastRowsMode<CastMode::MaxHu>(p, eye, v0, v1, out);
+        case CastMode::MinHu:
+            return CastRowsMode<CastMode::MinHu>(p, eye, v0, v1, out);
+        case CastMode::MeanHu:
+            return CastRowsMode<CastMode::MeanHu>(p, eye, v0, v1, out);
+        case CastMode::WeightedMeanHu:
+            return CastRowsMode<CastMode::WeightedMeanHu>(p, eye, v0, v1, out);
+        case CastMode::WeightedMaxDisplay:
+            return CastRowsMode<CastMode::WeightedMaxDisplay>(p, eye, v0, v1, out);
+    }
+}
+
+int64_t TargetImpl() {
+    return HWY_TARGET;
+}
+
+}  // namespace HWY_NAMESPACE
+}  // namespace slabcast::render::cpu
+HWY_AFTER_NAMESPACE();
+
+#if HWY_ONCE
+namespace slabcast::render::cpu {
+
+HWY_EXPORT(CastRowsImpl);
+HWY_EXPORT(TargetImpl);
+
+void castRows(const CastPlan& plan, int eye, int v0, int v1, float* out) {
+    HWY_DYNAMIC_DISPATCH(CastRowsImpl)(plan, eye, v0, v1, out);
+}
+
+std::string kernelTarget() {
+    return hwy::TargetName(HWY_DYNAMIC_DISPATCH(TargetImpl)());
+}
+
+bool forceKernelTarget(const std::string& name) {
+    int64_t target = 0;
+    if (name == "best") {
+        hwy::SetSupportedTargetsForTest(0);  // 0: the CPU's own list again
+        return true;
+    }
+#if HWY_ARCH_X86
+    if (name == "avx3") {
+        target = HWY_AVX3;
+    } else if (name == "avx2") {
+        target = HWY_AVX2;
+    } else if (name == "sse4") {
+        target = HWY_SSE4;
+    }
+#endif
+    if (name == "scalar") {
+        target = (HWY_TARGETS & HWY_EMU128) != 0 ? HWY_EMU128 : HWY_SCALAR;
+    }
+    hwy::SetSupportedTargetsForTest(0);
+    if (target == 0 || (hwy::SupportedTargets() & target) == 0 || (HWY_TARGETS & target) == 0) {
+        return false;
+    }
+    hwy::SetSupportedTargetsForTest(target);
+    return true;
+}
+
+}  // namespace slabcast::render::cpu
+#endif
