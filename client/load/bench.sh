@@ -4,7 +4,8 @@
 # --bench-views over the very views each run sends (slabcast-load --print-views); then a window/level
 # drag against --bench-window. The server's CPU a pair (from /metrics) against the bench's says what
 # streaming costs the server apart from the load tester's share of the machine.
-# Usage: client/load/bench.sh BUILD_DIR [SECONDS_PER_RUN] [OUT_DIR]
+# Usage: [BACKEND=cpu|gl] client/load/bench.sh BUILD_DIR [SECONDS_PER_RUN] [OUT_DIR]
+#   BACKEND: the server's and the benches' renderer (default: theirs, auto)
 set -euo pipefail
 build=${1:?usage: bench.sh BUILD_DIR [SECONDS] [OUT_DIR]}
 seconds=${2:-8}
@@ -23,12 +24,14 @@ else
   on_load=()
   echo "server, benches and slabcast-load share all $ncpu cores"
 fi
+backend=()
+[ -n "${BACKEND:-}" ] && backend=(--backend "$BACKEND")
 server=$build/server/app-server/slabcast-server
 load=$build/client/load/slabcast-load
 render=$build/server/app/slabcast-render
 
 # The command-rate limit is raised so that the 1000 commands/s drag below is not refused.
-"${on_server[@]}" "$server" --port 0 --volume phantom --log-level warn --max-commands-per-s 5000 --command-burst 500 \
+"${on_server[@]}" "$server" "${backend[@]}" --port 0 --volume phantom --log-level warn --max-commands-per-s 5000 --command-burst 500 \
   >"$out/server.out" 2>"$out/server.err" &
 pid=$!
 trap 'kill $pid 2>/dev/null || true' EXIT
@@ -40,7 +43,7 @@ echo "server on port $port: $(head -1 "$out/server.out")"
 for n in 9 45; do
   t=$(python3 -c "print($n * 2.5 / 3)")  # N = round(t * 3 / 2.5) with the phantom's 2.5 mm slices
   view="{\"slab\": {\"thickness_mm\": $t}, \"rotation\": {\"y_deg\": 10}}"
-  "${on_server[@]}" "$render" --volume phantom --view "$view" --bench --bench-seconds "$seconds" --quiet 2>/dev/null | tail -1 >"$out/render-N$n.json"
+  "${on_server[@]}" "$render" "${backend[@]}" --volume phantom --view "$view" --bench --bench-seconds "$seconds" --quiet 2>/dev/null | tail -1 >"$out/render-N$n.json"
   echo "N=$n slabcast-render --bench (one view, y 10 degrees): $(python3 -c "import json;d=json.load(open('$out/render-N$n.json'));print(f\"{d['pairs_per_s']:.2f} pairs/s, {d['ms_per_pair']:.1f} ms/pair\")")"
   for clients in 1 4 16; do
     # About the same total command rate for 1, 4 and 16 clients (100, 120, 160 a second), above the
@@ -50,13 +53,13 @@ for n in 9 45; do
     args=(--clients "$clients" --rate "$rate" --duration "$seconds" --script rotate --thickness "$t" --samples-per-slice 3)
     # The same views, rendered back to back without streaming: the reference rate for this run.
     "$load" "${args[@]}" --print-views >"$out/views-N$n-c$clients.jsonl"
-    "${on_server[@]}" "$render" --volume phantom --bench-views "$out/views-N$n-c$clients.jsonl" --bench-seconds "$seconds" \
+    "${on_server[@]}" "$render" "${backend[@]}" --volume phantom --bench-views "$out/views-N$n-c$clients.jsonl" --bench-seconds "$seconds" \
       --bench-pairs 100000 --quiet 2>/dev/null | tail -1 >"$out/render-N$n-c$clients.json"
     for enc in raw jpeg; do
       "${on_load[@]}" "$load" --port "$port" "${args[@]}" --no-interactive --encoding "$enc" \
         --json "$out/N$n-$enc-c$clients.json" --csv "$out/N$n-$enc-c$clients.csv" >"$out/N$n-$enc-c$clients.txt" || true
     done
-    "${on_server[@]}" "$render" --volume phantom --bench-views "$out/views-N$n-c$clients.jsonl" --bench-seconds "$seconds" \
+    "${on_server[@]}" "$render" "${backend[@]}" --volume phantom --bench-views "$out/views-N$n-c$clients.jsonl" --bench-seconds "$seconds" \
       --bench-pairs 100000 --quiet 2>/dev/null | tail -1 >"$out/render-N$n-c$clients-again.json"
     for enc in raw jpeg; do
       name="N$n-$enc-c$clients"
@@ -89,10 +92,10 @@ done
 
 # Window/level drag: answered from the cached projection.
 view='{"slab": {"thickness_mm": 37.5}}'
-"${on_server[@]}" "$render" --volume phantom --view "$view" --bench-window --bench-seconds "$seconds" --quiet 2>/dev/null | tail -1 >"$out/render-window.json"
+"${on_server[@]}" "$render" "${backend[@]}" --volume phantom --view "$view" --bench-window --bench-seconds "$seconds" --quiet 2>/dev/null | tail -1 >"$out/render-window.json"
 echo "window-only slabcast-render --bench-window: $(python3 -c "import json;d=json.load(open('$out/render-window.json'));print(f\"{d['pairs_per_s']:.2f} pairs/s, {d['ms_per_pair']:.1f} ms/pair\")")"
 half='{"slab": {"thickness_mm": 37.5}, "image": {"width": 256, "height": 256}}'
-"${on_server[@]}" "$render" --volume phantom --view "$half" --bench-window --bench-seconds "$seconds" --quiet 2>/dev/null | tail -1 >"$out/render-window-half.json"
+"${on_server[@]}" "$render" "${backend[@]}" --volume phantom --view "$half" --bench-window --bench-seconds "$seconds" --quiet 2>/dev/null | tail -1 >"$out/render-window-half.json"
 echo "window-only, 256 x 256 (the interactive size): $(python3 -c "import json;d=json.load(open('$out/render-window-half.json'));print(f\"{d['pairs_per_s']:.2f} pairs/s, {d['ms_per_pair']:.2f} ms/pair\")")"
 # 240 commands/s (a fast mouse) and 1000 (a saturating script), final pairs only (raw) and with the
 # default interactive pairs; the server's CPU a pair says what the drag costs it, apart from the load

@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstdlib>
 #include <span>
 #include <string>
 
@@ -112,6 +113,20 @@ void quantizeDisplay(std::span<const float> g, int bits, std::span<uint16_t> out
     }
 }
 
+// SLABCAST_CPU_THREADS=N (when the caller asked for all cores) and SLABCAST_CPU_SIMD=avx3|avx2|sse4|
+// scalar override the defaults, for measurements on one machine (README.md's tables).
+int threadsFromEnvironment(int threads) {
+    const char* env = std::getenv("SLABCAST_CPU_THREADS");
+    const int n = env ? std::atoi(env) : 0;
+    return threads > 0 ? threads : n > 0 ? n : tbb::this_task_arena::max_concurrency();
+}
+
+void simdFromEnvironment() {
+    if (const char* env = std::getenv("SLABCAST_CPU_SIMD"); env && *env) {
+        forceKernelTarget(env);  // an unknown or unsupported name leaves the best target
+    }
+}
+
 }  // namespace
 
 struct CpuRenderer::Arena {
@@ -120,10 +135,11 @@ struct CpuRenderer::Arena {
 };
 
 CpuRenderer::CpuRenderer(int threads)
-    : mThreads(threads > 0 ? threads : tbb::this_task_arena::max_concurrency()),
+    : mThreads(threadsFromEnvironment(threads)),
       mArena(std::make_unique<Arena>(mThreads)),
       mCache(CACHE_ENTRIES, CACHE_BYTES) {
     keepFrameBuffersOnHeap();
+    simdFromEnvironment();
 }
 
 CpuRenderer::~CpuRenderer() = default;
