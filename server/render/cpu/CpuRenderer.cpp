@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <cmath>
 #include <cstdlib>
+#include <new>
 #include <span>
 #include <string>
 
@@ -174,16 +175,33 @@ proto::Result<int> CpuRenderer::addVolume(std::shared_ptr<const volume::Volume> 
     return id;
 }
 
-void CpuRenderer::cast(const CastPlan& plan, int eyes, float* hu) {
-    const int bands = (plan.height + ROWS_PER_TASK - 1) / ROWS_PER_TASK;
-    const std::size_t eyePixels = static_cast<std::size_t>(plan.width) * plan.height;
+void CpuRenderer::castAndWindow(const CastPlan* plan, int eyes, float* hu, const proto::View& view,
+                                StereoPair& pair) {
+    const int width = view.image.width, height = view.image.height;
+    const int bands = (height + ROWS_PER_TASK - 1) / ROWS_PER_TASK;
+    const std::size_t eyePixels = static_cast<std::size_t>(width) * height;
+    const bool display = plan && plan->mode == CastMode::WeightedMaxDisplay;
+    GreyImage* images[2] = {&pair.left, &pair.right};
     mArena->arena.execute([&] {
         tbb::parallel_for(tbb::blocked_range<int>(0, eyes * bands), [&](const tbb::blocked_range<int>& r) {
             for (int task = r.begin(); task != r.end(); ++task) {
                 const int eye = task / bands;
                 const int v0 = (task % bands) * ROWS_PER_TASK;
-                castRows(plan, eye, v0, std::min(v0 + ROWS_PER_TASK, plan.height),
-                         hu + static_cast<std::size_t>(eye) * eyePixels);
+                const int v1 = std::min(v0 + ROWS_PER_TASK, height);
+                float* eyeHu = hu + static_cast<std::size_t>(eye) * eyePixels;
+                if (plan) {
+                    castRows(*plan, eye, v0, v1, eyeHu);
+                }
+                // Windowed while the band's projection is still in cache, on the same core.
+                const std::size_t first = static_cast<std::size_t>(v0) * width;
+                const std::size_t count = static_cast<std::size_t>(v1 - v0) * width;
+                const std::span<const float> in(eyeHu + first, count);
+                const std::span<uint16_t> out(images[eye]->pixels.data() + first, count);
+                if (display) {
+                    quantizeDisplay(in, view.image.bits, out);
+                } else {
+                    windowMap(in, view.window, view.image.bits, out);
+                }
             }
         });
     });
@@ -191,6 +209,26 @@ void CpuRenderer::cast(const CastPlan& plan, int eyes, float* hu) {
 
 proto::Result<StereoPair> CpuRenderer::render(int volumeId, const proto::View& view,
                                               const RenderOptions& options, RenderStats* stats) {
+    // Nothing escapes a render: an allocation that fails (a huge image) or an exception from a task
+    // (oneTBB rethrows it here) becomes the render's error, and the renderer stays usable.
+    try {
+        return renderOrThrow(volumeId, view, options, stats);
+    } catch (const std::bad_alloc&) {
+        mUncached = {};
+        std::vector<HostProjection> evicted;
+        mCache.clear(evicted);
+        return makeError(ErrorCode::TooLarge, "cpu renderer: out of memory for a " +
+                                                  std::to_string(view.image.width) + "x" +
+                                                  std::to_string(view.image.height) + " pair");
+    } catch (const std::exception& e) {
+        std::vector<HostProjection> evicted;
+        mCache.clear(evicted);  // an entry may hold a half-cast projection
+        return makeError(ErrorCode::Internal, std::string("cpu renderer: ") + e.what());
+    }
+}
+
+proto::Result<StereoPair> CpuRenderer::renderOrThrow(int volumeId, const proto::View& view,
+                                                     const RenderOptions& options, RenderStats* stats) {
     const auto it = mVolumes.find(volumeId);
     if (it == mVolumes.end()) {
         return makeError(ErrorCode::UnknownVolume, "cpu renderer: no volume with id " + std::to_string(volumeId));
@@ -211,11 +249,10 @@ proto::Result<StereoPair> CpuRenderer::render(int volumeId, const proto::View& v
     }
     const int eyes = g.monoscopic ? 1 : 2;
     const std::size_t n = static_cast<std::size_t>(w) * h;
-    const bool weightedMip = view.mode == ProjectionMode::Mip && g.planes.falloffPerPlane != 0.0;
     const bool useCache = options.useProjectionCache && projectionCacheable(view.mode, g.planes.falloffPerPlane);
 
     // The projection: from the cache, or cast into a cache entry or the reused uncached buffer.
-    const float* projection = nullptr;
+    float* projection = nullptr;
     bool fromCache = false;
     float* target = nullptr;
     if (useCache) {
@@ -236,16 +273,6 @@ proto::Result<StereoPair> CpuRenderer::render(int volumeId, const proto::View& v
         mUncached.resize(n * static_cast<std::size_t>(eyes));
         target = mUncached.data();
     }
-    if (target) {
-        if (g.planes.empty()) {
-            std::fill(target, target + n * static_cast<std::size_t>(eyes),
-                      weightedMip ? 0.0f : PROJECTION_NO_SAMPLE);
-        } else {
-            cast(makePlan(g, view, it->second.voxels()), eyes, target);
-        }
-        projection = target;
-    }
-
     StereoPair pair;
     GreyImage* images[2] = {&pair.left, &pair.right};
     for (int e = 0; e < 2; ++e) {
@@ -254,13 +281,17 @@ proto::Result<StereoPair> CpuRenderer::render(int volumeId, const proto::View& v
         images[e]->bits = view.image.bits;
     }
     for (int e = 0; e < eyes; ++e) {
-        const std::span<const float> eyeProjection(projection + static_cast<std::size_t>(e) * n, n);
         images[e]->pixels.resize(n);
-        if (weightedMip) {
-            quantizeDisplay(eyeProjection, view.image.bits, images[e]->pixels);
-        } else {
-            windowMap(eyeProjection, view.window, view.image.bits, images[e]->pixels);
-        }
+    }
+    if (target && g.planes.empty()) {
+        // No plane meets the volume: no sample anywhere, which every mode windows to 0.
+        std::fill(target, target + n * static_cast<std::size_t>(eyes), PROJECTION_NO_SAMPLE);
+        castAndWindow(nullptr, eyes, target, view, pair);
+    } else if (target) {
+        const CastPlan plan = makePlan(g, view, it->second.voxels());
+        castAndWindow(&plan, eyes, target, view, pair);
+    } else {
+        castAndWindow(nullptr, eyes, projection, view, pair);  // windows the cached projection
     }
     if (g.monoscopic) {
         pair.right.pixels = pair.left.pixels;

@@ -144,10 +144,12 @@ void CastRowsMode(const CastPlan& p, int eyeIndex, int v0, int v1, float* HWY_RE
             VF mHi = hn::Min(hn::Min(xHi, yHi), hn::Min(hn::IfThenElse(upZ, big, frontHi), lastM));
             mLo = hn::IfThenElse(live, hn::Ceil(mLo), big);
             mHi = hn::IfThenElse(live, hn::Floor(mHi), negBig);
-            hn::StoreU(ax, df, &band.ax[at]);
-            hn::StoreU(bx, df, &band.bx[at]);
-            hn::StoreU(ay, df, &band.ay[at]);
-            hn::StoreU(by, df, &band.by[at]);
+            // Lanes without samples still compute addresses (masked out later): zero their tables so
+            // that no NaN (0 / 0 of a parallel ray) can reach the float -> int conversion.
+            hn::StoreU(hn::IfThenElseZero(live, ax), df, &band.ax[at]);
+            hn::StoreU(hn::IfThenElseZero(live, bx), df, &band.bx[at]);
+            hn::StoreU(hn::IfThenElseZero(live, ay), df, &band.ay[at]);
+            hn::StoreU(hn::IfThenElseZero(live, by), df, &band.by[at]);
             hn::StoreU(mLo, df, &band.mLo[at]);
             hn::StoreU(mHi, df, &band.mHi[at]);
             hn::StoreU(initial, df, &band.acc[at]);
