@@ -420,8 +420,14 @@ bool StreamServer::takeCommandToken(Connection& c) {
 
 void StreamServer::handleMessage(Connection& c, const std::string& text) {
     std::optional<uint32_t> seq;
-    if (!takeCommandToken(c)) {
-        (void)proto::parseClientMessage(text, seq);  // only for the seq the error reply carries
+    auto parsed = proto::parseClientMessage(text, seq);
+    // Views are latest-wins: one over the rate is merged into the session's pending view like any
+    // other, and the render service renders the newest when the session's turn comes, so the last
+    // view of a fast drag or a burst is never lost and nothing queues. The token bucket limits what
+    // costs more than a merge: open, settings, ping, stats (each a reply or a fresh render) and
+    // messages that do not parse (each an error reply).
+    const bool view = parsed && parsed.value().type == "view";
+    if (!view && !takeCommandToken(c)) {
         queueError(
             c,
             makeError(ErrorCode::RateLimited, "commands must come at most " +
@@ -432,7 +438,6 @@ void StreamServer::handleMessage(Connection& c, const std::string& text) {
             seq);
         return;
     }
-    auto parsed = proto::parseClientMessage(text, seq);
     if (!parsed) {
         queueError(c, parsed.error(), seq);
         return;

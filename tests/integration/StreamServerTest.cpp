@@ -236,6 +236,60 @@ TEST(StreamServer, BurstOfCommandsIsCoalescedAndTheLastWins) {
     EXPECT_GT(metric(server.port(), "slabcast_pairs_coalesced_total"), 0u);
 }
 
+// Views are latest-wins and never rate-limited (issue 11, defect 1): a 1,000-view burst and a
+// closed-loop client that sends its next view the moment a pair arrives both get the pair of their
+// last seq, with the token bucket set far below their rate; other messages are still limited.
+TEST(StreamServer, ViewsOverTheRateAreMergedAndTheLastAlwaysComes) {
+    ServerProcess server(withArgs({"--max-commands-per-s", "5", "--command-burst", "3"}));
+    ASSERT_GT(server.port(), 0);
+    auto client = TestClient::connect(server.port());
+    ASSERT_TRUE(client);
+    client->sendJson({{"type", "settings"}, {"encoding", "raw"}, {"interactive", false}});
+    openVolume(*client);
+    ASSERT_TRUE(waitFinal(*client, 0));
+    constexpr int BURST = 1000;
+    json patch;
+    for (int seq = 1; seq <= BURST; ++seq) {
+        patch = {{"image", {{"width", 48}, {"height", 40}}}, {"window", {{"level", -600 + seq}}}};
+        client->sendJson({{"type", "view"}, {"seq", seq}, {"view", patch}});
+    }
+    std::vector<std::string> texts;
+    auto last = waitFinal(*client, BURST, nullptr, &texts, 60s);
+    ASSERT_TRUE(last) << "no final pair for seq " << BURST;
+    for (const std::string& t : texts) {
+        EXPECT_EQ(t.find("rate_limited"), std::string::npos) << t;
+    }
+    ExpectedRenders expected;
+    proto::View want = viewFrom(SMALL_VIEW);
+    ASSERT_TRUE(proto::applyViewPatch(want, patch).hasValue());
+    EXPECT_EQ(last->images.left.pixels, expected.render(want).left.pixels);
+
+    // Closed loop: the next view as soon as any pair answers the last one (bounded in count and time).
+    // Final pairs only (settings above), so the pair that answers a seq is its final pair.
+    uint32_t seq = BURST;
+    const auto deadline = std::chrono::steady_clock::now() + 30s;
+    for (int i = 0; i < 300 && std::chrono::steady_clock::now() < deadline; ++i) {
+        ++seq;
+        client->sendJson({{"type", "view"}, {"seq", seq}, {"view", {{"window", {{"width", 800 + i}}}}}});
+        ASSERT_TRUE(waitFinal(*client, seq, nullptr, &texts, 10s)) << "no pair answered seq " << seq;
+    }
+    EXPECT_GT(seq, static_cast<uint32_t>(BURST) + 50) << "the closed loop ran too slowly to test anything";
+    for (const std::string& t : texts) {
+        EXPECT_EQ(t.find("rate_limited"), std::string::npos) << t;
+    }
+    // The limit still holds for what it is for.
+    for (int i = 0; i < 8; ++i) {
+        client->sendJson({{"type", "ping"}, {"id", i}});
+    }
+    int limited = 0;
+    for (int i = 0; i < 8; ++i) {
+        auto reply = client->nextJson(10s);
+        ASSERT_TRUE(reply);
+        limited += reply->value("code", "") == "rate_limited";
+    }
+    EXPECT_GE(limited, 1);
+}
+
 TEST(StreamServer, SameStateIsRenderedOnceForTwoClients) {
     ServerProcess server(BASE_ARGS);
     ASSERT_GT(server.port(), 0);
