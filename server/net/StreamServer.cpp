@@ -85,7 +85,9 @@ StreamServer::StreamServer(ServerConfig config, const session::Catalog& catalog,
       mCatalog(catalog),
       mRender(render),
       mMetrics(metrics),
-      mBackendName(std::move(backendName)) {}
+      mBackendName(std::move(backendName)),
+      mFullReason("the server is full: all " + std::to_string(mConfig.maxSessions) +
+                  " sessions (max_sessions) are in use; try again later or another server") {}
 
 StreamServer::~StreamServer() {
     if (lws_context* ctx = mContext.exchange(nullptr)) {
@@ -268,16 +270,22 @@ int StreamServer::onFilter(lws* wsi) {
     const std::string uri = header(wsi, WSI_TOKEN_GET_URI);
     char peer[64] = "?";
     lws_get_peer_simple(wsi, peer, sizeof peer);
-    auto refuse = [&](const char* why) {
+    // The handshake is still HTTP here, so a refusal is an HTTP answer with a reason (a router can
+    // try another backend on a 503; a client can say why), not a closed socket.
+    auto refuse = [&](unsigned status, const char* why) {
         mMetrics.refusedConnections++;
+        if (status == HTTP_STATUS_SERVICE_UNAVAILABLE) {
+            mMetrics.refusedFull++;
+        }
         spdlog::warn("refused websocket from {} for {}: {}", peer, uri, why);
+        lws_return_http_status(wsi, status, why);
         return -1;
     };
     if (!protocol || std::strcmp(protocol->name, "slabcast") != 0) {
-        return refuse("subprotocol slabcast not requested");
+        return refuse(HTTP_STATUS_BAD_REQUEST, "subprotocol slabcast not requested");
     }
     if (uri != proto::endpoint().path) {
-        return refuse("websocket path is not /stream");
+        return refuse(HTTP_STATUS_NOT_FOUND, "websocket path is not /stream");
     }
     if (!mConfig.allowedOrigins.empty()) {
         const std::string origin = header(wsi, WSI_TOKEN_ORIGIN);
@@ -286,7 +294,7 @@ int StreamServer::onFilter(lws* wsi) {
             allowed = allowed || o == origin;
         }
         if (!allowed) {
-            return refuse("origin not allowed");
+            return refuse(HTTP_STATUS_FORBIDDEN, "origin not allowed");
         }
     }
     if (!mConfig.token.empty()) {
@@ -315,11 +323,11 @@ int StreamServer::onFilter(lws* wsi) {
             }
         }
         if (!equalConstantTime(presented, mConfig.token)) {
-            return refuse(presented.empty() ? "no token" : "wrong token");
+            return refuse(HTTP_STATUS_UNAUTHORIZED, presented.empty() ? "no token" : "wrong token");
         }
     }
     if (static_cast<int>(mConnections.size()) >= mConfig.maxSessions) {
-        return refuse("session limit reached");
+        return refuse(HTTP_STATUS_SERVICE_UNAVAILABLE, mFullReason.c_str());
     }
     return 0;
 }

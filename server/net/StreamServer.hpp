@@ -72,6 +72,7 @@ class StreamServer {
     session::RenderService& mRender;
     session::ServerMetrics& mMetrics;
     std::string mBackendName;
+    std::string mFullReason;  // the 503's text at the session limit
 
     std::atomic<lws_context*> mContext{nullptr};
     lws_vhost* mVhost = nullptr;

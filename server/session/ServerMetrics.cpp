@@ -112,6 +112,9 @@ std::string ServerMetrics::prometheusText() const {
     counter(out, "slabcast_render_errors_total", "Renders or encodings that failed.", renderErrors.load());
     counter(out, "slabcast_refused_connections_total", "Connections refused (token, origin, session limit).",
             refusedConnections.load());
+    counter(out, "slabcast_refused_full_total",
+            "Websocket handshakes answered 503 because every session (max_sessions) was in use.",
+            refusedFull.load());
     renderSeconds.write(out, "slabcast_render_seconds", "Time one render took.");
     encodeSeconds.write(out, "slabcast_encode_seconds", "Time encoding one pair took.");
     writeProcessMetrics(out);

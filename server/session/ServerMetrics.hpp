@@ -42,6 +42,7 @@ struct ServerMetrics {
     std::array<std::atomic<uint64_t>, static_cast<std::size_t>(proto::ErrorCode::Internal) + 1> errors{};
     std::atomic<uint64_t> renderErrors{0};
     std::atomic<uint64_t> refusedConnections{0};
+    std::atomic<uint64_t> refusedFull{0};  // of those: at the session limit (answered 503)
     Histogram renderSeconds;
     Histogram encodeSeconds;
 

@@ -160,6 +160,10 @@ ProgramResult runProgram(const std::vector<std::string>& argv, std::chrono::mill
 }
 
 HttpReply httpGet(int port, const std::string& path, std::chrono::milliseconds timeout) {
+    return httpRequest(port, "GET " + path + " HTTP/1.0\r\nHost: 127.0.0.1\r\n\r\n", timeout);
+}
+
+HttpReply httpRequest(int port, const std::string& request, std::chrono::milliseconds timeout) {
     HttpReply reply;
     const int fd = socket(AF_INET, SOCK_STREAM, 0);
     sockaddr_in addr{};
@@ -170,7 +174,6 @@ HttpReply httpGet(int port, const std::string& path, std::chrono::milliseconds t
         close(fd);
         return reply;
     }
-    const std::string request = "GET " + path + " HTTP/1.0\r\nHost: 127.0.0.1\r\n\r\n";
     if (send(fd, request.data(), request.size(), MSG_NOSIGNAL) != static_cast<ssize_t>(request.size())) {
         close(fd);
         return reply;
