@@ -17,17 +17,11 @@
 #include <CLI/CLI.hpp>
 
 #include "net/StreamServer.hpp"
-#include "render/ReferenceRenderer.hpp"
+#include "render/Backends.hpp"
+#include "render/RendererFactory.hpp"
 #include "session/Catalog.hpp"
 #include "session/RenderService.hpp"
 #include "slabcast/proto/ProtocolDefinition.hpp"
-
-#if __has_include("render/RendererFactory.hpp")
-#include "render/RendererFactory.hpp"
-#define SLABCAST_HAVE_RENDERER_FACTORY 1
-#else
-#define SLABCAST_HAVE_RENDERER_FACTORY 0
-#endif
 
 namespace slabcast::server {
 
@@ -35,18 +29,18 @@ namespace {
 
 constexpr const char* SERVER_VERSION = "0.1.0";
 
+// Called on the render thread (RenderService makes the renderer there); `chosen` gets the backend
+// that renders (what auto picked), read once start() has returned.
 proto::Result<std::unique_ptr<render::Renderer>> makeServerRenderer(const std::string& backend,
-                                                                    const std::string& glApi) {
-#if SLABCAST_HAVE_RENDERER_FACTORY
-    return render::makeRenderer(backend, glApi,
-                                [](const std::string& line) { spdlog::info("renderer: {}", line); });
-#else
-    (void)glApi;
-    if (backend != "reference") {
-        return proto::makeError(proto::ErrorCode::Unsupported, "backend " + backend + " is not built in");
+                                                                    const std::string& glApi,
+                                                                    std::string& chosen) {
+    auto made = render::makeBackend(backend, glApi,
+                                    [](const std::string& line) { spdlog::info("renderer: {}", line); });
+    if (!made) {
+        return made.error();
     }
-    return std::unique_ptr<render::Renderer>(std::make_unique<render::ReferenceRenderer>());
-#endif
+    chosen = made->backend;
+    return std::move(made->renderer);
 }
 
 std::string readTokenFile(const std::string& path) {
@@ -76,7 +70,7 @@ int runServerCommand(int argc, char** argv) {
     config.webRoot =
         std::filesystem::is_directory(SLABCAST_DEFAULT_WEB_ROOT) ? SLABCAST_DEFAULT_WEB_ROOT : "";
 #endif
-    std::string backend = SLABCAST_HAVE_RENDERER_FACTORY ? "gl" : "reference";
+    std::string backend{render::AUTO_BACKEND};
     std::string glApi = "auto";
     std::string tokenFile;
     bool allowNoToken = false;
@@ -99,10 +93,12 @@ int runServerCommand(int argc, char** argv) {
     app.add_option("--port", config.port, "TCP port (0: any free port; the readiness line says which)")
         ->check(CLI::Range(0, 65535));
     app.add_option("--bind", config.bindAddress, "Address to listen on");
-    app.add_option("--backend", backend, "Renderer: gl or reference")
-        ->check(CLI::IsMember({"gl", "cpu", "reference"}));
-    app.add_option("--gl", glApi, "GL API: auto, egl or osmesa")
-        ->check(CLI::IsMember({"auto", "egl", "osmesa"}));
+    app.add_option("--backend", backend, "Renderer:" + render::specHelp(render::BACKENDS))
+        ->check(CLI::IsMember(render::backendNames()))
+        ->capture_default_str();
+    app.add_option("--gl", glApi, "GL API:" + render::specHelp(render::GL_APIS))
+        ->check(CLI::IsMember(render::glApiNames()))
+        ->capture_default_str();
     app.add_option("--token", config.token,
                    "Token clients must present (?token= or subprotocol slabcast.token.T)");
     app.add_option("--token-file", tokenFile, "Read the token from the first line of this file")
@@ -205,8 +201,9 @@ int runServerCommand(int argc, char** argv) {
     }
 
     session::ServerMetrics metrics;
+    std::string chosenBackend;  // written on the render thread before start() returns
     session::RenderService render(
-        catalog.value(), metrics, [&] { return makeServerRenderer(backend, glApi); },
+        catalog.value(), metrics, [&] { return makeServerRenderer(backend, glApi, chosenBackend); },
         std::chrono::milliseconds(config.idleFinalMs));
     net::StreamServer* serverPointer = nullptr;
     std::atomic<net::StreamServer*> wakeTarget{nullptr};
@@ -219,7 +216,8 @@ int runServerCommand(int argc, char** argv) {
         spdlog::error("renderer: {}", started.error().message);
         return 1;
     }
-    spdlog::info("renderer {}", started.value());
+    spdlog::info("renderer {} (backend {})", started.value(), chosenBackend);
+    metrics.setRenderer(chosenBackend, started.value());
 
     lws_set_log_level(LLL_ERR | LLL_WARN, [](int level, const char* line) {
         std::string text = line;

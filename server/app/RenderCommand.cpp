@@ -14,6 +14,7 @@
 
 #include "app/Benchmark.hpp"
 #include "app/ImageFiles.hpp"
+#include "render/Backends.hpp"
 #include "render/RendererFactory.hpp"
 #include "slabcast/proto/Geometry.hpp"
 #include "slabcast/proto/ViewCodec.hpp"
@@ -30,7 +31,7 @@ struct Options {
     std::string volume = "phantom";
     std::string view = "{}";
     std::string left, right, anaglyph, sideBySide;
-    std::string backend = "gl";
+    std::string backend{render::AUTO_BACKEND};
     std::string glApi = "auto";
     bool bench = false;
     bool benchWindow = false;
@@ -45,7 +46,9 @@ int fail(int code, const std::string& message) {
     std::cerr << "slabcast-render: " << message << "\n";
     if (code == EXIT_BAD_INPUT) {
         std::cerr << "usage: slabcast-render --volume PATH|phantom --view JSON --left L.png --right R.png "
-                     "[--backend gl|reference] [--gl auto|egl|osmesa] (see --help)\n";
+                     "[--backend "
+                  << render::specList(render::BACKENDS, "|", "|") << "] [--gl "
+                  << render::specList(render::GL_APIS, "|", "|") << "] (see --help)\n";
     }
     return code;
 }
@@ -105,11 +108,11 @@ int runRenderCommand(int argc, char** argv) {
     app.add_option("--right", o.right, "right eye image file");
     app.add_option("--anaglyph", o.anaglyph, "red-cyan anaglyph image file (red = left eye)");
     app.add_option("--side-by-side", o.sideBySide, "side-by-side image file (left | right)");
-    app.add_option("--backend", o.backend, "renderer")
-        ->check(CLI::IsMember({"gl", "cpu", "reference"}))
+    app.add_option("--backend", o.backend, "renderer:" + render::specHelp(render::BACKENDS))
+        ->check(CLI::IsMember(render::backendNames()))
         ->capture_default_str();
-    app.add_option("--gl", o.glApi, "GL context API (auto: EGL, then OSMesa)")
-        ->check(CLI::IsMember({"auto", "egl", "osmesa"}))
+    app.add_option("--gl", o.glApi, "GL context API:" + render::specHelp(render::GL_APIS))
+        ->check(CLI::IsMember(render::glApiNames()))
         ->capture_default_str();
     app.add_flag("--bench", o.bench, "render the view repeatedly with every cache off; last line JSON");
     app.add_flag("--bench-window", o.benchWindow,
@@ -195,11 +198,17 @@ int runRenderCommand(int argc, char** argv) {
         }
     }
 
-    auto renderer = render::makeRenderer(o.backend, o.glApi);
-    if (!renderer) {
-        return fail(EXIT_RENDER_FAILED, renderer.error().message);
+    // auto: the probe's choice and every candidate's timing go to stderr (BackendProbe.hpp).
+    auto made = render::makeBackend(o.backend, o.glApi, [&](const std::string& line) {
+        if (!o.quiet) {
+            std::fprintf(stderr, "renderer: %s\n", line.c_str());
+        }
+    });
+    if (!made) {
+        return fail(EXIT_RENDER_FAILED, made.error().message);
     }
-    auto id = (*renderer)->addVolume(*volume);
+    render::Renderer& renderer = *made->renderer;
+    auto id = renderer.addVolume(*volume);
     if (!id) {
         return fail(EXIT_RENDER_FAILED, id.error().message);
     }
@@ -207,12 +216,12 @@ int runRenderCommand(int argc, char** argv) {
         const auto& v = **volume;
         std::fprintf(stderr, "volume %s: %dx%dx%d voxels of %.3gx%.3gx%.3g mm; renderer %s\n", v.name.c_str(),
                      v.dims.x, v.dims.y, v.dims.z, v.spacingMm.x, v.spacingMm.y, v.spacingMm.z,
-                     (*renderer)->name().c_str());
+                     renderer.name().c_str());
     }
 
     if (anyOutput) {
         render::RenderStats stats;
-        auto pair = (*renderer)->render(*id, view, {}, &stats);
+        auto pair = renderer.render(*id, view, {}, &stats);
         if (!pair) {
             return fail(EXIT_RENDER_FAILED, pair.error().message);
         }
@@ -238,14 +247,14 @@ int runRenderCommand(int argc, char** argv) {
 
     const BenchLimits limits{o.benchPairs, o.benchSeconds, 2};
     if (o.benchTables) {
-        auto tables = paperTables(**renderer, *id, (*volume)->spacingMm.z, view, limits);
+        auto tables = paperTables(renderer, *id, (*volume)->spacingMm.z, view, limits);
         if (!tables) {
             return fail(EXIT_RENDER_FAILED, tables.error().message);
         }
         std::printf("%s\n", tables->dump().c_str());
     }
     if (!benchViews.empty()) {
-        auto r = benchmarkViews(**renderer, *id, benchViews, limits);
+        auto r = benchmarkViews(renderer, *id, benchViews, limits);
         if (!r) {
             return fail(EXIT_RENDER_FAILED, r.error().message);
         }
@@ -256,7 +265,8 @@ int runRenderCommand(int argc, char** argv) {
                             {"ms_per_pair_mean", r->pairs ? r->totalMs / r->pairs : 0.0},
                             {"ms_per_pair_median", r->medianMs},
                             {"cpu_ms_per_pair", r->pairs ? r->cpuMs / r->pairs : 0.0},
-                            {"renderer", (*renderer)->name()},
+                            {"renderer", renderer.name()},
+                            {"backend", made->backend},
                             {"bench_views", o.benchViews}};
         std::printf("%s\n", j.dump().c_str());
     }
@@ -264,12 +274,13 @@ int runRenderCommand(int argc, char** argv) {
         if (windowOnly ? !o.benchWindow : !o.bench) {
             continue;
         }
-        auto r = benchmarkView(**renderer, *id, view, windowOnly, limits);
+        auto r = benchmarkView(renderer, *id, view, windowOnly, limits);
         if (!r) {
             return fail(EXIT_RENDER_FAILED, r.error().message);
         }
         nlohmann::json j = benchToJson(*r);
-        j["renderer"] = (*renderer)->name();
+        j["renderer"] = renderer.name();
+        j["backend"] = made->backend;
         j["window_only"] = windowOnly;
         j["planes"] = proto::slabPlanes(view, (*volume)->shape()).count;
         j["volume"] = {{"dims", {(*volume)->dims.x, (*volume)->dims.y, (*volume)->dims.z}},

@@ -1,6 +1,7 @@
 // slabcast-encode-bench: measures each pair encoding on a rendered pair of the phantom (size and time),
 // which is how slabcast-server's default encodings were chosen (server/encode/README.md).
-// Usage: slabcast-encode-bench [--volume phantom] [--backend gl|reference] [--view JSON] [--repeat 20]
+// Usage: slabcast-encode-bench [--volume phantom] [--backend NAME (render/Backends.hpp)] [--view JSON]
+//        [--repeat 20]
 
 #include <chrono>
 #include <cstdio>
@@ -10,6 +11,7 @@
 
 #include "encode/ImageDecoder.hpp"
 #include "encode/ImageEncoder.hpp"
+#include "render/Backends.hpp"
 #include "render/RendererFactory.hpp"
 #include "slabcast/proto/ViewCodec.hpp"
 #include "volume/VolumeLoader.hpp"
@@ -17,10 +19,12 @@
 int main(int argc, char** argv) {
     using namespace slabcast;
     CLI::App app{"slabcast-encode-bench: size and speed of each pair encoding"};
-    std::string volumeSource = "phantom", backend = "gl", viewText = "{}";
+    std::string volumeSource = "phantom", backend{render::AUTO_BACKEND}, viewText = "{}";
     int repeat = 20;
     app.add_option("--volume", volumeSource, "Volume");
-    app.add_option("--backend", backend, "gl or reference");
+    app.add_option("--backend", backend, "Renderer:" + render::specHelp(render::BACKENDS))
+        ->check(CLI::IsMember(render::backendNames()))
+        ->capture_default_str();
     app.add_option("--view", viewText, "Partial view JSON");
     app.add_option("--repeat", repeat, "Encodings timed per case")->check(CLI::Range(1, 10000));
     CLI11_PARSE(app, argc, argv);

@@ -1,12 +1,15 @@
 # slabcast_render: the Renderer interface and its implementations (float64 reference, GL through EGL
-# or OSMesa, the CPU renderer with oneTBB and Google Highway) and the factory that picks one. GL entry points come from the backend's GetProcAddress
-# (gl/GlFunctions.hpp), so neither libGL nor libOpenGL is linked: only libEGL and libOSMesa.
+# or OSMesa, the CPU renderer with oneTBB and Google Highway), the list of backends (Backends.hpp),
+# the factory that makes one and the probe behind --backend auto (BackendProbe). GL entry points come
+# from the backend's GetProcAddress (gl/GlFunctions.hpp), so neither libGL nor libOpenGL is linked:
+# only libEGL and libOSMesa.
 pkg_check_modules(EGL REQUIRED IMPORTED_TARGET egl)
 pkg_check_modules(OSMESA REQUIRED IMPORTED_TARGET osmesa)
 find_package(TBB CONFIG REQUIRED)
 find_package(hwy CONFIG REQUIRED)
 
 add_library(slabcast_render STATIC
+  BackendProbe.cpp
   HeapTuning.cpp
   ReferenceRenderer.cpp
   RendererFactory.cpp

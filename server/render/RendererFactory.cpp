@@ -2,6 +2,8 @@
 
 #include <cstdlib>
 
+#include "render/BackendProbe.hpp"
+#include "render/Backends.hpp"
 #include "render/HeapTuning.hpp"
 #include "render/ReferenceRenderer.hpp"
 #include "render/cpu/CpuRenderer.hpp"
@@ -46,33 +48,13 @@ proto::Result<std::unique_ptr<Renderer>> glOn(proto::Result<std::unique_ptr<Cont
     return std::unique_ptr<Renderer>(std::move(*renderer));
 }
 
-}  // namespace
-
-proto::Result<std::unique_ptr<Renderer>> makeRenderer(const std::string& backend, const std::string& glApi,
-                                                      const std::function<void(const std::string&)>& log) {
-    auto say = [&](const std::string& s) {
-        if (log) {
-            log(s);
-        }
-    };
-    keepFrameBuffersOnHeap();
-    if (backend == "reference") {
-        return std::unique_ptr<Renderer>(std::make_unique<ReferenceRenderer>());
-    }
-    if (backend == "cpu") {
-        return std::unique_ptr<Renderer>(std::make_unique<cpu::CpuRenderer>());
-    }
-    if (backend != "gl") {
-        return makeError(ErrorCode::OutOfRange, "backend must be gl, cpu or reference, got '" + backend + "'");
-    }
+proto::Result<std::unique_ptr<Renderer>> makeGl(const std::string& glApi,
+                                                const std::function<void(const std::string&)>& say) {
     if (glApi == "egl") {
         return glOn(gl::EglContext::create());
     }
     if (glApi == "osmesa") {
         return glOn(gl::OsMesaContext::create());
-    }
-    if (glApi != "auto") {
-        return makeError(ErrorCode::OutOfRange, "gl api must be auto, egl or osmesa, got '" + glApi + "'");
     }
     auto egl = glOn(gl::EglContext::create());
     if (egl) {
@@ -87,6 +69,71 @@ proto::Result<std::unique_ptr<Renderer>> makeRenderer(const std::string& backend
     }
     return makeError(ErrorCode::BackendError, "gl: EGL failed (" + egl.error().message +
                                                   "); OSMesa failed (" + osmesa.error().message + ")");
+}
+
+// One backend that is not "auto".
+proto::Result<std::unique_ptr<Renderer>> makeOne(const std::string& backend, const std::string& glApi,
+                                                 const std::function<void(const std::string&)>& say) {
+    if (backend == "reference") {
+        return std::unique_ptr<Renderer>(std::make_unique<ReferenceRenderer>());
+    }
+    if (backend == "cpu") {
+        return std::unique_ptr<Renderer>(std::make_unique<cpu::CpuRenderer>());
+    }
+    if (backend == "gl") {
+        return makeGl(glApi, say);
+    }
+    return makeError(ErrorCode::Internal,
+                     "backend " + backend + " is listed in render/Backends.hpp but not made");
+}
+
+}  // namespace
+
+proto::Result<MadeRenderer> makeBackend(const std::string& backend, const std::string& glApi,
+                                        const std::function<void(const std::string&)>& log) {
+    auto say = [&](const std::string& s) {
+        if (log) {
+            log(s);
+        }
+    };
+    if (!isBackend(backend)) {
+        return makeError(ErrorCode::OutOfRange,
+                         "backend must be " + specList(BACKENDS) + ", got '" + backend + "'");
+    }
+    if (!hasSpec(GL_APIS, glApi)) {
+        return makeError(ErrorCode::OutOfRange,
+                         "gl api must be " + specList(GL_APIS) + ", got '" + glApi + "'");
+    }
+    keepFrameBuffersOnHeap();
+    if (backend != AUTO_BACKEND) {
+        auto renderer = makeOne(backend, glApi, say);
+        if (!renderer) {
+            return renderer.error();
+        }
+        return MadeRenderer{backend, std::move(*renderer)};
+    }
+    std::vector<ProbeCandidate> candidates;
+    for (const BackendSpec& spec : BACKENDS) {
+        if (spec.probed) {
+            const std::string name(spec.name);
+            candidates.push_back({name, [name, glApi, say] { return makeOne(name, glApi, say); }});
+        }
+    }
+    auto choice = probeBackends(candidates);
+    if (!choice) {
+        return choice.error();
+    }
+    say(choice->summary);
+    return MadeRenderer{choice->backend, std::move(choice->renderer)};
+}
+
+proto::Result<std::unique_ptr<Renderer>> makeRenderer(const std::string& backend, const std::string& glApi,
+                                                      const std::function<void(const std::string&)>& log) {
+    auto made = makeBackend(backend, glApi, log);
+    if (!made) {
+        return made.error();
+    }
+    return std::move(made->renderer);
 }
 
 }  // namespace slabcast::render

@@ -1,9 +1,13 @@
 #pragma once
-// Makes a renderer by name, for the CLI and the server: backend "gl" or "reference"; for gl, glApi
-// "egl" (EGL device platform, then surfaceless), "osmesa", or "auto" (EGL first, OSMesa when EGL
-// fails; the log callback says which was used and why). The renderer must then be used from the
-// calling thread (the GL context is current there). The environment variable SLABCAST_GL_FILTER
-// (hardware|manual) overrides how the GL renderer filters the volume (gl/GlRenderer.hpp).
+// Makes a renderer by name, for the CLI and the server: a backend of render/Backends.hpp ("auto",
+// "gl", "cpu", "reference"); for gl, a glApi of the same file: "egl" (EGL device platform, then
+// surfaceless), "osmesa", or "auto" (EGL first, OSMesa when EGL fails; the log callback says which
+// was used and why). "auto" probes every backend Backends.hpp marks as probed (BackendProbe.hpp: a
+// check against the reference, then a short timing) and keeps the fastest that passed; the log gets
+// the choice with every candidate's timing or why it was rejected. The renderer must then be used
+// from the calling thread (the GL context is current there). The environment variable
+// SLABCAST_GL_FILTER (hardware|manual) overrides how the GL renderer filters the volume
+// (gl/GlRenderer.hpp). An unknown name is refused (OutOfRange) with the valid ones listed.
 
 #include <functional>
 #include <memory>
@@ -13,6 +17,15 @@
 
 namespace slabcast::render {
 
+struct MadeRenderer {
+    std::string backend;  // the backend that renders: what "auto" chose, else the one asked for
+    std::unique_ptr<Renderer> renderer;
+};
+
+proto::Result<MadeRenderer> makeBackend(const std::string& backend, const std::string& glApi = "auto",
+                                        const std::function<void(const std::string&)>& log = {});
+
+// makeBackend's renderer.
 proto::Result<std::unique_ptr<Renderer>> makeRenderer(
     const std::string& backend, const std::string& glApi = "auto",
     const std::function<void(const std::string&)>& log = {});

@@ -53,6 +53,22 @@ void counter(std::string& out, const char* name, const char* help, uint64_t valu
            std::to_string(value) + "\n";
 }
 
+// A Prometheus label value: backslash, double quote and newline escaped.
+std::string labelValue(const std::string& value) {
+    std::string out;
+    for (char c : value) {
+        if (c == '\\' || c == '"') {
+            out += '\\';
+            out += c;
+        } else if (c == '\n') {
+            out += "\\n";
+        } else {
+            out += c;
+        }
+    }
+    return out;
+}
+
 // Taken while the program starts (dynamic initialisation, before main).
 const uint64_t PROCESS_START_S = static_cast<uint64_t>(std::time(nullptr));
 
@@ -79,8 +95,26 @@ void writeProcessMetrics(std::string& out) {
 
 }  // namespace
 
+void ServerMetrics::setRenderer(std::string backend, std::string name) {
+    std::lock_guard lock(mRendererMutex);
+    mRendererBackend = std::move(backend);
+    mRendererName = std::move(name);
+}
+
 std::string ServerMetrics::prometheusText() const {
     std::string out;
+    {
+        // An info metric (the OpenMetrics convention as Prometheus clients write it: a gauge of 1
+        // whose labels carry the information).
+        std::lock_guard lock(mRendererMutex);
+        if (!mRendererBackend.empty()) {
+            out +=
+                "# HELP slabcast_renderer_info The renderer in use: its backend and its name.\n"
+                "# TYPE slabcast_renderer_info gauge\n"
+                "slabcast_renderer_info{backend=\"" +
+                labelValue(mRendererBackend) + "\",renderer=\"" + labelValue(mRendererName) + "\"} 1\n";
+        }
+    }
     counter(out, "slabcast_sessions", "Open websocket sessions.", static_cast<uint64_t>(sessions.load()),
             "gauge");
     counter(out, "slabcast_sessions_total", "Websocket sessions accepted.", sessionsTotal.load());

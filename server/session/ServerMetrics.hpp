@@ -1,11 +1,13 @@
 #pragma once
-// The server's counters and histograms, rendered as Prometheus text for /metrics. Every member is an
+// The server's counters and histograms, rendered as Prometheus text for /metrics. Every counter is an
 // atomic, so the lws thread and the render thread update them without a lock; a scrape reads each
-// atomically (the set as a whole is not one snapshot, which Prometheus does not need).
+// atomically (the set as a whole is not one snapshot, which Prometheus does not need). The renderer's
+// names (slabcast_renderer_info) are set once at start-up, under a lock.
 
 #include <array>
 #include <atomic>
 #include <cstdint>
+#include <mutex>
 #include <string>
 
 #include "slabcast/proto/Result.hpp"
@@ -50,9 +52,18 @@ struct ServerMetrics {
         errors[static_cast<std::size_t>(code)].fetch_add(1, std::memory_order_relaxed);
     }
 
+    // The backend that renders (e.g. "cpu", what --backend auto chose) and the renderer's name (e.g.
+    // "cpu (AVX3, 2 threads)"), for slabcast_renderer_info.
+    void setRenderer(std::string backend, std::string name);
+
     // The metrics above, then the process's own (CPU seconds, resident memory, start time), which
     // let an operator turn pairs/s into CPU per pair.
     std::string prometheusText() const;
+
+  private:
+    mutable std::mutex mRendererMutex;
+    std::string mRendererBackend;
+    std::string mRendererName;
 };
 
 }  // namespace slabcast::session

@@ -61,6 +61,36 @@ TEST(StreamServer, HelloDescribesTheServer) {
     EXPECT_GT(hello->at("limits").at("max_sessions").get<int>(), 0);
     EXPECT_GT(hello->at("presets").size(), 4u);
     EXPECT_EQ(hello->at("encodings").size(), 5u);
+    // /metrics names the backend and the renderer too.
+    EXPECT_NE(httpGet(server.port(), "/metrics")
+                  .body.find("\nslabcast_renderer_info{backend=\"reference\",renderer=\"reference\"} 1\n"),
+              std::string::npos);
+}
+
+// With no --backend the server probes the backends (auto) and renders with the fastest that passed
+// its check: the CPU renderer on a machine without a GPU. hello, the readiness line and /metrics name
+// the same renderer.
+TEST(StreamServer, DefaultBackendIsTheProbesChoiceAndNamedEverywhere) {
+    ServerProcess server({"--volume", SMALL_PHANTOM});
+    ASSERT_GT(server.port(), 0);
+    auto client = TestClient::connect(server.port());
+    ASSERT_TRUE(client);
+    auto hello = client->nextJson();
+    ASSERT_TRUE(hello);
+    const std::string name = hello->at("backend");
+    const std::string backend = name.rfind("gl-", 0) == 0 ? "gl" : name.substr(0, name.find(' '));
+    EXPECT_TRUE(backend == "cpu" || backend == "gl") << name;
+    EXPECT_NE(server.readyLine().find("backend=\"" + name + "\""), std::string::npos) << server.readyLine();
+    const std::string metrics = httpGet(server.port(), "/metrics").body;
+    EXPECT_NE(metrics.find("# TYPE slabcast_renderer_info gauge\nslabcast_renderer_info{backend=\"" +
+                           backend + "\",renderer=\"" + name + "\"} 1\n"),
+              std::string::npos)
+        << metrics;
+    // It renders (a second session: openVolume reads the hello itself).
+    auto second = TestClient::connect(server.port());
+    ASSERT_TRUE(second);
+    openVolume(*second);
+    EXPECT_TRUE(waitFinal(*second, 0));
 }
 
 TEST(StreamServer, RawPairIsBitIdenticalToTheRenderer) {
@@ -466,7 +496,7 @@ TEST(StreamServer, HttpEndpoints) {
              {"slabcast_sessions", "slabcast_pairs_sent_total", "slabcast_pairs_coalesced_total",
               "slabcast_render_seconds_bucket", "slabcast_encode_seconds_count", "slabcast_bytes_sent_total",
               "slabcast_errors_total{code=\"bad_json\"}", "process_cpu_seconds_total",
-              "process_resident_memory_bytes", "process_start_time_seconds"}) {
+              "process_resident_memory_bytes", "process_start_time_seconds", "slabcast_renderer_info{"}) {
             EXPECT_NE(metrics.body.find(name), std::string::npos) << name;
         }
         EXPECT_EQ(httpGet(server.port(), "/").body, "<p>client</p>");

@@ -5,6 +5,8 @@ slabcast_add_gtest(GlRendererTest SOURCES GlRendererTest.cpp LIBS slabcast::rend
 add_test(NAME GlAutoFallbackTest COMMAND GlRendererTest --gtest_filter=RendererFactoryTest.AutoFallsBackToOsMesaWhenEglFails)
 set_tests_properties(GlAutoFallbackTest PROPERTIES LABELS render TIMEOUT 120
                      ENVIRONMENT "SLABCAST_TEST_NO_EGL=1;__EGL_VENDOR_LIBRARY_FILENAMES=/nonexistent/egl_vendor.json")
+# --backend auto's choice on fake candidates and a fake clock, then the real probe.
+slabcast_add_gtest(BackendProbeTest SOURCES BackendProbeTest.cpp LIBS slabcast::render LABELS render TIMEOUT 120)
 slabcast_add_gtest(ProjectionCacheTest SOURCES ProjectionCacheTest.cpp LIBS slabcast::render LABELS unit render)
 slabcast_add_gtest(WindowMapTest SOURCES WindowMapTest.cpp LIBS slabcast::render LABELS unit render)
 
