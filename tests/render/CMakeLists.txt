@@ -1,12 +1,16 @@
-# GL renderer tests: GL against the float64 reference on generated volumes (Mesa llvmpipe in CI).
-slabcast_add_gtest(GlRendererTest SOURCES GlRendererTest.cpp LIBS slabcast::render LABELS render TIMEOUT 600)
+# Every renderer (GL on EGL and OSMesa and its variants, CPU and its kernel targets) against the
+# float64 reference on generated volumes, one suite over one list of renderers (Mesa llvmpipe in CI).
+slabcast_add_gtest(RendererConformanceTest SOURCES RendererConformanceTest.cpp LIBS slabcast::render
+                   LABELS render TIMEOUT 600)
+# What only GL has (names, flags, limits, EGL platforms, shader errors) and the factory.
+slabcast_add_gtest(GlRendererTest SOURCES GlRendererTest.cpp LIBS slabcast::render LABELS render TIMEOUT 300)
+# --backend auto's choice on fake candidates and a fake clock, then the real probe.
+slabcast_add_gtest(BackendProbeTest SOURCES BackendProbeTest.cpp LIBS slabcast::render LABELS render TIMEOUT 120)
 # The factory's EGL -> OSMesa fallback: glvnd pointed at no EGL vendor makes EGL fail as it does on a
 # machine without one.
 add_test(NAME GlAutoFallbackTest COMMAND GlRendererTest --gtest_filter=RendererFactoryTest.AutoFallsBackToOsMesaWhenEglFails)
 set_tests_properties(GlAutoFallbackTest PROPERTIES LABELS render TIMEOUT 120
                      ENVIRONMENT "SLABCAST_TEST_NO_EGL=1;__EGL_VENDOR_LIBRARY_FILENAMES=/nonexistent/egl_vendor.json")
-# --backend auto's choice on fake candidates and a fake clock, then the real probe.
-slabcast_add_gtest(BackendProbeTest SOURCES BackendProbeTest.cpp LIBS slabcast::render LABELS render TIMEOUT 120)
 slabcast_add_gtest(ProjectionCacheTest SOURCES ProjectionCacheTest.cpp LIBS slabcast::render LABELS unit render)
 slabcast_add_gtest(WindowMapTest SOURCES WindowMapTest.cpp LIBS slabcast::render LABELS unit render)
 
