@@ -9,12 +9,13 @@
 #   gpu-tests   the gpu-label tests (GlDeviceTest: EGL device vs the float64 reference; 77 = skipped)
 #   tables-gl   slabcast-render --bench-tables --backend gl --gl egl
 #   tables-cpu  the same with --backend cpu (skipped, saying so, where this build refuses it)
+#   auto        slabcast-render with no --backend: which backend the start-up probe picks (gl on a GPU)
 #   accuracy    slabcast-accuracy-bench --gl egl on the phantom and the bundle's real DICOM data
 # Every step's output goes to stdout and to a file in $OUT (the device tool's folder; otherwise
 # SLABCAST_CHECK_OUT, default /tmp/slabcast-gpu-check): at most 7 files. A summary table ends it.
 # Exit 0 when no step failed, 1 when one did, 2 when the bundle is missing.
 #
-# Settings (environment): SLABCAST_CHECK_STEPS (comma list, default all five), SLABCAST_CHECK_TOTAL_S,
+# Settings (environment): SLABCAST_CHECK_STEPS (comma list, default all six), SLABCAST_CHECK_TOTAL_S,
 # SLABCAST_CHECK_BENCH_SECONDS (per benchmark cell, default 1), SLABCAST_CHECK_ACCURACY_SIZE (pixels a
 # side, default 512), SLABCAST_CHECK_LOADER (auto: the system's glibc loader, else the bundle's; system;
 # bundle).
@@ -32,7 +33,7 @@ bundle=$(cd "$bundle" && pwd)
 for f in "$bundle"/bin/* "$bundle"/glibc/ld-linux-x86-64.so.2; do
     [ -x "$f" ] || chmod +x "$f" 2>/dev/null || echo "device-check: cannot make $f executable" >&2
 done
-steps=${SLABCAST_CHECK_STEPS:-env,gpu-tests,tables-gl,tables-cpu,accuracy}
+steps=${SLABCAST_CHECK_STEPS:-env,gpu-tests,tables-gl,tables-cpu,auto,accuracy}
 total_s=${SLABCAST_CHECK_TOTAL_S:-360}
 bench_seconds=${SLABCAST_CHECK_BENCH_SECONDS:-1}
 accuracy_size=${SLABCAST_CHECK_ACCURACY_SIZE:-512}
@@ -195,7 +196,7 @@ if [ "$env_rc" -eq 0 ]; then
     record env PASS $((SECONDS - t0)) "${card:-no nvidia-smi card}; $loader_note"
 else
     record env FAIL $((SECONDS - t0)) "slabcast-render --help does not run (exit $env_rc; env.log says why)"
-    for step in gpu-tests tables-gl tables-cpu accuracy; do
+    for step in gpu-tests tables-gl tables-cpu auto accuracy; do
         wanted "$step" && record "$step" SKIP 0 "not run: the programs do not start"
     done
 fi
@@ -258,6 +259,25 @@ tables() {  # STEP BACKEND BUDGET ARGS...
 }
 wanted tables-gl && [ "$env_rc" -eq 0 ] && tables tables-gl gl 100 --gl egl
 wanted tables-cpu && [ "$env_rc" -eq 0 ] && tables tables-cpu cpu 110
+
+# ---- auto: which backend --backend auto (the default) picks, and its probe's timings --------------
+# Logged into tables-cpu.log (the device tool returns at most 8 files). On an NVIDIA machine the
+# pick must be gl; elsewhere either is right.
+if wanted auto && [ "$env_rc" -eq 0 ]; then
+    log=$outdir/tables-cpu.log
+    echo "---- auto" >>"$log"
+    run 30 "$outdir/auto.tmp" slabcast-render --bench --bench-seconds 0.3 --bench-pairs 20
+    cat "$outdir/auto.tmp" >>"$log"
+    chose=$(grep -m1 -o 'auto: chose.*' "$outdir/auto.tmp" | cut -c1-300)
+    rm -f "$outdir/auto.tmp"
+    if [ "$rc" -ne 0 ]; then
+        record auto FAIL "$took" "exit $rc: $(grep -m1 'slabcast-render:' "$log")"
+    elif [ "$gpu_present" -eq 1 ] && ! grep -q 'auto: chose gl' <<<"$chose"; then
+        record auto FAIL "$took" "on an NVIDIA machine auto did not pick gl: $chose"
+    else
+        record auto PASS "$took" "${chose:-no 'auto: chose' line}"
+    fi
+fi
 
 # ---- accuracy: GL against the float64 reference --------------------------------------------------
 if wanted accuracy && [ "$env_rc" -eq 0 ]; then
