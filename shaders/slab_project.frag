@@ -19,10 +19,10 @@ uniform sampler3D uVolume;     // R16 unorm, texel = (hu + 32768) / 65535, GL_LI
 uniform vec3 uRay0;            // pixel origin - eye (mm): d(u, v) = uRay0 + (u + .5) uStepU + (v + .5) uStepV
 uniform vec3 uStepU;
 uniform vec3 uStepV;
-uniform vec3 uEye;             // eye position (mm)
+uniform vec3 uScreen0;         // pixel origin on the screen (mm): S(u, v) = uScreen0 + (u + .5) uStepU + (v + .5) uStepV
 uniform vec3 uHalfExtent;      // half the box (mm)
 uniform vec3 uInvExtent;       // 1 / box (1/mm): texcoord = p / extent + 0.5
-uniform float uZeta0;          // z of plane firstInside minus eye z (mm)
+uniform float uPlane0Z;        // z of plane firstInside (mm)
 uniform float uDz;             // plane step (mm), > 0
 uniform float uLastM;          // lastInside - firstInside (>= 0)
 uniform vec2 uFrontM;          // first m with zeta > 0, last m with zeta < 0 (exact, from the CPU)
@@ -84,12 +84,16 @@ float quantised(float g) {
 
 void main() {
     vec3 d = uRay0 + gl_FragCoord.x * uStepU + gl_FragCoord.y * uStepV;
+    // The crossing is anchored at the pixel's screen point, not at the eye: both are near the slab,
+    // so nothing cancels however far the eye is (at distance_mm 1e7 and parallax 5 degrees the eye
+    // is 875 m off axis; eye + zeta q would lose the voxel in float).
+    vec3 s = uScreen0 + gl_FragCoord.x * uStepU + gl_FragCoord.y * uStepV;
     float lo = BIG, hi = -BIG;
     vec3 p0 = vec3(0.0), dp = vec3(0.0);
     // Parallel rays give no sample (the reference's |d.z| <= 1e-12 |d|).
     if (abs(d.z) > 1.0e-12 * length(d)) {
         vec2 q = d.xy / d.z;
-        vec2 xy0 = uEye.xy + uZeta0 * q;
+        vec2 xy0 = s.xy + (uPlane0Z - s.z) * q;
         vec2 dxy = uDz * q;
         vec2 rx = axisRange(xy0.x, dxy.x, uHalfExtent.x);
         vec2 ry = axisRange(xy0.y, dxy.y, uHalfExtent.y);
@@ -103,7 +107,7 @@ void main() {
         }
         lo = ceil(lo);
         hi = floor(hi);
-        p0 = vec3(xy0 + lo * dxy, uEye.z + uZeta0 + lo * uDz);
+        p0 = vec3(xy0 + lo * dxy, uPlane0Z + lo * uDz);
         dp = vec3(dxy, uDz);
     }
     int count = lo <= hi ? int(hi - lo) + 1 : 0;

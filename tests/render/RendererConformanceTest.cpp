@@ -528,6 +528,169 @@ using render::gl::VolumeFilter;
 using render::gl::WindowStage;
 
 // The renderers: one line each.
+// ---- Numerical stability at the schema's extremes (server/render/STABILITY.md names these) --------
+
+// Windows at the limits messages.json allows: widths of 1e-6 and 1e7 HU, levels of -1e5 and 1e5, on
+// the structured volume (every mode; 8 and 16 bits).
+TEST_P(RendererConformanceTest, StabilityWindowsAtTheSchemaLimits) {
+    const auto vol = structured();
+    for (View::Window w : {View::Window{0, 1e-6}, View::Window{-300, 1e-6}, View::Window{0, 1e7},
+                           View::Window{-1e5, 1500}, View::Window{1e5, 1500}, View::Window{-1e5, 1e7},
+                           View::Window{1e5, 1e-6}}) {
+        for (ProjectionMode mode : {ProjectionMode::Mip, ProjectionMode::MinIp, ProjectionMode::Mean}) {
+            for (int bits : {8, 16}) {
+                View v = baseView();
+                v.image = {24, 18, bits};
+                v.window = w;
+                v.mode = mode;
+                v.rotation = {20, 30};
+                expectMatches(vol, v,
+                              std::string(proto::projectionModeName(mode)) + " window " +
+                                  std::to_string(w.level) + "/" + std::to_string(w.width) + " bits " +
+                                  std::to_string(bits));
+            }
+        }
+    }
+}
+
+// Depth falloff of 0, a gentle one and the schema's 1000/mm (exp(-b t/N) underflows at once: a mip
+// then shows nothing, a mean only its first valid plane), with and without the cache.
+TEST_P(RendererConformanceTest, StabilityFalloffFromZeroToTheSchemaMaximum) {
+    const auto vol = structured();
+    for (double falloff : {0.0, 0.01, 1.0, 1000.0}) {
+        for (ProjectionMode mode : {ProjectionMode::Mip, ProjectionMode::Mean}) {
+            for (bool cache : {false, true}) {
+                View v = baseView();
+                v.image = {32, 24, 8};
+                v.mode = mode;
+                v.depthFalloffPerMm = falloff;
+                v.rotation = {10, -15};
+                expectMatches(vol, v,
+                              std::string(proto::projectionModeName(mode)) + " falloff " +
+                                  std::to_string(falloff) + (cache ? " cached" : ""),
+                              {.useProjectionCache = cache});
+            }
+        }
+    }
+}
+
+// One plane, and 16384 (proto::MAX_SLAB_PLANES) planes all inside the box: 64 a slice through 256
+// slices, so a mean sums 16384 samples in float; one plane more is refused.
+TEST_P(RendererConformanceTest, StabilityOnePlaneAndTheMostPlanes) {
+    static const auto tall = randomVol({8, 6, 256}, {1.5, 2, 0.5}, 11);
+    for (ProjectionMode mode : {ProjectionMode::Mip, ProjectionMode::MinIp, ProjectionMode::Mean}) {
+        View v = baseView();
+        v.image = {12, 10, 16};
+        v.mode = mode;
+        v.window = {0, 2000};
+        v.stereo.parallaxDeg = 0;
+        v.slab.samplesPerSlice = 64;
+        v.slab.thicknessMm = 128;  // the whole volume: 128 mm * 64 / 0.5 mm = 16384 planes
+        RenderStats stats;
+        const StereoPair mine = renderIt(tall, v, {.useProjectionCache = false}, &stats);
+        EXPECT_EQ(stats.planesCast, proto::MAX_SLAB_PLANES);
+        const StereoPair ref = referencePair(tall, v);
+        EXPECT_LE(compare(mine.left, ref.left).shareOverOne, MAX_SHARE_OVER_ONE_COUNT)
+            << proto::projectionModeName(mode) << " 16384 planes: max " << compare(mine.left, ref.left).maxCounts;
+        v.slab.samplesPerSlice = 0.01;
+        v.slab.thicknessMm = 0.01;  // one plane
+        renderIt(tall, v, {.useProjectionCache = false}, &stats);
+        EXPECT_EQ(stats.planesCast, 1);
+        expectMatches(tall, v, std::string(proto::projectionModeName(mode)) + " one plane");
+    }
+    auto id = mRenderer->addVolume(tall);
+    ASSERT_TRUE(id);
+    View over = baseView();
+    over.slab.samplesPerSlice = 64;
+    over.slab.thicknessMm = 128.01;  // 16386 planes
+    auto refused = mRenderer->render(*id, over, {});
+    ASSERT_FALSE(refused);
+    EXPECT_EQ(refused.error().code, proto::ErrorCode::OutOfRange) << refused.error().message;
+}
+
+// Rays grazing the planes (rotations a hair from 90 degrees) and parallel to them (exactly 90: no
+// sample, GEOMETRY.md), and the zero-parallax plane turned edge-on.
+TEST_P(RendererConformanceTest, StabilityGrazingAndParallelRays) {
+    const auto vol = structured();
+    for (View::Rotation r : {View::Rotation{89.999, 0}, View::Rotation{0, 89.999}, View::Rotation{-89.99, 30},
+                             View::Rotation{90, 0}, View::Rotation{0, -90}, View::Rotation{270, 90}}) {
+        for (ProjectionMode mode : {ProjectionMode::Mip, ProjectionMode::Mean}) {
+            View v = baseView();
+            v.image = {32, 24, 8};
+            v.rotation = r;
+            v.mode = mode;
+            v.slab.thicknessMm = 20;
+            expectMatches(vol, v, std::string(proto::projectionModeName(mode)) + " " + rotationText(r));
+        }
+    }
+}
+
+// Zoom at the schema's limits: 1e-3 (the volume is a speck in the image) and 1e3 (a voxel fills it).
+TEST_P(RendererConformanceTest, StabilityZoomAtTheSchemaLimits) {
+    const auto vol = structured();
+    for (double zoom : {0.001, 1000.0}) {
+        for (View::Rotation r : {View::Rotation{0, 0}, View::Rotation{20, 30}}) {
+            for (double panX : {0.0, 0.37}) {
+                View v = baseView();
+                v.image = {40, 30, 16};
+                v.zoom = zoom;
+                v.panMm = {panX, -0.21};
+                v.rotation = r;
+                expectMatches(vol, v,
+                              "zoom " + std::to_string(zoom) + " pan " + std::to_string(panX) + " " + rotationText(r));
+            }
+        }
+    }
+}
+
+// The eye almost on the slab's centre (0.001 mm: most planes behind it) and 1e7 mm away (rays all
+// but parallel to each other), with parallax.
+TEST_P(RendererConformanceTest, StabilityEyeDistanceAtTheSchemaLimits) {
+    const auto vol = structured();
+    for (double distance : {0.001, 5.0, 1e7}) {
+        for (View::Rotation r : {View::Rotation{0, 0}, View::Rotation{20, 30}}) {
+            View v = baseView();
+            v.image = {32, 24, 8};
+            v.stereo.distanceMm = distance;
+            v.stereo.parallaxDeg = 5;
+            v.rotation = r;
+            v.mode = ProjectionMode::Mean;
+            expectMatches(vol, v, "distance " + std::to_string(distance) + " " + rotationText(r));
+        }
+    }
+}
+
+// 16-bit output at the window's edges (L -+ W/2 = -+500 HU): a uniform volume at and beyond an edge
+// gives exactly 0 or 65535, and one HU inside it the next counts (65.535 a HU), on every backend and
+// through the cache.
+TEST_P(RendererConformanceTest, StabilitySixteenBitsAtTheWindowEdges) {
+    for (int hu : {-501, -500, -499, 499, 500, 501}) {
+        static std::map<int, std::shared_ptr<const volume::Volume>> volumes;
+        auto& vol = volumes[hu];
+        if (!vol) {
+            vol = testvol::uniformVolume({6, 5, 4}, {1, 1, 1}, static_cast<int16_t>(hu));
+        }
+        for (bool cache : {false, true}) {
+            for (ProjectionMode mode : {ProjectionMode::Mip, ProjectionMode::MinIp, ProjectionMode::Mean}) {
+                View v = baseView();
+                v.image = {8, 6, 16};
+                v.window = {0, 1000};
+                v.mode = mode;
+                v.zoom = 2;  // every pixel inside the volume
+                v.stereo.parallaxDeg = 0;
+                v.slab.thicknessMm = 2;
+                const int expected = proto::quantize(proto::displayValue(hu, 0, 1000), 16);
+                const StereoPair p = renderIt(vol, v, {.useProjectionCache = cache});
+                ASSERT_EQ(p.left.pixels.size(), 48u);
+                for (auto px : p.left.pixels) {
+                    ASSERT_EQ(px, expected) << "hu " << hu << " cache " << cache << " "
+                                            << proto::projectionModeName(mode);
+                }
+            }
+        }
+    }
+}
+
 INSTANTIATE_TEST_SUITE_P(
     Renderers, RendererConformanceTest,
     ::testing::Values(RendererCase{"gl_egl", gl("egl", VolumeFilter::Hardware), ""},

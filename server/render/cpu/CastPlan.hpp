@@ -21,10 +21,13 @@ enum class CastMode {
 };
 
 // One eye. Pixel (u, v)'s ray direction is d = rayOrigin + (u + 0.5) stepU + (v + 0.5) stepV (mm,
-// volume space, from the eye); it crosses plane m at eye + (zeta0 + m dz) / d.z * d.
+// volume space, from the eye); it crosses plane m (z_m = planeZ0 + m dz) at
+// S + (z_m - S.z) / d.z * d, S being the pixel's screen point (the same point as the eye + t d form,
+// anchored near the slab so that a far eye loses nothing in float).
 struct CastEye {
     double eyeMm[3] = {0, 0, 0};
     double rayOrigin[3] = {0, 0, 0};
+    double screenOrigin[3] = {0, 0, 0};  // S(u, v) = screenOrigin + (u + 0.5) stepU + (v + 0.5) stepV
     double stepU[3] = {0, 0, 0};
     double stepV[3] = {0, 0, 0};
     double zeta0 = 0;    // plane 0's z minus the eye's z (mm)
@@ -42,6 +45,7 @@ struct CastPlan {
     bool rowsAlongX = false;
     CastMode mode = CastMode::MaxHu;
     int planeCount = 0;  // > 0
+    double planeZ0 = 0;  // z of plane 0 (mm, volume space)
     double dz = 0;       // plane step (mm), > 0
     // Per plane: the element offsets of its two slices and the weight of the second.
     std::vector<std::int64_t> slice0, slice1;

@@ -62,6 +62,7 @@ CastPlan makePlan(const proto::StereoGeometry& g, const proto::View& view, const
     p.mode = castMode(view.mode, weighted);
     p.planeCount = planes.lastInside - planes.firstInside + 1;
     p.dz = planes.stepMm;
+    p.planeZ0 = planes.planeZMm(planes.firstInside);
     const auto count = static_cast<std::size_t>(p.planeCount);
     p.slice0.resize(count);
     p.slice1.resize(count);
@@ -91,6 +92,7 @@ CastPlan makePlan(const proto::StereoGeometry& g, const proto::View& view, const
         for (int a = 0; a < 3; ++a) {
             c.eyeMm[a] = rays.eyeMm[a];
             c.rayOrigin[a] = origin[a];
+            c.screenOrigin[a] = rays.pixelOriginMm[a];
             c.stepU[a] = rays.pixelStepUMm[a];
             c.stepV[a] = rays.pixelStepVMm[a];
         }

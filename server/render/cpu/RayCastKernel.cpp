@@ -84,11 +84,15 @@ void CastRowsMode(const CastPlan& p, int eyeIndex, int v0, int v1, float* HWY_RE
     band.resize(stride * rows, static_cast<std::size_t>(rowVectors) * rows);
 
     // Index-space mapping of the crossing of plane m: ix = ax + m bx with
-    // ax = ex + zx qx, bx = dzx qx, q = d.xy / d.z (and the same in y).
-    const VF ex = hn::Set(df, static_cast<float>(e.eyeMm[0] / p.sx + p.nx * 0.5 - 0.5));
-    const VF ey = hn::Set(df, static_cast<float>(e.eyeMm[1] / p.sy + p.ny * 0.5 - 0.5));
-    const VF zx = hn::Set(df, static_cast<float>(e.zeta0 / p.sx));
-    const VF zy = hn::Set(df, static_cast<float>(e.zeta0 / p.sy));
+    // ax = (S.x + (z0 - S.z) qx) / sx + nx/2 - 0.5, bx = dz qx / sx, q = d.xy / d.z (the same in y),
+    // S the pixel's screen point. Anchored at S, not at the eye: both S and z0 are near the volume,
+    // so nothing cancels however far the eye is (distance_mm 1e7 with 5 degrees of parallax puts the
+    // eye 875 m off axis, where eye.x + zeta q.x would lose the voxel in float).
+    const VF invSx = hn::Set(df, static_cast<float>(1.0 / p.sx));
+    const VF invSy = hn::Set(df, static_cast<float>(1.0 / p.sy));
+    const VF centreX = hn::Set(df, static_cast<float>(p.nx * 0.5 - 0.5));
+    const VF centreY = hn::Set(df, static_cast<float>(p.ny * 0.5 - 0.5));
+    const VF z0 = hn::Set(df, static_cast<float>(p.planeZ0));
     const VF dzx = hn::Set(df, static_cast<float>(p.dz / p.sx));
     const VF dzy = hn::Set(df, static_cast<float>(p.dz / p.sy));
     const VF boxLo = hn::Set(df, -0.5f);
@@ -120,6 +124,9 @@ void CastRowsMode(const CastPlan& p, int eyeIndex, int v0, int v1, float* HWY_RE
         const VF rowX = hn::Set(df, static_cast<float>(e.rayOrigin[0] + vc * e.stepV[0]));
         const VF rowY = hn::Set(df, static_cast<float>(e.rayOrigin[1] + vc * e.stepV[1]));
         const VF rowZ = hn::Set(df, static_cast<float>(e.rayOrigin[2] + vc * e.stepV[2]));
+        const VF screenX = hn::Set(df, static_cast<float>(e.screenOrigin[0] + vc * e.stepV[0]));
+        const VF screenY = hn::Set(df, static_cast<float>(e.screenOrigin[1] + vc * e.stepV[1]));
+        const VF screenZ = hn::Set(df, static_cast<float>(e.screenOrigin[2] + vc * e.stepV[2]));
         for (int k = 0; k < rowVectors; ++k) {
             const int u0 = k * lanes;
             const std::size_t at = static_cast<std::size_t>(r) * stride + static_cast<std::size_t>(u0);
@@ -133,8 +140,11 @@ void CastRowsMode(const CastPlan& p, int eyeIndex, int v0, int v1, float* HWY_RE
                                       hn::FirstN(df, static_cast<std::size_t>(p.width - u0)));
             const VF invZ = hn::Div(one, dzv);
             const VF qx = hn::Mul(dx, invZ), qy = hn::Mul(dy, invZ);
-            const VF ax = hn::MulAdd(zx, qx, ex), bx = hn::Mul(dzx, qx);
-            const VF ay = hn::MulAdd(zy, qy, ey), by = hn::Mul(dzy, qy);
+            const VF sxv = hn::MulAdd(uc, stepUx, screenX);
+            const VF syv = hn::MulAdd(uc, stepUy, screenY);
+            const VF toPlane = hn::Sub(z0, hn::MulAdd(uc, stepUz, screenZ));
+            const VF ax = hn::MulAdd(hn::MulAdd(toPlane, qx, sxv), invSx, centreX), bx = hn::Mul(dzx, qx);
+            const VF ay = hn::MulAdd(hn::MulAdd(toPlane, qy, syv), invSy, centreY), by = hn::Mul(dzy, qy);
             VF xLo, xHi, yLo, yHi;
             axisRange(df, ax, bx, boxLo, boxHiX, xLo, xHi);
             axisRange(df, ay, by, boxLo, boxHiY, yLo, yHi);

@@ -171,10 +171,10 @@ proto::Result<void> GlRenderer::init(VolumeFilter filter, WindowStage window) {
                 c.ray0 = p.uniform("uRay0");
                 c.stepU = p.uniform("uStepU");
                 c.stepV = p.uniform("uStepV");
-                c.eye = p.uniform("uEye");
+                c.screen0 = p.uniform("uScreen0");
                 c.halfExtent = p.uniform("uHalfExtent");
                 c.invExtent = p.uniform("uInvExtent");
-                c.zeta0 = p.uniform("uZeta0");
+                c.plane0Z = p.uniform("uPlane0Z");
                 c.dz = p.uniform("uDz");
                 c.lastM = p.uniform("uLastM");
                 c.frontM = p.uniform("uFrontM");
@@ -359,10 +359,11 @@ void GlRenderer::cast(const CastProgram& c, GLuint volumeTexture, const proto::S
                   float(rays.pixelStepUMm.z));
     mGl.Uniform3f(c.stepV, float(rays.pixelStepVMm.x), float(rays.pixelStepVMm.y),
                   float(rays.pixelStepVMm.z));
-    mGl.Uniform3f(c.eye, float(rays.eyeMm.x), float(rays.eyeMm.y), float(rays.eyeMm.z));
+    mGl.Uniform3f(c.screen0, float(rays.pixelOriginMm.x), float(rays.pixelOriginMm.y),
+                  float(rays.pixelOriginMm.z));
     mGl.Uniform3f(c.halfExtent, float(half.x), float(half.y), float(half.z));
     mGl.Uniform3f(c.invExtent, float(invExtent.x), float(invExtent.y), float(invExtent.z));
-    mGl.Uniform1f(c.zeta0, float(zeta0));
+    mGl.Uniform1f(c.plane0Z, float(planes.planeZMm(first)));
     mGl.Uniform1f(c.dz, float(planes.stepMm));
     mGl.Uniform1f(c.lastM, float(lastM));
     mGl.Uniform2f(c.frontM, float(frontLo), float(frontHi));

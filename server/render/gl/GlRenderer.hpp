@@ -88,7 +88,7 @@ class GlRenderer final : public Renderer {
     // Cast programs, by mode (mip, minip, mean) x weighted x HU output.
     struct CastProgram {
         GlProgram program;
-        GLint volume, ray0, stepU, stepV, eye, halfExtent, invExtent, zeta0, dz, lastM, frontM, weight0,
+        GLint volume, ray0, stepU, stepV, screen0, halfExtent, invExtent, plane0Z, dz, lastM, frontM, weight0,
             log2Decay, window, scale, dims;
     };
     struct WindowProgram {
