@@ -15,6 +15,8 @@ packages=(
   libopenimageio-dev openimageio-tools nlohmann-json3-dev libwebsockets-dev libzstd-dev
   # command lines and logs
   libcli11-dev libspdlog-dev
+  # the format check (ctest FormatCheck)
+  clang-format-14
   # the CPU renderer: thread pool and portable SIMD with runtime dispatch
   libtbb-dev libhwy-dev
   # tests and benchmarks

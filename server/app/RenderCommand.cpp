@@ -283,8 +283,9 @@ int runRenderCommand(int argc, char** argv) {
         j["backend"] = made->backend;
         j["window_only"] = windowOnly;
         j["planes"] = proto::slabPlanes(view, (*volume)->shape()).count;
-        j["volume"] = {{"dims", {(*volume)->dims.x, (*volume)->dims.y, (*volume)->dims.z}},
-                       {"spacing_mm", {(*volume)->spacingMm.x, (*volume)->spacingMm.y, (*volume)->spacingMm.z}}};
+        j["volume"] = {
+            {"dims", {(*volume)->dims.x, (*volume)->dims.y, (*volume)->dims.z}},
+            {"spacing_mm", {(*volume)->spacingMm.x, (*volume)->spacingMm.y, (*volume)->spacingMm.z}}};
         j["view"] = proto::viewToJson(view);
         std::printf("%s\n", j.dump().c_str());
     }

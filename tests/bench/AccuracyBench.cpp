@@ -1,9 +1,9 @@
 // slabcast-accuracy-bench: a renderer (GL: R16 texture, hardware trilinear, float32 geometry; or the
-// CPU renderer: int16 voxels, float32 trilinear and geometry) against the float64 ReferenceRenderer, on CT-like volumes: the phantom and the real DICOM test files (when
-// tests/data has them). For lung (-600/1500), bone (400/1800) and a narrow window (40/80), N = 9 and 45
-// planes, with and without rotation (x 20, y 30 deg), mip, minip and mean, 8 bits: the largest difference in
-// counts and the share of pixels off by more than one count, both eyes. The bar: >= 99.9% of pixels
-// within one count at the lung and bone windows.
+// CPU renderer: int16 voxels, float32 trilinear and geometry) against the float64 ReferenceRenderer, on
+// CT-like volumes: the phantom and the real DICOM test files (when tests/data has them). For lung
+// (-600/1500), bone (400/1800) and a narrow window (40/80), N = 9 and 45 planes, with and without rotation (x
+// 20, y 30 deg), mip, minip and mean, 8 bits: the largest difference in counts and the share of pixels off by
+// more than one count, both eyes. The bar: >= 99.9% of pixels within one count at the lung and bone windows.
 //
 // Usage: slabcast-accuracy-bench [--backend gl|cpu] [--gl auto|egl|osmesa] [--size 512] [--volume SOURCE]...
 #include <algorithm>
@@ -41,7 +41,8 @@ int main(int argc, char** argv) {
             }
         }
     }
-    auto gl = render::makeRenderer(backend, api, [](const std::string& s) { std::printf("# %s\n", s.c_str()); });
+    auto gl =
+        render::makeRenderer(backend, api, [](const std::string& s) { std::printf("# %s\n", s.c_str()); });
     if (!gl) {
         std::fprintf(stderr, "slabcast-accuracy-bench: %s\n", gl.error().message.c_str());
         return 2;
@@ -75,7 +76,8 @@ int main(int argc, char** argv) {
         for (const Window& w : windows) {
             for (int n : {9, 45}) {
                 for (bool rotated : {false, true}) {
-                    for (ProjectionMode mode : {ProjectionMode::Mip, ProjectionMode::MinIp, ProjectionMode::Mean}) {
+                    for (ProjectionMode mode :
+                         {ProjectionMode::Mip, ProjectionMode::MinIp, ProjectionMode::Mean}) {
                         proto::View view = bench::slabView(v, n, rotated, mode);
                         view.image.width = view.image.height = size;
                         view.window = {w.level, w.width};

@@ -534,9 +534,9 @@ using render::gl::WindowStage;
 // the structured volume (every mode; 8 and 16 bits).
 TEST_P(RendererConformanceTest, StabilityWindowsAtTheSchemaLimits) {
     const auto vol = structured();
-    for (View::Window w : {View::Window{0, 1e-6}, View::Window{-300, 1e-6}, View::Window{0, 1e7},
-                           View::Window{-1e5, 1500}, View::Window{1e5, 1500}, View::Window{-1e5, 1e7},
-                           View::Window{1e5, 1e-6}}) {
+    for (View::Window w :
+         {View::Window{0, 1e-6}, View::Window{-300, 1e-6}, View::Window{0, 1e7}, View::Window{-1e5, 1500},
+          View::Window{1e5, 1500}, View::Window{-1e5, 1e7}, View::Window{1e5, 1e-6}}) {
         for (ProjectionMode mode : {ProjectionMode::Mip, ProjectionMode::MinIp, ProjectionMode::Mean}) {
             for (int bits : {8, 16}) {
                 View v = baseView();
@@ -591,7 +591,8 @@ TEST_P(RendererConformanceTest, StabilityOnePlaneAndTheMostPlanes) {
         EXPECT_EQ(stats.planesCast, proto::MAX_SLAB_PLANES);
         const StereoPair ref = referencePair(tall, v);
         EXPECT_LE(compare(mine.left, ref.left).shareOverOne, MAX_SHARE_OVER_ONE_COUNT)
-            << proto::projectionModeName(mode) << " 16384 planes: max " << compare(mine.left, ref.left).maxCounts;
+            << proto::projectionModeName(mode) << " 16384 planes: max "
+            << compare(mine.left, ref.left).maxCounts;
         v.slab.samplesPerSlice = 0.01;
         v.slab.thicknessMm = 0.01;  // one plane
         renderIt(tall, v, {.useProjectionCache = false}, &stats);
@@ -636,8 +637,9 @@ TEST_P(RendererConformanceTest, StabilityZoomAtTheSchemaLimits) {
                 v.zoom = zoom;
                 v.panMm = {panX, -0.21};
                 v.rotation = r;
-                expectMatches(vol, v,
-                              "zoom " + std::to_string(zoom) + " pan " + std::to_string(panX) + " " + rotationText(r));
+                expectMatches(
+                    vol, v,
+                    "zoom " + std::to_string(zoom) + " pan " + std::to_string(panX) + " " + rotationText(r));
             }
         }
     }
@@ -683,8 +685,8 @@ TEST_P(RendererConformanceTest, StabilitySixteenBitsAtTheWindowEdges) {
                 const StereoPair p = renderIt(vol, v, {.useProjectionCache = cache});
                 ASSERT_EQ(p.left.pixels.size(), 48u);
                 for (auto px : p.left.pixels) {
-                    ASSERT_EQ(px, expected) << "hu " << hu << " cache " << cache << " "
-                                            << proto::projectionModeName(mode);
+                    ASSERT_EQ(px, expected)
+                        << "hu " << hu << " cache " << cache << " " << proto::projectionModeName(mode);
                 }
             }
         }

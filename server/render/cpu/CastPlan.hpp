@@ -50,8 +50,8 @@ struct CastPlan {
     // Per plane: the element offsets of its two slices and the weight of the second.
     std::vector<std::int64_t> slice0, slice1;
     std::vector<float> sliceWeight;
-    std::vector<float> mipWeight;  // WeightedMaxDisplay: w_n = exp(-b t / N (n + 0.5))
-    float decay = 1;               // WeightedMeanHu: exp(-b t / N), the weight ratio of consecutive planes
+    std::vector<float> mipWeight;   // WeightedMaxDisplay: w_n = exp(-b t / N (n + 0.5))
+    float decay = 1;                // WeightedMeanHu: exp(-b t / N), the weight ratio of consecutive planes
     float level = 0, invWidth = 1;  // WeightedMaxDisplay's window
     CastEye eyes[2];
 };

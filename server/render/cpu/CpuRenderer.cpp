@@ -72,8 +72,8 @@ CastPlan makePlan(const proto::StereoGeometry& g, const proto::View& view, const
     for (int m = 0; m < p.planeCount; ++m) {
         const int plane = planes.firstInside + m;
         // The plane's continuous slice index, clamped to the outermost centres as the reference does.
-        const double kz = std::clamp(planes.planeZMm(plane) / g.volume.spacingMm.z + n.z * 0.5 - 0.5, 0.0,
-                                     double(n.z - 1));
+        const double kz =
+            std::clamp(planes.planeZMm(plane) / g.volume.spacingMm.z + n.z * 0.5 - 0.5, 0.0, double(n.z - 1));
         const int k0 = static_cast<int>(std::floor(kz));
         const int k1 = std::min(k0 + 1, n.z - 1);
         const auto i = static_cast<std::size_t>(m);
@@ -148,7 +148,8 @@ CpuRenderer::CpuRenderer(int threads)
 CpuRenderer::~CpuRenderer() = default;
 
 std::string CpuRenderer::name() const {
-    return "cpu (" + kernelTarget() + ", " + std::to_string(mThreads) + (mThreads == 1 ? " thread)" : " threads)");
+    return "cpu (" + kernelTarget() + ", " + std::to_string(mThreads) +
+           (mThreads == 1 ? " thread)" : " threads)");
 }
 
 proto::Result<int> CpuRenderer::addVolume(std::shared_ptr<const volume::Volume> volume) {
@@ -233,7 +234,8 @@ proto::Result<StereoPair> CpuRenderer::renderOrThrow(int volumeId, const proto::
                                                      const RenderOptions& options, RenderStats* stats) {
     const auto it = mVolumes.find(volumeId);
     if (it == mVolumes.end()) {
-        return makeError(ErrorCode::UnknownVolume, "cpu renderer: no volume with id " + std::to_string(volumeId));
+        return makeError(ErrorCode::UnknownVolume,
+                         "cpu renderer: no volume with id " + std::to_string(volumeId));
     }
     auto geometry = proto::stereoGeometry(view, it->second.volume->shape());
     if (!geometry) {
@@ -251,7 +253,8 @@ proto::Result<StereoPair> CpuRenderer::renderOrThrow(int volumeId, const proto::
     }
     const int eyes = g.monoscopic ? 1 : 2;
     const std::size_t n = static_cast<std::size_t>(w) * h;
-    const bool useCache = options.useProjectionCache && projectionCacheable(view.mode, g.planes.falloffPerPlane);
+    const bool useCache =
+        options.useProjectionCache && projectionCacheable(view.mode, g.planes.falloffPerPlane);
 
     // The projection: from the cache, or cast into a cache entry or the reused uncached buffer.
     float* projection = nullptr;

@@ -52,8 +52,8 @@ class CpuRenderer final : public Renderer {
     };
     struct Arena;
 
-    proto::Result<StereoPair> renderOrThrow(int volumeId, const proto::View& view, const RenderOptions& options,
-                                            RenderStats* stats);
+    proto::Result<StereoPair> renderOrThrow(int volumeId, const proto::View& view,
+                                            const RenderOptions& options, RenderStats* stats);
     // Casts `eyes` eyes of the plan into hu (eyes x width x height; no plan: hu holds them already)
     // and windows them into the pair's images (sized already), band by band on the arena.
     void castAndWindow(const CastPlan* plan, int eyes, float* hu, const proto::View& view, StereoPair& pair);

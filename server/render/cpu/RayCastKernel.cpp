@@ -223,7 +223,8 @@ void CastRowsMode(const CastPlan& p, int eyeIndex, int v0, int v1, float* HWY_RE
             for (int r = 0; r < rows; ++r) {
                 float rowLo = BIG, rowHi = -BIG;
                 for (int k = 0; k < rowVectors; ++k) {
-                    const std::size_t vec = static_cast<std::size_t>(r) * rowVectors + static_cast<std::size_t>(k);
+                    const std::size_t vec =
+                        static_cast<std::size_t>(r) * rowVectors + static_cast<std::size_t>(k);
                     if (band.vecLo[vec] <= band.vecHi[vec]) {
                         rowLo = std::min(rowLo, band.vecLo[vec]);
                         rowHi = std::max(rowHi, band.vecHi[vec]);
@@ -279,7 +280,8 @@ void CastRowsMode(const CastPlan& p, int eyeIndex, int v0, int v1, float* HWY_RE
                     built[p.nx] = built[p.nx - 1];
                 }
                 for (int k = 0; k < rowVectors; ++k) {
-                    const std::size_t vec = static_cast<std::size_t>(r) * rowVectors + static_cast<std::size_t>(k);
+                    const std::size_t vec =
+                        static_cast<std::size_t>(r) * rowVectors + static_cast<std::size_t>(k);
                     const int mBegin = std::max(mFirst, static_cast<int>(std::min(band.vecLo[vec], 1.0e9f)));
                     const int mEnd = std::min(mLast, static_cast<int>(std::max(band.vecHi[vec], -1.0f)));
                     if (mBegin > mEnd) {
@@ -299,8 +301,8 @@ void CastRowsMode(const CastPlan& p, int eyeIndex, int v0, int v1, float* HWY_RE
                         const float* planeRow = &planeRows[static_cast<std::size_t>(m - pass) * rowLength];
                         const VF a = hn::GatherIndex(df, planeRow, i0);
                         const VF b = hn::GatherIndex(df, planeRow, hn::Add(i0, onei));
-                        accumulate(hn::MulAdd(fx, hn::Sub(b, a), a), hn::And(hn::Ge(mf, mLo), hn::Le(mf, mHi)), m,
-                                   acc, acc2, weight);
+                        accumulate(hn::MulAdd(fx, hn::Sub(b, a), a),
+                                   hn::And(hn::Ge(mf, mLo), hn::Le(mf, mHi)), m, acc, acc2, weight);
                     }
                     hn::StoreU(acc, df, &band.acc[at]);
                     if constexpr (MODE == CastMode::MeanHu || MODE == CastMode::WeightedMeanHu) {
@@ -317,13 +319,15 @@ void CastRowsMode(const CastPlan& p, int eyeIndex, int v0, int v1, float* HWY_RE
             const int passEnd = pass + PLANES_PER_PASS - 1;
             for (int r = 0; r < rows; ++r) {
                 for (int k = 0; k < rowVectors; ++k) {
-                    const std::size_t vec = static_cast<std::size_t>(r) * rowVectors + static_cast<std::size_t>(k);
+                    const std::size_t vec =
+                        static_cast<std::size_t>(r) * rowVectors + static_cast<std::size_t>(k);
                     const int mBegin = std::max(pass, static_cast<int>(std::min(band.vecLo[vec], 1.0e9f)));
                     const int mEnd = std::min(passEnd, static_cast<int>(std::max(band.vecHi[vec], -1.0f)));
                     if (mBegin > mEnd) {
                         continue;
                     }
-                    const std::size_t at = static_cast<std::size_t>(r) * stride + static_cast<std::size_t>(k) * lanes;
+                    const std::size_t at =
+                        static_cast<std::size_t>(r) * stride + static_cast<std::size_t>(k) * lanes;
                     const VF ax = hn::LoadU(df, &band.ax[at]), bx = hn::LoadU(df, &band.bx[at]);
                     const VF ay = hn::LoadU(df, &band.ay[at]), by = hn::LoadU(df, &band.by[at]);
                     const VF mLo = hn::LoadU(df, &band.mLo[at]), mHi = hn::LoadU(df, &band.mHi[at]);

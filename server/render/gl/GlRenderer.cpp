@@ -454,7 +454,8 @@ proto::Result<StereoPair> GlRenderer::render(int volumeId, const proto::View& vi
         return r.error();
     }
     const int eyes = g.monoscopic ? 1 : 2;
-    const bool useCache = options.useProjectionCache && projectionCacheable(view.mode, g.planes.falloffPerPlane);
+    const bool useCache =
+        options.useProjectionCache && projectionCacheable(view.mode, g.planes.falloffPerPlane);
     const bool weighted = g.planes.falloffPerPlane != 0.0 && view.mode != ProjectionMode::MinIp;
     bool fromCache = false;
 

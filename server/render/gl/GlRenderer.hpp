@@ -22,11 +22,11 @@
 #include <optional>
 #include <vector>
 
+#include "render/ProjectionCache.hpp"
 #include "render/Renderer.hpp"
 #include "render/gl/GlContext.hpp"
 #include "render/gl/GlFunctions.hpp"
 #include "render/gl/GlProgram.hpp"
-#include "render/ProjectionCache.hpp"
 
 namespace slabcast::render::gl {
 
