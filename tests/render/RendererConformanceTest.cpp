@@ -11,6 +11,7 @@
 #include <algorithm>
 #include <cctype>
 #include <cstdio>
+#include <cstdlib>
 #include <functional>
 #include <map>
 #include <mutex>
@@ -45,6 +46,9 @@ struct RendererCase {
     // For the CPU renderer: the kernel target forced for the test (cpu::forceKernelTarget, which is
     // process-wide: set in SetUp, back to "best" in TearDown); empty: the best.
     std::string kernelTarget;
+    // An environment variable set for the test's renders (NAME=VALUE; unset in TearDown), e.g. the
+    // CPU renderer's SLABCAST_CPU_SCRATCH=0; empty: none.
+    std::string environment;
 };
 
 void PrintTo(const RendererCase& c, std::ostream* os) {
@@ -104,6 +108,10 @@ class RendererConformanceTest : public ::testing::TestWithParam<RendererCase> {
   protected:
     void SetUp() override {
         const RendererCase& c = GetParam();
+        if (const auto eq = c.environment.find('='); eq != std::string::npos) {
+            mEnvironment = c.environment.substr(0, eq);
+            setenv(mEnvironment.c_str(), c.environment.substr(eq + 1).c_str(), 1);
+        }
         if (!c.kernelTarget.empty()) {
             mForced = true;
             if (!render::cpu::forceKernelTarget(c.kernelTarget)) {
@@ -133,6 +141,9 @@ class RendererConformanceTest : public ::testing::TestWithParam<RendererCase> {
 
     void TearDown() override {
         mRenderer.reset();
+        if (!mEnvironment.empty()) {
+            unsetenv(mEnvironment.c_str());
+        }
         if (mForced) {
             EXPECT_TRUE(render::cpu::forceKernelTarget("best"));
         }
@@ -163,6 +174,7 @@ class RendererConformanceTest : public ::testing::TestWithParam<RendererCase> {
 
     std::unique_ptr<render::Renderer> mRenderer;
     bool mForced = false;
+    std::string mEnvironment;
 };
 
 std::string rotationText(View::Rotation r) {
@@ -695,13 +707,15 @@ TEST_P(RendererConformanceTest, StabilitySixteenBitsAtTheWindowEdges) {
 
 INSTANTIATE_TEST_SUITE_P(
     Renderers, RendererConformanceTest,
-    ::testing::Values(RendererCase{"gl_egl", gl("egl", VolumeFilter::Hardware), ""},
-                      RendererCase{"gl_osmesa", gl("osmesa", VolumeFilter::Hardware), ""},
-                      RendererCase{"gl_egl_manual_filter", gl("egl", VolumeFilter::Manual), ""},
-                      // What a GPU does: the window pass for fresh casts.
-                      RendererCase{"gl_egl_gpu_window_stage",
-                                   gl("egl", VolumeFilter::Hardware, WindowStage::Gpu), ""},
-                      RendererCase{"cpu", cpu(), ""},  // every core, the best kernel target
-                      RendererCase{"cpu_1_thread", cpu(1), ""}, RendererCase{"cpu_avx2", cpu(), "avx2"},
-                      RendererCase{"cpu_sse4", cpu(), "sse4"}, RendererCase{"cpu_scalar", cpu(), "scalar"}),
+    ::testing::Values(
+        RendererCase{"gl_egl", gl("egl", VolumeFilter::Hardware), "", ""},
+        RendererCase{"gl_osmesa", gl("osmesa", VolumeFilter::Hardware), "", ""},
+        RendererCase{"gl_egl_manual_filter", gl("egl", VolumeFilter::Manual), "", ""},
+        // What a GPU does: the window pass for fresh casts.
+        RendererCase{"gl_egl_gpu_window_stage", gl("egl", VolumeFilter::Hardware, WindowStage::Gpu), "", ""},
+        RendererCase{"cpu", cpu(), "", ""},  // every core, the best kernel target
+        RendererCase{"cpu_1_thread", cpu(1), "", ""}, RendererCase{"cpu_avx2", cpu(), "avx2", ""},
+        RendererCase{"cpu_sse4", cpu(), "sse4", ""}, RendererCase{"cpu_scalar", cpu(), "scalar", ""},
+        // The general path without its footprint scratch: every sample from the volume.
+        RendererCase{"cpu_no_footprint_scratch", cpu(), "", "SLABCAST_CPU_SCRATCH=0"}),
     [](const auto& p) { return p.param.label; });

@@ -43,6 +43,9 @@ struct CastPlan {
     // Both eyes' pixel rows run along volume x (stepU has no y or z), so a row's rays share their y
     // and z on every plane: true without rotation or with rotation about x only.
     bool rowsAlongX = false;
+    // The general path may interpolate a chunk's footprint on a plane into a scratch first (false:
+    // always read the volume directly; SLABCAST_CPU_SCRATCH=0, for measurements).
+    bool footprintScratch = true;
     CastMode mode = CastMode::MaxHu;
     int planeCount = 0;  // > 0
     double planeZ0 = 0;  // z of plane 0 (mm, volume space)

@@ -103,6 +103,8 @@ CastPlan makePlan(const proto::StereoGeometry& g, const proto::View& view, const
         c.frontLo = std::floor(cross) + 1;
         c.frontHi = std::ceil(cross) - 1;
     }
+    const char* scratch = std::getenv("SLABCAST_CPU_SCRATCH");
+    p.footprintScratch = !(scratch && std::string(scratch) == "0");
     p.rowsAlongX = p.eyes[0].stepU[1] == 0 && p.eyes[0].stepU[2] == 0 && p.eyes[1].stepU[1] == 0 &&
                    p.eyes[1].stepU[2] == 0;
     return p;
@@ -117,7 +119,8 @@ void quantizeDisplay(std::span<const float> g, int bits, std::span<uint16_t> out
 }
 
 // SLABCAST_CPU_THREADS=N (when the caller asked for all cores) and SLABCAST_CPU_SIMD=avx3|avx2|sse4|
-// scalar override the defaults, for measurements on one machine (README.md's tables).
+// scalar override the defaults, for measurements on one machine (README.md's tables), as does
+// SLABCAST_CPU_SCRATCH=0 (the general path without its footprint scratch; makePlan reads it).
 int threadsFromEnvironment(int threads) {
     const char* env = std::getenv("SLABCAST_CPU_THREADS");
     const int n = env ? std::atoi(env) : 0;

@@ -52,6 +52,7 @@ HWY_INLINE void axisRange(D d, V a, V b, V lo, V hi, V& mLo, V& mHi) {
 struct BandState {
     std::vector<float> ax, bx, ay, by, mLo, mHi, acc, acc2, weight;
     std::vector<float> vecLo, vecHi;  // per vector: the union of its lanes' plane ranges
+    std::vector<float> scratch;       // the general path's z-interpolated footprint of one plane
 
     void resize(std::size_t pixels, std::size_t vectors) {
         for (auto* v : {&ax, &bx, &ay, &by, &mLo, &mHi, &acc, &acc2, &weight}) {
@@ -68,6 +69,185 @@ struct BandState {
 // against 42.6 rotated. Walking the band a few planes at a time keeps each pass's slices few (and
 // the accumulators of a band of rows stay in L1/L2 between passes).
 constexpr int PLANES_PER_PASS = 6;
+
+// The general path's chunks (RayCastKernel.cpp's CastRowsMode): columns a chunk, and the largest
+// scratch it builds for a plane, in pixels of the chunk (beyond it, a grazing footprint, the samples
+// read the volume directly).
+constexpr int CHUNK_PIXELS = 64;
+constexpr int SCRATCH_AREA = 4;
+
+// The voxel-index box [x0, x1] x [y0, y1] that a chunk's samples on one plane can fall in, clamped to
+// the volume; the scratch holds one more column and row (the +1 neighbours).
+struct Footprint {
+    int x0 = 0, x1 = 0, y0 = 0, y1 = 0;
+    int width() const { return x1 - x0 + 2; }
+    int height() const { return y1 - y0 + 2; }
+};
+
+// Whether every ray of rows [va, vb] x columns [ua, ub] runs the same way in z, well away from
+// parallel to the planes: then each plane meets the rays in the projective image of the rectangle, a
+// convex quadrilateral whose corners are the corner pixels' crossings.
+inline bool footprintIsConvex(const CastEye& e, int va, int vb, int ua, int ub) {
+    int sign = 0;
+    for (int v : {va, vb}) {
+        for (int u : {ua, ub}) {
+            double d[3];
+            for (int a = 0; a < 3; ++a) {
+                d[a] = e.rayOrigin[a] + (u + 0.5) * e.stepU[a] + (v + 0.5) * e.stepV[a];
+            }
+            const double len = std::sqrt(d[0] * d[0] + d[1] * d[1] + d[2] * d[2]);
+            const int s = d[2] > 1e-6 * len ? 1 : d[2] < -1e-6 * len ? -1 : 0;
+            if (s == 0 || (sign != 0 && s != sign)) {
+                return false;
+            }
+            sign = s;
+        }
+    }
+    return true;
+}
+
+// The footprint of a convex chunk on plane m, from its corner pixels' ray tables (the same float
+// arithmetic as the lanes', with a margin for the interior's rounding); false when it misses the box.
+template <class Band>
+bool chunkFootprint(const CastPlan& p, const Band& band, std::size_t stride, int rows, int ua, int ub, int m,
+                    Footprint& fp) {
+    constexpr float MARGIN = 0.01f;
+    float xMin = BIG, xMax = -BIG, yMin = BIG, yMax = -BIG;
+    const float mf = static_cast<float>(m);
+    for (int r : {0, rows - 1}) {
+        for (int u : {ua, ub}) {
+            const std::size_t at = static_cast<std::size_t>(r) * stride + static_cast<std::size_t>(u);
+            const float x = std::fma(mf, band.bx[at], band.ax[at]);
+            const float y = std::fma(mf, band.by[at], band.ay[at]);
+            xMin = std::min(xMin, x), xMax = std::max(xMax, x);
+            yMin = std::min(yMin, y), yMax = std::max(yMax, y);
+        }
+    }
+    if (xMax < -0.5f - MARGIN || yMax < -0.5f - MARGIN || xMin > static_cast<float>(p.nx) - 0.5f + MARGIN ||
+        yMin > static_cast<float>(p.ny) - 0.5f + MARGIN) {
+        return false;
+    }
+    const auto clampIndex = [](float v, int n) {
+        return std::clamp(static_cast<int>(std::floor(std::clamp(v, 0.0f, static_cast<float>(n - 1)))), 0,
+                          n - 1);
+    };
+    fp.x0 = clampIndex(xMin - MARGIN, p.nx);
+    fp.x1 = clampIndex(xMax + MARGIN, p.nx);
+    fp.y0 = clampIndex(yMin - MARGIN, p.ny);
+    fp.y1 = clampIndex(yMax + MARGIN, p.ny);
+    return true;
+}
+
+// One sample a lane, trilinear straight from the volume's int16: x-neighbours as one 32-bit pair
+// (i0 <= nx - 2 so that the pair exists; at cx = nx - 1, fx = 1), four pairs, two when the plane
+// sits on a slice.
+template <class DF, class VF = hn::Vec<DF>, class VI = hn::Vec<hn::RebindToSigned<DF>>>
+HWY_INLINE VF volumeSample(DF df, const CastPlan& p, int m, VF cx, VF cy, VI nxm2i, VI nym1i, VI nxi) {
+    const hn::RebindToSigned<DF> di;
+    const VI i0 = hn::Min(hn::ConvertTo(di, cx), nxm2i);
+    const VF fx = hn::Sub(cx, hn::ConvertTo(df, i0));
+    const VI j0 = hn::ConvertTo(di, cy);
+    const VF fy = hn::Sub(cy, hn::ConvertTo(df, j0));
+    const VI j1 = hn::Min(hn::Add(j0, hn::Set(di, 1)), nym1i);
+    const VI o0 = hn::ShiftLeft<1>(hn::Add(hn::Mul(j0, nxi), i0));
+    const VI o1 = hn::ShiftLeft<1>(hn::Add(hn::Mul(j1, nxi), i0));
+    const auto rowValue = [&](const int16_t* slice, VI offset) HWY_ATTR {
+        const VI pair = hn::GatherOffset(di, reinterpret_cast<const int32_t*>(slice), offset);
+        const VF a = hn::ConvertTo(df, hn::ShiftRight<16>(hn::ShiftLeft<16>(pair)));
+        const VF b = hn::ConvertTo(df, hn::ShiftRight<16>(pair));
+        return hn::MulAdd(fx, hn::Sub(b, a), a);
+    };
+    const int16_t* s0 = p.voxels + p.slice0[static_cast<std::size_t>(m)];
+    const VF r00 = rowValue(s0, o0), r01 = rowValue(s0, o1);
+    VF value = hn::MulAdd(fy, hn::Sub(r01, r00), r00);
+    const float fz = p.sliceWeight[static_cast<std::size_t>(m)];
+    if (fz != 0.0f) {
+        const int16_t* s1 = p.voxels + p.slice1[static_cast<std::size_t>(m)];
+        const VF r10 = rowValue(s1, o0), r11 = rowValue(s1, o1);
+        const VF upper = hn::MulAdd(fy, hn::Sub(r11, r10), r10);
+        value = hn::MulAdd(hn::Set(df, fz), hn::Sub(upper, value), value);
+    }
+    return value;
+}
+
+#if HWY_TARGET != HWY_SCALAR
+// Plane m's z interpolation over the footprint (and one more column and row, clamped at the
+// volume's edge), row-major with the footprint's width.
+template <class DF>
+void buildScratch(DF df, const CastPlan& p, int m, const Footprint& fp, std::vector<float>& scratch) {
+    const hn::RebindToSigned<DF> di;
+    const hn::Rebind<int16_t, DF> d16;
+    const int lanes = static_cast<int>(hn::Lanes(df));
+    const int sw = fp.width(), sh = fp.height();
+    scratch.resize(static_cast<std::size_t>(sw) * sh);
+    const float fz = p.sliceWeight[static_cast<std::size_t>(m)];
+    const auto fzv = hn::Set(df, fz);
+    const int16_t* s0 = p.voxels + p.slice0[static_cast<std::size_t>(m)];
+    const int16_t* s1 = p.voxels + p.slice1[static_cast<std::size_t>(m)];
+    const int inside = std::min(sw, p.nx - fp.x0);  // columns x0 .. x0 + inside - 1 exist
+    const auto load = [&](const int16_t* q)
+                          HWY_ATTR { return hn::ConvertTo(df, hn::PromoteTo(di, hn::LoadU(d16, q))); };
+    for (int j = 0; j < sh; ++j) {
+        const std::size_t row = static_cast<std::size_t>(std::min(fp.y0 + j, p.ny - 1)) * p.nx + fp.x0;
+        const int16_t* a = s0 + row;
+        const int16_t* b = s1 + row;
+        float* out = &scratch[static_cast<std::size_t>(j) * sw];
+        int i = 0;
+        if (fz != 0.0f) {
+            for (; i + lanes <= inside; i += lanes) {
+                const auto lo = load(a + i);
+                hn::StoreU(hn::MulAdd(fzv, hn::Sub(load(b + i), lo), lo), df, out + i);
+            }
+            for (; i < inside; ++i) {
+                out[i] = std::fma(fz, static_cast<float>(b[i]) - static_cast<float>(a[i]),
+                                  static_cast<float>(a[i]));
+            }
+        } else {
+            for (; i + lanes <= inside; i += lanes) {
+                hn::StoreU(load(a + i), df, out + i);
+            }
+            for (; i < inside; ++i) {
+                out[i] = a[i];
+            }
+        }
+        for (; i < sw; ++i) {
+            out[i] = out[inside - 1];  // past the volume's last column: its copy
+        }
+    }
+}
+
+// One sample a lane, bilinear in the scratch: the x-pairs (i0, i0 + 1) of rows j0 and j0 + 1 as
+// 64-bit gathers, split into their first and second floats. Lanes without a sample are clamped into
+// the scratch (their value is masked out later).
+template <class DF, class VF = hn::Vec<DF>, class VI = hn::Vec<hn::RebindToSigned<DF>>>
+HWY_INLINE VF scratchSample(DF df, const std::vector<float>& scratch, const Footprint& fp, VF cx, VF cy,
+                            VI nxm2i) {
+    const hn::RebindToSigned<DF> di;
+    const hn::Repartition<int64_t, DF> d64;
+    const hn::Half<decltype(di)> dh;
+    const VI x0 = hn::Set(di, fp.x0), x1 = hn::Set(di, fp.x1), y0 = hn::Set(di, fp.y0),
+             y1 = hn::Set(di, fp.y1);
+    const VI i0 = hn::Min(hn::Max(hn::Min(hn::ConvertTo(di, cx), nxm2i), x0), x1);
+    const VF fx = hn::Sub(cx, hn::ConvertTo(df, i0));
+    const VI j0 = hn::Min(hn::Max(hn::ConvertTo(di, cy), y0), y1);
+    const VF fy = hn::Sub(cy, hn::ConvertTo(df, j0));
+    const VI offset =
+        hn::ShiftLeft<2>(hn::Add(hn::Mul(hn::Sub(j0, y0), hn::Set(di, fp.width())), hn::Sub(i0, x0)));
+    const auto lo = hn::PromoteTo(d64, hn::LowerHalf(dh, offset));
+    const auto hi = hn::PromoteTo(d64, hn::UpperHalf(dh, offset));
+    const auto next = hn::Set(d64, static_cast<int64_t>(fp.width()) * 4);
+    const int64_t* base = reinterpret_cast<const int64_t*>(scratch.data());
+    const auto row = [&](hn::Vec<decltype(d64)> l, hn::Vec<decltype(d64)> h) HWY_ATTR {
+        const VF pl = hn::BitCast(df, hn::GatherOffset(d64, base, l));
+        const VF ph = hn::BitCast(df, hn::GatherOffset(d64, base, h));
+        const VF a = hn::ConcatEven(df, ph, pl), b = hn::ConcatOdd(df, ph, pl);
+        return hn::MulAdd(fx, hn::Sub(b, a), a);
+    };
+    const VF r0 = row(lo, hi);
+    const VF r1 = row(hn::Add(lo, next), hn::Add(hi, next));
+    return hn::MulAdd(fy, hn::Sub(r1, r0), r0);
+}
+#endif
 
 template <CastMode MODE>
 void CastRowsMode(const CastPlan& p, int eyeIndex, int v0, int v1, float* HWY_RESTRICT out) {
@@ -315,62 +495,86 @@ void CastRowsMode(const CastPlan& p, int eyeIndex, int v0, int v1, float* HWY_RE
             }
         }
     } else if (bandLo <= bandHi) {
+        // Any other view, in chunks of the band (its rows x CHUNK_PIXELS columns), a plane at a time.
+        // Where a chunk's rays meet the plane in a compact footprint, the plane's z interpolation over
+        // the footprint's bounding box goes once into a float scratch, and each sample gathers two
+        // x-pairs of floats from it (two 64-bit gathers a row of samples: half the gathered elements
+        // of four int16 pairs); a grazing footprint, or the portable scalar target, reads the four
+        // int16 pairs straight from the volume.
+        const int chunkVectors = std::max(1, CHUNK_PIXELS / lanes);
         for (int pass = static_cast<int>(bandLo); pass <= static_cast<int>(bandHi); pass += PLANES_PER_PASS) {
             const int passEnd = pass + PLANES_PER_PASS - 1;
-            for (int r = 0; r < rows; ++r) {
-                for (int k = 0; k < rowVectors; ++k) {
-                    const std::size_t vec =
-                        static_cast<std::size_t>(r) * rowVectors + static_cast<std::size_t>(k);
-                    const int mBegin = std::max(pass, static_cast<int>(std::min(band.vecLo[vec], 1.0e9f)));
-                    const int mEnd = std::min(passEnd, static_cast<int>(std::max(band.vecHi[vec], -1.0f)));
-                    if (mBegin > mEnd) {
-                        continue;
-                    }
-                    const std::size_t at =
-                        static_cast<std::size_t>(r) * stride + static_cast<std::size_t>(k) * lanes;
-                    const VF ax = hn::LoadU(df, &band.ax[at]), bx = hn::LoadU(df, &band.bx[at]);
-                    const VF ay = hn::LoadU(df, &band.ay[at]), by = hn::LoadU(df, &band.by[at]);
-                    const VF mLo = hn::LoadU(df, &band.mLo[at]), mHi = hn::LoadU(df, &band.mHi[at]);
-                    VF acc = hn::LoadU(df, &band.acc[at]);
-                    VF acc2 = hn::LoadU(df, &band.acc2[at]);
-                    VF weight = hn::LoadU(df, &band.weight[at]);
-                    for (int m = mBegin; m <= mEnd; ++m) {
-                        const VF mf = hn::Set(df, static_cast<float>(m));
-                        const VF cx = hn::Min(hn::Max(hn::MulAdd(mf, bx, ax), zero), nxm1);
-                        const VF cy = hn::Min(hn::Max(hn::MulAdd(mf, by, ay), zero), nym1);
-                        // i0 <= nx - 2 so that the pair (i0, i0 + 1) exists; at cx = nx - 1, fx = 1.
-                        const VI i0 = hn::Min(hn::ConvertTo(di, cx), nxm2i);
-                        const VF fx = hn::Sub(cx, hn::ConvertTo(df, i0));
-                        const VI j0 = hn::ConvertTo(di, cy);
-                        const VF fy = hn::Sub(cy, hn::ConvertTo(df, j0));
-                        const VI j1 = hn::Min(hn::Add(j0, onei), nym1i);
-                        const VI o0 = hn::ShiftLeft<1>(hn::Add(hn::Mul(j0, nxi), i0));
-                        const VI o1 = hn::ShiftLeft<1>(hn::Add(hn::Mul(j1, nxi), i0));
-                        const auto rowValue = [&](const int16_t* slice, VI offset) {
-                            const VI pair =
-                                hn::GatherOffset(di, reinterpret_cast<const int32_t*>(slice), offset);
-                            const VF a = hn::ConvertTo(df, hn::ShiftRight<16>(hn::ShiftLeft<16>(pair)));
-                            const VF b = hn::ConvertTo(df, hn::ShiftRight<16>(pair));
-                            return hn::MulAdd(fx, hn::Sub(b, a), a);
-                        };
-                        const int16_t* s0 = p.voxels + p.slice0[static_cast<std::size_t>(m)];
-                        const VF r00 = rowValue(s0, o0), r01 = rowValue(s0, o1);
-                        VF value = hn::MulAdd(fy, hn::Sub(r01, r00), r00);
-                        const float fz = p.sliceWeight[static_cast<std::size_t>(m)];
-                        if (fz != 0.0f) {
-                            const int16_t* s1 = p.voxels + p.slice1[static_cast<std::size_t>(m)];
-                            const VF r10 = rowValue(s1, o0), r11 = rowValue(s1, o1);
-                            const VF upper = hn::MulAdd(fy, hn::Sub(r11, r10), r10);
-                            value = hn::MulAdd(hn::Set(df, fz), hn::Sub(upper, value), value);
+            for (int c0 = 0; c0 < rowVectors; c0 += chunkVectors) {
+                const int c1 = std::min(rowVectors, c0 + chunkVectors);
+                float chunkLo = BIG, chunkHi = -BIG;
+                for (int r = 0; r < rows; ++r) {
+                    for (int k = c0; k < c1; ++k) {
+                        const std::size_t vec =
+                            static_cast<std::size_t>(r) * rowVectors + static_cast<std::size_t>(k);
+                        if (band.vecLo[vec] <= band.vecHi[vec]) {
+                            chunkLo = std::min(chunkLo, band.vecLo[vec]);
+                            chunkHi = std::max(chunkHi, band.vecHi[vec]);
                         }
-                        accumulate(value, hn::And(hn::Ge(mf, mLo), hn::Le(mf, mHi)), m, acc, acc2, weight);
                     }
-                    hn::StoreU(acc, df, &band.acc[at]);
-                    if constexpr (MODE == CastMode::MeanHu || MODE == CastMode::WeightedMeanHu) {
-                        hn::StoreU(acc2, df, &band.acc2[at]);
+                }
+                const int mFirst = std::max(pass, static_cast<int>(std::min(chunkLo, 1.0e9f)));
+                const int mLast = std::min(passEnd, static_cast<int>(std::max(chunkHi, -1.0f)));
+                if (mFirst > mLast) {
+                    continue;
+                }
+                const int uA = c0 * lanes, uB = std::min(c1 * lanes, p.width) - 1;
+                const bool convex = footprintIsConvex(e, v0, v0 + rows - 1, uA, uB);
+                for (int m = mFirst; m <= mLast; ++m) {
+                    Footprint fp;
+                    if (convex && !chunkFootprint(p, band, stride, rows, uA, uB, m, fp)) {
+                        continue;  // no ray of the chunk meets the volume on this plane
                     }
-                    if constexpr (MODE == CastMode::WeightedMeanHu) {
-                        hn::StoreU(weight, df, &band.weight[at]);
+                    [[maybe_unused]] const bool useScratch =
+                        p.footprintScratch && HWY_TARGET != HWY_SCALAR && convex &&
+                        fp.width() * fp.height() <= SCRATCH_AREA * rows * (uB - uA + 1);
+#if HWY_TARGET != HWY_SCALAR
+                    if (useScratch) {
+                        buildScratch(df, p, m, fp, band.scratch);
+                    }
+#endif
+                    const VF mf = hn::Set(df, static_cast<float>(m));
+                    for (int r = 0; r < rows; ++r) {
+                        for (int k = c0; k < c1; ++k) {
+                            const std::size_t vec =
+                                static_cast<std::size_t>(r) * rowVectors + static_cast<std::size_t>(k);
+                            if (!(band.vecLo[vec] <= static_cast<float>(m) &&
+                                  static_cast<float>(m) <= band.vecHi[vec])) {
+                                continue;
+                            }
+                            const std::size_t at =
+                                static_cast<std::size_t>(r) * stride + static_cast<std::size_t>(k) * lanes;
+                            const VF ax = hn::LoadU(df, &band.ax[at]), bx = hn::LoadU(df, &band.bx[at]);
+                            const VF ay = hn::LoadU(df, &band.ay[at]), by = hn::LoadU(df, &band.by[at]);
+                            const VF cx = hn::Min(hn::Max(hn::MulAdd(mf, bx, ax), zero), nxm1);
+                            const VF cy = hn::Min(hn::Max(hn::MulAdd(mf, by, ay), zero), nym1);
+                            VF value;
+#if HWY_TARGET != HWY_SCALAR
+                            if (useScratch) {
+                                value = scratchSample(df, band.scratch, fp, cx, cy, nxm2i);
+                            } else
+#endif
+                            {
+                                value = volumeSample(df, p, m, cx, cy, nxm2i, nym1i, nxi);
+                            }
+                            VF acc = hn::LoadU(df, &band.acc[at]);
+                            VF acc2 = hn::LoadU(df, &band.acc2[at]);
+                            VF weight = hn::LoadU(df, &band.weight[at]);
+                            const VF mLo = hn::LoadU(df, &band.mLo[at]), mHi = hn::LoadU(df, &band.mHi[at]);
+                            accumulate(value, hn::And(hn::Ge(mf, mLo), hn::Le(mf, mHi)), m, acc, acc2,
+                                       weight);
+                            hn::StoreU(acc, df, &band.acc[at]);
+                            if constexpr (MODE == CastMode::MeanHu || MODE == CastMode::WeightedMeanHu) {
+                                hn::StoreU(acc2, df, &band.acc2[at]);
+                            }
+                            if constexpr (MODE == CastMode::WeightedMeanHu) {
+                                hn::StoreU(weight, df, &band.weight[at]);
+                            }
+                        }
                     }
                 }
             }
