@@ -47,6 +47,9 @@ struct WindowState {
     bool screenshotNow = false;
     InteractionController input;
     InteractionController::Drag drag = InteractionController::Drag::None;
+    // The cursor as of the last motion event handled, not the pointer now: when a press is handled
+    // late the pointer is already past motion still queued, whose deltas would be lost.
+    bool cursorSeen = false;
     double lastX = 0;
     double lastY = 0;
     std::string status = "connecting";
@@ -171,11 +174,14 @@ void onKey(GLFWwindow* w, int key, int /*scancode*/, int action, int mods) {
 
 void onMouseButton(GLFWwindow* w, int button, int action, int mods) {
     auto& s = stateOf(w);
+    s.dirty = true;  // a drag that ends may settle the picture (see the screenshot sidecar)
     if (action == GLFW_RELEASE) {
         s.drag = InteractionController::Drag::None;
         return;
     }
-    glfwGetCursorPos(w, &s.lastX, &s.lastY);
+    if (!s.cursorSeen) {
+        glfwGetCursorPos(w, &s.lastX, &s.lastY);
+    }
     using Drag = InteractionController::Drag;
     if (button == GLFW_MOUSE_BUTTON_LEFT) {
         s.drag = (mods & (GLFW_MOD_CONTROL | GLFW_MOD_ALT)) ? Drag::Rotate
@@ -190,10 +196,10 @@ void onMouseButton(GLFWwindow* w, int button, int action, int mods) {
 
 void onCursor(GLFWwindow* w, double x, double y) {
     auto& s = stateOf(w);
-    if (s.drag == InteractionController::Drag::None) {
-        return;
+    if (s.drag != InteractionController::Drag::None) {
+        s.input.drag(s.drag, x - s.lastX, y - s.lastY);
     }
-    s.input.drag(s.drag, x - s.lastX, y - s.lastY);
+    s.cursorSeen = true;
     s.lastX = x;
     s.lastY = y;
 }
@@ -335,6 +341,7 @@ int runInWindow(GLFWwindow* window, const GlApi* gl, const WindowOptions& option
     int screenshots = 0;
     uint32_t lastShotFrame = 0;
     std::string lastShotComposition;
+    bool lastShotSettled = false;
     std::string lastTitle;
     if (!options.screenshotDir.empty()) {
         std::error_code ec;
@@ -437,8 +444,14 @@ int runInWindow(GLFWwindow* window, const GlApi* gl, const WindowOptions& option
         }
         const std::string composition = std::string(stereoModeName(s.stereo)) + "/" +
                                         std::string(anaglyphMaskName(s.mask)) + (s.swap ? "/swapped" : "");
+        // Settled: the picture is the final pair for the newest command sent, no input is waiting and
+        // no drag is under way, so session.view() is the view the picture shows. A final pair that
+        // arrives mid-drag (the reader paused) is not settled; the one that answers the whole drag is.
+        const bool settled = shown && shown->header.isFinal() && shown->header.seq == session.lastSeq() &&
+                             !s.input.pending() && s.drag == InteractionController::Drag::None;
         const bool automatic = !options.screenshotDir.empty() && shown && shown->header.isFinal() &&
-                               (shown->header.frameId != lastShotFrame || composition != lastShotComposition);
+                               (shown->header.frameId != lastShotFrame ||
+                                composition != lastShotComposition || (settled && !lastShotSettled));
         if (automatic || s.screenshotNow) {
             char name[32];
             std::snprintf(name, sizeof name, "%s-%04d.png", automatic ? "screen" : "viewer", ++screenshots);
@@ -451,6 +464,8 @@ int runInWindow(GLFWwindow* window, const GlApi* gl, const WindowOptions& option
                            {"swap", s.swap},
                            {"quad_buffer", s.stereoContext},
                            {"seq", shown->header.seq},
+                           {"view_seq", session.lastSeq()},
+                           {"settled", settled},
                            {"frame_id", shown->header.frameId},
                            {"final", shown->header.isFinal()},
                            {"width", fbW},
@@ -466,6 +481,7 @@ int runInWindow(GLFWwindow* window, const GlApi* gl, const WindowOptions& option
                 lastShotFrame = shown->header.frameId;
             }
             lastShotComposition = composition;
+            lastShotSettled = settled;
             s.screenshotNow = false;
         }
         glfwSwapBuffers(window);

@@ -3,6 +3,9 @@
 // (anaglyph red = left eye, green and blue = right; row-interlaced even rows = left, odd = right;
 // side-by-side halves), keys switch them, a mouse drag through xdotool changes the view, and after
 // the server restarts the viewer reconnects and restores its view.
+// Nothing here waits on time: each step waits (bounded) for the screenshot its input causes, and the
+// drag's result is the first screenshot the viewer marks settled (the final pair for its newest
+// command, no input waiting, the button up), however the drag's events were spread out in time.
 // Usage: node ViewerWindowTest.mjs VIEWER_PATH SERVER_PATH. Exits 0 when every check passes, 1 when
 // one fails, 77 (ctest's skip) when Xvfb or xdotool is missing.
 import { execFileSync, spawn } from 'node:child_process';
@@ -68,21 +71,30 @@ try {
   viewer.on('exit', (code) => (exited = code));
 
   let seen = 0;
-  // The next screenshot's sidecar (screen-NNNN.json, written after its PNG), within a timeout.
+  // The next screenshot in order, with its sidecar (screen-NNNN.json, written after its PNG), within a
+  // timeout.
   async function nextShot(what, timeoutMs = 30000) {
     const deadline = Date.now() + timeoutMs;
     while (Date.now() < deadline) {
       if (exited !== null) throw new Error(`slabcast-view exited with ${exited}:\n${viewerLog}`);
       const names = readdirSync(dir).filter((n) => /^screen-\d+\.json$/.test(n)).sort();
       if (names.length > seen) {
-        const name = names[names.length - 1];
-        seen = names.length;
+        const name = names[seen];
+        seen++;
         const meta = JSON.parse(readFileSync(join(dir, name), 'utf8'));
         return { meta, image: readPng(readFileSync(join(dir, name.replace('.json', '.png')))) };
       }
       await new Promise((r) => setTimeout(r, 50)); // polling for a file, bounded by the deadline
     }
     throw new Error(`no screenshot for ${what} within ${timeoutMs} ms:\n${viewerLog}`);
+  }
+  // Screenshots in order until one the viewer marks settled: its picture answers every input so far.
+  async function settledShot(what, timeoutMs = 30000) {
+    const deadline = Date.now() + timeoutMs;
+    for (let unsettled = 0; ; unsettled++) {
+      const shot = await nextShot(what, Math.max(1, deadline - Date.now()));
+      if (shot.meta.settled) return { ...shot, unsettled };
+    }
   }
   const xdo = (...args) => execFileSync(xdotool, args, { env, timeout: 20000 }).toString().trim();
   const px = (img, x0, y0, c) => img.data[(y0 * img.width + x0) * img.channels + c];
@@ -103,7 +115,8 @@ try {
   };
 
   const left = await nextShot('the first final pair');
-  check(left.meta.stereo === 'left' && left.meta.final, `a final pair in the window (${JSON.stringify(left.meta.stereo)})`);
+  check(left.meta.stereo === 'left' && left.meta.final && left.meta.settled,
+    `a final pair in the window, answering the open (${JSON.stringify(left.meta.stereo)}, seq ${left.meta.seq}/${left.meta.view_seq})`);
   const windowId = xdo('search', '--sync', '--name', 'slabcast-view').split('\n')[0];
   xdo('windowfocus', '--sync', windowId);
   const key = async (k, mode) => {
@@ -172,14 +185,13 @@ try {
   xdo('mousedown', '1');
   for (let i = 1; i <= 8; i++) xdo('mousemove', '--window', windowId, String(160 - 10 * i), String(120 - 6 * i));
   xdo('mouseup', '1');
-  let dragged;
-  for (let i = 0; i < 20; i++) {
-    dragged = await nextShot('the drag');
-    if (dragged.meta.view.window.width !== before.width) break;
-  }
+  // Under load the moves come far apart and a final pair may arrive mid-drag; its screenshot is not
+  // settled. The settled one answers the whole drag.
+  const dragged = await settledShot('the end of the drag');
   const after = dragged.meta.view.window;
   check(after.width < before.width && after.level < before.level,
-    `a drag changes window/level (${before.width}/${before.level} -> ${after.width.toFixed(0)}/${after.level.toFixed(0)})`);
+    `a drag changes window/level (${before.width}/${before.level} -> ${after.width.toFixed(0)}/${after.level.toFixed(0)}; ` +
+    `${dragged.unsettled} screenshot(s) mid-drag)`);
   check(maxDiff(dragged.image, 0, left.image, 0) > 20, 'the picture changes after the drag');
 
   // The server goes away and comes back on the same port: the viewer reconnects with back-off and
@@ -190,6 +202,8 @@ try {
   server = await startServer(serverPath, ['--volume', 'phantom:64x64x16', '--backend', 'reference'], 60000, port);
   const restored = await nextShot('the pair after reconnecting', 60000);
   check(restored.meta.frame_id < dragged.meta.frame_id, `a new session (frame ${restored.meta.frame_id})`);
+  check(restored.meta.settled && restored.meta.view_seq > dragged.meta.view_seq,
+    `the first pair after reconnecting answers the reopen (seq ${restored.meta.seq}/${restored.meta.view_seq})`);
   check(restored.meta.view.window.width === after.width && restored.meta.view.window.level === after.level,
     `the view is restored after reconnecting (${restored.meta.view.window.width.toFixed(0)}/${restored.meta.view.window.level.toFixed(0)})`);
   const restoredDiff = maxDiff(restored.image, 0, dragged.image, 0);
