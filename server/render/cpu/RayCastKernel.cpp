@@ -47,12 +47,20 @@ HWY_INLINE void axisRange(D d, V a, V b, V lo, V hi, V& mLo, V& mHi) {
     mHi = hn::IfThenElse(flat, hn::IfThenElse(inside, big, negBig), hn::Max(t1, t2));
 }
 
+// Planes a pass of the band walks before moving to the next vector. In ray order (all planes for a
+// vector, then the next vector) an unrotated view reads the same (i, j) of every slice in turn, and
+// slices 512 KiB apart all map to the same cache sets: measured 22.6 pairs/s at N = 45 straight
+// against 42.6 rotated. Walking the band a few planes at a time keeps each pass's slices few (and
+// the accumulators of a band of rows stay in L1/L2 between passes).
+constexpr int PLANES_PER_PASS = 6;
+
 // Per-thread state of one band of rows: per pixel the ray tables (ax, bx, ay, by: the crossing of
 // plane m is (ax + m bx, ay + m by) in index space), the valid plane range and the accumulators.
 struct BandState {
     std::vector<float> ax, bx, ay, by, mLo, mHi, acc, acc2, weight;
     std::vector<float> vecLo, vecHi;  // per vector: the union of its lanes' plane ranges
-    std::vector<float> scratch;       // the general path's z-interpolated footprint of one plane
+    // The general path's z-interpolated footprints, one for each plane of a pass.
+    std::vector<float> scratch[PLANES_PER_PASS];
 
     void resize(std::size_t pixels, std::size_t vectors) {
         for (auto* v : {&ax, &bx, &ay, &by, &mLo, &mHi, &acc, &acc2, &weight}) {
@@ -62,13 +70,6 @@ struct BandState {
         vecHi.resize(vectors);
     }
 };
-
-// Planes a pass of the band walks before moving to the next vector. In ray order (all planes for a
-// vector, then the next vector) an unrotated view reads the same (i, j) of every slice in turn, and
-// slices 512 KiB apart all map to the same cache sets: measured 22.6 pairs/s at N = 45 straight
-// against 42.6 rotated. Walking the band a few planes at a time keeps each pass's slices few (and
-// the accumulators of a band of rows stay in L1/L2 between passes).
-constexpr int PLANES_PER_PASS = 6;
 
 // The general path's chunks (RayCastKernel.cpp's CastRowsMode): columns a chunk, and the largest
 // scratch it builds for a plane, in pixels of the chunk (beyond it, a grazing footprint, the samples
@@ -524,56 +525,74 @@ void CastRowsMode(const CastPlan& p, int eyeIndex, int v0, int v1, float* HWY_RE
                 }
                 const int uA = c0 * lanes, uB = std::min(c1 * lanes, p.width) - 1;
                 const bool convex = footprintIsConvex(e, v0, v0 + rows - 1, uA, uB);
+                // How each plane of the pass is read: skipped (no ray of the chunk meets the volume
+                // there), from its scratch (built first, all of them), or from the volume.
+                enum class Read { Skip, Scratch, Volume };
+                Read read[PLANES_PER_PASS];
+                Footprint footprints[PLANES_PER_PASS];
                 for (int m = mFirst; m <= mLast; ++m) {
-                    Footprint fp;
-                    if (convex && !chunkFootprint(p, band, stride, rows, uA, uB, m, fp)) {
-                        continue;  // no ray of the chunk meets the volume on this plane
+                    const int i = m - pass;
+                    if (convex && !chunkFootprint(p, band, stride, rows, uA, uB, m, footprints[i])) {
+                        read[i] = Read::Skip;
+                        continue;
                     }
-                    [[maybe_unused]] const bool useScratch =
-                        p.footprintScratch && HWY_TARGET != HWY_SCALAR && convex &&
-                        fp.width() * fp.height() <= SCRATCH_AREA * rows * (uB - uA + 1);
+                    const bool compact =
+                        footprints[i].width() * footprints[i].height() <= SCRATCH_AREA * rows * (uB - uA + 1);
+                    read[i] = p.footprintScratch && HWY_TARGET != HWY_SCALAR && convex && compact
+                                  ? Read::Scratch
+                                  : Read::Volume;
 #if HWY_TARGET != HWY_SCALAR
-                    if (useScratch) {
-                        buildScratch(df, p, m, fp, band.scratch);
+                    if (read[i] == Read::Scratch) {
+                        buildScratch(df, p, m, footprints[i], band.scratch[static_cast<std::size_t>(i)]);
                     }
 #endif
-                    const VF mf = hn::Set(df, static_cast<float>(m));
-                    for (int r = 0; r < rows; ++r) {
-                        for (int k = c0; k < c1; ++k) {
-                            const std::size_t vec =
-                                static_cast<std::size_t>(r) * rowVectors + static_cast<std::size_t>(k);
-                            if (!(band.vecLo[vec] <= static_cast<float>(m) &&
-                                  static_cast<float>(m) <= band.vecHi[vec])) {
+                }
+                // Then each vector walks the pass's planes with its accumulators in registers.
+                for (int r = 0; r < rows; ++r) {
+                    for (int k = c0; k < c1; ++k) {
+                        const std::size_t vec =
+                            static_cast<std::size_t>(r) * rowVectors + static_cast<std::size_t>(k);
+                        const int mBegin =
+                            std::max(mFirst, static_cast<int>(std::min(band.vecLo[vec], 1.0e9f)));
+                        const int mEnd = std::min(mLast, static_cast<int>(std::max(band.vecHi[vec], -1.0f)));
+                        if (mBegin > mEnd) {
+                            continue;
+                        }
+                        const std::size_t at =
+                            static_cast<std::size_t>(r) * stride + static_cast<std::size_t>(k) * lanes;
+                        const VF ax = hn::LoadU(df, &band.ax[at]), bx = hn::LoadU(df, &band.bx[at]);
+                        const VF ay = hn::LoadU(df, &band.ay[at]), by = hn::LoadU(df, &band.by[at]);
+                        const VF mLo = hn::LoadU(df, &band.mLo[at]), mHi = hn::LoadU(df, &band.mHi[at]);
+                        VF acc = hn::LoadU(df, &band.acc[at]);
+                        VF acc2 = hn::LoadU(df, &band.acc2[at]);
+                        VF weight = hn::LoadU(df, &band.weight[at]);
+                        for (int m = mBegin; m <= mEnd; ++m) {
+                            const int i = m - pass;
+                            if (read[i] == Read::Skip) {
                                 continue;
                             }
-                            const std::size_t at =
-                                static_cast<std::size_t>(r) * stride + static_cast<std::size_t>(k) * lanes;
-                            const VF ax = hn::LoadU(df, &band.ax[at]), bx = hn::LoadU(df, &band.bx[at]);
-                            const VF ay = hn::LoadU(df, &band.ay[at]), by = hn::LoadU(df, &band.by[at]);
+                            const VF mf = hn::Set(df, static_cast<float>(m));
                             const VF cx = hn::Min(hn::Max(hn::MulAdd(mf, bx, ax), zero), nxm1);
                             const VF cy = hn::Min(hn::Max(hn::MulAdd(mf, by, ay), zero), nym1);
                             VF value;
 #if HWY_TARGET != HWY_SCALAR
-                            if (useScratch) {
-                                value = scratchSample(df, band.scratch, fp, cx, cy, nxm2i);
+                            if (read[i] == Read::Scratch) {
+                                value = scratchSample(df, band.scratch[static_cast<std::size_t>(i)],
+                                                      footprints[i], cx, cy, nxm2i);
                             } else
 #endif
                             {
                                 value = volumeSample(df, p, m, cx, cy, nxm2i, nym1i, nxi);
                             }
-                            VF acc = hn::LoadU(df, &band.acc[at]);
-                            VF acc2 = hn::LoadU(df, &band.acc2[at]);
-                            VF weight = hn::LoadU(df, &band.weight[at]);
-                            const VF mLo = hn::LoadU(df, &band.mLo[at]), mHi = hn::LoadU(df, &band.mHi[at]);
                             accumulate(value, hn::And(hn::Ge(mf, mLo), hn::Le(mf, mHi)), m, acc, acc2,
                                        weight);
-                            hn::StoreU(acc, df, &band.acc[at]);
-                            if constexpr (MODE == CastMode::MeanHu || MODE == CastMode::WeightedMeanHu) {
-                                hn::StoreU(acc2, df, &band.acc2[at]);
-                            }
-                            if constexpr (MODE == CastMode::WeightedMeanHu) {
-                                hn::StoreU(weight, df, &band.weight[at]);
-                            }
+                        }
+                        hn::StoreU(acc, df, &band.acc[at]);
+                        if constexpr (MODE == CastMode::MeanHu || MODE == CastMode::WeightedMeanHu) {
+                            hn::StoreU(acc2, df, &band.acc2[at]);
+                        }
+                        if constexpr (MODE == CastMode::WeightedMeanHu) {
+                            hn::StoreU(weight, df, &band.weight[at]);
                         }
                     }
                 }
