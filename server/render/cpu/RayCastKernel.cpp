@@ -9,10 +9,13 @@
 // - The planes where a ray's crossing lies in the box (and in front of the eye) form one interval of
 //   m, worked out per pixel at set-up; a vector walks only the union of its lanes' intervals, so
 //   rows and columns outside the volume's projection cost nothing but the set-up.
-// - x-neighbours are read as one 32-bit gather of two int16 voxels (i0 and i0 + 1, little-endian),
-//   straight from the volume: four gathers a sample and no per-plane copy of the slices. An earlier
-//   design interpolated each plane's two slices into a float scratch image first; its cost follows
-//   the plane's footprint on the slice, which is unbounded at grazing rotations.
+// - Rows along volume x share their y and z on every plane: a row's plane interpolation is built once
+//   with contiguous loads, and its vectors gather two floats from it.
+// - Other views go in chunks; where a chunk's footprint on a plane is compact, the plane's z
+//   interpolation over it goes into a float scratch first and each sample gathers two 64-bit x-pairs
+//   from it. A grazing footprint (unbounded as rays turn parallel to the planes) reads x-neighbours
+//   as one 32-bit gather of two int16 voxels (i0 and i0 + 1, little-endian) straight from the
+//   volume: four gathers a sample and no copy.
 #undef HWY_TARGET_INCLUDE
 #define HWY_TARGET_INCLUDE "render/cpu/RayCastKernel.cpp"
 #include <hwy/foreach_target.h>  // IWYU pragma: keep
