@@ -12,6 +12,7 @@ add_library(slabcast_render STATIC
   BackendProbe.cpp
   HeapTuning.cpp
   ReferenceRenderer.cpp
+  RenderChecks.cpp
   RendererFactory.cpp
   WindowMap.cpp
   cpu/CpuRenderer.cpp

@@ -6,6 +6,8 @@
 #include <thread>
 #include <vector>
 
+#include "render/RenderChecks.hpp"
+
 namespace slabcast::render {
 
 using proto::Eye;
@@ -144,14 +146,7 @@ proto::Result<StereoPair> ReferenceRenderer::render(int volumeId, const proto::V
     for (auto& t : pool) {
         t.join();
     }
-    if (g.monoscopic) {
-        pair.right.pixels = pair.left.pixels;
-    }
-    if (stats) {
-        stats->fromProjectionCache = false;
-        stats->planesCast = g.planes.empty() ? 0 : g.planes.lastInside - g.planes.firstInside + 1;
-        stats->eyesCast = eyes;
-    }
+    finishPair(g, false, pair, stats);
     return pair;
 }
 

@@ -12,6 +12,7 @@
 #include <tbb/task_arena.h>
 
 #include "render/HeapTuning.hpp"
+#include "render/RenderChecks.hpp"
 #include "render/WindowMap.hpp"
 #include "render/cpu/RayCastKernel.hpp"
 
@@ -240,20 +241,12 @@ proto::Result<StereoPair> CpuRenderer::renderOrThrow(int volumeId, const proto::
         return makeError(ErrorCode::UnknownVolume,
                          "cpu renderer: no volume with id " + std::to_string(volumeId));
     }
-    auto geometry = proto::stereoGeometry(view, it->second.volume->shape());
+    auto geometry = checkedGeometry("cpu renderer", view, it->second.volume->shape(), MAX_IMAGE_SIDE);
     if (!geometry) {
         return geometry.error();
     }
     const proto::StereoGeometry& g = *geometry;
     const int w = view.image.width, h = view.image.height;
-    if (w < 1 || h < 1 || w > MAX_IMAGE_SIDE || h > MAX_IMAGE_SIDE) {
-        return makeError(ErrorCode::TooLarge, "cpu renderer: image " + std::to_string(w) + "x" +
-                                                  std::to_string(h) + " outside 1.." +
-                                                  std::to_string(MAX_IMAGE_SIDE));
-    }
-    if (view.image.bits != 8 && view.image.bits != 16) {
-        return makeError(ErrorCode::OutOfRange, "cpu renderer: image.bits must be 8 or 16");
-    }
     const int eyes = g.monoscopic ? 1 : 2;
     const std::size_t n = static_cast<std::size_t>(w) * h;
     const bool useCache =
@@ -301,14 +294,7 @@ proto::Result<StereoPair> CpuRenderer::renderOrThrow(int volumeId, const proto::
     } else {
         castAndWindow(nullptr, eyes, projection, view, pair);  // windows the cached projection
     }
-    if (g.monoscopic) {
-        pair.right.pixels = pair.left.pixels;
-    }
-    if (stats) {
-        stats->fromProjectionCache = fromCache;
-        stats->planesCast = g.planes.empty() ? 0 : g.planes.lastInside - g.planes.firstInside + 1;
-        stats->eyesCast = eyes;
-    }
+    finishPair(g, fromCache, pair, stats);
     return pair;
 }
 

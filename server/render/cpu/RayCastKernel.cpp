@@ -371,6 +371,21 @@ void CastRowsMode(const CastPlan& p, int eyeIndex, int v0, int v1, float* HWY_RE
     const VF decay = hn::Set(df, p.decay);
     const VF tiny = hn::Set(df, 1.0e-30f);
     const VF level = hn::Set(df, p.level), invWidth = hn::Set(df, p.invWidth), half = hn::Set(df, 0.5f);
+    // A vector's accumulators between passes (only the mode's own are stored).
+    const auto loadAccumulators = [&](std::size_t at, VF& acc, VF& acc2, VF& weight) HWY_ATTR {
+        acc = hn::LoadU(df, &band.acc[at]);
+        acc2 = hn::LoadU(df, &band.acc2[at]);
+        weight = hn::LoadU(df, &band.weight[at]);
+    };
+    const auto storeAccumulators = [&](std::size_t at, VF acc, VF acc2, VF weight) HWY_ATTR {
+        hn::StoreU(acc, df, &band.acc[at]);
+        if constexpr (MODE == CastMode::MeanHu || MODE == CastMode::WeightedMeanHu) {
+            hn::StoreU(acc2, df, &band.acc2[at]);
+        }
+        if constexpr (MODE == CastMode::WeightedMeanHu) {
+            hn::StoreU(weight, df, &band.weight[at]);
+        }
+    };
     // Adds plane m's sample (value where valid) to a vector's accumulators.
     const auto accumulate = [&](VF value, auto valid, int m, VF& acc, VF& acc2, VF& weight) HWY_ATTR {
         if constexpr (MODE == CastMode::MaxHu) {
@@ -474,9 +489,8 @@ void CastRowsMode(const CastPlan& p, int eyeIndex, int v0, int v1, float* HWY_RE
                     const std::size_t at = row0 + static_cast<std::size_t>(k) * lanes;
                     const VF ax = hn::LoadU(df, &band.ax[at]), bx = hn::LoadU(df, &band.bx[at]);
                     const VF mLo = hn::LoadU(df, &band.mLo[at]), mHi = hn::LoadU(df, &band.mHi[at]);
-                    VF acc = hn::LoadU(df, &band.acc[at]);
-                    VF acc2 = hn::LoadU(df, &band.acc2[at]);
-                    VF weight = hn::LoadU(df, &band.weight[at]);
+                    VF acc, acc2, weight;
+                    loadAccumulators(at, acc, acc2, weight);
                     for (int m = mBegin; m <= mEnd; ++m) {
                         const VF mf = hn::Set(df, static_cast<float>(m));
                         const VF cx = hn::Min(hn::Max(hn::MulAdd(mf, bx, ax), zero), nxm1);
@@ -488,13 +502,7 @@ void CastRowsMode(const CastPlan& p, int eyeIndex, int v0, int v1, float* HWY_RE
                         accumulate(hn::MulAdd(fx, hn::Sub(b, a), a),
                                    hn::And(hn::Ge(mf, mLo), hn::Le(mf, mHi)), m, acc, acc2, weight);
                     }
-                    hn::StoreU(acc, df, &band.acc[at]);
-                    if constexpr (MODE == CastMode::MeanHu || MODE == CastMode::WeightedMeanHu) {
-                        hn::StoreU(acc2, df, &band.acc2[at]);
-                    }
-                    if constexpr (MODE == CastMode::WeightedMeanHu) {
-                        hn::StoreU(weight, df, &band.weight[at]);
-                    }
+                    storeAccumulators(at, acc, acc2, weight);
                 }
             }
         }
@@ -566,9 +574,8 @@ void CastRowsMode(const CastPlan& p, int eyeIndex, int v0, int v1, float* HWY_RE
                         const VF ax = hn::LoadU(df, &band.ax[at]), bx = hn::LoadU(df, &band.bx[at]);
                         const VF ay = hn::LoadU(df, &band.ay[at]), by = hn::LoadU(df, &band.by[at]);
                         const VF mLo = hn::LoadU(df, &band.mLo[at]), mHi = hn::LoadU(df, &band.mHi[at]);
-                        VF acc = hn::LoadU(df, &band.acc[at]);
-                        VF acc2 = hn::LoadU(df, &band.acc2[at]);
-                        VF weight = hn::LoadU(df, &band.weight[at]);
+                        VF acc, acc2, weight;
+                        loadAccumulators(at, acc, acc2, weight);
                         for (int m = mBegin; m <= mEnd; ++m) {
                             const int i = m - pass;
                             if (read[i] == Read::Skip) {
@@ -590,13 +597,7 @@ void CastRowsMode(const CastPlan& p, int eyeIndex, int v0, int v1, float* HWY_RE
                             accumulate(value, hn::And(hn::Ge(mf, mLo), hn::Le(mf, mHi)), m, acc, acc2,
                                        weight);
                         }
-                        hn::StoreU(acc, df, &band.acc[at]);
-                        if constexpr (MODE == CastMode::MeanHu || MODE == CastMode::WeightedMeanHu) {
-                            hn::StoreU(acc2, df, &band.acc2[at]);
-                        }
-                        if constexpr (MODE == CastMode::WeightedMeanHu) {
-                            hn::StoreU(weight, df, &band.weight[at]);
-                        }
+                        storeAccumulators(at, acc, acc2, weight);
                     }
                 }
             }

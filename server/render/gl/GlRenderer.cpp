@@ -4,6 +4,7 @@
 #include <cmath>
 #include <span>
 
+#include "render/RenderChecks.hpp"
 #include "render/WindowMap.hpp"
 #include "slabcast_shaders.hpp"
 
@@ -433,20 +434,13 @@ proto::Result<StereoPair> GlRenderer::render(int volumeId, const proto::View& vi
         return makeError(ErrorCode::UnknownVolume,
                          "gl renderer: no volume with id " + std::to_string(volumeId));
     }
-    auto geometry = proto::stereoGeometry(view, it->second.volume->shape());
+    auto geometry = checkedGeometry("gl renderer", view, it->second.volume->shape(), mMaxTextureSize,
+                                    " of " + mGlRenderer);
     if (!geometry) {
         return geometry.error();
     }
     const proto::StereoGeometry& g = *geometry;
     const int w = view.image.width, h = view.image.height;
-    if (w < 1 || h < 1 || w > mMaxTextureSize || h > mMaxTextureSize) {
-        return makeError(ErrorCode::TooLarge, "gl renderer: image " + std::to_string(w) + "x" +
-                                                  std::to_string(h) + " outside 1.." +
-                                                  std::to_string(mMaxTextureSize) + " of " + mGlRenderer);
-    }
-    if (view.image.bits != 8 && view.image.bits != 16) {
-        return makeError(ErrorCode::OutOfRange, "gl renderer: image.bits must be 8 or 16");
-    }
     if (auto r = ensureCurrent(); !r) {
         return r.error();
     }
@@ -537,14 +531,7 @@ proto::Result<StereoPair> GlRenderer::render(int volumeId, const proto::View& vi
         dropCache();  // a failed cast may have left an entry with no projection in it
         return r.error();
     }
-    if (g.monoscopic) {
-        pair.right.pixels = pair.left.pixels;
-    }
-    if (stats) {
-        stats->fromProjectionCache = fromCache;
-        stats->planesCast = g.planes.empty() ? 0 : g.planes.lastInside - g.planes.firstInside + 1;
-        stats->eyesCast = eyes;
-    }
+    finishPair(g, fromCache, pair, stats);
     return pair;
 }
 
