@@ -47,7 +47,8 @@ CastMode castMode(ProjectionMode mode, bool weighted) {
 }
 
 // The plan for a view whose slab meets the volume (planes not empty).
-CastPlan makePlan(const proto::StereoGeometry& g, const proto::View& view, const int16_t* voxels) {
+CastPlan makePlan(const proto::StereoGeometry& g, const proto::View& view, const int16_t* voxels,
+                  bool footprintScratch) {
     const proto::SlabPlanes& planes = g.planes;
     const glm::ivec3 n = g.volume.dims;
     CastPlan p;
@@ -104,8 +105,7 @@ CastPlan makePlan(const proto::StereoGeometry& g, const proto::View& view, const
         c.frontLo = std::floor(cross) + 1;
         c.frontHi = std::ceil(cross) - 1;
     }
-    const char* scratch = std::getenv("SLABCAST_CPU_SCRATCH");
-    p.footprintScratch = !(scratch && std::string(scratch) == "0");
+    p.footprintScratch = footprintScratch;
     p.rowsAlongX = p.eyes[0].stepU[1] == 0 && p.eyes[0].stepU[2] == 0 && p.eyes[1].stepU[1] == 0 &&
                    p.eyes[1].stepU[2] == 0;
     return p;
@@ -121,11 +121,16 @@ void quantizeDisplay(std::span<const float> g, int bits, std::span<uint16_t> out
 
 // SLABCAST_CPU_THREADS=N (when the caller asked for all cores) and SLABCAST_CPU_SIMD=avx3|avx2|sse4|
 // scalar override the defaults, for measurements on one machine (README.md's tables), as does
-// SLABCAST_CPU_SCRATCH=0 (the general path without its footprint scratch; makePlan reads it).
+// SLABCAST_CPU_SCRATCH=0 (the general path without its footprint scratch). Read once, at construction.
 int threadsFromEnvironment(int threads) {
     const char* env = std::getenv("SLABCAST_CPU_THREADS");
     const int n = env ? std::atoi(env) : 0;
     return threads > 0 ? threads : n > 0 ? n : tbb::this_task_arena::max_concurrency();
+}
+
+bool footprintScratchFromEnvironment() {
+    const char* env = std::getenv("SLABCAST_CPU_SCRATCH");
+    return !(env && std::string(env) == "0");
 }
 
 void simdFromEnvironment() {
@@ -144,7 +149,8 @@ struct CpuRenderer::Arena {
 CpuRenderer::CpuRenderer(int threads)
     : mThreads(threadsFromEnvironment(threads)),
       mArena(std::make_unique<Arena>(mThreads)),
-      mCache(CACHE_ENTRIES, CACHE_BYTES) {
+      mCache(CACHE_ENTRIES, CACHE_BYTES),
+      mFootprintScratch(footprintScratchFromEnvironment()) {
     keepFrameBuffersOnHeap();
     simdFromEnvironment();
 }
@@ -289,7 +295,7 @@ proto::Result<StereoPair> CpuRenderer::renderOrThrow(int volumeId, const proto::
         std::fill(target, target + n * static_cast<std::size_t>(eyes), PROJECTION_NO_SAMPLE);
         castAndWindow(nullptr, eyes, target, view, pair);
     } else if (target) {
-        const CastPlan plan = makePlan(g, view, it->second.voxels());
+        const CastPlan plan = makePlan(g, view, it->second.voxels(), mFootprintScratch);
         castAndWindow(&plan, eyes, target, view, pair);
     } else {
         castAndWindow(nullptr, eyes, projection, view, pair);  // windows the cached projection

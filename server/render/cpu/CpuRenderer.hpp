@@ -63,6 +63,7 @@ class CpuRenderer final : public Renderer {
     std::map<int, ResidentVolume> mVolumes;
     ProjectionCache<HostProjection> mCache;
     std::vector<float> mUncached;  // the projection of a view that is not cached, reused
+    bool mFootprintScratch;        // CastPlan::footprintScratch (SLABCAST_CPU_SCRATCH=0: off)
 };
 
 }  // namespace slabcast::render::cpu
