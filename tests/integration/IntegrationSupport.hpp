@@ -82,6 +82,27 @@ inline void openVolume(TestClient& client, const std::string& id = SMALL_PHANTOM
     ASSERT_EQ(opened->at("type"), "opened") << opened->dump();
 }
 
+// Connects, asks for raw final pairs only, opens the small phantom and reads the pair of the default
+// view: how every test that compares pairs bit for bit starts. Null, with the failure recorded, when
+// a step fails.
+inline std::unique_ptr<TestClient> openRawFinalSession(int port) {
+    auto client = TestClient::connect(port);
+    if (!client) {
+        ADD_FAILURE() << "cannot connect to 127.0.0.1:" << port;
+        return nullptr;
+    }
+    client->sendJson({{"type", "settings"}, {"encoding", "raw"}, {"interactive", false}});
+    openVolume(*client);
+    if (::testing::Test::HasFatalFailure()) {
+        return nullptr;
+    }
+    if (!waitFinal(*client, 0)) {
+        ADD_FAILURE() << "no pair for the view at open";
+        return nullptr;
+    }
+    return client;
+}
+
 // The float64 reference's pair for a view of the small phantom: what the server's reference backend
 // must send, bit for bit, in a raw (or any lossless) final pair.
 class ExpectedRenders {

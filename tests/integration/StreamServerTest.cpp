@@ -96,11 +96,8 @@ TEST(StreamServer, DefaultBackendIsTheProbesChoiceAndNamedEverywhere) {
 TEST(StreamServer, RawPairIsBitIdenticalToTheRenderer) {
     ServerProcess server(BASE_ARGS);
     ASSERT_GT(server.port(), 0);
-    auto client = TestClient::connect(server.port());
-    ASSERT_TRUE(client);
-    client->sendJson({{"type", "settings"}, {"encoding", "raw"}, {"interactive", false}});
-    openVolume(*client);
-    ASSERT_TRUE(waitFinal(*client, 0));  // the pair of the default view at open
+    auto client = openRawFinalSession(server.port());
+    ASSERT_TRUE(client);  // the pair of the default view at open
 
     ExpectedRenders expected;
     const json patch = {{"image", {{"width", 48}, {"height", 40}, {"bits", 16}}},
@@ -237,11 +234,8 @@ TEST(StreamServer, InteractiveThenFinal) {
 TEST(StreamServer, BurstOfCommandsIsCoalescedAndTheLastWins) {
     ServerProcess server(BASE_ARGS);
     ASSERT_GT(server.port(), 0);
-    auto client = TestClient::connect(server.port());
+    auto client = openRawFinalSession(server.port());
     ASSERT_TRUE(client);
-    client->sendJson({{"type", "settings"}, {"encoding", "raw"}, {"interactive", false}});
-    openVolume(*client);
-    ASSERT_TRUE(waitFinal(*client, 0));
     constexpr int COMMANDS = 100;
     json patch;
     for (int seq = 1; seq <= COMMANDS; ++seq) {
@@ -272,11 +266,8 @@ TEST(StreamServer, BurstOfCommandsIsCoalescedAndTheLastWins) {
 TEST(StreamServer, ViewsOverTheRateAreMergedAndTheLastAlwaysComes) {
     ServerProcess server(withArgs({"--max-commands-per-s", "5", "--command-burst", "3"}));
     ASSERT_GT(server.port(), 0);
-    auto client = TestClient::connect(server.port());
+    auto client = openRawFinalSession(server.port());
     ASSERT_TRUE(client);
-    client->sendJson({{"type", "settings"}, {"encoding", "raw"}, {"interactive", false}});
-    openVolume(*client);
-    ASSERT_TRUE(waitFinal(*client, 0));
     constexpr int BURST = 1000;
     json patch;
     for (int seq = 1; seq <= BURST; ++seq) {

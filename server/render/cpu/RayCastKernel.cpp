@@ -371,6 +371,25 @@ void CastRowsMode(const CastPlan& p, int eyeIndex, int v0, int v1, float* HWY_RE
     const VF decay = hn::Set(df, p.decay);
     const VF tiny = hn::Set(df, 1.0e-30f);
     const VF level = hn::Set(df, p.level), invWidth = hn::Set(df, p.invWidth), half = hn::Set(df, 0.5f);
+    // The planes within [first, last] that some vector of rows [r0, r1) x vectors [k0, k1) of the band
+    // can see (its lanes' plane ranges), as [mFirst, mLast]; false when there are none.
+    const auto visiblePlanes = [&](int r0, int r1, int k0, int k1, int first, int last, int& mFirst,
+                                   int& mLast) {
+        float lo = BIG, hi = -BIG;
+        for (int r = r0; r < r1; ++r) {
+            for (int k = k0; k < k1; ++k) {
+                const std::size_t vec =
+                    static_cast<std::size_t>(r) * rowVectors + static_cast<std::size_t>(k);
+                if (band.vecLo[vec] <= band.vecHi[vec]) {
+                    lo = std::min(lo, band.vecLo[vec]);
+                    hi = std::max(hi, band.vecHi[vec]);
+                }
+            }
+        }
+        mFirst = std::max(first, static_cast<int>(std::min(lo, 1.0e9f)));
+        mLast = std::min(last, static_cast<int>(std::max(hi, -1.0f)));
+        return mFirst <= mLast;
+    };
     // A vector's accumulators between passes (only the mode's own are stored).
     const auto loadAccumulators = [&](std::size_t at, VF& acc, VF& acc2, VF& weight) HWY_ATTR {
         acc = hn::LoadU(df, &band.acc[at]);
@@ -420,18 +439,8 @@ void CastRowsMode(const CastPlan& p, int eyeIndex, int v0, int v1, float* HWY_RE
         for (int pass = static_cast<int>(bandLo); pass <= static_cast<int>(bandHi); pass += PLANES_PER_PASS) {
             const int passEnd = pass + PLANES_PER_PASS - 1;
             for (int r = 0; r < rows; ++r) {
-                float rowLo = BIG, rowHi = -BIG;
-                for (int k = 0; k < rowVectors; ++k) {
-                    const std::size_t vec =
-                        static_cast<std::size_t>(r) * rowVectors + static_cast<std::size_t>(k);
-                    if (band.vecLo[vec] <= band.vecHi[vec]) {
-                        rowLo = std::min(rowLo, band.vecLo[vec]);
-                        rowHi = std::max(rowHi, band.vecHi[vec]);
-                    }
-                }
-                const int mFirst = std::max(pass, static_cast<int>(std::min(rowLo, 1.0e9f)));
-                const int mLast = std::min(passEnd, static_cast<int>(std::max(rowHi, -1.0f)));
-                if (mFirst > mLast) {
+                int mFirst, mLast;
+                if (!visiblePlanes(r, r + 1, 0, rowVectors, pass, passEnd, mFirst, mLast)) {
                     continue;
                 }
                 const std::size_t row0 = static_cast<std::size_t>(r) * stride;
@@ -479,11 +488,8 @@ void CastRowsMode(const CastPlan& p, int eyeIndex, int v0, int v1, float* HWY_RE
                     built[p.nx] = built[p.nx - 1];
                 }
                 for (int k = 0; k < rowVectors; ++k) {
-                    const std::size_t vec =
-                        static_cast<std::size_t>(r) * rowVectors + static_cast<std::size_t>(k);
-                    const int mBegin = std::max(mFirst, static_cast<int>(std::min(band.vecLo[vec], 1.0e9f)));
-                    const int mEnd = std::min(mLast, static_cast<int>(std::max(band.vecHi[vec], -1.0f)));
-                    if (mBegin > mEnd) {
+                    int mBegin, mEnd;
+                    if (!visiblePlanes(r, r + 1, k, k + 1, mFirst, mLast, mBegin, mEnd)) {
                         continue;
                     }
                     const std::size_t at = row0 + static_cast<std::size_t>(k) * lanes;
@@ -518,20 +524,8 @@ void CastRowsMode(const CastPlan& p, int eyeIndex, int v0, int v1, float* HWY_RE
             const int passEnd = pass + PLANES_PER_PASS - 1;
             for (int c0 = 0; c0 < rowVectors; c0 += chunkVectors) {
                 const int c1 = std::min(rowVectors, c0 + chunkVectors);
-                float chunkLo = BIG, chunkHi = -BIG;
-                for (int r = 0; r < rows; ++r) {
-                    for (int k = c0; k < c1; ++k) {
-                        const std::size_t vec =
-                            static_cast<std::size_t>(r) * rowVectors + static_cast<std::size_t>(k);
-                        if (band.vecLo[vec] <= band.vecHi[vec]) {
-                            chunkLo = std::min(chunkLo, band.vecLo[vec]);
-                            chunkHi = std::max(chunkHi, band.vecHi[vec]);
-                        }
-                    }
-                }
-                const int mFirst = std::max(pass, static_cast<int>(std::min(chunkLo, 1.0e9f)));
-                const int mLast = std::min(passEnd, static_cast<int>(std::max(chunkHi, -1.0f)));
-                if (mFirst > mLast) {
+                int mFirst, mLast;
+                if (!visiblePlanes(0, rows, c0, c1, pass, passEnd, mFirst, mLast)) {
                     continue;
                 }
                 const int uA = c0 * lanes, uB = std::min(c1 * lanes, p.width) - 1;
@@ -561,12 +555,8 @@ void CastRowsMode(const CastPlan& p, int eyeIndex, int v0, int v1, float* HWY_RE
                 // Then each vector walks the pass's planes with its accumulators in registers.
                 for (int r = 0; r < rows; ++r) {
                     for (int k = c0; k < c1; ++k) {
-                        const std::size_t vec =
-                            static_cast<std::size_t>(r) * rowVectors + static_cast<std::size_t>(k);
-                        const int mBegin =
-                            std::max(mFirst, static_cast<int>(std::min(band.vecLo[vec], 1.0e9f)));
-                        const int mEnd = std::min(mLast, static_cast<int>(std::max(band.vecHi[vec], -1.0f)));
-                        if (mBegin > mEnd) {
+                        int mBegin, mEnd;
+                        if (!visiblePlanes(r, r + 1, k, k + 1, mFirst, mLast, mBegin, mEnd)) {
                             continue;
                         }
                         const std::size_t at =
