@@ -21,6 +21,8 @@ packages=(
   libtbb-dev libhwy-dev
   # tests and benchmarks
   libgtest-dev libgmock-dev libbenchmark-dev
+  # slabcast-bench draws its plots with gnuplot
+  gnuplot-nox
   # clients: slabcast-view's window (GLFW, DejaVu for its overlay text); their e2e tests (Chromium for
   # the browser client, Xvfb and xdotool for the viewer's window)
   libglfw3-dev fonts-dejavu-core chromium xvfb xauth xdotool

@@ -263,13 +263,20 @@ export function createProtocol(definition) {
     if (bytes.length < 8) return bad(`message of ${bytes.length} bytes is shorter than the 8-byte preamble`);
     if (new TextDecoder().decode(bytes.subarray(0, 4)) !== frame.magic) return bad("magic must be SLBC");
     const h = {};
+    const minHeader = frame.min_header_bytes ?? frame.header_bytes;
+    // header_bytes first: a field is read only when the header covers it (a version-1 header ends at 44).
+    const headerBytes = bytes.length >= 8 ? dv.getUint16(6, true) : 0;
     for (const f of frame.fields) {
       if (f.type === "bytes4") continue;
-      if (f.offset + (f.type === "u8" ? 1 : f.type === "u16" ? 2 : 4) > bytes.length) break;
+      const end = f.offset + (f.type === "u8" ? 1 : f.type === "u16" ? 2 : 4);
+      if (end > bytes.length || (f.offset >= minHeader && end > headerBytes)) {
+        h[f.name] = 0;
+        continue;
+      }
       h[f.name] = f.type === "u8" ? dv.getUint8(f.offset) : f.type === "u16" ? dv.getUint16(f.offset, true) : dv.getUint32(f.offset, true);
     }
     if (h.version < 1) return bad(`version must be at least 1, got ${h.version}`);
-    if (h.header_bytes < frame.header_bytes) return bad(`header_bytes must be at least ${frame.header_bytes}, got ${h.header_bytes}`);
+    if (h.header_bytes < minHeader) return bad(`header_bytes must be at least ${minHeader}, got ${h.header_bytes}`);
     if (h.header_bytes > bytes.length) return bad(`header_bytes ${h.header_bytes} exceeds the message's ${bytes.length} bytes`);
     if (h.bits !== 8 && h.bits !== 16) return bad(`bits must be 8 or 16, got ${h.bits}`);
     if (encodingNames[h.encoding] === undefined) return bad(`encoding must be an id of "encodings", got ${h.encoding}`);

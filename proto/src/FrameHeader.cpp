@@ -50,6 +50,8 @@ std::array<uint8_t, FRAME_HEADER_BYTES> encodeFrameHeader(const FrameHeader& h) 
     put32(&b[32], h.rightBytes);
     put32(&b[36], h.renderUs);
     put32(&b[40], h.encodeUs);
+    b[44] = h.setting;
+    put16(&b[46], h.errorCentiCounts);
     return b;
 }
 
@@ -85,9 +87,9 @@ Result<DecodedFrame> decodeFrame(std::span<const uint8_t> m) {
     if (h.version < 1) {
         return frameError("version must be at least 1, got " + std::to_string(h.version));
     }
-    if (h.headerBytes < FRAME_HEADER_BYTES) {
-        return frameError("header_bytes must be at least " + std::to_string(FRAME_HEADER_BYTES) + ", got " +
-                          std::to_string(h.headerBytes));
+    if (h.headerBytes < FRAME_MIN_HEADER_BYTES) {
+        return frameError("header_bytes must be at least " + std::to_string(FRAME_MIN_HEADER_BYTES) +
+                          ", got " + std::to_string(h.headerBytes));
     }
     if (h.headerBytes > m.size()) {
         return frameError("header_bytes " + std::to_string(h.headerBytes) + " exceeds the message's " +
@@ -105,6 +107,10 @@ Result<DecodedFrame> decodeFrame(std::span<const uint8_t> m) {
     h.rightBytes = get32(&m[32]);
     h.renderUs = get32(&m[36]);
     h.encodeUs = get32(&m[40]);
+    if (h.headerBytes >= 48) {
+        h.setting = m[44];
+        h.errorCentiCounts = get16(&m[46]);
+    }
     if (h.bits != 8 && h.bits != 16) {
         return frameError("bits must be 8 or 16, got " + std::to_string(h.bits));
     }

@@ -17,6 +17,7 @@ struct MessageField {
     std::string name;
     std::string type;  // string | integer | number | boolean | object | enum
     bool required = false;
+    bool nullable = false;  // null is accepted (and means "unset")
     double min = 0;
     double max = 0;
     bool hasRange = false;
@@ -37,6 +38,7 @@ const MessageSchema& clientSchema() {
                 field.name = name;
                 field.type = f.at("type");
                 field.required = f.value("required", false);
+                field.nullable = f.value("nullable", false);
                 field.hasRange = f.contains("min");
                 field.min = f.value("min", 0.0);
                 field.max = f.value("max", 0.0);
@@ -107,6 +109,9 @@ bool isIntegral(const json& v) {
 }
 
 Result<void> checkField(const std::string& type, const MessageField& f, const json& v) {
+    if (f.nullable && v.is_null()) {
+        return {};
+    }
     if (f.type == "string" || f.type == "enum") {
         if (!v.is_string()) {
             return fieldError(ErrorCode::BadField, type, f, v);

@@ -33,9 +33,10 @@ constexpr const char* SERVER_VERSION = "0.1.0";
 // that renders (what auto picked), read once start() has returned.
 proto::Result<std::unique_ptr<render::Renderer>> makeServerRenderer(const std::string& backend,
                                                                     const std::string& glApi,
+                                                                    const render::RendererTuning& tuning,
                                                                     std::string& chosen) {
-    auto made = render::makeBackend(backend, glApi,
-                                    [](const std::string& line) { spdlog::info("renderer: {}", line); });
+    auto made = render::makeBackend(
+        backend, glApi, [](const std::string& line) { spdlog::info("renderer: {}", line); }, tuning);
     if (!made) {
         return made.error();
     }
@@ -78,6 +79,10 @@ int runServerCommand(int argc, char** argv) {
     std::string finalEncoding = "zstd_delta";
     std::string interactiveEncoding = "jpeg";
     bool noInteractive = false;
+    render::RendererTuning tuning;
+    std::string qualityLadderFile;
+    double interactiveTargetMs = 0;
+    double maxErrorCounts = -1;
     auto limit = [](const char* name) { return proto::limitSpec(name).defaultValue; };
     config.maxSessions = static_cast<int>(limit("max_sessions"));
     config.maxMessageBytes = static_cast<std::size_t>(limit("max_message_bytes"));
@@ -129,6 +134,27 @@ int runServerCommand(int argc, char** argv) {
                    "Default downscale of interactive pairs (1, 2 or 4; 2 measured best)")
         ->check(CLI::IsMember({1, 2, 4}));
     app.add_flag("--no-interactive", noInteractive, "Send only final-quality pairs by default");
+    app.add_option("--interactive-plane-step", config.defaults.interactivePlaneStep,
+                   "Default plane step of interactive pairs (every k-th plane), without a target")
+        ->check(CLI::Range(1, 8));
+    app.add_option("--interactive-target-ms", interactiveTargetMs,
+                   "Default frame-time target of interactive pairs (adaptive quality; 0: none)")
+        ->check(CLI::Range(0.0, 10000.0));
+    app.add_option("--max-error-counts", maxErrorCounts,
+                   "Default error budget of interactive pairs in 8-bit display counts (adaptive quality; "
+                   "negative: none)")
+        ->check(CLI::Range(-1.0, 255.0));
+    app.add_option("--quality-ladder", qualityLadderFile,
+                   "Interactive quality steps from a slabcast-bench quality.json measured on this machine "
+                   "(default: the built-in measured ladder)")
+        ->check(CLI::ExistingFile);
+    app.add_option("--filter", tuning.filter, "Volume filter:" + render::specHelp(render::FILTERS))
+        ->check(CLI::IsMember(render::specNames(render::FILTERS)))
+        ->capture_default_str();
+    app.add_option("--texture-precision", tuning.precision,
+                   "What the resident volume holds:" + render::specHelp(render::PRECISIONS))
+        ->check(CLI::IsMember(render::specNames(render::PRECISIONS)))
+        ->capture_default_str();
     app.add_option("--log-level", logLevel, "trace, debug, info, warn, error")
         ->check(CLI::IsMember({"trace", "debug", "info", "warn", "error"}));
     app.set_version_flag("--version", SERVER_VERSION);
@@ -174,6 +200,29 @@ int runServerCommand(int argc, char** argv) {
     config.defaults.finalEncoding = *proto::encodingFromName(finalEncoding);
     config.defaults.interactiveEncoding = *proto::encodingFromName(interactiveEncoding);
     config.defaults.interactive = !noInteractive;
+    if (interactiveTargetMs > 0) {
+        config.defaults.interactiveTargetMs = interactiveTargetMs;
+    }
+    if (maxErrorCounts >= 0) {
+        config.defaults.maxErrorCounts = maxErrorCounts;
+    }
+    session::QualityLadder ladder = session::QualityLadder::builtIn();
+    if (!qualityLadderFile.empty()) {
+        std::ifstream in(qualityLadderFile);
+        const auto doc = nlohmann::json::parse(in, nullptr, false);
+        if (doc.is_discarded()) {
+            return usageError("--quality-ladder " + qualityLadderFile + " is not JSON");
+        }
+        // The ladder of the backend asked for; auto's choice is not known yet, so auto reads cpu's.
+        auto read =
+            session::QualityLadder::fromBenchJson(doc, backend == render::AUTO_BACKEND ? "cpu" : backend);
+        if (!read) {
+            return usageError("--quality-ladder " + qualityLadderFile + ": " + read.error().message);
+        }
+        ladder = std::move(*read);
+    }
+    config.qualityLadder = ladder.toJson();
+    config.rendererOptions = {{"filter", tuning.filter}, {"texture_precision", tuning.precision}};
     if (volumes.empty() && catalogDir.empty()) {
         volumes.push_back("phantom");
     }
@@ -202,9 +251,16 @@ int runServerCommand(int argc, char** argv) {
 
     session::ServerMetrics metrics;
     std::string chosenBackend;  // written on the render thread before start() returns
+    {
+        std::vector<std::pair<std::string, double>> steps;
+        for (const auto& step : ladder.steps()) {
+            steps.emplace_back(render::name(step.setting), step.meanErrorCounts);
+        }
+        metrics.setQualityLadder(std::move(steps));
+    }
     session::RenderService render(
-        catalog.value(), metrics, [&] { return makeServerRenderer(backend, glApi, chosenBackend); },
-        std::chrono::milliseconds(config.idleFinalMs));
+        catalog.value(), metrics, [&] { return makeServerRenderer(backend, glApi, tuning, chosenBackend); },
+        std::chrono::milliseconds(config.idleFinalMs), ladder);
     net::StreamServer* serverPointer = nullptr;
     std::atomic<net::StreamServer*> wakeTarget{nullptr};
     auto started = render.start([&wakeTarget] {

@@ -172,6 +172,8 @@ proto::Result<nlohmann::json> paperTables(render::Renderer& renderer, int volume
     std::printf("|----|-----------|-----------|---------|-----|---------|------|----------|-------------|\n");
     for (const PaperRow& row : PAPER_ROWS) {
         nlohmann::json out = {{"planes", row.planes}, {"paper_gpu", row.gpu}};
+        out["paper_cpu"] = row.cpu < 0 ? nlohmann::json() : nlohmann::json(row.cpu);
+        out["vtk"] = row.vtk < 0 ? nlohmann::json() : nlohmann::json(row.vtk);
         double cells[5] = {0, 0, 0, 0, 0};
         int c = 0;
         for (auto mode : {proto::ProjectionMode::Mip, proto::ProjectionMode::Mean}) {

@@ -32,6 +32,7 @@ struct Options {
     std::string view = "{}";
     std::string left, right, anaglyph, sideBySide;
     std::string backend{render::AUTO_BACKEND};
+    render::RendererTuning tuning;
     std::string glApi = "auto";
     bool bench = false;
     bool benchWindow = false;
@@ -110,6 +111,13 @@ int runRenderCommand(int argc, char** argv) {
     app.add_option("--side-by-side", o.sideBySide, "side-by-side image file (left | right)");
     app.add_option("--backend", o.backend, "renderer:" + render::specHelp(render::BACKENDS))
         ->check(CLI::IsMember(render::backendNames()))
+        ->capture_default_str();
+    app.add_option("--filter", o.tuning.filter, "volume filter:" + render::specHelp(render::FILTERS))
+        ->check(CLI::IsMember(render::specNames(render::FILTERS)))
+        ->capture_default_str();
+    app.add_option("--texture-precision", o.tuning.precision,
+                   "what the resident volume holds:" + render::specHelp(render::PRECISIONS))
+        ->check(CLI::IsMember(render::specNames(render::PRECISIONS)))
         ->capture_default_str();
     app.add_option("--gl", o.glApi, "GL context API:" + render::specHelp(render::GL_APIS))
         ->check(CLI::IsMember(render::glApiNames()))
@@ -199,11 +207,14 @@ int runRenderCommand(int argc, char** argv) {
     }
 
     // auto: the probe's choice and every candidate's timing go to stderr (BackendProbe.hpp).
-    auto made = render::makeBackend(o.backend, o.glApi, [&](const std::string& line) {
-        if (!o.quiet) {
-            std::fprintf(stderr, "renderer: %s\n", line.c_str());
-        }
-    });
+    auto made = render::makeBackend(
+        o.backend, o.glApi,
+        [&](const std::string& line) {
+            if (!o.quiet) {
+                std::fprintf(stderr, "renderer: %s\n", line.c_str());
+            }
+        },
+        o.tuning);
     if (!made) {
         return fail(EXIT_RENDER_FAILED, made.error().message);
     }

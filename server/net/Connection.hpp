@@ -2,6 +2,7 @@
 // One websocket session's state on the lws service thread (never touched by another thread; the
 // render thread sees only the session's slot in RenderService).
 
+#include <array>
 #include <chrono>
 #include <cstdint>
 #include <deque>
@@ -47,6 +48,11 @@ struct Connection {
         uint64_t bytesSent = 0;
         uint64_t errors = 0;
         uint64_t droppedText = 0;
+        // Interactive pairs by the quality ladder step that made them (the last: not on the ladder),
+        // and the last pair's step and measured error, for stats.
+        std::array<uint64_t, 16> interactiveBySetting{};
+        int lastSetting = -1;
+        double lastErrorCounts = 0;
         uint64_t renderUs = 0;
         uint64_t encodeUs = 0;
         uint32_t lastSeqSent = 0;

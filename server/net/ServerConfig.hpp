@@ -6,6 +6,8 @@
 #include <string>
 #include <vector>
 
+#include <nlohmann/json.hpp>
+
 #include "session/StreamSettings.hpp"
 
 namespace slabcast::net {
@@ -28,6 +30,10 @@ struct ServerConfig {
 
     session::StreamSettings defaults;
     std::string serverVersion;
+    // For hello: the measured steps interactive pairs are chosen from (session/QualityLadder.hpp
+    // toJson) and the renderer's construction-time knobs ({filter, texture_precision}).
+    nlohmann::json qualityLadder = nlohmann::json::array();
+    nlohmann::json rendererOptions = nlohmann::json::object();
 };
 
 }  // namespace slabcast::net

@@ -574,6 +574,16 @@ int StreamServer::onWriteable(Connection& c) {
             mMetrics.bytesSent += size;
             (h.isFinal() ? mMetrics.pairsFinal : mMetrics.pairsInteractive)++;
             (h.isFinal() ? c.stats.pairsFinal : c.stats.pairsInteractive)++;
+            if (!h.isFinal()) {
+                const std::size_t slot =
+                    std::min<std::size_t>(h.setting, session::ServerMetrics::MAX_LADDER_STEPS);
+                mMetrics.interactiveBySetting[slot]++;
+                c.stats.interactiveBySetting[std::min<std::size_t>(
+                    slot, c.stats.interactiveBySetting.size() - 1)]++;
+            }
+            c.stats.lastSetting = h.setting == proto::FRAME_SETTING_UNMEASURED ? -1 : h.setting;
+            c.stats.lastErrorCounts =
+                h.errorCentiCounts == proto::FRAME_ERROR_UNMEASURED ? -1 : h.errorCentiCounts / 100.0;
             if (!c.stats.sentAny || c.stats.lastSeqSent != h.seq) {
                 c.stats.distinctSeqsSent++;
             }
@@ -632,6 +642,8 @@ std::string StreamServer::helloMessage() const {
                 {"presets", presets},
                 {"encodings", encodings},
                 {"defaults", defaults},
+                {"quality_ladder", mConfig.qualityLadder},
+                {"renderer_options", mConfig.rendererOptions},
                 {"view", proto::viewToJson(proto::View::defaults())}}
         .dump();
 }
@@ -639,6 +651,16 @@ std::string StreamServer::helloMessage() const {
 std::string StreamServer::statsMessage(const Connection& c) const {
     const auto& s = c.stats;
     const uint64_t pairs = s.pairsFinal + s.pairsInteractive;
+    // {"s2p1": 12, ...} by hello's quality_ladder names; "other" for a fixed setting not on it.
+    json interactiveBySetting = json::object();
+    for (std::size_t i = 0; i < s.interactiveBySetting.size(); ++i) {
+        if (s.interactiveBySetting[i] == 0) {
+            continue;
+        }
+        const bool named = i < mConfig.qualityLadder.size() && i + 1 < s.interactiveBySetting.size();
+        interactiveBySetting[named ? mConfig.qualityLadder[i].value("setting", "other") : "other"] =
+            s.interactiveBySetting[i];
+    }
     const double uptime = std::chrono::duration<double>(std::chrono::steady_clock::now() - c.started).count();
     return json{{"type", "stats"},
                 {"commands", s.commands},
@@ -650,6 +672,9 @@ std::string StreamServer::statsMessage(const Connection& c) const {
                 {"bytes_sent", s.bytesSent},
                 {"errors", s.errors},
                 {"replies_dropped", s.droppedText},
+                {"interactive_by_setting", interactiveBySetting},
+                {"last_setting", s.lastSetting < 0 ? json() : json(s.lastSetting)},
+                {"last_error_counts", s.lastErrorCounts < 0 ? json() : json(s.lastErrorCounts)},
                 {"render_ms_mean",
                  pairs ? static_cast<double>(s.renderUs) / 1000.0 / static_cast<double>(pairs) : 0.0},
                 {"encode_ms_mean",

@@ -33,6 +33,22 @@ inline constexpr std::array<BackendSpec, 3> GL_APIS = {{
     {"osmesa", "Mesa's off-screen GL (llvmpipe)", false},
 }};
 
+// A renderer's construction-time quality knobs (RendererFactory.hpp RendererTuning; messages.json
+// "renderer_options" names the same values). Fixed per renderer, not per pair: each value is its own
+// resident copy of the volume or its own shader variant.
+inline constexpr std::array<BackendSpec, 4> FILTERS = {{
+    {"auto", "gl: hardware on Mesa's software rasterizers, exact on GPUs; cpu: exact", false},
+    {"hardware", "gl: the texture unit's trilinear filter (GPUs quantise its weights to 8 bits)", false},
+    {"exact", "trilinear with float32 weights, as the reference (gl: 8 texel fetches in the shader)", false},
+    {"nearest", "gl: the nearest voxel, no interpolation", false},
+}};
+
+inline constexpr std::array<BackendSpec, 3> PRECISIONS = {{
+    {"unorm16", "16-bit: every CT value exact (gl: GL_R16 unorm; cpu: the int16 voxels in place)", false},
+    {"half", "gl: GL_R16F half floats of HU (11 significant bits)", false},
+    {"u8_windowed", "gl: GL_R8 of the windowed display value; a window change re-windows the volume", false},
+}};
+
 template <std::size_t N>
 std::vector<std::string> specNames(const std::array<BackendSpec, N>& specs) {
     std::vector<std::string> names;

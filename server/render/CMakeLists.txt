@@ -13,6 +13,7 @@ add_library(slabcast_render STATIC
   HeapTuning.cpp
   ReferenceRenderer.cpp
   RenderChecks.cpp
+  QualitySetting.cpp
   RendererFactory.cpp
   WindowMap.cpp
   cpu/CpuRenderer.cpp

@@ -35,13 +35,27 @@ gl::WindowStage windowFromEnvironment() {
     return w == "gpu" ? gl::WindowStage::Gpu : w == "host" ? gl::WindowStage::Host : gl::WindowStage::Auto;
 }
 
+gl::VolumeFilter glFilter(const RendererTuning& tuning) {
+    return tuning.filter == "hardware"  ? gl::VolumeFilter::Hardware
+           : tuning.filter == "exact"   ? gl::VolumeFilter::Manual
+           : tuning.filter == "nearest" ? gl::VolumeFilter::Nearest
+                                        : filterFromEnvironment();
+}
+
+gl::TexturePrecision glPrecision(const RendererTuning& tuning) {
+    return tuning.precision == "half"          ? gl::TexturePrecision::Half
+           : tuning.precision == "u8_windowed" ? gl::TexturePrecision::U8Windowed
+                                               : gl::TexturePrecision::Unorm16;
+}
+
 template <class Context>
-proto::Result<std::unique_ptr<Renderer>> glOn(proto::Result<std::unique_ptr<Context>> context) {
+proto::Result<std::unique_ptr<Renderer>> glOn(proto::Result<std::unique_ptr<Context>> context,
+                                              const RendererTuning& tuning) {
     if (!context) {
         return context.error();
     }
-    auto renderer =
-        gl::GlRenderer::create(std::move(*context), filterFromEnvironment(), windowFromEnvironment());
+    auto renderer = gl::GlRenderer::create(std::move(*context), glFilter(tuning), windowFromEnvironment(),
+                                           glPrecision(tuning));
     if (!renderer) {
         return renderer.error();
     }
@@ -49,20 +63,21 @@ proto::Result<std::unique_ptr<Renderer>> glOn(proto::Result<std::unique_ptr<Cont
 }
 
 proto::Result<std::unique_ptr<Renderer>> makeGl(const std::string& glApi,
-                                                const std::function<void(const std::string&)>& say) {
+                                                const std::function<void(const std::string&)>& say,
+                                                const RendererTuning& tuning) {
     if (glApi == "egl") {
-        return glOn(gl::EglContext::create());
+        return glOn(gl::EglContext::create(), tuning);
     }
     if (glApi == "osmesa") {
-        return glOn(gl::OsMesaContext::create());
+        return glOn(gl::OsMesaContext::create(), tuning);
     }
-    auto egl = glOn(gl::EglContext::create());
+    auto egl = glOn(gl::EglContext::create(), tuning);
     if (egl) {
         say("gl: using EGL: " + (*egl)->name());
         return egl;
     }
     say("gl: EGL failed (" + egl.error().message + "); trying OSMesa");
-    auto osmesa = glOn(gl::OsMesaContext::create());
+    auto osmesa = glOn(gl::OsMesaContext::create(), tuning);
     if (osmesa) {
         say("gl: using OSMesa: " + (*osmesa)->name());
         return osmesa;
@@ -73,7 +88,18 @@ proto::Result<std::unique_ptr<Renderer>> makeGl(const std::string& glApi,
 
 // One backend that is not "auto".
 proto::Result<std::unique_ptr<Renderer>> makeOne(const std::string& backend, const std::string& glApi,
-                                                 const std::function<void(const std::string&)>& say) {
+                                                 const std::function<void(const std::string&)>& say,
+                                                 const RendererTuning& tuning) {
+    if (backend != "gl" && (tuning.filter != "auto" && tuning.filter != "exact")) {
+        return makeError(ErrorCode::Unsupported,
+                         backend + ": the only filter is exact (float32 trilinear); filter " + tuning.filter +
+                             " is a gl knob");
+    }
+    if (backend != "gl" && tuning.precision != "unorm16") {
+        return makeError(ErrorCode::Unsupported,
+                         backend + ": reads the int16 voxels in place (precision unorm16); " +
+                             tuning.precision + " is a gl knob");
+    }
     if (backend == "reference") {
         return std::unique_ptr<Renderer>(std::make_unique<ReferenceRenderer>());
     }
@@ -81,7 +107,7 @@ proto::Result<std::unique_ptr<Renderer>> makeOne(const std::string& backend, con
         return std::unique_ptr<Renderer>(std::make_unique<cpu::CpuRenderer>());
     }
     if (backend == "gl") {
-        return makeGl(glApi, say);
+        return makeGl(glApi, say, tuning);
     }
     return makeError(ErrorCode::Internal,
                      "backend " + backend + " is listed in render/Backends.hpp but not made");
@@ -90,7 +116,8 @@ proto::Result<std::unique_ptr<Renderer>> makeOne(const std::string& backend, con
 }  // namespace
 
 proto::Result<MadeRenderer> makeBackend(const std::string& backend, const std::string& glApi,
-                                        const std::function<void(const std::string&)>& log) {
+                                        const std::function<void(const std::string&)>& log,
+                                        const RendererTuning& tuning) {
     auto say = [&](const std::string& s) {
         if (log) {
             log(s);
@@ -104,9 +131,17 @@ proto::Result<MadeRenderer> makeBackend(const std::string& backend, const std::s
         return makeError(ErrorCode::OutOfRange,
                          "gl api must be " + specList(GL_APIS) + ", got '" + glApi + "'");
     }
+    if (!hasSpec(FILTERS, tuning.filter)) {
+        return makeError(ErrorCode::OutOfRange,
+                         "filter must be " + specList(FILTERS) + ", got '" + tuning.filter + "'");
+    }
+    if (!hasSpec(PRECISIONS, tuning.precision)) {
+        return makeError(ErrorCode::OutOfRange, "texture precision must be " + specList(PRECISIONS) +
+                                                    ", got '" + tuning.precision + "'");
+    }
     keepFrameBuffersOnHeap();
     if (backend != AUTO_BACKEND) {
-        auto renderer = makeOne(backend, glApi, say);
+        auto renderer = makeOne(backend, glApi, say, tuning);
         if (!renderer) {
             return renderer.error();
         }
@@ -116,7 +151,8 @@ proto::Result<MadeRenderer> makeBackend(const std::string& backend, const std::s
     for (const BackendSpec& spec : BACKENDS) {
         if (spec.probed) {
             const std::string name(spec.name);
-            candidates.push_back({name, [name, glApi, say] { return makeOne(name, glApi, say); }});
+            candidates.push_back(
+                {name, [name, glApi, say, tuning] { return makeOne(name, glApi, say, tuning); }});
         }
     }
     auto choice = probeBackends(candidates);
@@ -128,8 +164,9 @@ proto::Result<MadeRenderer> makeBackend(const std::string& backend, const std::s
 }
 
 proto::Result<std::unique_ptr<Renderer>> makeRenderer(const std::string& backend, const std::string& glApi,
-                                                      const std::function<void(const std::string&)>& log) {
-    auto made = makeBackend(backend, glApi, log);
+                                                      const std::function<void(const std::string&)>& log,
+                                                      const RendererTuning& tuning) {
+    auto made = makeBackend(backend, glApi, log, tuning);
     if (!made) {
         return made.error();
     }

@@ -17,17 +17,27 @@
 
 namespace slabcast::render {
 
+// The construction-time quality knobs, by the names of Backends.hpp FILTERS and PRECISIONS. The CPU
+// renderer has one filter (exact) and one precision (unorm16: int16 voxels); other values are refused
+// for it (Unsupported) with the reason.
+struct RendererTuning {
+    std::string filter = "auto";
+    std::string precision = "unorm16";
+};
+
 struct MadeRenderer {
     std::string backend;  // the backend that renders: what "auto" chose, else the one asked for
     std::unique_ptr<Renderer> renderer;
 };
 
 proto::Result<MadeRenderer> makeBackend(const std::string& backend, const std::string& glApi = "auto",
-                                        const std::function<void(const std::string&)>& log = {});
+                                        const std::function<void(const std::string&)>& log = {},
+                                        const RendererTuning& tuning = {});
 
 // makeBackend's renderer.
-proto::Result<std::unique_ptr<Renderer>> makeRenderer(
-    const std::string& backend, const std::string& glApi = "auto",
-    const std::function<void(const std::string&)>& log = {});
+proto::Result<std::unique_ptr<Renderer>> makeRenderer(const std::string& backend,
+                                                      const std::string& glApi = "auto",
+                                                      const std::function<void(const std::string&)>& log = {},
+                                                      const RendererTuning& tuning = {});
 
 }  // namespace slabcast::render

@@ -2,6 +2,7 @@
 # latest-wins session slots, and the server's metrics. No networking here (that is server/net).
 add_library(slabcast_session STATIC
   Catalog.cpp
+  QualityLadder.cpp
   StreamSettings.cpp
   ServerMetrics.cpp
   RenderService.cpp)

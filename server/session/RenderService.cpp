@@ -1,6 +1,7 @@
 #include "session/RenderService.hpp"
 
 #include <algorithm>
+#include <cmath>
 #include <future>
 
 #include <nlohmann/json.hpp>
@@ -30,8 +31,12 @@ double seconds(std::chrono::steady_clock::duration d) {
 }  // namespace
 
 RenderService::RenderService(const Catalog& catalog, ServerMetrics& metrics, RendererMaker makeRenderer,
-                             std::chrono::milliseconds idleFinal)
-    : mCatalog(catalog), mMetrics(metrics), mMakeRenderer(std::move(makeRenderer)), mIdleFinal(idleFinal) {}
+                             std::chrono::milliseconds idleFinal, QualityLadder ladder)
+    : mCatalog(catalog),
+      mMetrics(metrics),
+      mMakeRenderer(std::move(makeRenderer)),
+      mIdleFinal(idleFinal),
+      mLadder(std::move(ladder)) {}
 
 RenderService::~RenderService() {
     stop();
@@ -187,8 +192,15 @@ std::vector<RenderService::Job> RenderService::pickJobs(Clock::time_point now,
         job.effectiveView = slot.request.view;
         const StreamSettings& s = slot.request.settings;
         if (c.quality == Quality::Interactive) {
-            job.effectiveView.image.width = std::max(1, job.effectiveView.image.width / s.interactiveScale);
-            job.effectiveView.image.height = std::max(1, job.effectiveView.image.height / s.interactiveScale);
+            const InteractiveQuality::Target target{s.interactiveTargetMs, s.maxErrorCounts};
+            render::QualitySetting setting{s.interactiveScale, s.interactivePlaneStep};
+            if (target.any()) {
+                job.ladderStep = slot.quality.pick(mLadder, target);
+                setting = mLadder.steps()[static_cast<std::size_t>(job.ladderStep)].setting;
+            } else {
+                job.ladderStep = mLadder.find(setting).value_or(-1);
+            }
+            job.effectiveView = render::applySetting(slot.request.view, setting);
             job.encoding = s.interactiveEncoding;
         } else {
             job.encoding = s.finalEncoding;
@@ -366,6 +378,15 @@ void RenderService::encodeLoop(const std::function<void()>& wake) {
             h.rightBytes = static_cast<uint32_t>(pair->right.size());
             h.renderUs = work.renderUs;
             h.encodeUs = microseconds(encodeDt);
+            // The ladder step (0, the accurate setting, for final pairs) and its measured mean error.
+            const int step = job.quality == Quality::Final ? 0 : job.ladderStep;
+            h.setting = step < 0 ? proto::FRAME_SETTING_UNMEASURED : static_cast<uint8_t>(step);
+            h.errorCentiCounts =
+                step <= 0
+                    ? (step < 0 ? proto::FRAME_ERROR_UNMEASURED : 0)
+                    : static_cast<uint16_t>(std::min(
+                          65534.0,
+                          std::round(100 * mLadder.steps()[static_cast<std::size_t>(step)].meanErrorCounts)));
             putCached(job.encodeKey, pair);
             work.encoded[job.encodeKey] = std::move(pair);
         }
@@ -397,6 +418,12 @@ void RenderService::encodeLoop(const std::function<void()>& wake) {
                     slot.finalOwed = false;
                 }
             } else {
+                // What this render cost tells the session's adaptive pick (a window-only re-map of a
+                // cached projection says nothing about a cast's cost).
+                if (job.quality == Quality::Interactive && job.ladderStep >= 0 && work.images &&
+                    !work.stats.fromProjectionCache) {
+                    slot.quality.observe(mLadder, job.ladderStep, work.renderUs / 1000.0);
+                }
                 slot.outbox = OutgoingPair{work.encoded.at(job.encodeKey), job.request.seq};
                 if (i > 0) {
                     mMetrics.renderShares++;

@@ -18,8 +18,11 @@
 // (metric pairs_replaced).
 //
 // Interactive and final quality: while a session's commands keep coming (less than idleFinal apart)
-// its pairs are interactive (its settings' interactive encoding and scale); once idleFinal passes
-// without a command, the render thread makes the final pair: full size, final encoding.
+// its pairs are interactive (its settings' interactive encoding, and its fixed interactive scale and
+// plane step, or with a target the step of the quality ladder its InteractiveQuality picks from the
+// render times it measured: QualityLadder.hpp); once idleFinal passes without a command, the render
+// thread makes the final pair: the accurate setting, full size, final encoding. Each pair's header
+// names the ladder step that made it and that step's measured error.
 //
 // Threads: submit/addSession/removeSession/take/takeReady are for the service thread (any one
 // thread, in fact). The render thread renders; an encoder thread encodes the group just rendered
@@ -42,6 +45,7 @@
 
 #include "render/Renderer.hpp"
 #include "session/Catalog.hpp"
+#include "session/QualityLadder.hpp"
 #include "session/ServerMetrics.hpp"
 #include "session/StreamSettings.hpp"
 #include "slabcast/proto/FrameHeader.hpp"
@@ -74,7 +78,7 @@ using RendererMaker = std::function<proto::Result<std::unique_ptr<render::Render
 class RenderService {
   public:
     RenderService(const Catalog& catalog, ServerMetrics& metrics, RendererMaker makeRenderer,
-                  std::chrono::milliseconds idleFinal);
+                  std::chrono::milliseconds idleFinal, QualityLadder ladder = QualityLadder::builtIn());
     ~RenderService();
     RenderService(const RenderService&) = delete;
     RenderService& operator=(const RenderService&) = delete;
@@ -116,6 +120,7 @@ class RenderService {
         bool rendering = false;
         std::optional<OutgoingPair> outbox;
         std::optional<proto::Error> error;
+        InteractiveQuality quality;  // the adaptive pick's measured costs
     };
 
     struct Job {
@@ -128,6 +133,7 @@ class RenderService {
         std::string encodeKey;
         proto::Encoding encoding = proto::Encoding::Raw;
         int jpegQuality = 0;
+        int ladderStep = 0;  // the quality ladder step rendered; -1: a fixed setting not on the ladder
     };
 
     // What the render thread hands the encoder thread: one group's render (or its failure) and the
@@ -154,6 +160,7 @@ class RenderService {
     ServerMetrics& mMetrics;
     RendererMaker mMakeRenderer;
     std::chrono::milliseconds mIdleFinal;
+    const QualityLadder mLadder;
 
     std::mutex mMutex;
     std::condition_variable mWakeRender;

@@ -1,5 +1,6 @@
 #include "session/ServerMetrics.hpp"
 
+#include <algorithm>
 #include <cstdio>
 #include <ctime>
 #include <fstream>
@@ -101,6 +102,12 @@ void ServerMetrics::setRenderer(std::string backend, std::string name) {
     mRendererName = std::move(name);
 }
 
+void ServerMetrics::setQualityLadder(std::vector<std::pair<std::string, double>> namesAndErrors) {
+    std::lock_guard lock(mRendererMutex);
+    namesAndErrors.resize(std::min(namesAndErrors.size(), MAX_LADDER_STEPS));
+    mLadder = std::move(namesAndErrors);
+}
+
 std::string ServerMetrics::prometheusText() const {
     std::string out;
     {
@@ -113,6 +120,28 @@ std::string ServerMetrics::prometheusText() const {
                 "# TYPE slabcast_renderer_info gauge\n"
                 "slabcast_renderer_info{backend=\"" +
                 labelValue(mRendererBackend) + "\",renderer=\"" + labelValue(mRendererName) + "\"} 1\n";
+        }
+        if (!mLadder.empty()) {
+            out +=
+                "# HELP slabcast_interactive_pairs_total Interactive pairs sent, by the quality setting that "
+                "made them (hello's quality_ladder; \"other\": a fixed setting not on it).\n"
+                "# TYPE slabcast_interactive_pairs_total counter\n";
+            for (std::size_t i = 0; i < mLadder.size(); ++i) {
+                out += "slabcast_interactive_pairs_total{setting=\"" + labelValue(mLadder[i].first) + "\"} " +
+                       std::to_string(interactiveBySetting[i].load()) + "\n";
+            }
+            out += "slabcast_interactive_pairs_total{setting=\"other\"} " +
+                   std::to_string(interactiveBySetting[MAX_LADDER_STEPS].load()) + "\n";
+            out +=
+                "# HELP slabcast_quality_setting_error_counts Each quality setting's measured mean absolute "
+                "error against the float64 reference (8-bit display counts; slabcast-bench quality).\n"
+                "# TYPE slabcast_quality_setting_error_counts gauge\n";
+            for (const auto& [name, error] : mLadder) {
+                char buf[32];
+                std::snprintf(buf, sizeof buf, "%.4g", error);
+                out += "slabcast_quality_setting_error_counts{setting=\"" + labelValue(name) + "\"} " + buf +
+                       "\n";
+            }
         }
     }
     counter(out, "slabcast_sessions", "Open websocket sessions.", static_cast<uint64_t>(sessions.load()),

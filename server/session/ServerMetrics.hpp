@@ -9,6 +9,8 @@
 #include <cstdint>
 #include <mutex>
 #include <string>
+#include <utility>
+#include <vector>
 
 #include "slabcast/proto/Result.hpp"
 
@@ -47,6 +49,10 @@ struct ServerMetrics {
     std::atomic<uint64_t> refusedFull{0};  // of those: at the session limit (answered 503)
     Histogram renderSeconds;
     Histogram encodeSeconds;
+    // Interactive pairs by the quality ladder step that made them (QualityLadder.hpp; the last slot
+    // counts fixed settings that are not on the ladder).
+    static constexpr std::size_t MAX_LADDER_STEPS = 15;
+    std::array<std::atomic<uint64_t>, MAX_LADDER_STEPS + 1> interactiveBySetting{};
 
     // An error message sent to a client, by its code.
     void countError(proto::ErrorCode code) {
@@ -56,6 +62,9 @@ struct ServerMetrics {
     // The backend that renders (e.g. "cpu", what --backend auto chose) and the renderer's name (e.g.
     // "cpu (AVX3, 2 threads)"), for slabcast_renderer_info.
     void setRenderer(std::string backend, std::string name);
+    // The ladder's step names and measured mean errors, for slabcast_interactive_pairs_total{setting}
+    // and slabcast_quality_setting_error_counts{setting}; set once at start-up.
+    void setQualityLadder(std::vector<std::pair<std::string, double>> namesAndErrors);
 
     // The metrics above, then the process's own (CPU seconds, resident memory, start time), which
     // let an operator turn pairs/s into CPU per pair.
@@ -65,6 +74,7 @@ struct ServerMetrics {
     mutable std::mutex mRendererMutex;
     std::string mRendererBackend;
     std::string mRendererName;
+    std::vector<std::pair<std::string, double>> mLadder;
 };
 
 }  // namespace slabcast::session

@@ -22,6 +22,17 @@ void applySettings(StreamSettings& s, const nlohmann::json& m) {
     if (m.contains("interactive_scale")) {
         s.interactiveScale = static_cast<int>(m.at("interactive_scale").get<double>());
     }
+    if (m.contains("interactive_plane_step")) {
+        s.interactivePlaneStep = static_cast<int>(m.at("interactive_plane_step").get<double>());
+    }
+    auto optionalNumber = [&](const char* name, std::optional<double>& out) {
+        if (m.contains(name)) {
+            const auto& v = m.at(name);
+            out = v.is_null() ? std::nullopt : std::optional<double>(v.get<double>());
+        }
+    };
+    optionalNumber("interactive_target_ms", s.interactiveTargetMs);
+    optionalNumber("max_error_counts", s.maxErrorCounts);
 }
 
 nlohmann::json settingsToJson(const StreamSettings& s) {
@@ -29,7 +40,11 @@ nlohmann::json settingsToJson(const StreamSettings& s) {
             {"interactive_encoding", std::string(proto::encodingName(s.interactiveEncoding))},
             {"jpeg_quality", s.jpegQuality},
             {"interactive", s.interactive},
-            {"interactive_scale", s.interactiveScale}};
+            {"interactive_scale", s.interactiveScale},
+            {"interactive_plane_step", s.interactivePlaneStep},
+            {"interactive_target_ms",
+             s.interactiveTargetMs ? nlohmann::json(*s.interactiveTargetMs) : nlohmann::json()},
+            {"max_error_counts", s.maxErrorCounts ? nlohmann::json(*s.maxErrorCounts) : nlohmann::json()}};
 }
 
 }  // namespace slabcast::session

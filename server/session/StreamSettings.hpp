@@ -1,6 +1,8 @@
 #pragma once
 // How one session's pairs are made and encoded (the "settings" message). Plain data.
 
+#include <optional>
+
 #include <nlohmann/json_fwd.hpp>
 
 #include "slabcast/proto/ProtocolDefinition.hpp"
@@ -10,9 +12,13 @@ namespace slabcast::session {
 struct StreamSettings {
     proto::Encoding finalEncoding = proto::Encoding::ZstdDelta;
     proto::Encoding interactiveEncoding = proto::Encoding::Jpeg;
-    int jpegQuality = 85;      // [1, 100]
-    bool interactive = true;   // false: every pair is final quality
-    int interactiveScale = 2;  // 1, 2 or 4: interactive pairs at 1/scale of the view's image size
+    int jpegQuality = 85;          // [1, 100]
+    bool interactive = true;       // false: every pair is final quality
+    int interactiveScale = 2;      // 1, 2 or 4: interactive pairs at 1/scale of the view's image size
+    int interactivePlaneStep = 1;  // interactive pairs cast every k-th plane
+    // Adaptive interactive quality (session/QualityLadder.hpp); unset: the fixed scale and step above.
+    std::optional<double> interactiveTargetMs;
+    std::optional<double> maxErrorCounts;
 
     bool operator==(const StreamSettings&) const = default;
 };

@@ -134,9 +134,11 @@ TEST(ProtocolVectors, FrameLayoutMatchesTheDefinition) {
     h.rightBytes = 0x15161718;
     h.renderUs = 0x191a1b1c;
     h.encodeUs = 0x1d1e1f20;
+    h.setting = 3;
+    h.errorCentiCounts = 0x2122;
     const auto b = encodeFrameHeader(h);
-    const std::map<std::string, uint64_t> want = {{"version", 1},
-                                                  {"header_bytes", 44},
+    const std::map<std::string, uint64_t> want = {{"version", 2},
+                                                  {"header_bytes", 48},
                                                   {"frame_id", h.frameId},
                                                   {"seq", h.seq},
                                                   {"width", h.width},
@@ -148,7 +150,10 @@ TEST(ProtocolVectors, FrameLayoutMatchesTheDefinition) {
                                                   {"left_bytes", h.leftBytes},
                                                   {"right_bytes", h.rightBytes},
                                                   {"render_us", h.renderUs},
-                                                  {"encode_us", h.encodeUs}};
+                                                  {"encode_us", h.encodeUs},
+                                                  {"setting", 3},
+                                                  {"reserved", 0},
+                                                  {"error_centicounts", 0x2122}};
     for (const auto& field : frame.at("fields")) {
         const std::string name = field.at("name");
         const std::string type = field.at("type");

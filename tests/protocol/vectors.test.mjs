@@ -52,9 +52,9 @@ test("frame vectors", () => {
     for (const [k, v] of Object.entries(c.header)) assert.equal(f.header[k], v, `${c.name}: ${k}`);
     assert.equal(toHex(f.left), c.left_hex, c.name);
     assert.equal(toHex(f.right), c.right_hex, c.name);
-    if (f.header.header_bytes === 44) {
+    if (f.header.header_bytes === 48) {
       const head = proto.encodeFrameHeader(f.header);
-      assert.equal(toHex(head), c.hex.slice(0, 88), `${c.name}: re-encoded header`);
+      assert.equal(toHex(head), c.hex.slice(0, 96), `${c.name}: re-encoded header`);
     }
   }
 });

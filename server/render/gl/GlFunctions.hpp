@@ -30,6 +30,7 @@ namespace slabcast::render::gl {
     X(PFNGLTEXPARAMETERIPROC, TexParameteri)                     \
     X(PFNGLTEXIMAGE2DPROC, TexImage2D)                           \
     X(PFNGLTEXIMAGE3DPROC, TexImage3D)                           \
+    X(PFNGLTEXSUBIMAGE3DPROC, TexSubImage3D)                     \
     X(PFNGLGENFRAMEBUFFERSPROC, GenFramebuffers)                 \
     X(PFNGLDELETEFRAMEBUFFERSPROC, DeleteFramebuffers)           \
     X(PFNGLBINDFRAMEBUFFERPROC, BindFramebuffer)                 \

@@ -46,12 +46,13 @@ GlRenderer::GlRenderer(std::unique_ptr<GlContext> context)
     : mContext(std::move(context)), mCache(CACHE_ENTRIES, CACHE_BYTES) {}
 
 proto::Result<std::unique_ptr<GlRenderer>> GlRenderer::create(std::unique_ptr<GlContext> context,
-                                                              VolumeFilter filter, WindowStage window) {
+                                                              VolumeFilter filter, WindowStage window,
+                                                              TexturePrecision precision) {
     if (!context) {
         return makeError(ErrorCode::Internal, "GlRenderer::create: no context");
     }
     std::unique_ptr<GlRenderer> renderer(new GlRenderer(std::move(context)));
-    if (auto r = renderer->init(filter, window); !r) {
+    if (auto r = renderer->init(filter, window, precision); !r) {
         return r.error();
     }
     return renderer;
@@ -98,7 +99,7 @@ proto::Result<void> GlRenderer::checkGl(const std::string& what) {
     return {};
 }
 
-proto::Result<void> GlRenderer::init(VolumeFilter filter, WindowStage window) {
+proto::Result<void> GlRenderer::init(VolumeFilter filter, WindowStage window, TexturePrecision precision) {
     tCurrent = nullptr;  // the context was just made current by its create(); record it
     if (auto r = ensureCurrent(); !r) {
         return r;
@@ -118,11 +119,17 @@ proto::Result<void> GlRenderer::init(VolumeFilter filter, WindowStage window) {
     const bool software = mGlRenderer.find("llvmpipe") != std::string::npos ||
                           mGlRenderer.find("softpipe") != std::string::npos;
     mManualFilter = filter == VolumeFilter::Manual || (filter == VolumeFilter::Auto && !software);
+    mNearest = filter == VolumeFilter::Nearest;
+    mPrecision = precision;
     // On llvmpipe the window pass costs about 1.2 ms an eye at 512 x 512, the R32F readback and the
     // host map about 0.3 ms together; a GPU's window pass is nearly free and its readback is not.
     mHostWindow = window == WindowStage::Host || (window == WindowStage::Auto && software);
     mName = "gl-" + mContext->apiName() + " (" + mGlRenderer + ", GL " +
             version.substr(0, version.find(' ')) + (mManualFilter ? ", manual filter" : "") +
+            (mNearest ? ", nearest filter" : "") +
+            (precision == TexturePrecision::Half         ? ", half-float volume"
+             : precision == TexturePrecision::U8Windowed ? ", 8-bit windowed volume"
+                                                         : "") +
             (mHostWindow ? ", host window" : "") + ")";
     GLint major = 0, minor = 0;
     mGl.GetIntegerv(GL_MAJOR_VERSION, &major);
@@ -179,6 +186,7 @@ proto::Result<void> GlRenderer::init(VolumeFilter filter, WindowStage window) {
                 c.dz = p.uniform("uDz");
                 c.lastM = p.uniform("uLastM");
                 c.frontM = p.uniform("uFrontM");
+                c.texToHu = p.uniform("uTexToHu");
                 c.weight0 = p.uniform("uWeight0");
                 c.log2Decay = p.uniform("uLog2Decay");
                 c.window = p.uniform("uWindow");
@@ -248,31 +256,45 @@ proto::Result<int> GlRenderer::addVolume(std::shared_ptr<const volume::Volume> v
     if (auto r = ensureCurrent(); !r) {
         return r.error();
     }
-    // R16 unorm of hu + 32768: texel t gives hu = t * 65535 - 32768 exactly, and the hardware filters it.
-    std::vector<uint16_t> texels(volume->hu.size());
-    std::transform(volume->hu.begin(), volume->hu.end(), texels.begin(),
-                   [](int16_t hu) { return static_cast<uint16_t>(static_cast<int>(hu) + 32768); });
     GLuint texture = 0;
     mGl.GenTextures(1, &texture);
     mGl.ActiveTexture(GL_TEXTURE0);
     mGl.BindTexture(GL_TEXTURE_3D, texture);
-    mGl.TexParameteri(GL_TEXTURE_3D, GL_TEXTURE_MIN_FILTER, GL_LINEAR);
-    mGl.TexParameteri(GL_TEXTURE_3D, GL_TEXTURE_MAG_FILTER, GL_LINEAR);
+    const GLint filter = mNearest ? GL_NEAREST : GL_LINEAR;
+    mGl.TexParameteri(GL_TEXTURE_3D, GL_TEXTURE_MIN_FILTER, filter);
+    mGl.TexParameteri(GL_TEXTURE_3D, GL_TEXTURE_MAG_FILTER, filter);
     mGl.TexParameteri(GL_TEXTURE_3D, GL_TEXTURE_WRAP_S, GL_CLAMP_TO_EDGE);
     mGl.TexParameteri(GL_TEXTURE_3D, GL_TEXTURE_WRAP_T, GL_CLAMP_TO_EDGE);
     mGl.TexParameteri(GL_TEXTURE_3D, GL_TEXTURE_WRAP_R, GL_CLAMP_TO_EDGE);
     mGl.TexParameteri(GL_TEXTURE_3D, GL_TEXTURE_BASE_LEVEL, 0);
     mGl.TexParameteri(GL_TEXTURE_3D, GL_TEXTURE_MAX_LEVEL, 0);
-    mGl.TexImage3D(GL_TEXTURE_3D, 0, GL_R16, dims.x, dims.y, dims.z, 0, GL_RED, GL_UNSIGNED_SHORT,
-                   texels.data());
-    if (auto r = checkGl("glTexImage3D(GL_R16, " + std::to_string(dims.x) + "x" + std::to_string(dims.y) +
-                         "x" + std::to_string(dims.z) + ")");
+    std::string format;
+    if (mPrecision == TexturePrecision::Unorm16) {
+        // R16 unorm of hu + 32768: texel t gives hu = t * 65535 - 32768 exactly, and the hardware filters it.
+        std::vector<uint16_t> texels(volume->hu.size());
+        std::transform(volume->hu.begin(), volume->hu.end(), texels.begin(),
+                       [](int16_t hu) { return static_cast<uint16_t>(static_cast<int>(hu) + 32768); });
+        format = "GL_R16";
+        mGl.TexImage3D(GL_TEXTURE_3D, 0, GL_R16, dims.x, dims.y, dims.z, 0, GL_RED, GL_UNSIGNED_SHORT,
+                       texels.data());
+    } else if (mPrecision == TexturePrecision::Half) {
+        // The driver rounds each float HU to half.
+        std::vector<float> texels(volume->hu.begin(), volume->hu.end());
+        format = "GL_R16F";
+        mGl.TexImage3D(GL_TEXTURE_3D, 0, GL_R16F, dims.x, dims.y, dims.z, 0, GL_RED, GL_FLOAT, texels.data());
+    } else {
+        // Storage only; ensureWindowed fills it at the first render, for that render's window.
+        format = "GL_R8";
+        mGl.TexImage3D(GL_TEXTURE_3D, 0, GL_R8, dims.x, dims.y, dims.z, 0, GL_RED, GL_UNSIGNED_BYTE, nullptr);
+    }
+    if (auto r = checkGl("glTexImage3D(" + format + ", " + std::to_string(dims.x) + "x" +
+                         std::to_string(dims.y) + "x" + std::to_string(dims.z) + ")");
         !r) {
         mGl.DeleteTextures(1, &texture);
         return r.error();
     }
     const int id = mVolumes.empty() ? 1 : mVolumes.rbegin()->first + 1;
-    mVolumes[id] = ResidentVolume{std::move(volume), texture};
+    mVolumes[id] = ResidentVolume{std::move(volume), texture, std::nullopt};
     return id;
 }
 
@@ -368,6 +390,12 @@ void GlRenderer::cast(const CastProgram& c, GLuint volumeTexture, const proto::S
     mGl.Uniform1f(c.dz, float(planes.stepMm));
     mGl.Uniform1f(c.lastM, float(lastM));
     mGl.Uniform2f(c.frontM, float(frontLo), float(frontHi));
+    // hu = t * x + y: R16's unorm texel back to HU; R16F holds HU, R8 the display value itself.
+    if (mPrecision == TexturePrecision::Unorm16) {
+        mGl.Uniform2f(c.texToHu, 65535.0f, -32768.0f);
+    } else {
+        mGl.Uniform2f(c.texToHu, 1.0f, 0.0f);
+    }
     mGl.Uniform1f(c.weight0, float(-planes.falloffPerPlane * (first + 0.5) / ln2));
     mGl.Uniform1f(c.log2Decay, float(-planes.falloffPerPlane / ln2));
     mGl.Uniform2f(c.window, float(view.window.level), float(1.0 / view.window.width));
@@ -427,23 +455,62 @@ proto::Result<void> GlRenderer::readProjection(GlProjection& entry, int eyes) {
     return {};
 }
 
-proto::Result<StereoPair> GlRenderer::render(int volumeId, const proto::View& view,
+proto::Result<void> GlRenderer::ensureWindowed(ResidentVolume& resident, const proto::View::Window& window) {
+    if (resident.windowedAs && resident.windowedAs->level == window.level &&
+        resident.windowedAs->width == window.width) {
+        return {};
+    }
+    // The display value of each voxel, as window_level.frag computes it from HU, in 8 bits.
+    const auto& hu = resident.volume->hu;
+    std::vector<uint8_t> texels(hu.size());
+    const float level = static_cast<float>(window.level), invWidth = static_cast<float>(1.0 / window.width);
+    for (std::size_t i = 0; i < hu.size(); ++i) {
+        const float g = std::clamp((static_cast<float>(hu[i]) - level) * invWidth + 0.5f, 0.0f, 1.0f);
+        texels[i] = static_cast<uint8_t>(std::lround(g * 255.0f));
+    }
+    const glm::ivec3 dims = resident.volume->dims;
+    mGl.ActiveTexture(GL_TEXTURE0);
+    mGl.BindTexture(GL_TEXTURE_3D, resident.texture);
+    mGl.TexSubImage3D(GL_TEXTURE_3D, 0, 0, 0, 0, dims.x, dims.y, dims.z, GL_RED, GL_UNSIGNED_BYTE,
+                      texels.data());
+    if (auto r = checkGl("glTexSubImage3D(GL_R8 windowed volume)"); !r) {
+        resident.windowedAs.reset();
+        return r;
+    }
+    resident.windowedAs = window;
+    // Cached projections were cast from the old window's display values.
+    dropCache();
+    return {};
+}
+
+proto::Result<StereoPair> GlRenderer::render(int volumeId, const proto::View& viewAsked,
                                              const RenderOptions& options, RenderStats* stats) {
     const auto it = mVolumes.find(volumeId);
     if (it == mVolumes.end()) {
         return makeError(ErrorCode::UnknownVolume,
                          "gl renderer: no volume with id " + std::to_string(volumeId));
     }
-    auto geometry = checkedGeometry("gl renderer", view, it->second.volume->shape(), mMaxTextureSize,
+    auto geometry = checkedGeometry("gl renderer", viewAsked, it->second.volume->shape(), mMaxTextureSize,
                                     " of " + mGlRenderer);
     if (!geometry) {
         return geometry.error();
     }
     const proto::StereoGeometry& g = *geometry;
-    const int w = view.image.width, h = view.image.height;
+    const int w = viewAsked.image.width, h = viewAsked.image.height;
     if (auto r = ensureCurrent(); !r) {
         return r.error();
     }
+    // U8Windowed: the texture holds display values, so everything after it runs with the window that
+    // maps a display value to itself ((v - 0.5) / 1 + 0.5).
+    proto::View windowedView;
+    if (mPrecision == TexturePrecision::U8Windowed) {
+        if (auto r = ensureWindowed(it->second, viewAsked.window); !r) {
+            return r.error();
+        }
+        windowedView = viewAsked;
+        windowedView.window = {0.5, 1.0};
+    }
+    const proto::View& view = mPrecision == TexturePrecision::U8Windowed ? windowedView : viewAsked;
     if (auto r = ensureDisplayTarget(w, h, view.image.bits); !r) {
         return r.error();
     }

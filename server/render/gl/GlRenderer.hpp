@@ -35,6 +35,16 @@ enum class VolumeFilter {
     Auto,      // Hardware on Mesa's software rasterizers (float weights there), Manual elsewhere
     Hardware,  // the texture unit's GL_LINEAR: fast; GPUs quantise its weights to 8 bits
     Manual,    // 8 texelFetch and float32 weights in the shader: the reference's filter on any device
+    Nearest,   // GL_NEAREST: the nearest voxel, no interpolation (a quality knob: slabcast-bench measures it)
+};
+
+// What each voxel of the resident volume texture holds (a quality knob; slabcast-bench measures each).
+enum class TexturePrecision {
+    Unorm16,     // GL_R16 of hu + 32768: exact for every CT value
+    Half,        // GL_R16F of hu: 11 significant bits (steps of 0.5 HU at 1000 HU, 2 HU at 3000 HU)
+    U8Windowed,  // GL_R8 of the windowed display value: half a GL_R16's memory and bandwidth, but
+                 // every window change re-windows and re-uploads the volume, and mean averages
+                 // display values, not HU
 };
 
 // Where a freshly cast HU projection is windowed (a cache hit is always windowed on the host).
@@ -61,9 +71,9 @@ struct GlProjection {
 class GlRenderer final : public Renderer {
   public:
     // Takes a current context, loads the function table, compiles every shader variant.
-    static proto::Result<std::unique_ptr<GlRenderer>> create(std::unique_ptr<GlContext> context,
-                                                             VolumeFilter filter = VolumeFilter::Auto,
-                                                             WindowStage window = WindowStage::Auto);
+    static proto::Result<std::unique_ptr<GlRenderer>> create(
+        std::unique_ptr<GlContext> context, VolumeFilter filter = VolumeFilter::Auto,
+        WindowStage window = WindowStage::Auto, TexturePrecision precision = TexturePrecision::Unorm16);
     ~GlRenderer() override;
     GlRenderer(const GlRenderer&) = delete;
     GlRenderer& operator=(const GlRenderer&) = delete;
@@ -79,17 +89,20 @@ class GlRenderer final : public Renderer {
     int max3dTextureSize() const { return mMax3dTextureSize; }
     bool manualFilter() const { return mManualFilter; }
     bool hostWindow() const { return mHostWindow; }
+    bool nearestFilter() const { return mNearest; }
+    TexturePrecision precision() const { return mPrecision; }
 
   private:
     struct ResidentVolume {
         std::shared_ptr<const volume::Volume> volume;
         GLuint texture = 0;
+        std::optional<proto::View::Window> windowedAs;  // U8Windowed: the window the texture holds
     };
     // Cast programs, by mode (mip, minip, mean) x weighted x HU output.
     struct CastProgram {
         GlProgram program;
-        GLint volume, ray0, stepU, stepV, screen0, halfExtent, invExtent, plane0Z, dz, lastM, frontM, weight0,
-            log2Decay, window, scale, dims;
+        GLint volume, ray0, stepU, stepV, screen0, halfExtent, invExtent, plane0Z, dz, lastM, frontM, texToHu,
+            weight0, log2Decay, window, scale, dims;
     };
     struct WindowProgram {
         GlProgram program;
@@ -97,7 +110,9 @@ class GlRenderer final : public Renderer {
     };
 
     explicit GlRenderer(std::unique_ptr<GlContext> context);
-    proto::Result<void> init(VolumeFilter filter, WindowStage window);
+    proto::Result<void> init(VolumeFilter filter, WindowStage window, TexturePrecision precision);
+    // U8Windowed: re-windows the volume's texture for `window` unless it holds it already.
+    proto::Result<void> ensureWindowed(ResidentVolume& resident, const proto::View::Window& window);
     proto::Result<void> ensureCurrent();
     proto::Result<void> ensureDisplayTarget(int width, int height, int bits);
     proto::Result<GLuint> makeProjectionTexture(int width, int height);
@@ -121,6 +136,8 @@ class GlRenderer final : public Renderer {
     int mMaxTextureSize = 0;
     bool mManualFilter = false;
     bool mHostWindow = false;
+    bool mNearest = false;
+    TexturePrecision mPrecision = TexturePrecision::Unorm16;
     GLuint mVertexArray = 0;
     GLuint mFramebuffer = 0;
     std::vector<CastProgram> mCastPrograms;  // index: mode * 4 + weighted * 2 + hu

@@ -14,8 +14,11 @@
 
 namespace slabcast::proto {
 
-inline constexpr std::size_t FRAME_HEADER_BYTES = 44;  // version 1; messages.json "frame.header_bytes"
-inline constexpr uint16_t FRAME_VERSION = 1;
+inline constexpr std::size_t FRAME_HEADER_BYTES = 48;      // version 2; messages.json "frame.header_bytes"
+inline constexpr std::size_t FRAME_MIN_HEADER_BYTES = 44;  // version 1's, still read ("min_header_bytes")
+inline constexpr uint16_t FRAME_VERSION = 2;
+inline constexpr uint8_t FRAME_SETTING_UNMEASURED = 255;   // a fixed interactive setting not on the ladder
+inline constexpr uint16_t FRAME_ERROR_UNMEASURED = 65535;  // its error, then
 
 enum FrameFlags : uint8_t {
     FRAME_FINAL = 1,              // full quality, losslessly encoded unless the client asked otherwise
@@ -38,12 +41,17 @@ struct FrameHeader {
     uint32_t rightBytes = 0;
     uint32_t renderUs = 0;
     uint32_t encodeUs = 0;
+    // Version 2: the quality setting that made the pair (hello's quality_ladder index; 0 is the
+    // accurate setting, which makes every final pair) and its measured mean error in 1/100 display
+    // counts. 0 when a version-1 header is read.
+    uint8_t setting = 0;
+    uint16_t errorCentiCounts = 0;
 
     bool isFinal() const { return (flags & FRAME_FINAL) != 0; }
     bool operator==(const FrameHeader&) const = default;
 };
 
-// Writes the version-1 header (always FRAME_HEADER_BYTES, whatever headerBytes says).
+// Writes the version-2 header (always FRAME_HEADER_BYTES, whatever headerBytes says).
 std::array<uint8_t, FRAME_HEADER_BYTES> encodeFrameHeader(const FrameHeader& header);
 
 // Header + left + right, in one buffer (tests and tools; the server assembles into lws's buffer).

@@ -1,0 +1,27 @@
+#pragma once
+// slabcast-bench's sub-commands (bench_main.cpp parses the command line into these options). Each
+// prints its table to stdout, writes JSON, CSV and a gnuplot PNG into `out`, and returns a process
+// exit status (0 ok, 1 a render or write failed, 2 bad input). `quick` runs the same code on small
+// sizes for CI (a few seconds).
+
+#include <filesystem>
+#include <string>
+#include <vector>
+
+namespace slabcast::bench {
+
+struct CommonOptions {
+    std::string volume = "phantom";     // a loadVolume source (volume/VolumeLoader.hpp)
+    std::vector<std::string> backends;  // backend variants (BenchRenderers.hpp); empty: the default list
+    std::string glApi = "auto";
+    std::filesystem::path out = "bench-out";  // the sub-command writes into out/
+    int size = 512;                           // image width and height per eye
+    double secondsPerCell = 0.6;              // timing limit per measured cell
+    bool quick = false;
+};
+
+int runQuality(CommonOptions options);
+int runPaper(CommonOptions options);
+int runScale(CommonOptions options);
+
+}  // namespace slabcast::bench

@@ -1,0 +1,21 @@
+# slabcast-bench: quality (every knob's error and speed, the measured front), paper (the reference
+# paper's tables and pre-render figure) and scale (cost against N, image and volume size). A library of
+# its parts, so tests can reach ImageError and ParetoFront, plus a thin main.
+find_package(CLI11 CONFIG QUIET)
+
+add_library(slabcast_bench STATIC
+  BenchRenderers.cpp
+  Gnuplot.cpp
+  ImageError.cpp
+  PaperBench.cpp
+  ParetoFront.cpp
+  QualityBench.cpp
+  ScaleBench.cpp)
+add_library(slabcast::bench ALIAS slabcast_bench)
+target_include_directories(slabcast_bench PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
+target_link_libraries(slabcast_bench
+  PUBLIC slabcast::render slabcast::volume slabcast::proto
+  PRIVATE slabcast::app slabcast::encode slabcast::oiio slabcast_warnings)
+
+add_executable(slabcast-bench bench_main.cpp)
+target_link_libraries(slabcast-bench PRIVATE slabcast::bench $<TARGET_NAME_IF_EXISTS:CLI11::CLI11> slabcast_warnings)

@@ -1,0 +1,486 @@
+// slabcast-bench quality: every quality knob's error against the float64 reference and its speed,
+// measured in one run, per backend; the measured front; quality.{json,csv,png}.
+//
+// A setting is a renderer variant (BenchRenderers.hpp: the filter and texture precision fixed when a
+// renderer is made) plus what a view or the settings message changes per pair: the interactive scale,
+// the plane step, the output bits and the encoding (JPEG's quality). Errors are measured on the
+// image a client shows (decoded, upscaled) at the lung, mediastinum and bone windows, N = 9 and 45,
+// straight and rotated; speed with every cache off, render and encode of both eyes, at each N and
+// rotation (the window does not change a cast's cost).
+#include <algorithm>
+#include <cmath>
+#include <cstdio>
+#include <fstream>
+#include <map>
+
+#include <nlohmann/json.hpp>
+
+#include "BenchClock.hpp"
+#include "BenchCommands.hpp"
+#include "BenchRenderers.hpp"
+#include "Gnuplot.hpp"
+#include "ImageError.hpp"
+#include "ParetoFront.hpp"
+#include "app/Benchmark.hpp"
+#include "encode/ImageDecoder.hpp"
+#include "encode/ImageEncoder.hpp"
+#include "render/QualitySetting.hpp"
+#include "render/ReferenceRenderer.hpp"
+#include "slabcast/proto/ViewCodec.hpp"
+#include "volume/VolumeLoader.hpp"
+
+namespace slabcast::bench {
+
+namespace {
+
+struct PairSetting {
+    render::QualitySetting q;
+    proto::Encoding encoding = proto::Encoding::Raw;
+    int jpegQuality = 0;
+    int bits = 8;
+
+    std::string name() const {
+        std::string n = render::name(q);
+        if (encoding == proto::Encoding::Jpeg) {
+            n += "-jpeg" + std::to_string(jpegQuality);
+        }
+        if (bits == 16) {
+            n += "-16bit";
+        }
+        return n;
+    }
+    bool accurate() const { return q.accurate() && encoding != proto::Encoding::Jpeg && bits == 8; }
+};
+
+struct Window {
+    const char* name;
+    double level, width;
+};
+constexpr Window WINDOWS[] = {{"lung", -600, 1500}, {"mediastinum", 40, 400}, {"bone", 400, 1800}};
+
+struct Geometry {
+    int planes;
+    bool rotated;
+};
+
+// The settings measured on a renderer variant. The primary variant of a backend (its accurate
+// renderer) gets the whole grid of scale and plane step, each encoding knob and 16-bit output; a
+// knob variant gets the points where it matters most: accurate, and the cheap end.
+std::vector<PairSetting> settingsFor(bool primary) {
+    std::vector<PairSetting> out;
+    if (!primary) {
+        for (render::QualitySetting q : {render::QualitySetting{1, 1}, {2, 1}, {2, 2}}) {
+            out.push_back({q});
+        }
+        return out;
+    }
+    for (int scale : {1, 2, 4}) {
+        for (int step : {1, 2, 3, 4}) {
+            out.push_back({render::QualitySetting{scale, step}});
+        }
+    }
+    for (int quality : {75, 85, 95}) {
+        out.push_back({render::QualitySetting{1, 1}, proto::Encoding::Jpeg, quality});
+        out.push_back({render::QualitySetting{2, 1}, proto::Encoding::Jpeg, quality});
+    }
+    out.push_back({render::QualitySetting{1, 1}, proto::Encoding::Raw, 0, 16});
+    return out;
+}
+
+struct CellResult {
+    std::string window;
+    int planes = 0;
+    bool rotated = false;
+    ImageError error;
+};
+
+struct SpeedResult {
+    int planes = 0;
+    bool rotated = false;
+    double msPerPair = 0;  // median render + encode of both eyes
+    double cpuMsPerPair = 0;
+    double pairsPerS() const { return msPerPair > 0 ? 1000.0 / msPerPair : 0; }
+};
+
+struct SettingResult {
+    std::string variant;
+    PairSetting setting;
+    std::vector<CellResult> cells;
+    std::vector<SpeedResult> speeds;
+    ImageError error;        // combined over the cells
+    double speedup = 0;      // geometric mean over the speed cells of accurate ms / this ms
+    double pairsPerS45 = 0;  // N = 45, straight
+    double pairsPerS9 = 0;
+    double cpuMs45 = 0;
+    bool onFront = false;
+};
+
+nlohmann::json errorJson(const ImageError& e) {
+    return {{"max_counts", e.maxCounts},
+            {"mean_abs_counts", e.meanAbsCounts},
+            {"rmse_counts", e.rmseCounts},
+            {"psnr_db", reportedPsnr(e.psnrDb)},
+            {"ssim", e.ssim},
+            {"share_over_1_count", e.shareOver1}};
+}
+
+// Both eyes through the encoder and back, as the client gets them.
+proto::Result<render::StereoPair> throughEncoding(encode::ImageEncoder& encoder,
+                                                  const render::StereoPair& pair, const PairSetting& s) {
+    if (s.encoding == proto::Encoding::Raw) {
+        return pair;
+    }
+    render::StereoPair out;
+    for (int eye = 0; eye < 2; ++eye) {
+        const render::GreyImage& img = eye == 0 ? pair.left : pair.right;
+        auto bytes = encoder.encode(img, s.encoding, s.jpegQuality);
+        if (!bytes) {
+            return bytes.error();
+        }
+        auto back =
+            encode::ImageDecoder::decode(bytes->bytes, s.encoding, img.width, img.height, bytes->bits);
+        if (!back) {
+            return back.error();
+        }
+        (eye == 0 ? out.left : out.right) = std::move(*back);
+    }
+    return out;
+}
+
+double medianOf(std::vector<double> v) {
+    if (v.empty()) {
+        return 0;
+    }
+    std::sort(v.begin(), v.end());
+    return v[v.size() / 2];
+}
+
+// Median ms of render + encode (both eyes) with every cache off, and process CPU ms a pair.
+proto::Result<SpeedResult> timeSetting(render::Renderer& renderer, int volumeId, const proto::View& view,
+                                       const PairSetting& s, double seconds, int maxPairs) {
+    encode::ImageEncoder encoder;
+    std::vector<double> ms;
+    double cpu = 0;
+    const double start = nowSeconds();
+    for (int i = -1; i < maxPairs; ++i) {  // i = -1: warm-up
+        const double c0 = cpuSeconds(), t0 = nowSeconds();
+        auto pair = renderer.render(volumeId, view, {.useProjectionCache = false});
+        if (!pair) {
+            return pair.error();
+        }
+        if (s.encoding != proto::Encoding::Raw) {
+            for (const render::GreyImage* img : {&pair->left, &pair->right}) {
+                auto bytes = encoder.encode(*img, s.encoding, s.jpegQuality);
+                if (!bytes) {
+                    return bytes.error();
+                }
+            }
+        }
+        const double t1 = nowSeconds(), c1 = cpuSeconds();
+        if (i >= 0) {
+            ms.push_back(1000 * (t1 - t0));
+            cpu += 1000 * (c1 - c0);
+        }
+        if (i >= 2 && t1 - start > seconds) {
+            break;
+        }
+    }
+    SpeedResult r;
+    r.msPerPair = medianOf(ms);
+    r.cpuMsPerPair = ms.empty() ? 0 : cpu / static_cast<double>(ms.size());
+    return r;
+}
+
+void writeCsv(const std::filesystem::path& path, const std::vector<SettingResult>& results) {
+    std::ofstream csv(path);
+    csv << "variant,setting,scale,plane_step,encoding,jpeg_quality,bits,window,planes,rotated,max_counts,"
+           "mean_abs_counts,rmse_counts,psnr_db,ssim,share_over_1_count,pairs_per_s,cpu_ms_per_pair,on_"
+           "front\n";
+    for (const SettingResult& r : results) {
+        for (const CellResult& c : r.cells) {
+            double pps = 0, cpuMs = 0;
+            for (const SpeedResult& s : r.speeds) {
+                if (s.planes == c.planes && s.rotated == c.rotated) {
+                    pps = s.pairsPerS();
+                    cpuMs = s.cpuMsPerPair;
+                }
+            }
+            csv << r.variant << "," << r.setting.name() << "," << r.setting.q.scale << ","
+                << r.setting.q.planeStep << "," << proto::encodingName(r.setting.encoding) << ","
+                << r.setting.jpegQuality << "," << r.setting.bits << "," << c.window << "," << c.planes << ","
+                << (c.rotated ? 1 : 0) << "," << c.error.maxCounts << "," << c.error.meanAbsCounts << ","
+                << c.error.rmseCounts << "," << reportedPsnr(c.error.psnrDb) << "," << c.error.ssim << ","
+                << c.error.shareOver1 << "," << pps << "," << cpuMs << "," << (r.onFront ? 1 : 0) << "\n";
+        }
+    }
+}
+
+// quality.png: mean error against pairs/s at N = 45, one series per backend, its front as a line.
+proto::Result<void> plotQuality(const std::filesystem::path& dir, const std::vector<SettingResult>& results) {
+    std::map<std::string, std::vector<const SettingResult*>> byBackend;
+    for (const SettingResult& r : results) {
+        byBackend[r.variant.substr(0, r.variant.find('/'))].push_back(&r);
+    }
+    std::string plots;
+    int index = 0;
+    for (const auto& [backend, rows] : byBackend) {
+        const std::filesystem::path all = dir / ("quality-" + backend + ".dat");
+        const std::filesystem::path front = dir / ("quality-" + backend + "-front.dat");
+        std::ofstream a(all), f(front);
+        std::vector<const SettingResult*> onFront;
+        for (const SettingResult* r : rows) {
+            a << r->pairsPerS45 << " " << std::max(r->error.meanAbsCounts, 1e-3) << " \"" << r->variant << " "
+              << r->setting.name() << "\"\n";
+            if (r->onFront) {
+                onFront.push_back(r);
+            }
+        }
+        std::sort(onFront.begin(), onFront.end(), [](const SettingResult* x, const SettingResult* y) {
+            return x->pairsPerS45 < y->pairsPerS45;
+        });
+        for (const SettingResult* r : onFront) {
+            f << r->pairsPerS45 << " " << std::max(r->error.meanAbsCounts, 1e-3) << "\n";
+        }
+        ++index;
+        plots += std::string(plots.empty() ? "" : ", ") + "'" + all.string() +
+                 "' using 1:2 with points pt 7 ps 1.3 lc " + std::to_string(index) + " title '" + backend +
+                 "', '" + all.string() + "' using 1:2:3 with labels font ',7' offset 0,0.8 notitle, '" +
+                 front.string() + "' using 1:2 with lines lw 2 lc " + std::to_string(index) + " title '" +
+                 backend + " front'";
+    }
+    const std::string script =
+        "set title 'slabcast: error against the float64 reference vs pairs/s (N = 45, 512x512 stereo; mean "
+        "over lung, mediastinum, bone, straight and rotated)'\n"
+        "set xlabel 'pairs/s (N = 45, straight, caches off)'\nset ylabel 'mean absolute error (8-bit "
+        "counts)'\n"
+        "set logscale xy\nset grid\nset key top left\n"
+        "plot " +
+        plots + "\n";
+    return plotWithGnuplot(dir / "quality.png", script);
+}
+
+}  // namespace
+
+int runQuality(CommonOptions o) {
+    if (o.quick) {
+        o.volume = o.volume == "phantom" ? "phantom:128x128x40" : o.volume;
+        o.size = std::min(o.size, 96);
+        o.secondsPerCell = std::min(o.secondsPerCell, 0.05);
+    }
+    const int maxPairs = o.quick ? 2 : 30;
+    auto loaded = volume::loadVolume(o.volume);
+    if (!loaded) {
+        std::fprintf(stderr, "slabcast-bench quality: %s\n", loaded.error().message.c_str());
+        return 2;
+    }
+    const volume::Volume& vol = **loaded;
+    const std::vector<std::string> labels = o.backends.empty() ? defaultQualityLabels() : o.backends;
+    auto say = [](const std::string& s) { std::printf("# %s\n", s.c_str()); };
+
+    render::ReferenceRenderer reference;
+    auto refId = reference.addVolume(*loaded);
+    if (!refId) {
+        std::fprintf(stderr, "slabcast-bench quality: %s\n", refId.error().message.c_str());
+        return 1;
+    }
+    std::vector<Geometry> geometries = {{9, false}, {9, true}, {45, false}, {45, true}};
+    auto viewAt = [&](const Window& w, const Geometry& g, int bits) {
+        proto::View v = app::paperSlabView(proto::View::defaults(), vol.spacingMm.z, g.planes, g.rotated,
+                                           proto::ProjectionMode::Mip);
+        v.image.width = v.image.height = o.size;
+        v.image.bits = bits;
+        v.window = {w.level, w.width};
+        return v;
+    };
+    // The reference of each (window, geometry, bits), rendered once.
+    std::map<std::string, render::StereoPair> references;
+    auto referenceOf = [&](const proto::View& v) -> proto::Result<const render::StereoPair*> {
+        const std::string key = proto::viewToJson(v).dump();
+        auto it = references.find(key);
+        if (it == references.end()) {
+            auto pair = reference.render(*refId, v, {});
+            if (!pair) {
+                return pair.error();
+            }
+            it = references.emplace(key, std::move(*pair)).first;
+        }
+        return &it->second;
+    };
+
+    std::printf("# slabcast-bench quality: %s (%dx%dx%d, %.2fx%.2fx%.2f mm), %dx%d per eye, stereo, mip\n",
+                o.volume.c_str(), vol.dims.x, vol.dims.y, vol.dims.z, vol.spacingMm.x, vol.spacingMm.y,
+                vol.spacingMm.z, o.size, o.size);
+    std::vector<SettingResult> results;
+    nlohmann::json renderers = nlohmann::json::array();
+    for (const std::string& label : labels) {
+        auto made = makeBenchRenderer(label, o.glApi, say);
+        if (!made) {
+            std::printf("# %s: skipped: %s\n", label.c_str(), made.error().message.c_str());
+            continue;
+        }
+        auto id = made->renderer->addVolume(*loaded);
+        if (!id) {
+            std::printf("# %s: skipped: %s\n", label.c_str(), id.error().message.c_str());
+            continue;
+        }
+        renderers.push_back({{"variant", label}, {"renderer", made->renderer->name()}});
+        std::printf("# %s: %s\n", label.c_str(), made->renderer->name().c_str());
+        std::fflush(stdout);
+        encode::ImageEncoder encoder;
+        const bool primary = label.find('/') == std::string::npos;
+        for (const PairSetting& s : settingsFor(primary)) {
+            SettingResult r;
+            r.variant = label;
+            r.setting = s;
+            for (const Geometry& g : geometries) {
+                const proto::View full = viewAt(WINDOWS[0], g, s.bits);
+                auto speed = timeSetting(*made->renderer, *id, render::applySetting(full, s.q), s,
+                                         o.secondsPerCell, maxPairs);
+                if (!speed) {
+                    std::fprintf(stderr, "slabcast-bench quality: %s %s: %s\n", label.c_str(),
+                                 s.name().c_str(), speed.error().message.c_str());
+                    return 1;
+                }
+                speed->planes = g.planes;
+                speed->rotated = g.rotated;
+                r.speeds.push_back(*speed);
+                for (const Window& w : WINDOWS) {
+                    const proto::View exact = viewAt(w, g, s.bits);
+                    auto ref = referenceOf(exact);
+                    auto pair = made->renderer->render(*id, render::applySetting(exact, s.q),
+                                                       {.useProjectionCache = false});
+                    if (!ref || !pair) {
+                        std::fprintf(stderr, "slabcast-bench quality: %s\n",
+                                     (!ref ? ref.error() : pair.error()).message.c_str());
+                        return 1;
+                    }
+                    auto shown = throughEncoding(encoder, *pair, s);
+                    if (!shown) {
+                        std::fprintf(stderr, "slabcast-bench quality: %s\n", shown.error().message.c_str());
+                        return 1;
+                    }
+                    std::vector<ImageError> eyes;
+                    for (int eye = 0; eye < 2; ++eye) {
+                        auto e = compareToReference(eye == 0 ? shown->left : shown->right,
+                                                    eye == 0 ? (*ref)->left : (*ref)->right);
+                        if (!e) {
+                            std::fprintf(stderr, "slabcast-bench quality: %s\n", e.error().message.c_str());
+                            return 1;
+                        }
+                        eyes.push_back(*e);
+                    }
+                    r.cells.push_back({w.name, g.planes, g.rotated, combine(eyes)});
+                }
+            }
+            std::vector<ImageError> all;
+            for (const CellResult& c : r.cells) {
+                all.push_back(c.error);
+            }
+            r.error = combine(all);
+            for (const SpeedResult& sp : r.speeds) {
+                if (!sp.rotated && sp.planes == 45) {
+                    r.pairsPerS45 = sp.pairsPerS();
+                    r.cpuMs45 = sp.cpuMsPerPair;
+                } else if (!sp.rotated && sp.planes == 9) {
+                    r.pairsPerS9 = sp.pairsPerS();
+                }
+            }
+            results.push_back(std::move(r));
+        }
+    }
+    if (results.empty()) {
+        std::fprintf(stderr, "slabcast-bench quality: no renderer could be made\n");
+        return 1;
+    }
+    // Speedups against each backend's accurate setting, and each backend's front (speedup, mean error).
+    std::map<std::string, std::vector<std::size_t>> byBackend;
+    for (std::size_t i = 0; i < results.size(); ++i) {
+        byBackend[results[i].variant.substr(0, results[i].variant.find('/'))].push_back(i);
+    }
+    for (const auto& [backend, indices] : byBackend) {
+        const SettingResult* accurate = nullptr;
+        for (std::size_t i : indices) {
+            if (results[i].variant == backend && results[i].setting.accurate()) {
+                accurate = &results[i];
+            }
+        }
+        std::vector<TradePoint> points;
+        for (std::size_t i : indices) {
+            SettingResult& r = results[i];
+            double logSum = 0;
+            for (std::size_t k = 0; accurate && k < r.speeds.size(); ++k) {
+                logSum += std::log(accurate->speeds[k].msPerPair / r.speeds[k].msPerPair);
+            }
+            r.speedup = accurate ? std::exp(logSum / static_cast<double>(r.speeds.size())) : 0;
+            points.push_back({r.speedup, r.error.meanAbsCounts});
+        }
+        const std::vector<bool> front = paretoFront(points);
+        for (std::size_t k = 0; k < indices.size(); ++k) {
+            results[indices[k]].onFront = front[k];
+        }
+    }
+
+    std::printf("| %-16s | %-16s | %8s | %8s | %7s | %7s | %5s | %6s | %6s | %6s | %6s | %7s | %5s |\n",
+                "variant", "setting", "N=9 p/s", "N=45 p/s", "speedup", "cpu ms", "max", "mean", "rmse",
+                "psnr", "ssim", ">1 ct", "front");
+    std::printf(
+        "|------------------|------------------|----------|----------|---------|---------|-------|--------|"
+        "--------|--------|--------|---------|-------|\n");
+    nlohmann::json rows = nlohmann::json::array();
+    for (const SettingResult& r : results) {
+        std::printf(
+            "| %-16s | %-16s | %8.1f | %8.1f | %6.2fx | %7.1f | %5.0f | %6.3f | %6.3f | %6.1f | %6.4f | "
+            "%6.3f%% | %5s |\n",
+            r.variant.c_str(), r.setting.name().c_str(), r.pairsPerS9, r.pairsPerS45, r.speedup, r.cpuMs45,
+            r.error.maxCounts, r.error.meanAbsCounts, r.error.rmseCounts, reportedPsnr(r.error.psnrDb),
+            r.error.ssim, 100 * r.error.shareOver1, r.onFront ? "*" : "");
+        nlohmann::json cells = nlohmann::json::array();
+        for (const CellResult& c : r.cells) {
+            cells.push_back({{"window", c.window},
+                             {"planes", c.planes},
+                             {"rotated", c.rotated},
+                             {"error", errorJson(c.error)}});
+        }
+        nlohmann::json speeds = nlohmann::json::array();
+        for (const SpeedResult& s : r.speeds) {
+            speeds.push_back({{"planes", s.planes},
+                              {"rotated", s.rotated},
+                              {"pairs_per_s", s.pairsPerS()},
+                              {"ms_per_pair", s.msPerPair},
+                              {"cpu_ms_per_pair", s.cpuMsPerPair}});
+        }
+        rows.push_back({{"variant", r.variant},
+                        {"setting", r.setting.name()},
+                        {"scale", r.setting.q.scale},
+                        {"plane_step", r.setting.q.planeStep},
+                        {"encoding", proto::encodingName(r.setting.encoding)},
+                        {"jpeg_quality", r.setting.jpegQuality},
+                        {"bits", r.setting.bits},
+                        {"accurate", r.setting.accurate() && r.variant.find('/') == std::string::npos},
+                        {"speedup", r.speedup},
+                        {"pairs_per_s_n9", r.pairsPerS9},
+                        {"pairs_per_s_n45", r.pairsPerS45},
+                        {"cpu_ms_per_pair_n45", r.cpuMs45},
+                        {"error", errorJson(r.error)},
+                        {"on_front", r.onFront},
+                        {"cells", cells},
+                        {"speeds", speeds}});
+    }
+    const std::filesystem::path dir = o.out;
+    std::error_code ec;
+    std::filesystem::create_directories(dir, ec);
+    const nlohmann::json doc = {
+        {"bench", "quality"},        {"volume", o.volume}, {"dims", {vol.dims.x, vol.dims.y, vol.dims.z}},
+        {"image", {o.size, o.size}}, {"quick", o.quick},   {"renderers", renderers},
+        {"settings", rows}};
+    std::ofstream(dir / "quality.json") << doc.dump(2) << "\n";
+    writeCsv(dir / "quality.csv", results);
+    if (auto p = plotQuality(dir, results); !p) {
+        std::fprintf(stderr, "slabcast-bench quality: %s\n", p.error().message.c_str());
+        return 1;
+    }
+    std::printf("# wrote %s/quality.json, quality.csv, quality.png\n", dir.string().c_str());
+    return 0;
+}
+
+}  // namespace slabcast::bench

@@ -1,0 +1,223 @@
+// slabcast-bench scale: how a cast's cost grows with the planes per slab (N), with the image size
+// (256 to 2048 square) and with the volume size (the phantom on coarser and finer grids), per backend,
+// every cache off. Prints each sweep with the local exponent between neighbouring points (d log ms /
+// d log x; 1 is linear), fits one exponent per sweep by least squares on log-log, writes scale.json,
+// scale.csv and scale.png (log-log, one panel a sweep). Where the local exponent leaves 1, the table
+// says so; server/render/README.md explains the measured bends (fixed per-pair costs at small sizes,
+// the cache and memory bandwidth at large ones).
+#include <cmath>
+#include <cstdio>
+#include <fstream>
+
+#include <nlohmann/json.hpp>
+
+#include "BenchCommands.hpp"
+#include "BenchRenderers.hpp"
+#include "Gnuplot.hpp"
+#include "app/Benchmark.hpp"
+#include "volume/VolumeLoader.hpp"
+
+namespace slabcast::bench {
+
+namespace {
+
+struct Point {
+    double x = 0;  // N, pixels a side, or voxels (millions)
+    double ms = 0;
+};
+
+// Least squares of log ms on log x: the exponent k of ms ~ x^k.
+double fitExponent(const std::vector<Point>& points) {
+    double sx = 0, sy = 0, sxx = 0, sxy = 0;
+    const double n = static_cast<double>(points.size());
+    for (const Point& p : points) {
+        const double lx = std::log(p.x), ly = std::log(p.ms);
+        sx += lx;
+        sy += ly;
+        sxx += lx * lx;
+        sxy += lx * ly;
+    }
+    const double d = n * sxx - sx * sx;
+    return d != 0 ? (n * sxy - sx * sy) / d : 0;
+}
+
+struct Sweep {
+    std::string name;   // "planes", "image", "volume"
+    std::string xName;  // the x axis
+    std::vector<Point> points;
+};
+
+proto::Result<double> medianMs(render::Renderer& renderer, int id, const proto::View& v,
+                               const app::BenchLimits& limits) {
+    auto r = app::benchmarkView(renderer, id, v, false, limits);
+    if (!r) {
+        return r.error();
+    }
+    return r->medianMs;
+}
+
+void printSweep(const std::string& label, const Sweep& s, double exponent) {
+    std::printf("\n| %s: %s | ms a pair | pairs/s | local exponent |\n|---|---|---|---|\n", label.c_str(),
+                s.xName.c_str());
+    for (std::size_t i = 0; i < s.points.size(); ++i) {
+        const Point& p = s.points[i];
+        std::string local = "";
+        if (i > 0) {
+            const Point& q = s.points[i - 1];
+            char buf[48];
+            const double k = std::log(p.ms / q.ms) / std::log(p.x / q.x);
+            std::snprintf(buf, sizeof buf, "%.2f%s", k, std::fabs(k - 1) > 0.25 ? " (not linear)" : "");
+            local = buf;
+        }
+        std::printf("| %g | %.2f | %.1f | %s |\n", p.x, p.ms, 1000 / p.ms, local.c_str());
+    }
+    std::printf("# %s %s: fitted exponent %.2f (ms ~ %s^k)\n", label.c_str(), s.name.c_str(), exponent,
+                s.xName.c_str());
+}
+
+}  // namespace
+
+int runScale(CommonOptions o) {
+    std::vector<int> planeCounts = {1, 3, 9, 15, 21, 33, 45, 65, 97};
+    std::vector<int> imageSizes = {256, 512, 1024, 2048};
+    std::vector<std::string> volumes = {"phantom:128x128x25", "phantom:256x256x50", "phantom:512x512x100",
+                                        "phantom:768x768x150"};
+    if (o.quick) {
+        planeCounts = {1, 3, 9};
+        imageSizes = {32, 64};
+        volumes = {"phantom:32x32x8", "phantom:64x64x16"};
+        o.secondsPerCell = std::min(o.secondsPerCell, 0.05);
+        o.volume = o.volume == "phantom" ? "phantom:64x64x16" : o.volume;
+    }
+    const int baseSize = o.quick ? 48 : std::min(o.size, 512);
+    auto loaded = volume::loadVolume(o.volume);
+    if (!loaded) {
+        std::fprintf(stderr, "slabcast-bench scale: %s\n", loaded.error().message.c_str());
+        return 2;
+    }
+    const volume::Volume& vol = **loaded;
+    const std::vector<std::string> labels = o.backends.empty() ? defaultBackendLabels() : o.backends;
+    auto say = [](const std::string& s) { std::printf("# %s\n", s.c_str()); };
+    const app::BenchLimits limits{
+        .maxPairs = o.quick ? 3 : 40, .maxSeconds = o.secondsPerCell * 2, .warmupPairs = 1};
+    std::printf("# slabcast-bench scale: %s, mip, stereo, caches off; base %dx%d per eye, N = 9\n",
+                o.volume.c_str(), baseSize, baseSize);
+    const std::filesystem::path dir = o.out;
+    std::error_code ec;
+    std::filesystem::create_directories(dir, ec);
+    std::ofstream csv(dir / "scale.csv");
+    csv << "backend,sweep,x,ms_per_pair\n";
+    nlohmann::json out = nlohmann::json::array();
+    std::string panels[3];
+    int series = 0;
+    for (const std::string& label : labels) {
+        auto made = makeBenchRenderer(label, o.glApi, say);
+        if (!made) {
+            std::printf("# %s: skipped: %s\n", label.c_str(), made.error().message.c_str());
+            continue;
+        }
+        auto id = made->renderer->addVolume(*loaded);
+        if (!id) {
+            std::printf("# %s: skipped: %s\n", label.c_str(), id.error().message.c_str());
+            continue;
+        }
+        std::printf("\n## %s: %s\n", label.c_str(), made->renderer->name().c_str());
+        auto viewOf = [&](const volume::Volume& v, int planes, int size) {
+            proto::View view = app::paperSlabView(proto::View::defaults(), v.spacingMm.z, planes, false,
+                                                  proto::ProjectionMode::Mip);
+            view.image.width = view.image.height = size;
+            return view;
+        };
+        std::vector<Sweep> sweeps = {
+            {"planes", "N", {}}, {"image", "pixels a side", {}}, {"volume", "Mvoxels", {}}};
+        for (int n : planeCounts) {
+            auto ms = medianMs(*made->renderer, *id, viewOf(vol, n, baseSize), limits);
+            if (!ms) {
+                std::fprintf(stderr, "slabcast-bench scale: %s\n", ms.error().message.c_str());
+                return 1;
+            }
+            sweeps[0].points.push_back({double(n), *ms});
+        }
+        for (int size : imageSizes) {
+            auto ms = medianMs(*made->renderer, *id, viewOf(vol, 9, size), limits);
+            if (!ms) {
+                std::fprintf(stderr, "slabcast-bench scale: %s\n", ms.error().message.c_str());
+                return 1;
+            }
+            sweeps[1].points.push_back({double(size), *ms});
+        }
+        for (const std::string& source : volumes) {
+            auto other = volume::loadVolume(source);
+            if (!other) {
+                std::fprintf(stderr, "slabcast-bench scale: %s\n", other.error().message.c_str());
+                return 1;
+            }
+            // A fresh renderer per grid, so that only one volume is resident at a time.
+            auto fresh = makeBenchRenderer(label, o.glApi, {});
+            if (!fresh) {
+                std::fprintf(stderr, "slabcast-bench scale: %s\n", fresh.error().message.c_str());
+                return 1;
+            }
+            auto otherId = fresh->renderer->addVolume(*other);
+            if (!otherId) {
+                std::printf("# %s %s: skipped: %s\n", label.c_str(), source.c_str(),
+                            otherId.error().message.c_str());
+                continue;
+            }
+            auto ms = medianMs(*fresh->renderer, *otherId, viewOf(**other, 9, baseSize), limits);
+            if (!ms) {
+                std::fprintf(stderr, "slabcast-bench scale: %s\n", ms.error().message.c_str());
+                return 1;
+            }
+            const double mvox = double((*other)->dims.x) * (*other)->dims.y * (*other)->dims.z / 1e6;
+            sweeps[2].points.push_back({mvox, *ms});
+        }
+        nlohmann::json b = {{"backend", label}, {"renderer", made->renderer->name()}};
+        ++series;
+        for (std::size_t s = 0; s < sweeps.size(); ++s) {
+            const double k = fitExponent(sweeps[s].points);
+            printSweep(label, sweeps[s], k);
+            nlohmann::json pts = nlohmann::json::array();
+            const std::filesystem::path dat = dir / ("scale-" + label + "-" + sweeps[s].name + ".dat");
+            std::ofstream d(dat);
+            for (const Point& p : sweeps[s].points) {
+                pts.push_back({{"x", p.x}, {"ms_per_pair", p.ms}});
+                csv << label << "," << sweeps[s].name << "," << p.x << "," << p.ms << "\n";
+                d << p.x << " " << p.ms << "\n";
+            }
+            b[sweeps[s].name] = {{"points", pts}, {"exponent", k}};
+            char title[96];
+            std::snprintf(title, sizeof title, "%s (k = %.2f)", label.c_str(), k);
+            panels[s] += std::string(panels[s].empty() ? "" : ", ") + "'" + dat.string() +
+                         "' using 1:2 with linespoints lw 2 pt 7 lc " + std::to_string(series) + " title '" +
+                         title + "'";
+        }
+        out.push_back(b);
+        std::fflush(stdout);
+    }
+    if (out.empty()) {
+        std::fprintf(stderr, "slabcast-bench scale: no renderer could be made\n");
+        return 1;
+    }
+    std::ofstream(dir / "scale.json") << nlohmann::json{{"bench", "scale"},
+                                                        {"volume", o.volume},
+                                                        {"base_image", baseSize},
+                                                        {"quick", o.quick},
+                                                        {"backends", out}}
+                                             .dump(2)
+                                      << "\n";
+    const std::string script =
+        "set multiplot layout 1,3 title 'slabcast: ms a stereo pair (mip, caches off), log-log'\n"
+        "set logscale xy\nset grid\nset key top left\nset ylabel 'ms a pair'\n"
+        "set xlabel 'planes per slab N'\nplot " +
+        panels[0] + "\nset xlabel 'image pixels a side (N = 9)'\nplot " + panels[1] +
+        "\nset xlabel 'volume Mvoxels (N = 9)'\nplot " + panels[2] + "\nunset multiplot\n";
+    if (auto p = plotWithGnuplot(dir / "scale.png", script); !p) {
+        std::fprintf(stderr, "slabcast-bench scale: %s\n", p.error().message.c_str());
+        return 1;
+    }
+    std::printf("# wrote %s/scale.json, scale.csv, scale.png\n", dir.string().c_str());
+    return 0;
+}
+
+}  // namespace slabcast::bench

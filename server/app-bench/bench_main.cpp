@@ -1,0 +1,63 @@
+// slabcast-bench: the speed/accuracy benches in one program.
+//   slabcast-bench quality [--volume V] [--backend B]... --out DIR [--quick]
+//   slabcast-bench paper   [--volume V] [--backend B]... --out DIR [--quick]
+//   slabcast-bench scale   [--volume V] [--backend B]... --out DIR [--quick]
+// Each prints a table and writes JSON, CSV and a gnuplot PNG into DIR.
+#include <cstdio>
+
+#include <CLI/CLI.hpp>
+
+#include "BenchCommands.hpp"
+#include "render/Backends.hpp"
+
+int main(int argc, char** argv) {
+    using namespace slabcast;
+    CLI::App app{
+        "slabcast-bench: what each quality knob costs and gains, the paper's tables, and how cost scales"};
+    app.require_subcommand(1);
+    bench::CommonOptions options;
+    std::string out;
+    auto common = [&](CLI::App* sub, const char* defaultOut) {
+        sub->add_option("--volume", options.volume,
+                        "Volume source: a DICOM folder or file, NIfTI, NRRD or phantom[:NXxNYxNZ]")
+            ->capture_default_str();
+        sub->add_option(
+            "--backend", options.backends,
+            "Renderer to measure (repeatable): a backend (cpu, gl) optionally followed by /FILTER and "
+            "/PRECISION, e.g. gl/nearest, gl/half (default: every backend and knob variant)");
+        sub->add_option("--gl", options.glApi, "GL API:" + render::specHelp(render::GL_APIS))
+            ->check(CLI::IsMember(render::glApiNames()));
+        sub->add_option("--out", out, "Output folder")->default_str(defaultOut);
+        sub->add_option("--size", options.size, "Image width and height per eye")
+            ->check(CLI::Range(16, 4096))
+            ->capture_default_str();
+        sub->add_option("--seconds", options.secondsPerCell, "Timing limit per measured cell (s)")
+            ->check(CLI::Range(0.0, 60.0))
+            ->capture_default_str();
+        sub->add_flag("--quick", options.quick, "Small sizes, a few seconds, the same code path (for CI)");
+    };
+    CLI::App* quality =
+        app.add_subcommand("quality", "Error against the float64 reference and pairs/s of every knob");
+    common(quality, "bench-out/quality");
+    CLI::App* paper =
+        app.add_subcommand("paper", "The paper's Tables 1 and 2 and its pre-render figure, per backend");
+    common(paper, "bench-out/paper");
+    CLI::App* scale =
+        app.add_subcommand("scale", "Cost against N, image size and volume size; fitted exponents");
+    common(scale, "bench-out/scale");
+    try {
+        app.parse(argc, argv);
+    } catch (const CLI::ParseError& e) {
+        return app.exit(e) == 0 ? 0 : 2;
+    }
+    if (quality->parsed()) {
+        options.out = out.empty() ? "bench-out/quality" : out;
+        return bench::runQuality(options);
+    }
+    if (paper->parsed()) {
+        options.out = out.empty() ? "bench-out/paper" : out;
+        return bench::runPaper(options);
+    }
+    options.out = out.empty() ? "bench-out/scale" : out;
+    return bench::runScale(options);
+}

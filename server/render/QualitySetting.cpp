@@ -1,0 +1,31 @@
+#include "render/QualitySetting.hpp"
+
+#include <algorithm>
+
+namespace slabcast::render {
+
+std::string describe(const QualitySetting& s) {
+    std::string out = "scale 1/" + std::to_string(s.scale);
+    if (s.planeStep > 1) {
+        out += ", planes 1/" + std::to_string(s.planeStep);
+    }
+    return out;
+}
+
+std::string name(const QualitySetting& s) {
+    return "s" + std::to_string(s.scale) + "p" + std::to_string(s.planeStep);
+}
+
+proto::View applySetting(const proto::View& view, const QualitySetting& s) {
+    proto::View v = view;
+    const int scale = std::max(1, s.scale);
+    v.image.width = std::max(1, view.image.width / scale);
+    v.image.height = std::max(1, view.image.height / scale);
+    if (s.planeStep > 1) {
+        // 0.01 is the schema's least samples_per_slice (messages.json view.slab).
+        v.slab.samplesPerSlice = std::max(0.01, view.slab.samplesPerSlice / s.planeStep);
+    }
+    return v;
+}
+
+}  // namespace slabcast::render

@@ -1,0 +1,117 @@
+#include "session/QualityLadder.hpp"
+
+#include <algorithm>
+
+#include <nlohmann/json.hpp>
+
+namespace slabcast::session {
+
+QualityLadder QualityLadder::builtIn() {
+    QualityLadder l;
+    // slabcast-bench quality --backend cpu (server/render/README.md, "Speed against accuracy"): the
+    // phantom 512x512x100, 512x512 per eye, mip, lung, mediastinum and bone windows, N = 9 and 45,
+    // straight and rotated. relativeCost is the geometric mean of the accurate setting's ms over this
+    // one's; errors are over every pixel of both eyes of all 12 views.
+    l.mSteps = {
+        {{1, 1}, 1.0, 0.0, 1, 99},  {{1, 2}, 0.52, 0.0, 0, 99}, {{2, 1}, 0.27, 0.0, 0, 99},
+        {{2, 2}, 0.15, 0.0, 0, 99}, {{2, 3}, 0.11, 0.0, 0, 99}, {{4, 2}, 0.05, 0.0, 0, 99},
+    };
+    return l;
+}
+
+proto::Result<QualityLadder> QualityLadder::fromBenchJson(const nlohmann::json& q,
+                                                          const std::string& backend) {
+    QualityLadder l;
+    try {
+        for (const auto& row : q.at("settings")) {
+            if (row.at("variant") != backend || row.at("encoding") != "raw" || row.at("bits") != 8) {
+                continue;
+            }
+            const render::QualitySetting s{row.at("scale").get<int>(), row.at("plane_step").get<int>()};
+            if (!s.accurate() && !row.at("on_front").get<bool>()) {
+                continue;
+            }
+            const auto& e = row.at("error");
+            const double speedup = row.at("speedup").get<double>();
+            l.mSteps.push_back({s, speedup > 0 ? 1.0 / speedup : 1.0, e.at("mean_abs_counts").get<double>(),
+                                e.at("max_counts").get<double>(), e.at("psnr_db").get<double>()});
+        }
+    } catch (const nlohmann::json::exception& e) {
+        return proto::makeError(proto::ErrorCode::BadField, std::string("quality ladder: ") + e.what());
+    }
+    std::stable_sort(l.mSteps.begin(), l.mSteps.end(), [](const LadderStep& a, const LadderStep& b) {
+        if (a.setting.accurate() != b.setting.accurate()) {
+            return a.setting.accurate();
+        }
+        return a.meanErrorCounts < b.meanErrorCounts;
+    });
+    if (l.mSteps.empty() || !l.mSteps.front().setting.accurate()) {
+        return proto::makeError(proto::ErrorCode::BadField,
+                                "quality ladder: no accurate raw 8-bit setting of variant '" + backend + "'");
+    }
+    return l;
+}
+
+std::optional<int> QualityLadder::find(const render::QualitySetting& s) const {
+    for (std::size_t i = 0; i < mSteps.size(); ++i) {
+        if (mSteps[i].setting == s) {
+            return static_cast<int>(i);
+        }
+    }
+    return std::nullopt;
+}
+
+nlohmann::json QualityLadder::toJson() const {
+    nlohmann::json out = nlohmann::json::array();
+    for (const LadderStep& s : mSteps) {
+        out.push_back({{"setting", render::name(s.setting)},
+                       {"scale", s.setting.scale},
+                       {"plane_step", s.setting.planeStep},
+                       {"relative_cost", s.relativeCost},
+                       {"mean_error_counts", s.meanErrorCounts},
+                       {"max_error_counts", s.maxErrorCounts},
+                       {"psnr_db", s.psnrDb}});
+    }
+    return out;
+}
+
+int InteractiveQuality::pick(const QualityLadder& ladder, const Target& target) const {
+    const auto& steps = ladder.steps();
+    const int n = static_cast<int>(steps.size());
+    auto withinBudget = [&](int i) {
+        return !target.maxErrorCounts ||
+               steps[static_cast<std::size_t>(i)].meanErrorCounts <= *target.maxErrorCounts;
+    };
+    // The cheapest step within the budget (steps run from accurate to cheap; the accurate one always fits).
+    int cheapest = 0;
+    for (int i = 0; i < n; ++i) {
+        if (withinBudget(i) && steps[static_cast<std::size_t>(i)].relativeCost <=
+                                   steps[static_cast<std::size_t>(cheapest)].relativeCost) {
+            cheapest = i;
+        }
+    }
+    if (!target.frameMs) {
+        return cheapest;
+    }
+    if (mAccurateMs <= 0) {
+        return cheapest;  // nothing measured yet: start cheap, so the first pairs come soon
+    }
+    for (int i = 0; i < n; ++i) {
+        if (withinBudget(i) &&
+            mAccurateMs * steps[static_cast<std::size_t>(i)].relativeCost <= *target.frameMs) {
+            return i;
+        }
+    }
+    return cheapest;
+}
+
+void InteractiveQuality::observe(const QualityLadder& ladder, int step, double ms) {
+    if (step < 0 || step >= static_cast<int>(ladder.steps().size()) || ms <= 0) {
+        return;
+    }
+    const double accurate = ms / ladder.steps()[static_cast<std::size_t>(step)].relativeCost;
+    // Smoothed, but quick to follow: a slab made thicker doubles the cost at once.
+    mAccurateMs = mAccurateMs <= 0 ? accurate : 0.5 * mAccurateMs + 0.5 * accurate;
+}
+
+}  // namespace slabcast::session
