@@ -15,7 +15,7 @@
 // is affine in m: p_m = p_0 + m dp. The planes where the crossing lies in the box and in front of
 // the eye form one interval of m, worked out per pixel, so the loop only samples and accumulates.
 
-uniform sampler3D uVolume;     // R16 unorm, texel = (hu + 32768) / 65535, GL_LINEAR, clamp to edge
+uniform sampler3D uVolume;     // R16 unorm (texel = (hu + 32768) / 65535), R16F (hu) or R8 (display value); clamp to edge
 uniform vec3 uRay0;            // pixel origin - eye (mm): d(u, v) = uRay0 + (u + .5) uStepU + (v + .5) uStepV
 uniform vec3 uStepU;
 uniform vec3 uStepV;
@@ -25,6 +25,7 @@ uniform vec3 uInvExtent;       // 1 / box (1/mm): texcoord = p / extent + 0.5
 uniform float uPlane0Z;        // z of plane firstInside (mm)
 uniform float uDz;             // plane step (mm), > 0
 uniform float uLastM;          // lastInside - firstInside (>= 0)
+uniform vec2 uTexToHu;         // hu = texel * x + y (GlRenderer: per TexturePrecision)
 uniform vec2 uFrontM;          // first m with zeta > 0, last m with zeta < 0 (exact, from the CPU)
 uniform float uWeight0;        // log2 of the first sampled plane's weight base (see below)
 uniform float uLog2Decay;      // -falloffPerPlane / ln 2: w_n = exp2(uWeight0 + uLog2Decay n')
@@ -47,7 +48,7 @@ vec2 axisRange(float x0, float dx, float h) {
     return vec2(min(a, b), max(a, b));
 }
 
-// The texel value t at texture coordinate tc: hu = t * 65535 - 32768.
+// The texel value t at texture coordinate tc: hu = t * uTexToHu.x + uTexToHu.y.
 float sampleVolume(vec3 tc) {
 #if MANUAL_FILTER
     // As the reference: continuous index clamped to the outermost centres, then 8 neighbours.
@@ -121,12 +122,12 @@ void main() {
     for (int k = 0; k < count; ++k) {
         float t = sampleVolume(tc0 + float(k) * dtc);
         float w = exp2(lw + uLog2Decay * float(k));
-        acc = max(acc, w * display(t * 65535.0 - 32768.0));
+        acc = max(acc, w * display(t * uTexToHu.x + uTexToHu.y));
     }
     fragColor = vec4(quantised(acc), 0.0, 0.0, 1.0);
 #else
 #if MODE == 0
-    float acc = 0.0;
+    float acc = -BIG;  // texels may be negative HU (R16F)
     vec3 tc = tc0;
     for (int k = 0; k < count; ++k) {
         acc = max(acc, sampleVolume(tc));
@@ -134,7 +135,7 @@ void main() {
     }
     float t = acc;
 #elif MODE == 1
-    float acc = 1.0;
+    float acc = BIG;
     vec3 tc = tc0;
     for (int k = 0; k < count; ++k) {
         acc = min(acc, sampleVolume(tc));
@@ -162,7 +163,7 @@ void main() {
 #endif
     float t = count > 0 ? sum / weights : 0.0;
 #endif
-    float hu = count > 0 ? t * 65535.0 - 32768.0 : NO_SAMPLE;
+    float hu = count > 0 ? t * uTexToHu.x + uTexToHu.y : NO_SAMPLE;
 #if OUTPUT_HU
     fragColor = vec4(hu, 0.0, 0.0, 1.0);
 #else
