@@ -87,6 +87,10 @@ int runPaper(CommonOptions o) {
     int series = 0;
     for (const std::string& label : labels) {
         auto made = makeBenchRenderer(label, o.glApi, say);
+        if (!made && made.error().code == proto::ErrorCode::OutOfRange) {
+            std::fprintf(stderr, "slabcast-bench %s: %s\n", "paper", made.error().message.c_str());
+            return 2;  // a misspelt --backend
+        }
         if (!made) {
             std::printf("# %s: skipped: %s\n", label.c_str(), made.error().message.c_str());
             continue;

@@ -155,40 +155,49 @@ double medianOf(std::vector<double> v) {
     return v[v.size() / 2];
 }
 
-// Median ms of render + encode (both eyes) with every cache off, and process CPU ms a pair.
-proto::Result<SpeedResult> timeSetting(render::Renderer& renderer, int volumeId, const proto::View& view,
-                                       const PairSetting& s, double seconds, int maxPairs) {
+// Median ms of render + encode (both eyes) with every cache off, and process CPU ms a pair, of each
+// setting's view. The settings are timed in interleaved rounds (one pair of each, then again), so
+// that a busy spell of a shared machine slows every setting alike instead of one: their ratios are
+// what the table is for.
+proto::Result<std::vector<SpeedResult>> timeSettings(render::Renderer& renderer, int volumeId,
+                                                     const std::vector<proto::View>& views,
+                                                     const std::vector<PairSetting>& settings, double seconds,
+                                                     int maxRounds) {
     encode::ImageEncoder encoder;
-    std::vector<double> ms;
-    double cpu = 0;
+    std::vector<std::vector<double>> ms(settings.size());
+    std::vector<double> cpu(settings.size(), 0);
     const double start = nowSeconds();
-    for (int i = -1; i < maxPairs; ++i) {  // i = -1: warm-up
-        const double c0 = cpuSeconds(), t0 = nowSeconds();
-        auto pair = renderer.render(volumeId, view, {.useProjectionCache = false});
-        if (!pair) {
-            return pair.error();
-        }
-        if (s.encoding != proto::Encoding::Raw) {
-            for (const render::GreyImage* img : {&pair->left, &pair->right}) {
-                auto bytes = encoder.encode(*img, s.encoding, s.jpegQuality);
-                if (!bytes) {
-                    return bytes.error();
+    for (int round = -1; round < maxRounds; ++round) {  // round -1: warm-up
+        for (std::size_t k = 0; k < settings.size(); ++k) {
+            const double c0 = cpuSeconds(), t0 = nowSeconds();
+            auto pair = renderer.render(volumeId, views[k], {.useProjectionCache = false});
+            if (!pair) {
+                return pair.error();
+            }
+            if (settings[k].encoding != proto::Encoding::Raw) {
+                for (const render::GreyImage* img : {&pair->left, &pair->right}) {
+                    auto bytes = encoder.encode(*img, settings[k].encoding, settings[k].jpegQuality);
+                    if (!bytes) {
+                        return bytes.error();
+                    }
                 }
             }
+            const double t1 = nowSeconds(), c1 = cpuSeconds();
+            if (round >= 0) {
+                ms[k].push_back(1000 * (t1 - t0));
+                cpu[k] += 1000 * (c1 - c0);
+            }
         }
-        const double t1 = nowSeconds(), c1 = cpuSeconds();
-        if (i >= 0) {
-            ms.push_back(1000 * (t1 - t0));
-            cpu += 1000 * (c1 - c0);
-        }
-        if (i >= 2 && t1 - start > seconds) {
+        if (round >= 2 && nowSeconds() - start > seconds * static_cast<double>(settings.size())) {
             break;
         }
     }
-    SpeedResult r;
-    r.msPerPair = medianOf(ms);
-    r.cpuMsPerPair = ms.empty() ? 0 : cpu / static_cast<double>(ms.size());
-    return r;
+    std::vector<SpeedResult> out(settings.size());
+    for (std::size_t k = 0; k < settings.size(); ++k) {
+        out[k].msPerPair = medianOf(ms[k]);
+        out[k].cpuMsPerPair = ms[k].empty() ? 0 : cpu[k] / static_cast<double>(ms[k].size());
+    }
+    return out;
 }
 
 void writeCsv(const std::filesystem::path& path, const std::vector<SettingResult>& results) {
@@ -263,8 +272,8 @@ proto::Result<void> plotQuality(const std::filesystem::path& dir, const std::vec
 
 int runQuality(CommonOptions o) {
     if (o.quick) {
-        o.volume = o.volume == "phantom" ? "phantom:128x128x40" : o.volume;
-        o.size = std::min(o.size, 96);
+        o.volume = o.volume == "phantom" ? "phantom:64x64x20" : o.volume;
+        o.size = std::min(o.size, 48);
         o.secondsPerCell = std::min(o.secondsPerCell, 0.05);
     }
     const int maxPairs = o.quick ? 2 : 30;
@@ -314,6 +323,10 @@ int runQuality(CommonOptions o) {
     nlohmann::json renderers = nlohmann::json::array();
     for (const std::string& label : labels) {
         auto made = makeBenchRenderer(label, o.glApi, say);
+        if (!made && made.error().code == proto::ErrorCode::OutOfRange) {
+            std::fprintf(stderr, "slabcast-bench %s: %s\n", "quality", made.error().message.c_str());
+            return 2;  // a misspelt --backend
+        }
         if (!made) {
             std::printf("# %s: skipped: %s\n", label.c_str(), made.error().message.c_str());
             continue;
@@ -328,22 +341,13 @@ int runQuality(CommonOptions o) {
         std::fflush(stdout);
         encode::ImageEncoder encoder;
         const bool primary = label.find('/') == std::string::npos;
-        for (const PairSetting& s : settingsFor(primary)) {
+        const std::vector<PairSetting> settings = settingsFor(primary);
+        const std::size_t firstResult = results.size();
+        for (const PairSetting& s : settings) {
             SettingResult r;
             r.variant = label;
             r.setting = s;
             for (const Geometry& g : geometries) {
-                const proto::View full = viewAt(WINDOWS[0], g, s.bits);
-                auto speed = timeSetting(*made->renderer, *id, render::applySetting(full, s.q), s,
-                                         o.secondsPerCell, maxPairs);
-                if (!speed) {
-                    std::fprintf(stderr, "slabcast-bench quality: %s %s: %s\n", label.c_str(),
-                                 s.name().c_str(), speed.error().message.c_str());
-                    return 1;
-                }
-                speed->planes = g.planes;
-                speed->rotated = g.rotated;
-                r.speeds.push_back(*speed);
                 for (const Window& w : WINDOWS) {
                     const proto::View exact = viewAt(w, g, s.bits);
                     auto ref = referenceOf(exact);
@@ -377,7 +381,27 @@ int runQuality(CommonOptions o) {
                 all.push_back(c.error);
             }
             r.error = combine(all);
-            for (const SpeedResult& sp : r.speeds) {
+            results.push_back(std::move(r));
+        }
+        // Speeds, every setting of this variant interleaved, per geometry (at the lung window: a
+        // cast's cost does not depend on the window).
+        for (const Geometry& g : geometries) {
+            std::vector<proto::View> views;
+            for (const PairSetting& s : settings) {
+                views.push_back(render::applySetting(viewAt(WINDOWS[0], g, s.bits), s.q));
+            }
+            auto speeds = timeSettings(*made->renderer, *id, views, settings, o.secondsPerCell, maxPairs);
+            if (!speeds) {
+                std::fprintf(stderr, "slabcast-bench quality: %s: %s\n", label.c_str(),
+                             speeds.error().message.c_str());
+                return 1;
+            }
+            for (std::size_t k = 0; k < settings.size(); ++k) {
+                SettingResult& r = results[firstResult + k];
+                SpeedResult sp = (*speeds)[k];
+                sp.planes = g.planes;
+                sp.rotated = g.rotated;
+                r.speeds.push_back(sp);
                 if (!sp.rotated && sp.planes == 45) {
                     r.pairsPerS45 = sp.pairsPerS();
                     r.cpuMs45 = sp.cpuMsPerPair;
@@ -385,7 +409,6 @@ int runQuality(CommonOptions o) {
                     r.pairsPerS9 = sp.pairsPerS();
                 }
             }
-            results.push_back(std::move(r));
         }
     }
     if (results.empty()) {

@@ -1,0 +1,213 @@
+// slabcast-bench as a user runs it, in its --quick mode (the same code path on small sizes): each
+// sub-command exits 0 and writes the JSON, CSV and PNG it claims, with the content it claims -- the
+// quality table's settings each with error and speed, the accurate setting within a count of the
+// reference, a measured front; the paper's rows beside the paper's numbers and the pre-render
+// figure; the scale sweeps with fitted exponents. Plus the bench's parts: ImageError against known
+// differences, the Pareto front.
+#include <gtest/gtest.h>
+
+#include <sys/wait.h>
+#include <unistd.h>
+
+#include <array>
+#include <cmath>
+#include <cstdio>
+#include <filesystem>
+#include <fstream>
+#include <string>
+
+#include <nlohmann/json.hpp>
+
+#include "ImageError.hpp"
+#include "ParetoFront.hpp"
+
+namespace fs = std::filesystem;
+using namespace slabcast;
+using nlohmann::json;
+
+namespace {
+
+struct CommandRun {
+    int exitCode = -1;
+    std::string output;
+};
+
+CommandRun run(const std::string& args) {
+    const std::string cmd = std::string(SLABCAST_BENCH_EXE) + " " + args + " 2>&1";
+    CommandRun r;
+    FILE* p = popen(cmd.c_str(), "r");
+    if (!p) {
+        return r;
+    }
+    std::array<char, 4096> buf{};
+    while (fgets(buf.data(), buf.size(), p)) {
+        r.output += buf.data();
+    }
+    const int status = pclose(p);
+    r.exitCode = WIFEXITED(status) ? WEXITSTATUS(status) : -1;
+    return r;
+}
+
+fs::path freshDir(const std::string& name) {
+    const fs::path d =
+        fs::temp_directory_path() / ("slabcast-bench-test-" + name + "-" + std::to_string(::getpid()));
+    fs::remove_all(d);
+    return d;
+}
+
+bool isPng(const fs::path& p) {
+    std::ifstream in(p, std::ios::binary);
+    std::array<char, 8> magic{};
+    in.read(magic.data(), magic.size());
+    return in && std::string(magic.data() + 1, 3) == "PNG" && fs::file_size(p) > 1000;
+}
+
+json readJson(const fs::path& p) {
+    std::ifstream in(p);
+    return json::parse(in);
+}
+
+std::size_t lines(const fs::path& p) {
+    std::ifstream in(p);
+    std::size_t n = 0;
+    for (std::string line; std::getline(in, line);) {
+        n += line.empty() ? 0 : 1;
+    }
+    return n;
+}
+
+render::GreyImage flat(int w, int h, uint16_t v, int bits = 8) {
+    render::GreyImage img;
+    img.width = w;
+    img.height = h;
+    img.bits = bits;
+    img.pixels.assign(static_cast<std::size_t>(w) * h, v);
+    return img;
+}
+
+TEST(ImageError, IdenticalImagesHaveNoError) {
+    auto e = bench::compareToReference(flat(32, 32, 100), flat(32, 32, 100));
+    ASSERT_TRUE(e.hasValue()) << e.error().message;
+    EXPECT_EQ(e->maxCounts, 0);
+    EXPECT_EQ(e->meanAbsCounts, 0);
+    EXPECT_EQ(bench::reportedPsnr(e->psnrDb), 99);
+    EXPECT_NEAR(e->ssim, 1.0, 1e-9);
+    EXPECT_EQ(e->shareOver1, 0);
+}
+
+TEST(ImageError, KnownDifferencesAreMeasuredInCounts) {
+    // Half the pixels 2 counts off, half exact: mean 1, max 2, RMSE sqrt(2), half the pixels over 1.
+    render::GreyImage a = flat(32, 32, 100), b = flat(32, 32, 100);
+    for (std::size_t i = 0; i < a.pixels.size(); i += 2) {
+        a.pixels[i] = 102;
+    }
+    auto e = bench::compareToReference(a, b);
+    ASSERT_TRUE(e.hasValue());
+    EXPECT_NEAR(e->maxCounts, 2, 1e-6);
+    EXPECT_NEAR(e->meanAbsCounts, 1, 1e-6);
+    EXPECT_NEAR(e->rmseCounts, std::sqrt(2.0), 1e-6);
+    EXPECT_NEAR(e->psnrDb, 20 * std::log10(255 / std::sqrt(2.0)), 1e-6);
+    EXPECT_NEAR(e->shareOver1, 0.5, 1e-9);
+    EXPECT_LT(e->ssim, 1.0);
+    // 16-bit images are compared in 8-bit counts: 257 16-bit counts are one.
+    auto e16 = bench::compareToReference(flat(8, 8, 257 * 50, 16), flat(8, 8, 257 * 49, 16));
+    ASSERT_TRUE(e16.hasValue());
+    EXPECT_NEAR(e16->meanAbsCounts, 1, 1e-6);
+    EXPECT_EQ(e16->shareOver1, 0);
+}
+
+TEST(ImageError, ASmallerImageIsUpscaledFirst) {
+    auto e = bench::compareToReference(flat(16, 16, 80), flat(64, 64, 80));
+    ASSERT_TRUE(e.hasValue());
+    EXPECT_EQ(e->pixels, 64u * 64u);
+    EXPECT_NEAR(e->maxCounts, 0, 1e-6);
+}
+
+TEST(ParetoFront, KeepsOnlyPointsNoOtherBeatsOnBothAxes) {
+    const std::vector<bench::TradePoint> points = {{1, 0}, {3, 1}, {2, 2}, {3, 1}, {5, 4}, {4, 5}};
+    const std::vector<bool> want = {true, true, false, true, true, false};
+    EXPECT_EQ(bench::paretoFront(points), want);
+}
+
+TEST(BenchCommand, QualityQuickWritesItsTableJsonCsvAndPlot) {
+    const fs::path out = freshDir("quality");
+    const auto r =
+        run("quality --quick --backend cpu --backend gl --backend gl/u8_windowed --out " + out.string());
+    ASSERT_EQ(r.exitCode, 0) << r.output;
+    EXPECT_NE(r.output.find("| cpu "), std::string::npos) << r.output;
+    const json q = readJson(out / "quality.json");
+    std::map<std::string, int> perVariant;
+    int front = 0;
+    for (const json& s : q.at("settings")) {
+        perVariant[s.at("variant")]++;
+        const json& e = s.at("error");
+        for (const char* k :
+             {"max_counts", "mean_abs_counts", "rmse_counts", "psnr_db", "ssim", "share_over_1_count"}) {
+            ASSERT_TRUE(e.at(k).is_number()) << k;
+            EXPECT_TRUE(std::isfinite(e.at(k).get<double>())) << k;
+        }
+        EXPECT_GT(s.at("pairs_per_s_n45").get<double>(), 0) << s.dump();
+        EXPECT_GT(s.at("speedup").get<double>(), 0);
+        EXPECT_EQ(s.at("cells").size(), 12u);  // 3 windows x N 9, 45 x straight, rotated
+        EXPECT_EQ(s.at("speeds").size(), 4u);
+        if (s.at("accurate").get<bool>()) {
+            EXPECT_LE(e.at("max_counts").get<double>(), 1.0) << s.at("variant");
+            EXPECT_NEAR(s.at("speedup").get<double>(), 1.0, 1e-9);
+        }
+        front += s.at("on_front").get<bool>() ? 1 : 0;
+    }
+    EXPECT_GE(perVariant["cpu"], 12);
+    EXPECT_GE(perVariant["gl"], 12);
+    EXPECT_GE(perVariant["gl/u8_windowed"], 1);
+    EXPECT_GE(front, 2);
+    EXPECT_EQ(lines(out / "quality.csv"), 1 + 12 * q.at("settings").size());
+    EXPECT_TRUE(isPng(out / "quality.png"));
+    fs::remove_all(out);
+}
+
+TEST(BenchCommand, PaperQuickWritesBothTablesAndThePrerenderFigure) {
+    const fs::path out = freshDir("paper");
+    const auto r = run("paper --quick --backend cpu --out " + out.string());
+    ASSERT_EQ(r.exitCode, 0) << r.output;
+    EXPECT_NE(r.output.find("paper GPU"), std::string::npos) << r.output;
+    const json p = readJson(out / "paper.json");
+    ASSERT_EQ(p.at("backends").size(), 1u);
+    const json& b = p.at("backends")[0];
+    EXPECT_EQ(b.at("tables").at("rows").size(), 8u);
+    for (const json& row : b.at("tables").at("rows")) {
+        EXPECT_GT(row.at("mip").get<double>(), 0);
+        EXPECT_GT(row.at("mip_rotated").get<double>(), 0);
+        EXPECT_GT(row.at("paper_gpu").get<double>(), 0);
+    }
+    EXPECT_EQ(b.at("prerender").at("sizes").size(), 6u);
+    EXPECT_GT(b.at("prerender").at("seconds").get<double>(), 0);
+    EXPECT_EQ(lines(out / "paper.csv"), 1u + 8u);
+    EXPECT_TRUE(isPng(out / "table1.png"));
+    fs::remove_all(out);
+}
+
+TEST(BenchCommand, ScaleQuickFitsAnExponentPerSweep) {
+    const fs::path out = freshDir("scale");
+    const auto r = run("scale --quick --backend cpu --out " + out.string());
+    ASSERT_EQ(r.exitCode, 0) << r.output;
+    EXPECT_NE(r.output.find("fitted exponent"), std::string::npos) << r.output;
+    const json s = readJson(out / "scale.json");
+    const json& b = s.at("backends").at(0);
+    for (const char* sweep : {"planes", "image", "volume"}) {
+        EXPECT_GE(b.at(sweep).at("points").size(), 2u) << sweep;
+        EXPECT_TRUE(std::isfinite(b.at(sweep).at("exponent").get<double>())) << sweep;
+    }
+    EXPECT_TRUE(isPng(out / "scale.png"));
+    fs::remove_all(out);
+}
+
+TEST(BenchCommand, BadInputExits2WithAMessage) {
+    auto r = run("quality --quick --volume /nonexistent/volume.nrrd --out " + freshDir("bad").string());
+    EXPECT_EQ(r.exitCode, 2) << r.output;
+    EXPECT_NE(r.output.find("/nonexistent/volume.nrrd"), std::string::npos) << r.output;
+    r = run("quality --quick --backend gl/sharpest --out " + freshDir("bad2").string());
+    EXPECT_NE(r.exitCode, 0);
+    EXPECT_NE(r.output.find("sharpest"), std::string::npos) << r.output;
+}
+
+}  // namespace

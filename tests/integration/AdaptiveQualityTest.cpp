@@ -1,0 +1,159 @@
+// Interactive quality through the real server: hello lists the measured quality ladder; with a
+// frame-time target the server picks ladder steps per session and each interactive pair's header
+// names the step and its measured error; with a fixed scale and plane step the header names that
+// step; every final pair is the accurate setting (step 0, error 0) at full size; stats and /metrics
+// count interactive pairs by step.
+#include <gtest/gtest.h>
+
+#include <chrono>
+#include <cmath>
+#include <thread>
+
+#include "IntegrationSupport.hpp"
+#include "ServerProcess.hpp"
+
+namespace slabcast::testing {
+namespace {
+
+using nlohmann::json;
+using namespace std::chrono_literals;
+
+const json WIDE_VIEW = {{"image", {{"width", 96}, {"height", 64}}}};
+
+struct Seen {
+    int interactive = 0;
+    std::map<int, int> bySetting;  // header setting -> interactive pairs
+    std::optional<proto::FrameHeader> last;
+    bool finalAfterLast = false;
+};
+
+// Sends `views` view commands 15 ms apart (well inside --idle-final-ms 400, so the pairs between are
+// interactive), reading every pair, then waits for the final pair of the last one.
+Seen drag(TestClient& client, uint32_t firstSeq, int views, const json& ladder) {
+    Seen seen;
+    uint32_t seq = firstSeq;
+    auto readAvailable = [&](std::chrono::milliseconds wait) {
+        while (auto m = client.nextPair(wait)) {
+            auto pair = decodePair(*m);
+            if (!pair) {
+                ADD_FAILURE() << "undecodable pair";
+                return;
+            }
+            const proto::FrameHeader& h = pair->header;
+            if (h.isFinal()) {
+                EXPECT_EQ(h.setting, 0) << "a final pair is the accurate setting";
+                EXPECT_EQ(h.errorCentiCounts, 0);
+                EXPECT_EQ(h.width, 96u);
+                seen.finalAfterLast = h.seq == seq;
+                if (seen.finalAfterLast) {
+                    return;
+                }
+                continue;
+            }
+            seen.interactive++;
+            seen.bySetting[h.setting]++;
+            seen.last = h;
+            if (h.setting != proto::FRAME_SETTING_UNMEASURED) {
+                EXPECT_LT(h.setting, ladder.size());
+                const json& step = ladder.at(h.setting);
+                EXPECT_EQ(h.width, 96u / step.at("scale").get<unsigned>());
+                EXPECT_NEAR(h.errorCentiCounts, std::round(100 * step.at("mean_error_counts").get<double>()),
+                            1.0);
+            }
+            wait = 1ms;
+        }
+    };
+    for (int i = 0; i < views; ++i) {
+        ++seq;
+        client.sendJson({{"type", "view"}, {"seq", seq}, {"view", {{"slab", {{"center_mm", -10.0 + i}}}}}});
+        std::this_thread::sleep_for(15ms);
+        readAvailable(1ms);
+    }
+    const auto until = std::chrono::steady_clock::now() + 30s;
+    while (!seen.finalAfterLast && std::chrono::steady_clock::now() < until) {
+        readAvailable(2s);
+    }
+    return seen;
+}
+
+TEST(AdaptiveQuality, LadderStepsForInteractivePairsAndTheAccurateSettingForFinals) {
+    ServerProcess server({"--volume", SMALL_PHANTOM, "--backend", "cpu", "--idle-final-ms", "400"});
+    ASSERT_GT(server.port(), 0);
+    auto client = TestClient::connect(server.port());
+    ASSERT_TRUE(client);
+    auto hello = client->nextJson();
+    ASSERT_TRUE(hello);
+    const json ladder = hello->at("quality_ladder");
+    ASSERT_GE(ladder.size(), 3u);
+    EXPECT_EQ(ladder[0].at("setting"), "s1p1");
+    EXPECT_EQ(ladder[0].at("relative_cost"), 1.0);
+    EXPECT_TRUE(hello->at("renderer_options").contains("filter"));
+    EXPECT_TRUE(hello->at("defaults").contains("interactive_target_ms"));
+
+    // A target no render can meet: the cheapest step of the ladder, every interactive pair.
+    client->sendJson({{"type", "settings"},
+                      {"encoding", "raw"},
+                      {"interactive_encoding", "raw"},
+                      {"interactive_target_ms", 1}});
+    auto settings = client->nextJson();
+    ASSERT_TRUE(settings);
+    EXPECT_EQ(settings->at("interactive_target_ms"), 1);
+    EXPECT_TRUE(settings->at("max_error_counts").is_null());
+    client->sendJson({{"type", "open"}, {"volume", SMALL_PHANTOM_ID}, {"view", WIDE_VIEW}});
+    ASSERT_TRUE(waitFinal(*client, 0));
+    Seen cheap = drag(*client, 0, 25, ladder);
+    EXPECT_TRUE(cheap.finalAfterLast);
+    ASSERT_GT(cheap.interactive, 0);
+    const int cheapest = static_cast<int>(ladder.size()) - 1;
+    EXPECT_GT(cheap.bySetting[cheapest], 0) << "the cheapest step was never used";
+
+    // An error budget alone: the cheapest step within it.
+    const double budget = ladder[1].at("mean_error_counts").get<double>();
+    client->sendJson(
+        {{"type", "settings"}, {"interactive_target_ms", nullptr}, {"max_error_counts", budget}});
+    ASSERT_TRUE(client->nextJson());
+    Seen budgeted = drag(*client, 100, 20, ladder);
+    ASSERT_GT(budgeted.interactive, 0);
+    for (const auto& [setting, n] : budgeted.bySetting) {
+        EXPECT_LE(ladder.at(setting).at("mean_error_counts").get<double>(), budget) << setting;
+    }
+
+    // No target: the fixed scale and plane step, named by their ladder step when it has one.
+    client->sendJson({{"type", "settings"},
+                      {"max_error_counts", nullptr},
+                      {"interactive_scale", 2},
+                      {"interactive_plane_step", 1}});
+    ASSERT_TRUE(client->nextJson());
+    Seen fixed = drag(*client, 200, 20, ladder);
+    ASSERT_GT(fixed.interactive, 0);
+    int s2p1 = -1;
+    for (std::size_t i = 0; i < ladder.size(); ++i) {
+        if (ladder[i].at("setting") == "s2p1") {
+            s2p1 = static_cast<int>(i);
+        }
+    }
+    ASSERT_GE(s2p1, 0);
+    EXPECT_EQ(fixed.bySetting.size(), 1u);
+    EXPECT_GT(fixed.bySetting[s2p1], 0);
+
+    client->sendJson({{"type", "stats"}});
+    std::optional<json> stats;
+    for (int i = 0; i < 20 && !stats; ++i) {
+        auto m = client->nextJson(5s);
+        ASSERT_TRUE(m);
+        if (m->at("type") == "stats") {
+            stats = m;
+        }
+    }
+    ASSERT_TRUE(stats);
+    EXPECT_GT(
+        stats->at("interactive_by_setting").at(ladder[cheapest].at("setting").get<std::string>()).get<int>(),
+        0);
+    EXPECT_EQ(stats->at("last_setting"), 0);  // the last pair was a final
+    const auto metrics = httpGet(server.port(), "/metrics").body;
+    EXPECT_NE(metrics.find("slabcast_interactive_pairs_total{setting=\"s2p1\"}"), std::string::npos);
+    EXPECT_NE(metrics.find("slabcast_quality_setting_error_counts{setting=\"s1p1\"} 0"), std::string::npos);
+}
+
+}  // namespace
+}  // namespace slabcast::testing

@@ -1,0 +1,124 @@
+// The adaptive interactive quality's choices (session/QualityLadder.hpp): the most accurate step that
+// meets a frame-time target as predicted from measured renders, the cheapest within an error budget,
+// both together, and the ladder read from slabcast-bench quality's JSON.
+#include <gtest/gtest.h>
+
+#include <nlohmann/json.hpp>
+
+#include "session/QualityLadder.hpp"
+
+using namespace slabcast;
+using session::InteractiveQuality;
+using session::QualityLadder;
+
+namespace {
+
+// A ladder with round numbers: costs 1, 0.5, 0.25, 0.1; mean errors 0, 0.5, 1.5, 3.
+QualityLadder roundLadder() {
+    nlohmann::json q = {{"settings", nlohmann::json::array()}};
+    auto add = [&](int scale, int step, double speedup, double mean, bool front) {
+        q["settings"].push_back(
+            {{"variant", "cpu"},
+             {"encoding", "raw"},
+             {"bits", 8},
+             {"scale", scale},
+             {"plane_step", step},
+             {"speedup", speedup},
+             {"on_front", front},
+             {"error", {{"mean_abs_counts", mean}, {"max_counts", 10 * mean}, {"psnr_db", 40}}}});
+    };
+    add(2, 2, 4, 1.5, true);
+    add(1, 1, 1, 0, true);
+    add(4, 4, 10, 3, true);
+    add(1, 2, 2, 0.5, true);
+    add(4, 1, 3, 5, false);  // off the front: left out
+    q["settings"].push_back({{"variant", "gl"},
+                             {"encoding", "raw"},
+                             {"bits", 8},
+                             {"scale", 1},
+                             {"plane_step", 3},
+                             {"speedup", 3},
+                             {"on_front", true},
+                             {"error", {{"mean_abs_counts", 0.1}, {"max_counts", 1}, {"psnr_db", 50}}}});
+    auto l = QualityLadder::fromBenchJson(q, "cpu");
+    EXPECT_TRUE(l.hasValue()) << l.error().message;
+    return *l;
+}
+
+TEST(QualityLadder, ReadsTheBackendsFrontOrderedByErrorWithTheAccurateFirst) {
+    const QualityLadder l = roundLadder();
+    ASSERT_EQ(l.steps().size(), 4u);
+    EXPECT_TRUE(l.steps()[0].setting.accurate());
+    EXPECT_EQ(l.steps()[1].setting, (render::QualitySetting{1, 2}));
+    EXPECT_EQ(l.steps()[2].setting, (render::QualitySetting{2, 2}));
+    EXPECT_EQ(l.steps()[3].setting, (render::QualitySetting{4, 4}));
+    EXPECT_DOUBLE_EQ(l.steps()[3].relativeCost, 0.1);
+    EXPECT_EQ(l.find({2, 2}), 2);
+    EXPECT_FALSE(l.find({4, 1}).has_value());
+    EXPECT_EQ(l.toJson().size(), 4u);
+    EXPECT_EQ(l.toJson()[2].at("setting"), "s2p2");
+}
+
+TEST(QualityLadder, ABenchFileWithoutTheAccurateSettingIsRefused) {
+    nlohmann::json q = {{"settings", nlohmann::json::array()}};
+    EXPECT_FALSE(QualityLadder::fromBenchJson(q, "cpu").hasValue());
+    EXPECT_FALSE(QualityLadder::fromBenchJson(nlohmann::json::object(), "cpu").hasValue());
+}
+
+TEST(InteractiveQuality, PicksTheMostAccurateStepThatMeetsTheFrameTime) {
+    const QualityLadder l = roundLadder();
+    InteractiveQuality q;
+    const InteractiveQuality::Target t{33.0, std::nullopt};
+    EXPECT_EQ(q.pick(l, t), 3);  // nothing measured: the cheapest, so the first pair comes soon
+    q.observe(l, 3, 10.0);       // step 3 (cost 0.1) took 10 ms: the accurate cast costs 100 ms
+    EXPECT_DOUBLE_EQ(q.accurateMsEstimate(), 100.0);
+    EXPECT_EQ(q.pick(l, t), 2);  // 25 ms <= 33; step 1 would take 50
+    q.observe(l, 2, 5.0);        // the view got cheaper (20 ms accurate): smoothed to 60
+    EXPECT_DOUBLE_EQ(q.accurateMsEstimate(), 60.0);
+    EXPECT_EQ(q.pick(l, t), 1);  // step 1 (cost 0.5): 30 ms
+    q.observe(l, 1, 10.0);       // as predicted for 20 ms: 40
+    q.observe(l, 2, 5.0);
+    q.observe(l, 2, 5.0);
+    EXPECT_LT(q.accurateMsEstimate(), 33.0);
+    EXPECT_EQ(q.pick(l, t), 0);  // the accurate setting meets it now
+}
+
+TEST(InteractiveQuality, AnErrorBudgetBuysTheCheapestStepWithinIt) {
+    const QualityLadder l = roundLadder();
+    InteractiveQuality q;
+    EXPECT_EQ(q.pick(l, {std::nullopt, 1.5}), 2);
+    EXPECT_EQ(q.pick(l, {std::nullopt, 0.4}), 0);
+    EXPECT_EQ(q.pick(l, {std::nullopt, 100.0}), 3);
+}
+
+TEST(InteractiveQuality, WithBothTheTimeIsMetWithinTheBudget) {
+    const QualityLadder l = roundLadder();
+    InteractiveQuality q;
+    q.observe(l, 0, 400.0);  // an expensive view: only step 3 (40 ms) comes near 33 ms
+    EXPECT_EQ(q.pick(l, {33.0, std::nullopt}), 3);
+    // The budget of 1.5 counts rules step 3 out: the cheapest within it, though it misses the time.
+    EXPECT_EQ(q.pick(l, {33.0, 1.5}), 2);
+    EXPECT_EQ(q.pick(l, {200.0, 1.5}), 1);  // 200 ms is met by step 1 (cost 0.5)
+}
+
+TEST(InteractiveQuality, IgnoresImpossibleObservations) {
+    const QualityLadder l = roundLadder();
+    InteractiveQuality q;
+    q.observe(l, 9, 10.0);
+    q.observe(l, -1, 10.0);
+    q.observe(l, 1, 0.0);
+    EXPECT_EQ(q.accurateMsEstimate(), 0.0);
+}
+
+TEST(QualityLadder, TheBuiltInLadderStartsAccurateAndGetsCheaper) {
+    const QualityLadder l = QualityLadder::builtIn();
+    ASSERT_GE(l.steps().size(), 3u);
+    EXPECT_TRUE(l.steps()[0].setting.accurate());
+    EXPECT_DOUBLE_EQ(l.steps()[0].relativeCost, 1.0);
+    for (std::size_t i = 1; i < l.steps().size(); ++i) {
+        EXPECT_LE(l.steps()[i].relativeCost, l.steps()[i - 1].relativeCost) << i;
+        EXPECT_GE(l.steps()[i].meanErrorCounts, l.steps()[i - 1].meanErrorCounts) << i;
+    }
+}
+
+}  // namespace
