@@ -50,8 +50,10 @@ struct Runner {
     std::vector<std::unique_ptr<Client>> clients;
     int done = 0;
     std::string volume;
-    // (script index, final, encoding) -> hash of both payloads: every client must get the same bytes.
-    std::map<std::tuple<long, bool, int>, std::size_t> contentByState;
+    // (script index, final, encoding, quality setting) -> hash of both payloads: every client must get
+    // the same bytes.
+    std::map<std::tuple<long, bool, int, int>, std::size_t> contentByState;
+    nlohmann::json qualityLadder = nlohmann::json::array();  // hello's: interactive pairs' sizes by step
     Clock::time_point runStart{};
 };
 
@@ -155,7 +157,12 @@ void onPair(Client& c, std::span<const uint8_t> message) {
     }
     c.lastPairSeq = h.seq;
     const auto& s = c.runner->options.script;
-    const int scale = h.isFinal() ? 1 : c.runner->options.interactiveScale;
+    // An interactive pair's size: its quality ladder step's scale (adaptive or fixed), else the asked one.
+    const json& ladder = c.runner->qualityLadder;
+    const bool onLadder = h.setting != proto::FRAME_SETTING_UNMEASURED && h.setting < ladder.size();
+    const int scale = h.isFinal() ? 1
+                      : onLadder  ? ladder[h.setting].value("scale", c.runner->options.interactiveScale)
+                                  : c.runner->options.interactiveScale;
     const auto wantW = static_cast<uint32_t>(std::max(1, s.width / scale));
     const auto wantH = static_cast<uint32_t>(std::max(1, s.height / scale));
     if (h.width != wantW || h.height != wantH) {
@@ -166,8 +173,8 @@ void onPair(Client& c, std::span<const uint8_t> message) {
     const std::string_view both(reinterpret_cast<const char*>(frame->left.data()),
                                 frame->left.size() + frame->right.size());
     const std::size_t hash = std::hash<std::string_view>{}(both);
-    const auto key =
-        std::make_tuple(c.startIndex + static_cast<long>(h.seq), h.isFinal(), static_cast<int>(h.encoding));
+    const auto key = std::make_tuple(c.startIndex + static_cast<long>(h.seq), h.isFinal(),
+                                     static_cast<int>(h.encoding), static_cast<int>(h.setting));
     const auto [it, inserted] = c.runner->contentByState.emplace(key, hash);
     if (!inserted && it->second != hash) {
         wrong("content of seq " + std::to_string(h.seq) +
@@ -215,6 +222,9 @@ void onText(Client& c, const std::string& text) {
         Runner& r = *c.runner;
         if (r.options.interactiveScale == 0) {
             r.options.interactiveScale = m.value(json::json_pointer("/defaults/interactive_scale"), 1);
+        }
+        if (m.contains("quality_ladder") && m["quality_ladder"].is_array()) {
+            r.qualityLadder = m["quality_ladder"];
         }
         if (r.volume.empty() && !m["volumes"].empty()) {
             r.volume = m["volumes"][0].value("id", "");

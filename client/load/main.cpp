@@ -73,6 +73,18 @@ int main(int argc, char** argv) {
     app.add_option("--interactive-scale", o.interactiveScale, "Interactive downscale (default: the server's)")
         ->check(CLI::IsMember({1, 2, 4}));
     app.add_flag("--no-interactive", noInteractive, "Ask for final-quality pairs only");
+    double interactiveTargetMs = 0, maxErrorCounts = -1;
+    int interactivePlaneStep = 0;
+    app.add_option("--interactive-target-ms", interactiveTargetMs,
+                   "Adaptive interactive quality: a frame-time target (settings interactive_target_ms)")
+        ->check(CLI::Range(1.0, 10000.0));
+    app.add_option(
+           "--max-error-counts", maxErrorCounts,
+           "Adaptive interactive quality: an error budget in display counts (settings max_error_counts)")
+        ->check(CLI::Range(0.0, 255.0));
+    app.add_option("--interactive-plane-step", interactivePlaneStep,
+                   "Interactive pairs cast every k-th plane")
+        ->check(CLI::Range(1, 8));
     app.add_flag("--print-views", printViews,
                  "Print the view patches the run would send, as JSON lines, and exit (no server needed; "
                  "for slabcast-render --bench-views)");
@@ -112,6 +124,15 @@ int main(int argc, char** argv) {
     }
     if (noInteractive) {
         o.settings["interactive"] = false;
+    }
+    if (interactiveTargetMs > 0) {
+        o.settings["interactive_target_ms"] = interactiveTargetMs;
+    }
+    if (maxErrorCounts >= 0) {
+        o.settings["max_error_counts"] = maxErrorCounts;
+    }
+    if (interactivePlaneStep > 0) {
+        o.settings["interactive_plane_step"] = interactivePlaneStep;
     }
     const auto before = slabcast::load::scrapeMetrics(o.host, o.port);
     const double cpuBefore = processCpuSeconds();

@@ -225,6 +225,23 @@ std::string fixed(double v, int digits) {
     return b;
 }
 
+// The quality setting that made the shown pair (its header's step of hello's quality_ladder) and that
+// setting's measured mean error against the float64 reference.
+std::string qualityText(const proto::FrameHeader& h, const nlohmann::json& hello) {
+    if (h.setting == proto::FRAME_SETTING_UNMEASURED) {
+        return " (fixed setting, error not measured)";
+    }
+    const auto ladder = hello.find("quality_ladder");
+    std::string name = "step " + std::to_string(h.setting);
+    if (ladder != hello.end() && ladder->is_array() && h.setting < ladder->size()) {
+        name = (*ladder)[h.setting].value("setting", name);
+    }
+    if (h.setting == 0) {
+        return " " + name + " (accurate)";
+    }
+    return " " + name + " (~" + fixed(h.errorCentiCounts / 100.0, 2) + " counts off)";
+}
+
 std::string overlayText(const WindowState& s, const ViewerSession& session, double pairsPerS,
                         const std::optional<double>& latencyMs, const std::optional<ShownPair>& shown) {
     const auto& v = session.view();
@@ -242,7 +259,8 @@ std::string overlayText(const WindowState& s, const ViewerSession& session, doub
     if (shown) {
         t << "   " << shown->header.width << "x" << shown->header.height << " "
           << proto::encodingName(shown->header.encoding)
-          << (shown->header.isFinal() ? " final" : " interactive");
+          << (shown->header.isFinal() ? " final" : " interactive")
+          << qualityText(shown->header, session.hello());
     }
     t << "\n" << s.status;
     if (!s.lastError.empty()) {
@@ -468,6 +486,8 @@ int runInWindow(GLFWwindow* window, const GlApi* gl, const WindowOptions& option
                            {"settled", settled},
                            {"frame_id", shown->header.frameId},
                            {"final", shown->header.isFinal()},
+                           {"setting", shown->header.setting},
+                           {"error_counts", shown->header.errorCentiCounts / 100.0},
                            {"width", fbW},
                            {"height", fbH},
                            {"view", proto::viewToJson(session.view())}};

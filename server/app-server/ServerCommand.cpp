@@ -81,7 +81,7 @@ int runServerCommand(int argc, char** argv) {
     bool noInteractive = false;
     render::RendererTuning tuning;
     std::string qualityLadderFile;
-    double interactiveTargetMs = 0;
+    double interactiveTargetMs = 33;  // 30 pairs/s: server/app-bench/README.md, "Defaults"
     double maxErrorCounts = -1;
     auto limit = [](const char* name) { return proto::limitSpec(name).defaultValue; };
     config.maxSessions = static_cast<int>(limit("max_sessions"));
@@ -138,7 +138,8 @@ int runServerCommand(int argc, char** argv) {
                    "Default plane step of interactive pairs (every k-th plane), without a target")
         ->check(CLI::Range(1, 8));
     app.add_option("--interactive-target-ms", interactiveTargetMs,
-                   "Default frame-time target of interactive pairs (adaptive quality; 0: none)")
+                   "Default frame-time target of interactive pairs (adaptive quality; 0: none, the fixed "
+                   "--interactive-scale and --interactive-plane-step)")
         ->check(CLI::Range(0.0, 10000.0));
     app.add_option("--max-error-counts", maxErrorCounts,
                    "Default error budget of interactive pairs in 8-bit display counts (adaptive quality; "
@@ -200,6 +201,11 @@ int runServerCommand(int argc, char** argv) {
     config.defaults.finalEncoding = *proto::encodingFromName(finalEncoding);
     config.defaults.interactiveEncoding = *proto::encodingFromName(interactiveEncoding);
     config.defaults.interactive = !noInteractive;
+    // A fixed --interactive-scale or --interactive-plane-step without a target means the fixed setting.
+    if ((app.count("--interactive-scale") + app.count("--interactive-plane-step")) > 0 &&
+        app.count("--interactive-target-ms") == 0) {
+        interactiveTargetMs = 0;
+    }
     if (interactiveTargetMs > 0) {
         config.defaults.interactiveTargetMs = interactiveTargetMs;
     }

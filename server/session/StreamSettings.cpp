@@ -5,6 +5,13 @@
 namespace slabcast::session {
 
 void applySettings(StreamSettings& s, const nlohmann::json& m) {
+    // A fixed interactive scale or plane step asked for without a target replaces the targets (the
+    // server's default one included): the last thing the client asked for wins.
+    if ((m.contains("interactive_scale") || m.contains("interactive_plane_step")) &&
+        !m.contains("interactive_target_ms") && !m.contains("max_error_counts")) {
+        s.interactiveTargetMs.reset();
+        s.maxErrorCounts.reset();
+    }
     if (m.contains("encoding")) {
         s.finalEncoding =
             proto::encodingFromName(m.at("encoding").get<std::string>()).value_or(s.finalEncoding);

@@ -119,7 +119,7 @@ async function drain() {
         rightCanvas: greyToCanvas(right, h.width, h.height),
       };
       draw();
-      page.shown = { seq: h.seq, frameId: h.frameId, final: frame.final, encoding: frame.encoding, width: h.width, height: h.height, bits: h.bits };
+      page.shown = { seq: h.seq, frameId: h.frameId, final: frame.final, encoding: frame.encoding, width: h.width, height: h.height, bits: h.bits, setting: h.setting, errorCounts: h.error_centicounts };
       page.pairsShown += 1;
       const now = performance.now();
       page.shownTimes.push(now);
@@ -140,6 +140,16 @@ function fmt(x, digits = 0) {
   return x === null || x === undefined ? '-' : Number(x).toFixed(digits);
 }
 
+// The quality setting that made the shown pair (the frame header's ladder step, hello's
+// quality_ladder names it) and its measured mean error against the float64 reference.
+function qualityText(s) {
+  if (s.setting === undefined) return '';
+  if (s.setting === 255) return ' (fixed setting, error not measured)';
+  const step = connection?.hello?.quality_ladder?.[s.setting];
+  const name = step ? step.setting : `step ${s.setting}`;
+  return s.setting === 0 ? ` ${name} (accurate)` : ` ${name} (~${fmt(s.errorCounts / 100, 2)} counts off)`;
+}
+
 function updateReadout() {
   const el = $('readout');
   el.hidden = !page.readout;
@@ -156,7 +166,7 @@ function updateReadout() {
     `  thickness ${v.slab.thickness_mm === null ? '1 slice' : fmt(v.slab.thickness_mm, 1) + ' mm'}  ${v.mode}` +
     `  parallax ${fmt(v.stereo.parallax_deg, 2)}°  zoom ${fmt(v.zoom, 2)}` +
     `  |  ${page.shownTimes.length} pairs/s  latency ${fmt(last)} ms (mean ${fmt(mean)})` +
-    (s ? `  |  ${s.width}x${s.height} ${s.encoding} ${s.final ? 'final' : 'interactive'}` : '') +
+    (s ? `  |  ${s.width}x${s.height} ${s.encoding} ${s.final ? 'final' : 'interactive'}${qualityText(s)}` : '') +
     `  |  ${page.stereo}${page.swap ? ' (swapped)' : ''}`;
 }
 
