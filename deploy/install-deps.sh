@@ -24,6 +24,8 @@ packages=(
   # clients: slabcast-view's window (GLFW, DejaVu for its overlay text); their e2e tests (Chromium for
   # the browser client, Xvfb and xdotool for the viewer's window)
   libglfw3-dev fonts-dejavu-core chromium xvfb xauth xdotool
+  # deploy: routing by volume in front of several servers (tests/deploy NginxRoutingTest)
+  nginx-light
 )
 
 missing=()

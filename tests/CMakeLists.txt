@@ -28,6 +28,7 @@ add_subdirectory(protocol)
 add_subdirectory(integration)
 add_subdirectory(e2e)
 add_subdirectory(gpu)
+add_subdirectory(deploy)
 
 # Formatting: every tracked C++ file is clang-formatted (skipped, exit 77, without clang-format-14).
 add_test(NAME FormatCheck COMMAND ${CMAKE_SOURCE_DIR}/tests/support/check-format.sh ${CMAKE_SOURCE_DIR})

@@ -19,8 +19,9 @@ namespace {
 
 struct Summary {
     uint64_t commands = 0, pairs = 0, finals = 0, interactives = 0, distinct = 0, bytes = 0, errors = 0,
-             wrong = 0, unanswered = 0;
+             wrong = 0, unanswered = 0, reconnects = 0;
     double seconds = 0;
+    std::vector<double> outagesMs;
     double renderMs = 0, encodeMs = 0;
     std::vector<double> latencies;
     std::vector<double> beyondTwoRenders;
@@ -38,6 +39,8 @@ Summary summarise(const std::vector<const ClientResult*>& clients) {
         s.errors += c->errors + (c->connected ? 0 : 1);
         s.wrong += c->wrongPairs;
         s.unanswered += c->unanswered;
+        s.reconnects += c->reconnects;
+        s.outagesMs.insert(s.outagesMs.end(), c->outagesMs.begin(), c->outagesMs.end());
         s.seconds = std::max(s.seconds, c->seconds);
         s.renderMs += c->renderMsSum;
         s.encodeMs += c->encodeMsSum;
@@ -77,6 +80,10 @@ nlohmann::json summaryJson(const Summary& s, double seconds) {
             {"errors", s.errors},
             {"wrong_pairs", s.wrong},
             {"unanswered_commands", s.unanswered},
+            {"reconnects", s.reconnects},
+            {"outages_ms", s.outagesMs},
+            {"outage_ms_max",
+             s.outagesMs.empty() ? 0 : *std::max_element(s.outagesMs.begin(), s.outagesMs.end())},
             {"seconds", seconds}};
 }
 
@@ -92,6 +99,7 @@ nlohmann::json LoadReport::toJson() const {
         auto j = summaryJson(summarise({&c}), c.seconds);
         j["client"] = c.client;
         j["connected"] = c.connected;
+        j["volume"] = c.volume;
         if (!c.failure.empty()) {
             j["failure"] = c.failure;
         }
@@ -159,6 +167,14 @@ std::string LoadReport::table() const {
                   t["render_ms_mean"].get<double>(), t["encode_ms_mean"].get<double>(),
                   clean() ? "clean" : "NOT CLEAN");
     out += line;
+    if (t["reconnects"].get<unsigned long long>() > 0 || !t["outages_ms"].empty()) {
+        std::snprintf(line, sizeof line,
+                      "reconnects %llu (%zu outages; the longest %.0f ms from the loss to the first pair of "
+                      "the reopened session)\n",
+                      t["reconnects"].get<unsigned long long>(), t["outages_ms"].size(),
+                      t["outage_ms_max"].get<double>());
+        out += line;
+    }
     const auto& beyond = t["latency_beyond_two_renders_ms"];
     std::snprintf(line, sizeof line,
                   "latency beyond the answering pair's render and the one before it: p50 %.1f, p99 %.1f, "
@@ -211,7 +227,7 @@ std::string LoadReport::csv() const {
 
 bool LoadReport::clean() const {
     for (const auto& c : clients) {
-        if (!c.connected || c.errors || c.wrongPairs || c.unanswered) {
+        if (!c.connected || !c.failure.empty() || c.errors || c.wrongPairs || c.unanswered) {
             return false;
         }
     }

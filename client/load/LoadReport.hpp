@@ -23,6 +23,9 @@ struct ClientResult {
     uint64_t errors = 0;
     uint64_t wrongPairs = 0;  // bad frame, seq out of order or never sent, wrong size, content mismatch
     uint64_t unanswered = 0;  // commands no pair ever reflected (at the end of the drain)
+    std::string volume;
+    uint64_t reconnects = 0;          // sessions reopened after a lost connection
+    std::vector<double> outagesMs;    // each: from the loss to the first pair of the reopened session
     std::vector<double> latenciesMs;  // command sent -> first pair whose seq is at least its seq
     // Each latency less the render times of the pair that answered it and of the pair before (the
     // render a command may have had to wait for): what streaming added. Meaningful for one client.
@@ -57,7 +60,8 @@ struct LoadReport {
     nlohmann::json toJson() const;
     std::string table() const;
     std::string csv() const;
-    // Lost, mismatched or torn pairs, failed connections or error messages: the run is not clean.
+    // Lost, mismatched or torn pairs, failed connections (a loss not recovered by a reconnection) or
+    // error messages: the run is not clean.
     bool clean() const;
 };
 

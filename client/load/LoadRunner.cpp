@@ -12,6 +12,8 @@
 #include <libwebsockets.h>
 
 #include "slabcast/proto/FrameHeader.hpp"
+#include "slabcast/proto/ProtocolDefinition.hpp"
+#include "slabcast/proto/ReconnectBackoff.hpp"
 
 namespace slabcast::load {
 
@@ -27,20 +29,36 @@ struct Client {
     Runner* runner = nullptr;
     int index = 0;
     lws* wsi = nullptr;
-    enum class Phase { Connecting, Hello, Opening, Running, Draining, Done } phase = Phase::Connecting;
+    enum class Phase {
+        Connecting,
+        Hello,
+        Opening,
+        Running,
+        Draining,
+        Reconnecting,
+        Done
+    } phase = Phase::Connecting;
+    std::string volume;  // empty until known (from --volume, or the first hello)
+    std::string path;    // of the connection being made: lws may read it until the handshake is done
     std::deque<std::string> outbox;
     std::vector<unsigned char> rx;
     std::vector<unsigned char> writeBuffer;
     long startIndex = 0;
     uint32_t lastSent = 0;
     Clock::time_point started{};
+    Clock::time_point scheduleOrigin{};  // command n is due at scheduleOrigin + n / rate
     Clock::time_point lastPairAt{};
     Clock::time_point drainUntil{};
     std::deque<std::pair<uint32_t, Clock::time_point>> pending;  // commands no pair has reflected yet
     std::optional<uint32_t> lastPairSeq;
     std::optional<uint32_t> lastDistinctSeq;
     bool finalForLast = false;
-    double previousRenderMs = 0;  // the render time in the last pair's header
+    double previousRenderMs = 0;              // the render time in the last pair's header
+    bool everOpened = false;                  // a session of this client got its first pair
+    bool commandsDone = false;                // every command was sent; waiting for the last one's final pair
+    std::optional<Clock::time_point> lostAt;  // the connection was lost then and no pair came since
+    int attemptsLeft = 0;                     // reconnection attempts left for the current loss
+    proto::ReconnectBackoff backoff;
     ClientResult result;
 };
 
@@ -50,8 +68,9 @@ struct Runner {
     std::vector<std::unique_ptr<Client>> clients;
     int done = 0;
     std::string volume;
-    // (script index, final, encoding) -> hash of both payloads: every client must get the same bytes.
-    std::map<std::tuple<long, bool, int>, std::size_t> contentByState;
+    // (volume, script index, final, encoding) -> hash of both payloads: every client must get the same
+    // bytes, from whichever server.
+    std::map<std::tuple<std::string, long, bool, int>, std::size_t> contentByState;
     Clock::time_point runStart{};
 };
 
@@ -89,9 +108,10 @@ void scheduleNext(Client& c) {
     const LoadOptions& o = c.runner->options;
     const auto now = Clock::now();
     const bool countDone = o.maxCommands > 0 && static_cast<long>(c.lastSent) >= o.maxCommands;
-    const bool timeDone = now - c.started >= std::chrono::duration<double>(o.durationS);
+    const bool timeDone = now - c.scheduleOrigin >= std::chrono::duration<double>(o.durationS);
     if (countDone || timeDone) {
         c.phase = Client::Phase::Draining;
+        c.commandsDone = true;
         c.drainUntil =
             now + std::chrono::duration_cast<Clock::duration>(std::chrono::duration<double>(o.drainS));
         if (c.pending.empty() && c.finalForLast) {
@@ -102,14 +122,21 @@ void scheduleNext(Client& c) {
         return;
     }
     // Drift-free: command n goes out at started + n / rate.
-    const auto due = c.started + std::chrono::duration_cast<Clock::duration>(std::chrono::duration<double>(
-                                     static_cast<double>(c.lastSent) / o.commandsPerS));
+    const auto due = c.scheduleOrigin +
+                     std::chrono::duration_cast<Clock::duration>(
+                         std::chrono::duration<double>(static_cast<double>(c.lastSent) / o.commandsPerS));
     const auto waitUs = std::chrono::duration_cast<std::chrono::microseconds>(due - now).count();
     lws_sul_schedule(c.runner->context, 0, &c.sul, tick, waitUs > 0 ? waitUs : 1);
 }
 
+void connect(Client& c);
+
 void tick(lws_sorted_usec_list_t* sul) {
     Client& c = *lws_container_of(sul, Client, sul);
+    if (c.phase == Client::Phase::Reconnecting) {
+        connect(c);
+        return;
+    }
     if (c.phase == Client::Phase::Draining) {
         finish(c);  // the drain time is over
         return;
@@ -166,8 +193,8 @@ void onPair(Client& c, std::span<const uint8_t> message) {
     const std::string_view both(reinterpret_cast<const char*>(frame->left.data()),
                                 frame->left.size() + frame->right.size());
     const std::size_t hash = std::hash<std::string_view>{}(both);
-    const auto key =
-        std::make_tuple(c.startIndex + static_cast<long>(h.seq), h.isFinal(), static_cast<int>(h.encoding));
+    const auto key = std::make_tuple(c.volume, c.startIndex + static_cast<long>(h.seq), h.isFinal(),
+                                     static_cast<int>(h.encoding));
     const auto [it, inserted] = c.runner->contentByState.emplace(key, hash);
     if (!inserted && it->second != hash) {
         wrong("content of seq " + std::to_string(h.seq) +
@@ -194,9 +221,39 @@ void onPair(Client& c, std::span<const uint8_t> message) {
         c.finalForLast = true;
     }
     if (c.phase == Client::Phase::Opening) {
-        c.phase = Client::Phase::Running;
-        c.started = c.lastPairAt = now;
-        scheduleNext(c);
+        // A session got its first pair: the connection works, so the next loss starts afresh.
+        c.attemptsLeft = c.runner->options.reconnects;
+        c.backoff.reset();
+        if (!c.everOpened) {
+            c.everOpened = true;
+            c.phase = Client::Phase::Running;
+            c.started = c.scheduleOrigin = c.lastPairAt = now;
+            c.lostAt.reset();  // a failed first connection is not an outage of a session
+            scheduleNext(c);
+        } else {
+            // A reopened session: the outage ends here. The schedule resumes where it stopped, so the
+            // commands due during the outage are not sent in a burst, and the run lasts that much longer.
+            if (c.lostAt) {
+                c.result.outagesMs.push_back(
+                    std::chrono::duration<double, std::milli>(now - *c.lostAt).count());
+                c.lostAt.reset();
+            }
+            if (c.commandsDone) {
+                c.phase = Client::Phase::Draining;
+                if (c.pending.empty() && c.finalForLast) {
+                    finish(c);
+                } else {
+                    lws_sul_schedule(c.runner->context, 0, &c.sul, tick,
+                                     static_cast<lws_usec_t>(c.runner->options.drainS * 1e6));
+                }
+            } else {
+                c.phase = Client::Phase::Running;
+                c.scheduleOrigin =
+                    now - std::chrono::duration_cast<Clock::duration>(std::chrono::duration<double>(
+                              static_cast<double>(c.lastSent) / c.runner->options.commandsPerS));
+                scheduleNext(c);
+            }
+        }
     } else if (c.phase == Client::Phase::Draining && c.pending.empty() && c.finalForLast) {
         finish(c);
     }
@@ -219,15 +276,24 @@ void onText(Client& c, const std::string& text) {
         if (r.volume.empty() && !m["volumes"].empty()) {
             r.volume = m["volumes"][0].value("id", "");
         }
+        if (c.volume.empty()) {
+            c.volume = r.volume;
+            c.result.volume = c.volume;
+        }
         if (!r.options.settings.empty()) {
             json s = r.options.settings;
             s["type"] = "settings";
             send(c, s.dump());
         }
-        send(
-            c,
-            json{{"type", "open"}, {"volume", r.volume}, {"view", scriptView(r.options.script, c.startIndex)}}
-                .dump());
+        // A reopened session starts at the state of the last command sent, with its seq, so its first
+        // pair answers every command still pending and is checked like any other.
+        json open = {{"type", "open"},
+                     {"volume", c.volume},
+                     {"view", scriptView(r.options.script, c.startIndex + c.lastSent)}};
+        if (c.everOpened) {
+            open["seq"] = c.lastSent;
+        }
+        send(c, open.dump());
         c.phase = Client::Phase::Opening;
     } else if (type == "error") {
         c.result.errors++;
@@ -240,27 +306,49 @@ void onText(Client& c, const std::string& text) {
     }
 }
 
+// The connection failed or closed: reopen it after the back-off while attempts are left, else the
+// client is done (a failure). A session being drained reopens too: it still owes the last final pair.
+void lost(Client& c, const std::string& why) {
+    c.wsi = nullptr;
+    if (c.phase == Client::Phase::Done) {
+        return;
+    }
+    if (c.attemptsLeft <= 0) {
+        c.result.failure = why;
+        finish(c);
+        return;
+    }
+    c.attemptsLeft--;
+    if (!c.lostAt) {
+        c.lostAt = Clock::now();
+    }
+    c.phase = Client::Phase::Reconnecting;
+    c.outbox.clear();
+    c.rx.clear();
+    const auto wait = std::chrono::duration_cast<std::chrono::microseconds>(c.backoff.next()).count();
+    lws_sul_schedule(c.runner->context, 0, &c.sul, tick, wait);
+}
+
 int callback(lws* wsi, lws_callback_reasons reason, void* user, void* in, size_t len) {
     auto* c = static_cast<Client*>(user);
     switch (reason) {
         case LWS_CALLBACK_CLIENT_ESTABLISHED:
             c->result.connected = true;
             c->phase = Client::Phase::Hello;
+            if (c->everOpened) {
+                c->result.reconnects++;
+            }
             return 0;
         case LWS_CALLBACK_CLIENT_CONNECTION_ERROR:
             if (c) {
-                c->result.failure = in ? std::string(static_cast<const char*>(in), len) : "connection error";
-                c->wsi = nullptr;
-                finish(*c);
+                lost(*c, in && len ? std::string(static_cast<const char*>(in),
+                                                 strnlen(static_cast<const char*>(in), len))
+                                   : "connection error");
             }
             return 0;
         case LWS_CALLBACK_CLIENT_CLOSED:
             if (c) {
-                c->wsi = nullptr;
-                if (c->phase != Client::Phase::Done) {
-                    c->result.failure = "closed by the server";
-                    finish(*c);
-                }
+                lost(*c, "closed by the server");
             }
             return 0;
         case LWS_CALLBACK_CLIENT_RECEIVE: {
@@ -310,6 +398,45 @@ const lws_protocols PROTOCOLS[] = {
 
 void globalTimeout(lws_sorted_usec_list_t* sul);
 
+// /stream, with ?token= and ?volume= when known (the volume so that a router can place the session).
+std::string streamPath(const LoadOptions& o, const std::string& volume) {
+    const proto::Endpoint& e = proto::endpoint();
+    std::string path = e.path;
+    char separator = '?';
+    if (!o.token.empty()) {
+        path += separator + e.tokenQueryParameter + "=" + o.token;
+        separator = '&';
+    }
+    if (!volume.empty()) {
+        path += separator + e.volumeQueryParameter + "=" + volume;
+    }
+    return path;
+}
+
+void connect(Client& c) {
+    Runner& r = *c.runner;
+    c.phase = Client::Phase::Connecting;
+    c.path = streamPath(r.options, c.volume);
+    lws_client_connect_info ci;
+    std::memset(&ci, 0, sizeof ci);
+    ci.context = r.context;
+    ci.address = r.options.host.c_str();
+    ci.port = r.options.port;
+    ci.path = c.path.c_str();
+    ci.host = r.options.host.c_str();
+    ci.protocol = "slabcast";
+    ci.local_protocol_name = "slabcast";
+    ci.userdata = &c;
+    ci.pwsi = &c.wsi;
+    if (!lws_client_connect_via_info(&ci)) {
+        // lws has already called CONNECTION_ERROR (which handles the loss) when it fails this way
+        // after creating the wsi; when it failed before, nothing has: handle it here once.
+        if (c.phase == Client::Phase::Connecting) {
+            lost(c, "lws_client_connect_via_info failed");
+        }
+    }
+}
+
 struct Watchdog {
     lws_sorted_usec_list_t sul;
     Runner* runner = nullptr;
@@ -332,7 +459,6 @@ void globalTimeout(lws_sorted_usec_list_t* sul) {
 proto::Result<LoadReport> runLoad(const LoadOptions& options) {
     Runner runner;
     runner.options = options;
-    runner.volume = options.volume;
     lws_set_log_level(LLL_ERR, nullptr);
     lws_context_creation_info info;
     std::memset(&info, 0, sizeof info);
@@ -344,10 +470,6 @@ proto::Result<LoadReport> runLoad(const LoadOptions& options) {
     if (!runner.context) {
         return proto::makeError(proto::ErrorCode::Internal, "lws_create_context failed");
     }
-    std::string path = "/stream";
-    if (!options.token.empty()) {
-        path += "?token=" + options.token;
-    }
     runner.runStart = Clock::now();
     for (int i = 0; i < options.clients; ++i) {
         auto c = std::make_unique<Client>();
@@ -356,31 +478,29 @@ proto::Result<LoadReport> runLoad(const LoadOptions& options) {
         c->index = i;
         c->result.client = i;
         c->startIndex = static_cast<long>(i) * options.stagger;
-        c->started = Clock::now();
-        lws_client_connect_info ci;
-        std::memset(&ci, 0, sizeof ci);
-        ci.context = runner.context;
-        ci.address = options.host.c_str();
-        ci.port = options.port;
-        ci.path = path.c_str();
-        ci.host = options.host.c_str();
-        ci.protocol = "slabcast";
-        ci.local_protocol_name = "slabcast";
-        ci.userdata = c.get();
-        ci.pwsi = &c->wsi;
-        Client* raw = c.get();
-        runner.clients.push_back(std::move(c));
-        if (!lws_client_connect_via_info(&ci)) {
-            raw->result.failure = "lws_client_connect_via_info failed";
-            finish(*raw);
+        c->started = c->scheduleOrigin = Clock::now();
+        c->attemptsLeft = options.reconnects;
+        if (!options.volumes.empty()) {
+            c->volume = options.volumes[static_cast<std::size_t>(i) % options.volumes.size()];
+            c->result.volume = c->volume;
         }
+        runner.clients.push_back(std::move(c));
+        connect(*runner.clients.back());
+    }
+    // Each loss may add its attempts' back-off and connection time to the run (the schedule resumes
+    // after an outage): the watchdog allows for every attempt of one loss.
+    double reconnectBudgetS = 0;
+    proto::ReconnectBackoff budget;
+    for (int i = 0; i < options.reconnects; ++i) {
+        reconnectBudgetS += std::chrono::duration<double>(budget.next()).count() + options.connectTimeoutS;
     }
     Watchdog watchdog;
     std::memset(&watchdog.sul, 0, sizeof watchdog.sul);
     watchdog.runner = &runner;
     lws_sul_schedule(
         runner.context, 0, &watchdog.sul, globalTimeout,
-        static_cast<lws_usec_t>((options.connectTimeoutS + options.durationS + options.drainS + 10) * 1e6));
+        static_cast<lws_usec_t>(
+            (options.connectTimeoutS + options.durationS + options.drainS + reconnectBudgetS + 10) * 1e6));
     while (runner.done < options.clients) {
         if (lws_service(runner.context, 0) < 0) {
             break;

@@ -3,6 +3,12 @@
 // at a fixed command rate (open loop: commands go out on schedule whether or not pairs come back,
 // like a hand dragging a mouse), for a bounded time and count, then waits for each client's final
 // pair and reports. One lws context, one thread: every client is serviced by the caller's thread.
+//
+// Each client names its volume in the URL (/stream?volume=ID) when it knows it, so that a router in
+// front of several servers can place it. With reconnects > 0 a lost connection is reopened after
+// proto::ReconnectBackoff's wait (as slabcast-view does), at most that many attempts a loss; the new
+// session is opened at the state of the last command sent (its seq echoed), so every pair can still
+// be checked, and the time from the loss to the first pair of the new session is reported.
 
 #include <string>
 #include <vector>
@@ -25,7 +31,9 @@ struct LoadOptions {
     long maxCommands = 0;  // per client; 0: until the duration ends
     double drainS = 5;     // after the last command: how long to wait for its final pair
     double connectTimeoutS = 20;
-    std::string volume;  // empty: the first volume of the catalogue
+    // Client k opens volumes[k % size]; empty: the catalogue's first (from the first hello).
+    std::vector<std::string> volumes;
+    int reconnects = 0;  // attempts to reopen a lost connection, per loss; 0: a loss ends the client
     ScriptOptions script;
     long stagger = 97;  // client k starts at script index k * stagger, so clients look at different states
     nlohmann::json settings = nlohmann::json::object();  // sent as a settings message

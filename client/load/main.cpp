@@ -54,7 +54,14 @@ int main(int argc, char** argv) {
         ->check(CLI::NonNegativeNumber);
     app.add_option("--drain", o.drainS, "Seconds to wait for the last command's final pair")
         ->check(CLI::Range(0.0, 600.0));
-    app.add_option("--volume", o.volume, "Catalogue id (default: the first)");
+    app.add_option("--volume", o.volumes,
+                   "Catalogue id, sent as /stream?volume=ID too (repeatable: client k opens the k-th modulo "
+                   "the list; default: the catalogue's first)");
+    app.add_option(
+           "--reconnect", o.reconnects,
+           "Reopen a lost connection up to this many attempts a loss (back-off 250 ms doubling to 8 s, "
+           "as slabcast-view), at the state of the last command sent; 0: a loss ends the client")
+        ->check(CLI::Range(0, 100));
     app.add_option("--script", o.script.name,
                    "Interaction: reading-room, wl-drag, slab-scroll, rotate, static")
         ->check(CLI::IsMember(slabcast::load::scriptNames()));
@@ -149,6 +156,8 @@ int main(int argc, char** argv) {
                         {"bits", o.script.bits},
                         {"samples_per_slice", o.script.samplesPerSlice},
                         {"stagger", o.stagger},
+                        {"volumes", o.volumes},
+                        {"reconnect", o.reconnects},
                         {"stream_settings", o.settings}};
     std::cout << report->table();
     if (!jsonPath.empty()) {

@@ -16,8 +16,6 @@ namespace {
 
 // A pair larger than this is a broken or hostile server, not a picture: two 8192^2 16-bit eyes fit.
 constexpr std::size_t MAX_MESSAGE_BYTES = std::size_t{300} << 20;
-constexpr std::chrono::milliseconds FIRST_BACKOFF{250};
-constexpr std::chrono::milliseconds MAX_BACKOFF{8000};
 
 int trampoline(lws* wsi, lws_callback_reasons reason, void* user, void* in, size_t len) {
     (void)user;
@@ -98,6 +96,21 @@ proto::Result<ServerAddress> parseServerAddress(std::string_view url) {
         a.port = port;
     }
     return a;
+}
+
+std::string pathWithVolume(const std::string& path, const std::string& volumeId) {
+    static const char HEX[] = "0123456789ABCDEF";
+    std::string encoded;
+    for (const char ch : volumeId) {
+        const auto u = static_cast<unsigned char>(ch);
+        if (std::isalnum(u) || ch == '-' || ch == '_' || ch == '.' || ch == '~') {
+            encoded += ch;
+        } else {
+            encoded += {'%', HEX[u >> 4], HEX[u & 15]};
+        }
+    }
+    const char separator = path.find('?') == std::string::npos ? '?' : '&';
+    return path + separator + proto::endpoint().volumeQueryParameter + "=" + encoded;
 }
 
 StreamClient::StreamClient(Options options)
@@ -206,8 +219,7 @@ void StreamClient::scheduleReconnect(const std::string& why) {
     lws_sul_schedule(
         mContext, 0, &mTimer->sul,
         [](lws_sorted_usec_list_t* sul) { reinterpret_cast<Timer*>(sul)->owner->onReconnectTimer(); },
-        static_cast<lws_usec_t>(mBackoff.count()) * LWS_US_PER_MS);
-    mBackoff = std::min(mBackoff * 2, MAX_BACKOFF);
+        static_cast<lws_usec_t>(mBackoff.next().count()) * LWS_US_PER_MS);
 }
 
 void StreamClient::onReconnectTimer() {
@@ -267,14 +279,14 @@ uint64_t StreamClient::pairsReplaced() const {
 }
 
 std::chrono::milliseconds StreamClient::currentBackoff() const {
-    return mBackoff;
+    return mBackoff.current();
 }
 
 int StreamClient::callback(lws* wsi, int reasonValue, void* in, std::size_t len) {
     const auto reason = static_cast<lws_callback_reasons>(reasonValue);
     switch (reason) {
         case LWS_CALLBACK_CLIENT_ESTABLISHED: {
-            mBackoff = FIRST_BACKOFF;
+            mBackoff.reset();
             {
                 std::lock_guard lock(mMutex);
                 mOpen = true;

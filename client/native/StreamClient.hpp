@@ -21,6 +21,7 @@
 #include <thread>
 #include <vector>
 
+#include "slabcast/proto/ReconnectBackoff.hpp"
 #include "slabcast/proto/Result.hpp"
 
 struct lws;
@@ -36,6 +37,10 @@ struct ServerAddress {
     std::string path;
 };
 proto::Result<ServerAddress> parseServerAddress(std::string_view url);
+// The path with the protocol's ?volume=ID added (percent-encoded; &volume= when it has a query
+// already), so that a router in front of several servers can send the session to one that holds
+// the volume before the websocket opens (proto/PROTOCOL.md "Transport").
+std::string pathWithVolume(const std::string& path, const std::string& volumeId);
 
 class StreamClient {
   public:
@@ -70,7 +75,8 @@ class StreamClient {
 
     uint64_t pairsReceived() const;
     uint64_t pairsReplaced() const;
-    // The back-off before the next reconnection attempt: 250 ms, doubling to 8 s, reset by a success.
+    // The back-off before the next reconnection attempt: 250 ms, doubling to 8 s, reset by a success
+    // (proto::ReconnectBackoff).
     std::chrono::milliseconds currentBackoff() const;
 
     // lws callbacks; public for the C tables only.
@@ -93,7 +99,7 @@ class StreamClient {
     std::string mSubprotocols;
     std::vector<unsigned char> mRx;           // lws thread only
     std::vector<unsigned char> mWriteBuffer;  // lws thread only
-    std::chrono::milliseconds mBackoff{250};
+    proto::ReconnectBackoff mBackoff;
 
     mutable std::mutex mMutex;
     std::condition_variable mActivity;

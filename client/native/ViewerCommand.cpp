@@ -147,6 +147,9 @@ int runViewerCommand(int argc, char** argv) {
     }
     StreamClient::Options clientOptions;
     clientOptions.address = address.value();
+    if (!volume.empty()) {
+        clientOptions.address.path = pathWithVolume(clientOptions.address.path, volume);
+    }
     clientOptions.token = token;
     clientOptions.allowSelfSigned = insecure;
     lws_set_log_level(LLL_ERR, [](int, const char* line) { std::cerr << "lws: " << line; });

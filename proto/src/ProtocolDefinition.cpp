@@ -28,7 +28,7 @@ const Parsed& parsed() {
         p.doc = json::parse(embedded::messages_json);
         const json& e = p.doc.at("endpoint");
         p.endpoint = {e.at("path"), e.at("subprotocol"), e.at("token_query_parameter"),
-                      e.at("token_subprotocol_prefix")};
+                      e.at("token_subprotocol_prefix"), e.at("volume_query_parameter")};
         for (const auto& preset : p.doc.at("presets")) {
             p.presets.push_back({preset.at("name"), preset.at("level"), preset.at("width")});
         }

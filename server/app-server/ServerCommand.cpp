@@ -132,6 +132,11 @@ int runServerCommand(int argc, char** argv) {
     app.add_option("--log-level", logLevel, "trace, debug, info, warn, error")
         ->check(CLI::IsMember({"trace", "debug", "info", "warn", "error"}));
     app.set_version_flag("--version", SERVER_VERSION);
+    // A configuration file whose keys are the long option names (TOML or INI; deploy/slabcast.conf);
+    // the command line wins over the file, and an unknown key is an error, not a silent typo.
+    app.set_config("--config", "", "Read options from this TOML/INI file (keys: the long option names)")
+        ->check(CLI::ExistingFile);
+    app.allow_config_extras(CLI::config_extras_mode::error);
     try {
         app.parse(argc, argv);
     } catch (const CLI::ParseError& e) {
@@ -247,12 +252,16 @@ int runServerCommand(int argc, char** argv) {
             const int s = sigtimedwait(&signals, nullptr, &poll);
             if (s == SIGINT || s == SIGTERM) {
                 spdlog::info("signal {}: stopping", s);
+                server.markNotReady("stopping (signal " + std::to_string(s) + ")");
                 server.requestStop();
                 return;
             }
         }
     });
 
+    // The render service has started and uploaded every catalogue volume (RenderService::start), so
+    // the server is ready: /readyz answers 200 from here on.
+    server.markReady();
     const std::string host = config.bindAddress.empty() ? "0.0.0.0" : config.bindAddress;
     const char* scheme = config.tlsCertPath.empty() ? "http" : "https";
     std::printf("slabcast-server ready port=%d url=%s://%s:%d/ stream=%s://%s:%d/stream backend=\"%s\"\n",

@@ -30,6 +30,7 @@ struct Connection {
 
     session::SessionRequest request;
     bool opened = false;
+    std::string urlVolume;  // the handshake's ?volume=ID (empty: none); open must name the same
 
     // Command rate limit: a token bucket.
     double tokens = 0;

@@ -1,5 +1,6 @@
 #include "net/StreamServer.hpp"
 
+#include <algorithm>
 #include <cstring>
 #include <exception>
 
@@ -76,6 +77,22 @@ std::string header(lws* wsi, lws_token_indexes token) {
     return s;
 }
 
+// The value of ?name=... in the handshake's URL (lws decodes it), or "" when absent.
+std::string urlArgument(lws* wsi, const std::string& name) {
+    char value[512];
+    const std::string prefix = name + "=";
+    const char* v = lws_get_urlarg_by_name(wsi, prefix.c_str(), value, sizeof value);
+    return v ? std::string(v) : std::string();
+}
+
+// Catalogue ids are [a-z0-9_-]+ (session/Catalog.hpp) and at most 128 characters (messages.json
+// open.volume): only such a string is echoed back in a refusal's body.
+bool looksLikeCatalogId(const std::string& id) {
+    return !id.empty() && id.size() <= 128 && std::all_of(id.begin(), id.end(), [](char ch) {
+        return (ch >= 'a' && ch <= 'z') || (ch >= '0' && ch <= '9') || ch == '_' || ch == '-';
+    });
+}
+
 }  // namespace
 
 StreamServer::StreamServer(ServerConfig config, const session::Catalog& catalog,
@@ -87,7 +104,8 @@ StreamServer::StreamServer(ServerConfig config, const session::Catalog& catalog,
       mMetrics(metrics),
       mBackendName(std::move(backendName)),
       mFullReason("the server is full: all " + std::to_string(mConfig.maxSessions) +
-                  " sessions (max_sessions) are in use; try again later or another server") {}
+                  " sessions (max_sessions) are in use; try again later or another server"),
+      mOpensByVolume(catalog.entries().size(), 0) {}
 
 StreamServer::~StreamServer() {
     if (lws_context* ctx = mContext.exchange(nullptr)) {
@@ -158,6 +176,21 @@ void StreamServer::wake() {
     }
 }
 
+void StreamServer::markReady() {
+    std::lock_guard lock(mReadinessMutex);
+    mNotReadyReason.clear();
+}
+
+void StreamServer::markNotReady(std::string reason) {
+    std::lock_guard lock(mReadinessMutex);
+    mNotReadyReason = reason.empty() ? "not ready" : std::move(reason);
+}
+
+std::string StreamServer::notReadyReason() const {
+    std::lock_guard lock(mReadinessMutex);
+    return mNotReadyReason;
+}
+
 int StreamServer::callback(lws* wsi, int reasonValue, void* user, void* in, std::size_t len) {
     const auto reason = static_cast<lws_callback_reasons>(reasonValue);
     // Nothing may escape into lws (C): every exception ends here, logged, and drops only the
@@ -213,10 +246,17 @@ int StreamServer::onHttp(lws* wsi, void* user, const char* uri) {
     }
     std::string body;
     const char* type = "text/plain; charset=utf-8";
+    unsigned status = HTTP_STATUS_OK;
     if (path == "/healthz") {
         body = "ok\n";
+    } else if (path == "/readyz") {
+        // Liveness (/healthz) says the process serves HTTP; readiness says it can take sessions, so
+        // a balancer or Kubernetes sends none before the volumes are resident or while it stops.
+        const std::string why = notReadyReason();
+        body = why.empty() ? "ready\n" : "not ready: " + why + "\n";
+        status = why.empty() ? HTTP_STATUS_OK : HTTP_STATUS_SERVICE_UNAVAILABLE;
     } else if (path == "/metrics") {
-        body = mMetrics.prometheusText();
+        body = mMetrics.prometheusText() + volumeMetricsText();
         type = "text/plain; version=0.0.4; charset=utf-8";
     } else if (!mConfig.webRoot.empty()) {
         const auto file = resolveStaticPath(mConfig.webRoot, path);
@@ -237,7 +277,7 @@ int StreamServer::onHttp(lws* wsi, void* user, const char* uri) {
     unsigned char* start = buffer + LWS_PRE;
     unsigned char* p = start;
     unsigned char* end = buffer + sizeof buffer - 1;
-    if (lws_add_http_common_headers(wsi, HTTP_STATUS_OK, type, body.size(), &p, end) ||
+    if (lws_add_http_common_headers(wsi, status, type, body.size(), &p, end) ||
         lws_add_http_header_by_name(wsi, reinterpret_cast<const unsigned char*>("cache-control:"),
                                     reinterpret_cast<const unsigned char*>("no-store"), 8, &p, end) ||
         lws_finalize_write_http_header(wsi, start, &p, end)) {
@@ -272,9 +312,9 @@ int StreamServer::onFilter(lws* wsi) {
     lws_get_peer_simple(wsi, peer, sizeof peer);
     // The handshake is still HTTP here, so a refusal is an HTTP answer with a reason (a router can
     // try another backend on a 503; a client can say why), not a closed socket.
-    auto refuse = [&](unsigned status, const char* why) {
+    auto refuse = [&](unsigned status, const char* why, bool full = false) {
         mMetrics.refusedConnections++;
-        if (status == HTTP_STATUS_SERVICE_UNAVAILABLE) {
+        if (full) {
             mMetrics.refusedFull++;
         }
         spdlog::warn("refused websocket from {} for {}: {}", peer, uri, why);
@@ -326,8 +366,20 @@ int StreamServer::onFilter(lws* wsi) {
             return refuse(HTTP_STATUS_UNAUTHORIZED, presented.empty() ? "no token" : "wrong token");
         }
     }
+    if (const std::string why = notReadyReason(); !why.empty()) {
+        return refuse(HTTP_STATUS_SERVICE_UNAVAILABLE, ("not ready: " + why).c_str());
+    }
+    // A router that hashes ?volume= may send a session to a server without that volume: 404, so
+    // that it (nginx: proxy_next_upstream http_404) or the client can try another.
+    const std::string volume = urlArgument(wsi, proto::endpoint().volumeQueryParameter);
+    if (!volume.empty() && !mCatalog.find(volume)) {
+        const std::string why = looksLikeCatalogId(volume)
+                                    ? "volume " + volume + " is not held by this server"
+                                    : std::string("volume= must be a catalogue id ([a-z0-9_-], at most 128)");
+        return refuse(HTTP_STATUS_NOT_FOUND, why.c_str());
+    }
     if (static_cast<int>(mConnections.size()) >= mConfig.maxSessions) {
-        return refuse(HTTP_STATUS_SERVICE_UNAVAILABLE, mFullReason.c_str());
+        return refuse(HTTP_STATUS_SERVICE_UNAVAILABLE, mFullReason.c_str(), true);
     }
     return 0;
 }
@@ -341,6 +393,7 @@ int StreamServer::onEstablished(lws* wsi, void* user) {
     connection->request.settings = mConfig.defaults;
     connection->tokens = mConfig.commandBurst;
     connection->started = connection->lastRefill = std::chrono::steady_clock::now();
+    connection->urlVolume = urlArgument(wsi, proto::endpoint().volumeQueryParameter);
     data->connection = connection.get();
     mConnections[connection->id] = connection.get();
     mMetrics.sessions++;
@@ -467,6 +520,14 @@ void StreamServer::handleMessage(Connection& c, const std::string& text) {
                        seq);
             return;
         }
+        if (!c.urlVolume.empty() && id != c.urlVolume) {
+            // The router placed this session by the URL's volume; another would defeat it.
+            queueError(c,
+                       makeError(ErrorCode::UnknownVolume, "open.volume must be the volume the URL named (" +
+                                                               c.urlVolume + "), got " + id),
+                       seq);
+            return;
+        }
         if (m.body.contains("view")) {
             proto::View updated = c.request.view;
             if (auto r = applyViewChecked(updated, m); !r) {
@@ -475,6 +536,7 @@ void StreamServer::handleMessage(Connection& c, const std::string& text) {
             }
             c.request.view = updated;
         }
+        mOpensByVolume[static_cast<std::size_t>(*index)]++;
         c.request.volumeIndex = *index;
         c.request.seq = seq.value_or(c.request.seq);
         c.opened = true;
@@ -634,6 +696,32 @@ std::string StreamServer::helloMessage() const {
                 {"defaults", defaults},
                 {"view", proto::viewToJson(proto::View::defaults())}}
         .dump();
+}
+
+std::string StreamServer::volumeMetricsText() const {
+    std::vector<int64_t> open(mCatalog.entries().size(), 0);
+    for (const auto& [id, c] : mConnections) {
+        if (c->opened && c->request.volumeIndex >= 0) {
+            open[static_cast<std::size_t>(c->request.volumeIndex)]++;
+        }
+    }
+    std::string out;
+    auto series = [&](const char* name, const char* type, const char* help, auto valueOf) {
+        out += std::string("# HELP ") + name + " " + help + "\n# TYPE " + name + " " + type + "\n";
+        for (std::size_t i = 0; i < mCatalog.entries().size(); ++i) {
+            out += std::string(name) + "{volume=\"" + mCatalog.entries()[i].id + "\"} " +
+                   std::to_string(valueOf(i)) + "\n";
+        }
+    };
+    series("slabcast_volume_sessions", "gauge", "Open sessions by the volume they opened.",
+           [&](std::size_t i) { return open[i]; });
+    series("slabcast_volume_opens_total", "counter", "Open messages accepted, by volume.",
+           [&](std::size_t i) { return mOpensByVolume[i]; });
+    out +=
+        "# HELP slabcast_ready 1 when the server takes sessions (/readyz answers 200).\n"
+        "# TYPE slabcast_ready gauge\nslabcast_ready " +
+        std::string(notReadyReason().empty() ? "1" : "0") + "\n";
+    return out;
 }
 
 std::string StreamServer::statsMessage(const Connection& c) const {

@@ -1,18 +1,22 @@
 #pragma once
 // The network side of slabcast-server, over libwebsockets: the websocket endpoint /stream
-// (subprotocol "slabcast") and, on the same port, HTTP: static files or a placeholder page at /,
-// /healthz and /metrics (Prometheus text).
+// (subprotocol "slabcast"; /stream?volume=ID names the volume for routers) and, on the same port,
+// HTTP: static files or a placeholder page at /, /healthz (liveness), /readyz (readiness: 200 once
+// the app has called markReady, else 503 with the reason) and /metrics (Prometheus text).
 //
 // Threads: one lws service thread runs run(); every lws callback happens there and catches
 // everything. It never renders: view commands go to the RenderService, whose render thread fills each
 // session's outbox and calls wake() (lws_cancel_service), after which this thread asks lws for a
 // WRITEABLE callback and writes the pair there (one lws_write per callback, LWS_PRE headroom).
-// requestStop() is the only call safe from other threads (and signal-handling threads).
+// requestStop(), markReady() and markNotReady() are the only calls safe from other threads (and
+// signal-handling threads).
 
 #include <atomic>
 #include <map>
 #include <memory>
+#include <mutex>
 #include <string>
+#include <vector>
 
 #include "net/ServerConfig.hpp"
 #include "session/Catalog.hpp"
@@ -44,6 +48,11 @@ class StreamServer {
     void requestStop();
     // Wakes the service thread (lws_cancel_service); any thread.
     void wake();
+    // Readiness, for /readyz and new sessions (refused with 503 and the reason while not ready). A
+    // server starts not ready; the app marks it ready once the render service has started and every
+    // catalogue volume is resident, and not ready again when it stops. Any thread.
+    void markReady();
+    void markNotReady(std::string reason);
 
     // The lws protocol callback; public only so that the C callback table can reach it.
     int callback(lws* wsi, int reason, void* user, void* in, std::size_t len);
@@ -66,6 +75,10 @@ class StreamServer {
     bool takeCommandToken(Connection& c);
     std::string helloMessage() const;
     std::string statsMessage(const Connection& c) const;
+    // The empty string when ready, else why not.
+    std::string notReadyReason() const;
+    // Prometheus lines the service thread knows: sessions and opens by volume, readiness.
+    std::string volumeMetricsText() const;
 
     ServerConfig mConfig;
     const session::Catalog& mCatalog;
@@ -78,6 +91,10 @@ class StreamServer {
     lws_vhost* mVhost = nullptr;
     std::atomic<bool> mStop{false};
     std::map<uint64_t, Connection*> mConnections;  // service thread only
+    std::vector<uint64_t> mOpensByVolume;          // by catalogue index; service thread only
+
+    mutable std::mutex mReadinessMutex;
+    std::string mNotReadyReason = "starting: the render service has not started yet";
 };
 
 }  // namespace slabcast::net

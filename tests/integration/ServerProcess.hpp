@@ -21,6 +21,7 @@ class ServerProcess {
     ServerProcess& operator=(const ServerProcess&) = delete;
 
     int port() const { return mPort; }
+    pid_t pid() const { return mPid; }  // e.g. to kill it without warning (tests/deploy)
     const std::string& readyLine() const { return mReadyLine; }
     // Sends SIGTERM and waits for the exit; returns the exit status (-1 on timeout or a signal death).
     int stop(std::chrono::milliseconds timeout = std::chrono::seconds(20));

@@ -1,5 +1,5 @@
-// The websocket session with slabcast-server: connects to /stream with subprotocol slabcast (token
-// from the page's ?token=), answers hello with open (the whole current view, so a reconnection
+// The websocket session with slabcast-server: connects to /stream?volume=ID with subprotocol
+// slabcast (token and volume from the page's ?token= and ?volume=), answers hello with open (the whole current view, so a reconnection
 // restores it), keeps the view and the command seq, and reconnects with back-off. Emits events:
 //   state  {state: 'connecting'|'open'|'disconnected'|'failed', message}
 //   hello  {hello}        opened {volume, view}
@@ -42,11 +42,20 @@ export class SlabcastConnection extends EventTarget {
     this.fatal = null;
   }
 
+  /**
+   * The stream's address: the token, and the volume when known (the page's ?volume=, or after a
+   * first open the volume it opened), so that a router in front of several servers can send the
+   * session to one that holds that volume before the websocket opens.
+   */
   url() {
     const scheme = this.location.protocol === 'https:' ? 'wss:' : 'ws:';
     const e = endpoint();
-    const query = this.token ? `?${e.token_query_parameter}=${encodeURIComponent(this.token)}` : '';
-    return `${scheme}//${this.location.host}${e.path}${query}`;
+    const params = new URLSearchParams();
+    if (this.token) params.set(e.token_query_parameter, this.token);
+    const volume = this.volumeWanted || this.volume?.id;
+    if (volume) params.set(e.volume_query_parameter, volume);
+    const query = params.toString();
+    return `${scheme}//${this.location.host}${e.path}${query ? `?${query}` : ''}`;
   }
 
   emit(type, detail) {

@@ -20,12 +20,13 @@ const nlohmann::json& protocolDefinition();
 
 int protocolVersion();
 
-// "/stream", "slabcast", and how a token travels.
+// "/stream", "slabcast", how a token travels, and the query parameter naming the volume (for routers).
 struct Endpoint {
     std::string path;
     std::string subprotocol;
     std::string tokenQueryParameter;
     std::string tokenSubprotocolPrefix;
+    std::string volumeQueryParameter;
 };
 const Endpoint& endpoint();
 
