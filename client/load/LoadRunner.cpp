@@ -53,11 +53,14 @@ struct Client {
     std::optional<uint32_t> lastPairSeq;
     std::optional<uint32_t> lastDistinctSeq;
     bool finalForLast = false;
-    double previousRenderMs = 0;              // the render time in the last pair's header
-    bool everOpened = false;                  // a session of this client got its first pair
-    bool commandsDone = false;                // every command was sent; waiting for the last one's final pair
-    std::optional<Clock::time_point> lostAt;  // the connection was lost then and no pair came since
-    int attemptsLeft = 0;                     // reconnection attempts left for the current loss
+    double previousRenderMs = 0;  // the render time in the last pair's header
+    bool everOpened = false;      // a session of this client got its first pair
+    int connections = 0;          // websockets established, the first one included
+    bool commandsDone = false;    // every command was sent; waiting for the last one's final pair
+    // An established connection was lost then, and no pair has come since (a first connection that
+    // never opened is no outage).
+    std::optional<Clock::time_point> lostAt;
+    int attemptsLeft = 0;  // reconnection attempts left for the current loss
     proto::ReconnectBackoff backoff;
     ClientResult result;
 };
@@ -224,20 +227,18 @@ void onPair(Client& c, std::span<const uint8_t> message) {
         // A session got its first pair: the connection works, so the next loss starts afresh.
         c.attemptsLeft = c.runner->options.reconnects;
         c.backoff.reset();
+        if (c.lostAt) {  // a reopened session: the outage ends here
+            c.result.outagesMs.push_back(std::chrono::duration<double, std::milli>(now - *c.lostAt).count());
+            c.lostAt.reset();
+        }
         if (!c.everOpened) {
             c.everOpened = true;
             c.phase = Client::Phase::Running;
             c.started = c.scheduleOrigin = c.lastPairAt = now;
-            c.lostAt.reset();  // a failed first connection is not an outage of a session
             scheduleNext(c);
         } else {
-            // A reopened session: the outage ends here. The schedule resumes where it stopped, so the
-            // commands due during the outage are not sent in a burst, and the run lasts that much longer.
-            if (c.lostAt) {
-                c.result.outagesMs.push_back(
-                    std::chrono::duration<double, std::milli>(now - *c.lostAt).count());
-                c.lostAt.reset();
-            }
+            // The schedule resumes where it stopped, so the commands due during the outage are not sent
+            // in a burst, and the run lasts that much longer.
             if (c.commandsDone) {
                 c.phase = Client::Phase::Draining;
                 if (c.pending.empty() && c.finalForLast) {
@@ -319,7 +320,7 @@ void lost(Client& c, const std::string& why) {
         return;
     }
     c.attemptsLeft--;
-    if (!c.lostAt) {
+    if (!c.lostAt && c.connections > 0) {
         c.lostAt = Clock::now();
     }
     c.phase = Client::Phase::Reconnecting;
@@ -335,7 +336,7 @@ int callback(lws* wsi, lws_callback_reasons reason, void* user, void* in, size_t
         case LWS_CALLBACK_CLIENT_ESTABLISHED:
             c->result.connected = true;
             c->phase = Client::Phase::Hello;
-            if (c->everOpened) {
+            if (c->connections++ > 0) {
                 c->result.reconnects++;
             }
             return 0;

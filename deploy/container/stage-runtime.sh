@@ -2,9 +2,10 @@
 # Lays out what a runtime image needs from a build, under STAGE_DIR (copied to / by the image's last
 # stage): the programs in /usr/local/bin, the browser client in /usr/share/slabcast/web, the image's
 # configuration in /etc/slabcast/slabcast.conf, and in /usr/share/slabcast/runtime-packages.txt the
-# Debian packages to install there: those that own each shared library the programs link (ldd, then
-# dpkg -S, so the list follows the build instead of being kept by hand), plus what is loaded at run
-# time rather than linked (Mesa's EGL vendor library and drivers) and curl for the HEALTHCHECK.
+# Debian packages to install there: those that own each shared library the programs link (readelf,
+# ldd, then dpkg -S, so the list follows the build instead of being kept by hand), plus what is
+# loaded at run time rather than linked (Mesa's EGL vendor library and drivers) and curl for the
+# HEALTHCHECK.
 # Usage: deploy/container/stage-runtime.sh BUILD_DIR STAGE_DIR   (on the machine that built it)
 set -euo pipefail
 build=${1:?usage: stage-runtime.sh BUILD_DIR STAGE_DIR}
@@ -22,19 +23,35 @@ if [ -d "$build/web" ]; then
 fi
 install -m 0644 "$here/slabcast.conf" "$stage/etc/slabcast/slabcast.conf"
 
-# Shared libraries -> owning packages. ldd prints "name => /path (addr)"; /lib and /usr/lib are the
-# same folder on Debian 12 (merged /usr), and dpkg knows a file under one of the two names.
-libraries=$(for p in "${programs[@]}"; do ldd "$build/$p"; done | awk '$2 == "=>" && $3 ~ /^\// {print $3}' | sort -u)
-packages=()
-for lib in $libraries; do
-  real=$(readlink -f "$lib")
-  owner=""
-  for candidate in "$lib" "$real" "${lib/#\/lib\//\/usr\/lib\/}" "${real/#\/lib\//\/usr\/lib\/}" \
-                   "${lib/#\/usr\/lib\//\/lib\/}" "${real/#\/usr\/lib\//\/lib\/}"; do
-    owner=$(dpkg -S "$candidate" 2>/dev/null | head -n1 | cut -d: -f1) && [ -n "$owner" ] && break
+# The libraries each program links directly (readelf's NEEDED; apt brings their own dependencies),
+# at the paths ldd resolves them to, and the packages that own them, in one dpkg -S call. /lib and
+# /usr/lib are one folder on Debian 12 (merged /usr), and dpkg knows each file under one of the two
+# names, so both are asked.
+needed=$(for p in "${programs[@]}"; do readelf -d "$build/$p" | sed -n 's/.*(NEEDED).*\[\(.*\)\]/\1/p'; done | sort -u)
+resolved=$(for p in "${programs[@]}"; do ldd "$build/$p"; done | awk '$2 == "=>" && $3 ~ /^\// {print $1, $3}' | sort -u)
+paths=()
+for name in $needed; do
+  path=$(awk -v n="$name" '$1 == n {print $2; exit}' <<<"$resolved")
+  if [ -z "$path" ]; then
+    echo "stage-runtime: ldd does not resolve $name" >&2
+    exit 1
+  fi
+  real=$(readlink -f "$path")
+  for candidate in "$path" "$real"; do
+    paths+=("$candidate" "${candidate/#\/lib\//\/usr\/lib\/}" "${candidate/#\/usr\/lib\//\/lib\/}")
   done
+done
+# (dpkg -S exits 1 when some of the names are unknown to it, as half of them are.)
+owners=$({ dpkg -S "${paths[@]}" 2>/dev/null || true; } | sed -n 's/^\([^:]*\)\(:[^:]*\)\?: \(\/.*\)$/\1 \3/p')
+packages=()
+for name in $needed; do
+  path=$(awk -v n="$name" '$1 == n {print $2; exit}' <<<"$resolved")
+  real=$(readlink -f "$path")
+  owner=$(awk -v a="$path" -v b="$real" -v c="${path/#\/lib\//\/usr\/lib\/}" -v d="${real/#\/lib\//\/usr\/lib\/}" \
+              -v e="${path/#\/usr\/lib\//\/lib\/}" -v f="${real/#\/usr\/lib\//\/lib\/}" \
+              '$2 == a || $2 == b || $2 == c || $2 == d || $2 == e || $2 == f {print $1; exit}' <<<"$owners")
   if [ -z "$owner" ]; then
-    echo "stage-runtime: no Debian package owns $lib" >&2
+    echo "stage-runtime: no Debian package owns $name ($path)" >&2
     exit 1
   fi
   packages+=("$owner")

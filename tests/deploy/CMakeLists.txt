@@ -12,8 +12,8 @@ add_dependencies(ConfigFileTest slabcast-server)
 
 find_program(SLABCAST_NGINX nginx PATHS /usr/sbin /sbin)
 if(SLABCAST_NGINX)
-  slabcast_add_gtest(NginxRoutingTest SOURCES NginxRoutingTest.cpp NginxProcess.cpp LIBS slabcast_test_net
-    LABELS integration TIMEOUT 180)
+  slabcast_add_gtest(NginxRoutingTest SOURCES NginxRoutingTest.cpp NginxProcess.cpp
+    LIBS slabcast_test_net slabcast::load LABELS integration TIMEOUT 180)
   target_compile_definitions(NginxRoutingTest PRIVATE SLABCAST_NGINX_PATH="${SLABCAST_NGINX}"
                                                       SLABCAST_NGINX_CONFIG_DIR="${CMAKE_SOURCE_DIR}/deploy/nginx")
   add_dependencies(NginxRoutingTest slabcast-server slabcast-load)

@@ -1,8 +1,10 @@
 // Volume-affine routing through Debian's nginx with the shipped configuration (deploy/nginx/), in
 // front of three real slabcast-servers on loopback that each hold the same three volumes (replicas).
-// slabcast-load runs through nginx with two clients a volume, each naming its volume in the URL:
+// slabcast-load runs through nginx with two clients a volume, each naming its volume in the URL, both
+// at the same states, final pairs only:
 //   - every pair is right (slabcast-load's checks: decodable, in order, the right size, and the same
-//     bytes for the same state for every client, from whichever server);
+//     bytes for the same state for every client, from whichever server: a reopened session's first
+//     pair is of a state the dead backend had sent);
 //   - each volume's sessions are all on one backend (read from the backends' /metrics);
 //   - one backend is killed (SIGKILL, no goodbye): its clients reconnect (slabcast-load --reconnect,
 //     the native viewer's back-off) through nginx, which skips the dead server and sends each of
@@ -23,6 +25,7 @@
 #include <gtest/gtest.h>
 #include <nlohmann/json.hpp>
 
+#include "MetricsScrape.hpp"
 #include "NginxProcess.hpp"
 #include "ServerProcess.hpp"
 
@@ -142,29 +145,13 @@ TEST(NginxRouting, EachVolumeOnOneBackendAndClientsSurviveABackendKill) {
 
     const std::string report =
         std::filesystem::temp_directory_path() / ("slabcast-routing-" + std::to_string(getpid()) + ".json");
-    std::vector<std::string> load = {SLABCAST_LOAD_PATH,
-                                     "--port",
-                                     std::to_string(nginx.port()),
-                                     "--clients",
-                                     std::to_string(CLIENTS_PER_VOLUME * static_cast<int>(VOLUMES.size())),
-                                     "--rate",
-                                     "15",
-                                     "--duration",
-                                     "8",
-                                     "--width",
-                                     "96",
-                                     "--height",
-                                     "96",
-                                     "--script",
-                                     "reading-room",
-                                     "--stagger",
-                                     "0",
-                                     "--reconnect",
-                                     "8",
-                                     "--drain",
-                                     "5",
-                                     "--json",
-                                     report};
+    const std::string clients = std::to_string(CLIENTS_PER_VOLUME * static_cast<int>(VOLUMES.size()));
+    // clang-format off
+    std::vector<std::string> load = {SLABCAST_LOAD_PATH, "--port", std::to_string(nginx.port()),
+        "--clients", clients, "--rate", "15", "--duration", "8", "--width", "96", "--height", "96",
+        "--script", "reading-room", "--stagger", "0", "--no-interactive", "--reconnect", "8",
+        "--drain", "5", "--json", report};
+    // clang-format on
     for (const auto& v : VOLUMES) {
         load.insert(load.end(), {"--volume", v});
     }
@@ -182,6 +169,21 @@ TEST(NginxRouting, EachVolumeOnOneBackendAndClientsSurviveABackendKill) {
         home[v] = *backends.begin();
     }
     std::cout << "placement through nginx before the kill:\n" << describe(before);
+
+    // Some streaming first (a state, not a time: pairs sent by the backends), so that the pairs of the
+    // reopened sessions are compared with pairs of the same states from the dead backend.
+    const auto streamed = [&] {
+        double pairs = 0;
+        for (int i : alive) {
+            const auto m = load::scrapeMetrics("127.0.0.1", servers[static_cast<std::size_t>(i)]->port());
+            pairs += m && m->count("slabcast_pairs_sent_total") ? m->at("slabcast_pairs_sent_total") : 0;
+        }
+        return pairs;
+    };
+    const auto streamDeadline = Clock::now() + 20s;
+    while (streamed() < 150 && Clock::now() < streamDeadline) {
+        std::this_thread::sleep_for(50ms);  // polling a state, bounded by the deadline
+    }
 
     // Kill the backend with the most sessions, without warning.
     int victim = home[VOLUMES[0]];
