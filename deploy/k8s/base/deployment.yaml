@@ -46,6 +46,10 @@ spec:
         - name: slabcast-server
           image: slabcast
           args: ["--config", "/etc/slabcast/slabcast.conf"]
+          env:
+            # The root file system is read-only: Mesa's shader cache goes to the scratch /tmp.
+            - name: XDG_CACHE_HOME
+              value: /tmp
           ports:
             - name: http
               containerPort: 8765
