@@ -299,6 +299,10 @@ int StreamClient::callback(lws* wsi, int reasonValue, void* in, std::size_t len)
             std::string why = in && len ? std::string(static_cast<const char*>(in),
                                                       strnlen(static_cast<const char*>(in), len))
                                         : "connection error";
+            // A refused handshake is an HTTP answer (proto/PROTOCOL.md): its status says why.
+            if (const unsigned status = wsi ? lws_http_client_http_response(wsi) : 0; status > 0) {
+                why += " (HTTP " + std::to_string(status) + ")";
+            }
             scheduleReconnect(why);
             return 0;
         }

@@ -150,11 +150,13 @@ TEST_F(ViewerSnapshotTest, RefusedTokenSaysSo) {
     EXPECT_FALSE(fs::exists(mDir / "snap" / "pair-0001-left.png"));
 }
 
-TEST_F(ViewerSnapshotTest, UnknownVolumeNamesTheCatalogue) {
+// --volume goes into the URL (/stream?volume=ID, for routers), so a server without that volume
+// refuses the handshake with 404 before any hello: the viewer says which volume and what to do.
+TEST_F(ViewerSnapshotTest, UnknownVolumeIsRefusedAndSaysSo) {
     const auto r = snapshot({"--token", TOKEN, "--volume", "no-such-volume"});
     EXPECT_EQ(r.status, 1) << r.out;
-    EXPECT_NE(r.out.find("no-such-volume"), std::string::npos) << r.out;
-    EXPECT_NE(r.out.find("phantom-64x64x16"), std::string::npos) << r.out;
+    EXPECT_NE(r.out.find("does not hold volume no-such-volume"), std::string::npos) << r.out;
+    EXPECT_NE(r.out.find("HTTP 404"), std::string::npos) << r.out;
 }
 
 TEST_F(ViewerSnapshotTest, BadCommandLinesExitTwo) {
