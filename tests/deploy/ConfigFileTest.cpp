@@ -58,7 +58,8 @@ TEST_P(ShippedConfig, StartsTheServerWithItsPathsOverridden) {
 }
 
 INSTANTIATE_TEST_SUITE_P(Deploy, ShippedConfig,
-                         ::testing::Values("deploy/slabcast.conf", "deploy/k8s/base/slabcast.conf"));
+                         ::testing::Values("deploy/slabcast.conf", "deploy/container/slabcast.conf",
+                                           "deploy/k8s/base/slabcast.conf"));
 
 TEST(ConfigFile, ValuesFromTheFileTakeEffect) {
     Scratch s;
