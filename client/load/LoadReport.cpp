@@ -19,7 +19,7 @@ namespace {
 
 struct Summary {
     uint64_t commands = 0, pairs = 0, finals = 0, interactives = 0, distinct = 0, bytes = 0, errors = 0,
-             wrong = 0, unanswered = 0, reconnects = 0;
+             wrong = 0, unanswered = 0, reconnects = 0, compared = 0;
     double seconds = 0;
     std::vector<double> outagesMs;
     double renderMs = 0, encodeMs = 0;
@@ -38,6 +38,7 @@ Summary summarise(const std::vector<const ClientResult*>& clients) {
         s.bytes += c->bytes;
         s.errors += c->errors + (c->connected ? 0 : 1);
         s.wrong += c->wrongPairs;
+        s.compared += c->comparedPairs;
         s.unanswered += c->unanswered;
         s.reconnects += c->reconnects;
         s.outagesMs.insert(s.outagesMs.end(), c->outagesMs.begin(), c->outagesMs.end());
@@ -79,6 +80,7 @@ nlohmann::json summaryJson(const Summary& s, double seconds) {
             {"encode_ms_mean", s.pairs ? s.encodeMs / static_cast<double>(s.pairs) : 0.0},
             {"errors", s.errors},
             {"wrong_pairs", s.wrong},
+            {"pairs_compared", s.compared},
             {"unanswered_commands", s.unanswered},
             {"reconnects", s.reconnects},
             {"outages_ms", s.outagesMs},

@@ -21,8 +21,9 @@ struct ClientResult {
     uint64_t distinctSeqs = 0;  // commands that got a pair of their own
     uint64_t bytes = 0;
     uint64_t errors = 0;
-    uint64_t wrongPairs = 0;  // bad frame, seq out of order or never sent, wrong size, content mismatch
-    uint64_t unanswered = 0;  // commands no pair ever reflected (at the end of the drain)
+    uint64_t wrongPairs = 0;     // bad frame, seq out of order or never sent, wrong size, content mismatch
+    uint64_t comparedPairs = 0;  // pairs whose bytes were compared with an earlier pair of the same state
+    uint64_t unanswered = 0;     // commands no pair ever reflected (at the end of the drain)
     std::string volume;
     uint64_t reconnects = 0;          // sessions reopened after a lost connection
     std::vector<double> outagesMs;    // each: from the loss to the first pair of the reopened session

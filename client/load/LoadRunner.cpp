@@ -199,9 +199,12 @@ void onPair(Client& c, std::span<const uint8_t> message) {
     const auto key = std::make_tuple(c.volume, c.startIndex + static_cast<long>(h.seq), h.isFinal(),
                                      static_cast<int>(h.encoding));
     const auto [it, inserted] = c.runner->contentByState.emplace(key, hash);
-    if (!inserted && it->second != hash) {
-        wrong("content of seq " + std::to_string(h.seq) +
-              " differs from another client's pair of the same state");
+    if (!inserted) {
+        c.result.comparedPairs++;
+        if (it->second != hash) {
+            wrong("content of seq " + std::to_string(h.seq) +
+                  " differs from another client's pair of the same state");
+        }
     }
     if (!c.lastDistinctSeq || *c.lastDistinctSeq != h.seq) {
         c.lastDistinctSeq = h.seq;

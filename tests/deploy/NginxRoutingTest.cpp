@@ -228,6 +228,8 @@ TEST(NginxRouting, EachVolumeOnOneBackendAndClientsSurviveABackendKill) {
     EXPECT_TRUE(r.at("clean").get<bool>());
     EXPECT_EQ(r.at("total").at("wrong_pairs"), 0);
     EXPECT_EQ(r.at("total").at("unanswered_commands"), 0);
+    // Both clients of a volume replay the same states: their pairs are compared byte for byte.
+    EXPECT_GT(r.at("total").at("pairs_compared").get<int>(), 0);
     int reconnected = 0;
     for (const auto& c : r.at("clients")) {
         const std::string v = c.at("volume");
@@ -246,7 +248,9 @@ TEST(NginxRouting, EachVolumeOnOneBackendAndClientsSurviveABackendKill) {
     EXPECT_EQ(reconnected, most);
     std::cout << "killed backend " << victim << " with " << most << " sessions: " << reconnected
               << " clients reconnected, longest outage " << r.at("total").at("outage_ms_max") << " ms (bound "
-              << MAX_OUTAGE_MS << " ms), wrong pairs " << r.at("total").at("wrong_pairs") << "\n";
+              << MAX_OUTAGE_MS << " ms), wrong pairs " << r.at("total").at("wrong_pairs") << " of "
+              << r.at("total").at("pairs") << " (" << r.at("total").at("pairs_compared")
+              << " compared with another client's pair of the same state)\n";
 }
 
 }  // namespace
