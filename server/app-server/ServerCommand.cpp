@@ -9,6 +9,8 @@
 #include <filesystem>
 #include <fstream>
 #include <iostream>
+#include <mutex>
+#include <sstream>
 #include <thread>
 
 #include <libwebsockets.h>
@@ -19,6 +21,7 @@
 #include "net/StreamServer.hpp"
 #include "render/Backends.hpp"
 #include "render/RendererFactory.hpp"
+#include "render/gl/EglContext.hpp"
 #include "session/Catalog.hpp"
 #include "session/RenderService.hpp"
 #include "slabcast/proto/ProtocolDefinition.hpp"
@@ -29,18 +32,72 @@ namespace {
 
 constexpr const char* SERVER_VERSION = "0.1.0";
 
-// Called on the render thread (RenderService makes the renderer there); `chosen` gets the backend
-// that renders (what auto picked), read once start() has returned.
-proto::Result<std::unique_ptr<render::Renderer>> makeServerRenderer(const std::string& backend,
-                                                                    const std::string& glApi,
-                                                                    std::string& chosen) {
-    auto made = render::makeBackend(backend, glApi,
-                                    [](const std::string& line) { spdlog::info("renderer: {}", line); });
-    if (!made) {
-        return made.error();
+// Where each render worker renders: an EGL device index (-1: the first that works, or surfaceless)
+// and the device's label for /metrics (empty: the renderer's name).
+struct WorkerPlacement {
+    std::vector<int> eglDevices;
+    std::vector<std::string> labels;
+};
+
+// --devices all|auto|LIST and --render-workers N. auto: one worker per EGL device that is not a
+// software one (none, as with Mesa alone: one worker on the default context); all: one per EGL
+// device; LIST: the devices named, e.g. "0,2". N workers (0: one per device) take the devices in turn.
+proto::Result<WorkerPlacement> placeWorkers(const std::string& devices, int renderWorkers, bool gl) {
+    std::vector<render::gl::EglDeviceInfo> listed;
+    if (gl || devices != "auto") {
+        auto found = render::gl::listEglDevices();
+        if (!found) {
+            spdlog::info("EGL devices: none listed ({})", found.error().message);
+        } else {
+            for (const auto& d : found.value()) {
+                spdlog::info("EGL device {}: {}{}", d.index, d.name, d.software ? " (software)" : "");
+            }
+            listed = std::move(found.value());
+        }
     }
-    chosen = made->backend;
-    return std::move(made->renderer);
+    std::vector<render::gl::EglDeviceInfo> chosen;
+    if (devices == "all") {
+        chosen = listed;
+        if (chosen.empty()) {
+            return proto::makeError(proto::ErrorCode::OutOfRange, "--devices all: no EGL device is listed");
+        }
+    } else if (devices == "auto") {
+        for (const auto& d : listed) {
+            if (!d.software) {
+                chosen.push_back(d);
+            }
+        }
+    } else {
+        std::stringstream list(devices);
+        std::string item;
+        while (std::getline(list, item, ',')) {
+            char* end = nullptr;
+            const long index = std::strtol(item.c_str(), &end, 10);
+            if (item.empty() || *end != '\0' || index < 0 || index >= static_cast<long>(listed.size())) {
+                return proto::makeError(proto::ErrorCode::OutOfRange,
+                                        "--devices must be all, auto or EGL device indices below " +
+                                            std::to_string(listed.size()) + " (e.g. 0,1), got '" + devices +
+                                            "'");
+            }
+            chosen.push_back(listed[static_cast<std::size_t>(index)]);
+        }
+    }
+    if (!gl && !chosen.empty() && devices != "auto") {
+        return proto::makeError(proto::ErrorCode::OutOfRange, "--devices " + devices + " needs --backend gl");
+    }
+    WorkerPlacement placement;
+    const int workers = renderWorkers > 0 ? renderWorkers : std::max<int>(1, static_cast<int>(chosen.size()));
+    for (int i = 0; i < workers; ++i) {
+        if (!gl || chosen.empty()) {
+            placement.eglDevices.push_back(-1);
+            placement.labels.emplace_back();
+        } else {
+            const auto& d = chosen[static_cast<std::size_t>(i) % chosen.size()];
+            placement.eglDevices.push_back(d.index);
+            placement.labels.push_back("egl" + std::to_string(d.index) + " " + d.name);
+        }
+    }
+    return placement;
 }
 
 std::string readTokenFile(const std::string& path) {
@@ -78,6 +135,10 @@ int runServerCommand(int argc, char** argv) {
     std::string finalEncoding = "zstd_delta";
     std::string interactiveEncoding = "jpeg";
     bool noInteractive = false;
+    std::string devices = "auto";
+    int renderWorkers = 0;
+    bool preload = false;
+    double residentMb = 0;
     auto limit = [](const char* name) { return proto::limitSpec(name).defaultValue; };
     config.maxSessions = static_cast<int>(limit("max_sessions"));
     config.maxMessageBytes = static_cast<std::size_t>(limit("max_message_bytes"));
@@ -99,6 +160,18 @@ int runServerCommand(int argc, char** argv) {
     app.add_option("--gl", glApi, "GL API:" + render::specHelp(render::GL_APIS))
         ->check(CLI::IsMember(render::glApiNames()))
         ->capture_default_str();
+    app.add_option("--devices", devices,
+                   "EGL devices for gl render workers: auto (every GPU; else one worker on the default "
+                   "context), all (every EGL device, software ones too) or indices, e.g. 0,1")
+        ->capture_default_str();
+    app.add_option("--render-workers", renderWorkers,
+                   "Render workers (0: one per device); more than the devices share them in turn")
+        ->check(CLI::Range(0, 64));
+    app.add_flag("--preload", preload, "Load every catalogue volume at start, not on its first open");
+    app.add_option("--resident-mb", residentMb,
+                   "Bound on the host memory of loaded volumes, MiB (0: none); the least recently used "
+                   "volume no session has open is dropped")
+        ->check(CLI::Range(0.0, 1e9));
     app.add_option("--token", config.token,
                    "Token clients must present (?token= or subprotocol slabcast.token.T)");
     app.add_option("--token-file", tokenFile, "Read the token from the first line of this file")
@@ -187,10 +260,8 @@ int runServerCommand(int argc, char** argv) {
     pthread_sigmask(SIG_BLOCK, &signals, nullptr);
     ::signal(SIGPIPE, SIG_IGN);
 
-    spdlog::info("loading {} volume(s){}", volumes.size(),
-                 catalogDir.empty() ? "" : " and catalogue " + catalogDir);
     auto catalog =
-        session::Catalog::load(volumes, catalogDir, [](const std::string& w) { spdlog::warn("{}", w); });
+        session::Catalog::list(volumes, catalogDir, [](const std::string& w) { spdlog::warn("{}", w); });
     if (!catalog) {
         spdlog::error("{}", catalog.error().message);
         return 1;
@@ -199,12 +270,47 @@ int runServerCommand(int argc, char** argv) {
         spdlog::error("no volume to serve");
         return 1;
     }
+    spdlog::info("{} volume(s) in the catalogue; loading {}{}", catalog->entries().size(),
+                 preload ? "all now" : "each on its first open (--volume ones now)",
+                 residentMb > 0 ? ", at most " + std::to_string(residentMb) + " MiB resident" : "");
 
+    auto placement = placeWorkers(devices, renderWorkers, backend == "gl" || backend == render::AUTO_BACKEND);
+    if (!placement) {
+        return usageError(placement.error().message);
+    }
     session::ServerMetrics metrics;
-    std::string chosenBackend;  // written on the render thread before start() returns
-    session::RenderService render(
-        catalog.value(), metrics, [&] { return makeServerRenderer(backend, glApi, chosenBackend); },
-        std::chrono::milliseconds(config.idleFinalMs));
+    // The first worker makes the backend asked for (auto probes); the others, and remakes, use what it
+    // chose. Written on the first worker's thread before start() goes on to the next worker.
+    std::mutex chosenMutex;
+    std::string chosenBackend;
+    auto makeRenderer = [&](int worker) -> proto::Result<std::unique_ptr<render::Renderer>> {
+        std::string use = backend;
+        {
+            std::lock_guard lock(chosenMutex);
+            if (!chosenBackend.empty()) {
+                use = chosenBackend;
+            }
+        }
+        auto made = render::makeBackend(
+            use, glApi, [worker](const std::string& line) { spdlog::info("renderer {}: {}", worker, line); },
+            placement->eglDevices.at(static_cast<std::size_t>(worker)));
+        if (!made) {
+            return made.error();
+        }
+        std::lock_guard lock(chosenMutex);
+        if (chosenBackend.empty()) {
+            chosenBackend = made->backend;
+        }
+        return std::move(made->renderer);
+    };
+    session::RenderServiceOptions renderOptions;
+    renderOptions.workers = static_cast<int>(placement->eglDevices.size());
+    renderOptions.devices = placement->labels;
+    renderOptions.idleFinal = std::chrono::milliseconds(config.idleFinalMs);
+    renderOptions.residentBudgetBytes = static_cast<uint64_t>(residentMb * 1024 * 1024);
+    renderOptions.preload = preload;
+    renderOptions.warn = [](const std::string& w) { spdlog::warn("{}", w); };
+    session::RenderService render(catalog.value(), metrics, makeRenderer, renderOptions);
     net::StreamServer* serverPointer = nullptr;
     std::atomic<net::StreamServer*> wakeTarget{nullptr};
     auto started = render.start([&wakeTarget] {
@@ -213,10 +319,11 @@ int runServerCommand(int argc, char** argv) {
         }
     });
     if (!started) {
-        spdlog::error("renderer: {}", started.error().message);
+        spdlog::error("{}", started.error().message);
         return 1;
     }
-    spdlog::info("renderer {} (backend {})", started.value(), chosenBackend);
+    spdlog::info("renderer {} (backend {}), {} render worker(s), {} up", started.value(), chosenBackend,
+                 renderOptions.workers, render.workersUp());
     metrics.setRenderer(chosenBackend, started.value());
 
     lws_set_log_level(LLL_ERR | LLL_WARN, [](int level, const char* line) {

@@ -90,9 +90,15 @@ StreamServer::StreamServer(ServerConfig config, const session::Catalog& catalog,
                   " sessions (max_sessions) are in use; try again later or another server") {}
 
 StreamServer::~StreamServer() {
-    if (lws_context* ctx = mContext.exchange(nullptr)) {
-        // Closes every connection; their CLOSED callbacks free the Connections. The context pointer is
-        // cleared first so that a late wake() from the render thread does nothing.
+    lws_context* ctx = nullptr;
+    {
+        // Under the lock that wake() holds while it uses the context: once cleared, no wake() is
+        // still inside lws_cancel_service on it, and a later one does nothing.
+        std::lock_guard lock(mContextMutex);
+        ctx = mContext.exchange(nullptr);
+    }
+    if (ctx) {
+        // Closes every connection; their CLOSED callbacks free the Connections.
         lws_context_destroy(ctx);
     }
 }
@@ -153,6 +159,7 @@ void StreamServer::requestStop() {
 }
 
 void StreamServer::wake() {
+    std::lock_guard lock(mContextMutex);
     if (lws_context* ctx = mContext.load()) {
         lws_cancel_service(ctx);
     }
@@ -621,7 +628,7 @@ std::string StreamServer::helloMessage() const {
                 {"protocol_version", proto::protocolVersion()},
                 {"server_version", mConfig.serverVersion},
                 {"backend", mBackendName},
-                {"volumes", mCatalog.toJson()},
+                {"volumes", mRender.volumesJson()},
                 {"limits",
                  {{"max_sessions", mConfig.maxSessions},
                   {"max_message_bytes", mConfig.maxMessageBytes},

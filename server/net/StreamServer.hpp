@@ -12,6 +12,7 @@
 #include <atomic>
 #include <map>
 #include <memory>
+#include <mutex>
 #include <string>
 
 #include "net/ServerConfig.hpp"
@@ -75,6 +76,7 @@ class StreamServer {
     std::string mFullReason;  // the 503's text at the session limit
 
     std::atomic<lws_context*> mContext{nullptr};
+    std::mutex mContextMutex;  // held by wake() while it uses mContext, and by the destructor to clear it
     lws_vhost* mVhost = nullptr;
     std::atomic<bool> mStop{false};
     std::map<uint64_t, Connection*> mConnections;  // service thread only

@@ -49,9 +49,10 @@ proto::Result<std::unique_ptr<Renderer>> glOn(proto::Result<std::unique_ptr<Cont
 }
 
 proto::Result<std::unique_ptr<Renderer>> makeGl(const std::string& glApi,
-                                                const std::function<void(const std::string&)>& say) {
-    if (glApi == "egl") {
-        return glOn(gl::EglContext::create());
+                                                const std::function<void(const std::string&)>& say,
+                                                int eglDevice) {
+    if (glApi == "egl" || eglDevice >= 0) {
+        return glOn(gl::EglContext::create(gl::EglPlatform::Any, eglDevice));
     }
     if (glApi == "osmesa") {
         return glOn(gl::OsMesaContext::create());
@@ -73,7 +74,8 @@ proto::Result<std::unique_ptr<Renderer>> makeGl(const std::string& glApi,
 
 // One backend that is not "auto".
 proto::Result<std::unique_ptr<Renderer>> makeOne(const std::string& backend, const std::string& glApi,
-                                                 const std::function<void(const std::string&)>& say) {
+                                                 const std::function<void(const std::string&)>& say,
+                                                 int eglDevice) {
     if (backend == "reference") {
         return std::unique_ptr<Renderer>(std::make_unique<ReferenceRenderer>());
     }
@@ -81,7 +83,7 @@ proto::Result<std::unique_ptr<Renderer>> makeOne(const std::string& backend, con
         return std::unique_ptr<Renderer>(std::make_unique<cpu::CpuRenderer>());
     }
     if (backend == "gl") {
-        return makeGl(glApi, say);
+        return makeGl(glApi, say, eglDevice);
     }
     return makeError(ErrorCode::Internal,
                      "backend " + backend + " is listed in render/Backends.hpp but not made");
@@ -90,7 +92,7 @@ proto::Result<std::unique_ptr<Renderer>> makeOne(const std::string& backend, con
 }  // namespace
 
 proto::Result<MadeRenderer> makeBackend(const std::string& backend, const std::string& glApi,
-                                        const std::function<void(const std::string&)>& log) {
+                                        const std::function<void(const std::string&)>& log, int eglDevice) {
     auto say = [&](const std::string& s) {
         if (log) {
             log(s);
@@ -106,7 +108,7 @@ proto::Result<MadeRenderer> makeBackend(const std::string& backend, const std::s
     }
     keepFrameBuffersOnHeap();
     if (backend != AUTO_BACKEND) {
-        auto renderer = makeOne(backend, glApi, say);
+        auto renderer = makeOne(backend, glApi, say, eglDevice);
         if (!renderer) {
             return renderer.error();
         }
@@ -116,7 +118,8 @@ proto::Result<MadeRenderer> makeBackend(const std::string& backend, const std::s
     for (const BackendSpec& spec : BACKENDS) {
         if (spec.probed) {
             const std::string name(spec.name);
-            candidates.push_back({name, [name, glApi, say] { return makeOne(name, glApi, say); }});
+            candidates.push_back(
+                {name, [name, glApi, say, eglDevice] { return makeOne(name, glApi, say, eglDevice); }});
         }
     }
     auto choice = probeBackends(candidates);

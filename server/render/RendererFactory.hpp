@@ -22,8 +22,10 @@ struct MadeRenderer {
     std::unique_ptr<Renderer> renderer;
 };
 
+// eglDevice >= 0: gl through EGL renders on that EGL device only (gl/EglContext.hpp listEglDevices).
 proto::Result<MadeRenderer> makeBackend(const std::string& backend, const std::string& glApi = "auto",
-                                        const std::function<void(const std::string&)>& log = {});
+                                        const std::function<void(const std::string&)>& log = {},
+                                        int eglDevice = -1);
 
 // makeBackend's renderer.
 proto::Result<std::unique_ptr<Renderer>> makeRenderer(

@@ -1,9 +1,10 @@
-# slabcast_session: the volume catalogue, per-session stream settings, the render thread with its
-# latest-wins session slots, and the server's metrics. No networking here (that is server/net).
+# slabcast_session: the volume catalogue and the store that loads it lazily, per-session stream
+# settings, the render workers with their latest-wins session slots, and the server's metrics. No networking here (that is server/net).
 add_library(slabcast_session STATIC
   Catalog.cpp
   StreamSettings.cpp
   ServerMetrics.cpp
+  VolumeStore.cpp
   RenderService.cpp)
 add_library(slabcast::session ALIAS slabcast_session)
 target_include_directories(slabcast_session PUBLIC ${CMAKE_SOURCE_DIR}/server)

@@ -5,10 +5,6 @@
 #include <filesystem>
 #include <functional>
 
-#include <nlohmann/json.hpp>
-
-#include "volume/VolumeLoader.hpp"
-
 namespace slabcast::session {
 
 namespace {
@@ -38,28 +34,38 @@ std::string idFor(const std::string& source) {
     return id.empty() ? "volume" : id;
 }
 
+// What --catalog lists: DICOM series folders and the single-file formats the loaders read.
+bool looksLikeVolume(const std::filesystem::path& path) {
+    std::error_code ec;
+    if (std::filesystem::is_directory(path, ec)) {
+        return true;
+    }
+    const std::string name = path.filename().string();
+    for (const char* ext : {".nii", ".nii.gz", ".nrrd", ".nhdr"}) {
+        const std::string e = ext;
+        if (name.size() > e.size() && name.compare(name.size() - e.size(), e.size(), e) == 0) {
+            return true;
+        }
+    }
+    return false;
+}
+
 }  // namespace
 
-void Catalog::add(std::string id, std::shared_ptr<const volume::Volume> volume) {
+int Catalog::add(std::string id, std::string source, bool listed) {
     std::string unique = id;
     for (int n = 2; find(unique); ++n) {
         unique = id + "-" + std::to_string(n);
     }
-    std::string name = volume->name.empty() ? unique : volume->name;
-    mEntries.push_back({unique, std::move(name), std::move(volume)});
+    mEntries.push_back({unique, unique, std::move(source), listed});
+    return static_cast<int>(mEntries.size()) - 1;
 }
 
-proto::Result<Catalog> Catalog::load(const std::vector<std::string>& sources, const std::string& catalogDir,
+proto::Result<Catalog> Catalog::list(const std::vector<std::string>& sources, const std::string& catalogDir,
                                      const std::function<void(const std::string&)>& warn) {
     Catalog catalog;
-    volume::LoadOptions options;
-    options.warn = warn;
     for (const auto& source : sources) {
-        auto v = volume::loadVolume(source, options);
-        if (!v) {
-            return v.error();
-        }
-        catalog.add(idFor(source), std::move(v.value()));
+        catalog.add(idFor(source), source, false);
     }
     if (!catalogDir.empty()) {
         std::error_code ec;
@@ -76,14 +82,14 @@ proto::Result<Catalog> Catalog::load(const std::vector<std::string>& sources, co
             if (path.filename().string().rfind('.', 0) == 0) {
                 continue;
             }
-            auto v = volume::loadVolume(path.string(), options);
-            if (!v) {
+            if (!looksLikeVolume(path)) {
                 if (warn) {
-                    warn("catalogue entry " + path.filename().string() + " skipped: " + v.error().message);
+                    warn("catalogue entry " + path.filename().string() +
+                         " skipped: not a folder, .nii, .nii.gz, .nrrd or .nhdr");
                 }
                 continue;
             }
-            catalog.add(idFor(path.string()), std::move(v.value()));
+            catalog.add(idFor(path.string()), path.string(), true);
         }
     }
     return catalog;
@@ -96,19 +102,6 @@ std::optional<int> Catalog::find(const std::string& id) const {
         }
     }
     return std::nullopt;
-}
-
-nlohmann::json Catalog::toJson() const {
-    auto out = nlohmann::json::array();
-    for (const auto& e : mEntries) {
-        const auto& v = *e.volume;
-        out.push_back({{"id", e.id},
-                       {"name", e.name},
-                       {"dims", {v.dims.x, v.dims.y, v.dims.z}},
-                       {"spacing_mm", {v.spacingMm.x, v.spacingMm.y, v.spacingMm.z}},
-                       {"modality", v.modality}});
-    }
-    return out;
 }
 
 }  // namespace slabcast::session

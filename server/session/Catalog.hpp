@@ -1,41 +1,38 @@
 #pragma once
-// The volumes a server offers: each loaded once at start-up and shared (read-only) by the renderer
-// and every session. Clients name a volume by its id, never by a path. Immutable once built, so any
-// thread may read it.
+// The volumes a server offers: their ids, display names and sources. Listing loads nothing: the
+// VolumeStore loads each on its first open (or at start-up), and says what it learned. Clients name a
+// volume by its id, never by a path. Immutable once built, so any thread may read it.
 
 #include <functional>
-#include <memory>
 #include <optional>
 #include <string>
 #include <vector>
 
-#include <nlohmann/json_fwd.hpp>
-
 #include "slabcast/proto/Result.hpp"
-#include "volume/Volume.hpp"
 
 namespace slabcast::session {
 
 struct CatalogEntry {
-    std::string id;    // [a-z0-9_-]+, unique, derived from the file name ("phantom" for the phantom)
-    std::string name;  // display name, no patient identifiers
-    std::shared_ptr<const volume::Volume> volume;
+    std::string id;       // [a-z0-9_-]+, unique, derived from the file name ("phantom" for the phantom)
+    std::string name;     // display name until the volume is loaded (then the volume's own); the id
+    std::string source;   // what volume::loadVolume reads: "phantom...", a file or a DICOM folder; never sent
+    bool listed = false;  // found in --catalog (loaded lazily), not named by --volume (loaded at start)
 };
 
 class Catalog {
   public:
-    // Loads each source ("phantom", "phantom:64x64x16", a file or DICOM folder) and every loadable
-    // entry of catalogDir (when not empty). An unreadable --volume is an error; an unreadable
-    // catalogue entry is skipped with a warning through `warn`.
-    static proto::Result<Catalog> load(const std::vector<std::string>& sources, const std::string& catalogDir,
+    // Lists each source ("phantom", "phantom:64x64x16", a file or DICOM folder) and every entry of
+    // catalogDir (when not empty) that looks like a volume: a folder (a DICOM series), .nii, .nii.gz,
+    // .nrrd or .nhdr; other files are skipped with a warning through `warn`. Nothing is read but the
+    // folder's listing; an unreadable catalogDir is an error.
+    static proto::Result<Catalog> list(const std::vector<std::string>& sources, const std::string& catalogDir,
                                        const std::function<void(const std::string&)>& warn);
 
     const std::vector<CatalogEntry>& entries() const { return mEntries; }
     std::optional<int> find(const std::string& id) const;
-    // The hello message's "volumes": id, name, dims, spacing_mm, modality.
-    nlohmann::json toJson() const;
 
-    void add(std::string id, std::shared_ptr<const volume::Volume> volume);
+    // Adds an entry with an id made unique ("-2", "-3" appended); returns its index.
+    int add(std::string id, std::string source, bool listed);
 
   private:
     std::vector<CatalogEntry> mEntries;

@@ -7,6 +7,7 @@
 
 #include "encode/ImageEncoder.hpp"
 #include "slabcast/proto/ViewCodec.hpp"
+#include "volume/VolumeLoader.hpp"
 
 namespace slabcast::session {
 
@@ -27,48 +28,116 @@ double seconds(std::chrono::steady_clock::duration d) {
     return std::chrono::duration<double>(d).count();
 }
 
+bool isBackendFailure(const proto::Error& e) {
+    return e.code == proto::ErrorCode::BackendError || e.code == proto::ErrorCode::Internal;
+}
+
 }  // namespace
 
 RenderService::RenderService(const Catalog& catalog, ServerMetrics& metrics, RendererMaker makeRenderer,
-                             std::chrono::milliseconds idleFinal)
-    : mCatalog(catalog), mMetrics(metrics), mMakeRenderer(std::move(makeRenderer)), mIdleFinal(idleFinal) {}
+                             RenderServiceOptions options)
+    : mCatalog(catalog),
+      mMetrics(metrics),
+      mMakeRenderer(std::move(makeRenderer)),
+      mOptions(std::move(options)),
+      mIdleFinal(mOptions.idleFinal),
+      mStore(
+          catalog, mOptions.residentBudgetBytes,
+          mOptions.loader ? mOptions.loader
+                          : [](const std::string& source) { return volume::loadVolume(source); }) {
+    mOptions.workers = std::max(1, mOptions.workers);
+}
 
 RenderService::~RenderService() {
     stop();
 }
 
 proto::Result<std::string> RenderService::start(std::function<void()> wake) {
-    std::promise<proto::Result<std::string>> ready;
-    auto readyFuture = ready.get_future();
+    mWake = std::move(wake);
+    mStore.setOnChange([this] { onStoreChange(); });
+    // --volume sources at start (an unreadable one is a start-up error); the catalogue too with preload
+    // (one that fails is served as an error to whoever opens it).
+    for (std::size_t i = 0; i < mCatalog.entries().size(); ++i) {
+        const CatalogEntry& entry = mCatalog.entries()[i];
+        if (entry.listed && !mOptions.preload) {
+            continue;
+        }
+        auto loaded = mStore.loadNow(static_cast<int>(i));
+        if (!loaded && !entry.listed) {
+            return loaded.error();
+        }
+        if (!loaded && mOptions.warn) {
+            mOptions.warn(loaded.error().message);
+        }
+    }
+    mStore.startLoader();
     {
         std::lock_guard lock(mMutex);
         mRunning = true;
     }
-    mEncodeThread = std::thread([this, wake = std::move(wake)] { encodeLoop(wake); });
-    mThread = std::thread([this, &ready] {
-        // Made here, on the thread that uses it: a GL context is bound to the thread that created it.
-        auto renderer = mMakeRenderer();
-        if (!renderer) {
-            ready.set_value(renderer.error());
-            return;
+    mMetrics.setWorkerCount(static_cast<std::size_t>(mOptions.workers));
+    if (mWorkers.empty()) {
+        for (int i = 0; i < mOptions.workers; ++i) {
+            auto worker = std::make_unique<Worker>();
+            worker->index = i;
+            worker->metrics = &mMetrics.worker(static_cast<std::size_t>(i));
+            mWorkers.push_back(std::move(worker));
         }
-        for (const auto& entry : mCatalog.entries()) {
-            auto id = renderer.value()->addVolume(entry.volume);
-            if (!id) {
-                ready.set_value(
-                    proto::makeError(id.error().code, "uploading " + entry.id + ": " + id.error().message));
+    }
+    std::string firstName;
+    std::string failures;
+    for (int i = 0; i < mOptions.workers; ++i) {
+        Worker& w = *mWorkers[static_cast<std::size_t>(i)];
+        // One worker at a time: the first may probe the backends (--backend auto), and the others then
+        // use its choice (ServerCommand), on a machine the probe had to itself.
+        std::promise<proto::Result<std::string>> ready;
+        auto readyFuture = ready.get_future();
+        w.renderThread = std::thread([this, &w, &ready] {
+            // Made here, on the thread that uses it: a GL context is bound to the thread that created it.
+            auto renderer = mMakeRenderer(w.index);
+            if (!renderer) {
+                ready.set_value(renderer.error());
                 return;
             }
-            mRendererVolumeIds.push_back(id.value());
+            w.renderer = std::move(renderer.value());
+            w.metrics->up = 1;
+            {
+                std::lock_guard lock(mMutex);
+                w.up = true;
+            }
+            ready.set_value(w.renderer->name());
+            renderLoop(w);
+            // On this thread, which its GL context is bound to; frees the device when taken out.
+            w.renderer.reset();
+        });
+        auto result = readyFuture.get();
+        if (!result) {
+            w.metrics->failures++;
+            failures += (failures.empty() ? "" : "; ") + ("worker " + std::to_string(i) + ": ") +
+                        result.error().message;
+            if (mOptions.warn) {
+                mOptions.warn("render worker " + std::to_string(i) +
+                              " did not start: " + result.error().message);
+            }
+            continue;
         }
-        ready.set_value(renderer.value()->name());
-        renderLoop(*renderer.value());
-    });
-    auto result = readyFuture.get();
-    if (!result) {
-        stop();
+        const std::string device =
+            static_cast<std::size_t>(i) < mOptions.devices.size() && !mOptions.devices[i].empty()
+                ? mOptions.devices[static_cast<std::size_t>(i)]
+                : result.value();
+        mMetrics.setWorkerDevice(static_cast<std::size_t>(i), device);
+        w.encodeThread = std::thread([this, &w] { encodeLoop(w); });
+        if (firstName.empty()) {
+            firstName = result.value();
+        }
     }
-    return result;
+    if (firstName.empty()) {
+        stop();
+        return proto::makeError(proto::ErrorCode::BackendError,
+                                "no render worker started (" + failures + ")");
+    }
+    updateStoreMetrics();
+    return firstName;
 }
 
 void RenderService::stop() {
@@ -76,15 +145,124 @@ void RenderService::stop() {
         std::lock_guard lock(mMutex);
         mRunning = false;
     }
-    mWakeRender.notify_all();
-    mWakeEncoder.notify_all();
-    mEncoderFree.notify_all();
-    if (mThread.joinable()) {
-        mThread.join();
+    notifyWorkers();
+    for (auto& w : mWorkers) {
+        if (w->renderThread.joinable()) {
+            w->renderThread.join();
+        }
+        if (w->encodeThread.joinable()) {
+            w->encodeThread.join();
+        }
     }
-    if (mEncodeThread.joinable()) {
-        mEncodeThread.join();
+    mStore.stopLoader();
+}
+
+void RenderService::notifyWorkers() {
+    // The list is made in start() before any thread that calls this exists, and fixed from then on.
+    for (auto& w : mWorkers) {
+        w->wakeRender.notify_all();
+        w->wakeEncoder.notify_all();
+        w->encoderFree.notify_all();
     }
+}
+
+void RenderService::notifyRenderers() {
+    for (auto& w : mWorkers) {
+        w->wakeRender.notify_all();
+    }
+}
+
+void RenderService::updateStoreMetrics() {
+    const auto counts = mStore.counts();
+    mMetrics.volumeLoads = counts.loads;
+    mMetrics.volumeLoadFailures = counts.failures;
+    mMetrics.volumeEvictions = counts.evictions;
+    mMetrics.volumesResidentBytes = counts.residentBytes;
+}
+
+void RenderService::onStoreChange() {
+    updateStoreMetrics();
+    // Taking the lock orders this after any worker's look at the store and before its wait, so the
+    // wake-up is not lost.
+    { std::lock_guard lock(mMutex); }
+    notifyRenderers();
+}
+
+int RenderService::chooseWorker(int volumeIndex, int exclude) const {
+    std::vector<int> sessionsOfVolume(mWorkers.size(), 0);
+    for (const auto& [id, slot] : mSlots) {
+        if (slot.worker >= 0 && slot.request.volumeIndex == volumeIndex) {
+            sessionsOfVolume[static_cast<std::size_t>(slot.worker)]++;
+        }
+    }
+    int least = -1, holder = -1;
+    for (const auto& w : mWorkers) {
+        if (!w->up || w->index == exclude) {
+            continue;
+        }
+        if (least < 0 || w->sessions < mWorkers[static_cast<std::size_t>(least)]->sessions) {
+            least = w->index;
+        }
+        const bool holds =
+            w->held.count(volumeIndex) || sessionsOfVolume[static_cast<std::size_t>(w->index)] > 0;
+        if (holds && (holder < 0 || w->sessions < mWorkers[static_cast<std::size_t>(holder)]->sessions)) {
+            holder = w->index;
+        }
+    }
+    if (holder >= 0 && mWorkers[static_cast<std::size_t>(holder)]->sessions <=
+                           mWorkers[static_cast<std::size_t>(least)]->sessions + 1) {
+        return holder;
+    }
+    return least;
+}
+
+void RenderService::assign(Slot& slot, int worker) {
+    if (slot.worker >= 0) {
+        Worker& old = *mWorkers[static_cast<std::size_t>(slot.worker)];
+        old.sessions--;
+        old.metrics->sessions = old.sessions;
+    }
+    slot.worker = worker;
+    if (worker >= 0) {
+        Worker& w = *mWorkers[static_cast<std::size_t>(worker)];
+        w.sessions++;
+        w.metrics->sessions = w.sessions;
+    }
+}
+
+bool RenderService::takeOutLocked(Worker& w, const std::string& why) {
+    if (!w.up) {
+        return false;
+    }
+    w.up = false;
+    w.metrics->up = 0;
+    if (mOptions.warn) {
+        mOptions.warn("render worker " + std::to_string(w.index) + " taken out: " + why);
+    }
+    bool errors = false;
+    for (auto& [id, slot] : mSlots) {
+        if (slot.worker != w.index) {
+            continue;
+        }
+        const int to = chooseWorker(slot.request.volumeIndex, w.index);
+        assign(slot, to);
+        if (to < 0) {
+            slot.outbox.reset();
+            slot.error = proto::makeError(
+                proto::ErrorCode::BackendError,
+                "no render worker is left (worker " + std::to_string(w.index) + ": " + why + ")");
+            slot.pickedVersion = slot.version;
+            slot.finalOwed = false;
+            mReady.push_back(id);
+            errors = true;
+        } else if (!slot.rendering) {
+            // Rendered afresh on its new worker.
+            slot.pickedVersion = slot.version - 1;
+            slot.firstUnrendered = Clock::now();
+        }
+    }
+    notifyWorkers();
+    return errors;
 }
 
 uint64_t RenderService::addSession() {
@@ -96,10 +274,21 @@ uint64_t RenderService::addSession() {
 
 void RenderService::removeSession(uint64_t id) {
     std::lock_guard lock(mMutex);
-    mSlots.erase(id);
+    const auto it = mSlots.find(id);
+    if (it == mSlots.end()) {
+        return;
+    }
+    assign(it->second, -1);
+    const int volumeIndex = it->second.request.volumeIndex;
+    mSlots.erase(it);
+    if (volumeIndex >= 0 && mStore.release(volumeIndex)) {
+        updateStoreMetrics();
+        notifyWorkers();
+    }
 }
 
 void RenderService::submit(uint64_t id, const SessionRequest& request, bool isCommand) {
+    bool noWorker = false;
     {
         std::lock_guard lock(mMutex);
         const auto it = mSlots.find(id);
@@ -111,31 +300,59 @@ void RenderService::submit(uint64_t id, const SessionRequest& request, bool isCo
         if (slot.version == slot.pickedVersion) {
             slot.firstUnrendered = now;
         }
+        const int before = slot.request.volumeIndex;
         slot.request = request;
         ++slot.version;
         if (isCommand) {
             slot.lastCommand = now;
             ++slot.commandsSinceRender;
         }
+        if (request.volumeIndex >= 0) {
+            if (request.volumeIndex != before) {
+                mStore.retain(request.volumeIndex);
+                if (before >= 0 && mStore.release(before)) {
+                    updateStoreMetrics();
+                    notifyWorkers();
+                }
+            }
+            // An open (or settings) tries a failed load again; a view command does not.
+            mStore.want(request.volumeIndex, !isCommand);
+            const bool workerUp = slot.worker >= 0 && mWorkers[static_cast<std::size_t>(slot.worker)]->up;
+            if (request.volumeIndex != before || !workerUp) {
+                assign(slot, -1);  // so that it does not count as a session of the volume where it was
+                assign(slot, chooseWorker(request.volumeIndex, -1));
+            }
+            if (slot.worker < 0) {
+                slot.error = proto::makeError(proto::ErrorCode::BackendError,
+                                              "no render worker is left to render this");
+                slot.pickedVersion = slot.version;
+                mReady.push_back(id);
+                noWorker = true;
+            } else {
+                mWorkers[static_cast<std::size_t>(slot.worker)]->wakeRender.notify_all();
+            }
+        }
     }
-    mWakeRender.notify_one();
+    if (noWorker && mWake) {
+        mWake();
+    }
 }
 
 RenderService::Delivery RenderService::take(uint64_t id) {
     Delivery d;
-    {
-        std::lock_guard lock(mMutex);
-        const auto it = mSlots.find(id);
-        if (it == mSlots.end()) {
-            return d;
-        }
-        d.pair = std::move(it->second.outbox);
-        d.error = std::move(it->second.error);
-        it->second.outbox.reset();
-        it->second.error.reset();
+    std::lock_guard lock(mMutex);
+    const auto it = mSlots.find(id);
+    if (it == mSlots.end()) {
+        return d;
     }
-    // The outbox is empty again: the render thread may make this session's next pair.
-    mWakeRender.notify_one();
+    d.pair = std::move(it->second.outbox);
+    d.error = std::move(it->second.error);
+    it->second.outbox.reset();
+    it->second.error.reset();
+    // The outbox is empty again: the worker may make this session's next pair.
+    if (it->second.worker >= 0) {
+        mWorkers[static_cast<std::size_t>(it->second.worker)]->wakeRender.notify_all();
+    }
     return d;
 }
 
@@ -146,34 +363,77 @@ std::vector<uint64_t> RenderService::takeReady() {
     return out;
 }
 
-std::vector<RenderService::Job> RenderService::pickJobs(Clock::time_point now,
-                                                        std::optional<Clock::time_point>& wakeAt) {
+nlohmann::json RenderService::volumesJson() const {
+    return mStore.toJson();
+}
+
+int RenderService::workerOf(uint64_t id) const {
+    std::lock_guard lock(mMutex);
+    const auto it = mSlots.find(id);
+    return it == mSlots.end() ? -1 : it->second.worker;
+}
+
+int RenderService::workersUp() const {
+    std::lock_guard lock(mMutex);
+    int n = 0;
+    for (const auto& w : mWorkers) {
+        n += w->up ? 1 : 0;
+    }
+    return n;
+}
+
+std::vector<RenderService::Job> RenderService::pickJobs(Worker& w, Clock::time_point now,
+                                                        std::optional<Clock::time_point>& wakeAt,
+                                                        bool& woke) {
     struct Candidate {
         uint64_t id;
         Quality quality;
         Clock::time_point due;
+        std::shared_ptr<const volume::Volume> volume;
     };
     std::vector<Candidate> candidates;
     for (auto& [id, slot] : mSlots) {
         // Not while one of its renders is in progress or waiting for the encoder, nor while the
         // client has not taken its last pair (a slow reader costs no renders).
-        if (slot.request.volumeIndex < 0 || slot.rendering || slot.outbox || slot.error) {
+        if (slot.worker != w.index || slot.request.volumeIndex < 0 || slot.rendering || slot.outbox ||
+            slot.error) {
+            continue;
+        }
+        const bool wantsRender = slot.version != slot.pickedVersion || slot.finalOwed;
+        if (!wantsRender) {
+            continue;
+        }
+        // Its volume: resident in the store (the worker uploads it if its renderer lacks it), being
+        // loaded (wait: the store wakes the workers when it is done), or failed (the session is told).
+        const VolumeState state = mStore.lookup(slot.request.volumeIndex);
+        if (!state.volume) {
+            if (state.failure) {
+                slot.error = state.failure;
+                slot.pickedVersion = slot.version;
+                slot.finalOwed = false;
+                slot.commandsSinceRender = 0;
+                mReady.push_back(id);
+                woke = true;
+            } else if (!state.loading) {
+                mStore.want(slot.request.volumeIndex, false);  // evicted since it was opened
+            }
             continue;
         }
         const auto finalAt = slot.lastCommand + mIdleFinal;
         const bool idle = now >= finalAt;
         if (slot.version != slot.pickedVersion) {
             const bool interactive = slot.request.settings.interactive && !idle;
-            candidates.push_back(
-                {id, interactive ? Quality::Interactive : Quality::Final, slot.firstUnrendered});
+            candidates.push_back({id, interactive ? Quality::Interactive : Quality::Final,
+                                  slot.firstUnrendered, state.volume});
         } else if (slot.finalOwed) {
             if (idle) {
-                candidates.push_back({id, Quality::Final, finalAt});
+                candidates.push_back({id, Quality::Final, finalAt, state.volume});
             } else if (!wakeAt || finalAt < *wakeAt) {
                 wakeAt = finalAt;
             }
         }
     }
+    w.metrics->queue = static_cast<int64_t>(candidates.size());
     if (candidates.empty()) {
         return {};
     }
@@ -184,6 +444,7 @@ std::vector<RenderService::Job> RenderService::pickJobs(Clock::time_point now,
         job.version = slot.version;
         job.quality = c.quality;
         job.request = slot.request;
+        job.volume = c.volume;
         job.effectiveView = slot.request.view;
         const StreamSettings& s = slot.request.settings;
         if (c.quality == Quality::Interactive) {
@@ -248,16 +509,93 @@ void RenderService::putCached(const std::string& key, std::shared_ptr<const Enco
     }
 }
 
-void RenderService::renderLoop(render::Renderer& renderer) {
+proto::Result<int> RenderService::residentId(Worker& w, int volumeIndex,
+                                             const std::shared_ptr<const volume::Volume>& v) {
+    if (const auto it = w.rendererIds.find(volumeIndex); it != w.rendererIds.end()) {
+        return it->second;
+    }
+    auto id = w.renderer->addVolume(v);
+    if (!id) {
+        return id.error();
+    }
+    w.rendererIds[volumeIndex] = id.value();
+    w.volumes[volumeIndex] = v;
+    updateResidentBytes(w);
+    std::lock_guard lock(mMutex);
+    w.held.insert(volumeIndex);
+    return id;
+}
+
+void RenderService::updateResidentBytes(Worker& w) {
+    uint64_t bytes = 0;
+    for (const auto& [index, v] : w.volumes) {
+        bytes += VolumeStore::bytesOf(*v);
+    }
+    w.metrics->residentBytes = bytes;
+}
+
+bool RenderService::dropEvicted(Worker& w) {
+    std::map<int, std::shared_ptr<const volume::Volume>> keep;
+    for (const auto& [index, v] : w.volumes) {
+        if (mStore.resident(index)) {
+            keep.emplace(index, v);
+        }
+    }
+    if (keep.size() == w.volumes.size()) {
+        return true;
+    }
+    // The old renderer goes first, so that its device memory is free for the new one.
+    w.renderer.reset();
+    w.rendererIds.clear();
+    w.volumes.clear();
+    {
+        std::lock_guard lock(mMutex);
+        w.held.clear();
+    }
+    updateResidentBytes(w);
+    auto renderer = mMakeRenderer(w.index);
+    if (!renderer) {
+        w.metrics->failures++;
+        std::lock_guard lock(mMutex);
+        if (takeOutLocked(w, "its renderer could not be made again: " + renderer.error().message) && mWake) {
+            mWake();
+        }
+        return false;
+    }
+    w.renderer = std::move(renderer.value());
+    for (const auto& [index, v] : keep) {
+        (void)residentId(w, index, v);  // a volume that fails now is uploaded again when next needed
+    }
+    return true;
+}
+
+void RenderService::renderLoop(Worker& w) {
     std::unique_lock lock(mMutex);
-    while (mRunning) {
+    while (mRunning && w.up) {
+        if (const uint64_t evictions = mStore.counts().evictions; evictions != w.evictionsSeen) {
+            w.evictionsSeen = evictions;
+            lock.unlock();
+            const bool alive = dropEvicted(w);
+            lock.lock();
+            if (!alive) {
+                break;
+            }
+            continue;
+        }
         std::optional<Clock::time_point> wakeAt;
-        std::vector<Job> jobs = pickJobs(Clock::now(), wakeAt);
+        bool woke = false;
+        std::vector<Job> jobs = pickJobs(w, Clock::now(), wakeAt, woke);
+        if (woke && mWake) {
+            lock.unlock();
+            mWake();
+            lock.lock();
+            continue;
+        }
         if (jobs.empty()) {
             if (wakeAt) {
-                mWakeRender.wait_until(lock, *wakeAt);
+                w.wakeRender.wait_until(lock, *wakeAt);
             } else {
-                mWakeRender.wait(lock);
+                w.wakeRender.wait(lock);
             }
             continue;
         }
@@ -277,9 +615,13 @@ void RenderService::renderLoop(render::Renderer& renderer) {
             }
             if (!work.images) {
                 const auto t0 = Clock::now();
-                auto r = renderer.render(mRendererVolumeIds.at(job.request.volumeIndex), job.effectiveView,
-                                         render::RenderOptions{}, &work.stats);
+                auto id = residentId(w, job.request.volumeIndex, job.volume);
+                auto r = id ? w.renderer->render(id.value(), job.effectiveView, render::RenderOptions{},
+                                                 &work.stats)
+                            : proto::Result<render::StereoPair>(id.error());
                 const auto dt = Clock::now() - t0;
+                w.metrics->busyNs +=
+                    static_cast<uint64_t>(std::chrono::duration_cast<std::chrono::nanoseconds>(dt).count());
                 if (!r) {
                     work.failure = r.error();
                     break;
@@ -287,6 +629,7 @@ void RenderService::renderLoop(render::Renderer& renderer) {
                 work.images = std::move(r.value());
                 work.renderUs = microseconds(dt);
                 mMetrics.renders++;
+                w.metrics->renders++;
                 mMetrics.renderSeconds.observe(seconds(dt));
                 if (work.stats.fromProjectionCache) {
                     mMetrics.projectionCacheHits++;
@@ -294,36 +637,80 @@ void RenderService::renderLoop(render::Renderer& renderer) {
             }
         }
 
+        lock.lock();
+        if (work.failure) {
+            w.metrics->failures++;
+        }
+        if (work.failure && isBackendFailure(*work.failure)) {
+            // The device's fault, maybe: each session is tried once more on another worker (if one is
+            // up) rather than told; MAX_CONSECUTIVE_FAILURES in a row take this worker out.
+            std::vector<Job> kept;
+            for (Job& job : work.jobs) {
+                const auto it = mSlots.find(job.sessionId);
+                if (it == mSlots.end()) {
+                    continue;
+                }
+                Slot& slot = it->second;
+                const int other =
+                    slot.retriedAt == job.version ? -1 : chooseWorker(job.request.volumeIndex, w.index);
+                if (other < 0) {
+                    kept.push_back(std::move(job));
+                    continue;
+                }
+                slot.retriedAt = job.version;
+                slot.rendering = false;
+                assign(slot, other);
+                slot.pickedVersion = slot.version - 1;
+                mWorkers[static_cast<std::size_t>(other)]->wakeRender.notify_all();
+            }
+            work.jobs = std::move(kept);
+            if (++w.consecutiveFailures >= MAX_CONSECUTIVE_FAILURES) {
+                const bool errors =
+                    takeOutLocked(w, std::to_string(w.consecutiveFailures) +
+                                         " renders in a row failed, the last: " + work.failure->message);
+                if (errors && mWake) {
+                    lock.unlock();
+                    mWake();
+                    lock.lock();
+                }
+            }
+            if (work.jobs.empty()) {
+                continue;
+            }
+        } else if (!work.failure && work.images) {
+            w.consecutiveFailures = 0;
+        }
+
         // Hand over to the encoder thread (one group in flight: the render thread waits rather than
         // queue), and go on rendering the next group while it encodes.
-        lock.lock();
-        mEncoderFree.wait(lock, [&] { return !mEncodeSlot || !mRunning; });
+        w.encoderFree.wait(lock, [&] { return !w.encodeSlot || !mRunning; });
         if (!mRunning) {
             break;
         }
-        mEncodeSlot = std::move(work);
-        mWakeEncoder.notify_one();
+        w.encodeSlot = std::move(work);
+        w.wakeEncoder.notify_one();
     }
 }
 
-void RenderService::encodeLoop(const std::function<void()>& wake) {
+void RenderService::encodeLoop(Worker& w) {
     encode::ImageEncoder encoder;
     std::unique_lock lock(mMutex);
     while (true) {
-        mWakeEncoder.wait(lock, [&] { return mEncodeSlot.has_value() || !mRunning; });
+        // A worker taken out still encodes and delivers the group it had rendered.
+        w.wakeEncoder.wait(lock, [&] { return w.encodeSlot.has_value() || !mRunning; });
         if (!mRunning) {
             return;
         }
-        EncodeWork work = std::move(*mEncodeSlot);
-        mEncodeSlot.reset();
+        EncodeWork work = std::move(*w.encodeSlot);
+        w.encodeSlot.reset();
         // Being encoded now: the render thread may render these sessions' next requests meanwhile.
         for (const Job& job : work.jobs) {
             if (const auto it = mSlots.find(job.sessionId); it != mSlots.end()) {
                 it->second.rendering = false;
             }
         }
-        mEncoderFree.notify_one();
-        mWakeRender.notify_one();
+        w.encoderFree.notify_one();
+        notifyRenderers();
         lock.unlock();
 
         std::optional<proto::Error>& failure = work.failure;
@@ -405,11 +792,11 @@ void RenderService::encodeLoop(const std::function<void()>& wake) {
             mReady.push_back(job.sessionId);
             delivered = true;
         }
-        // The sessions' outboxes changed: the render thread may have sessions to pick again.
-        mWakeRender.notify_one();
-        if (delivered) {
+        // The sessions' outboxes changed: their workers may have sessions to pick again.
+        notifyRenderers();
+        if (delivered && mWake) {
             lock.unlock();
-            wake();
+            mWake();
             lock.lock();
         }
     }

@@ -1,14 +1,36 @@
 #pragma once
-// The render thread and the meeting point between it and the lws service thread.
+// The render workers and the meeting point between them and the lws service thread.
 //
-// The render thread owns the Renderer (a GL context is bound to the thread that made it, so the
-// renderer is created on that thread) and the encoder. Sessions are slots holding only their LATEST
-// request: a burst of view commands overwrites the slot, and the render thread renders whatever is
-// there when it gets to it (latest wins). Each slot has a one-pair outbox; the render thread makes no
-// new pair for a session whose outbox is still full, so a slow client gets the newest pair when it is
-// ready for one and nothing queues up. Sessions whose requests render the same view of the same
-// volume share one render (and one encoding per encoding asked for); a small cache of encoded pairs
-// serves a session that arrives at a state another session has just been sent.
+// Render workers: N of them (one per device, or --render-workers N on one device or the CPU). Each is
+// a render thread that owns its Renderer (a GL context is bound to the thread that made it, so the
+// renderer is created on that thread) with the volumes resident in it, and an encoder thread. A
+// session is assigned to one worker when it opens a volume: the least-loaded worker (fewest
+// sessions) that holds the volume (resident in its renderer, or with sessions on it), unless that
+// worker has more than one session over the least-loaded worker of all, which then takes it and
+// makes the volume resident too. So sessions of one volume stay together, where they share renders,
+// until one worker has more than its share. A worker whose renderer cannot be made, or whose renders
+// fail with backend_error MAX_CONSECUTIVE_FAILURES times in a row, is taken out: its sessions move
+// to the other workers and are rendered there; a client gets an error only when no worker is left.
+// A render that fails with backend_error is tried once more on another worker before its session
+// gets the error (so a bad device costs no client an error, and a bad request is not retried
+// forever).
+//
+// Volumes: a VolumeStore holds the catalogue's volumes in host memory, loading each on its first
+// open on its own loader thread (or at start-up: --volume sources, --preload) and evicting the least
+// recently used volume no session has open when the resident bytes pass the budget. A worker makes a
+// volume resident in its renderer when one of its sessions first needs it, and drops its copies of
+// evicted volumes by making its renderer again with the volumes it keeps (the Renderer interface has
+// no removeVolume). A session whose volume fails to load gets the load's error, which names the
+// file; the other volumes are served as before, and the next open of it tries the load again.
+//
+// Sessions are slots holding only their LATEST request: a burst of view commands overwrites the
+// slot, and the worker renders whatever is there when it gets to it (latest wins). Each slot has a
+// one-pair outbox; a worker makes no new pair for a session whose outbox is still full, so a slow
+// client gets the newest pair when it is ready for one and nothing queues up. Sessions of one worker
+// whose requests render the same view of the same volume share one render (and one encoding per
+// encoding asked for); a small cache of encoded pairs, shared by the workers, serves a session that
+// arrives at a state another session has just been sent. Among its sessions a worker renders the
+// most overdue first (fairness).
 //
 // Pipelined: a session's next request may be rendered while its previous pair is still being
 // encoded (never while another of its renders is waiting for the encoder), so a session's rate is
@@ -19,13 +41,14 @@
 //
 // Interactive and final quality: while a session's commands keep coming (less than idleFinal apart)
 // its pairs are interactive (its settings' interactive encoding and scale); once idleFinal passes
-// without a command, the render thread makes the final pair: full size, final encoding.
+// without a command, the worker makes the final pair: full size, final encoding.
 //
 // Threads: submit/addSession/removeSession/take/takeReady are for the service thread (any one
-// thread, in fact). The render thread renders; an encoder thread encodes the group just rendered
-// (one group at a time between them, so encoding overlaps the next render and nothing queues) and
-// fills the outboxes. `wake` is called from the encoder thread whenever a session has something to
-// take (it is lws_cancel_service).
+// thread, in fact). Each worker's render thread renders; its encoder thread encodes the group just
+// rendered (one group at a time between them, so encoding overlaps the next render and nothing
+// queues) and fills the outboxes. `wake` is called from the workers' threads whenever a session has
+// something to take (it is lws_cancel_service). One mutex guards the slots and the workers'
+// hand-over; the store's own mutex is only ever taken after it (or alone).
 
 #include <chrono>
 #include <condition_variable>
@@ -36,6 +59,7 @@
 #include <memory>
 #include <mutex>
 #include <optional>
+#include <set>
 #include <string>
 #include <thread>
 #include <vector>
@@ -44,6 +68,7 @@
 #include "session/Catalog.hpp"
 #include "session/ServerMetrics.hpp"
 #include "session/StreamSettings.hpp"
+#include "session/VolumeStore.hpp"
 #include "slabcast/proto/FrameHeader.hpp"
 #include "slabcast/proto/View.hpp"
 
@@ -69,18 +94,35 @@ struct SessionRequest {
     StreamSettings settings;
 };
 
-using RendererMaker = std::function<proto::Result<std::unique_ptr<render::Renderer>>()>;
+// Makes worker `worker`'s renderer; called on that worker's render thread (at start, and again when
+// the worker drops evicted volumes).
+using RendererMaker = std::function<proto::Result<std::unique_ptr<render::Renderer>>(int worker)>;
+
+struct RenderServiceOptions {
+    int workers = 1;
+    // Worker i's device label in /metrics (empty or missing: its renderer's name).
+    std::vector<std::string> devices;
+    std::chrono::milliseconds idleFinal{250};
+    uint64_t residentBudgetBytes = 0;              // the VolumeStore's bound (0: none)
+    bool preload = false;                          // load every catalogue entry at start, not on first open
+    VolumeLoaderFn loader;                         // empty: volume::loadVolume
+    std::function<void(const std::string&)> warn;  // start-up warnings (a preload that failed)
+};
 
 class RenderService {
   public:
+    // A worker is taken out after this many renders in a row failed with backend_error.
+    static constexpr int MAX_CONSECUTIVE_FAILURES = 3;
+
     RenderService(const Catalog& catalog, ServerMetrics& metrics, RendererMaker makeRenderer,
-                  std::chrono::milliseconds idleFinal);
+                  RenderServiceOptions options);
     ~RenderService();
     RenderService(const RenderService&) = delete;
     RenderService& operator=(const RenderService&) = delete;
 
-    // Starts the render thread, which makes the renderer and uploads every catalogue volume once.
-    // Returns the renderer's name, or why it could not be made.
+    // Loads the --volume sources (and, with preload, the catalogue), then starts the workers one after
+    // the other, each making its renderer on its own thread. Returns the first worker's renderer
+    // name, or why no worker could start (or a --volume could not be loaded).
     proto::Result<std::string> start(std::function<void()> wake);
     void stop();
 
@@ -99,6 +141,13 @@ class RenderService {
     // Sessions that got something to take since the last call.
     std::vector<uint64_t> takeReady();
 
+    // The hello message's "volumes" (VolumeStore::toJson).
+    nlohmann::json volumesJson() const;
+    // For tests and logs: the worker a session is assigned to (-1: none), and the workers still up.
+    int workerOf(uint64_t id) const;
+    int workersUp() const;
+    VolumeStore& store() { return mStore; }
+
   private:
     using Clock = std::chrono::steady_clock;
     enum class Quality { Interactive, Final };
@@ -116,6 +165,8 @@ class RenderService {
         bool rendering = false;
         std::optional<OutgoingPair> outbox;
         std::optional<proto::Error> error;
+        int worker = -1;         // assigned when it opens a volume
+        uint64_t retriedAt = 0;  // the version last moved to another worker after a backend_error
     };
 
     struct Job {
@@ -123,7 +174,8 @@ class RenderService {
         uint64_t version = 0;
         Quality quality = Quality::Final;
         SessionRequest request;
-        proto::View effectiveView;  // the view as rendered (interactive scale applied)
+        std::shared_ptr<const volume::Volume> volume;  // held by the store when picked
+        proto::View effectiveView;                     // the view as rendered (interactive scale applied)
         std::string renderKey;
         std::string encodeKey;
         proto::Encoding encoding = proto::Encoding::Raw;
@@ -141,34 +193,67 @@ class RenderService {
         std::optional<proto::Error> failure;
     };
 
-    void renderLoop(render::Renderer& renderer);
+    struct Worker {
+        int index = 0;
+        WorkerMetrics* metrics = nullptr;
+        std::thread renderThread;
+        std::thread encodeThread;
+        // Under mMutex.
+        bool up = false;
+        int sessions = 0;
+        std::set<int> held;                    // catalogue indices resident in its renderer
+        std::optional<EncodeWork> encodeSlot;  // at most one group between render and encode
+        std::condition_variable wakeRender;
+        std::condition_variable wakeEncoder;
+        std::condition_variable encoderFree;
+        // Render thread only.
+        std::unique_ptr<render::Renderer> renderer;
+        std::map<int, int> rendererIds;  // catalogue index -> renderer volume id
+        std::map<int, std::shared_ptr<const volume::Volume>> volumes;
+        uint64_t evictionsSeen = 0;
+        int consecutiveFailures = 0;
+    };
+
+    void renderLoop(Worker& w);
     // Encodes, fills the sessions' outboxes and calls wake.
-    void encodeLoop(const std::function<void()>& wake);
-    // Under mMutex: the jobs of the most overdue render key, or none; `wakeAt` gets the next time a
-    // final pair falls due.
-    std::vector<Job> pickJobs(Clock::time_point now, std::optional<Clock::time_point>& wakeAt);
+    void encodeLoop(Worker& w);
+    // Under mMutex: the jobs of w's most overdue render key, or none; `wakeAt` gets the next time a
+    // final pair falls due. Sessions whose volume failed to load get the error here (`woke`: some did).
+    std::vector<Job> pickJobs(Worker& w, Clock::time_point now, std::optional<Clock::time_point>& wakeAt,
+                              bool& woke);
+    // Render thread: the renderer's id for the job's volume, uploading it first if need be.
+    proto::Result<int> residentId(Worker& w, int volumeIndex, const std::shared_ptr<const volume::Volume>& v);
+    // Render thread: makes the renderer again without the volumes the store has evicted. False if the
+    // renderer could not be made (the worker is then taken out).
+    bool dropEvicted(Worker& w);
+    void updateResidentBytes(Worker& w);
+    // Under mMutex: the worker for a session opening volumeIndex (-1: none is up); `exclude` is not chosen.
+    int chooseWorker(int volumeIndex, int exclude) const;
+    // Under mMutex: moves the slot to `worker` (-1: none), keeping the workers' session counts.
+    void assign(Slot& slot, int worker);
+    // Under mMutex: takes w out and moves its sessions; true if some session got an error to take.
+    bool takeOutLocked(Worker& w, const std::string& why);
+    void notifyWorkers();    // every condition of every worker (stop, a worker taken out)
+    void notifyRenderers();  // every render thread (outboxes or volumes changed)
+    void onStoreChange();
+    void updateStoreMetrics();
     std::shared_ptr<const EncodedPair> findCached(const std::string& key);
     void putCached(const std::string& key, std::shared_ptr<const EncodedPair> pair);
 
     const Catalog& mCatalog;
     ServerMetrics& mMetrics;
     RendererMaker mMakeRenderer;
+    RenderServiceOptions mOptions;
     std::chrono::milliseconds mIdleFinal;
+    VolumeStore mStore;
+    std::function<void()> mWake;
 
-    std::mutex mMutex;
-    std::condition_variable mWakeRender;
+    mutable std::mutex mMutex;
     bool mRunning = false;
     uint64_t mNextSession = 1;
     std::map<uint64_t, Slot> mSlots;
     std::vector<uint64_t> mReady;
-    std::optional<EncodeWork> mEncodeSlot;  // at most one group between render and encode
-    std::condition_variable mWakeEncoder;
-    std::condition_variable mEncoderFree;
-    std::thread mThread;        // render
-    std::thread mEncodeThread;  // encode and deliver
-
-    // Render thread only.
-    std::vector<int> mRendererVolumeIds;  // catalogue index -> renderer volume id
+    std::vector<std::unique_ptr<Worker>> mWorkers;  // fixed once started
 
     // Looked up by the render thread, filled by the encoder thread.
     std::mutex mCacheMutex;

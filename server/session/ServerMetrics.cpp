@@ -3,6 +3,7 @@
 #include <cstdio>
 #include <ctime>
 #include <fstream>
+#include <functional>
 
 #include <sys/resource.h>
 #include <unistd.h>
@@ -101,6 +102,65 @@ void ServerMetrics::setRenderer(std::string backend, std::string name) {
     mRendererName = std::move(name);
 }
 
+void ServerMetrics::setWorkerCount(std::size_t n) {
+    std::lock_guard lock(mRendererMutex);
+    mWorkers.clear();
+    for (std::size_t i = 0; i < n; ++i) {
+        mWorkers.push_back(std::make_unique<WorkerMetrics>());
+    }
+    mWorkerDevices.assign(n, "");
+}
+
+std::size_t ServerMetrics::workerCount() const {
+    std::lock_guard lock(mRendererMutex);
+    return mWorkers.size();
+}
+
+void ServerMetrics::setWorkerDevice(std::size_t i, std::string device) {
+    std::lock_guard lock(mRendererMutex);
+    mWorkerDevices.at(i) = std::move(device);
+}
+
+void ServerMetrics::writeWorkerMetrics(std::string& out) const {
+    std::lock_guard lock(mRendererMutex);
+    if (mWorkers.empty()) {
+        return;
+    }
+    struct Family {
+        const char* name;
+        const char* type;
+        const char* help;
+        std::function<std::string(const WorkerMetrics&)> value;
+    };
+    const Family families[] = {
+        {"slabcast_worker_up", "gauge", "1 while the render worker renders, 0 once it has been taken out.",
+         [](const WorkerMetrics& w) { return std::to_string(w.up.load()); }},
+        {"slabcast_worker_renders_total", "counter", "Renders run by the worker.",
+         [](const WorkerMetrics& w) { return std::to_string(w.renders.load()); }},
+        {"slabcast_worker_busy_seconds_total", "counter", "Time the worker spent rendering and uploading.",
+         [](const WorkerMetrics& w) {
+             char v[32];
+             std::snprintf(v, sizeof v, "%.6f", static_cast<double>(w.busyNs.load()) * 1e-9);
+             return std::string(v);
+         }},
+        {"slabcast_worker_queue_length", "gauge", "The worker's sessions waiting for a render.",
+         [](const WorkerMetrics& w) { return std::to_string(w.queue.load()); }},
+        {"slabcast_worker_sessions", "gauge", "Sessions assigned to the worker.",
+         [](const WorkerMetrics& w) { return std::to_string(w.sessions.load()); }},
+        {"slabcast_worker_resident_bytes", "gauge", "HU bytes of the volumes the worker's renderer holds.",
+         [](const WorkerMetrics& w) { return std::to_string(w.residentBytes.load()); }},
+        {"slabcast_worker_failures_total", "counter", "Renders or renderer starts of the worker that failed.",
+         [](const WorkerMetrics& w) { return std::to_string(w.failures.load()); }},
+    };
+    for (const Family& f : families) {
+        out += std::string("# HELP ") + f.name + " " + f.help + "\n# TYPE " + f.name + " " + f.type + "\n";
+        for (std::size_t i = 0; i < mWorkers.size(); ++i) {
+            out += std::string(f.name) + "{worker=\"" + std::to_string(i) + "\",device=\"" +
+                   labelValue(mWorkerDevices[i]) + "\"} " + f.value(*mWorkers[i]) + "\n";
+        }
+    }
+}
+
 std::string ServerMetrics::prometheusText() const {
     std::string out;
     {
@@ -149,6 +209,16 @@ std::string ServerMetrics::prometheusText() const {
     counter(out, "slabcast_refused_full_total",
             "Websocket handshakes answered 503 because every session (max_sessions) was in use.",
             refusedFull.load());
+    counter(out, "slabcast_volume_loads_total", "Volumes loaded from disk (at start-up or on open).",
+            volumeLoads.load());
+    counter(out, "slabcast_volume_load_failures_total", "Volume loads that failed.",
+            volumeLoadFailures.load());
+    counter(out, "slabcast_volume_evictions_total",
+            "Resident volumes dropped (least recently used, no session open) to stay within the budget.",
+            volumeEvictions.load());
+    counter(out, "slabcast_volumes_resident_bytes", "HU bytes of the volumes held in host memory.",
+            volumesResidentBytes.load(), "gauge");
+    writeWorkerMetrics(out);
     renderSeconds.write(out, "slabcast_render_seconds", "Time one render took.");
     encodeSeconds.write(out, "slabcast_encode_seconds", "Time encoding one pair took.");
     writeProcessMetrics(out);

@@ -7,8 +7,10 @@
 #include <array>
 #include <atomic>
 #include <cstdint>
+#include <memory>
 #include <mutex>
 #include <string>
+#include <vector>
 
 #include "slabcast/proto/Result.hpp"
 
@@ -29,6 +31,17 @@ class Histogram {
     std::atomic<uint64_t> mSumNs{0};
 };
 
+// One render worker's share (RenderService.hpp), labelled worker="N" and device="..." in /metrics.
+struct WorkerMetrics {
+    std::atomic<uint64_t> renders{0};
+    std::atomic<uint64_t> busyNs{0};         // time spent in Renderer::render and uploads
+    std::atomic<int64_t> queue{0};           // its sessions waiting for a render, at its last pick
+    std::atomic<int64_t> sessions{0};        // sessions assigned to it
+    std::atomic<uint64_t> residentBytes{0};  // HU bytes of the volumes its renderer holds
+    std::atomic<uint64_t> failures{0};       // renders or renderer starts that failed
+    std::atomic<int> up{0};                  // 1 while it renders; 0 once taken out
+};
+
 struct ServerMetrics {
     std::atomic<int64_t> sessions{0};
     std::atomic<uint64_t> sessionsTotal{0};
@@ -45,6 +58,11 @@ struct ServerMetrics {
     std::atomic<uint64_t> renderErrors{0};
     std::atomic<uint64_t> refusedConnections{0};
     std::atomic<uint64_t> refusedFull{0};  // of those: at the session limit (answered 503)
+    // The volume store (VolumeStore.hpp).
+    std::atomic<uint64_t> volumeLoads{0};
+    std::atomic<uint64_t> volumeLoadFailures{0};
+    std::atomic<uint64_t> volumeEvictions{0};
+    std::atomic<uint64_t> volumesResidentBytes{0};
     Histogram renderSeconds;
     Histogram encodeSeconds;
 
@@ -57,14 +75,25 @@ struct ServerMetrics {
     // "cpu (AVX3, 2 threads)"), for slabcast_renderer_info.
     void setRenderer(std::string backend, std::string name);
 
+    // Makes n workers' metrics (before any worker starts; not again).
+    void setWorkerCount(std::size_t n);
+    std::size_t workerCount() const;
+    WorkerMetrics& worker(std::size_t i) { return *mWorkers.at(i); }
+    // The worker's device label (an EGL device's name, or its renderer's), once its renderer is made.
+    void setWorkerDevice(std::size_t i, std::string device);
+
     // The metrics above, then the process's own (CPU seconds, resident memory, start time), which
     // let an operator turn pairs/s into CPU per pair.
     std::string prometheusText() const;
 
   private:
+    void writeWorkerMetrics(std::string& out) const;
+
     mutable std::mutex mRendererMutex;
     std::string mRendererBackend;
     std::string mRendererName;
+    std::vector<std::unique_ptr<WorkerMetrics>> mWorkers;  // fixed once set
+    std::vector<std::string> mWorkerDevices;               // under mRendererMutex
 };
 
 }  // namespace slabcast::session

@@ -2,6 +2,7 @@
 
 #include <EGL/eglext.h>
 
+#include <algorithm>
 #include <cstdio>
 #include <map>
 #include <mutex>
@@ -84,7 +85,56 @@ void releaseDisplay(EGLDisplay d) {
     }
 }
 
+// eglQueryDevicesEXT's list; the error says why there is none.
+proto::Result<std::vector<EGLDeviceEXT>> queryDevices(const char* clientExtensions) {
+    auto query = reinterpret_cast<PFNEGLQUERYDEVICESEXTPROC>(eglGetProcAddress("eglQueryDevicesEXT"));
+    if (!query || (!hasExtension(clientExtensions, "EGL_EXT_device_enumeration") &&
+                   !hasExtension(clientExtensions, "EGL_EXT_device_base"))) {
+        return makeError(ErrorCode::BackendError, "EGL_EXT_device_enumeration not supported");
+    }
+    EGLint count = 0;
+    if (!query(0, nullptr, &count)) {
+        return eglFailure("eglQueryDevicesEXT");
+    }
+    std::vector<EGLDeviceEXT> devices(static_cast<std::size_t>(std::max(count, 0)));
+    if (count > 0 && !query(count, devices.data(), &count)) {
+        return eglFailure("eglQueryDevicesEXT");
+    }
+    devices.resize(static_cast<std::size_t>(std::max(count, 0)));
+    return devices;
+}
+
 }  // namespace
+
+proto::Result<std::vector<EglDeviceInfo>> listEglDevices() {
+    const char* clientExtensions = eglQueryString(EGL_NO_DISPLAY, EGL_EXTENSIONS);
+    auto devices = queryDevices(clientExtensions);
+    if (!devices) {
+        return devices.error();
+    }
+    auto queryString =
+        reinterpret_cast<PFNEGLQUERYDEVICESTRINGEXTPROC>(eglGetProcAddress("eglQueryDeviceStringEXT"));
+    std::vector<EglDeviceInfo> out;
+    for (std::size_t i = 0; i < devices->size(); ++i) {
+        EglDeviceInfo info;
+        info.index = static_cast<int>(i);
+        const EGLDeviceEXT device = (*devices)[i];
+        const char* extensions = queryString ? queryString(device, EGL_EXTENSIONS) : nullptr;
+        info.software = hasExtension(extensions, "EGL_MESA_device_software");
+        // The most telling name the driver offers: its renderer (EGL_EXT_device_query_name), its DRM
+        // node (EGL_EXT_device_drm), else what it is.
+        const char* name = nullptr;
+        if (queryString && hasExtension(extensions, "EGL_EXT_device_query_name")) {
+            name = queryString(device, EGL_RENDERER_EXT);
+        }
+        if (!name && queryString && hasExtension(extensions, "EGL_EXT_device_drm")) {
+            name = queryString(device, EGL_DRM_DEVICE_FILE_EXT);
+        }
+        info.name = name ? name : info.software ? "software (EGL_MESA_device_software)" : "EGL device";
+        out.push_back(std::move(info));
+    }
+    return out;
+}
 
 proto::Result<std::unique_ptr<EglContext>> EglContext::createOnDisplay(EGLDisplay display,
                                                                        std::string description) {
@@ -137,7 +187,7 @@ proto::Result<std::unique_ptr<EglContext>> EglContext::createOnDisplay(EGLDispla
     return ctx;
 }
 
-proto::Result<std::unique_ptr<EglContext>> EglContext::create(EglPlatform platform) {
+proto::Result<std::unique_ptr<EglContext>> EglContext::create(EglPlatform platform, int device) {
     const char* clientExtensions = eglQueryString(EGL_NO_DISPLAY, EGL_EXTENSIONS);
     auto getPlatformDisplay =
         reinterpret_cast<PFNEGLGETPLATFORMDISPLAYEXTPROC>(eglGetProcAddress("eglGetPlatformDisplayEXT"));
@@ -147,37 +197,36 @@ proto::Result<std::unique_ptr<EglContext>> EglContext::create(EglPlatform platfo
     std::string failures;
     auto note = [&](const std::string& what) { failures += (failures.empty() ? "" : "; ") + what; };
 
-    if (platform != EglPlatform::Surfaceless) {
-        auto queryDevices =
-            reinterpret_cast<PFNEGLQUERYDEVICESEXTPROC>(eglGetProcAddress("eglQueryDevicesEXT"));
-        EGLint count = 0;
-        if (!hasExtension(clientExtensions, "EGL_EXT_platform_device") || !queryDevices) {
-            note("EGL_EXT_platform_device not supported");
-        } else if (!queryDevices(0, nullptr, &count)) {
-            note(eglFailure("eglQueryDevicesEXT").message);
-        } else {
-            std::vector<EGLDeviceEXT> devices(static_cast<std::size_t>(std::max(count, 0)));
-            if (count > 0 && !queryDevices(count, devices.data(), &count)) {
-                note(eglFailure("eglQueryDevicesEXT").message);
-                count = 0;
+    if (platform != EglPlatform::Surfaceless || device >= 0) {
+        auto devices = hasExtension(clientExtensions, "EGL_EXT_platform_device")
+                           ? queryDevices(clientExtensions)
+                           : proto::Result<std::vector<EGLDeviceEXT>>(
+                                 makeError(ErrorCode::BackendError, "EGL_EXT_platform_device not supported"));
+        const auto count = devices ? static_cast<int>(devices->size()) : 0;
+        if (!devices) {
+            note(devices.error().message);
+        } else if (count == 0) {
+            note("eglQueryDevicesEXT: no EGL devices");
+        } else if (device >= count) {
+            note("EGL device " + std::to_string(device) + " asked for, but there are " +
+                 std::to_string(count));
+        }
+        for (int i = device >= 0 ? device : 0; i < (device >= 0 ? std::min(device + 1, count) : count); ++i) {
+            EGLDisplay d =
+                getPlatformDisplay(EGL_PLATFORM_DEVICE_EXT, (*devices)[static_cast<std::size_t>(i)], nullptr);
+            if (d == EGL_NO_DISPLAY) {
+                note(eglFailure("eglGetPlatformDisplayEXT(EGL_PLATFORM_DEVICE_EXT)").message);
+                continue;
             }
-            if (count == 0) {
-                note("eglQueryDevicesEXT: no EGL devices");
+            auto ctx = createOnDisplay(d, "EGL device " + std::to_string(i) + " of " + std::to_string(count) +
+                                              " (EGL_EXT_platform_device)");
+            if (ctx) {
+                return ctx;
             }
-            for (EGLint i = 0; i < count; ++i) {
-                EGLDisplay d = getPlatformDisplay(EGL_PLATFORM_DEVICE_EXT,
-                                                  devices[static_cast<std::size_t>(i)], nullptr);
-                if (d == EGL_NO_DISPLAY) {
-                    note(eglFailure("eglGetPlatformDisplayEXT(EGL_PLATFORM_DEVICE_EXT)").message);
-                    continue;
-                }
-                auto ctx = createOnDisplay(d, "EGL device " + std::to_string(i) + " of " +
-                                                  std::to_string(count) + " (EGL_EXT_platform_device)");
-                if (ctx) {
-                    return ctx;
-                }
-                note("device " + std::to_string(i) + ": " + ctx.error().message);
-            }
+            note("device " + std::to_string(i) + ": " + ctx.error().message);
+        }
+        if (device >= 0) {
+            return makeError(ErrorCode::BackendError, "EGL: no usable context (" + failures + ")");
         }
     }
     if (platform != EglPlatform::Device) {

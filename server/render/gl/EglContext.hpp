@@ -7,12 +7,24 @@
 
 #include <memory>
 #include <string>
+#include <vector>
 
 #include <EGL/egl.h>
 
 #include "render/gl/GlContext.hpp"
 
 namespace slabcast::render::gl {
+
+// An EGL device as eglQueryDevicesEXT lists it (EGL_EXT_device_enumeration).
+struct EglDeviceInfo {
+    int index = 0;
+    std::string name;       // the renderer or DRM device it names, e.g. "NVIDIA H100", "/dev/dri/renderD128"
+    bool software = false;  // EGL_MESA_device_software (Mesa's llvmpipe): no GPU behind it
+};
+
+// Every EGL device, in eglQueryDevicesEXT's order (the index is what EglContext::create takes), or why
+// none can be listed. Loads nothing else; any thread.
+proto::Result<std::vector<EglDeviceInfo>> listEglDevices();
 
 enum class EglPlatform {
     Any,          // device platform first, then surfaceless
@@ -23,8 +35,11 @@ enum class EglPlatform {
 class EglContext final : public GlContext {
   public:
     // Creates and makes current a context; errors name the EGL call and its code for each platform
-    // tried, e.g. "eglInitialize: EGL_NOT_INITIALIZED".
-    static proto::Result<std::unique_ptr<EglContext>> create(EglPlatform platform = EglPlatform::Any);
+    // tried, e.g. "eglInitialize: EGL_NOT_INITIALIZED". device >= 0: only that EGL device (an index of
+    // listEglDevices), on the device platform; -1: the first device that works, then (platform Any)
+    // surfaceless.
+    static proto::Result<std::unique_ptr<EglContext>> create(EglPlatform platform = EglPlatform::Any,
+                                                             int device = -1);
     ~EglContext() override;
     EglContext(const EglContext&) = delete;
     EglContext& operator=(const EglContext&) = delete;
