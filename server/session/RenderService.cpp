@@ -246,6 +246,9 @@ bool RenderService::takeOutLocked(Worker& w, const std::string& why) {
         }
         const int to = chooseWorker(slot.request.volumeIndex, w.index);
         assign(slot, to);
+        if (to < 0 && slot.rendering) {
+            continue;  // the render in flight brings its own outcome; the next request is told
+        }
         if (to < 0) {
             slot.outbox.reset();
             slot.error = proto::makeError(

@@ -18,3 +18,8 @@ target_compile_definitions(StreamServerTest PRIVATE SLABCAST_RENDER_PATH="$<TARG
 slabcast_add_gtest(LoadToolTest SOURCES LoadToolTest.cpp LIBS slabcast_test_net LABELS integration TIMEOUT 180)
 slabcast_add_gtest(PrometheusTextTest SOURCES PrometheusTextTest.cpp LIBS slabcast::load LABELS unit)
 add_dependencies(LoadToolTest slabcast-server slabcast-load)
+
+slabcast_add_gtest(RenderWorkersTest SOURCES RenderWorkersTest.cpp
+  LIBS slabcast_test_net slabcast::encode slabcast::render slabcast::volume
+  LABELS integration TIMEOUT 240)
+add_dependencies(RenderWorkersTest slabcast-server slabcast-load)

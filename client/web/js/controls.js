@@ -66,7 +66,8 @@ export class InputController {
   // Millimetres on the screen plane per canvas pixel (for pan).
   mmPerPixel(view) {
     const v = this.host.volume();
-    const extent = v ? Math.max(v.dims[0] * v.spacing_mm[0], v.dims[1] * v.spacing_mm[1]) : 300;
+    // A catalogue volume not yet loaded is listed without dims (PROTOCOL.md, hello).
+    const extent = v && v.dims ? Math.max(v.dims[0] * v.spacing_mm[0], v.dims[1] * v.spacing_mm[1]) : 300;
     return extent / view.zoom / Math.max(1, this.host.displayWidthPx());
   }
 

@@ -1,0 +1,162 @@
+// slabcast-server with two render workers, and its lazy catalogue: real server processes on
+// 127.0.0.1, real clients (slabcast-load, which checks every pair, and TestClient).
+//
+// - Two load testers on two volumes at once: every pair right (slabcast-load's checks: frames that
+//   decode, seqs sent and in order, sizes, bytes equal across clients of the same state), and both
+//   workers rendered, per /metrics.
+// - A catalogue with a file that cannot be loaded: the server starts, lists it, loads nothing until
+//   an open, answers the open of the bad one with an error naming the file, and serves the others.
+
+#include <unistd.h>
+
+#include <filesystem>
+#include <fstream>
+#include <map>
+#include <regex>
+#include <thread>
+
+#include <gtest/gtest.h>
+
+#include "IntegrationSupport.hpp"
+#include "ServerProcess.hpp"
+
+namespace slabcast::testing {
+namespace {
+
+using nlohmann::json;
+using namespace std::chrono_literals;
+
+// slabcast_worker_<name>{worker="N",device="..."} V, by worker.
+std::map<int, double> perWorker(const std::string& metrics, const std::string& name) {
+    std::map<int, double> out;
+    const std::regex line("\n" + name + "\\{worker=\"(\\d+)\",device=\"[^\"]*\"\\} ([0-9.e+-]+)");
+    for (auto it = std::sregex_iterator(metrics.begin(), metrics.end(), line); it != std::sregex_iterator(); ++it) {
+        out[std::stoi((*it)[1])] = std::stod((*it)[2]);
+    }
+    return out;
+}
+
+double metric(const std::string& metrics, const std::string& name) {
+    std::smatch m;
+    if (std::regex_search(metrics, m, std::regex("\n" + name + " ([0-9.e+-]+)"))) {
+        return std::stod(m[1]);
+    }
+    ADD_FAILURE() << "no metric " << name;
+    return -1;
+}
+
+ProgramResult loadRun(int port, const std::string& volume) {
+    return runProgram({SLABCAST_LOAD_PATH, "--port", std::to_string(port), "--volume", volume, "--clients", "2",
+                       "--rate", "40", "--duration", "2", "--count", "60", "--width", "48", "--height", "48",
+                       "--stagger", "0", "--script", "reading-room"},
+                      120s);
+}
+
+class RenderWorkers : public ::testing::TestWithParam<std::string> {};
+
+TEST_P(RenderWorkers, TwoClientsOnDifferentVolumesRenderOnDifferentWorkers) {
+    ServerProcess server({"--backend", GetParam(), "--render-workers", "2", "--volume", SMALL_PHANTOM, "--volume",
+                          "phantom:48x40x12:7"});
+    ASSERT_GT(server.port(), 0);
+    const auto before = httpGet(server.port(), "/metrics").body;
+    EXPECT_EQ(perWorker(before, "slabcast_worker_up"), (std::map<int, double>{{0, 1}, {1, 1}}));
+
+    ProgramResult a, b;
+    std::thread other([&] { b = loadRun(server.port(), "phantom-48x40x12-7"); });
+    a = loadRun(server.port(), SMALL_PHANTOM_ID);
+    other.join();
+    for (const auto* run : {&a, &b}) {
+        EXPECT_EQ(run->status, 0) << run->out;
+        EXPECT_NE(run->out.find("wrong pairs 0, unanswered commands 0, errors 0"), std::string::npos) << run->out;
+    }
+    const auto after = httpGet(server.port(), "/metrics").body;
+    const auto renders = perWorker(after, "slabcast_worker_renders_total");
+    ASSERT_EQ(renders.size(), 2u) << after;
+    EXPECT_GT(renders.at(0), 0) << after;
+    EXPECT_GT(renders.at(1), 0) << after;
+    EXPECT_EQ(renders.at(0) + renders.at(1), metric(after, "slabcast_renders_total"));
+    // Each worker holds only its volume: the two phantoms differ in size.
+    const auto resident = perWorker(after, "slabcast_worker_resident_bytes");
+    ASSERT_EQ(resident.size(), 2u);
+    const double small = 64.0 * 64 * 16 * 2, other48 = 48.0 * 40 * 12 * 2;
+    EXPECT_TRUE((resident.at(0) == small && resident.at(1) == other48) ||
+                (resident.at(0) == other48 && resident.at(1) == small))
+        << after;
+    EXPECT_GT(perWorker(after, "slabcast_worker_busy_seconds_total").at(0), 0);
+    EXPECT_EQ(server.stop(), 0);
+}
+
+INSTANTIATE_TEST_SUITE_P(Backends, RenderWorkers, ::testing::Values("cpu", "gl"),
+                         [](const auto& info) { return info.param; });
+
+TEST(LazyCatalogue, AVolumeThatFailsToLoadAnswersOpenWithAnErrorAndTheOthersAreServed) {
+    const auto dir = std::filesystem::temp_directory_path() / ("slabcast-catalogue-" + std::to_string(getpid()));
+    std::filesystem::remove_all(dir);
+    std::filesystem::create_directories(dir);
+    {
+        // A NIfTI-1 header's size field must be 348: this one is garbage from the first byte.
+        std::ofstream bad(dir / "broken.nii", std::ios::binary);
+        for (int i = 0; i < 600; ++i) {
+            bad.put(static_cast<char>((i * 37) & 0xff));
+        }
+    }
+    const auto ct5n = std::filesystem::path(SLABCAST_TEST_DATA_DIR) / "pydicom/test_files/dicomdirtests/98892001/CT5N";
+    const bool haveDicom = std::filesystem::is_directory(ct5n);
+    if (haveDicom) {
+        std::filesystem::create_directory_symlink(ct5n, dir / "ct5n");
+    }
+    ServerProcess server(
+        {"--backend", "cpu", "--render-workers", "2", "--volume", SMALL_PHANTOM, "--catalog", dir.string()});
+    ASSERT_GT(server.port(), 0);
+    // Listed, not loaded: only the --volume was read at start.
+    EXPECT_EQ(metric(httpGet(server.port(), "/metrics").body, "slabcast_volume_loads_total"), 1);
+
+    auto client = TestClient::connect(server.port());
+    ASSERT_TRUE(client);
+    auto hello = client->nextJson();
+    ASSERT_TRUE(hello);
+    std::map<std::string, json> listed;
+    for (const auto& v : hello->at("volumes")) {
+        listed[v.at("id")] = v;
+    }
+    ASSERT_TRUE(listed.count("broken")) << hello->dump();
+    EXPECT_EQ(listed.at("broken").at("resident"), false);
+    EXPECT_EQ(listed.at(SMALL_PHANTOM_ID).at("resident"), true);
+    EXPECT_EQ(listed.at(SMALL_PHANTOM_ID).at("dims"), json::array({64, 64, 16}));
+
+    client->sendJson({{"type", "open"}, {"volume", "broken"}, {"seq", 5}});
+    auto opened = client->nextJson();
+    ASSERT_TRUE(opened);
+    EXPECT_EQ(opened->at("type"), "opened");
+    auto error = client->nextJson();
+    ASSERT_TRUE(error);
+    ASSERT_EQ(error->at("type"), "error") << error->dump();
+    const std::string code = error->at("code");
+    EXPECT_TRUE(code == "corrupt_data" || code == "io_error" || code == "unsupported") << error->dump();
+    const std::string message = error->at("message");
+    EXPECT_NE(message.find("broken.nii"), std::string::npos) << message;
+    EXPECT_EQ(message.find(dir.string()), std::string::npos) << "the server's folder is not told: " << message;
+    EXPECT_EQ(error->value("seq", 0), 5);
+
+    // The server is up and serves the others, on the same connection and on another.
+    EXPECT_EQ(httpGet(server.port(), "/healthz").status, 200);
+    client->sendJson({{"type", "settings"}, {"encoding", "raw"}, {"interactive", false}});
+    client->sendJson({{"type", "open"}, {"volume", SMALL_PHANTOM_ID}, {"seq", 6}});
+    EXPECT_TRUE(waitFinal(*client, 6));
+    if (haveDicom) {
+        auto second = TestClient::connect(server.port());
+        ASSERT_TRUE(second);
+        second->sendJson({{"type", "settings"}, {"encoding", "raw"}, {"interactive", false}});
+        openVolume(*second, "ct5n");
+        auto pair = waitFinal(*second, 0);
+        ASSERT_TRUE(pair);
+        const auto metrics = httpGet(server.port(), "/metrics").body;
+        EXPECT_EQ(metric(metrics, "slabcast_volume_loads_total"), 2);  // the phantom and ct5n
+        EXPECT_GE(metric(metrics, "slabcast_volume_load_failures_total"), 1);
+    }
+    EXPECT_EQ(server.stop(), 0);
+    std::filesystem::remove_all(dir);
+}
+
+}  // namespace
+}  // namespace slabcast::testing

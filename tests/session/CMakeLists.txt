@@ -1,0 +1,7 @@
+# RenderService and its volume residency on fake renderers (FakeRendering.hpp): no GPU, no network.
+slabcast_add_gtest(RenderServiceTest SOURCES RenderServiceTest.cpp
+  LIBS slabcast::session LABELS unit TIMEOUT 120)
+target_include_directories(RenderServiceTest PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
+slabcast_add_gtest(VolumeResidencyTest SOURCES VolumeResidencyTest.cpp
+  LIBS slabcast::session LABELS unit TIMEOUT 120)
+target_include_directories(VolumeResidencyTest PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
