@@ -305,7 +305,9 @@ int runServerCommand(int argc, char** argv) {
     };
     session::RenderServiceOptions renderOptions;
     renderOptions.workers = static_cast<int>(placement->eglDevices.size());
-    renderOptions.devices = placement->labels;
+    if (backend == "gl") {  // with auto the probe may choose cpu: the renderer's own name says which
+        renderOptions.devices = placement->labels;
+    }
     renderOptions.idleFinal = std::chrono::milliseconds(config.idleFinalMs);
     renderOptions.residentBudgetBytes = static_cast<uint64_t>(residentMb * 1024 * 1024);
     renderOptions.preload = preload;

@@ -30,7 +30,8 @@ using namespace std::chrono_literals;
 std::map<int, double> perWorker(const std::string& metrics, const std::string& name) {
     std::map<int, double> out;
     const std::regex line("\n" + name + "\\{worker=\"(\\d+)\",device=\"[^\"]*\"\\} ([0-9.e+-]+)");
-    for (auto it = std::sregex_iterator(metrics.begin(), metrics.end(), line); it != std::sregex_iterator(); ++it) {
+    for (auto it = std::sregex_iterator(metrics.begin(), metrics.end(), line); it != std::sregex_iterator();
+         ++it) {
         out[std::stoi((*it)[1])] = std::stod((*it)[2]);
     }
     return out;
@@ -46,17 +47,35 @@ double metric(const std::string& metrics, const std::string& name) {
 }
 
 ProgramResult loadRun(int port, const std::string& volume) {
-    return runProgram({SLABCAST_LOAD_PATH, "--port", std::to_string(port), "--volume", volume, "--clients", "2",
-                       "--rate", "40", "--duration", "2", "--count", "60", "--width", "48", "--height", "48",
-                       "--stagger", "0", "--script", "reading-room"},
+    return runProgram({SLABCAST_LOAD_PATH,
+                       "--port",
+                       std::to_string(port),
+                       "--volume",
+                       volume,
+                       "--clients",
+                       "2",
+                       "--rate",
+                       "40",
+                       "--duration",
+                       "2",
+                       "--count",
+                       "60",
+                       "--width",
+                       "48",
+                       "--height",
+                       "48",
+                       "--stagger",
+                       "0",
+                       "--script",
+                       "reading-room"},
                       120s);
 }
 
 class RenderWorkers : public ::testing::TestWithParam<std::string> {};
 
 TEST_P(RenderWorkers, TwoClientsOnDifferentVolumesRenderOnDifferentWorkers) {
-    ServerProcess server({"--backend", GetParam(), "--render-workers", "2", "--volume", SMALL_PHANTOM, "--volume",
-                          "phantom:48x40x12:7"});
+    ServerProcess server({"--backend", GetParam(), "--render-workers", "2", "--volume", SMALL_PHANTOM,
+                          "--volume", "phantom:48x40x12:7"});
     ASSERT_GT(server.port(), 0);
     const auto before = httpGet(server.port(), "/metrics").body;
     EXPECT_EQ(perWorker(before, "slabcast_worker_up"), (std::map<int, double>{{0, 1}, {1, 1}}));
@@ -67,7 +86,8 @@ TEST_P(RenderWorkers, TwoClientsOnDifferentVolumesRenderOnDifferentWorkers) {
     other.join();
     for (const auto* run : {&a, &b}) {
         EXPECT_EQ(run->status, 0) << run->out;
-        EXPECT_NE(run->out.find("wrong pairs 0, unanswered commands 0, errors 0"), std::string::npos) << run->out;
+        EXPECT_NE(run->out.find("wrong pairs 0, unanswered commands 0, errors 0"), std::string::npos)
+            << run->out;
     }
     const auto after = httpGet(server.port(), "/metrics").body;
     const auto renders = perWorker(after, "slabcast_worker_renders_total");
@@ -87,10 +107,11 @@ TEST_P(RenderWorkers, TwoClientsOnDifferentVolumesRenderOnDifferentWorkers) {
 }
 
 INSTANTIATE_TEST_SUITE_P(Backends, RenderWorkers, ::testing::Values("cpu", "gl"),
-                         [](const auto& info) { return info.param; });
+                         [](const auto& p) { return p.param; });
 
 TEST(LazyCatalogue, AVolumeThatFailsToLoadAnswersOpenWithAnErrorAndTheOthersAreServed) {
-    const auto dir = std::filesystem::temp_directory_path() / ("slabcast-catalogue-" + std::to_string(getpid()));
+    const auto dir =
+        std::filesystem::temp_directory_path() / ("slabcast-catalogue-" + std::to_string(getpid()));
     std::filesystem::remove_all(dir);
     std::filesystem::create_directories(dir);
     {
@@ -100,7 +121,8 @@ TEST(LazyCatalogue, AVolumeThatFailsToLoadAnswersOpenWithAnErrorAndTheOthersAreS
             bad.put(static_cast<char>((i * 37) & 0xff));
         }
     }
-    const auto ct5n = std::filesystem::path(SLABCAST_TEST_DATA_DIR) / "pydicom/test_files/dicomdirtests/98892001/CT5N";
+    const auto ct5n =
+        std::filesystem::path(SLABCAST_TEST_DATA_DIR) / "pydicom/test_files/dicomdirtests/98892001/CT5N";
     const bool haveDicom = std::filesystem::is_directory(ct5n);
     if (haveDicom) {
         std::filesystem::create_directory_symlink(ct5n, dir / "ct5n");
@@ -135,7 +157,8 @@ TEST(LazyCatalogue, AVolumeThatFailsToLoadAnswersOpenWithAnErrorAndTheOthersAreS
     EXPECT_TRUE(code == "corrupt_data" || code == "io_error" || code == "unsupported") << error->dump();
     const std::string message = error->at("message");
     EXPECT_NE(message.find("broken.nii"), std::string::npos) << message;
-    EXPECT_EQ(message.find(dir.string()), std::string::npos) << "the server's folder is not told: " << message;
+    EXPECT_EQ(message.find(dir.string()), std::string::npos)
+        << "the server's folder is not told: " << message;
     EXPECT_EQ(error->value("seq", 0), 5);
 
     // The server is up and serves the others, on the same connection and on another.

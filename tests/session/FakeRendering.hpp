@@ -51,7 +51,8 @@ struct FakeLog {
         changed.notify_all();
     }
     // Waits (bounded) until pred holds under the lock.
-    bool waitFor(const std::function<bool()>& pred, std::chrono::milliseconds timeout = std::chrono::seconds(10)) {
+    bool waitFor(const std::function<bool()>& pred,
+                 std::chrono::milliseconds timeout = std::chrono::seconds(10)) {
         std::unique_lock lock(mutex);
         return changed.wait_for(lock, timeout, pred);
     }
@@ -73,7 +74,8 @@ class FakeRenderer final : public render::Renderer {
         mVolumes.push_back(std::move(volume));
         return static_cast<int>(mVolumes.size());
     }
-    proto::Result<render::StereoPair> render(int volumeId, const proto::View& view, const render::RenderOptions&,
+    proto::Result<render::StereoPair> render(int volumeId, const proto::View& view,
+                                             const render::RenderOptions&,
                                              render::RenderStats* stats) override {
         std::optional<proto::Error> failure;
         {
@@ -138,8 +140,9 @@ struct ServiceHarness {
         }
         options.workers = workers;
         options.idleFinal = std::chrono::milliseconds(30);
-        options.loader = [this, failingSources](const std::string& source)
-            -> proto::Result<std::shared_ptr<const volume::Volume>> {
+        options.loader =
+            [this, failingSources](
+                const std::string& source) -> proto::Result<std::shared_ptr<const volume::Volume>> {
             {
                 std::lock_guard lock(loadsMutex);
                 loads[source]++;
@@ -200,8 +203,8 @@ struct ServiceHarness {
 
     // The session's next delivery (a pair or an error), waiting for the service's wake-ups; nullopt
     // after the timeout.
-    std::optional<session::RenderService::Delivery> next(uint64_t id,
-                                                         std::chrono::milliseconds timeout = std::chrono::seconds(10)) {
+    std::optional<session::RenderService::Delivery> next(
+        uint64_t id, std::chrono::milliseconds timeout = std::chrono::seconds(10)) {
         const auto until = std::chrono::steady_clock::now() + timeout;
         std::unique_lock lock(wakeMutex);
         while (true) {

@@ -65,14 +65,15 @@ TEST(RenderServiceTest, AnUntakenPairIsReplacedByTheNewer) {
         h.service->submit(s, second, false);
         h.log.setGate(true);
         // Not taking: wait until the second render ran, or the first pair blocks it (one-pair outbox).
-        const bool secondRan = h.log.waitFor(
-            [&] { return h.log.renders.size() >= static_cast<std::size_t>(startedBefore + 2); },
-            std::chrono::milliseconds(2000));
+        const bool secondRan =
+            h.log.waitFor([&] { return h.log.renders.size() >= static_cast<std::size_t>(startedBefore + 2); },
+                          std::chrono::milliseconds(2000));
         if (secondRan) {
             // Both pairs delivered (one wake-up each), the client having taken neither: the outbox
             // holds the second only.
             std::unique_lock lock(h.wakeMutex);
-            ASSERT_TRUE(h.woken.wait_for(lock, std::chrono::seconds(10), [&] { return h.wakes >= wakesBefore + 2; }));
+            ASSERT_TRUE(
+                h.woken.wait_for(lock, std::chrono::seconds(10), [&] { return h.wakes >= wakesBefore + 2; }));
             lock.unlock();
             auto d = h.service->take(s);
             ASSERT_TRUE(d.pair);
@@ -321,7 +322,8 @@ TEST(RenderServiceTest, WithNoWorkerLeftTheClientIsTold) {
     auto d = h.next(s);
     ASSERT_TRUE(d && d->error);
     EXPECT_NE(d->error->message.find("no render worker is left"), std::string::npos) << d->error->message;
-    EXPECT_EQ(h.log.rendersOf([](const FakeRender&) { return true; }), RenderService::MAX_CONSECUTIVE_FAILURES);
+    EXPECT_EQ(h.log.rendersOf([](const FakeRender&) { return true; }),
+              RenderService::MAX_CONSECUTIVE_FAILURES);
 }
 
 }  // namespace

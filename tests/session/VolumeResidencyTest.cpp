@@ -99,7 +99,8 @@ TEST(VolumeResidencyTest, AFailingLoadAnswersTheOpenWithAnErrorNamingTheFile) {
     auto d = h.next(bad);
     ASSERT_TRUE(d && d->error);
     EXPECT_EQ(d->error->code, proto::ErrorCode::CorruptData);
-    EXPECT_NE(d->error->message.find("bad.nii: truncated pixel data"), std::string::npos) << d->error->message;
+    EXPECT_NE(d->error->message.find("bad.nii: truncated pixel data"), std::string::npos)
+        << d->error->message;
     EXPECT_EQ(d->error->message.find("/data/catalogue"), std::string::npos) << d->error->message;
     // The others are served.
     h.service->submit(good, ServiceHarness::request(0, 2, 1), false);
