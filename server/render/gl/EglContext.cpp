@@ -130,7 +130,7 @@ proto::Result<std::vector<EglDeviceInfo>> listEglDevices() {
         if (!name && queryString && hasExtension(extensions, "EGL_EXT_device_drm")) {
             name = queryString(device, EGL_DRM_DEVICE_FILE_EXT);
         }
-        info.name = name ? name : info.software ? "software (EGL_MESA_device_software)" : "EGL device";
+        info.name = name ? name : info.software ? "EGL_MESA_device_software" : "EGL device";
         out.push_back(std::move(info));
     }
     return out;
