@@ -272,7 +272,7 @@ int runServerCommand(int argc, char** argv) {
     }
     spdlog::info("{} volume(s) in the catalogue; loading {}{}", catalog->entries().size(),
                  preload ? "all now" : "each on its first open (--volume ones now)",
-                 residentMb > 0 ? ", at most " + std::to_string(residentMb) + " MiB resident" : "");
+                 residentMb > 0 ? fmt::format(", at most {:g} MiB resident", residentMb) : "");
 
     auto placement = placeWorkers(devices, renderWorkers, backend == "gl" || backend == render::AUTO_BACKEND);
     if (!placement) {
