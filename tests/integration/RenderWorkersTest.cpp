@@ -3,7 +3,8 @@
 //
 // - Two load testers on two volumes at once: every pair right (slabcast-load's checks: frames that
 //   decode, seqs sent and in order, sizes, bytes equal across clients of the same state), and both
-//   workers rendered, per /metrics.
+//   workers rendered, per /metrics; for cpu and for gl (two contexts on llvmpipe here).
+// - --devices all: a worker on each EGL device listed (Mesa's software device here), named in /metrics.
 // - A catalogue with a file that cannot be loaded: the server starts, lists it, loads nothing until
 //   an open, answers the open of the bad one with an error naming the file, and serves the others.
 
@@ -19,6 +20,7 @@
 
 #include "IntegrationSupport.hpp"
 #include "ServerProcess.hpp"
+#include "render/gl/EglContext.hpp"
 
 namespace slabcast::testing {
 namespace {
@@ -108,6 +110,27 @@ TEST_P(RenderWorkers, TwoClientsOnDifferentVolumesRenderOnDifferentWorkers) {
 
 INSTANTIATE_TEST_SUITE_P(Backends, RenderWorkers, ::testing::Values("cpu", "gl"),
                          [](const auto& p) { return p.param; });
+
+TEST(RenderWorkerDevices, DevicesAllRunsAWorkerOnEachListedEglDevice) {
+    auto devices = render::gl::listEglDevices();
+    if (!devices || devices->empty()) {
+        GTEST_SKIP() << "no EGL device listed here: " << (devices ? "none" : devices.error().message);
+    }
+    ServerProcess server({"--backend", "gl", "--devices", "all", "--volume", SMALL_PHANTOM});
+    ASSERT_GT(server.port(), 0);
+    const auto metrics = httpGet(server.port(), "/metrics").body;
+    // One worker per device, labelled with the device's index and name.
+    EXPECT_EQ(perWorker(metrics, "slabcast_worker_up").size(), devices->size()) << metrics;
+    const std::string label =
+        "slabcast_worker_up{worker=\"0\",device=\"egl0 " + devices->front().name + "\"} 1";
+    EXPECT_NE(metrics.find(label), std::string::npos) << metrics;
+    auto client = TestClient::connect(server.port());
+    ASSERT_TRUE(client);
+    client->sendJson({{"type", "settings"}, {"encoding", "raw"}, {"interactive", false}});
+    openVolume(*client);
+    EXPECT_TRUE(waitFinal(*client, 0));
+    EXPECT_EQ(server.stop(), 0);
+}
 
 TEST(LazyCatalogue, AVolumeThatFailsToLoadAnswersOpenWithAnErrorAndTheOthersAreServed) {
     const auto dir =
