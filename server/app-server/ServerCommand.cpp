@@ -139,6 +139,10 @@ int runServerCommand(int argc, char** argv) {
     int renderWorkers = 0;
     bool preload = false;
     double residentMb = 0;
+    render::RendererTuning tuning;
+    std::string qualityLadderFile;
+    double interactiveTargetMs = 0;
+    double maxErrorCounts = -1;
     auto limit = [](const char* name) { return proto::limitSpec(name).defaultValue; };
     config.maxSessions = static_cast<int>(limit("max_sessions"));
     config.maxMessageBytes = static_cast<std::size_t>(limit("max_message_bytes"));
@@ -202,6 +206,27 @@ int runServerCommand(int argc, char** argv) {
                    "Default downscale of interactive pairs (1, 2 or 4; 2 measured best)")
         ->check(CLI::IsMember({1, 2, 4}));
     app.add_flag("--no-interactive", noInteractive, "Send only final-quality pairs by default");
+    app.add_option("--interactive-plane-step", config.defaults.interactivePlaneStep,
+                   "Default plane step of interactive pairs (every k-th plane), without a target")
+        ->check(CLI::Range(1, 8));
+    app.add_option("--interactive-target-ms", interactiveTargetMs,
+                   "Default frame-time target of interactive pairs (adaptive quality; 0: none)")
+        ->check(CLI::Range(0.0, 10000.0));
+    app.add_option("--max-error-counts", maxErrorCounts,
+                   "Default error budget of interactive pairs in 8-bit display counts (adaptive quality; "
+                   "negative: none)")
+        ->check(CLI::Range(-1.0, 255.0));
+    app.add_option("--quality-ladder", qualityLadderFile,
+                   "Interactive quality steps from a slabcast-bench quality.json measured on this machine "
+                   "(default: the built-in measured ladder)")
+        ->check(CLI::ExistingFile);
+    app.add_option("--filter", tuning.filter, "Volume filter:" + render::specHelp(render::FILTERS))
+        ->check(CLI::IsMember(render::specNames(render::FILTERS)))
+        ->capture_default_str();
+    app.add_option("--texture-precision", tuning.precision,
+                   "What the resident volume holds:" + render::specHelp(render::PRECISIONS))
+        ->check(CLI::IsMember(render::specNames(render::PRECISIONS)))
+        ->capture_default_str();
     app.add_option("--log-level", logLevel, "trace, debug, info, warn, error")
         ->check(CLI::IsMember({"trace", "debug", "info", "warn", "error"}));
     app.set_version_flag("--version", SERVER_VERSION);
@@ -247,6 +272,29 @@ int runServerCommand(int argc, char** argv) {
     config.defaults.finalEncoding = *proto::encodingFromName(finalEncoding);
     config.defaults.interactiveEncoding = *proto::encodingFromName(interactiveEncoding);
     config.defaults.interactive = !noInteractive;
+    if (interactiveTargetMs > 0) {
+        config.defaults.interactiveTargetMs = interactiveTargetMs;
+    }
+    if (maxErrorCounts >= 0) {
+        config.defaults.maxErrorCounts = maxErrorCounts;
+    }
+    session::QualityLadder ladder = session::QualityLadder::builtIn();
+    if (!qualityLadderFile.empty()) {
+        std::ifstream in(qualityLadderFile);
+        const auto doc = nlohmann::json::parse(in, nullptr, false);
+        if (doc.is_discarded()) {
+            return usageError("--quality-ladder " + qualityLadderFile + " is not JSON");
+        }
+        // The ladder of the backend asked for; auto's choice is not known yet, so auto reads cpu's.
+        auto read =
+            session::QualityLadder::fromBenchJson(doc, backend == render::AUTO_BACKEND ? "cpu" : backend);
+        if (!read) {
+            return usageError("--quality-ladder " + qualityLadderFile + ": " + read.error().message);
+        }
+        ladder = std::move(*read);
+    }
+    config.qualityLadder = ladder.toJson();
+    config.rendererOptions = {{"filter", tuning.filter}, {"texture_precision", tuning.precision}};
     if (volumes.empty() && catalogDir.empty()) {
         volumes.push_back("phantom");
     }
@@ -279,6 +327,13 @@ int runServerCommand(int argc, char** argv) {
         return usageError(placement.error().message);
     }
     session::ServerMetrics metrics;
+    {
+        std::vector<std::pair<std::string, double>> steps;
+        for (const auto& step : ladder.steps()) {
+            steps.emplace_back(render::name(step.setting), step.meanErrorCounts);
+        }
+        metrics.setQualityLadder(std::move(steps));
+    }
     // The first worker makes the backend asked for (auto probes); the others, and remakes, use what it
     // chose. Written on the first worker's thread before start() goes on to the next worker.
     std::mutex chosenMutex;
@@ -293,7 +348,7 @@ int runServerCommand(int argc, char** argv) {
         }
         auto made = render::makeBackend(
             use, glApi, [worker](const std::string& line) { spdlog::info("renderer {}: {}", worker, line); },
-            placement->eglDevices.at(static_cast<std::size_t>(worker)));
+            tuning, placement->eglDevices.at(static_cast<std::size_t>(worker)));
         if (!made) {
             return made.error();
         }
@@ -312,6 +367,7 @@ int runServerCommand(int argc, char** argv) {
     renderOptions.residentBudgetBytes = static_cast<uint64_t>(residentMb * 1024 * 1024);
     renderOptions.preload = preload;
     renderOptions.warn = [](const std::string& w) { spdlog::warn("{}", w); };
+    renderOptions.ladder = ladder;
     session::RenderService render(catalog.value(), metrics, makeRenderer, renderOptions);
     net::StreamServer* serverPointer = nullptr;
     std::atomic<net::StreamServer*> wakeTarget{nullptr};

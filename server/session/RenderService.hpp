@@ -40,8 +40,11 @@
 // (metric pairs_replaced).
 //
 // Interactive and final quality: while a session's commands keep coming (less than idleFinal apart)
-// its pairs are interactive (its settings' interactive encoding and scale); once idleFinal passes
-// without a command, the worker makes the final pair: full size, final encoding.
+// its pairs are interactive (its settings' interactive encoding, and its fixed interactive scale and
+// plane step, or with a target the step of the quality ladder its InteractiveQuality picks from the
+// render times it measured: QualityLadder.hpp); once idleFinal passes without a command, the worker
+// makes the final pair: the accurate setting, full size, final encoding. Each pair's header names
+// the ladder step that made it and that step's measured error.
 //
 // Threads: submit/addSession/removeSession/take/takeReady are for the service thread (any one
 // thread, in fact). Each worker's render thread renders; its encoder thread encodes the group just
@@ -66,6 +69,7 @@
 
 #include "render/Renderer.hpp"
 #include "session/Catalog.hpp"
+#include "session/QualityLadder.hpp"
 #include "session/ServerMetrics.hpp"
 #include "session/StreamSettings.hpp"
 #include "session/VolumeStore.hpp"
@@ -107,6 +111,7 @@ struct RenderServiceOptions {
     bool preload = false;                          // load every catalogue entry at start, not on first open
     VolumeLoaderFn loader;                         // empty: volume::loadVolume
     std::function<void(const std::string&)> warn;  // start-up warnings (a preload that failed)
+    QualityLadder ladder = QualityLadder::builtIn();  // the interactive quality steps (QualityLadder.hpp)
 };
 
 class RenderService {
@@ -165,8 +170,9 @@ class RenderService {
         bool rendering = false;
         std::optional<OutgoingPair> outbox;
         std::optional<proto::Error> error;
-        int worker = -1;         // assigned when it opens a volume
-        uint64_t retriedAt = 0;  // the version last moved to another worker after a backend_error
+        InteractiveQuality quality;  // the adaptive pick's measured costs
+        int worker = -1;             // assigned when it opens a volume
+        uint64_t retriedAt = 0;      // the version last moved to another worker after a backend_error
     };
 
     struct Job {
@@ -180,6 +186,7 @@ class RenderService {
         std::string encodeKey;
         proto::Encoding encoding = proto::Encoding::Raw;
         int jpegQuality = 0;
+        int ladderStep = 0;  // the quality ladder step rendered; -1: a fixed setting not on the ladder
     };
 
     // What the render thread hands the encoder thread: one group's render (or its failure) and the
@@ -245,6 +252,7 @@ class RenderService {
     RendererMaker mMakeRenderer;
     RenderServiceOptions mOptions;
     std::chrono::milliseconds mIdleFinal;
+    const QualityLadder mLadder;
     VolumeStore mStore;
     std::function<void()> mWake;
 

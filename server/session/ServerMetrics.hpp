@@ -10,6 +10,7 @@
 #include <memory>
 #include <mutex>
 #include <string>
+#include <utility>
 #include <vector>
 
 #include "slabcast/proto/Result.hpp"
@@ -65,6 +66,10 @@ struct ServerMetrics {
     std::atomic<uint64_t> volumesResidentBytes{0};
     Histogram renderSeconds;
     Histogram encodeSeconds;
+    // Interactive pairs by the quality ladder step that made them (QualityLadder.hpp; the last slot
+    // counts fixed settings that are not on the ladder).
+    static constexpr std::size_t MAX_LADDER_STEPS = 15;
+    std::array<std::atomic<uint64_t>, MAX_LADDER_STEPS + 1> interactiveBySetting{};
 
     // An error message sent to a client, by its code.
     void countError(proto::ErrorCode code) {
@@ -74,6 +79,9 @@ struct ServerMetrics {
     // The backend that renders (e.g. "cpu", what --backend auto chose) and the renderer's name (e.g.
     // "cpu (AVX3, 2 threads)"), for slabcast_renderer_info.
     void setRenderer(std::string backend, std::string name);
+    // The ladder's step names and measured mean errors, for slabcast_interactive_pairs_total{setting}
+    // and slabcast_quality_setting_error_counts{setting}; set once at start-up.
+    void setQualityLadder(std::vector<std::pair<std::string, double>> namesAndErrors);
 
     // Makes n workers' metrics (before any worker starts; not again).
     void setWorkerCount(std::size_t n);
@@ -94,6 +102,7 @@ struct ServerMetrics {
     std::string mRendererName;
     std::vector<std::unique_ptr<WorkerMetrics>> mWorkers;  // fixed once set
     std::vector<std::string> mWorkerDevices;               // under mRendererMutex
+    std::vector<std::pair<std::string, double>> mLadder;
 };
 
 }  // namespace slabcast::session

@@ -19,6 +19,10 @@ slabcast_add_gtest(LoadToolTest SOURCES LoadToolTest.cpp LIBS slabcast_test_net 
 slabcast_add_gtest(PrometheusTextTest SOURCES PrometheusTextTest.cpp LIBS slabcast::load LABELS unit)
 add_dependencies(LoadToolTest slabcast-server slabcast-load)
 
+slabcast_add_gtest(AdaptiveQualityTest SOURCES AdaptiveQualityTest.cpp
+  LIBS slabcast_test_net slabcast::encode slabcast::render slabcast::volume LABELS integration TIMEOUT 180)
+add_dependencies(AdaptiveQualityTest slabcast-server)
+
 slabcast_add_gtest(RenderWorkersTest SOURCES RenderWorkersTest.cpp
   LIBS slabcast_test_net slabcast::encode slabcast::render slabcast::volume
   LABELS integration TIMEOUT 240)
