@@ -64,9 +64,9 @@ proto::Result<std::unique_ptr<Renderer>> glOn(proto::Result<std::unique_ptr<Cont
 
 proto::Result<std::unique_ptr<Renderer>> makeGl(const std::string& glApi,
                                                 const std::function<void(const std::string&)>& say,
-                                                const RendererTuning& tuning) {
-    if (glApi == "egl") {
-        return glOn(gl::EglContext::create(), tuning);
+                                                const RendererTuning& tuning, int eglDevice) {
+    if (glApi == "egl" || eglDevice >= 0) {
+        return glOn(gl::EglContext::create(gl::EglPlatform::Any, eglDevice), tuning);
     }
     if (glApi == "osmesa") {
         return glOn(gl::OsMesaContext::create(), tuning);
@@ -89,7 +89,7 @@ proto::Result<std::unique_ptr<Renderer>> makeGl(const std::string& glApi,
 // One backend that is not "auto".
 proto::Result<std::unique_ptr<Renderer>> makeOne(const std::string& backend, const std::string& glApi,
                                                  const std::function<void(const std::string&)>& say,
-                                                 const RendererTuning& tuning) {
+                                                 const RendererTuning& tuning, int eglDevice) {
     if (backend != "gl" && (tuning.filter != "auto" && tuning.filter != "exact")) {
         return makeError(ErrorCode::Unsupported,
                          backend + ": the only filter is exact (float32 trilinear); filter " + tuning.filter +
@@ -107,7 +107,7 @@ proto::Result<std::unique_ptr<Renderer>> makeOne(const std::string& backend, con
         return std::unique_ptr<Renderer>(std::make_unique<cpu::CpuRenderer>());
     }
     if (backend == "gl") {
-        return makeGl(glApi, say, tuning);
+        return makeGl(glApi, say, tuning, eglDevice);
     }
     return makeError(ErrorCode::Internal,
                      "backend " + backend + " is listed in render/Backends.hpp but not made");
@@ -117,7 +117,7 @@ proto::Result<std::unique_ptr<Renderer>> makeOne(const std::string& backend, con
 
 proto::Result<MadeRenderer> makeBackend(const std::string& backend, const std::string& glApi,
                                         const std::function<void(const std::string&)>& log,
-                                        const RendererTuning& tuning) {
+                                        const RendererTuning& tuning, int eglDevice) {
     auto say = [&](const std::string& s) {
         if (log) {
             log(s);
@@ -141,7 +141,7 @@ proto::Result<MadeRenderer> makeBackend(const std::string& backend, const std::s
     }
     keepFrameBuffersOnHeap();
     if (backend != AUTO_BACKEND) {
-        auto renderer = makeOne(backend, glApi, say, tuning);
+        auto renderer = makeOne(backend, glApi, say, tuning, eglDevice);
         if (!renderer) {
             return renderer.error();
         }
@@ -151,8 +151,9 @@ proto::Result<MadeRenderer> makeBackend(const std::string& backend, const std::s
     for (const BackendSpec& spec : BACKENDS) {
         if (spec.probed) {
             const std::string name(spec.name);
-            candidates.push_back(
-                {name, [name, glApi, say, tuning] { return makeOne(name, glApi, say, tuning); }});
+            candidates.push_back({name, [name, glApi, say, tuning, eglDevice] {
+                                      return makeOne(name, glApi, say, tuning, eglDevice);
+                                  }});
         }
     }
     auto choice = probeBackends(candidates);

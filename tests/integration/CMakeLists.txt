@@ -22,3 +22,8 @@ add_dependencies(LoadToolTest slabcast-server slabcast-load)
 slabcast_add_gtest(AdaptiveQualityTest SOURCES AdaptiveQualityTest.cpp
   LIBS slabcast_test_net slabcast::encode slabcast::render slabcast::volume LABELS integration TIMEOUT 180)
 add_dependencies(AdaptiveQualityTest slabcast-server)
+
+slabcast_add_gtest(RenderWorkersTest SOURCES RenderWorkersTest.cpp
+  LIBS slabcast_test_net slabcast::encode slabcast::render slabcast::volume
+  LABELS integration TIMEOUT 240)
+add_dependencies(RenderWorkersTest slabcast-server slabcast-load)
