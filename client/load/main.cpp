@@ -12,6 +12,7 @@
 
 #include "LoadRunner.hpp"
 #include "MetricsScrape.hpp"
+#include "slabcast/proto/ProtocolDefinition.hpp"
 
 namespace {
 
@@ -73,9 +74,9 @@ int main(int argc, char** argv) {
                    "Slab thickness in mm (the thickness phase varies it)");
     app.add_option("--stagger", o.stagger, "Script offset between clients (0: all look at the same state)");
     app.add_option("--encoding", encoding, "Final pairs' encoding")
-        ->check(CLI::IsMember({"raw", "zstd", "zstd_delta", "png", "jpeg"}));
+        ->check(CLI::IsMember(slabcast::proto::encodingNames()));
     app.add_option("--interactive-encoding", interactiveEncoding, "Interactive pairs' encoding")
-        ->check(CLI::IsMember({"raw", "zstd", "zstd_delta", "png", "jpeg"}));
+        ->check(CLI::IsMember(slabcast::proto::encodingNames()));
     app.add_option("--jpeg-quality", jpegQuality, "JPEG quality")->check(CLI::Range(1, 100));
     app.add_option("--interactive-scale", o.interactiveScale, "Interactive downscale (default: the server's)")
         ->check(CLI::IsMember({1, 2, 4}));

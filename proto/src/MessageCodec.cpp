@@ -155,10 +155,9 @@ Result<void> checkField(const std::string& type, const MessageField& f, const js
     return {};
 }
 
-// Deepest array/object nesting in JSON text, outside strings. No message needs more than a few
-// levels; refusing deep text before parsing keeps every later recursion (error messages dump the
-// value they name) shallow, whatever the message size limit is.
-constexpr int MAX_JSON_DEPTH = 32;
+// Deepest array/object nesting in JSON text, outside strings (messages.json max_json_depth). No
+// message needs more than a few levels; refusing deep text before parsing keeps every later
+// recursion (error messages dump the value they name) shallow, whatever the message size limit is.
 
 bool tooDeep(std::string_view text) {
     int depth = 0;
@@ -174,7 +173,7 @@ bool tooDeep(std::string_view text) {
         } else if (c == '"') {
             inString = true;
         } else if (c == '[' || c == '{') {
-            if (++depth > MAX_JSON_DEPTH) {
+            if (++depth > maxJsonDepth()) {
                 return true;
             }
         } else if (c == ']' || c == '}') {
@@ -190,7 +189,7 @@ Result<ClientMessage> parseClientMessage(std::string_view text, std::optional<ui
     seq.reset();
     if (tooDeep(text)) {
         return makeError(ErrorCode::BadMessage, "a message may nest arrays and objects at most " +
-                                                    std::to_string(MAX_JSON_DEPTH) + " deep");
+                                                    std::to_string(maxJsonDepth()) + " deep");
     }
     json doc;
     try {

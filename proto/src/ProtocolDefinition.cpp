@@ -73,6 +73,15 @@ std::string_view encodingName(Encoding encoding) {
     return parsed().encodingNames.at(static_cast<int>(encoding));
 }
 
+const std::vector<std::string>& encodingNames() {
+    return parsed().encodingNames;
+}
+
+int maxJsonDepth() {
+    static const int depth = protocolDefinition().at("messages").at("max_json_depth").get<int>();
+    return depth;
+}
+
 std::optional<Encoding> encodingFromName(std::string_view name) {
     const auto& names = parsed().encodingNames;
     for (int i = 0; i < ENCODING_COUNT; ++i) {

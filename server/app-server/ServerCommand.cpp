@@ -197,9 +197,9 @@ int runServerCommand(int argc, char** argv) {
     app.add_option("--command-burst", config.commandBurst, proto::limitSpec("command_burst").doc);
     app.add_option("--idle-final-ms", config.idleFinalMs, proto::limitSpec("idle_final_ms").doc);
     app.add_option("--encoding", finalEncoding, "Default encoding of final pairs")
-        ->check(CLI::IsMember({"raw", "zstd", "zstd_delta", "png", "jpeg"}));
+        ->check(CLI::IsMember(proto::encodingNames()));
     app.add_option("--interactive-encoding", interactiveEncoding, "Default encoding of interactive pairs")
-        ->check(CLI::IsMember({"raw", "zstd", "zstd_delta", "png", "jpeg"}));
+        ->check(CLI::IsMember(proto::encodingNames()));
     app.add_option("--jpeg-quality", config.defaults.jpegQuality, "Default JPEG quality")
         ->check(CLI::Range(1, 100));
     app.add_option("--interactive-scale", config.defaults.interactiveScale,

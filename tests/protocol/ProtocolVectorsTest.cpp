@@ -174,5 +174,27 @@ TEST(ProtocolVectors, FrameLayoutMatchesTheDefinition) {
     EXPECT_EQ(frame.at("fields").size(), want.size() + 1);
 }
 
+// ErrorCode (Result.hpp) and the schema's error_codes are one list: the same names in the same order.
+TEST(ProtocolVectors, ErrorCodesAreTheSchemasInOrder) {
+    std::ifstream in(std::string(SLABCAST_VECTORS_DIR) + "/../messages.json");
+    const json codes = json::parse(in).at("error_codes");
+    ASSERT_EQ(codes.size(), static_cast<std::size_t>(ErrorCode::Internal) + 1);
+    for (std::size_t i = 0; i < codes.size(); ++i) {
+        EXPECT_EQ(std::string(errorCodeName(static_cast<ErrorCode>(i))), codes[i].get<std::string>()) << i;
+    }
+}
+
+// The CLIs' --encoding choices and the message depth limit come from the schema.
+TEST(ProtocolVectors, EncodingNamesAndTheDepthLimitComeFromTheSchema) {
+    std::ifstream in(std::string(SLABCAST_VECTORS_DIR) + "/../messages.json");
+    const json def = json::parse(in);
+    std::vector<std::string> names;
+    for (const auto& e : def.at("encodings")) {
+        names.push_back(e.at("name"));
+    }
+    EXPECT_EQ(encodingNames(), names);
+    EXPECT_EQ(maxJsonDepth(), def.at("messages").at("max_json_depth").get<int>());
+}
+
 }  // namespace
 }  // namespace slabcast::proto

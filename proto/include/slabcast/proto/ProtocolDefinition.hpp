@@ -35,6 +35,8 @@ enum class Encoding : int { Raw = 0, Zstd = 1, ZstdDelta = 2, Png = 3, Jpeg = 4 
 inline constexpr int ENCODING_COUNT = 5;
 
 std::string_view encodingName(Encoding encoding);
+// Every encoding's name, in id order (messages.json "encodings"): the CLIs' --encoding choices.
+const std::vector<std::string>& encodingNames();
 std::optional<Encoding> encodingFromName(std::string_view name);
 std::optional<Encoding> encodingFromId(int id);
 bool encodingIsLossless(Encoding encoding);
@@ -57,6 +59,8 @@ struct LimitSpec {
     std::string doc;
 };
 const std::vector<LimitSpec>& limitSpecs();
+// The deepest array/object nesting a client message may have (messages.json "messages.max_json_depth").
+int maxJsonDepth();
 // Throws std::out_of_range for a name messages.json does not define (a bug, not input).
 const LimitSpec& limitSpec(std::string_view name);
 // Checks a configured value against its range; the error names the limit, its range and the value.
