@@ -19,6 +19,8 @@ target_compile_options(slabcast_warnings INTERFACE -Wall -Wextra -Wpedantic -Wsh
 
 list(APPEND CMAKE_MODULE_PATH ${CMAKE_CURRENT_SOURCE_DIR}/cmake)
 include(EmbedFile)
+include(Sanitizers)
+include(Fuzzing)
 
 find_package(PkgConfig REQUIRED)
 find_package(glm CONFIG QUIET)
@@ -37,4 +39,7 @@ add_subdirectory(client)
 if(SLABCAST_BUILD_TESTS)
   enable_testing()
   add_subdirectory(tests)
+endif()
+if(SLABCAST_FUZZ)
+  add_subdirectory(tests/fuzz)
 endif()

@@ -2,11 +2,12 @@
 find_package(CLI11 CONFIG REQUIRED)
 pkg_check_modules(LWS REQUIRED IMPORTED_TARGET libwebsockets)
 
-add_library(slabcast_load STATIC LoadScript.cpp LoadReport.cpp LoadRunner.cpp MetricsScrape.cpp)
+add_library(slabcast_load STATIC LoadScript.cpp LoadReport.cpp LoadRunner.cpp MetricsScrape.cpp RawWebSocket.cpp
+                                 SoakRunner.cpp)
 add_library(slabcast::load ALIAS slabcast_load)
 target_include_directories(slabcast_load PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
 target_link_libraries(slabcast_load
-  PUBLIC slabcast::proto nlohmann_json::nlohmann_json
+  PUBLIC slabcast::proto nlohmann_json::nlohmann_json Threads::Threads
   PRIVATE PkgConfig::LWS slabcast_warnings)
 
 add_executable(slabcast-load main.cpp)

@@ -12,6 +12,7 @@
 
 #include "LoadRunner.hpp"
 #include "MetricsScrape.hpp"
+#include "SoakRunner.hpp"
 
 namespace {
 
@@ -76,6 +77,22 @@ int main(int argc, char** argv) {
     app.add_flag("--print-views", printViews,
                  "Print the view patches the run would send, as JSON lines, and exit (no server needed; "
                  "for slabcast-render --bench-views)");
+    slabcast::load::SoakOptions soak;
+    std::string soakCsv = "soak.csv", soakPlot;
+    auto* soakOption =
+        app.add_option("--soak", soak.durationS,
+                       "Soak for this many seconds: well-behaved rounds plus misbehaving clients at "
+                       "once, sampling the server's RSS (client/load/README.md)")
+            ->check(CLI::Range(5.0, 86400.0));
+    app.add_option("--server-pid", soak.serverPid,
+                   "Soak: read RSS from /proc/PID (default: the server's /metrics)")
+        ->check(CLI::PositiveNumber);
+    app.add_option("--soak-warmup", soak.warmupS,
+                   "Soak: seconds before the RSS fit (default: a quarter, >= 10)");
+    app.add_option("--soak-max-slope", soak.maxSlopeMbPerHour, "Soak: RSS slope bound after warm-up, MB/h")
+        ->check(CLI::PositiveNumber);
+    app.add_option("--soak-csv", soakCsv, "Soak: RSS samples as CSV (default soak.csv)");
+    app.add_option("--soak-plot", soakPlot, "Soak: a PNG plot of RSS and the fit (gnuplot)");
     app.add_option("--json", jsonPath, "Write the report as JSON here");
     app.add_option("--csv", csvPath, "Write per-client rows and the total as CSV here");
     try {
@@ -112,6 +129,21 @@ int main(int argc, char** argv) {
     }
     if (noInteractive) {
         o.settings["interactive"] = false;
+    }
+    if (soakOption->count() > 0) {
+        soak.load = o;
+        auto report = slabcast::load::runSoak(soak);
+        if (!report) {
+            std::cerr << "slabcast-load: " << report.error().message << "\n";
+            return 1;
+        }
+        std::cout << report->table();
+        if (!report->write(soakCsv, soakPlot)) {
+            std::cerr << "slabcast-load: could not write " << soakCsv
+                      << (soakPlot.empty() ? "" : " or " + soakPlot) << "\n";
+            return 1;
+        }
+        return report->clean() ? 0 : 1;
     }
     const auto before = slabcast::load::scrapeMetrics(o.host, o.port);
     const double cpuBefore = processCpuSeconds();

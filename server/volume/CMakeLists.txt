@@ -23,18 +23,38 @@ if(NOT TARGET slabcast_gdcm)
   slabcast_import_library(slabcast_teem teem/nrrd.h LIBS teem)
 endif()
 
-add_library(slabcast_volume STATIC
-  ChestPhantom.cpp
+# GDCM lives in slabcast_volume_dicom, which only the DICOM child process (slabcast-dicom-reader) and
+# the tests and fuzz targets that exercise it in-process link: Debian builds GDCM with assertions on,
+# so a corrupt file may abort whoever reads it (DicomReaderProcess.hpp). The canonical grid and the
+# reply codec live there too because the child needs them.
+add_library(slabcast_volume_dicom STATIC
   DicomFileCheck.cpp
+  DicomReaderWire.cpp
   DicomSeriesLoader.cpp
   DicomSlice.cpp
+  Orientation.cpp)
+add_library(slabcast::volume_dicom ALIAS slabcast_volume_dicom)
+target_include_directories(slabcast_volume_dicom PUBLIC ${CMAKE_SOURCE_DIR}/server)
+target_link_libraries(slabcast_volume_dicom PUBLIC slabcast::proto
+                                            PRIVATE slabcast_gdcm ZLIB::ZLIB slabcast_warnings)
+
+add_executable(slabcast-dicom-reader dicom_reader_main.cpp)
+target_link_libraries(slabcast-dicom-reader PRIVATE slabcast::volume_dicom slabcast_warnings)
+
+add_library(slabcast_volume STATIC
+  ChestPhantom.cpp
+  DicomReaderProcess.cpp
   NiftiLoader.cpp
   NrrdLoader.cpp
-  Orientation.cpp
   PhantomAnatomy.cpp
   PhantomSpec.cpp
   VolumeLoader.cpp)
 add_library(slabcast::volume ALIAS slabcast_volume)
 target_include_directories(slabcast_volume PUBLIC ${CMAKE_SOURCE_DIR}/server)
-target_link_libraries(slabcast_volume PUBLIC slabcast::proto
-                                      PRIVATE slabcast_gdcm slabcast_nifti slabcast_teem ZLIB::ZLIB slabcast_warnings)
+target_link_libraries(slabcast_volume PUBLIC slabcast::proto slabcast::volume_dicom
+                                      PRIVATE slabcast_nifti slabcast_teem ZLIB::ZLIB slabcast_warnings)
+# Whatever loads volumes needs the reader built; the build tree's copy is the last place it is
+# looked for (next to the running executable comes first), so tests find it wherever they run.
+add_dependencies(slabcast_volume slabcast-dicom-reader)
+set_source_files_properties(DicomReaderProcess.cpp PROPERTIES COMPILE_DEFINITIONS
+                            SLABCAST_DICOM_READER_BUILD_PATH="$<TARGET_FILE:slabcast-dicom-reader>")

@@ -59,6 +59,11 @@ struct Loader {
             options.warn(m);
         }
     }
+    void reading(const std::filesystem::path& file) const {
+        if (options.reading) {
+            options.reading(file.string());
+        }
+    }
     void progress(double f, const std::string& what) const {
         if (options.progress) {
             options.progress(f, what);
@@ -93,6 +98,7 @@ proto::Result<std::vector<DicomSlice>> Loader::scanFolder() const {
     for (std::size_t n = 0; n < files.size(); ++n) {
         progress(0.1 * static_cast<double>(n) / files.size(),
                  "scanning file " + std::to_string(n + 1) + " of " + std::to_string(files.size()));
+        reading(files[n]);
         auto slice = readDicomSliceHeader(files[n]);
         if (slice) {
             slices.push_back(std::move(*slice));
@@ -226,6 +232,7 @@ proto::Result<std::shared_ptr<const Volume>> Loader::load() const {
         }
         series = pickSeries(std::move(*scanned));
     } else {
+        reading(path);
         auto slice = readDicomSliceHeader(path);
         if (!slice) {
             return slice.error();
@@ -259,6 +266,7 @@ proto::Result<std::shared_ptr<const Volume>> Loader::load() const {
     for (std::size_t k = 0; k < series.size(); ++k) {
         progress(0.1 + 0.9 * static_cast<double>(k) / series.size(),
                  "reading slice " + std::to_string(k + 1) + " of " + total);
+        reading(series[k].file);
         if (auto ok = readDicomSlicePixels(series[k], clamp, grid.hu.data() + k * perSlice); !ok) {
             return ok.error();
         }
@@ -279,8 +287,8 @@ proto::Result<std::shared_ptr<const Volume>> Loader::load() const {
 
 }  // namespace
 
-proto::Result<std::shared_ptr<const Volume>> loadDicomSeries(const std::string& path,
-                                                             const LoadOptions& options) {
+proto::Result<std::shared_ptr<const Volume>> loadDicomSeriesInProcess(const std::string& path,
+                                                                      const LoadOptions& options) {
     // GDCM reports every oddity on stderr; the loader turns what matters into warnings and errors.
     // The switches are process-wide, so they are set once, not raced by concurrent loads.
     static std::once_flag quiet;

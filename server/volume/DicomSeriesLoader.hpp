@@ -21,7 +21,8 @@
 // - Rescale slope/intercept are applied per slice; signed and unsigned storage and BitsStored/HighBit
 //   are honoured. A modality other than CT is loaded with a warning (its values are not HU).
 // - The volume is named "Series <SeriesNumber> <Modality> <NXxNYxNZ>".
-// Progress: options.progress is called once per file scanned and once per slice read.
+// Progress: options.progress is called once per file scanned and once per slice read;
+// options.reading before each file is handed to GDCM.
 
 #include <memory>
 #include <string>
@@ -31,8 +32,10 @@
 
 namespace slabcast::volume {
 
-// path: a folder (a series) or one DICOM file (a one-slice volume).
-proto::Result<std::shared_ptr<const Volume>> loadDicomSeries(const std::string& path,
-                                                             const LoadOptions& options);
+// path: a folder (a series) or one DICOM file (a one-slice volume). Runs GDCM in this process, so a
+// file DicomFileCheck cannot vouch for may abort it: only slabcast-dicom-reader (the child process)
+// and the fuzz targets call this; everything else uses loadDicomSeries (DicomReaderProcess.hpp).
+proto::Result<std::shared_ptr<const Volume>> loadDicomSeriesInProcess(const std::string& path,
+                                                                      const LoadOptions& options);
 
 }  // namespace slabcast::volume

@@ -8,7 +8,7 @@
 #include <system_error>
 
 #include "volume/ChestPhantom.hpp"
-#include "volume/DicomSeriesLoader.hpp"
+#include "volume/DicomReaderProcess.hpp"
 #include "volume/NiftiLoader.hpp"
 #include "volume/NrrdLoader.hpp"
 #include "volume/PhantomSpec.hpp"

@@ -14,9 +14,19 @@
 
 namespace slabcast::volume {
 
+// A DICOM load (in the child process, DicomReaderProcess.hpp) that runs longer is stopped and is an
+// error naming the file it was on. Overridden by LoadOptions::dicomTimeLimitS or
+// $SLABCAST_DICOM_TIME_LIMIT_S.
+inline constexpr double DEFAULT_DICOM_TIME_LIMIT_S = 600;
+
 struct LoadOptions {
     std::function<void(double fraction, const std::string& what)> progress;  // fraction in [0, 1]
     std::function<void(const std::string& message)> warn;
+    // Called with each file's path just before GDCM reads it (the DICOM child reports it, so that a
+    // crash can name the file).
+    std::function<void(const std::string& file)> reading;
+    std::string dicomReader;     // slabcast-dicom-reader's path; empty: found (DicomReaderProcess.hpp)
+    double dicomTimeLimitS = 0;  // 0: DEFAULT_DICOM_TIME_LIMIT_S or the environment's
 };
 
 proto::Result<std::shared_ptr<const Volume>> loadVolume(const std::string& source,

@@ -1,0 +1,35 @@
+// The pair-frame decoder a client runs on every binary message: the header (proto/FrameHeader) and
+// then each eye's payload (encode/ImageDecoder) at the size the header claims.
+#include <cstddef>
+#include <cstdint>
+#include <span>
+
+#include "encode/ImageDecoder.hpp"
+#include "slabcast/proto/FrameHeader.hpp"
+
+namespace {
+// A header may claim any size; a client refuses anything larger than the protocol's image limit
+// before decoding, so the fuzzer does too (and stays within its memory limit).
+constexpr long long MAX_PIXELS = 4096LL * 4096LL;
+}  // namespace
+
+extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, std::size_t size) {
+    using namespace slabcast;
+    auto frame = proto::decodeFrame(std::span<const uint8_t>(data, size));
+    if (!frame) {
+        return 0;
+    }
+    const proto::FrameHeader& h = frame->header;
+    if (static_cast<long long>(h.width) * h.height > MAX_PIXELS) {
+        return 0;
+    }
+    const auto encoding = proto::encodingFromId(static_cast<int>(h.encoding));
+    if (!encoding) {
+        return 0;
+    }
+    for (const auto& eye : {frame->left, frame->right}) {
+        (void)encode::ImageDecoder::decode(eye, *encoding, static_cast<int>(h.width),
+                                           static_cast<int>(h.height), static_cast<int>(h.bits));
+    }
+    return 0;
+}
