@@ -17,6 +17,9 @@ packages=(
   libcli11-dev libspdlog-dev
   # the format check (ctest FormatCheck)
   clang-format-14
+  # the fuzz targets (tests/ci/fuzz.sh: clang-14, libFuzzer, the sanitizer runtimes) and the soak's
+  # plot (slabcast-load --soak-plot)
+  clang-14 libfuzzer-14-dev libclang-rt-14-dev gnuplot-nox
   # the CPU renderer: thread pool and portable SIMD with runtime dispatch
   libtbb-dev libhwy-dev
   # tests and benchmarks

@@ -26,6 +26,7 @@ add_subdirectory(app)
 add_subdirectory(bench)
 add_subdirectory(protocol)
 add_subdirectory(integration)
+add_subdirectory(load)
 add_subdirectory(e2e)
 add_subdirectory(gpu)
 

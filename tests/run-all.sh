@@ -1,14 +1,42 @@
 #!/usr/bin/env bash
 # The README's test command: installs what is missing, fetches the real DICOM test data, builds
-# everything and runs every test but the gpu label. Usage: tests/run-all.sh [build-dir]
+# everything and runs every test but the gpu label; then the hardening stages (tests/ci/): the fuzz
+# targets, the ASan+UBSan suite and the TSan suite, each in its own build folder next to the build.
+# Usage: tests/run-all.sh [build-dir]
+#   SLABCAST_CI_STAGES="fuzz asan tsan" (default; "" for the plain suite only), FUZZ_SECONDS=30.
+# Stage times, clean clone with a cold ccache, on the 2-core development machine (shared with other
+# builds, so upper bounds): see the table printed at the end and tests/ci/README.md.
 set -euo pipefail
 root=$(cd "$(dirname "$0")/.." && pwd)
 build=${1:-$root/build}
+stages=${SLABCAST_CI_STAGES-fuzz asan tsan}
+timings=()
+
+timed() {
+  local name=$1
+  shift
+  local start=$SECONDS
+  "$@"
+  timings+=("$(printf '%-8s %5d s' "$name" $((SECONDS - start)))")
+}
+
+plain() {
+  cmake -S "$root" -B "$build" -DCMAKE_BUILD_TYPE=RelWithDebInfo -DSLABCAST_WERROR=ON
+  cmake --build "$build" -j "$(nproc)"
+  (cd "$build" && ctest --output-on-failure --label-exclude gpu -j "$(nproc)" --timeout 600)
+}
 
 "$root/deploy/install-deps.sh"
 "$root/tests/support/fetch-test-data.sh" "$root/tests/data"
 
-cmake -S "$root" -B "$build" -DCMAKE_BUILD_TYPE=RelWithDebInfo -DSLABCAST_WERROR=ON
-cmake --build "$build" -j "$(nproc)"
-cd "$build"
-ctest --output-on-failure --label-exclude gpu -j "$(nproc)" --timeout 600
+timed plain plain
+for stage in $stages; do
+  case "$stage" in
+    fuzz) timed fuzz "$root/tests/ci/fuzz.sh" "$build-fuzz" ;;
+    asan) timed asan "$root/tests/ci/sanitizers.sh" asan "$build-asan" ;;
+    tsan) timed tsan "$root/tests/ci/sanitizers.sh" tsan "$build-tsan" ;;
+    *) echo "run-all: unknown stage $stage (fuzz, asan, tsan)" >&2; exit 2 ;;
+  esac
+done
+echo "run-all: stage times"
+printf '  %s\n' "${timings[@]}"

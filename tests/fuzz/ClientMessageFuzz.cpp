@@ -5,6 +5,8 @@
 #include <optional>
 #include <string_view>
 
+#include <nlohmann/json.hpp>
+
 #include "session/StreamSettings.hpp"
 #include "slabcast/proto/MessageCodec.hpp"
 
@@ -14,7 +16,10 @@ extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, std::size_t size) {
     auto message =
         proto::parseClientMessage(std::string_view(reinterpret_cast<const char*>(data), size), seq);
     if (!message) {
-        (void)proto::errorMessage(message.error(), seq).dump();
+        // As the server sends it (StreamServer.cpp): the parser lets invalid UTF-8 through inside
+        // strings and keys, and an error quoting them must still be sendable.
+        (void)proto::errorMessage(message.error(), seq)
+            .dump(-1, ' ', false, nlohmann::json::error_handler_t::replace);
         return 0;
     }
     if (message->type == "view") {
@@ -23,7 +28,8 @@ extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, std::size_t size) {
     } else if (message->type == "settings") {
         session::StreamSettings settings;
         session::applySettings(settings, message->body);
-        (void)session::settingsToJson(settings).dump();
+        (void)session::settingsToJson(settings).dump(-1, ' ', false,
+                                                     nlohmann::json::error_handler_t::replace);
     }
     return 0;
 }

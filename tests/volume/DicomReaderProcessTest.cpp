@@ -5,6 +5,7 @@
 // test runs the real one.
 #include <sys/stat.h>
 
+#include <algorithm>
 #include <chrono>
 #include <cstdio>
 #include <cstdlib>
@@ -102,6 +103,13 @@ int corruptHeadersAndLoad(const std::string& good, int cases, unsigned seed, con
     std::printf("%d corruptions: %d loaded, %d refused, of which %d crashed the reader\n", cases, loaded,
                 cases - loaded, crashes);
     return crashes;
+}
+
+// The sweeps' size; SLABCAST_CORRUPTION_CASES lowers it where each child is slower (the sanitizer
+// stages of CI).
+int caseCount(int full) {
+    const char* env = std::getenv("SLABCAST_CORRUPTION_CASES");
+    return env != nullptr && std::atoi(env) > 0 ? std::min(full, std::atoi(env)) : full;
 }
 
 }  // namespace
@@ -258,13 +266,13 @@ TEST(DicomReaderProcess, FifteenHundredHeaderCorruptionsOfARealSliceNeverCrashTh
         GTEST_SKIP() << "no real DICOM test data in " << FILES;
     }
     TempDir dir;
-    corruptHeadersAndLoad(readAll((FILES / "CT_small.dcm").string()), 1500, 11, dir);
+    corruptHeadersAndLoad(readAll((FILES / "CT_small.dcm").string()), caseCount(1500), 11, dir);
 }
 
 TEST(DicomReaderProcess, HeaderCorruptionsOfASyntheticSliceNeverCrashTheCaller) {
     TempDir dir;
     const auto files = writeDicomSeries(dir.path(), layOut(makeTruth({8, 8, 1}), {}));
-    corruptHeadersAndLoad(readAll(files[0]), 100, 7, dir);
+    corruptHeadersAndLoad(readAll(files[0]), caseCount(100), 7, dir);
 }
 
 // Two of the corruptions above, kept (tests/volume/data/README.md): each makes Debian's GDCM abort

@@ -1,0 +1,43 @@
+#!/usr/bin/env bash
+# CI stage: builds the libFuzzer targets (tests/fuzz, clang-14 with ASan+UBSan) in their own folder
+# and runs each for a bounded time on a copy of its committed seed corpus. Prints one line per
+# target with its executions; fails if any target finds a crash, a leak or a timeout (the input is
+# left in the work folder and named in the output: commit it to the corpus with a unit test).
+# Usage: tests/ci/fuzz.sh [build-dir] [seconds-per-target]   (defaults: build-fuzz, $FUZZ_SECONDS or 30)
+set -euo pipefail
+root=$(cd "$(dirname "$0")/../.." && pwd)
+build=${1:-$root/build-fuzz}
+seconds=${2:-${FUZZ_SECONDS:-30}}
+launcher=()
+command -v ccache > /dev/null && launcher=(-DCMAKE_CXX_COMPILER_LAUNCHER=ccache -DCMAKE_C_COMPILER_LAUNCHER=ccache)
+
+CC=clang-14 CXX=clang++-14 cmake -S "$root" -B "$build" -DCMAKE_BUILD_TYPE=RelWithDebInfo -DSLABCAST_FUZZ=ON \
+  -DSLABCAST_BUILD_TESTS=OFF "${launcher[@]}" > "$build.configure.log" 2>&1 || { cat "$build.configure.log"; exit 1; }
+cmake --build "$build" -j "$(nproc)" --target slabcast_fuzzers
+
+work=$(mktemp -d /tmp/slabcast-fuzz.XXXXXX)
+failed=0
+printf '%-22s %10s %8s %8s  %s\n' target executions "exec/s" corpus result
+for corpus in "$root"/tests/fuzz/corpus/*/; do
+  target=$(basename "$corpus")
+  mkdir -p "$work/$target/corpus" "$work/$target/artifacts"
+  cp "$corpus"* "$work/$target/corpus/"
+  log="$work/$target/log"
+  # -rss_limit_mb: the loaders allocate what a header claims up to their own limits; 2 GB is over
+  # every limit that is not a bug. -timeout: one input for more than 10 s is a hang.
+  if (cd "$work/$target" && "$build/tests/fuzz/$target" -max_total_time="$seconds" -print_final_stats=1 \
+        -rss_limit_mb=2560 -timeout=10 -artifact_prefix="$work/$target/artifacts/" corpus > "$log" 2>&1); then
+    result=ok
+  else
+    result="FAILED: $(ls "$work/$target/artifacts" | head -1) ($(grep -m1 -E 'ERROR|SUMMARY' "$log" || true))"
+    failed=1
+  fi
+  runs=$(grep -m1 'stat::number_of_executed_units' "$log" | awk '{print $2}')
+  rate=$(awk -v r="${runs:-0}" -v s="$seconds" 'BEGIN { printf "%.0f", r / s }')
+  printf '%-22s %10s %8s %8s  %s\n' "$target" "${runs:-?}" "$rate" "$(ls "$work/$target/corpus" | wc -l)" "$result"
+done
+if [ "$failed" -ne 0 ]; then
+  echo "fuzz: a target failed; its log and input are under $work" >&2
+  exit 1
+fi
+rm -rf "$work"

@@ -1,0 +1,47 @@
+// slabcast-load --soak against a real slabcast-server process: a short soak (60 s in CI, set by
+// SLABCAST_SOAK_S) with every misbehaving client at once must end clean -- no lost, torn or
+// mismatched pair, the server alive, RSS flat after the warm-up -- and write its CSV and plot.
+#include <cstdio>
+#include <cstdlib>
+#include <filesystem>
+#include <fstream>
+#include <string>
+
+#include <gtest/gtest.h>
+#include <unistd.h>
+
+#include "ServerProcess.hpp"
+
+using slabcast::testing::runProgram;
+using slabcast::testing::ServerProcess;
+
+TEST(Soak, AMinuteOfEverythingAtOnceIsClean) {
+    const char* env = std::getenv("SLABCAST_SOAK_S");
+    const int seconds = env != nullptr && std::atoi(env) > 0 ? std::atoi(env) : 60;
+    ServerProcess server({"--volume", "phantom:128x128x64", "--backend", "cpu"});
+    ASSERT_NE(server.port(), 0);
+    const auto dir = std::filesystem::temp_directory_path() / ("slabcast-soak-" + std::to_string(::getpid()));
+    std::filesystem::create_directories(dir);
+    const std::string csv = (dir / "soak.csv").string();
+    const std::string png = (dir / "soak.png").string();
+    const auto result = runProgram({SLABCAST_LOAD_PATH, "--port", std::to_string(server.port()), "--soak",
+                                    std::to_string(seconds), "--width", "128", "--height", "128", "--script",
+                                    "reading-room", "--soak-csv", csv, "--soak-plot", png},
+                                   std::chrono::seconds(seconds + 120));
+    std::printf("%s", result.out.c_str());
+    EXPECT_EQ(result.status, 0) << result.out;
+    EXPECT_NE(result.out.find("lost 0, wrong (torn, mismatched, bad seq or size) 0"), std::string::npos);
+    EXPECT_NE(result.out.find("torn 0"), std::string::npos);
+    std::ifstream rows(csv);
+    std::string line;
+    int samples = -1;  // the header
+    while (std::getline(rows, line)) {
+        ++samples;
+    }
+    EXPECT_GE(samples, seconds / 2) << csv;
+    if (std::system("command -v gnuplot > /dev/null 2>&1") == 0) {
+        EXPECT_GT(std::filesystem::exists(png) ? std::filesystem::file_size(png) : 0u, 1000u) << png;
+    }
+    EXPECT_EQ(server.stop(), 0);
+    std::filesystem::remove_all(dir);
+}
