@@ -6,7 +6,7 @@
 # Usage: tests/ci/fuzz.sh [build-dir] [seconds-per-target]   (defaults: build-fuzz, $FUZZ_SECONDS or 30)
 set -euo pipefail
 root=$(cd "$(dirname "$0")/../.." && pwd)
-build=${1:-$root/build-fuzz}
+build=$(realpath -m "${1:-$root/build-fuzz}")
 seconds=${2:-${FUZZ_SECONDS:-30}}
 launcher=()
 command -v ccache > /dev/null && launcher=(-DCMAKE_CXX_COMPILER_LAUNCHER=ccache -DCMAKE_C_COMPILER_LAUNCHER=ccache)
@@ -32,7 +32,7 @@ for corpus in "$root"/tests/fuzz/corpus/*/; do
     result="FAILED: $(ls "$work/$target/artifacts" | head -1) ($(grep -m1 -E 'ERROR|SUMMARY' "$log" || true))"
     failed=1
   fi
-  runs=$(grep -m1 'stat::number_of_executed_units' "$log" | awk '{print $2}')
+  runs=$(grep -m1 'stat::number_of_executed_units' "$log" | awk '{print $2}' || true)
   rate=$(awk -v r="${runs:-0}" -v s="$seconds" 'BEGIN { printf "%.0f", r / s }')
   printf '%-22s %10s %8s %8s  %s\n' "$target" "${runs:-?}" "$rate" "$(ls "$work/$target/corpus" | wc -l)" "$result"
 done

@@ -28,8 +28,8 @@ case "$kind" in
     sanitize=thread
     # Chosen by measurement (tests/run-all.sh's comment): the threaded code and the tests that
     # drive it through the real server process.
-    targets=(slabcast-server slabcast-load slabcast-render StreamServerTest LoadToolTest)
-    tests=(-R '^(StreamServerTest|LoadToolTest)$')
+    targets=(slabcast-server slabcast-load slabcast-render StreamServerTest LoadToolTest SoakTest)
+    tests=(-R '^(StreamServerTest|LoadToolTest|SoakTest)$')
     export TSAN_OPTIONS="suppressions=$root/tests/ci/tsan.supp:halt_on_error=1:second_deadlock_stack=1:report_signal_unsafe=0"
     ;;
   *)
