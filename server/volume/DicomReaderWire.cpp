@@ -157,10 +157,9 @@ bool DicomReplyParser::feed(const uint8_t* data, std::size_t bytes) {
                 break;
             }
             case State::Voxels: {
-                const std::size_t total = mVolume->hu.size() * sizeof(int16_t);
+                const std::size_t total = mVoxelCount * sizeof(int16_t);
                 const std::size_t n = std::min(bytes, total - mVoxelBytesDone);
-                std::memcpy(reinterpret_cast<char*>(mVolume->hu.data()) + mVoxelBytesDone, p, n);
-                mVoxelBytesDone += n;
+                appendVoxelBytes(p, n);
                 p += n;
                 bytes -= n;
                 if (mVoxelBytesDone == total) {
@@ -173,6 +172,30 @@ bool DicomReplyParser::feed(const uint8_t* data, std::size_t bytes) {
         }
     }
     return !failed();
+}
+
+// Grows the volume by the whole voxels in these bytes (amortised, as a vector grows), so memory
+// follows what the child has sent, not what it claimed.
+void DicomReplyParser::appendVoxelBytes(const char* data, std::size_t bytes) {
+    std::vector<int16_t>& hu = mVolume->hu;
+    std::size_t done = mVoxelBytesDone;
+    if (done % 2 == 1 && bytes > 0) {
+        const char pair[2] = {mOddByte, data[0]};
+        int16_t v;
+        std::memcpy(&v, pair, 2);
+        hu.push_back(v);
+        ++data;
+        --bytes;
+        ++done;
+    }
+    const std::size_t whole = bytes / 2;
+    const std::size_t at = hu.size();
+    hu.resize(at + whole);
+    std::memcpy(reinterpret_cast<char*>(hu.data() + at), data, whole * 2);
+    if (bytes % 2 == 1) {
+        mOddByte = data[bytes - 1];
+    }
+    mVoxelBytesDone = done + bytes;
 }
 
 // Called with mPending holding the whole payload of a record of type mType.
@@ -254,7 +277,8 @@ bool DicomReplyParser::takeVolume(std::string_view in) {
     }
     v->name = std::string(in.substr(0, nameBytes));
     v->modality = std::string(in.substr(nameBytes));
-    v->hu.resize(voxels);
+    v->hu.reserve(std::min<std::size_t>(voxels, std::size_t{1} << 20));
+    mVoxelCount = voxels;
     mVolume = std::move(v);
     mVoxelBytesDone = 0;
     mState = State::Voxels;
@@ -269,7 +293,7 @@ proto::Result<std::shared_ptr<const Volume>> DicomReplyParser::finish() {
         return makeError(ErrorCode::Internal,
                          mState == State::Voxels
                              ? "bad reply: the voxels end after " + std::to_string(mVoxelBytesDone) + " of " +
-                                   std::to_string(mVolume->hu.size() * sizeof(int16_t)) + " bytes"
+                                   std::to_string(mVoxelCount * sizeof(int16_t)) + " bytes"
                              : std::string("bad reply: it ends before a volume or an error"));
     }
     if (mError) {

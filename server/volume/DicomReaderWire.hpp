@@ -13,7 +13,8 @@
 //       name, modality (the rest); then, outside any record, dims.x * dims.y * dims.z int16 LE HU
 //       values, and nothing after them
 // The parser trusts nothing in it: every length has a limit, the voxel count is checked against
-// MAX_VOXELS before anything is allocated, and a reply that ends early or runs on is refused.
+// MAX_VOXELS, the voxels' memory grows only as their bytes arrive (a reply that claims 4 GiB and
+// sends nothing costs nothing), and a reply that ends early or runs on is refused.
 // Not thread-safe; one parser per reply.
 
 #include <cstddef>
@@ -72,6 +73,7 @@ class DicomReplyParser {
     bool fail(std::string problem);
     bool takeRecord();
     bool takeVolume(std::string_view payload);
+    void appendVoxelBytes(const char* data, std::size_t bytes);
 
     State mState = State::Header;
     std::string mPending;  // the header or payload being assembled
@@ -81,7 +83,9 @@ class DicomReplyParser {
     std::string mProblem;
     std::unique_ptr<proto::Error> mError;
     std::shared_ptr<Volume> mVolume;
+    std::size_t mVoxelCount = 0;  // what the volume record announced
     std::size_t mVoxelBytesDone = 0;
+    char mOddByte = 0;  // the first byte of a voxel split between two reads
 };
 
 }  // namespace slabcast::volume

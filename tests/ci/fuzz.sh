@@ -16,6 +16,8 @@ CC=clang-14 CXX=clang++-14 cmake -S "$root" -B "$build" -DCMAKE_BUILD_TYPE=RelWi
 cmake --build "$build" -j "$(nproc)" --target slabcast_fuzzers
 
 work=$(mktemp -d /tmp/slabcast-fuzz.XXXXXX)
+# Leaks inside libraries (teem), each with its reason, are in lsan.supp; ours fail the target.
+export LSAN_OPTIONS=suppressions=$root/tests/ci/lsan.supp:print_suppressions=0
 failed=0
 printf '%-22s %10s %8s %8s  %s\n' target executions "exec/s" corpus result
 for corpus in "$root"/tests/fuzz/corpus/*/; do

@@ -10,7 +10,7 @@
 namespace {
 // A header may claim any size; a client refuses anything larger than the protocol's image limit
 // before decoding, so the fuzzer does too (and stays within its memory limit).
-constexpr long long MAX_PIXELS = 4096LL * 4096LL;
+constexpr uint64_t MAX_PIXELS = 4096ULL * 4096ULL;
 }  // namespace
 
 extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, std::size_t size) {
@@ -20,7 +20,8 @@ extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, std::size_t size) {
         return 0;
     }
     const proto::FrameHeader& h = frame->header;
-    if (static_cast<long long>(h.width) * h.height > MAX_PIXELS) {
+    if (h.width == 0 || h.height == 0 || h.width > MAX_PIXELS || h.height > MAX_PIXELS ||
+        uint64_t{h.width} * h.height > MAX_PIXELS) {
         return 0;
     }
     const auto encoding = proto::encodingFromId(static_cast<int>(h.encoding));

@@ -316,3 +316,25 @@ TEST(DicomReaderProcess, ACorruptSeriesAmongGoodOnesFailsAloneNamingTheFile) {
               std::string::npos)
         << broken.error().message;
 }
+
+// Found by fuzz_dicom_reply (corpus: claims-a-large-volume): a reply announcing the largest volume
+// allowed used to allocate all 4 GiB at once, before a byte of it came.
+TEST(DicomReplyParser, AnnouncedVoxelsCostNothingUntilTheyArrive) {
+    std::string record("V", 1);
+    const uint32_t length = 3 * 4 + 6 * 8 + 4;
+    record.append(reinterpret_cast<const char*>(&length), 4);
+    for (int32_t d : {1024, 1024, 2048}) {
+        record.append(reinterpret_cast<const char*>(&d), 4);
+    }
+    for (double x : {1.0, 1.0, 1.0, 0.0, 0.0, 0.0}) {
+        record.append(reinterpret_cast<const char*>(&x), 8);
+    }
+    record.append(4, '\0');
+    record.append("\x18\xfc", 2);  // one voxel, -1000
+    DicomReplyParser p;
+    ASSERT_TRUE(p.feed(reinterpret_cast<const uint8_t*>(record.data()), record.size())) << p.problem();
+    auto got = p.finish();
+    ASSERT_FALSE(got);
+    EXPECT_NE(got.error().message.find("voxels end after 2 of 4294967296 bytes"), std::string::npos)
+        << got.error().message;
+}
