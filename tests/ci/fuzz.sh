@@ -25,9 +25,13 @@ for corpus in "$root"/tests/fuzz/corpus/*/; do
   mkdir -p "$work/$target/corpus" "$work/$target/artifacts"
   cp "$corpus"* "$work/$target/corpus/"
   log="$work/$target/log"
+  # teem is built without frame pointers: only the slow unwinder sees the whole stack of a leak
+  # inside it, which lsan.supp's library-only entries need to match.
+  unwind=1
+  [ "$target" = fuzz_nrrd ] && unwind=0
   # -rss_limit_mb: the loaders allocate what a header claims up to their own limits; 2 GB is over
   # every limit that is not a bug. -timeout: one input for more than 10 s is a hang.
-  if (cd "$work/$target" && "$build/tests/fuzz/$target" -max_total_time="$seconds" -print_final_stats=1 \
+  if (cd "$work/$target" && ASAN_OPTIONS=fast_unwind_on_malloc=$unwind "$build/tests/fuzz/$target" -max_total_time="$seconds" -print_final_stats=1 \
         -rss_limit_mb=2560 -timeout=10 -artifact_prefix="$work/$target/artifacts/" corpus > "$log" 2>&1); then
     result=ok
   else
