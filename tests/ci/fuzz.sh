@@ -11,8 +11,9 @@ seconds=${2:-${FUZZ_SECONDS:-30}}
 launcher=()
 command -v ccache > /dev/null && launcher=(-DCMAKE_CXX_COMPILER_LAUNCHER=ccache -DCMAKE_C_COMPILER_LAUNCHER=ccache)
 
+mkdir -p "$build"
 CC=clang-14 CXX=clang++-14 cmake -S "$root" -B "$build" -DCMAKE_BUILD_TYPE=RelWithDebInfo -DSLABCAST_FUZZ=ON \
-  -DSLABCAST_BUILD_TESTS=OFF "${launcher[@]}" > "$build.configure.log" 2>&1 || { cat "$build.configure.log"; exit 1; }
+  -DSLABCAST_BUILD_TESTS=OFF "${launcher[@]}" > "$build/configure.log" 2>&1 || { cat "$build/configure.log"; exit 1; }
 cmake --build "$build" -j "$(nproc)" --target slabcast_fuzzers
 
 work=$(mktemp -d /tmp/slabcast-fuzz.XXXXXX)

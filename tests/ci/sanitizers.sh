@@ -38,8 +38,9 @@ case "$kind" in
     ;;
 esac
 
+mkdir -p "$build"
 cmake -S "$root" -B "$build" -DCMAKE_BUILD_TYPE=RelWithDebInfo -DSLABCAST_WERROR=ON -DSLABCAST_SANITIZE=$sanitize \
-  "${launcher[@]}" > "$build.configure.log" 2>&1 || { cat "$build.configure.log"; exit 1; }
+  "${launcher[@]}" > "$build/configure.log" 2>&1 || { cat "$build/configure.log"; exit 1; }
 for t in "${targets[@]}"; do
   cmake --build "$build" -j "$(nproc)" --target "$t"
 done
