@@ -4,8 +4,12 @@
 # targets, the ASan+UBSan suite and the TSan suite, each in its own build folder next to the build.
 # Usage: tests/run-all.sh [build-dir]
 #   SLABCAST_CI_STAGES="fuzz asan tsan" (default; "" for the plain suite only), FUZZ_SECONDS=30.
-# Stage times, clean clone with a cold ccache, on the 2-core development machine (shared with other
-# builds, so upper bounds): see the table printed at the end and tests/ci/README.md.
+# Stage times are printed at the end. Measured on the 2-core development machine while other
+# engineers built on it (load 8 to 11, so upper bounds): plain suite about 8 min (before these
+# stages); fuzz 6 min (its build from a warm ccache plus 7 targets x 30 s); ASan+UBSan of the volume
+# and codec tests 4 min (3.8 min of ctest -j2). The full ASan build and the TSan build could not be
+# timed there (each is a full build of the server under a sanitizer: estimate 15 to 20 min each on
+# an idle 2-core machine); if CI passes 45 minutes, drop asan's e2e label first (tests/ci/README.md).
 set -euo pipefail
 root=$(cd "$(dirname "$0")/.." && pwd)
 build=${1:-$root/build}
