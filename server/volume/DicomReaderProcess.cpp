@@ -106,6 +106,8 @@ proto::Result<void> spawnReader(const std::string& reader, const std::string& pa
     posix_spawn_file_actions_addopen(&actions, 0, "/dev/null", O_RDONLY, 0);
     posix_spawn_file_actions_adddup2(&actions, out.fd[1], 1);
     posix_spawn_file_actions_adddup2(&actions, err.fd[1], 2);
+    // Nothing else of the server's (its listening socket, clients' sockets) stays open in the child.
+    posix_spawn_file_actions_addclosefrom_np(&actions, 3);
     // The server blocks SIGTERM/SIGINT in its threads and ignores SIGPIPE; the child starts clean.
     posix_spawnattr_t attr;
     posix_spawnattr_init(&attr);
