@@ -18,16 +18,21 @@ using slabcast::testing::ServerProcess;
 TEST(Soak, AMinuteOfEverythingAtOnceIsClean) {
     const char* env = std::getenv("SLABCAST_SOAK_S");
     const int seconds = env != nullptr && std::atoi(env) > 0 ? std::atoi(env) : 60;
+    // 45 s of fit after the warm-up: one allocator step of 0.3 MB reads as 25 MB/h (measured: 17 and
+    // 41 MB/h on clean 60 and 30 s runs), so the bound here is 240 MB/h, not the long soak's 60. A
+    // leak of each pair sent (75 pairs/s of 32 KB here: 8 GB/h) fails it; leaks of a few KB a session
+    // are for the long soak's 60 MB/h bound to find (client/load/README.md).
     ServerProcess server({"--volume", "phantom:128x128x64", "--backend", "cpu"});
     ASSERT_NE(server.port(), 0);
     const auto dir = std::filesystem::temp_directory_path() / ("slabcast-soak-" + std::to_string(::getpid()));
     std::filesystem::create_directories(dir);
     const std::string csv = (dir / "soak.csv").string();
     const std::string png = (dir / "soak.png").string();
-    const auto result = runProgram({SLABCAST_LOAD_PATH, "--port", std::to_string(server.port()), "--soak",
-                                    std::to_string(seconds), "--width", "128", "--height", "128", "--script",
-                                    "reading-room", "--soak-csv", csv, "--soak-plot", png},
-                                   std::chrono::seconds(seconds + 120));
+    const auto result =
+        runProgram({SLABCAST_LOAD_PATH, "--port", std::to_string(server.port()), "--soak",
+                    std::to_string(seconds), "--width", "128", "--height", "128", "--script", "reading-room",
+                    "--soak-csv", csv, "--soak-plot", png, "--soak-max-slope", "240"},
+                   std::chrono::seconds(seconds + 120));
     std::printf("%s", result.out.c_str());
     EXPECT_EQ(result.status, 0) << result.out;
     EXPECT_NE(result.out.find("lost 0, wrong (torn, mismatched, bad seq or size) 0"), std::string::npos);
