@@ -5,11 +5,14 @@
 # Usage: tests/run-all.sh [build-dir]
 #   SLABCAST_CI_STAGES="fuzz asan tsan" (default; "" for the plain suite only), FUZZ_SECONDS=30.
 # Stage times are printed at the end. Measured on the 2-core development machine while other
-# engineers built on it (load 8 to 11, so upper bounds): plain suite about 8 min (before these
-# stages); fuzz 6 min (its build from a warm ccache plus 7 targets x 30 s); ASan+UBSan of the volume
-# and codec tests 4 min (3.8 min of ctest -j2). The full ASan build and the TSan build could not be
-# timed there (each is a full build of the server under a sanitizer: estimate 15 to 20 min each on
-# an idle 2-core machine); if CI passes 45 minutes, drop asan's e2e label first (tests/ci/README.md).
+# engineers built on it (load 8 to 11, so upper bounds):
+#   plain ctest -j2: 6.4 min (DicomReaderProcessTest's 1,600 child processes: 5.4 min of it, in
+#     parallel with the rest; SoakTest 1 min);
+#   fuzz: 4.2 min with its build up to date (7 targets x 30 s);
+#   asan, volume and codec tests only: 3.8 min of ctest -j2.
+# The full ASan and the TSan builds could not be timed there (each is a build of the whole server
+# under a sanitizer, 15 to 20 min each on an idle 2-core machine by the plain build's time); if CI
+# passes 45 minutes, drop asan's e2e label first (tests/ci/README.md).
 set -euo pipefail
 root=$(cd "$(dirname "$0")/.." && pwd)
 build=${1:-$root/build}
