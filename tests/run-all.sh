@@ -11,7 +11,7 @@
 #   fuzz: 4.2 min with its build up to date (7 targets x 30 s);
 #   asan, volume and codec tests only: 3.8 min of ctest -j2.
 # The full ASan and the TSan builds could not be timed there (each is a build of the whole server
-# under a sanitizer, 15 to 20 min each on an idle 2-core machine by the plain build's time); if CI
+# under a sanitizer, without ccache hits on a clean clone); time them on an idle machine, and if CI
 # passes 45 minutes, drop asan's e2e label first (tests/ci/README.md).
 set -euo pipefail
 root=$(cd "$(dirname "$0")/.." && pwd)
