@@ -285,12 +285,14 @@ int callback(lws* wsi, lws_callback_reasons reason, void* user, void* in, size_t
             if (c->outbox.empty()) {
                 return 0;
             }
+            // The size is taken before pop_front destroys the message (ASan: heap-use-after-free).
             const std::string& text = c->outbox.front();
-            c->writeBuffer.resize(LWS_PRE + text.size());
-            std::memcpy(c->writeBuffer.data() + LWS_PRE, text.data(), text.size());
-            const int n = lws_write(wsi, c->writeBuffer.data() + LWS_PRE, text.size(), LWS_WRITE_TEXT);
+            const std::size_t bytes = text.size();
+            c->writeBuffer.resize(LWS_PRE + bytes);
+            std::memcpy(c->writeBuffer.data() + LWS_PRE, text.data(), bytes);
+            const int n = lws_write(wsi, c->writeBuffer.data() + LWS_PRE, bytes, LWS_WRITE_TEXT);
             c->outbox.pop_front();
-            if (n < static_cast<int>(text.size())) {
+            if (n < static_cast<int>(bytes)) {
                 return -1;
             }
             if (!c->outbox.empty()) {
