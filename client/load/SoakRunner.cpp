@@ -114,7 +114,8 @@ class Misbehavers {
             ws.close();
             return false;
         }
-        std::string volume = mO.load.volume;
+        // The soak's misbehaving clients all open the first listed volume (or the catalogue's first).
+        std::string volume = mO.load.volumes.empty() ? std::string() : mO.load.volumes.front();
         const auto j = nlohmann::json::parse(hello->payload.begin(), hello->payload.end(), nullptr, false);
         if (volume.empty() && j.is_object() && j.contains("volumes") && !j["volumes"].empty()) {
             volume = j["volumes"][0].value("id", "");
