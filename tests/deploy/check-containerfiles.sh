@@ -81,6 +81,8 @@ else
     for p in slabcast-server slabcast-render slabcast-load; do
       expect "staged $p runs (--help)" bash -c "'$stage/usr/local/bin/$p' --help >/dev/null"
     done
+    expect "staged slabcast-dicom-reader beside the server (the server reads DICOM through it)" \
+      test -x "$stage/usr/local/bin/slabcast-dicom-reader"
     expect "staged the image's configuration" test -s "$stage/etc/slabcast/slabcast.conf"
     list=$stage/usr/share/slabcast/runtime-packages.txt
     expect "the runtime package list is not empty ($(wc -l < "$list") packages)" test -s "$list"
