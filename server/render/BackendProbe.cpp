@@ -302,7 +302,9 @@ proto::Result<ProbeChoice> probeBackends(const std::vector<ProbeCandidate>& cand
                              std::string(candidates.empty() ? " (none to probe)" : "") +
                              (each.empty() ? "" : ": " + each));
     }
-    const ProbeView& timed = probeTimingViews().front();
+    // A copy: a reference into the temporary vector dangled (ASan: heap-use-after-free).
+    const std::vector<ProbeView> timingViews = probeTimingViews();
+    const ProbeView& timed = timingViews.front();
     choice.summary = "auto: chose " + choice.backend + " (" + choice.outcomes[*best].renderer + "); " + each +
                      "; probe: " + std::to_string(timed.view.image.width) + "x" +
                      std::to_string(timed.view.image.height) + " stereo mip, " +

@@ -8,13 +8,18 @@ namespace slabcast::session {
 
 QualityLadder QualityLadder::builtIn() {
     QualityLadder l;
-    // slabcast-bench quality --backend cpu (server/render/README.md, "Speed against accuracy"): the
-    // phantom 512x512x100, 512x512 per eye, mip, lung, mediastinum and bone windows, N = 9 and 45,
-    // straight and rotated. relativeCost is the geometric mean of the accurate setting's ms over this
-    // one's; errors are over every pixel of both eyes of all 12 views.
+    // slabcast-bench quality (server/app-bench/README.md, "The quality table"): the phantom
+    // 512x512x100, 512x512 per eye, mip, the lung, mediastinum and bone windows, N = 9 and 45,
+    // straight and rotated, on the cpu backend (gl's errors are the same to 0.001 count; its cost
+    // ratios are within 15 %). relativeCost is the geometric mean over the four geometries of this
+    // setting's ms over the accurate one's; the errors are over every pixel of both eyes of all 12
+    // views. The raw 8-bit settings on the measured front, most accurate first.
     l.mSteps = {
-        {{1, 1}, 1.0, 0.0, 1, 99},  {{1, 2}, 0.52, 0.0, 0, 99}, {{2, 1}, 0.27, 0.0, 0, 99},
-        {{2, 2}, 0.15, 0.0, 0, 99}, {{2, 3}, 0.11, 0.0, 0, 99}, {{4, 2}, 0.05, 0.0, 0, 99},
+        {{1, 1}, 1.000, 0.000, 1, 88.6},   {{1, 2}, 0.617, 1.135, 204, 35.1},
+        {{2, 1}, 0.369, 2.314, 158, 31.5}, {{2, 2}, 0.243, 2.566, 162, 30.7},
+        {{2, 3}, 0.182, 3.487, 178, 28.3}, {{2, 4}, 0.143, 4.127, 220, 26.4},
+        {{4, 1}, 0.125, 4.168, 183, 27.1}, {{4, 2}, 0.080, 4.314, 183, 26.9},
+        {{4, 3}, 0.052, 4.902, 190, 25.9}, {{4, 4}, 0.040, 5.435, 212, 24.9},
     };
     return l;
 }
