@@ -1,7 +1,7 @@
 // slabcast-bench scale: how a cast's cost grows with the planes per slab (N), with the image size
-// (256 to 2048 square) and with the volume size (the phantom on coarser and finer grids), per backend,
-// every cache off. Prints each sweep with the local exponent between neighbouring points (d log ms /
-// d log x; 1 is linear), fits one exponent per sweep by least squares on log-log, writes scale.json,
+// (256 to 2048 square, as Mpixels an eye) and with the volume size (the phantom on coarser and finer grids),
+// per backend, every cache off. Prints each sweep with the local exponent between neighbouring points (d log
+// ms / d log x; 1 is linear), fits one exponent per sweep by least squares on log-log, writes scale.json,
 // scale.csv and scale.png (log-log, one panel a sweep). Where the local exponent leaves 1, the table
 // says so; server/render/README.md explains the measured bends (fixed per-pair costs at small sizes,
 // the cache and memory bandwidth at large ones).
@@ -133,7 +133,7 @@ int runScale(CommonOptions o) {
             return view;
         };
         std::vector<Sweep> sweeps = {
-            {"planes", "N", {}}, {"image", "pixels a side", {}}, {"volume", "Mvoxels", {}}};
+            {"planes", "N", {}}, {"image", "Mpixels an eye", {}}, {"volume", "Mvoxels", {}}};
         for (int n : planeCounts) {
             auto ms = medianMs(*made->renderer, *id, viewOf(vol, n, baseSize), limits);
             if (!ms) {
@@ -148,7 +148,7 @@ int runScale(CommonOptions o) {
                 std::fprintf(stderr, "slabcast-bench scale: %s\n", ms.error().message.c_str());
                 return 1;
             }
-            sweeps[1].points.push_back({double(size), *ms});
+            sweeps[1].points.push_back({double(size) * size / 1e6, *ms});
         }
         for (const std::string& source : volumes) {
             auto other = volume::loadVolume(source);
@@ -214,7 +214,7 @@ int runScale(CommonOptions o) {
         "set multiplot layout 1,3 title 'slabcast: ms a stereo pair (mip, caches off), log-log'\n"
         "set logscale xy\nset grid\nset key top left\nset ylabel 'ms a pair'\n"
         "set xlabel 'planes per slab N'\nplot " +
-        panels[0] + "\nset xlabel 'image pixels a side (N = 9)'\nplot " + panels[1] +
+        panels[0] + "\nset xlabel 'image Mpixels an eye (N = 9)'\nplot " + panels[1] +
         "\nset xlabel 'volume Mvoxels (N = 9)'\nplot " + panels[2] + "\nunset multiplot\n";
     if (auto p = plotWithGnuplot(dir / "scale.png", script); !p) {
         std::fprintf(stderr, "slabcast-bench scale: %s\n", p.error().message.c_str());

@@ -25,12 +25,15 @@ port=$(sed -n 's/.*ready port=\([0-9]*\).*/\1/p' "$out/server.out")
 thickness=${THICKNESS_MM:-37.5}
 printf '| %-28s | %9s | %11s | %9s | %8s | %8s | %s |\n' "interactive setting" "pairs/s" "interactive/s" "final/s" "p50 ms" "wrong" "steps used"
 printf '|------------------------------|-----------|-------------|-----------|----------|----------|-------|\n'
+runs=0
 run() {
   local label=$1; shift
+  runs=$((runs + 1))
+  local file=$out/run$runs
   local before after
   before=$(curl -s "http://127.0.0.1:$port/metrics" | grep '^slabcast_interactive_pairs_total{' || true)
   "$build/client/load/slabcast-load" --port "$port" --clients 1 --rate 60 --duration "$seconds" \
-    --script "$script" --thickness "$thickness" "$@" --json "$out/$label.json" >"$out/$label.txt" 2>&1 || true
+    --script "$script" --thickness "$thickness" "$@" --json "$file.json" >"$file.txt" 2>&1 || true
   after=$(curl -s "http://127.0.0.1:$port/metrics" | grep '^slabcast_interactive_pairs_total{' || true)
   local steps
   steps=$(join -j1 <(echo "$before" | sed 's/ /\t/' | sort) <(echo "$after" | sed 's/ /\t/' | sort) -t $'\t' 2>/dev/null |
@@ -41,7 +44,7 @@ run() {
     const secs = t.seconds || 1;
     const pi = t.pairs_interactive, pf = t.pairs_final;
     console.log(`| ${process.argv[2].padEnd(28)} | ${(t.pairs_per_s||0).toFixed(1).padStart(9)} | ${(pi/secs).toFixed(1).padStart(11)} | ${(pf/secs).toFixed(1).padStart(9)} | ${(t.latency_ms.p50||0).toFixed(1).padStart(8)} | ${String(t.wrong_pairs).padStart(8)} | ${process.argv[3]} |`);
-  ' "$out/$label.json" "$label" "$steps"
+  ' "$file.json" "$label" "$steps"
 }
 run "adaptive, target 33 ms" --interactive-target-ms 33
 run "fixed scale 1/2" --interactive-scale 2
