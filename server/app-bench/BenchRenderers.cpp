@@ -1,5 +1,7 @@
 #include "BenchRenderers.hpp"
 
+#include <cstdio>
+
 #include "render/Backends.hpp"
 
 namespace slabcast::bench {
@@ -40,6 +42,30 @@ proto::Result<BenchRenderer> makeBenchRenderer(const std::string& label, const s
         return made.error();
     }
     out.renderer = std::move(*made);
+    return out;
+}
+
+ReadyRenderer readyRenderer(const std::string& command, const std::string& label, const std::string& glApi,
+                            const std::shared_ptr<const volume::Volume>& volume) {
+    ReadyRenderer out;
+    auto made =
+        makeBenchRenderer(label, glApi, [](const std::string& s) { std::printf("# %s\n", s.c_str()); });
+    if (!made && made.error().code == proto::ErrorCode::OutOfRange) {
+        std::fprintf(stderr, "slabcast-bench %s: %s\n", command.c_str(), made.error().message.c_str());
+        out.exitCode = 2;  // a misspelt --backend
+        return out;
+    }
+    if (!made) {
+        std::printf("# %s: skipped: %s\n", label.c_str(), made.error().message.c_str());
+        return out;
+    }
+    auto id = made->renderer->addVolume(volume);
+    if (!id) {
+        std::printf("# %s: skipped: %s\n", label.c_str(), id.error().message.c_str());
+        return out;
+    }
+    out.volumeId = *id;
+    out.made = std::move(*made);
     return out;
 }
 

@@ -6,10 +6,12 @@
 
 #include <functional>
 #include <memory>
+#include <optional>
 #include <string>
 #include <vector>
 
 #include "render/RendererFactory.hpp"
+#include "volume/Volume.hpp"
 
 namespace slabcast::bench {
 
@@ -28,5 +30,17 @@ std::vector<std::string> defaultBackendLabels();
 
 proto::Result<BenchRenderer> makeBenchRenderer(const std::string& label, const std::string& glApi,
                                                const std::function<void(const std::string&)>& log);
+
+// What each sub-command does per --backend: the renderer with `volume` resident (its id in
+// `volumeId`). A label that names no backend or knob is bad input: `exitCode` 2, the message on
+// stderr. A renderer that cannot be made here, or cannot hold the volume, is skipped with a "#"
+// line on stdout: no value, exitCode 0.
+struct ReadyRenderer {
+    std::optional<BenchRenderer> made;
+    int volumeId = 0;
+    int exitCode = 0;
+};
+ReadyRenderer readyRenderer(const std::string& command, const std::string& label, const std::string& glApi,
+                            const std::shared_ptr<const volume::Volume>& volume);
 
 }  // namespace slabcast::bench

@@ -66,7 +66,6 @@ int runPaper(CommonOptions o) {
     }
     const volume::Volume& vol = **loaded;
     const std::vector<std::string> labels = o.backends.empty() ? defaultBackendLabels() : o.backends;
-    auto say = [](const std::string& s) { std::printf("# %s\n", s.c_str()); };
     proto::View base = proto::View::defaults();
     base.image.width = base.image.height = o.size;
     const app::BenchLimits limits{
@@ -86,20 +85,15 @@ int runPaper(CommonOptions o) {
     std::string plots;
     int series = 0;
     for (const std::string& label : labels) {
-        auto made = makeBenchRenderer(label, o.glApi, say);
-        if (!made && made.error().code == proto::ErrorCode::OutOfRange) {
-            std::fprintf(stderr, "slabcast-bench %s: %s\n", "paper", made.error().message.c_str());
-            return 2;  // a misspelt --backend
+        ReadyRenderer ready = readyRenderer("paper", label, o.glApi, *loaded);
+        if (ready.exitCode != 0) {
+            return ready.exitCode;
         }
-        if (!made) {
-            std::printf("# %s: skipped: %s\n", label.c_str(), made.error().message.c_str());
+        if (!ready.made) {
             continue;
         }
-        auto id = made->renderer->addVolume(*loaded);
-        if (!id) {
-            std::printf("# %s: skipped: %s\n", label.c_str(), id.error().message.c_str());
-            continue;
-        }
+        BenchRenderer* made = &*ready.made;
+        const int* id = &ready.volumeId;
         std::printf("\n## %s: %s\n", label.c_str(), made->renderer->name().c_str());
         auto tables = app::paperTables(*made->renderer, *id, vol.spacingMm.z, base, limits);
         if (!tables) {

@@ -284,7 +284,6 @@ int runQuality(CommonOptions o) {
     }
     const volume::Volume& vol = **loaded;
     const std::vector<std::string> labels = o.backends.empty() ? defaultQualityLabels() : o.backends;
-    auto say = [](const std::string& s) { std::printf("# %s\n", s.c_str()); };
 
     render::ReferenceRenderer reference;
     auto refId = reference.addVolume(*loaded);
@@ -322,20 +321,15 @@ int runQuality(CommonOptions o) {
     std::vector<SettingResult> results;
     nlohmann::json renderers = nlohmann::json::array();
     for (const std::string& label : labels) {
-        auto made = makeBenchRenderer(label, o.glApi, say);
-        if (!made && made.error().code == proto::ErrorCode::OutOfRange) {
-            std::fprintf(stderr, "slabcast-bench %s: %s\n", "quality", made.error().message.c_str());
-            return 2;  // a misspelt --backend
+        ReadyRenderer ready = readyRenderer("quality", label, o.glApi, *loaded);
+        if (ready.exitCode != 0) {
+            return ready.exitCode;
         }
-        if (!made) {
-            std::printf("# %s: skipped: %s\n", label.c_str(), made.error().message.c_str());
+        if (!ready.made) {
             continue;
         }
-        auto id = made->renderer->addVolume(*loaded);
-        if (!id) {
-            std::printf("# %s: skipped: %s\n", label.c_str(), id.error().message.c_str());
-            continue;
-        }
+        BenchRenderer* made = &*ready.made;
+        const int* id = &ready.volumeId;
         renderers.push_back({{"variant", label}, {"renderer", made->renderer->name()}});
         std::printf("# %s: %s\n", label.c_str(), made->renderer->name().c_str());
         std::fflush(stdout);

@@ -3,8 +3,8 @@
 // per backend, every cache off. Prints each sweep with the local exponent between neighbouring points (d log
 // ms / d log x; 1 is linear), fits one exponent per sweep by least squares on log-log, writes scale.json,
 // scale.csv and scale.png (log-log, one panel a sweep). Where the local exponent leaves 1, the table
-// says so; server/render/README.md explains the measured bends (fixed per-pair costs at small sizes,
-// the cache and memory bandwidth at large ones).
+// says so; server/app-bench/README.md explains the measured bends (fixed per-pair costs at small sizes,
+// reading a larger footprint of each plane from memory at large volumes).
 #include <cmath>
 #include <cstdio>
 #include <fstream>
@@ -97,7 +97,6 @@ int runScale(CommonOptions o) {
     }
     const volume::Volume& vol = **loaded;
     const std::vector<std::string> labels = o.backends.empty() ? defaultBackendLabels() : o.backends;
-    auto say = [](const std::string& s) { std::printf("# %s\n", s.c_str()); };
     const app::BenchLimits limits{
         .maxPairs = o.quick ? 3 : 40, .maxSeconds = o.secondsPerCell * 2, .warmupPairs = 1};
     std::printf("# slabcast-bench scale: %s, mip, stereo, caches off; base %dx%d per eye, N = 9\n",
@@ -111,20 +110,15 @@ int runScale(CommonOptions o) {
     std::string panels[3];
     int series = 0;
     for (const std::string& label : labels) {
-        auto made = makeBenchRenderer(label, o.glApi, say);
-        if (!made && made.error().code == proto::ErrorCode::OutOfRange) {
-            std::fprintf(stderr, "slabcast-bench %s: %s\n", "scale", made.error().message.c_str());
-            return 2;  // a misspelt --backend
+        ReadyRenderer ready = readyRenderer("scale", label, o.glApi, *loaded);
+        if (ready.exitCode != 0) {
+            return ready.exitCode;
         }
-        if (!made) {
-            std::printf("# %s: skipped: %s\n", label.c_str(), made.error().message.c_str());
+        if (!ready.made) {
             continue;
         }
-        auto id = made->renderer->addVolume(*loaded);
-        if (!id) {
-            std::printf("# %s: skipped: %s\n", label.c_str(), id.error().message.c_str());
-            continue;
-        }
+        BenchRenderer* made = &*ready.made;
+        const int* id = &ready.volumeId;
         std::printf("\n## %s: %s\n", label.c_str(), made->renderer->name().c_str());
         auto viewOf = [&](const volume::Volume& v, int planes, int size) {
             proto::View view = app::paperSlabView(proto::View::defaults(), v.spacingMm.z, planes, false,

@@ -18,6 +18,8 @@
 
 #include <nlohmann/json.hpp>
 
+#include "RunCommand.hpp"
+
 #include "ImageError.hpp"
 #include "ParetoFront.hpp"
 
@@ -27,25 +29,10 @@ using nlohmann::json;
 
 namespace {
 
-struct CommandRun {
-    int exitCode = -1;
-    std::string output;
-};
+using slabcast::testing::CommandRun;
 
 CommandRun run(const std::string& args) {
-    const std::string cmd = std::string(SLABCAST_BENCH_EXE) + " " + args + " 2>&1";
-    CommandRun r;
-    FILE* p = popen(cmd.c_str(), "r");
-    if (!p) {
-        return r;
-    }
-    std::array<char, 4096> buf{};
-    while (fgets(buf.data(), buf.size(), p)) {
-        r.output += buf.data();
-    }
-    const int status = pclose(p);
-    r.exitCode = WIFEXITED(status) ? WEXITSTATUS(status) : -1;
-    return r;
+    return slabcast::testing::runCommand(std::string(SLABCAST_BENCH_EXE) + " " + args);
 }
 
 fs::path freshDir(const std::string& name) {

@@ -15,6 +15,8 @@
 #include <OpenImageIO/imageio.h>
 #include <nlohmann/json.hpp>
 
+#include "RunCommand.hpp"
+
 #include "render/ReferenceRenderer.hpp"
 #include "slabcast/proto/ViewCodec.hpp"
 #include "volume/VolumeLoader.hpp"
@@ -24,25 +26,10 @@ using namespace slabcast;
 
 namespace {
 
-struct CommandRun {
-    int exitCode = -1;
-    std::string output;  // stdout and stderr together
-};
+using slabcast::testing::CommandRun;
 
 CommandRun run(const std::string& args) {
-    const std::string cmd = std::string(SLABCAST_RENDER_EXE) + " " + args + " 2>&1";
-    CommandRun r;
-    FILE* p = popen(cmd.c_str(), "r");
-    if (!p) {
-        return r;
-    }
-    std::array<char, 4096> buf{};
-    while (fgets(buf.data(), buf.size(), p)) {
-        r.output += buf.data();
-    }
-    const int status = pclose(p);
-    r.exitCode = WIFEXITED(status) ? WEXITSTATUS(status) : -1;
-    return r;
+    return slabcast::testing::runCommand(std::string(SLABCAST_RENDER_EXE) + " " + args);
 }
 
 struct Image {
