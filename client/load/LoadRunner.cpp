@@ -4,6 +4,8 @@
 #include <chrono>
 #include <cstring>
 #include <deque>
+#include <filesystem>
+#include <fstream>
 #include <map>
 #include <memory>
 #include <optional>
@@ -14,6 +16,7 @@
 #include "slabcast/proto/FrameHeader.hpp"
 #include "slabcast/proto/ProtocolDefinition.hpp"
 #include "slabcast/proto/ReconnectBackoff.hpp"
+#include "slabcast/proto/ViewCodec.hpp"
 
 namespace slabcast::load {
 
@@ -53,6 +56,7 @@ struct Client {
     std::optional<uint32_t> lastPairSeq;
     std::optional<uint32_t> lastDistinctSeq;
     bool finalForLast = false;
+    json openedView;  // the session's full view from its opened message: saved pairs' views start here
     double previousRenderMs = 0;  // the render time in the last pair's header
     bool everOpened = false;      // a session of this client got its first pair
     int connections = 0;          // websockets established, the first one included
@@ -75,6 +79,7 @@ struct Runner {
     // must get the same bytes, from whichever server.
     std::map<std::tuple<std::string, long, bool, int, int>, std::size_t> contentByState;
     nlohmann::json qualityLadder = nlohmann::json::array();  // hello's: interactive pairs' sizes by step
+    std::map<std::pair<bool, int>, std::pair<int, int>> savedBySetting;  // (final, setting) -> seen, saved
     Clock::time_point runStart{};
 };
 
@@ -157,6 +162,52 @@ void tick(lws_sorted_usec_list_t* sul) {
     scheduleNext(c);
 }
 
+// Saves every 5th pair of each (final, setting), at most savePairsPerSetting of each, with the full
+// view it shows: the opened view with the script's patch for its seq.
+void savePair(Client& c, const proto::DecodedFrame& frame) {
+    Runner& r = *c.runner;
+    const proto::FrameHeader& h = frame.header;
+    if (r.options.savePairsDir.empty() || c.openedView.is_null()) {
+        return;
+    }
+    auto& [seen, saved] = r.savedBySetting[{h.isFinal(), static_cast<int>(h.setting)}];
+    if (seen++ % 5 != 0 || saved >= r.options.savePairsPerSetting) {
+        return;
+    }
+    proto::View view;
+    if (!proto::applyViewPatch(view, c.openedView) ||
+        !proto::applyViewPatch(view, scriptView(r.options.script, c.startIndex + static_cast<long>(h.seq)))) {
+        return;
+    }
+    ++saved;
+    const std::string stem = "pair-" + std::to_string(c.index) + "-" + std::to_string(h.seq) +
+                             (h.isFinal() ? "-final" : "-s" + std::to_string(h.setting));
+    const std::filesystem::path dir(r.options.savePairsDir);
+    auto write = [&](const std::string& name, const void* data, std::size_t size) {
+        std::ofstream out(dir / name, std::ios::binary);
+        out.write(static_cast<const char*>(data), static_cast<std::streamsize>(size));
+    };
+    write(stem + "-left.bin", frame.left.data(), frame.left.size());
+    write(stem + "-right.bin", frame.right.data(), frame.right.size());
+    const json meta = {
+        {"volume", c.volume},
+        {"seq", h.seq},
+        {"final", h.isFinal()},
+        {"setting", h.setting == proto::FRAME_SETTING_UNMEASURED ? json() : json(h.setting)},
+        {"reported_error_counts",
+         h.errorCentiCounts == proto::FRAME_ERROR_UNMEASURED ? json() : json(h.errorCentiCounts / 100.0)},
+        {"encoding", std::string(proto::encodingName(h.encoding))},
+        {"width", h.width},
+        {"height", h.height},
+        {"bits", h.bits},
+        {"mono", (h.flags & proto::FRAME_MONO) != 0},
+        {"view", proto::viewToJson(view)},
+        {"left", stem + "-left.bin"},
+        {"right", stem + "-right.bin"}};
+    const std::string text = meta.dump(2);
+    write(stem + ".json", text.data(), text.size());
+}
+
 void onPair(Client& c, std::span<const uint8_t> message) {
     const auto now = Clock::now();
     auto frame = proto::decodeFrame(message);
@@ -212,6 +263,7 @@ void onPair(Client& c, std::span<const uint8_t> message) {
                   " differs from another client's pair of the same state");
         }
     }
+    savePair(c, *frame);
     if (!c.lastDistinctSeq || *c.lastDistinctSeq != h.seq) {
         c.lastDistinctSeq = h.seq;
         if (h.seq > 0) {
@@ -308,6 +360,8 @@ void onText(Client& c, const std::string& text) {
         }
         send(c, open.dump());
         c.phase = Client::Phase::Opening;
+    } else if (type == "opened" && m.contains("view") && m["view"].is_object()) {
+        c.openedView = m["view"];
     } else if (type == "error") {
         c.result.errors++;
         if (c.result.errorSamples.size() < 5) {
@@ -492,7 +546,7 @@ proto::Result<LoadReport> runLoad(const LoadOptions& options) {
         c->runner = &runner;
         c->index = i;
         c->result.client = i;
-        c->startIndex = static_cast<long>(i) * options.stagger;
+        c->startIndex = options.firstIndex + static_cast<long>(i) * options.stagger;
         c->started = c->scheduleOrigin = Clock::now();
         c->attemptsLeft = options.reconnects;
         if (!options.volumes.empty()) {
@@ -550,7 +604,7 @@ std::vector<json> scriptedViews(const LoadOptions& options) {
     views.reserve(static_cast<std::size_t>(perClient) * static_cast<std::size_t>(options.clients));
     for (long seq = 1; seq <= perClient; ++seq) {
         for (int k = 0; k < options.clients; ++k) {
-            views.push_back(scriptView(options.script, static_cast<long>(k) * options.stagger + seq));
+            views.push_back(scriptView(options.script, options.firstIndex + static_cast<long>(k) * options.stagger + seq));
         }
     }
     return views;

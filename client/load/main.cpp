@@ -5,6 +5,7 @@
 #include <arpa/inet.h>
 #include <sys/resource.h>
 
+#include <filesystem>
 #include <fstream>
 #include <iostream>
 
@@ -73,6 +74,9 @@ int main(int argc, char** argv) {
     app.add_option("--samples-per-slice", o.script.samplesPerSlice, "Planes per slice spacing");
     app.add_option("--thickness", o.script.thicknessMm,
                    "Slab thickness in mm (the thickness phase varies it)");
+    app.add_option("--first-index", o.firstIndex,
+                   "Script index client 0 starts at (another run's states are not served from cache)")
+        ->check(CLI::NonNegativeNumber);
     app.add_option("--stagger", o.stagger, "Script offset between clients (0: all look at the same state)");
     app.add_option("--encoding", encoding, "Final pairs' encoding")
         ->check(CLI::IsMember(slabcast::proto::encodingNames()));
@@ -113,12 +117,25 @@ int main(int argc, char** argv) {
         ->check(CLI::PositiveNumber);
     app.add_option("--soak-csv", soakCsv, "Soak: RSS samples as CSV (default soak.csv)");
     app.add_option("--soak-plot", soakPlot, "Soak: a PNG plot of RSS and the fit (gnuplot)");
+    app.add_option("--save-pairs", o.savePairsDir,
+                   "Save pairs as they arrive into this folder (created), with the view each shows: every "
+                   "5th of each quality setting, for slabcast-bench verify-pairs");
+    app.add_option("--save-pairs-per-setting", o.savePairsPerSetting, "At most this many saved per setting")
+        ->check(CLI::Range(1, 10000));
     app.add_option("--json", jsonPath, "Write the report as JSON here");
     app.add_option("--csv", csvPath, "Write per-client rows and the total as CSV here");
     try {
         app.parse(argc, argv);
     } catch (const CLI::ParseError& e) {
         return app.exit(e) == 0 ? 0 : 2;
+    }
+    if (!o.savePairsDir.empty()) {
+        std::error_code ec;
+        std::filesystem::create_directories(o.savePairsDir, ec);
+        if (ec) {
+            std::cerr << "slabcast-load: cannot create " << o.savePairsDir << ": " << ec.message() << "\n";
+            return 2;
+        }
     }
     if (printViews) {
         for (const auto& v : slabcast::load::scriptedViews(o)) {

@@ -24,4 +24,12 @@ int runQuality(CommonOptions options);
 int runPaper(CommonOptions options);
 int runScale(CommonOptions options);
 
+// verify-pairs: pairs slabcast-load --save-pairs saved, measured against the float64 reference.
+struct VerifyPairsOptions {
+    std::string volume = "phantom";  // the volume the server streamed
+    std::filesystem::path pairs;     // the --save-pairs folder
+    std::filesystem::path out;       // JSON of the table; empty: none
+};
+int runVerifyPairs(const VerifyPairsOptions& options);
+
 }  // namespace slabcast::bench

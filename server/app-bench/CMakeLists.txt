@@ -6,15 +6,15 @@ find_package(CLI11 CONFIG QUIET)
 add_library(slabcast_bench STATIC
   BenchRenderers.cpp
   Gnuplot.cpp
-  ImageError.cpp
   PaperBench.cpp
   ParetoFront.cpp
   QualityBench.cpp
-  ScaleBench.cpp)
+  ScaleBench.cpp
+  VerifyPairsBench.cpp)
 add_library(slabcast::bench ALIAS slabcast_bench)
 target_include_directories(slabcast_bench PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
 target_link_libraries(slabcast_bench
-  PUBLIC slabcast::render slabcast::volume slabcast::proto
+  PUBLIC slabcast::render slabcast::volume slabcast::proto slabcast::quality
   PRIVATE slabcast::app slabcast::encode slabcast::oiio slabcast_warnings)
 
 add_executable(slabcast-bench bench_main.cpp)

@@ -19,17 +19,22 @@
 #include "BenchCommands.hpp"
 #include "BenchRenderers.hpp"
 #include "Gnuplot.hpp"
-#include "ImageError.hpp"
 #include "ParetoFront.hpp"
 #include "app/Benchmark.hpp"
 #include "encode/ImageDecoder.hpp"
 #include "encode/ImageEncoder.hpp"
+#include "quality/ImageError.hpp"
 #include "render/QualitySetting.hpp"
 #include "render/ReferenceRenderer.hpp"
 #include "slabcast/proto/ViewCodec.hpp"
 #include "volume/VolumeLoader.hpp"
 
 namespace slabcast::bench {
+
+using quality::combine;
+using quality::compareToReference;
+using quality::ImageError;
+using quality::reportedPsnr;
 
 namespace {
 

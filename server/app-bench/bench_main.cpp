@@ -2,6 +2,7 @@
 //   slabcast-bench quality [--volume V] [--backend B]... --out DIR [--quick]
 //   slabcast-bench paper   [--volume V] [--backend B]... --out DIR [--quick]
 //   slabcast-bench scale   [--volume V] [--backend B]... --out DIR [--quick]
+//   slabcast-bench verify-pairs --volume V --pairs DIR [--out FILE]
 // Each prints a table and writes JSON, CSV and a gnuplot PNG into DIR.
 #include <cstdio>
 
@@ -45,6 +46,15 @@ int main(int argc, char** argv) {
     CLI::App* scale =
         app.add_subcommand("scale", "Cost against N, image size and volume size; fitted exponents");
     common(scale, "bench-out/scale");
+    bench::VerifyPairsOptions verify;
+    CLI::App* verifyPairs = app.add_subcommand(
+        "verify-pairs",
+        "The error of pairs slabcast-load --save-pairs saved, against the float64 reference, "
+        "beside the error the server reported");
+    verifyPairs->add_option("--volume", verify.volume, "The volume the server streamed")
+        ->capture_default_str();
+    verifyPairs->add_option("--pairs", verify.pairs, "The --save-pairs folder")->required();
+    verifyPairs->add_option("--out", verify.out, "Write the table as JSON here");
     try {
         app.parse(argc, argv);
     } catch (const CLI::ParseError& e) {
@@ -53,6 +63,9 @@ int main(int argc, char** argv) {
     if (quality->parsed()) {
         options.out = out.empty() ? "bench-out/quality" : out;
         return bench::runQuality(options);
+    }
+    if (verifyPairs->parsed()) {
+        return bench::runVerifyPairs(verify);
     }
     if (paper->parsed()) {
         options.out = out.empty() ? "bench-out/paper" : out;

@@ -630,6 +630,7 @@ int StreamServer::onWriteable(Connection& c) {
             proto::FrameHeader h = pair.header;
             h.frameId = ++c.frameId;
             h.seq = delivery.pair->seq;
+            h.errorCentiCounts = delivery.pair->errorCentiCounts;
             const auto head = proto::encodeFrameHeader(h);
             const std::size_t size = head.size() + pair.left.size() + pair.right.size();
             c.writeBuffer.resize(LWS_PRE + size);

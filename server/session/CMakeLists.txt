@@ -2,6 +2,7 @@
 # settings, the render workers with their latest-wins session slots, and the server's metrics. No networking here (that is server/net).
 add_library(slabcast_session STATIC
   Catalog.cpp
+  ErrorCalibration.cpp
   QualityLadder.cpp
   StreamSettings.cpp
   ServerMetrics.cpp
@@ -11,4 +12,5 @@ add_library(slabcast::session ALIAS slabcast_session)
 target_include_directories(slabcast_session PUBLIC ${CMAKE_SOURCE_DIR}/server)
 target_link_libraries(slabcast_session
   PUBLIC slabcast::proto slabcast::volume slabcast::render slabcast::encode Threads::Threads
+  PRIVATE slabcast::quality
   PRIVATE slabcast_warnings)

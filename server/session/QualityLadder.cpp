@@ -80,12 +80,14 @@ nlohmann::json QualityLadder::toJson() const {
     return out;
 }
 
-int InteractiveQuality::pick(const QualityLadder& ladder, const Target& target) const {
+int InteractiveQuality::pick(const QualityLadder& ladder, const Target& target,
+                             std::span<const double> errorCounts) const {
     const auto& steps = ladder.steps();
     const int n = static_cast<int>(steps.size());
     auto withinBudget = [&](int i) {
-        return !target.maxErrorCounts ||
-               steps[static_cast<std::size_t>(i)].meanErrorCounts <= *target.maxErrorCounts;
+        const auto k = static_cast<std::size_t>(i);
+        const double error = k < errorCounts.size() ? errorCounts[k] : steps[k].meanErrorCounts;
+        return !target.maxErrorCounts || error <= *target.maxErrorCounts;
     };
     // The cheapest step within the budget (steps run from accurate to cheap; the accurate one always fits).
     int cheapest = 0;

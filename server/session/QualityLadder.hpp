@@ -16,6 +16,7 @@
 // use step 0, the accurate setting.
 
 #include <optional>
+#include <span>
 #include <string>
 #include <vector>
 
@@ -62,8 +63,10 @@ class InteractiveQuality {
         bool any() const { return frameMs || maxErrorCounts; }
     };
 
-    // The step for the next interactive pair.
-    int pick(const QualityLadder& ladder, const Target& target) const;
+    // The step for the next interactive pair. errorCounts, when given, holds each step's error as
+    // measured on the session's volume (ErrorCalibration::errors); else the ladder's errors decide.
+    int pick(const QualityLadder& ladder, const Target& target,
+             std::span<const double> errorCounts = {}) const;
     // A render at `step` took `ms`.
     void observe(const QualityLadder& ladder, int step, double ms);
     // The accurate cast's predicted ms for this session's views; 0 before any render.

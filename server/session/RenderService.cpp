@@ -455,11 +455,15 @@ std::vector<RenderService::Job> RenderService::pickJobs(Worker& w, Clock::time_p
         if (c.quality == Quality::Interactive) {
             const InteractiveQuality::Target target{s.interactiveTargetMs, s.maxErrorCounts};
             render::QualitySetting setting{s.interactiveScale, s.interactivePlaneStep};
+            const std::vector<double> errors = mCalibration[slot.request.volumeIndex].errors(mLadder);
             if (target.any()) {
-                job.ladderStep = slot.quality.pick(mLadder, target);
+                job.ladderStep = slot.quality.pick(mLadder, target, errors);
                 setting = mLadder.steps()[static_cast<std::size_t>(job.ladderStep)].setting;
             } else {
                 job.ladderStep = mLadder.find(setting).value_or(-1);
+            }
+            if (job.ladderStep > 0) {
+                job.errorCounts = errors[static_cast<std::size_t>(job.ladderStep)];
             }
             job.effectiveView = render::applySetting(slot.request.view, setting);
             job.encoding = s.interactiveEncoding;
@@ -467,6 +471,8 @@ std::vector<RenderService::Job> RenderService::pickJobs(Worker& w, Clock::time_p
             job.encoding = s.finalEncoding;
         }
         job.jpegQuality = job.encoding == Encoding::Jpeg ? s.jpegQuality : 0;
+        job.calibrationKey =
+            std::to_string(slot.request.volumeIndex) + "|" + proto::viewToJson(slot.request.view).dump();
         job.renderKey =
             std::to_string(slot.request.volumeIndex) + "|" + proto::viewToJson(job.effectiveView).dump();
         job.encodeKey = job.renderKey + "|" + std::to_string(static_cast<int>(job.encoding)) + "|" +
@@ -704,6 +710,12 @@ void RenderService::renderLoop(Worker& w) {
     }
 }
 
+uint16_t RenderService::reportedCentiCounts(const Job& job) {
+    const int step = job.quality == Quality::Final ? 0 : job.ladderStep;
+    return step <= 0 ? (step < 0 ? proto::FRAME_ERROR_UNMEASURED : 0)
+                     : static_cast<uint16_t>(std::min(65534.0, std::round(100 * job.errorCounts)));
+}
+
 void RenderService::encodeLoop(Worker& w) {
     encode::ImageEncoder encoder;
     std::unique_lock lock(mMutex);
@@ -716,15 +728,32 @@ void RenderService::encodeLoop(Worker& w) {
         EncodeWork work = std::move(*w.encodeSlot);
         w.encodeSlot.reset();
         // Being encoded now: the render thread may render these sessions' next requests meanwhile.
+        // A final pair of the view a session's last interactive pair showed measures that pair's step.
+        std::vector<std::pair<int, Slot::ShownInteractive>> toCalibrate;  // volume index, the pair
         for (const Job& job : work.jobs) {
             if (const auto it = mSlots.find(job.sessionId); it != mSlots.end()) {
-                it->second.rendering = false;
+                Slot& slot = it->second;
+                slot.rendering = false;
+                if (job.quality == Quality::Final && work.images && slot.lastInteractive &&
+                    slot.lastInteractive->viewKey == job.calibrationKey) {
+                    toCalibrate.emplace_back(job.request.volumeIndex, std::move(*slot.lastInteractive));
+                    slot.lastInteractive.reset();
+                }
             }
         }
         w.encoderFree.notify_one();
         notifyRenderers();
         lock.unlock();
 
+        std::vector<std::pair<int, std::pair<int, double>>> calibrated;  // volume index, step, error
+        for (const auto& [volumeIndex, shown] : toCalibrate) {
+            const bool mono = work.jobs.front().effectiveView.stereo.parallaxDeg == 0;
+            if (auto e = shownPairError(*shown.images, *work.images, mono)) {
+                calibrated.push_back({volumeIndex, {shown.step, *e}});
+            }
+        }
+        // The images of an interactive pair on the ladder, kept for the final that may measure it.
+        std::shared_ptr<const render::StereoPair> interactiveImages;
         std::optional<proto::Error>& failure = work.failure;
         for (const Job& job : work.jobs) {
             if (failure || work.encoded.count(job.encodeKey) || !work.images) {
@@ -768,12 +797,7 @@ void RenderService::encodeLoop(Worker& w) {
             // The ladder step (0, the accurate setting, for final pairs) and its measured mean error.
             const int step = job.quality == Quality::Final ? 0 : job.ladderStep;
             h.setting = step < 0 ? proto::FRAME_SETTING_UNMEASURED : static_cast<uint8_t>(step);
-            h.errorCentiCounts =
-                step <= 0
-                    ? (step < 0 ? proto::FRAME_ERROR_UNMEASURED : 0)
-                    : static_cast<uint16_t>(std::min(
-                          65534.0,
-                          std::round(100 * mLadder.steps()[static_cast<std::size_t>(step)].meanErrorCounts)));
+            h.errorCentiCounts = reportedCentiCounts(job);
             putCached(job.encodeKey, pair);
             work.encoded[job.encodeKey] = std::move(pair);
         }
@@ -782,6 +806,9 @@ void RenderService::encodeLoop(Worker& w) {
         }
 
         lock.lock();
+        for (const auto& [volumeIndex, measurement] : calibrated) {
+            mCalibration[volumeIndex].observe(measurement.first, measurement.second);
+        }
         bool delivered = false;
         for (std::size_t i = 0; i < work.jobs.size(); ++i) {
             const Job& job = work.jobs[i];
@@ -811,7 +838,16 @@ void RenderService::encodeLoop(Worker& w) {
                     !work.stats.fromProjectionCache) {
                     slot.quality.observe(mLadder, job.ladderStep, work.renderUs / 1000.0);
                 }
-                slot.outbox = OutgoingPair{work.encoded.at(job.encodeKey), job.request.seq};
+                if (job.quality == Quality::Interactive && job.ladderStep > 0 && work.images) {
+                    if (!interactiveImages) {
+                        interactiveImages = std::make_shared<const render::StereoPair>(*work.images);
+                    }
+                    slot.lastInteractive =
+                        Slot::ShownInteractive{job.calibrationKey, job.ladderStep, interactiveImages};
+                }
+                // (A cached pair's header has the error reported when it was encoded; the one now is sent.)
+                slot.outbox =
+                    OutgoingPair{work.encoded.at(job.encodeKey), job.request.seq, reportedCentiCounts(job)};
                 if (i > 0) {
                     mMetrics.renderShares++;
                 }

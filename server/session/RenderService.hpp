@@ -44,7 +44,9 @@
 // plane step, or with a target the step of the quality ladder its InteractiveQuality picks from the
 // render times it measured: QualityLadder.hpp); once idleFinal passes without a command, the worker
 // makes the final pair: the accurate setting, full size, final encoding. Each pair's header names
-// the ladder step that made it and that step's measured error.
+// the ladder step that made it and that step's measured error: measured on this volume once a final
+// pair has shown the view an interactive pair of that step showed (ErrorCalibration), the ladder's
+// until then.
 //
 // Threads: submit/addSession/removeSession/take/takeReady are for the service thread (any one
 // thread, in fact). Each worker's render thread renders; its encoder thread encodes the group just
@@ -69,6 +71,7 @@
 
 #include "render/Renderer.hpp"
 #include "session/Catalog.hpp"
+#include "session/ErrorCalibration.hpp"
 #include "session/QualityLadder.hpp"
 #include "session/ServerMetrics.hpp"
 #include "session/StreamSettings.hpp"
@@ -89,6 +92,9 @@ struct EncodedPair {
 struct OutgoingPair {
     std::shared_ptr<const EncodedPair> pair;
     uint32_t seq = 0;
+    // The header's error_centicounts for this delivery: the error of its step as known now (a pair
+    // from the cache was encoded before its step was measured on the volume).
+    uint16_t errorCentiCounts = 0;
 };
 
 struct SessionRequest {
@@ -173,6 +179,14 @@ class RenderService {
         InteractiveQuality quality;  // the adaptive pick's measured costs
         int worker = -1;             // assigned when it opens a volume
         uint64_t retriedAt = 0;      // the version last moved to another worker after a backend_error
+        // The images of its last interactive pair on the ladder, kept until a final pair of the same
+        // view measures that step's error on this volume.
+        struct ShownInteractive {
+            std::string viewKey;  // the Job's calibrationKey
+            int step = 0;
+            std::shared_ptr<const render::StereoPair> images;
+        };
+        std::optional<ShownInteractive> lastInteractive;
     };
 
     struct Job {
@@ -186,7 +200,9 @@ class RenderService {
         std::string encodeKey;
         proto::Encoding encoding = proto::Encoding::Raw;
         int jpegQuality = 0;
-        int ladderStep = 0;  // the quality ladder step rendered; -1: a fixed setting not on the ladder
+        int ladderStep = 0;      // the quality ladder step rendered; -1: a fixed setting not on the ladder
+        double errorCounts = 0;  // the step's error reported in the header (ErrorCalibration or the ladder's)
+        std::string calibrationKey;  // the volume and the full-quality view: which final measures which pair
     };
 
     // What the render thread hands the encoder thread: one group's render (or its failure) and the
@@ -245,6 +261,9 @@ class RenderService {
     void onStoreChange();
     void updateStoreMetrics();
     std::shared_ptr<const EncodedPair> findCached(const std::string& key);
+    // The header's error_centicounts for a job: 0 for the accurate step, the step's error, or
+    // FRAME_ERROR_UNMEASURED for a fixed setting off the ladder.
+    static uint16_t reportedCentiCounts(const Job& job);
     void putCached(const std::string& key, std::shared_ptr<const EncodedPair> pair);
 
     const Catalog& mCatalog;
@@ -253,6 +272,7 @@ class RenderService {
     RenderServiceOptions mOptions;
     std::chrono::milliseconds mIdleFinal;
     const QualityLadder mLadder;
+    std::map<int, ErrorCalibration> mCalibration;  // per volume index, under mMutex
     VolumeStore mStore;
     std::function<void()> mWake;
 

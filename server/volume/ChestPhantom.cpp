@@ -236,6 +236,17 @@ class NoiseTable {
   public:
     NoiseTable(uint32_t seed, double sigma)
         : mKey(PhantomRandom::mix(static_cast<uint64_t>(seed) ^ 0x6E6F697365ull)) {
+        fill(seed, sigma);
+    }
+
+    // The white noise draw of one voxel, in the table's units.
+    int draw(std::size_t index) const {
+        const uint64_t h = PhantomRandom::hash(mKey, index >> 2);
+        return mValues[(h >> (16 * (index & 3))) & 0xFFFF];
+    }
+
+  private:
+    void fill(uint32_t seed, double sigma) {
         PhantomRandom random(PhantomRandom::mix(static_cast<uint64_t>(seed) ^ 0x7461626C65ull));
         for (std::size_t n = 0; n < mValues.size(); n += 2) {
             double a = 0, b = 0;
@@ -245,18 +256,6 @@ class NoiseTable {
         }
     }
 
-    // Adds noise to the voxels [first, first + count) of the volume, whose first voxel is out[0].
-    void add(int16_t* out, std::size_t first, std::size_t count) const {
-        for (std::size_t n = 0; n < count; ++n) {
-            const std::size_t index = first + n;
-            const uint64_t h = PhantomRandom::hash(mKey, index >> 2);
-            const int noise = mValues[(h >> (16 * (index & 3))) & 0xFFFF];
-            out[n] =
-                static_cast<int16_t>(std::clamp(out[n] + noise, int(PHANTOM_MIN_HU), int(PHANTOM_MAX_HU)));
-        }
-    }
-
-  private:
     static int16_t toHu(double v) {
         return static_cast<int16_t>(std::clamp(std::floor(v + 0.5), -32767.0, 32767.0));
     }
@@ -264,6 +263,57 @@ class NoiseTable {
     uint64_t mKey;
     std::array<int16_t, 65536> mValues{};
 };
+
+int16_t addClipped(int16_t value, int noise) {
+    return static_cast<int16_t>(std::clamp(value + noise, int(PHANTOM_MIN_HU), int(PHANTOM_MAX_HU)));
+}
+
+// Adds white noise (the table drawn at sigma) to the voxels [first, first + count), out[0] first.
+void addWhiteNoise(const NoiseTable& table, int16_t* out, std::size_t first, std::size_t count) {
+    for (std::size_t n = 0; n < count; ++n) {
+        out[n] = addClipped(out[n], table.draw(first + n));
+    }
+}
+
+// Reconstruction-kernel noise (PhantomNoise::Kernel) for one slice of nx * ny voxels whose first is
+// voxel index first: the white draws (table drawn at KERNEL_TABLE_SIGMA) filtered by the separable
+// binomial [1 4 6 4 1] along x, then y, edges replicated. All in integers, so every machine gets the
+// same voxels; the one floating-point step (the scale) is a correctly rounded multiply.
+constexpr double KERNEL_TABLE_SIGMA = 1000;
+// The filter's gain on the standard deviation of white noise: sqrt(sum of squared taps) per axis,
+// sqrt(70) each, so 70 for both.
+constexpr double KERNEL_NOISE_GAIN = 70;
+
+void addKernelNoise(const NoiseTable& table, double sigma, int16_t* out, std::size_t first, int nx, int ny) {
+    static constexpr std::array<int, 5> TAPS{1, 4, 6, 4, 1};
+    const std::size_t count = static_cast<std::size_t>(nx) * ny;
+    std::vector<int32_t> white(count), alongX(count);
+    for (std::size_t n = 0; n < count; ++n) {
+        white[n] = table.draw(first + n);
+    }
+    const auto at = [](int i, int size) { return std::clamp(i, 0, size - 1); };
+    for (int y = 0; y < ny; ++y) {
+        const int32_t* row = white.data() + static_cast<std::size_t>(y) * nx;
+        for (int x = 0; x < nx; ++x) {
+            int32_t sum = 0;
+            for (int t = 0; t < 5; ++t) {
+                sum += TAPS[t] * row[at(x + t - 2, nx)];
+            }
+            alongX[static_cast<std::size_t>(y) * nx + x] = sum;
+        }
+    }
+    const double scale = sigma / (KERNEL_TABLE_SIGMA * KERNEL_NOISE_GAIN);
+    for (int y = 0; y < ny; ++y) {
+        for (int x = 0; x < nx; ++x) {
+            int64_t sum = 0;
+            for (int t = 0; t < 5; ++t) {
+                sum += TAPS[t] * int64_t{alongX[static_cast<std::size_t>(at(y + t - 2, ny)) * nx + x]};
+            }
+            const std::size_t n = static_cast<std::size_t>(y) * nx + x;
+            out[n] = addClipped(out[n], static_cast<int>(std::floor(static_cast<double>(sum) * scale + 0.5)));
+        }
+    }
+}
 
 }  // namespace
 
@@ -288,15 +338,19 @@ Volume makeChestPhantom(const PhantomOptions& options) {
     static const PhantomAnatomy anatomy;
     const SlicePainter painter(anatomy, v.dims, v.spacingMm);
     const double sigma = std::isfinite(options.noiseHu) ? std::max(0.0, options.noiseHu) : 0.0;
-    const auto noise = sigma > 0 ? std::make_unique<NoiseTable>(options.seed, sigma) : nullptr;
+    const bool kernel = options.noise == PhantomNoise::Kernel;
+    const auto noise =
+        sigma > 0 ? std::make_unique<NoiseTable>(options.seed, kernel ? KERNEL_TABLE_SIGMA : sigma) : nullptr;
     const std::size_t sliceVoxels = static_cast<std::size_t>(v.dims.x) * v.dims.y;
 
     const auto paintSlices = [&](int k0, int k1) {
         for (int k = k0; k < k1; ++k) {
             const std::size_t first = static_cast<std::size_t>(k) * sliceVoxels;
             painter.paint(k, v.hu.data() + first);
-            if (noise) {
-                noise->add(v.hu.data() + first, first, sliceVoxels);
+            if (noise && kernel) {
+                addKernelNoise(*noise, sigma, v.hu.data() + first, first, v.dims.x, v.dims.y);
+            } else if (noise) {
+                addWhiteNoise(*noise, v.hu.data() + first, first, sliceVoxels);
             }
         }
     };

@@ -11,11 +11,21 @@
 
 namespace slabcast::volume {
 
+// How the noise is correlated. White is independent per voxel, the hardest case for every reduced
+// setting (a MIP picks the noise's maxima, which neither half size nor skipped planes keep). A CT
+// scanner's noise is not white: filtered back-projection with a standard reconstruction kernel
+// correlates it within a slice over about two pixels (its noise power spectrum peaks at mid
+// frequencies and falls to near 0 at Nyquist), while slices 2.5 mm apart stay nearly independent.
+// Kernel models that: white noise smoothed in-plane by a 5-tap binomial filter, then scaled back to
+// the same standard deviation.
+enum class PhantomNoise { White, Kernel };
+
 struct PhantomOptions {
     glm::ivec3 dims{512, 512, 100};
     glm::dvec3 spacingMm{0.7, 0.7, 2.5};
     uint32_t seed = 1;
     double noiseHu = 20;  // standard deviation of the scanner-like noise
+    PhantomNoise noise = PhantomNoise::White;
 };
 
 // The anatomy (PhantomAnatomy.hpp) is defined in mm about the volume's centre, so any dims and spacing

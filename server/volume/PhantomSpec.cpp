@@ -24,8 +24,9 @@ bool parseWhole(std::string_view text, T& out) {
 proto::Error badSpec(const std::string& source, const std::string& why) {
     return proto::makeError(proto::ErrorCode::BadField,
                             "'" + source + "': " + why +
-                                " (expected phantom, phantom:NXxNYxNZ or phantom:NXxNYxNZ:SEED, e.g. "
-                                "phantom:256x256x64:7)");
+                                " (expected phantom, phantom:NXxNYxNZ, phantom:NXxNYxNZ:SEED or "
+                                "phantom:NXxNYxNZ:SEED:NOISE with NOISE white, kernel or none, e.g. "
+                                "phantom:256x256x64:7 or phantom:512x512x100:1:kernel)");
 }
 
 }  // namespace
@@ -46,7 +47,21 @@ proto::Result<PhantomOptions> parsePhantomSpec(const std::string& source) {
     std::string_view dimsText = rest;
     if (const auto colon = rest.find(':'); colon != std::string_view::npos) {
         dimsText = rest.substr(0, colon);
-        const std::string_view seedText = rest.substr(colon + 1);
+        std::string_view seedText = rest.substr(colon + 1);
+        if (const auto second = seedText.find(':'); second != std::string_view::npos) {
+            const std::string_view noiseText = seedText.substr(second + 1);
+            seedText = seedText.substr(0, second);
+            if (noiseText == "white") {
+                options.noise = PhantomNoise::White;
+            } else if (noiseText == "kernel") {
+                options.noise = PhantomNoise::Kernel;
+            } else if (noiseText == "none") {
+                options.noiseHu = 0;
+            } else {
+                return badSpec(source,
+                               "the noise '" + std::string(noiseText) + "' is not white, kernel or none");
+            }
+        }
         if (!parseWhole(seedText, options.seed)) {
             return badSpec(source, "the seed '" + std::string(seedText) +
                                        "' is not a decimal number in [0, 4294967295]");

@@ -1,6 +1,8 @@
 #pragma once
 // The built-in phantom's source strings: "phantom" (the default 512 x 512 x 100), "phantom:NXxNYxNZ"
-// and "phantom:NXxNYxNZ:SEED". Each size is 1..MAX_PHANTOM_DIM; the seed is a decimal uint32.
+// "phantom:NXxNYxNZ:SEED" and "phantom:NXxNYxNZ:SEED:NOISE". Each size is 1..MAX_PHANTOM_DIM; the seed
+// is a decimal uint32; NOISE is white (the default), kernel (a reconstruction kernel's in-plane
+// correlation, PhantomNoise) or none.
 
 #include <string>
 

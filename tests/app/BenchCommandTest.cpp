@@ -20,8 +20,8 @@
 
 #include "RunCommand.hpp"
 
-#include "ImageError.hpp"
 #include "ParetoFront.hpp"
+#include "quality/ImageError.hpp"
 
 namespace fs = std::filesystem;
 using namespace slabcast;
@@ -73,11 +73,11 @@ render::GreyImage flat(int w, int h, uint16_t v, int bits = 8) {
 }
 
 TEST(ImageError, IdenticalImagesHaveNoError) {
-    auto e = bench::compareToReference(flat(32, 32, 100), flat(32, 32, 100));
+    auto e = quality::compareToReference(flat(32, 32, 100), flat(32, 32, 100));
     ASSERT_TRUE(e.hasValue()) << e.error().message;
     EXPECT_EQ(e->maxCounts, 0);
     EXPECT_EQ(e->meanAbsCounts, 0);
-    EXPECT_EQ(bench::reportedPsnr(e->psnrDb), 99);
+    EXPECT_EQ(quality::reportedPsnr(e->psnrDb), 99);
     EXPECT_NEAR(e->ssim, 1.0, 1e-9);
     EXPECT_EQ(e->shareOver1, 0);
 }
@@ -88,7 +88,7 @@ TEST(ImageError, KnownDifferencesAreMeasuredInCounts) {
     for (std::size_t i = 0; i < a.pixels.size(); i += 2) {
         a.pixels[i] = 102;
     }
-    auto e = bench::compareToReference(a, b);
+    auto e = quality::compareToReference(a, b);
     ASSERT_TRUE(e.hasValue());
     EXPECT_NEAR(e->maxCounts, 2, 1e-6);
     EXPECT_NEAR(e->meanAbsCounts, 1, 1e-6);
@@ -97,14 +97,14 @@ TEST(ImageError, KnownDifferencesAreMeasuredInCounts) {
     EXPECT_NEAR(e->shareOver1, 0.5, 1e-9);
     EXPECT_LT(e->ssim, 1.0);
     // 16-bit images are compared in 8-bit counts: 257 16-bit counts are one.
-    auto e16 = bench::compareToReference(flat(8, 8, 257 * 50, 16), flat(8, 8, 257 * 49, 16));
+    auto e16 = quality::compareToReference(flat(8, 8, 257 * 50, 16), flat(8, 8, 257 * 49, 16));
     ASSERT_TRUE(e16.hasValue());
     EXPECT_NEAR(e16->meanAbsCounts, 1, 1e-6);
     EXPECT_EQ(e16->shareOver1, 0);
 }
 
 TEST(ImageError, ASmallerImageIsUpscaledFirst) {
-    auto e = bench::compareToReference(flat(16, 16, 80), flat(64, 64, 80));
+    auto e = quality::compareToReference(flat(16, 16, 80), flat(64, 64, 80));
     ASSERT_TRUE(e.hasValue());
     EXPECT_EQ(e->pixels, 64u * 64u);
     EXPECT_NEAR(e->maxCounts, 0, 1e-6);

@@ -2,7 +2,9 @@
 // frame-time target the server picks ladder steps per session and each interactive pair's header
 // names the step and its measured error; with a fixed scale and plane step the header names that
 // step; every final pair is the accurate setting (step 0, error 0) at full size; stats and /metrics
-// count interactive pairs by step.
+// count interactive pairs by step. A final pair of the view the last interactive pair showed measures
+// that step's error on the volume: later pairs of the step report the measured error, which the test
+// measures itself from the two pairs it received.
 #include <gtest/gtest.h>
 
 #include <chrono>
@@ -11,6 +13,7 @@
 
 #include "IntegrationSupport.hpp"
 #include "ServerProcess.hpp"
+#include "session/ErrorCalibration.hpp"
 
 namespace slabcast::testing {
 namespace {
@@ -25,11 +28,20 @@ struct Seen {
     std::map<int, int> bySetting;  // header setting -> interactive pairs
     std::optional<proto::FrameHeader> last;
     bool finalAfterLast = false;
+    int measuredReports = 0;  // interactive pairs whose reported error was a measured one
+    double maxReportedCounts = 0;
+};
+
+// What the server should report for each step: the ladder's error until a final pair has measured
+// it, then the measurement, tracked here from the pairs this client received.
+struct ExpectedErrors {
+    session::ErrorCalibration measured;
+    std::optional<DecodedPair> lastInteractive;
 };
 
 // Sends `views` view commands 15 ms apart (well inside --idle-final-ms 400, so the pairs between are
 // interactive), reading every pair, then waits for the final pair of the last one.
-Seen drag(TestClient& client, uint32_t firstSeq, int views, const json& ladder) {
+Seen drag(TestClient& client, uint32_t firstSeq, int views, const json& ladder, ExpectedErrors& expected) {
     Seen seen;
     uint32_t seq = firstSeq;
     auto readAvailable = [&](std::chrono::milliseconds wait) {
@@ -44,6 +56,17 @@ Seen drag(TestClient& client, uint32_t firstSeq, int views, const json& ladder) 
                 EXPECT_EQ(h.setting, 0) << "a final pair is the accurate setting";
                 EXPECT_EQ(h.errorCentiCounts, 0);
                 EXPECT_EQ(h.width, 96u);
+                // The final of the view the last interactive pair showed measures that pair's step.
+                auto& last = expected.lastInteractive;
+                if (last && last->header.seq == h.seq) {
+                    const bool mono = (h.flags & proto::FRAME_MONO) != 0;
+                    auto e = session::shownPairError(last->images, pair->images, mono);
+                    EXPECT_TRUE(e.hasValue());
+                    if (e) {
+                        expected.measured.observe(last->header.setting, *e);
+                    }
+                }
+                last.reset();
                 seen.finalAfterLast = h.seq == seq;
                 if (seen.finalAfterLast) {
                     return;
@@ -57,8 +80,15 @@ Seen drag(TestClient& client, uint32_t firstSeq, int views, const json& ladder) 
                 EXPECT_LT(h.setting, ladder.size());
                 const json& step = ladder.at(h.setting);
                 EXPECT_EQ(h.width, 96u / step.at("scale").get<unsigned>());
-                EXPECT_NEAR(h.errorCentiCounts, std::round(100 * step.at("mean_error_counts").get<double>()),
-                            1.0);
+                seen.maxReportedCounts = std::max(seen.maxReportedCounts, h.errorCentiCounts / 100.0);
+                const auto measured = expected.measured.measured(h.setting);
+                seen.measuredReports += measured ? 1 : 0;
+                const double want = measured ? *measured : step.at("mean_error_counts").get<double>();
+                EXPECT_NEAR(h.errorCentiCounts, std::round(100 * want), 1.0)
+                    << "step " << int(h.setting) << (measured ? ", measured" : ", the ladder's");
+                if (h.setting > 0) {
+                    expected.lastInteractive = std::move(*pair);
+                }
             }
             wait = 1ms;
         }
@@ -101,22 +131,36 @@ TEST(AdaptiveQuality, LadderStepsForInteractivePairsAndTheAccurateSettingForFina
     EXPECT_TRUE(settings->at("max_error_counts").is_null());
     client->sendJson({{"type", "open"}, {"volume", SMALL_PHANTOM_ID}, {"view", WIDE_VIEW}});
     ASSERT_TRUE(waitFinal(*client, 0));
-    Seen cheap = drag(*client, 0, 25, ladder);
+    ExpectedErrors expected;
+    Seen cheap = drag(*client, 0, 25, ladder, expected);
     EXPECT_TRUE(cheap.finalAfterLast);
     ASSERT_GT(cheap.interactive, 0);
     const int cheapest = static_cast<int>(ladder.size()) - 1;
     EXPECT_GT(cheap.bySetting[cheapest], 0) << "the cheapest step was never used";
+    // A budget no step exceeds: the cheapest step for every interactive pair (a 1 ms target is met by
+    // the accurate step on this small image when the machine is idle). The drag's final shows the
+    // view of its last interactive pair: the step is measured now, and the next drag's pairs of it
+    // report the measurement.
+    client->sendJson({{"type", "settings"}, {"interactive_target_ms", nullptr}, {"max_error_counts", 255}});
+    auto budgetAll = client->nextJson();
+    ASSERT_TRUE(budgetAll);
+    ASSERT_EQ(budgetAll->at("type"), "settings") << budgetAll->dump();
+    Seen calibrating = drag(*client, 50, 10, ladder, expected);
+    EXPECT_EQ(calibrating.bySetting.size(), 1u);
+    ASSERT_TRUE(expected.measured.measured(cheapest)) << "no final pair measured the cheapest step";
+    Seen again = drag(*client, 70, 10, ladder, expected);
+    EXPECT_EQ(again.measuredReports, again.interactive);
 
     // An error budget alone: the cheapest step within it.
     const double budget = ladder[1].at("mean_error_counts").get<double>();
     client->sendJson(
         {{"type", "settings"}, {"interactive_target_ms", nullptr}, {"max_error_counts", budget}});
     ASSERT_TRUE(client->nextJson());
-    Seen budgeted = drag(*client, 100, 20, ladder);
+    Seen budgeted = drag(*client, 100, 20, ladder, expected);
     ASSERT_GT(budgeted.interactive, 0);
-    for (const auto& [setting, n] : budgeted.bySetting) {
-        EXPECT_LE(ladder.at(setting).at("mean_error_counts").get<double>(), budget) << setting;
-    }
+    // Each pair's step was within the budget by its error as known when it was picked (measured on
+    // this volume where it had been), which its header reports.
+    EXPECT_LE(budgeted.maxReportedCounts, budget + 0.01);
 
     // No target: the fixed scale and plane step, named by their ladder step when it has one.
     client->sendJson({{"type", "settings"},
@@ -124,7 +168,7 @@ TEST(AdaptiveQuality, LadderStepsForInteractivePairsAndTheAccurateSettingForFina
                       {"interactive_scale", 2},
                       {"interactive_plane_step", 1}});
     ASSERT_TRUE(client->nextJson());
-    Seen fixed = drag(*client, 200, 20, ladder);
+    Seen fixed = drag(*client, 200, 20, ladder, expected);
     ASSERT_GT(fixed.interactive, 0);
     int s2p1 = -1;
     for (std::size_t i = 0; i < ladder.size(); ++i) {

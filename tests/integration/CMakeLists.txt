@@ -20,7 +20,8 @@ slabcast_add_gtest(PrometheusTextTest SOURCES PrometheusTextTest.cpp LIBS slabca
 add_dependencies(LoadToolTest slabcast-server slabcast-load)
 
 slabcast_add_gtest(AdaptiveQualityTest SOURCES AdaptiveQualityTest.cpp
-  LIBS slabcast_test_net slabcast::encode slabcast::render slabcast::volume LABELS integration TIMEOUT 180)
+  LIBS slabcast_test_net slabcast::encode slabcast::render slabcast::volume slabcast::session LABELS integration
+  TIMEOUT 180)
 add_dependencies(AdaptiveQualityTest slabcast-server)
 
 slabcast_add_gtest(RenderWorkersTest SOURCES RenderWorkersTest.cpp

@@ -148,6 +148,47 @@ TEST(ChestPhantom, NoiseHasTheRequestedStandardDeviation) {
     }
 }
 
+// Kernel noise: the same standard deviation as white noise, correlated with its in-plane neighbours as
+// the binomial filter predicts (for taps b, the lag-1 correlation per axis is sum b_i b_(i+1) / sum b_i^2
+// = 56 / 70 = 0.8), and still independent between slices. White noise's lag-1 correlation is 0.
+TEST(ChestPhantom, KernelNoiseIsCorrelatedInPlaneOnly) {
+    const glm::ivec3 dims{128, 128, 40};
+    const Volume clean = makeChestPhantom(boxOptions(dims, 0));
+    for (const PhantomNoise kind : {PhantomNoise::White, PhantomNoise::Kernel}) {
+        PhantomOptions o = boxOptions(dims, 20);
+        o.noise = kind;
+        const Volume noisy = makeChestPhantom(o);
+        EXPECT_EQ(noisy.hu, makeChestPhantom(o).hu) << "deterministic";
+        const auto d = [&](int x, int y, int z) {
+            const std::size_t q = (static_cast<std::size_t>(z) * dims.y + y) * dims.x + x;
+            return double(noisy.hu[q]) - clean.hu[q];
+        };
+        const auto inside = [&](int x, int y, int z) {
+            const std::size_t q = (static_cast<std::size_t>(z) * dims.y + y) * dims.x + x;
+            return clean.hu[q] > -700 && clean.hu[q] < 2000;
+        };
+        double s00 = 0, sx = 0, sz = 0;
+        std::size_t n = 0;
+        for (int z = 0; z + 1 < dims.z; ++z) {
+            for (int y = 0; y < dims.y; ++y) {
+                for (int x = 0; x + 1 < dims.x; ++x) {
+                    if (inside(x, y, z) && inside(x + 1, y, z) && inside(x, y, z + 1)) {
+                        s00 += d(x, y, z) * d(x, y, z);
+                        sx += d(x, y, z) * d(x + 1, y, z);
+                        sz += d(x, y, z) * d(x, y, z + 1);
+                        ++n;
+                    }
+                }
+            }
+        }
+        ASSERT_GT(n, 50000u);
+        const bool kernel = kind == PhantomNoise::Kernel;
+        EXPECT_NEAR(std::sqrt(s00 / n), 20.0, 0.6) << kernel;
+        EXPECT_NEAR(sx / s00, kernel ? 0.8 : 0.0, 0.05) << kernel;
+        EXPECT_NEAR(sz / s00, 0.0, 0.05) << kernel;
+    }
+}
+
 TEST(ChestPhantom, TissuesHaveTheirValuesAtKnownPoints) {
     const glm::ivec3 dims{128, 128, 50};
     const Volume clean = makeChestPhantom(boxOptions(dims, 0));

@@ -29,6 +29,20 @@ TEST(PhantomSpec, SizeAndSeed) {
     EXPECT_EQ(s->seed, 4000000000u);
 }
 
+TEST(PhantomSpec, NoiseKinds) {
+    auto white = parsePhantomSpec("phantom:16x24x4:3:white");
+    ASSERT_TRUE(white) << white.error().message;
+    EXPECT_EQ(white->noise, PhantomNoise::White);
+    EXPECT_EQ(white->seed, 3u);
+    auto kernel = parsePhantomSpec("phantom:16x24x4:3:kernel");
+    ASSERT_TRUE(kernel) << kernel.error().message;
+    EXPECT_EQ(kernel->noise, PhantomNoise::Kernel);
+    EXPECT_GT(kernel->noiseHu, 0);
+    auto none = parsePhantomSpec("phantom:16x24x4:3:none");
+    ASSERT_TRUE(none) << none.error().message;
+    EXPECT_EQ(none->noiseHu, 0);
+}
+
 TEST(PhantomSpec, BadSpecsSayWhatIsWrong) {
     const struct {
         const char* spec;
@@ -44,7 +58,8 @@ TEST(PhantomSpec, BadSpecsSayWhatIsWrong) {
         {"phantom:16x16x4:", ErrorCode::BadField, "seed"},
         {"phantom:16x16x4:-1", ErrorCode::BadField, "seed"},
         {"phantom:16x16x4:5000000000", ErrorCode::BadField, "seed"},
-        {"phantom:16x16x4:7:8", ErrorCode::BadField, "seed"},
+        {"phantom:16x16x4:7:8", ErrorCode::BadField, "noise '8'"},
+        {"phantom:16x16x4:x:kernel", ErrorCode::BadField, "seed"},
         {"phantom:0x16x4", ErrorCode::OutOfRange, "size 0 is outside [1, 2048]"},
         {"phantom:16x16x3000", ErrorCode::OutOfRange, "size 3000 is outside [1, 2048]"},
         {"phantom:2048x2048x2048", ErrorCode::TooLarge, "over the limit"},

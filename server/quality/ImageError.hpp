@@ -13,7 +13,7 @@
 #include "render/StereoPair.hpp"
 #include "slabcast/proto/Result.hpp"
 
-namespace slabcast::bench {
+namespace slabcast::quality {
 
 struct ImageError {
     double maxCounts = 0;
@@ -25,8 +25,10 @@ struct ImageError {
     std::size_t pixels = 0;
 };
 
+// withSsim false skips SSIM (five 11x11 convolutions, most of the cost) and leaves it at 1: the
+// server's calibration needs only the mean error.
 proto::Result<ImageError> compareToReference(const render::GreyImage& image,
-                                             const render::GreyImage& reference);
+                                             const render::GreyImage& reference, bool withSsim = true);
 
 // Many comparisons as one: max of maxima, pixel-weighted mean, RMSE and share over every pixel,
 // PSNR from that RMSE, the least SSIM (the worst view decides).
@@ -35,4 +37,4 @@ ImageError combine(const std::vector<ImageError>& parts);
 // PSNR for tables and JSON: an exact match's +inf as 99 dB.
 double reportedPsnr(double psnrDb);
 
-}  // namespace slabcast::bench
+}  // namespace slabcast::quality

@@ -1,4 +1,4 @@
-#include "ImageError.hpp"
+#include "quality/ImageError.hpp"
 
 #include <algorithm>
 #include <cmath>
@@ -8,7 +8,7 @@
 #include <OpenImageIO/imagebuf.h>
 #include <OpenImageIO/imagebufalgo.h>
 
-namespace slabcast::bench {
+namespace slabcast::quality {
 
 namespace {
 
@@ -76,7 +76,7 @@ proto::Result<double> ssim(const ImageBuf& a, const ImageBuf& b) {
 }  // namespace
 
 proto::Result<ImageError> compareToReference(const render::GreyImage& image,
-                                             const render::GreyImage& reference) {
+                                             const render::GreyImage& reference, bool withSsim) {
     if (image.width <= 0 || image.height <= 0 || reference.width <= 0 || reference.height <= 0) {
         return proto::makeError(proto::ErrorCode::BadField, "compareToReference: an empty image");
     }
@@ -101,6 +101,9 @@ proto::Result<ImageError> compareToReference(const render::GreyImage& image,
     e.psnrDb =
         c.rms_error > 0 ? 20 * std::log10(255.0 / c.rms_error) : std::numeric_limits<double>::infinity();
     e.shareOver1 = static_cast<double>(c.nfail) / static_cast<double>(e.pixels);
+    if (!withSsim) {
+        return e;
+    }
     auto s = ssim(test, ref);
     if (!s) {
         return s.error();
@@ -137,4 +140,4 @@ double reportedPsnr(double psnrDb) {
     return std::isfinite(psnrDb) ? std::min(psnrDb, 99.0) : 99.0;
 }
 
-}  // namespace slabcast::bench
+}  // namespace slabcast::quality

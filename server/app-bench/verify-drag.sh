@@ -1,0 +1,36 @@
+#!/usr/bin/env bash
+# Issue 9's "reported error within 20 % of an independent measurement": one client drags against one
+# slabcast-server with adaptive interactive quality (interactive_target_ms 33, N = 45), twice. The
+# first drag ends in a final pair of the view its last interactive pair showed, which measures that
+# setting's error on this volume (session/ErrorCalibration.hpp); the second drag's pairs are saved
+# as they arrive (slabcast-load --save-pairs) and slabcast-bench verify-pairs measures them against
+# the float64 reference, beside the error each pair's header reported.
+# Usage: [BACKEND=cpu|gl] server/app-bench/verify-drag.sh BUILD_DIR [VOLUME] [SECONDS] [SCRIPT] [OUT_DIR]
+set -euo pipefail
+build=${1:?usage: verify-drag.sh BUILD_DIR [VOLUME] [SECONDS] [SCRIPT] [OUT_DIR]}
+volume=${2:-phantom}
+seconds=${3:-10}
+script=${4:-slab-scroll}
+out=${5:-$(mktemp -d)}
+mkdir -p "$out"
+trap 'kill $pid 2>/dev/null || true' EXIT
+backend=()
+[ -n "${BACKEND:-}" ] && backend=(--backend "$BACKEND")
+"$build/server/app-server/slabcast-server" "${backend[@]}" --port 0 --volume "$volume" --log-level warn \
+  >"$out/server.out" 2>"$out/server.err" &
+pid=$!
+for _ in $(seq 600); do grep -q "ready port=" "$out/server.out" 2>/dev/null && break; sleep 0.1; done
+port=$(sed -n 's/.*ready port=\([0-9]*\).*/\1/p' "$out/server.out")
+[ -n "$port" ] || { echo "server did not start"; cat "$out/server.err"; exit 1; }
+# N = 45 at 3 planes a slice: a 15-slice slab; THICKNESS_MM is 15 slice spacings of the volume.
+thickness=${THICKNESS_MM:-37.5}
+drag() {
+  "$build/client/load/slabcast-load" --port "$port" --clients 1 --rate 60 --duration "$seconds" \
+    --script "$script" --thickness "$thickness" --interactive-target-ms 33 "$@"
+}
+drag --json "$out/first.json" >"$out/first.txt" 2>&1
+rm -rf "$out/pairs"
+drag --first-index 100000 --save-pairs "$out/pairs" --save-pairs-per-setting 12 --json "$out/second.json" \
+  >"$out/second.txt" 2>&1
+"$build/server/app-bench/slabcast-bench" verify-pairs --volume "$volume" --pairs "$out/pairs" \
+  --out "$out/verify.json"

@@ -1,0 +1,8 @@
+# How far an image is from a reference, in display counts: the one measurement slabcast-bench's
+# quality table and the server's calibration of its interactive settings share.
+add_library(slabcast_quality STATIC ImageError.cpp)
+add_library(slabcast::quality ALIAS slabcast_quality)
+target_include_directories(slabcast_quality PUBLIC ${CMAKE_SOURCE_DIR}/server)
+target_link_libraries(slabcast_quality
+  PUBLIC slabcast::render slabcast::proto
+  PRIVATE slabcast::oiio slabcast_warnings)
