@@ -95,6 +95,10 @@ int main(int argc, char** argv) {
            "--max-error-counts", maxErrorCounts,
            "Adaptive interactive quality: an error budget in display counts (settings max_error_counts)")
         ->check(CLI::Range(0.0, 255.0));
+    bool noTarget = false;
+    app.add_flag("--no-interactive-target", noTarget,
+                 "Clear the server's default frame-time target (interactive_target_ms null): with "
+                 "--max-error-counts alone, the cheapest step within the budget");
     app.add_option("--interactive-plane-step", interactivePlaneStep,
                    "Interactive pairs cast every k-th plane")
         ->check(CLI::Range(1, 8));
@@ -169,6 +173,8 @@ int main(int argc, char** argv) {
     }
     if (interactiveTargetMs > 0) {
         o.settings["interactive_target_ms"] = interactiveTargetMs;
+    } else if (noTarget) {
+        o.settings["interactive_target_ms"] = nullptr;
     }
     if (maxErrorCounts >= 0) {
         o.settings["max_error_counts"] = maxErrorCounts;

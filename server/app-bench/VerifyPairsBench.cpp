@@ -108,6 +108,7 @@ int runVerifyPairs(const VerifyPairsOptions& o) {
     }
     std::sort(metas.begin(), metas.end());
     std::map<int, SettingRow> rows;  // setting (-1: final pairs) -> what was measured
+    json perPair = json::array();
     int failures = 0;
     for (const auto& path : metas) {
         json meta;
@@ -127,6 +128,12 @@ int runVerifyPairs(const VerifyPairsOptions& o) {
         }
         const bool final = meta.value("final", false);
         const int key = final ? -1 : (meta["setting"].is_number() ? meta["setting"].get<int>() : 255);
+        perPair.push_back({{"file", path.filename().string()},
+                           {"seq", meta.value("seq", 0)},
+                           {"setting", key < 0 ? json("final") : json(key)},
+                           {"reported_error_counts", meta.value("reported_error_counts", json())},
+                           {"measured_mean_error_counts", error->meanAbsCounts},
+                           {"measured_max_error_counts", error->maxCounts}});
         SettingRow& row = rows[key];
         row.pairs++;
         row.errors.push_back(*error);
@@ -172,7 +179,8 @@ int runVerifyPairs(const VerifyPairsOptions& o) {
                        {"pairs_with_a_report", row.ratios.size()}});
     }
     if (!o.out.empty()) {
-        std::ofstream(o.out) << json{{"volume", o.volume}, {"settings", out}}.dump(2) << "\n";
+        std::ofstream(o.out) << json{{"volume", o.volume}, {"settings", out}, {"pairs", perPair}}.dump(2)
+                             << "\n";
     }
     return failures > 0 ? 1 : 0;
 }

@@ -5,7 +5,9 @@
 # setting's error on this volume (session/ErrorCalibration.hpp); the second drag's pairs are saved
 # as they arrive (slabcast-load --save-pairs) and slabcast-bench verify-pairs measures them against
 # the float64 reference, beside the error each pair's header reported.
-# Usage: [BACKEND=cpu|gl] server/app-bench/verify-drag.sh BUILD_DIR [VOLUME] [SECONDS] [SCRIPT] [OUT_DIR]
+# Usage: [BACKEND=cpu|gl] [LOAD_ARGS="--max-error-counts 255 ..."] [TARGET_MS=33|none]
+#          server/app-bench/verify-drag.sh BUILD_DIR [VOLUME] [SECONDS] [SCRIPT] [OUT_DIR]
+# (TARGET_MS=none LOAD_ARGS="--max-error-counts 255" drags at the ladder's cheapest step.)
 set -euo pipefail
 build=${1:?usage: verify-drag.sh BUILD_DIR [VOLUME] [SECONDS] [SCRIPT] [OUT_DIR]}
 volume=${2:-phantom}
@@ -24,9 +26,12 @@ port=$(sed -n 's/.*ready port=\([0-9]*\).*/\1/p' "$out/server.out")
 [ -n "$port" ] || { echo "server did not start"; cat "$out/server.err"; exit 1; }
 # N = 45 at 3 planes a slice: a 15-slice slab; THICKNESS_MM is 15 slice spacings of the volume.
 thickness=${THICKNESS_MM:-37.5}
+target=()
+if [ "${TARGET_MS:-33}" = none ]; then target=(--no-interactive-target); else target=(--interactive-target-ms "${TARGET_MS:-33}"); fi
+read -r -a extra <<<"${LOAD_ARGS:-}"
 drag() {
   "$build/client/load/slabcast-load" --port "$port" --clients 1 --rate 60 --duration "$seconds" \
-    --script "$script" --thickness "$thickness" --interactive-target-ms 33 "$@"
+    --script "$script" --thickness "$thickness" "${target[@]}" "${extra[@]}" "$@"
 }
 drag --json "$out/first.json" >"$out/first.txt" 2>&1
 rm -rf "$out/pairs"
