@@ -3,11 +3,19 @@
 pkg_check_modules(LWS REQUIRED IMPORTED_TARGET libwebsockets)
 find_package(spdlog CONFIG REQUIRED)
 
+# The protocol without the socket (SessionProtocol): no libwebsockets, so its unit tests need none.
+add_library(slabcast_net_protocol STATIC SessionProtocol.cpp)
+add_library(slabcast::net_protocol ALIAS slabcast_net_protocol)
+target_include_directories(slabcast_net_protocol PUBLIC ${CMAKE_SOURCE_DIR}/server)
+target_link_libraries(slabcast_net_protocol
+  PUBLIC slabcast::session
+  PRIVATE slabcast_warnings)
+
 add_library(slabcast_net STATIC
   StaticFiles.cpp
   StreamServer.cpp)
 add_library(slabcast::net ALIAS slabcast_net)
 target_include_directories(slabcast_net PUBLIC ${CMAKE_SOURCE_DIR}/server)
 target_link_libraries(slabcast_net
-  PUBLIC slabcast::session
+  PUBLIC slabcast::net_protocol slabcast::session
   PRIVATE PkgConfig::LWS spdlog::spdlog slabcast_warnings)

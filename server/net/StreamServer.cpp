@@ -1,31 +1,23 @@
 #include "net/StreamServer.hpp"
 
-#include <algorithm>
+#include <chrono>
 #include <cstring>
 #include <exception>
 
 #include <libwebsockets.h>
 #include <spdlog/spdlog.h>
-#include <nlohmann/json.hpp>
 
 #include "net/Connection.hpp"
 #include "net/StaticFiles.hpp"
 #include "slabcast/proto/FrameHeader.hpp"
-#include "slabcast/proto/MessageCodec.hpp"
 #include "slabcast/proto/ProtocolDefinition.hpp"
-#include "slabcast/proto/ViewCodec.hpp"
 
 namespace slabcast::net {
 
-using nlohmann::json;
 using proto::ErrorCode;
 using proto::makeError;
 
 namespace {
-
-// Replies queued for one session beyond this are dropped (and counted): a client that floods the
-// server with bad messages cannot make it hold an unbounded backlog of error replies.
-constexpr std::size_t MAX_QUEUED_TEXT = 64;
 
 struct WsData {
     Connection* connection;
@@ -56,14 +48,6 @@ const char PLACEHOLDER_PAGE[] =
     "<code>slabcast</code>); see <a href=\"/metrics\">/metrics</a> and <a href=\"/healthz\">/healthz</a>."
     "</p></body></html>\n";
 
-bool equalConstantTime(const std::string& a, const std::string& b) {
-    unsigned char diff = a.size() == b.size() ? 0 : 1;
-    for (std::size_t i = 0; i < a.size(); ++i) {
-        diff |= static_cast<unsigned char>(a[i] ^ (i < b.size() ? b[i] : 0));
-    }
-    return diff == 0;
-}
-
 std::string header(lws* wsi, lws_token_indexes token) {
     const int n = lws_hdr_total_length(wsi, token);
     if (n <= 0 || n > 8192) {
@@ -85,14 +69,6 @@ std::string urlArgument(lws* wsi, const std::string& name) {
     return v ? std::string(v) : std::string();
 }
 
-// Catalogue ids are [a-z0-9_-]+ (session/Catalog.hpp) and at most 128 characters (messages.json
-// open.volume): only such a string is echoed back in a refusal's body.
-bool looksLikeCatalogId(const std::string& id) {
-    return !id.empty() && id.size() <= 128 && std::all_of(id.begin(), id.end(), [](char ch) {
-        return (ch >= 'a' && ch <= 'z') || (ch >= '0' && ch <= '9') || ch == '_' || ch == '-';
-    });
-}
-
 }  // namespace
 
 StreamServer::StreamServer(ServerConfig config, const session::Catalog& catalog,
@@ -102,10 +78,11 @@ StreamServer::StreamServer(ServerConfig config, const session::Catalog& catalog,
       mCatalog(catalog),
       mRender(render),
       mMetrics(metrics),
-      mBackendName(std::move(backendName)),
-      mFullReason("the server is full: all " + std::to_string(mConfig.maxSessions) +
-                  " sessions (max_sessions) are in use; try again later or another server"),
-      mOpensByVolume(catalog.entries().size(), 0) {}
+      mProtocol(
+          mConfig, catalog, metrics, std::move(backendName),
+          SessionProtocol::RenderHooks{[this](uint64_t id, const session::SessionRequest& request,
+                                              bool isCommand) { mRender.submit(id, request, isCommand); },
+                                       [this] { return mRender.volumesJson(); }}) {}
 
 StreamServer::~StreamServer() {
     lws_context* ctx = nullptr;
@@ -314,99 +291,37 @@ int StreamServer::onHttpWriteable(lws* wsi, void* user) {
 
 int StreamServer::onFilter(lws* wsi) {
     const lws_protocols* protocol = lws_get_protocol(wsi);
-    const std::string uri = header(wsi, WSI_TOKEN_GET_URI);
+    SessionProtocol::Handshake handshake;
+    handshake.subprotocol = protocol && protocol->name ? protocol->name : "";
+    handshake.path = header(wsi, WSI_TOKEN_GET_URI);
+    handshake.origin = header(wsi, WSI_TOKEN_ORIGIN);
+    handshake.tokenArgument = urlArgument(wsi, proto::endpoint().tokenQueryParameter);
+    handshake.protocolHeader = header(wsi, WSI_TOKEN_PROTOCOL);
+    handshake.volumeArgument = urlArgument(wsi, proto::endpoint().volumeQueryParameter);
+    const auto refusal = mProtocol.admit(handshake, static_cast<int>(mConnections.size()), notReadyReason());
+    if (!refusal) {
+        return 0;
+    }
     char peer[64] = "?";
     lws_get_peer_simple(wsi, peer, sizeof peer);
-    // The handshake is still HTTP here, so a refusal is an HTTP answer with a reason (a router can
-    // try another backend on a 503; a client can say why), not a closed socket.
-    auto refuse = [&](unsigned status, const char* why, bool full = false) {
-        mMetrics.refusedConnections++;
-        if (full) {
-            mMetrics.refusedFull++;
-        }
-        spdlog::warn("refused websocket from {} for {}: {}", peer, uri, why);
-        lws_return_http_status(wsi, status, why);
-        return -1;
-    };
-    if (!protocol || std::strcmp(protocol->name, "slabcast") != 0) {
-        return refuse(HTTP_STATUS_BAD_REQUEST, "subprotocol slabcast not requested");
-    }
-    if (uri != proto::endpoint().path) {
-        return refuse(HTTP_STATUS_NOT_FOUND, "websocket path is not /stream");
-    }
-    if (!mConfig.allowedOrigins.empty()) {
-        const std::string origin = header(wsi, WSI_TOKEN_ORIGIN);
-        bool allowed = origin.empty();  // non-browser clients send none; browsers always do
-        for (const auto& o : mConfig.allowedOrigins) {
-            allowed = allowed || o == origin;
-        }
-        if (!allowed) {
-            return refuse(HTTP_STATUS_FORBIDDEN, "origin not allowed");
-        }
-    }
-    if (!mConfig.token.empty()) {
-        std::string presented;
-        char arg[512];
-        const std::string name = proto::endpoint().tokenQueryParameter + "=";
-        if (const char* v = lws_get_urlarg_by_name(wsi, name.c_str(), arg, sizeof arg)) {
-            presented = v;
-        }
-        if (presented.empty()) {
-            // "slabcast, slabcast.token.T" in Sec-WebSocket-Protocol.
-            const std::string list = header(wsi, WSI_TOKEN_PROTOCOL);
-            const std::string& prefix = proto::endpoint().tokenSubprotocolPrefix;
-            std::size_t start = 0;
-            while (start < list.size()) {
-                std::size_t end = list.find(',', start);
-                end = end == std::string::npos ? list.size() : end;
-                std::string item = list.substr(start, end - start);
-                const auto b = item.find_first_not_of(' ');
-                const auto e = item.find_last_not_of(' ');
-                item = b == std::string::npos ? "" : item.substr(b, e - b + 1);
-                if (item.rfind(prefix, 0) == 0) {
-                    presented = item.substr(prefix.size());
-                }
-                start = end + 1;
-            }
-        }
-        if (!equalConstantTime(presented, mConfig.token)) {
-            return refuse(HTTP_STATUS_UNAUTHORIZED, presented.empty() ? "no token" : "wrong token");
-        }
-    }
-    if (const std::string why = notReadyReason(); !why.empty()) {
-        return refuse(HTTP_STATUS_SERVICE_UNAVAILABLE, ("not ready: " + why).c_str());
-    }
-    // A router that hashes ?volume= may send a session to a server without that volume: 404, so
-    // that it (nginx: proxy_next_upstream http_404) or the client can try another.
-    const std::string volume = urlArgument(wsi, proto::endpoint().volumeQueryParameter);
-    if (!volume.empty() && !mCatalog.find(volume)) {
-        const std::string why = looksLikeCatalogId(volume)
-                                    ? "volume " + volume + " is not held by this server"
-                                    : std::string("volume= must be a catalogue id ([a-z0-9_-], at most 128)");
-        return refuse(HTTP_STATUS_NOT_FOUND, why.c_str());
-    }
-    if (static_cast<int>(mConnections.size()) >= mConfig.maxSessions) {
-        return refuse(HTTP_STATUS_SERVICE_UNAVAILABLE, mFullReason.c_str(), true);
-    }
-    return 0;
+    spdlog::warn("refused websocket from {} for {}: {}", peer, handshake.path, refusal->reason);
+    lws_return_http_status(wsi, static_cast<unsigned>(refusal->httpStatus), refusal->reason.c_str());
+    return -1;
 }
 
 int StreamServer::onEstablished(lws* wsi, void* user) {
     auto* data = static_cast<WsData*>(user);
     auto connection = std::make_unique<Connection>();
     connection->wsi = wsi;
-    connection->id = mRender.addSession();
-    connection->request.view = proto::View::defaults();
-    connection->request.settings = mConfig.defaults;
-    connection->tokens = mConfig.commandBurst;
-    connection->started = connection->lastRefill = std::chrono::steady_clock::now();
-    connection->urlVolume = urlArgument(wsi, proto::endpoint().volumeQueryParameter);
+    mProtocol.start(connection->session, mRender.addSession(),
+                    urlArgument(wsi, proto::endpoint().volumeQueryParameter),
+                    std::chrono::steady_clock::now());
     data->connection = connection.get();
-    mConnections[connection->id] = connection.get();
+    mConnections[connection->session.id] = connection.get();
     mMetrics.sessions++;
     mMetrics.sessionsTotal++;
     Connection& c = *connection.release();
-    queueText(c, helloMessage());
+    wantWriteIfQueued(c);
     return 0;
 }
 
@@ -417,8 +332,8 @@ void StreamServer::onClosed(void* user) {
     }
     Connection* c = data->connection;
     data->connection = nullptr;
-    mRender.removeSession(c->id);
-    mConnections.erase(c->id);
+    mRender.removeSession(c->session.id);
+    mConnections.erase(c->session.id);
     mMetrics.sessions--;
     delete c;
 }
@@ -452,184 +367,32 @@ int StreamServer::onReceive(Connection& c, const void* in, std::size_t len) {
     if (!lws_is_final_fragment(c.wsi)) {
         return 0;
     }
-    mMetrics.commands++;
-    c.stats.commands++;
-    if (c.rxBinary) {
-        queueError(c,
-                   makeError(ErrorCode::BadMessage,
-                             "binary messages are not part of the protocol: control "
-                             "messages are JSON text (got " +
-                                 std::to_string(c.rxBytes) + " binary bytes)"),
-                   std::nullopt);
-    } else if (c.rxTooLarge) {
-        queueError(c,
-                   makeError(ErrorCode::TooLarge, "message must be at most " +
-                                                      std::to_string(mConfig.maxMessageBytes) +
-                                                      " bytes, got " + std::to_string(c.rxBytes)),
-                   std::nullopt);
-    } else {
-        handleMessage(c, c.rx);
-    }
-    c.rx.clear();
+    SessionProtocol::Received message;
+    message.text.swap(c.rx);
+    message.binary = c.rxBinary;
+    message.tooLarge = c.rxTooLarge;
+    message.bytes = c.rxBytes;
+    mProtocol.receive(c.session, message, std::chrono::steady_clock::now());
+    wantWriteIfQueued(c);
     return 0;
 }
 
-bool StreamServer::takeCommandToken(Connection& c) {
-    const auto now = std::chrono::steady_clock::now();
-    const double dt = std::chrono::duration<double>(now - c.lastRefill).count();
-    c.lastRefill = now;
-    c.tokens = std::min(mConfig.commandBurst, c.tokens + dt * mConfig.maxCommandsPerS);
-    if (c.tokens < 1) {
-        return false;
+void StreamServer::wantWriteIfQueued(Connection& c) {
+    if (!c.session.textOut.empty()) {
+        lws_callback_on_writable(c.wsi);
     }
-    c.tokens -= 1;
-    return true;
-}
-
-void StreamServer::handleMessage(Connection& c, const std::string& text) {
-    std::optional<uint32_t> seq;
-    auto parsed = proto::parseClientMessage(text, seq);
-    // Views are latest-wins: one over the rate is merged into the session's pending view like any
-    // other, and the render service renders the newest when the session's turn comes, so the last
-    // view of a fast drag or a burst is never lost and nothing queues. The token bucket limits what
-    // costs more than a merge: open, settings, ping, stats (each a reply or a fresh render) and
-    // messages that do not parse (each an error reply).
-    const bool view = parsed && parsed.value().type == "view";
-    if (!view && !takeCommandToken(c)) {
-        queueError(
-            c,
-            makeError(ErrorCode::RateLimited, "commands must come at most " +
-                                                  std::to_string(static_cast<int>(mConfig.maxCommandsPerS)) +
-                                                  " a second (bursts of " +
-                                                  std::to_string(static_cast<int>(mConfig.commandBurst)) +
-                                                  "); this one was dropped"),
-            seq);
-        return;
-    }
-    if (!parsed) {
-        queueError(c, parsed.error(), seq);
-        return;
-    }
-    const proto::ClientMessage& m = parsed.value();
-    if (m.type == "open") {
-        const std::string id = m.body.at("volume");
-        const auto index = mCatalog.find(id);
-        if (!index) {
-            std::string ids;
-            for (const auto& e : mCatalog.entries()) {
-                ids += (ids.empty() ? "" : ", ") + e.id;
-            }
-            json shown = id;
-            queueError(c,
-                       makeError(ErrorCode::UnknownVolume,
-                                 "open.volume must be a catalogue id (" + ids + "), got " +
-                                     shown.dump(-1, ' ', false, json::error_handler_t::replace)),
-                       seq);
-            return;
-        }
-        if (!c.urlVolume.empty() && id != c.urlVolume) {
-            // The router placed this session by the URL's volume; another would defeat it.
-            queueError(c,
-                       makeError(ErrorCode::UnknownVolume, "open.volume must be the volume the URL named (" +
-                                                               c.urlVolume + "), got " + id),
-                       seq);
-            return;
-        }
-        if (m.body.contains("view")) {
-            proto::View updated = c.request.view;
-            if (auto r = applyViewChecked(updated, m); !r) {
-                queueError(c, r.error(), seq);
-                return;
-            }
-            c.request.view = updated;
-        }
-        mOpensByVolume[static_cast<std::size_t>(*index)]++;
-        c.request.volumeIndex = *index;
-        c.request.seq = seq.value_or(c.request.seq);
-        c.opened = true;
-        queueText(
-            c, json{{"type", "opened"}, {"volume", id}, {"view", proto::viewToJson(c.request.view)}}.dump());
-        mRender.submit(c.id, c.request, false);
-    } else if (m.type == "view") {
-        c.stats.views++;
-        if (!c.opened) {
-            queueError(
-                c, makeError(ErrorCode::BadMessage, "view before open: open a volume of the catalogue first"),
-                seq);
-            return;
-        }
-        proto::View updated = c.request.view;
-        if (auto r = applyViewChecked(updated, m); !r) {
-            queueError(c, r.error(), seq);
-            return;
-        }
-        c.request.view = updated;
-        c.request.seq = seq.value_or(c.request.seq);
-        mRender.submit(c.id, c.request, true);
-    } else if (m.type == "settings") {
-        session::applySettings(c.request.settings, m.body);
-        json reply = session::settingsToJson(c.request.settings);
-        reply["type"] = "settings";
-        queueText(c, reply.dump());
-        if (c.opened) {
-            mRender.submit(c.id, c.request, false);
-        }
-    } else if (m.type == "ping") {
-        json reply = {{"type", "pong"},
-                      {"server_time_ms", std::chrono::duration_cast<std::chrono::milliseconds>(
-                                             std::chrono::system_clock::now().time_since_epoch())
-                                             .count()}};
-        if (m.body.contains("id")) {
-            reply["id"] = m.body.at("id");
-        }
-        queueText(c, reply.dump());
-    } else if (m.type == "stats") {
-        queueText(c, statsMessage(c));
-    }
-}
-
-proto::Result<void> StreamServer::applyViewChecked(proto::View& view, const proto::ClientMessage& m) const {
-    proto::View updated = view;
-    if (auto r = proto::applyViewCommand(updated, m); !r) {
-        return r;
-    }
-    const int64_t pixels = int64_t{updated.image.width} * updated.image.height;
-    if (pixels > mConfig.maxImagePixels) {
-        return makeError(ErrorCode::TooLarge, "view.image width x height must be at most " +
-                                                  std::to_string(mConfig.maxImagePixels) + " pixels, got " +
-                                                  std::to_string(updated.image.width) + "x" +
-                                                  std::to_string(updated.image.height));
-    }
-    view = updated;
-    return {};
-}
-
-void StreamServer::queueText(Connection& c, std::string text) {
-    if (c.textOut.size() >= MAX_QUEUED_TEXT) {
-        c.stats.droppedText++;
-        return;
-    }
-    c.textOut.push_back(std::move(text));
-    lws_callback_on_writable(c.wsi);
-}
-
-void StreamServer::queueError(Connection& c, const proto::Error& error, std::optional<uint32_t> seq) {
-    mMetrics.countError(error.code);
-    c.stats.errors++;
-    queueText(c, proto::errorMessage(error, seq).dump(-1, ' ', false, json::error_handler_t::replace));
 }
 
 int StreamServer::onWriteable(Connection& c) {
-    if (c.textOut.empty() && c.pairReady) {
+    SessionState& s = c.session;
+    if (s.textOut.empty() && c.pairReady) {
         c.pairReady = false;
-        auto delivery = mRender.take(c.id);
+        auto delivery = mRender.take(s.id);
         if (delivery.error) {
-            queueError(c, *delivery.error, c.request.seq);
+            mProtocol.renderFailed(s, *delivery.error);
         } else if (delivery.pair) {
             const session::EncodedPair& pair = *delivery.pair->pair;
-            proto::FrameHeader h = pair.header;
-            h.frameId = ++c.frameId;
-            h.seq = delivery.pair->seq;
+            const proto::FrameHeader h = mProtocol.frameHeaderFor(s, *delivery.pair);
             const auto head = proto::encodeFrameHeader(h);
             const std::size_t size = head.size() + pair.left.size() + pair.right.size();
             c.writeBuffer.resize(LWS_PRE + size);
@@ -640,92 +403,38 @@ int StreamServer::onWriteable(Connection& c) {
             if (lws_write(c.wsi, p, size, LWS_WRITE_BINARY) < static_cast<int>(size)) {
                 return -1;
             }
-            mMetrics.bytesSent += size;
-            (h.isFinal() ? mMetrics.pairsFinal : mMetrics.pairsInteractive)++;
-            (h.isFinal() ? c.stats.pairsFinal : c.stats.pairsInteractive)++;
-            if (!h.isFinal()) {
-                const std::size_t slot =
-                    std::min<std::size_t>(h.setting, session::ServerMetrics::MAX_LADDER_STEPS);
-                mMetrics.interactiveBySetting[slot]++;
-                c.stats.interactiveBySetting[std::min<std::size_t>(
-                    slot, c.stats.interactiveBySetting.size() - 1)]++;
-            }
-            c.stats.lastSetting = h.setting == proto::FRAME_SETTING_UNMEASURED ? -1 : h.setting;
-            c.stats.lastErrorCounts =
-                h.errorCentiCounts == proto::FRAME_ERROR_UNMEASURED ? -1 : h.errorCentiCounts / 100.0;
-            if (!c.stats.sentAny || c.stats.lastSeqSent != h.seq) {
-                c.stats.distinctSeqsSent++;
-            }
-            c.stats.sentAny = true;
-            c.stats.lastSeqSent = h.seq;
-            c.stats.bytesSent += size;
-            c.stats.renderUs += h.renderUs;
-            c.stats.encodeUs += h.encodeUs;
-            if (!c.textOut.empty()) {
-                lws_callback_on_writable(c.wsi);
-            }
+            mProtocol.pairSent(s, h, size);
+            wantWriteIfQueued(c);
             return 0;
         }
     }
-    if (c.textOut.empty()) {
+    if (s.textOut.empty()) {
         return 0;
     }
     // The size is taken before pop_front destroys the message (ASan: heap-use-after-free).
-    const std::string& text = c.textOut.front();
+    const std::string& text = s.textOut.front();
     const std::size_t bytes = text.size();
     c.writeBuffer.resize(LWS_PRE + bytes);
     std::memcpy(c.writeBuffer.data() + LWS_PRE, text.data(), bytes);
     const int n = lws_write(c.wsi, c.writeBuffer.data() + LWS_PRE, bytes, LWS_WRITE_TEXT);
-    c.textOut.pop_front();
+    s.textOut.pop_front();
     if (n < static_cast<int>(bytes)) {
         return -1;
     }
-    if (!c.textOut.empty() || c.pairReady) {
+    if (!s.textOut.empty() || c.pairReady) {
         lws_callback_on_writable(c.wsi);
     }
     return 0;
 }
 
-std::string StreamServer::helloMessage() const {
-    json presets = json::array();
-    for (const auto& p : proto::windowPresets()) {
-        presets.push_back({{"name", p.name}, {"level", p.level}, {"width", p.width}});
-    }
-    json encodings = json::array();
-    for (int i = 0; i < proto::ENCODING_COUNT; ++i) {
-        encodings.push_back(std::string(proto::encodingName(static_cast<proto::Encoding>(i))));
-    }
-    json defaults = session::settingsToJson(mConfig.defaults);
-    defaults["idle_final_ms"] = mConfig.idleFinalMs;
-    return json{{"type", "hello"},
-                {"protocol", proto::endpoint().subprotocol},
-                {"protocol_version", proto::protocolVersion()},
-                {"server_version", mConfig.serverVersion},
-                {"backend", mBackendName},
-                {"volumes", mRender.volumesJson()},
-                {"limits",
-                 {{"max_sessions", mConfig.maxSessions},
-                  {"max_message_bytes", mConfig.maxMessageBytes},
-                  {"max_image_pixels", mConfig.maxImagePixels},
-                  {"max_commands_per_s", mConfig.maxCommandsPerS},
-                  {"command_burst", mConfig.commandBurst},
-                  {"idle_final_ms", mConfig.idleFinalMs}}},
-                {"presets", presets},
-                {"encodings", encodings},
-                {"defaults", defaults},
-                {"quality_ladder", mConfig.qualityLadder},
-                {"renderer_options", mConfig.rendererOptions},
-                {"view", proto::viewToJson(proto::View::defaults())}}
-        .dump();
-}
-
 std::string StreamServer::volumeMetricsText() const {
     std::vector<int64_t> open(mCatalog.entries().size(), 0);
     for (const auto& [id, c] : mConnections) {
-        if (c->opened && c->request.volumeIndex >= 0) {
-            open[static_cast<std::size_t>(c->request.volumeIndex)]++;
+        if (c->session.opened && c->session.request.volumeIndex >= 0) {
+            open[static_cast<std::size_t>(c->session.request.volumeIndex)]++;
         }
     }
+    const std::vector<uint64_t>& opens = mProtocol.opensByVolume();
     std::string out;
     auto series = [&](const char* name, const char* type, const char* help, auto valueOf) {
         out += std::string("# HELP ") + name + " " + help + "\n# TYPE " + name + " " + type + "\n";
@@ -737,47 +446,12 @@ std::string StreamServer::volumeMetricsText() const {
     series("slabcast_volume_sessions", "gauge", "Open sessions by the volume they opened.",
            [&](std::size_t i) { return open[i]; });
     series("slabcast_volume_opens_total", "counter", "Open messages accepted, by volume.",
-           [&](std::size_t i) { return mOpensByVolume[i]; });
+           [&](std::size_t i) { return opens[i]; });
     out +=
         "# HELP slabcast_ready 1 when the server takes sessions (/readyz answers 200).\n"
         "# TYPE slabcast_ready gauge\nslabcast_ready " +
         std::string(notReadyReason().empty() ? "1" : "0") + "\n";
     return out;
-}
-
-std::string StreamServer::statsMessage(const Connection& c) const {
-    const auto& s = c.stats;
-    const uint64_t pairs = s.pairsFinal + s.pairsInteractive;
-    // {"s2p1": 12, ...} by hello's quality_ladder names; "other" for a fixed setting not on it.
-    json interactiveBySetting = json::object();
-    for (std::size_t i = 0; i < s.interactiveBySetting.size(); ++i) {
-        if (s.interactiveBySetting[i] == 0) {
-            continue;
-        }
-        const bool named = i < mConfig.qualityLadder.size() && i + 1 < s.interactiveBySetting.size();
-        interactiveBySetting[named ? mConfig.qualityLadder[i].value("setting", "other") : "other"] =
-            s.interactiveBySetting[i];
-    }
-    const double uptime = std::chrono::duration<double>(std::chrono::steady_clock::now() - c.started).count();
-    return json{{"type", "stats"},
-                {"commands", s.commands},
-                {"views", s.views},
-                {"pairs_sent", pairs},
-                {"pairs_final", s.pairsFinal},
-                {"pairs_interactive", s.pairsInteractive},
-                {"pairs_coalesced", s.views > s.distinctSeqsSent ? s.views - s.distinctSeqsSent : 0},
-                {"bytes_sent", s.bytesSent},
-                {"errors", s.errors},
-                {"replies_dropped", s.droppedText},
-                {"interactive_by_setting", interactiveBySetting},
-                {"last_setting", s.lastSetting < 0 ? json() : json(s.lastSetting)},
-                {"last_error_counts", s.lastErrorCounts < 0 ? json() : json(s.lastErrorCounts)},
-                {"render_ms_mean",
-                 pairs ? static_cast<double>(s.renderUs) / 1000.0 / static_cast<double>(pairs) : 0.0},
-                {"encode_ms_mean",
-                 pairs ? static_cast<double>(s.encodeUs) / 1000.0 / static_cast<double>(pairs) : 0.0},
-                {"uptime_s", uptime}}
-        .dump();
 }
 
 }  // namespace slabcast::net

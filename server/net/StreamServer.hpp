@@ -4,6 +4,9 @@
 // HTTP: static files or a placeholder page at /, /healthz (liveness), /readyz (readiness: 200 once
 // the app has called markReady, else 503 with the reason) and /metrics (Prometheus text).
 //
+// What the protocol says (admission, dispatch, rate limit, hello, stats) is SessionProtocol's; this
+// class only reads handshakes, joins fragments and writes.
+//
 // Threads: one lws service thread runs run(); every lws callback happens there and catches
 // everything. It never renders: view commands go to the RenderService, whose render thread fills each
 // session's outbox and calls wake() (lws_cancel_service), after which this thread asks lws for a
@@ -19,10 +22,10 @@
 #include <vector>
 
 #include "net/ServerConfig.hpp"
+#include "net/SessionProtocol.hpp"
 #include "session/Catalog.hpp"
 #include "session/RenderService.hpp"
 #include "session/ServerMetrics.hpp"
-#include "slabcast/proto/MessageCodec.hpp"
 #include "slabcast/proto/Result.hpp"
 
 struct lws;
@@ -67,14 +70,8 @@ class StreamServer {
     void onClosed(void* user);
     void onWakeUp();
 
-    void handleMessage(Connection& c, const std::string& text);
-    // A view or open message's preset and partial view, within the image size limit; all or nothing.
-    proto::Result<void> applyViewChecked(proto::View& view, const proto::ClientMessage& m) const;
-    void queueText(Connection& c, std::string text);
-    void queueError(Connection& c, const proto::Error& error, std::optional<uint32_t> seq);
-    bool takeCommandToken(Connection& c);
-    std::string helloMessage() const;
-    std::string statsMessage(const Connection& c) const;
+    // Asks lws for a WRITEABLE callback when the protocol has queued a reply.
+    void wantWriteIfQueued(Connection& c);
     // The empty string when ready, else why not.
     std::string notReadyReason() const;
     // Prometheus lines the service thread knows: sessions and opens by volume, readiness.
@@ -84,15 +81,13 @@ class StreamServer {
     const session::Catalog& mCatalog;
     session::RenderService& mRender;
     session::ServerMetrics& mMetrics;
-    std::string mBackendName;
-    std::string mFullReason;  // the 503's text at the session limit
+    SessionProtocol mProtocol;  // admission, dispatch, rate limit, hello and stats
 
     std::atomic<lws_context*> mContext{nullptr};
     std::mutex mContextMutex;  // held by wake() while it uses mContext, and by the destructor to clear it
     lws_vhost* mVhost = nullptr;
     std::atomic<bool> mStop{false};
     std::map<uint64_t, Connection*> mConnections;  // service thread only
-    std::vector<uint64_t> mOpensByVolume;          // by catalogue index; service thread only
 
     mutable std::mutex mReadinessMutex;
     std::string mNotReadyReason = "starting: the render service has not started yet";

@@ -1,0 +1,125 @@
+#pragma once
+// The websocket protocol of one server, without the socket: who is admitted (path, subprotocol,
+// origin, token, readiness, ?volume=, the session limit), what each client message does (open, view,
+// settings, ping, stats; bad ones get an `error` naming the field), the rate limit of costly
+// commands, and the text of `hello` and `stats`. StreamServer keeps only what touches libwebsockets
+// (reading headers, joining fragments, writing) and calls this; unit tests drive it with no socket
+// and a clock of their own.
+//
+// Threads: the lws service thread only (or a test's thread); it holds no lock. Each session's state
+// is a SessionState owned by the caller. Render work leaves through RenderHooks, so the protocol
+// neither knows nor waits for the render service.
+
+#include <chrono>
+#include <cstdint>
+#include <functional>
+#include <optional>
+#include <string>
+#include <vector>
+
+#include <nlohmann/json.hpp>
+
+#include "net/ServerConfig.hpp"
+#include "net/SessionState.hpp"
+#include "session/Catalog.hpp"
+#include "session/RenderService.hpp"
+#include "session/ServerMetrics.hpp"
+#include "slabcast/proto/FrameHeader.hpp"
+#include "slabcast/proto/MessageCodec.hpp"
+#include "slabcast/proto/Result.hpp"
+
+namespace slabcast::net {
+
+class SessionProtocol {
+  public:
+    using Clock = std::chrono::steady_clock;
+
+    // Replies queued for one session beyond this are dropped (and counted in stats'
+    // replies_dropped): a client that floods the server with bad messages cannot make it hold an
+    // unbounded backlog of error replies.
+    static constexpr std::size_t MAX_QUEUED_TEXT = 64;
+
+    // What the protocol asks of the render side (RenderService in the server, a recorder in tests).
+    struct RenderHooks {
+        // Replaces the session's request; isCommand as RenderService::submit.
+        std::function<void(uint64_t session, const session::SessionRequest& request, bool isCommand)> submit;
+        // hello's "volumes" (RenderService::volumesJson).
+        std::function<nlohmann::json()> volumes;
+    };
+
+    // What a websocket handshake presented, as read from its HTTP headers.
+    struct Handshake {
+        std::string subprotocol;     // the one the server's table matched (empty: none)
+        std::string path;            // the request's path, without the query
+        std::string origin;          // Origin (empty: none sent; browsers always send one)
+        std::string tokenArgument;   // ?token= (empty: none)
+        std::string protocolHeader;  // the whole Sec-WebSocket-Protocol list
+        std::string volumeArgument;  // ?volume= (empty: none)
+    };
+    struct Refusal {
+        int httpStatus = 0;  // 400, 401, 403, 404 or 503
+        std::string reason;  // the HTTP answer's body, and the log's reason
+        bool full = false;   // refused at the session limit
+    };
+
+    // A whole message as received (fragments joined by the caller, up to max_message_bytes).
+    struct Received {
+        std::string text;       // empty when binary or too large (not kept)
+        bool binary = false;    // a binary frame: not part of the protocol
+        bool tooLarge = false;  // over max_message_bytes
+        std::size_t bytes = 0;  // its size on the wire
+    };
+
+    SessionProtocol(ServerConfig config, const session::Catalog& catalog, session::ServerMetrics& metrics,
+                    std::string backendName, RenderHooks render);
+
+    // Nothing when the handshake may become a session, else the HTTP answer (counted in the
+    // metrics). openSessions: sessions open now; notReadyReason: empty when the server is ready.
+    std::optional<Refusal> admit(const Handshake& handshake, int openSessions,
+                                 const std::string& notReadyReason);
+
+    // A session admitted and established: its state made, hello queued.
+    void start(SessionState& s, uint64_t id, std::string urlVolume, Clock::time_point now) const;
+
+    // Dispatches a whole client message; replies and errors go to s.textOut.
+    void receive(SessionState& s, const Received& message, Clock::time_point now);
+
+    // A render or encode failure for the session's current request.
+    void renderFailed(SessionState& s, const proto::Error& error) const;
+    // The header a pair goes out with: this session's next frame id and the pair's seq.
+    proto::FrameHeader frameHeaderFor(SessionState& s, const session::OutgoingPair& pair) const;
+    // Counts a pair written (bytes: the whole frame).
+    void pairSent(SessionState& s, const proto::FrameHeader& header, std::size_t bytes) const;
+
+    // Queues a reply unless MAX_QUEUED_TEXT are waiting (then it is dropped and counted).
+    void queueText(SessionState& s, std::string text) const;
+    void queueError(SessionState& s, const proto::Error& error, std::optional<uint32_t> seq) const;
+
+    std::string helloMessage() const;
+    std::string statsMessage(const SessionState& s, Clock::time_point now) const;
+    // Open messages accepted, by catalogue index (for /metrics).
+    const std::vector<uint64_t>& opensByVolume() const { return mOpensByVolume; }
+
+  private:
+    void dispatch(SessionState& s, const std::string& text, Clock::time_point now);
+    void onOpen(SessionState& s, const proto::ClientMessage& m, std::optional<uint32_t> seq);
+    void onView(SessionState& s, const proto::ClientMessage& m, std::optional<uint32_t> seq) const;
+    void onSettings(SessionState& s, const proto::ClientMessage& m) const;
+    void onPing(SessionState& s, const proto::ClientMessage& m) const;
+    bool takeCommandToken(SessionState& s, Clock::time_point now) const;
+    // A view or open message's preset and partial view, within the image size limit; all or nothing.
+    proto::Result<void> applyViewChecked(proto::View& view, const proto::ClientMessage& m) const;
+    // The token the handshake presented: ?token=, else a "slabcast.token.T" subprotocol.
+    static std::string presentedToken(const Handshake& handshake);
+
+    const ServerConfig mConfig;
+    const session::Catalog& mCatalog;
+    session::ServerMetrics& mMetrics;
+    const std::string mBackendName;
+    const RenderHooks mRender;
+    const std::string mFullReason;  // the 503's text at the session limit
+    const std::string mRateLimitedReason;
+    std::vector<uint64_t> mOpensByVolume;  // by catalogue index
+};
+
+}  // namespace slabcast::net

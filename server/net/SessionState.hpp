@@ -1,0 +1,55 @@
+#pragma once
+// One websocket session's protocol state: what it asked for, its replies waiting to be written, its
+// rate-limit bucket and its counters for `stats`. Plain data with no libwebsockets in it, so that
+// SessionProtocol and its tests can drive a session without a socket. Owned by the session's
+// Connection on the lws service thread (never touched by another thread; the render thread sees only
+// the session's slot in RenderService).
+
+#include <array>
+#include <chrono>
+#include <cstdint>
+#include <deque>
+#include <string>
+
+#include "session/RenderService.hpp"
+
+namespace slabcast::net {
+
+struct SessionState {
+    uint64_t id = 0;  // RenderService session id
+
+    std::deque<std::string> textOut;  // replies and errors, bounded (SessionProtocol::MAX_QUEUED_TEXT)
+
+    session::SessionRequest request;
+    bool opened = false;
+    std::string urlVolume;  // the handshake's ?volume=ID (empty: none); open must name the same
+
+    // Command rate limit: a token bucket.
+    double tokens = 0;
+    std::chrono::steady_clock::time_point lastRefill{};
+
+    uint32_t frameId = 0;  // of the last pair sent
+    std::chrono::steady_clock::time_point started{};
+
+    struct Stats {
+        uint64_t commands = 0;
+        uint64_t views = 0;
+        uint64_t pairsFinal = 0;
+        uint64_t pairsInteractive = 0;
+        uint64_t distinctSeqsSent = 0;
+        uint64_t bytesSent = 0;
+        uint64_t errors = 0;
+        uint64_t droppedText = 0;
+        // Interactive pairs by the quality ladder step that made them (the last: not on the ladder),
+        // and the last pair's step and measured error, for stats.
+        std::array<uint64_t, 16> interactiveBySetting{};
+        int lastSetting = -1;
+        double lastErrorCounts = 0;
+        uint64_t renderUs = 0;
+        uint64_t encodeUs = 0;
+        uint32_t lastSeqSent = 0;
+        bool sentAny = false;
+    } stats;
+};
+
+}  // namespace slabcast::net
