@@ -5,6 +5,7 @@
 
 #include <atomic>
 #include <cstdio>
+#include <cstdlib>
 #include <ctime>
 #include <filesystem>
 #include <fstream>
@@ -23,6 +24,7 @@
 #include "render/RendererFactory.hpp"
 #include "render/gl/EglContext.hpp"
 #include "session/Catalog.hpp"
+#include "session/FaultInjection.hpp"
 #include "session/RenderService.hpp"
 #include "slabcast/proto/ProtocolDefinition.hpp"
 
@@ -379,6 +381,15 @@ int runServerCommand(int argc, char** argv) {
     renderOptions.preload = preload;
     renderOptions.warn = [](const std::string& w) { spdlog::warn("{}", w); };
     renderOptions.ladder = ladder;
+    if (const char* spec = std::getenv(session::FaultInjection::ENVIRONMENT_VARIABLE); spec && *spec) {
+        auto faults = session::FaultInjection::parse(spec);
+        if (!faults) {
+            return usageError(faults.error().message);
+        }
+        spdlog::warn("fault injection on ({}): {}", session::FaultInjection::ENVIRONMENT_VARIABLE,
+                     faults.value()->describe());
+        renderOptions.faults = std::move(faults.value());
+    }
     session::RenderService render(catalog.value(), metrics, makeRenderer, renderOptions);
     net::StreamServer* serverPointer = nullptr;
     std::atomic<net::StreamServer*> wakeTarget{nullptr};
@@ -424,7 +435,7 @@ int runServerCommand(int argc, char** argv) {
             if (s == SIGINT || s == SIGTERM) {
                 spdlog::info("signal {}: stopping", s);
                 server.markNotReady("stopping (signal " + std::to_string(s) + ")");
-                server.requestStop();
+                server.requestStop("signal " + std::to_string(s));
                 return;
             }
         }

@@ -24,6 +24,7 @@ struct Connection {
     std::size_t rxBytes = 0;
 
     bool pairReady = false;  // RenderService has something for this session
+    bool closing = false;    // the server stops: close it at its next WRITEABLE
     std::vector<unsigned char> writeBuffer;
 };
 

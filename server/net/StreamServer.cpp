@@ -1,5 +1,6 @@
 #include "net/StreamServer.hpp"
 
+#include <algorithm>
 #include <chrono>
 #include <cstring>
 #include <exception>
@@ -143,12 +144,42 @@ void StreamServer::run() {
     lws_context* ctx = mContext.load();
     while (ctx && !mStop.load()) {
         if (lws_service(ctx, 0) < 0) {
-            break;
+            return;
         }
+    }
+    if (ctx) {
+        closeSessions(ctx);
     }
 }
 
-void StreamServer::requestStop() {
+void StreamServer::closeSessions(lws_context* ctx) {
+    spdlog::info("stopping ({}): closing {} session(s) with 1001 going away", stopReason(),
+                 mConnections.size());
+    // Each session is closed from its WRITEABLE callback, which lws calls only once whatever part of
+    // a pair it still held has gone out: a client sees a close after whole pairs, never a torn one.
+    // The timeout bounds the wait for a reader that never reads (lws then drops it).
+    for (const auto& [id, c] : mConnections) {
+        c->closing = true;
+        lws_set_timeout(c->wsi, PENDING_TIMEOUT_CLOSE_SEND, CLOSE_TIMEOUT_S);
+        lws_callback_on_writable(c->wsi);
+    }
+    const auto deadline = std::chrono::steady_clock::now() + std::chrono::seconds(CLOSE_TIMEOUT_S + 1);
+    while (!mConnections.empty() && std::chrono::steady_clock::now() < deadline) {
+        if (lws_service(ctx, 0) < 0) {
+            break;
+        }
+    }
+    if (!mConnections.empty()) {
+        spdlog::warn("stopping: {} session(s) did not close within {} s", mConnections.size(),
+                     CLOSE_TIMEOUT_S);
+    }
+}
+
+void StreamServer::requestStop(std::string reason) {
+    {
+        std::lock_guard lock(mReadinessMutex);
+        mStopReason = std::move(reason);
+    }
     mStop = true;
     wake();
 }
@@ -168,6 +199,11 @@ void StreamServer::markReady() {
 void StreamServer::markNotReady(std::string reason) {
     std::lock_guard lock(mReadinessMutex);
     mNotReadyReason = reason.empty() ? "not ready" : std::move(reason);
+}
+
+std::string StreamServer::stopReason() const {
+    std::lock_guard lock(mReadinessMutex);
+    return mStopReason;
 }
 
 std::string StreamServer::notReadyReason() const {
@@ -364,8 +400,8 @@ int StreamServer::onReceive(Connection& c, const void* in, std::size_t len) {
             c.rx.append(static_cast<const char*>(in), len);
         }
     }
-    if (!lws_is_final_fragment(c.wsi)) {
-        return 0;
+    if (!lws_is_final_fragment(c.wsi) || c.closing) {
+        return 0;  // a session being closed takes no more commands
     }
     SessionProtocol::Received message;
     message.text.swap(c.rx);
@@ -384,6 +420,13 @@ void StreamServer::wantWriteIfQueued(Connection& c) {
 }
 
 int StreamServer::onWriteable(Connection& c) {
+    if (c.closing) {
+        std::string why = "server stopping: " + stopReason();
+        why.resize(std::min<std::size_t>(why.size(), 120));  // a close frame's payload is at most 125 bytes
+        lws_close_reason(c.wsi, LWS_CLOSE_STATUS_GOINGAWAY, reinterpret_cast<unsigned char*>(why.data()),
+                         why.size());
+        return -1;
+    }
     SessionState& s = c.session;
     if (s.textOut.empty() && c.pairReady) {
         c.pairReady = false;

@@ -44,11 +44,15 @@ class StreamServer {
     StreamServer(const StreamServer&) = delete;
     StreamServer& operator=(const StreamServer&) = delete;
 
+    static constexpr int CLOSE_TIMEOUT_S = 3;
+
     // Creates the lws context and binds; returns the port bound (useful with port 0).
     proto::Result<int> listen();
-    // Services until requestStop(); then closes every session.
+    // Services until requestStop(); then closes every session (close 1001, going away, with the
+    // reason), waiting at most CLOSE_TIMEOUT_S for them.
     void run();
-    void requestStop();
+    // Any thread; the reason is logged and sent in each session's close frame.
+    void requestStop(std::string reason = "stop requested");
     // Wakes the service thread (lws_cancel_service); any thread.
     void wake();
     // Readiness, for /readyz and new sessions (refused with 503 and the reason while not ready). A
@@ -69,6 +73,8 @@ class StreamServer {
     int onWriteable(Connection& c);
     void onClosed(void* user);
     void onWakeUp();
+    void closeSessions(lws_context* ctx);
+    std::string stopReason() const;
 
     // Asks lws for a WRITEABLE callback when the protocol has queued a reply.
     void wantWriteIfQueued(Connection& c);
@@ -91,6 +97,7 @@ class StreamServer {
 
     mutable std::mutex mReadinessMutex;
     std::string mNotReadyReason = "starting: the render service has not started yet";
+    std::string mStopReason;  // under mReadinessMutex
 };
 
 }  // namespace slabcast::net

@@ -6,7 +6,8 @@ add_library(slabcast_session STATIC
   StreamSettings.cpp
   ServerMetrics.cpp
   VolumeStore.cpp
-  RenderService.cpp)
+  RenderService.cpp
+  FaultInjection.cpp)
 add_library(slabcast::session ALIAS slabcast_session)
 target_include_directories(slabcast_session PUBLIC ${CMAKE_SOURCE_DIR}/server)
 target_link_libraries(slabcast_session

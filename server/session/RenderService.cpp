@@ -7,6 +7,7 @@
 #include <nlohmann/json.hpp>
 
 #include "encode/ImageEncoder.hpp"
+#include "session/FaultInjection.hpp"
 #include "slabcast/proto/ViewCodec.hpp"
 #include "volume/VolumeLoader.hpp"
 
@@ -556,6 +557,10 @@ bool RenderService::dropEvicted(Worker& w) {
     if (keep.size() == w.volumes.size()) {
         return true;
     }
+    return remakeRenderer(w, std::move(keep));
+}
+
+bool RenderService::remakeRenderer(Worker& w, std::map<int, std::shared_ptr<const volume::Volume>> keep) {
     // The old renderer goes first, so that its device memory is free for the new one.
     w.renderer.reset();
     w.rendererIds.clear();
@@ -575,6 +580,9 @@ bool RenderService::dropEvicted(Worker& w) {
         return false;
     }
     w.renderer = std::move(renderer.value());
+    if (mOptions.faults) {
+        mOptions.faults->rendererMade(w.index);
+    }
     for (const auto& [index, v] : keep) {
         (void)residentId(w, index, v);  // a volume that fails now is uploaded again when next needed
     }
@@ -628,9 +636,11 @@ void RenderService::renderLoop(Worker& w) {
             if (!work.images) {
                 const auto t0 = Clock::now();
                 auto id = residentId(w, job.request.volumeIndex, job.volume);
-                auto r = id ? w.renderer->render(id.value(), job.effectiveView, render::RenderOptions{},
-                                                 &work.stats)
-                            : proto::Result<render::StereoPair>(id.error());
+                const auto injected = mOptions.faults ? mOptions.faults->beforeRender(w.index) : std::nullopt;
+                auto r = !id        ? proto::Result<render::StereoPair>(id.error())
+                         : injected ? proto::Result<render::StereoPair>(*injected)
+                                    : w.renderer->render(id.value(), job.effectiveView,
+                                                         render::RenderOptions{}, &work.stats);
                 const auto dt = Clock::now() - t0;
                 w.metrics->busyNs +=
                     static_cast<uint64_t>(std::chrono::duration_cast<std::chrono::nanoseconds>(dt).count());
@@ -655,7 +665,11 @@ void RenderService::renderLoop(Worker& w) {
         }
         if (work.failure && isBackendFailure(*work.failure)) {
             // The device's fault, maybe: each session is tried once more on another worker (if one is
-            // up) rather than told; MAX_CONSECUTIVE_FAILURES in a row take this worker out.
+            // up) rather than told; MAX_CONSECUTIVE_FAILURES in a row take this worker out. A lost
+            // context is the renderer's end, not the request's: the worker makes its renderer again
+            // at once, and a session with no other worker to go to is tried again here on the new one.
+            const bool lost = isContextLost(*work.failure);
+            const bool takeOut = ++w.consecutiveFailures >= MAX_CONSECUTIVE_FAILURES;
             std::vector<Job> kept;
             for (Job& job : work.jobs) {
                 const auto it = mSlots.find(job.sessionId);
@@ -663,8 +677,11 @@ void RenderService::renderLoop(Worker& w) {
                     continue;
                 }
                 Slot& slot = it->second;
-                const int other =
+                int other =
                     slot.retriedAt == job.version ? -1 : chooseWorker(job.request.volumeIndex, w.index);
+                if (other < 0 && lost && !takeOut && slot.retriedAt != job.version) {
+                    other = w.index;
+                }
                 if (other < 0) {
                     kept.push_back(std::move(job));
                     continue;
@@ -673,10 +690,12 @@ void RenderService::renderLoop(Worker& w) {
                 slot.rendering = false;
                 assign(slot, other);
                 slot.pickedVersion = slot.version - 1;
-                mWorkers[static_cast<std::size_t>(other)]->wakeRender.notify_all();
+                if (other != w.index) {
+                    mWorkers[static_cast<std::size_t>(other)]->wakeRender.notify_all();
+                }
             }
             work.jobs = std::move(kept);
-            if (++w.consecutiveFailures >= MAX_CONSECUTIVE_FAILURES) {
+            if (takeOut) {
                 const bool errors =
                     takeOutLocked(w, std::to_string(w.consecutiveFailures) +
                                          " renders in a row failed, the last: " + work.failure->message);
@@ -685,6 +704,16 @@ void RenderService::renderLoop(Worker& w) {
                     mWake();
                     lock.lock();
                 }
+            } else if (lost) {
+                if (mOptions.warn) {
+                    mOptions.warn("render worker " + std::to_string(w.index) + ": " + work.failure->message +
+                                  "; making its renderer again");
+                }
+                // If it cannot be made, remakeRenderer takes the worker out, which moves (or tells)
+                // the sessions that were to be tried again here.
+                lock.unlock();
+                (void)remakeRenderer(w, w.volumes);
+                lock.lock();
             }
             if (work.jobs.empty()) {
                 continue;
@@ -725,18 +754,24 @@ void RenderService::encodeLoop(Worker& w) {
         notifyRenderers();
         lock.unlock();
 
-        std::optional<proto::Error>& failure = work.failure;
+        // A failed encoding fails only the sessions that wanted it (by encode key); a failed render
+        // fails the whole group.
+        std::map<std::string, proto::Error> encodeFailures;
         for (const Job& job : work.jobs) {
-            if (failure || work.encoded.count(job.encodeKey) || !work.images) {
+            if (work.failure || work.encoded.count(job.encodeKey) || encodeFailures.count(job.encodeKey) ||
+                !work.images) {
                 continue;
             }
             const render::StereoPair& images = *work.images;
             const auto t0 = Clock::now();
             const bool mono = job.effectiveView.stereo.parallaxDeg == 0;
-            auto left = encoder.encode(images.left, job.encoding, job.jpegQuality);
+            const auto injected = mOptions.faults ? mOptions.faults->beforeEncode() : std::nullopt;
+            using Encoded = decltype(encoder.encode(images.left, job.encoding, job.jpegQuality));
+            auto left =
+                injected ? Encoded(*injected) : encoder.encode(images.left, job.encoding, job.jpegQuality);
             if (!left) {
-                failure = left.error();
-                break;
+                encodeFailures.emplace(job.encodeKey, left.error());
+                continue;
             }
             auto pair = std::make_shared<EncodedPair>();
             if (mono) {
@@ -744,8 +779,8 @@ void RenderService::encodeLoop(Worker& w) {
             } else {
                 auto right = encoder.encode(images.right, job.encoding, job.jpegQuality);
                 if (!right) {
-                    failure = right.error();
-                    break;
+                    encodeFailures.emplace(job.encodeKey, right.error());
+                    continue;
                 }
                 pair->right = std::move(right.value().bytes);
             }
@@ -777,7 +812,7 @@ void RenderService::encodeLoop(Worker& w) {
             putCached(job.encodeKey, pair);
             work.encoded[job.encodeKey] = std::move(pair);
         }
-        if (failure) {
+        if (work.failure || !encodeFailures.empty()) {
             mMetrics.renderErrors++;
         }
 
@@ -796,6 +831,10 @@ void RenderService::encodeLoop(Worker& w) {
                 slot.outbox.reset();
             }
             slot.error.reset();
+            std::optional<proto::Error> failure = work.failure;
+            if (const auto f = encodeFailures.find(job.encodeKey); !failure && f != encodeFailures.end()) {
+                failure = f->second;
+            }
             if (failure) {
                 // Not retried until the client changes the request (pickedVersion is its version
                 // already), so a bad view cannot spin; nor is a final owed for it, unless a newer

@@ -13,7 +13,10 @@
 // to the other workers and are rendered there; a client gets an error only when no worker is left.
 // A render that fails with backend_error is tried once more on another worker before its session
 // gets the error (so a bad device costs no client an error, and a bad request is not retried
-// forever).
+// forever). A render that fails because the context is lost (GL_CONTEXT_LOST, EGL_CONTEXT_LOST)
+// makes the worker make its renderer again at once, with its volumes re-uploaded; its sessions are
+// tried once more, on another worker or on the new renderer. An encoding that fails is an error for
+// the sessions that wanted that encoding only; sessions of the same render with another get pairs.
 //
 // Volumes: a VolumeStore holds the catalogue's volumes in host memory, loading each on its first
 // open on its own loader thread (or at start-up: --volume sources, --preload) and evicting the least
@@ -69,6 +72,7 @@
 
 #include "render/Renderer.hpp"
 #include "session/Catalog.hpp"
+#include "session/FaultInjection.hpp"
 #include "session/QualityLadder.hpp"
 #include "session/ServerMetrics.hpp"
 #include "session/StreamSettings.hpp"
@@ -112,6 +116,7 @@ struct RenderServiceOptions {
     VolumeLoaderFn loader;                         // empty: volume::loadVolume
     std::function<void(const std::string&)> warn;  // start-up warnings (a preload that failed)
     QualityLadder ladder = QualityLadder::builtIn();  // the interactive quality steps (QualityLadder.hpp)
+    std::shared_ptr<FaultInjection> faults;           // faults made on purpose (tests); null: none
 };
 
 class RenderService {
@@ -233,6 +238,9 @@ class RenderService {
     // Render thread: makes the renderer again without the volumes the store has evicted. False if the
     // renderer could not be made (the worker is then taken out).
     bool dropEvicted(Worker& w);
+    // Render thread: makes the renderer again with `keep` resident (evictions, a lost context).
+    // False if it could not be made (the worker is then taken out).
+    bool remakeRenderer(Worker& w, std::map<int, std::shared_ptr<const volume::Volume>> keep);
     void updateResidentBytes(Worker& w);
     // Under mMutex: the worker for a session opening volumeIndex (-1: none is up); `exclude` is not chosen.
     int chooseWorker(int volumeIndex, int exclude) const;

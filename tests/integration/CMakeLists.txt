@@ -27,3 +27,10 @@ slabcast_add_gtest(RenderWorkersTest SOURCES RenderWorkersTest.cpp
   LIBS slabcast_test_net slabcast::encode slabcast::render slabcast::volume
   LABELS integration TIMEOUT 240)
 add_dependencies(RenderWorkersTest slabcast-server slabcast-load)
+
+# Faults against the real server: SIGTERM while streaming, catalogue files that vanish, a lost GL
+# context and an encoder failure (SLABCAST_FAULTS, server/session/FaultInjection.hpp).
+slabcast_add_gtest(FaultsTest SOURCES FaultsTest.cpp
+  LIBS slabcast_test_net slabcast::encode slabcast::render slabcast::volume
+  LABELS integration TIMEOUT 240)
+add_dependencies(FaultsTest slabcast-server)

@@ -9,6 +9,7 @@
 #include <sys/wait.h>
 #include <unistd.h>
 
+#include <algorithm>
 #include <cstring>
 #include <regex>
 
@@ -25,7 +26,8 @@ int remainingMs(Clock::time_point deadline) {
     return left < 0 ? 0 : static_cast<int>(left);
 }
 
-pid_t spawn(const std::vector<std::string>& argv, int& stdoutFd) {
+pid_t spawn(const std::vector<std::string>& argv, int& stdoutFd, const std::string& stderrPath = "",
+            const std::vector<std::pair<std::string, std::string>>& environment = {}) {
     int fds[2];
     if (pipe(fds) != 0) {
         return -1;
@@ -33,6 +35,16 @@ pid_t spawn(const std::vector<std::string>& argv, int& stdoutFd) {
     const pid_t pid = fork();
     if (pid == 0) {
         dup2(fds[1], STDOUT_FILENO);
+        if (!stderrPath.empty()) {
+            const int log = open(stderrPath.c_str(), O_WRONLY | O_CREAT | O_TRUNC, 0644);
+            if (log >= 0) {
+                dup2(log, STDERR_FILENO);
+                close(log);
+            }
+        }
+        for (const auto& [name, value] : environment) {
+            setenv(name.c_str(), value.c_str(), 1);
+        }
         close(fds[0]);
         close(fds[1]);
         std::vector<char*> args;
@@ -72,11 +84,17 @@ std::string ServerProcess::serverPath() {
     return SLABCAST_SERVER_PATH;
 }
 
-ServerProcess::ServerProcess(const std::vector<std::string>& args, std::chrono::milliseconds timeout) {
-    std::vector<std::string> argv = {serverPath(), "--port",      "0",   "--bind",
-                                     "127.0.0.1",  "--log-level", "warn"};
+ServerProcess::ServerProcess(const std::vector<std::string>& args, std::chrono::milliseconds timeout)
+    : ServerProcess(args, Options{timeout, "", {}}) {}
+
+ServerProcess::ServerProcess(const std::vector<std::string>& args, const Options& options) {
+    std::vector<std::string> argv = {serverPath(), "--port", "0", "--bind", "127.0.0.1"};
+    if (std::find(args.begin(), args.end(), "--log-level") == args.end()) {
+        argv.insert(argv.end(), {"--log-level", "warn"});
+    }
     argv.insert(argv.end(), args.begin(), args.end());
-    mPid = spawn(argv, mStdout);
+    const auto timeout = options.timeout;
+    mPid = spawn(argv, mStdout, options.logPath, options.environment);
     if (mPid < 0) {
         ADD_FAILURE() << "cannot start " << serverPath();
         return;

@@ -135,6 +135,27 @@ bool TestClient::closed() const {
     return mState == State::Closed || mState == State::Failed;
 }
 
+bool TestClient::waitClosed(std::chrono::milliseconds timeout) {
+    std::unique_lock lock(mMutex);
+    return mChanged.wait_for(lock, timeout,
+                             [&] { return mState == State::Closed || mState == State::Failed; });
+}
+
+int TestClient::closeStatus() const {
+    std::lock_guard lock(mMutex);
+    return mCloseStatus;
+}
+
+std::string TestClient::closeReason() const {
+    std::lock_guard lock(mMutex);
+    return mCloseReason;
+}
+
+bool TestClient::tornMessage() const {
+    std::lock_guard lock(mMutex);
+    return mTorn;
+}
+
 std::optional<TestClient::Message> TestClient::next(std::chrono::milliseconds timeout) {
     std::unique_lock lock(mMutex);
     if (!mChanged.wait_for(lock, timeout, [&] { return !mInbox.empty() || mState == State::Closed; }) ||
@@ -210,8 +231,19 @@ int TestClient::callback(lws* wsi, int reasonValue, void* in, std::size_t len) {
             mChanged.notify_all();
             return 0;
         }
+        case LWS_CALLBACK_WS_PEER_INITIATED_CLOSE: {
+            // The close frame's payload: a 2-byte status, then the reason.
+            const auto* p = static_cast<const unsigned char*>(in);
+            std::lock_guard lock(mMutex);
+            if (p && len >= 2) {
+                mCloseStatus = (p[0] << 8) | p[1];
+                mCloseReason.assign(reinterpret_cast<const char*>(p) + 2, len - 2);
+            }
+            return 0;
+        }
         case LWS_CALLBACK_CLIENT_CLOSED: {
             std::lock_guard lock(mMutex);
+            mTorn = mTorn || mInMessage;
             mState = State::Closed;
             mWsi = nullptr;
             mChanged.notify_all();
@@ -223,6 +255,7 @@ int TestClient::callback(lws* wsi, int reasonValue, void* in, std::size_t len) {
             }
             const auto* p = static_cast<const unsigned char*>(in);
             mRx.insert(mRx.end(), p, p + len);
+            mInMessage = !lws_is_final_fragment(wsi);
             if (lws_is_final_fragment(wsi)) {
                 Message m;
                 m.binary = lws_frame_is_binary(wsi) != 0;

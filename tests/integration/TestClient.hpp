@@ -57,6 +57,13 @@ class TestClient {
     std::optional<Message> nextPair(std::chrono::milliseconds timeout = std::chrono::seconds(30),
                                     std::vector<std::string>* texts = nullptr);
     bool closed() const;
+    // Waits for the connection to close (or fail); false when it is still open at the timeout.
+    bool waitClosed(std::chrono::milliseconds timeout);
+    // The server's close frame: its status (0: none came) and reason.
+    int closeStatus() const;
+    std::string closeReason() const;
+    // The connection closed in the middle of a message (a torn pair or text): never dropped silently.
+    bool tornMessage() const;
 
     // lws callback; public for the C table only.
     int callback(lws* wsi, int reason, void* in, std::size_t len);
@@ -78,6 +85,10 @@ class TestClient {
     bool mWantReading = true;
     bool mReading = true;
     bool mStop = false;
+    int mCloseStatus = 0;
+    std::string mCloseReason;
+    bool mInMessage = false;  // service thread only
+    bool mTorn = false;
     std::vector<unsigned char> mRx;
     std::vector<unsigned char> mWriteBuffer;
 };

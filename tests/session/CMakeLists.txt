@@ -6,3 +6,4 @@ slabcast_add_gtest(VolumeResidencyTest SOURCES VolumeResidencyTest.cpp
   LIBS slabcast::session LABELS unit TIMEOUT 120)
 target_include_directories(VolumeResidencyTest PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
 slabcast_add_gtest(QualityLadderTest SOURCES QualityLadderTest.cpp LIBS slabcast::session LABELS unit)
+slabcast_add_gtest(FaultInjectionTest SOURCES FaultInjectionTest.cpp LIBS slabcast::session LABELS unit TIMEOUT 60)

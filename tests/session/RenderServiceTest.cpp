@@ -7,10 +7,12 @@
 #include <algorithm>
 
 #include "FakeRendering.hpp"
+#include "session/FaultInjection.hpp"
 
 namespace slabcast::testing {
 namespace {
 
+using session::FaultInjection;
 using session::RenderService;
 
 TEST(RenderServiceTest, LatestWinsAndCommandsCoalesce) {
@@ -324,6 +326,76 @@ TEST(RenderServiceTest, WithNoWorkerLeftTheClientIsTold) {
     EXPECT_NE(d->error->message.find("no render worker is left"), std::string::npos) << d->error->message;
     EXPECT_EQ(h.log.rendersOf([](const FakeRender&) { return true; }),
               RenderService::MAX_CONSECUTIVE_FAILURES);
+}
+
+TEST(RenderServiceTest, ALostContextIsMadeAgainAndTheSessionGetsItsPair) {
+    ServiceHarness h(1, {{"a", false}});
+    // The context is lost at the first render of level 1; the renderer made after it is fine.
+    bool lost = false;
+    h.log.fail = [&lost](int, const proto::View& view) -> std::optional<proto::Error> {
+        if (view.window.level == 1 && !lost) {
+            lost = true;
+            return proto::makeError(proto::ErrorCode::BackendError, "fake: glReadPixels: GL_CONTEXT_LOST");
+        }
+        return std::nullopt;
+    };
+    ASSERT_TRUE(h.start());
+    const uint64_t s = h.service->addSession();
+    h.service->submit(s, ServiceHarness::request(0, 1, 1), false);
+    auto d = h.next(s);
+    ASSERT_TRUE(d && d->pair) << (d && d->error ? d->error->message : "nothing");
+    EXPECT_EQ(ServiceHarness::levelOf(*d->pair), 1);
+    EXPECT_EQ(d->pair->seq, 1u);
+    {
+        std::lock_guard lock(h.log.mutex);
+        EXPECT_EQ(h.log.made[0], 2) << "made at start, and again after the loss";
+    }
+    EXPECT_EQ(h.service->workersUp(), 1);
+    EXPECT_EQ(h.metrics.worker(0).failures.load(), 1u);
+    h.service->submit(s, ServiceHarness::request(0, 2, 2), false);
+    d = h.next(s);
+    ASSERT_TRUE(d && d->pair);
+    EXPECT_EQ(ServiceHarness::levelOf(*d->pair), 2);
+}
+
+TEST(RenderServiceTest, AFailedEncodingFailsOnlyTheSessionsThatWantedIt) {
+    session::RenderServiceOptions options;
+    auto faults = FaultInjection::parse("encode_failure=2");  // the blocker's pair is the first
+    ASSERT_TRUE(faults.hasValue());
+    options.faults = faults.value();
+    ServiceHarness h(1, {{"a", false}}, options);
+    ASSERT_TRUE(h.start());
+    // One render held at the gate, then two sessions at one view, one raw and one png: they share
+    // the next render, and only one of their encodings fails.
+    h.log.setGate(false);
+    const uint64_t blocker = h.service->addSession();
+    h.service->submit(blocker, ServiceHarness::request(0, 1, 1), false);
+    ASSERT_TRUE(h.log.waitFor([&] { return h.log.started == 1; }));
+    const uint64_t raw = h.service->addSession();
+    const uint64_t png = h.service->addSession();
+    h.service->submit(raw, ServiceHarness::request(0, 42, 7), false);
+    auto request = ServiceHarness::request(0, 42, 8);
+    request.settings.finalEncoding = proto::Encoding::Png;
+    h.service->submit(png, request, false);
+    h.log.setGate(true);
+    auto first = h.next(blocker);
+    ASSERT_TRUE(first && first->pair);
+    auto a = h.next(raw);
+    auto b = h.next(png);
+    ASSERT_TRUE(a && b);
+    EXPECT_EQ(h.log.rendersOf([](const FakeRender& r) { return r.level == 42; }), 1) << "one shared render";
+    EXPECT_EQ(static_cast<int>(a->error.has_value()) + static_cast<int>(b->error.has_value()), 1)
+        << "one encoding failed, the other session got its pair";
+    const auto& failed = a->error ? a : b;
+    const auto& served = a->error ? b : a;
+    EXPECT_NE(failed->error->message.find("encoder failed"), std::string::npos) << failed->error->message;
+    ASSERT_TRUE(served->pair);
+    if (served->pair->pair->header.encoding == proto::Encoding::Raw) {
+        EXPECT_EQ(ServiceHarness::levelOf(*served->pair), 42);
+    } else {
+        EXPECT_EQ(served->pair->pair->header.encoding, proto::Encoding::Png);
+        EXPECT_EQ(served->pair->seq, 8u);
+    }
 }
 
 }  // namespace

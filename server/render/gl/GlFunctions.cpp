@@ -30,6 +30,8 @@ std::string glErrorName(GLenum code) {
             return "GL_INVALID_FRAMEBUFFER_OPERATION";
         case GL_OUT_OF_MEMORY:
             return "GL_OUT_OF_MEMORY";
+        case 0x0507:  // GL_CONTEXT_LOST (GL 4.5, KHR_robustness): the render worker makes its renderer again
+            return "GL_CONTEXT_LOST";
         default:
             return "GL error 0x" + [&] {
                 char buf[16];
