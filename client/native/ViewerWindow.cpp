@@ -72,51 +72,62 @@ void setStereo(WindowState& s, StereoMode mode) {
     s.dirty = true;
 }
 
+// KeyHelp's table numbers keys as GLFW does, without GLFW's header.
+static_assert(keys::ESCAPE == GLFW_KEY_ESCAPE && keys::UP == GLFW_KEY_UP && keys::DOWN == GLFW_KEY_DOWN &&
+              keys::F1 == GLFW_KEY_F1 && keys::KP_ADD == GLFW_KEY_KP_ADD &&
+              keys::KP_SUBTRACT == GLFW_KEY_KP_SUBTRACT && keys::EQUAL == GLFW_KEY_EQUAL &&
+              keys::MINUS == GLFW_KEY_MINUS && keys::LEFT_BRACKET == GLFW_KEY_LEFT_BRACKET &&
+              keys::RIGHT_BRACKET == GLFW_KEY_RIGHT_BRACKET && 'A' == GLFW_KEY_A && 'Z' == GLFW_KEY_Z &&
+              '0' == GLFW_KEY_0 && '9' == GLFW_KEY_9);
+
 void onKey(GLFWwindow* w, int key, int /*scancode*/, int action, int mods) {
     if (action != GLFW_PRESS && action != GLFW_REPEAT) {
         return;
     }
     auto& s = stateOf(w);
-    const auto& presets = proto::windowPresets();
-    s.dirty = true;
-    if (key >= GLFW_KEY_0 && key <= GLFW_KEY_9) {
-        const std::size_t index = key == GLFW_KEY_0 ? 9 : static_cast<std::size_t>(key - GLFW_KEY_1);
-        if (index < presets.size()) {
-            s.input.preset(presets[index].name);
-        }
+    // What each key does is KeyHelp's table (the help shows the same table); this says how.
+    const auto bound = bindingForKey(key);
+    if (!bound) {
         return;
     }
-    switch (key) {
-        case GLFW_KEY_ESCAPE:
+    s.dirty = true;
+    const int slabStep = (mods & GLFW_MOD_SHIFT) ? 10 : 1;
+    switch (bound->action) {
+        case KeyAction::Preset: {
+            const auto& presets = proto::windowPresets();
+            if (static_cast<std::size_t>(bound->index) < presets.size()) {
+                s.input.preset(presets[static_cast<std::size_t>(bound->index)].name);
+            }
+            break;
+        }
+        case KeyAction::Quit:
             glfwSetWindowShouldClose(w, GLFW_TRUE);
             break;
-        case GLFW_KEY_M:
+        case KeyAction::CycleMode:
             s.input.cycleMode();
             break;
-        case GLFW_KEY_EQUAL:
-        case GLFW_KEY_KP_ADD:
+        case KeyAction::ParallaxUp:
             s.input.parallaxSteps(1);
             break;
-        case GLFW_KEY_MINUS:
-        case GLFW_KEY_KP_SUBTRACT:
+        case KeyAction::ParallaxDown:
             s.input.parallaxSteps(-1);
             break;
-        case GLFW_KEY_UP:
-            s.input.slabSteps((mods & GLFW_MOD_SHIFT) ? 10 : 1);
+        case KeyAction::SlabForward:
+            s.input.slabSteps(slabStep);
             break;
-        case GLFW_KEY_DOWN:
-            s.input.slabSteps((mods & GLFW_MOD_SHIFT) ? -10 : -1);
+        case KeyAction::SlabBack:
+            s.input.slabSteps(-slabStep);
             break;
-        case GLFW_KEY_RIGHT_BRACKET:
+        case KeyAction::Thicker:
             s.input.thicknessSteps(1);
             break;
-        case GLFW_KEY_LEFT_BRACKET:
+        case KeyAction::Thinner:
             s.input.thicknessSteps(-1);
             break;
-        case GLFW_KEY_Z:
+        case KeyAction::Reset:
             s.input.reset(proto::View::defaults());
             break;
-        case GLFW_KEY_S: {
+        case KeyAction::NextStereo: {
             const auto& modes = allStereoModes();
             auto it = std::find(modes.begin(), modes.end(), s.stereo);
             StereoMode next = it + 1 == modes.end() ? modes.front() : *(it + 1);
@@ -126,10 +137,10 @@ void onKey(GLFWwindow* w, int key, int /*scancode*/, int action, int mods) {
             setStereo(s, next);
             break;
         }
-        case GLFW_KEY_Q:
+        case KeyAction::QuadBuffer:
             setStereo(s, StereoMode::QuadBuffer);
             break;
-        case GLFW_KEY_A:
+        case KeyAction::Anaglyph:
             if (s.stereo == StereoMode::Anaglyph) {
                 s.mask = s.mask == AnaglyphMask::RedCyan        ? AnaglyphMask::GreenMagenta
                          : s.mask == AnaglyphMask::GreenMagenta ? AnaglyphMask::AmberBlue
@@ -137,37 +148,33 @@ void onKey(GLFWwindow* w, int key, int /*scancode*/, int action, int mods) {
             }
             setStereo(s, StereoMode::Anaglyph);
             break;
-        case GLFW_KEY_I:
+        case KeyAction::Interlaced:
             setStereo(s, s.stereo == StereoMode::RowInterlaced ? StereoMode::ColumnInterlaced
                                                                : StereoMode::RowInterlaced);
             break;
-        case GLFW_KEY_B:
+        case KeyAction::SideBySide:
             setStereo(s, s.stereo == StereoMode::SideBySide ? StereoMode::TopBottom : StereoMode::SideBySide);
             break;
-        case GLFW_KEY_C:
+        case KeyAction::Checkerboard:
             setStereo(s, StereoMode::Checkerboard);
             break;
-        case GLFW_KEY_L:
+        case KeyAction::LeftOnly:
             setStereo(s, StereoMode::LeftOnly);
             break;
-        case GLFW_KEY_R:
+        case KeyAction::RightOnly:
             setStereo(s, StereoMode::RightOnly);
             break;
-        case GLFW_KEY_E:
+        case KeyAction::SwapEyes:
             s.swap = !s.swap;
             break;
-        case GLFW_KEY_O:
+        case KeyAction::Overlay:
             s.overlay = !s.overlay;
             break;
-        case GLFW_KEY_H:
-        case GLFW_KEY_F1:
+        case KeyAction::Help:
             s.help = !s.help;
             break;
-        case GLFW_KEY_P:
+        case KeyAction::Screenshot:
             s.screenshotNow = true;
-            break;
-        default:
-            s.dirty = false;
             break;
     }
 }

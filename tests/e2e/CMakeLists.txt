@@ -4,6 +4,7 @@
 slabcast_add_gtest(ViewerSessionTest SOURCES ViewerSessionTest.cpp LIBS slabcast::viewer LABELS unit TIMEOUT 60)
 slabcast_add_gtest(InteractionControllerTest SOURCES InteractionControllerTest.cpp LIBS slabcast::viewer
   LABELS unit TIMEOUT 60)
+slabcast_add_gtest(KeyHelpTest SOURCES KeyHelpTest.cpp LIBS slabcast::viewer LABELS unit TIMEOUT 60)
 
 # The server launcher is the integration tests' (tests/integration: ServerProcess).
 if(TARGET slabcast_test_net)
