@@ -15,7 +15,10 @@ add_library(slabcast_viewer STATIC
   ViewerCommand.cpp
   ViewerSession.cpp)
 add_library(slabcast::viewer ALIAS slabcast_viewer)
-target_include_directories(slabcast_viewer PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
+# The interaction constants shared with the browser client, generated from proto/interaction.json.
+include(InteractionConstants)
+slabcast_interaction_constants(CXX ${CMAKE_CURRENT_BINARY_DIR}/generated/InteractionConstants.hpp)
+target_include_directories(slabcast_viewer PUBLIC ${CMAKE_CURRENT_SOURCE_DIR} ${CMAKE_CURRENT_BINARY_DIR}/generated)
 target_link_libraries(slabcast_viewer
   PUBLIC slabcast::proto slabcast::encode nlohmann_json::nlohmann_json Threads::Threads
   PRIVATE PkgConfig::LWS slabcast::oiio $<TARGET_NAME_IF_EXISTS:CLI11::CLI11> slabcast_warnings)

@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <cmath>
 
+#include "InteractionConstants.hpp"
 #include "slabcast/proto/ProtocolDefinition.hpp"
 #include "slabcast/proto/ViewCodec.hpp"
 
@@ -66,18 +67,21 @@ void InteractionController::drag(Drag kind, double dx, double dy) {
     const auto& v = mWorking;
     switch (kind) {
         case Drag::WindowLevel: {
-            const double width = clampField("window.width", v.window.width * std::exp(dx * 0.005));
+            const double width = clampField(
+                "window.width", v.window.width * std::exp(dx * interaction::WINDOW_WIDTH_GAIN_PER_PX));
             const double level =
-                clampField("window.level", v.window.level + dy * std::max(1.0, v.window.width) * 0.002);
+                clampField("window.level", v.window.level + dy * std::max(1.0, v.window.width) *
+                                                                interaction::WINDOW_LEVEL_GAIN_PER_PX);
             change({{"window", {{"level", level}, {"width", width}}}});
             break;
         }
         case Drag::Rotate:
             change({{"rotation",
-                     {{"x_deg", v.rotation.xDeg + dy * 0.3}, {"y_deg", v.rotation.yDeg + dx * 0.3}}}});
+                     {{"x_deg", v.rotation.xDeg + dy * interaction::ROTATION_DEG_PER_PX},
+                      {"y_deg", v.rotation.yDeg + dx * interaction::ROTATION_DEG_PER_PX}}}});
             break;
         case Drag::Pan: {
-            double extent = 300;
+            double extent = interaction::PAN_EXTENT_MM_UNKNOWN;
             if (mVolume.is_object() && mVolume.contains("dims") && mVolume.contains("spacing_mm")) {
                 extent = std::max(mVolume["dims"][0].get<double>() * mVolume["spacing_mm"][0].get<double>(),
                                   mVolume["dims"][1].get<double>() * mVolume["spacing_mm"][1].get<double>());
@@ -89,7 +93,7 @@ void InteractionController::drag(Drag kind, double dx, double dy) {
             break;
         }
         case Drag::Zoom:
-            zoomBy(std::exp(-dy * 0.01));
+            zoomBy(std::exp(-dy * interaction::ZOOM_DRAG_GAIN_PER_PX));
             break;
         case Drag::None:
             break;
@@ -103,7 +107,9 @@ void InteractionController::slabSteps(double steps) {
 
 void InteractionController::thicknessSteps(double steps) {
     const double t = mWorking.slab.thicknessMm.value_or(sliceMm());
-    change({{"slab", {{"thickness_mm", clampField("slab.thickness_mm", t * std::pow(1.15, steps))}}}});
+    change({{"slab",
+             {{"thickness_mm",
+               clampField("slab.thickness_mm", t * std::pow(interaction::THICKNESS_STEP, steps))}}}});
 }
 
 void InteractionController::zoomBy(double factor) {
@@ -130,7 +136,8 @@ void InteractionController::preset(const std::string& name) {
 void InteractionController::parallaxSteps(double steps) {
     change({{"stereo",
              {{"parallax_deg",
-               clampField("stereo.parallax_deg", mWorking.stereo.parallaxDeg + 0.25 * steps)}}}});
+               clampField("stereo.parallax_deg",
+                          mWorking.stereo.parallaxDeg + interaction::PARALLAX_STEP_DEG * steps)}}}});
 }
 
 void InteractionController::reset(const proto::View& defaults) {

@@ -17,6 +17,7 @@
 
 #include "ConnectionMessages.hpp"
 #include "GlApi.hpp"
+#include "InteractionConstants.hpp"
 #include "InteractionController.hpp"
 #include "KeyHelp.hpp"
 #include "OverlayText.hpp"
@@ -91,7 +92,7 @@ void onKey(GLFWwindow* w, int key, int /*scancode*/, int action, int mods) {
         return;
     }
     s.dirty = true;
-    const int slabStep = (mods & GLFW_MOD_SHIFT) ? 10 : 1;
+    const double slabStep = (mods & GLFW_MOD_SHIFT) ? interaction::SLAB_FAST_STEPS : 1;
     switch (bound->action) {
         case KeyAction::Preset: {
             const auto& presets = proto::windowPresets();
@@ -218,7 +219,7 @@ void onScroll(GLFWwindow* w, double /*dx*/, double dy) {
     const bool ctrl = glfwGetKey(w, GLFW_KEY_LEFT_CONTROL) == GLFW_PRESS ||
                       glfwGetKey(w, GLFW_KEY_RIGHT_CONTROL) == GLFW_PRESS;
     if (ctrl) {
-        s.input.zoomBy(std::pow(1.1, dy));
+        s.input.zoomBy(std::pow(interaction::ZOOM_WHEEL_STEP, dy));
     } else if (shift) {
         s.input.thicknessSteps(dy);
     } else {

@@ -6,6 +6,9 @@ file(GLOB_RECURSE web_files CONFIGURE_DEPENDS RELATIVE ${CMAKE_CURRENT_SOURCE_DI
 file(GLOB_RECURSE proto_js CONFIGURE_DEPENDS RELATIVE ${CMAKE_SOURCE_DIR}/proto ${CMAKE_SOURCE_DIR}/proto/js/*.js
   ${CMAKE_SOURCE_DIR}/proto/js/*.mjs)
 set(SLABCAST_WEB_ROOT ${CMAKE_BINARY_DIR}/web CACHE INTERNAL "The assembled browser client")
+# js/interaction.js: the interaction constants shared with slabcast-view, from proto/interaction.json.
+include(InteractionConstants)
+slabcast_interaction_constants(JS ${SLABCAST_WEB_ROOT}/js/interaction.js)
 
 set(outputs)
 foreach(f IN LISTS web_files)

@@ -5,6 +5,10 @@ slabcast_add_gtest(ViewerSessionTest SOURCES ViewerSessionTest.cpp LIBS slabcast
 slabcast_add_gtest(InteractionControllerTest SOURCES InteractionControllerTest.cpp LIBS slabcast::viewer
   LABELS unit TIMEOUT 60)
 slabcast_add_gtest(KeyHelpTest SOURCES KeyHelpTest.cpp LIBS slabcast::viewer LABELS unit TIMEOUT 60)
+slabcast_add_gtest(InteractionConstantsTest SOURCES InteractionConstantsTest.cpp LIBS slabcast::viewer
+  LABELS unit TIMEOUT 60)
+target_compile_definitions(InteractionConstantsTest PRIVATE
+  SLABCAST_INTERACTION_JSON="${CMAKE_SOURCE_DIR}/proto/interaction.json")
 
 # The server launcher is the integration tests' (tests/integration: ServerProcess).
 if(TARGET slabcast_test_net)

@@ -8,6 +8,19 @@
 //   touch: one finger window/level; two fingers pinch = zoom, move up/down = slab position
 
 import { clampField } from './protocol.js';
+// Generated from proto/interaction.json into the web root (cmake/InteractionConstants.cmake), as
+// slabcast-view's InteractionConstants.hpp is: one source for how far a drag or a key moves.
+import {
+  PAN_EXTENT_MM_UNKNOWN,
+  PARALLAX_STEP_DEG,
+  ROTATION_DEG_PER_PX,
+  SLAB_FAST_STEPS,
+  THICKNESS_STEP,
+  WINDOW_LEVEL_GAIN_PER_PX,
+  WINDOW_WIDTH_GAIN_PER_PX,
+  ZOOM_DRAG_GAIN_PER_PX,
+  ZOOM_WHEEL_STEP,
+} from './interaction.js';
 
 const MODES = ['mip', 'minip', 'mean'];
 
@@ -67,20 +80,20 @@ export class InputController {
   mmPerPixel(view) {
     const v = this.host.volume();
     // A catalogue volume not yet loaded is listed without dims (PROTOCOL.md, hello).
-    const extent = v && v.dims ? Math.max(v.dims[0] * v.spacing_mm[0], v.dims[1] * v.spacing_mm[1]) : 300;
+    const extent = v && v.dims ? Math.max(v.dims[0] * v.spacing_mm[0], v.dims[1] * v.spacing_mm[1]) : PAN_EXTENT_MM_UNKNOWN;
     return extent / view.zoom / Math.max(1, this.host.displayWidthPx());
   }
 
   windowLevel(dx, dy) {
     const v = this.current();
-    const width = clampField('window.width', v.window.width * Math.exp(dx * 0.005));
-    const level = clampField('window.level', v.window.level + dy * Math.max(1, v.window.width) * 0.002);
+    const width = clampField('window.width', v.window.width * Math.exp(dx * WINDOW_WIDTH_GAIN_PER_PX));
+    const level = clampField('window.level', v.window.level + dy * Math.max(1, v.window.width) * WINDOW_LEVEL_GAIN_PER_PX);
     this.change({ window: { level, width } });
   }
 
   rotate(dx, dy) {
     const v = this.current();
-    this.change({ rotation: { x_deg: v.rotation.x_deg + dy * 0.3, y_deg: v.rotation.y_deg + dx * 0.3 } });
+    this.change({ rotation: { x_deg: v.rotation.x_deg + dy * ROTATION_DEG_PER_PX, y_deg: v.rotation.y_deg + dx * ROTATION_DEG_PER_PX } });
   }
 
   pan(dx, dy) {
@@ -96,7 +109,7 @@ export class InputController {
 
   thicken(steps) {
     const v = this.current();
-    const t = clampField('slab.thickness_mm', this.thickness(v) * Math.pow(1.15, steps));
+    const t = clampField('slab.thickness_mm', this.thickness(v) * Math.pow(THICKNESS_STEP, steps));
     this.change({ slab: { thickness_mm: t } });
   }
 
@@ -128,7 +141,7 @@ export class InputController {
       if (this.drag.kind === 'window') this.windowLevel(dx, dy);
       else if (this.drag.kind === 'rotate') this.rotate(dx, dy);
       else if (this.drag.kind === 'pan') this.pan(dx, dy);
-      else this.zoomBy(Math.exp(-dy * 0.01));
+      else this.zoomBy(Math.exp(-dy * ZOOM_DRAG_GAIN_PER_PX));
     });
     const end = () => {
       this.drag = null;
@@ -142,7 +155,7 @@ export class InputController {
         // Browsers turn shift+wheel into a horizontal scroll: take whichever axis moved.
         const delta = e.deltaY !== 0 ? e.deltaY : e.deltaX;
         const steps = Math.sign(delta) * Math.max(1, Math.round(Math.abs(delta) / 100));
-        if (e.ctrlKey || e.metaKey) this.zoomBy(Math.pow(1.1, -steps));
+        if (e.ctrlKey || e.metaKey) this.zoomBy(Math.pow(ZOOM_WHEEL_STEP, -steps));
         else if (e.shiftKey) this.thicken(steps);
         else this.slab(steps);
       },
@@ -193,11 +206,11 @@ export class InputController {
     } else if (k === 'm' || k === 'M') {
       this.change({ mode: MODES[(MODES.indexOf(v.mode) + 1) % MODES.length] });
     } else if (k === '+' || k === '=') {
-      this.change({ stereo: { parallax_deg: clampField('stereo.parallax_deg', v.stereo.parallax_deg + 0.25) } });
+      this.change({ stereo: { parallax_deg: clampField('stereo.parallax_deg', v.stereo.parallax_deg + PARALLAX_STEP_DEG) } });
     } else if (k === '-' || k === '_') {
-      this.change({ stereo: { parallax_deg: clampField('stereo.parallax_deg', v.stereo.parallax_deg - 0.25) } });
-    } else if (k === 'ArrowUp') this.slab(1);
-    else if (k === 'ArrowDown') this.slab(-1);
+      this.change({ stereo: { parallax_deg: clampField('stereo.parallax_deg', v.stereo.parallax_deg - PARALLAX_STEP_DEG) } });
+    } else if (k === 'ArrowUp') this.slab(e.shiftKey ? SLAB_FAST_STEPS : 1);
+    else if (k === 'ArrowDown') this.slab(e.shiftKey ? -SLAB_FAST_STEPS : -1);
     else if (k === ']') this.thicken(1);
     else if (k === '[') this.thicken(-1);
     else if (k === 'z' || k === 'Z') this.host.reset();
