@@ -7,3 +7,4 @@ slabcast_add_gtest(VolumeResidencyTest SOURCES VolumeResidencyTest.cpp
 target_include_directories(VolumeResidencyTest PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
 slabcast_add_gtest(QualityLadderTest SOURCES QualityLadderTest.cpp LIBS slabcast::session LABELS unit)
 slabcast_add_gtest(ErrorCalibrationTest SOURCES ErrorCalibrationTest.cpp LIBS slabcast::session LABELS unit)
+slabcast_add_gtest(FaultInjectionTest SOURCES FaultInjectionTest.cpp LIBS slabcast::session LABELS unit TIMEOUT 60)
