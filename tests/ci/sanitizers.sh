@@ -17,6 +17,9 @@ case "$kind" in
   asan)
     build=${2:-$root/build-asan}
     sanitize=address,undefined
+    # -O1 -g1 (line tables: enough for symbolised stacks) halves the compile's CPU against
+    # RelWithDebInfo's -O2 -g under ASan+UBSan (MessageCodec.cpp: 21 s against 41 s of CPU).
+    flags=(-DCMAKE_CXX_FLAGS_RELWITHDEBINFO="-O1 -g1 -DNDEBUG" -DCMAKE_C_FLAGS_RELWITHDEBINFO="-O1 -g1 -DNDEBUG")
     targets=(all)
     tests=(--label-exclude gpu)
     export ASAN_OPTIONS=detect_leaks=1:abort_on_error=0:strict_string_checks=1:detect_stack_use_after_return=1
@@ -26,6 +29,7 @@ case "$kind" in
   tsan)
     build=${2:-$root/build-tsan}
     sanitize=thread
+    flags=()
     # Chosen by measurement (tests/run-all.sh's comment): the threaded code and the tests that
     # drive it through the real server process.
     targets=(slabcast-server slabcast-load slabcast-render StreamServerTest LoadToolTest SoakTest)
@@ -40,9 +44,16 @@ esac
 
 mkdir -p "$build"
 cmake -S "$root" -B "$build" -DCMAKE_BUILD_TYPE=RelWithDebInfo -DSLABCAST_WERROR=ON -DSLABCAST_SANITIZE=$sanitize \
-  "${launcher[@]}" > "$build/configure.log" 2>&1 || { cat "$build/configure.log"; exit 1; }
+  "${flags[@]}" "${launcher[@]}" > "$build/configure.log" 2>&1 || { cat "$build/configure.log"; exit 1; }
+start=$SECONDS
 for t in "${targets[@]}"; do
   cmake --build "$build" -j "$(nproc)" --target "$t"
 done
+built=$SECONDS
+# The CPU the build took (all children, user and system): what it costs on an idle machine.
+build_cpu=$(times | tail -1)
 cd "$build"
-ctest --output-on-failure "${tests[@]}" -j "$(nproc)" --timeout 900
+status=0
+ctest --output-on-failure "${tests[@]}" -j "$(nproc)" --timeout 900 || status=$?
+echo "sanitizers.sh $kind: build $((built - start)) s (CPU user/system: $build_cpu), ctest $((SECONDS - built)) s"
+exit $status
