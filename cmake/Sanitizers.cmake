@@ -6,6 +6,9 @@
 # and the suppressions for library code (tests/ci/*.supp, each with its reason) are set by the CI
 # script through ASAN_OPTIONS / UBSAN_OPTIONS / TSAN_OPTIONS.
 set(SLABCAST_SANITIZE "" CACHE STRING "Sanitizers for every target: address,undefined or thread (empty: none)")
+# Tests run several times slower under a sanitizer (StreamServerTest under TSan on the loaded 2-core
+# machine: 10 to 50 s a case against 1 to 5), so their timeouts (slabcast_add_gtest) are multiplied.
+set(SLABCAST_SANITIZE_TIMEOUT_FACTOR 1)
 
 if(SLABCAST_SANITIZE)
   if(NOT SLABCAST_SANITIZE MATCHES "^(address,undefined|undefined,address|address|undefined|thread)$")
@@ -21,5 +24,6 @@ if(SLABCAST_SANITIZE)
   # instrumented inlined code); those are not findings, and the plain build keeps the warning.
   add_compile_options(-Wno-maybe-uninitialized)
   add_compile_definitions(SLABCAST_SANITIZED=1)
+  set(SLABCAST_SANITIZE_TIMEOUT_FACTOR 4)
   message(STATUS "slabcast: sanitizers ${SLABCAST_SANITIZE}")
 endif()

@@ -51,7 +51,8 @@ for t in "${targets[@]}"; do
 done
 built=$SECONDS
 # The CPU the build took (all children, user and system): what it costs on an idle machine.
-build_cpu=$(times | tail -1)
+times > "$build/build-times.txt"
+build_cpu=$(tail -1 "$build/build-times.txt")
 cd "$build"
 status=0
 ctest --output-on-failure "${tests[@]}" -j "$(nproc)" --timeout 900 || status=$?

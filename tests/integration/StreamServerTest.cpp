@@ -194,7 +194,9 @@ TEST(StreamServer, LosslessEncodingsDecodeToTheRawImages) {
 }
 
 TEST(StreamServer, InteractiveThenFinal) {
-    ServerProcess server(withArgs({"--idle-final-ms", "100"}));
+    // Long enough that the worker picks the command's render within it on a slow machine (under TSan at
+    // load 10, 100 ms was not: the first pair for seq 1 was already final).
+    ServerProcess server(withArgs({"--idle-final-ms", "1000"}));
     ASSERT_GT(server.port(), 0);
     auto client = TestClient::connect(server.port());
     ASSERT_TRUE(client);

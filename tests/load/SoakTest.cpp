@@ -22,6 +22,15 @@ TEST(Soak, AMinuteOfEverythingAtOnceIsClean) {
     // 41 MB/h on clean 60 and 30 s runs), so the bound here is 240 MB/h, not the long soak's 60. A
     // leak of each pair sent (75 pairs/s of 32 KB here: 8 GB/h) fails it; leaks of a few KB a session
     // are for the long soak's 60 MB/h bound to find (client/load/README.md).
+#ifdef SLABCAST_SANITIZED
+    // Under a sanitizer RSS also counts the sanitizer's own shadow memory and history, which grow for
+    // minutes whatever the code does (measured under TSan: +354 MB/h on a clean 60 s run). The bound
+    // there still fails a leak of each pair (33 pairs/s of 32 KB under TSan: 3.8 GB/h); smaller leaks
+    // are LeakSanitizer's (the ASan stage) and the long soak's to find.
+    const std::string maxSlopeMbPerHour = "2000";
+#else
+    const std::string maxSlopeMbPerHour = "240";
+#endif
     ServerProcess server({"--volume", "phantom:128x128x64", "--backend", "cpu"});
     ASSERT_NE(server.port(), 0);
     const auto dir = std::filesystem::temp_directory_path() / ("slabcast-soak-" + std::to_string(::getpid()));
@@ -31,7 +40,7 @@ TEST(Soak, AMinuteOfEverythingAtOnceIsClean) {
     const auto result =
         runProgram({SLABCAST_LOAD_PATH, "--port", std::to_string(server.port()), "--soak",
                     std::to_string(seconds), "--width", "128", "--height", "128", "--script", "reading-room",
-                    "--soak-csv", csv, "--soak-plot", png, "--soak-max-slope", "240"},
+                    "--soak-csv", csv, "--soak-plot", png, "--soak-max-slope", maxSlopeMbPerHour},
                    std::chrono::seconds(seconds + 120));
     std::printf("%s", result.out.c_str());
     EXPECT_EQ(result.status, 0) << result.out;

@@ -15,6 +15,7 @@
 #include "render/RenderChecks.hpp"
 #include "render/WindowMap.hpp"
 #include "render/cpu/RayCastKernel.hpp"
+#include "render/cpu/TbbHandOver.hpp"
 
 namespace slabcast::render::cpu {
 
@@ -144,6 +145,9 @@ void simdFromEnvironment() {
 struct CpuRenderer::Arena {
     explicit Arena(int threads) : arena(threads) {}
     tbb::task_arena arena;
+    // Addresses only: the hand-over to the arena's threads and back, for ThreadSanitizer (TbbHandOver.hpp).
+    char toTasks = 0;
+    char fromTasks = 0;
 };
 
 CpuRenderer::CpuRenderer(int threads)
@@ -195,8 +199,10 @@ void CpuRenderer::castAndWindow(const CastPlan* plan, int eyes, float* hu, const
     const std::size_t eyePixels = static_cast<std::size_t>(width) * height;
     const bool display = plan && plan->mode == CastMode::WeightedMaxDisplay;
     GreyImage* images[2] = {&pair.left, &pair.right};
+    tbbHandOut(&mArena->toTasks);
     mArena->arena.execute([&] {
         tbb::parallel_for(tbb::blocked_range<int>(0, eyes * bands), [&](const tbb::blocked_range<int>& r) {
+            tbbTakeOver(&mArena->toTasks);
             for (int task = r.begin(); task != r.end(); ++task) {
                 const int eye = task / bands;
                 const int v0 = (task % bands) * ROWS_PER_TASK;
@@ -216,8 +222,10 @@ void CpuRenderer::castAndWindow(const CastPlan* plan, int eyes, float* hu, const
                     windowMap(in, view.window, view.image.bits, out);
                 }
             }
+            tbbHandOut(&mArena->fromTasks);
         });
     });
+    tbbTakeOver(&mArena->fromTasks);
 }
 
 proto::Result<StereoPair> CpuRenderer::render(int volumeId, const proto::View& view,
