@@ -604,7 +604,8 @@ std::vector<json> scriptedViews(const LoadOptions& options) {
     views.reserve(static_cast<std::size_t>(perClient) * static_cast<std::size_t>(options.clients));
     for (long seq = 1; seq <= perClient; ++seq) {
         for (int k = 0; k < options.clients; ++k) {
-            views.push_back(scriptView(options.script, options.firstIndex + static_cast<long>(k) * options.stagger + seq));
+            views.push_back(scriptView(options.script,
+                                       options.firstIndex + static_cast<long>(k) * options.stagger + seq));
         }
     }
     return views;

@@ -36,7 +36,7 @@ struct LoadOptions {
     int reconnects = 0;  // attempts to reopen a lost connection, per loss; 0: a loss ends the client
     ScriptOptions script;
     long firstIndex = 0;  // client 0 starts at this script index (a second run sees states a first did not)
-    long stagger = 97;  // client k starts at script index k * stagger, so clients look at different states
+    long stagger = 97;    // client k starts at script index k * stagger, so clients look at different states
     nlohmann::json settings = nlohmann::json::object();  // sent as a settings message
     int interactiveScale = 0;  // what settings asks for (to check sizes); 0: the server's default, from hello
     // Non-empty: pairs are saved here as they arrive, for slabcast-bench verify-pairs to measure

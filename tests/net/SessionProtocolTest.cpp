@@ -428,8 +428,10 @@ TEST_F(SessionProtocolTest, PairsGetTheSessionsFrameIdsAndTheirSeqAndAreCountedI
     encoded->header.renderUs = 3000;
     encoded->header.encodeUs = 1000;
     encoded->header.setting = 1;
-    encoded->header.errorCentiCounts = 250;
-    const proto::FrameHeader interactive = mProtocol->frameHeaderFor(s, {encoded, 2});
+    // The delivery's error, not the cached encoding's: the step may have been measured since.
+    encoded->header.errorCentiCounts = 999;
+    const proto::FrameHeader interactive = mProtocol->frameHeaderFor(s, {encoded, 2, 250});
+    EXPECT_EQ(interactive.errorCentiCounts, 250);
     EXPECT_EQ(interactive.frameId, 1u);
     EXPECT_EQ(interactive.seq, 2u);
     mProtocol->pairSent(s, interactive, 1000);
@@ -437,7 +439,8 @@ TEST_F(SessionProtocolTest, PairsGetTheSessionsFrameIdsAndTheirSeqAndAreCountedI
     finalPair->header.flags = proto::FRAME_FINAL;
     finalPair->header.setting = 0;
     finalPair->header.errorCentiCounts = proto::FRAME_ERROR_UNMEASURED;
-    const proto::FrameHeader last = mProtocol->frameHeaderFor(s, {finalPair, 4});
+    const proto::FrameHeader last =
+        mProtocol->frameHeaderFor(s, {finalPair, 4, proto::FRAME_ERROR_UNMEASURED});
     EXPECT_EQ(last.frameId, 2u);
     EXPECT_EQ(last.seq, 4u);
     mProtocol->pairSent(s, last, 3000);
