@@ -1,5 +1,7 @@
 #include "session/ErrorCalibration.hpp"
 
+#include <cmath>
+
 #include "quality/ImageError.hpp"
 
 namespace slabcast::session {
@@ -31,11 +33,23 @@ int ErrorCalibration::samples(int step) const {
 }
 
 std::vector<double> ErrorCalibration::errors(const QualityLadder& ladder) const {
+    const auto& steps = ladder.steps();
+    // How this volume's measured errors compare with the ladder's: the geometric mean of the ratios.
+    double logRatios = 0;
+    int ratios = 0;
+    for (std::size_t i = 1; i < steps.size(); ++i) {
+        const auto m = measured(static_cast<int>(i));
+        if (m && *m > 0 && steps[i].meanErrorCounts > 0) {
+            logRatios += std::log(*m / steps[i].meanErrorCounts);
+            ++ratios;
+        }
+    }
+    const double scale = ratios > 0 ? std::exp(logRatios / ratios) : 1.0;
     std::vector<double> out;
-    out.reserve(ladder.steps().size());
-    for (std::size_t i = 0; i < ladder.steps().size(); ++i) {
+    out.reserve(steps.size());
+    for (std::size_t i = 0; i < steps.size(); ++i) {
         out.push_back(i == 0 ? 0.0
-                             : measured(static_cast<int>(i)).value_or(ladder.steps()[i].meanErrorCounts));
+                             : measured(static_cast<int>(i)).value_or(scale * steps[i].meanErrorCounts));
     }
     return out;
 }

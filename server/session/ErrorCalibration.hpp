@@ -5,9 +5,12 @@
 // a real scan's smoother content loses less at half size. So the server measures: when a session's
 // final pair (the accurate setting) is rendered for the very view its last interactive pair showed,
 // the two are compared as the client shows them (the interactive images upscaled bilinearly), and
-// that mean error updates the setting's estimate for this volume. Until a setting has been measured
-// on a volume, the ladder's error stands. The estimate follows the newest measurements (an
-// exponential average, weight 1/2), since a reader's next drag looks most like the last one.
+// that mean error updates the setting's estimate for this volume. The estimate follows the newest
+// measurements (an exponential average, weight 1/2), since a reader's next drag looks most like the
+// last one. A setting not yet measured on the volume gets the ladder's error scaled by how the
+// measured ones compare with theirs (the geometric mean of measured / ladder): the volume's content
+// moves every setting's error the same way, more or less (slabcast-bench README: within 15 % for
+// four of five settings on the phantom's slab drags). With nothing measured, the ladder's error.
 //
 // Not thread-safe: RenderService holds one per volume under its mutex.
 
@@ -29,7 +32,7 @@ class ErrorCalibration {
     std::optional<double> measured(int step) const;
     // How many measurements the estimate of `step` is made of.
     int samples(int step) const;
-    // Every step's error: measured where it has been, the ladder's elsewhere (step 0 is 0).
+    // Every step's error: measured where it has been, the ladder's scaled elsewhere (step 0 is 0).
     std::vector<double> errors(const QualityLadder& ladder) const;
 
   private:

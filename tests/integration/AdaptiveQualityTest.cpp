@@ -37,6 +37,21 @@ struct Seen {
 struct ExpectedErrors {
     session::ErrorCalibration measured;
     std::optional<DecodedPair> lastInteractive;
+
+    // An unmeasured step reports the ladder's error times the geometric mean of measured / ladder.
+    double unmeasuredScale(const json& ladder) const {
+        double logs = 0;
+        int n = 0;
+        for (std::size_t i = 1; i < ladder.size(); ++i) {
+            const auto m = measured.measured(static_cast<int>(i));
+            const double prior = ladder[i].at("mean_error_counts").get<double>();
+            if (m && *m > 0 && prior > 0) {
+                logs += std::log(*m / prior);
+                ++n;
+            }
+        }
+        return n > 0 ? std::exp(logs / n) : 1.0;
+    }
 };
 
 // Sends `views` view commands 15 ms apart (well inside --idle-final-ms 400, so the pairs between are
@@ -83,9 +98,11 @@ Seen drag(TestClient& client, uint32_t firstSeq, int views, const json& ladder, 
                 seen.maxReportedCounts = std::max(seen.maxReportedCounts, h.errorCentiCounts / 100.0);
                 const auto measured = expected.measured.measured(h.setting);
                 seen.measuredReports += measured ? 1 : 0;
-                const double want = measured ? *measured : step.at("mean_error_counts").get<double>();
+                const double want =
+                    measured ? *measured
+                             : expected.unmeasuredScale(ladder) * step.at("mean_error_counts").get<double>();
                 EXPECT_NEAR(h.errorCentiCounts, std::round(100 * want), 1.0)
-                    << "step " << int(h.setting) << (measured ? ", measured" : ", the ladder's");
+                    << "step " << int(h.setting) << (measured ? ", measured" : ", the ladder's, scaled");
                 if (h.setting > 0) {
                     expected.lastInteractive = std::move(*pair);
                 }

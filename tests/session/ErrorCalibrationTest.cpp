@@ -3,6 +3,7 @@
 // picks by the measured errors, and a pair's shown error is measured as the clients show it.
 #include <gtest/gtest.h>
 
+#include <cmath>
 #include <limits>
 
 #include <nlohmann/json.hpp>
@@ -50,9 +51,38 @@ TEST(ErrorCalibration, TheLaddersErrorStandsUntilAMeasurementComes) {
     EXPECT_EQ(c.errors(l), (std::vector<double>{0, 0.5, 1.5}));
     EXPECT_FALSE(c.measured(1));
     c.observe(2, 0.3);
-    EXPECT_EQ(c.errors(l), (std::vector<double>{0, 0.5, 0.3}));
+    // s2p2 measured at a fifth of the ladder's error: s1p2, not measured, is scaled the same way.
+    const auto e = c.errors(l);
+    ASSERT_EQ(e.size(), 3u);
+    EXPECT_EQ(e[0], 0);
+    EXPECT_NEAR(e[1], 0.5 * 0.3 / 1.5, 1e-12);
+    EXPECT_EQ(e[2], 0.3);
     EXPECT_EQ(c.samples(2), 1);
     EXPECT_EQ(c.samples(1), 0);
+}
+
+TEST(ErrorCalibration, UnmeasuredStepsAreScaledByTheGeometricMeanOfTheMeasuredRatios) {
+    nlohmann::json q = {{"settings", nlohmann::json::array()}};
+    const double means[] = {0, 1, 2, 4};
+    for (int i = 0; i < 4; ++i) {
+        q["settings"].push_back(
+            {{"variant", "cpu"},
+             {"encoding", "raw"},
+             {"bits", 8},
+             {"scale", i == 0 ? 1 : 2},
+             {"plane_step", i == 0 ? 1 : i},
+             {"speedup", 1 + i},
+             {"on_front", true},
+             {"error", {{"mean_abs_counts", means[i]}, {"max_counts", 10}, {"psnr_db", 40}}}});
+    }
+    auto l = QualityLadder::fromBenchJson(q, "cpu");
+    ASSERT_TRUE(l) << l.error().message;
+    ErrorCalibration c;
+    c.observe(1, 2.0);  // twice the ladder's
+    c.observe(2, 1.0);  // half the ladder's: the geometric mean of 2 and 1/2 is 1
+    EXPECT_NEAR(c.errors(*l)[3], 4.0, 1e-12);
+    c.observe(2, 8.0);  // now 4.5 against 2: the geometric mean of 2 and 2.25
+    EXPECT_NEAR(c.errors(*l)[3], 4.0 * std::sqrt(2.0 * 2.25), 1e-12);
 }
 
 TEST(ErrorCalibration, FollowsTheNewestMeasurements) {
