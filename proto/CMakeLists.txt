@@ -15,3 +15,4 @@ target_link_libraries(slabcast_proto
   PUBLIC nlohmann_json::nlohmann_json $<TARGET_NAME_IF_EXISTS:glm::glm>
   PRIVATE slabcast_proto_embedded slabcast_warnings)
 target_compile_definitions(slabcast_proto PUBLIC GLM_FORCE_CXX17)
+add_subdirectory(payload)

@@ -8,7 +8,6 @@ add_library(slabcast_viewer STATIC
   ConnectionMessages.cpp
   InteractionController.cpp
   KeyHelp.cpp
-  PngWriter.cpp
   SnapshotRunner.cpp
   StereoMode.cpp
   StreamClient.cpp
@@ -17,7 +16,7 @@ add_library(slabcast_viewer STATIC
 add_library(slabcast::viewer ALIAS slabcast_viewer)
 target_include_directories(slabcast_viewer PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
 target_link_libraries(slabcast_viewer
-  PUBLIC slabcast::proto slabcast::encode nlohmann_json::nlohmann_json Threads::Threads
+  PUBLIC slabcast::proto slabcast::payload nlohmann_json::nlohmann_json Threads::Threads
   PRIVATE PkgConfig::LWS slabcast::oiio $<TARGET_NAME_IF_EXISTS:CLI11::CLI11> slabcast_warnings)
 
 if(GLFW_FOUND)

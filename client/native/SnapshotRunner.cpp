@@ -7,8 +7,8 @@
 #include <vector>
 
 #include "ConnectionMessages.hpp"
-#include "PngWriter.hpp"
 #include "ViewerSession.hpp"
+#include "slabcast/payload/ImageFileWriter.hpp"
 #include "slabcast/proto/ViewCodec.hpp"
 
 namespace slabcast::viewer {
@@ -119,7 +119,7 @@ int runSnapshot(const SnapshotOptions& options) {
         const std::string right = base.string() + "-right.png";
         for (const auto& [path, image] :
              {std::pair{left, &pair->images.left}, std::pair{right, &pair->images.right}}) {
-            if (auto r = writeGreyPng(path, *image); !r) {
+            if (auto r = payload::writeGreyImage(path, *image); !r) {
                 std::cerr << "slabcast-view: " << r.error().message << "\n";
                 return 1;
             }

@@ -59,8 +59,8 @@ StereoPresenter::~StereoPresenter() {
     mGl.DeleteProgram(mProgram);
 }
 
-void StereoPresenter::upload(const render::StereoPair& pair) {
-    const render::GreyImage* eyes[2] = {&pair.left, &pair.right};
+void StereoPresenter::upload(const payload::StereoPair& pair) {
+    const payload::GreyImage* eyes[2] = {&pair.left, &pair.right};
     mGl.PixelStorei(GL_UNPACK_ALIGNMENT, 1);
     std::vector<uint8_t> bytes;
     for (int i = 0; i < 2; ++i) {

@@ -9,7 +9,7 @@
 
 #include "GlApi.hpp"
 #include "StereoMode.hpp"
-#include "render/StereoPair.hpp"
+#include "slabcast/payload/StereoPair.hpp"
 #include "slabcast/proto/Result.hpp"
 
 namespace slabcast::viewer {
@@ -21,7 +21,7 @@ class StereoPresenter {
     StereoPresenter(const StereoPresenter&) = delete;
     StereoPresenter& operator=(const StereoPresenter&) = delete;
 
-    void upload(const render::StereoPair& pair);
+    void upload(const payload::StereoPair& pair);
     bool hasPair() const { return mWidth > 0; }
 
     // Draws into the current framebuffer (fbWidth x fbHeight). QuadBuffer needs a context with

@@ -1,6 +1,6 @@
 #include "ViewerSession.hpp"
 
-#include "encode/ImageDecoder.hpp"
+#include "slabcast/payload/ImageDecoder.hpp"
 #include "slabcast/proto/ViewCodec.hpp"
 
 namespace slabcast::viewer {
@@ -156,8 +156,8 @@ proto::Result<ShownPair> ViewerSession::decodePair(const std::vector<uint8_t>& m
     shown.header = h;
     for (int eye = 0; eye < 2; ++eye) {
         auto image =
-            encode::ImageDecoder::decode(eye == 0 ? frame->left : frame->right, h.encoding,
-                                         static_cast<int>(h.width), static_cast<int>(h.height), h.bits);
+            payload::ImageDecoder::decode(eye == 0 ? frame->left : frame->right, h.encoding,
+                                          static_cast<int>(h.width), static_cast<int>(h.height), h.bits);
         if (!image) {
             return makeError(image.error().code,
                              std::string(eye == 0 ? "left" : "right") + " eye: " + image.error().message);

@@ -17,7 +17,7 @@
 
 #include <nlohmann/json.hpp>
 
-#include "render/StereoPair.hpp"
+#include "slabcast/payload/StereoPair.hpp"
 #include "slabcast/proto/FrameHeader.hpp"
 #include "slabcast/proto/ProtocolDefinition.hpp"
 #include "slabcast/proto/Result.hpp"
@@ -27,7 +27,7 @@ namespace slabcast::viewer {
 
 struct ShownPair {
     proto::FrameHeader header;
-    render::StereoPair images;
+    payload::StereoPair images;
     std::optional<double> latencyMs;  // command sent to the first pair carrying its seq
 };
 

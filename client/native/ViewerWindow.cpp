@@ -20,9 +20,9 @@
 #include "InteractionController.hpp"
 #include "KeyHelp.hpp"
 #include "OverlayText.hpp"
-#include "PngWriter.hpp"
 #include "StereoPresenter.hpp"
 #include "ViewerSession.hpp"
+#include "slabcast/payload/ImageFileWriter.hpp"
 #include "slabcast/proto/ProtocolDefinition.hpp"
 #include "slabcast/proto/ViewCodec.hpp"
 
@@ -283,7 +283,7 @@ proto::Result<void> saveScreenshot(const GlApi& gl, const WindowState& s, int fb
     for (int y = 0; y < fbH; ++y) {
         std::copy_n(rgb.data() + static_cast<std::size_t>(fbH - 1 - y) * row, row, flipped.data() + y * row);
     }
-    if (auto r = writeRgbPng(path, fbW, fbH, flipped.data()); !r) {
+    if (auto r = payload::writeImageFile(path, {fbW, fbH, 3, 8, flipped.data()}); !r) {
         return r;
     }
     if (sidecar.is_null()) {

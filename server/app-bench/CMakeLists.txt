@@ -15,7 +15,7 @@ add_library(slabcast::bench ALIAS slabcast_bench)
 target_include_directories(slabcast_bench PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
 target_link_libraries(slabcast_bench
   PUBLIC slabcast::render slabcast::volume slabcast::proto
-  PRIVATE slabcast::app slabcast::encode slabcast::oiio slabcast_warnings)
+  PRIVATE slabcast::app slabcast::payload slabcast::oiio slabcast_warnings)
 
 add_executable(slabcast-bench bench_main.cpp)
 target_link_libraries(slabcast-bench PRIVATE slabcast::bench $<TARGET_NAME_IF_EXISTS:CLI11::CLI11> slabcast_warnings)

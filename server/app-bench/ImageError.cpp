@@ -16,7 +16,7 @@ using OIIO::ImageBuf;
 using OIIO::ImageSpec;
 namespace IBA = OIIO::ImageBufAlgo;
 
-ImageBuf countsBuffer(const render::GreyImage& image) {
+ImageBuf countsBuffer(const payload::GreyImage& image) {
     ImageBuf buf(ImageSpec(image.width, image.height, 1, OIIO::TypeDesc::FLOAT));
     const float toCounts = image.bits == 16 ? 1.0f / 257.0f : 1.0f;
     std::vector<float> values(image.pixels.size());
@@ -75,8 +75,8 @@ proto::Result<double> ssim(const ImageBuf& a, const ImageBuf& b) {
 
 }  // namespace
 
-proto::Result<ImageError> compareToReference(const render::GreyImage& image,
-                                             const render::GreyImage& reference) {
+proto::Result<ImageError> compareToReference(const payload::GreyImage& image,
+                                             const payload::GreyImage& reference) {
     if (image.width <= 0 || image.height <= 0 || reference.width <= 0 || reference.height <= 0) {
         return proto::makeError(proto::ErrorCode::BadField, "compareToReference: an empty image");
     }

@@ -10,7 +10,7 @@
 #include <cstddef>
 #include <vector>
 
-#include "render/StereoPair.hpp"
+#include "slabcast/payload/StereoPair.hpp"
 #include "slabcast/proto/Result.hpp"
 
 namespace slabcast::bench {
@@ -25,8 +25,8 @@ struct ImageError {
     std::size_t pixels = 0;
 };
 
-proto::Result<ImageError> compareToReference(const render::GreyImage& image,
-                                             const render::GreyImage& reference);
+proto::Result<ImageError> compareToReference(const payload::GreyImage& image,
+                                             const payload::GreyImage& reference);
 
 // Many comparisons as one: max of maxima, pixel-weighted mean, RMSE and share over every pixel,
 // PSNR from that RMSE, the least SSIM (the worst view decides).

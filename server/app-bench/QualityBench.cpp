@@ -22,10 +22,10 @@
 #include "ImageError.hpp"
 #include "ParetoFront.hpp"
 #include "app/Benchmark.hpp"
-#include "encode/ImageDecoder.hpp"
-#include "encode/ImageEncoder.hpp"
 #include "render/QualitySetting.hpp"
 #include "render/ReferenceRenderer.hpp"
+#include "slabcast/payload/ImageDecoder.hpp"
+#include "slabcast/payload/ImageEncoder.hpp"
 #include "slabcast/proto/ViewCodec.hpp"
 #include "volume/VolumeLoader.hpp"
 
@@ -125,20 +125,20 @@ nlohmann::json errorJson(const ImageError& e) {
 }
 
 // Both eyes through the encoder and back, as the client gets them.
-proto::Result<render::StereoPair> throughEncoding(encode::ImageEncoder& encoder,
-                                                  const render::StereoPair& pair, const PairSetting& s) {
+proto::Result<payload::StereoPair> throughEncoding(payload::ImageEncoder& encoder,
+                                                   const payload::StereoPair& pair, const PairSetting& s) {
     if (s.encoding == proto::Encoding::Raw) {
         return pair;
     }
-    render::StereoPair out;
+    payload::StereoPair out;
     for (int eye = 0; eye < 2; ++eye) {
-        const render::GreyImage& img = eye == 0 ? pair.left : pair.right;
+        const payload::GreyImage& img = eye == 0 ? pair.left : pair.right;
         auto bytes = encoder.encode(img, s.encoding, s.jpegQuality);
         if (!bytes) {
             return bytes.error();
         }
         auto back =
-            encode::ImageDecoder::decode(bytes->bytes, s.encoding, img.width, img.height, bytes->bits);
+            payload::ImageDecoder::decode(bytes->bytes, s.encoding, img.width, img.height, bytes->bits);
         if (!back) {
             return back.error();
         }
@@ -163,7 +163,7 @@ proto::Result<std::vector<SpeedResult>> timeSettings(render::Renderer& renderer,
                                                      const std::vector<proto::View>& views,
                                                      const std::vector<PairSetting>& settings, double seconds,
                                                      int maxRounds) {
-    encode::ImageEncoder encoder;
+    payload::ImageEncoder encoder;
     std::vector<std::vector<double>> ms(settings.size());
     std::vector<double> cpu(settings.size(), 0);
     const double start = nowSeconds();
@@ -175,7 +175,7 @@ proto::Result<std::vector<SpeedResult>> timeSettings(render::Renderer& renderer,
                 return pair.error();
             }
             if (settings[k].encoding != proto::Encoding::Raw) {
-                for (const render::GreyImage* img : {&pair->left, &pair->right}) {
+                for (const payload::GreyImage* img : {&pair->left, &pair->right}) {
                     auto bytes = encoder.encode(*img, settings[k].encoding, settings[k].jpegQuality);
                     if (!bytes) {
                         return bytes.error();
@@ -301,8 +301,8 @@ int runQuality(CommonOptions o) {
         return v;
     };
     // The reference of each (window, geometry, bits), rendered once.
-    std::map<std::string, render::StereoPair> references;
-    auto referenceOf = [&](const proto::View& v) -> proto::Result<const render::StereoPair*> {
+    std::map<std::string, payload::StereoPair> references;
+    auto referenceOf = [&](const proto::View& v) -> proto::Result<const payload::StereoPair*> {
         const std::string key = proto::viewToJson(v).dump();
         auto it = references.find(key);
         if (it == references.end()) {
@@ -333,7 +333,7 @@ int runQuality(CommonOptions o) {
         renderers.push_back({{"variant", label}, {"renderer", made->renderer->name()}});
         std::printf("# %s: %s\n", label.c_str(), made->renderer->name().c_str());
         std::fflush(stdout);
-        encode::ImageEncoder encoder;
+        payload::ImageEncoder encoder;
         const bool primary = label.find('/') == std::string::npos;
         const std::vector<PairSetting> settings = settingsFor(primary);
         const std::size_t firstResult = results.size();

@@ -8,8 +8,8 @@ add_library(slabcast_app STATIC
 add_library(slabcast::app ALIAS slabcast_app)
 target_include_directories(slabcast_app PUBLIC ${CMAKE_SOURCE_DIR}/server)
 target_link_libraries(slabcast_app
-  PUBLIC slabcast::render slabcast::volume slabcast::proto
-  PRIVATE slabcast::oiio $<TARGET_NAME_IF_EXISTS:CLI11::CLI11> slabcast_warnings)
+  PUBLIC slabcast::render slabcast::volume slabcast::proto slabcast::payload
+  PRIVATE $<TARGET_NAME_IF_EXISTS:CLI11::CLI11> slabcast_warnings)
 
 add_executable(slabcast-render render_main.cpp)
 target_link_libraries(slabcast-render PRIVATE slabcast::app slabcast_warnings)

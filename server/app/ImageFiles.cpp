@@ -1,39 +1,15 @@
 #include "app/ImageFiles.hpp"
 
-#include <cstdio>
-#include <filesystem>
 #include <vector>
 
-#include <OpenImageIO/imageio.h>
+#include "slabcast/payload/ImageFileWriter.hpp"
 
 namespace slabcast::app {
 
-namespace fs = std::filesystem;
-using proto::ErrorCode;
-using proto::makeError;
-
-proto::Result<void> checkWritable(const std::string& path) {
-    const fs::path p(path);
-    const fs::path dir = p.has_parent_path() ? p.parent_path() : fs::path(".");
-    std::error_code ec;
-    if (!fs::is_directory(dir, ec)) {
-        return makeError(ErrorCode::NotFound, path + ": folder " + dir.string() + " does not exist");
-    }
-    if (fs::is_directory(p, ec)) {
-        return makeError(ErrorCode::IoError, path + ": is a folder");
-    }
-    auto out = OIIO::ImageOutput::create(path);
-    if (!out) {
-        return makeError(ErrorCode::Unsupported,
-                         path + ": no image writer for this extension (" + OIIO::geterror() + ")");
-    }
-    return {};
-}
-
-proto::Result<void> writeImage(const std::string& path, const render::StereoPair& pair,
+proto::Result<void> writeImage(const std::string& path, const payload::StereoPair& pair,
                                Composition composition, bool leftEye) {
-    const render::GreyImage& l = pair.left;
-    const render::GreyImage& r = pair.right;
+    const payload::GreyImage& l = pair.left;
+    const payload::GreyImage& r = pair.right;
     const int w = composition == Composition::SideBySide ? l.width * 2 : l.width;
     const int h = l.height;
     const int channels = composition == Composition::Anaglyph ? 3 : 1;
@@ -57,35 +33,11 @@ proto::Result<void> writeImage(const std::string& path, const render::StereoPair
             }
         }
     }
-    std::vector<uint8_t> bytes;
-    if (!sixteen) {
-        bytes.assign(pixels.begin(), pixels.end());
+    if (sixteen) {
+        return payload::writeImageFile(path, {w, h, channels, 16, pixels.data()}, "slabcast-render");
     }
-
-    const std::string tmp = path + ".partial";
-    auto out = OIIO::ImageOutput::create(path);
-    if (!out) {
-        return makeError(ErrorCode::Unsupported, path + ": " + OIIO::geterror());
-    }
-    OIIO::ImageSpec spec(w, h, channels, sixteen ? OIIO::TypeDesc::UINT16 : OIIO::TypeDesc::UINT8);
-    spec.attribute("Software", "slabcast-render");
-    if (!out->open(tmp, spec)) {
-        return makeError(ErrorCode::IoError, path + ": " + out->geterror());
-    }
-    const bool ok = sixteen ? out->write_image(OIIO::TypeDesc::UINT16, pixels.data())
-                            : out->write_image(OIIO::TypeDesc::UINT8, bytes.data());
-    const std::string writeError = ok ? "" : out->geterror();
-    if (!out->close() || !ok) {
-        std::remove(tmp.c_str());
-        return makeError(ErrorCode::IoError, path + ": " + (ok ? out->geterror() : writeError));
-    }
-    std::error_code ec;
-    fs::rename(tmp, path, ec);
-    if (ec) {
-        std::remove(tmp.c_str());
-        return makeError(ErrorCode::IoError, path + ": rename failed: " + ec.message());
-    }
-    return {};
+    const std::vector<uint8_t> bytes(pixels.begin(), pixels.end());
+    return payload::writeImageFile(path, {w, h, channels, 8, bytes.data()}, "slabcast-render");
 }
 
 }  // namespace slabcast::app

@@ -16,6 +16,7 @@
 #include "app/ImageFiles.hpp"
 #include "render/Backends.hpp"
 #include "render/RendererFactory.hpp"
+#include "slabcast/payload/ImageFileWriter.hpp"
 #include "slabcast/proto/Geometry.hpp"
 #include "slabcast/proto/ViewCodec.hpp"
 #include "volume/VolumeLoader.hpp"
@@ -183,7 +184,7 @@ int runRenderCommand(int argc, char** argv) {
             continue;
         }
         anyOutput = true;
-        if (auto r = checkWritable(path); !r) {
+        if (auto r = payload::checkImageWritable(path); !r) {
             return fail(EXIT_BAD_INPUT, r.error().message);
         }
     }

@@ -9,10 +9,10 @@
 #include <CLI/CLI.hpp>
 #include <nlohmann/json.hpp>
 
-#include "encode/ImageDecoder.hpp"
-#include "encode/ImageEncoder.hpp"
 #include "render/Backends.hpp"
 #include "render/RendererFactory.hpp"
+#include "slabcast/payload/ImageDecoder.hpp"
+#include "slabcast/payload/ImageEncoder.hpp"
 #include "slabcast/proto/ViewCodec.hpp"
 #include "volume/VolumeLoader.hpp"
 
@@ -54,7 +54,7 @@ int main(int argc, char** argv) {
             std::fprintf(stderr, "%s\n", pair.error().message.c_str());
             return 1;
         }
-        encode::ImageEncoder encoder;
+        payload::ImageEncoder encoder;
         const double rawBytes = static_cast<double>(pair->left.pixels.size()) * (bits / 8);
         for (int e = 0; e < proto::ENCODING_COUNT; ++e) {
             const auto encoding = static_cast<proto::Encoding>(e);
@@ -73,8 +73,8 @@ int main(int argc, char** argv) {
                 auto once = encoder.encode(pair->left, encoding, quality);
                 const auto t1 = std::chrono::steady_clock::now();
                 for (int i = 0; i < repeat; ++i) {
-                    auto d = encode::ImageDecoder::decode(once->bytes, encoding, pair->left.width,
-                                                          pair->left.height, once->bits);
+                    auto d = payload::ImageDecoder::decode(once->bytes, encoding, pair->left.width,
+                                                           pair->left.height, once->bits);
                 }
                 const double decMs =
                     std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t1).count() /

@@ -29,5 +29,5 @@ set_source_files_properties(WindowMap.cpp PROPERTIES
   COMPILE_OPTIONS "$<$<CXX_COMPILER_ID:GNU>:-fvect-cost-model=dynamic>")
 target_include_directories(slabcast_render PUBLIC ${CMAKE_SOURCE_DIR}/server)
 target_link_libraries(slabcast_render
-  PUBLIC slabcast::proto slabcast::volume Threads::Threads
+  PUBLIC slabcast::proto slabcast::payload slabcast::volume Threads::Threads
   PRIVATE PkgConfig::EGL PkgConfig::OSMESA TBB::tbb hwy::hwy slabcast::shaders slabcast_warnings)

@@ -7,12 +7,16 @@
 #include <memory>
 #include <string>
 
-#include "render/StereoPair.hpp"
+#include "slabcast/payload/StereoPair.hpp"
 #include "slabcast/proto/Result.hpp"
 #include "slabcast/proto/View.hpp"
 #include "volume/Volume.hpp"
 
 namespace slabcast::render {
+
+// Renderers produce the payload library's images, and name them without the namespace throughout.
+using payload::GreyImage;
+using payload::StereoPair;
 
 struct RenderOptions {
     // Reuse a cached HU projection when only the window changed (mip/minip with no falloff, mean always).

@@ -10,5 +10,5 @@ add_library(slabcast_session STATIC
 add_library(slabcast::session ALIAS slabcast_session)
 target_include_directories(slabcast_session PUBLIC ${CMAKE_SOURCE_DIR}/server)
 target_link_libraries(slabcast_session
-  PUBLIC slabcast::proto slabcast::volume slabcast::render slabcast::encode Threads::Threads
+  PUBLIC slabcast::proto slabcast::volume slabcast::render slabcast::payload Threads::Threads
   PRIVATE slabcast_warnings)

@@ -6,7 +6,7 @@
 
 #include <nlohmann/json.hpp>
 
-#include "encode/ImageEncoder.hpp"
+#include "slabcast/payload/ImageEncoder.hpp"
 #include "slabcast/proto/ViewCodec.hpp"
 #include "volume/VolumeLoader.hpp"
 
@@ -630,7 +630,7 @@ void RenderService::renderLoop(Worker& w) {
                 auto id = residentId(w, job.request.volumeIndex, job.volume);
                 auto r = id ? w.renderer->render(id.value(), job.effectiveView, render::RenderOptions{},
                                                  &work.stats)
-                            : proto::Result<render::StereoPair>(id.error());
+                            : proto::Result<payload::StereoPair>(id.error());
                 const auto dt = Clock::now() - t0;
                 w.metrics->busyNs +=
                     static_cast<uint64_t>(std::chrono::duration_cast<std::chrono::nanoseconds>(dt).count());
@@ -705,7 +705,7 @@ void RenderService::renderLoop(Worker& w) {
 }
 
 void RenderService::encodeLoop(Worker& w) {
-    encode::ImageEncoder encoder;
+    payload::ImageEncoder encoder;
     std::unique_lock lock(mMutex);
     while (true) {
         // A worker taken out still encodes and delivers the group it had rendered.
@@ -730,7 +730,7 @@ void RenderService::encodeLoop(Worker& w) {
             if (failure || work.encoded.count(job.encodeKey) || !work.images) {
                 continue;
             }
-            const render::StereoPair& images = *work.images;
+            const payload::StereoPair& images = *work.images;
             const auto t0 = Clock::now();
             const bool mono = job.effectiveView.stereo.parallaxDeg == 0;
             auto left = encoder.encode(images.left, job.encoding, job.jpegQuality);

@@ -194,7 +194,7 @@ class RenderService {
     struct EncodeWork {
         std::vector<Job> jobs;
         std::map<std::string, std::shared_ptr<const EncodedPair>> encoded;
-        std::optional<render::StereoPair> images;
+        std::optional<payload::StereoPair> images;
         render::RenderStats stats;
         uint32_t renderUs = 0;
         std::optional<proto::Error> failure;

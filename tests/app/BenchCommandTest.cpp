@@ -63,8 +63,8 @@ std::size_t lines(const fs::path& p) {
     return n;
 }
 
-render::GreyImage flat(int w, int h, uint16_t v, int bits = 8) {
-    render::GreyImage img;
+payload::GreyImage flat(int w, int h, uint16_t v, int bits = 8) {
+    payload::GreyImage img;
     img.width = w;
     img.height = h;
     img.bits = bits;
@@ -84,7 +84,7 @@ TEST(ImageError, IdenticalImagesHaveNoError) {
 
 TEST(ImageError, KnownDifferencesAreMeasuredInCounts) {
     // Half the pixels 2 counts off, half exact: mean 1, max 2, RMSE sqrt(2), half the pixels over 1.
-    render::GreyImage a = flat(32, 32, 100), b = flat(32, 32, 100);
+    payload::GreyImage a = flat(32, 32, 100), b = flat(32, 32, 100);
     for (std::size_t i = 0; i < a.pixels.size(); i += 2) {
         a.pixels[i] = 102;
     }

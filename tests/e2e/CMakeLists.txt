@@ -8,7 +8,7 @@ slabcast_add_gtest(InteractionControllerTest SOURCES InteractionControllerTest.c
 # The server launcher is the integration tests' (tests/integration: ServerProcess).
 if(TARGET slabcast_test_net)
   slabcast_add_gtest(ViewerSnapshotTest SOURCES ViewerSnapshotTest.cpp
-    LIBS slabcast_test_net slabcast::encode LABELS e2e TIMEOUT 180)
+    LIBS slabcast_test_net slabcast::payload LABELS e2e TIMEOUT 180)
   target_compile_definitions(ViewerSnapshotTest PRIVATE
     SLABCAST_VIEW_PATH="$<TARGET_FILE:slabcast-view>" SLABCAST_RENDER_PATH="$<TARGET_FILE:slabcast-render>")
   add_dependencies(ViewerSnapshotTest slabcast-view slabcast-render slabcast-server)

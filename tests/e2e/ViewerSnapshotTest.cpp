@@ -11,7 +11,7 @@
 #include <gtest/gtest.h>
 
 #include "ServerProcess.hpp"
-#include "encode/ImageDecoder.hpp"
+#include "slabcast/payload/ImageDecoder.hpp"
 
 namespace slabcast::testing {
 namespace {
@@ -30,11 +30,11 @@ std::vector<uint8_t> readFile(const fs::path& path) {
     return {std::istreambuf_iterator<char>(in), std::istreambuf_iterator<char>()};
 }
 
-render::GreyImage readPng(const fs::path& path, int width, int height, int bits) {
+payload::GreyImage readPng(const fs::path& path, int width, int height, int bits) {
     const auto bytes = readFile(path);
-    auto image = encode::ImageDecoder::decode(bytes, proto::Encoding::Png, width, height, bits);
+    auto image = payload::ImageDecoder::decode(bytes, proto::Encoding::Png, width, height, bits);
     EXPECT_TRUE(image.hasValue()) << path << ": " << (image ? "" : image.error().message);
-    return image ? image.value() : render::GreyImage{};
+    return image ? image.value() : payload::GreyImage{};
 }
 
 // Runs a program with stderr folded into stdout.
@@ -71,7 +71,7 @@ class ViewerSnapshotTest : public ::testing::Test {
     }
 
     // slabcast-render's pair for VIEW (the float64 reference, what the server's reference backend sends).
-    std::pair<render::GreyImage, render::GreyImage> expected(int bits = 8) {
+    std::pair<payload::GreyImage, payload::GreyImage> expected(int bits = 8) {
         std::string view = VIEW;
         if (bits == 16) {
             view = R"({"image":{"width":60,"height":44,"bits":16},"window":{"level":-200,"width":900},)"

@@ -15,7 +15,7 @@ slabcast_add_fuzzer(fuzz_client_message
   LIBS slabcast::proto)
 target_include_directories(fuzz_client_message PRIVATE ${CMAKE_SOURCE_DIR}/server)
 slabcast_add_fuzzer(fuzz_view_codec SOURCES ViewCodecFuzz.cpp LIBS slabcast::proto)
-slabcast_add_fuzzer(fuzz_pair_frame SOURCES PairFrameFuzz.cpp LIBS slabcast::encode)
+slabcast_add_fuzzer(fuzz_pair_frame SOURCES PairFrameFuzz.cpp LIBS slabcast::payload)
 slabcast_add_fuzzer(fuzz_nifti SOURCES NiftiLoaderFuzz.cpp LIBS slabcast::volume)
 slabcast_add_fuzzer(fuzz_nrrd SOURCES NrrdLoaderFuzz.cpp LIBS slabcast::volume)
 slabcast_add_fuzzer(fuzz_dicom_check SOURCES DicomFileCheckFuzz.cpp LIBS slabcast::volume_dicom)

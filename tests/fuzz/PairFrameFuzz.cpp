@@ -4,7 +4,7 @@
 #include <cstdint>
 #include <span>
 
-#include "encode/ImageDecoder.hpp"
+#include "slabcast/payload/ImageDecoder.hpp"
 #include "slabcast/proto/FrameHeader.hpp"
 
 namespace {
@@ -29,8 +29,8 @@ extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, std::size_t size) {
         return 0;
     }
     for (const auto& eye : {frame->left, frame->right}) {
-        (void)encode::ImageDecoder::decode(eye, *encoding, static_cast<int>(h.width),
-                                           static_cast<int>(h.height), static_cast<int>(h.bits));
+        (void)payload::ImageDecoder::decode(eye, *encoding, static_cast<int>(h.width),
+                                            static_cast<int>(h.height), static_cast<int>(h.bits));
     }
     return 0;
 }

@@ -10,7 +10,7 @@ target_compile_definitions(slabcast_test_net PUBLIC SLABCAST_SERVER_PATH="$<TARG
                                                     SLABCAST_LOAD_PATH="$<TARGET_FILE:slabcast-load>")
 
 slabcast_add_gtest(StreamServerTest SOURCES StreamServerTest.cpp
-  LIBS slabcast_test_net slabcast::encode slabcast::render slabcast::volume
+  LIBS slabcast_test_net slabcast::payload slabcast::render slabcast::volume
   LABELS integration TIMEOUT 240)
 add_dependencies(StreamServerTest slabcast-server slabcast-render)
 target_compile_definitions(StreamServerTest PRIVATE SLABCAST_RENDER_PATH="$<TARGET_FILE:slabcast-render>")
@@ -20,10 +20,10 @@ slabcast_add_gtest(PrometheusTextTest SOURCES PrometheusTextTest.cpp LIBS slabca
 add_dependencies(LoadToolTest slabcast-server slabcast-load)
 
 slabcast_add_gtest(AdaptiveQualityTest SOURCES AdaptiveQualityTest.cpp
-  LIBS slabcast_test_net slabcast::encode slabcast::render slabcast::volume LABELS integration TIMEOUT 180)
+  LIBS slabcast_test_net slabcast::payload slabcast::render slabcast::volume LABELS integration TIMEOUT 180)
 add_dependencies(AdaptiveQualityTest slabcast-server)
 
 slabcast_add_gtest(RenderWorkersTest SOURCES RenderWorkersTest.cpp
-  LIBS slabcast_test_net slabcast::encode slabcast::render slabcast::volume
+  LIBS slabcast_test_net slabcast::payload slabcast::render slabcast::volume
   LABELS integration TIMEOUT 240)
 add_dependencies(RenderWorkersTest slabcast-server slabcast-load)

@@ -8,8 +8,8 @@
 #include <nlohmann/json.hpp>
 
 #include "TestClient.hpp"
-#include "encode/ImageDecoder.hpp"
 #include "render/ReferenceRenderer.hpp"
+#include "slabcast/payload/ImageDecoder.hpp"
 #include "slabcast/proto/FrameHeader.hpp"
 #include "slabcast/proto/ViewCodec.hpp"
 #include "volume/VolumeLoader.hpp"
@@ -21,7 +21,7 @@ inline constexpr const char* SMALL_PHANTOM_ID = "phantom-64x64x16";
 
 struct DecodedPair {
     proto::FrameHeader header;
-    render::StereoPair images;
+    payload::StereoPair images;
 };
 
 inline std::optional<DecodedPair> decodePair(const TestClient::Message& m) {
@@ -31,10 +31,10 @@ inline std::optional<DecodedPair> decodePair(const TestClient::Message& m) {
         return std::nullopt;
     }
     const auto& h = frame->header;
-    auto left = encode::ImageDecoder::decode(frame->left, h.encoding, static_cast<int>(h.width),
-                                             static_cast<int>(h.height), h.bits);
-    auto right = encode::ImageDecoder::decode(frame->right, h.encoding, static_cast<int>(h.width),
+    auto left = payload::ImageDecoder::decode(frame->left, h.encoding, static_cast<int>(h.width),
                                               static_cast<int>(h.height), h.bits);
+    auto right = payload::ImageDecoder::decode(frame->right, h.encoding, static_cast<int>(h.width),
+                                               static_cast<int>(h.height), h.bits);
     EXPECT_TRUE(left.hasValue() && right.hasValue());
     if (!left || !right) {
         return std::nullopt;
@@ -115,10 +115,10 @@ class ExpectedRenders {
             mId = mRenderer.addVolume(mVolume).value();
         }
     }
-    render::StereoPair render(const proto::View& view) {
+    payload::StereoPair render(const proto::View& view) {
         auto r = mRenderer.render(mId, view, render::RenderOptions{});
         EXPECT_TRUE(r.hasValue()) << (r ? "" : r.error().message);
-        return r ? r.value() : render::StereoPair{};
+        return r ? r.value() : payload::StereoPair{};
     }
 
   private:

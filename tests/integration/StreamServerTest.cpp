@@ -148,7 +148,7 @@ TEST(StreamServer, RawPairIsBitIdenticalToSlabcastRender) {
         std::ifstream in(file, std::ios::binary);
         const std::vector<uint8_t> bytes((std::istreambuf_iterator<char>(in)),
                                          std::istreambuf_iterator<char>());
-        auto png = encode::ImageDecoder::decode(bytes, proto::Encoding::Png, 56, 44, 16);
+        auto png = payload::ImageDecoder::decode(bytes, proto::Encoding::Png, 56, 44, 16);
         ASSERT_TRUE(png.hasValue()) << png.error().message;
         EXPECT_EQ(png->pixels, image->pixels) << file;
         std::filesystem::remove(file);

@@ -4,7 +4,8 @@ slabcast_add_gtest(ProtocolVectorsTest SOURCES ProtocolVectorsTest.cpp LIBS slab
   LABELS unit protocol TIMEOUT 60)
 target_compile_definitions(ProtocolVectorsTest PRIVATE SLABCAST_VECTORS_DIR="${CMAKE_SOURCE_DIR}/proto/vectors")
 
-slabcast_add_gtest(ImageCodecTest SOURCES ImageCodecTest.cpp LIBS slabcast::encode LABELS unit protocol TIMEOUT 60)
+slabcast_add_gtest(ImageCodecTest SOURCES ImageCodecTest.cpp LIBS slabcast::payload LABELS unit protocol TIMEOUT 60)
+slabcast_add_gtest(ImageFileWriterTest SOURCES ImageFileWriterTest.cpp LIBS slabcast::payload LABELS unit TIMEOUT 60)
 
 find_program(SLABCAST_NODE node)
 if(SLABCAST_NODE)

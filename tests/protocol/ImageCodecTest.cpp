@@ -4,14 +4,14 @@
 
 #include <gtest/gtest.h>
 
-#include "encode/ImageDecoder.hpp"
-#include "encode/ImageEncoder.hpp"
+#include "slabcast/payload/ImageDecoder.hpp"
+#include "slabcast/payload/ImageEncoder.hpp"
 
-namespace slabcast::encode {
+namespace slabcast::payload {
 namespace {
 
-render::GreyImage testImage(int w, int h, int bits) {
-    render::GreyImage image{w, h, bits, std::vector<uint16_t>(static_cast<std::size_t>(w) * h)};
+payload::GreyImage testImage(int w, int h, int bits) {
+    payload::GreyImage image{w, h, bits, std::vector<uint16_t>(static_cast<std::size_t>(w) * h)};
     std::mt19937 rng(7);
     const int maxValue = bits == 16 ? 65535 : 255;
     for (int v = 0; v < h; ++v) {
@@ -47,7 +47,7 @@ TEST(ImageCodec, LosslessEncodingsRoundTrip) {
 }
 
 TEST(ImageCodec, RawLayoutIsLittleEndianRowsFromTheTop) {
-    render::GreyImage image{2, 1, 16, {0x0102, 0xa0b0}};
+    payload::GreyImage image{2, 1, 16, {0x0102, 0xa0b0}};
     std::vector<uint8_t> raw;
     ImageEncoder::rawBytes(image, raw);
     EXPECT_EQ(raw, (std::vector<uint8_t>{0x02, 0x01, 0xb0, 0xa0}));
@@ -88,4 +88,4 @@ TEST(ImageCodec, DecoderRefusesWhatDoesNotFit) {
 }
 
 }  // namespace
-}  // namespace slabcast::encode
+}  // namespace slabcast::payload

@@ -22,7 +22,7 @@ View tiny(int w = 9, int h = 7) {
     return v;
 }
 
-render::StereoPair draw(const std::shared_ptr<const volume::Volume>& vol, const View& v) {
+payload::StereoPair draw(const std::shared_ptr<const volume::Volume>& vol, const View& v) {
     render::ReferenceRenderer r;
     auto id = r.addVolume(vol);
     EXPECT_TRUE(id);
@@ -37,7 +37,7 @@ int centre(const View& v, const std::shared_ptr<const volume::Volume>& vol) {
     return p.left.at(v.image.width / 2, v.image.height / 2);
 }
 
-int maxValue(const render::GreyImage& img) {
+int maxValue(const payload::GreyImage& img) {
     int m = 0;
     for (auto p : img.pixels) {
         m = std::max<int>(m, p);

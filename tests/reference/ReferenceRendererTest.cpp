@@ -14,8 +14,8 @@ using proto::View;
 
 namespace {
 
-render::StereoPair renderOrDie(render::Renderer& r, const std::shared_ptr<const volume::Volume>& vol,
-                               const View& v, render::RenderStats* stats = nullptr) {
+payload::StereoPair renderOrDie(render::Renderer& r, const std::shared_ptr<const volume::Volume>& vol,
+                                const View& v, render::RenderStats* stats = nullptr) {
     auto id = r.addVolume(vol);
     EXPECT_TRUE(id);
     auto pair = r.render(*id, v, {}, stats);
@@ -24,7 +24,7 @@ render::StereoPair renderOrDie(render::Renderer& r, const std::shared_ptr<const 
 }
 
 // Mean column of the pixels brighter than half scale.
-double brightCentroidU(const render::GreyImage& img) {
+double brightCentroidU(const payload::GreyImage& img) {
     double sum = 0, count = 0;
     for (int v = 0; v < img.height; ++v) {
         for (int u = 0; u < img.width; ++u) {

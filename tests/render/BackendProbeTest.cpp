@@ -63,9 +63,9 @@ class FakeRenderer final : public render::Renderer {
         return mNextId++;
     }
 
-    proto::Result<render::StereoPair> render(int volumeId, const proto::View& view,
-                                             const render::RenderOptions& options,
-                                             render::RenderStats* stats) override {
+    proto::Result<payload::StereoPair> render(int volumeId, const proto::View& view,
+                                              const render::RenderOptions& options,
+                                              render::RenderStats* stats) override {
         ++mStats.renders;
         mClock.now += nanoseconds(static_cast<int64_t>(mMsPerPair * 1e6));
         const auto it = mVolumes.find(volumeId);
@@ -76,9 +76,9 @@ class FakeRenderer final : public render::Renderer {
             if (mFailTiming) {
                 return proto::makeError(proto::ErrorCode::BackendError, "glReadPixels: GL_OUT_OF_MEMORY");
             }
-            render::GreyImage eye{view.image.width, view.image.height, view.image.bits, {}};
+            payload::GreyImage eye{view.image.width, view.image.height, view.image.bits, {}};
             eye.pixels.assign(static_cast<std::size_t>(eye.width) * eye.height, 0);
-            return render::StereoPair{eye, eye};
+            return payload::StereoPair{eye, eye};
         }
         auto pair = mReference.render(mCheckId, view, options, stats);
         if (!pair) {
@@ -90,7 +90,7 @@ class FakeRenderer final : public render::Renderer {
     }
 
   private:
-    void spoil(render::GreyImage& image) const {
+    void spoil(payload::GreyImage& image) const {
         const int one = image.bits == 16 ? 257 : 1;
         const int max = (1 << image.bits) - 1;
         auto shift = [&](uint16_t& px, int by) {
@@ -202,11 +202,11 @@ TEST_F(BackendProbeTest, TheToleranceIsTheConformanceSuites) {
     auto choice = render::probeBackends({fake("outliers", 1, Accuracy::FewOutliers)}, config());
     ASSERT_TRUE(choice) << choice.error().message;
     EXPECT_EQ(choice->backend, "outliers");
-    const render::StereoPair ref = [] {
+    const payload::StereoPair ref = [] {
         render::ReferenceRenderer r(1);
         return *r.render(*r.addVolume(render::probeCheckVolume()), render::probeCheckViews()[0].view, {});
     }();
-    render::StereoPair shifted = ref;
+    payload::StereoPair shifted = ref;
     shifted.left.pixels[0] += 2;
     EXPECT_EQ(render::compareWithReference(shifted, ref), "");  // 1 pixel in 3072: under 0.1 %
     for (std::size_t i = 0; i < 4; ++i) {

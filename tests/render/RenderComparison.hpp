@@ -20,7 +20,7 @@
 
 #include "TestVolumes.hpp"
 #include "render/ReferenceRenderer.hpp"
-#include "render/StereoPair.hpp"
+#include "slabcast/payload/StereoPair.hpp"
 #include "slabcast/proto/View.hpp"
 
 namespace slabcast::rendertest {
@@ -32,7 +32,7 @@ struct Difference {
     double shareOverOne = 0;  // of pixels off by more than one (8-bit) count
 };
 
-inline Difference compare(const render::GreyImage& a, const render::GreyImage& b) {
+inline Difference compare(const payload::GreyImage& a, const payload::GreyImage& b) {
     EXPECT_EQ(a.width, b.width);
     EXPECT_EQ(a.height, b.height);
     EXPECT_EQ(a.pixels.size(), b.pixels.size());
@@ -72,14 +72,14 @@ inline std::shared_ptr<const volume::Volume> structuredVolume() {
     return v;
 }
 
-inline render::StereoPair renderReference(const std::shared_ptr<const volume::Volume>& vol,
-                                          const proto::View& v) {
+inline payload::StereoPair renderReference(const std::shared_ptr<const volume::Volume>& vol,
+                                           const proto::View& v) {
     render::ReferenceRenderer r(2);
     auto id = r.addVolume(vol);
     EXPECT_TRUE(id);
     auto pair = r.render(*id, v, {});
     EXPECT_TRUE(pair) << (pair ? "" : pair.error().message);
-    return pair ? std::move(pair).value() : render::StereoPair{};
+    return pair ? std::move(pair).value() : payload::StereoPair{};
 }
 
 }  // namespace slabcast::rendertest

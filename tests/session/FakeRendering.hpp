@@ -74,9 +74,9 @@ class FakeRenderer final : public render::Renderer {
         mVolumes.push_back(std::move(volume));
         return static_cast<int>(mVolumes.size());
     }
-    proto::Result<render::StereoPair> render(int volumeId, const proto::View& view,
-                                             const render::RenderOptions&,
-                                             render::RenderStats* stats) override {
+    proto::Result<payload::StereoPair> render(int volumeId, const proto::View& view,
+                                              const render::RenderOptions&,
+                                              render::RenderStats* stats) override {
         std::optional<proto::Error> failure;
         {
             std::unique_lock lock(mLog.mutex);
@@ -104,13 +104,13 @@ class FakeRenderer final : public render::Renderer {
         if (stats) {
             *stats = {};
         }
-        render::GreyImage image;
+        payload::GreyImage image;
         image.width = view.image.width;
         image.height = view.image.height;
         image.bits = 8;
         image.pixels.assign(static_cast<std::size_t>(image.width) * image.height,
                             static_cast<uint16_t>(static_cast<int>(view.window.level) & 0xff));
-        return render::StereoPair{image, image};
+        return payload::StereoPair{image, image};
     }
 
   private:

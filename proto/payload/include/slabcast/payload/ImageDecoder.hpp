@@ -5,17 +5,17 @@
 #include <cstdint>
 #include <span>
 
-#include "render/StereoPair.hpp"
+#include "slabcast/payload/StereoPair.hpp"
 #include "slabcast/proto/ProtocolDefinition.hpp"
 #include "slabcast/proto/Result.hpp"
 
-namespace slabcast::encode {
+namespace slabcast::payload {
 
 class ImageDecoder {
   public:
     // width, height and bits as the frame header gives them; the payload must decode to exactly that.
-    static proto::Result<render::GreyImage> decode(std::span<const uint8_t> payload, proto::Encoding encoding,
-                                                   int width, int height, int bits);
+    static proto::Result<GreyImage> decode(std::span<const uint8_t> payload, proto::Encoding encoding,
+                                           int width, int height, int bits);
 };
 
-}  // namespace slabcast::encode
+}  // namespace slabcast::payload

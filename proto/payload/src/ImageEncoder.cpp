@@ -1,4 +1,4 @@
-#include "encode/ImageEncoder.hpp"
+#include "slabcast/payload/ImageEncoder.hpp"
 
 #include <bit>
 #include <cstring>
@@ -8,7 +8,7 @@
 #include <OpenImageIO/imageio.h>
 #include <zstd.h>
 
-namespace slabcast::encode {
+namespace slabcast::payload {
 
 using proto::Encoding;
 using proto::ErrorCode;
@@ -35,7 +35,7 @@ void narrowTo8(const uint16_t* __restrict in, uint8_t* __restrict out, std::size
 
 }  // namespace
 
-void ImageEncoder::rawBytes(const render::GreyImage& image, std::vector<uint8_t>& out) {
+void ImageEncoder::rawBytes(const GreyImage& image, std::vector<uint8_t>& out) {
     const std::size_t n = image.pixels.size();
     const uint16_t* in = image.pixels.data();
     if (image.bits == 8) {
@@ -55,7 +55,7 @@ void ImageEncoder::rawBytes(const render::GreyImage& image, std::vector<uint8_t>
     }
 }
 
-void ImageEncoder::rowDelta(const render::GreyImage& image, std::vector<uint8_t>& out) {
+void ImageEncoder::rowDelta(const GreyImage& image, std::vector<uint8_t>& out) {
     const std::size_t w = static_cast<std::size_t>(image.width);
     const bool wide = image.bits == 16;
     out.resize(image.pixels.size() * (wide ? 2 : 1));
@@ -78,7 +78,7 @@ void ImageEncoder::rowDelta(const render::GreyImage& image, std::vector<uint8_t>
 
 namespace {
 
-proto::Result<EncodedImage> writeWithOiio(const render::GreyImage& image, const char* fileName, int bits,
+proto::Result<EncodedImage> writeWithOiio(const GreyImage& image, const char* fileName, int bits,
                                           int jpegQuality) {
     EncodedImage result;
     result.bits = bits;
@@ -121,8 +121,7 @@ proto::Result<EncodedImage> writeWithOiio(const render::GreyImage& image, const 
 
 }  // namespace
 
-proto::Result<EncodedImage> ImageEncoder::encode(const render::GreyImage& image, Encoding encoding,
-                                                 int jpegQuality) {
+proto::Result<EncodedImage> ImageEncoder::encode(const GreyImage& image, Encoding encoding, int jpegQuality) {
     if (image.width <= 0 || image.height <= 0 ||
         image.pixels.size() != static_cast<std::size_t>(image.width) * image.height) {
         return makeError(ErrorCode::Internal, "ImageEncoder: image of " + std::to_string(image.width) + "x" +
@@ -163,4 +162,4 @@ proto::Result<EncodedImage> ImageEncoder::encode(const render::GreyImage& image,
     return makeError(ErrorCode::Internal, "ImageEncoder: unknown encoding");
 }
 
-}  // namespace slabcast::encode
+}  // namespace slabcast::payload

@@ -1,4 +1,4 @@
-#include "encode/ImageDecoder.hpp"
+#include "slabcast/payload/ImageDecoder.hpp"
 
 #include <string>
 #include <vector>
@@ -7,7 +7,7 @@
 #include <OpenImageIO/imageio.h>
 #include <zstd.h>
 
-namespace slabcast::encode {
+namespace slabcast::payload {
 
 using proto::Encoding;
 using proto::ErrorCode;
@@ -15,15 +15,14 @@ using proto::makeError;
 
 namespace {
 
-proto::Result<render::GreyImage> fromRaw(std::span<const uint8_t> raw, int width, int height, int bits,
-                                         bool delta) {
+proto::Result<GreyImage> fromRaw(std::span<const uint8_t> raw, int width, int height, int bits, bool delta) {
     const std::size_t n = static_cast<std::size_t>(width) * height;
     const std::size_t bytesPer = bits == 16 ? 2 : 1;
     if (raw.size() != n * bytesPer) {
         return makeError(ErrorCode::CorruptData, "payload of " + std::to_string(raw.size()) +
                                                      " bytes, expected " + std::to_string(n * bytesPer));
     }
-    render::GreyImage image{width, height, bits, std::vector<uint16_t>(n)};
+    GreyImage image{width, height, bits, std::vector<uint16_t>(n)};
     for (std::size_t row = 0; row < static_cast<std::size_t>(height); ++row) {
         uint16_t previous = 0;
         for (std::size_t col = 0; col < static_cast<std::size_t>(width); ++col) {
@@ -44,8 +43,8 @@ proto::Result<render::GreyImage> fromRaw(std::span<const uint8_t> raw, int width
 
 }  // namespace
 
-proto::Result<render::GreyImage> ImageDecoder::decode(std::span<const uint8_t> payload, Encoding encoding,
-                                                      int width, int height, int bits) {
+proto::Result<GreyImage> ImageDecoder::decode(std::span<const uint8_t> payload, Encoding encoding, int width,
+                                              int height, int bits) {
     if (width <= 0 || height <= 0 || (bits != 8 && bits != 16)) {
         return makeError(ErrorCode::CorruptData, "bad image shape");
     }
@@ -81,8 +80,8 @@ proto::Result<render::GreyImage> ImageDecoder::decode(std::span<const uint8_t> p
                                      std::to_string(spec.height) + "x" + std::to_string(spec.nchannels) +
                                      ", header says " + std::to_string(width) + "x" + std::to_string(height));
             }
-            render::GreyImage image{width, height, bits,
-                                    std::vector<uint16_t>(static_cast<std::size_t>(width) * height)};
+            GreyImage image{width, height, bits,
+                            std::vector<uint16_t>(static_cast<std::size_t>(width) * height)};
             bool ok = false;
             if (bits == 16) {
                 ok = in->read_image(0, 0, 0, 1, OIIO::TypeDesc::UINT16, image.pixels.data());
@@ -102,4 +101,4 @@ proto::Result<render::GreyImage> ImageDecoder::decode(std::span<const uint8_t> p
     return makeError(ErrorCode::CorruptData, "unknown encoding");
 }
 
-}  // namespace slabcast::encode
+}  // namespace slabcast::payload

@@ -7,11 +7,11 @@
 #include <memory>
 #include <vector>
 
-#include "render/StereoPair.hpp"
+#include "slabcast/payload/StereoPair.hpp"
 #include "slabcast/proto/ProtocolDefinition.hpp"
 #include "slabcast/proto/Result.hpp"
 
-namespace slabcast::encode {
+namespace slabcast::payload {
 
 struct EncodedImage {
     std::vector<uint8_t> bytes;
@@ -26,13 +26,12 @@ class ImageEncoder {
     ImageEncoder& operator=(const ImageEncoder&) = delete;
 
     // jpegQuality in [1, 100]; zstd runs at its fastest level (1), which measured best for frames.
-    proto::Result<EncodedImage> encode(const render::GreyImage& image, proto::Encoding encoding,
-                                       int jpegQuality);
+    proto::Result<EncodedImage> encode(const GreyImage& image, proto::Encoding encoding, int jpegQuality);
 
     // The raw payload (rows from the top; 16 bits little-endian), which every other encoding starts from.
-    static void rawBytes(const render::GreyImage& image, std::vector<uint8_t>& out);
+    static void rawBytes(const GreyImage& image, std::vector<uint8_t>& out);
     // Each value minus its left neighbour modulo 2^bits, in the raw layout; undone by ImageDecoder.
-    static void rowDelta(const render::GreyImage& image, std::vector<uint8_t>& out);
+    static void rowDelta(const GreyImage& image, std::vector<uint8_t>& out);
 
   private:
     struct Contexts;
@@ -40,4 +39,4 @@ class ImageEncoder {
     std::vector<uint8_t> mScratch;
 };
 
-}  // namespace slabcast::encode
+}  // namespace slabcast::payload

@@ -5,7 +5,7 @@
 #include <cstdint>
 #include <vector>
 
-namespace slabcast::render {
+namespace slabcast::payload {
 
 struct GreyImage {
     int width = 0;
@@ -21,4 +21,4 @@ struct StereoPair {
     GreyImage right;
 };
 
-}  // namespace slabcast::render
+}  // namespace slabcast::payload

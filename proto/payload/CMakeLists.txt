@@ -1,0 +1,18 @@
+# slabcast_payload: what travels in a pair frame and what either side makes of it. The grey images and
+# stereo pairs, the payload encoders (raw, zstd, zstd with a row-delta filter, PNG, JPEG) and the
+# matching decoder, and the one atomic image file writer. The server encodes with it; the clients,
+# slabcast-load and the tests decode with it.
+pkg_check_modules(ZSTD REQUIRED IMPORTED_TARGET libzstd)
+
+add_library(slabcast_payload STATIC
+  src/ImageDecoder.cpp
+  src/ImageEncoder.cpp
+  src/ImageFileWriter.cpp)
+add_library(slabcast::payload ALIAS slabcast_payload)
+# The raw narrowing loop is worth vectorizing at -O2 too (GCC's default "very cheap" model declines it).
+set_source_files_properties(src/ImageEncoder.cpp PROPERTIES
+  COMPILE_OPTIONS "$<$<CXX_COMPILER_ID:GNU>:-fvect-cost-model=dynamic>")
+target_include_directories(slabcast_payload PUBLIC include)
+target_link_libraries(slabcast_payload
+  PUBLIC slabcast::proto
+  PRIVATE slabcast::oiio PkgConfig::ZSTD slabcast_warnings)
