@@ -11,6 +11,9 @@ endif()
 
 option(SLABCAST_WERROR "Treat warnings as errors" OFF)
 option(SLABCAST_BUILD_TESTS "Build the tests" ON)
+# proto/ and client/ alone: how ctest ClientBuildsAlone (tests/client) shows that the clients need
+# nothing from server/ or shaders/.
+option(SLABCAST_CLIENT_ONLY "Build only proto/ and client/" OFF)
 
 # Warnings live in one INTERFACE target that every slabcast target links privately.
 add_library(slabcast_warnings INTERFACE)
@@ -32,11 +35,13 @@ pkg_check_modules(OIIO REQUIRED IMPORTED_TARGET GLOBAL OpenImageIO)
 add_library(slabcast::oiio ALIAS PkgConfig::OIIO)
 
 add_subdirectory(proto)
-add_subdirectory(shaders)
-add_subdirectory(server)
+if(NOT SLABCAST_CLIENT_ONLY)
+  add_subdirectory(shaders)
+  add_subdirectory(server)
+endif()
 add_subdirectory(client)
 
-if(SLABCAST_BUILD_TESTS)
+if(SLABCAST_BUILD_TESTS AND NOT SLABCAST_CLIENT_ONLY)
   enable_testing()
   add_subdirectory(tests)
 endif()
