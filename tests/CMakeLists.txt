@@ -3,6 +3,10 @@
 find_package(GTest CONFIG REQUIRED)
 include(GoogleTest)
 
+# gtest_main, except that a suite whose every test skipped exits 77 (support/SkipAwareMain.cpp).
+add_library(slabcast_test_main STATIC support/SkipAwareMain.cpp)
+target_link_libraries(slabcast_test_main PUBLIC GTest::gtest PRIVATE slabcast_warnings)
+
 # slabcast_add_gtest(<name> SOURCES ... LIBS ... LABELS ... [TIMEOUT s])
 function(slabcast_add_gtest name)
   cmake_parse_arguments(T "" "TIMEOUT" "SOURCES;LIBS;LABELS" ${ARGN})
@@ -10,7 +14,7 @@ function(slabcast_add_gtest name)
     set(T_TIMEOUT 300)
   endif()
   add_executable(${name} ${T_SOURCES})
-  target_link_libraries(${name} PRIVATE ${T_LIBS} GTest::gtest GTest::gtest_main slabcast_warnings)
+  target_link_libraries(${name} PRIVATE ${T_LIBS} slabcast_test_main slabcast_warnings)
   target_include_directories(${name} PRIVATE ${CMAKE_SOURCE_DIR}/tests/support)
   target_compile_definitions(${name} PRIVATE SLABCAST_TEST_DATA_DIR="${CMAKE_SOURCE_DIR}/tests/data"
                                              SLABCAST_BINARY_DIR="${CMAKE_BINARY_DIR}")
@@ -18,7 +22,6 @@ function(slabcast_add_gtest name)
   set_tests_properties(${name} PROPERTIES LABELS "${T_LABELS}" TIMEOUT ${T_TIMEOUT} SKIP_RETURN_CODE 77)
 endfunction()
 
-add_subdirectory(proto)
 add_subdirectory(volume)
 add_subdirectory(reference)
 add_subdirectory(render)

@@ -1,4 +1,8 @@
-# The clients' own tests: the check that they build without server/.
+# The clients' own tests: their unit tests, and the check that they build without server/.
+
+slabcast_add_gtest(ViewerSessionTest SOURCES ViewerSessionTest.cpp LIBS slabcast::viewer LABELS unit TIMEOUT 60)
+slabcast_add_gtest(InteractionControllerTest SOURCES InteractionControllerTest.cpp LIBS slabcast::viewer
+  LABELS unit TIMEOUT 60)
 
 # slabcast-view and slabcast-load built in a tree of proto/ and client/ only (client-builds-alone.sh),
 # with this build's compiler launcher (ccache, where set), so a repeat costs little.

@@ -1,9 +1,6 @@
 # End-to-end tests of the clients against a real slabcast-server on 127.0.0.1: slabcast-view's
 # snapshot mode against slabcast-render, its window under Xvfb and the browser client in Chromium.
-# Label e2e (ViewerSessionTest and InteractionControllerTest: unit).
-slabcast_add_gtest(ViewerSessionTest SOURCES ViewerSessionTest.cpp LIBS slabcast::viewer LABELS unit TIMEOUT 60)
-slabcast_add_gtest(InteractionControllerTest SOURCES InteractionControllerTest.cpp LIBS slabcast::viewer
-  LABELS unit TIMEOUT 60)
+# Label e2e; the viewer's unit tests are in tests/client.
 
 # The server launcher is the integration tests' (tests/integration: ServerProcess).
 if(TARGET slabcast_test_net)

@@ -1,5 +1,8 @@
-# Protocol conformance: the vectors (proto/vectors) through the C++ codec and, with node, the
-# JavaScript one; the pair encodings' round trips.
+# What proto/ holds: the view codec and the projection geometry; protocol conformance (the vectors in
+# proto/vectors through the C++ codec and, with node, the JavaScript one); the payload library's pair
+# encodings' round trips and its image file writer.
+slabcast_add_gtest(ViewCodecTest SOURCES ViewCodecTest.cpp LIBS slabcast::proto nlohmann_json::nlohmann_json LABELS unit protocol)
+slabcast_add_gtest(GeometryTest SOURCES GeometryTest.cpp LIBS slabcast::proto LABELS unit)
 slabcast_add_gtest(ProtocolVectorsTest SOURCES ProtocolVectorsTest.cpp LIBS slabcast::proto nlohmann_json::nlohmann_json
   LABELS unit protocol TIMEOUT 60)
 target_compile_definitions(ProtocolVectorsTest PRIVATE SLABCAST_VECTORS_DIR="${CMAKE_SOURCE_DIR}/proto/vectors")
