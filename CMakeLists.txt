@@ -22,6 +22,7 @@ target_compile_options(slabcast_warnings INTERFACE -Wall -Wextra -Wpedantic -Wsh
 
 list(APPEND CMAKE_MODULE_PATH ${CMAKE_CURRENT_SOURCE_DIR}/cmake)
 include(EmbedFile)
+include(ExportHeaders)
 include(Sanitizers)
 include(Fuzzing)
 

@@ -7,7 +7,7 @@ add_library(slabcast_net STATIC
   StaticFiles.cpp
   StreamServer.cpp)
 add_library(slabcast::net ALIAS slabcast_net)
-target_include_directories(slabcast_net PUBLIC ${CMAKE_SOURCE_DIR}/server)
+slabcast_export_headers(slabcast_net net)
 target_link_libraries(slabcast_net
   PUBLIC slabcast::session
   PRIVATE PkgConfig::LWS spdlog::spdlog slabcast_warnings)

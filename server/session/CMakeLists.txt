@@ -8,7 +8,7 @@ add_library(slabcast_session STATIC
   VolumeStore.cpp
   RenderService.cpp)
 add_library(slabcast::session ALIAS slabcast_session)
-target_include_directories(slabcast_session PUBLIC ${CMAKE_SOURCE_DIR}/server)
+slabcast_export_headers(slabcast_session session)
 target_link_libraries(slabcast_session
   PUBLIC slabcast::proto slabcast::volume slabcast::render slabcast::payload Threads::Threads
   PRIVATE slabcast_warnings)

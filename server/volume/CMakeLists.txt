@@ -34,7 +34,7 @@ add_library(slabcast_volume_dicom STATIC
   DicomSlice.cpp
   Orientation.cpp)
 add_library(slabcast::volume_dicom ALIAS slabcast_volume_dicom)
-target_include_directories(slabcast_volume_dicom PUBLIC ${CMAKE_SOURCE_DIR}/server)
+slabcast_export_headers(slabcast_volume_dicom volume)
 target_link_libraries(slabcast_volume_dicom PUBLIC slabcast::proto
                                             PRIVATE slabcast_gdcm ZLIB::ZLIB slabcast_warnings)
 
@@ -50,7 +50,7 @@ add_library(slabcast_volume STATIC
   PhantomSpec.cpp
   VolumeLoader.cpp)
 add_library(slabcast::volume ALIAS slabcast_volume)
-target_include_directories(slabcast_volume PUBLIC ${CMAKE_SOURCE_DIR}/server)
+slabcast_export_headers(slabcast_volume volume)
 target_link_libraries(slabcast_volume PUBLIC slabcast::proto slabcast::volume_dicom
                                       PRIVATE slabcast_nifti slabcast_teem ZLIB::ZLIB slabcast_warnings)
 # Whatever loads volumes needs the reader built; the build tree's copy is the last place it is
