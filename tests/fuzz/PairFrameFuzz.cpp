@@ -1,5 +1,5 @@
 // The pair-frame decoder a client runs on every binary message: the header (proto/FrameHeader) and
-// then each eye's payload (encode/ImageDecoder) at the size the header claims.
+// then each eye's payload (payload::ImageDecoder) at the size the header claims.
 #include <cstddef>
 #include <cstdint>
 #include <span>
