@@ -19,9 +19,9 @@
 #include "BenchCommands.hpp"
 #include "BenchRenderers.hpp"
 #include "Gnuplot.hpp"
-#include "ImageError.hpp"
 #include "ParetoFront.hpp"
 #include "app/Benchmark.hpp"
+#include "quality/ImageError.hpp"
 #include "render/QualitySetting.hpp"
 #include "render/ReferenceRenderer.hpp"
 #include "slabcast/payload/ImageDecoder.hpp"
@@ -30,6 +30,11 @@
 #include "volume/VolumeLoader.hpp"
 
 namespace slabcast::bench {
+
+using quality::combine;
+using quality::compareToReference;
+using quality::ImageError;
+using quality::reportedPsnr;
 
 namespace {
 
