@@ -16,9 +16,9 @@
 #include <nlohmann/json.hpp>
 
 #include "BenchCommands.hpp"
-#include "encode/ImageDecoder.hpp"
 #include "quality/ImageError.hpp"
 #include "render/ReferenceRenderer.hpp"
+#include "slabcast/payload/ImageDecoder.hpp"
 #include "slabcast/proto/ViewCodec.hpp"
 #include "volume/VolumeLoader.hpp"
 
@@ -66,8 +66,8 @@ proto::Result<quality::ImageError> measure(const std::filesystem::path& dir, con
         if (!bytes) {
             return bytes.error();
         }
-        auto image = encode::ImageDecoder::decode(*bytes, *encoding, meta.at("width").get<int>(),
-                                                  meta.at("height").get<int>(), meta.at("bits").get<int>());
+        auto image = payload::ImageDecoder::decode(*bytes, *encoding, meta.at("width").get<int>(),
+                                                   meta.at("height").get<int>(), meta.at("bits").get<int>());
         if (!image) {
             return image.error();
         }

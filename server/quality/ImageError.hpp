@@ -10,7 +10,7 @@
 #include <cstddef>
 #include <vector>
 
-#include "render/StereoPair.hpp"
+#include "slabcast/payload/StereoPair.hpp"
 #include "slabcast/proto/Result.hpp"
 
 namespace slabcast::quality {
@@ -27,8 +27,8 @@ struct ImageError {
 
 // withSsim false skips SSIM (five 11x11 convolutions, most of the cost) and leaves it at 1: the
 // server's calibration needs only the mean error.
-proto::Result<ImageError> compareToReference(const render::GreyImage& image,
-                                             const render::GreyImage& reference, bool withSsim = true);
+proto::Result<ImageError> compareToReference(const payload::GreyImage& image,
+                                             const payload::GreyImage& reference, bool withSsim = true);
 
 // Many comparisons as one: max of maxima, pixel-weighted mean, RMSE and share over every pixel,
 // PSNR from that RMSE, the least SSIM (the worst view decides).

@@ -10,8 +10,8 @@ add_library(slabcast_session STATIC
   RenderService.cpp
   FaultInjection.cpp)
 add_library(slabcast::session ALIAS slabcast_session)
-target_include_directories(slabcast_session PUBLIC ${CMAKE_SOURCE_DIR}/server)
+slabcast_export_headers(slabcast_session session)
 target_link_libraries(slabcast_session
-  PUBLIC slabcast::proto slabcast::volume slabcast::render slabcast::encode Threads::Threads
+  PUBLIC slabcast::proto slabcast::volume slabcast::render slabcast::payload Threads::Threads
   PRIVATE slabcast::quality
   PRIVATE slabcast_warnings)

@@ -54,8 +54,8 @@ std::vector<double> ErrorCalibration::errors(const QualityLadder& ladder) const 
     return out;
 }
 
-proto::Result<double> shownPairError(const render::StereoPair& interactive,
-                                     const render::StereoPair& accurate, bool mono) {
+proto::Result<double> shownPairError(const payload::StereoPair& interactive,
+                                     const payload::StereoPair& accurate, bool mono) {
     std::vector<quality::ImageError> eyes;
     for (int eye = 0; eye < (mono ? 1 : 2); ++eye) {
         auto e = quality::compareToReference(eye == 0 ? interactive.left : interactive.right,

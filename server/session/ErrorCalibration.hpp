@@ -18,8 +18,8 @@
 #include <span>
 #include <vector>
 
-#include "render/StereoPair.hpp"
 #include "session/QualityLadder.hpp"
+#include "slabcast/payload/StereoPair.hpp"
 #include "slabcast/proto/Result.hpp"
 
 namespace slabcast::session {
@@ -46,7 +46,7 @@ class ErrorCalibration {
 // The mean absolute error, in 8-bit display counts over both eyes, of an interactive pair as the
 // client shows it (upscaled bilinearly to the accurate pair's size) against the accurate pair of the
 // same view. A mono pair (parallax 0) compares its left eye only.
-proto::Result<double> shownPairError(const render::StereoPair& interactive,
-                                     const render::StereoPair& accurate, bool mono);
+proto::Result<double> shownPairError(const payload::StereoPair& interactive,
+                                     const payload::StereoPair& accurate, bool mono);
 
 }  // namespace slabcast::session

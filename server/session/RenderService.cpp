@@ -6,8 +6,8 @@
 
 #include <nlohmann/json.hpp>
 
-#include "encode/ImageEncoder.hpp"
 #include "session/FaultInjection.hpp"
+#include "slabcast/payload/ImageEncoder.hpp"
 #include "slabcast/proto/ViewCodec.hpp"
 #include "volume/VolumeLoader.hpp"
 
@@ -643,8 +643,8 @@ void RenderService::renderLoop(Worker& w) {
                 const auto t0 = Clock::now();
                 auto id = residentId(w, job.request.volumeIndex, job.volume);
                 const auto injected = mOptions.faults ? mOptions.faults->beforeRender(w.index) : std::nullopt;
-                auto r = !id        ? proto::Result<render::StereoPair>(id.error())
-                         : injected ? proto::Result<render::StereoPair>(*injected)
+                auto r = !id        ? proto::Result<payload::StereoPair>(id.error())
+                         : injected ? proto::Result<payload::StereoPair>(*injected)
                                     : w.renderer->render(id.value(), job.effectiveView,
                                                          render::RenderOptions{}, &work.stats);
                 const auto dt = Clock::now() - t0;
@@ -746,7 +746,7 @@ uint16_t RenderService::reportedCentiCounts(const Job& job) {
 }
 
 void RenderService::encodeLoop(Worker& w) {
-    encode::ImageEncoder encoder;
+    payload::ImageEncoder encoder;
     std::unique_lock lock(mMutex);
     while (true) {
         // A worker taken out still encodes and delivers the group it had rendered.
@@ -782,7 +782,7 @@ void RenderService::encodeLoop(Worker& w) {
             }
         }
         // The images of an interactive pair on the ladder, kept for the final that may measure it.
-        std::shared_ptr<const render::StereoPair> interactiveImages;
+        std::shared_ptr<const payload::StereoPair> interactiveImages;
         // A failed encoding fails only the sessions that wanted it (by encode key); a failed render
         // fails the whole group.
         std::map<std::string, proto::Error> encodeFailures;
@@ -791,7 +791,7 @@ void RenderService::encodeLoop(Worker& w) {
                 !work.images) {
                 continue;
             }
-            const render::StereoPair& images = *work.images;
+            const payload::StereoPair& images = *work.images;
             const auto t0 = Clock::now();
             const bool mono = job.effectiveView.stereo.parallaxDeg == 0;
             const auto injected = mOptions.faults ? mOptions.faults->beforeEncode() : std::nullopt;
@@ -879,7 +879,7 @@ void RenderService::encodeLoop(Worker& w) {
                 }
                 if (job.quality == Quality::Interactive && job.ladderStep > 0 && work.images) {
                     if (!interactiveImages) {
-                        interactiveImages = std::make_shared<const render::StereoPair>(*work.images);
+                        interactiveImages = std::make_shared<const payload::StereoPair>(*work.images);
                     }
                     slot.lastInteractive =
                         Slot::ShownInteractive{job.calibrationKey, job.ladderStep, interactiveImages};

@@ -189,7 +189,7 @@ class RenderService {
         struct ShownInteractive {
             std::string viewKey;  // the Job's calibrationKey
             int step = 0;
-            std::shared_ptr<const render::StereoPair> images;
+            std::shared_ptr<const payload::StereoPair> images;
         };
         std::optional<ShownInteractive> lastInteractive;
     };
@@ -215,7 +215,7 @@ class RenderService {
     struct EncodeWork {
         std::vector<Job> jobs;
         std::map<std::string, std::shared_ptr<const EncodedPair>> encoded;
-        std::optional<render::StereoPair> images;
+        std::optional<payload::StereoPair> images;
         render::RenderStats stats;
         uint32_t renderUs = 0;
         std::optional<proto::Error> failure;

@@ -1,19 +1,11 @@
 # End-to-end tests of the clients against a real slabcast-server on 127.0.0.1: slabcast-view's
 # snapshot mode against slabcast-render, its window under Xvfb and the browser client in Chromium.
-# Label e2e (ViewerSessionTest and InteractionControllerTest: unit).
-slabcast_add_gtest(ViewerSessionTest SOURCES ViewerSessionTest.cpp LIBS slabcast::viewer LABELS unit TIMEOUT 60)
-slabcast_add_gtest(InteractionControllerTest SOURCES InteractionControllerTest.cpp LIBS slabcast::viewer
-  LABELS unit TIMEOUT 60)
-slabcast_add_gtest(KeyHelpTest SOURCES KeyHelpTest.cpp LIBS slabcast::viewer LABELS unit TIMEOUT 60)
-slabcast_add_gtest(InteractionConstantsTest SOURCES InteractionConstantsTest.cpp LIBS slabcast::viewer
-  LABELS unit TIMEOUT 60)
-target_compile_definitions(InteractionConstantsTest PRIVATE
-  SLABCAST_INTERACTION_JSON="${CMAKE_SOURCE_DIR}/proto/interaction.json")
+# Label e2e; the viewer's unit tests are in tests/client.
 
 # The server launcher is the integration tests' (tests/integration: ServerProcess).
 if(TARGET slabcast_test_net)
   slabcast_add_gtest(ViewerSnapshotTest SOURCES ViewerSnapshotTest.cpp
-    LIBS slabcast_test_net slabcast::encode LABELS e2e TIMEOUT 180)
+    LIBS slabcast_test_net slabcast::payload LABELS e2e TIMEOUT 180)
   target_compile_definitions(ViewerSnapshotTest PRIVATE
     SLABCAST_VIEW_PATH="$<TARGET_FILE:slabcast-view>" SLABCAST_RENDER_PATH="$<TARGET_FILE:slabcast-render>")
   add_dependencies(ViewerSnapshotTest slabcast-view slabcast-render slabcast-server)

@@ -1,10 +1,10 @@
 // The pair-frame decoder a client runs on every binary message: the header (proto/FrameHeader) and
-// then each eye's payload (encode/ImageDecoder) at the size the header claims.
+// then each eye's payload (payload::ImageDecoder) at the size the header claims.
 #include <cstddef>
 #include <cstdint>
 #include <span>
 
-#include "encode/ImageDecoder.hpp"
+#include "slabcast/payload/ImageDecoder.hpp"
 #include "slabcast/proto/FrameHeader.hpp"
 
 namespace {
@@ -29,8 +29,8 @@ extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, std::size_t size) {
         return 0;
     }
     for (const auto& eye : {frame->left, frame->right}) {
-        (void)encode::ImageDecoder::decode(eye, *encoding, static_cast<int>(h.width),
-                                           static_cast<int>(h.height), static_cast<int>(h.bits));
+        (void)payload::ImageDecoder::decode(eye, *encoding, static_cast<int>(h.width),
+                                            static_cast<int>(h.height), static_cast<int>(h.bits));
     }
     return 0;
 }

@@ -39,7 +39,7 @@ QualityLadder threeSteps() {
     return *l;
 }
 
-render::GreyImage flat(int w, int h, uint16_t value) {
+payload::GreyImage flat(int w, int h, uint16_t value) {
     return {w, h, 8, std::vector<uint16_t>(static_cast<std::size_t>(w) * h, value)};
 }
 
@@ -122,15 +122,15 @@ TEST(ErrorCalibration, AnErrorBudgetPicksByTheMeasuredErrors) {
 }
 
 TEST(ShownPairError, ComparesAsTheClientsShowIt) {
-    render::StereoPair accurate{flat(64, 64, 100), flat(64, 64, 100)};
+    payload::StereoPair accurate{flat(64, 64, 100), flat(64, 64, 100)};
     // A quarter-size pair, upscaled, 3 counts off in the left eye and exact in the right.
-    render::StereoPair interactive{flat(16, 16, 103), flat(16, 16, 100)};
+    payload::StereoPair interactive{flat(16, 16, 103), flat(16, 16, 100)};
     auto e = session::shownPairError(interactive, accurate, false);
     ASSERT_TRUE(e) << e.error().message;
     EXPECT_NEAR(*e, 1.5, 1e-6);
     auto mono = session::shownPairError(interactive, accurate, true);
     ASSERT_TRUE(mono) << mono.error().message;
     EXPECT_NEAR(*mono, 3.0, 1e-6);
-    render::StereoPair empty;
+    payload::StereoPair empty;
     EXPECT_FALSE(session::shownPairError(empty, accurate, false));
 }
