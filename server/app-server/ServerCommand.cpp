@@ -126,8 +126,12 @@ int runServerCommand(int argc, char** argv) {
     config.serverVersion = SERVER_VERSION;
 #ifdef SLABCAST_DEFAULT_WEB_ROOT  // the browser client assembled in the build tree
                                   // (client/web/CMakeLists.txt)
+    // Only a root that holds the page: configuring writes js/interaction.js there before the
+    // slabcast-web target has copied the rest, and a partial build must not serve a root without it.
     config.webRoot =
-        std::filesystem::is_directory(SLABCAST_DEFAULT_WEB_ROOT) ? SLABCAST_DEFAULT_WEB_ROOT : "";
+        std::filesystem::is_regular_file(std::filesystem::path(SLABCAST_DEFAULT_WEB_ROOT) / "index.html")
+            ? SLABCAST_DEFAULT_WEB_ROOT
+            : "";
 #endif
     std::string backend{render::AUTO_BACKEND};
     std::string glApi = "auto";

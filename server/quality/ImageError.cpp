@@ -76,7 +76,8 @@ proto::Result<double> ssim(const ImageBuf& a, const ImageBuf& b) {
 }  // namespace
 
 proto::Result<ImageError> compareToReference(const payload::GreyImage& image,
-                                             const payload::GreyImage& reference, bool withSsim) {
+                                             const payload::GreyImage& reference, bool withSsim,
+                                             int threads) {
     if (image.width <= 0 || image.height <= 0 || reference.width <= 0 || reference.height <= 0) {
         return proto::makeError(proto::ErrorCode::BadField, "compareToReference: an empty image");
     }
@@ -85,13 +86,13 @@ proto::Result<ImageError> compareToReference(const payload::GreyImage& image,
     if (image.width != reference.width || image.height != reference.height) {
         // Bilinear, the two images' full windows mapped onto each other: the clients' upscale.
         ImageBuf up(ImageSpec(reference.width, reference.height, 1, OIIO::TypeDesc::FLOAT));
-        if (!IBA::resample(up, test, true)) {
+        if (!IBA::resample(up, test, true, OIIO::ROI(), threads)) {
             return proto::makeError(proto::ErrorCode::Internal, "resample: " + up.geterror());
         }
         test = std::move(up);
     }
     // The fail threshold: "more than one count off", with room for float rounding of exact counts.
-    const IBA::CompareResults c = IBA::compare(test, ref, 1.0f + 1e-3f, 0.5f);
+    const IBA::CompareResults c = IBA::compare(test, ref, 1.0f + 1e-3f, 0.5f, OIIO::ROI(), threads);
     // (c.error is set whenever a pixel fails the threshold, which is a result here, not a failure.)
     ImageError e;
     e.pixels = static_cast<std::size_t>(reference.width) * reference.height;

@@ -26,9 +26,12 @@ struct ImageError {
 };
 
 // withSsim false skips SSIM (five 11x11 convolutions, most of the cost) and leaves it at 1: the
-// server's calibration needs only the mean error.
+// server's calibration needs only the mean error. threads is OpenImageIO's nthreads: 0 its own
+// pool (the bench), 1 the calling thread only (the server's encoder thread, which must not fan out
+// into a pool of OpenImageIO's beside the renderers' own).
 proto::Result<ImageError> compareToReference(const payload::GreyImage& image,
-                                             const payload::GreyImage& reference, bool withSsim = true);
+                                             const payload::GreyImage& reference, bool withSsim = true,
+                                             int threads = 0);
 
 // Many comparisons as one: max of maxima, pixel-weighted mean, RMSE and share over every pixel,
 // PSNR from that RMSE, the least SSIM (the worst view decides).

@@ -59,7 +59,7 @@ proto::Result<double> shownPairError(const payload::StereoPair& interactive,
     std::vector<quality::ImageError> eyes;
     for (int eye = 0; eye < (mono ? 1 : 2); ++eye) {
         auto e = quality::compareToReference(eye == 0 ? interactive.left : interactive.right,
-                                             eye == 0 ? accurate.left : accurate.right, false);
+                                             eye == 0 ? accurate.left : accurate.right, false, 1);
         if (!e) {
             return e.error();
         }
