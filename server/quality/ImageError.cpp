@@ -16,13 +16,14 @@ using OIIO::ImageBuf;
 using OIIO::ImageSpec;
 namespace IBA = OIIO::ImageBufAlgo;
 
+// Written through localpixels() on this thread: set_pixels converts in OpenImageIO's own thread
+// pool, which the server's encoder thread must not fan out into (and TSan cannot see into).
 ImageBuf countsBuffer(const payload::GreyImage& image) {
-    ImageBuf buf(ImageSpec(image.width, image.height, 1, OIIO::TypeDesc::FLOAT));
+    ImageBuf buf(ImageSpec(image.width, image.height, 1, OIIO::TypeDesc::FLOAT), OIIO::InitializePixels::No);
     const float toCounts = image.bits == 16 ? 1.0f / 257.0f : 1.0f;
-    std::vector<float> values(image.pixels.size());
-    std::transform(image.pixels.begin(), image.pixels.end(), values.begin(),
+    auto* out = static_cast<float*>(buf.localpixels());
+    std::transform(image.pixels.begin(), image.pixels.end(), out,
                    [&](uint16_t v) { return static_cast<float>(v) * toCounts; });
-    buf.set_pixels(buf.roi(), OIIO::TypeDesc::FLOAT, values.data());
     return buf;
 }
 
@@ -85,7 +86,8 @@ proto::Result<ImageError> compareToReference(const payload::GreyImage& image,
     ImageBuf test = countsBuffer(image);
     if (image.width != reference.width || image.height != reference.height) {
         // Bilinear, the two images' full windows mapped onto each other: the clients' upscale.
-        ImageBuf up(ImageSpec(reference.width, reference.height, 1, OIIO::TypeDesc::FLOAT));
+        ImageBuf up(ImageSpec(reference.width, reference.height, 1, OIIO::TypeDesc::FLOAT),
+                    OIIO::InitializePixels::No);
         if (!IBA::resample(up, test, true, OIIO::ROI(), threads)) {
             return proto::makeError(proto::ErrorCode::Internal, "resample: " + up.geterror());
         }
