@@ -12,14 +12,8 @@ seconds=${3:-10}
 script=${4:-slab-scroll}
 out=$(mktemp -d)
 trap 'kill $pid 2>/dev/null || true; rm -rf "$out"' EXIT
-backend=()
-[ -n "${BACKEND:-}" ] && backend=(--backend "$BACKEND")
-"$build/server/app-server/slabcast-server" "${backend[@]}" --port 0 --volume "$volume" --log-level warn \
-  >"$out/server.out" 2>"$out/server.err" &
-pid=$!
-for _ in $(seq 600); do grep -q "ready port=" "$out/server.out" 2>/dev/null && break; sleep 0.1; done
-port=$(sed -n 's/.*ready port=\([0-9]*\).*/\1/p' "$out/server.out")
-[ -n "$port" ] || { echo "server did not start"; cat "$out/server.err"; exit 1; }
+source "$(dirname "$0")/start-server.sh"
+start_server "$build" "$volume" "$out"
 # N = 45 at the default 3 planes a slice: thickness = 15 slices of the volume's z spacing. The
 # load tester takes mm; 2.5 mm is the phantom's spacing.
 thickness=${THICKNESS_MM:-37.5}
