@@ -7,6 +7,7 @@
 #include <nlohmann/json.hpp>
 
 #include "session/FaultInjection.hpp"
+#include "slabcast/payload/ImageDecoder.hpp"
 #include "slabcast/payload/ImageEncoder.hpp"
 #include "slabcast/proto/ViewCodec.hpp"
 #include "volume/VolumeLoader.hpp"
@@ -777,12 +778,22 @@ void RenderService::encodeLoop(Worker& w) {
         std::vector<std::pair<int, std::pair<int, double>>> calibrated;  // volume index, step, error
         for (const auto& [volumeIndex, shown] : toCalibrate) {
             const bool mono = work.jobs.front().effectiveView.stereo.parallaxDeg == 0;
-            if (auto e = shownPairError(*shown.images, *work.images, mono)) {
+            // Decoded as the client decodes it, once a drag (here, not for every interactive pair).
+            const proto::FrameHeader& h = shown.pair->header;
+            auto decode = [&](const std::vector<uint8_t>& bytes) {
+                return payload::ImageDecoder::decode(bytes, h.encoding, static_cast<int>(h.width),
+                                                     static_cast<int>(h.height), h.bits);
+            };
+            auto left = decode(shown.pair->left);
+            auto right = decode(shown.pair->right);
+            if (!left || !right) {
+                continue;
+            }
+            const payload::StereoPair shownImages{std::move(*left), std::move(*right)};
+            if (auto e = shownPairError(shownImages, *work.images, mono)) {
                 calibrated.push_back({volumeIndex, {shown.step, *e}});
             }
         }
-        // The images of an interactive pair on the ladder, kept for the final that may measure it.
-        std::shared_ptr<const payload::StereoPair> interactiveImages;
         // A failed encoding fails only the sessions that wanted it (by encode key); a failed render
         // fails the whole group.
         std::map<std::string, proto::Error> encodeFailures;
@@ -877,12 +888,9 @@ void RenderService::encodeLoop(Worker& w) {
                     !work.stats.fromProjectionCache) {
                     slot.quality.observe(mLadder, job.ladderStep, work.renderUs / 1000.0);
                 }
-                if (job.quality == Quality::Interactive && job.ladderStep > 0 && work.images) {
-                    if (!interactiveImages) {
-                        interactiveImages = std::make_shared<const payload::StereoPair>(*work.images);
-                    }
-                    slot.lastInteractive =
-                        Slot::ShownInteractive{job.calibrationKey, job.ladderStep, interactiveImages};
+                if (job.quality == Quality::Interactive && job.ladderStep > 0) {
+                    slot.lastInteractive = Slot::ShownInteractive{job.calibrationKey, job.ladderStep,
+                                                                  work.encoded.at(job.encodeKey)};
                 }
                 // (A cached pair's header has the error reported when it was encoded; the one now is sent.)
                 slot.outbox =

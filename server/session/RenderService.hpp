@@ -184,12 +184,12 @@ class RenderService {
         InteractiveQuality quality;  // the adaptive pick's measured costs
         int worker = -1;             // assigned when it opens a volume
         uint64_t retriedAt = 0;      // the version last moved to another worker after a backend_error
-        // The images of its last interactive pair on the ladder, kept until a final pair of the same
-        // view measures that step's error on this volume.
+        // Its last interactive pair on the ladder, as sent (encoded: the client sees the encoding's
+        // loss too), kept until a final pair of the same view measures that step on this volume.
         struct ShownInteractive {
             std::string viewKey;  // the Job's calibrationKey
             int step = 0;
-            std::shared_ptr<const payload::StereoPair> images;
+            std::shared_ptr<const EncodedPair> pair;
         };
         std::optional<ShownInteractive> lastInteractive;
     };
