@@ -41,4 +41,4 @@ add_subdirectory(deploy)
 # Formatting: the C++ files changed since the merge base with main (every tracked one on main or in a
 # clone without its history) are clang-formatted (skipped, exit 77, without clang-format-14).
 add_test(NAME FormatCheck COMMAND ${CMAKE_SOURCE_DIR}/tests/support/check-format.sh ${CMAKE_SOURCE_DIR})
-set_tests_properties(FormatCheck PROPERTIES LABELS unit TIMEOUT 120 SKIP_RETURN_CODE 77)
+set_tests_properties(FormatCheck PROPERTIES LABELS "unit;static" TIMEOUT 120 SKIP_RETURN_CODE 77)

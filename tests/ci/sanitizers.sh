@@ -1,8 +1,9 @@
 #!/usr/bin/env bash
 # CI stage: the test suite under sanitizers, each in its own build folder (with ccache).
 #   tests/ci/sanitizers.sh asan [build-dir]   ASan+UBSan build of everything; ctest all but gpu
-#   tests/ci/sanitizers.sh tsan [build-dir]   TSan build of the threaded parts (the render service,
-#                                             the stream server, slabcast-load) and their tests
+#   tests/ci/sanitizers.sh tsan [build-dir]   TSan build of the threaded parts (the render service and
+#                                             its volume residency, the stream server, the render
+#                                             workers, slabcast-load) and their tests
 # Suppressions (library code only, each with its reason) are in tests/ci/lsan.supp and tsan.supp.
 # The DICOM header-corruption sweeps run 300 cases here, not 1,500 (each is a fresh child process,
 # several times slower under ASan); the plain ctest runs them all.
@@ -21,7 +22,8 @@ case "$kind" in
     # RelWithDebInfo's -O2 -g under ASan+UBSan (MessageCodec.cpp: 21 s against 41 s of CPU).
     flags=(-DCMAKE_CXX_FLAGS_RELWITHDEBINFO="-O1 -g1 -DNDEBUG" -DCMAKE_C_FLAGS_RELWITHDEBINFO="-O1 -g1 -DNDEBUG")
     targets=(all)
-    tests=(--label-exclude gpu)
+    # 'static': checks that run no slabcast code (tests/README.md), nothing to instrument.
+    tests=(--label-exclude 'gpu|static')
     export ASAN_OPTIONS=detect_leaks=1:abort_on_error=0:strict_string_checks=1:detect_stack_use_after_return=1
     export UBSAN_OPTIONS=print_stacktrace=1:halt_on_error=1
     export LSAN_OPTIONS=suppressions=$root/tests/ci/lsan.supp:print_suppressions=0
@@ -32,8 +34,9 @@ case "$kind" in
     flags=()
     # Chosen by measurement (tests/run-all.sh's comment): the threaded code and the tests that
     # drive it through the real server process.
-    targets=(slabcast-server slabcast-load slabcast-render StreamServerTest LoadToolTest SoakTest)
-    tests=(-R '^(StreamServerTest|LoadToolTest|SoakTest)$')
+    targets=(slabcast-server slabcast-load slabcast-render StreamServerTest LoadToolTest SoakTest
+      RenderServiceTest VolumeResidencyTest RenderWorkersTest)
+    tests=(-R '^(StreamServerTest|LoadToolTest|SoakTest|RenderServiceTest|VolumeResidencyTest|RenderWorkersTest)$')
     export TSAN_OPTIONS="suppressions=$root/tests/ci/tsan.supp:halt_on_error=1:second_deadlock_stack=1:report_signal_unsafe=0"
     ;;
   *)

@@ -14,4 +14,4 @@ target_compile_definitions(InteractionConstantsTest PRIVATE
 add_test(NAME ClientBuildsAlone
   COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/client-builds-alone.sh ${CMAKE_SOURCE_DIR}
           ${CMAKE_CURRENT_BINARY_DIR}/client-alone "${CMAKE_CXX_COMPILER_LAUNCHER}")
-set_tests_properties(ClientBuildsAlone PROPERTIES LABELS unit TIMEOUT 600)
+set_tests_properties(ClientBuildsAlone PROPERTIES LABELS "unit;static" TIMEOUT 600)

@@ -22,7 +22,7 @@ else()
 endif()
 
 add_test(NAME NginxConfigCheck COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/check-nginx-config.sh ${CMAKE_SOURCE_DIR})
-set_tests_properties(NginxConfigCheck PROPERTIES LABELS unit TIMEOUT 60 SKIP_RETURN_CODE 77)
+set_tests_properties(NginxConfigCheck PROPERTIES LABELS "unit;static" TIMEOUT 60 SKIP_RETURN_CODE 77)
 
 add_test(NAME SystemdUnitCheck
   COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/check-systemd-unit.sh ${CMAKE_SOURCE_DIR} $<TARGET_FILE:slabcast-server>)
@@ -38,7 +38,7 @@ if(SLABCAST_NODE)
   add_test(NAME K8sManifestsCheck COMMAND ${SLABCAST_NODE} ${CMAKE_CURRENT_SOURCE_DIR}/ValidateManifests.mjs
                                           ${CMAKE_SOURCE_DIR}
            WORKING_DIRECTORY ${CMAKE_CURRENT_SOURCE_DIR})
-  set_tests_properties(K8sManifestsCheck PROPERTIES LABELS unit TIMEOUT 300 SKIP_RETURN_CODE 77)
+  set_tests_properties(K8sManifestsCheck PROPERTIES LABELS "unit;static" TIMEOUT 300 SKIP_RETURN_CODE 77)
 else()
   message(STATUS "node not found: K8sManifestsCheck is not registered")
 endif()

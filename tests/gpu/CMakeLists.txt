@@ -6,14 +6,14 @@ find_program(SHELLCHECK_PROGRAM shellcheck)
 foreach(script make-bundle device-check)
   add_test(NAME GpuScriptSyntax.${script}
            COMMAND ${BASH_PROGRAM} -n ${CMAKE_CURRENT_SOURCE_DIR}/${script}.sh)
-  set_tests_properties(GpuScriptSyntax.${script} PROPERTIES LABELS unit TIMEOUT 30)
+  set_tests_properties(GpuScriptSyntax.${script} PROPERTIES LABELS "unit;static" TIMEOUT 30)
   if(SHELLCHECK_PROGRAM)
     add_test(NAME GpuScriptShellcheck.${script}
              COMMAND ${SHELLCHECK_PROGRAM} ${CMAKE_CURRENT_SOURCE_DIR}/${script}.sh)
-    set_tests_properties(GpuScriptShellcheck.${script} PROPERTIES LABELS unit TIMEOUT 60)
+    set_tests_properties(GpuScriptShellcheck.${script} PROPERTIES LABELS "unit;static" TIMEOUT 60)
   endif()
 endforeach()
 add_test(NAME GpuCheckWithoutBundle
          COMMAND ${BASH_PROGRAM} -c [=[out=$(bash "$0" "$1" 2>&1); rc=$?; echo "exit $rc: $out"; [ $rc -eq 2 ] && [[ $out == "device-check: no bundle at "* ]]]=]
                  ${CMAKE_CURRENT_SOURCE_DIR}/device-check.sh ${CMAKE_CURRENT_BINARY_DIR}/no-bundle)
-set_tests_properties(GpuCheckWithoutBundle PROPERTIES LABELS unit TIMEOUT 30)
+set_tests_properties(GpuCheckWithoutBundle PROPERTIES LABELS "unit;static" TIMEOUT 30)

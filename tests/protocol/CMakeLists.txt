@@ -13,11 +13,11 @@ slabcast_add_gtest(ImageFileWriterTest SOURCES ImageFileWriterTest.cpp LIBS slab
 find_program(SLABCAST_NODE node)
 if(SLABCAST_NODE)
   add_test(NAME ProtocolVectorsJs COMMAND ${SLABCAST_NODE} --test ${CMAKE_CURRENT_SOURCE_DIR}/vectors.test.mjs)
-  set_tests_properties(ProtocolVectorsJs PROPERTIES LABELS "unit;protocol" TIMEOUT 60)
+  set_tests_properties(ProtocolVectorsJs PROPERTIES LABELS "unit;protocol;static" TIMEOUT 60)
   # The browser's interaction constants are the JSON's (the native side: tests/client/InteractionConstantsTest).
   add_test(NAME InteractionConstantsJs COMMAND ${SLABCAST_NODE} ${CMAKE_CURRENT_SOURCE_DIR}/interaction-constants.mjs
     ${SLABCAST_WEB_ROOT} ${CMAKE_SOURCE_DIR}/proto/interaction.json)
-  set_tests_properties(InteractionConstantsJs PROPERTIES LABELS "unit;protocol" TIMEOUT 60)
+  set_tests_properties(InteractionConstantsJs PROPERTIES LABELS "unit;protocol;static" TIMEOUT 60)
 else()
   message(STATUS "node not found: the JavaScript protocol vectors will not run")
 endif()

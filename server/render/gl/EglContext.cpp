@@ -8,6 +8,8 @@
 #include <mutex>
 #include <vector>
 
+#include "render/gl/PinDriversForLeakCheck.hpp"
+
 namespace slabcast::render::gl {
 
 using proto::ErrorCode;
@@ -142,6 +144,7 @@ proto::Result<std::unique_ptr<EglContext>> EglContext::createOnDisplay(EGLDispla
     if (!eglInitialize(display, &major, &minor)) {
         return eglFailure("eglInitialize");
     }
+    pinLoadedLibrariesForLeakCheck();  // ASan builds only: the leak check at exit reads Mesa's stacks
     retainDisplay(display);
     // From here the context owns the display reference, so every early return releases it.
     std::unique_ptr<EglContext> ctx(new EglContext());
