@@ -15,7 +15,7 @@ add_library(slabcast_net STATIC
   StaticFiles.cpp
   StreamServer.cpp)
 add_library(slabcast::net ALIAS slabcast_net)
-slabcast_export_headers(slabcast_net net)
+slabcast_export_headers(slabcast_net net PRIVATE StaticFiles.hpp Connection.hpp)
 target_link_libraries(slabcast_net
   PUBLIC slabcast::net_protocol slabcast::session
   PRIVATE PkgConfig::LWS spdlog::spdlog slabcast_warnings)

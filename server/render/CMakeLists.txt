@@ -28,7 +28,8 @@ add_library(slabcast::render ALIAS slabcast_render)
 # The window loop is worth vectorizing at -O2 too (GCC's default "very cheap" model declines it).
 set_source_files_properties(WindowMap.cpp PROPERTIES
   COMPILE_OPTIONS "$<$<CXX_COMPILER_ID:GNU>:-fvect-cost-model=dynamic>")
-slabcast_export_headers(slabcast_render render)
+slabcast_export_headers(slabcast_render render PRIVATE
+  HeapTuning.hpp RenderChecks.hpp cpu/TbbHandOver.hpp gl/PinDriversForLeakCheck.hpp)
 target_link_libraries(slabcast_render
   PUBLIC slabcast::proto slabcast::payload slabcast::volume Threads::Threads
   PRIVATE PkgConfig::EGL PkgConfig::OSMESA TBB::tbb hwy::hwy slabcast::shaders slabcast_warnings)

@@ -1,10 +1,16 @@
+# A session's stream settings and how a settings message changes them: proto only, so their own
+# library, which the client-message fuzz target links without the render stack behind the session.
+add_library(slabcast_stream_settings STATIC StreamSettings.cpp)
+add_library(slabcast::stream_settings ALIAS slabcast_stream_settings)
+slabcast_export_headers(slabcast_stream_settings session)
+target_link_libraries(slabcast_stream_settings PUBLIC slabcast::proto PRIVATE slabcast_warnings)
+
 # slabcast_session: the volume catalogue and the store that loads it lazily, per-session stream
 # settings, the render workers with their latest-wins session slots, and the server's metrics. No networking here (that is server/net).
 add_library(slabcast_session STATIC
   Catalog.cpp
   ErrorCalibration.cpp
   QualityLadder.cpp
-  StreamSettings.cpp
   ServerMetrics.cpp
   VolumeStore.cpp
   RenderService.cpp
@@ -12,6 +18,6 @@ add_library(slabcast_session STATIC
 add_library(slabcast::session ALIAS slabcast_session)
 slabcast_export_headers(slabcast_session session)
 target_link_libraries(slabcast_session
-  PUBLIC slabcast::proto slabcast::volume slabcast::render slabcast::payload Threads::Threads
+  PUBLIC slabcast::stream_settings slabcast::proto slabcast::volume slabcast::render slabcast::payload Threads::Threads
   PRIVATE slabcast::quality
   PRIVATE slabcast_warnings)

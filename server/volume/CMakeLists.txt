@@ -34,12 +34,16 @@ add_library(slabcast_volume_dicom STATIC
   DicomSlice.cpp
   Orientation.cpp)
 add_library(slabcast::volume_dicom ALIAS slabcast_volume_dicom)
-slabcast_export_headers(slabcast_volume_dicom volume)
+# The headers only this folder's sources include (the DICOM reading behind the child process, the
+# phantom's parts, the HU clamp).
+set(volume_private_headers DicomSeriesLoader.hpp DicomSlice.hpp HuClamp.hpp PhantomRandom.hpp)
+slabcast_export_headers(slabcast_volume_dicom volume PRIVATE ${volume_private_headers})
 target_link_libraries(slabcast_volume_dicom PUBLIC slabcast::proto
                                             PRIVATE slabcast_gdcm ZLIB::ZLIB slabcast_warnings)
 
 add_executable(slabcast-dicom-reader dicom_reader_main.cpp)
 target_link_libraries(slabcast-dicom-reader PRIVATE slabcast::volume_dicom slabcast_warnings)
+target_include_directories(slabcast-dicom-reader PRIVATE ${CMAKE_BINARY_DIR}/private-headers/volume)
 
 add_library(slabcast_volume STATIC
   ChestPhantom.cpp
@@ -50,7 +54,7 @@ add_library(slabcast_volume STATIC
   PhantomSpec.cpp
   VolumeLoader.cpp)
 add_library(slabcast::volume ALIAS slabcast_volume)
-slabcast_export_headers(slabcast_volume volume)
+slabcast_export_headers(slabcast_volume volume PRIVATE ${volume_private_headers})
 target_link_libraries(slabcast_volume PUBLIC slabcast::proto slabcast::volume_dicom
                                       PRIVATE slabcast_nifti slabcast_teem ZLIB::ZLIB slabcast_warnings)
 # Whatever loads volumes needs the reader built; the build tree's copy is the last place it is

@@ -19,16 +19,16 @@ cmake --build "$build" -j "$(nproc)" --target slabcast_fuzzers
 work=$(mktemp -d /tmp/slabcast-fuzz.XXXXXX)
 # Leaks inside libraries (teem), each with its reason, are in lsan.supp; ours fail the target.
 export LSAN_OPTIONS=suppressions=$root/tests/ci/lsan.supp:print_suppressions=0
-failed=0
-printf '%-22s %10s %8s %8s  %s\n' target executions "exec/s" corpus result
-for corpus in "$root"/tests/fuzz/corpus/*/; do
-  target=$(basename "$corpus")
+# One target a core at a time (each still runs its full time): on 2 cores the stage's fuzzing
+# takes half the wall of running them one after another.
+run_target() {
+  local target=$1 corpus=$2
   mkdir -p "$work/$target/corpus" "$work/$target/artifacts"
   cp "$corpus"* "$work/$target/corpus/"
-  log="$work/$target/log"
+  local log="$work/$target/log" result
   # teem is built without frame pointers: only the slow unwinder sees the whole stack of a leak
   # inside it, which lsan.supp's library-only entries need to match.
-  unwind=1
+  local unwind=1
   [ "$target" = fuzz_nrrd ] && unwind=0
   # -rss_limit_mb: the loaders allocate what a header claims up to their own limits; 2 GB is over
   # every limit that is not a bug. -timeout: one input for more than 10 s is a hang.
@@ -37,11 +37,29 @@ for corpus in "$root"/tests/fuzz/corpus/*/; do
     result=ok
   else
     result="FAILED: $(ls "$work/$target/artifacts" | head -1) ($(grep -m1 -E 'ERROR|SUMMARY' "$log" || true))"
-    failed=1
   fi
+  local runs rate
   runs=$(grep -m1 'stat::number_of_executed_units' "$log" | awk '{print $2}' || true)
   rate=$(awk -v r="${runs:-0}" -v s="$seconds" 'BEGIN { printf "%.0f", r / s }')
-  printf '%-22s %10s %8s %8s  %s\n' "$target" "${runs:-?}" "$rate" "$(ls "$work/$target/corpus" | wc -l)" "$result"
+  printf '%-22s %10s %8s %8s  %s\n' "$target" "${runs:-?}" "$rate" "$(ls "$work/$target/corpus" | wc -l)" "$result" \
+    > "$work/$target/line"
+}
+
+targets=()
+for corpus in "$root"/tests/fuzz/corpus/*/; do
+  target=$(basename "$corpus")
+  targets+=("$target")
+  while [ "$(jobs -rp | wc -l)" -ge "$(nproc)" ]; do
+    wait -n || true
+  done
+  run_target "$target" "$corpus" &
+done
+wait
+failed=0
+printf '%-22s %10s %8s %8s  %s\n' target executions "exec/s" corpus result
+for target in "${targets[@]}"; do
+  cat "$work/$target/line"
+  grep -q '  ok$' "$work/$target/line" || failed=1
 done
 if [ "$failed" -ne 0 ]; then
   echo "fuzz: a target failed; its log and input are under $work" >&2

@@ -10,10 +10,7 @@ function(slabcast_add_fuzzer name)
   set_property(GLOBAL APPEND PROPERTY SLABCAST_FUZZERS ${name})
 endfunction()
 
-slabcast_add_fuzzer(fuzz_client_message
-  SOURCES ClientMessageFuzz.cpp ${CMAKE_SOURCE_DIR}/server/session/StreamSettings.cpp
-  LIBS slabcast::proto)
-target_include_directories(fuzz_client_message PRIVATE ${CMAKE_SOURCE_DIR}/server)
+slabcast_add_fuzzer(fuzz_client_message SOURCES ClientMessageFuzz.cpp LIBS slabcast::stream_settings)
 slabcast_add_fuzzer(fuzz_view_codec SOURCES ViewCodecFuzz.cpp LIBS slabcast::proto)
 slabcast_add_fuzzer(fuzz_pair_frame SOURCES PairFrameFuzz.cpp LIBS slabcast::payload)
 slabcast_add_fuzzer(fuzz_nifti SOURCES NiftiLoaderFuzz.cpp LIBS slabcast::volume)
