@@ -22,7 +22,8 @@ add_library(slabcast_render STATIC
   gl/GlFunctions.cpp
   gl/GlProgram.cpp
   gl/GlRenderer.cpp
-  gl/OsMesaContext.cpp)
+  gl/OsMesaContext.cpp
+  gl/SlabScreenRect.cpp)
 add_library(slabcast::render ALIAS slabcast_render)
 # The window loop is worth vectorizing at -O2 too (GCC's default "very cheap" model declines it).
 set_source_files_properties(WindowMap.cpp PROPERTIES

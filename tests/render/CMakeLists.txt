@@ -21,3 +21,5 @@ target_link_libraries(GlDeviceTest PRIVATE slabcast::render slabcast_warnings)
 target_include_directories(GlDeviceTest PRIVATE ${CMAKE_SOURCE_DIR}/tests/support)
 add_test(NAME GlDeviceTest COMMAND GlDeviceTest)
 set_tests_properties(GlDeviceTest PROPERTIES LABELS gpu TIMEOUT 300 SKIP_RETURN_CODE 77)
+# The GL cast's screen rectangle against a per-pixel walk of the slab's planes (no GL).
+slabcast_add_gtest(SlabScreenRectTest SOURCES SlabScreenRectTest.cpp LIBS slabcast::render LABELS unit render)

@@ -67,6 +67,57 @@ TEST_P(GlRendererTest, RefusesVolumesOverTheTextureLimit) {
     EXPECT_NE(id.error().message.find("GL_MAX_3D_TEXTURE_SIZE"), std::string::npos) << id.error().message;
 }
 
+// The cast runs only over the slab's screen rectangle (render/gl/SlabScreenRect.hpp) and clears the
+// rest: every pixel must come out as the cast over the whole image gives it (SLABCAST_GL_SCREEN_RECT=0),
+// exactly, in every mode, at both bit depths, from the cache and not, zoomed out, panned, rotated, in
+// stereo and mono, and for a slab that misses the volume.
+TEST_P(GlRendererTest, ScreenRectangleLeavesEveryPixelAsTheWholeImageCast) {
+    ::setenv("SLABCAST_GL_SCREEN_RECT", "0", 1);
+    auto whole = makeGl(GetParam().api, GetParam().filter, GetParam().window);
+    ::unsetenv("SLABCAST_GL_SCREEN_RECT");
+    ASSERT_TRUE(whole) << whole.error().message;
+    const auto vol = structuredVolume();
+    const auto idRect = mGl->addVolume(vol);
+    const auto idWhole = (*whole)->addVolume(vol);
+    ASSERT_TRUE(idRect && idWhole);
+    struct Case {
+        double zoom, panX, panY, rotX, rotY, parallax, falloff, centre;
+    };
+    const Case cases[] = {{1, 0, 0, 0, 0, 1, 0, 0},          {0.4, 0, 0, 0, 0, 3, 0, 0},
+                          {0.3, 12, -9, 0, 0, 1, 0, 4},      {0.5, 0, 0, 25, -35, 2, 0, 0},
+                          {0.25, -6, 4, 70, 40, 1, 0.05, 0}, {0.5, 0, 0, -10, 100, 0, 0, 0},
+                          {0.6, 0, 0, 0, 0, 1, 0, 400},      {3, 2, 2, 15, 15, 1, 0, 0}};
+    int compared = 0;
+    for (const Case& c : cases) {
+        for (auto mode :
+             {proto::ProjectionMode::Mip, proto::ProjectionMode::MinIp, proto::ProjectionMode::Mean}) {
+            for (int bits : {8, 16}) {
+                for (bool cache : {false, true}) {
+                    View v = baseView();
+                    v.zoom = c.zoom;
+                    v.panMm = {c.panX, c.panY};
+                    v.rotation = {c.rotX, c.rotY};
+                    v.stereo.parallaxDeg = c.parallax;
+                    v.depthFalloffPerMm = c.falloff;
+                    v.slab.centerMm = c.centre;
+                    v.mode = mode;
+                    v.image.bits = bits;
+                    const render::RenderOptions options{cache};
+                    auto a = mGl->render(*idRect, v, options);
+                    auto b = (*whole)->render(*idWhole, v, options);
+                    ASSERT_TRUE(a && b);
+                    EXPECT_EQ(a->left.pixels, b->left.pixels)
+                        << "zoom " << c.zoom << " rotation " << c.rotX << "," << c.rotY << " mode "
+                        << proto::projectionModeName(mode) << " bits " << bits << " cache " << cache;
+                    EXPECT_EQ(a->right.pixels, b->right.pixels);
+                    ++compared;
+                }
+            }
+        }
+    }
+    EXPECT_EQ(compared, 8 * 3 * 2 * 2);
+}
+
 // Each EGL platform on its own (the parameterised tests take the first that starts: the device
 // platform, which on Mesa is its software device).
 TEST(EglPlatformTest, EachPlatformRendersLikeTheReference) {

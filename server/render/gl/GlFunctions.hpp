@@ -22,6 +22,9 @@ namespace slabcast::render::gl {
     X(PFNGLPIXELSTOREIPROC, PixelStorei)                         \
     X(PFNGLVIEWPORTPROC, Viewport)                               \
     X(PFNGLDISABLEPROC, Disable)                                 \
+    X(PFNGLENABLEPROC, Enable)                                   \
+    X(PFNGLSCISSORPROC, Scissor)                                 \
+    X(PFNGLCLEARBUFFERFVPROC, ClearBufferfv)                     \
     X(PFNGLFINISHPROC, Finish)                                   \
     X(PFNGLGENTEXTURESPROC, GenTextures)                         \
     X(PFNGLDELETETEXTURESPROC, DeleteTextures)                   \

@@ -2,10 +2,13 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstdlib>
 #include <span>
+#include <string>
 
 #include "render/RenderChecks.hpp"
 #include "render/WindowMap.hpp"
+#include "render/gl/SlabScreenRect.hpp"
 #include "slabcast_shaders.hpp"
 
 namespace slabcast::render::gl {
@@ -22,6 +25,16 @@ namespace {
 thread_local const GlContext* tCurrent = nullptr;
 
 constexpr std::size_t CACHE_ENTRIES = 4;
+// What the cast writes where a pixel has no sample: slab_project.frag's NO_SAMPLE in HU targets, 0
+// in display targets.
+constexpr float NO_SAMPLE_HU = -1.0e30f;
+
+// SLABCAST_GL_SCREEN_RECT=0 casts every pixel of the image (the measurement of the skip; read once,
+// when the renderer is made).
+bool screenRectFromEnvironment() {
+    const char* env = std::getenv("SLABCAST_GL_SCREEN_RECT");
+    return !(env && std::string(env) == "0");
+}
 constexpr std::size_t CACHE_BYTES = 256u << 20;
 
 int castIndex(ProjectionMode mode, bool weighted, bool hu) {
@@ -124,6 +137,7 @@ proto::Result<void> GlRenderer::init(VolumeFilter filter, WindowStage window, Te
     // On llvmpipe the window pass costs about 1.2 ms an eye at 512 x 512, the R32F readback and the
     // host map about 0.3 ms together; a GPU's window pass is nearly free and its readback is not.
     mHostWindow = window == WindowStage::Host || (window == WindowStage::Auto && software);
+    mScreenRect = screenRectFromEnvironment();
     mName = "gl-" + mContext->apiName() + " (" + mGlRenderer + ", GL " +
             version.substr(0, version.find(' ')) + (mManualFilter ? ", manual filter" : "") +
             (mNearest ? ", nearest filter" : "") +
@@ -358,7 +372,7 @@ proto::Result<GLuint> GlRenderer::makeProjectionTexture(int width, int height) {
 }
 
 void GlRenderer::cast(const CastProgram& c, GLuint volumeTexture, const proto::StereoGeometry& g,
-                      const proto::View& view, Eye eye) {
+                      const proto::View& view, Eye eye, bool hu) {
     const proto::EyeRays& rays = g.eye(eye);
     const proto::SlabPlanes& planes = g.planes;
     const glm::dvec3 half = g.volume.extentMm() * 0.5;
@@ -404,7 +418,23 @@ void GlRenderer::cast(const CastProgram& c, GLuint volumeTexture, const proto::S
     mGl.ActiveTexture(GL_TEXTURE0);
     mGl.BindTexture(GL_TEXTURE_3D, volumeTexture);
     mGl.Viewport(0, 0, view.image.width, view.image.height);
+    const PixelRect rect = mScreenRect ? slabScreenRect(g, eye, view.image.width, view.image.height)
+                                       : PixelRect{0, 0, view.image.width, view.image.height};
+    if (rect.pixels() == static_cast<long long>(view.image.width) * view.image.height) {
+        mGl.DrawArrays(GL_TRIANGLES, 0, 3);
+        return;
+    }
+    // Pixels outside the slab's screen rectangle sample nothing: clear them to what the shader would
+    // write there, and run it only inside.
+    const float outside[4] = {hu ? NO_SAMPLE_HU : 0.0f, 0.0f, 0.0f, 1.0f};
+    mGl.ClearBufferfv(GL_COLOR, 0, outside);
+    if (rect.empty()) {
+        return;
+    }
+    mGl.Enable(GL_SCISSOR_TEST);
+    mGl.Scissor(rect.x0, rect.y0, rect.x1 - rect.x0, rect.y1 - rect.y0);
     mGl.DrawArrays(GL_TRIANGLES, 0, 3);
+    mGl.Disable(GL_SCISSOR_TEST);
 }
 
 void GlRenderer::windowPass(GLuint projection, int layer, const proto::View& view) {
@@ -560,7 +590,7 @@ proto::Result<StereoPair> GlRenderer::render(int volumeId, const proto::View& vi
                     dropCache();  // the new entry holds no projection
                     return r.error();
                 }
-                cast(c, it->second.texture, g, view, static_cast<Eye>(e));
+                cast(c, it->second.texture, g, view, static_cast<Eye>(e), true);
             }
         }
         if (fromCache || mHostWindow) {
@@ -590,7 +620,7 @@ proto::Result<StereoPair> GlRenderer::render(int volumeId, const proto::View& vi
         }
         const CastProgram& c = mCastPrograms[static_cast<std::size_t>(castIndex(view.mode, weighted, false))];
         for (int e = 0; e < eyes; ++e) {
-            cast(c, it->second.texture, g, view, static_cast<Eye>(e));
+            cast(c, it->second.texture, g, view, static_cast<Eye>(e), false);
             readDisplay(*images[e]);
         }
     }

@@ -15,7 +15,8 @@
 // Per render: the geometry in float64 on the CPU, then per eye one fullscreen triangle into a
 // target of the image size and one glReadPixels (GL_PACK_ALIGNMENT 1). Cacheable modes cast HU into
 // the cache entry's layer for the eye and then run the window pass; the others cast display counts
-// directly. Parallax 0 casts the left eye only and copies it.
+// directly. Parallax 0 casts the left eye only and copies it. Each cast runs the shader only over the
+// screen rectangle the slab's box projects to (gl/SlabScreenRect.hpp) and clears the rest.
 
 #include <map>
 #include <memory>
@@ -117,8 +118,10 @@ class GlRenderer final : public Renderer {
     proto::Result<void> ensureDisplayTarget(int width, int height, int bits);
     proto::Result<GLuint> makeProjectionTexture(int width, int height);
     proto::Result<void> bindTarget(GLuint texture, int layer);
+    // One eye into the bound target (HU when `hu`), only over the slab's screen rectangle
+    // (SlabScreenRect.hpp); the rest of the target is cleared to "no sample".
     void cast(const CastProgram& program, GLuint volumeTexture, const proto::StereoGeometry& g,
-              const proto::View& view, proto::Eye eye);
+              const proto::View& view, proto::Eye eye, bool hu);
     void windowPass(GLuint projection, int layer, const proto::View& view);
     void readDisplay(GreyImage& image);
     // Fills entry.hostHu from the entry's texture (its first `eyes` layers) unless it is filled.
@@ -137,6 +140,7 @@ class GlRenderer final : public Renderer {
     bool mManualFilter = false;
     bool mHostWindow = false;
     bool mNearest = false;
+    bool mScreenRect = true;
     TexturePrecision mPrecision = TexturePrecision::Unorm16;
     GLuint mVertexArray = 0;
     GLuint mFramebuffer = 0;
