@@ -6,66 +6,126 @@
 
 namespace slabcast::session {
 
-void ErrorCalibration::observe(int step, double meanErrorCounts) {
-    if (step <= 0 || !(meanErrorCounts >= 0)) {
-        return;  // step 0 is the reference itself; NaN or negative is no measurement
+namespace {
+
+// Which knobs a setting moves away from the accurate one: bit 0 the scale, bit 1 the plane step,
+// bit 2 anything else a setting may hold.
+int knobsMoved(const render::QualitySetting& s) {
+    render::QualitySetting scaleAndStep;  // every other knob at its default
+    scaleAndStep.scale = s.scale;
+    scaleAndStep.planeStep = s.planeStep;
+    return (s.scale != 1 ? 1 : 0) | (s.planeStep != 1 ? 2 : 0) | (scaleAndStep == s ? 0 : 4);
+}
+
+// exp of the mean of logs; empty: nullopt.
+struct GeometricMean {
+    double logs = 0;
+    int n = 0;
+    void add(double ratio) {
+        logs += std::log(ratio);
+        ++n;
+    }
+    std::optional<double> value() const { return n > 0 ? std::optional(std::exp(logs / n)) : std::nullopt; }
+};
+
+}  // namespace
+
+void ErrorCalibration::observe(int step, const PairError& error) {
+    const double m = error.meanAbsCounts;
+    const double q = error.unsaturatedShare;
+    if (step < 0 || !(m >= 0) || !(q >= 0)) {
+        return;  // NaN or negative is no measurement
     }
     if (mSteps.size() <= static_cast<std::size_t>(step)) {
         mSteps.resize(static_cast<std::size_t>(step) + 1);
     }
     Estimate& e = mSteps[static_cast<std::size_t>(step)];
-    e.meanCounts = e.samples == 0 ? meanErrorCounts : 0.5 * e.meanCounts + 0.5 * meanErrorCounts;
+    if (q < MIN_UNSATURATED_SHARE) {
+        e.saturated++;
+        return;
+    }
+    const double w = e.samples == 0 ? 1.0 : q / (q + e.unsaturatedShare);
+    e.meanCounts = (1 - w) * e.meanCounts + w * m;
+    e.unsaturatedShare = (1 - w) * e.unsaturatedShare + w * q;
     e.samples++;
 }
 
+const ErrorCalibration::Estimate* ErrorCalibration::estimate(int step) const {
+    return step < 0 || static_cast<std::size_t>(step) >= mSteps.size()
+               ? nullptr
+               : &mSteps[static_cast<std::size_t>(step)];
+}
+
 std::optional<double> ErrorCalibration::measured(int step) const {
-    if (step < 0 || static_cast<std::size_t>(step) >= mSteps.size() ||
-        mSteps[static_cast<std::size_t>(step)].samples == 0) {
-        return std::nullopt;
-    }
-    return mSteps[static_cast<std::size_t>(step)].meanCounts;
+    const Estimate* e = estimate(step);
+    return e && e->samples > 0 ? std::optional(e->meanCounts) : std::nullopt;
 }
 
 int ErrorCalibration::samples(int step) const {
-    return step < 0 || static_cast<std::size_t>(step) >= mSteps.size()
-               ? 0
-               : mSteps[static_cast<std::size_t>(step)].samples;
+    const Estimate* e = estimate(step);
+    return e ? e->samples : 0;
 }
 
-std::vector<double> ErrorCalibration::errors(const QualityLadder& ladder) const {
+int ErrorCalibration::saturated(int step) const {
+    const Estimate* e = estimate(step);
+    return e ? e->saturated : 0;
+}
+
+std::vector<double> ErrorCalibration::errors(const QualityLadder& ladder, bool lossyEncoding) const {
     const auto& steps = ladder.steps();
-    // How this volume's measured errors compare with the ladder's: the geometric mean of the ratios.
-    double logRatios = 0;
-    int ratios = 0;
+    // How this volume's measured errors compare with the ladder's: per set of knobs moved, and overall.
+    GeometricMean byKnobs[8], overall;
     for (std::size_t i = 1; i < steps.size(); ++i) {
         const auto m = measured(static_cast<int>(i));
         if (m && *m > 0 && steps[i].meanErrorCounts > 0) {
-            logRatios += std::log(*m / steps[i].meanErrorCounts);
-            ++ratios;
+            byKnobs[knobsMoved(steps[i].setting)].add(*m / steps[i].meanErrorCounts);
+            overall.add(*m / steps[i].meanErrorCounts);
         }
     }
-    const double scale = ratios > 0 ? std::exp(logRatios / ratios) : 1.0;
+    auto factor = [&](int knobs) {
+        if (auto f = byKnobs[knobs].value()) {
+            return *f;
+        }
+        GeometricMean single;  // a step moving several knobs: the factors of each knob alone
+        for (int bit : {1, 2, 4}) {
+            if ((knobs & bit) && knobs != bit) {
+                if (auto f = byKnobs[bit].value()) {
+                    single.add(*f);
+                }
+            }
+        }
+        return single.value().value_or(overall.value().value_or(1.0));
+    };
     std::vector<double> out;
     out.reserve(steps.size());
-    for (std::size_t i = 0; i < steps.size(); ++i) {
-        out.push_back(i == 0 ? 0.0
-                             : measured(static_cast<int>(i)).value_or(scale * steps[i].meanErrorCounts));
+    out.push_back(lossyEncoding ? measured(0).value_or(0.0) : 0.0);
+    for (std::size_t i = 1; i < steps.size(); ++i) {
+        const auto m = measured(static_cast<int>(i));
+        out.push_back(m ? *m : factor(knobsMoved(steps[i].setting)) * steps[i].meanErrorCounts);
     }
     return out;
 }
 
-proto::Result<double> shownPairError(const payload::StereoPair& interactive,
-                                     const payload::StereoPair& accurate, bool mono) {
+proto::Result<PairError> shownPairError(const payload::StereoPair& interactive,
+                                        const payload::StereoPair& accurate, bool mono) {
     std::vector<quality::ImageError> eyes;
+    std::size_t pixels = 0, unsaturated = 0;
     for (int eye = 0; eye < (mono ? 1 : 2); ++eye) {
-        auto e = quality::compareToReference(eye == 0 ? interactive.left : interactive.right,
-                                             eye == 0 ? accurate.left : accurate.right, false, 1);
+        const payload::GreyImage& reference = eye == 0 ? accurate.left : accurate.right;
+        auto e =
+            quality::compareToReference(eye == 0 ? interactive.left : interactive.right, reference, false, 1);
         if (!e) {
             return e.error();
         }
         eyes.push_back(*e);
+        const uint16_t white = reference.bits == 16 ? 65535 : 255;
+        for (uint16_t v : reference.pixels) {
+            unsaturated += v != 0 && v != white ? 1 : 0;
+        }
+        pixels += reference.pixels.size();
     }
-    return quality::combine(eyes).meanAbsCounts;
+    return PairError{quality::combine(eyes).meanAbsCounts,
+                     pixels > 0 ? static_cast<double>(unsaturated) / static_cast<double>(pixels) : 0.0};
 }
 
 }  // namespace slabcast::session

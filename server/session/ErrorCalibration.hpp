@@ -4,13 +4,27 @@
 // built-in ladder's errors come from the phantom, whose white per-voxel noise is a worst case, and
 // a real scan's smoother content loses less at half size. So the server measures: when a session's
 // final pair (the accurate setting) is rendered for the very view its last interactive pair showed,
-// the two are compared as the client shows them (the interactive images upscaled bilinearly), and
-// that mean error updates the setting's estimate for this volume. The estimate follows the newest
-// measurements (an exponential average, weight 1/2), since a reader's next drag looks most like the
-// last one. A setting not yet measured on the volume gets the ladder's error scaled by how the
-// measured ones compare with theirs (the geometric mean of measured / ladder): the volume's content
-// moves every setting's error the same way, more or less (slabcast-bench README: within 15 % for
-// four of five settings on the phantom's slab drags). With nothing measured, the ladder's error.
+// the two are compared as the client shows them (the interactive images upscaled bilinearly, after
+// the interactive encoding's loss), and that mean error updates the setting's estimate for this
+// volume.
+//
+// - The estimate follows the newest measurements (an exponential average), since a reader's next
+//   drag looks most like the last one; each measurement is weighted by how much of its image the
+//   window left unsaturated. A window that maps nearly every pixel to black or white hides a
+//   setting's error (0.11 counts measured there against 1.12 at the next drag's window), so: a
+//   measurement whose accurate pair has less than MIN_UNSATURATED_SHARE of its pixels strictly
+//   between 0 and the maximum count is no measurement; above that the newest one's weight is
+//   q / (q + Q), q its unsaturated share and Q the estimate's (1/2 when they are alike, as before;
+//   a measurement at a mostly saturated window moves a good estimate little).
+// - A setting not yet measured on the volume gets the ladder's error scaled per knob: by the
+//   geometric mean of measured / ladder over the measured steps that move the same knobs (scale
+//   only, plane step only, both); for a step that moves several knobs and has no such neighbour, by
+//   the geometric mean of the single knobs' factors; failing both, by that of every measured step.
+//   The knobs move differently with the content (on the phantom's lung-window drags s1p2 was 1.76
+//   times its ladder error where s2p1 was 1.37), so one factor for all was 28 % low for s1p2.
+// - Step 0 (the accurate setting) is exact unless the interactive encoding is lossy; then its
+//   interactive pairs are measured like the others', and errors(ladder, true) reports that.
+// With nothing measured, the ladder's error.
 //
 // Not thread-safe: RenderService holds one per volume under its mutex.
 
@@ -24,29 +38,48 @@
 
 namespace slabcast::session {
 
+// One comparison of an interactive pair, as shown, with the accurate pair of the same view.
+struct PairError {
+    double meanAbsCounts = 0;
+    // Of the accurate pair's pixels, the share strictly between 0 and the maximum count.
+    double unsaturatedShare = 1;
+};
+
 class ErrorCalibration {
   public:
-    // A measured mean error of `step` on this volume.
-    void observe(int step, double meanErrorCounts);
+    // Below this unsaturated share a comparison says too little to count (see above).
+    static constexpr double MIN_UNSATURATED_SHARE = 0.2;
+
+    // A measured error of `step` on this volume (step 0: the interactive encoding's own loss).
+    void observe(int step, const PairError& error);
+    // The same, at a window that saturates nothing.
+    void observe(int step, double meanErrorCounts) { observe(step, PairError{meanErrorCounts, 1.0}); }
     // The measured estimate of `step`, if any.
     std::optional<double> measured(int step) const;
-    // How many measurements the estimate of `step` is made of.
+    // How many measurements the estimate of `step` is made of (those that counted).
     int samples(int step) const;
-    // Every step's error: measured where it has been, the ladder's scaled elsewhere (step 0 is 0).
-    std::vector<double> errors(const QualityLadder& ladder) const;
+    // Measurements of `step` left out because their window saturated the image.
+    int saturated(int step) const;
+    // Every step's error: measured where it has been, the ladder's scaled elsewhere. Step 0 is 0
+    // unless lossyEncoding (then its measurement, 0 until one comes).
+    std::vector<double> errors(const QualityLadder& ladder, bool lossyEncoding = false) const;
 
   private:
     struct Estimate {
         double meanCounts = 0;
+        double unsaturatedShare = 0;  // of the measurements the estimate is made of, averaged alike
         int samples = 0;
+        int saturated = 0;
     };
+    const Estimate* estimate(int step) const;
     std::vector<Estimate> mSteps;
 };
 
 // The mean absolute error, in 8-bit display counts over both eyes, of an interactive pair as the
 // client shows it (upscaled bilinearly to the accurate pair's size) against the accurate pair of the
-// same view. A mono pair (parallax 0) compares its left eye only.
-proto::Result<double> shownPairError(const payload::StereoPair& interactive,
-                                     const payload::StereoPair& accurate, bool mono);
+// same view, and the accurate pair's unsaturated share. A mono pair (parallax 0) compares its left
+// eye only.
+proto::Result<PairError> shownPairError(const payload::StereoPair& interactive,
+                                        const payload::StereoPair& accurate, bool mono);
 
 }  // namespace slabcast::session

@@ -457,14 +457,16 @@ std::vector<RenderService::Job> RenderService::pickJobs(Worker& w, Clock::time_p
         if (c.quality == Quality::Interactive) {
             const InteractiveQuality::Target target{s.interactiveTargetMs, s.maxErrorCounts};
             render::QualitySetting setting{s.interactiveScale, s.interactivePlaneStep};
-            const std::vector<double> errors = mCalibration[slot.request.volumeIndex].errors(mLadder);
+            // A lossy interactive encoding makes even the accurate step's interactive pairs inexact.
+            const bool lossy = !proto::encodingIsLossless(s.interactiveEncoding);
+            const std::vector<double> errors = mCalibration[slot.request.volumeIndex].errors(mLadder, lossy);
             if (target.any()) {
                 job.ladderStep = slot.quality.pick(mLadder, target, errors);
                 setting = mLadder.steps()[static_cast<std::size_t>(job.ladderStep)].setting;
             } else {
                 job.ladderStep = mLadder.find(setting).value_or(-1);
             }
-            if (job.ladderStep > 0) {
+            if (job.ladderStep >= 0) {
                 job.errorCounts = errors[static_cast<std::size_t>(job.ladderStep)];
             }
             job.effectiveView = render::applySetting(slot.request.view, setting);
@@ -741,9 +743,12 @@ void RenderService::renderLoop(Worker& w) {
 }
 
 uint16_t RenderService::reportedCentiCounts(const Job& job) {
-    const int step = job.quality == Quality::Final ? 0 : job.ladderStep;
-    return step <= 0 ? (step < 0 ? proto::FRAME_ERROR_UNMEASURED : 0)
-                     : static_cast<uint16_t>(std::min(65534.0, std::round(100 * job.errorCounts)));
+    if (job.quality == Quality::Final) {
+        return 0;
+    }
+    // Step 0's error is 0 unless the interactive encoding is lossy (ErrorCalibration::errors).
+    return job.ladderStep < 0 ? proto::FRAME_ERROR_UNMEASURED
+                              : static_cast<uint16_t>(std::min(65534.0, std::round(100 * job.errorCounts)));
 }
 
 void RenderService::encodeLoop(Worker& w) {
@@ -775,7 +780,7 @@ void RenderService::encodeLoop(Worker& w) {
         notifyRenderers();
         lock.unlock();
 
-        std::vector<std::pair<int, std::pair<int, double>>> calibrated;  // volume index, step, error
+        std::vector<std::pair<int, std::pair<int, PairError>>> calibrated;  // volume index, step, error
         for (const auto& [volumeIndex, shown] : toCalibrate) {
             const bool mono = work.jobs.front().effectiveView.stereo.parallaxDeg == 0;
             // Decoded as the client decodes it, once a drag (here, not for every interactive pair).
@@ -853,7 +858,14 @@ void RenderService::encodeLoop(Worker& w) {
 
         lock.lock();
         for (const auto& [volumeIndex, measurement] : calibrated) {
-            mCalibration[volumeIndex].observe(measurement.first, measurement.second);
+            ErrorCalibration& calibration = mCalibration[volumeIndex];
+            calibration.observe(measurement.first, measurement.second);
+            std::vector<int> measurements;
+            for (std::size_t i = 0; i < mLadder.steps().size(); ++i) {
+                measurements.push_back(calibration.samples(static_cast<int>(i)));
+            }
+            mMetrics.setVolumeErrors(mCatalog.entries().at(static_cast<std::size_t>(volumeIndex)).id,
+                                     calibration.errors(mLadder, true), std::move(measurements));
         }
         bool delivered = false;
         for (std::size_t i = 0; i < work.jobs.size(); ++i) {
@@ -888,7 +900,10 @@ void RenderService::encodeLoop(Worker& w) {
                     !work.stats.fromProjectionCache) {
                     slot.quality.observe(mLadder, job.ladderStep, work.renderUs / 1000.0);
                 }
-                if (job.quality == Quality::Interactive && job.ladderStep > 0) {
+                // Step 0 is measured too when its encoding lost something.
+                if (job.quality == Quality::Interactive &&
+                    (job.ladderStep > 0 ||
+                     (job.ladderStep == 0 && !proto::encodingIsLossless(job.encoding)))) {
                     slot.lastInteractive = Slot::ShownInteractive{job.calibrationKey, job.ladderStep,
                                                                   work.encoded.at(job.encodeKey)};
                 }

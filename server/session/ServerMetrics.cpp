@@ -162,6 +162,14 @@ void ServerMetrics::writeWorkerMetrics(std::string& out) const {
     }
 }
 
+void ServerMetrics::setVolumeErrors(const std::string& volume, std::vector<double> stepErrors,
+                                    std::vector<int> measurements) {
+    std::lock_guard lock(mRendererMutex);
+    stepErrors.resize(std::min(stepErrors.size(), MAX_LADDER_STEPS));
+    measurements.resize(stepErrors.size());
+    mVolumeErrors[volume] = VolumeErrors{std::move(stepErrors), std::move(measurements)};
+}
+
 void ServerMetrics::setQualityLadder(std::vector<std::pair<std::string, double>> namesAndErrors) {
     std::lock_guard lock(mRendererMutex);
     namesAndErrors.resize(std::min(namesAndErrors.size(), MAX_LADDER_STEPS));
@@ -193,16 +201,42 @@ std::string ServerMetrics::prometheusText() const {
             }
             out += "slabcast_interactive_pairs_total{setting=\"other\"} " +
                    std::to_string(interactiveBySetting[MAX_LADDER_STEPS].load()) + "\n";
-            out +=
-                "# HELP slabcast_quality_setting_error_counts Each quality setting's measured mean "
-                "absolute "
-                "error against the float64 reference (8-bit display counts; slabcast-bench quality).\n"
-                "# TYPE slabcast_quality_setting_error_counts gauge\n";
-            for (const auto& [name, error] : mLadder) {
+            auto number = [](double v) {
                 char buf[32];
-                std::snprintf(buf, sizeof buf, "%.4g", error);
-                out += "slabcast_quality_setting_error_counts{setting=\"" + labelValue(name) + "\"} " + buf +
-                       "\n";
+                std::snprintf(buf, sizeof buf, "%.4g", v);
+                return std::string(buf);
+            };
+            out +=
+                "# HELP slabcast_quality_setting_ladder_error_counts Each quality setting's mean absolute "
+                "error against the float64 reference on the ladder's own volume (8-bit display counts; "
+                "slabcast-bench quality).\n"
+                "# TYPE slabcast_quality_setting_ladder_error_counts gauge\n";
+            for (const auto& [name, error] : mLadder) {
+                out += "slabcast_quality_setting_ladder_error_counts{setting=\"" + labelValue(name) + "\"} " +
+                       number(error) + "\n";
+            }
+            if (!mVolumeErrors.empty()) {
+                out +=
+                    "# HELP slabcast_quality_setting_error_counts Each quality setting's mean absolute error "
+                    "as pair headers now report it on each volume: measured there against the accurate "
+                    "pair of the same view, or the ladder's error scaled by the measured ones (8-bit "
+                    "display counts; s1p1 is the interactive encoding's loss where that is lossy).\n"
+                    "# TYPE slabcast_quality_setting_error_counts gauge\n";
+                std::string measurements =
+                    "# HELP slabcast_quality_setting_error_measurements How many measurements on the "
+                    "volume each setting's reported error rests on (0: the ladder's, scaled).\n"
+                    "# TYPE slabcast_quality_setting_error_measurements gauge\n";
+                for (const auto& [volume, v] : mVolumeErrors) {
+                    for (std::size_t i = 0; i < v.errors.size() && i < mLadder.size(); ++i) {
+                        const std::string labels = "{setting=\"" + labelValue(mLadder[i].first) +
+                                                   "\",volume=\"" + labelValue(volume) + "\"} ";
+                        out += "slabcast_quality_setting_error_counts" + labels + number(v.errors[i]) + "\n";
+                        measurements += "slabcast_quality_setting_error_measurements" + labels +
+                                        std::to_string(i < v.measurements.size() ? v.measurements[i] : 0) +
+                                        "\n";
+                    }
+                }
+                out += measurements;
             }
         }
     }

@@ -7,6 +7,7 @@
 #include <array>
 #include <atomic>
 #include <cstdint>
+#include <map>
 #include <memory>
 #include <mutex>
 #include <string>
@@ -80,8 +81,14 @@ struct ServerMetrics {
     // "cpu (AVX3, 2 threads)"), for slabcast_renderer_info.
     void setRenderer(std::string backend, std::string name);
     // The ladder's step names and measured mean errors, for slabcast_interactive_pairs_total{setting}
-    // and slabcast_quality_setting_error_counts{setting}; set once at start-up.
+    // and slabcast_quality_setting_ladder_error_counts{setting}; set once at start-up.
     void setQualityLadder(std::vector<std::pair<std::string, double>> namesAndErrors);
+    // Each ladder step's error as the server now reports it on `volume` (a catalogue id): measured
+    // there, or the ladder's scaled by the measured ones (ErrorCalibration::errors), and how many
+    // measurements each rests on; for slabcast_quality_setting_error_counts{setting,volume}. Called
+    // whenever a measurement of the volume comes; steps past the ladder's are dropped.
+    void setVolumeErrors(const std::string& volume, std::vector<double> stepErrors,
+                         std::vector<int> measurements);
 
     // Makes n workers' metrics (before any worker starts; not again).
     void setWorkerCount(std::size_t n);
@@ -103,6 +110,11 @@ struct ServerMetrics {
     std::vector<std::unique_ptr<WorkerMetrics>> mWorkers;  // fixed once set
     std::vector<std::string> mWorkerDevices;               // under mRendererMutex
     std::vector<std::pair<std::string, double>> mLadder;
+    struct VolumeErrors {
+        std::vector<double> errors;
+        std::vector<int> measurements;
+    };
+    std::map<std::string, VolumeErrors> mVolumeErrors;  // under mRendererMutex
 };
 
 }  // namespace slabcast::session

@@ -33,24 +33,15 @@ struct Seen {
 };
 
 // What the server should report for each step: the ladder's error until a final pair has measured
-// it, then the measurement, tracked here from the pairs this client received.
+// it, then the measurement, tracked here from the pairs this client received with the server's own
+// model (ErrorCalibration: unmeasured steps scaled per knob by the measured ones). The server here
+// runs the built-in ladder, which hello lists.
 struct ExpectedErrors {
     session::ErrorCalibration measured;
     std::optional<DecodedPair> lastInteractive;
 
-    // An unmeasured step reports the ladder's error times the geometric mean of measured / ladder.
-    double unmeasuredScale(const json& ladder) const {
-        double logs = 0;
-        int n = 0;
-        for (std::size_t i = 1; i < ladder.size(); ++i) {
-            const auto m = measured.measured(static_cast<int>(i));
-            const double prior = ladder[i].at("mean_error_counts").get<double>();
-            if (m && *m > 0 && prior > 0) {
-                logs += std::log(*m / prior);
-                ++n;
-            }
-        }
-        return n > 0 ? std::exp(logs / n) : 1.0;
+    double reported(int step) const {
+        return measured.errors(session::QualityLadder::builtIn()).at(static_cast<std::size_t>(step));
     }
 };
 
@@ -98,9 +89,7 @@ Seen drag(TestClient& client, uint32_t firstSeq, int views, const json& ladder, 
                 seen.maxReportedCounts = std::max(seen.maxReportedCounts, h.errorCentiCounts / 100.0);
                 const auto measured = expected.measured.measured(h.setting);
                 seen.measuredReports += measured ? 1 : 0;
-                const double want =
-                    measured ? *measured
-                             : expected.unmeasuredScale(ladder) * step.at("mean_error_counts").get<double>();
+                const double want = expected.reported(h.setting);
                 EXPECT_NEAR(h.errorCentiCounts, std::round(100 * want), 1.0)
                     << "step " << int(h.setting) << (measured ? ", measured" : ", the ladder's, scaled");
                 if (h.setting > 0) {
@@ -132,6 +121,8 @@ TEST(AdaptiveQuality, LadderStepsForInteractivePairsAndTheAccurateSettingForFina
     ASSERT_TRUE(hello);
     const json ladder = hello->at("quality_ladder");
     ASSERT_GE(ladder.size(), 3u);
+    ASSERT_EQ(ladder, session::QualityLadder::builtIn().toJson())
+        << "ExpectedErrors models the built-in ladder";
     EXPECT_EQ(ladder[0].at("setting"), "s1p1");
     EXPECT_EQ(ladder[0].at("relative_cost"), 1.0);
     EXPECT_TRUE(hello->at("renderer_options").contains("filter"));
@@ -185,7 +176,9 @@ TEST(AdaptiveQuality, LadderStepsForInteractivePairsAndTheAccurateSettingForFina
                       {"interactive_scale", 2},
                       {"interactive_plane_step", 1}});
     ASSERT_TRUE(client->nextJson());
-    Seen fixed = drag(*client, 200, 20, ladder, expected);
+    // 23 views: it ends on a view no earlier drag ended on, so its final is rendered (not the
+    // encoded-pair cache's) and measures s2p1 in the server as here.
+    Seen fixed = drag(*client, 200, 23, ladder, expected);
     ASSERT_GT(fixed.interactive, 0);
     int s2p1 = -1;
     for (std::size_t i = 0; i < ladder.size(); ++i) {
@@ -213,7 +206,25 @@ TEST(AdaptiveQuality, LadderStepsForInteractivePairsAndTheAccurateSettingForFina
     EXPECT_EQ(stats->at("last_setting"), 0);  // the last pair was a final
     const auto metrics = httpGet(server.port(), "/metrics").body;
     EXPECT_NE(metrics.find("slabcast_interactive_pairs_total{setting=\"s2p1\"}"), std::string::npos);
-    EXPECT_NE(metrics.find("slabcast_quality_setting_error_counts{setting=\"s1p1\"} 0"), std::string::npos);
+    EXPECT_NE(metrics.find("slabcast_quality_setting_ladder_error_counts{setting=\"s1p1\"} 0"),
+              std::string::npos);
+    // Each step's error as reported on this volume: the measured cheapest step, the others scaled.
+    for (int i = 0; i < static_cast<int>(ladder.size()); ++i) {
+        const std::string labels = "{setting=\"" + ladder[i].at("setting").get<std::string>() +
+                                   "\",volume=\"" + std::string(SMALL_PHANTOM_ID) + "\"} ";
+        const auto at = metrics.find("slabcast_quality_setting_error_counts" + labels);
+        ASSERT_NE(at, std::string::npos) << labels << "\n" << metrics;
+        const double shown = std::stod(metrics.substr(at + labels.size() + 37));
+        EXPECT_NEAR(shown, expected.reported(i), 1e-3 * std::max(1.0, expected.reported(i))) << labels;
+        const auto count = metrics.find("slabcast_quality_setting_error_measurements" + labels);
+        ASSERT_NE(count, std::string::npos) << labels;
+        // A final the server answers from its encoded-pair cache (a drag that ends on a view an
+        // earlier one ended on) measures nothing there, though this client measures it: the counts
+        // agree on whether the step was measured, and the server's is no larger.
+        const int shownCount = std::stoi(metrics.substr(count + labels.size() + 43));
+        EXPECT_EQ(shownCount > 0, expected.measured.samples(i) > 0) << labels;
+        EXPECT_LE(shownCount, expected.measured.samples(i)) << labels;
+    }
 }
 
 }  // namespace

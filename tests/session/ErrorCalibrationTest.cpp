@@ -3,7 +3,10 @@
 // picks by the measured errors, and a pair's shown error is measured as the clients show it.
 #include <gtest/gtest.h>
 
+#include <algorithm>
+#include <array>
 #include <cmath>
+#include <initializer_list>
 #include <limits>
 
 #include <nlohmann/json.hpp>
@@ -16,6 +19,27 @@ using session::InteractiveQuality;
 using session::QualityLadder;
 
 namespace {
+
+// A ladder of {scale, plane step, mean error} steps, the first the accurate one; cheaper as listed.
+QualityLadder ladderOf(std::initializer_list<std::array<double, 3>> steps) {
+    nlohmann::json q = {{"settings", nlohmann::json::array()}};
+    double speedup = 1;
+    for (const auto& [scale, step, mean] : steps) {
+        q["settings"].push_back(
+            {{"variant", "cpu"},
+             {"encoding", "raw"},
+             {"bits", 8},
+             {"scale", static_cast<int>(scale)},
+             {"plane_step", static_cast<int>(step)},
+             {"speedup", speedup},
+             {"on_front", true},
+             {"error", {{"mean_abs_counts", mean}, {"max_counts", 10}, {"psnr_db", 40}}}});
+        speedup *= 1.5;
+    }
+    auto l = QualityLadder::fromBenchJson(q, "cpu");
+    EXPECT_TRUE(l.hasValue()) << l.error().message;
+    return *l;
+}
 
 // Steps: accurate (error 0), s1p2 (0.5 counts, half the cost), s2p2 (1.5, a quarter).
 QualityLadder threeSteps() {
@@ -62,27 +86,81 @@ TEST(ErrorCalibration, TheLaddersErrorStandsUntilAMeasurementComes) {
 }
 
 TEST(ErrorCalibration, UnmeasuredStepsAreScaledByTheGeometricMeanOfTheMeasuredRatios) {
-    nlohmann::json q = {{"settings", nlohmann::json::array()}};
-    const double means[] = {0, 1, 2, 4};
-    for (int i = 0; i < 4; ++i) {
-        q["settings"].push_back(
-            {{"variant", "cpu"},
-             {"encoding", "raw"},
-             {"bits", 8},
-             {"scale", i == 0 ? 1 : 2},
-             {"plane_step", i == 0 ? 1 : i},
-             {"speedup", 1 + i},
-             {"on_front", true},
-             {"error", {{"mean_abs_counts", means[i]}, {"max_counts", 10}, {"psnr_db", 40}}}});
-    }
-    auto l = QualityLadder::fromBenchJson(q, "cpu");
-    ASSERT_TRUE(l) << l.error().message;
+    // Steps that move the same knob (the scale): s2p1 and s4p1 measured, s8p1 scaled by both.
+    const QualityLadder l = ladderOf({{1, 1, 0}, {2, 1, 1}, {4, 1, 2}, {8, 1, 4}});
     ErrorCalibration c;
     c.observe(1, 2.0);  // twice the ladder's
     c.observe(2, 1.0);  // half the ladder's: the geometric mean of 2 and 1/2 is 1
-    EXPECT_NEAR(c.errors(*l)[3], 4.0, 1e-12);
+    EXPECT_NEAR(c.errors(l)[3], 4.0, 1e-12);
     c.observe(2, 8.0);  // now 4.5 against 2: the geometric mean of 2 and 2.25
-    EXPECT_NEAR(c.errors(*l)[3], 4.0 * std::sqrt(2.0 * 2.25), 1e-12);
+    EXPECT_NEAR(c.errors(l)[3], 4.0 * std::sqrt(2.0 * 2.25), 1e-12);
+}
+
+// The knobs move differently with the content: on the phantom's lung-window drags (app-bench README)
+// s1p2 measured 1.76 times its ladder error and s2p1 1.37 times, so one factor for every step made a
+// scaled s1p2 28 % low. Each unmeasured step takes the factor of the steps that move its knobs.
+TEST(ErrorCalibration, EachKnobHasItsOwnFactor) {
+    const QualityLadder l =
+        ladderOf({{1, 1, 0}, {1, 2, 1.0}, {2, 1, 2.0}, {1, 4, 2.5}, {2, 2, 3.0}, {4, 1, 4.0}, {4, 4, 5.0}});
+    auto at = [&](int scale, int planeStep) { return static_cast<std::size_t>(*l.find({scale, planeStep})); };
+    ErrorCalibration c;
+    c.observe(static_cast<int>(at(1, 2)), 1.76);  // plane step alone: 1.76 x the ladder's
+    c.observe(static_cast<int>(at(2, 1)), 2.74);  // scale alone: 1.37 x
+    auto e = c.errors(l);
+    EXPECT_NEAR(e[at(1, 4)], 2.5 * 1.76, 1e-9);  // moves the plane step only
+    EXPECT_NEAR(e[at(4, 1)], 4.0 * 1.37, 1e-9);  // moves the scale only
+    // Both knobs, none such measured: the geometric mean of the two knobs' factors.
+    EXPECT_NEAR(e[at(2, 2)], 3.0 * std::sqrt(1.76 * 1.37), 1e-9);
+    EXPECT_NEAR(e[at(4, 4)], 5.0 * std::sqrt(1.76 * 1.37), 1e-9);
+    // Once a step moving both is measured, the others that move both follow it.
+    c.observe(static_cast<int>(at(2, 2)), 3.9);  // 1.3 x
+    e = c.errors(l);
+    EXPECT_NEAR(e[at(4, 4)], 5.0 * 1.3, 1e-9);
+    EXPECT_NEAR(e[at(1, 4)], 2.5 * 1.76, 1e-9);  // unchanged: it moves the plane step only
+    // A knob with nothing of its own measured takes every measured step's factor.
+    ErrorCalibration scaleOnly;
+    scaleOnly.observe(static_cast<int>(at(2, 1)), 2.74);
+    scaleOnly.observe(static_cast<int>(at(2, 2)), 3.9);
+    EXPECT_NEAR(scaleOnly.errors(l)[at(1, 2)], 1.0 * std::sqrt(1.37 * 1.3), 1e-9);
+}
+
+// A window that maps nearly every pixel to black or white hides the error (CT5N: 0.11 counts
+// measured at a saturating window against 1.12 at the next drag's).
+TEST(ErrorCalibration, AMeasurementAtASaturatingWindowDoesNotReplaceAGoodOne) {
+    const QualityLadder l = threeSteps();
+    ErrorCalibration c;
+    c.observe(1, session::PairError{0.11, 0.05});  // 95 % of the pixels at 0 or 255
+    EXPECT_FALSE(c.measured(1)) << "a first measurement that says nothing leaves the ladder's";
+    EXPECT_EQ(c.saturated(1), 1);
+    EXPECT_DOUBLE_EQ(c.errors(l)[1], 0.5);
+    c.observe(1, session::PairError{1.12, 0.9});
+    EXPECT_DOUBLE_EQ(*c.measured(1), 1.12);
+    c.observe(1, session::PairError{0.11, 0.1});
+    EXPECT_DOUBLE_EQ(*c.measured(1), 1.12) << "nor does it replace a good one";
+    EXPECT_EQ(c.samples(1), 1);
+    EXPECT_EQ(c.saturated(1), 2);
+    // Past the threshold, a measurement counts by its unsaturated share against the estimate's:
+    // 0.3 / (0.3 + 0.9) = 1/4 of the new estimate.
+    c.observe(1, session::PairError{0.5, 0.3});
+    EXPECT_NEAR(*c.measured(1), 0.75 * 1.12 + 0.25 * 0.5, 1e-12);
+    // Alike windows: half and half, as before.
+    ErrorCalibration alike;
+    alike.observe(1, session::PairError{1.0, 0.6});
+    alike.observe(1, session::PairError{3.0, 0.6});
+    EXPECT_NEAR(*alike.measured(1), 2.0, 1e-12);
+}
+
+// The accurate step in a lossy interactive encoding (JPEG) is off by the encoding's loss.
+TEST(ErrorCalibration, TheAccurateStepReportsALossyEncodingsLoss) {
+    const QualityLadder l = threeSteps();
+    ErrorCalibration c;
+    EXPECT_EQ(c.errors(l, true)[0], 0) << "not measured yet";
+    c.observe(0, 0.42);
+    EXPECT_DOUBLE_EQ(*c.measured(0), 0.42);
+    EXPECT_EQ(c.errors(l, false)[0], 0) << "a lossless encoding keeps the accurate step exact";
+    EXPECT_DOUBLE_EQ(c.errors(l, true)[0], 0.42);
+    // Step 0's measurement is no ratio to a ladder error: it scales nothing.
+    EXPECT_DOUBLE_EQ(c.errors(l, true)[1], 0.5);
 }
 
 TEST(ErrorCalibration, FollowsTheNewestMeasurements) {
@@ -97,10 +175,10 @@ TEST(ErrorCalibration, FollowsTheNewestMeasurements) {
 
 TEST(ErrorCalibration, IgnoresWhatIsNoMeasurement) {
     ErrorCalibration c;
-    c.observe(0, 1.0);  // the accurate step is the reference itself
     c.observe(-1, 1.0);
     c.observe(1, -2.0);
     c.observe(1, std::numeric_limits<double>::quiet_NaN());
+    c.observe(1, session::PairError{1.0, std::numeric_limits<double>::quiet_NaN()});
     EXPECT_FALSE(c.measured(0));
     EXPECT_FALSE(c.measured(1));
     EXPECT_FALSE(c.measured(7));
@@ -127,10 +205,31 @@ TEST(ShownPairError, ComparesAsTheClientsShowIt) {
     payload::StereoPair interactive{flat(16, 16, 103), flat(16, 16, 100)};
     auto e = session::shownPairError(interactive, accurate, false);
     ASSERT_TRUE(e) << e.error().message;
-    EXPECT_NEAR(*e, 1.5, 1e-6);
+    EXPECT_NEAR(e->meanAbsCounts, 1.5, 1e-6);
+    EXPECT_EQ(e->unsaturatedShare, 1.0);
     auto mono = session::shownPairError(interactive, accurate, true);
     ASSERT_TRUE(mono) << mono.error().message;
-    EXPECT_NEAR(*mono, 3.0, 1e-6);
+    EXPECT_NEAR(mono->meanAbsCounts, 3.0, 1e-6);
     payload::StereoPair empty;
     EXPECT_FALSE(session::shownPairError(empty, accurate, false));
+}
+
+TEST(ShownPairError, SaysHowMuchOfTheAccuratePairTheWindowLeftUnsaturated) {
+    // Left eye: a quarter of its rows white, a quarter black; right eye: all grey.
+    payload::GreyImage left = flat(64, 64, 100);
+    std::fill(left.pixels.begin(), left.pixels.begin() + 16 * 64, 255);
+    std::fill(left.pixels.end() - 16 * 64, left.pixels.end(), 0);
+    payload::StereoPair accurate{left, flat(64, 64, 100)};
+    payload::StereoPair interactive{accurate.left, accurate.right};
+    auto both = session::shownPairError(interactive, accurate, false);
+    ASSERT_TRUE(both);
+    EXPECT_DOUBLE_EQ(both->unsaturatedShare, 0.75);
+    auto mono = session::shownPairError(interactive, accurate, true);
+    ASSERT_TRUE(mono);
+    EXPECT_DOUBLE_EQ(mono->unsaturatedShare, 0.5);
+    // 16 bits: white is 65535.
+    payload::StereoPair sixteen{{2, 1, 16, {65535, 255}}, {2, 1, 16, {0, 1}}};
+    auto s = session::shownPairError(sixteen, sixteen, false);
+    ASSERT_TRUE(s);
+    EXPECT_DOUBLE_EQ(s->unsaturatedShare, 0.5);
 }
