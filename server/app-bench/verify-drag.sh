@@ -6,8 +6,13 @@
 # as they arrive (slabcast-load --save-pairs) and slabcast-bench verify-pairs measures them against
 # the float64 reference, beside the error each pair's header reported.
 # Usage: [BACKEND=cpu|gl] [LOAD_ARGS="--max-error-counts 255 ..."] [TARGET_MS=33|none]
+#        [CALIBRATE="ARGS;ARGS;..."]
 #          server/app-bench/verify-drag.sh BUILD_DIR [VOLUME] [SECONDS] [SCRIPT] [OUT_DIR]
 # (TARGET_MS=none LOAD_ARGS="--max-error-counts 255" drags at the ladder's cheapest step.)
+# CALIBRATE replaces the first drag by one drag for each ';'-separated set of slabcast-load
+# arguments, in turn (instead of LOAD_ARGS, which the second drag keeps): e.g. two fixed settings
+# measured before a drag at a third, or a drag ending at a window like the next drag's and then one
+# ending at a window that saturates the MIP.
 set -euo pipefail
 build=${1:?usage: verify-drag.sh BUILD_DIR [VOLUME] [SECONDS] [SCRIPT] [OUT_DIR]}
 volume=${2:-phantom}
@@ -25,11 +30,22 @@ if [ "${TARGET_MS:-33}" = none ]; then target=(--no-interactive-target); else ta
 read -r -a extra <<<"${LOAD_ARGS:-}"
 drag() {
   "$build/client/load/slabcast-load" --port "$port" --clients 1 --rate 60 --duration "$seconds" \
-    --script "$script" --thickness "$thickness" "${target[@]}" "${extra[@]}" "$@"
+    --script "$script" --thickness "$thickness" "${target[@]}" "$@"
 }
-drag --json "$out/first.json" >"$out/first.txt" 2>&1
+if [ -n "${CALIBRATE:-}" ]; then
+  IFS=';' read -r -a calibrations <<<"$CALIBRATE"
+  for i in "${!calibrations[@]}"; do
+    read -r -a args <<<"${calibrations[$i]}"
+    drag "${args[@]}" --json "$out/first-$i.json" >"$out/first-$i.txt" 2>&1
+  done
+else
+  drag "${extra[@]}" --json "$out/first.json" >"$out/first.txt" 2>&1
+fi
+# Each step's error as the server reports it on this volume before the second drag, from /metrics.
+python3 -c "import sys, urllib.request; sys.stdout.write(urllib.request.urlopen('http://127.0.0.1:$port/metrics').read().decode())" |
+  grep '^slabcast_quality_setting' >"$out/metrics-before.txt" || true
 rm -rf "$out/pairs"
-drag --first-index 100000 --save-pairs "$out/pairs" --save-pairs-per-setting 12 --json "$out/second.json" \
+drag "${extra[@]}" --first-index 100000 --save-pairs "$out/pairs" --save-pairs-per-setting 12 --json "$out/second.json" \
   >"$out/second.txt" 2>&1
 "$build/server/app-bench/slabcast-bench" verify-pairs --volume "$volume" --pairs "$out/pairs" \
   --out "$out/verify.json"

@@ -39,9 +39,10 @@ struct Seen {
 struct ExpectedErrors {
     session::ErrorCalibration measured;
     std::optional<DecodedPair> lastInteractive;
+    bool lossy = false;  // the interactive encoding loses something: step 0 is measured too
 
     double reported(int step) const {
-        return measured.errors(session::QualityLadder::builtIn()).at(static_cast<std::size_t>(step));
+        return measured.errors(session::QualityLadder::builtIn(), lossy).at(static_cast<std::size_t>(step));
     }
 };
 
@@ -92,7 +93,7 @@ Seen drag(TestClient& client, uint32_t firstSeq, int views, const json& ladder, 
                 const double want = expected.reported(h.setting);
                 EXPECT_NEAR(h.errorCentiCounts, std::round(100 * want), 1.0)
                     << "step " << int(h.setting) << (measured ? ", measured" : ", the ladder's, scaled");
-                if (h.setting > 0) {
+                if (h.setting > 0 || expected.lossy) {
                     expected.lastInteractive = std::move(*pair);
                 }
             }
@@ -225,6 +226,37 @@ TEST(AdaptiveQuality, LadderStepsForInteractivePairsAndTheAccurateSettingForFina
         EXPECT_EQ(shownCount > 0, expected.measured.samples(i) > 0) << labels;
         EXPECT_LE(shownCount, expected.measured.samples(i)) << labels;
     }
+}
+
+// JPEG interactive pairs at the accurate step are off by the encoding's loss: the final of the view
+// the last one showed measures it, and later pairs of the step report it (not 0).
+TEST(AdaptiveQuality, TheAccurateStepInALossyInteractiveEncodingReportsItsMeasuredLoss) {
+    ServerProcess server({"--volume", SMALL_PHANTOM, "--backend", "cpu", "--idle-final-ms", "400"});
+    ASSERT_GT(server.port(), 0);
+    auto client = TestClient::connect(server.port());
+    ASSERT_TRUE(client);
+    auto hello = client->nextJson();
+    ASSERT_TRUE(hello);
+    const json ladder = hello->at("quality_ladder");
+    ASSERT_EQ(ladder, session::QualityLadder::builtIn().toJson());
+    // A target every render meets: the accurate step once the first render has been timed.
+    client->sendJson({{"type", "settings"},
+                      {"encoding", "raw"},
+                      {"interactive_encoding", "jpeg"},
+                      {"interactive_target_ms", 10000}});
+    ASSERT_TRUE(client->nextJson());
+    client->sendJson({{"type", "open"}, {"volume", SMALL_PHANTOM_ID}, {"view", WIDE_VIEW}});
+    ASSERT_TRUE(waitFinal(*client, 0));
+    ExpectedErrors expected;
+    expected.lossy = true;
+    Seen first = drag(*client, 0, 10, ladder, expected);
+    EXPECT_TRUE(first.finalAfterLast);
+    EXPECT_GT(first.bySetting[0], 0) << "the accurate step was never used";
+    ASSERT_TRUE(expected.measured.measured(0)) << "no final measured the accurate step's JPEG pair";
+    EXPECT_GT(*expected.measured.measured(0), 0.0);
+    Seen again = drag(*client, 30, 10, ladder, expected);
+    EXPECT_GT(again.bySetting[0], 0);
+    EXPECT_GT(again.maxReportedCounts, 0.0) << "step 0 in JPEG reported as exact";
 }
 
 }  // namespace
