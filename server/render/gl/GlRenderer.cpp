@@ -25,6 +25,7 @@ namespace {
 thread_local const GlContext* tCurrent = nullptr;
 
 constexpr std::size_t CACHE_ENTRIES = 4;
+constexpr std::size_t CACHE_BYTES = 256u << 20;
 // What the cast writes where a pixel has no sample: slab_project.frag's NO_SAMPLE in HU targets, 0
 // in display targets.
 constexpr float NO_SAMPLE_HU = -1.0e30f;
@@ -35,7 +36,6 @@ bool screenRectFromEnvironment() {
     const char* env = std::getenv("SLABCAST_GL_SCREEN_RECT");
     return !(env && std::string(env) == "0");
 }
-constexpr std::size_t CACHE_BYTES = 256u << 20;
 
 int castIndex(ProjectionMode mode, bool weighted, bool hu) {
     return static_cast<int>(mode) * 4 + (weighted ? 2 : 0) + (hu ? 1 : 0);
