@@ -5,7 +5,7 @@
 # y 15 degrees), N = 9 and 45. The two variants alternate within each cell, ROUNDS times, and the
 # table gives the median of the rounds, so that the machine's drift falls on both alike.
 # Usage: tests/bench/gl-screen-rect.sh BUILD_DIR [VOLUME] [SECONDS_PER_RUN] [ROUNDS]
-#   e.g. tests/bench/gl-screen-rect.sh build phantom 1 3
+#   e.g. tests/bench/gl-screen-rect.sh build phantom 1 3   (ZOOMS="1 0.5" for fewer cells)
 set -euo pipefail
 build=${1:?usage: gl-screen-rect.sh BUILD_DIR [VOLUME] [SECONDS] [ROUNDS]}
 volume=${2:-phantom}
@@ -31,7 +31,7 @@ echo "# $("$render" --backend gl --volume "$volume" --view '{}' --bench --bench-
 echo "# median of $rounds rounds of $seconds s per cell, skip off and on alternating"
 echo "| zoom | view | N | every pixel (pairs/s) | screen rectangle (pairs/s) | gain |"
 echo "|---|---|---|---|---|---|"
-for zoom in 1 0.7 0.5 0.25; do
+for zoom in ${ZOOMS:-1 0.7 0.5 0.25}; do
   for rot in straight rotated; do
     r='{"x_deg": 0, "y_deg": 0}'
     [ "$rot" = rotated ] && r='{"x_deg": 20, "y_deg": 15}'
