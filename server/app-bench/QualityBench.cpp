@@ -70,8 +70,10 @@ struct Geometry {
 
 // The settings measured on a renderer variant. The primary variant of a backend (its accurate
 // renderer) gets the whole grid of scale and plane step, each encoding knob and 16-bit output; a
-// knob variant gets the points where it matters most: accurate, and the cheap end.
-std::vector<PairSetting> settingsFor(bool primary) {
+// knob variant gets the points where it matters most: accurate, and the cheap end. The cpu backend
+// adds its adaptive refinement (full-size images: a coarse grid, exact casts where the grid's display
+// values spread over the threshold), which the others do not have.
+std::vector<PairSetting> settingsFor(bool primary, bool refines) {
     std::vector<PairSetting> out;
     if (!primary) {
         for (render::QualitySetting q : {render::QualitySetting{1, 1}, {2, 1}, {2, 2}}) {
@@ -89,6 +91,12 @@ std::vector<PairSetting> settingsFor(bool primary) {
         out.push_back({render::QualitySetting{2, 1}, proto::Encoding::Jpeg, quality});
     }
     out.push_back({render::QualitySetting{1, 1}, proto::Encoding::Raw, 0, 16});
+    if (refines) {
+        for (render::QualitySetting q :
+             {render::QualitySetting{2, 1, 4}, {2, 1, 8}, {2, 1, 16}, {4, 1, 8}, {4, 1, 4}, {2, 2, 8}}) {
+            out.push_back({q});
+        }
+    }
     return out;
 }
 
@@ -175,7 +183,8 @@ proto::Result<std::vector<SpeedResult>> timeSettings(render::Renderer& renderer,
     for (int round = -1; round < maxRounds; ++round) {  // round -1: warm-up
         for (std::size_t k = 0; k < settings.size(); ++k) {
             const double c0 = cpuSeconds(), t0 = nowSeconds();
-            auto pair = renderer.render(volumeId, views[k], {.useProjectionCache = false});
+            auto pair = renderer.render(volumeId, views[k],
+                                        render::renderOptions(settings[k].q, {.useProjectionCache = false}));
             if (!pair) {
                 return pair.error();
             }
@@ -209,7 +218,7 @@ void writeCsv(const std::filesystem::path& path, const std::vector<SettingResult
     std::ofstream csv(path);
     csv << "variant,setting,scale,plane_step,encoding,jpeg_quality,bits,window,planes,rotated,max_counts,"
            "mean_abs_counts,rmse_counts,psnr_db,ssim,share_over_1_count,pairs_per_s,cpu_ms_per_pair,on_"
-           "front\n";
+           "front,refine_counts\n";
     for (const SettingResult& r : results) {
         for (const CellResult& c : r.cells) {
             double pps = 0, cpuMs = 0;
@@ -224,7 +233,8 @@ void writeCsv(const std::filesystem::path& path, const std::vector<SettingResult
                 << r.setting.jpegQuality << "," << r.setting.bits << "," << c.window << "," << c.planes << ","
                 << (c.rotated ? 1 : 0) << "," << c.error.maxCounts << "," << c.error.meanAbsCounts << ","
                 << c.error.rmseCounts << "," << reportedPsnr(c.error.psnrDb) << "," << c.error.ssim << ","
-                << c.error.shareOver1 << "," << pps << "," << cpuMs << "," << (r.onFront ? 1 : 0) << "\n";
+                << c.error.shareOver1 << "," << pps << "," << cpuMs << "," << (r.onFront ? 1 : 0) << ","
+                << r.setting.q.refineCounts << "\n";
         }
     }
 }
@@ -340,7 +350,7 @@ int runQuality(CommonOptions o) {
         std::fflush(stdout);
         payload::ImageEncoder encoder;
         const bool primary = label.find('/') == std::string::npos;
-        const std::vector<PairSetting> settings = settingsFor(primary);
+        const std::vector<PairSetting> settings = settingsFor(primary, label == "cpu");
         const std::size_t firstResult = results.size();
         for (const PairSetting& s : settings) {
             SettingResult r;
@@ -350,8 +360,9 @@ int runQuality(CommonOptions o) {
                 for (const Window& w : WINDOWS) {
                     const proto::View exact = viewAt(w, g, s.bits);
                     auto ref = referenceOf(exact);
-                    auto pair = made->renderer->render(*id, render::applySetting(exact, s.q),
-                                                       {.useProjectionCache = false});
+                    auto pair =
+                        made->renderer->render(*id, render::applySetting(exact, s.q),
+                                               render::renderOptions(s.q, {.useProjectionCache = false}));
                     if (!ref || !pair) {
                         std::fprintf(stderr, "slabcast-bench quality: %s\n",
                                      (!ref ? ref.error() : pair.error()).message.c_str());
@@ -475,6 +486,7 @@ int runQuality(CommonOptions o) {
                         {"setting", r.setting.name()},
                         {"scale", r.setting.q.scale},
                         {"plane_step", r.setting.q.planeStep},
+                        {"refine_counts", r.setting.q.refineCounts},
                         {"encoding", proto::encodingName(r.setting.encoding)},
                         {"jpeg_quality", r.setting.jpegQuality},
                         {"bits", r.setting.bits},

@@ -18,6 +18,7 @@ add_library(slabcast_render STATIC
   WindowMap.cpp
   cpu/CpuRenderer.cpp
   cpu/RayCastKernel.cpp
+  cpu/Refinement.cpp
   gl/EglContext.cpp
   gl/GlFunctions.cpp
   gl/GlProgram.cpp

@@ -5,7 +5,9 @@
 namespace slabcast::render {
 
 std::string describe(const QualitySetting& s) {
-    std::string out = "scale 1/" + std::to_string(s.scale);
+    std::string out = s.refines() ? "refine 1/" + std::to_string(s.scale) + " at " +
+                                        std::to_string(s.refineCounts) + " counts"
+                                  : "scale 1/" + std::to_string(s.scale);
     if (s.planeStep > 1) {
         out += ", planes 1/" + std::to_string(s.planeStep);
     }
@@ -13,12 +15,16 @@ std::string describe(const QualitySetting& s) {
 }
 
 std::string name(const QualitySetting& s) {
+    if (s.refines()) {
+        return "s" + std::to_string(s.scale) + "r" + std::to_string(s.refineCounts) +
+               (s.planeStep > 1 ? "p" + std::to_string(s.planeStep) : "");
+    }
     return "s" + std::to_string(s.scale) + "p" + std::to_string(s.planeStep);
 }
 
 proto::View applySetting(const proto::View& view, const QualitySetting& s) {
     proto::View v = view;
-    const int scale = std::max(1, s.scale);
+    const int scale = s.refines() ? 1 : std::max(1, s.scale);
     v.image.width = std::max(1, view.image.width / scale);
     v.image.height = std::max(1, view.image.height / scale);
     if (s.planeStep > 1) {
@@ -26,6 +32,12 @@ proto::View applySetting(const proto::View& view, const QualitySetting& s) {
         v.slab.samplesPerSlice = std::max(0.01, view.slab.samplesPerSlice / s.planeStep);
     }
     return v;
+}
+
+RenderOptions renderOptions(const QualitySetting& s, RenderOptions base) {
+    base.refineScale = s.refines() ? s.scale : 1;
+    base.refineCounts = s.refines() ? s.refineCounts : 0;
+    return base;
 }
 
 }  // namespace slabcast::render

@@ -2,30 +2,42 @@
 // An interactive quality setting: how a pair is made cheaper than the accurate one while a reader
 // drags. Two knobs change the cast itself and so apply to every backend: the image is rendered at
 // 1/scale of the view's size per side (the client upscales, bilinearly), and only every planeStep-th
-// plane of the slab is cast (samples_per_slice / planeStep). The server's adaptive ladder
-// (session/QualityLadder.hpp) and slabcast-bench (server/app-bench) apply settings through this one
-// function, so the setting the bench measured is the setting the server renders. Plain data.
+// plane of the slab is cast (samples_per_slice / planeStep). A third, refineCounts, is the cpu
+// backend's adaptive refinement: the image stays full size, a grid of every scale-th pixel is cast,
+// and only pixels whose grid neighbours differ by more than refineCounts display counts are cast
+// exactly, the rest interpolated (RenderOptions::refineScale, refineCounts). The server's adaptive
+// ladder (session/QualityLadder.hpp) and slabcast-bench (server/app-bench) apply settings through
+// applySetting and renderOptions, so the setting the bench measured is the setting the server
+// renders. Plain data.
 
 #include <string>
 
+#include "render/Renderer.hpp"
 #include "slabcast/proto/View.hpp"
 
 namespace slabcast::render {
 
 struct QualitySetting {
-    int scale = 1;      // 1, 2 or 4
-    int planeStep = 1;  // 1 .. 8
+    int scale = 1;         // 1, 2 or 4
+    int planeStep = 1;     // 1 .. 8
+    int refineCounts = 0;  // 0: off (scale shrinks the image); 1 .. 255: refined at scale (cpu only)
 
     bool accurate() const { return scale == 1 && planeStep == 1; }
+    bool refines() const { return refineCounts > 0 && scale > 1; }
     bool operator==(const QualitySetting&) const = default;
 };
 
-// "scale 2, planes 1/3": for tables and logs. name(): "s2p3", for keys and files.
+// "scale 2, planes 1/3" or "refine 1/2 at 8 counts": for tables and logs. name(): "s2p3", or "s2r8"
+// (and "s2r8p2" with a plane step), for keys and files.
 std::string describe(const QualitySetting& setting);
 std::string name(const QualitySetting& setting);
 
-// The view rendered for `view` at `setting`: its image size divided by scale (at least 1 pixel), its
-// samples per slice divided by planeStep (kept within the schema's minimum).
+// The view rendered for `view` at `setting`: its image size divided by scale (at least 1 pixel;
+// refined settings keep the view's size), its samples per slice divided by planeStep (kept within
+// the schema's minimum).
 proto::View applySetting(const proto::View& view, const QualitySetting& setting);
+
+// `base` with the setting's refinement (RenderOptions::refineScale, refineCounts) set.
+RenderOptions renderOptions(const QualitySetting& setting, RenderOptions base = {});
 
 }  // namespace slabcast::render

@@ -22,12 +22,22 @@ struct RenderOptions {
     // Reuse a cached HU projection when only the window changed (mip/minip with no falloff, mean always).
     // Benchmarks turn it off to measure full casts.
     bool useProjectionCache = true;
+    // Adaptive image-space refinement (QualitySetting's refine knob), for the cpu backend: cast every
+    // refineScale-th pixel of each row and column, then cast exactly only the pixels whose coarse
+    // neighbours' display values differ by more than refineCounts 8-bit counts, and interpolate the
+    // rest bilinearly; the image stays the view's size. Decided after the window, so a refined render
+    // bypasses the projection cache. refineCounts 0 (or refineScale 1): off. Backends without it (gl,
+    // reference) ignore it and render the view accurately.
+    int refineScale = 1;
+    int refineCounts = 0;
+    bool refines() const { return refineCounts > 0 && refineScale > 1; }
 };
 
 struct RenderStats {
     bool fromProjectionCache = false;  // only the window/level pass ran
     int planesCast = 0;                // planes each ray visited (those inside the volume's z range)
     int eyesCast = 0;                  // 1 when parallax is 0, else 2
+    long long raysCast = 0;            // a refined render's rays, coarse and exact, both eyes (else 0)
 };
 
 class Renderer {

@@ -29,7 +29,10 @@ proto::Result<QualityLadder> QualityLadder::fromBenchJson(const nlohmann::json& 
     QualityLadder l;
     try {
         for (const auto& row : q.at("settings")) {
-            if (row.at("variant") != backend || row.at("encoding") != "raw" || row.at("bits") != 8) {
+            // A refined row (cpu's refine_counts) is rendered through RenderOptions, which the render
+            // service does not set: not a step the server can take.
+            if (row.at("variant") != backend || row.at("encoding") != "raw" || row.at("bits") != 8 ||
+                row.value("refine_counts", 0) > 0) {
                 continue;
             }
             const render::QualitySetting s{row.at("scale").get<int>(), row.at("plane_step").get<int>()};

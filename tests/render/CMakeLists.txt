@@ -21,3 +21,5 @@ target_link_libraries(GlDeviceTest PRIVATE slabcast::render slabcast_warnings)
 target_include_directories(GlDeviceTest PRIVATE ${CMAKE_SOURCE_DIR}/tests/support)
 add_test(NAME GlDeviceTest COMMAND GlDeviceTest)
 set_tests_properties(GlDeviceTest PROPERTIES LABELS gpu TIMEOUT 300 SKIP_RETURN_CODE 77)
+# The CPU renderer's adaptive refinement against its own accurate render (exact where it casts).
+slabcast_add_gtest(RefinedRenderTest SOURCES RefinedRenderTest.cpp LIBS slabcast::render LABELS unit render TIMEOUT 300)

@@ -40,6 +40,11 @@ struct CastPlan {
     int nx = 0, ny = 0, nz = 0;
     double sx = 1, sy = 1;  // voxel spacing in x and y (mm)
     int width = 0, height = 0;
+    // The plan's pixel (u, v) is the view's pixel (pixelStride u, pixelStride v): a refined render's
+    // coarse grid (CpuRenderer). The kernel works out that pixel's ray with the very float arithmetic
+    // a plan of stride 1 uses for it, so a coarse sample equals the full-size cast's pixel bit for bit
+    // (width and height are then the coarse grid's). 1: every pixel.
+    int pixelStride = 1;
     // Both eyes' pixel rows run along volume x (stepU has no y or z), so a row's rays share their y
     // and z on every plane: true without rotation or with rotation about x only.
     bool rowsAlongX = false;

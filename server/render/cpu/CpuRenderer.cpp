@@ -1,6 +1,7 @@
 #include "render/cpu/CpuRenderer.hpp"
 
 #include <algorithm>
+#include <atomic>
 #include <cmath>
 #include <cstdlib>
 #include <new>
@@ -15,6 +16,7 @@
 #include "render/RenderChecks.hpp"
 #include "render/WindowMap.hpp"
 #include "render/cpu/RayCastKernel.hpp"
+#include "render/cpu/Refinement.hpp"
 #include "render/cpu/TbbHandOver.hpp"
 
 namespace slabcast::render::cpu {
@@ -192,6 +194,21 @@ proto::Result<int> CpuRenderer::addVolume(std::shared_ptr<const volume::Volume> 
     return id;
 }
 
+template <class Task>
+void CpuRenderer::runTasks(int count, const Task& task) {
+    tbbHandOut(&mArena->toTasks);
+    mArena->arena.execute([&] {
+        tbb::parallel_for(tbb::blocked_range<int>(0, count), [&](const tbb::blocked_range<int>& r) {
+            tbbTakeOver(&mArena->toTasks);
+            for (int i = r.begin(); i != r.end(); ++i) {
+                task(i);
+            }
+            tbbHandOut(&mArena->fromTasks);
+        });
+    });
+    tbbTakeOver(&mArena->fromTasks);
+}
+
 void CpuRenderer::castAndWindow(const CastPlan* plan, int eyes, float* hu, const proto::View& view,
                                 StereoPair& pair) {
     const int width = view.image.width, height = view.image.height;
@@ -199,33 +216,90 @@ void CpuRenderer::castAndWindow(const CastPlan* plan, int eyes, float* hu, const
     const std::size_t eyePixels = static_cast<std::size_t>(width) * height;
     const bool display = plan && plan->mode == CastMode::WeightedMaxDisplay;
     GreyImage* images[2] = {&pair.left, &pair.right};
-    tbbHandOut(&mArena->toTasks);
-    mArena->arena.execute([&] {
-        tbb::parallel_for(tbb::blocked_range<int>(0, eyes * bands), [&](const tbb::blocked_range<int>& r) {
-            tbbTakeOver(&mArena->toTasks);
-            for (int task = r.begin(); task != r.end(); ++task) {
-                const int eye = task / bands;
-                const int v0 = (task % bands) * ROWS_PER_TASK;
-                const int v1 = std::min(v0 + ROWS_PER_TASK, height);
-                float* eyeHu = hu + static_cast<std::size_t>(eye) * eyePixels;
-                if (plan) {
-                    castRows(*plan, eye, v0, v1, eyeHu);
-                }
-                // Windowed while the band's projection is still in cache, on the same core.
-                const std::size_t first = static_cast<std::size_t>(v0) * width;
-                const std::size_t count = static_cast<std::size_t>(v1 - v0) * width;
-                const std::span<const float> in(eyeHu + first, count);
-                const std::span<uint16_t> out(images[eye]->pixels.data() + first, count);
-                if (display) {
-                    quantizeDisplay(in, view.image.bits, out);
-                } else {
-                    windowMap(in, view.window, view.image.bits, out);
-                }
-            }
-            tbbHandOut(&mArena->fromTasks);
-        });
+    runTasks(eyes * bands, [&](int task) {
+        const int eye = task / bands;
+        const int v0 = (task % bands) * ROWS_PER_TASK;
+        const int v1 = std::min(v0 + ROWS_PER_TASK, height);
+        float* eyeHu = hu + static_cast<std::size_t>(eye) * eyePixels;
+        if (plan) {
+            castRows(*plan, eye, v0, v1, eyeHu);
+        }
+        // Windowed while the band's projection is still in cache, on the same core.
+        const std::size_t first = static_cast<std::size_t>(v0) * width;
+        const std::size_t count = static_cast<std::size_t>(v1 - v0) * width;
+        const std::span<const float> in(eyeHu + first, count);
+        const std::span<uint16_t> out(images[eye]->pixels.data() + first, count);
+        if (display) {
+            quantizeDisplay(in, view.image.bits, out);
+        } else {
+            windowMap(in, view.window, view.image.bits, out);
+        }
     });
-    tbbTakeOver(&mArena->fromTasks);
+}
+
+long long CpuRenderer::castRefined(const CastPlan& plan, int eyes, int scale, int thresholdCounts,
+                                   float* full, const proto::View& view, StereoPair& pair) {
+    const CoarseGrid grid{scale, plan.width, plan.height};
+    CastPlan coarse = plan;
+    coarse.pixelStride = scale;
+    coarse.width = grid.coarseWidth();
+    coarse.height = grid.coarseHeight();
+    const std::size_t coarsePixels = static_cast<std::size_t>(coarse.width) * coarse.height;
+    const std::size_t eyePixels = static_cast<std::size_t>(plan.width) * plan.height;
+    mCoarseCast.resize(coarsePixels * static_cast<std::size_t>(eyes));
+    mCoarseDisplay.resize(coarsePixels * static_cast<std::size_t>(eyes));
+    mCastMask.resize(eyePixels * static_cast<std::size_t>(eyes) + CAST_MASK_PADDING);
+    const bool display = plan.mode == CastMode::WeightedMaxDisplay;
+    GreyImage* images[2] = {&pair.left, &pair.right};
+
+    // The coarse grid, and its display values (what the decision reads).
+    const int coarseBands = (coarse.height + ROWS_PER_TASK - 1) / ROWS_PER_TASK;
+    runTasks(eyes * coarseBands, [&](int task) {
+        const int eye = task / coarseBands;
+        const int v0 = (task % coarseBands) * ROWS_PER_TASK;
+        const int v1 = std::min(v0 + ROWS_PER_TASK, coarse.height);
+        float* cast = mCoarseCast.data() + static_cast<std::size_t>(eye) * coarsePixels;
+        castRows(coarse, eye, v0, v1, cast);
+        const std::size_t first = static_cast<std::size_t>(v0) * coarse.width;
+        const std::size_t count = static_cast<std::size_t>(v1 - v0) * coarse.width;
+        displayValues({cast + first, count}, view.window, display,
+                      {mCoarseDisplay.data() + static_cast<std::size_t>(eye) * coarsePixels + first, count});
+    });
+
+    // Then each band of the view's rows: the exact casts its cells need, its window, and the
+    // interpolation of the rest. The cells of a band read coarse rows of the next band: all are cast.
+    const int bands = (plan.height + ROWS_PER_TASK - 1) / ROWS_PER_TASK;
+    std::atomic<long long> exactRays{0};
+    runTasks(eyes * bands, [&](int task) {
+        const int eye = task / bands;
+        const int v0 = (task % bands) * ROWS_PER_TASK;
+        const int v1 = std::min(v0 + ROWS_PER_TASK, plan.height);
+        const std::size_t e = static_cast<std::size_t>(eye);
+        const float* coarseCast = mCoarseCast.data() + e * coarsePixels;
+        const float* coarseDisplay = mCoarseDisplay.data() + e * coarsePixels;
+        std::uint8_t* mask = mCastMask.data() + e * eyePixels;
+        float* eyeFull = full + e * eyePixels;
+        const int flagged =
+            markExactCasts(grid, coarseCast, coarseDisplay, thresholdCounts, v0, v1, mask, eyeFull);
+        if (flagged > 0) {
+            castRows(plan, eye, v0, v1, eyeFull, mask);
+            exactRays.fetch_add(flagged, std::memory_order_relaxed);
+        }
+        // Every pixel is windowed (the cast ones exactly as an accurate render windows them); the
+        // interpolated ones are then overwritten.
+        const std::size_t first = static_cast<std::size_t>(v0) * plan.width;
+        const std::size_t count = static_cast<std::size_t>(v1 - v0) * plan.width;
+        const std::span<const float> in(eyeFull + first, count);
+        uint16_t* pixels = images[eye]->pixels.data();
+        const std::span<uint16_t> out(pixels + first, count);
+        if (display) {
+            quantizeDisplay(in, view.image.bits, out);
+        } else {
+            windowMap(in, view.window, view.image.bits, out);
+        }
+        interpolateCells(grid, coarseDisplay, mask, view.image.bits, v0, v1, pixels);
+    });
+    return static_cast<long long>(coarsePixels) * eyes + exactRays.load();
 }
 
 proto::Result<StereoPair> CpuRenderer::render(int volumeId, const proto::View& view,
@@ -236,6 +310,9 @@ proto::Result<StereoPair> CpuRenderer::render(int volumeId, const proto::View& v
         return renderOrThrow(volumeId, view, options, stats);
     } catch (const std::bad_alloc&) {
         mUncached = {};
+        mCoarseCast = {};
+        mCoarseDisplay = {};
+        mCastMask = {};
         std::vector<HostProjection> evicted;
         mCache.clear(evicted);
         return makeError(ErrorCode::TooLarge, "cpu renderer: out of memory for a " +
@@ -263,8 +340,11 @@ proto::Result<StereoPair> CpuRenderer::renderOrThrow(int volumeId, const proto::
     const int w = view.image.width, h = view.image.height;
     const int eyes = g.monoscopic ? 1 : 2;
     const std::size_t n = static_cast<std::size_t>(w) * h;
+    // A refined render decides what to cast on windowed values, so its projection is right for its
+    // window only: it neither reads nor fills the cache of HU projections.
+    const bool refine = options.refines();
     const bool useCache =
-        options.useProjectionCache && projectionCacheable(view.mode, g.planes.falloffPerPlane);
+        !refine && options.useProjectionCache && projectionCacheable(view.mode, g.planes.falloffPerPlane);
 
     // The projection: from the cache, or cast into a cache entry or the reused uncached buffer.
     float* projection = nullptr;
@@ -289,6 +369,7 @@ proto::Result<StereoPair> CpuRenderer::renderOrThrow(int volumeId, const proto::
         target = mUncached.data();
     }
     StereoPair pair;
+    long long raysCast = 0;
     GreyImage* images[2] = {&pair.left, &pair.right};
     for (int e = 0; e < 2; ++e) {
         images[e]->width = w;
@@ -304,11 +385,18 @@ proto::Result<StereoPair> CpuRenderer::renderOrThrow(int volumeId, const proto::
         castAndWindow(nullptr, eyes, target, view, pair);
     } else if (target) {
         const CastPlan plan = makePlan(g, view, it->second.voxels(), mFootprintScratch);
-        castAndWindow(&plan, eyes, target, view, pair);
+        if (refine) {
+            raysCast = castRefined(plan, eyes, options.refineScale, options.refineCounts, target, view, pair);
+        } else {
+            castAndWindow(&plan, eyes, target, view, pair);
+        }
     } else {
         castAndWindow(nullptr, eyes, projection, view, pair);  // windows the cached projection
     }
     finishPair(g, fromCache, pair, stats);
+    if (stats) {
+        stats->raysCast = raysCast;
+    }
     return pair;
 }
 

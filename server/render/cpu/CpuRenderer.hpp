@@ -9,6 +9,7 @@
 // One thread at a time calls it (in the server, the render thread); the casting itself runs on the
 // arena's threads, and render() returns when the pair is done.
 
+#include <cstdint>
 #include <map>
 #include <memory>
 #include <vector>
@@ -57,13 +58,25 @@ class CpuRenderer final : public Renderer {
     // Casts `eyes` eyes of the plan into hu (eyes x width x height; no plan: hu holds them already)
     // and windows them into the pair's images (sized already), band by band on the arena.
     void castAndWindow(const CastPlan* plan, int eyes, float* hu, const proto::View& view, StereoPair& pair);
+    // A refined render (RenderOptions::refines): casts the plan's coarse grid, then the pixels whose
+    // cells are not flat in display values into full (eyes x width x height), and windows and
+    // interpolates into the pair's images. Returns the rays it cast.
+    long long castRefined(const CastPlan& plan, int eyes, int scale, int thresholdCounts, float* full,
+                          const proto::View& view, StereoPair& pair);
+    // Runs task(0 .. count - 1) on the arena, in any order, and returns when all are done.
+    template <class Task>
+    void runTasks(int count, const Task& task);
 
     int mThreads;
     std::unique_ptr<Arena> mArena;
     std::map<int, ResidentVolume> mVolumes;
     ProjectionCache<HostProjection> mCache;
     std::vector<float> mUncached;  // the projection of a view that is not cached, reused
-    bool mFootprintScratch;        // CastPlan::footprintScratch (SLABCAST_CPU_SCRATCH=0: off)
+    // A refined render's buffers, reused: the coarse grid's casts and display values (eyes x grid) and
+    // the exact casts' mask (eyes x width x height, + CAST_MASK_PADDING).
+    std::vector<float> mCoarseCast, mCoarseDisplay;
+    std::vector<std::uint8_t> mCastMask;
+    bool mFootprintScratch;  // CastPlan::footprintScratch (SLABCAST_CPU_SCRATCH=0: off)
 };
 
 }  // namespace slabcast::render::cpu

@@ -91,13 +91,15 @@ struct Footprint {
 // Whether every ray of rows [va, vb] x columns [ua, ub] runs the same way in z, well away from
 // parallel to the planes: then each plane meets the rays in the projective image of the rectangle, a
 // convex quadrilateral whose corners are the corner pixels' crossings.
-inline bool footprintIsConvex(const CastEye& e, int va, int vb, int ua, int ub) {
+// (Pixels of the plan: the view's pixels times the plan's pixelStride.)
+inline bool footprintIsConvex(const CastEye& e, int pixelStride, int va, int vb, int ua, int ub) {
     int sign = 0;
     for (int v : {va, vb}) {
         for (int u : {ua, ub}) {
             double d[3];
             for (int a = 0; a < 3; ++a) {
-                d[a] = e.rayOrigin[a] + (u + 0.5) * e.stepU[a] + (v + 0.5) * e.stepV[a];
+                d[a] = e.rayOrigin[a] + (u * pixelStride + 0.5) * e.stepU[a] +
+                       (v * pixelStride + 0.5) * e.stepV[a];
             }
             const double len = std::sqrt(d[0] * d[0] + d[1] * d[1] + d[2] * d[2]);
             const int s = d[2] > 1e-6 * len ? 1 : d[2] < -1e-6 * len ? -1 : 0;
@@ -144,7 +146,9 @@ bool chunkFootprint(const CastPlan& p, const Band& band, std::size_t stride, int
 
 // One sample a lane, trilinear straight from the volume's int16: x-neighbours as one 32-bit pair
 // (i0 <= nx - 2 so that the pair exists; at cx = nx - 1, fx = 1), four pairs, two when the plane
-// sits on a slice.
+// sits on a slice. z first, then x, then y: the order of the scratch (buildScratch, scratchSample),
+// so that a sample has the same bits whichever way its chunk reads, and a pixel cast in another
+// chunk (a refined render's coarse grid or its sparse cast) equals the full-size cast's.
 template <class DF, class VF = hn::Vec<DF>, class VI = hn::Vec<hn::RebindToSigned<DF>>>
 HWY_INLINE VF volumeSample(DF df, const CastPlan& p, int m, VF cx, VF cy, VI nxm2i, VI nym1i, VI nxi) {
     const hn::RebindToSigned<DF> di;
@@ -155,23 +159,26 @@ HWY_INLINE VF volumeSample(DF df, const CastPlan& p, int m, VF cx, VF cy, VI nxm
     const VI j1 = hn::Min(hn::Add(j0, hn::Set(di, 1)), nym1i);
     const VI o0 = hn::ShiftLeft<1>(hn::Add(hn::Mul(j0, nxi), i0));
     const VI o1 = hn::ShiftLeft<1>(hn::Add(hn::Mul(j1, nxi), i0));
-    const auto rowValue = [&](const int16_t* slice, VI offset) HWY_ATTR {
-        const VI pair = hn::GatherOffset(di, reinterpret_cast<const int32_t*>(slice), offset);
-        const VF a = hn::ConvertTo(df, hn::ShiftRight<16>(hn::ShiftLeft<16>(pair)));
-        const VF b = hn::ConvertTo(df, hn::ShiftRight<16>(pair));
+    const auto first = [&](VI pair) HWY_ATTR {
+        return hn::ConvertTo(df, hn::ShiftRight<16>(hn::ShiftLeft<16>(pair)));
+    };
+    const auto second = [&](VI pair) HWY_ATTR { return hn::ConvertTo(df, hn::ShiftRight<16>(pair)); };
+    const int16_t* s0 = p.voxels + p.slice0[static_cast<std::size_t>(m)];
+    const float fz = p.sliceWeight[static_cast<std::size_t>(m)];
+    const auto rowValue = [&](VI offset) HWY_ATTR {
+        const VI pair = hn::GatherOffset(di, reinterpret_cast<const int32_t*>(s0), offset);
+        VF a = first(pair), b = second(pair);
+        if (fz != 0.0f) {
+            const int16_t* s1 = p.voxels + p.slice1[static_cast<std::size_t>(m)];
+            const VI upper = hn::GatherOffset(di, reinterpret_cast<const int32_t*>(s1), offset);
+            const VF fzv = hn::Set(df, fz);
+            a = hn::MulAdd(fzv, hn::Sub(first(upper), a), a);
+            b = hn::MulAdd(fzv, hn::Sub(second(upper), b), b);
+        }
         return hn::MulAdd(fx, hn::Sub(b, a), a);
     };
-    const int16_t* s0 = p.voxels + p.slice0[static_cast<std::size_t>(m)];
-    const VF r00 = rowValue(s0, o0), r01 = rowValue(s0, o1);
-    VF value = hn::MulAdd(fy, hn::Sub(r01, r00), r00);
-    const float fz = p.sliceWeight[static_cast<std::size_t>(m)];
-    if (fz != 0.0f) {
-        const int16_t* s1 = p.voxels + p.slice1[static_cast<std::size_t>(m)];
-        const VF r10 = rowValue(s1, o0), r11 = rowValue(s1, o1);
-        const VF upper = hn::MulAdd(fy, hn::Sub(r11, r10), r10);
-        value = hn::MulAdd(hn::Set(df, fz), hn::Sub(upper, value), value);
-    }
-    return value;
+    const VF r0 = rowValue(o0), r1 = rowValue(o1);
+    return hn::MulAdd(fy, hn::Sub(r1, r0), r0);
 }
 
 #if HWY_TARGET != HWY_SCALAR
@@ -202,9 +209,13 @@ void buildScratch(DF df, const CastPlan& p, int m, const Footprint& fp, std::vec
                 const auto lo = load(a + i);
                 hn::StoreU(hn::MulAdd(fzv, hn::Sub(load(b + i), lo), lo), df, out + i);
             }
+            // The tail with the vectors' own MulAdd (one lane): an FMA where the target has one, a
+            // multiply and an add where it has not (SSE4), so every column rounds alike.
+            const hn::CappedTag<float, 1> d1;
             for (; i < inside; ++i) {
-                out[i] = std::fma(fz, static_cast<float>(b[i]) - static_cast<float>(a[i]),
-                                  static_cast<float>(a[i]));
+                const auto lo = hn::Set(d1, static_cast<float>(a[i]));
+                out[i] = hn::GetLane(
+                    hn::MulAdd(hn::Set(d1, fz), hn::Sub(hn::Set(d1, static_cast<float>(b[i])), lo), lo));
             }
         } else {
             for (; i + lanes <= inside; i += lanes) {
@@ -254,7 +265,8 @@ HWY_INLINE VF scratchSample(DF df, const std::vector<float>& scratch, const Foot
 #endif
 
 template <CastMode MODE>
-void CastRowsMode(const CastPlan& p, int eyeIndex, int v0, int v1, float* HWY_RESTRICT out) {
+void CastRowsMode(const CastPlan& p, int eyeIndex, int v0, int v1, float* HWY_RESTRICT out,
+                  const std::uint8_t* castMask) {
     const hn::ScalableTag<float> df;
     const hn::RebindToSigned<decltype(df)> di;
     using VF = hn::Vec<decltype(df)>;
@@ -290,7 +302,12 @@ void CastRowsMode(const CastPlan& p, int eyeIndex, int v0, int v1, float* HWY_RE
     const VF stepUx = hn::Set(df, static_cast<float>(e.stepU[0]));
     const VF stepUy = hn::Set(df, static_cast<float>(e.stepU[1]));
     const VF stepUz = hn::Set(df, static_cast<float>(e.stepU[2]));
-    const VF laneOffset = hn::Iota(df, 0.5f);  // u + 0.5 within a vector
+    // Lane l of vector k is pixel u = stride (k lanes + l) of the view, u + 0.5 = l stride + (stride k
+    // lanes + 0.5): small integers and halves, exact in float whatever the stride, so a coarse plan's
+    // lane has the bits of the full-size plan's lane for the same pixel.
+    const int pixelStride = p.pixelStride;
+    const VF laneStride = hn::Mul(hn::Iota(df, 0.0f), hn::Set(df, static_cast<float>(pixelStride)));
+    const hn::Rebind<std::uint8_t, decltype(df)> d8;
     const VF parallelShare = hn::Set(df, 1.0e-24f);
     const VF noSample = hn::Set(df, PROJECTION_NO_SAMPLE);
     VF initial = zero;
@@ -300,11 +317,23 @@ void CastRowsMode(const CastPlan& p, int eyeIndex, int v0, int v1, float* HWY_RE
         initial = big;
     }
 
+    // The lanes of row r's vector at u0 that are pixels of the row and in the cast mask.
+    const auto castLanes = [&](int r, int u0) HWY_ATTR {
+        const auto inRow = hn::FirstN(df, static_cast<std::size_t>(p.width - u0));
+        if (castMask == nullptr) {
+            return inRow;
+        }
+        const std::uint8_t* flags = castMask + static_cast<std::size_t>(v0 + r) * p.width + u0;
+        const auto flagged =
+            hn::RebindMask(df, hn::Ne(hn::PromoteTo(di, hn::LoadU(d8, flags)), hn::Zero(di)));
+        return hn::And(inRow, flagged);
+    };
+
     // Set-up: each pixel's ray tables and plane range.
     float bandLo = BIG, bandHi = -BIG;
     for (int r = 0; r < rows; ++r) {
         // The row's ray base in float64, then float: d = row + (u + 0.5) stepU.
-        const double vc = v0 + r + 0.5;
+        const double vc = static_cast<double>(v0 + r) * pixelStride + 0.5;
         const VF rowX = hn::Set(df, static_cast<float>(e.rayOrigin[0] + vc * e.stepV[0]));
         const VF rowY = hn::Set(df, static_cast<float>(e.rayOrigin[1] + vc * e.stepV[1]));
         const VF rowZ = hn::Set(df, static_cast<float>(e.rayOrigin[2] + vc * e.stepV[2]));
@@ -314,14 +343,17 @@ void CastRowsMode(const CastPlan& p, int eyeIndex, int v0, int v1, float* HWY_RE
         for (int k = 0; k < rowVectors; ++k) {
             const int u0 = k * lanes;
             const std::size_t at = static_cast<std::size_t>(r) * stride + static_cast<std::size_t>(u0);
-            const VF uc = hn::Add(hn::Set(df, static_cast<float>(u0)), laneOffset);
+            const VF uc = hn::Add(laneStride, hn::Set(df, static_cast<float>(u0 * pixelStride) + 0.5f));
             const VF dx = hn::MulAdd(uc, stepUx, rowX);
             const VF dy = hn::MulAdd(uc, stepUy, rowY);
             const VF dzv = hn::MulAdd(uc, stepUz, rowZ);
-            // Rays parallel to the planes (|d.z| <= 1e-12 |d|) and lanes past the row's end: none.
             const VF len2 = hn::MulAdd(dx, dx, hn::MulAdd(dy, dy, hn::Mul(dzv, dzv)));
+            // Rays parallel to the planes (|d.z| <= 1e-12 |d|) and lanes past the row's end have no
+            // tables; lanes out of the cast mask keep theirs (the row path reads a row's y from its
+            // first lane, the general path a chunk's footprint from its corners) but no planes.
             const auto live = hn::And(hn::Gt(hn::Mul(dzv, dzv), hn::Mul(parallelShare, len2)),
                                       hn::FirstN(df, static_cast<std::size_t>(p.width - u0)));
+            const auto cast = hn::And(live, castLanes(r, u0));
             const VF invZ = hn::Div(one, dzv);
             const VF qx = hn::Mul(dx, invZ), qy = hn::Mul(dy, invZ);
             const VF sxv = hn::MulAdd(uc, stepUx, screenX);
@@ -336,8 +368,8 @@ void CastRowsMode(const CastPlan& p, int eyeIndex, int v0, int v1, float* HWY_RE
             const auto upZ = hn::Gt(dzv, zero);
             VF mLo = hn::Max(hn::Max(xLo, yLo), hn::Max(hn::IfThenElse(upZ, frontLo, negBig), zero));
             VF mHi = hn::Min(hn::Min(xHi, yHi), hn::Min(hn::IfThenElse(upZ, big, frontHi), lastM));
-            mLo = hn::IfThenElse(live, hn::Ceil(mLo), big);
-            mHi = hn::IfThenElse(live, hn::Floor(mHi), negBig);
+            mLo = hn::IfThenElse(cast, hn::Ceil(mLo), big);
+            mHi = hn::IfThenElse(cast, hn::Floor(mHi), negBig);
             // Lanes without samples still compute addresses (masked out later): zero their tables so
             // that no NaN (0 / 0 of a parallel ray) can reach the float -> int conversion.
             hn::StoreU(hn::IfThenElseZero(live, ax), df, &band.ax[at]);
@@ -529,7 +561,7 @@ void CastRowsMode(const CastPlan& p, int eyeIndex, int v0, int v1, float* HWY_RE
                     continue;
                 }
                 const int uA = c0 * lanes, uB = std::min(c1 * lanes, p.width) - 1;
-                const bool convex = footprintIsConvex(e, v0, v0 + rows - 1, uA, uB);
+                const bool convex = footprintIsConvex(e, pixelStride, v0, v0 + rows - 1, uA, uB);
                 // How each plane of the pass is read: skipped (no ray of the chunk meets the volume
                 // there), from its scratch (built first, all of them), or from the volume.
                 enum class Read { Skip, Scratch, Volume };
@@ -609,7 +641,9 @@ void CastRowsMode(const CastPlan& p, int eyeIndex, int v0, int v1, float* HWY_RE
                 result = hn::IfThenElse(hn::Gt(acc2, zero), hn::Div(acc, acc2), noSample);
             }
             const int count = std::min(lanes, p.width - u0);
-            if (count == lanes) {
+            if (castMask != nullptr) {
+                hn::BlendedStore(result, castLanes(r, u0), df, row + u0);
+            } else if (count == lanes) {
                 hn::StoreU(result, df, row + u0);
             } else {
                 hn::BlendedStore(result, hn::FirstN(df, static_cast<std::size_t>(count)), df, row + u0);
@@ -618,18 +652,18 @@ void CastRowsMode(const CastPlan& p, int eyeIndex, int v0, int v1, float* HWY_RE
     }
 }
 
-void CastRowsImpl(const CastPlan& p, int eye, int v0, int v1, float* out) {
+void CastRowsImpl(const CastPlan& p, int eye, int v0, int v1, float* out, const std::uint8_t* mask) {
     switch (p.mode) {
         case CastMode::MaxHu:
-            return CastRowsMode<CastMode::MaxHu>(p, eye, v0, v1, out);
+            return CastRowsMode<CastMode::MaxHu>(p, eye, v0, v1, out, mask);
         case CastMode::MinHu:
-            return CastRowsMode<CastMode::MinHu>(p, eye, v0, v1, out);
+            return CastRowsMode<CastMode::MinHu>(p, eye, v0, v1, out, mask);
         case CastMode::MeanHu:
-            return CastRowsMode<CastMode::MeanHu>(p, eye, v0, v1, out);
+            return CastRowsMode<CastMode::MeanHu>(p, eye, v0, v1, out, mask);
         case CastMode::WeightedMeanHu:
-            return CastRowsMode<CastMode::WeightedMeanHu>(p, eye, v0, v1, out);
+            return CastRowsMode<CastMode::WeightedMeanHu>(p, eye, v0, v1, out, mask);
         case CastMode::WeightedMaxDisplay:
-            return CastRowsMode<CastMode::WeightedMaxDisplay>(p, eye, v0, v1, out);
+            return CastRowsMode<CastMode::WeightedMaxDisplay>(p, eye, v0, v1, out, mask);
     }
 }
 
@@ -647,8 +681,8 @@ namespace slabcast::render::cpu {
 HWY_EXPORT(CastRowsImpl);
 HWY_EXPORT(TargetImpl);
 
-void castRows(const CastPlan& plan, int eye, int v0, int v1, float* out) {
-    HWY_DYNAMIC_DISPATCH(CastRowsImpl)(plan, eye, v0, v1, out);
+void castRows(const CastPlan& plan, int eye, int v0, int v1, float* out, const std::uint8_t* castMask) {
+    HWY_DYNAMIC_DISPATCH(CastRowsImpl)(plan, eye, v0, v1, out, castMask);
 }
 
 std::string kernelTarget() {

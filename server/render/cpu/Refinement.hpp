@@ -1,0 +1,44 @@
+#pragma once
+// The image side of a refined render (RenderOptions::refineScale, refineCounts), between the
+// CpuRenderer's two casts: after the coarse grid is cast, which pixels need an exact cast, and,
+// after that cast, the bilinear interpolation of the others. Pure functions on rows of one eye, so
+// that bands of rows run on the arena's threads at once.
+//
+// The coarse grid of scale s holds the view's pixels (s i, s j), ceil(width / s) x ceil(height / s)
+// of them. A pixel that is not one belongs to the cell of samples (i, j), (i + 1, j), (i, j + 1),
+// (i + 1, j + 1), i = x / s, j = y / s, clamped at the image's last sample. The decision is made on
+// display values (after the window, in [0, 1]), so the threshold is in counts a reader sees.
+
+#include <cstdint>
+#include <span>
+
+#include "slabcast/proto/View.hpp"
+
+namespace slabcast::render::cpu {
+
+struct CoarseGrid {
+    int scale = 1;
+    int width = 0, height = 0;  // the view's image
+    int coarseWidth() const { return (width + scale - 1) / scale; }
+    int coarseHeight() const { return (height + scale - 1) / scale; }
+};
+
+// g[i]: the display value in [0, 1] of a cast value, windowMap's float arithmetic before its rounding
+// (projection in HU), or the value itself (display: a WeightedMaxDisplay cast).
+void displayValues(std::span<const float> cast, const proto::View::Window& window, bool display,
+                   std::span<float> g);
+
+// For the view's rows [v0, v1) of one eye: flags (mask, width x height) the pixels to cast exactly
+// (not a coarse sample, and their cell's display values spread over more than thresholdCounts/255)
+// and clears the others'; copies the coarse samples' cast values into their pixels of `full` (the
+// view's projection). Returns how many pixels it flagged.
+int markExactCasts(const CoarseGrid& grid, const float* coarseCast, const float* coarseDisplay,
+                   int thresholdCounts, int v0, int v1, std::uint8_t* mask, float* full);
+
+// Rows [v0, v1) of the eye's image (out, 8 or 16 bits): every pixel that is neither a coarse sample
+// nor flagged in mask becomes its cell's bilinear interpolation of coarseDisplay, rounded as
+// windowMap rounds.
+void interpolateCells(const CoarseGrid& grid, const float* coarseDisplay, const std::uint8_t* mask, int bits,
+                      int v0, int v1, std::uint16_t* out);
+
+}  // namespace slabcast::render::cpu
