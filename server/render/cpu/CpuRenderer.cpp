@@ -248,7 +248,7 @@ long long CpuRenderer::castRefined(const CastPlan& plan, int eyes, int scale, in
     const std::size_t eyePixels = static_cast<std::size_t>(plan.width) * plan.height;
     mCoarseCast.resize(coarsePixels * static_cast<std::size_t>(eyes));
     mCoarseDisplay.resize(coarsePixels * static_cast<std::size_t>(eyes));
-    mCastMask.resize(eyePixels * static_cast<std::size_t>(eyes) + CAST_MASK_PADDING);
+    mCastMask.resize(eyePixels * static_cast<std::size_t>(eyes));
     const bool display = plan.mode == CastMode::WeightedMaxDisplay;
     GreyImage* images[2] = {&pair.left, &pair.right};
 

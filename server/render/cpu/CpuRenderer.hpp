@@ -73,7 +73,7 @@ class CpuRenderer final : public Renderer {
     ProjectionCache<HostProjection> mCache;
     std::vector<float> mUncached;  // the projection of a view that is not cached, reused
     // A refined render's buffers, reused: the coarse grid's casts and display values (eyes x grid) and
-    // the exact casts' mask (eyes x width x height, + CAST_MASK_PADDING).
+    // the exact casts' mask (eyes x width x height).
     std::vector<float> mCoarseCast, mCoarseDisplay;
     std::vector<std::uint8_t> mCastMask;
     bool mFootprintScratch;  // CastPlan::footprintScratch (SLABCAST_CPU_SCRATCH=0: off)

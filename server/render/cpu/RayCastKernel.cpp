@@ -62,6 +62,9 @@ constexpr int PLANES_PER_PASS = 6;
 struct BandState {
     std::vector<float> ax, bx, ay, by, mLo, mHi, acc, acc2, weight;
     std::vector<float> vecLo, vecHi;  // per vector: the union of its lanes' plane ranges
+    // With a cast mask: per row, the columns of its flagged pixels, packed from the row's first lane.
+    std::vector<int32_t> columns;
+    std::vector<int> counts;
     // The general path's z-interpolated footprints, one for each plane of a pass.
     std::vector<float> scratch[PLANES_PER_PASS];
 
@@ -278,6 +281,27 @@ void CastRowsMode(const CastPlan& p, int eyeIndex, int v0, int v1, float* HWY_RE
     const std::size_t stride = static_cast<std::size_t>(rowVectors) * lanes;
     thread_local BandState band;
     band.resize(stride * rows, static_cast<std::size_t>(rowVectors) * rows);
+    // A cast mask packs each row's flagged pixels into its first lanes, so that a sparse cast costs
+    // the pixels it casts, not every vector they touch (16 lanes on AVX-512: measured 0.15 of the
+    // pixels flagged in 0.39 of the vectors on a 512x512 refined mip). Lane l of packed vector k is
+    // then pixel columns[k lanes + l] of the row, with the same ray arithmetic as unpacked.
+    const bool packed = castMask != nullptr;
+    if (packed) {
+        band.columns.resize(stride * rows);
+        band.counts.resize(static_cast<std::size_t>(rows));
+        for (int r = 0; r < rows; ++r) {
+            const std::uint8_t* flags = castMask + static_cast<std::size_t>(v0 + r) * p.width;
+            int32_t* cols = &band.columns[static_cast<std::size_t>(r) * stride];
+            int n = 0;
+            for (int u = 0; u < p.width; ++u) {
+                cols[n] = u;
+                n += flags[u] != 0 ? 1 : 0;
+            }
+            band.counts[static_cast<std::size_t>(r)] = n;
+        }
+    }
+    // Pixels (lanes) in row r: all of them, or its packed ones.
+    const auto rowPixels = [&](int r) { return packed ? band.counts[static_cast<std::size_t>(r)] : p.width; };
 
     // Index-space mapping of the crossing of plane m: ix = ax + m bx with
     // ax = (S.x + (z0 - S.z) qx) / sx + nx/2 - 0.5, bx = dz qx / sx, q = d.xy / d.z (the same in y),
@@ -307,7 +331,6 @@ void CastRowsMode(const CastPlan& p, int eyeIndex, int v0, int v1, float* HWY_RE
     // lane has the bits of the full-size plan's lane for the same pixel.
     const int pixelStride = p.pixelStride;
     const VF laneStride = hn::Mul(hn::Iota(df, 0.0f), hn::Set(df, static_cast<float>(pixelStride)));
-    const hn::Rebind<std::uint8_t, decltype(df)> d8;
     const VF parallelShare = hn::Set(df, 1.0e-24f);
     const VF noSample = hn::Set(df, PROJECTION_NO_SAMPLE);
     VF initial = zero;
@@ -316,18 +339,6 @@ void CastRowsMode(const CastPlan& p, int eyeIndex, int v0, int v1, float* HWY_RE
     } else if constexpr (MODE == CastMode::MinHu) {
         initial = big;
     }
-
-    // The lanes of row r's vector at u0 that are pixels of the row and in the cast mask.
-    const auto castLanes = [&](int r, int u0) HWY_ATTR {
-        const auto inRow = hn::FirstN(df, static_cast<std::size_t>(p.width - u0));
-        if (castMask == nullptr) {
-            return inRow;
-        }
-        const std::uint8_t* flags = castMask + static_cast<std::size_t>(v0 + r) * p.width + u0;
-        const auto flagged =
-            hn::RebindMask(df, hn::Ne(hn::PromoteTo(di, hn::LoadU(d8, flags)), hn::Zero(di)));
-        return hn::And(inRow, flagged);
-    };
 
     // Set-up: each pixel's ray tables and plane range.
     float bandLo = BIG, bandHi = -BIG;
@@ -343,17 +354,22 @@ void CastRowsMode(const CastPlan& p, int eyeIndex, int v0, int v1, float* HWY_RE
         for (int k = 0; k < rowVectors; ++k) {
             const int u0 = k * lanes;
             const std::size_t at = static_cast<std::size_t>(r) * stride + static_cast<std::size_t>(u0);
-            const VF uc = hn::Add(laneStride, hn::Set(df, static_cast<float>(u0 * pixelStride) + 0.5f));
+            const std::size_t vec = static_cast<std::size_t>(r) * rowVectors + static_cast<std::size_t>(k);
+            if (u0 >= rowPixels(r)) {
+                band.vecLo[vec] = BIG;  // a packed row's vectors past its pixels: nothing
+                band.vecHi[vec] = -BIG;
+                continue;
+            }
+            const VF uc =
+                packed ? hn::Add(hn::ConvertTo(df, hn::LoadU(di, &band.columns[at])), hn::Set(df, 0.5f))
+                       : hn::Add(laneStride, hn::Set(df, static_cast<float>(u0 * pixelStride) + 0.5f));
             const VF dx = hn::MulAdd(uc, stepUx, rowX);
             const VF dy = hn::MulAdd(uc, stepUy, rowY);
             const VF dzv = hn::MulAdd(uc, stepUz, rowZ);
             const VF len2 = hn::MulAdd(dx, dx, hn::MulAdd(dy, dy, hn::Mul(dzv, dzv)));
-            // Rays parallel to the planes (|d.z| <= 1e-12 |d|) and lanes past the row's end have no
-            // tables; lanes out of the cast mask keep theirs (the row path reads a row's y from its
-            // first lane, the general path a chunk's footprint from its corners) but no planes.
+            // Rays parallel to the planes (|d.z| <= 1e-12 |d|) and lanes past the row's end: none.
             const auto live = hn::And(hn::Gt(hn::Mul(dzv, dzv), hn::Mul(parallelShare, len2)),
-                                      hn::FirstN(df, static_cast<std::size_t>(p.width - u0)));
-            const auto cast = hn::And(live, castLanes(r, u0));
+                                      hn::FirstN(df, static_cast<std::size_t>(rowPixels(r) - u0)));
             const VF invZ = hn::Div(one, dzv);
             const VF qx = hn::Mul(dx, invZ), qy = hn::Mul(dy, invZ);
             const VF sxv = hn::MulAdd(uc, stepUx, screenX);
@@ -368,8 +384,8 @@ void CastRowsMode(const CastPlan& p, int eyeIndex, int v0, int v1, float* HWY_RE
             const auto upZ = hn::Gt(dzv, zero);
             VF mLo = hn::Max(hn::Max(xLo, yLo), hn::Max(hn::IfThenElse(upZ, frontLo, negBig), zero));
             VF mHi = hn::Min(hn::Min(xHi, yHi), hn::Min(hn::IfThenElse(upZ, big, frontHi), lastM));
-            mLo = hn::IfThenElse(cast, hn::Ceil(mLo), big);
-            mHi = hn::IfThenElse(cast, hn::Floor(mHi), negBig);
+            mLo = hn::IfThenElse(live, hn::Ceil(mLo), big);
+            mHi = hn::IfThenElse(live, hn::Floor(mHi), negBig);
             // Lanes without samples still compute addresses (masked out later): zero their tables so
             // that no NaN (0 / 0 of a parallel ray) can reach the float -> int conversion.
             hn::StoreU(hn::IfThenElseZero(live, ax), df, &band.ax[at]);
@@ -383,7 +399,6 @@ void CastRowsMode(const CastPlan& p, int eyeIndex, int v0, int v1, float* HWY_RE
             hn::StoreU(one, df, &band.weight[at]);
             const float lo = hn::GetLane(hn::MinOfLanes(df, mLo));
             const float hi = hn::GetLane(hn::MaxOfLanes(df, mHi));
-            const std::size_t vec = static_cast<std::size_t>(r) * rowVectors + static_cast<std::size_t>(k);
             band.vecLo[vec] = lo;
             band.vecHi[vec] = hi;
             if (lo <= hi) {
@@ -561,7 +576,8 @@ void CastRowsMode(const CastPlan& p, int eyeIndex, int v0, int v1, float* HWY_RE
                     continue;
                 }
                 const int uA = c0 * lanes, uB = std::min(c1 * lanes, p.width) - 1;
-                const bool convex = footprintIsConvex(e, pixelStride, v0, v0 + rows - 1, uA, uB);
+                // A packed chunk is no rectangle of pixels: it reads the volume.
+                const bool convex = !packed && footprintIsConvex(e, pixelStride, v0, v0 + rows - 1, uA, uB);
                 // How each plane of the pass is read: skipped (no ray of the chunk meets the volume
                 // there), from its scratch (built first, all of them), or from the volume.
                 enum class Read { Skip, Scratch, Volume };
@@ -629,7 +645,7 @@ void CastRowsMode(const CastPlan& p, int eyeIndex, int v0, int v1, float* HWY_RE
     // The results.
     for (int r = 0; r < rows; ++r) {
         float* HWY_RESTRICT row = out + static_cast<std::size_t>(v0 + r) * p.width;
-        for (int k = 0; k < rowVectors; ++k) {
+        for (int k = 0; k < rowVectors && k * lanes < rowPixels(r); ++k) {
             const int u0 = k * lanes;
             const std::size_t at = static_cast<std::size_t>(r) * stride + static_cast<std::size_t>(u0);
             const VF acc = hn::LoadU(df, &band.acc[at]);
@@ -640,9 +656,15 @@ void CastRowsMode(const CastPlan& p, int eyeIndex, int v0, int v1, float* HWY_RE
                 const VF acc2 = hn::LoadU(df, &band.acc2[at]);
                 result = hn::IfThenElse(hn::Gt(acc2, zero), hn::Div(acc, acc2), noSample);
             }
-            const int count = std::min(lanes, p.width - u0);
-            if (castMask != nullptr) {
-                hn::BlendedStore(result, castLanes(r, u0), df, row + u0);
+            const int count = std::min(lanes, rowPixels(r) - u0);
+            if (packed) {
+                // Back to the pixels the lanes were packed from.
+                float values[64];
+                hn::StoreU(result, df, values);
+                const int32_t* cols = &band.columns[at];
+                for (int l = 0; l < count; ++l) {
+                    row[cols[l]] = values[l];
+                }
             } else if (count == lanes) {
                 hn::StoreU(result, df, row + u0);
             } else {

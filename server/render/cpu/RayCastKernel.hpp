@@ -13,14 +13,11 @@
 namespace slabcast::render::cpu {
 
 // out: the eye's width x height image, row-major; only rows [v0, v1) are written.
-// castMask (optional): the eye's width x height flags, row-major, readable CAST_MASK_PADDING bytes past
-// its end; only pixels whose flag is not 0 are cast and written (the others of out are left as they
-// are), and a vector of pixels with none costs its set-up only.
+// castMask (optional): the eye's width x height flags, row-major; only pixels whose flag is not 0
+// are cast and written (the others of out are left as they are), each row's packed into as few
+// vectors as they fill.
 void castRows(const CastPlan& plan, int eye, int v0, int v1, float* out,
               const std::uint8_t* castMask = nullptr);
-
-// Bytes a cast mask must be readable past its last pixel (a vector's lanes past a row's end).
-inline constexpr int CAST_MASK_PADDING = 64;
 
 // The SIMD target castRows runs on, e.g. "AVX3" (AVX-512) or "AVX2".
 std::string kernelTarget();
