@@ -456,7 +456,8 @@ std::vector<RenderService::Job> RenderService::pickJobs(Worker& w, Clock::time_p
         const StreamSettings& s = slot.request.settings;
         if (c.quality == Quality::Interactive) {
             const InteractiveQuality::Target target{s.interactiveTargetMs, s.maxErrorCounts};
-            render::QualitySetting setting{s.interactiveScale, s.interactivePlaneStep};
+            render::QualitySetting setting{s.interactiveScale, s.interactivePlaneStep,
+                                           s.interactiveRefineCounts};
             const std::vector<double> errors = mCalibration[slot.request.volumeIndex].errors(mLadder);
             if (target.any()) {
                 job.ladderStep = slot.quality.pick(mLadder, target, errors);
@@ -468,6 +469,7 @@ std::vector<RenderService::Job> RenderService::pickJobs(Worker& w, Clock::time_p
                 job.errorCounts = errors[static_cast<std::size_t>(job.ladderStep)];
             }
             job.effectiveView = render::applySetting(slot.request.view, setting);
+            job.renderOptions = render::renderOptions(setting);
             job.encoding = s.interactiveEncoding;
         } else {
             job.encoding = s.finalEncoding;
@@ -475,8 +477,12 @@ std::vector<RenderService::Job> RenderService::pickJobs(Worker& w, Clock::time_p
         job.jpegQuality = job.encoding == Encoding::Jpeg ? s.jpegQuality : 0;
         job.calibrationKey =
             std::to_string(slot.request.volumeIndex) + "|" + proto::viewToJson(slot.request.view).dump();
+        // A refined pair has the view's size: the key tells it from the accurate render of the view.
         job.renderKey =
-            std::to_string(slot.request.volumeIndex) + "|" + proto::viewToJson(job.effectiveView).dump();
+            std::to_string(slot.request.volumeIndex) + "|" + proto::viewToJson(job.effectiveView).dump() +
+            (job.renderOptions.refines() ? "|r" + std::to_string(job.renderOptions.refineScale) + "x" +
+                                               std::to_string(job.renderOptions.refineCounts)
+                                         : "");
         job.encodeKey = job.renderKey + "|" + std::to_string(static_cast<int>(job.encoding)) + "|" +
                         std::to_string(job.jpegQuality) + "|" + (c.quality == Quality::Final ? "f" : "i");
         return job;
@@ -646,8 +652,8 @@ void RenderService::renderLoop(Worker& w) {
                 const auto injected = mOptions.faults ? mOptions.faults->beforeRender(w.index) : std::nullopt;
                 auto r = !id        ? proto::Result<payload::StereoPair>(id.error())
                          : injected ? proto::Result<payload::StereoPair>(*injected)
-                                    : w.renderer->render(id.value(), job.effectiveView,
-                                                         render::RenderOptions{}, &work.stats);
+                                    : w.renderer->render(id.value(), job.effectiveView, job.renderOptions,
+                                                         &work.stats);
                 const auto dt = Clock::now() - t0;
                 w.metrics->busyNs +=
                     static_cast<uint64_t>(std::chrono::duration_cast<std::chrono::nanoseconds>(dt).count());

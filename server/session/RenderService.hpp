@@ -201,6 +201,7 @@ class RenderService {
         SessionRequest request;
         std::shared_ptr<const volume::Volume> volume;  // held by the store when picked
         proto::View effectiveView;                     // the view as rendered (interactive scale applied)
+        render::RenderOptions renderOptions;           // a fixed refined setting's (else the defaults)
         std::string renderKey;
         std::string encodeKey;
         proto::Encoding encoding = proto::Encoding::Raw;
