@@ -29,13 +29,12 @@ proto::Result<QualityLadder> QualityLadder::fromBenchJson(const nlohmann::json& 
     QualityLadder l;
     try {
         for (const auto& row : q.at("settings")) {
-            // A refined row (cpu's refine_counts) is rendered through RenderOptions, which the render
-            // service does not set: not a step the server can take.
-            if (row.at("variant") != backend || row.at("encoding") != "raw" || row.at("bits") != 8 ||
-                row.value("refine_counts", 0) > 0) {
+            if (row.at("variant") != backend || row.at("encoding") != "raw" || row.at("bits") != 8) {
                 continue;
             }
-            const render::QualitySetting s{row.at("scale").get<int>(), row.at("plane_step").get<int>()};
+            // refine_counts: the cpu backend's refined rows (only its own variant has them).
+            const render::QualitySetting s{row.at("scale").get<int>(), row.at("plane_step").get<int>(),
+                                           row.value("refine_counts", 0)};
             if (!s.accurate() && !row.at("on_front").get<bool>()) {
                 continue;
             }
@@ -75,6 +74,7 @@ nlohmann::json QualityLadder::toJson() const {
         out.push_back({{"setting", render::name(s.setting)},
                        {"scale", s.setting.scale},
                        {"plane_step", s.setting.planeStep},
+                       {"refine_counts", s.setting.refineCounts},
                        {"relative_cost", s.relativeCost},
                        {"mean_error_counts", s.meanErrorCounts},
                        {"max_error_counts", s.maxErrorCounts},
