@@ -32,7 +32,9 @@ proto::Result<QualityLadder> QualityLadder::fromBenchJson(const nlohmann::json& 
             if (row.at("variant") != backend || row.at("encoding") != "raw" || row.at("bits") != 8) {
                 continue;
             }
-            const render::QualitySetting s{row.at("scale").get<int>(), row.at("plane_step").get<int>()};
+            // refine_counts: the cpu backend's refined rows (only its own variant has them).
+            const render::QualitySetting s{row.at("scale").get<int>(), row.at("plane_step").get<int>(),
+                                           row.value("refine_counts", 0)};
             if (!s.accurate() && !row.at("on_front").get<bool>()) {
                 continue;
             }
@@ -72,6 +74,7 @@ nlohmann::json QualityLadder::toJson() const {
         out.push_back({{"setting", render::name(s.setting)},
                        {"scale", s.setting.scale},
                        {"plane_step", s.setting.planeStep},
+                       {"refine_counts", s.setting.refineCounts},
                        {"relative_cost", s.relativeCost},
                        {"mean_error_counts", s.meanErrorCounts},
                        {"max_error_counts", s.maxErrorCounts},

@@ -23,3 +23,5 @@ add_test(NAME GlDeviceTest COMMAND GlDeviceTest)
 set_tests_properties(GlDeviceTest PROPERTIES LABELS gpu TIMEOUT 300 SKIP_RETURN_CODE 77)
 # The GL cast's screen rectangle against a per-pixel walk of the slab's planes (no GL).
 slabcast_add_gtest(SlabScreenRectTest SOURCES SlabScreenRectTest.cpp LIBS slabcast::render LABELS unit render)
+# The CPU renderer's adaptive refinement against its own accurate render (exact where it casts).
+slabcast_add_gtest(RefinedRenderTest SOURCES RefinedRenderTest.cpp LIBS slabcast::render LABELS unit render TIMEOUT 300)
