@@ -15,6 +15,8 @@ mkdir -p "$build"
 CC=clang-14 CXX=clang++-14 cmake -S "$root" -B "$build" -DCMAKE_BUILD_TYPE=RelWithDebInfo -DSLABCAST_FUZZ=ON \
   -DSLABCAST_BUILD_TESTS=OFF "${launcher[@]}" > "$build/configure.log" 2>&1 || { cat "$build/configure.log"; exit 1; }
 cmake --build "$build" -j "$(nproc)" --target slabcast_fuzzers
+# SLABCAST_STAGE_BUILD_ONLY=1: build only (run-all.sh builds the stages ahead of their turn).
+[ "${SLABCAST_STAGE_BUILD_ONLY:-0}" = 1 ] && exit 0
 
 work=$(mktemp -d /tmp/slabcast-fuzz.XXXXXX)
 # Leaks inside libraries (teem), each with its reason, are in lsan.supp; ours fail the target.

@@ -56,6 +56,12 @@ built=$SECONDS
 # The CPU the build took (all children, user and system): what it costs on an idle machine.
 times > "$build/build-times.txt"
 build_cpu=$(tail -1 "$build/build-times.txt")
+# SLABCAST_STAGE_BUILD_ONLY=1: configure and build, run nothing (run-all.sh builds the stages ahead,
+# behind the plain suite's tests).
+if [ "${SLABCAST_STAGE_BUILD_ONLY:-0}" = 1 ]; then
+  echo "sanitizers.sh $kind: built in $((built - start)) s (CPU user/system: $build_cpu)"
+  exit 0
+fi
 cd "$build"
 status=0
 ctest --output-on-failure "${tests[@]}" -j "$(nproc)" --timeout 900 || status=$?
