@@ -23,8 +23,12 @@ timed() {
   timings+=("$(printf '%-8s %5d s' "$name" $((SECONDS - start)))")
 }
 
+# -g1 (line tables: file and line in every backtrace and sanitizer report, no variable locations)
+# instead of RelWithDebInfo's -g: it takes 41 % less compile CPU (server/net/StreamServer.cpp: 7.8
+# against 13.2 s), and the test build needs no more.
 plain_build() {
-  cmake -S "$root" -B "$build" -DCMAKE_BUILD_TYPE=RelWithDebInfo -DSLABCAST_WERROR=ON
+  cmake -S "$root" -B "$build" -DCMAKE_BUILD_TYPE=RelWithDebInfo -DSLABCAST_WERROR=ON \
+    -DCMAKE_CXX_FLAGS_RELWITHDEBINFO="-O2 -g1 -DNDEBUG" -DCMAKE_C_FLAGS_RELWITHDEBINFO="-O2 -g1 -DNDEBUG"
   cmake --build "$build" -j "$(nproc)"
 }
 

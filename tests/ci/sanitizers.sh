@@ -31,7 +31,8 @@ case "$kind" in
   tsan)
     build=${2:-$root/build-tsan}
     sanitize=thread
-    flags=()
+    # Line tables only, as the plain build in run-all.sh: 41 % less compile CPU than -g.
+    flags=(-DCMAKE_CXX_FLAGS_RELWITHDEBINFO="-O2 -g1 -DNDEBUG" -DCMAKE_C_FLAGS_RELWITHDEBINFO="-O2 -g1 -DNDEBUG")
     # Chosen by measurement (tests/run-all.sh's comment): the threaded code and the tests that
     # drive it through the real server process.
     targets=(slabcast-server slabcast-load slabcast-render StreamServerTest LoadToolTest SoakTest

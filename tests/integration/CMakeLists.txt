@@ -1,7 +1,7 @@
 # Integration tests: the real slabcast-server process on 127.0.0.1, real libwebsockets clients.
 pkg_check_modules(LWS REQUIRED IMPORTED_TARGET libwebsockets)
 
-add_library(slabcast_test_net STATIC ServerProcess.cpp TestClient.cpp)
+add_library(slabcast_test_net STATIC HandshakeStorm.cpp ServerProcess.cpp TestClient.cpp)
 target_include_directories(slabcast_test_net PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
 target_link_libraries(slabcast_test_net
   PUBLIC slabcast::proto GTest::gtest nlohmann_json::nlohmann_json Threads::Threads

@@ -10,6 +10,7 @@
 
 #include <gtest/gtest.h>
 
+#include "HandshakeStorm.hpp"
 #include "IntegrationSupport.hpp"
 #include "ServerProcess.hpp"
 
@@ -311,6 +312,51 @@ TEST(StreamServer, ViewsOverTheRateAreMergedAndTheLastAlwaysComes) {
         limited += reply->value("code", "") == "rate_limited";
     }
     EXPECT_GE(limited, 1);
+}
+
+// 300 handshakes at once against the default limit of 32 sessions, while a session streams: the
+// server stays up, keeps serving that session, accepts up to its limit and answers every other
+// handshake with 503 and the reason; when the storm's sockets close, their sessions are freed.
+TEST(StreamServer, ThreeHundredHandshakesAtOnce) {
+    ServerProcess server(BASE_ARGS);
+    ASSERT_GT(server.port(), 0);
+    auto streaming = openRawFinalSession(server.port());
+    ASSERT_TRUE(streaming);
+    constexpr int STORM = 300;
+    int accepted = 0, full = 0;
+    {
+        HandshakeStorm storm(server.port(), STORM);
+        for (const auto& answer : storm.answers(120s)) {
+            if (answer.status == 101) {
+                ++accepted;
+            } else {
+                EXPECT_EQ(answer.status, 503) << answer.reason;
+                EXPECT_NE(answer.reason.find("the server is full: all 32 sessions"), std::string::npos)
+                    << answer.reason;
+                full += answer.status == 503;
+            }
+        }
+        EXPECT_EQ(accepted, 31) << "32 sessions, one of them the streaming one";
+        EXPECT_EQ(full, STORM - accepted);
+        // The storm's sessions are still open: the streaming session is served all the same.
+        const json patch = {{"image", {{"width", 48}, {"height", 40}}}, {"window", {{"level", 123}}}};
+        streaming->sendJson({{"type", "view"}, {"seq", 1}, {"view", patch}});
+        auto pair = waitFinal(*streaming, 1);
+        ASSERT_TRUE(pair) << "the streaming session got no pair during the storm";
+        ExpectedRenders expected;
+        proto::View want = viewFrom(SMALL_VIEW);
+        ASSERT_TRUE(proto::applyViewPatch(want, patch).hasValue());
+        EXPECT_EQ(pair->images.left.pixels, expected.render(want).left.pixels);
+        EXPECT_EQ(metric(server.port(), "slabcast_refused_full_total"), static_cast<uint64_t>(full));
+    }
+    // The storm's sockets are closed: their sessions go, and a new client is let in.
+    std::unique_ptr<TestClient> after;
+    const auto deadline = std::chrono::steady_clock::now() + 30s;
+    while (!after && std::chrono::steady_clock::now() < deadline) {
+        after = TestClient::connect(server.port());
+    }
+    ASSERT_TRUE(after) << "no session after the storm's sockets closed";
+    EXPECT_EQ(after->nextJson()->at("type"), "hello");
 }
 
 TEST(StreamServer, SameStateIsRenderedOnceForTwoClients) {
