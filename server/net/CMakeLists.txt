@@ -6,7 +6,9 @@ find_package(spdlog CONFIG REQUIRED)
 # The protocol without the socket (SessionProtocol): no libwebsockets, so its unit tests need none.
 add_library(slabcast_net_protocol STATIC SessionProtocol.cpp)
 add_library(slabcast::net_protocol ALIAS slabcast_net_protocol)
-target_include_directories(slabcast_net_protocol PUBLIC ${CMAKE_SOURCE_DIR}/server)
+# Both libraries of this folder export its headers but the socket side's own two.
+set(net_private_headers StaticFiles.hpp Connection.hpp)
+slabcast_export_headers(slabcast_net_protocol net PRIVATE ${net_private_headers})
 target_link_libraries(slabcast_net_protocol
   PUBLIC slabcast::session
   PRIVATE slabcast_warnings)
@@ -15,7 +17,7 @@ add_library(slabcast_net STATIC
   StaticFiles.cpp
   StreamServer.cpp)
 add_library(slabcast::net ALIAS slabcast_net)
-slabcast_export_headers(slabcast_net net PRIVATE StaticFiles.hpp Connection.hpp)
+slabcast_export_headers(slabcast_net net PRIVATE ${net_private_headers})
 target_link_libraries(slabcast_net
   PUBLIC slabcast::net_protocol slabcast::session
   PRIVATE PkgConfig::LWS spdlog::spdlog slabcast_warnings)
