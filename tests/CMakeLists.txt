@@ -42,3 +42,8 @@ add_subdirectory(deploy)
 # clone without its history) are clang-formatted (skipped, exit 77, without clang-format-14).
 add_test(NAME FormatCheck COMMAND ${CMAKE_SOURCE_DIR}/tests/support/check-format.sh ${CMAKE_SOURCE_DIR})
 set_tests_properties(FormatCheck PROPERTIES LABELS "unit;static" TIMEOUT 120 SKIP_RETURN_CODE 77)
+# No translation unit has server/ (or the source root) on its include path: each library exports its
+# own public headers (cmake/ExportHeaders.cmake).
+add_test(NAME IncludePathsCheck
+         COMMAND ${CMAKE_SOURCE_DIR}/tests/support/check-include-paths.sh ${CMAKE_SOURCE_DIR} ${CMAKE_BINARY_DIR})
+set_tests_properties(IncludePathsCheck PROPERTIES LABELS "unit;static" TIMEOUT 60)
