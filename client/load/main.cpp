@@ -88,6 +88,7 @@ int main(int argc, char** argv) {
     app.add_flag("--no-interactive", noInteractive, "Ask for final-quality pairs only");
     double interactiveTargetMs = 0, maxErrorCounts = -1;
     int interactivePlaneStep = 0;
+    int interactiveRefineCounts = 0;
     app.add_option("--interactive-target-ms", interactiveTargetMs,
                    "Adaptive interactive quality: a frame-time target (settings interactive_target_ms)")
         ->check(CLI::Range(1.0, 10000.0));
@@ -102,6 +103,9 @@ int main(int argc, char** argv) {
     app.add_option("--interactive-plane-step", interactivePlaneStep,
                    "Interactive pairs cast every k-th plane")
         ->check(CLI::Range(1, 8));
+    app.add_option("--interactive-refine-counts", interactiveRefineCounts,
+                   "Interactive pairs refined at this many display counts (cpu; with --interactive-scale)")
+        ->check(CLI::Range(1, 255));
     app.add_flag("--print-views", printViews,
                  "Print the view patches the run would send, as JSON lines, and exit (no server needed; "
                  "for slabcast-render --bench-views)");
@@ -181,6 +185,9 @@ int main(int argc, char** argv) {
     }
     if (interactivePlaneStep > 0) {
         o.settings["interactive_plane_step"] = interactivePlaneStep;
+    }
+    if (interactiveRefineCounts > 0) {
+        o.settings["interactive_refine_counts"] = interactiveRefineCounts;
     }
     if (soakOption->count() > 0) {
         soak.load = o;

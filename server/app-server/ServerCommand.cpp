@@ -215,6 +215,11 @@ int runServerCommand(int argc, char** argv) {
     app.add_option("--interactive-plane-step", config.defaults.interactivePlaneStep,
                    "Default plane step of interactive pairs (every k-th plane), without a target")
         ->check(CLI::Range(1, 8));
+    app.add_option("--interactive-refine-counts", config.defaults.interactiveRefineCounts,
+                   "Default refinement of interactive pairs, without a target (cpu: full size, a grid of "
+                   "every --interactive-scale-th pixel, exact casts where it spreads over this many "
+                   "display counts; 0: off)")
+        ->check(CLI::Range(0, 255));
     app.add_option("--interactive-target-ms", interactiveTargetMs,
                    "Default frame-time target of interactive pairs (adaptive quality; 0: none, the fixed "
                    "--interactive-scale and --interactive-plane-step)")
@@ -284,8 +289,10 @@ int runServerCommand(int argc, char** argv) {
     config.defaults.finalEncoding = *proto::encodingFromName(finalEncoding);
     config.defaults.interactiveEncoding = *proto::encodingFromName(interactiveEncoding);
     config.defaults.interactive = !noInteractive;
-    // A fixed --interactive-scale or --interactive-plane-step without a target means the fixed setting.
-    if ((app.count("--interactive-scale") + app.count("--interactive-plane-step")) > 0 &&
+    // A fixed --interactive-scale, --interactive-plane-step or --interactive-refine-counts without a
+    // target means the fixed setting.
+    if ((app.count("--interactive-scale") + app.count("--interactive-plane-step") +
+         app.count("--interactive-refine-counts")) > 0 &&
         app.count("--interactive-target-ms") == 0) {
         interactiveTargetMs = 0;
     }

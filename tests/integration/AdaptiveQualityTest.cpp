@@ -261,3 +261,67 @@ TEST(AdaptiveQuality, TheAccurateStepInALossyInteractiveEncodingReportsItsMeasur
 
 }  // namespace
 }  // namespace slabcast::testing
+
+namespace slabcast::testing {
+namespace {
+
+// interactive_refine_counts through the settings message and the server's flag: the settings reply
+// echoes it, and the cpu server's interactive pairs are then full size (refined, not upscaled) and
+// within the threshold-bounded error of the float64 reference (RefinedRenderTest holds the renderer
+// itself to its exact-where-cast rule).
+TEST(AdaptiveQuality, RefinedInteractivePairsAreFullSizeAndNearTheReference) {
+    ServerProcess server({"--volume", SMALL_PHANTOM, "--backend", "cpu", "--idle-final-ms", "2000",
+                          "--interactive-scale", "2", "--interactive-refine-counts", "8"});
+    ASSERT_GT(server.port(), 0);
+    auto client = TestClient::connect(server.port());
+    ASSERT_TRUE(client);
+    auto hello = client->nextJson();
+    ASSERT_TRUE(hello);
+    EXPECT_EQ(hello->at("defaults").at("interactive_refine_counts"), 8);
+    client->sendJson({{"type", "settings"}, {"encoding", "raw"}, {"interactive_encoding", "raw"}});
+    client->sendJson({{"type", "open"}, {"volume", SMALL_PHANTOM_ID}});
+    auto opened = client->nextJson();
+    while (opened && opened->value("type", "") == "settings") {
+        opened = client->nextJson();
+    }
+    ASSERT_TRUE(opened);
+    ASSERT_EQ(opened->at("type"), "opened") << opened->dump();
+    ASSERT_TRUE(waitFinal(*client, 0));
+    const json patch = {{"image", {{"width", 64}, {"height", 48}}}, {"slab", {{"center_mm", 3.0}}}};
+    client->sendJson({{"type", "view"}, {"seq", 1}, {"view", patch}});
+    std::optional<DecodedPair> interactive;
+    for (int i = 0; i < 20 && !interactive; ++i) {
+        auto m = client->nextPair(std::chrono::seconds(30));
+        ASSERT_TRUE(m) << "no pair for the view";
+        auto pair = decodePair(*m);
+        ASSERT_TRUE(pair);
+        if (!pair->header.isFinal() && pair->header.seq == 1) {
+            interactive = std::move(pair);
+        }
+    }
+    ASSERT_TRUE(interactive) << "no interactive pair for seq 1";
+    EXPECT_EQ(interactive->header.width, 64u) << "a refined pair is full size";
+    EXPECT_EQ(interactive->header.height, 48u);
+    ExpectedRenders expected;
+    proto::View want = viewFrom(json::object());
+    ASSERT_TRUE(proto::applyViewPatch(want, patch).hasValue());
+    const payload::GreyImage& ref = expected.render(want).left;
+    const payload::GreyImage& got = interactive->images.left;
+    ASSERT_EQ(got.pixels.size(), ref.pixels.size());
+    double sum = 0;
+    for (std::size_t i = 0; i < ref.pixels.size(); ++i) {
+        sum += std::abs(int(got.pixels[i]) - int(ref.pixels[i]));
+    }
+    EXPECT_LE(sum / static_cast<double>(ref.pixels.size()), 8.0)
+        << "mean error of the refined pair against the reference";
+    client->sendJson({{"type", "settings"}, {"interactive_refine_counts", 0}});
+    auto reply = client->nextJson();
+    while (reply && reply->value("type", "") != "settings") {
+        reply = client->nextJson();
+    }
+    ASSERT_TRUE(reply);
+    EXPECT_EQ(reply->at("interactive_refine_counts"), 0);
+}
+
+}  // namespace
+}  // namespace slabcast::testing
