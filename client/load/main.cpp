@@ -89,6 +89,7 @@ int main(int argc, char** argv) {
     double interactiveTargetMs = 0, maxErrorCounts = -1;
     int interactivePlaneStep = 0;
     int interactiveRefineCounts = 0;
+    bool interactiveSliceKnots = false;
     app.add_option("--interactive-target-ms", interactiveTargetMs,
                    "Adaptive interactive quality: a frame-time target (settings interactive_target_ms)")
         ->check(CLI::Range(1.0, 10000.0));
@@ -106,6 +107,8 @@ int main(int argc, char** argv) {
     app.add_option("--interactive-refine-counts", interactiveRefineCounts,
                    "Interactive pairs refined at this many display counts (cpu; with --interactive-scale)")
         ->check(CLI::Range(1, 255));
+    app.add_flag("--interactive-slice-knots", interactiveSliceKnots,
+                 "Interactive pairs sample each slice once (cpu; settings interactive_slice_knots)");
     app.add_flag("--print-views", printViews,
                  "Print the view patches the run would send, as JSON lines, and exit (no server needed; "
                  "for slabcast-render --bench-views)");
@@ -188,6 +191,9 @@ int main(int argc, char** argv) {
     }
     if (interactiveRefineCounts > 0) {
         o.settings["interactive_refine_counts"] = interactiveRefineCounts;
+    }
+    if (interactiveSliceKnots) {
+        o.settings["interactive_slice_knots"] = true;
     }
     if (soakOption->count() > 0) {
         soak.load = o;

@@ -18,6 +18,7 @@ struct CommonOptions {
     int size = 512;                           // image width and height per eye
     double secondsPerCell = 0.6;              // timing limit per measured cell
     bool quick = false;
+    std::string mode = "mip";  // quality: the projection measured (mip, minip, mean)
 };
 
 int runQuality(CommonOptions options);

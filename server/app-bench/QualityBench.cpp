@@ -96,6 +96,14 @@ std::vector<PairSetting> settingsFor(bool primary, bool refines) {
              {render::QualitySetting{2, 1, 4}, {2, 1, 8}, {2, 1, 16}, {4, 1, 8}, {4, 1, 4}, {2, 2, 8}}) {
             out.push_back({q});
         }
+        // Slice knots, alone and with refinement and scale.
+        for (render::QualitySetting q : {render::QualitySetting{1, 1, 0, true},
+                                         {2, 1, 8, true},
+                                         {4, 1, 8, true},
+                                         {4, 1, 16, true},
+                                         {2, 1, 0, true}}) {
+            out.push_back({q});
+        }
     }
     return out;
 }
@@ -218,7 +226,7 @@ void writeCsv(const std::filesystem::path& path, const std::vector<SettingResult
     std::ofstream csv(path);
     csv << "variant,setting,scale,plane_step,encoding,jpeg_quality,bits,window,planes,rotated,max_counts,"
            "mean_abs_counts,rmse_counts,psnr_db,ssim,share_over_1_count,pairs_per_s,cpu_ms_per_pair,on_"
-           "front,refine_counts\n";
+           "front,refine_counts,slice_knots\n";
     for (const SettingResult& r : results) {
         for (const CellResult& c : r.cells) {
             double pps = 0, cpuMs = 0;
@@ -234,7 +242,7 @@ void writeCsv(const std::filesystem::path& path, const std::vector<SettingResult
                 << (c.rotated ? 1 : 0) << "," << c.error.maxCounts << "," << c.error.meanAbsCounts << ","
                 << c.error.rmseCounts << "," << reportedPsnr(c.error.psnrDb) << "," << c.error.ssim << ","
                 << c.error.shareOver1 << "," << pps << "," << cpuMs << "," << (r.onFront ? 1 : 0) << ","
-                << r.setting.q.refineCounts << "\n";
+                << r.setting.q.refineCounts << "," << (r.setting.q.slicePlanes ? 1 : 0) << "\n";
         }
     }
 }
@@ -307,9 +315,12 @@ int runQuality(CommonOptions o) {
         return 1;
     }
     std::vector<Geometry> geometries = {{9, false}, {9, true}, {45, false}, {45, true}};
+    const proto::ProjectionMode mode = o.mode == "mean"    ? proto::ProjectionMode::Mean
+                                       : o.mode == "minip" ? proto::ProjectionMode::MinIp
+                                                           : proto::ProjectionMode::Mip;
     auto viewAt = [&](const Window& w, const Geometry& g, int bits) {
-        proto::View v = app::paperSlabView(proto::View::defaults(), vol.spacingMm.z, g.planes, g.rotated,
-                                           proto::ProjectionMode::Mip);
+        proto::View v =
+            app::paperSlabView(proto::View::defaults(), vol.spacingMm.z, g.planes, g.rotated, mode);
         v.image.width = v.image.height = o.size;
         v.image.bits = bits;
         v.window = {w.level, w.width};
@@ -330,9 +341,9 @@ int runQuality(CommonOptions o) {
         return &it->second;
     };
 
-    std::printf("# slabcast-bench quality: %s (%dx%dx%d, %.2fx%.2fx%.2f mm), %dx%d per eye, stereo, mip\n",
+    std::printf("# slabcast-bench quality: %s (%dx%dx%d, %.2fx%.2fx%.2f mm), %dx%d per eye, stereo, %s\n",
                 o.volume.c_str(), vol.dims.x, vol.dims.y, vol.dims.z, vol.spacingMm.x, vol.spacingMm.y,
-                vol.spacingMm.z, o.size, o.size);
+                vol.spacingMm.z, o.size, o.size, o.mode.c_str());
     std::vector<SettingResult> results;
     nlohmann::json renderers = nlohmann::json::array();
     for (const std::string& label : labels) {
@@ -487,6 +498,7 @@ int runQuality(CommonOptions o) {
                         {"scale", r.setting.q.scale},
                         {"plane_step", r.setting.q.planeStep},
                         {"refine_counts", r.setting.q.refineCounts},
+                        {"slice_knots", r.setting.q.slicePlanes},
                         {"encoding", proto::encodingName(r.setting.encoding)},
                         {"jpeg_quality", r.setting.jpegQuality},
                         {"bits", r.setting.bits},
@@ -503,10 +515,10 @@ int runQuality(CommonOptions o) {
     const std::filesystem::path dir = o.out;
     std::error_code ec;
     std::filesystem::create_directories(dir, ec);
-    const nlohmann::json doc = {
-        {"bench", "quality"},        {"volume", o.volume}, {"dims", {vol.dims.x, vol.dims.y, vol.dims.z}},
-        {"image", {o.size, o.size}}, {"quick", o.quick},   {"renderers", renderers},
-        {"settings", rows}};
+    const nlohmann::json doc = {{"bench", "quality"},        {"mode", o.mode},
+                                {"volume", o.volume},        {"dims", {vol.dims.x, vol.dims.y, vol.dims.z}},
+                                {"image", {o.size, o.size}}, {"quick", o.quick},
+                                {"renderers", renderers},    {"settings", rows}};
     std::ofstream(dir / "quality.json") << doc.dump(2) << "\n";
     writeCsv(dir / "quality.csv", results);
     if (auto p = plotQuality(dir, results); !p) {

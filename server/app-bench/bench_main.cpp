@@ -40,6 +40,11 @@ int main(int argc, char** argv) {
     CLI::App* quality =
         app.add_subcommand("quality", "Error against the float64 reference and pairs/s of every knob");
     common(quality, "bench-out/quality");
+    quality
+        ->add_option("--mode", options.mode,
+                     "Projection measured: mip, minip or mean (the paper's averaging)")
+        ->check(CLI::IsMember({"mip", "minip", "mean"}))
+        ->capture_default_str();
     CLI::App* paper =
         app.add_subcommand("paper", "The paper's Tables 1 and 2 and its pre-render figure, per backend");
     common(paper, "bench-out/paper");

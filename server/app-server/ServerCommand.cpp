@@ -220,6 +220,9 @@ int runServerCommand(int argc, char** argv) {
                    "every --interactive-scale-th pixel, exact casts where it spreads over this many "
                    "display counts; 0: off)")
         ->check(CLI::Range(0, 255));
+    app.add_flag("--interactive-slice-knots", config.defaults.interactiveSliceKnots,
+                 "Default slice knots for interactive pairs, without a target (cpu: each slice the slab "
+                 "reads sampled once, the planes between reconstructed from it; mip, minip and mean)");
     app.add_option("--interactive-target-ms", interactiveTargetMs,
                    "Default frame-time target of interactive pairs (adaptive quality; 0: none, the fixed "
                    "--interactive-scale and --interactive-plane-step)")
@@ -289,10 +292,10 @@ int runServerCommand(int argc, char** argv) {
     config.defaults.finalEncoding = *proto::encodingFromName(finalEncoding);
     config.defaults.interactiveEncoding = *proto::encodingFromName(interactiveEncoding);
     config.defaults.interactive = !noInteractive;
-    // A fixed --interactive-scale, --interactive-plane-step or --interactive-refine-counts without a
-    // target means the fixed setting.
+    // A fixed --interactive-scale, --interactive-plane-step, --interactive-refine-counts or
+    // --interactive-slice-knots without a target means the fixed setting.
     if ((app.count("--interactive-scale") + app.count("--interactive-plane-step") +
-         app.count("--interactive-refine-counts")) > 0 &&
+         app.count("--interactive-refine-counts") + app.count("--interactive-slice-knots")) > 0 &&
         app.count("--interactive-target-ms") == 0) {
         interactiveTargetMs = 0;
     }

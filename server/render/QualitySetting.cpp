@@ -11,15 +11,19 @@ std::string describe(const QualitySetting& s) {
     if (s.planeStep > 1) {
         out += ", planes 1/" + std::to_string(s.planeStep);
     }
+    if (s.slicePlanes) {
+        out += ", slice knots";
+    }
     return out;
 }
 
 std::string name(const QualitySetting& s) {
+    const std::string knots = s.slicePlanes ? "k" : "";
     if (s.refines()) {
         return "s" + std::to_string(s.scale) + "r" + std::to_string(s.refineCounts) +
-               (s.planeStep > 1 ? "p" + std::to_string(s.planeStep) : "");
+               (s.planeStep > 1 ? "p" + std::to_string(s.planeStep) : "") + knots;
     }
-    return "s" + std::to_string(s.scale) + "p" + std::to_string(s.planeStep);
+    return "s" + std::to_string(s.scale) + "p" + std::to_string(s.planeStep) + knots;
 }
 
 proto::View applySetting(const proto::View& view, const QualitySetting& s) {
@@ -37,6 +41,7 @@ proto::View applySetting(const proto::View& view, const QualitySetting& s) {
 RenderOptions renderOptions(const QualitySetting& s, RenderOptions base) {
     base.refineScale = s.refines() ? s.scale : 1;
     base.refineCounts = s.refines() ? s.refineCounts : 0;
+    base.slicePlanes = s.slicePlanes;
     return base;
 }
 

@@ -5,7 +5,9 @@
 // plane of the slab is cast (samples_per_slice / planeStep). A third, refineCounts, is the cpu
 // backend's adaptive refinement: the image stays full size, a grid of every scale-th pixel is cast,
 // and only pixels whose grid neighbours differ by more than refineCounts display counts are cast
-// exactly, the rest interpolated (RenderOptions::refineScale, refineCounts). The server's adaptive
+// exactly, the rest interpolated (RenderOptions::refineScale, refineCounts). A fourth, slicePlanes,
+// is the cpu backend's slice knots: each slice the slab reads is sampled once and the planes between
+// are reconstructed from those samples (RenderOptions::slicePlanes). The server's adaptive
 // ladder (session/QualityLadder.hpp) and slabcast-bench (server/app-bench) apply settings through
 // applySetting and renderOptions, so the setting the bench measured is the setting the server
 // renders. Plain data.
@@ -18,17 +20,19 @@
 namespace slabcast::render {
 
 struct QualitySetting {
-    int scale = 1;         // 1, 2 or 4
-    int planeStep = 1;     // 1 .. 8
-    int refineCounts = 0;  // 0: off (scale shrinks the image); 1 .. 255: refined at scale (cpu only)
+    int scale = 1;             // 1, 2 or 4
+    int planeStep = 1;         // 1 .. 8
+    int refineCounts = 0;      // 0: off (scale shrinks the image); 1 .. 255: refined at scale (cpu only)
+    bool slicePlanes = false;  // slice knots: each slice sampled once (cpu only, cpu/SliceKnots.hpp)
 
-    bool accurate() const { return scale == 1 && planeStep == 1; }
+    bool accurate() const { return scale == 1 && planeStep == 1 && !slicePlanes; }
     bool refines() const { return refineCounts > 0 && scale > 1; }
     bool operator==(const QualitySetting&) const = default;
 };
 
-// "scale 2, planes 1/3" or "refine 1/2 at 8 counts": for tables and logs. name(): "s2p3", or "s2r8"
-// (and "s2r8p2" with a plane step), for keys and files.
+// "scale 2, planes 1/3" or "refine 1/2 at 8 counts" (", slice knots"): for tables and logs.
+// name(): "s2p3", or "s2r8" (and "s2r8p2" with a plane step), with "k" after it for slice knots
+// ("s1p1k", "s4r8k"), for keys and files.
 std::string describe(const QualitySetting& setting);
 std::string name(const QualitySetting& setting);
 

@@ -31,6 +31,12 @@ struct RenderOptions {
     int refineScale = 1;
     int refineCounts = 0;
     bool refines() const { return refineCounts > 0 && refineScale > 1; }
+    // Slice knots (QualitySetting's "k", cpu/SliceKnots.hpp), for the cpu backend: each slice the slab
+    // reads is sampled once and its planes are reconstructed from those samples, exactly for rays that
+    // do not drift between slices. mip, minip and mean; mip with falloff and the other backends render
+    // the view's planes. Bypasses the projection cache, so an accurate render never gets a knot
+    // projection.
+    bool slicePlanes = false;
 };
 
 struct RenderStats {

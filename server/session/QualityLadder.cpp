@@ -32,9 +32,9 @@ proto::Result<QualityLadder> QualityLadder::fromBenchJson(const nlohmann::json& 
             if (row.at("variant") != backend || row.at("encoding") != "raw" || row.at("bits") != 8) {
                 continue;
             }
-            // refine_counts: the cpu backend's refined rows (only its own variant has them).
+            // refine_counts and slice_knots: the cpu backend's own rows (only its variant has them).
             const render::QualitySetting s{row.at("scale").get<int>(), row.at("plane_step").get<int>(),
-                                           row.value("refine_counts", 0)};
+                                           row.value("refine_counts", 0), row.value("slice_knots", false)};
             if (!s.accurate() && !row.at("on_front").get<bool>()) {
                 continue;
             }
@@ -75,6 +75,7 @@ nlohmann::json QualityLadder::toJson() const {
                        {"scale", s.setting.scale},
                        {"plane_step", s.setting.planeStep},
                        {"refine_counts", s.setting.refineCounts},
+                       {"slice_knots", s.setting.slicePlanes},
                        {"relative_cost", s.relativeCost},
                        {"mean_error_counts", s.meanErrorCounts},
                        {"max_error_counts", s.maxErrorCounts},

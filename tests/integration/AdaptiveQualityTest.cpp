@@ -323,5 +323,75 @@ TEST(AdaptiveQuality, RefinedInteractivePairsAreFullSizeAndNearTheReference) {
     EXPECT_EQ(reply->at("interactive_refine_counts"), 0);
 }
 
+// interactive_slice_knots through the server's flag and the settings message: the hello's defaults
+// and the settings reply carry it; the interactive pair is full size and near the float64 reference
+// (SliceKnotsTest holds the renderer to exactness for parallel rays), and the final pair of the same
+// view is the accurate one (knot and accurate renders never share a render key).
+TEST(AdaptiveQuality, SliceKnotInteractivePairsAreNearTheReferenceAndFinalsExact) {
+    ServerProcess server({"--volume", SMALL_PHANTOM, "--backend", "cpu", "--idle-final-ms", "300",
+                          "--interactive-scale", "1", "--interactive-slice-knots"});
+    ASSERT_GT(server.port(), 0);
+    auto client = TestClient::connect(server.port());
+    ASSERT_TRUE(client);
+    auto hello = client->nextJson();
+    ASSERT_TRUE(hello);
+    EXPECT_EQ(hello->at("defaults").at("interactive_slice_knots"), true);
+    client->sendJson({{"type", "settings"}, {"encoding", "raw"}, {"interactive_encoding", "raw"}});
+    client->sendJson({{"type", "open"}, {"volume", SMALL_PHANTOM_ID}});
+    auto opened = client->nextJson();
+    while (opened && opened->value("type", "") == "settings") {
+        opened = client->nextJson();
+    }
+    ASSERT_TRUE(opened);
+    ASSERT_EQ(opened->at("type"), "opened") << opened->dump();
+    ASSERT_TRUE(waitFinal(*client, 0));
+    // Three samples a slice: knots sample each slice once.
+    const json patch = {{"image", {{"width", 64}, {"height", 48}}},
+                        {"slab", {{"center_mm", 3.0}, {"thickness_mm", 20.0}, {"samples_per_slice", 3}}}};
+    client->sendJson({{"type", "view"}, {"seq", 1}, {"view", patch}});
+    std::optional<DecodedPair> interactive, final;
+    for (int i = 0; i < 20 && !final; ++i) {
+        auto m = client->nextPair(std::chrono::seconds(30));
+        ASSERT_TRUE(m) << "no pair for the view";
+        auto pair = decodePair(*m);
+        ASSERT_TRUE(pair);
+        if (pair->header.seq != 1) {
+            continue;
+        }
+        (pair->header.isFinal() ? final : interactive) = std::move(pair);
+    }
+    ASSERT_TRUE(interactive) << "no interactive pair for seq 1";
+    ASSERT_TRUE(final) << "no final pair for seq 1";
+    EXPECT_EQ(interactive->header.width, 64u) << "a knot pair is full size at scale 1";
+    ExpectedRenders expected;
+    proto::View want = viewFrom(json::object());
+    ASSERT_TRUE(proto::applyViewPatch(want, patch).hasValue());
+    const payload::GreyImage& ref = expected.render(want).left;
+    const auto meanAgainstReference = [&](const payload::GreyImage& got) {
+        EXPECT_EQ(got.pixels.size(), ref.pixels.size());
+        double sum = 0;
+        for (std::size_t i = 0; i < std::min(got.pixels.size(), ref.pixels.size()); ++i) {
+            sum += std::abs(int(got.pixels[i]) - int(ref.pixels[i]));
+        }
+        return sum / static_cast<double>(std::max<std::size_t>(ref.pixels.size(), 1));
+    };
+    EXPECT_LE(meanAgainstReference(interactive->images.left), 4.0) << "the knot pair against the reference";
+    const payload::GreyImage& exact = final->images.left;
+    ASSERT_EQ(exact.pixels.size(), ref.pixels.size());
+    std::size_t over = 0;
+    for (std::size_t i = 0; i < ref.pixels.size(); ++i) {
+        over += std::abs(int(exact.pixels[i]) - int(ref.pixels[i])) > 1 ? 1 : 0;
+    }
+    EXPECT_LE(static_cast<double>(over), 0.001 * static_cast<double>(ref.pixels.size()))
+        << "the final pair is the accurate render, not the knots'";
+    client->sendJson({{"type", "settings"}, {"interactive_slice_knots", false}});
+    auto reply = client->nextJson();
+    while (reply && reply->value("type", "") != "settings") {
+        reply = client->nextJson();
+    }
+    ASSERT_TRUE(reply);
+    EXPECT_EQ(reply->at("interactive_slice_knots"), false);
+}
+
 }  // namespace
 }  // namespace slabcast::testing

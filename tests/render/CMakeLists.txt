@@ -25,3 +25,4 @@ set_tests_properties(GlDeviceTest PROPERTIES LABELS gpu TIMEOUT 300 SKIP_RETURN_
 slabcast_add_gtest(SlabScreenRectTest SOURCES SlabScreenRectTest.cpp LIBS slabcast::render LABELS unit render)
 # The CPU renderer's adaptive refinement against its own accurate render (exact where it casts).
 slabcast_add_gtest(RefinedRenderTest SOURCES RefinedRenderTest.cpp LIBS slabcast::render LABELS unit render TIMEOUT 300)
+slabcast_add_gtest(SliceKnotsTest SOURCES SliceKnotsTest.cpp LIBS slabcast::render LABELS unit render TIMEOUT 300)

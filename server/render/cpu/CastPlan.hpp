@@ -18,6 +18,11 @@ enum class CastMode {
     MeanHu,              // mean without falloff
     WeightedMeanHu,      // mean with falloff: weights relative to each ray's first valid plane
     WeightedMaxDisplay,  // mip with falloff: max w_n g(v_n), the display value in [0, 1]
+    // A slice-knot plan (SliceKnots.hpp): plane m is the slab's m-th slice, sampled once, and the
+    // slab's planes between two slices are reconstructed from the two samples.
+    KnotMaxHu,   // mip: max over each gap of its outermost planes' z interpolation (knotLo, knotHi)
+    KnotMinHu,   // minip: the same with min
+    KnotMeanHu,  // mean, with or without falloff: sum of knotWeight v / sum of knotWeight
 };
 
 // One eye. Pixel (u, v)'s ray direction is d = rayOrigin + (u + 0.5) stepU + (v + 0.5) stepV (mm,
@@ -61,6 +66,12 @@ struct CastPlan {
     std::vector<float> mipWeight;   // WeightedMaxDisplay: w_n = exp(-b t / N (n + 0.5))
     float decay = 1;                // WeightedMeanHu: exp(-b t / N), the weight ratio of consecutive planes
     float level = 0, invWidth = 1;  // WeightedMaxDisplay's window
+    // Knot modes, per plane (a slice) m: whether some slab plane lies on it (knotSelf), whether some
+    // lies in the gap between slices m - 1 and m (knotGap, never for m = 0) and the least and
+    // greatest z weight of those (knotLo, knotHi: of slice m over slice m - 1); KnotMeanHu: the
+    // slice's share of the slab planes' weights (knotWeight).
+    std::vector<std::uint8_t> knotSelf, knotGap;
+    std::vector<float> knotLo, knotHi, knotWeight;
     CastEye eyes[2];
 };
 

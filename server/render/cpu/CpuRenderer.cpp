@@ -17,6 +17,7 @@
 #include "render/WindowMap.hpp"
 #include "render/cpu/RayCastKernel.hpp"
 #include "render/cpu/Refinement.hpp"
+#include "render/cpu/SliceKnots.hpp"
 #include "render/cpu/TbbHandOver.hpp"
 
 namespace slabcast::render::cpu {
@@ -343,8 +344,8 @@ proto::Result<StereoPair> CpuRenderer::renderOrThrow(int volumeId, const proto::
     // A refined render decides what to cast on windowed values, so its projection is right for its
     // window only: it neither reads nor fills the cache of HU projections.
     const bool refine = options.refines();
-    const bool useCache =
-        !refine && options.useProjectionCache && projectionCacheable(view.mode, g.planes.falloffPerPlane);
+    const bool useCache = !refine && !options.slicePlanes && options.useProjectionCache &&
+                          projectionCacheable(view.mode, g.planes.falloffPerPlane);
 
     // The projection: from the cache, or cast into a cache entry or the reused uncached buffer.
     float* projection = nullptr;
@@ -384,7 +385,10 @@ proto::Result<StereoPair> CpuRenderer::renderOrThrow(int volumeId, const proto::
         std::fill(target, target + n * static_cast<std::size_t>(eyes), PROJECTION_NO_SAMPLE);
         castAndWindow(nullptr, eyes, target, view, pair);
     } else if (target) {
-        const CastPlan plan = makePlan(g, view, it->second.voxels(), mFootprintScratch);
+        CastPlan plan = makePlan(g, view, it->second.voxels(), mFootprintScratch);
+        if (options.slicePlanes) {
+            toSliceKnots(plan, g.volume.spacingMm.z);
+        }
         if (refine) {
             raysCast = castRefined(plan, eyes, options.refineScale, options.refineCounts, target, view, pair);
         } else {

@@ -333,12 +333,15 @@ void CastRowsMode(const CastPlan& p, int eyeIndex, int v0, int v1, float* HWY_RE
     const VF laneStride = hn::Mul(hn::Iota(df, 0.0f), hn::Set(df, static_cast<float>(pixelStride)));
     const VF parallelShare = hn::Set(df, 1.0e-24f);
     const VF noSample = hn::Set(df, PROJECTION_NO_SAMPLE);
+    // Knot min/max keep the previous knot's sample in acc2 and whether it had one in weight.
+    constexpr bool KNOT_EXTREME = MODE == CastMode::KnotMaxHu || MODE == CastMode::KnotMinHu;
     VF initial = zero;
-    if constexpr (MODE == CastMode::MaxHu) {
+    if constexpr (MODE == CastMode::MaxHu || MODE == CastMode::KnotMaxHu) {
         initial = noSample;
-    } else if constexpr (MODE == CastMode::MinHu) {
+    } else if constexpr (MODE == CastMode::MinHu || MODE == CastMode::KnotMinHu) {
         initial = big;
     }
+    const VF initialWeight = KNOT_EXTREME ? zero : one;
 
     // Set-up: each pixel's ray tables and plane range.
     float bandLo = BIG, bandHi = -BIG;
@@ -396,7 +399,7 @@ void CastRowsMode(const CastPlan& p, int eyeIndex, int v0, int v1, float* HWY_RE
             hn::StoreU(mHi, df, &band.mHi[at]);
             hn::StoreU(initial, df, &band.acc[at]);
             hn::StoreU(zero, df, &band.acc2[at]);
-            hn::StoreU(one, df, &band.weight[at]);
+            hn::StoreU(initialWeight, df, &band.weight[at]);
             const float lo = hn::GetLane(hn::MinOfLanes(df, mLo));
             const float hi = hn::GetLane(hn::MaxOfLanes(df, mHi));
             band.vecLo[vec] = lo;
@@ -445,10 +448,11 @@ void CastRowsMode(const CastPlan& p, int eyeIndex, int v0, int v1, float* HWY_RE
     };
     const auto storeAccumulators = [&](std::size_t at, VF acc, VF acc2, VF weight) HWY_ATTR {
         hn::StoreU(acc, df, &band.acc[at]);
-        if constexpr (MODE == CastMode::MeanHu || MODE == CastMode::WeightedMeanHu) {
+        if constexpr (MODE == CastMode::MeanHu || MODE == CastMode::WeightedMeanHu ||
+                      MODE == CastMode::KnotMeanHu || KNOT_EXTREME) {
             hn::StoreU(acc2, df, &band.acc2[at]);
         }
-        if constexpr (MODE == CastMode::WeightedMeanHu) {
+        if constexpr (MODE == CastMode::WeightedMeanHu || KNOT_EXTREME) {
             hn::StoreU(weight, df, &band.weight[at]);
         }
     };
@@ -468,6 +472,36 @@ void CastRowsMode(const CastPlan& p, int eyeIndex, int v0, int v1, float* HWY_RE
             acc2 = hn::Add(acc2, hn::IfThenElseZero(valid, weight));
             weight = hn::IfThenElse(valid, hn::Mul(weight, decay), weight);
             weight = hn::IfThenElseZero(hn::Ge(weight, tiny), weight);
+        } else if constexpr (MODE == CastMode::KnotMeanHu) {
+            const VF c = hn::Set(df, p.knotWeight[static_cast<std::size_t>(m)]);
+            acc = hn::MulAdd(c, hn::IfThenElseZero(valid, value), acc);
+            acc2 = hn::Add(acc2, hn::IfThenElseZero(valid, c));
+        } else if constexpr (KNOT_EXTREME) {
+            // acc2: the previous knot's sample, weight: 1 where it had one. A gap with a sample at one
+            // end only (the ray enters or leaves the box in it) takes that sample for both ends.
+            const auto at = static_cast<std::size_t>(m);
+            const auto hadPrevious = hn::Gt(weight, zero);
+            const auto either = hn::Or(valid, hadPrevious);
+            const VF a = hn::IfThenElse(hadPrevious, acc2, value);
+            const VF b = hn::IfThenElse(valid, value, acc2);
+            const auto pick = [&](VF x, VF y) HWY_ATTR {
+                if constexpr (MODE == CastMode::KnotMaxHu) {
+                    return hn::Max(x, y);
+                } else {
+                    return hn::Min(x, y);
+                }
+            };
+            const VF none = MODE == CastMode::KnotMaxHu ? noSample : big;
+            if (p.knotGap[at] != 0) {
+                const VF atLo = hn::MulAdd(hn::Set(df, p.knotLo[at]), hn::Sub(b, a), a);
+                const VF atHi = hn::MulAdd(hn::Set(df, p.knotHi[at]), hn::Sub(b, a), a);
+                acc = pick(acc, hn::IfThenElse(either, pick(atLo, atHi), none));
+            }
+            if (p.knotSelf[at] != 0) {
+                acc = pick(acc, hn::IfThenElse(valid, value, none));
+            }
+            acc2 = hn::IfThenElse(valid, value, acc2);
+            weight = hn::IfThenElse(valid, one, zero);
         } else {
             const VF g = hn::Min(hn::Max(hn::MulAdd(hn::Sub(value, level), invWidth, half), zero), one);
             const VF w = hn::Set(df, p.mipWeight[static_cast<std::size_t>(m)]);
@@ -650,9 +684,10 @@ void CastRowsMode(const CastPlan& p, int eyeIndex, int v0, int v1, float* HWY_RE
             const std::size_t at = static_cast<std::size_t>(r) * stride + static_cast<std::size_t>(u0);
             const VF acc = hn::LoadU(df, &band.acc[at]);
             VF result = acc;
-            if constexpr (MODE == CastMode::MinHu) {
+            if constexpr (MODE == CastMode::MinHu || MODE == CastMode::KnotMinHu) {
                 result = hn::IfThenElse(hn::Ge(acc, hn::Set(df, 1.0e29f)), noSample, acc);
-            } else if constexpr (MODE == CastMode::MeanHu || MODE == CastMode::WeightedMeanHu) {
+            } else if constexpr (MODE == CastMode::MeanHu || MODE == CastMode::WeightedMeanHu ||
+                                 MODE == CastMode::KnotMeanHu) {
                 const VF acc2 = hn::LoadU(df, &band.acc2[at]);
                 result = hn::IfThenElse(hn::Gt(acc2, zero), hn::Div(acc, acc2), noSample);
             }
@@ -686,6 +721,12 @@ void CastRowsImpl(const CastPlan& p, int eye, int v0, int v1, float* out, const 
             return CastRowsMode<CastMode::WeightedMeanHu>(p, eye, v0, v1, out, mask);
         case CastMode::WeightedMaxDisplay:
             return CastRowsMode<CastMode::WeightedMaxDisplay>(p, eye, v0, v1, out, mask);
+        case CastMode::KnotMaxHu:
+            return CastRowsMode<CastMode::KnotMaxHu>(p, eye, v0, v1, out, mask);
+        case CastMode::KnotMinHu:
+            return CastRowsMode<CastMode::KnotMinHu>(p, eye, v0, v1, out, mask);
+        case CastMode::KnotMeanHu:
+            return CastRowsMode<CastMode::KnotMeanHu>(p, eye, v0, v1, out, mask);
     }
 }
 
