@@ -231,6 +231,10 @@ int runServerCommand(int argc, char** argv) {
                    "Default error budget of interactive pairs in 8-bit display counts (adaptive quality; "
                    "negative: none)")
         ->check(CLI::Range(-1.0, 255.0));
+    bool noIdleCalibration = false;
+    app.add_flag("--no-idle-calibration", noIdleCalibration,
+                 "Measure quality steps only on the pairs sessions were shown (default: an idle worker "
+                 "also measures each kind of step no pair has measured yet, once, against a final pair)");
     app.add_option("--quality-ladder", qualityLadderFile,
                    "Interactive quality steps from a slabcast-bench quality.json measured on this machine "
                    "(default: the built-in measured ladder)")
@@ -395,6 +399,7 @@ int runServerCommand(int argc, char** argv) {
     renderOptions.preload = preload;
     renderOptions.warn = [](const std::string& w) { spdlog::warn("{}", w); };
     renderOptions.ladder = ladder;
+    renderOptions.idleCalibration = !noIdleCalibration;
     if (const char* spec = std::getenv(session::FaultInjection::ENVIRONMENT_VARIABLE); spec && *spec) {
         auto faults = session::FaultInjection::parse(spec);
         if (!faults) {

@@ -128,4 +128,22 @@ proto::Result<PairError> shownPairError(const payload::StereoPair& interactive,
                      pixels > 0 ? static_cast<double>(unsaturated) / static_cast<double>(pixels) : 0.0};
 }
 
+std::optional<int> ErrorCalibration::nextToMeasure(const QualityLadder& ladder) const {
+    const auto& steps = ladder.steps();
+    unsigned measuredKinds = 0;
+    for (std::size_t i = 1; i < steps.size(); ++i) {
+        if (measured(static_cast<int>(i))) {
+            measuredKinds |= 1u << knobsMoved(steps[i].setting);
+        }
+    }
+    for (std::size_t i = 1; i < steps.size(); ++i) {
+        const int step = static_cast<int>(i);
+        if ((measuredKinds & (1u << knobsMoved(steps[i].setting))) == 0 && !measured(step) &&
+            saturated(step) < MAX_SATURATED_TRIES) {
+            return step;
+        }
+    }
+    return std::nullopt;
+}
+
 }  // namespace slabcast::session

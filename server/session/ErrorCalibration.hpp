@@ -63,6 +63,13 @@ class ErrorCalibration {
     // Every step's error: measured where it has been, the ladder's scaled elsewhere. Step 0 is 0
     // unless lossyEncoding (then its measurement, 0 until one comes).
     std::vector<double> errors(const QualityLadder& ladder, bool lossyEncoding = false) const;
+    // The step an idle worker should measure next (RenderService's idle calibration): the most
+    // accurate step (from 1) not measured yet whose knobs (scale only, plane step only, both, other)
+    // no measured step moves, so that every kind of step is scaled from its own kind; a step whose
+    // measurements came at saturating windows MAX_SATURATED_TRIES times is passed over. None when
+    // every kind the ladder has is measured.
+    std::optional<int> nextToMeasure(const QualityLadder& ladder) const;
+    static constexpr int MAX_SATURATED_TRIES = 4;
 
   private:
     struct Estimate {

@@ -628,6 +628,21 @@ void RenderService::renderLoop(Worker& w) {
             lock.lock();
             continue;
         }
+        if (jobs.empty() && w.idleCalibration) {
+            IdleCalibration c = std::move(*w.idleCalibration);
+            w.idleCalibration.reset();
+            const std::optional<int> step = mCalibration[c.volumeIndex].nextToMeasure(mLadder);
+            if (step) {
+                lock.unlock();
+                const std::optional<PairError> e = measureIdle(w, c, *step);
+                lock.lock();
+                if (e) {
+                    mMetrics.idleCalibrations++;
+                    observeError(c.volumeIndex, *step, *e);
+                }
+            }
+            continue;
+        }
         if (jobs.empty()) {
             if (wakeAt) {
                 w.wakeRender.wait_until(lock, *wakeAt);
@@ -759,6 +774,53 @@ uint16_t RenderService::reportedCentiCounts(const Job& job) {
                               : static_cast<uint16_t>(std::min(65534.0, std::round(100 * job.errorCounts)));
 }
 
+void RenderService::observeError(int volumeIndex, int step, const PairError& error) {
+    ErrorCalibration& calibration = mCalibration[volumeIndex];
+    calibration.observe(step, error);
+    std::vector<int> measurements;
+    for (std::size_t i = 0; i < mLadder.steps().size(); ++i) {
+        measurements.push_back(calibration.samples(static_cast<int>(i)));
+    }
+    mMetrics.setVolumeErrors(mCatalog.entries().at(static_cast<std::size_t>(volumeIndex)).id,
+                             calibration.errors(mLadder, true), std::move(measurements));
+}
+
+std::optional<PairError> RenderService::measureIdle(Worker& w, const IdleCalibration& c, int step) {
+    const render::QualitySetting& setting = mLadder.steps().at(static_cast<std::size_t>(step)).setting;
+    auto id = residentId(w, c.volumeIndex, c.volume);
+    if (!id) {
+        return std::nullopt;
+    }
+    const auto t0 = Clock::now();
+    auto pair =
+        w.renderer->render(*id, render::applySetting(c.view, setting), render::renderOptions(setting));
+    w.metrics->busyNs += static_cast<uint64_t>(
+        std::chrono::duration_cast<std::chrono::nanoseconds>(Clock::now() - t0).count());
+    if (!pair) {
+        return std::nullopt;
+    }
+    // Through the session's interactive encoding and back, as its client would show the pair.
+    const bool mono = c.view.stereo.parallaxDeg == 0;
+    payload::ImageEncoder encoder;
+    payload::StereoPair shown;
+    for (int eye = 0; eye < (mono ? 1 : 2); ++eye) {
+        const payload::GreyImage& image = eye == 0 ? pair->left : pair->right;
+        const int quality = c.encoding == proto::Encoding::Jpeg ? c.jpegQuality : 0;
+        auto bytes = encoder.encode(image, c.encoding, quality);
+        if (!bytes) {
+            return std::nullopt;
+        }
+        auto back =
+            payload::ImageDecoder::decode(bytes->bytes, c.encoding, image.width, image.height, bytes->bits);
+        if (!back) {
+            return std::nullopt;
+        }
+        (eye == 0 ? shown.left : shown.right) = std::move(*back);
+    }
+    auto e = shownPairError(shown, *c.accurate, mono);
+    return e ? std::optional<PairError>(*e) : std::nullopt;
+}
+
 void RenderService::encodeLoop(Worker& w) {
     payload::ImageEncoder encoder;
     std::unique_lock lock(mMutex);
@@ -866,14 +928,23 @@ void RenderService::encodeLoop(Worker& w) {
 
         lock.lock();
         for (const auto& [volumeIndex, measurement] : calibrated) {
-            ErrorCalibration& calibration = mCalibration[volumeIndex];
-            calibration.observe(measurement.first, measurement.second);
-            std::vector<int> measurements;
-            for (std::size_t i = 0; i < mLadder.steps().size(); ++i) {
-                measurements.push_back(calibration.samples(static_cast<int>(i)));
+            observeError(volumeIndex, measurement.first, measurement.second);
+        }
+        // The newest final pair, for an idle calibration while some kind of step is unmeasured.
+        if (mOptions.idleCalibration && work.images && !work.failure) {
+            for (const Job& job : work.jobs) {
+                if (job.quality != Quality::Final || job.request.volumeIndex < 0 ||
+                    !mCalibration[job.request.volumeIndex].nextToMeasure(mLadder)) {
+                    continue;
+                }
+                const StreamSettings& s = job.request.settings;
+                w.idleCalibration = IdleCalibration{
+                    job.request.volumeIndex, job.volume,
+                    job.request.view,        s.interactiveEncoding,
+                    s.jpegQuality,           std::make_shared<const payload::StereoPair>(*work.images)};
+                notifyRenderers();
+                break;
             }
-            mMetrics.setVolumeErrors(mCatalog.entries().at(static_cast<std::size_t>(volumeIndex)).id,
-                                     calibration.errors(mLadder, true), std::move(measurements));
         }
         bool delivered = false;
         for (std::size_t i = 0; i < work.jobs.size(); ++i) {

@@ -49,7 +49,13 @@
 // makes the final pair: the accurate setting, full size, final encoding. Each pair's header names
 // the ladder step that made it and that step's measured error: measured on this volume once a final
 // pair has shown the view an interactive pair of that step showed (ErrorCalibration), the ladder's
-// until then.
+// until then. Idle calibration: a kind of step no pair has measured yet on a volume (scale only,
+// plane step only, both, other: ErrorCalibration::nextToMeasure) is scaled from the other kinds,
+// which can be far off (s1p2 at 0.77 of its measured error when only scale steps were measured).
+// So when a worker has rendered a final pair and then has nothing to render, it renders that view
+// once more at the next such step, encodes it as the session's interactive pairs are, and measures
+// it against the final. At most one such render a final, only while the worker is idle, and only
+// until every kind of step on the ladder is measured on the volume (metric idle_calibrations).
 //
 // Threads: submit/addSession/removeSession/take/takeReady are for the service thread (any one
 // thread, in fact). Each worker's render thread renders; its encoder thread encodes the group just
@@ -123,6 +129,7 @@ struct RenderServiceOptions {
     std::function<void(const std::string&)> warn;  // start-up warnings (a preload that failed)
     QualityLadder ladder = QualityLadder::builtIn();  // the interactive quality steps (QualityLadder.hpp)
     std::shared_ptr<FaultInjection> faults;           // faults made on purpose (tests); null: none
+    bool idleCalibration = true;                      // see above; false: only shown pairs are measured
 };
 
 class RenderService {
@@ -222,6 +229,16 @@ class RenderService {
         std::optional<proto::Error> failure;
     };
 
+    // A final pair an idle worker may measure an unmeasured kind of step against (see above).
+    struct IdleCalibration {
+        int volumeIndex = -1;
+        std::shared_ptr<const volume::Volume> volume;
+        proto::View view;
+        proto::Encoding encoding = proto::Encoding::Raw;  // the session's interactive encoding
+        int jpegQuality = 0;
+        std::shared_ptr<const payload::StereoPair> accurate;
+    };
+
     struct Worker {
         int index = 0;
         WorkerMetrics* metrics = nullptr;
@@ -230,8 +247,9 @@ class RenderService {
         // Under mMutex.
         bool up = false;
         int sessions = 0;
-        std::set<int> held;                    // catalogue indices resident in its renderer
-        std::optional<EncodeWork> encodeSlot;  // at most one group between render and encode
+        std::set<int> held;                              // catalogue indices resident in its renderer
+        std::optional<EncodeWork> encodeSlot;            // at most one group between render and encode
+        std::optional<IdleCalibration> idleCalibration;  // the newest final's, until the worker is idle
         std::condition_variable wakeRender;
         std::condition_variable wakeEncoder;
         std::condition_variable encoderFree;
@@ -244,6 +262,11 @@ class RenderService {
     };
 
     void renderLoop(Worker& w);
+    // Render thread: step's pair of the calibration's view, as the session would be shown it,
+    // against the final pair; none if the render or its encoding failed.
+    std::optional<PairError> measureIdle(Worker& w, const IdleCalibration& c, int step);
+    // Under mMutex: a measured error of step on the volume, and its metrics.
+    void observeError(int volumeIndex, int step, const PairError& error);
     // Encodes, fills the sessions' outboxes and calls wake.
     void encodeLoop(Worker& w);
     // Under mMutex: the jobs of w's most overdue render key, or none; `wakeAt` gets the next time a

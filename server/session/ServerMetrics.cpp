@@ -260,6 +260,9 @@ std::string ServerMetrics::prometheusText() const {
             "Pairs that reused a render or encoding made for the same state.", renderShares.load());
     counter(out, "slabcast_projection_cache_hits_total", "Renders that only re-mapped the cached projection.",
             projectionCacheHits.load());
+    counter(out, "slabcast_idle_calibrations_total",
+            "Renders an idle worker made to measure a kind of quality step no pair had measured.",
+            idleCalibrations.load());
     counter(out, "slabcast_bytes_sent_total", "Bytes of pair frames sent.", bytesSent.load());
     out +=
         "# HELP slabcast_errors_total Error messages sent to clients, by code.\n"

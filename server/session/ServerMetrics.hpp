@@ -55,6 +55,7 @@ struct ServerMetrics {
     std::atomic<uint64_t> renders{0};
     std::atomic<uint64_t> renderShares{0};  // pairs that reused another session's render or encoding
     std::atomic<uint64_t> projectionCacheHits{0};
+    std::atomic<uint64_t> idleCalibrations{0};  // idle renders that measured an unmeasured kind of step
     std::atomic<uint64_t> bytesSent{0};
     std::array<std::atomic<uint64_t>, static_cast<std::size_t>(proto::ErrorCode::Internal) + 1> errors{};
     std::atomic<uint64_t> renderErrors{0};

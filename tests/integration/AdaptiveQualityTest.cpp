@@ -35,7 +35,8 @@ struct Seen {
 // What the server should report for each step: the ladder's error until a final pair has measured
 // it, then the measurement, tracked here from the pairs this client received with the server's own
 // model (ErrorCalibration: unmeasured steps scaled per knob by the measured ones). The server here
-// runs the built-in ladder, which hello lists.
+// runs the built-in ladder, which hello lists, and no idle calibration (whose measurements no client
+// sees; IdleCalibrationMeasuresAKindOfStepNoPairShowed covers it).
 struct ExpectedErrors {
     session::ErrorCalibration measured;
     std::optional<DecodedPair> lastInteractive;
@@ -114,7 +115,8 @@ Seen drag(TestClient& client, uint32_t firstSeq, int views, const json& ladder, 
 }
 
 TEST(AdaptiveQuality, LadderStepsForInteractivePairsAndTheAccurateSettingForFinals) {
-    ServerProcess server({"--volume", SMALL_PHANTOM, "--backend", "cpu", "--idle-final-ms", "400"});
+    ServerProcess server(
+        {"--volume", SMALL_PHANTOM, "--backend", "cpu", "--idle-final-ms", "400", "--no-idle-calibration"});
     ASSERT_GT(server.port(), 0);
     auto client = TestClient::connect(server.port());
     ASSERT_TRUE(client);
@@ -231,7 +233,8 @@ TEST(AdaptiveQuality, LadderStepsForInteractivePairsAndTheAccurateSettingForFina
 // JPEG interactive pairs at the accurate step are off by the encoding's loss: the final of the view
 // the last one showed measures it, and later pairs of the step report it (not 0).
 TEST(AdaptiveQuality, TheAccurateStepInALossyInteractiveEncodingReportsItsMeasuredLoss) {
-    ServerProcess server({"--volume", SMALL_PHANTOM, "--backend", "cpu", "--idle-final-ms", "400"});
+    ServerProcess server(
+        {"--volume", SMALL_PHANTOM, "--backend", "cpu", "--idle-final-ms", "400", "--no-idle-calibration"});
     ASSERT_GT(server.port(), 0);
     auto client = TestClient::connect(server.port());
     ASSERT_TRUE(client);
@@ -391,6 +394,84 @@ TEST(AdaptiveQuality, SliceKnotInteractivePairsAreNearTheReferenceAndFinalsExact
     }
     ASSERT_TRUE(reply);
     EXPECT_EQ(reply->at("interactive_slice_knots"), false);
+}
+
+// Idle calibration: after the open's final pair the idle worker measures the plane-step kind of step
+// (s1p2, step 1 of the built-in ladder) though no session was shown one. The first s1p2 pairs a
+// session then gets report that measurement, and it is within 20 % of the client's own measurement
+// of its last s1p2 pair against the final of the same view (the bar; here the drag ends on
+// the view the calibration measured, so they agree closely).
+TEST(AdaptiveQuality, IdleCalibrationMeasuresAKindOfStepNoPairShowed) {
+    ServerProcess server({"--volume", SMALL_PHANTOM, "--backend", "cpu", "--idle-final-ms", "300"});
+    ASSERT_GT(server.port(), 0);
+    auto client = TestClient::connect(server.port());
+    ASSERT_TRUE(client);
+    auto hello = client->nextJson();
+    ASSERT_TRUE(hello);
+    const json ladder = hello->at("quality_ladder");
+    ASSERT_GE(ladder.size(), 2u);
+    ASSERT_EQ(ladder[1].at("setting"), "s1p2");
+    client->sendJson({{"type", "settings"}, {"encoding", "raw"}, {"interactive_encoding", "raw"}});
+    client->sendJson({{"type", "open"}, {"volume", SMALL_PHANTOM_ID}, {"view", WIDE_VIEW}});
+    ASSERT_TRUE(waitFinal(*client, 0));
+    const std::string s1p2 = "{setting=\"s1p2\",volume=\"" + std::string(SMALL_PHANTOM_ID) + "\"} ";
+    double calibrated = -1;
+    for (int i = 0; i < 100 && calibrated < 0; ++i) {
+        const auto metrics = httpGet(server.port(), "/metrics").body;
+        const auto count = metrics.find("slabcast_quality_setting_error_measurements" + s1p2);
+        if (count != std::string::npos && std::stoi(metrics.substr(count + s1p2.size() + 43)) > 0) {
+            EXPECT_EQ(metrics.find("slabcast_idle_calibrations_total 0"), std::string::npos);
+            const auto at = metrics.find("slabcast_quality_setting_error_counts" + s1p2);
+            ASSERT_NE(at, std::string::npos);
+            calibrated = std::stod(metrics.substr(at + s1p2.size() + 37));
+        } else {
+            std::this_thread::sleep_for(50ms);
+        }
+    }
+    ASSERT_GE(calibrated, 0.0) << "no idle calibration of s1p2 after the open's final";
+    EXPECT_GT(calibrated, 0.0);
+
+    // Fixed s1p2 interactive pairs; a drag that ends on the opened view.
+    client->sendJson({{"type", "settings"}, {"interactive_scale", 1}, {"interactive_plane_step", 2}});
+    const int views = 6;
+    for (int i = 1; i <= views; ++i) {
+        const double centre = i == views ? 0.0 : -6.0 + i;
+        client->sendJson({{"type", "view"}, {"seq", i}, {"view", {{"slab", {{"center_mm", centre}}}}}});
+        std::this_thread::sleep_for(15ms);
+    }
+    std::optional<DecodedPair> lastInteractive, final;
+    int reportedPairs = 0;
+    const auto until = std::chrono::steady_clock::now() + 30s;
+    while (!final && std::chrono::steady_clock::now() < until) {
+        auto m = client->nextPair(2s);
+        if (!m) {
+            continue;
+        }
+        auto pair = decodePair(*m);
+        ASSERT_TRUE(pair);
+        if (pair->header.isFinal()) {
+            if (pair->header.seq == static_cast<uint32_t>(views)) {
+                final = std::move(pair);
+            }
+            continue;
+        }
+        ASSERT_EQ(pair->header.setting, 1) << "a fixed s1p2 pair is step 1";
+        // Every s1p2 pair reports the idle measurement: none was shown before this drag's final.
+        EXPECT_NEAR(pair->header.errorCentiCounts, std::round(100 * calibrated), 1.0);
+        ++reportedPairs;
+        lastInteractive = std::move(pair);
+    }
+    ASSERT_TRUE(final) << "no final pair for the drag's last view";
+    ASSERT_GT(reportedPairs, 0);
+    ASSERT_TRUE(lastInteractive);
+    ASSERT_EQ(lastInteractive->header.seq, static_cast<uint32_t>(views))
+        << "the last view had no interactive pair";
+    const bool mono = (final->header.flags & proto::FRAME_MONO) != 0;
+    auto independent = session::shownPairError(lastInteractive->images, final->images, mono);
+    ASSERT_TRUE(independent);
+    EXPECT_NEAR(lastInteractive->header.errorCentiCounts / 100.0, independent->meanAbsCounts,
+                0.2 * independent->meanAbsCounts + 0.01)
+        << "the reported error against an independent measurement";
 }
 
 }  // namespace

@@ -122,6 +122,7 @@ class FakeRenderer final : public render::Renderer {
 // A RenderService over fake renderers, on a catalogue of the given names (listed: as if found by
 // --catalog, so loaded on first open) at /data/catalogue/NAME; the loader makes a small uniform
 // volume for any of them except those named in failingSources, whose load fails naming the file.
+// Idle calibration (an extra render after a final) is off unless asked for: the tests count renders.
 struct ServiceHarness {
     session::Catalog catalog;
     session::ServerMetrics metrics;
@@ -134,12 +135,14 @@ struct ServiceHarness {
     std::map<std::string, int> loads;  // source -> loads
 
     ServiceHarness(int workers, const std::vector<std::pair<std::string, bool>>& sources,
-                   session::RenderServiceOptions options = {}, std::vector<std::string> failingSources = {}) {
+                   session::RenderServiceOptions options = {}, std::vector<std::string> failingSources = {},
+                   bool idleCalibration = false) {
         for (const auto& [name, listed] : sources) {
             catalog.add(name, "/data/catalogue/" + name, listed);
         }
         options.workers = workers;
         options.idleFinal = std::chrono::milliseconds(30);
+        options.idleCalibration = idleCalibration;
         options.loader =
             [this, failingSources](
                 const std::string& source) -> proto::Result<std::shared_ptr<const volume::Volume>> {
