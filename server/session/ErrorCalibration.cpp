@@ -130,15 +130,13 @@ proto::Result<PairError> shownPairError(const payload::StereoPair& interactive,
 
 std::optional<int> ErrorCalibration::nextToMeasure(const QualityLadder& ladder) const {
     const auto& steps = ladder.steps();
-    unsigned measuredKinds = 0;
+    int kindSamples[8] = {0, 0, 0, 0, 0, 0, 0, 0};  // by knobsMoved
     for (std::size_t i = 1; i < steps.size(); ++i) {
-        if (measured(static_cast<int>(i))) {
-            measuredKinds |= 1u << knobsMoved(steps[i].setting);
-        }
+        kindSamples[knobsMoved(steps[i].setting)] += samples(static_cast<int>(i));
     }
     for (std::size_t i = 1; i < steps.size(); ++i) {
         const int step = static_cast<int>(i);
-        if ((measuredKinds & (1u << knobsMoved(steps[i].setting))) == 0 && !measured(step) &&
+        if (kindSamples[knobsMoved(steps[i].setting)] < IDLE_SAMPLES_PER_KIND &&
             saturated(step) < MAX_SATURATED_TRIES) {
             return step;
         }

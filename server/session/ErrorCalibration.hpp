@@ -64,11 +64,13 @@ class ErrorCalibration {
     // unless lossyEncoding (then its measurement, 0 until one comes).
     std::vector<double> errors(const QualityLadder& ladder, bool lossyEncoding = false) const;
     // The step an idle worker should measure next (RenderService's idle calibration): the most
-    // accurate step (from 1) not measured yet whose knobs (scale only, plane step only, both, other)
-    // no measured step moves, so that every kind of step is scaled from its own kind; a step whose
-    // measurements came at saturating windows MAX_SATURATED_TRIES times is passed over. None when
-    // every kind the ladder has is measured.
+    // accurate step (from 1) of a kind of step (the knobs it moves: scale only, plane step only,
+    // both, other) whose steps have fewer than IDLE_SAMPLES_PER_KIND measurements in all, so that
+    // every kind is scaled from its own kind, and from more than one view; a step whose measurements
+    // came at saturating windows MAX_SATURATED_TRIES times is passed over. None when every kind the
+    // ladder has is measured that often.
     std::optional<int> nextToMeasure(const QualityLadder& ladder) const;
+    static constexpr int IDLE_SAMPLES_PER_KIND = 3;
     static constexpr int MAX_SATURATED_TRIES = 4;
 
   private:

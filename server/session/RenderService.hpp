@@ -55,7 +55,8 @@
 // So when a worker has rendered a final pair and then has nothing to render, it renders that view
 // once more at the next such step, encodes it as the session's interactive pairs are, and measures
 // it against the final. At most one such render a final, only while the worker is idle, and only
-// until every kind of step on the ladder is measured on the volume (metric idle_calibrations).
+// until every kind of step on the ladder is measured three times on the volume, shown pairs
+// included (metric idle_calibrations).
 //
 // Threads: submit/addSession/removeSession/take/takeReady are for the service thread (any one
 // thread, in fact). Each worker's render thread renders; its encoder thread encodes the group just

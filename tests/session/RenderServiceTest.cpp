@@ -399,27 +399,27 @@ TEST(RenderServiceTest, AFailedEncodingFailsOnlyTheSessionsThatWantedIt) {
 }
 
 // Idle calibration: after each final pair the idle worker renders the view once more at the most
-// accurate unmeasured step of a kind no step has measured (built-in ladder: s1p2 plane step only,
-// then s2p1 scale only, then s2p2 both), and once every kind is measured it renders nothing more.
-TEST(RenderServiceTest, AnIdleWorkerMeasuresEachKindOfStepOnce) {
+// accurate step of a kind measured fewer than three times (built-in ladder: s1p2 plane step only,
+// then s2p1 scale only, then s2p2 both, three times each), and then renders nothing more.
+TEST(RenderServiceTest, AnIdleWorkerMeasuresEachKindOfStepThreeTimes) {
     ServiceHarness h(1, {{"a", false}}, {}, {}, true);
     ASSERT_TRUE(h.start());
     const uint64_t s = h.service->addSession();
     std::size_t expected = 0;
-    for (uint32_t seq = 1; seq <= 5; ++seq) {
+    for (uint32_t seq = 1; seq <= 11; ++seq) {
         h.service->submit(s, ServiceHarness::request(0, 40 + seq, seq), true);
         const auto got = h.until(s, seq);
         ASSERT_FALSE(got.empty());
         ASSERT_TRUE(got.back().pair);
-        // The final, and after the first three finals the calibration render of the view.
-        expected += seq <= 3 ? 2 : 1;
+        // The final, and after the first nine finals the calibration render of the view.
+        expected += seq <= 9 ? 2 : 1;
         ASSERT_TRUE(h.log.waitFor([&] { return h.log.renders.size() >= expected; }))
             << "final " << seq << ": " << h.log.renders.size() << " renders";
         EXPECT_EQ(h.log.renders.back().level, 40 + seq) << "the calibration renders the final's view";
     }
-    // A fourth calibration would have run before the fifth final.
-    EXPECT_EQ(h.log.renders.size(), 8u);
-    EXPECT_EQ(h.metrics.idleCalibrations.load(), 3u);
+    // A tenth calibration would have run before the eleventh final.
+    EXPECT_EQ(h.log.renders.size(), 20u);
+    EXPECT_EQ(h.metrics.idleCalibrations.load(), 9u);
 }
 
 }  // namespace
