@@ -5,8 +5,10 @@
 // renderer is made) plus what a view or the settings message changes per pair: the interactive scale,
 // the plane step, the output bits and the encoding (JPEG's quality). Errors are measured on the
 // image a client shows (decoded, upscaled) at the lung, mediastinum and bone windows, N = 9 and 45,
-// straight and rotated; speed with every cache off, render and encode of both eyes, at each N and
-// rotation (the window does not change a cast's cost).
+// straight and rotated; speed with every cache off, render and encode of both eyes, at each N,
+// rotation and window (a plain cast costs the same at every window, but a refined one casts the
+// pixels the window shows edges at: measured 0.15 to 0.36 of the rays from the bone window to the
+// lung window).
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
@@ -404,22 +406,33 @@ int runQuality(CommonOptions o) {
             r.error = combine(all);
             results.push_back(std::move(r));
         }
-        // Speeds, every setting of this variant interleaved, per geometry (at the lung window: a
-        // cast's cost does not depend on the window).
+        // Speeds, every setting of this variant interleaved, per geometry and window; a geometry's
+        // time is the geometric mean of its windows' medians (a refined cast's cost follows the
+        // window's edges).
         for (const Geometry& g : geometries) {
-            std::vector<proto::View> views;
-            for (const PairSetting& s : settings) {
-                views.push_back(render::applySetting(viewAt(WINDOWS[0], g, s.bits), s.q));
-            }
-            auto speeds = timeSettings(*made->renderer, *id, views, settings, o.secondsPerCell, maxPairs);
-            if (!speeds) {
-                std::fprintf(stderr, "slabcast-bench quality: %s: %s\n", label.c_str(),
-                             speeds.error().message.c_str());
-                return 1;
+            std::vector<double> logMs(settings.size(), 0), cpuMs(settings.size(), 0);
+            for (const Window& w : WINDOWS) {
+                std::vector<proto::View> views;
+                for (const PairSetting& s : settings) {
+                    views.push_back(render::applySetting(viewAt(w, g, s.bits), s.q));
+                }
+                auto speeds = timeSettings(*made->renderer, *id, views, settings,
+                                           o.secondsPerCell / std::size(WINDOWS), maxPairs);
+                if (!speeds) {
+                    std::fprintf(stderr, "slabcast-bench quality: %s: %s\n", label.c_str(),
+                                 speeds.error().message.c_str());
+                    return 1;
+                }
+                for (std::size_t k = 0; k < settings.size(); ++k) {
+                    logMs[k] += std::log(std::max((*speeds)[k].msPerPair, 1e-6)) / std::size(WINDOWS);
+                    cpuMs[k] += (*speeds)[k].cpuMsPerPair / std::size(WINDOWS);
+                }
             }
             for (std::size_t k = 0; k < settings.size(); ++k) {
                 SettingResult& r = results[firstResult + k];
-                SpeedResult sp = (*speeds)[k];
+                SpeedResult sp;
+                sp.msPerPair = std::exp(logMs[k]);
+                sp.cpuMsPerPair = cpuMs[k];
                 sp.planes = g.planes;
                 sp.rotated = g.rotated;
                 r.speeds.push_back(sp);
