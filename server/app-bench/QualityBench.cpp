@@ -249,8 +249,10 @@ void writeCsv(const std::filesystem::path& path, const std::vector<SettingResult
     }
 }
 
-// quality.png: mean error against pairs/s at N = 45, one series per backend, its front as a line.
-proto::Result<void> plotQuality(const std::filesystem::path& dir, const std::vector<SettingResult>& results) {
+// quality.png: mean error against the speedup over the accurate setting (the two axes the front is
+// found on), one series per backend, its front as a line.
+proto::Result<void> plotQuality(const std::filesystem::path& dir, const std::vector<SettingResult>& results,
+                                const std::string& mode, int size) {
     std::map<std::string, std::vector<const SettingResult*>> byBackend;
     for (const SettingResult& r : results) {
         byBackend[r.variant.substr(0, r.variant.find('/'))].push_back(&r);
@@ -263,17 +265,16 @@ proto::Result<void> plotQuality(const std::filesystem::path& dir, const std::vec
         std::ofstream a(all), f(front);
         std::vector<const SettingResult*> onFront;
         for (const SettingResult* r : rows) {
-            a << r->pairsPerS45 << " " << std::max(r->error.meanAbsCounts, 1e-3) << " \"" << r->variant << " "
+            a << r->speedup << " " << std::max(r->error.meanAbsCounts, 1e-3) << " \"" << r->variant << " "
               << r->setting.name() << "\"\n";
             if (r->onFront) {
                 onFront.push_back(r);
             }
         }
-        std::sort(onFront.begin(), onFront.end(), [](const SettingResult* x, const SettingResult* y) {
-            return x->pairsPerS45 < y->pairsPerS45;
-        });
+        std::sort(onFront.begin(), onFront.end(),
+                  [](const SettingResult* x, const SettingResult* y) { return x->speedup < y->speedup; });
         for (const SettingResult* r : onFront) {
-            f << r->pairsPerS45 << " " << std::max(r->error.meanAbsCounts, 1e-3) << "\n";
+            f << r->speedup << " " << std::max(r->error.meanAbsCounts, 1e-3) << "\n";
         }
         ++index;
         plots += std::string(plots.empty() ? "" : ", ") + "'" + all.string() +
@@ -283,11 +284,16 @@ proto::Result<void> plotQuality(const std::filesystem::path& dir, const std::vec
                  backend + " front'";
     }
     const std::string script =
-        "set title 'slabcast: error against the float64 reference vs pairs/s (N = 45, 512x512 stereo; mean "
-        "over lung, mediastinum, bone, straight and rotated)'\n"
-        "set xlabel 'pairs/s (N = 45, straight, caches off)'\nset ylabel 'mean absolute error (8-bit "
-        "counts)'\n"
+        "set title 'slabcast " + mode + ", " + std::to_string(size) + "x" + std::to_string(size) +
+        " stereo: error against the float64 reference (all 12 views) vs speed'\n"
+        "set xlabel 'speedup over the accurate setting (geometric mean over N = 9, 45, straight, rotated; "
+        "caches off)'\nset ylabel 'mean absolute error (8-bit counts)'\n"
         "set logscale xy\nset grid\nset key top left\n"
+        // Issue 9's bar: 3x the accurate setting's speed at a mean error of at most 2 counts (and
+        // 40 dB, which the table says).
+        "set arrow from 3, graph 0 to 3, graph 1 nohead dt 2 lc rgb 'grey40'\n"
+        "set arrow from graph 0, first 2 to graph 1, first 2 nohead dt 2 lc rgb 'grey40'\n"
+        "set label 'bar: 3x, 2 counts' at 3.1, 2.3 font ',8' tc rgb 'grey40'\n"
         "plot " +
         plots + "\n";
     return plotWithGnuplot(dir / "quality.png", script);
@@ -534,7 +540,7 @@ int runQuality(CommonOptions o) {
                                 {"renderers", renderers},    {"settings", rows}};
     std::ofstream(dir / "quality.json") << doc.dump(2) << "\n";
     writeCsv(dir / "quality.csv", results);
-    if (auto p = plotQuality(dir, results); !p) {
+    if (auto p = plotQuality(dir, results, o.mode, o.size); !p) {
         std::fprintf(stderr, "slabcast-bench quality: %s\n", p.error().message.c_str());
         return 1;
     }
