@@ -792,8 +792,10 @@ std::optional<PairError> RenderService::measureIdle(Worker& w, const IdleCalibra
         return std::nullopt;
     }
     const auto t0 = Clock::now();
-    auto pair =
-        w.renderer->render(*id, render::applySetting(c.view, setting), render::renderOptions(setting));
+    // Not through the projection cache: a one-off measurement must not evict the entries that the
+    // sessions' window drags re-map.
+    auto pair = w.renderer->render(*id, render::applySetting(c.view, setting),
+                                   render::renderOptions(setting, {.useProjectionCache = false}));
     w.metrics->busyNs += static_cast<uint64_t>(
         std::chrono::duration_cast<std::chrono::nanoseconds>(Clock::now() - t0).count());
     if (!pair) {

@@ -28,8 +28,15 @@ TEST(Soak, AMinuteOfEverythingAtOnceIsClean) {
     // there still fails a leak of each pair (33 pairs/s of 32 KB under TSan: 3.8 GB/h); smaller leaks
     // are LeakSanitizer's (the ASan stage) and the long soak's to find.
     const std::string maxSlopeMbPerHour = "2000";
+    // And ASan's allocator takes its RSS up in steps of about 50 MB for the first half minute (a
+    // quarantine of freed blocks and fake stacks): measured on a clean 60 s run, one step at 10 s or
+    // at 24 to 26 s depending only on the order of allocations (idle calibration's few extra renders
+    // moved it), then flat or falling, ending at 465 to 485 MB either way. A fit from 15 s read that
+    // late step as +2,700 MB/h; the fit starts at 30 s here.
+    const std::string warmupS = "30";
 #else
     const std::string maxSlopeMbPerHour = "240";
+    const std::string warmupS = "-1";  // the runner's default: a quarter of the run, at least 10 s
 #endif
     ServerProcess server({"--volume", "phantom:128x128x64", "--backend", "cpu"});
     ASSERT_NE(server.port(), 0);
@@ -37,11 +44,11 @@ TEST(Soak, AMinuteOfEverythingAtOnceIsClean) {
     std::filesystem::create_directories(dir);
     const std::string csv = (dir / "soak.csv").string();
     const std::string png = (dir / "soak.png").string();
-    const auto result =
-        runProgram({SLABCAST_LOAD_PATH, "--port", std::to_string(server.port()), "--soak",
-                    std::to_string(seconds), "--width", "128", "--height", "128", "--script", "reading-room",
-                    "--soak-csv", csv, "--soak-plot", png, "--soak-max-slope", maxSlopeMbPerHour},
-                   std::chrono::seconds(seconds + 120));
+    const auto result = runProgram(
+        {SLABCAST_LOAD_PATH, "--port", std::to_string(server.port()), "--soak", std::to_string(seconds),
+         "--width", "128", "--height", "128", "--script", "reading-room", "--soak-csv", csv, "--soak-plot",
+         png, "--soak-max-slope", maxSlopeMbPerHour, "--soak-warmup", warmupS},
+        std::chrono::seconds(seconds + 120));
     std::printf("%s", result.out.c_str());
     EXPECT_EQ(result.status, 0) << result.out;
     EXPECT_NE(result.out.find("lost 0, wrong (torn, mismatched, bad seq or size) 0"), std::string::npos);
