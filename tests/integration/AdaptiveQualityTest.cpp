@@ -268,6 +268,19 @@ TEST(AdaptiveQuality, TheAccurateStepInALossyInteractiveEncodingReportsItsMeasur
 namespace slabcast::testing {
 namespace {
 
+// Raw encodings both ways, then opens the small phantom and waits for its first final pair.
+void openRaw(TestClient& client) {
+    client.sendJson({{"type", "settings"}, {"encoding", "raw"}, {"interactive_encoding", "raw"}});
+    client.sendJson({{"type", "open"}, {"volume", SMALL_PHANTOM_ID}});
+    auto opened = client.nextJson();
+    while (opened && opened->value("type", "") == "settings") {
+        opened = client.nextJson();
+    }
+    ASSERT_TRUE(opened);
+    ASSERT_EQ(opened->at("type"), "opened") << opened->dump();
+    ASSERT_TRUE(waitFinal(client, 0));
+}
+
 // interactive_refine_counts through the settings message and the server's flag: the settings reply
 // echoes it, and the cpu server's interactive pairs are then full size (refined, not upscaled) and
 // within the threshold-bounded error of the float64 reference (RefinedRenderTest holds the renderer
@@ -281,15 +294,10 @@ TEST(AdaptiveQuality, RefinedInteractivePairsAreFullSizeAndNearTheReference) {
     auto hello = client->nextJson();
     ASSERT_TRUE(hello);
     EXPECT_EQ(hello->at("defaults").at("interactive_refine_counts"), 8);
-    client->sendJson({{"type", "settings"}, {"encoding", "raw"}, {"interactive_encoding", "raw"}});
-    client->sendJson({{"type", "open"}, {"volume", SMALL_PHANTOM_ID}});
-    auto opened = client->nextJson();
-    while (opened && opened->value("type", "") == "settings") {
-        opened = client->nextJson();
+    openRaw(*client);
+    if (::testing::Test::HasFatalFailure()) {
+        return;
     }
-    ASSERT_TRUE(opened);
-    ASSERT_EQ(opened->at("type"), "opened") << opened->dump();
-    ASSERT_TRUE(waitFinal(*client, 0));
     const json patch = {{"image", {{"width", 64}, {"height", 48}}}, {"slab", {{"center_mm", 3.0}}}};
     client->sendJson({{"type", "view"}, {"seq", 1}, {"view", patch}});
     std::optional<DecodedPair> interactive;
@@ -339,15 +347,10 @@ TEST(AdaptiveQuality, SliceKnotInteractivePairsAreNearTheReferenceAndFinalsExact
     auto hello = client->nextJson();
     ASSERT_TRUE(hello);
     EXPECT_EQ(hello->at("defaults").at("interactive_slice_knots"), true);
-    client->sendJson({{"type", "settings"}, {"encoding", "raw"}, {"interactive_encoding", "raw"}});
-    client->sendJson({{"type", "open"}, {"volume", SMALL_PHANTOM_ID}});
-    auto opened = client->nextJson();
-    while (opened && opened->value("type", "") == "settings") {
-        opened = client->nextJson();
+    openRaw(*client);
+    if (::testing::Test::HasFatalFailure()) {
+        return;
     }
-    ASSERT_TRUE(opened);
-    ASSERT_EQ(opened->at("type"), "opened") << opened->dump();
-    ASSERT_TRUE(waitFinal(*client, 0));
     // Three samples a slice: knots sample each slice once.
     const json patch = {{"image", {{"width", 64}, {"height", 48}}},
                         {"slab", {{"center_mm", 3.0}, {"thickness_mm", 20.0}, {"samples_per_slice", 3}}}};

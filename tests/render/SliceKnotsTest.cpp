@@ -1,7 +1,7 @@
-// The CPU renderer's slice knots (RenderOptions::slicePlanes, render/cpu/SliceKnots.hpp) against its
-// own accurate render. For rays that do not drift between slices the knots are exact: mip and minip
-// keep the z interpolation's extremes of every gap, mean the planes' weights per slice. So with
-// (nearly) parallel rays every mode must match the accurate render to the renderers' one-count
+// The CPU renderer's slice knots (RenderOptions::slicePlanes, render/cpu/SliceKnots.hpp) against the
+// float64 reference and the renderer's own accurate render. For rays that do not drift between slices the
+// knots are exact: mip and minip keep the z interpolation's extremes of every gap, mean the planes' weights
+// per slice. So with (nearly) parallel rays every mode must match the reference to the renderers' one-count
 // tolerance, at any phase of the planes against the slices, with a slab that runs past the volume,
 // with falloff and at 16 bits. Where knots do not apply (mip with falloff) or save nothing (one plane
 // a slice), the render is the accurate one bit for bit. Perspective and rotated views drift; there the
@@ -60,7 +60,8 @@ class SliceKnotsTest : public ::testing::TestWithParam<std::string> {
             }
         }
         mRenderer = std::make_unique<render::cpu::CpuRenderer>(2);
-        auto id = mRenderer->addVolume(structuredVolume());
+        mVolume = structuredVolume();
+        auto id = mRenderer->addVolume(mVolume);
         ASSERT_TRUE(id);
         mId = *id;
     }
@@ -76,16 +77,18 @@ class SliceKnotsTest : public ::testing::TestWithParam<std::string> {
         return pair ? std::move(pair).value() : StereoPair{};
     }
 
+    // Against the float64 reference, as the conformance suite holds the accurate render.
     void expectWithinOneCount(const View& v, const std::string& what) {
-        const StereoPair accurate = renderIt(v, {.useProjectionCache = false});
+        const StereoPair reference = renderReference(mVolume, v);
         const StereoPair knot = renderIt(v, knots());
         for (int e = 0; e < 2; ++e) {
             const Difference d =
-                compare(e == 0 ? knot.left : knot.right, e == 0 ? accurate.left : accurate.right);
+                compare(e == 0 ? knot.left : knot.right, e == 0 ? reference.left : reference.right);
             EXPECT_LE(d.shareOverOne, MAX_SHARE_OVER_ONE_COUNT) << what << (e == 0 ? " left" : " right");
         }
     }
 
+    std::shared_ptr<const volume::Volume> mVolume;
     std::unique_ptr<render::cpu::CpuRenderer> mRenderer;
     int mId = 0;
     bool mForced = false;
