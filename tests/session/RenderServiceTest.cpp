@@ -134,8 +134,14 @@ TEST(RenderServiceTest, SessionsTakeTurns) {
         }
     }
     ASSERT_GE(total, TOTAL);
+    // Taking turns leaves the counts within a pair or two of each other; but this thread answers
+    // the sessions one after another, and when a loaded machine (ctest -j2, sanitizers) delays it
+    // by more than a render, the worker rightly serves the sessions that have answered while one has
+    // not. Such a delay was seen to leave a spread of 3 in one run of three. A worker that favoured a
+    // session would leave a spread of tens (a favoured session takes nearly all 90), which the
+    // bound of 6 still catches.
     const auto [lo, hi] = std::minmax_element(pairs.begin(), pairs.end());
-    EXPECT_LE(*hi - *lo, 2) << "pairs per session: " << pairs[0] << ", " << pairs[1] << ", " << pairs[2];
+    EXPECT_LE(*hi - *lo, 6) << "pairs per session: " << pairs[0] << ", " << pairs[1] << ", " << pairs[2];
 }
 
 TEST(RenderServiceTest, AFailingRenderIsNotRetriedForever) {

@@ -363,9 +363,14 @@ void CastRowsMode(const CastPlan& p, int eyeIndex, int v0, int v1, float* HWY_RE
                 band.vecHi[vec] = -BIG;
                 continue;
             }
-            const VF uc =
-                packed ? hn::Add(hn::ConvertTo(df, hn::LoadU(di, &band.columns[at])), hn::Set(df, 0.5f))
-                       : hn::Add(laneStride, hn::Set(df, static_cast<float>(u0 * pixelStride) + 0.5f));
+            // A packed lane's pixel is its column times the plan's stride, as an unpacked lane's is:
+            // small integers and halves again, exact in float. (No caller casts a packed plan of
+            // stride 2 or more today; a hierarchical refinement tried for issue 9 did, and found
+            // that columns alone put its rays on the wrong pixels.)
+            const VF uc = packed
+                              ? hn::MulAdd(hn::ConvertTo(df, hn::LoadU(di, &band.columns[at])),
+                                           hn::Set(df, static_cast<float>(pixelStride)), hn::Set(df, 0.5f))
+                              : hn::Add(laneStride, hn::Set(df, static_cast<float>(u0 * pixelStride) + 0.5f));
             const VF dx = hn::MulAdd(uc, stepUx, rowX);
             const VF dy = hn::MulAdd(uc, stepUy, rowY);
             const VF dzv = hn::MulAdd(uc, stepUz, rowZ);

@@ -8,6 +8,14 @@
 // of them. A pixel that is not one belongs to the cell of samples (i, j), (i + 1, j), (i, j + 1),
 // (i + 1, j + 1), i = x / s, j = y / s, clamped at the image's last sample. The decision is made on
 // display values (after the window, in [0, 1]), so the threshold is in counts a reader sees.
+//
+// One level, not a hierarchy. Refining scale 4 through the grid of scale 2 (cast a spread cell's
+// scale-2 points, then only the scale-2 cells that spread in turn) was built and measured on the
+// 512x512 phantom, 12 mip views: it casts 17 % fewer rays (s4r8: 0.256 of the pixels against 0.309,
+// at 43.8 against 44.4 dB) but is slower (1.19x the accurate pair's speed against 1.51x). A packed
+// cast costs about twice a dense one per ray (55 to 70 ns against 30 at N = 45, straight), more the
+// more its lanes scatter: a hierarchy's casts come in runs of 2 pixels and on the scale-2 grid, a
+// single level's in runs of 4. Cheaper scattered casts would have to come first.
 
 #include <cstdint>
 #include <span>
