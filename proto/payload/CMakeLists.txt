@@ -7,7 +7,8 @@ pkg_check_modules(ZSTD REQUIRED IMPORTED_TARGET libzstd)
 add_library(slabcast_payload STATIC
   src/ImageDecoder.cpp
   src/ImageEncoder.cpp
-  src/ImageFileWriter.cpp)
+  src/ImageFileWriter.cpp
+  src/OiioWarmUp.cpp)
 add_library(slabcast::payload ALIAS slabcast_payload)
 # The raw narrowing loop is worth vectorizing at -O2 too (GCC's default "very cheap" model declines it).
 set_source_files_properties(src/ImageEncoder.cpp PROPERTIES

@@ -7,6 +7,8 @@
 #include <OpenImageIO/imageio.h>
 #include <zstd.h>
 
+#include "OiioWarmUp.hpp"
+
 namespace slabcast::payload {
 
 using proto::Encoding;
@@ -65,6 +67,7 @@ proto::Result<GreyImage> ImageDecoder::decode(std::span<const uint8_t> payload, 
         }
         case Encoding::Png:
         case Encoding::Jpeg: {
+            warmUpOiio();
             std::vector<unsigned char> copy(payload.begin(), payload.end());
             OIIO::Filesystem::IOMemReader proxy(copy.data(), copy.size());
             const char* name = encoding == Encoding::Png ? "pair.png" : "pair.jpg";

@@ -8,6 +8,8 @@
 #include <OpenImageIO/imageio.h>
 #include <zstd.h>
 
+#include "OiioWarmUp.hpp"
+
 namespace slabcast::payload {
 
 using proto::Encoding;
@@ -80,6 +82,7 @@ namespace {
 
 proto::Result<EncodedImage> writeWithOiio(const GreyImage& image, const char* fileName, int bits,
                                           int jpegQuality) {
+    warmUpOiio();
     EncodedImage result;
     result.bits = bits;
     OIIO::Filesystem::IOVecOutput proxy(result.bytes);
