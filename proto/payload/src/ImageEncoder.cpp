@@ -21,7 +21,11 @@ struct ImageEncoder::Contexts {
     ~Contexts() { ZSTD_freeCCtx(zstd); }
 };
 
-ImageEncoder::ImageEncoder() : mContexts(std::make_unique<Contexts>()) {}
+// OpenImageIO's first use is made here (OiioWarmUp.hpp), when an encode thread starts, so that the
+// first JPEG or PNG pair does not pay for it.
+ImageEncoder::ImageEncoder() : mContexts(std::make_unique<Contexts>()) {
+    warmUpOiio();
+}
 
 ImageEncoder::~ImageEncoder() = default;
 
@@ -82,7 +86,6 @@ namespace {
 
 proto::Result<EncodedImage> writeWithOiio(const GreyImage& image, const char* fileName, int bits,
                                           int jpegQuality) {
-    warmUpOiio();
     EncodedImage result;
     result.bits = bits;
     OIIO::Filesystem::IOVecOutput proxy(result.bytes);
