@@ -33,11 +33,10 @@ int markExactCasts(const CoarseGrid& grid, const float* coarseCast, const float*
     const int cw = grid.coarseWidth(), ch = grid.coarseHeight();
     // In display units; a spread exactly at the threshold is interpolated.
     const float threshold = static_cast<float>(thresholdCounts) / 255.0f;
-    // The s rows of a cell row share their flags: decided once a cell row (cells), expanded once to
-    // a row of pixels (rowFlags), then copied; measured 5.6 % of a coarse-only s4 render when every
-    // pixel row decided its cells again.
-    thread_local std::vector<std::uint8_t> cells, rowFlags;
-    cells.resize(static_cast<std::size_t>(cw));
+    // The s rows of a cell row share their flags: decided once a cell row into a row of pixels
+    // (rowFlags), then copied; measured 5.6 % of a coarse-only s4 render when every pixel row
+    // decided its cells again.
+    thread_local std::vector<std::uint8_t> rowFlags;
     rowFlags.resize(static_cast<std::size_t>(w));
     int decided = -1, perRow = 0, perSampleRow = 0;
     int flagged = 0;
@@ -54,7 +53,6 @@ int markExactCasts(const CoarseGrid& grid, const float* coarseCast, const float*
                 const float lo = std::min(std::min(row0[i], row0[i1]), std::min(row1[i], row1[i1]));
                 const float hi = std::max(std::max(row0[i], row0[i1]), std::max(row1[i], row1[i1]));
                 const std::uint8_t exact = hi - lo > threshold ? 1 : 0;
-                cells[static_cast<std::size_t>(i)] = exact;
                 const int x0 = i * s, x1 = std::min(x0 + s, w);
                 std::fill(rowFlags.begin() + x0, rowFlags.begin() + x1, exact);
                 perRow += exact * (x1 - x0);

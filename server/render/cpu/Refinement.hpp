@@ -12,15 +12,14 @@
 // One level, not a hierarchy. Refining scale 4 through the grid of scale 2 (cast a spread cell's
 // scale-2 points, then only the scale-2 cells that spread in turn) was built and measured on the
 // 512x512 phantom, 12 mip views: it casts 17 % fewer rays (s4r8: 0.256 of the pixels against 0.309,
-// at 43.8 against 44.4 dB) but is slower (1.19x the accurate pair's speed against 1.51x). A packed
-// cast costs about twice a dense one per ray (55 to 70 ns against 30 at N = 45, straight), more the
-// more its lanes scatter: a hierarchy's casts come in runs of 2 pixels and on the scale-2 grid, a
-// single level's in runs of 4. Cheaper scattered casts would have to come first. Measured per ray at
-// N = 45 (512x512, lung window, median of 21): a dense cast 30 ns straight and 41 rotated; s4r8's
-// packed casts 38 and 62 to 83; the s4 coarse grid alone (s4r255) costs 0.14 of the accurate pair
-// straight and 0.16 rotated, not 1/16, as rays 4 voxels apart share no cache lines and, rotated, no
-// footprint scratch (a packed chunk reading a scratch of its lanes' box was tried as well: within
-// the noise, 0 to 5 %).
+// at 43.8 against 44.4 dB) but is slower (1.19x the accurate pair's speed against 1.51x), because a
+// packed cast costs more a ray the more its lanes scatter. Measured per ray at N = 45 (lung window,
+// median of 21): a dense cast 30 ns straight and 41 rotated; a single level's packed casts (runs of
+// 4 pixels) 38 straight and 62 to 83 rotated; the hierarchy's (runs of 2, and the scale-2 grid) 63
+// to 70 straight. Cheaper scattered casts would have to come first. The s4 coarse grid alone
+// (s4r255) costs 0.14 of the accurate pair straight and 0.16 rotated, not 1/16: rays 4 voxels apart
+// share no cache lines and, rotated, no footprint scratch (a packed chunk reading a scratch of its
+// lanes' box was tried as well: within the noise, 0 to 5 %).
 
 #include <cstdint>
 #include <span>
