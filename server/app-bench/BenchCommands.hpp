@@ -19,6 +19,9 @@ struct CommonOptions {
     double secondsPerCell = 0.6;              // timing limit per measured cell
     bool quick = false;
     std::string mode = "mip";  // quality: the projection measured (mip, minip, mean)
+    // quality: only these settings (by name, e.g. s4r8, s1p1k), beside each variant's accurate one;
+    // empty: all of them.
+    std::vector<std::string> settings;
 };
 
 int runQuality(CommonOptions options);

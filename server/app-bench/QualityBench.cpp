@@ -14,6 +14,8 @@
 #include <cstdio>
 #include <fstream>
 #include <map>
+#include <optional>
+#include <string_view>
 
 #include <nlohmann/json.hpp>
 
@@ -58,6 +60,43 @@ struct PairSetting {
     }
     bool accurate() const { return q.accurate() && encoding != proto::Encoding::Jpeg && bits == 8; }
 };
+
+// A name as PairSetting::name() writes it ("s4r16", "s1p1-jpeg85", "s1p1-16bit"); nullopt otherwise.
+std::optional<PairSetting> parsePairSetting(std::string_view text) {
+    PairSetting s;
+    const std::size_t dash = text.find('-');
+    const std::optional<render::QualitySetting> q = render::parseName(text.substr(0, dash));
+    if (!q) {
+        return std::nullopt;
+    }
+    s.q = *q;
+    if (dash == std::string_view::npos) {
+        return s;
+    }
+    const std::string_view suffix = text.substr(dash + 1);
+    if (suffix == "16bit") {
+        s.bits = 16;
+        return s;
+    }
+    constexpr std::string_view JPEG = "jpeg";
+    if (suffix.substr(0, JPEG.size()) != JPEG || suffix.size() == JPEG.size() ||
+        suffix.size() > JPEG.size() + 3) {
+        return std::nullopt;
+    }
+    int quality = 0;
+    for (char c : suffix.substr(JPEG.size())) {
+        if (c < '0' || c > '9') {
+            return std::nullopt;
+        }
+        quality = quality * 10 + (c - '0');
+    }
+    if (quality < 1 || quality > 100 || suffix[JPEG.size()] == '0') {
+        return std::nullopt;
+    }
+    s.encoding = proto::Encoding::Jpeg;
+    s.jpegQuality = quality;
+    return s;
+}
 
 struct Window {
     const char* name;
@@ -308,6 +347,19 @@ int runQuality(CommonOptions o) {
         o.secondsPerCell = std::min(o.secondsPerCell, 0.05);
     }
     const int maxPairs = o.quick ? 2 : 30;
+    std::vector<PairSetting> wanted;
+    for (const std::string& text : o.settings) {
+        const std::optional<PairSetting> parsed = parsePairSetting(text);
+        if (!parsed) {
+            std::fprintf(
+                stderr,
+                "slabcast-bench quality: '%s' is no setting: s{1,2,4}p{1..8}, s{2,4}r{1..255} (p{2..8}), "
+                "either with k for slice knots, then -jpeg{1..100} or -16bit (e.g. s4r16, s1p1k-jpeg90)\n",
+                text.c_str());
+            return 2;
+        }
+        wanted.push_back(*parsed);
+    }
     auto loaded = volume::loadVolume(o.volume);
     if (!loaded) {
         std::fprintf(stderr, "slabcast-bench quality: %s\n", loaded.error().message.c_str());
@@ -369,7 +421,16 @@ int runQuality(CommonOptions o) {
         std::fflush(stdout);
         payload::ImageEncoder encoder;
         const bool primary = label.find('/') == std::string::npos;
-        const std::vector<PairSetting> settings = settingsFor(primary, label == "cpu");
+        std::vector<PairSetting> settings = settingsFor(primary, label == "cpu");
+        if (!wanted.empty()) {
+            // The accurate setting first (the speedups' base), then the named ones this variant has.
+            settings = {PairSetting{}};
+            for (const PairSetting& s : wanted) {
+                if (!s.accurate() && (label == "cpu" || (!s.q.refines() && !s.q.slicePlanes))) {
+                    settings.push_back(s);
+                }
+            }
+        }
         const std::size_t firstResult = results.size();
         for (const PairSetting& s : settings) {
             SettingResult r;

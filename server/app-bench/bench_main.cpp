@@ -45,6 +45,11 @@ int main(int argc, char** argv) {
                      "Projection measured: mip, minip or mean (the paper's averaging)")
         ->check(CLI::IsMember({"mip", "minip", "mean"}))
         ->capture_default_str();
+    quality
+        ->add_option("--settings", options.settings,
+                     "Measure only these settings (comma-separated names as the table prints them, "
+                     "e.g. s4r8,s1p1k), beside the accurate one (default: all)")
+        ->delimiter(',');
     CLI::App* paper =
         app.add_subcommand("paper", "The paper's Tables 1 and 2 and its pre-render figure, per backend");
     common(paper, "bench-out/paper");

@@ -12,7 +12,9 @@
 // applySetting and renderOptions, so the setting the bench measured is the setting the server
 // renders. Plain data.
 
+#include <optional>
 #include <string>
+#include <string_view>
 
 #include "render/Renderer.hpp"
 #include "slabcast/proto/View.hpp"
@@ -35,6 +37,11 @@ struct QualitySetting {
 // ("s1p1k", "s4r8k"), for keys and files.
 std::string describe(const QualitySetting& setting);
 std::string name(const QualitySetting& setting);
+
+// The setting a name() names ("s4r16", "s2p3", "s1p1k"), within the knobs' ranges (scale 1, 2 or 4;
+// plane step 1 .. 8; counts 1 .. 255, with a scale of 2 or 4); nullopt for anything else. name() of
+// the result gives the name back.
+std::optional<QualitySetting> parseName(std::string_view text);
 
 // The view rendered for `view` at `setting`: its image size divided by scale (at least 1 pixel;
 // refined settings keep the view's size), its samples per slice divided by planeStep (kept within

@@ -520,7 +520,10 @@ void CastRowsMode(const CastPlan& p, int eyeIndex, int v0, int v1, float* HWY_RE
         // from it (in L1) instead of four pairs from the volume.
         const hn::Rebind<int16_t, decltype(df)> d16;
         thread_local std::vector<float> planeRows;
-        const std::size_t rowLength = static_cast<std::size_t>(p.nx) + 1;  // + a copy of the last voxel
+        // + a copy of the last voxel, and 2 vectors of padding that a vector's two-register window
+        // (below) may load past the row's end (never selected: its lanes' indices stay in the row).
+        const std::size_t rowLength =
+            static_cast<std::size_t>(p.nx) + 1 + 2 * static_cast<std::size_t>(lanes);
         planeRows.resize(rowLength * PLANES_PER_PASS);
         for (int pass = static_cast<int>(bandLo); pass <= static_cast<int>(bandHi); pass += PLANES_PER_PASS) {
             const int passEnd = pass + PLANES_PER_PASS - 1;
@@ -583,16 +586,63 @@ void CastRowsMode(const CastPlan& p, int eyeIndex, int v0, int v1, float* HWY_RE
                     const VF mLo = hn::LoadU(df, &band.mLo[at]), mHi = hn::LoadU(df, &band.mHi[at]);
                     VF acc, acc2, weight;
                     loadAccumulators(at, acc, acc2, weight);
-                    for (int m = mBegin; m <= mEnd; ++m) {
-                        const VF mf = hn::Set(df, static_cast<float>(m));
+                    const auto cellOf = [&](VF mf, VF& fx) HWY_ATTR {
                         const VF cx = hn::Min(hn::Max(hn::MulAdd(mf, bx, ax), zero), nxm1);
                         const VI i0 = hn::Min(hn::ConvertTo(di, cx), nxm2i);
-                        const VF fx = hn::Sub(cx, hn::ConvertTo(df, i0));
-                        const float* planeRow = &planeRows[static_cast<std::size_t>(m - pass) * rowLength];
-                        const VF a = hn::GatherIndex(df, planeRow, i0);
-                        const VF b = hn::GatherIndex(df, planeRow, hn::Add(i0, onei));
-                        accumulate(hn::MulAdd(fx, hn::Sub(b, a), a),
-                                   hn::And(hn::Ge(mf, mLo), hn::Le(mf, mHi)), m, acc, acc2, weight);
+                        fx = hn::Sub(cx, hn::ConvertTo(df, i0));
+                        return i0;
+                    };
+                    // Where the vector's cells (i0 and i0 + 1 of every lane, on every plane of the
+                    // pass) fit in 2 vectors of the row from some `base`, its two neighbours are
+                    // picked from those 2 registers by a lane permutation: the same floats as a
+                    // gather's (bit for bit), at a fraction of its cost (a 16-lane gather is the
+                    // kernel's dearest instruction). Each lane's i0 is monotone in m, so its least and
+                    // greatest over the pass are at mBegin and mEnd.
+                    int base = 0;
+                    bool window = false;
+#if HWY_TARGET != HWY_SCALAR
+                    {
+                        VF unused;
+                        const VI first = cellOf(hn::Set(df, static_cast<float>(mBegin)), unused);
+                        const VI last = cellOf(hn::Set(df, static_cast<float>(mEnd)), unused);
+                        base = hn::GetLane(hn::MinOfLanes(di, hn::Min(first, last)));
+                        const int top = hn::GetLane(hn::MaxOfLanes(di, hn::Max(first, last)));
+                        window = top + 1 - base < 2 * lanes;
+                    }
+#endif
+                    if (window) {
+                        const VI baseV = hn::Set(di, base), laneMask = hn::Set(di, lanes - 1);
+                        const VI lanesV = hn::Set(di, lanes);
+                        for (int m = mBegin; m <= mEnd; ++m) {
+                            const VF mf = hn::Set(df, static_cast<float>(m));
+                            VF fx;
+                            const VI index = hn::Sub(cellOf(mf, fx), baseV);
+                            const float* from = &planeRows[static_cast<std::size_t>(m - pass) * rowLength +
+                                                           static_cast<std::size_t>(base)];
+                            const VF lo = hn::LoadU(df, from), hi = hn::LoadU(df, from + lanes);
+                            const auto pick = [&](VI i) HWY_ATTR {
+                                const auto in = hn::IndicesFromVec(df, hn::And(i, laneMask));
+                                return hn::IfThenElse(hn::RebindMask(df, hn::Lt(i, lanesV)),
+                                                      hn::TableLookupLanes(lo, in),
+                                                      hn::TableLookupLanes(hi, in));
+                            };
+                            const VF a = pick(index);
+                            const VF b = pick(hn::Add(index, onei));
+                            accumulate(hn::MulAdd(fx, hn::Sub(b, a), a),
+                                       hn::And(hn::Ge(mf, mLo), hn::Le(mf, mHi)), m, acc, acc2, weight);
+                        }
+                    } else {
+                        for (int m = mBegin; m <= mEnd; ++m) {
+                            const VF mf = hn::Set(df, static_cast<float>(m));
+                            VF fx;
+                            const VI i0 = cellOf(mf, fx);
+                            const float* planeRow =
+                                &planeRows[static_cast<std::size_t>(m - pass) * rowLength];
+                            const VF a = hn::GatherIndex(df, planeRow, i0);
+                            const VF b = hn::GatherIndex(df, planeRow, hn::Add(i0, onei));
+                            accumulate(hn::MulAdd(fx, hn::Sub(b, a), a),
+                                       hn::And(hn::Ge(mf, mLo), hn::Le(mf, mHi)), m, acc, acc2, weight);
+                        }
                     }
                     storeAccumulators(at, acc, acc2, weight);
                 }
