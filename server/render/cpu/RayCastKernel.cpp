@@ -10,7 +10,8 @@
 //   m, worked out per pixel at set-up; a vector walks only the union of its lanes' intervals, so
 //   rows and columns outside the volume's projection cost nothing but the set-up.
 // - Rows along volume x share their y and z on every plane: a row's plane interpolation is built once
-//   with contiguous loads, and its vectors gather two floats from it.
+//   with contiguous loads, and its vectors pick their two floats from it by lane permutation from
+//   two registers of the row where their cells fit there (gathering them where not).
 // - Other views go in chunks; where a chunk's footprint on a plane is compact, the plane's z
 //   interpolation over it goes into a float scratch first and each sample gathers two 64-bit x-pairs
 //   from it. A grazing footprint (unbounded as rays turn parallel to the planes) reads x-neighbours
@@ -25,6 +26,7 @@
 #include <algorithm>
 #include <cmath>
 #include <cstdint>
+#include <type_traits>
 #include <vector>
 
 #include "render/WindowMap.hpp"
@@ -56,6 +58,10 @@ HWY_INLINE void axisRange(D d, V a, V b, V lo, V hi, V& mLo, V& mHi) {
 // against 42.6 rotated. Walking the band a few planes at a time keeps each pass's slices few (and
 // the accumulators of a band of rows stay in L1/L2 between passes).
 constexpr int PLANES_PER_PASS = 6;
+
+// The most registers of a plane row that the row path's vectors pick their neighbours from (a
+// refined render's coarse grid of scale 4 spans about 4 vectors of the row; beyond, they gather).
+constexpr int WINDOW_REGISTERS = 4;
 
 // Per-thread state of one band of rows: per pixel the ray tables (ax, bx, ay, by: the crossing of
 // plane m is (ax + m bx, ay + m by) in index space), the valid plane range and the accumulators.
@@ -516,14 +522,14 @@ void CastRowsMode(const CastPlan& p, int eyeIndex, int v0, int v1, float* HWY_RE
     if (bandLo <= bandHi && p.rowsAlongX) {
         // Rows along volume x (no rotation, or about x only): every lane of a row crosses plane m at
         // the same y, so the row's y and z interpolation is one float row of the plane, built once
-        // with contiguous loads and shared by the row's vectors, which then gather two neighbours
+        // with contiguous loads and shared by the row's vectors, which then take two neighbours
         // from it (in L1) instead of four pairs from the volume.
         const hn::Rebind<int16_t, decltype(df)> d16;
         thread_local std::vector<float> planeRows;
-        // + a copy of the last voxel, and 2 vectors of padding that a vector's two-register window
+        // + a copy of the last voxel, and WINDOW_REGISTERS vectors of padding that a vector's window
         // (below) may load past the row's end (never selected: its lanes' indices stay in the row).
         const std::size_t rowLength =
-            static_cast<std::size_t>(p.nx) + 1 + 2 * static_cast<std::size_t>(lanes);
+            static_cast<std::size_t>(p.nx) + 1 + WINDOW_REGISTERS * static_cast<std::size_t>(lanes);
         planeRows.resize(rowLength * PLANES_PER_PASS);
         for (int pass = static_cast<int>(bandLo); pass <= static_cast<int>(bandHi); pass += PLANES_PER_PASS) {
             const int passEnd = pass + PLANES_PER_PASS - 1;
@@ -593,44 +599,57 @@ void CastRowsMode(const CastPlan& p, int eyeIndex, int v0, int v1, float* HWY_RE
                         return i0;
                     };
                     // Where the vector's cells (i0 and i0 + 1 of every lane, on every plane of the
-                    // pass) fit in 2 vectors of the row from some `base`, its two neighbours are
-                    // picked from those 2 registers by a lane permutation: the same floats as a
-                    // gather's (bit for bit), at a fraction of its cost (a 16-lane gather is the
+                    // pass) fit in 2 (or WINDOW_REGISTERS) vectors of the row from some `base`, its
+                    // two neighbours are picked from those registers by a lane permutation: the same floats
+                    // as a gather's (bit for bit), at a fraction of its cost (a 16-lane gather is the
                     // kernel's dearest instruction). Each lane's i0 is monotone in m, so its least and
                     // greatest over the pass are at mBegin and mEnd.
-                    int base = 0;
-                    bool window = false;
+                    int base = 0, span = 1 << 30;
 #if HWY_TARGET != HWY_SCALAR
                     {
                         VF unused;
                         const VI first = cellOf(hn::Set(df, static_cast<float>(mBegin)), unused);
                         const VI last = cellOf(hn::Set(df, static_cast<float>(mEnd)), unused);
                         base = hn::GetLane(hn::MinOfLanes(di, hn::Min(first, last)));
-                        const int top = hn::GetLane(hn::MaxOfLanes(di, hn::Max(first, last)));
-                        window = top + 1 - base < 2 * lanes;
+                        span = hn::GetLane(hn::MaxOfLanes(di, hn::Max(first, last))) + 2 - base;
                     }
 #endif
-                    if (window) {
+                    // The pass's planes with the row's floats base .. base + K lanes - 1 in K
+                    // registers: a lane's float i comes from register i / lanes by a lookup of
+                    // i % lanes.
+                    const auto walkWindow = [&](auto registers) HWY_ATTR {
+                        constexpr int K = decltype(registers)::value;
                         const VI baseV = hn::Set(di, base), laneMask = hn::Set(di, lanes - 1);
-                        const VI lanesV = hn::Set(di, lanes);
                         for (int m = mBegin; m <= mEnd; ++m) {
                             const VF mf = hn::Set(df, static_cast<float>(m));
                             VF fx;
                             const VI index = hn::Sub(cellOf(mf, fx), baseV);
                             const float* from = &planeRows[static_cast<std::size_t>(m - pass) * rowLength +
                                                            static_cast<std::size_t>(base)];
-                            const VF lo = hn::LoadU(df, from), hi = hn::LoadU(df, from + lanes);
+                            VF table[K];
+                            for (int t = 0; t < K; ++t) {
+                                table[t] = hn::LoadU(df, from + t * lanes);
+                            }
                             const auto pick = [&](VI i) HWY_ATTR {
                                 const auto in = hn::IndicesFromVec(df, hn::And(i, laneMask));
-                                return hn::IfThenElse(hn::RebindMask(df, hn::Lt(i, lanesV)),
-                                                      hn::TableLookupLanes(lo, in),
-                                                      hn::TableLookupLanes(hi, in));
+                                VF v = hn::TableLookupLanes(table[0], in);
+                                for (int t = 1; t < K; ++t) {
+                                    v = hn::IfThenElse(
+                                        hn::RebindMask(df, hn::Gt(i, hn::Set(di, t * lanes - 1))),
+                                        hn::TableLookupLanes(table[t], in), v);
+                                }
+                                return v;
                             };
                             const VF a = pick(index);
                             const VF b = pick(hn::Add(index, onei));
                             accumulate(hn::MulAdd(fx, hn::Sub(b, a), a),
                                        hn::And(hn::Ge(mf, mLo), hn::Le(mf, mHi)), m, acc, acc2, weight);
                         }
+                    };
+                    if (span <= 2 * lanes) {
+                        walkWindow(std::integral_constant<int, 2>());
+                    } else if (span <= WINDOW_REGISTERS * lanes) {
+                        walkWindow(std::integral_constant<int, WINDOW_REGISTERS>());
                     } else {
                         for (int m = mBegin; m <= mEnd; ++m) {
                             const VF mf = hn::Set(df, static_cast<float>(m));

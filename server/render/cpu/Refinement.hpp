@@ -19,7 +19,13 @@
 // to 70 straight. Cheaper scattered casts would have to come first. The s4 coarse grid alone
 // (s4r255) costs 0.14 of the accurate pair straight and 0.16 rotated, not 1/16: rays 4 voxels apart
 // share no cache lines and, rotated, no footprint scratch (a packed chunk reading a scratch of its
-// lanes' box was tried as well: within the noise, 0 to 5 %).
+// lanes' box was tried as well: within the noise, 0 to 5 %). Packing the flagged pixels in 4x4
+// tiles instead of rows, so that a chunk's 64 lanes were a few neighbouring cells whose exact
+// per-plane box (from the lanes' own cells) could feed a scratch, was slower again: s4r8 rotated
+// 1.24x the accurate pair's speed against 1.55x at N = 9, 1.32x against 1.49x at N = 45 (mip, one
+// binary, tiles then rows in back-to-back bench runs). The flagged cells of a tile row lie apart,
+// so few chunks' boxes were compact, and working out a box per chunk and plane cost what the
+// samples saved.
 
 #include <cstdint>
 #include <span>
