@@ -19,6 +19,7 @@ add_library(slabcast_render STATIC
   cpu/CpuRenderer.cpp
   cpu/RayCastKernel.cpp
   cpu/Refinement.cpp
+  cpu/CellRowInterpolation.cpp
   cpu/SliceKnots.cpp
   gl/EglContext.cpp
   gl/GlFunctions.cpp

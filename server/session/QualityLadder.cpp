@@ -14,12 +14,14 @@ QualityLadder QualityLadder::builtIn() {
     // ratios are within 15 %). relativeCost is the geometric mean over the four geometries of this
     // setting's ms over the accurate one's; the errors are over every pixel of both eyes of all 12
     // views. The raw 8-bit settings on the measured front, most accurate first.
+    // Costs re-measured after the row path's lane permutation (commit 2ab985d; the errors did not
+    // change): results/quality-cpu-mip.csv.
     l.mSteps = {
-        {{1, 1}, 1.000, 0.000, 1, 88.6},   {{1, 2}, 0.617, 1.135, 204, 35.1},
-        {{2, 1}, 0.369, 2.314, 158, 31.5}, {{2, 2}, 0.243, 2.566, 162, 30.7},
-        {{2, 3}, 0.182, 3.487, 178, 28.3}, {{2, 4}, 0.143, 4.127, 220, 26.4},
-        {{4, 1}, 0.125, 4.168, 183, 27.1}, {{4, 2}, 0.080, 4.314, 183, 26.9},
-        {{4, 3}, 0.052, 4.902, 190, 25.9}, {{4, 4}, 0.040, 5.435, 212, 24.9},
+        {{1, 1}, 1.000, 0.000, 1, 88.6},   {{1, 2}, 0.582, 1.135, 204, 35.1},
+        {{2, 1}, 0.329, 2.314, 158, 31.5}, {{2, 2}, 0.204, 2.566, 162, 30.7},
+        {{2, 3}, 0.146, 3.487, 178, 28.3}, {{2, 4}, 0.112, 4.127, 220, 26.4},
+        {{4, 1}, 0.102, 4.168, 183, 27.1}, {{4, 2}, 0.062, 4.314, 183, 26.9},
+        {{4, 3}, 0.045, 4.902, 190, 25.9}, {{4, 4}, 0.035, 5.435, 212, 24.9},
     };
     return l;
 }

@@ -5,6 +5,8 @@
 #include <cstddef>
 #include <vector>
 
+#include "render/cpu/CellRowInterpolation.hpp"
+
 namespace slabcast::render::cpu {
 
 void displayValues(std::span<const float> cast, const proto::View::Window& window, bool display,
@@ -81,13 +83,15 @@ void interpolateCells(const CoarseGrid& grid, const float* coarseDisplay, const 
                       int v0, int v1, std::uint16_t* out) {
     const int s = grid.scale, w = grid.width;
     const int cw = grid.coarseWidth(), ch = grid.coarseHeight();
-    const float scale = bits == 16 ? 65535.0f : 255.0f;
     const float invS = 1.0f / static_cast<float>(s);
     // Each row interpolates the coarse rows in y first, once a cell (a loop the compiler vectorizes),
-    // then each cell in x from those two values: measured 12.9 % of a coarse-only s4 render when
-    // every pixel interpolated in x twice and then in y.
-    thread_local std::vector<float> column;
-    column.resize(static_cast<std::size_t>(cw));
+    // then each cell's pixels in x from those values and the cell's step (interpolateCellRow):
+    // measured 12.9 % of a coarse-only s4 render when every pixel interpolated in x twice and then
+    // in y, and 9 % of an s4r16k one with a scalar loop over the pixels.
+    constexpr std::size_t PADDING = 64;  // interpolateCellRow's reads past the last cell
+    thread_local std::vector<float> column, step;
+    column.assign(static_cast<std::size_t>(cw) + PADDING, 0.0f);
+    step.assign(static_cast<std::size_t>(cw) + PADDING, 0.0f);
     for (int y = v0; y < v1; ++y) {
         const int j = y / s;
         const int j1 = std::min(j + 1, ch - 1);
@@ -98,21 +102,13 @@ void interpolateCells(const CoarseGrid& grid, const float* coarseDisplay, const 
         for (int i = 0; i < cw; ++i) {
             col[i] = row0[i] + fy * (row1[i] - row0[i]);
         }
-        const std::uint8_t* flags = mask + static_cast<std::size_t>(y) * w;
-        std::uint16_t* pixels = out + static_cast<std::size_t>(y) * w;
-        const int first = y % s == 0 ? 1 : 0;  // a sample row's samples are cast
-        for (int i = 0; i < cw; ++i) {
-            const int x0 = i * s, x1 = std::min(x0 + s, w);
-            if (flags[std::min(x0 + 1, x1 - 1)] != 0) {
-                continue;  // the cell is cast exactly (its flags are all alike but the sample's)
-            }
-            const float left = col[i];
-            const float step = (col[std::min(i + 1, cw - 1)] - left) * invS;
-            for (int k = first; k < x1 - x0; ++k) {
-                const float g = std::clamp(left + static_cast<float>(k) * step, 0.0f, 1.0f);
-                pixels[x0 + k] = static_cast<std::uint16_t>(static_cast<int>(g * scale + 0.5f));
-            }
+        float* st = step.data();
+        for (int i = 0; i + 1 < cw; ++i) {
+            st[i] = (col[i + 1] - col[i]) * invS;
         }
+        st[cw - 1] = 0.0f;  // the last cell has no right neighbour: its samples' value
+        interpolateCellRow(col, st, mask + static_cast<std::size_t>(y) * w, w, s, y % s == 0, bits,
+                           out + static_cast<std::size_t>(y) * w);
     }
 }
 

@@ -1,0 +1,19 @@
+#pragma once
+// The inner loop of interpolateCells (Refinement.hpp): one row of a refined render's image, its
+// cells' pixels that are neither cast nor coarse samples filled from per-cell values. Written with
+// Google Highway and dispatched at run time like the ray-cast kernel: the per-pixel loop was a
+// scalar clamp, round and store, 9 % of a knot-refined render's profile once the straight cast got
+// cheap (commit 2ab985d).
+
+#include <cstdint>
+
+namespace slabcast::render::cpu {
+
+// For x in [0, width): cell i = x / scale, k = x - i scale; pixel x becomes
+// round(clamp(left[i] + k step[i], 0, 1) * (bits == 16 ? 65535 : 255)) unless flags[x] != 0 (cast
+// exactly) or (sampleRow and k == 0) (a coarse sample, cast). left and step hold at least
+// width / scale + 1 cells plus 64 floats of padding (read, never used). scale is 2 or 4.
+void interpolateCellRow(const float* left, const float* step, const std::uint8_t* flags, int width, int scale,
+                        bool sampleRow, int bits, std::uint16_t* pixels);
+
+}  // namespace slabcast::render::cpu
