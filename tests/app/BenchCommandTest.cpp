@@ -14,6 +14,7 @@
 #include <cstdio>
 #include <filesystem>
 #include <fstream>
+#include <set>
 #include <string>
 
 #include <nlohmann/json.hpp>
@@ -150,6 +151,31 @@ TEST(BenchCommand, QualityQuickWritesItsTableJsonCsvAndPlot) {
     EXPECT_EQ(lines(out / "quality.csv"), 1 + 12 * q.at("settings").size());
     EXPECT_TRUE(isPng(out / "quality.png"));
     fs::remove_all(out);
+}
+
+// --settings measures the named settings (any the table could print, not only its default list)
+// beside the accurate one, and refuses a name that is no setting.
+TEST(BenchCommand, QualitySettingsMeasuresOnlyTheNamedOnesBesideTheAccurate) {
+    const fs::path out = freshDir("settings");
+    const auto r =
+        run("quality --quick --backend cpu --backend gl --settings s4r24,s2p1k-jpeg90,s1p2 --out " +
+            out.string());
+    ASSERT_EQ(r.exitCode, 0) << r.output;
+    std::multiset<std::string> rows;
+    const json quality = readJson(out / "quality.json");
+    for (const auto& row : quality.at("settings")) {
+        rows.insert(row.at("variant").get<std::string>() + " " + row.at("setting").get<std::string>());
+    }
+    // gl renders refined and knot settings accurately, so it measures only what it has.
+    const std::multiset<std::string> expected = {"cpu s1p1", "cpu s4r24", "cpu s2p1k-jpeg90",
+                                                 "cpu s1p2", "gl s1p1",   "gl s1p2"};
+    EXPECT_EQ(rows, expected) << r.output;
+    for (const char* bad : {"s3p1", "s4r24x", "s1p1-jpeg0", "s1p1-jpeg101", "s1p1-8bit", "fast"}) {
+        const auto b = run(std::string("quality --quick --backend cpu --settings ") + bad + " --out " +
+                           freshDir("settings-bad").string());
+        EXPECT_EQ(b.exitCode, 2) << bad << ": " << b.output;
+        EXPECT_NE(b.output.find("is no setting"), std::string::npos) << b.output;
+    }
 }
 
 TEST(BenchCommand, PaperQuickWritesBothTablesAndThePrerenderFigure) {
