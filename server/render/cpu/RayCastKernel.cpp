@@ -11,7 +11,7 @@
 //   rows and columns outside the volume's projection cost nothing but the set-up.
 // - Rows along volume x share their y and z on every plane: a row's plane interpolation is built once
 //   with contiguous loads, and its vectors pick their two floats from it by lane permutation from
-//   two registers of the row where their cells fit there (gathering them where not).
+//   two to four registers of the row where their cells fit there (gathering them where not).
 // - Other views go in chunks; where a chunk's footprint on a plane is compact, the plane's z
 //   interpolation over it goes into a float scratch first and each sample gathers two 64-bit x-pairs
 //   from it. A grazing footprint (unbounded as rays turn parallel to the planes) reads x-neighbours
@@ -600,10 +600,10 @@ void CastRowsMode(const CastPlan& p, int eyeIndex, int v0, int v1, float* HWY_RE
                     };
                     // Where the vector's cells (i0 and i0 + 1 of every lane, on every plane of the
                     // pass) fit in 2 (or WINDOW_REGISTERS) vectors of the row from some `base`, its
-                    // two neighbours are picked from those registers by a lane permutation: the same floats
-                    // as a gather's (bit for bit), at a fraction of its cost (a 16-lane gather is the
-                    // kernel's dearest instruction). Each lane's i0 is monotone in m, so its least and
-                    // greatest over the pass are at mBegin and mEnd.
+                    // two neighbours are picked from those registers by a lane permutation: the same
+                    // floats as a gather's (bit for bit), at a fraction of its cost (a 16-lane gather
+                    // is the kernel's dearest instruction). Each lane's i0 is monotone in m, so its
+                    // least and greatest over the pass are at mBegin and mEnd.
                     int base = 0, span = 1 << 30;
 #if HWY_TARGET != HWY_SCALAR
                     {
