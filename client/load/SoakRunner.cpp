@@ -459,9 +459,9 @@ std::string SoakReport::table() const {
     std::snprintf(
         line, sizeof line,
         "RSS MB: start %.1f, after the %.0f s warm-up %.1f, end %.1f, max %.1f; slope after warm-up "
-        "%+.2f MB/h (bound %.0f MB/h: %s)\n",
+        "%+.2f MB/h (bound %.0f MB/h), rise after warm-up %+.1f MB (bound %.1f): %s\n",
         rssStartMb, warmupS, rssAfterWarmupMb, rssEndMb, rssMaxMb, slopeMbPerHour, maxSlopeMbPerHour,
-        slopeOk() ? "ok" : "OVER");
+        rssEndMb - rssAfterWarmupMb, riseBoundMb(), slopeOk() ? "ok" : "OVER");
     out << line;
     for (const auto& p : problems) {
         out << "  problem: " << p << "\n";

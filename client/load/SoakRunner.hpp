@@ -10,10 +10,11 @@
 //   - the server's RSS once a second, from /proc/PID/status with a PID, else from its /metrics
 //     (process_resident_memory_bytes).
 // After a warm-up, a least-squares line is fitted to RSS over time; the soak fails if its slope is
-// over the bound, if any pair was lost, torn or mismatched, or if the server stopped answering.
-// Threads: the caller's (well-behaved rounds), one for the misbehavers, one sampler; joined before
-// runSoak returns.
+// over the bound and RSS rose over the bound's worth from the warm-up's end to the soak's end, if any pair
+// was lost, torn or mismatched, or if the server stopped answering. Threads: the caller's (well-behaved
+// rounds), one for the misbehavers, one sampler; joined before runSoak returns.
 
+#include <algorithm>
 #include <cstdint>
 #include <string>
 #include <vector>
@@ -61,7 +62,15 @@ struct SoakReport {
     uint64_t slowReaderPairs = 0, slowReaderTorn = 0;
     double serverPairsSent = 0;  // slabcast_pairs_sent_total over the soak (every client's)
 
-    bool slopeOk() const { return slopeMbPerHour <= maxSlopeMbPerHour; }
+    // A leak grows RSS steadily, so both the fitted slope and the rise from the warm-up's end to the
+    // soak's end are over the bound. An allocator step that is given back (ASan's quarantine in a
+    // CI sanitizer soak of 60 s: 441 MB after the warm-up, a step to 476, 421 at the end, a fit of
+    // +2,071 MB/h against the bound's 2,000) bends the fit but not the rise; the soak fails only
+    // when both are over.
+    double riseBoundMb() const { return maxSlopeMbPerHour * std::max(0.0, durationS - warmupS) / 3600.0; }
+    bool slopeOk() const {
+        return slopeMbPerHour <= maxSlopeMbPerHour || rssEndMb - rssAfterWarmupMb <= riseBoundMb();
+    }
     bool clean() const;
     std::string table() const;
     std::string csv() const;
