@@ -10,6 +10,7 @@
 // pixels the window shows edges at: measured 0.15 to 0.36 of the rays from the bone window to the
 // lung window).
 #include <algorithm>
+#include <charconv>
 #include <cmath>
 #include <cstdio>
 #include <fstream>
@@ -79,18 +80,16 @@ std::optional<PairSetting> parsePairSetting(std::string_view text) {
         return s;
     }
     constexpr std::string_view JPEG = "jpeg";
-    if (suffix.substr(0, JPEG.size()) != JPEG || suffix.size() == JPEG.size() ||
-        suffix.size() > JPEG.size() + 3) {
+    if (!suffix.starts_with(JPEG)) {
         return std::nullopt;
     }
+    const std::string_view digits = suffix.substr(JPEG.size());
     int quality = 0;
-    for (char c : suffix.substr(JPEG.size())) {
-        if (c < '0' || c > '9') {
-            return std::nullopt;
-        }
-        quality = quality * 10 + (c - '0');
-    }
-    if (quality < 1 || quality > 100 || suffix[JPEG.size()] == '0') {
+    const auto [end, failed] = std::from_chars(digits.data(), digits.data() + digits.size(), quality);
+    // All digits (from_chars takes no '+'), no sign or leading zero (names print 85, not 085), within JPEG's
+    // 1 .. 100.
+    if (failed != std::errc() || end != digits.data() + digits.size() || digits[0] == '0' || quality < 1 ||
+        quality > 100) {
         return std::nullopt;
     }
     s.encoding = proto::Encoding::Jpeg;

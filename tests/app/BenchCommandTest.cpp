@@ -170,7 +170,8 @@ TEST(BenchCommand, QualitySettingsMeasuresOnlyTheNamedOnesBesideTheAccurate) {
     const std::multiset<std::string> expected = {"cpu s1p1", "cpu s4r24", "cpu s2p1k-jpeg90",
                                                  "cpu s1p2", "gl s1p1",   "gl s1p2"};
     EXPECT_EQ(rows, expected) << r.output;
-    for (const char* bad : {"s3p1", "s4r24x", "s1p1-jpeg0", "s1p1-jpeg101", "s1p1-8bit", "fast"}) {
+    for (const char* bad : {"s3p1", "s4r24x", "s1p1-jpeg0", "s1p1-jpeg101", "s1p1-jpeg085", "s1p1-jpeg",
+                            "s1p1-jpeg-5", "s1p1-8bit", "fast"}) {
         const auto b = run(std::string("quality --quick --backend cpu --settings ") + bad + " --out " +
                            freshDir("settings-bad").string());
         EXPECT_EQ(b.exitCode, 2) << bad << ": " << b.output;

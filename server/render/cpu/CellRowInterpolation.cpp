@@ -21,7 +21,8 @@ void InterpolateCellRowImpl(const float* left, const float* step, const std::uin
                             int scale, bool sampleRow, int bits, std::uint16_t* pixels) {
     const float countScale = bits == 16 ? 65535.0f : 255.0f;
     // The scalar form, for the row's tail (and the whole row where a vector holds no whole cells);
-    // the vectors below compute the same expression.
+    // the vectors below compute the same expression (their MulAdd unfused where the target has no
+    // FMA, so a pixel may round a count apart: interpolated pixels need only lie within their cell).
     const auto one = [&](int x) {
         const int i = x / scale, k = x - i * scale;
         if (flags[x] != 0 || (sampleRow && k == 0)) {

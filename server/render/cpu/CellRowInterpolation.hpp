@@ -12,7 +12,8 @@ namespace slabcast::render::cpu {
 // For x in [0, width): cell i = x / scale, k = x - i scale; pixel x becomes
 // round(clamp(left[i] + k step[i], 0, 1) * (bits == 16 ? 65535 : 255)) unless flags[x] != 0 (cast
 // exactly) or (sampleRow and k == 0) (a coarse sample, cast). left and step hold at least
-// width / scale + 1 cells plus 64 floats of padding (read, never used). scale is 2 or 4.
+// width / scale + 1 cells plus CELL_ROW_PADDING floats (read, never used). scale is 2 or 4.
+constexpr int CELL_ROW_PADDING = 64;
 void interpolateCellRow(const float* left, const float* step, const std::uint8_t* flags, int width, int scale,
                         bool sampleRow, int bits, std::uint16_t* pixels);
 

@@ -88,10 +88,9 @@ void interpolateCells(const CoarseGrid& grid, const float* coarseDisplay, const 
     // then each cell's pixels in x from those values and the cell's step (interpolateCellRow):
     // measured 12.9 % of a coarse-only s4 render when every pixel interpolated in x twice and then
     // in y, and 9 % of an s4r16k one with a scalar loop over the pixels.
-    constexpr std::size_t PADDING = 64;  // interpolateCellRow's reads past the last cell
     thread_local std::vector<float> column, step;
-    column.assign(static_cast<std::size_t>(cw) + PADDING, 0.0f);
-    step.assign(static_cast<std::size_t>(cw) + PADDING, 0.0f);
+    column.assign(static_cast<std::size_t>(cw + CELL_ROW_PADDING), 0.0f);
+    step.assign(static_cast<std::size_t>(cw + CELL_ROW_PADDING), 0.0f);
     for (int y = v0; y < v1; ++y) {
         const int j = y / s;
         const int j1 = std::min(j + 1, ch - 1);
