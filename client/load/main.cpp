@@ -90,6 +90,7 @@ int main(int argc, char** argv) {
     int interactivePlaneStep = 0;
     int interactiveRefineCounts = 0;
     bool interactiveSliceKnots = false;
+    bool interactiveWindowCull = false;
     app.add_option("--interactive-target-ms", interactiveTargetMs,
                    "Adaptive interactive quality: a frame-time target (settings interactive_target_ms)")
         ->check(CLI::Range(1.0, 10000.0));
@@ -109,6 +110,9 @@ int main(int argc, char** argv) {
         ->check(CLI::Range(1, 255));
     app.add_flag("--interactive-slice-knots", interactiveSliceKnots,
                  "Interactive pairs sample each slice once (cpu; settings interactive_slice_knots)");
+    app.add_flag("--interactive-window-cull", interactiveWindowCull,
+                 "Interactive casts skip what the window hides (cpu mip and minip; settings "
+                 "interactive_window_cull)");
     app.add_flag("--print-views", printViews,
                  "Print the view patches the run would send, as JSON lines, and exit (no server needed; "
                  "for slabcast-render --bench-views)");
@@ -194,6 +198,9 @@ int main(int argc, char** argv) {
     }
     if (interactiveSliceKnots) {
         o.settings["interactive_slice_knots"] = true;
+    }
+    if (interactiveWindowCull) {
+        o.settings["interactive_window_cull"] = true;
     }
     if (soakOption->count() > 0) {
         soak.load = o;

@@ -144,6 +144,11 @@ std::vector<PairSetting> settingsFor(bool primary, bool refines) {
                                          {2, 1, 0, true}}) {
             out.push_back({q});
         }
+        // Window culling (mip and minip; in mean mode it casts as the plain setting does).
+        for (render::QualitySetting q :
+             {render::QualitySetting{1, 1, 0, false, true}, {2, 1, 0, false, true}}) {
+            out.push_back({q});
+        }
     }
     return out;
 }
@@ -266,7 +271,7 @@ void writeCsv(const std::filesystem::path& path, const std::vector<SettingResult
     std::ofstream csv(path);
     csv << "variant,setting,scale,plane_step,encoding,jpeg_quality,bits,window,planes,rotated,max_counts,"
            "mean_abs_counts,rmse_counts,psnr_db,ssim,share_over_1_count,pairs_per_s,cpu_ms_per_pair,on_"
-           "front,refine_counts,slice_knots\n";
+           "front,refine_counts,slice_knots,window_cull\n";
     for (const SettingResult& r : results) {
         for (const CellResult& c : r.cells) {
             double pps = 0, cpuMs = 0;
@@ -282,7 +287,8 @@ void writeCsv(const std::filesystem::path& path, const std::vector<SettingResult
                 << (c.rotated ? 1 : 0) << "," << c.error.maxCounts << "," << c.error.meanAbsCounts << ","
                 << c.error.rmseCounts << "," << reportedPsnr(c.error.psnrDb) << "," << c.error.ssim << ","
                 << c.error.shareOver1 << "," << pps << "," << cpuMs << "," << (r.onFront ? 1 : 0) << ","
-                << r.setting.q.refineCounts << "," << (r.setting.q.slicePlanes ? 1 : 0) << "\n";
+                << r.setting.q.refineCounts << "," << (r.setting.q.slicePlanes ? 1 : 0) << ","
+                << (r.setting.q.windowCulled ? 1 : 0) << "\n";
         }
     }
 }
@@ -353,7 +359,8 @@ int runQuality(CommonOptions o) {
             std::fprintf(
                 stderr,
                 "slabcast-bench quality: '%s' is no setting: s{1,2,4}p{1..8}, s{2,4}r{1..255} (p{2..8}), "
-                "either with k for slice knots, then -jpeg{1..100} or -16bit (e.g. s4r16, s1p1k-jpeg90)\n",
+                "either with k for slice knots and w for window culling, then -jpeg{1..100} or -16bit (e.g. "
+                "s4r16, s1p1k-jpeg90, s1p1w)\n",
                 text.c_str());
             return 2;
         }
@@ -425,7 +432,8 @@ int runQuality(CommonOptions o) {
             // The accurate setting first (the speedups' base), then the named ones this variant has.
             settings = {PairSetting{}};
             for (const PairSetting& s : wanted) {
-                if (!s.accurate() && (label == "cpu" || (!s.q.refines() && !s.q.slicePlanes))) {
+                if (!s.accurate() &&
+                    (label == "cpu" || (!s.q.refines() && !s.q.slicePlanes && !s.q.windowCulled))) {
                     settings.push_back(s);
                 }
             }
@@ -578,6 +586,7 @@ int runQuality(CommonOptions o) {
                         {"plane_step", r.setting.q.planeStep},
                         {"refine_counts", r.setting.q.refineCounts},
                         {"slice_knots", r.setting.q.slicePlanes},
+                        {"window_cull", r.setting.q.windowCulled},
                         {"encoding", proto::encodingName(r.setting.encoding)},
                         {"jpeg_quality", r.setting.jpegQuality},
                         {"bits", r.setting.bits},

@@ -223,6 +223,10 @@ int runServerCommand(int argc, char** argv) {
     app.add_flag("--interactive-slice-knots", config.defaults.interactiveSliceKnots,
                  "Default slice knots for interactive pairs, without a target (cpu: each slice the slab "
                  "reads sampled once, the planes between reconstructed from it; mip, minip and mean)");
+    app.add_flag(
+        "--interactive-window-cull", config.defaults.interactiveWindowCull,
+        "Default window culling for interactive pairs, without a target (cpu: mip and minip casts "
+        "skip the planes the window cannot show; exact, but the cast is not cached for re-windowing)");
     app.add_option("--interactive-target-ms", interactiveTargetMs,
                    "Default frame-time target of interactive pairs (adaptive quality; 0: none, the fixed "
                    "--interactive-scale and --interactive-plane-step)")
@@ -297,9 +301,10 @@ int runServerCommand(int argc, char** argv) {
     config.defaults.interactiveEncoding = *proto::encodingFromName(interactiveEncoding);
     config.defaults.interactive = !noInteractive;
     // A fixed --interactive-scale, --interactive-plane-step, --interactive-refine-counts or
-    // --interactive-slice-knots without a target means the fixed setting.
+    // --interactive-slice-knots or --interactive-window-cull without a target means the fixed setting.
     if ((app.count("--interactive-scale") + app.count("--interactive-plane-step") +
-         app.count("--interactive-refine-counts") + app.count("--interactive-slice-knots")) > 0 &&
+         app.count("--interactive-refine-counts") + app.count("--interactive-slice-knots") +
+         app.count("--interactive-window-cull")) > 0 &&
         app.count("--interactive-target-ms") == 0) {
         interactiveTargetMs = 0;
     }

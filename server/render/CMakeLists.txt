@@ -21,6 +21,7 @@ add_library(slabcast_render STATIC
   cpu/Refinement.cpp
   cpu/CellRowInterpolation.cpp
   cpu/SliceKnots.cpp
+  cpu/TileExtremes.cpp
   gl/EglContext.cpp
   gl/GlFunctions.cpp
   gl/GlProgram.cpp

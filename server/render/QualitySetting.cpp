@@ -14,11 +14,14 @@ std::string describe(const QualitySetting& s) {
     if (s.slicePlanes) {
         out += ", slice knots";
     }
+    if (s.windowCulled) {
+        out += ", window culled";
+    }
     return out;
 }
 
 std::string name(const QualitySetting& s) {
-    const std::string knots = s.slicePlanes ? "k" : "";
+    const std::string knots = std::string(s.slicePlanes ? "k" : "") + (s.windowCulled ? "w" : "");
     if (s.refines()) {
         return "s" + std::to_string(s.scale) + "r" + std::to_string(s.refineCounts) +
                (s.planeStep > 1 ? "p" + std::to_string(s.planeStep) : "") + knots;
@@ -78,6 +81,7 @@ std::optional<QualitySetting> parseName(std::string_view text) {
         return std::nullopt;
     }
     s.slicePlanes = take(text, 'k');
+    s.windowCulled = take(text, 'w');
     if (!text.empty()) {
         return std::nullopt;
     }
@@ -100,6 +104,7 @@ RenderOptions renderOptions(const QualitySetting& s, RenderOptions base) {
     base.refineScale = s.refines() ? s.scale : 1;
     base.refineCounts = s.refines() ? s.refineCounts : 0;
     base.slicePlanes = s.slicePlanes;
+    base.windowCulled = s.windowCulled;
     return base;
 }
 

@@ -7,7 +7,8 @@
 // and only pixels whose grid neighbours differ by more than refineCounts display counts are cast
 // exactly, the rest interpolated (RenderOptions::refineScale, refineCounts). A fourth, slicePlanes,
 // is the cpu backend's slice knots: each slice the slab reads is sampled once and the planes between
-// are reconstructed from those samples (RenderOptions::slicePlanes). The server's adaptive
+// are reconstructed from those samples (RenderOptions::slicePlanes). A fifth, windowCulled, is the
+// cpu backend's window culling of mip and minip casts (RenderOptions::windowCulled). The server's adaptive
 // ladder (session/QualityLadder.hpp) and slabcast-bench (server/app-bench) apply settings through
 // applySetting and renderOptions, so the setting the bench measured is the setting the server
 // renders. Plain data.
@@ -26,15 +27,18 @@ struct QualitySetting {
     int planeStep = 1;         // 1 .. 8
     int refineCounts = 0;      // 0: off (scale shrinks the image); 1 .. 255: refined at scale (cpu only)
     bool slicePlanes = false;  // slice knots: each slice sampled once (cpu only, cpu/SliceKnots.hpp)
+    // Window culling: skip the planes the window cannot show (cpu mip and minip casts; exact in
+    // display counts, but not cacheable: RenderOptions::windowCulled). A knot cast does not cull.
+    bool windowCulled = false;
 
-    bool accurate() const { return scale == 1 && planeStep == 1 && !slicePlanes; }
+    bool accurate() const { return scale == 1 && planeStep == 1 && !slicePlanes && !windowCulled; }
     bool refines() const { return refineCounts > 0 && scale > 1; }
     bool operator==(const QualitySetting&) const = default;
 };
 
 // "scale 2, planes 1/3" or "refine 1/2 at 8 counts" (", slice knots"): for tables and logs.
 // name(): "s2p3", or "s2r8" (and "s2r8p2" with a plane step), with "k" after it for slice knots
-// ("s1p1k", "s4r8k"), for keys and files.
+// ("s1p1k", "s4r8k") or "w" for window culling ("s1p1w", "s4r8w"), for keys and files.
 std::string describe(const QualitySetting& setting);
 std::string name(const QualitySetting& setting);
 

@@ -37,6 +37,13 @@ struct RenderOptions {
     // the view's planes. Bypasses the projection cache, so an accurate render never gets a knot
     // projection.
     bool slicePlanes = false;
+    // Window culling (QualitySetting's "w", cpu/CastPlan.hpp's cullTiles), for the cpu backend's mip
+    // and minip without falloff: a ray skips the planes whose samples the window cannot show (all
+    // below its bottom, none above the ray's maximum so far, or the ray saturated already), bounded by
+    // per-tile voxel extremes. Exact in display counts, but what it casts is right for this window
+    // only, so it re-maps a cached projection when there is one and never fills the cache. Other
+    // modes and backends render the view as they would without it.
+    bool windowCulled = false;
 };
 
 struct RenderStats {
@@ -44,6 +51,7 @@ struct RenderStats {
     int planesCast = 0;                // planes each ray visited (those inside the volume's z range)
     int eyesCast = 0;                  // 1 when parallax is 0, else 2
     long long raysCast = 0;            // a refined render's rays, coarse and exact, both eyes (else 0)
+    long long passesCulled = 0;        // window culling: the (vector of pixels, pass of planes) skipped
 };
 
 class Renderer {

@@ -34,9 +34,11 @@ proto::Result<QualityLadder> QualityLadder::fromBenchJson(const nlohmann::json& 
             if (row.at("variant") != backend || row.at("encoding") != "raw" || row.at("bits") != 8) {
                 continue;
             }
-            // refine_counts and slice_knots: the cpu backend's own rows (only its variant has them).
+            // refine_counts, slice_knots and window_cull: the cpu backend's own rows (only its variant
+            // has them).
             const render::QualitySetting s{row.at("scale").get<int>(), row.at("plane_step").get<int>(),
-                                           row.value("refine_counts", 0), row.value("slice_knots", false)};
+                                           row.value("refine_counts", 0), row.value("slice_knots", false),
+                                           row.value("window_cull", false)};
             if (!s.accurate() && !row.at("on_front").get<bool>()) {
                 continue;
             }
@@ -78,6 +80,7 @@ nlohmann::json QualityLadder::toJson() const {
                        {"plane_step", s.setting.planeStep},
                        {"refine_counts", s.setting.refineCounts},
                        {"slice_knots", s.setting.slicePlanes},
+                       {"window_cull", s.setting.windowCulled},
                        {"relative_cost", s.relativeCost},
                        {"mean_error_counts", s.meanErrorCounts},
                        {"max_error_counts", s.maxErrorCounts},

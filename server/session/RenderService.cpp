@@ -457,7 +457,8 @@ std::vector<RenderService::Job> RenderService::pickJobs(Worker& w, Clock::time_p
         if (c.quality == Quality::Interactive) {
             const InteractiveQuality::Target target{s.interactiveTargetMs, s.maxErrorCounts};
             render::QualitySetting setting{s.interactiveScale, s.interactivePlaneStep,
-                                           s.interactiveRefineCounts, s.interactiveSliceKnots};
+                                           s.interactiveRefineCounts, s.interactiveSliceKnots,
+                                           s.interactiveWindowCull};
             // A lossy interactive encoding makes even the accurate step's interactive pairs inexact.
             const bool lossy = !proto::encodingIsLossless(s.interactiveEncoding);
             const std::vector<double> errors = mCalibration[slot.request.volumeIndex].errors(mLadder, lossy);
@@ -479,14 +480,16 @@ std::vector<RenderService::Job> RenderService::pickJobs(Worker& w, Clock::time_p
         job.jpegQuality = job.encoding == Encoding::Jpeg ? s.jpegQuality : 0;
         job.calibrationKey =
             std::to_string(slot.request.volumeIndex) + "|" + proto::viewToJson(slot.request.view).dump();
-        // A refined or slice-knot pair has the view's size and samples: the key tells it from the
-        // accurate render of the view.
+        // A refined, slice-knot or culled pair has the view's size and samples: the key tells it from
+        // the accurate render of the view.
         job.renderKey =
             std::to_string(slot.request.volumeIndex) + "|" + proto::viewToJson(job.effectiveView).dump() +
             (job.renderOptions.refines() ? "|r" + std::to_string(job.renderOptions.refineScale) + "x" +
                                                std::to_string(job.renderOptions.refineCounts)
                                          : "") +
-            (job.renderOptions.slicePlanes ? "|k" : "");
+            (job.renderOptions.slicePlanes ? "|k" : "") +
+            // A culled pair equals the accurate one, but leaves no projection to re-window: apart.
+            (job.renderOptions.windowCulled ? "|w" : "");
         job.encodeKey = job.renderKey + "|" + std::to_string(static_cast<int>(job.encoding)) + "|" +
                         std::to_string(job.jpegQuality) + "|" + (c.quality == Quality::Final ? "f" : "i");
         return job;

@@ -8,7 +8,8 @@ void applySettings(StreamSettings& s, const nlohmann::json& m) {
     // A fixed interactive scale or plane step asked for without a target replaces the targets (the
     // server's default one included): the last thing the client asked for wins.
     if ((m.contains("interactive_scale") || m.contains("interactive_plane_step") ||
-         m.contains("interactive_refine_counts") || m.contains("interactive_slice_knots")) &&
+         m.contains("interactive_refine_counts") || m.contains("interactive_slice_knots") ||
+         m.contains("interactive_window_cull")) &&
         !m.contains("interactive_target_ms") && !m.contains("max_error_counts")) {
         s.interactiveTargetMs.reset();
         s.maxErrorCounts.reset();
@@ -39,6 +40,9 @@ void applySettings(StreamSettings& s, const nlohmann::json& m) {
     if (m.contains("interactive_slice_knots")) {
         s.interactiveSliceKnots = m.at("interactive_slice_knots").get<bool>();
     }
+    if (m.contains("interactive_window_cull")) {
+        s.interactiveWindowCull = m.at("interactive_window_cull").get<bool>();
+    }
     auto optionalNumber = [&](const char* name, std::optional<double>& out) {
         if (m.contains(name)) {
             const auto& v = m.at(name);
@@ -58,6 +62,7 @@ nlohmann::json settingsToJson(const StreamSettings& s) {
             {"interactive_plane_step", s.interactivePlaneStep},
             {"interactive_refine_counts", s.interactiveRefineCounts},
             {"interactive_slice_knots", s.interactiveSliceKnots},
+            {"interactive_window_cull", s.interactiveWindowCull},
             {"interactive_target_ms",
              s.interactiveTargetMs ? nlohmann::json(*s.interactiveTargetMs) : nlohmann::json()},
             {"max_error_counts", s.maxErrorCounts ? nlohmann::json(*s.maxErrorCounts) : nlohmann::json()}};

@@ -18,6 +18,7 @@ struct StreamSettings {
     int interactivePlaneStep = 1;        // interactive pairs cast every k-th plane
     int interactiveRefineCounts = 0;     // > 0: refined interactive pairs (render/QualitySetting.hpp)
     bool interactiveSliceKnots = false;  // interactive pairs sample each slice once (cpu/SliceKnots.hpp)
+    bool interactiveWindowCull = false;  // interactive casts skip what the window hides (cpu/CastPlan.hpp)
     // Adaptive interactive quality (session/QualityLadder.hpp); unset: the fixed scale and step above.
     std::optional<double> interactiveTargetMs;
     std::optional<double> maxErrorCounts;

@@ -399,6 +399,53 @@ TEST(AdaptiveQuality, SliceKnotInteractivePairsAreNearTheReferenceAndFinalsExact
     EXPECT_EQ(reply->at("interactive_slice_knots"), false);
 }
 
+// interactive_window_cull through the server's flag and the settings message: the hello's defaults
+// and the settings reply carry it, and since culling is exact in display counts the interactive pair
+// of a mip view (full size at scale 1, raw) equals the final pair of the same view pixel for pixel.
+TEST(AdaptiveQuality, WindowCulledInteractivePairsEqualTheFinalPairs) {
+    ServerProcess server({"--volume", SMALL_PHANTOM, "--backend", "cpu", "--idle-final-ms", "300",
+                          "--interactive-scale", "1", "--interactive-window-cull"});
+    ASSERT_GT(server.port(), 0);
+    auto client = TestClient::connect(server.port());
+    ASSERT_TRUE(client);
+    auto hello = client->nextJson();
+    ASSERT_TRUE(hello);
+    EXPECT_EQ(hello->at("defaults").at("interactive_window_cull"), true);
+    openRaw(*client);
+    if (::testing::Test::HasFatalFailure()) {
+        return;
+    }
+    // The mediastinum window hides the phantom's air and lungs.
+    const json patch = {{"image", {{"width", 64}, {"height", 48}}},
+                        {"mode", "mip"},
+                        {"window", {{"level", 40}, {"width", 400}}},
+                        {"slab", {{"center_mm", 3.0}, {"thickness_mm", 20.0}, {"samples_per_slice", 3}}}};
+    client->sendJson({{"type", "view"}, {"seq", 1}, {"view", patch}});
+    std::optional<DecodedPair> interactive, final;
+    for (int i = 0; i < 20 && !final; ++i) {
+        auto m = client->nextPair(std::chrono::seconds(30));
+        ASSERT_TRUE(m) << "no pair for the view";
+        auto pair = decodePair(*m);
+        ASSERT_TRUE(pair);
+        if (pair->header.seq != 1) {
+            continue;
+        }
+        (pair->header.isFinal() ? final : interactive) = std::move(pair);
+    }
+    ASSERT_TRUE(interactive) << "no interactive pair for seq 1";
+    ASSERT_TRUE(final) << "no final pair for seq 1";
+    EXPECT_EQ(interactive->header.width, 64u) << "a culled pair is full size at scale 1";
+    EXPECT_EQ(interactive->images.left.pixels, final->images.left.pixels);
+    EXPECT_EQ(interactive->images.right.pixels, final->images.right.pixels);
+    client->sendJson({{"type", "settings"}, {"interactive_window_cull", false}});
+    auto reply = client->nextJson();
+    while (reply && reply->value("type", "") != "settings") {
+        reply = client->nextJson();
+    }
+    ASSERT_TRUE(reply);
+    EXPECT_EQ(reply->at("interactive_window_cull"), false);
+}
+
 // Idle calibration: after the open's final pair the idle worker measures the plane-step kind of step
 // (s1p2, step 1 of the built-in ladder) though no session was shown one. The first s1p2 pairs a
 // session then gets report that measurement, and it is within 20 % of the client's own measurement

@@ -26,3 +26,4 @@ slabcast_add_gtest(SlabScreenRectTest SOURCES SlabScreenRectTest.cpp LIBS slabca
 # The CPU renderer's adaptive refinement against its own accurate render (exact where it casts).
 slabcast_add_gtest(RefinedRenderTest SOURCES RefinedRenderTest.cpp LIBS slabcast::render LABELS unit render TIMEOUT 300)
 slabcast_add_gtest(SliceKnotsTest SOURCES SliceKnotsTest.cpp LIBS slabcast::render LABELS unit render TIMEOUT 300)
+slabcast_add_gtest(WindowCullingTest SOURCES WindowCullingTest.cpp LIBS slabcast::render LABELS unit render TIMEOUT 300)

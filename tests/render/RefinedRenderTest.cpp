@@ -277,21 +277,26 @@ TEST(QualitySettingRefineTest, ParseNameIsNamesInverse) {
         for (int step = 1; step <= 8; ++step) {
             for (int counts : {0, 1, 8, 16, 255}) {
                 for (bool knots : {false, true}) {
-                    const render::QualitySetting s{scale, step, counts, knots};
-                    if (counts > 0 && scale == 1) {
-                        continue;  // not a refined setting: named as s1p{step}
+                    for (bool culled : {false, true}) {
+                        const render::QualitySetting s{scale, step, counts, knots, culled};
+                        if (counts > 0 && scale == 1) {
+                            continue;  // not a refined setting: named as s1p{step}
+                        }
+                        const auto parsed = render::parseName(render::name(s));
+                        ASSERT_TRUE(parsed) << render::name(s);
+                        EXPECT_EQ(*parsed, s) << render::name(s);
+                        ++named;
                     }
-                    const auto parsed = render::parseName(render::name(s));
-                    ASSERT_TRUE(parsed) << render::name(s);
-                    EXPECT_EQ(*parsed, s) << render::name(s);
-                    ++named;
                 }
             }
         }
     }
-    EXPECT_EQ(named, 3 * 8 * 5 * 2 - 8 * 4 * 2);  // all but scale 1 with counts
-    for (const char* bad : {"", "s", "s3p1", "s1", "s2r", "s2r0", "s2r256", "s1r8", "s2p0", "s2p9", "s2r8p1",
-                            "s02p1", "s2p1x", "s2p1kk", "p1", "s2p1-jpeg75", "s4r1000", "S2p1"}) {
+    EXPECT_EQ(named, (3 * 8 * 5 * 2 - 8 * 4 * 2) * 2);  // all but scale 1 with counts
+    EXPECT_EQ(render::name(render::QualitySetting{1, 1, 0, false, true}), "s1p1w");
+    EXPECT_EQ(render::name(render::QualitySetting{4, 1, 8, true, true}), "s4r8kw");
+    for (const char* bad : {"",       "s",      "s3p1",  "s1",     "s2r",         "s2r0",    "s2r256",
+                            "s1r8",   "s2p0",   "s2p9",  "s2r8p1", "s02p1",       "s2p1x",   "s2p1kk",
+                            "s1p1wk", "s1p1ww", "s1p1W", "p1",     "s2p1-jpeg75", "s4r1000", "S2p1"}) {
         EXPECT_FALSE(render::parseName(bad)) << bad;
     }
 }

@@ -7,8 +7,11 @@
 // Plane m (0 .. planeCount - 1) is the slab's plane firstInside + m (GEOMETRY.md, "Slab planes"),
 // which is axial in volume space; on it the z interpolation is one weight between two slices.
 
+#include <atomic>
 #include <cstdint>
 #include <vector>
+
+#include "render/cpu/TileExtremes.hpp"
 
 namespace slabcast::render::cpu {
 
@@ -72,6 +75,17 @@ struct CastPlan {
     // slice's share of the slab planes' weights (knotWeight).
     std::vector<std::uint8_t> knotSelf, knotGap;
     std::vector<float> knotLo, knotHi, knotWeight;
+    // Window culling (RenderOptions::windowCulled; MaxHu and MinHu only): a vector skips the planes
+    // of a pass when the window cannot show what they would add, bounded by the tiles' extremes
+    // over the box its lanes' samples fall in. Mip: every sample at or below cullFloor (display 0,
+    // as is no sample), at or below every lane's maximum so far, or every lane's maximum at or above
+    // cullTop (full scale). Minip: the mirror image, a skipped lane still without a sample taking
+    // cullTop. Exact in display counts for this window; the HU it leaves are not a projection for
+    // any other window, so a culled cast is never cached. cullTiles null: no culling.
+    const TileExtremes* cullTiles = nullptr;
+    float cullFloor = 0, cullTop = 0;                   // HU: display 0 at or below, full scale at or above
+    std::vector<int> sliceIndex0, sliceIndex1;          // per plane, slice0 and slice1 as slice numbers
+    std::atomic<std::int64_t>* culledPasses = nullptr;  // when set, counts the (vector, pass) skips
     CastEye eyes[2];
 };
 

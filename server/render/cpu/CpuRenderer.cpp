@@ -115,6 +115,58 @@ CastPlan makePlan(const proto::StereoGeometry& g, const proto::View& view, const
     return p;
 }
 
+// Window culling only where the window hides at least this share of the slab's tiles whole.
+constexpr double CULL_LEAST_HIDDEN_SHARE = 0.1;
+
+// The display count windowMap gives v (its float arithmetic), to find the culling's window ends.
+int displayCount(float v, float level, float invWidth, float scale) {
+    float g = (v - level) * invWidth + 0.5f;
+    g = std::min(std::max(0.0f, g), 1.0f);
+    return static_cast<int>(g * (v > -1.0e29f ? scale : 0.0f) + 0.5f);
+}
+
+// Turns window culling on for a MaxHu or MinHu plan (CastPlan::cullTiles): the window's ends as the
+// HU at and below which windowMap gives 0 and at and above which it gives full scale (its count is
+// monotone in v, so one value each bounds the rest), and each plane's slice numbers.
+void cullForWindow(CastPlan& p, const TileExtremes& tiles, const proto::View& view) {
+    if (p.mode != CastMode::MaxHu && p.mode != CastMode::MinHu) {
+        return;
+    }
+    const float level = static_cast<float>(view.window.level);
+    const float invWidth = static_cast<float>(1.0 / view.window.width);
+    const float scale = view.image.bits == 16 ? 65535.0f : 255.0f;
+    float bottom = static_cast<float>(view.window.level - 0.5 * view.window.width);
+    float top = static_cast<float>(view.window.level + 0.5 * view.window.width);
+    // A few steps settle the rounding of the ends; a window whose ends do not settle (not finite)
+    // culls nothing at that end.
+    for (int i = 0; i < 64 && displayCount(bottom, level, invWidth, scale) != 0; ++i) {
+        bottom = std::nextafter(bottom, -INFINITY);
+    }
+    for (int i = 0; i < 64 && displayCount(top, level, invWidth, scale) != static_cast<int>(scale); ++i) {
+        top = std::nextafter(top, INFINITY);
+    }
+    p.cullFloor =
+        std::isfinite(bottom) && displayCount(bottom, level, invWidth, scale) == 0 ? bottom : -INFINITY;
+    p.cullTop = std::isfinite(top) && displayCount(top, level, invWidth, scale) == static_cast<int>(scale)
+                    ? top
+                    : INFINITY;
+    const std::int64_t sliceSize = static_cast<std::int64_t>(p.nx) * p.ny;
+    p.sliceIndex0.resize(p.slice0.size());
+    p.sliceIndex1.resize(p.slice1.size());
+    for (std::size_t m = 0; m < p.slice0.size(); ++m) {
+        p.sliceIndex0[m] = static_cast<int>(p.slice0[m] / sliceSize);
+        p.sliceIndex1[m] = static_cast<int>(p.slice1[m] / sliceSize);
+    }
+    // Where the window hides almost nothing (the lung window's bottom is below air), culling finds
+    // little to skip and its tests cost up to a fifth of the cast (server/render/README.md): off.
+    const int k0 = *std::min_element(p.sliceIndex0.begin(), p.sliceIndex0.end());
+    const int k1 = *std::max_element(p.sliceIndex1.begin(), p.sliceIndex1.end());
+    if (tiles.hiddenShare(k0, k1, p.cullFloor, p.cullTop) < CULL_LEAST_HIDDEN_SHARE) {
+        return;
+    }
+    p.cullTiles = &tiles;
+}
+
 // round(scale g) of display values in [0, 1] (WeightedMaxDisplay's output).
 void quantizeDisplay(std::span<const float> g, int bits, std::span<uint16_t> out) {
     const float scale = bits == 16 ? 65535.0f : 255.0f;
@@ -185,7 +237,7 @@ proto::Result<int> CpuRenderer::addVolume(std::shared_ptr<const volume::Volume> 
         }
     }
     const int id = mVolumes.empty() ? 1 : mVolumes.rbegin()->first + 1;
-    ResidentVolume resident{volume, {}};
+    ResidentVolume resident{volume, {}, nullptr};
     if (volume->dims.x == 1) {
         resident.padded.reserve(volume->hu.size() + 1);
         resident.padded.assign(volume->hu.begin(), volume->hu.end());
@@ -344,8 +396,11 @@ proto::Result<StereoPair> CpuRenderer::renderOrThrow(int volumeId, const proto::
     // A refined render decides what to cast on windowed values, so its projection is right for its
     // window only: it neither reads nor fills the cache of HU projections.
     const bool refine = options.refines();
-    const bool useCache = !refine && !options.slicePlanes && options.useProjectionCache &&
-                          projectionCacheable(view.mode, g.planes.falloffPerPlane);
+    const bool cacheable = !refine && !options.slicePlanes && options.useProjectionCache &&
+                           projectionCacheable(view.mode, g.planes.falloffPerPlane);
+    // A culled cast is right for its window only: it re-maps a cached projection, never fills one.
+    const bool useCache =
+        cacheable && (!options.windowCulled || mCache.find(ProjectionKey::of(volumeId, view)) != nullptr);
 
     // The projection: from the cache, or cast into a cache entry or the reused uncached buffer.
     float* projection = nullptr;
@@ -371,6 +426,7 @@ proto::Result<StereoPair> CpuRenderer::renderOrThrow(int volumeId, const proto::
     }
     StereoPair pair;
     long long raysCast = 0;
+    mCulledPasses.store(0, std::memory_order_relaxed);
     GreyImage* images[2] = {&pair.left, &pair.right};
     for (int e = 0; e < 2; ++e) {
         images[e]->width = w;
@@ -389,6 +445,15 @@ proto::Result<StereoPair> CpuRenderer::renderOrThrow(int volumeId, const proto::
         if (options.slicePlanes) {
             toSliceKnots(plan, g.volume.spacingMm.z);
         }
+        if (options.windowCulled) {
+            ResidentVolume& resident = it->second;
+            if (!resident.tiles) {
+                const glm::ivec3 dims = resident.volume->dims;
+                resident.tiles = std::make_unique<TileExtremes>(resident.voxels(), dims.x, dims.y, dims.z);
+            }
+            cullForWindow(plan, *resident.tiles, view);
+            plan.culledPasses = &mCulledPasses;
+        }
         if (refine) {
             raysCast = castRefined(plan, eyes, options.refineScale, options.refineCounts, target, view, pair);
         } else {
@@ -400,6 +465,7 @@ proto::Result<StereoPair> CpuRenderer::renderOrThrow(int volumeId, const proto::
     finishPair(g, fromCache, pair, stats);
     if (stats) {
         stats->raysCast = raysCast;
+        stats->passesCulled = mCulledPasses.exchange(0);
     }
     return pair;
 }

@@ -9,6 +9,7 @@
 // One thread at a time calls it (in the server, the render thread); the casting itself runs on the
 // arena's threads, and render() returns when the pair is done.
 
+#include <atomic>
 #include <cstdint>
 #include <map>
 #include <memory>
@@ -43,6 +44,8 @@ class CpuRenderer final : public Renderer {
         // last voxel needs one more int16 after it (nx >= 2 volumes read at most to their last voxel).
         std::vector<int16_t> padded;
         const int16_t* voxels() const { return padded.empty() ? volume->hu.data() : padded.data(); }
+        // Window culling's bounds, built on the first render that culls.
+        std::unique_ptr<TileExtremes> tiles;
     };
     // A cache entry: eyes x width x height HU (left eye rows, then right).
     struct HostProjection {
@@ -76,7 +79,8 @@ class CpuRenderer final : public Renderer {
     // the exact casts' mask (eyes x width x height).
     std::vector<float> mCoarseCast, mCoarseDisplay;
     std::vector<std::uint8_t> mCastMask;
-    bool mFootprintScratch;  // CastPlan::footprintScratch (SLABCAST_CPU_SCRATCH=0: off)
+    bool mFootprintScratch;                      // CastPlan::footprintScratch (SLABCAST_CPU_SCRATCH=0: off)
+    std::atomic<std::int64_t> mCulledPasses{0};  // this render's CastPlan::culledPasses
 };
 
 }  // namespace slabcast::render::cpu

@@ -63,6 +63,10 @@ constexpr int PLANES_PER_PASS = 6;
 // refined render's coarse grid of scale 4 spans about 4 vectors of the row; beyond, they gather).
 constexpr int WINDOW_REGISTERS = 4;
 
+// How far (HU) a sample may round past the extremes of its voxels: a few float roundings of values
+// within int16 (ulp 0.004 at 32768), so that a culled pass is one whose samples are surely bounded.
+constexpr float CULL_MARGIN = 0.05f;
+
 // Per-thread state of one band of rows: per pixel the ray tables (ax, bx, ay, by: the crossing of
 // plane m is (ax + m bx, ay + m by) in index space), the valid plane range and the accumulators.
 struct BandState {
@@ -519,6 +523,156 @@ void CastRowsMode(const CastPlan& p, int eyeIndex, int v0, int v1, float* HWY_RE
             acc = hn::Max(acc, hn::IfThenElseZero(valid, hn::Mul(w, g)));
         }
     };
+    // Window culling (CastPlan::cullTiles): whether a vector may skip planes [mBegin, mEnd] of a pass,
+    // the tiles' extremes over its active lanes' box bounding every sample it would add there (the
+    // crossing is affine in m, so the box is the one spanned at mBegin and mEnd; clamped as the
+    // samples are). Minip lanes that skip to the top without a sample take the top (see CastPlan).
+    constexpr bool CULLABLE = MODE == CastMode::MaxHu || MODE == CastMode::MinHu;
+    const bool culling = CULLABLE && p.cullTiles != nullptr;
+    std::int64_t culled = 0;
+    const auto cullPass = [&](VF & acc, VF mLo, VF mHi, VF ax, VF bx, VF ay, VF by, int mBegin, int mEnd)
+                              HWY_ATTR __attribute__((always_inline))
+                                  ->bool {
+        if constexpr (!CULLABLE) {
+            return false;
+        } else {
+            const VF mA = hn::Set(df, static_cast<float>(mBegin)), mB = hn::Set(df, static_cast<float>(mEnd));
+            const auto active = hn::And(hn::Le(mLo, mB), hn::Ge(mHi, mA));
+            if (hn::AllFalse(df, active)) {
+                return false;
+            }
+            float accLeast = 0, accMost = 0;
+            if constexpr (MODE == CastMode::MaxHu) {
+                accLeast = hn::GetLane(hn::MinOfLanes(df, hn::IfThenElse(active, acc, big)));
+                if (accLeast >= p.cullTop) {
+                    return true;
+                }
+            } else {
+                accMost = hn::GetLane(hn::MaxOfLanes(df, hn::IfThenElse(active, acc, negBig)));
+                if (accMost <= p.cullFloor) {
+                    return true;
+                }
+            }
+            const auto clampX = [&](VF m)
+                                    HWY_ATTR { return hn::Min(hn::Max(hn::MulAdd(m, bx, ax), zero), nxm1); };
+            const auto clampY = [&](VF m)
+                                    HWY_ATTR { return hn::Min(hn::Max(hn::MulAdd(m, by, ay), zero), nym1); };
+            const VF xA = clampX(mA), xB = clampX(mB), yA = clampY(mA), yB = clampY(mB);
+            const auto lowest = [&](VF a, VF b) HWY_ATTR {
+                return static_cast<int>(
+                    hn::GetLane(hn::MinOfLanes(df, hn::IfThenElse(active, hn::Min(a, b), big))));
+            };
+            const auto highest = [&](VF a, VF b) HWY_ATTR {
+                return static_cast<int>(
+                    hn::GetLane(hn::MaxOfLanes(df, hn::IfThenElse(active, hn::Max(a, b), negBig))));
+            };
+            const int i0 = lowest(xA, xB), i1 = std::min(highest(xA, xB) + 1, p.nx - 1);
+            const int j0 = lowest(yA, yB), j1 = std::min(highest(yA, yB) + 1, p.ny - 1);
+            const int k0 = p.sliceIndex0[static_cast<std::size_t>(mBegin)];
+            const int k1 = p.sliceIndex1[static_cast<std::size_t>(mEnd)];
+            if constexpr (MODE == CastMode::MaxHu) {
+                const float bound =
+                    static_cast<float>(p.cullTiles->greatest(i0, i1, j0, j1, k0, k1)) + CULL_MARGIN;
+                return bound <= std::max(accLeast, p.cullFloor);
+            } else {
+                const float bound =
+                    static_cast<float>(p.cullTiles->least(i0, i1, j0, j1, k0, k1)) - CULL_MARGIN;
+                if (bound < std::min(accMost, p.cullTop)) {
+                    return false;
+                }
+                acc = hn::Min(acc, hn::IfThenElse(active, hn::Set(df, p.cullTop), big));
+                return true;
+            }
+        }
+    };
+    // The decision given one bound on every sample the vector would add on planes [mBegin, mEnd]:
+    // each lane compares it with its own maximum so far (cheaper than cullPass, and tighter).
+    const VF floorV = hn::Set(df, p.cullFloor), topV = hn::Set(df, p.cullTop);
+    const auto cullBy = [&](VF & acc, VF mLo, VF mHi, float bound, int mBegin, int mEnd) HWY_ATTR
+                        __attribute__((always_inline))
+                            ->bool {
+        if constexpr (!CULLABLE) {
+            return false;
+        } else {
+            const auto active = hn::And(hn::Le(mLo, hn::Set(df, static_cast<float>(mEnd))),
+                                        hn::Ge(mHi, hn::Set(df, static_cast<float>(mBegin))));
+            const VF b = hn::Set(df, bound);
+            if constexpr (MODE == CastMode::MaxHu) {
+                const auto may = hn::Or(hn::Le(b, hn::Max(acc, floorV)), hn::Ge(acc, topV));
+                return hn::AllTrue(df, hn::Or(hn::Not(active), may));
+            } else {
+                const auto may = hn::Or(hn::Ge(b, hn::Min(acc, topV)), hn::Le(acc, floorV));
+                if (!hn::AllTrue(df, hn::Or(hn::Not(active), may))) {
+                    return false;
+                }
+                acc = hn::Min(acc, hn::IfThenElse(active, topV, big));
+                return true;
+            }
+        }
+    };
+    // The voxel box [i0, i1] x [j0, j1] holding every sample of the vector at `at` on planes [mBegin,
+    // mEnd], from its first and last lanes' crossings alone: a row's pixels lie on a line, whose rays
+    // cross a plane on a line in the same order, so the lanes between lie between (clamped as the
+    // samples are, and a voxel wider each way for rounding). That holds where the end lanes' rays
+    // meet the box in front of the eye and every plane lies on one side of it (so that no ray's
+    // crossing is behind); false otherwise (then cullPass's reductions decide).
+    const bool planesOnOneSide = e.frontLo <= 0 || e.frontHi >= p.planeCount - 1;
+    const auto hullBox = [&](std::size_t at, int liveLanes, int mBegin, int mEnd, int& i0, int& i1, int& j0,
+                             int& j1) __attribute__((always_inline)) {
+        const std::size_t last = at + static_cast<std::size_t>(liveLanes - 1);
+        if (!planesOnOneSide || liveLanes < 1 || !(band.mLo[at] <= band.mHi[at]) ||
+            !(band.mLo[last] <= band.mHi[last])) {
+            return false;
+        }
+        float xLo = BIG, xHi = -BIG, yLo = BIG, yHi = -BIG;
+        for (const std::size_t lane : {at, last}) {
+            for (const int m : {mBegin, mEnd}) {
+                const float x = std::fma(static_cast<float>(m), band.bx[lane], band.ax[lane]);
+                const float y = std::fma(static_cast<float>(m), band.by[lane], band.ay[lane]);
+                xLo = std::min(xLo, x);
+                xHi = std::max(xHi, x);
+                yLo = std::min(yLo, y);
+                yHi = std::max(yHi, y);
+            }
+        }
+        const auto voxel = [](float v, int n) {
+            return static_cast<int>(std::min(std::max(v, 0.0f), static_cast<float>(n - 1)));
+        };
+        i0 = std::max(voxel(xLo, p.nx) - 1, 0);
+        i1 = std::min(voxel(xHi, p.nx) + 2, p.nx - 1);
+        j0 = std::max(voxel(yLo, p.ny) - 1, 0);
+        j1 = std::min(voxel(yHi, p.ny) + 2, p.ny - 1);
+        return true;
+    };
+    // The extreme of a map of tile bounds (TileExtremes::tileBounds, origin tx0, ty0, rows mapRow
+    // wide and mapRows high) over the tiles of voxels [i0, i1] x [j0, j1], clipped to the map (which
+    // holds every sample already).
+    // Whether no tile of a map lies wholly at or below the window's bottom (mip; at or above its top
+    // for minip): then only a lane's saturation can let a vector skip, and a row or chunk tests only
+    // that (no box, no bound). What keeps culling nearly free where the window hides nothing (the
+    // lung window's bottom is below air).
+    const auto hidesNothing = [&](const std::vector<float>& map) {
+        if constexpr (MODE == CastMode::MaxHu) {
+            return *std::min_element(map.begin(), map.end()) > p.cullFloor;
+        } else {
+            return *std::max_element(map.begin(), map.end()) < p.cullTop;
+        }
+    };
+    constexpr float NO_BOUND = MODE == CastMode::MaxHu ? BIG : -BIG;  // cullBy on saturation alone
+    const auto mapBound = [&](const float* map, int tx0, int ty0, int mapRow, int mapRows, int i0, int i1,
+                              int j0, int j1) __attribute__((always_inline)) {
+        constexpr int S = TileExtremes::TILE_SHIFT;
+        const int ax0 = std::max((i0 >> S) - tx0, 0), ax1 = std::min((i1 >> S) - tx0, mapRow - 1);
+        const int ay0 = std::max((j0 >> S) - ty0, 0), ay1 = std::min((j1 >> S) - ty0, mapRows - 1);
+        float bound = MODE == CastMode::MaxHu ? -BIG : BIG;
+        for (int ty = ay0; ty <= ay1; ++ty) {
+            const float* row = map + static_cast<std::size_t>(ty) * mapRow;
+            for (int tx = ax0; tx <= ax1; ++tx) {
+                bound = MODE == CastMode::MaxHu ? std::max(bound, row[tx]) : std::min(bound, row[tx]);
+            }
+        }
+        return bound;
+    };
     if (bandLo <= bandHi && p.rowsAlongX) {
         // Rows along volume x (no rotation, or about x only): every lane of a row crosses plane m at
         // the same y, so the row's y and z interpolation is one float row of the plane, built once
@@ -531,6 +685,10 @@ void CastRowsMode(const CastPlan& p, int eyeIndex, int v0, int v1, float* HWY_RE
         const std::size_t rowLength =
             static_cast<std::size_t>(p.nx) + 1 + WINDOW_REGISTERS * static_cast<std::size_t>(lanes);
         planeRows.resize(rowLength * PLANES_PER_PASS);
+        // Culling: the row bounds' tile rows and slices (this call's only: another render may have
+        // other tiles), and whether they hide nothing.
+        int rowBoundsKey[4] = {-1, -1, -1, -1};
+        bool rowSaturationOnly = false;
         for (int pass = static_cast<int>(bandLo); pass <= static_cast<int>(bandHi); pass += PLANES_PER_PASS) {
             const int passEnd = pass + PLANES_PER_PASS - 1;
             for (int r = 0; r < rows; ++r) {
@@ -540,6 +698,80 @@ void CastRowsMode(const CastPlan& p, int eyeIndex, int v0, int v1, float* HWY_RE
                 }
                 const std::size_t row0 = static_cast<std::size_t>(r) * stride;
                 const float ayRow = band.ay[row0], byRow = band.by[row0];
+                // Culling: the row's vectors decide first, so that a row whose every vector skips the
+                // pass builds none of its plane rows (and the others only the planes they walk).
+                // The row's tiles' bounds over the rows and slices of its planes [mFirst, mLast].
+                thread_local std::vector<std::uint8_t> skipVector;
+                thread_local std::vector<float> rowBounds;
+                int buildLo = 0, buildHi = p.nx - 1;  // the row's voxels a plane row is built over
+                if (culling) {
+                    const auto rowOf = [&](int m) {
+                        return std::min(std::max(std::fma(static_cast<float>(m), byRow, ayRow), 0.0f),
+                                        static_cast<float>(p.ny - 1));
+                    };
+                    const float yA = std::min(rowOf(mFirst), rowOf(mLast));
+                    const float yB = std::max(rowOf(mFirst), rowOf(mLast));
+                    const int tyA = static_cast<int>(yA) >> TileExtremes::TILE_SHIFT;
+                    const int tyB = std::min(static_cast<int>(yB) + 1, p.ny - 1) >> TileExtremes::TILE_SHIFT;
+                    const int tilesX = p.cullTiles->tilesX();
+                    const int k0 = p.sliceIndex0[static_cast<std::size_t>(mFirst)];
+                    const int k1 = p.sliceIndex1[static_cast<std::size_t>(mLast)];
+                    // Neighbouring rows of a pass mostly share their tile rows and slices.
+                    if (tyA != rowBoundsKey[0] || tyB != rowBoundsKey[1] || k0 != rowBoundsKey[2] ||
+                        k1 != rowBoundsKey[3]) {
+                        rowBounds.resize(static_cast<std::size_t>(tilesX));
+                        p.cullTiles->tileBounds(MODE == CastMode::MaxHu, 0, tilesX - 1, tyA, tyB, k0, k1,
+                                                CULL_MARGIN, rowBounds.data(), true);
+                        rowSaturationOnly = hidesNothing(rowBounds);
+                        rowBoundsKey[0] = tyA;
+                        rowBoundsKey[1] = tyB;
+                        rowBoundsKey[2] = k0;
+                        rowBoundsKey[3] = k1;
+                    }
+                    const bool saturationOnly = rowSaturationOnly;
+                    skipVector.assign(static_cast<std::size_t>(rowVectors), 0);
+                    int liveFirst = mLast + 1, liveLast = mFirst - 1;
+                    int liveLo = p.nx - 1, liveHi = 0;  // the live vectors' voxels (hullBox), for the build
+                    for (int k = 0; k < rowVectors; ++k) {
+                        int mBegin, mEnd;
+                        const std::size_t at = row0 + static_cast<std::size_t>(k) * lanes;
+                        if (!visiblePlanes(r, r + 1, k, k + 1, mFirst, mLast, mBegin, mEnd)) {
+                            skipVector[static_cast<std::size_t>(k)] = 1;
+                            continue;
+                        }
+                        VF acc = hn::LoadU(df, &band.acc[at]);
+                        const VF mLo = hn::LoadU(df, &band.mLo[at]), mHi = hn::LoadU(df, &band.mHi[at]);
+                        int i0, i1, j0, j1;
+                        const bool boxed =
+                            !saturationOnly && hullBox(at, std::min(lanes, rowPixels(r) - k * lanes), mBegin,
+                                                       mEnd, i0, i1, j0, j1);
+                        const bool skip =
+                            saturationOnly ? cullBy(acc, mLo, mHi, NO_BOUND, mBegin, mEnd)
+                            : boxed        ? cullBy(acc, mLo, mHi,
+                                                    mapBound(rowBounds.data(), 0, 0, tilesX, 1, i0, i1, 0, 0),
+                                                    mBegin, mEnd)
+                                           : cullPass(acc, mLo, mHi, hn::LoadU(df, &band.ax[at]),
+                                                      hn::LoadU(df, &band.bx[at]), hn::LoadU(df, &band.ay[at]),
+                                                      hn::LoadU(df, &band.by[at]), mBegin, mEnd);
+                        if (skip) {
+                            skipVector[static_cast<std::size_t>(k)] = 1;
+                            hn::StoreU(acc, df, &band.acc[at]);
+                            ++culled;
+                            continue;
+                        }
+                        liveFirst = std::min(liveFirst, mBegin);
+                        liveLast = std::max(liveLast, mEnd);
+                        liveLo = boxed ? std::min(liveLo, i0) : 0;
+                        liveHi = boxed ? std::max(liveHi, i1) : p.nx - 1;
+                    }
+                    if (liveFirst > liveLast) {
+                        continue;
+                    }
+                    mFirst = liveFirst;
+                    mLast = liveLast;
+                    buildLo = liveLo;
+                    buildHi = liveHi;
+                }
                 for (int m = mFirst; m <= mLast; ++m) {
                     // The same float arithmetic as the vector path: cy = clamp(ay + m by).
                     const float cy = std::min(std::max(std::fma(static_cast<float>(m), byRow, ayRow), 0.0f),
@@ -559,8 +791,8 @@ void CastRowsMode(const CastPlan& p, int eyeIndex, int v0, int v1, float* HWY_RE
                     const auto load = [&](const int16_t* q) HWY_ATTR {
                         return hn::ConvertTo(df, hn::PromoteTo(di, hn::LoadU(d16, q)));
                     };
-                    int i = 0;
-                    for (; i + lanes <= p.nx; i += lanes) {
+                    int i = buildLo;
+                    for (; i + lanes <= buildHi + 1; i += lanes) {
                         const VF top = load(a0 + i);
                         VF value = hn::MulAdd(fyv, hn::Sub(load(a1 + i), top), top);
                         if (fz != 0.0f) {
@@ -570,7 +802,7 @@ void CastRowsMode(const CastPlan& p, int eyeIndex, int v0, int v1, float* HWY_RE
                         }
                         hn::StoreU(value, df, built + i);
                     }
-                    for (; i < p.nx; ++i) {
+                    for (; i <= buildHi; ++i) {
                         const float top = a0[i];
                         float value = std::fma(fy, static_cast<float>(a1[i]) - top, top);
                         if (fz != 0.0f) {
@@ -584,7 +816,8 @@ void CastRowsMode(const CastPlan& p, int eyeIndex, int v0, int v1, float* HWY_RE
                 }
                 for (int k = 0; k < rowVectors; ++k) {
                     int mBegin, mEnd;
-                    if (!visiblePlanes(r, r + 1, k, k + 1, mFirst, mLast, mBegin, mEnd)) {
+                    if ((culling && skipVector[static_cast<std::size_t>(k)] != 0) ||
+                        !visiblePlanes(r, r + 1, k, k + 1, mFirst, mLast, mBegin, mEnd)) {
                         continue;
                     }
                     const std::size_t at = row0 + static_cast<std::size_t>(k) * lanes;
@@ -683,6 +916,88 @@ void CastRowsMode(const CastPlan& p, int eyeIndex, int v0, int v1, float* HWY_RE
                 if (!visiblePlanes(0, rows, c0, c1, pass, passEnd, mFirst, mLast)) {
                     continue;
                 }
+                // Culling: the chunk's vectors decide first, so that a chunk whose every vector skips
+                // the pass builds no scratch (and the others only the planes they walk).
+                const int chunkWidth = c1 - c0;
+                // A convex chunk's samples on planes [mFirst, mLast] lie in the bounding box of its
+                // footprints on the two (each crossing is affine in m): one map of tile bounds over
+                // it for the lanes' tests; other chunks test each vector's box.
+                thread_local std::vector<std::uint8_t> skipVector;
+                thread_local std::vector<float> chunkBounds;
+                if (culling) {
+                    const int ua = c0 * lanes, ub = std::min(c1 * lanes, p.width) - 1;
+                    Footprint fa, fb;
+                    const bool mapped = !packed &&
+                                        footprintIsConvex(e, pixelStride, v0, v0 + rows - 1, ua, ub) &&
+                                        chunkFootprint(p, band, stride, rows, ua, ub, mFirst, fa) &&
+                                        chunkFootprint(p, band, stride, rows, ua, ub, mLast, fb);
+                    int tx0 = 0, ty0 = 0, mapRow = 0, mapSize = 0;
+                    if (mapped) {
+                        constexpr int S = TileExtremes::TILE_SHIFT;
+                        tx0 = std::min(fa.x0, fb.x0) >> S;
+                        ty0 = std::min(fa.y0, fb.y0) >> S;
+                        const int tx1 = std::min(std::max(fa.x1, fb.x1) + 1, p.nx - 1) >> S;
+                        const int ty1 = std::min(std::max(fa.y1, fb.y1) + 1, p.ny - 1) >> S;
+                        mapRow = tx1 - tx0 + 1;
+                        mapSize = mapRow * (ty1 - ty0 + 1);
+                        chunkBounds.resize(static_cast<std::size_t>(mapSize));
+                        p.cullTiles->tileBounds(MODE == CastMode::MaxHu, tx0, tx1, ty0, ty1,
+                                                p.sliceIndex0[static_cast<std::size_t>(mFirst)],
+                                                p.sliceIndex1[static_cast<std::size_t>(mLast)], CULL_MARGIN,
+                                                chunkBounds.data());
+                    }
+                    const bool saturationOnly = mapped && hidesNothing(chunkBounds);
+                    const int k0 = p.sliceIndex0[static_cast<std::size_t>(mFirst)];
+                    const int k1 = p.sliceIndex1[static_cast<std::size_t>(mLast)];
+                    skipVector.assign(static_cast<std::size_t>(rows * chunkWidth), 0);
+                    int liveFirst = mLast + 1, liveLast = mFirst - 1;
+                    for (int r = 0; r < rows; ++r) {
+                        for (int k = c0; k < c1; ++k) {
+                            int mBegin, mEnd;
+                            const std::size_t at =
+                                static_cast<std::size_t>(r) * stride + static_cast<std::size_t>(k) * lanes;
+                            if (!visiblePlanes(r, r + 1, k, k + 1, mFirst, mLast, mBegin, mEnd)) {
+                                skipVector[static_cast<std::size_t>(r * chunkWidth + k - c0)] = 1;
+                                continue;
+                            }
+                            VF acc = hn::LoadU(df, &band.acc[at]);
+                            const VF mLo = hn::LoadU(df, &band.mLo[at]), mHi = hn::LoadU(df, &band.mHi[at]);
+                            const VF ax = hn::LoadU(df, &band.ax[at]), bx = hn::LoadU(df, &band.bx[at]);
+                            const VF ay = hn::LoadU(df, &band.ay[at]), by = hn::LoadU(df, &band.by[at]);
+                            int i0, i1, j0, j1;
+                            bool skip;
+                            if (saturationOnly) {
+                                skip = cullBy(acc, mLo, mHi, NO_BOUND, mBegin, mEnd);
+                            } else if (hullBox(at, std::min(lanes, rowPixels(r) - k * lanes), mBegin, mEnd,
+                                               i0, i1, j0, j1)) {
+                                const float bound =
+                                    mapped ? mapBound(chunkBounds.data(), tx0, ty0, mapRow, mapSize / mapRow,
+                                                      i0, i1, j0, j1)
+                                    : MODE == CastMode::MaxHu
+                                        ? static_cast<float>(p.cullTiles->greatest(i0, i1, j0, j1, k0, k1)) +
+                                              CULL_MARGIN
+                                        : static_cast<float>(p.cullTiles->least(i0, i1, j0, j1, k0, k1)) -
+                                              CULL_MARGIN;
+                                skip = cullBy(acc, mLo, mHi, bound, mBegin, mEnd);
+                            } else {
+                                skip = cullPass(acc, mLo, mHi, ax, bx, ay, by, mBegin, mEnd);
+                            }
+                            if (skip) {
+                                skipVector[static_cast<std::size_t>(r * chunkWidth + k - c0)] = 1;
+                                hn::StoreU(acc, df, &band.acc[at]);
+                                ++culled;
+                                continue;
+                            }
+                            liveFirst = std::min(liveFirst, mBegin);
+                            liveLast = std::max(liveLast, mEnd);
+                        }
+                    }
+                    if (liveFirst > liveLast) {
+                        continue;
+                    }
+                    mFirst = liveFirst;
+                    mLast = liveLast;
+                }
                 const int uA = c0 * lanes, uB = std::min(c1 * lanes, p.width) - 1;
                 // A packed chunk is no rectangle of pixels: it reads the volume.
                 const bool convex = !packed && footprintIsConvex(e, pixelStride, v0, v0 + rows - 1, uA, uB);
@@ -712,7 +1027,8 @@ void CastRowsMode(const CastPlan& p, int eyeIndex, int v0, int v1, float* HWY_RE
                 for (int r = 0; r < rows; ++r) {
                     for (int k = c0; k < c1; ++k) {
                         int mBegin, mEnd;
-                        if (!visiblePlanes(r, r + 1, k, k + 1, mFirst, mLast, mBegin, mEnd)) {
+                        if ((culling && skipVector[static_cast<std::size_t>(r * chunkWidth + k - c0)] != 0) ||
+                            !visiblePlanes(r, r + 1, k, k + 1, mFirst, mLast, mBegin, mEnd)) {
                             continue;
                         }
                         const std::size_t at =
@@ -748,6 +1064,10 @@ void CastRowsMode(const CastPlan& p, int eyeIndex, int v0, int v1, float* HWY_RE
                 }
             }
         }
+    }
+
+    if (culled > 0 && p.culledPasses != nullptr) {
+        p.culledPasses->fetch_add(culled, std::memory_order_relaxed);
     }
 
     // The results.
