@@ -238,11 +238,16 @@ void onPair(Client& c, std::span<const uint8_t> message) {
     c.lastPairSeq = h.seq;
     const auto& s = c.runner->options.script;
     // An interactive pair's size: its quality ladder step's scale (adaptive or fixed), else the asked one.
+    // A refined step keeps the view's size (its scale is its coarse grid's: render/QualitySetting.hpp).
     const json& ladder = c.runner->qualityLadder;
     const bool onLadder = h.setting != proto::FRAME_SETTING_UNMEASURED && h.setting < ladder.size();
     const int scale = h.isFinal() ? 1
-                      : onLadder  ? ladder[h.setting].value("scale", c.runner->options.interactiveScale)
-                                  : c.runner->options.interactiveScale;
+                      : onLadder
+                          ? (ladder[h.setting].value("refine_counts", 0) > 0
+                                 ? 1
+                                 : ladder[h.setting].value("scale", c.runner->options.interactiveScale))
+                      : c.runner->options.interactiveRefined ? 1
+                                                             : c.runner->options.interactiveScale;
     const auto wantW = static_cast<uint32_t>(std::max(1, s.width / scale));
     const auto wantH = static_cast<uint32_t>(std::max(1, s.height / scale));
     if (h.width != wantW || h.height != wantH) {
@@ -335,6 +340,10 @@ void onText(Client& c, const std::string& text) {
         if (r.options.interactiveScale == 0) {
             r.options.interactiveScale = m.value(json::json_pointer("/defaults/interactive_scale"), 1);
         }
+        r.options.interactiveRefined =
+            r.options.settings.value("interactive_refine_counts",
+                                     m.value(json::json_pointer("/defaults/interactive_refine_counts"), 0)) >
+            0;
         if (m.contains("quality_ladder") && m["quality_ladder"].is_array()) {
             r.qualityLadder = m["quality_ladder"];
         }

@@ -39,6 +39,8 @@ struct LoadOptions {
     long stagger = 97;    // client k starts at script index k * stagger, so clients look at different states
     nlohmann::json settings = nlohmann::json::object();  // sent as a settings message
     int interactiveScale = 0;  // what settings asks for (to check sizes); 0: the server's default, from hello
+    // Whether fixed interactive pairs are refined, hence full size (set from settings or hello's defaults).
+    bool interactiveRefined = false;
     // Non-empty: pairs are saved here as they arrive, for slabcast-bench verify-pairs to measure
     // independently of the server (SavedPairs.hpp): every 5th pair of each quality setting, at most
     // savePairsPerSetting of each.

@@ -73,6 +73,59 @@ ProgramResult loadRun(int port, const std::string& volume) {
                       120s);
 }
 
+// slabcast-load checks each interactive pair's size against its setting's scale; a refined setting
+// (full size, its scale the coarse grid's) once read as "wrong pairs", fixed or from a measured
+// ladder. Both ways here: a fixed s4r8, and a ladder whose only interactive step is s4r8 with a target
+// that only it can meet.
+TEST(LoadTester, RefinedInteractivePairsAreFullSizeAndNotWrong) {
+    const auto runRotate = [](int port) {
+        return runProgram(
+            {SLABCAST_LOAD_PATH, "--port", std::to_string(port), "--volume", SMALL_PHANTOM_ID, "--rate", "40",
+             "--duration", "1.5", "--count", "40", "--width", "64", "--height", "64", "--script", "rotate"},
+            120s);
+    };
+    {
+        ServerProcess server({"--backend", "cpu", "--volume", SMALL_PHANTOM, "--interactive-scale", "4",
+                              "--interactive-refine-counts", "8"});
+        ASSERT_GT(server.port(), 0);
+        const ProgramResult run = runRotate(server.port());
+        EXPECT_EQ(run.status, 0) << run.out;
+        EXPECT_NE(run.out.find("wrong pairs 0, unanswered commands 0, errors 0"), std::string::npos)
+            << run.out;
+        EXPECT_EQ(server.stop(), 0);
+    }
+    const std::filesystem::path ladder = std::filesystem::temp_directory_path() /
+                                         ("slabcast-refined-ladder-" + std::to_string(::getpid()) + ".json");
+    const auto row = [](int scale, int counts, double speedup, double mean) {
+        return json{{"variant", "cpu"},
+                    {"encoding", "raw"},
+                    {"bits", 8},
+                    {"scale", scale},
+                    {"plane_step", 1},
+                    {"refine_counts", counts},
+                    {"on_front", true},
+                    {"speedup", speedup},
+                    {"error", {{"mean_abs_counts", mean}, {"max_counts", mean * 10}, {"psnr_db", 40.0}}}};
+    };
+    std::ofstream(ladder) << json{{"settings", {row(1, 0, 1.0, 0.0), row(4, 8, 50.0, 0.4)}}}.dump();
+    {
+        ServerProcess server({"--backend", "cpu", "--volume", SMALL_PHANTOM, "--quality-ladder",
+                              ladder.string(), "--interactive-target-ms", "1"});
+        ASSERT_GT(server.port(), 0);
+        const ProgramResult run = runRotate(server.port());
+        EXPECT_EQ(run.status, 0) << run.out;
+        EXPECT_NE(run.out.find("wrong pairs 0, unanswered commands 0, errors 0"), std::string::npos)
+            << run.out;
+        const auto metrics = httpGet(server.port(), "/metrics").body;
+        EXPECT_NE(metrics.find("slabcast_interactive_pairs_total{setting=\"s4r8\"} "), std::string::npos)
+            << metrics;
+        EXPECT_EQ(metrics.find("slabcast_interactive_pairs_total{setting=\"s4r8\"} 0\n"), std::string::npos)
+            << "no refined pair was sent: " << metrics;
+        EXPECT_EQ(server.stop(), 0);
+    }
+    std::filesystem::remove(ladder);
+}
+
 class RenderWorkers : public ::testing::TestWithParam<std::string> {};
 
 TEST_P(RenderWorkers, TwoClientsOnDifferentVolumesRenderOnDifferentWorkers) {
