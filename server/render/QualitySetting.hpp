@@ -28,7 +28,8 @@ struct QualitySetting {
     int refineCounts = 0;      // 0: off (scale shrinks the image); 1 .. 255: refined at scale (cpu only)
     bool slicePlanes = false;  // slice knots: each slice sampled once (cpu only, cpu/SliceKnots.hpp)
     // Window culling: skip the planes the window cannot show (cpu mip and minip casts; exact in
-    // display counts, but not cacheable: RenderOptions::windowCulled). A knot cast does not cull.
+    // display counts, but not cacheable: RenderOptions::windowCulled). A knot cast does not cull;
+    // mip with falloff culls with or without it.
     bool windowCulled = false;
 
     bool accurate() const { return scale == 1 && planeStep == 1 && !slicePlanes && !windowCulled; }

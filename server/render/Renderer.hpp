@@ -41,8 +41,10 @@ struct RenderOptions {
     // and minip without falloff: a ray skips the planes whose samples the window cannot show (all
     // below its bottom, none above the ray's maximum so far, or the ray saturated already), bounded by
     // per-tile voxel extremes. Exact in display counts, but what it casts is right for this window
-    // only, so it re-maps a cached projection when there is one and never fills the cache. Other
-    // modes and backends render the view as they would without it.
+    // only, so it re-maps a cached projection when there is one and never fills the cache. Mip with
+    // falloff casts display values, never cached, so the cpu backend culls it always (exactly: each
+    // sample is bounded by the pass's greatest weight times the window of the bound). Mean and the
+    // other backends render the view as they would without it.
     bool windowCulled = false;
 };
 

@@ -5,11 +5,12 @@
 // and panned, slabs past the volume and of one slice, 8 and 16 bits, windows that hide much, little
 // or nothing, and the schema's extreme windows; refined renders too. It must also skip something
 // where the window hides air (else the equality would prove nothing), re-window a cached projection
-// without ever filling the cache, and leave modes it does not apply to (mean, mip with falloff) as
-// they are. Every kernel target.
+// without ever filling the cache, and leave mean as it is. Mip with falloff (display values, never
+// cached) culls its accurate render, exactly. Every kernel target.
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <cstdlib>
 #include <string>
 
 #include "RenderComparison.hpp"
@@ -199,9 +200,48 @@ TEST_P(WindowCullingTest, ItSkipsWhereTheWindowHidesAirAndOnlyWhenAsked) {
 TEST_P(WindowCullingTest, ModesItDoesNotApplyToRenderAsTheyWould) {
     View mean = chestView(ProjectionMode::Mean);
     EXPECT_EQ(expectEqual(mean, "mean"), 0);
-    View falloff = chestView(ProjectionMode::Mip);
+    View falloff = chestView(ProjectionMode::Mean);
     falloff.depthFalloffPerMm = 0.05;
-    EXPECT_EQ(expectEqual(falloff, "mip with falloff"), 0);
+    EXPECT_EQ(expectEqual(falloff, "mean with falloff"), 0);
+}
+
+// Mip with falloff casts display values (w_n g(v_n)), which are never cached, so even its accurate
+// render culls: a sample adds at most the pass's greatest weight times g of the tiles' bound. Against
+// the same renderer with culling off (SLABCAST_CPU_CULL=0), pixel for pixel.
+TEST_P(WindowCullingTest, MipWithFalloffCullsItsAccurateRenderExactly) {
+    setenv("SLABCAST_CPU_CULL", "0", 1);
+    render::cpu::CpuRenderer plain(2);
+    unsetenv("SLABCAST_CPU_CULL");
+    auto id = plain.addVolume(chestVolume());
+    ASSERT_TRUE(id);
+    long long culledAtMediastinum = 0;
+    for (const Geometry& g : GEOMETRIES) {
+        for (const WindowCase& w : WINDOWS) {
+            for (double falloff : {0.02, 0.3, 1000.0}) {
+                for (int bits : {8, 16}) {
+                    View v = chestView(ProjectionMode::Mip);
+                    g.apply(v);
+                    v.window = {w.level, w.width};
+                    v.depthFalloffPerMm = falloff;
+                    v.image.bits = bits;
+                    const std::string what = std::string(g.name) + " window " + std::to_string(w.level) +
+                                             "/" + std::to_string(w.width) + " falloff " +
+                                             std::to_string(falloff) + " " + std::to_string(bits) + " bits";
+                    RenderStats stats;
+                    auto want = plain.render(*id, v, options(false), &stats);
+                    ASSERT_TRUE(want) << what;
+                    EXPECT_EQ(stats.passesCulled, 0) << what;
+                    const StereoPair got = renderIt(v, options(false), &stats);
+                    EXPECT_EQ(got.left.pixels, want->left.pixels) << what << " left";
+                    EXPECT_EQ(got.right.pixels, want->right.pixels) << what << " right";
+                    if (w.level == 40 && w.width == 400 && falloff == 0.02) {
+                        culledAtMediastinum += stats.passesCulled;
+                    }
+                }
+            }
+        }
+    }
+    EXPECT_GT(culledAtMediastinum, 0) << "mip with falloff culled nothing at the mediastinum window";
 }
 
 TEST_P(WindowCullingTest, RefinedRendersCullExactlyToo) {

@@ -75,7 +75,9 @@ struct CastPlan {
     // slice's share of the slab planes' weights (knotWeight).
     std::vector<std::uint8_t> knotSelf, knotGap;
     std::vector<float> knotLo, knotHi, knotWeight;
-    // Window culling (RenderOptions::windowCulled; MaxHu and MinHu only): a vector skips the planes
+    // Window culling (RenderOptions::windowCulled for MaxHu and MinHu; always for WeightedMaxDisplay,
+    // whose display values are never cached: there a sample adds at most the pass's greatest weight
+    // times g of the bound, against each lane's maximum): a vector skips the planes
     // of a pass when the window cannot show what they would add, bounded by the tiles' extremes
     // over the box its lanes' samples fall in. Mip: every sample at or below cullFloor (display 0,
     // as is no sample), at or below every lane's maximum so far, or every lane's maximum at or above

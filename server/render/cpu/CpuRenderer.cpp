@@ -129,7 +129,7 @@ int displayCount(float v, float level, float invWidth, float scale) {
 // HU at and below which windowMap gives 0 and at and above which it gives full scale (its count is
 // monotone in v, so one value each bounds the rest), and each plane's slice numbers.
 void cullForWindow(CastPlan& p, const TileExtremes& tiles, const proto::View& view) {
-    if (p.mode != CastMode::MaxHu && p.mode != CastMode::MinHu) {
+    if (p.mode != CastMode::MaxHu && p.mode != CastMode::MinHu && p.mode != CastMode::WeightedMaxDisplay) {
         return;
     }
     const float level = static_cast<float>(view.window.level);
@@ -184,6 +184,12 @@ int threadsFromEnvironment(int threads) {
     return threads > 0 ? threads : n > 0 ? n : tbb::this_task_arena::max_concurrency();
 }
 
+// SLABCAST_CPU_CULL=0: mip with falloff without window culling (for measurements).
+bool cullWeightedFromEnvironment() {
+    const char* env = std::getenv("SLABCAST_CPU_CULL");
+    return !(env && std::string(env) == "0");
+}
+
 bool footprintScratchFromEnvironment() {
     const char* env = std::getenv("SLABCAST_CPU_SCRATCH");
     return !(env && std::string(env) == "0");
@@ -209,7 +215,8 @@ CpuRenderer::CpuRenderer(int threads)
     : mThreads(threadsFromEnvironment(threads)),
       mArena(std::make_unique<Arena>(mThreads)),
       mCache(CACHE_ENTRIES, CACHE_BYTES),
-      mFootprintScratch(footprintScratchFromEnvironment()) {
+      mFootprintScratch(footprintScratchFromEnvironment()),
+      mCullWeighted(cullWeightedFromEnvironment()) {
     keepFrameBuffersOnHeap();
     simdFromEnvironment();
 }
@@ -445,7 +452,8 @@ proto::Result<StereoPair> CpuRenderer::renderOrThrow(int volumeId, const proto::
         if (options.slicePlanes) {
             toSliceKnots(plan, g.volume.spacingMm.z);
         }
-        if (options.windowCulled) {
+        // Mip with falloff casts display values, never cached, so its accurate render culls too.
+        if (options.windowCulled || (plan.mode == CastMode::WeightedMaxDisplay && mCullWeighted)) {
             ResidentVolume& resident = it->second;
             if (!resident.tiles) {
                 const glm::ivec3 dims = resident.volume->dims;

@@ -80,6 +80,7 @@ class CpuRenderer final : public Renderer {
     std::vector<float> mCoarseCast, mCoarseDisplay;
     std::vector<std::uint8_t> mCastMask;
     bool mFootprintScratch;                      // CastPlan::footprintScratch (SLABCAST_CPU_SCRATCH=0: off)
+    bool mCullWeighted;                          // mip with falloff culls (SLABCAST_CPU_CULL=0: not)
     std::atomic<std::int64_t> mCulledPasses{0};  // this render's CastPlan::culledPasses
 };
 

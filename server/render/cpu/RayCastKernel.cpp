@@ -527,9 +527,47 @@ void CastRowsMode(const CastPlan& p, int eyeIndex, int v0, int v1, float* HWY_RE
     // the tiles' extremes over its active lanes' box bounding every sample it would add there (the
     // crossing is affine in m, so the box is the one spanned at mBegin and mEnd; clamped as the
     // samples are). Minip lanes that skip to the top without a sample take the top (see CastPlan).
-    constexpr bool CULLABLE = MODE == CastMode::MaxHu || MODE == CastMode::MinHu;
+    constexpr bool CULLABLE =
+        MODE == CastMode::MaxHu || MODE == CastMode::MinHu || MODE == CastMode::WeightedMaxDisplay;
+    // Mip bounds its samples from above (the tiles' greatest voxels), minip from below.
+    constexpr bool BOUND_ABOVE = MODE != CastMode::MinHu;
     const bool culling = CULLABLE && p.cullTiles != nullptr;
     std::int64_t culled = 0;
+    // The decision given one bound on every sample the vector would add on planes [mBegin, mEnd]:
+    // each lane compares it with its own maximum so far (cheaper than cullPass, and tighter).
+    const VF floorV = hn::Set(df, p.cullFloor), topV = hn::Set(df, p.cullTop);
+    const auto cullBy = [&](VF & acc, VF mLo, VF mHi, float bound, int mBegin, int mEnd) HWY_ATTR
+                        __attribute__((always_inline))
+                            ->bool {
+        if constexpr (!CULLABLE) {
+            return false;
+        } else {
+            const auto active = hn::And(hn::Le(mLo, hn::Set(df, static_cast<float>(mEnd))),
+                                        hn::Ge(mHi, hn::Set(df, static_cast<float>(mBegin))));
+            const VF b = hn::Set(df, bound);
+            if constexpr (MODE == CastMode::WeightedMaxDisplay) {
+                // A sample adds w_m g(v) <= (the pass's greatest w) g(bound), in the accumulator's
+                // own float arithmetic (each step monotone), so skipping where that is at most a
+                // lane's maximum leaves its maximum as it was, bit for bit.
+                float w = 0;
+                for (int m = mBegin; m <= mEnd; ++m) {
+                    w = std::max(w, p.mipWeight[static_cast<std::size_t>(m)]);
+                }
+                const VF g = hn::Min(hn::Max(hn::MulAdd(hn::Sub(b, level), invWidth, half), zero), one);
+                return hn::AllTrue(df, hn::Or(hn::Not(active), hn::Le(hn::Mul(hn::Set(df, w), g), acc)));
+            } else if constexpr (MODE == CastMode::MaxHu) {
+                const auto may = hn::Or(hn::Le(b, hn::Max(acc, floorV)), hn::Ge(acc, topV));
+                return hn::AllTrue(df, hn::Or(hn::Not(active), may));
+            } else {
+                const auto may = hn::Or(hn::Ge(b, hn::Min(acc, topV)), hn::Le(acc, floorV));
+                if (!hn::AllTrue(df, hn::Or(hn::Not(active), may))) {
+                    return false;
+                }
+                acc = hn::Min(acc, hn::IfThenElse(active, topV, big));
+                return true;
+            }
+        }
+    };
     const auto cullPass = [&](VF & acc, VF mLo, VF mHi, VF ax, VF bx, VF ay, VF by, int mBegin, int mEnd)
                               HWY_ATTR __attribute__((always_inline))
                                   ->bool {
@@ -547,7 +585,7 @@ void CastRowsMode(const CastPlan& p, int eyeIndex, int v0, int v1, float* HWY_RE
                 if (accLeast >= p.cullTop) {
                     return true;
                 }
-            } else {
+            } else if constexpr (MODE == CastMode::MinHu) {
                 accMost = hn::GetLane(hn::MaxOfLanes(df, hn::IfThenElse(active, acc, negBig)));
                 if (accMost <= p.cullFloor) {
                     return true;
@@ -570,7 +608,11 @@ void CastRowsMode(const CastPlan& p, int eyeIndex, int v0, int v1, float* HWY_RE
             const int j0 = lowest(yA, yB), j1 = std::min(highest(yA, yB) + 1, p.ny - 1);
             const int k0 = p.sliceIndex0[static_cast<std::size_t>(mBegin)];
             const int k1 = p.sliceIndex1[static_cast<std::size_t>(mEnd)];
-            if constexpr (MODE == CastMode::MaxHu) {
+            if constexpr (MODE == CastMode::WeightedMaxDisplay) {
+                return cullBy(acc, mLo, mHi,
+                              static_cast<float>(p.cullTiles->greatest(i0, i1, j0, j1, k0, k1)) + CULL_MARGIN,
+                              mBegin, mEnd);
+            } else if constexpr (MODE == CastMode::MaxHu) {
                 const float bound =
                     static_cast<float>(p.cullTiles->greatest(i0, i1, j0, j1, k0, k1)) + CULL_MARGIN;
                 return bound <= std::max(accLeast, p.cullFloor);
@@ -581,31 +623,6 @@ void CastRowsMode(const CastPlan& p, int eyeIndex, int v0, int v1, float* HWY_RE
                     return false;
                 }
                 acc = hn::Min(acc, hn::IfThenElse(active, hn::Set(df, p.cullTop), big));
-                return true;
-            }
-        }
-    };
-    // The decision given one bound on every sample the vector would add on planes [mBegin, mEnd]:
-    // each lane compares it with its own maximum so far (cheaper than cullPass, and tighter).
-    const VF floorV = hn::Set(df, p.cullFloor), topV = hn::Set(df, p.cullTop);
-    const auto cullBy = [&](VF & acc, VF mLo, VF mHi, float bound, int mBegin, int mEnd) HWY_ATTR
-                        __attribute__((always_inline))
-                            ->bool {
-        if constexpr (!CULLABLE) {
-            return false;
-        } else {
-            const auto active = hn::And(hn::Le(mLo, hn::Set(df, static_cast<float>(mEnd))),
-                                        hn::Ge(mHi, hn::Set(df, static_cast<float>(mBegin))));
-            const VF b = hn::Set(df, bound);
-            if constexpr (MODE == CastMode::MaxHu) {
-                const auto may = hn::Or(hn::Le(b, hn::Max(acc, floorV)), hn::Ge(acc, topV));
-                return hn::AllTrue(df, hn::Or(hn::Not(active), may));
-            } else {
-                const auto may = hn::Or(hn::Ge(b, hn::Min(acc, topV)), hn::Le(acc, floorV));
-                if (!hn::AllTrue(df, hn::Or(hn::Not(active), may))) {
-                    return false;
-                }
-                acc = hn::Min(acc, hn::IfThenElse(active, topV, big));
                 return true;
             }
         }
@@ -652,23 +669,23 @@ void CastRowsMode(const CastPlan& p, int eyeIndex, int v0, int v1, float* HWY_RE
     // that (no box, no bound). What keeps culling nearly free where the window hides nothing (the
     // lung window's bottom is below air).
     const auto hidesNothing = [&](const std::vector<float>& map) {
-        if constexpr (MODE == CastMode::MaxHu) {
+        if constexpr (BOUND_ABOVE) {
             return *std::min_element(map.begin(), map.end()) > p.cullFloor;
         } else {
             return *std::max_element(map.begin(), map.end()) < p.cullTop;
         }
     };
-    constexpr float NO_BOUND = MODE == CastMode::MaxHu ? BIG : -BIG;  // cullBy on saturation alone
+    constexpr float NO_BOUND = BOUND_ABOVE ? BIG : -BIG;  // cullBy on saturation alone
     const auto mapBound = [&](const float* map, int tx0, int ty0, int mapRow, int mapRows, int i0, int i1,
                               int j0, int j1) __attribute__((always_inline)) {
         constexpr int S = TileExtremes::TILE_SHIFT;
         const int ax0 = std::max((i0 >> S) - tx0, 0), ax1 = std::min((i1 >> S) - tx0, mapRow - 1);
         const int ay0 = std::max((j0 >> S) - ty0, 0), ay1 = std::min((j1 >> S) - ty0, mapRows - 1);
-        float bound = MODE == CastMode::MaxHu ? -BIG : BIG;
+        float bound = BOUND_ABOVE ? -BIG : BIG;
         for (int ty = ay0; ty <= ay1; ++ty) {
             const float* row = map + static_cast<std::size_t>(ty) * mapRow;
             for (int tx = ax0; tx <= ax1; ++tx) {
-                bound = MODE == CastMode::MaxHu ? std::max(bound, row[tx]) : std::min(bound, row[tx]);
+                bound = BOUND_ABOVE ? std::max(bound, row[tx]) : std::min(bound, row[tx]);
             }
         }
         return bound;
@@ -720,8 +737,8 @@ void CastRowsMode(const CastPlan& p, int eyeIndex, int v0, int v1, float* HWY_RE
                     if (tyA != rowBoundsKey[0] || tyB != rowBoundsKey[1] || k0 != rowBoundsKey[2] ||
                         k1 != rowBoundsKey[3]) {
                         rowBounds.resize(static_cast<std::size_t>(tilesX));
-                        p.cullTiles->tileBounds(MODE == CastMode::MaxHu, 0, tilesX - 1, tyA, tyB, k0, k1,
-                                                CULL_MARGIN, rowBounds.data(), true);
+                        p.cullTiles->tileBounds(BOUND_ABOVE, 0, tilesX - 1, tyA, tyB, k0, k1, CULL_MARGIN,
+                                                rowBounds.data(), true);
                         rowSaturationOnly = hidesNothing(rowBounds);
                         rowBoundsKey[0] = tyA;
                         rowBoundsKey[1] = tyB;
@@ -941,10 +958,9 @@ void CastRowsMode(const CastPlan& p, int eyeIndex, int v0, int v1, float* HWY_RE
                         mapRow = tx1 - tx0 + 1;
                         mapSize = mapRow * (ty1 - ty0 + 1);
                         chunkBounds.resize(static_cast<std::size_t>(mapSize));
-                        p.cullTiles->tileBounds(MODE == CastMode::MaxHu, tx0, tx1, ty0, ty1,
-                                                p.sliceIndex0[static_cast<std::size_t>(mFirst)],
-                                                p.sliceIndex1[static_cast<std::size_t>(mLast)], CULL_MARGIN,
-                                                chunkBounds.data());
+                        p.cullTiles->tileBounds(
+                            BOUND_ABOVE, tx0, tx1, ty0, ty1, p.sliceIndex0[static_cast<std::size_t>(mFirst)],
+                            p.sliceIndex1[static_cast<std::size_t>(mLast)], CULL_MARGIN, chunkBounds.data());
                     }
                     const bool saturationOnly = mapped && hidesNothing(chunkBounds);
                     const int k0 = p.sliceIndex0[static_cast<std::size_t>(mFirst)];
@@ -973,7 +989,7 @@ void CastRowsMode(const CastPlan& p, int eyeIndex, int v0, int v1, float* HWY_RE
                                 const float bound =
                                     mapped ? mapBound(chunkBounds.data(), tx0, ty0, mapRow, mapSize / mapRow,
                                                       i0, i1, j0, j1)
-                                    : MODE == CastMode::MaxHu
+                                    : BOUND_ABOVE
                                         ? static_cast<float>(p.cullTiles->greatest(i0, i1, j0, j1, k0, k1)) +
                                               CULL_MARGIN
                                         : static_cast<float>(p.cullTiles->least(i0, i1, j0, j1, k0, k1)) -
