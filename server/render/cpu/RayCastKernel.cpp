@@ -523,10 +523,9 @@ void CastRowsMode(const CastPlan& p, int eyeIndex, int v0, int v1, float* HWY_RE
             acc = hn::Max(acc, hn::IfThenElseZero(valid, hn::Mul(w, g)));
         }
     };
-    // Window culling (CastPlan::cullTiles): whether a vector may skip planes [mBegin, mEnd] of a pass,
-    // the tiles' extremes over its active lanes' box bounding every sample it would add there (the
-    // crossing is affine in m, so the box is the one spanned at mBegin and mEnd; clamped as the
-    // samples are). Minip lanes that skip to the top without a sample take the top (see CastPlan).
+    // Window culling (CastPlan::cullTiles): a vector skips planes [mBegin, mEnd] of a pass where a
+    // bound on every sample it would add there cannot change what its lanes show. Minip lanes that
+    // skip to the top without a sample take the top (see CastPlan).
     constexpr bool CULLABLE =
         MODE == CastMode::MaxHu || MODE == CastMode::MinHu || MODE == CastMode::WeightedMaxDisplay;
     // Mip bounds its samples from above (the tiles' greatest voxels), minip from below.
@@ -568,6 +567,9 @@ void CastRowsMode(const CastPlan& p, int eyeIndex, int v0, int v1, float* HWY_RE
             }
         }
     };
+    // The fallback decision, from the tiles over the box of every active lane's samples (the crossing
+    // is affine in m, so the box is the one spanned at mBegin and mEnd; clamped as the samples are),
+    // found by reductions over the lanes.
     const auto cullPass = [&](VF & acc, VF mLo, VF mHi, VF ax, VF bx, VF ay, VF by, int mBegin, int mEnd)
                               HWY_ATTR __attribute__((always_inline))
                                   ->bool {
