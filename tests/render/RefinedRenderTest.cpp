@@ -10,6 +10,7 @@
 #include <cmath>
 #include <string>
 
+#include "CpuKernelTargetTest.hpp"
 #include "RenderComparison.hpp"
 #include "TestVolumes.hpp"
 #include "render/QualitySetting.hpp"
@@ -69,31 +70,9 @@ struct Tally {
     long interpolated = 0;  // pixels that had to lie within their cell
 };
 
-class RefinedRenderTest : public ::testing::TestWithParam<std::string> {
+class RefinedRenderTest : public CpuKernelTargetTest {
   protected:
-    void SetUp() override {
-        if (GetParam() != "best") {
-            mForced = true;
-            if (!render::cpu::forceKernelTarget(GetParam())) {
-                GTEST_SKIP() << "kernel target " << GetParam() << " is not available here";
-            }
-        }
-        mRenderer = std::make_unique<render::cpu::CpuRenderer>(2);
-        auto id = mRenderer->addVolume(edgeVolume());
-        ASSERT_TRUE(id);
-        mId = *id;
-    }
-    void TearDown() override {
-        if (mForced) {
-            EXPECT_TRUE(render::cpu::forceKernelTarget("best"));
-        }
-    }
-
-    StereoPair renderIt(const View& v, RenderOptions o, RenderStats* stats = nullptr) {
-        auto pair = mRenderer->render(mId, v, o, stats);
-        EXPECT_TRUE(pair) << (pair ? "" : pair.error().message);
-        return pair ? std::move(pair).value() : StereoPair{};
-    }
+    void SetUp() override { startWith(edgeVolume()); }
 
     // Checks the refined pair against the accurate one, pixel by pixel, and counts what it checked.
     Tally expectRefined(const View& v, int scale, int counts, const std::string& what) {
@@ -158,10 +137,6 @@ class RefinedRenderTest : public ::testing::TestWithParam<std::string> {
         }
         EXPECT_EQ(failures, 0) << label;
     }
-
-    std::unique_ptr<render::cpu::CpuRenderer> mRenderer;
-    int mId = 0;
-    bool mForced = false;
 };
 
 TEST_P(RefinedRenderTest, CastPixelsAreExactAndTheRestLieWithinTheirCells) {
@@ -301,7 +276,6 @@ TEST(QualitySettingRefineTest, ParseNameIsNamesInverse) {
     }
 }
 
-INSTANTIATE_TEST_SUITE_P(Targets, RefinedRenderTest, ::testing::Values("best", "avx2", "sse4", "scalar"),
-                         [](const ::testing::TestParamInfo<std::string>& i) { return i.param; });
+INSTANTIATE_TEST_SUITE_P(Targets, RefinedRenderTest, CPU_KERNEL_TARGETS, kernelTargetName);
 
 }  // namespace

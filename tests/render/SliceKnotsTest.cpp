@@ -12,6 +12,7 @@
 #include <cmath>
 #include <string>
 
+#include "CpuKernelTargetTest.hpp"
 #include "RenderComparison.hpp"
 #include "render/cpu/CpuRenderer.hpp"
 #include "render/cpu/RayCastKernel.hpp"
@@ -50,31 +51,11 @@ double meanCounts(const StereoPair& a, const StereoPair& b) {
     return n ? sum / double(n) : 0;
 }
 
-class SliceKnotsTest : public ::testing::TestWithParam<std::string> {
+class SliceKnotsTest : public CpuKernelTargetTest {
   protected:
     void SetUp() override {
-        if (GetParam() != "best") {
-            mForced = true;
-            if (!render::cpu::forceKernelTarget(GetParam())) {
-                GTEST_SKIP() << "kernel target " << GetParam() << " is not available here";
-            }
-        }
-        mRenderer = std::make_unique<render::cpu::CpuRenderer>(2);
         mVolume = structuredVolume();
-        auto id = mRenderer->addVolume(mVolume);
-        ASSERT_TRUE(id);
-        mId = *id;
-    }
-    void TearDown() override {
-        if (mForced) {
-            EXPECT_TRUE(render::cpu::forceKernelTarget("best"));
-        }
-    }
-
-    StereoPair renderIt(const View& v, RenderOptions o, RenderStats* stats = nullptr) {
-        auto pair = mRenderer->render(mId, v, o, stats);
-        EXPECT_TRUE(pair) << (pair ? "" : pair.error().message);
-        return pair ? std::move(pair).value() : StereoPair{};
+        startWith(mVolume);
     }
 
     // Against the float64 reference, as the conformance suite holds the accurate render.
@@ -89,9 +70,6 @@ class SliceKnotsTest : public ::testing::TestWithParam<std::string> {
     }
 
     std::shared_ptr<const volume::Volume> mVolume;
-    std::unique_ptr<render::cpu::CpuRenderer> mRenderer;
-    int mId = 0;
-    bool mForced = false;
 };
 
 // A view whose rays are parallel to within 1e-5 of a voxel a gap: one eye (parallax 0) 1e7 mm away.
@@ -202,7 +180,6 @@ TEST_P(SliceKnotsTest, OnePixelAndThousandsOfPlanes) {
     expectWithinOneCount(v, "400 samples a slice");
 }
 
-INSTANTIATE_TEST_SUITE_P(Targets, SliceKnotsTest, ::testing::Values("best", "avx2", "sse4", "scalar"),
-                         [](const ::testing::TestParamInfo<std::string>& i) { return i.param; });
+INSTANTIATE_TEST_SUITE_P(Targets, SliceKnotsTest, CPU_KERNEL_TARGETS, kernelTargetName);
 
 }  // namespace

@@ -13,6 +13,7 @@
 #include <cstdlib>
 #include <string>
 
+#include "CpuKernelTargetTest.hpp"
 #include "RenderComparison.hpp"
 #include "render/cpu/CpuRenderer.hpp"
 #include "render/cpu/RayCastKernel.hpp"
@@ -75,31 +76,9 @@ View chestView(ProjectionMode mode) {
     return v;
 }
 
-class WindowCullingTest : public ::testing::TestWithParam<std::string> {
+class WindowCullingTest : public CpuKernelTargetTest {
   protected:
-    void SetUp() override {
-        if (GetParam() != "best") {
-            mForced = true;
-            if (!render::cpu::forceKernelTarget(GetParam())) {
-                GTEST_SKIP() << "kernel target " << GetParam() << " is not available here";
-            }
-        }
-        mRenderer = std::make_unique<render::cpu::CpuRenderer>(2);
-        auto id = mRenderer->addVolume(chestVolume());
-        ASSERT_TRUE(id);
-        mId = *id;
-    }
-    void TearDown() override {
-        if (mForced) {
-            EXPECT_TRUE(render::cpu::forceKernelTarget("best"));
-        }
-    }
-
-    StereoPair renderIt(const View& v, RenderOptions o, RenderStats* stats = nullptr) {
-        auto pair = mRenderer->render(mId, v, o, stats);
-        EXPECT_TRUE(pair) << (pair ? "" : pair.error().message);
-        return pair ? std::move(pair).value() : StereoPair{};
-    }
+    void SetUp() override { startWith(chestVolume()); }
 
     // The culled pair against the accurate one, pixel for pixel; returns the passes culled.
     long long expectEqual(const View& v, const std::string& what, RenderOptions accurate = options(false),
@@ -115,10 +94,6 @@ class WindowCullingTest : public ::testing::TestWithParam<std::string> {
         }
         return stats.passesCulled;
     }
-
-    std::unique_ptr<render::cpu::CpuRenderer> mRenderer;
-    int mId = 0;
-    bool mForced = false;
 };
 
 struct Geometry {
@@ -276,7 +251,6 @@ TEST_P(WindowCullingTest, ACulledCastReWindowsACachedProjectionButNeverFillsOne)
     EXPECT_FALSE(accurate.left.pixels.empty());
 }
 
-INSTANTIATE_TEST_SUITE_P(Targets, WindowCullingTest, ::testing::Values("best", "avx2", "sse4", "scalar"),
-                         [](const ::testing::TestParamInfo<std::string>& i) { return i.param; });
+INSTANTIATE_TEST_SUITE_P(Targets, WindowCullingTest, CPU_KERNEL_TARGETS, kernelTargetName);
 
 }  // namespace
