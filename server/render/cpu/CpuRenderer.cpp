@@ -118,38 +118,33 @@ CastPlan makePlan(const proto::StereoGeometry& g, const proto::View& view, const
 // Window culling only where the window hides at least this share of the slab's tiles whole.
 constexpr double CULL_LEAST_HIDDEN_SHARE = 0.1;
 
-// The display count windowMap gives v (its float arithmetic), to find the culling's window ends.
-int displayCount(float v, float level, float invWidth, float scale) {
-    float g = (v - level) * invWidth + 0.5f;
-    g = std::min(std::max(0.0f, g), 1.0f);
-    return static_cast<int>(g * (v > -1.0e29f ? scale : 0.0f) + 0.5f);
-}
-
-// Turns window culling on for a MaxHu or MinHu plan (CastPlan::cullTiles): the window's ends as the
-// HU at and below which windowMap gives 0 and at and above which it gives full scale (its count is
+// Turns window culling on for a mip or minip plan (CastPlan::cullTiles): the window's ends as the HU
+// at and below which windowMap gives 0 and at and above which it gives full scale (its count is
 // monotone in v, so one value each bounds the rest), and each plane's slice numbers.
 void cullForWindow(CastPlan& p, const TileExtremes& tiles, const proto::View& view) {
     if (p.mode != CastMode::MaxHu && p.mode != CastMode::MinHu && p.mode != CastMode::WeightedMaxDisplay) {
         return;
     }
-    const float level = static_cast<float>(view.window.level);
-    const float invWidth = static_cast<float>(1.0 / view.window.width);
-    const float scale = view.image.bits == 16 ? 65535.0f : 255.0f;
+    const int scale = view.image.bits == 16 ? 65535 : 255;
+    // windowMap's own count of one value, so that the ends follow its float arithmetic.
+    const auto displayCount = [&](float v) {
+        uint16_t count = 0;
+        windowMap(std::span<const float>(&v, 1), view.window, view.image.bits,
+                  std::span<uint16_t>(&count, 1));
+        return static_cast<int>(count);
+    };
     float bottom = static_cast<float>(view.window.level - 0.5 * view.window.width);
     float top = static_cast<float>(view.window.level + 0.5 * view.window.width);
     // A few steps settle the rounding of the ends; a window whose ends do not settle (not finite)
     // culls nothing at that end.
-    for (int i = 0; i < 64 && displayCount(bottom, level, invWidth, scale) != 0; ++i) {
+    for (int i = 0; i < 64 && displayCount(bottom) != 0; ++i) {
         bottom = std::nextafter(bottom, -INFINITY);
     }
-    for (int i = 0; i < 64 && displayCount(top, level, invWidth, scale) != static_cast<int>(scale); ++i) {
+    for (int i = 0; i < 64 && displayCount(top) != scale; ++i) {
         top = std::nextafter(top, INFINITY);
     }
-    p.cullFloor =
-        std::isfinite(bottom) && displayCount(bottom, level, invWidth, scale) == 0 ? bottom : -INFINITY;
-    p.cullTop = std::isfinite(top) && displayCount(top, level, invWidth, scale) == static_cast<int>(scale)
-                    ? top
-                    : INFINITY;
+    p.cullFloor = std::isfinite(bottom) && displayCount(bottom) == 0 ? bottom : -INFINITY;
+    p.cullTop = std::isfinite(top) && displayCount(top) == scale ? top : INFINITY;
     const std::int64_t sliceSize = static_cast<std::int64_t>(p.nx) * p.ny;
     p.sliceIndex0.resize(p.slice0.size());
     p.sliceIndex1.resize(p.slice1.size());

@@ -663,9 +663,6 @@ void CastRowsMode(const CastPlan& p, int eyeIndex, int v0, int v1, float* HWY_RE
         j1 = std::min(voxel(yHi, p.ny) + 2, p.ny - 1);
         return true;
     };
-    // The extreme of a map of tile bounds (TileExtremes::tileBounds, origin tx0, ty0, rows mapRow
-    // wide and mapRows high) over the tiles of voxels [i0, i1] x [j0, j1], clipped to the map (which
-    // holds every sample already).
     // Whether no tile of a map lies wholly at or below the window's bottom (mip; at or above its top
     // for minip): then only a lane's saturation can let a vector skip, and a row or chunk tests only
     // that (no box, no bound). What keeps culling nearly free where the window hides nothing (the
@@ -678,6 +675,9 @@ void CastRowsMode(const CastPlan& p, int eyeIndex, int v0, int v1, float* HWY_RE
         }
     };
     constexpr float NO_BOUND = BOUND_ABOVE ? BIG : -BIG;  // cullBy on saturation alone
+    // The extreme of a map of tile bounds (TileExtremes::tileBounds, origin tx0, ty0, rows mapRow
+    // wide and mapRows high) over the tiles of voxels [i0, i1] x [j0, j1], clipped to the map (which
+    // holds every sample already).
     const auto mapBound = [&](const float* map, int tx0, int ty0, int mapRow, int mapRows, int i0, int i1,
                               int j0, int j1) __attribute__((always_inline)) {
         constexpr int S = TileExtremes::TILE_SHIFT;
@@ -717,9 +717,9 @@ void CastRowsMode(const CastPlan& p, int eyeIndex, int v0, int v1, float* HWY_RE
                 }
                 const std::size_t row0 = static_cast<std::size_t>(r) * stride;
                 const float ayRow = band.ay[row0], byRow = band.by[row0];
-                // Culling: the row's vectors decide first, so that a row whose every vector skips the
-                // pass builds none of its plane rows (and the others only the planes they walk).
-                // The row's tiles' bounds over the rows and slices of its planes [mFirst, mLast].
+                // Culling: the row's vectors decide first, from the row's tiles' bounds over the rows and
+                // slices of its planes [mFirst, mLast], so that a row whose every vector skips the pass
+                // builds none of its plane rows (and the others only the planes and voxels they walk).
                 thread_local std::vector<std::uint8_t> skipVector;
                 thread_local std::vector<float> rowBounds;
                 int buildLo = 0, buildHi = p.nx - 1;  // the row's voxels a plane row is built over

@@ -1,7 +1,7 @@
 #pragma once
 // Per slice, the least and greatest voxel of each TILE x TILE tile of voxels: bounds on every sample
 // that a box of voxels can give, since a trilinear sample is a convex combination of its eight
-// voxels (the kernel's window culling, CastPlan::cull). Built once per volume, on the first render
+// voxels (the kernel's window culling, CastPlan::cullTiles). Built once per volume, on the first render
 // that culls, in one pass over the voxels.
 
 #include <cstddef>
@@ -14,7 +14,6 @@ class TileExtremes {
   public:
     static constexpr int TILE_SHIFT = 3;  // 8 x 8 voxels: 1/32 of the volume's bytes for both bounds
 
-    TileExtremes() = default;
     TileExtremes(const int16_t* voxels, int nx, int ny, int nz);
 
     // The least (greatest) voxel of slices [k0, k1] within voxels [i0, i1] x [j0, j1], rounded out
@@ -28,13 +27,11 @@ class TileExtremes {
                     [](int16_t a, int16_t b) { return a > b ? a : b; });
     }
 
-    // The share of the tiles of slices [k0, k1] that a window hides whole: mip (greatest), tiles
-    // whose greatest voxel is at or below bottom or whose least is at or above top (a ray through
-    // one is saturated from there on); minip (least), the mirror image.
+    // The share of the tiles of slices [k0, k1] that a window hides whole: greatest voxel at or below
+    // bottom (all shown as 0) or least at or above top (all shown at full scale).
     double hiddenShare(int k0, int k1, float bottom, float top) const;
 
     int tilesX() const { return mTilesX; }
-    int tilesY() const { return mTilesY; }
 
     // A map of bounds for the kernel's per-lane tests: out[(ty - ty0) (tx1 - tx0 + 1) + tx - tx0] is
     // the greatest voxel of tile (tx, ty) over slices [k0, k1], plus margin (greatest), or the least
