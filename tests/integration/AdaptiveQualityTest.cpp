@@ -281,6 +281,29 @@ void openRaw(TestClient& client) {
     ASSERT_TRUE(waitFinal(client, 0));
 }
 
+// The interactive and the final pair of seq, up to its final pair (at most 20 pairs).
+void pairsOfSeq(TestClient& client, uint32_t seq, std::optional<DecodedPair>& interactive,
+                std::optional<DecodedPair>& final) {
+    for (int i = 0; i < 20 && !final; ++i) {
+        auto m = client.nextPair(std::chrono::seconds(30));
+        ASSERT_TRUE(m) << "no pair for the view";
+        auto pair = decodePair(*m);
+        ASSERT_TRUE(pair);
+        if (pair->header.seq == seq) {
+            (pair->header.isFinal() ? final : interactive) = std::move(pair);
+        }
+    }
+}
+
+// The settings message that answers the one just sent (other messages before it are skipped).
+std::optional<json> settingsReply(TestClient& client) {
+    auto reply = client.nextJson();
+    while (reply && reply->value("type", "") != "settings") {
+        reply = client.nextJson();
+    }
+    return reply;
+}
+
 // interactive_refine_counts through the settings message and the server's flag: the settings reply
 // echoes it, and the cpu server's interactive pairs are then full size (refined, not upscaled) and
 // within the threshold-bounded error of the float64 reference (RefinedRenderTest holds the renderer
@@ -326,10 +349,7 @@ TEST(AdaptiveQuality, RefinedInteractivePairsAreFullSizeAndNearTheReference) {
     EXPECT_LE(sum / static_cast<double>(ref.pixels.size()), 8.0)
         << "mean error of the refined pair against the reference";
     client->sendJson({{"type", "settings"}, {"interactive_refine_counts", 0}});
-    auto reply = client->nextJson();
-    while (reply && reply->value("type", "") != "settings") {
-        reply = client->nextJson();
-    }
+    const auto reply = settingsReply(*client);
     ASSERT_TRUE(reply);
     EXPECT_EQ(reply->at("interactive_refine_counts"), 0);
 }
@@ -356,15 +376,9 @@ TEST(AdaptiveQuality, SliceKnotInteractivePairsAreNearTheReferenceAndFinalsExact
                         {"slab", {{"center_mm", 3.0}, {"thickness_mm", 20.0}, {"samples_per_slice", 3}}}};
     client->sendJson({{"type", "view"}, {"seq", 1}, {"view", patch}});
     std::optional<DecodedPair> interactive, final;
-    for (int i = 0; i < 20 && !final; ++i) {
-        auto m = client->nextPair(std::chrono::seconds(30));
-        ASSERT_TRUE(m) << "no pair for the view";
-        auto pair = decodePair(*m);
-        ASSERT_TRUE(pair);
-        if (pair->header.seq != 1) {
-            continue;
-        }
-        (pair->header.isFinal() ? final : interactive) = std::move(pair);
+    pairsOfSeq(*client, 1, interactive, final);
+    if (::testing::Test::HasFatalFailure()) {
+        return;
     }
     ASSERT_TRUE(interactive) << "no interactive pair for seq 1";
     ASSERT_TRUE(final) << "no final pair for seq 1";
@@ -391,17 +405,15 @@ TEST(AdaptiveQuality, SliceKnotInteractivePairsAreNearTheReferenceAndFinalsExact
     EXPECT_LE(static_cast<double>(over), 0.001 * static_cast<double>(ref.pixels.size()))
         << "the final pair is the accurate render, not the knots'";
     client->sendJson({{"type", "settings"}, {"interactive_slice_knots", false}});
-    auto reply = client->nextJson();
-    while (reply && reply->value("type", "") != "settings") {
-        reply = client->nextJson();
-    }
+    const auto reply = settingsReply(*client);
     ASSERT_TRUE(reply);
     EXPECT_EQ(reply->at("interactive_slice_knots"), false);
 }
 
 // interactive_window_cull through the server's flag and the settings message: the hello's defaults
 // and the settings reply carry it, and since culling is exact in display counts the interactive pair
-// of a mip view (full size at scale 1, raw) equals the final pair of the same view pixel for pixel.
+// of a mip view (full size at scale 1, raw) equals the final pair of the same view pixel for pixel,
+// and the float64 reference to within a count.
 TEST(AdaptiveQuality, WindowCulledInteractivePairsEqualTheFinalPairs) {
     ServerProcess server({"--volume", SMALL_PHANTOM, "--backend", "cpu", "--idle-final-ms", "300",
                           "--interactive-scale", "1", "--interactive-window-cull"});
@@ -422,26 +434,29 @@ TEST(AdaptiveQuality, WindowCulledInteractivePairsEqualTheFinalPairs) {
                         {"slab", {{"center_mm", 3.0}, {"thickness_mm", 20.0}, {"samples_per_slice", 3}}}};
     client->sendJson({{"type", "view"}, {"seq", 1}, {"view", patch}});
     std::optional<DecodedPair> interactive, final;
-    for (int i = 0; i < 20 && !final; ++i) {
-        auto m = client->nextPair(std::chrono::seconds(30));
-        ASSERT_TRUE(m) << "no pair for the view";
-        auto pair = decodePair(*m);
-        ASSERT_TRUE(pair);
-        if (pair->header.seq != 1) {
-            continue;
-        }
-        (pair->header.isFinal() ? final : interactive) = std::move(pair);
+    pairsOfSeq(*client, 1, interactive, final);
+    if (::testing::Test::HasFatalFailure()) {
+        return;
     }
     ASSERT_TRUE(interactive) << "no interactive pair for seq 1";
     ASSERT_TRUE(final) << "no final pair for seq 1";
     EXPECT_EQ(interactive->header.width, 64u) << "a culled pair is full size at scale 1";
     EXPECT_EQ(interactive->images.left.pixels, final->images.left.pixels);
     EXPECT_EQ(interactive->images.right.pixels, final->images.right.pixels);
-    client->sendJson({{"type", "settings"}, {"interactive_window_cull", false}});
-    auto reply = client->nextJson();
-    while (reply && reply->value("type", "") != "settings") {
-        reply = client->nextJson();
+    // And the pair is the float64 reference's, to the conformance suite's one count.
+    ExpectedRenders expected;
+    proto::View want = viewFrom(json::object());
+    ASSERT_TRUE(proto::applyViewPatch(want, patch).hasValue());
+    const payload::GreyImage& ref = expected.render(want).left;
+    ASSERT_EQ(interactive->images.left.pixels.size(), ref.pixels.size());
+    std::size_t over = 0;
+    for (std::size_t i = 0; i < ref.pixels.size(); ++i) {
+        over += std::abs(int(interactive->images.left.pixels[i]) - int(ref.pixels[i])) > 1 ? 1 : 0;
     }
+    EXPECT_LE(static_cast<double>(over), 0.001 * static_cast<double>(ref.pixels.size()))
+        << "the culled pair against the reference";
+    client->sendJson({{"type", "settings"}, {"interactive_window_cull", false}});
+    const auto reply = settingsReply(*client);
     ASSERT_TRUE(reply);
     EXPECT_EQ(reply->at("interactive_window_cull"), false);
 }
