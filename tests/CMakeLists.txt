@@ -44,6 +44,12 @@ add_test(NAME FormatCheck COMMAND ${CMAKE_SOURCE_DIR}/tests/support/check-format
 set_tests_properties(FormatCheck PROPERTIES LABELS "unit;static" TIMEOUT 120 SKIP_RETURN_CODE 77)
 # No translation unit has server/ (or the source root) on its include path: each library exports its
 # own public headers (cmake/ExportHeaders.cmake).
+# Each row of the stability table names tests, and each named test is built (STABILITY.md says which
+# suite runs them; ctest runs them).
+add_test(NAME StabilityTableNamesTests
+         COMMAND ${CMAKE_SOURCE_DIR}/tests/support/check-stability-tests.sh
+                 ${CMAKE_SOURCE_DIR}/server/render/STABILITY.md ${CMAKE_BINARY_DIR})
+set_tests_properties(StabilityTableNamesTests PROPERTIES LABELS "unit;static" TIMEOUT 120)
 add_test(NAME IncludePathsCheck
          COMMAND ${CMAKE_SOURCE_DIR}/tests/support/check-include-paths.sh ${CMAKE_SOURCE_DIR} ${CMAKE_BINARY_DIR})
 set_tests_properties(IncludePathsCheck PROPERTIES LABELS "unit;static" TIMEOUT 60)
