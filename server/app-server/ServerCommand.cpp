@@ -241,7 +241,7 @@ int runServerCommand(int argc, char** argv) {
                  "also measures each kind of step no pair has measured yet, once, against a final pair)");
     app.add_option("--quality-ladder", qualityLadderFile,
                    "Interactive quality steps from a slabcast-bench quality.json measured on this machine "
-                   "(default: the built-in measured ladder)")
+                   "(default: the built-in measured ladder of the backend that serves)")
         ->check(CLI::ExistingFile);
     app.add_option("--filter", tuning.filter, "Volume filter:" + render::specHelp(render::FILTERS))
         ->check(CLI::IsMember(render::specNames(render::FILTERS)))
@@ -314,22 +314,23 @@ int runServerCommand(int argc, char** argv) {
     if (maxErrorCounts >= 0) {
         config.defaults.maxErrorCounts = maxErrorCounts;
     }
-    session::QualityLadder ladder = session::QualityLadder::builtIn();
+    // The quality ladder is the chosen backend's (QualityLadder::builtIn(backend), or its rows of a
+    // --quality-ladder file); auto's choice is known once the first worker is up
+    // (RenderServiceOptions::chooseLadder), so a file is checked here against cpu's rows, which auto
+    // chooses on a machine without a GPU.
+    nlohmann::json ladderFile;
     if (!qualityLadderFile.empty()) {
         std::ifstream in(qualityLadderFile);
-        const auto doc = nlohmann::json::parse(in, nullptr, false);
-        if (doc.is_discarded()) {
+        ladderFile = nlohmann::json::parse(in, nullptr, false);
+        if (ladderFile.is_discarded()) {
             return usageError("--quality-ladder " + qualityLadderFile + " is not JSON");
         }
-        // The ladder of the backend asked for; auto's choice is not known yet, so auto reads cpu's.
-        auto read =
-            session::QualityLadder::fromBenchJson(doc, backend == render::AUTO_BACKEND ? "cpu" : backend);
+        auto read = session::QualityLadder::fromBenchJson(ladderFile,
+                                                          backend == render::AUTO_BACKEND ? "cpu" : backend);
         if (!read) {
             return usageError("--quality-ladder " + qualityLadderFile + ": " + read.error().message);
         }
-        ladder = std::move(*read);
     }
-    config.qualityLadder = ladder.toJson();
     config.rendererOptions = {{"filter", tuning.filter}, {"texture_precision", tuning.precision}};
     if (volumes.empty() && catalogDir.empty()) {
         volumes.push_back("phantom");
@@ -363,13 +364,6 @@ int runServerCommand(int argc, char** argv) {
         return usageError(placement.error().message);
     }
     session::ServerMetrics metrics;
-    {
-        std::vector<std::pair<std::string, double>> steps;
-        for (const auto& step : ladder.steps()) {
-            steps.emplace_back(render::name(step.setting), step.meanErrorCounts);
-        }
-        metrics.setQualityLadder(std::move(steps));
-    }
     // The first worker makes the backend asked for (auto probes); the others, and remakes, use what it
     // chose. Written on the first worker's thread before start() goes on to the next worker.
     std::mutex chosenMutex;
@@ -403,7 +397,23 @@ int runServerCommand(int argc, char** argv) {
     renderOptions.residentBudgetBytes = static_cast<uint64_t>(residentMb * 1024 * 1024);
     renderOptions.preload = preload;
     renderOptions.warn = [](const std::string& w) { spdlog::warn("{}", w); };
-    renderOptions.ladder = ladder;
+    renderOptions.chooseLadder = [&]() -> session::QualityLadder {
+        std::string chosen;
+        {
+            std::lock_guard lock(chosenMutex);
+            chosen = chosenBackend;
+        }
+        if (ladderFile.is_null()) {
+            return session::QualityLadder::builtIn(chosen);
+        }
+        auto read = session::QualityLadder::fromBenchJson(ladderFile, chosen);
+        if (read) {
+            return std::move(*read);
+        }
+        spdlog::warn("--quality-ladder {}: {}; serving the built-in {} ladder", qualityLadderFile,
+                     read.error().message, chosen);
+        return session::QualityLadder::builtIn(chosen);
+    };
     renderOptions.idleCalibration = !noIdleCalibration;
     if (const char* spec = std::getenv(session::FaultInjection::ENVIRONMENT_VARIABLE); spec && *spec) {
         auto faults = session::FaultInjection::parse(spec);
@@ -429,6 +439,14 @@ int runServerCommand(int argc, char** argv) {
     spdlog::info("renderer {} (backend {}), {} render worker(s), {} up", started.value(), chosenBackend,
                  renderOptions.workers, render.workersUp());
     metrics.setRenderer(chosenBackend, started.value());
+    {
+        std::vector<std::pair<std::string, double>> steps;
+        for (const auto& step : render.ladder().steps()) {
+            steps.emplace_back(render::name(step.setting), step.meanErrorCounts);
+        }
+        metrics.setQualityLadder(std::move(steps));
+    }
+    config.qualityLadder = render.ladder().toJson();
 
     lws_set_log_level(LLL_ERR | LLL_WARN, [](int level, const char* line) {
         std::string text = line;

@@ -8,13 +8,15 @@ namespace slabcast::session {
 
 namespace {
 
-// Which knobs a setting moves away from the accurate one: bit 0 the scale, bit 1 the plane step,
-// bit 2 anything else a setting may hold.
+// Which knobs a setting moves away from the accurate one, one bit each: the scale, the plane step,
+// refinement, slice knots, window culling. Each bit is its own kind of error: a refined step and a
+// slice-knot step at the same scale lose different things, so one's measurement says little of the
+// other's. A refined image is full size (its scale is the grid's), so refinement replaces the scale bit.
+constexpr int KNOB_KINDS = 32;
+constexpr int WINDOW_CULLING_ONLY = 16;  // exact by construction (WindowCullingTest): never idle-measured
 int knobsMoved(const render::QualitySetting& s) {
-    render::QualitySetting scaleAndStep;  // every other knob at its default
-    scaleAndStep.scale = s.scale;
-    scaleAndStep.planeStep = s.planeStep;
-    return (s.scale != 1 ? 1 : 0) | (s.planeStep != 1 ? 2 : 0) | (scaleAndStep == s ? 0 : 4);
+    return (s.scale != 1 && !s.refines() ? 1 : 0) | (s.planeStep != 1 ? 2 : 0) | (s.refines() ? 4 : 0) |
+           (s.slicePlanes ? 8 : 0) | (s.windowCulled ? 16 : 0);
 }
 
 // exp of the mean of logs; empty: nullopt.
@@ -74,7 +76,7 @@ int ErrorCalibration::saturated(int step) const {
 std::vector<double> ErrorCalibration::errors(const QualityLadder& ladder, bool lossyEncoding) const {
     const auto& steps = ladder.steps();
     // How this volume's measured errors compare with the ladder's: per set of knobs moved, and overall.
-    GeometricMean byKnobs[8], overall;
+    GeometricMean byKnobs[KNOB_KINDS], overall;
     for (std::size_t i = 1; i < steps.size(); ++i) {
         const auto m = measured(static_cast<int>(i));
         if (m && *m > 0 && steps[i].meanErrorCounts > 0) {
@@ -87,7 +89,7 @@ std::vector<double> ErrorCalibration::errors(const QualityLadder& ladder, bool l
             return *f;
         }
         GeometricMean single;  // a step moving several knobs: the factors of each knob alone
-        for (int bit : {1, 2, 4}) {
+        for (int bit : {1, 2, 4, 8, 16}) {
             if ((knobs & bit) && knobs != bit) {
                 if (auto f = byKnobs[bit].value()) {
                     single.add(*f);
@@ -130,13 +132,14 @@ proto::Result<PairError> shownPairError(const payload::StereoPair& interactive,
 
 std::optional<int> ErrorCalibration::nextToMeasure(const QualityLadder& ladder) const {
     const auto& steps = ladder.steps();
-    int kindSamples[8] = {0, 0, 0, 0, 0, 0, 0, 0};  // by knobsMoved
+    int kindSamples[KNOB_KINDS] = {};  // by knobsMoved
     for (std::size_t i = 1; i < steps.size(); ++i) {
         kindSamples[knobsMoved(steps[i].setting)] += samples(static_cast<int>(i));
     }
     for (std::size_t i = 1; i < steps.size(); ++i) {
         const int step = static_cast<int>(i);
-        if (kindSamples[knobsMoved(steps[i].setting)] < IDLE_SAMPLES_PER_KIND &&
+        const int kind = knobsMoved(steps[i].setting);
+        if (kind != WINDOW_CULLING_ONLY && kindSamples[kind] < IDLE_SAMPLES_PER_KIND &&
             saturated(step) < MAX_SATURATED_TRIES) {
             return step;
         }

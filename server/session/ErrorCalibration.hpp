@@ -17,11 +17,12 @@
 //   q / (q + Q), q its unsaturated share and Q the estimate's (1/2 when they are alike, as before;
 //   a measurement at a mostly saturated window moves a good estimate little).
 // - A setting not yet measured on the volume gets the ladder's error scaled per knob: by the
-//   geometric mean of measured / ladder over the measured steps that move the same knobs (scale
-//   only, plane step only, both); for a step that moves several knobs and has no such neighbour, by
-//   the geometric mean of the single knobs' factors; failing both, by that of every measured step.
-//   The knobs move differently with the content (on the phantom's lung-window drags s1p2 was 1.76
-//   times its ladder error where s2p1 was 1.37), so one factor for all was 28 % low for s1p2.
+//   geometric mean of measured / ladder over the measured steps that move the same knobs (any set
+//   of the scale, the plane step, refinement, slice knots and window culling); for a step that moves several
+//   knobs and has no such neighbour, by the geometric mean of the single knobs' factors; failing both, by
+//   that of every measured step. The knobs move differently with the content (on the phantom's lung-window
+//   drags s1p2 was 1.76 times its ladder error where s2p1 was 1.37), so one factor for all was 28 % low for
+//   s1p2.
 // - Step 0 (the accurate setting) is exact unless the interactive encoding is lossy; then its
 //   interactive pairs are measured like the others', and errors(ladder, true) reports that.
 // With nothing measured, the ladder's error.
@@ -64,11 +65,11 @@ class ErrorCalibration {
     // unless lossyEncoding (then its measurement, 0 until one comes).
     std::vector<double> errors(const QualityLadder& ladder, bool lossyEncoding = false) const;
     // The step an idle worker should measure next (RenderService's idle calibration): the most
-    // accurate step (from 1) of a kind of step (the knobs it moves: scale only, plane step only,
-    // both, other) whose steps have fewer than IDLE_SAMPLES_PER_KIND measurements in all, so that
-    // every kind is scaled from its own kind, and from more than one view; a step whose measurements
-    // came at saturating windows MAX_SATURATED_TRIES times is passed over. None when every kind the
-    // ladder has is measured that often.
+    // accurate step (from 1) of a kind of step (the set of knobs it moves, as above) whose steps
+    // have fewer than IDLE_SAMPLES_PER_KIND measurements in all, so that every kind is scaled from
+    // its own kind, and from more than one view; a step whose measurements came at saturating
+    // windows MAX_SATURATED_TRIES times is passed over, and so is window culling alone, which is
+    // exact. None when every kind the ladder has is measured that often.
     std::optional<int> nextToMeasure(const QualityLadder& ladder) const;
     static constexpr int IDLE_SAMPLES_PER_KIND = 3;
     static constexpr int MAX_SATURATED_TRIES = 4;

@@ -2,9 +2,10 @@
 // The measured front the server chooses interactive pairs from: quality settings
 // (render/QualitySetting.hpp) ordered from the most accurate to the cheapest, each with what
 // slabcast-bench quality measured for it -- its mean and max error against the float64 reference
-// and its cost relative to the accurate setting. The built-in ladder holds the measurements written
-// down in server/render/README.md ("Speed against accuracy"); `--quality-ladder FILE` reads another
-// from a quality.json that slabcast-bench wrote on the serving machine.
+// and its cost relative to the accurate setting. The built-in ladders, one for the cpu backend and
+// one for the others, hold the measurements written down in server/app-bench/README.md;
+// `--quality-ladder FILE` reads another from a quality.json that slabcast-bench wrote on the
+// serving machine.
 //
 // Per session, InteractiveQuality picks a step for each interactive pair: with a frame-time target
 // (interactive_target_ms), the most accurate step whose predicted render time meets it; with an error
@@ -18,6 +19,7 @@
 #include <optional>
 #include <span>
 #include <string>
+#include <string_view>
 #include <vector>
 
 #include <nlohmann/json_fwd.hpp>
@@ -37,8 +39,13 @@ struct LadderStep {
 
 class QualityLadder {
   public:
-    // The measured defaults; step 0 is the accurate setting.
+    // The measured defaults for any backend: the scale and plane-step settings, which every backend
+    // renders as the bench measured them. Step 0 is the accurate setting.
     static QualityLadder builtIn();
+    // The measured defaults for `backend`: for "cpu", its own front, with the refined, slice-knot and
+    // window-culled settings only it renders (gl renders those accurately, at the accurate cost, so a
+    // ladder that predicted their cost would mislead the choice); for any other, builtIn().
+    static QualityLadder builtIn(std::string_view backend);
     // From slabcast-bench quality's quality.json: the primary variant of `backend` ("cpu" or "gl"),
     // raw 8-bit settings on its front, ordered by error. Step 0 is always the accurate setting.
     static proto::Result<QualityLadder> fromBenchJson(const nlohmann::json& quality,

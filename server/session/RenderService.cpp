@@ -96,7 +96,7 @@ proto::Result<std::string> RenderService::start(std::function<void()> wake) {
         // use its choice (ServerCommand), on a machine the probe had to itself.
         std::promise<proto::Result<std::string>> ready;
         auto readyFuture = ready.get_future();
-        w.renderThread = std::thread([this, &w, &ready] {
+        w.renderThread = std::thread([this, &w, &ready, &firstName] {
             // Made here, on the thread that uses it: a GL context is bound to the thread that created it.
             auto renderer = mMakeRenderer(w.index);
             if (!renderer) {
@@ -107,6 +107,11 @@ proto::Result<std::string> RenderService::start(std::function<void()> wake) {
             w.metrics->up = 1;
             {
                 std::lock_guard lock(mMutex);
+                // The first renderer up says which backend serves; no worker has rendered yet, and
+                // the workers after this one start once ready is set.
+                if (firstName.empty() && mOptions.chooseLadder) {
+                    mLadder = mOptions.chooseLadder();
+                }
                 w.up = true;
             }
             ready.set_value(w.renderer->name());

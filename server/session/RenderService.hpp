@@ -129,8 +129,11 @@ struct RenderServiceOptions {
     VolumeLoaderFn loader;                         // empty: volume::loadVolume
     std::function<void(const std::string&)> warn;  // start-up warnings (a preload that failed)
     QualityLadder ladder = QualityLadder::builtIn();  // the interactive quality steps (QualityLadder.hpp)
-    std::shared_ptr<FaultInjection> faults;           // faults made on purpose (tests); null: none
-    bool idleCalibration = true;                      // see above; false: only shown pairs are measured
+    // When set, the ladder once the first worker's renderer is made (before any render): for a
+    // backend the server chose itself (--backend auto), whose own ladder is not known before.
+    std::function<QualityLadder()> chooseLadder;
+    std::shared_ptr<FaultInjection> faults;  // faults made on purpose (tests); null: none
+    bool idleCalibration = true;             // see above; false: only shown pairs are measured
 };
 
 class RenderService {
@@ -149,6 +152,8 @@ class RenderService {
     // name, or why no worker could start (or a --volume could not be loaded).
     proto::Result<std::string> start(std::function<void()> wake);
     void stop();
+    // The interactive quality steps this service picks from (after start, options.chooseLadder's).
+    const QualityLadder& ladder() const { return mLadder; }
 
     uint64_t addSession();
     void removeSession(uint64_t id);
@@ -304,7 +309,8 @@ class RenderService {
     RendererMaker mMakeRenderer;
     RenderServiceOptions mOptions;
     std::chrono::milliseconds mIdleFinal;
-    const QualityLadder mLadder;
+    // Set before the first render (start: options.chooseLadder), constant after.
+    QualityLadder mLadder;
     std::map<int, ErrorCalibration> mCalibration;  // per volume index, under mMutex
     VolumeStore mStore;
     std::function<void()> mWake;

@@ -35,15 +35,16 @@ struct Seen {
 // What the server should report for each step: the ladder's error until a final pair has measured
 // it, then the measurement, tracked here from the pairs this client received with the server's own
 // model (ErrorCalibration: unmeasured steps scaled per knob by the measured ones). The server here
-// runs the built-in ladder, which hello lists, and no idle calibration (whose measurements no client
-// sees; IdleCalibrationMeasuresAKindOfStepNoPairShowed covers it).
+// runs the cpu backend's built-in ladder, which hello lists, and no idle calibration (whose measurements no
+// client sees; IdleCalibrationMeasuresAKindOfStepNoPairShowed covers it).
 struct ExpectedErrors {
     session::ErrorCalibration measured;
     std::optional<DecodedPair> lastInteractive;
     bool lossy = false;  // the interactive encoding loses something: step 0 is measured too
 
     double reported(int step) const {
-        return measured.errors(session::QualityLadder::builtIn(), lossy).at(static_cast<std::size_t>(step));
+        return measured.errors(session::QualityLadder::builtIn("cpu"), lossy)
+            .at(static_cast<std::size_t>(step));
     }
 };
 
@@ -87,7 +88,9 @@ Seen drag(TestClient& client, uint32_t firstSeq, int views, const json& ladder, 
             if (h.setting != proto::FRAME_SETTING_UNMEASURED) {
                 EXPECT_LT(h.setting, ladder.size());
                 const json& step = ladder.at(h.setting);
-                EXPECT_EQ(h.width, 96u / step.at("scale").get<unsigned>());
+                // Refined steps are full size; their scale is the grid's.
+                const unsigned scale = step.at("refine_counts") > 0 ? 1u : step.at("scale").get<unsigned>();
+                EXPECT_EQ(h.width, 96u / scale);
                 seen.maxReportedCounts = std::max(seen.maxReportedCounts, h.errorCentiCounts / 100.0);
                 const auto measured = expected.measured.measured(h.setting);
                 seen.measuredReports += measured ? 1 : 0;
@@ -124,8 +127,8 @@ TEST(AdaptiveQuality, LadderStepsForInteractivePairsAndTheAccurateSettingForFina
     ASSERT_TRUE(hello);
     const json ladder = hello->at("quality_ladder");
     ASSERT_GE(ladder.size(), 3u);
-    ASSERT_EQ(ladder, session::QualityLadder::builtIn().toJson())
-        << "ExpectedErrors models the built-in ladder";
+    ASSERT_EQ(ladder, session::QualityLadder::builtIn("cpu").toJson())
+        << "ExpectedErrors models the cpu backend's built-in ladder";
     EXPECT_EQ(ladder[0].at("setting"), "s1p1");
     EXPECT_EQ(ladder[0].at("relative_cost"), 1.0);
     EXPECT_TRUE(hello->at("renderer_options").contains("filter"));
@@ -162,8 +165,10 @@ TEST(AdaptiveQuality, LadderStepsForInteractivePairsAndTheAccurateSettingForFina
     Seen again = drag(*client, 70, 10, ladder, expected);
     EXPECT_EQ(again.measuredReports, again.interactive);
 
-    // An error budget alone: the cheapest step within it.
-    const double budget = ladder[1].at("mean_error_counts").get<double>();
+    // An error budget alone: the cheapest step within it (step 1, window culling, is exact: the
+    // budget is the next step's error).
+    const double budget = ladder[2].at("mean_error_counts").get<double>();
+    ASSERT_GT(budget, 0.0);
     client->sendJson(
         {{"type", "settings"}, {"interactive_target_ms", nullptr}, {"max_error_counts", budget}});
     ASSERT_TRUE(client->nextJson());
@@ -177,21 +182,21 @@ TEST(AdaptiveQuality, LadderStepsForInteractivePairsAndTheAccurateSettingForFina
     client->sendJson({{"type", "settings"},
                       {"max_error_counts", nullptr},
                       {"interactive_scale", 2},
-                      {"interactive_plane_step", 1}});
+                      {"interactive_plane_step", 2}});
     ASSERT_TRUE(client->nextJson());
     // 23 views: it ends on a view no earlier drag ended on, so its final is rendered (not the
-    // encoded-pair cache's) and measures s2p1 in the server as here.
+    // encoded-pair cache's) and measures s2p2 in the server as here.
     Seen fixed = drag(*client, 200, 23, ladder, expected);
     ASSERT_GT(fixed.interactive, 0);
-    int s2p1 = -1;
+    int s2p2 = -1;
     for (std::size_t i = 0; i < ladder.size(); ++i) {
-        if (ladder[i].at("setting") == "s2p1") {
-            s2p1 = static_cast<int>(i);
+        if (ladder[i].at("setting") == "s2p2") {
+            s2p2 = static_cast<int>(i);
         }
     }
-    ASSERT_GE(s2p1, 0);
+    ASSERT_GE(s2p2, 0);
     EXPECT_EQ(fixed.bySetting.size(), 1u);
-    EXPECT_GT(fixed.bySetting[s2p1], 0);
+    EXPECT_GT(fixed.bySetting[s2p2], 0);
 
     client->sendJson({{"type", "stats"}});
     std::optional<json> stats;
@@ -208,7 +213,7 @@ TEST(AdaptiveQuality, LadderStepsForInteractivePairsAndTheAccurateSettingForFina
         0);
     EXPECT_EQ(stats->at("last_setting"), 0);  // the last pair was a final
     const auto metrics = httpGet(server.port(), "/metrics").body;
-    EXPECT_NE(metrics.find("slabcast_interactive_pairs_total{setting=\"s2p1\"}"), std::string::npos);
+    EXPECT_NE(metrics.find("slabcast_interactive_pairs_total{setting=\"s2p2\"}"), std::string::npos);
     EXPECT_NE(metrics.find("slabcast_quality_setting_ladder_error_counts{setting=\"s1p1\"} 0"),
               std::string::npos);
     // Each step's error as reported on this volume: the measured cheapest step, the others scaled.
@@ -241,7 +246,7 @@ TEST(AdaptiveQuality, TheAccurateStepInALossyInteractiveEncodingReportsItsMeasur
     auto hello = client->nextJson();
     ASSERT_TRUE(hello);
     const json ladder = hello->at("quality_ladder");
-    ASSERT_EQ(ladder, session::QualityLadder::builtIn().toJson());
+    ASSERT_EQ(ladder, session::QualityLadder::builtIn("cpu").toJson());
     // A target every render meets: the accurate step once the first render has been timed.
     client->sendJson({{"type", "settings"},
                       {"encoding", "raw"},
@@ -461,11 +466,12 @@ TEST(AdaptiveQuality, WindowCulledInteractivePairsEqualTheFinalPairs) {
     EXPECT_EQ(reply->at("interactive_window_cull"), false);
 }
 
-// Idle calibration: after the open's final pair the idle worker measures the plane-step kind of step
-// (s1p2, step 1 of the built-in ladder) though no session was shown one. The first s1p2 pairs a
-// session then gets report that measurement, and it is within 20 % of the client's own measurement
-// of its last s1p2 pair against the final of the same view (the issue's bar; here the drag ends on
-// the view the calibration measured, so they agree closely).
+// Idle calibration: after the open's final pair the idle worker measures the ladder's most accurate
+// step that can be off (s4r4, step 2 of the cpu ladder: step 1, window culling alone, is exact and
+// never measured) though no session was shown one. The first s4r4 pairs a session then gets report
+// that measurement, and it is within 20 % of the client's own measurement of its last s4r4 pair
+// against the final of the same view (the issue's bar; here the drag ends on the view the
+// calibration measured, so they agree closely).
 TEST(AdaptiveQuality, IdleCalibrationMeasuresAKindOfStepNoPairShowed) {
     ServerProcess server({"--volume", SMALL_PHANTOM, "--backend", "cpu", "--idle-final-ms", "300"});
     ASSERT_GT(server.port(), 0);
@@ -474,30 +480,31 @@ TEST(AdaptiveQuality, IdleCalibrationMeasuresAKindOfStepNoPairShowed) {
     auto hello = client->nextJson();
     ASSERT_TRUE(hello);
     const json ladder = hello->at("quality_ladder");
-    ASSERT_GE(ladder.size(), 2u);
-    ASSERT_EQ(ladder[1].at("setting"), "s1p2");
+    ASSERT_GE(ladder.size(), 3u);
+    ASSERT_EQ(ladder[1].at("setting"), "s1p1w");
+    ASSERT_EQ(ladder[2].at("setting"), "s4r4");
     client->sendJson({{"type", "settings"}, {"encoding", "raw"}, {"interactive_encoding", "raw"}});
     client->sendJson({{"type", "open"}, {"volume", SMALL_PHANTOM_ID}, {"view", WIDE_VIEW}});
     ASSERT_TRUE(waitFinal(*client, 0));
-    const std::string s1p2 = "{setting=\"s1p2\",volume=\"" + std::string(SMALL_PHANTOM_ID) + "\"} ";
+    const std::string s4r4 = "{setting=\"s4r4\",volume=\"" + std::string(SMALL_PHANTOM_ID) + "\"} ";
     double calibrated = -1;
     for (int i = 0; i < 100 && calibrated < 0; ++i) {
         const auto metrics = httpGet(server.port(), "/metrics").body;
-        const auto count = metrics.find("slabcast_quality_setting_error_measurements" + s1p2);
-        if (count != std::string::npos && std::stoi(metrics.substr(count + s1p2.size() + 43)) > 0) {
+        const auto count = metrics.find("slabcast_quality_setting_error_measurements" + s4r4);
+        if (count != std::string::npos && std::stoi(metrics.substr(count + s4r4.size() + 43)) > 0) {
             EXPECT_EQ(metrics.find("slabcast_idle_calibrations_total 0"), std::string::npos);
-            const auto at = metrics.find("slabcast_quality_setting_error_counts" + s1p2);
+            const auto at = metrics.find("slabcast_quality_setting_error_counts" + s4r4);
             ASSERT_NE(at, std::string::npos);
-            calibrated = std::stod(metrics.substr(at + s1p2.size() + 37));
+            calibrated = std::stod(metrics.substr(at + s4r4.size() + 37));
         } else {
             std::this_thread::sleep_for(50ms);
         }
     }
-    ASSERT_GE(calibrated, 0.0) << "no idle calibration of s1p2 after the open's final";
+    ASSERT_GE(calibrated, 0.0) << "no idle calibration of s4r4 after the open's final";
     EXPECT_GT(calibrated, 0.0);
 
-    // Fixed s1p2 interactive pairs; a drag that ends on the opened view.
-    client->sendJson({{"type", "settings"}, {"interactive_scale", 1}, {"interactive_plane_step", 2}});
+    // Fixed s4r4 interactive pairs; a drag that ends on the opened view.
+    client->sendJson({{"type", "settings"}, {"interactive_scale", 4}, {"interactive_refine_counts", 4}});
     const int views = 6;
     for (int i = 1; i <= views; ++i) {
         const double centre = i == views ? 0.0 : -6.0 + i;
@@ -520,8 +527,8 @@ TEST(AdaptiveQuality, IdleCalibrationMeasuresAKindOfStepNoPairShowed) {
             }
             continue;
         }
-        ASSERT_EQ(pair->header.setting, 1) << "a fixed s1p2 pair is step 1";
-        // Every s1p2 pair reports the idle measurement: none was shown before this drag's final.
+        ASSERT_EQ(pair->header.setting, 2) << "a fixed s4r4 pair is step 2";
+        // Every s4r4 pair reports the idle measurement: none was shown before this drag's final.
         EXPECT_NEAR(pair->header.errorCentiCounts, std::round(100 * calibrated), 1.0);
         ++reportedPairs;
         lastInteractive = std::move(pair);
@@ -537,6 +544,41 @@ TEST(AdaptiveQuality, IdleCalibrationMeasuresAKindOfStepNoPairShowed) {
     EXPECT_NEAR(lastInteractive->header.errorCentiCounts / 100.0, independent->meanAbsCounts,
                 0.2 * independent->meanAbsCounts + 0.01)
         << "the reported error against an independent measurement";
+}
+
+}  // namespace
+}  // namespace slabcast::testing
+
+namespace slabcast::testing {
+namespace {
+
+// hello's ladder is the serving backend's: gl (llvmpipe here) renders the cpu backend's refined,
+// slice-knot and window-culled settings accurately, at the accurate cost, so its ladder has none;
+// with --backend auto the ladder follows the backend the probe chose.
+TEST(AdaptiveQuality, TheLadderIsTheServingBackends) {
+    for (const std::string backend : {"gl", "auto"}) {
+        ServerProcess server({"--volume", SMALL_PHANTOM, "--backend", backend, "--no-idle-calibration"});
+        ASSERT_GT(server.port(), 0) << backend;
+        auto client = TestClient::connect(server.port());
+        ASSERT_TRUE(client);
+        auto hello = client->nextJson();
+        ASSERT_TRUE(hello);
+        const std::string serving = hello->at("backend").get<std::string>();
+        const std::string chosen = serving.rfind("cpu", 0) == 0 ? "cpu" : "gl";
+        if (backend == "gl") {
+            EXPECT_EQ(chosen, "gl") << serving;
+        }
+        EXPECT_EQ(hello->at("quality_ladder"), session::QualityLadder::builtIn(chosen).toJson())
+            << backend << " chose " << serving;
+        // The metrics name the same steps.
+        const auto metrics = httpGet(server.port(), "/metrics").body;
+        for (const auto& step : hello->at("quality_ladder")) {
+            EXPECT_NE(metrics.find("slabcast_quality_setting_ladder_error_counts{setting=\"" +
+                                   step.at("setting").get<std::string>() + "\"}"),
+                      std::string::npos)
+                << step.at("setting");
+        }
+    }
 }
 
 }  // namespace

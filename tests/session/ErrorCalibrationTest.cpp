@@ -124,6 +124,36 @@ TEST(ErrorCalibration, EachKnobHasItsOwnFactor) {
     EXPECT_NEAR(scaleOnly.errors(l)[at(1, 2)], 1.0 * std::sqrt(1.37 * 1.3), 1e-9);
 }
 
+// On the cpu ladder, refinement, slice knots and window culling are kinds of their own: a refined
+// step's measurement does not scale a knot step or a half-size one, and idle calibration never
+// measures window culling alone, which is exact.
+TEST(ErrorCalibration, RefinedKnotAndCulledStepsAreKindsOfTheirOwn) {
+    const QualityLadder l = QualityLadder::builtIn("cpu");
+    auto at = [&](const char* name) { return *l.find(*render::parseName(name)); };
+    ErrorCalibration c;
+    EXPECT_EQ(c.nextToMeasure(l), at("s4r4")) << "s1p1w, step 1, is exact: the first to measure is s4r4";
+    const double ladderS4r4 = l.steps()[static_cast<std::size_t>(at("s4r4"))].meanErrorCounts;
+    c.observe(at("s4r4"), 3 * ladderS4r4);
+    auto e = c.errors(l);
+    auto ladderError = [&](const char* name) {
+        return l.steps()[static_cast<std::size_t>(at(name))].meanErrorCounts;
+    };
+    EXPECT_NEAR(e[static_cast<std::size_t>(at("s4r8"))], 3 * ladderError("s4r8"), 1e-9);  // refined too
+    EXPECT_EQ(e[static_cast<std::size_t>(at("s1p1w"))], 0.0);
+    // A knot step (knots alone) measured: the other knot-alone kinds follow it, the refined one does not.
+    c.observe(at("s1p1k"), 0.5 * ladderError("s1p1k"));
+    e = c.errors(l);
+    EXPECT_NEAR(e[static_cast<std::size_t>(at("s4r8"))], 3 * ladderError("s4r8"), 1e-9);
+    // s4r8k (refinement and knots), none such measured: the geometric mean of the two kinds' factors.
+    EXPECT_NEAR(e[static_cast<std::size_t>(at("s4r8k"))], std::sqrt(3 * 0.5) * ladderError("s4r8k"), 1e-9);
+    for (int i = 0; i < ErrorCalibration::IDLE_SAMPLES_PER_KIND; ++i) {
+        c.observe(at("s4r4"), ladderS4r4);
+    }
+    EXPECT_NE(c.nextToMeasure(l), at("s4r4"));
+    EXPECT_NE(c.nextToMeasure(l), at("s4r8")) << "s4r8 is the kind s4r4 measured";
+    EXPECT_NE(c.nextToMeasure(l), at("s1p1w"));
+}
+
 // A window that maps nearly every pixel to black or white hides the error (CT5N: 0.11 counts
 // measured at a saturating window against 1.12 at the next drag's).
 TEST(ErrorCalibration, AMeasurementAtASaturatingWindowDoesNotReplaceAGoodOne) {

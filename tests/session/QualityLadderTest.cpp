@@ -110,15 +110,46 @@ TEST(InteractiveQuality, IgnoresImpossibleObservations) {
     EXPECT_EQ(q.accurateMsEstimate(), 0.0);
 }
 
-TEST(QualityLadder, TheBuiltInLadderStartsAccurateAndGetsCheaper) {
-    const QualityLadder l = QualityLadder::builtIn();
-    ASSERT_GE(l.steps().size(), 3u);
-    EXPECT_TRUE(l.steps()[0].setting.accurate());
-    EXPECT_DOUBLE_EQ(l.steps()[0].relativeCost, 1.0);
-    for (std::size_t i = 1; i < l.steps().size(); ++i) {
-        EXPECT_LE(l.steps()[i].relativeCost, l.steps()[i - 1].relativeCost) << i;
-        EXPECT_GE(l.steps()[i].meanErrorCounts, l.steps()[i - 1].meanErrorCounts) << i;
+TEST(QualityLadder, TheBuiltInLaddersStartAccurateAndGetCheaper) {
+    for (const std::string backend : {"", "cpu", "gl", "reference"}) {
+        const QualityLadder l = backend.empty() ? QualityLadder::builtIn() : QualityLadder::builtIn(backend);
+        ASSERT_GE(l.steps().size(), 3u) << backend;
+        EXPECT_TRUE(l.steps()[0].setting.accurate()) << backend;
+        EXPECT_DOUBLE_EQ(l.steps()[0].relativeCost, 1.0) << backend;
+        for (std::size_t i = 1; i < l.steps().size(); ++i) {
+            EXPECT_FALSE(l.steps()[i].setting.accurate()) << backend << " " << i;
+            EXPECT_LE(l.steps()[i].relativeCost, l.steps()[i - 1].relativeCost) << backend << " " << i;
+            EXPECT_GE(l.steps()[i].meanErrorCounts, l.steps()[i - 1].meanErrorCounts) << backend << " " << i;
+            EXPECT_EQ(render::parseName(render::name(l.steps()[i].setting)), l.steps()[i].setting);
+        }
     }
+}
+
+// Only the cpu backend renders refined, slice-knot and window-culled settings as measured (the others
+// render them accurately, at the accurate cost), so only its ladder has them; it has each kind.
+TEST(QualityLadder, OnlyTheCpuLadderHasTheCpuOnlySettings) {
+    auto cpuOnly = [](const render::QualitySetting& s) {
+        return s.refines() || s.slicePlanes || s.windowCulled;
+    };
+    for (const std::string backend : {"gl", "reference", "auto"}) {
+        EXPECT_EQ(QualityLadder::builtIn(backend).toJson(), QualityLadder::builtIn().toJson()) << backend;
+    }
+    const QualityLadder portable = QualityLadder::builtIn();
+    for (const session::LadderStep& step : portable.steps()) {
+        EXPECT_FALSE(cpuOnly(step.setting)) << render::name(step.setting);
+    }
+    bool refined = false, knots = false, culled = false;
+    const QualityLadder cpu = QualityLadder::builtIn("cpu");
+    for (const session::LadderStep& step : cpu.steps()) {
+        refined = refined || step.setting.refines();
+        knots = knots || step.setting.slicePlanes;
+        culled = culled || step.setting.windowCulled;
+    }
+    EXPECT_TRUE(refined && knots && culled);
+    // Window culling is exact: its step's error is the accurate step's.
+    const auto s1p1w = cpu.find(*render::parseName("s1p1w"));
+    ASSERT_TRUE(s1p1w);
+    EXPECT_EQ(cpu.steps()[static_cast<std::size_t>(*s1p1w)].meanErrorCounts, 0.0);
 }
 
 }  // namespace
