@@ -12,6 +12,7 @@
 #include <string>
 
 #include "session/RenderService.hpp"
+#include "session/ServerMetrics.hpp"
 
 namespace slabcast::net {
 
@@ -42,7 +43,7 @@ struct SessionState {
         uint64_t droppedText = 0;
         // Interactive pairs by the quality ladder step that made them (the last: not on the ladder),
         // and the last pair's step and measured error, for stats.
-        std::array<uint64_t, 16> interactiveBySetting{};
+        std::array<uint64_t, session::ServerMetrics::MAX_LADDER_STEPS + 1> interactiveBySetting{};
         int lastSetting = -1;
         double lastErrorCounts = 0;
         uint64_t renderUs = 0;

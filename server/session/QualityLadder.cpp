@@ -37,7 +37,11 @@ QualityLadder QualityLadder::builtIn(std::string_view backend) {
     // geometric mean of the ms ratio, here over all 12 views (culling's gain depends on the window).
     // s1p1w is as exact as s1p1 and cheaper; the refined steps (s4r4, s4r8) keep the edges at 44 to
     // 46 dB for about the cost of s1p2 (35 dB); the slice-knot steps buy speed at 32 to 33 dB.
-    // (QualitySetting: {scale, planeStep, refineCounts, slicePlanes, windowCulled}.)
+    // One step is off the front: s2p1 (s4r8k and s4r16k are cheaper and more accurate). It stays
+    // because it is the half-size setting a reader asks for as a fixed interactive_scale, whose
+    // pairs then name their step and report its measured error; the picker never chooses it, since
+    // a step before it is cheaper. (QualitySetting: {scale, planeStep, refineCounts, slicePlanes,
+    // windowCulled}.)
     l.mSteps = {
         {{1, 1}, 1.000, 0.000, 1, 88.6},
         {{1, 1, 0, false, true}, 0.892, 0.000, 1, 88.6},
@@ -47,6 +51,7 @@ QualityLadder QualityLadder::builtIn(std::string_view backend) {
         {{1, 1, 0, true}, 0.490, 1.425, 211, 32.8},
         {{4, 1, 8, true}, 0.350, 1.584, 211, 32.6},
         {{4, 1, 16, true}, 0.324, 1.690, 211, 32.4},
+        {{2, 1}, 0.369, 2.314, 158, 31.5},
         {{2, 2}, 0.246, 2.566, 162, 30.7},
         {{2, 1, 0, true}, 0.183, 2.764, 167, 30.2},
         {{2, 4}, 0.151, 4.127, 219, 26.4},
@@ -88,6 +93,12 @@ proto::Result<QualityLadder> QualityLadder::fromBenchJson(const nlohmann::json& 
         }
         return a.meanErrorCounts < b.meanErrorCounts;
     });
+    if (l.mSteps.size() > MAX_STEPS) {
+        return proto::makeError(proto::ErrorCode::BadField,
+                                "quality ladder: " + std::to_string(l.mSteps.size()) +
+                                    " settings on the front of '" + backend + "', more than the " +
+                                    std::to_string(MAX_STEPS) + " a ladder holds");
+    }
     if (l.mSteps.empty() || !l.mSteps.front().setting.accurate()) {
         return proto::makeError(proto::ErrorCode::BadField,
                                 "quality ladder: no accurate raw 8-bit setting of variant '" + backend + "'");

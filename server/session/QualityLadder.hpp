@@ -39,6 +39,10 @@ struct LadderStep {
 
 class QualityLadder {
   public:
+    // At most this many steps: the pair header's setting is one byte (255: not on the ladder), and
+    // stats and /metrics keep a count per step (ServerMetrics::MAX_LADDER_STEPS).
+    static constexpr std::size_t MAX_STEPS = 31;
+
     // The measured defaults for any backend: the scale and plane-step settings, which every backend
     // renders as the bench measured them. Step 0 is the accurate setting.
     static QualityLadder builtIn();
@@ -47,7 +51,8 @@ class QualityLadder {
     // ladder that predicted their cost would mislead the choice); for any other, builtIn().
     static QualityLadder builtIn(std::string_view backend);
     // From slabcast-bench quality's quality.json: the primary variant of `backend` ("cpu" or "gl"),
-    // raw 8-bit settings on its front, ordered by error. Step 0 is always the accurate setting.
+    // raw 8-bit settings on its front, ordered by error. Step 0 is always the accurate setting; a
+    // front of more than MAX_STEPS is refused.
     static proto::Result<QualityLadder> fromBenchJson(const nlohmann::json& quality,
                                                       const std::string& backend);
 

@@ -14,6 +14,7 @@
 #include <utility>
 #include <vector>
 
+#include "session/QualityLadder.hpp"
 #include "slabcast/proto/Result.hpp"
 
 namespace slabcast::session {
@@ -70,7 +71,7 @@ struct ServerMetrics {
     Histogram encodeSeconds;
     // Interactive pairs by the quality ladder step that made them (QualityLadder.hpp; the last slot
     // counts fixed settings that are not on the ladder).
-    static constexpr std::size_t MAX_LADDER_STEPS = 15;
+    static constexpr std::size_t MAX_LADDER_STEPS = QualityLadder::MAX_STEPS;
     std::array<std::atomic<uint64_t>, MAX_LADDER_STEPS + 1> interactiveBySetting{};
 
     // An error message sent to a client, by its code.

@@ -1,6 +1,8 @@
 // The adaptive interactive quality's choices (session/QualityLadder.hpp): the most accurate step that
 // meets a frame-time target as predicted from measured renders, the cheapest within an error budget,
 // both together, and the ladder read from slabcast-bench quality's JSON.
+#include <algorithm>
+
 #include <gtest/gtest.h>
 
 #include <nlohmann/json.hpp>
@@ -65,6 +67,40 @@ TEST(QualityLadder, ABenchFileWithoutTheAccurateSettingIsRefused) {
     EXPECT_FALSE(QualityLadder::fromBenchJson(nlohmann::json::object(), "cpu").hasValue());
 }
 
+// A pair header names its step in one byte and stats count each step: a front longer than
+// MAX_STEPS is refused with the count, not cut short.
+TEST(QualityLadder, ABenchFrontLongerThanALadderHoldsIsRefused) {
+    auto front = [](std::size_t settings) {
+        nlohmann::json q = {{"settings", nlohmann::json::array()}};
+        for (std::size_t i = 0; i < settings; ++i) {
+            // s1p1, then s1p2 .. s1p8 refined at 1 .. 255 counts: distinct settings, each a bit cheaper.
+            const int step = 1 + static_cast<int>(i % 8);
+            q["settings"].push_back(
+                {{"variant", "cpu"},
+                 {"encoding", "raw"},
+                 {"bits", 8},
+                 {"scale", i == 0 ? 1 : 2},
+                 {"plane_step", i == 0 ? 1 : step},
+                 {"refine_counts", i == 0 ? 0 : static_cast<int>(i)},
+                 {"speedup", 1.0 + static_cast<double>(i)},
+                 {"on_front", true},
+                 {"error",
+                  {{"mean_abs_counts", 0.1 * static_cast<double>(i)}, {"max_counts", 10}, {"psnr_db", 40}}}});
+        }
+        return q;
+    };
+    const auto full = QualityLadder::fromBenchJson(front(QualityLadder::MAX_STEPS), "cpu");
+    ASSERT_TRUE(full.hasValue()) << full.error().message;
+    EXPECT_EQ(full->steps().size(), QualityLadder::MAX_STEPS);
+    const auto over = QualityLadder::fromBenchJson(front(QualityLadder::MAX_STEPS + 1), "cpu");
+    ASSERT_FALSE(over.hasValue());
+    EXPECT_NE(over.error().message.find(std::to_string(QualityLadder::MAX_STEPS + 1) + " settings"),
+              std::string::npos)
+        << over.error().message;
+    // Every built-in ladder fits, with room for the counters' "other" slot.
+    EXPECT_LE(QualityLadder::builtIn("cpu").steps().size(), QualityLadder::MAX_STEPS);
+}
+
 TEST(InteractiveQuality, PicksTheMostAccurateStepThatMeetsTheFrameTime) {
     const QualityLadder l = roundLadder();
     InteractiveQuality q;
@@ -116,10 +152,18 @@ TEST(QualityLadder, TheBuiltInLaddersStartAccurateAndGetCheaper) {
         ASSERT_GE(l.steps().size(), 3u) << backend;
         EXPECT_TRUE(l.steps()[0].setting.accurate()) << backend;
         EXPECT_DOUBLE_EQ(l.steps()[0].relativeCost, 1.0) << backend;
+        double cheapestYet = 1;
         for (std::size_t i = 1; i < l.steps().size(); ++i) {
-            EXPECT_FALSE(l.steps()[i].setting.accurate()) << backend << " " << i;
-            EXPECT_LE(l.steps()[i].relativeCost, l.steps()[i - 1].relativeCost) << backend << " " << i;
-            EXPECT_GE(l.steps()[i].meanErrorCounts, l.steps()[i - 1].meanErrorCounts) << backend << " " << i;
+            const std::string name = render::name(l.steps()[i].setting);
+            EXPECT_FALSE(l.steps()[i].setting.accurate()) << backend << " " << name;
+            EXPECT_GE(l.steps()[i].meanErrorCounts, l.steps()[i - 1].meanErrorCounts)
+                << backend << " " << name;
+            // Each step is cheaper than every more accurate one (a front), but for the cpu's s2p1,
+            // kept off the front for fixed half-size settings (QualityLadder.cpp).
+            if (!(backend == "cpu" && name == "s2p1")) {
+                EXPECT_LE(l.steps()[i].relativeCost, cheapestYet) << backend << " " << name;
+            }
+            cheapestYet = std::min(cheapestYet, l.steps()[i].relativeCost);
             EXPECT_EQ(render::parseName(render::name(l.steps()[i].setting)), l.steps()[i].setting);
         }
     }
@@ -146,6 +190,20 @@ TEST(QualityLadder, OnlyTheCpuLadderHasTheCpuOnlySettings) {
         culled = culled || step.setting.windowCulled;
     }
     EXPECT_TRUE(refined && knots && culled);
+    // The off-front s2p1 is never picked, whatever the target or budget.
+    const auto s2p1 = cpu.find({2, 1});
+    ASSERT_TRUE(s2p1);
+    for (double accurateMs : {1.0, 10.0, 40.0, 200.0}) {
+        InteractiveQuality q;
+        q.observe(cpu, 0, accurateMs);
+        for (double frameMs = 0.5; frameMs < 250; frameMs *= 1.1) {
+            EXPECT_NE(q.pick(cpu, {frameMs, std::nullopt}), *s2p1) << accurateMs << " " << frameMs;
+        }
+        for (double budget = 0; budget < 6; budget += 0.05) {
+            EXPECT_NE(q.pick(cpu, {std::nullopt, budget}), *s2p1) << budget;
+            EXPECT_NE(q.pick(cpu, {accurateMs * 0.5, budget}), *s2p1) << budget;
+        }
+    }
     // Window culling is exact: its step's error is the accurate step's.
     const auto s1p1w = cpu.find(*render::parseName("s1p1w"));
     ASSERT_TRUE(s1p1w);
