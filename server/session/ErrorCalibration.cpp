@@ -9,14 +9,17 @@ namespace slabcast::session {
 namespace {
 
 // Which knobs a setting moves away from the accurate one, one bit each: the scale, the plane step,
-// refinement, slice knots, window culling. Each bit is its own kind of error: a refined step and a
-// slice-knot step at the same scale lose different things, so one's measurement says little of the
-// other's. A refined image is full size (its scale is the grid's), so refinement replaces the scale bit.
-constexpr int KNOB_KINDS = 32;
-constexpr int WINDOW_CULLING_ONLY = 16;  // exact by construction (WindowCullingTest): never idle-measured
+// refinement, slice knots. Each set of bits is its own kind of error: a refined step and a slice-knot
+// step at the same scale lose different things (on a slab-scroll drag of the phantom s4r4 was 2.4
+// times its ladder error, s1p1k 0.72 times, s1p2 1.07), so one's measurement says little of the
+// other's. A refined image is full size (its scale is the grid's), so refinement replaces the scale
+// bit. Window culling is no knob here: it is exact, so a culled step loses what the same step without
+// it loses, and window culling alone (kind 0) loses only what the accurate step loses.
+constexpr int KNOB_KINDS = 16;
+constexpr int PLAIN_KNOBS = 1 | 2;  // the scale and the plane step, which every backend has
 int knobsMoved(const render::QualitySetting& s) {
     return (s.scale != 1 && !s.refines() ? 1 : 0) | (s.planeStep != 1 ? 2 : 0) | (s.refines() ? 4 : 0) |
-           (s.slicePlanes ? 8 : 0) | (s.windowCulled ? 16 : 0);
+           (s.slicePlanes ? 8 : 0);
 }
 
 // exp of the mean of logs; empty: nullopt.
@@ -75,13 +78,17 @@ int ErrorCalibration::saturated(int step) const {
 
 std::vector<double> ErrorCalibration::errors(const QualityLadder& ladder, bool lossyEncoding) const {
     const auto& steps = ladder.steps();
-    // How this volume's measured errors compare with the ladder's: per set of knobs moved, and overall.
-    GeometricMean byKnobs[KNOB_KINDS], overall;
+    // How this volume's measured errors compare with the ladder's: per set of knobs moved, and over
+    // the scale and plane-step kinds together.
+    GeometricMean byKnobs[KNOB_KINDS], plain;
     for (std::size_t i = 1; i < steps.size(); ++i) {
         const auto m = measured(static_cast<int>(i));
-        if (m && *m > 0 && steps[i].meanErrorCounts > 0) {
-            byKnobs[knobsMoved(steps[i].setting)].add(*m / steps[i].meanErrorCounts);
-            overall.add(*m / steps[i].meanErrorCounts);
+        const int knobs = knobsMoved(steps[i].setting);
+        if (m && *m > 0 && steps[i].meanErrorCounts > 0 && knobs != 0) {
+            byKnobs[knobs].add(*m / steps[i].meanErrorCounts);
+            if ((knobs & ~PLAIN_KNOBS) == 0) {
+                plain.add(*m / steps[i].meanErrorCounts);
+            }
         }
     }
     auto factor = [&](int knobs) {
@@ -89,21 +96,34 @@ std::vector<double> ErrorCalibration::errors(const QualityLadder& ladder, bool l
             return *f;
         }
         GeometricMean single;  // a step moving several knobs: the factors of each knob alone
-        for (int bit : {1, 2, 4, 8, 16}) {
+        for (int bit : {1, 2, 4, 8}) {
             if ((knobs & bit) && knobs != bit) {
                 if (auto f = byKnobs[bit].value()) {
                     single.add(*f);
                 }
             }
         }
-        return single.value().value_or(overall.value().value_or(1.0));
+        if (auto f = single.value()) {
+            return *f;
+        }
+        // The scale and the plane step follow the content alike (s1p2 1.76 and s2p1 1.37 times
+        // their ladder errors on the lung-window drags), so either stands in for the other; a
+        // refined or slice-knot step with nothing of its kind measured keeps the ladder's error.
+        return (knobs & ~PLAIN_KNOBS) == 0 ? plain.value().value_or(1.0) : 1.0;
     };
     std::vector<double> out;
     out.reserve(steps.size());
     out.push_back(lossyEncoding ? measured(0).value_or(0.0) : 0.0);
     for (std::size_t i = 1; i < steps.size(); ++i) {
         const auto m = measured(static_cast<int>(i));
-        out.push_back(m ? *m : factor(knobsMoved(steps[i].setting)) * steps[i].meanErrorCounts);
+        const int knobs = knobsMoved(steps[i].setting);
+        if (m) {
+            out.push_back(*m);
+        } else if (knobs == 0) {
+            out.push_back(out[0]);  // window culling alone: exact, so the encoding's loss only
+        } else {
+            out.push_back(factor(knobs) * steps[i].meanErrorCounts);
+        }
     }
     return out;
 }
@@ -139,8 +159,7 @@ std::optional<int> ErrorCalibration::nextToMeasure(const QualityLadder& ladder) 
     for (std::size_t i = 1; i < steps.size(); ++i) {
         const int step = static_cast<int>(i);
         const int kind = knobsMoved(steps[i].setting);
-        if (kind != WINDOW_CULLING_ONLY && kindSamples[kind] < IDLE_SAMPLES_PER_KIND &&
-            saturated(step) < MAX_SATURATED_TRIES) {
+        if (kind != 0 && kindSamples[kind] < IDLE_SAMPLES_PER_KIND && saturated(step) < MAX_SATURATED_TRIES) {
             return step;
         }
     }

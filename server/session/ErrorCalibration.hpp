@@ -17,12 +17,16 @@
 //   q / (q + Q), q its unsaturated share and Q the estimate's (1/2 when they are alike, as before;
 //   a measurement at a mostly saturated window moves a good estimate little).
 // - A setting not yet measured on the volume gets the ladder's error scaled per knob: by the
-//   geometric mean of measured / ladder over the measured steps that move the same knobs (any set
-//   of the scale, the plane step, refinement, slice knots and window culling); for a step that moves several
-//   knobs and has no such neighbour, by the geometric mean of the single knobs' factors; failing both, by
-//   that of every measured step. The knobs move differently with the content (on the phantom's lung-window
-//   drags s1p2 was 1.76 times its ladder error where s2p1 was 1.37), so one factor for all was 28 % low for
-//   s1p2.
+//   geometric mean of measured / ladder over the measured steps that move the same knobs (a set of
+//   the scale, the plane step, refinement and slice knots); for a step that moves several knobs and
+//   has no such neighbour, by the geometric mean of the single knobs' factors; failing both, a scale
+//   or plane-step step takes that of every measured scale or plane-step step, and a refined or
+//   slice-knot step keeps the ladder's error. The knobs move differently with the content (on the
+//   phantom's lung-window drags s1p2 was 1.76 times its ladder error where s2p1 was 1.37), so one
+//   factor for all was 28 % low for s1p2; refinement's factor (2.4 on a slab-scroll drag) put a
+//   slice-knot step 3.4 times high.
+// - Window culling is exact: a culled step loses what the same step without it loses, and culling
+//   alone (s1p1w) what step 0 loses.
 // - Step 0 (the accurate setting) is exact unless the interactive encoding is lossy; then its
 //   interactive pairs are measured like the others', and errors(ladder, true) reports that.
 // With nothing measured, the ladder's error.

@@ -124,30 +124,40 @@ TEST(ErrorCalibration, EachKnobHasItsOwnFactor) {
     EXPECT_NEAR(scaleOnly.errors(l)[at(1, 2)], 1.0 * std::sqrt(1.37 * 1.3), 1e-9);
 }
 
-// On the cpu ladder, refinement, slice knots and window culling are kinds of their own: a refined
-// step's measurement does not scale a knot step or a half-size one, and idle calibration never
-// measures window culling alone, which is exact.
+// On the cpu ladder, refinement and slice knots are kinds of their own: a refined step's measurement
+// scales the other refined steps, not a knot step nor a scale or plane-step one, and idle calibration
+// never measures window culling alone, which is exact and reports what step 0 reports.
 TEST(ErrorCalibration, RefinedKnotAndCulledStepsAreKindsOfTheirOwn) {
     const QualityLadder l = QualityLadder::builtIn("cpu");
     auto at = [&](const char* name) { return *l.find(*render::parseName(name)); };
-    ErrorCalibration c;
-    EXPECT_EQ(c.nextToMeasure(l), at("s4r4")) << "s1p1w, step 1, is exact: the first to measure is s4r4";
-    const double ladderS4r4 = l.steps()[static_cast<std::size_t>(at("s4r4"))].meanErrorCounts;
-    c.observe(at("s4r4"), 3 * ladderS4r4);
-    auto e = c.errors(l);
     auto ladderError = [&](const char* name) {
         return l.steps()[static_cast<std::size_t>(at(name))].meanErrorCounts;
     };
-    EXPECT_NEAR(e[static_cast<std::size_t>(at("s4r8"))], 3 * ladderError("s4r8"), 1e-9);  // refined too
-    EXPECT_EQ(e[static_cast<std::size_t>(at("s1p1w"))], 0.0);
-    // A knot step (knots alone) measured: the other knot-alone kinds follow it, the refined one does not.
+    auto error = [&](const ErrorCalibration& c, const char* name, bool lossy = false) {
+        return c.errors(l, lossy).at(static_cast<std::size_t>(at(name)));
+    };
+    ErrorCalibration c;
+    EXPECT_EQ(c.nextToMeasure(l), at("s4r4")) << "s1p1w, step 1, is exact: the first to measure is s4r4";
+    c.observe(at("s4r4"), 3 * ladderError("s4r4"));
+    EXPECT_NEAR(error(c, "s4r8"), 3 * ladderError("s4r8"), 1e-9);  // refined too
+    EXPECT_EQ(error(c, "s1p1k"), ladderError("s1p1k")) << "knots do not take refinement's factor";
+    EXPECT_EQ(error(c, "s4p4"), ladderError("s4p4")) << "nor does a scale and plane-step step";
+    EXPECT_EQ(error(c, "s1p1w"), 0.0);
+    // A knot step (knots alone) measured: knots and refinement together take both kinds' factors.
     c.observe(at("s1p1k"), 0.5 * ladderError("s1p1k"));
-    e = c.errors(l);
-    EXPECT_NEAR(e[static_cast<std::size_t>(at("s4r8"))], 3 * ladderError("s4r8"), 1e-9);
-    // s4r8k (refinement and knots), none such measured: the geometric mean of the two kinds' factors.
-    EXPECT_NEAR(e[static_cast<std::size_t>(at("s4r8k"))], std::sqrt(3 * 0.5) * ladderError("s4r8k"), 1e-9);
+    EXPECT_NEAR(error(c, "s4r8"), 3 * ladderError("s4r8"), 1e-9);
+    EXPECT_NEAR(error(c, "s4r8k"), std::sqrt(3 * 0.5) * ladderError("s4r8k"), 1e-9);
+    EXPECT_NEAR(error(c, "s2p1k"), 0.5 * ladderError("s2p1k"), 1e-9) << "knots at half size: knots' factor";
+    // The scale and plane-step steps scale each other, as on the plain ladder.
+    c.observe(at("s2p1"), 2 * ladderError("s2p1"));
+    EXPECT_NEAR(error(c, "s4p4"), 2 * ladderError("s4p4"), 1e-9);
+    EXPECT_NEAR(error(c, "s1p2"), 2 * ladderError("s1p2"), 1e-9);
+    // A lossy encoding's measured loss at step 0 is what the culled step loses too.
+    c.observe(0, 1.4);
+    EXPECT_EQ(error(c, "s1p1w", true), 1.4);
+    EXPECT_EQ(error(c, "s1p1w", false), 0.0);
     for (int i = 0; i < ErrorCalibration::IDLE_SAMPLES_PER_KIND; ++i) {
-        c.observe(at("s4r4"), ladderS4r4);
+        c.observe(at("s4r4"), ladderError("s4r4"));
     }
     EXPECT_NE(c.nextToMeasure(l), at("s4r4"));
     EXPECT_NE(c.nextToMeasure(l), at("s4r8")) << "s4r8 is the kind s4r4 measured";
