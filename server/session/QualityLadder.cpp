@@ -8,21 +8,21 @@ namespace slabcast::session {
 
 QualityLadder QualityLadder::builtIn() {
     QualityLadder l;
-    // slabcast-bench quality (server/app-bench/README.md, "The quality table"): the phantom
-    // 512x512x100, 512x512 per eye, mip, the lung, mediastinum and bone windows, N = 9 and 45,
-    // straight and rotated, on the cpu backend (gl's errors are the same to 0.001 count; its cost
-    // ratios are within 15 %). relativeCost is the geometric mean over the four geometries of this
-    // setting's ms over the accurate one's; the errors are over every pixel of both eyes of all 12
-    // views. The raw 8-bit scale and plane-step settings on their measured front (the settings every
-    // backend renders as measured), most accurate first.
-    // Costs re-measured after the row path's lane permutation (commit 2ab985d; the errors did not
-    // change): results/quality-cpu-mip.csv.
+    // slabcast-bench quality --seconds 0.4 (server/app-bench/README.md, "The quality table";
+    // results/quality.csv, one run of every setting, 2026-12-21): the phantom 512x512x100, 512x512
+    // per eye, mip, the lung, mediastinum and bone windows, N = 9 and 45, straight and rotated, gl
+    // on llvmpipe. relativeCost is 1 / the bench's speedup, the geometric mean over the four
+    // geometries of the accurate setting's ms over this one's; the errors are over every pixel of
+    // both eyes of all 12 views (the cpu backend's are the same to 0.001 count). The raw 8-bit
+    // scale and plane-step settings, the ones every backend renders as measured, most accurate
+    // first. s2p4 and s4p1 are just off gl's front (gl/nearest's s2p2 beats them) but stay: a
+    // ladder of the default filter's own settings.
     l.mSteps = {
-        {{1, 1}, 1.000, 0.000, 1, 88.6},   {{1, 2}, 0.582, 1.135, 204, 35.1},
-        {{2, 1}, 0.329, 2.314, 158, 31.5}, {{2, 2}, 0.204, 2.566, 162, 30.7},
-        {{2, 3}, 0.146, 3.487, 178, 28.3}, {{2, 4}, 0.112, 4.127, 220, 26.4},
-        {{4, 1}, 0.102, 4.168, 183, 27.1}, {{4, 2}, 0.062, 4.314, 183, 26.9},
-        {{4, 3}, 0.045, 4.902, 190, 25.9}, {{4, 4}, 0.035, 5.435, 212, 24.9},
+        {{1, 1}, 1.000, 0.000, 1, 88.6},   {{1, 2}, 0.672, 1.135, 204, 35.1},
+        {{2, 1}, 0.289, 2.314, 158, 31.5}, {{2, 2}, 0.192, 2.566, 162, 30.7},
+        {{2, 3}, 0.139, 3.487, 178, 28.3}, {{2, 4}, 0.117, 4.127, 220, 26.4},
+        {{4, 1}, 0.091, 4.168, 183, 27.1}, {{4, 2}, 0.057, 4.314, 183, 26.9},
+        {{4, 3}, 0.042, 4.902, 190, 25.9}, {{4, 4}, 0.036, 5.435, 212, 24.9},
     };
     return l;
 }
@@ -32,33 +32,34 @@ QualityLadder QualityLadder::builtIn(std::string_view backend) {
         return builtIn();
     }
     QualityLadder l;
-    // The same measurements (results/quality-cpu-mip.csv, the run after window culling, commit
-    // 57a8fda), every raw 8-bit setting on the cpu front, by mean error; relativeCost is again the
-    // geometric mean of the ms ratio, here over all 12 views (culling's gain depends on the window).
-    // s1p1w is as exact as s1p1 and cheaper; the refined steps (s4r4, s4r8) keep the edges at 44 to
-    // 46 dB for about the cost of s1p2 (35 dB); the slice-knot steps buy speed at 32 to 33 dB.
-    // One step is off the front: s2p1 (s4r8k and s4r16k are cheaper and more accurate). It stays
-    // because it is the half-size setting a reader asks for as a fixed interactive_scale, whose
+    // The same run's cpu rows: every raw 8-bit setting on the cpu front, by mean error, with costs
+    // as above. s1p1w is as exact as s1p1 and cheaper; the refined steps (s4r4, s4r8) keep the edges
+    // at 44 to 46 dB for about the cost of s1p2 (35 dB); the slice-knot steps buy speed at 32 to
+    // 33 dB. One step is off the front: s2p1 (s4r8k and s4r16k are cheaper and more accurate). It
+    // stays because it is the half-size setting a reader asks for as a fixed interactive_scale, whose
     // pairs then name their step and report its measured error; the picker never chooses it, since
     // a step before it is cheaper. (QualitySetting: {scale, planeStep, refineCounts, slicePlanes,
     // windowCulled}.)
     l.mSteps = {
         {{1, 1}, 1.000, 0.000, 1, 88.6},
-        {{1, 1, 0, false, true}, 0.892, 0.000, 1, 88.6},
-        {{4, 1, 4}, 0.733, 0.254, 132, 46.0},
-        {{4, 1, 8}, 0.675, 0.360, 132, 44.4},
-        {{1, 2}, 0.595, 1.135, 204, 35.1},
-        {{1, 1, 0, true}, 0.490, 1.425, 211, 32.8},
-        {{4, 1, 8, true}, 0.350, 1.584, 211, 32.6},
-        {{4, 1, 16, true}, 0.324, 1.690, 211, 32.4},
-        {{2, 1}, 0.369, 2.314, 158, 31.5},
-        {{2, 2}, 0.246, 2.566, 162, 30.7},
-        {{2, 1, 0, true}, 0.183, 2.764, 167, 30.2},
-        {{2, 4}, 0.151, 4.127, 219, 26.4},
-        {{4, 1}, 0.141, 4.168, 183, 27.1},
-        {{4, 2}, 0.093, 4.314, 182, 26.9},
-        {{4, 3}, 0.072, 4.902, 190, 25.9},
-        {{4, 4}, 0.056, 5.435, 211, 24.9},
+        {{1, 1, 0, false, true}, 0.899, 0.000, 1, 88.6},
+        {{4, 1, 4}, 0.666, 0.254, 132, 46.0},
+        {{4, 1, 8}, 0.611, 0.360, 132, 44.4},
+        {{1, 2}, 0.588, 1.135, 204, 35.1},
+        {{2, 2, 8}, 0.569, 1.287, 204, 35.0},
+        {{1, 1, 0, true}, 0.484, 1.425, 211, 32.8},
+        {{2, 1, 8, true}, 0.434, 1.532, 211, 32.8},
+        {{4, 1, 8, true}, 0.305, 1.584, 211, 32.6},
+        {{4, 1, 16, true}, 0.283, 1.690, 211, 32.4},
+        {{2, 1}, 0.326, 2.314, 158, 31.5},
+        {{2, 2}, 0.209, 2.566, 162, 30.7},
+        {{2, 1, 0, true}, 0.156, 2.764, 168, 30.2},
+        {{2, 3}, 0.155, 3.487, 178, 28.3},
+        {{2, 4}, 0.125, 4.127, 220, 26.4},
+        {{4, 1}, 0.113, 4.168, 183, 27.1},
+        {{4, 2}, 0.073, 4.314, 183, 26.9},
+        {{4, 3}, 0.052, 4.902, 190, 25.9},
+        {{4, 4}, 0.042, 5.435, 212, 24.9},
     };
     return l;
 }
