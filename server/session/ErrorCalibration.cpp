@@ -1,5 +1,6 @@
 #include "session/ErrorCalibration.hpp"
 
+#include <algorithm>
 #include <cmath>
 
 #include "quality/ImageError.hpp"
@@ -111,9 +112,17 @@ std::vector<double> ErrorCalibration::errors(const QualityLadder& ladder, bool l
         // refined or slice-knot step with nothing of its kind measured keeps the ladder's error.
         return (knobs & ~PLAIN_KNOBS) == 0 ? plain.value().value_or(1.0) : 1.0;
     };
+    // The exact steps (step 0, and window culling alone) lose only what the encoding loses, so
+    // in a lossy one each unmeasured exact step reports what another one measured.
+    std::optional<double> exactLoss = measured(0);
+    for (std::size_t i = 1; i < steps.size() && !exactLoss; ++i) {
+        if (knobsMoved(steps[i].setting) == 0) {
+            exactLoss = measured(static_cast<int>(i));
+        }
+    }
     std::vector<double> out;
     out.reserve(steps.size());
-    out.push_back(lossyEncoding ? measured(0).value_or(0.0) : 0.0);
+    out.push_back(lossyEncoding ? exactLoss.value_or(0.0) : 0.0);
     for (std::size_t i = 1; i < steps.size(); ++i) {
         const auto m = measured(static_cast<int>(i));
         const int knobs = knobsMoved(steps[i].setting);
@@ -122,7 +131,9 @@ std::vector<double> ErrorCalibration::errors(const QualityLadder& ladder, bool l
         } else if (knobs == 0) {
             out.push_back(out[0]);  // window culling alone: exact, so the encoding's loss only
         } else {
-            out.push_back(factor(knobs) * steps[i].meanErrorCounts);
+            // The ladder's errors are of raw pairs: in a lossy encoding a step loses at least what
+            // the encoding loses on an exact one.
+            out.push_back(std::max(factor(knobs) * steps[i].meanErrorCounts, out[0]));
         }
     }
     return out;

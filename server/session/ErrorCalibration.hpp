@@ -26,7 +26,8 @@
 //   factor for all was 28 % low for s1p2; refinement's factor (2.4 on a slab-scroll drag) put a
 //   slice-knot step 3.4 times high.
 // - Window culling is exact: a culled step loses what the same step without it loses, and culling
-//   alone (s1p1w) what step 0 loses.
+//   alone (s1p1w) what step 0 loses; in a lossy encoding either exact step's measured loss stands
+//   for both, and no unmeasured step reports less than it (the ladder's errors are of raw pairs).
 // - Step 0 (the accurate setting) is exact unless the interactive encoding is lossy; then its
 //   interactive pairs are measured like the others', and errors(ladder, true) reports that.
 // With nothing measured, the ladder's error.

@@ -137,11 +137,11 @@ int InteractiveQuality::pick(const QualityLadder& ladder, const Target& target,
                              std::span<const double> errorCounts) const {
     const auto& steps = ladder.steps();
     const int n = static_cast<int>(steps.size());
-    auto withinBudget = [&](int i) {
+    auto errorOf = [&](int i) {
         const auto k = static_cast<std::size_t>(i);
-        const double error = k < errorCounts.size() ? errorCounts[k] : steps[k].meanErrorCounts;
-        return !target.maxErrorCounts || error <= *target.maxErrorCounts;
+        return k < errorCounts.size() ? errorCounts[k] : steps[k].meanErrorCounts;
     };
+    auto withinBudget = [&](int i) { return !target.maxErrorCounts || errorOf(i) <= *target.maxErrorCounts; };
     // The cheapest step within the budget (steps run from accurate to cheap; the accurate one always fits).
     int cheapest = 0;
     for (int i = 0; i < n; ++i) {
@@ -159,7 +159,19 @@ int InteractiveQuality::pick(const QualityLadder& ladder, const Target& target,
     for (int i = 0; i < n; ++i) {
         if (withinBudget(i) &&
             mAccurateMs * steps[static_cast<std::size_t>(i)].relativeCost <= *target.frameMs) {
-            return i;
+            // Of the steps as accurate as this one, the cheapest: the cpu's window-culled s1p1w is
+            // exact, so where the accurate step meets the time it does too, for less.
+            int best = i;
+            // Equally accurate by the bench and on this volume.
+            const auto& at = [&](int k) -> const LadderStep& { return steps[static_cast<std::size_t>(k)]; };
+            for (int j = i + 1;
+                 j < n && at(j).meanErrorCounts <= at(i).meanErrorCounts && errorOf(j) <= errorOf(i); ++j) {
+                if (steps[static_cast<std::size_t>(j)].relativeCost <
+                    steps[static_cast<std::size_t>(best)].relativeCost) {
+                    best = j;
+                }
+            }
+            return best;
         }
     }
     return cheapest;

@@ -8,10 +8,11 @@
 // serving machine.
 //
 // Per session, InteractiveQuality picks a step for each interactive pair: with a frame-time target
-// (interactive_target_ms), the most accurate step whose predicted render time meets it; with an error
-// budget (max_error_counts), the cheapest step within it (the budget says what the reader accepts,
-// so it buys speed); with both, the most accurate step that meets the time among those within the
-// budget (the cheapest within the budget when none does). The prediction adapts to the render times
+// (interactive_target_ms), the most accurate step whose predicted render time meets it (of equally
+// accurate steps, the cheapest: s1p1w before s1p1); with an error budget (max_error_counts), the
+// cheapest step within it (the budget says what the reader accepts, so it buys speed); with both,
+// the most accurate step that meets the time among those within the budget (the cheapest within
+// the budget when none does). The prediction adapts to the render times
 // this session measures, as VTK's desired update rate does: each interactive render at step i taking
 // t ms says the accurate cast of this view costs t / cost_i, smoothed over renders. Final pairs always
 // use step 0, the accurate setting.
@@ -81,6 +82,12 @@ class InteractiveQuality {
              std::span<const double> errorCounts = {}) const;
     // A render at `step` took `ms`.
     void observe(const QualityLadder& ladder, int step, double ms);
+    // Before this session has measured anything: start from another's estimate of the accurate ms.
+    void seed(double accurateMs) {
+        if (mAccurateMs <= 0 && accurateMs > 0) {
+            mAccurateMs = accurateMs;
+        }
+    }
     // The accurate cast's predicted ms for this session's views; 0 before any render.
     double accurateMsEstimate() const { return mAccurateMs; }
 

@@ -468,6 +468,12 @@ std::vector<RenderService::Job> RenderService::pickJobs(Worker& w, Clock::time_p
             const bool lossy = !proto::encodingIsLossless(s.interactiveEncoding);
             const std::vector<double> errors = mCalibration[slot.request.volumeIndex].errors(mLadder, lossy);
             if (target.any()) {
+                // A session that has measured nothing starts from what the volume's other sessions
+                // measured: one whose renders all re-window cached projections measures nothing.
+                if (const auto known = mAccurateMsByVolume.find(slot.request.volumeIndex);
+                    known != mAccurateMsByVolume.end()) {
+                    slot.quality.seed(known->second);
+                }
                 job.ladderStep = slot.quality.pick(mLadder, target, errors);
                 setting = mLadder.steps()[static_cast<std::size_t>(job.ladderStep)].setting;
             } else {
@@ -985,9 +991,11 @@ void RenderService::encodeLoop(Worker& w) {
             } else {
                 // What this render cost tells the session's adaptive pick (a window-only re-map of a
                 // cached projection says nothing about a cast's cost).
-                if (job.quality == Quality::Interactive && job.ladderStep >= 0 && work.images &&
-                    !work.stats.fromProjectionCache) {
-                    slot.quality.observe(mLadder, job.ladderStep, work.renderUs / 1000.0);
+                // A final pair is a cast at step 0.
+                const int castStep = job.quality == Quality::Final ? 0 : job.ladderStep;
+                if (castStep >= 0 && work.images && !work.stats.fromProjectionCache) {
+                    slot.quality.observe(mLadder, castStep, work.renderUs / 1000.0);
+                    mAccurateMsByVolume[job.request.volumeIndex] = slot.quality.accurateMsEstimate();
                 }
                 // Step 0 is measured too when its encoding lost something.
                 if (job.quality == Quality::Interactive &&

@@ -312,6 +312,9 @@ class RenderService {
     // Set before the first render (start: options.chooseLadder), constant after.
     QualityLadder mLadder;
     std::map<int, ErrorCalibration> mCalibration;  // per volume index, under mMutex
+    // Per volume index, under mMutex: the accurate cast's ms as the newest session to measure one
+    // estimated it (InteractiveQuality::seed for sessions that have measured nothing).
+    std::map<int, double> mAccurateMsByVolume;
     VolumeStore mStore;
     std::function<void()> mWake;
 

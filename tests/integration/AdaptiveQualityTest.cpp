@@ -134,7 +134,8 @@ TEST(AdaptiveQuality, LadderStepsForInteractivePairsAndTheAccurateSettingForFina
     EXPECT_TRUE(hello->at("renderer_options").contains("filter"));
     EXPECT_TRUE(hello->at("defaults").contains("interactive_target_ms"));
 
-    // A target no render can meet: the cheapest step of the ladder, every interactive pair.
+    // A 1 ms target: the steps whose time, predicted from the open's final pair (an accurate cast)
+    // and the renders since, meets it. Every pair names its ladder step and reports its error.
     client->sendJson({{"type", "settings"},
                       {"encoding", "raw"},
                       {"interactive_encoding", "raw"},
@@ -146,21 +147,21 @@ TEST(AdaptiveQuality, LadderStepsForInteractivePairsAndTheAccurateSettingForFina
     client->sendJson({{"type", "open"}, {"volume", SMALL_PHANTOM_ID}, {"view", WIDE_VIEW}});
     ASSERT_TRUE(waitFinal(*client, 0));
     ExpectedErrors expected;
-    Seen cheap = drag(*client, 0, 25, ladder, expected);
-    EXPECT_TRUE(cheap.finalAfterLast);
-    ASSERT_GT(cheap.interactive, 0);
+    Seen targeted = drag(*client, 0, 25, ladder, expected);
+    EXPECT_TRUE(targeted.finalAfterLast);
+    ASSERT_GT(targeted.interactive, 0);
+    EXPECT_EQ(targeted.bySetting.count(proto::FRAME_SETTING_UNMEASURED), 0u);
     const int cheapest = static_cast<int>(ladder.size()) - 1;
-    EXPECT_GT(cheap.bySetting[cheapest], 0) << "the cheapest step was never used";
-    // A budget no step exceeds: the cheapest step for every interactive pair (a 1 ms target is met by
-    // the accurate step on this small image when the machine is idle). The drag's final shows the
-    // view of its last interactive pair: the step is measured now, and the next drag's pairs of it
-    // report the measurement.
+    // A budget no step exceeds: the cheapest step for every interactive pair. The drag's final shows
+    // the view of its last interactive pair: the step is measured now, and the next drag's pairs of
+    // it report the measurement.
     client->sendJson({{"type", "settings"}, {"interactive_target_ms", nullptr}, {"max_error_counts", 255}});
     auto budgetAll = client->nextJson();
     ASSERT_TRUE(budgetAll);
     ASSERT_EQ(budgetAll->at("type"), "settings") << budgetAll->dump();
     Seen calibrating = drag(*client, 50, 10, ladder, expected);
     EXPECT_EQ(calibrating.bySetting.size(), 1u);
+    EXPECT_GT(calibrating.bySetting[cheapest], 0) << "the cheapest step was not the one used";
     ASSERT_TRUE(expected.measured.measured(cheapest)) << "no final pair measured the cheapest step";
     Seen again = drag(*client, 70, 10, ladder, expected);
     EXPECT_EQ(again.measuredReports, again.interactive);
@@ -235,9 +236,11 @@ TEST(AdaptiveQuality, LadderStepsForInteractivePairsAndTheAccurateSettingForFina
     }
 }
 
-// JPEG interactive pairs at the accurate step are off by the encoding's loss: the final of the view
-// the last one showed measures it, and later pairs of the step report it (not 0).
-TEST(AdaptiveQuality, TheAccurateStepInALossyInteractiveEncodingReportsItsMeasuredLoss) {
+// JPEG interactive pairs of an exact step are off by the encoding's loss: the final of the view the
+// last one showed measures it, and later pairs of the step report it (not 0). With a target every
+// render meets, the exact step is the cheapest of the exact ones, s1p1w; with the fixed accurate
+// setting it is step 0.
+TEST(AdaptiveQuality, TheExactStepsInALossyInteractiveEncodingReportTheirMeasuredLoss) {
     ServerProcess server(
         {"--volume", SMALL_PHANTOM, "--backend", "cpu", "--idle-final-ms", "400", "--no-idle-calibration"});
     ASSERT_GT(server.port(), 0);
@@ -247,7 +250,8 @@ TEST(AdaptiveQuality, TheAccurateStepInALossyInteractiveEncodingReportsItsMeasur
     ASSERT_TRUE(hello);
     const json ladder = hello->at("quality_ladder");
     ASSERT_EQ(ladder, session::QualityLadder::builtIn("cpu").toJson());
-    // A target every render meets: the accurate step once the first render has been timed.
+    ASSERT_EQ(ladder[1].at("setting"), "s1p1w");
+    // A target every render meets: s1p1w once the first render has been timed.
     client->sendJson({{"type", "settings"},
                       {"encoding", "raw"},
                       {"interactive_encoding", "jpeg"},
@@ -259,12 +263,33 @@ TEST(AdaptiveQuality, TheAccurateStepInALossyInteractiveEncodingReportsItsMeasur
     expected.lossy = true;
     Seen first = drag(*client, 0, 10, ladder, expected);
     EXPECT_TRUE(first.finalAfterLast);
-    EXPECT_GT(first.bySetting[0], 0) << "the accurate step was never used";
+    EXPECT_GT(first.bySetting[1], 0) << "s1p1w was never used";
+    EXPECT_EQ(first.bySetting[0], 0) << "s1p1 is as exact as s1p1w and dearer";
+    ASSERT_TRUE(expected.measured.measured(1)) << "no final measured s1p1w's JPEG pair";
+    EXPECT_GT(*expected.measured.measured(1), 0.0);
+    Seen again = drag(*client, 30, 10, ladder, expected);
+    EXPECT_GT(again.bySetting[1], 0) << [&] {
+        std::string steps;
+        for (const auto& [step, count] : again.bySetting) {
+            steps += " " + std::to_string(step) + ":" + std::to_string(count);
+        }
+        return steps;
+    }();
+    EXPECT_GT(again.maxReportedCounts, 0.0) << "s1p1w in JPEG reported as exact";
+    // The fixed accurate setting: step 0, measured and reported alike.
+    client->sendJson({{"type", "settings"},
+                      {"interactive_target_ms", nullptr},
+                      {"interactive_scale", 1},
+                      {"interactive_plane_step", 1}});
+    ASSERT_TRUE(client->nextJson());
+    // 13 and 16 views: each ends on a view no earlier drag ended on, so its final is rendered, not
+    // the encoded-pair cache's, and measures step 0 in the server as here.
+    Seen fixed = drag(*client, 60, 13, ladder, expected);
+    EXPECT_GT(fixed.bySetting[0], 0) << "the accurate step was never used";
     ASSERT_TRUE(expected.measured.measured(0)) << "no final measured the accurate step's JPEG pair";
     EXPECT_GT(*expected.measured.measured(0), 0.0);
-    Seen again = drag(*client, 30, 10, ladder, expected);
-    EXPECT_GT(again.bySetting[0], 0);
-    EXPECT_GT(again.maxReportedCounts, 0.0) << "step 0 in JPEG reported as exact";
+    Seen fixedAgain = drag(*client, 90, 16, ladder, expected);
+    EXPECT_GT(fixedAgain.maxReportedCounts, 0.0) << "step 0 in JPEG reported as exact";
 }
 
 }  // namespace
@@ -579,6 +604,80 @@ TEST(AdaptiveQuality, TheLadderIsTheServingBackends) {
                 << step.at("setting");
         }
     }
+}
+
+}  // namespace
+}  // namespace slabcast::testing
+
+namespace slabcast::testing {
+namespace {
+
+// Window drags re-window cached projections, which say nothing about a cast's cost, so a session
+// whose every render was one measured nothing and kept its first, cheapest step for the whole drag
+// (verify-drag.sh's second drag on CT5N: 483 pairs at s4p4). A session now starts from the accurate
+// cost its volume's other sessions measured, and from its own final pairs.
+TEST(AdaptiveQuality, ASessionThatOnlyReWindowsStartsFromWhatOthersMeasured) {
+    ServerProcess server(
+        {"--volume", SMALL_PHANTOM, "--backend", "cpu", "--idle-final-ms", "400", "--no-idle-calibration"});
+    ASSERT_GT(server.port(), 0);
+    auto windowDrag = [&](TestClient& client, uint32_t firstSeq) {
+        std::map<int, int> bySetting;
+        for (int i = 1; i <= 12; ++i) {
+            client.sendJson({{"type", "view"},
+                             {"seq", firstSeq + i},
+                             {"view", {{"window", {{"level", -600 + 10 * i}, {"width", 1500}}}}}});
+            std::this_thread::sleep_for(15ms);
+        }
+        for (int i = 0; i < 40; ++i) {
+            auto m = client.nextPair(3s);
+            if (!m) {
+                break;
+            }
+            auto pair = decodePair(*m);
+            EXPECT_TRUE(pair);
+            if (!pair) {
+                break;
+            }
+            if (pair->header.isFinal()) {
+                if (pair->header.seq == firstSeq + 12) {
+                    break;
+                }
+                continue;
+            }
+            bySetting[pair->header.setting]++;
+        }
+        return bySetting;
+    };
+    auto session = [&] {
+        auto client = TestClient::connect(server.port());
+        EXPECT_TRUE(client);
+        EXPECT_TRUE(client->nextJson());  // hello
+        client->sendJson({{"type", "settings"},
+                          {"encoding", "raw"},
+                          {"interactive_encoding", "raw"},
+                          {"interactive_target_ms", 33}});
+        EXPECT_TRUE(client->nextJson());
+        client->sendJson({{"type", "open"}, {"volume", SMALL_PHANTOM_ID}, {"view", WIDE_VIEW}});
+        EXPECT_TRUE(waitFinal(*client, 0));
+        return client;
+    };
+    // The first session's open renders its final pair: the accurate cast's cost is known.
+    auto first = session();
+    ASSERT_TRUE(first);
+    const auto firstSteps = windowDrag(*first, 0);
+    ASSERT_FALSE(firstSteps.empty());
+    // The second opens the same view (its final comes from the encoded-pair cache) and drags the
+    // window over the cached projection: no render of its own measures anything.
+    auto second = session();
+    ASSERT_TRUE(second);
+    const auto secondSteps = windowDrag(*second, 100);
+    ASSERT_FALSE(secondSteps.empty());
+    const int cheapest = static_cast<int>(session::QualityLadder::builtIn("cpu").steps().size()) - 1;
+    for (const auto& [step, count] : secondSteps) {
+        EXPECT_LE(step, 1) << count << " pairs at step " << step
+                           << ": the accurate cast of this small view meets 33 ms, and s1p1w is exact";
+    }
+    EXPECT_EQ(secondSteps.count(cheapest), 0u);
 }
 
 }  // namespace

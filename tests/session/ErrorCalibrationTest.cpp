@@ -152,10 +152,21 @@ TEST(ErrorCalibration, RefinedKnotAndCulledStepsAreKindsOfTheirOwn) {
     c.observe(at("s2p1"), 2 * ladderError("s2p1"));
     EXPECT_NEAR(error(c, "s4p4"), 2 * ladderError("s4p4"), 1e-9);
     EXPECT_NEAR(error(c, "s1p2"), 2 * ladderError("s1p2"), 1e-9);
-    // A lossy encoding's measured loss at step 0 is what the culled step loses too.
+    // A lossy encoding's measured loss at one exact step is what the other one loses too.
+    ErrorCalibration culledFirst = c;
     c.observe(0, 1.4);
     EXPECT_EQ(error(c, "s1p1w", true), 1.4);
     EXPECT_EQ(error(c, "s1p1w", false), 0.0);
+    culledFirst.observe(at("s1p1w"), 1.3);
+    EXPECT_EQ(culledFirst.errors(l, true).at(0), 1.3);
+    EXPECT_EQ(culledFirst.errors(l, false).at(0), 0.0);
+    // The ladder's errors are of raw pairs: in a lossy encoding no unmeasured step reports less
+    // than the exact steps' measured loss.
+    ErrorCalibration jpeg;
+    jpeg.observe(0, 2.4);
+    EXPECT_EQ(error(jpeg, "s4r16k", true), 2.4);
+    EXPECT_EQ(error(jpeg, "s4p4", true), ladderError("s4p4"));
+    EXPECT_EQ(error(jpeg, "s4r16k", false), ladderError("s4r16k"));
     for (int i = 0; i < ErrorCalibration::IDLE_SAMPLES_PER_KIND; ++i) {
         c.observe(at("s4r4"), ladderError("s4r4"));
     }

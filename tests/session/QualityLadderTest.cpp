@@ -204,9 +204,17 @@ TEST(QualityLadder, OnlyTheCpuLadderHasTheCpuOnlySettings) {
             EXPECT_NE(q.pick(cpu, {accurateMs * 0.5, budget}), *s2p1) << budget;
         }
     }
-    // Window culling is exact: its step's error is the accurate step's.
     const auto s1p1w = cpu.find(*render::parseName("s1p1w"));
     ASSERT_TRUE(s1p1w);
+    // Where the accurate step meets the time, the exact s1p1w does too, for less; a refined step
+    // reported below a lossy encoding's loss is not "as accurate" (its bench error is not 0).
+    InteractiveQuality fast;
+    fast.observe(cpu, 0, 5.0);
+    EXPECT_EQ(fast.pick(cpu, {33.0, std::nullopt}), *s1p1w);
+    std::vector<double> lossy(cpu.steps().size(), 2.4);
+    lossy[static_cast<std::size_t>(*cpu.find(*render::parseName("s4r16k")))] = 1.7;
+    EXPECT_EQ(fast.pick(cpu, {33.0, std::nullopt}, lossy), *s1p1w);
+    // Window culling is exact: its step's error is the accurate step's.
     EXPECT_EQ(cpu.steps()[static_cast<std::size_t>(*s1p1w)].meanErrorCounts, 0.0);
 }
 
