@@ -159,15 +159,14 @@ int InteractiveQuality::pick(const QualityLadder& ladder, const Target& target,
     for (int i = 0; i < n; ++i) {
         if (withinBudget(i) &&
             mAccurateMs * steps[static_cast<std::size_t>(i)].relativeCost <= *target.frameMs) {
-            // Of the steps as accurate as this one, the cheapest: the cpu's window-culled s1p1w is
-            // exact, so where the accurate step meets the time it does too, for less.
+            // Of the steps as accurate as this one, by the bench and on this volume, the cheapest:
+            // the cpu's window-culled s1p1w is exact, so where the accurate step meets the time it
+            // does too, for less.
+            auto at = [&](int k) -> const LadderStep& { return steps[static_cast<std::size_t>(k)]; };
             int best = i;
-            // Equally accurate by the bench and on this volume.
-            const auto& at = [&](int k) -> const LadderStep& { return steps[static_cast<std::size_t>(k)]; };
             for (int j = i + 1;
                  j < n && at(j).meanErrorCounts <= at(i).meanErrorCounts && errorOf(j) <= errorOf(i); ++j) {
-                if (steps[static_cast<std::size_t>(j)].relativeCost <
-                    steps[static_cast<std::size_t>(best)].relativeCost) {
+                if (at(j).relativeCost < at(best).relativeCost) {
                     best = j;
                 }
             }

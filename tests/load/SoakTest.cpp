@@ -38,7 +38,19 @@ TEST(Soak, AMinuteOfEverythingAtOnceIsClean) {
     const std::string maxSlopeMbPerHour = "240";
     const std::string warmupS = "-1";  // the runner's default: a quarter of the run, at least 10 s
 #endif
-    ServerProcess server({"--volume", "phantom:128x128x64", "--backend", "cpu"});
+    ServerProcess::Options options;
+#if defined(__SANITIZE_ADDRESS__)
+    // ASan keeps freed blocks in a quarantine of 256 MB by default, so the server's RSS climbs until
+    // that is full whatever the code does: on a clean run the ladder's extra idle calibrations (24
+    // renders a volume instead of 9) moved the climb past the warm-up (+36 MB after it, the bound
+    // 16.7). A 16 MB quarantine still catches a use after free of a recent block, and RSS then
+    // reads the program's own memory; LeakSanitizer finds the leaks.
+    const char* asan = std::getenv("ASAN_OPTIONS");
+    options.environment.emplace_back(
+        "ASAN_OPTIONS",
+        std::string(asan != nullptr && *asan != 0 ? std::string(asan) + ":" : "") + "quarantine_size_mb=16");
+#endif
+    ServerProcess server({"--volume", "phantom:128x128x64", "--backend", "cpu"}, options);
     ASSERT_NE(server.port(), 0);
     const auto dir = std::filesystem::temp_directory_path() / ("slabcast-soak-" + std::to_string(::getpid()));
     std::filesystem::create_directories(dir);
