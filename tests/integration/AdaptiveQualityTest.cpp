@@ -7,8 +7,12 @@
 // measures itself from the two pairs it received.
 #include <gtest/gtest.h>
 
+#include <unistd.h>
+
 #include <chrono>
 #include <cmath>
+#include <filesystem>
+#include <fstream>
 #include <thread>
 
 #include "IntegrationSupport.hpp"
@@ -604,6 +608,41 @@ TEST(AdaptiveQuality, TheLadderIsTheServingBackends) {
                 << step.at("setting");
         }
     }
+}
+
+// A --quality-ladder file holds every backend's rows: the server serves the rows of the backend
+// that serves, for auto the one the probe chose.
+TEST(AdaptiveQuality, ALadderFileGivesTheServingBackendItsOwnRows) {
+    const std::filesystem::path file = std::filesystem::temp_directory_path() /
+                                       ("slabcast-two-ladders-" + std::to_string(::getpid()) + ".json");
+    const auto row = [](const char* variant, int scale, int planeStep, double speedup, double mean) {
+        return json{{"variant", variant},
+                    {"encoding", "raw"},
+                    {"bits", 8},
+                    {"scale", scale},
+                    {"plane_step", planeStep},
+                    {"on_front", true},
+                    {"speedup", speedup},
+                    {"error", {{"mean_abs_counts", mean}, {"max_counts", 10 * mean}, {"psnr_db", 40.0}}}};
+    };
+    std::ofstream(file) << json{{"settings",
+                                 {row("cpu", 1, 1, 1, 0), row("cpu", 1, 3, 2.5, 2.0), row("gl", 1, 1, 1, 0),
+                                  row("gl", 2, 3, 6, 3.0)}}}
+                               .dump();
+    for (const std::string backend : {"gl", "auto"}) {
+        ServerProcess server({"--volume", SMALL_PHANTOM, "--backend", backend, "--no-idle-calibration",
+                              "--quality-ladder", file.string()});
+        ASSERT_GT(server.port(), 0) << backend;
+        auto client = TestClient::connect(server.port());
+        ASSERT_TRUE(client);
+        auto hello = client->nextJson();
+        ASSERT_TRUE(hello);
+        const bool cpu = hello->at("backend").get<std::string>().rfind("cpu", 0) == 0;
+        const json& ladder = hello->at("quality_ladder");
+        ASSERT_EQ(ladder.size(), 2u) << ladder.dump();
+        EXPECT_EQ(ladder[1].at("setting"), cpu ? "s1p3" : "s2p3") << backend << ": " << ladder.dump();
+    }
+    std::filesystem::remove(file);
 }
 
 }  // namespace
