@@ -180,7 +180,10 @@ TEST(NginxRouting, EachVolumeOnOneBackendAndClientsSurviveABackendKill) {
         }
         return pairs;
     };
-    const auto streamDeadline = Clock::now() + 20s;
+    // At most 3 s of it, though: the load runs 8 s from its start, and a kill after its clients
+    // have finished finds no session to move. Under ASan on a loaded machine 150 pairs once took
+    // longer than the whole run, and the test failed with every session gone, not moved.
+    const auto streamDeadline = Clock::now() + 3s;
     while (streamed() < 150 && Clock::now() < streamDeadline) {
         std::this_thread::sleep_for(50ms);  // polling a state, bounded by the deadline
     }
