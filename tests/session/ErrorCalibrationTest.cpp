@@ -117,7 +117,7 @@ TEST(ErrorCalibration, EachKnobHasItsOwnFactor) {
     e = c.errors(l);
     EXPECT_NEAR(e[at(4, 4)], 5.0 * 1.3, 1e-9);
     EXPECT_NEAR(e[at(1, 4)], 2.5 * 1.76, 1e-9);  // unchanged: it moves the plane step only
-    // A knob with nothing of its own measured takes every measured step's factor.
+    // A knob with nothing of its own measured takes the factor of every measured scale or plane-step step.
     ErrorCalibration scaleOnly;
     scaleOnly.observe(static_cast<int>(at(2, 1)), 2.74);
     scaleOnly.observe(static_cast<int>(at(2, 2)), 3.9);
