@@ -132,8 +132,19 @@ std::vector<PairSetting> settingsFor(bool primary, bool refines) {
     }
     out.push_back({render::QualitySetting{1, 1}, proto::Encoding::Raw, 0, 16});
     if (refines) {
-        for (render::QualitySetting q :
-             {render::QualitySetting{2, 1, 4}, {2, 1, 8}, {2, 1, 16}, {4, 1, 8}, {4, 1, 4}, {2, 2, 8}}) {
+        // Scale 4 refined from 4 to 48 counts: the mip front between the exact steps and the knots'
+        // (s4r16 .. s4r48 made s1p2, s2r8p2 and s1p1k off the front: as fast or faster, at 36 to 42 dB
+        // against 33 to 35).
+        for (render::QualitySetting q : {render::QualitySetting{2, 1, 4},
+                                         {2, 1, 8},
+                                         {2, 1, 16},
+                                         {4, 1, 4},
+                                         {4, 1, 8},
+                                         {4, 1, 16},
+                                         {4, 1, 24},
+                                         {4, 1, 32},
+                                         {4, 1, 48},
+                                         {2, 2, 8}}) {
             out.push_back({q});
         }
         // Slice knots, alone and with refinement and scale.

@@ -496,9 +496,9 @@ TEST(AdaptiveQuality, WindowCulledInteractivePairsEqualTheFinalPairs) {
 }
 
 // Idle calibration: after the open's final pair the idle worker measures the ladder's most accurate
-// step that can be off (s4r4, step 2 of the cpu ladder: step 1, window culling alone, is exact and
-// never measured) though no session was shown one. The first s4r4 pairs a session then gets report
-// that measurement, and it is within 20 % of the client's own measurement of its last s4r4 pair
+// step that can be off (s2r4, step 2 of the cpu ladder: step 1, window culling alone, is exact and
+// never measured) though no session was shown one. The first s2r4 pairs a session then gets report
+// that measurement, and it is within 20 % of the client's own measurement of its last s2r4 pair
 // against the final of the same view (the bar; here the drag ends on the view the
 // calibration measured, so they agree closely).
 TEST(AdaptiveQuality, IdleCalibrationMeasuresAKindOfStepNoPairShowed) {
@@ -511,29 +511,29 @@ TEST(AdaptiveQuality, IdleCalibrationMeasuresAKindOfStepNoPairShowed) {
     const json ladder = hello->at("quality_ladder");
     ASSERT_GE(ladder.size(), 3u);
     ASSERT_EQ(ladder[1].at("setting"), "s1p1w");
-    ASSERT_EQ(ladder[2].at("setting"), "s4r4");
+    ASSERT_EQ(ladder[2].at("setting"), "s2r4");
     client->sendJson({{"type", "settings"}, {"encoding", "raw"}, {"interactive_encoding", "raw"}});
     client->sendJson({{"type", "open"}, {"volume", SMALL_PHANTOM_ID}, {"view", WIDE_VIEW}});
     ASSERT_TRUE(waitFinal(*client, 0));
-    const std::string s4r4 = "{setting=\"s4r4\",volume=\"" + std::string(SMALL_PHANTOM_ID) + "\"} ";
+    const std::string s2r4 = "{setting=\"s2r4\",volume=\"" + std::string(SMALL_PHANTOM_ID) + "\"} ";
     double calibrated = -1;
     for (int i = 0; i < 100 && calibrated < 0; ++i) {
         const auto metrics = httpGet(server.port(), "/metrics").body;
-        const auto count = metrics.find("slabcast_quality_setting_error_measurements" + s4r4);
-        if (count != std::string::npos && std::stoi(metrics.substr(count + s4r4.size() + 43)) > 0) {
+        const auto count = metrics.find("slabcast_quality_setting_error_measurements" + s2r4);
+        if (count != std::string::npos && std::stoi(metrics.substr(count + s2r4.size() + 43)) > 0) {
             EXPECT_EQ(metrics.find("slabcast_idle_calibrations_total 0"), std::string::npos);
-            const auto at = metrics.find("slabcast_quality_setting_error_counts" + s4r4);
+            const auto at = metrics.find("slabcast_quality_setting_error_counts" + s2r4);
             ASSERT_NE(at, std::string::npos);
-            calibrated = std::stod(metrics.substr(at + s4r4.size() + 37));
+            calibrated = std::stod(metrics.substr(at + s2r4.size() + 37));
         } else {
             std::this_thread::sleep_for(50ms);
         }
     }
-    ASSERT_GE(calibrated, 0.0) << "no idle calibration of s4r4 after the open's final";
+    ASSERT_GE(calibrated, 0.0) << "no idle calibration of s2r4 after the open's final";
     EXPECT_GT(calibrated, 0.0);
 
-    // Fixed s4r4 interactive pairs; a drag that ends on the opened view.
-    client->sendJson({{"type", "settings"}, {"interactive_scale", 4}, {"interactive_refine_counts", 4}});
+    // Fixed s2r4 interactive pairs; a drag that ends on the opened view.
+    client->sendJson({{"type", "settings"}, {"interactive_scale", 2}, {"interactive_refine_counts", 4}});
     const int views = 6;
     for (int i = 1; i <= views; ++i) {
         const double centre = i == views ? 0.0 : -6.0 + i;
@@ -556,8 +556,8 @@ TEST(AdaptiveQuality, IdleCalibrationMeasuresAKindOfStepNoPairShowed) {
             }
             continue;
         }
-        ASSERT_EQ(pair->header.setting, 2) << "a fixed s4r4 pair is step 2";
-        // Every s4r4 pair reports the idle measurement: none was shown before this drag's final.
+        ASSERT_EQ(pair->header.setting, 2) << "a fixed s2r4 pair is step 2";
+        // Every s2r4 pair reports the idle measurement: none was shown before this drag's final.
         EXPECT_NEAR(pair->header.errorCentiCounts, std::round(100 * calibrated), 1.0);
         ++reportedPairs;
         lastInteractive = std::move(pair);

@@ -137,21 +137,27 @@ TEST(ErrorCalibration, RefinedKnotAndCulledStepsAreKindsOfTheirOwn) {
         return c.errors(l, lossy).at(static_cast<std::size_t>(at(name)));
     };
     ErrorCalibration c;
-    EXPECT_EQ(c.nextToMeasure(l), at("s4r4")) << "s1p1w, step 1, is exact: the first to measure is s4r4";
+    EXPECT_EQ(c.nextToMeasure(l), at("s2r4")) << "s1p1w, step 1, is exact: the first to measure is s2r4";
     c.observe(at("s4r4"), 3 * ladderError("s4r4"));
-    EXPECT_NEAR(error(c, "s4r8"), 3 * ladderError("s4r8"), 1e-9);  // refined too
-    EXPECT_EQ(error(c, "s1p1k"), ladderError("s1p1k")) << "knots do not take refinement's factor";
+    EXPECT_NEAR(error(c, "s2r4"), 3 * ladderError("s2r4"), 1e-9);  // refined too, at either scale
+    EXPECT_NEAR(error(c, "s4r48"), 3 * ladderError("s4r48"), 1e-9);
+    EXPECT_EQ(error(c, "s2p1k"), ladderError("s2p1k")) << "knots do not take refinement's factor";
     EXPECT_EQ(error(c, "s4p4"), ladderError("s4p4")) << "nor does a scale and plane-step step";
     EXPECT_EQ(error(c, "s1p1w"), 0.0);
-    // A knot step (knots alone) measured: knots and refinement together take both kinds' factors.
-    c.observe(at("s1p1k"), 0.5 * ladderError("s1p1k"));
+    // Refinement with knots, nothing of its kind measured: the factors of its knobs alone, of which
+    // only refinement's is measured.
+    EXPECT_NEAR(error(c, "s4r8k"), 3 * ladderError("s4r8k"), 1e-9);
+    // Its own kind measured: that, for both of its steps.
+    c.observe(at("s4r8k"), 0.5 * ladderError("s4r8k"));
+    EXPECT_NEAR(error(c, "s4r16k"), 0.5 * ladderError("s4r16k"), 1e-9);
     EXPECT_NEAR(error(c, "s4r8"), 3 * ladderError("s4r8"), 1e-9);
-    EXPECT_NEAR(error(c, "s4r8k"), std::sqrt(3 * 0.5) * ladderError("s4r8k"), 1e-9);
-    EXPECT_NEAR(error(c, "s2p1k"), 0.5 * ladderError("s2p1k"), 1e-9) << "knots at half size: knots' factor";
-    // The scale and plane-step steps scale each other, as on the plain ladder.
+    EXPECT_EQ(error(c, "s2p1k"), ladderError("s2p1k")) << "knots at half size: no knob of its own measured";
+    // The scale and plane-step steps scale each other, as on the plain ladder; knots at half size
+    // then take the scale's factor (the knots' own is not measured alone).
     c.observe(at("s2p1"), 2 * ladderError("s2p1"));
     EXPECT_NEAR(error(c, "s4p4"), 2 * ladderError("s4p4"), 1e-9);
-    EXPECT_NEAR(error(c, "s1p2"), 2 * ladderError("s1p2"), 1e-9);
+    EXPECT_NEAR(error(c, "s2p3"), 2 * ladderError("s2p3"), 1e-9);
+    EXPECT_NEAR(error(c, "s2p1k"), 2 * ladderError("s2p1k"), 1e-9);
     // A lossy encoding's measured loss at one exact step is what the other one loses too.
     ErrorCalibration culledFirst = c;
     c.observe(0, 1.4);
@@ -170,7 +176,7 @@ TEST(ErrorCalibration, RefinedKnotAndCulledStepsAreKindsOfTheirOwn) {
     for (int i = 0; i < ErrorCalibration::IDLE_SAMPLES_PER_KIND; ++i) {
         c.observe(at("s4r4"), ladderError("s4r4"));
     }
-    EXPECT_NE(c.nextToMeasure(l), at("s4r4"));
+    EXPECT_NE(c.nextToMeasure(l), at("s2r4"));
     EXPECT_NE(c.nextToMeasure(l), at("s4r8")) << "s4r8 is the kind s4r4 measured";
     EXPECT_NE(c.nextToMeasure(l), at("s1p1w"));
 }

@@ -26,6 +26,20 @@
 // binary, tiles then rows in back-to-back bench runs). The flagged cells of a tile row lie apart,
 // so few chunks' boxes were compact, and working out a box per chunk and plane cost what the
 // samples saved.
+//
+// The flagging is near the best a rule on cells can do; the costs are what stop it. Measured on the
+// accurate renders themselves (left eyes of the bench's 12 mip views, the s4 grid taken from their
+// own pixels, so each cell's interpolation error is known, and cells cast in order of their mean
+// squared error): 40 dB needs 0.14 of the pixels cast (0.125: 38.7 dB, 0.15: 41.2 dB); the spread
+// rule casts 0.20 at 16 counts for 41.7 dB in the same computation. (Choosing single pixels, were
+// that possible, would need 0.10 for 40.6 dB.) With 0.14 of the rays at a dense ray's cost and the
+// grid at its 1/16 share, s4r16 would run at 4 to 5 times the accurate pair; it runs at 1.9 (mip,
+// 41.9 dB), because the grid costs 0.18 of the pair (mip at N = 45 straight; every coarse row builds
+// its planes' whole rows for a quarter of their pixels) and a flagged ray 1.85 dense ones (22
+// against 12 ns there: a packed row too builds whole plane rows, for its 0.23 of the pixels, and
+// the build is 0.6 of its cost). Building a packed row's planes only over the 16-voxel blocks its
+// lanes read (0.63 of them) was tried: marking the blocks on every pass cost more than the build
+// saved (s4r16 at 5.0 to 5.1 ms against 4.1 to 4.3, one probe, the two binaries alternated).
 
 #include <cstdint>
 #include <span>
