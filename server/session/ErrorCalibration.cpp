@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <iterator>
 
 #include "quality/ImageError.hpp"
 
@@ -18,6 +19,7 @@ namespace {
 // it loses, and window culling alone (kind 0) loses only what the accurate step loses.
 constexpr int KNOB_KINDS = 16;
 constexpr int PLAIN_KNOBS = 1 | 2;  // the scale and the plane step, which every backend has
+constexpr int REFINE_KNOB = 4;
 int knobsMoved(const render::QualitySetting& s) {
     return (s.scale != 1 && !s.refines() ? 1 : 0) | (s.planeStep != 1 ? 2 : 0) | (s.refines() ? 4 : 0) |
            (s.slicePlanes ? 8 : 0);
@@ -120,6 +122,37 @@ std::vector<double> ErrorCalibration::errors(const QualityLadder& ladder, bool l
             exactLoss = measured(static_cast<int>(i));
         }
     }
+    // A refined kind's steps differ by their threshold (and grid), one knob that orders them by
+    // error, and the factor moves along it: on a slab-scroll drag of the phantom s2r4 measured 2.6
+    // times its ladder error, s4r8 1.9, s4r16 1.7 and s4r48 1.5, so one factor for the kind (their
+    // geometric mean) put s4r16 .. s4r48 34 to 48 % high. An unmeasured refined step takes the
+    // factor interpolated in log ladder error between the measured steps of its kind on either
+    // side of it (log-linear), or the nearest one's beyond them.
+    auto alongThreshold = [&](std::size_t step, int knobs) -> std::optional<double> {
+        const double at = steps[step].meanErrorCounts;
+        std::optional<std::pair<double, double>> below, above;  // (ladder error, factor), nearest
+        for (std::size_t j = 1; j < steps.size(); ++j) {
+            const auto m = measured(static_cast<int>(j));
+            const double ladderError = steps[j].meanErrorCounts;
+            if (j == step || !m || !(*m > 0) || !(ladderError > 0) || knobsMoved(steps[j].setting) != knobs) {
+                continue;
+            }
+            if (ladderError <= at && (!below || ladderError > below->first)) {
+                below = std::pair(ladderError, *m / ladderError);
+            }
+            if (ladderError >= at && (!above || ladderError < above->first)) {
+                above = std::pair(ladderError, *m / ladderError);
+            }
+        }
+        if (!below || !above) {
+            return below ? std::optional(below->second) : above ? std::optional(above->second) : std::nullopt;
+        }
+        if (above->first <= below->first || !(at > 0)) {
+            return below->second;
+        }
+        const double t = std::log(at / below->first) / std::log(above->first / below->first);
+        return std::exp(std::log(below->second) + t * (std::log(above->second) - std::log(below->second)));
+    };
     std::vector<double> out;
     out.reserve(steps.size());
     out.push_back(lossyEncoding ? exactLoss.value_or(0.0) : 0.0);
@@ -131,9 +164,10 @@ std::vector<double> ErrorCalibration::errors(const QualityLadder& ladder, bool l
         } else if (knobs == 0) {
             out.push_back(out[0]);  // window culling alone: exact, so the encoding's loss only
         } else {
+            const auto refined = (knobs & REFINE_KNOB) != 0 ? alongThreshold(i, knobs) : std::nullopt;
             // The ladder's errors are of raw pairs: in a lossy encoding a step loses at least what
             // the encoding loses on an exact one.
-            out.push_back(std::max(factor(knobs) * steps[i].meanErrorCounts, out[0]));
+            out.push_back(std::max(refined.value_or(factor(knobs)) * steps[i].meanErrorCounts, out[0]));
         }
     }
     return out;
@@ -163,15 +197,33 @@ proto::Result<PairError> shownPairError(const payload::StereoPair& interactive,
 
 std::optional<int> ErrorCalibration::nextToMeasure(const QualityLadder& ladder) const {
     const auto& steps = ladder.steps();
-    int kindSamples[KNOB_KINDS] = {};  // by knobsMoved
+    // Per kind (knobsMoved): its first step, and for a refined kind of two steps or more its last
+    // (least accurate), measured on its own so that the kind's factor is interpolated between both
+    // ends (errors()), not carried from one; the kind's other measurements count for its first.
+    int first[KNOB_KINDS], farEnd[KNOB_KINDS], kindSamples[KNOB_KINDS] = {};
+    std::fill(std::begin(first), std::end(first), -1);
+    std::fill(std::begin(farEnd), std::end(farEnd), -1);
     for (std::size_t i = 1; i < steps.size(); ++i) {
-        kindSamples[knobsMoved(steps[i].setting)] += samples(static_cast<int>(i));
+        const int kind = knobsMoved(steps[i].setting);
+        first[kind] = first[kind] < 0 ? static_cast<int>(i) : first[kind];
+        if ((kind & REFINE_KNOB) != 0 && first[kind] != static_cast<int>(i)) {
+            farEnd[kind] = static_cast<int>(i);
+        }
     }
     for (std::size_t i = 1; i < steps.size(); ++i) {
-        const int step = static_cast<int>(i);
         const int kind = knobsMoved(steps[i].setting);
-        if (kind != 0 && kindSamples[kind] < IDLE_SAMPLES_PER_KIND && saturated(step) < MAX_SATURATED_TRIES) {
-            return step;
+        kindSamples[kind] += farEnd[kind] == static_cast<int>(i) ? 0 : samples(static_cast<int>(i));
+    }
+    // In rounds, so that every kind (and far end) has one measurement before any has two: a reader's
+    // first pauses are few.
+    for (int round = 1; round <= IDLE_SAMPLES_PER_KIND; ++round) {
+        for (std::size_t i = 1; i < steps.size(); ++i) {
+            const int step = static_cast<int>(i);
+            const int kind = knobsMoved(steps[i].setting);
+            const int have = farEnd[kind] == step ? samples(step) : kindSamples[kind];
+            if (kind != 0 && have < round && saturated(step) < MAX_SATURATED_TRIES) {
+                return step;
+            }
         }
     }
     return std::nullopt;

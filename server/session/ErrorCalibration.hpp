@@ -24,7 +24,10 @@
 //   slice-knot step keeps the ladder's error. The knobs move differently with the content (on the
 //   phantom's lung-window drags s1p2 was 1.76 times its ladder error where s2p1 was 1.37), so one
 //   factor for all was 28 % low for s1p2; refinement's factor (2.4 on a slab-scroll drag) put a
-//   slice-knot step 3.4 times high.
+//   slice-knot step 3.4 times high. Within a refined kind the factor moves with the threshold
+//   (2.6 for s2r4 down to 1.5 for s4r48 on one drag), so a refined step takes the factor
+//   interpolated in log ladder error between its kind's measured steps on either side of it, or
+//   the nearest one's beyond them.
 // - Window culling is exact: a culled step loses what the same step without it loses, and culling
 //   alone (s1p1w) what step 0 loses; in a lossy encoding either exact step's measured loss stands
 //   for both, and no unmeasured step reports less than it (the ladder's errors are of raw pairs).
@@ -72,9 +75,12 @@ class ErrorCalibration {
     // The step an idle worker should measure next (RenderService's idle calibration): the most
     // accurate step (from 1) of a kind of step (the set of knobs it moves, as above) whose steps
     // have fewer than IDLE_SAMPLES_PER_KIND measurements in all, so that every kind is scaled from
-    // its own kind, and from more than one view; a step whose measurements came at saturating
-    // windows MAX_SATURATED_TRIES times is passed over, and so is window culling alone, which is
-    // exact. None when every kind the ladder has is measured that often.
+    // its own kind, and from more than one view; and the least accurate step of each refined kind,
+    // until it has that many of its own, so that its kind's factor is interpolated between both
+    // ends. In rounds: every kind and far end gets one measurement before any gets two. A step
+    // whose measurements came at saturating windows MAX_SATURATED_TRIES times is passed over, and
+    // so is window culling alone, which is exact. None when every kind the ladder has is measured
+    // that often.
     std::optional<int> nextToMeasure(const QualityLadder& ladder) const;
     static constexpr int IDLE_SAMPLES_PER_KIND = 3;
     static constexpr int MAX_SATURATED_TRIES = 4;

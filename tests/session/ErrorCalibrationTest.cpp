@@ -181,6 +181,75 @@ TEST(ErrorCalibration, RefinedKnotAndCulledStepsAreKindsOfTheirOwn) {
     EXPECT_NE(c.nextToMeasure(l), at("s1p1w"));
 }
 
+// Within a refined kind the factor moves with the threshold: on one slab-scroll drag of the phantom
+// (server/app-bench/README.md) s2r4 measured 2.58 times its ladder error and s4r48 1.51 times, and
+// the steps between 2.2 to 1.5; one factor for the kind (the geometric mean of the measured ones)
+// put s4r16 .. s4r48 34 to 48 % high. A refined step takes the factor interpolated between the
+// measured steps on either side of it, and idle calibration measures both ends of each refined kind,
+// the far end in its first round.
+TEST(ErrorCalibration, ARefinedStepTakesItsKindsFactorAlongTheThreshold) {
+    const QualityLadder l = QualityLadder::builtIn("cpu");
+    auto at = [&](const char* name) { return *l.find(*render::parseName(name)); };
+    auto ladderError = [&](const char* name) {
+        return l.steps()[static_cast<std::size_t>(at(name))].meanErrorCounts;
+    };
+    auto factor = [&](const ErrorCalibration& c, const char* name) {
+        return c.errors(l).at(static_cast<std::size_t>(at(name))) / ladderError(name);
+    };
+    ErrorCalibration ends;
+    ends.observe(at("s2r4"), 2.58 * ladderError("s2r4"));
+    ends.observe(at("s4r48"), 1.51 * ladderError("s4r48"));
+    double previous = 2.58;
+    for (const char* between : {"s4r4", "s4r8", "s4r16", "s4r24", "s4r32"}) {
+        const double f = factor(ends, between);
+        EXPECT_LT(f, previous) << between;
+        EXPECT_GT(f, 1.51) << between;
+        previous = f;
+    }
+    // Log-linear in the ladder's error: s4r16 (0.541 on the ladder) between s2r4 (0.196) and
+    // s4r48 (1.201).
+    const double t = std::log(ladderError("s4r16") / ladderError("s2r4")) /
+                     std::log(ladderError("s4r48") / ladderError("s2r4"));
+    EXPECT_NEAR(factor(ends, "s4r16"), std::exp(std::log(2.58) + t * (std::log(1.51) - std::log(2.58))),
+                1e-9);
+    EXPECT_GT(factor(ends, "s4r4"), std::sqrt(2.58 * 1.51)) << "near s2r4, above the kind's mean";
+    EXPECT_LT(factor(ends, "s4r32"), std::sqrt(2.58 * 1.51)) << "near s4r48, below it";
+    // Refinement with knots is a kind of its own: with none of it measured, the single knobs'
+    // factors, as before (refinement's mean).
+    EXPECT_NEAR(factor(ends, "s4r8k"), std::sqrt(2.58 * 1.51), 1e-9);
+    // One measured step: the nearest, on either side.
+    ErrorCalibration one;
+    one.observe(at("s4r8"), 1.94 * ladderError("s4r8"));
+    EXPECT_NEAR(factor(one, "s2r4"), 1.94, 1e-9);
+    EXPECT_NEAR(factor(one, "s4r48"), 1.94, 1e-9);
+
+    // The idle worker's order: each kind's most accurate step, then the far end of each refined kind.
+    ErrorCalibration idle;
+    std::vector<int> order;
+    for (int i = 0; i < 100; ++i) {
+        const auto next = idle.nextToMeasure(l);
+        if (!next) {
+            break;
+        }
+        order.push_back(*next);
+        idle.observe(*next, l.steps()[static_cast<std::size_t>(*next)].meanErrorCounts);
+    }
+    ASSERT_FALSE(order.empty());
+    EXPECT_EQ(order.front(), at("s2r4"));
+    EXPECT_FALSE(idle.nextToMeasure(l)) << "every kind and far end measured";
+    for (const char* measuredStep : {"s2r4", "s4r48", "s2r8k", "s4r16k", "s2p1", "s2p2"}) {
+        EXPECT_EQ(idle.samples(at(measuredStep)), ErrorCalibration::IDLE_SAMPLES_PER_KIND) << measuredStep;
+    }
+    for (const char* between : {"s1p1w", "s4r4", "s4r16", "s4r8k", "s4p4"}) {
+        EXPECT_EQ(idle.samples(at(between)), 0) << between;
+    }
+    // In rounds: the seven (five kinds, two far ends) each once before any twice, in ladder order.
+    ASSERT_GE(order.size(), 7u);
+    const std::vector<int> round(order.begin(), order.begin() + 7);
+    EXPECT_EQ(round, (std::vector<int>{at("s2r4"), at("s4r48"), at("s2r8k"), at("s4r16k"), at("s2p1"),
+                                       at("s2p2"), at("s2p1k")}));
+}
+
 // A window that maps nearly every pixel to black or white hides the error (CT5N: 0.11 counts
 // measured at a saturating window against 1.12 at the next drag's).
 TEST(ErrorCalibration, AMeasurementAtASaturatingWindowDoesNotReplaceAGoodOne) {
