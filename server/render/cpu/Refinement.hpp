@@ -33,7 +33,7 @@
 // squared error): 40 dB needs 0.14 of the pixels cast (0.125: 38.7 dB, 0.15: 41.2 dB); the spread
 // rule casts 0.20 at 16 counts for 41.7 dB in the same computation. (Choosing single pixels, were
 // that possible, would need 0.10 for 40.6 dB.) With 0.14 of the rays at a dense ray's cost and the
-// grid at its 1/16 share, s4r16 would run at 4 to 5 times the accurate pair; it runs at 1.9 (mip,
+// grid at its 1/16 share, s4r16 would run at 4 to 5 times the accurate pair; it runs at 2.0 (mip,
 // 41.9 dB), because the grid costs 0.18 of the pair (mip at N = 45 straight; every coarse row builds
 // its planes' whole rows for a quarter of their pixels) and a flagged ray 1.85 dense ones (22
 // against 12 ns there: a packed row too builds whole plane rows, for its 0.23 of the pixels, and
