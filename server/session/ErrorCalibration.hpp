@@ -35,7 +35,8 @@
 //   interactive pairs are measured like the others', and errors(ladder, true) reports that.
 // With nothing measured, the ladder's error.
 //
-// Not thread-safe: RenderService holds one per volume under its mutex.
+// Not thread-safe: RenderService holds one per volume and interactive encoding (lossless, or a JPEG
+// quality: a JPEG'd pair's error holds the encoding's loss) under its mutex.
 
 #include <optional>
 #include <span>

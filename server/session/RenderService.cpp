@@ -466,7 +466,9 @@ std::vector<RenderService::Job> RenderService::pickJobs(Worker& w, Clock::time_p
                                            s.interactiveWindowCull};
             // A lossy interactive encoding makes even the accurate step's interactive pairs inexact.
             const bool lossy = !proto::encodingIsLossless(s.interactiveEncoding);
-            const std::vector<double> errors = mCalibration[slot.request.volumeIndex].errors(mLadder, lossy);
+            const std::vector<double> errors =
+                mCalibration[calibrationKey(slot.request.volumeIndex, s.interactiveEncoding, s.jpegQuality)]
+                    .errors(mLadder, lossy);
             if (target.any()) {
                 // A session that has measured nothing starts from what the volume's other sessions
                 // measured: one whose renders all re-window cached projections measures nothing.
@@ -645,14 +647,15 @@ void RenderService::renderLoop(Worker& w) {
         if (jobs.empty() && w.idleCalibration) {
             IdleCalibration c = std::move(*w.idleCalibration);
             w.idleCalibration.reset();
-            const std::optional<int> step = mCalibration[c.volumeIndex].nextToMeasure(mLadder);
+            const CalibrationKey key = calibrationKey(c.volumeIndex, c.encoding, c.jpegQuality);
+            const std::optional<int> step = mCalibration[key].nextToMeasure(mLadder);
             if (step) {
                 lock.unlock();
                 const std::optional<PairError> e = measureIdle(w, c, *step);
                 lock.lock();
                 if (e) {
                     mMetrics.idleCalibrations++;
-                    observeError(c.volumeIndex, *step, *e);
+                    observeError(key, *step, *e);
                 }
             }
             continue;
@@ -788,15 +791,26 @@ uint16_t RenderService::reportedCentiCounts(const Job& job) {
                               : static_cast<uint16_t>(std::min(65534.0, std::round(100 * job.errorCounts)));
 }
 
-void RenderService::observeError(int volumeIndex, int step, const PairError& error) {
-    ErrorCalibration& calibration = mCalibration[volumeIndex];
+RenderService::CalibrationKey RenderService::calibrationKey(int volumeIndex,
+                                                            proto::Encoding interactiveEncoding,
+                                                            int jpegQuality) {
+    return {volumeIndex,
+            proto::encodingIsLossless(interactiveEncoding) ? 0 : std::clamp(jpegQuality, 1, 100)};
+}
+
+std::string RenderService::CalibrationKey::label() const {
+    return loss == 0 ? "lossless" : "jpeg" + std::to_string(loss);
+}
+
+void RenderService::observeError(const CalibrationKey& key, int step, const PairError& error) {
+    ErrorCalibration& calibration = mCalibration[key];
     calibration.observe(step, error);
     std::vector<int> measurements;
     for (std::size_t i = 0; i < mLadder.steps().size(); ++i) {
         measurements.push_back(calibration.samples(static_cast<int>(i)));
     }
-    mMetrics.setVolumeErrors(mCatalog.entries().at(static_cast<std::size_t>(volumeIndex)).id,
-                             calibration.errors(mLadder, true), std::move(measurements));
+    mMetrics.setVolumeErrors(mCatalog.entries().at(static_cast<std::size_t>(key.volumeIndex)).id, key.label(),
+                             calibration.errors(mLadder, key.loss != 0), std::move(measurements));
 }
 
 std::optional<PairError> RenderService::measureIdle(Worker& w, const IdleCalibration& c, int step) {
@@ -866,7 +880,8 @@ void RenderService::encodeLoop(Worker& w) {
         notifyRenderers();
         lock.unlock();
 
-        std::vector<std::pair<int, std::pair<int, PairError>>> calibrated;  // volume index, step, error
+        // The calibration (the volume, and what the shown pair's encoding lost), step and error.
+        std::vector<std::pair<CalibrationKey, std::pair<int, PairError>>> calibrated;
         for (const auto& [volumeIndex, shown] : toCalibrate) {
             const bool mono = work.jobs.front().effectiveView.stereo.parallaxDeg == 0;
             // Decoded as the client decodes it, once a drag (here, not for every interactive pair).
@@ -882,7 +897,7 @@ void RenderService::encodeLoop(Worker& w) {
             }
             const payload::StereoPair shownImages{std::move(*left), std::move(*right)};
             if (auto e = shownPairError(shownImages, *work.images, mono)) {
-                calibrated.push_back({volumeIndex, {shown.step, *e}});
+                calibrated.push_back({calibrationKey(volumeIndex, h.encoding, h.quality), {shown.step, *e}});
             }
         }
         // A failed encoding fails only the sessions that wanted it (by encode key); a failed render
@@ -943,17 +958,19 @@ void RenderService::encodeLoop(Worker& w) {
         }
 
         lock.lock();
-        for (const auto& [volumeIndex, measurement] : calibrated) {
-            observeError(volumeIndex, measurement.first, measurement.second);
+        for (const auto& [key, measurement] : calibrated) {
+            observeError(key, measurement.first, measurement.second);
         }
         // The newest final pair, for an idle calibration while some kind of step is unmeasured.
         if (mOptions.idleCalibration && work.images && !work.failure) {
             for (const Job& job : work.jobs) {
+                const StreamSettings& s = job.request.settings;
                 if (job.quality != Quality::Final || job.request.volumeIndex < 0 ||
-                    !mCalibration[job.request.volumeIndex].nextToMeasure(mLadder)) {
+                    !mCalibration[calibrationKey(job.request.volumeIndex, s.interactiveEncoding,
+                                                 s.jpegQuality)]
+                         .nextToMeasure(mLadder)) {
                     continue;
                 }
-                const StreamSettings& s = job.request.settings;
                 w.idleCalibration = IdleCalibration{
                     job.request.volumeIndex, job.volume,
                     job.request.view,        s.interactiveEncoding,

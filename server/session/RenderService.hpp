@@ -245,6 +245,20 @@ class RenderService {
         std::shared_ptr<const payload::StereoPair> accurate;
     };
 
+    // Which calibration a measurement or a reported error belongs to: the volume, and what the
+    // interactive encoding loses (0: nothing, else the JPEG quality). A JPEG'd pair's error holds
+    // the encoding's loss (s4r4 on a phantom drag: 1.60 counts in JPEG 85, 0.61 raw), so one
+    // calibration for both made a raw session report the JPEG sessions' errors.
+    struct CalibrationKey {
+        int volumeIndex = -1;
+        int loss = 0;
+        auto operator<=>(const CalibrationKey&) const = default;
+        // "lossless", or "jpeg" and the quality: /metrics' encoding label.
+        std::string label() const;
+    };
+    static CalibrationKey calibrationKey(int volumeIndex, proto::Encoding interactiveEncoding,
+                                         int jpegQuality);
+
     struct Worker {
         int index = 0;
         WorkerMetrics* metrics = nullptr;
@@ -271,8 +285,9 @@ class RenderService {
     // Render thread: step's pair of the calibration's view, as the session would be shown it,
     // against the final pair; none if the render or its encoding failed.
     std::optional<PairError> measureIdle(Worker& w, const IdleCalibration& c, int step);
-    // Under mMutex: a measured error of step on the volume, and its metrics.
-    void observeError(int volumeIndex, int step, const PairError& error);
+    // Under mMutex: a measured error of step on the volume, in an interactive encoding that loses
+    // what key.loss says, and its metrics.
+    void observeError(const CalibrationKey& key, int step, const PairError& error);
     // Encodes, fills the sessions' outboxes and calls wake.
     void encodeLoop(Worker& w);
     // Under mMutex: the jobs of w's most overdue render key, or none; `wakeAt` gets the next time a
@@ -311,7 +326,7 @@ class RenderService {
     std::chrono::milliseconds mIdleFinal;
     // Set before the first render (start: options.chooseLadder), constant after.
     QualityLadder mLadder;
-    std::map<int, ErrorCalibration> mCalibration;  // per volume index, under mMutex
+    std::map<CalibrationKey, ErrorCalibration> mCalibration;  // under mMutex
     // Per volume index, under mMutex: the accurate cast's ms as the newest session to measure one
     // estimated it (InteractiveQuality::seed for sessions that have measured nothing).
     std::map<int, double> mAccurateMsByVolume;

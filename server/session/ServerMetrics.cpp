@@ -162,12 +162,12 @@ void ServerMetrics::writeWorkerMetrics(std::string& out) const {
     }
 }
 
-void ServerMetrics::setVolumeErrors(const std::string& volume, std::vector<double> stepErrors,
-                                    std::vector<int> measurements) {
+void ServerMetrics::setVolumeErrors(const std::string& volume, const std::string& encoding,
+                                    std::vector<double> stepErrors, std::vector<int> measurements) {
     std::lock_guard lock(mRendererMutex);
     stepErrors.resize(std::min(stepErrors.size(), MAX_LADDER_STEPS));
     measurements.resize(stepErrors.size());
-    mVolumeErrors[volume] = VolumeErrors{std::move(stepErrors), std::move(measurements)};
+    mVolumeErrors[{volume, encoding}] = VolumeErrors{std::move(stepErrors), std::move(measurements)};
 }
 
 void ServerMetrics::setQualityLadder(std::vector<std::pair<std::string, double>> namesAndErrors) {
@@ -218,18 +218,20 @@ std::string ServerMetrics::prometheusText() const {
             if (!mVolumeErrors.empty()) {
                 out +=
                     "# HELP slabcast_quality_setting_error_counts Each quality setting's mean absolute error "
-                    "as pair headers now report it on each volume: measured there against the accurate "
-                    "pair of the same view, or the ladder's error scaled by the measured ones (8-bit "
-                    "display counts; s1p1 is the interactive encoding's loss where that is lossy).\n"
+                    "as pair headers now report it on each volume, to sessions whose interactive encoding "
+                    "loses as `encoding` says: measured there against the accurate pair of the same view, "
+                    "or the ladder's error scaled by the measured ones (8-bit display counts; s1p1 is the "
+                    "interactive encoding's loss where that is lossy).\n"
                     "# TYPE slabcast_quality_setting_error_counts gauge\n";
                 std::string measurements =
                     "# HELP slabcast_quality_setting_error_measurements How many measurements on the "
                     "volume each setting's reported error rests on (0: the ladder's, scaled).\n"
                     "# TYPE slabcast_quality_setting_error_measurements gauge\n";
-                for (const auto& [volume, v] : mVolumeErrors) {
+                for (const auto& [key, v] : mVolumeErrors) {
                     for (std::size_t i = 0; i < v.errors.size() && i < mLadder.size(); ++i) {
                         const std::string labels = "{setting=\"" + labelValue(mLadder[i].first) +
-                                                   "\",volume=\"" + labelValue(volume) + "\"} ";
+                                                   "\",volume=\"" + labelValue(key.first) + "\",encoding=\"" +
+                                                   labelValue(key.second) + "\"} ";
                         out += "slabcast_quality_setting_error_counts" + labels + number(v.errors[i]) + "\n";
                         measurements += "slabcast_quality_setting_error_measurements" + labels +
                                         std::to_string(i < v.measurements.size() ? v.measurements[i] : 0) +

@@ -85,12 +85,13 @@ struct ServerMetrics {
     // The ladder's step names and measured mean errors, for slabcast_interactive_pairs_total{setting}
     // and slabcast_quality_setting_ladder_error_counts{setting}; set once at start-up.
     void setQualityLadder(std::vector<std::pair<std::string, double>> namesAndErrors);
-    // Each ladder step's error as the server now reports it on `volume` (a catalogue id): measured
-    // there, or the ladder's scaled by the measured ones (ErrorCalibration::errors), and how many
-    // measurements each rests on; for slabcast_quality_setting_error_counts{setting,volume}. Called
-    // whenever a measurement of the volume comes; steps past the ladder's are dropped.
-    void setVolumeErrors(const std::string& volume, std::vector<double> stepErrors,
-                         std::vector<int> measurements);
+    // Each ladder step's error as the server now reports it on `volume` (a catalogue id) to sessions
+    // whose interactive encoding loses `encoding` ("lossless", or "jpeg85" for JPEG at quality 85):
+    // measured there, or the ladder's scaled by the measured ones (ErrorCalibration::errors), and
+    // how many measurements each rests on; for slabcast_quality_setting_error_counts{setting,
+    // volume,encoding}. Called whenever such a measurement comes; steps past the ladder's are dropped.
+    void setVolumeErrors(const std::string& volume, const std::string& encoding,
+                         std::vector<double> stepErrors, std::vector<int> measurements);
 
     // Makes n workers' metrics (before any worker starts; not again).
     void setWorkerCount(std::size_t n);
@@ -116,7 +117,8 @@ struct ServerMetrics {
         std::vector<double> errors;
         std::vector<int> measurements;
     };
-    std::map<std::string, VolumeErrors> mVolumeErrors;  // under mRendererMutex
+    std::map<std::pair<std::string, std::string>, VolumeErrors>
+        mVolumeErrors;  // (volume, encoding), under mRendererMutex
 };
 
 }  // namespace slabcast::session

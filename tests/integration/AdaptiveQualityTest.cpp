@@ -224,7 +224,8 @@ TEST(AdaptiveQuality, LadderStepsForInteractivePairsAndTheAccurateSettingForFina
     // Each step's error as reported on this volume: the measured cheapest step, the others scaled.
     for (int i = 0; i < static_cast<int>(ladder.size()); ++i) {
         const std::string labels = "{setting=\"" + ladder[i].at("setting").get<std::string>() +
-                                   "\",volume=\"" + std::string(SMALL_PHANTOM_ID) + "\"} ";
+                                   "\",volume=\"" + std::string(SMALL_PHANTOM_ID) +
+                                   "\",encoding=\"lossless\"} ";
         const auto at = metrics.find("slabcast_quality_setting_error_counts" + labels);
         ASSERT_NE(at, std::string::npos) << labels << "\n" << metrics;
         const double shown = std::stod(metrics.substr(at + labels.size() + 37));
@@ -515,7 +516,8 @@ TEST(AdaptiveQuality, IdleCalibrationMeasuresAKindOfStepNoPairShowed) {
     client->sendJson({{"type", "settings"}, {"encoding", "raw"}, {"interactive_encoding", "raw"}});
     client->sendJson({{"type", "open"}, {"volume", SMALL_PHANTOM_ID}, {"view", WIDE_VIEW}});
     ASSERT_TRUE(waitFinal(*client, 0));
-    const std::string s2r4 = "{setting=\"s2r4\",volume=\"" + std::string(SMALL_PHANTOM_ID) + "\"} ";
+    const std::string s2r4 =
+        "{setting=\"s2r4\",volume=\"" + std::string(SMALL_PHANTOM_ID) + "\",encoding=\"lossless\"} ";
     double calibrated = -1;
     for (int i = 0; i < 100 && calibrated < 0; ++i) {
         const auto metrics = httpGet(server.port(), "/metrics").body;
@@ -573,6 +575,139 @@ TEST(AdaptiveQuality, IdleCalibrationMeasuresAKindOfStepNoPairShowed) {
     EXPECT_NEAR(lastInteractive->header.errorCentiCounts / 100.0, independent->meanAbsCounts,
                 0.2 * independent->meanAbsCounts + 0.01)
         << "the reported error against an independent measurement";
+}
+
+// A fixed-setting drag of `views` slab positions (seqs firstSeq ..), 15 ms apart, ending at
+// `lastCentreMm`: the interactive pairs' reported errors (centicounts), and the last view's
+// interactive and final pairs.
+struct FixedDrag {
+    std::vector<int> reportedCentiCounts;
+    std::optional<DecodedPair> lastInteractive, final;
+};
+FixedDrag dragTo(TestClient& client, uint32_t firstSeq, int views, double lastCentreMm) {
+    FixedDrag out;
+    const uint32_t lastSeq = firstSeq + static_cast<uint32_t>(views) - 1;
+    for (int i = 0; i < views; ++i) {
+        const double centre = i == views - 1 ? lastCentreMm : lastCentreMm - views + i;
+        client.sendJson({{"type", "view"},
+                         {"seq", firstSeq + static_cast<uint32_t>(i)},
+                         {"view", {{"slab", {{"center_mm", centre}}}}}});
+        std::this_thread::sleep_for(15ms);
+    }
+    const auto until = std::chrono::steady_clock::now() + 30s;
+    while (!out.final && std::chrono::steady_clock::now() < until) {
+        auto m = client.nextPair(2s);
+        if (!m) {
+            continue;
+        }
+        auto pair = decodePair(*m);
+        if (!pair) {
+            break;
+        }
+        if (pair->header.isFinal()) {
+            if (pair->header.seq == lastSeq) {
+                out.final = std::move(pair);
+            }
+            continue;
+        }
+        out.reportedCentiCounts.push_back(pair->header.errorCentiCounts);
+        if (pair->header.seq == lastSeq) {
+            out.lastInteractive = std::move(pair);
+        }
+    }
+    return out;
+}
+
+// A JPEG'd pair's error holds the encoding's loss, so a measurement in JPEG says what a JPEG session
+// is shown, not a raw one. The calibration is per volume and interactive encoding: a raw session's
+// s4r4 pairs report the ladder's error (nothing lossless measured yet), not a JPEG session's
+// measurement of s4r4 on the same volume, and its own final then measures its own (/metrics: one
+// series per encoding).
+TEST(AdaptiveQuality, ARawSessionDoesNotReportWhatAJpegSessionMeasured) {
+    ServerProcess server({"--volume", SMALL_PHANTOM, "--backend", "cpu", "--no-idle-calibration"});
+    ASSERT_GT(server.port(), 0);
+    const std::string prefix =
+        "{setting=\"s4r4\",volume=\"" + std::string(SMALL_PHANTOM_ID) + "\",encoding=\"";
+    auto metricOf = [&](const std::string& name, const std::string& encoding) -> std::optional<double> {
+        const std::string key = name + prefix + encoding + "\"} ";
+        const auto body = httpGet(server.port(), "/metrics").body;
+        const auto at = body.find(key);
+        return at == std::string::npos ? std::nullopt
+                                       : std::optional(std::stod(body.substr(at + key.size())));
+    };
+    const json fixedS4r4 = {{"type", "settings"},
+                            {"encoding", "raw"},
+                            {"interactive_scale", 4},
+                            {"interactive_refine_counts", 4},
+                            {"interactive_window_cull", false}};
+
+    // A JPEG (quality 50) session measures s4r4 with its drag's final.
+    auto jpeg = TestClient::connect(server.port());
+    ASSERT_TRUE(jpeg);
+    auto hello = jpeg->nextJson();
+    ASSERT_TRUE(hello);
+    const json ladder = hello->at("quality_ladder");
+    int s4r4 = -1;
+    for (std::size_t i = 0; i < ladder.size(); ++i) {
+        s4r4 = ladder[i].at("setting") == "s4r4" ? static_cast<int>(i) : s4r4;
+    }
+    ASSERT_GE(s4r4, 0);
+    const double ladderError = ladder[static_cast<std::size_t>(s4r4)].at("mean_error_counts").get<double>();
+    json jpegSettings = fixedS4r4;
+    jpegSettings["interactive_encoding"] = "jpeg";
+    jpegSettings["jpeg_quality"] = 50;
+    jpeg->sendJson(jpegSettings);
+    jpeg->sendJson({{"type", "open"}, {"volume", SMALL_PHANTOM_ID}, {"view", WIDE_VIEW}});
+    ASSERT_TRUE(waitFinal(*jpeg, 0));
+    const FixedDrag jpegDrag = dragTo(*jpeg, 1, 6, 1.5);
+    ASSERT_TRUE(jpegDrag.final && jpegDrag.lastInteractive) << "the JPEG drag's last view had no pairs";
+    std::optional<double> jpegMeasured;
+    for (int i = 0; i < 100 && !jpegMeasured; ++i) {
+        const auto n = metricOf("slabcast_quality_setting_error_measurements", "jpeg50");
+        if (n && *n > 0) {
+            jpegMeasured = metricOf("slabcast_quality_setting_error_counts", "jpeg50");
+        } else {
+            std::this_thread::sleep_for(50ms);
+        }
+    }
+    ASSERT_TRUE(jpegMeasured) << "the JPEG drag's final measured no s4r4";
+    ASSERT_GT(*jpegMeasured, 2 * ladderError + 0.2) << "JPEG at quality 50 loses more than s4r4 does";
+
+    // A raw session on the same volume: its s4r4 pairs report the ladder's error.
+    auto raw = TestClient::connect(server.port());
+    ASSERT_TRUE(raw);
+    ASSERT_TRUE(raw->nextJson());
+    json rawSettings = fixedS4r4;
+    rawSettings["interactive_encoding"] = "raw";
+    raw->sendJson(rawSettings);
+    raw->sendJson({{"type", "open"}, {"volume", SMALL_PHANTOM_ID}, {"view", WIDE_VIEW}});
+    ASSERT_TRUE(waitFinal(*raw, 0));
+    const FixedDrag rawDrag = dragTo(*raw, 1, 6, 2.5);
+    ASSERT_TRUE(rawDrag.final && rawDrag.lastInteractive) << "the raw drag's last view had no pairs";
+    ASSERT_FALSE(rawDrag.reportedCentiCounts.empty());
+    for (const int centi : rawDrag.reportedCentiCounts) {
+        EXPECT_EQ(centi, static_cast<int>(std::round(100 * ladderError)))
+            << "a raw s4r4 pair reported " << centi / 100.0 << " counts; the JPEG session measured "
+            << *jpegMeasured;
+    }
+    // Its final measured its own s4r4, which the JPEG series does not take.
+    std::optional<double> rawMeasured;
+    for (int i = 0; i < 100 && !rawMeasured; ++i) {
+        const auto n = metricOf("slabcast_quality_setting_error_measurements", "lossless");
+        if (n && *n > 0) {
+            rawMeasured = metricOf("slabcast_quality_setting_error_counts", "lossless");
+        } else {
+            std::this_thread::sleep_for(50ms);
+        }
+    }
+    ASSERT_TRUE(rawMeasured) << "the raw drag's final measured no s4r4";
+    const bool mono = (rawDrag.final->header.flags & proto::FRAME_MONO) != 0;
+    const auto independent =
+        session::shownPairError(rawDrag.lastInteractive->images, rawDrag.final->images, mono);
+    ASSERT_TRUE(independent);
+    EXPECT_NEAR(*rawMeasured, independent->meanAbsCounts, 1e-3 + 1e-3 * independent->meanAbsCounts);
+    EXPECT_LT(*rawMeasured, *jpegMeasured);
+    EXPECT_EQ(metricOf("slabcast_quality_setting_error_counts", "jpeg50"), jpegMeasured);
 }
 
 }  // namespace
