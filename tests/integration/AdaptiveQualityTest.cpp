@@ -496,6 +496,48 @@ TEST(AdaptiveQuality, WindowCulledInteractivePairsEqualTheFinalPairs) {
     EXPECT_EQ(reply->at("interactive_window_cull"), false);
 }
 
+// A fixed-setting drag of `views` slab positions (seqs firstSeq ..), 15 ms apart, ending at
+// `lastCentreMm`: the interactive pairs' reported errors (centicounts), and the last view's
+// interactive and final pairs.
+struct FixedDrag {
+    std::vector<int> settings, reportedCentiCounts;  // per interactive pair, as they came
+    std::optional<DecodedPair> lastInteractive, final;
+};
+FixedDrag dragTo(TestClient& client, uint32_t firstSeq, int views, double lastCentreMm) {
+    FixedDrag out;
+    const uint32_t lastSeq = firstSeq + static_cast<uint32_t>(views) - 1;
+    for (int i = 0; i < views; ++i) {
+        const double centre = i == views - 1 ? lastCentreMm : lastCentreMm - views + i;
+        client.sendJson({{"type", "view"},
+                         {"seq", firstSeq + static_cast<uint32_t>(i)},
+                         {"view", {{"slab", {{"center_mm", centre}}}}}});
+        std::this_thread::sleep_for(15ms);
+    }
+    const auto until = std::chrono::steady_clock::now() + 30s;
+    while (!out.final && std::chrono::steady_clock::now() < until) {
+        auto m = client.nextPair(2s);
+        if (!m) {
+            continue;
+        }
+        auto pair = decodePair(*m);
+        if (!pair) {
+            break;
+        }
+        if (pair->header.isFinal()) {
+            if (pair->header.seq == lastSeq) {
+                out.final = std::move(pair);
+            }
+            continue;
+        }
+        out.settings.push_back(pair->header.setting);
+        out.reportedCentiCounts.push_back(pair->header.errorCentiCounts);
+        if (pair->header.seq == lastSeq) {
+            out.lastInteractive = std::move(pair);
+        }
+    }
+    return out;
+}
+
 // Idle calibration: after the open's final pair the idle worker measures the ladder's most accurate
 // step that can be off (s2r4, step 2 of the cpu ladder: step 1, window culling alone, is exact and
 // never measured) though no session was shown one. The first s2r4 pairs a session then gets report
@@ -536,86 +578,21 @@ TEST(AdaptiveQuality, IdleCalibrationMeasuresAKindOfStepNoPairShowed) {
 
     // Fixed s2r4 interactive pairs; a drag that ends on the opened view.
     client->sendJson({{"type", "settings"}, {"interactive_scale", 2}, {"interactive_refine_counts", 4}});
-    const int views = 6;
-    for (int i = 1; i <= views; ++i) {
-        const double centre = i == views ? 0.0 : -6.0 + i;
-        client->sendJson({{"type", "view"}, {"seq", i}, {"view", {{"slab", {{"center_mm", centre}}}}}});
-        std::this_thread::sleep_for(15ms);
-    }
-    std::optional<DecodedPair> lastInteractive, final;
-    int reportedPairs = 0;
-    const auto until = std::chrono::steady_clock::now() + 30s;
-    while (!final && std::chrono::steady_clock::now() < until) {
-        auto m = client->nextPair(2s);
-        if (!m) {
-            continue;
-        }
-        auto pair = decodePair(*m);
-        ASSERT_TRUE(pair);
-        if (pair->header.isFinal()) {
-            if (pair->header.seq == static_cast<uint32_t>(views)) {
-                final = std::move(pair);
-            }
-            continue;
-        }
-        ASSERT_EQ(pair->header.setting, 2) << "a fixed s2r4 pair is step 2";
+    const FixedDrag drag = dragTo(*client, 1, 6, 0.0);
+    ASSERT_TRUE(drag.final) << "no final pair for the drag's last view";
+    ASSERT_FALSE(drag.settings.empty());
+    for (std::size_t i = 0; i < drag.settings.size(); ++i) {
+        EXPECT_EQ(drag.settings[i], 2) << "a fixed s2r4 pair is step 2";
         // Every s2r4 pair reports the idle measurement: none was shown before this drag's final.
-        EXPECT_NEAR(pair->header.errorCentiCounts, std::round(100 * calibrated), 1.0);
-        ++reportedPairs;
-        lastInteractive = std::move(pair);
+        EXPECT_NEAR(drag.reportedCentiCounts[i], std::round(100 * calibrated), 1.0);
     }
-    ASSERT_TRUE(final) << "no final pair for the drag's last view";
-    ASSERT_GT(reportedPairs, 0);
-    ASSERT_TRUE(lastInteractive);
-    ASSERT_EQ(lastInteractive->header.seq, static_cast<uint32_t>(views))
-        << "the last view had no interactive pair";
-    const bool mono = (final->header.flags & proto::FRAME_MONO) != 0;
-    auto independent = session::shownPairError(lastInteractive->images, final->images, mono);
+    ASSERT_TRUE(drag.lastInteractive) << "the last view had no interactive pair";
+    const bool mono = (drag.final->header.flags & proto::FRAME_MONO) != 0;
+    auto independent = session::shownPairError(drag.lastInteractive->images, drag.final->images, mono);
     ASSERT_TRUE(independent);
-    EXPECT_NEAR(lastInteractive->header.errorCentiCounts / 100.0, independent->meanAbsCounts,
+    EXPECT_NEAR(drag.lastInteractive->header.errorCentiCounts / 100.0, independent->meanAbsCounts,
                 0.2 * independent->meanAbsCounts + 0.01)
         << "the reported error against an independent measurement";
-}
-
-// A fixed-setting drag of `views` slab positions (seqs firstSeq ..), 15 ms apart, ending at
-// `lastCentreMm`: the interactive pairs' reported errors (centicounts), and the last view's
-// interactive and final pairs.
-struct FixedDrag {
-    std::vector<int> reportedCentiCounts;
-    std::optional<DecodedPair> lastInteractive, final;
-};
-FixedDrag dragTo(TestClient& client, uint32_t firstSeq, int views, double lastCentreMm) {
-    FixedDrag out;
-    const uint32_t lastSeq = firstSeq + static_cast<uint32_t>(views) - 1;
-    for (int i = 0; i < views; ++i) {
-        const double centre = i == views - 1 ? lastCentreMm : lastCentreMm - views + i;
-        client.sendJson({{"type", "view"},
-                         {"seq", firstSeq + static_cast<uint32_t>(i)},
-                         {"view", {{"slab", {{"center_mm", centre}}}}}});
-        std::this_thread::sleep_for(15ms);
-    }
-    const auto until = std::chrono::steady_clock::now() + 30s;
-    while (!out.final && std::chrono::steady_clock::now() < until) {
-        auto m = client.nextPair(2s);
-        if (!m) {
-            continue;
-        }
-        auto pair = decodePair(*m);
-        if (!pair) {
-            break;
-        }
-        if (pair->header.isFinal()) {
-            if (pair->header.seq == lastSeq) {
-                out.final = std::move(pair);
-            }
-            continue;
-        }
-        out.reportedCentiCounts.push_back(pair->header.errorCentiCounts);
-        if (pair->header.seq == lastSeq) {
-            out.lastInteractive = std::move(pair);
-        }
-    }
-    return out;
 }
 
 // A JPEG'd pair's error holds the encoding's loss, so a measurement in JPEG says what a JPEG session
@@ -641,48 +618,53 @@ TEST(AdaptiveQuality, ARawSessionDoesNotReportWhatAJpegSessionMeasured) {
                             {"interactive_refine_counts", 4},
                             {"interactive_window_cull", false}};
 
+    // The s4r4 error measured in `encoding`'s calibration, once its first measurement is in.
+    auto awaitMeasured = [&](const std::string& encoding) -> std::optional<double> {
+        for (int i = 0; i < 100; ++i) {
+            const auto n = metricOf("slabcast_quality_setting_error_measurements", encoding);
+            if (n && *n > 0) {
+                return metricOf("slabcast_quality_setting_error_counts", encoding);
+            }
+            std::this_thread::sleep_for(50ms);
+        }
+        return std::nullopt;
+    };
+    // A session with these interactive encoding settings opens the volume and drags to lastCentreMm.
+    json ladder;
+    auto openAndDrag = [&](const json& encoding, double lastCentreMm) {
+        auto client = TestClient::connect(server.port());
+        EXPECT_TRUE(client);
+        if (!client) {
+            return FixedDrag{};
+        }
+        auto hello = client->nextJson();
+        EXPECT_TRUE(hello);
+        if (hello) {
+            ladder = hello->at("quality_ladder");
+        }
+        json settings = fixedS4r4;
+        settings.update(encoding);
+        client->sendJson(settings);
+        client->sendJson({{"type", "open"}, {"volume", SMALL_PHANTOM_ID}, {"view", WIDE_VIEW}});
+        EXPECT_TRUE(waitFinal(*client, 0));
+        return dragTo(*client, 1, 6, lastCentreMm);
+    };
+
     // A JPEG (quality 50) session measures s4r4 with its drag's final.
-    auto jpeg = TestClient::connect(server.port());
-    ASSERT_TRUE(jpeg);
-    auto hello = jpeg->nextJson();
-    ASSERT_TRUE(hello);
-    const json ladder = hello->at("quality_ladder");
+    const FixedDrag jpegDrag = openAndDrag({{"interactive_encoding", "jpeg"}, {"jpeg_quality", 50}}, 1.5);
+    ASSERT_TRUE(jpegDrag.final && jpegDrag.lastInteractive) << "the JPEG drag's last view had no pairs";
     int s4r4 = -1;
     for (std::size_t i = 0; i < ladder.size(); ++i) {
         s4r4 = ladder[i].at("setting") == "s4r4" ? static_cast<int>(i) : s4r4;
     }
     ASSERT_GE(s4r4, 0);
     const double ladderError = ladder[static_cast<std::size_t>(s4r4)].at("mean_error_counts").get<double>();
-    json jpegSettings = fixedS4r4;
-    jpegSettings["interactive_encoding"] = "jpeg";
-    jpegSettings["jpeg_quality"] = 50;
-    jpeg->sendJson(jpegSettings);
-    jpeg->sendJson({{"type", "open"}, {"volume", SMALL_PHANTOM_ID}, {"view", WIDE_VIEW}});
-    ASSERT_TRUE(waitFinal(*jpeg, 0));
-    const FixedDrag jpegDrag = dragTo(*jpeg, 1, 6, 1.5);
-    ASSERT_TRUE(jpegDrag.final && jpegDrag.lastInteractive) << "the JPEG drag's last view had no pairs";
-    std::optional<double> jpegMeasured;
-    for (int i = 0; i < 100 && !jpegMeasured; ++i) {
-        const auto n = metricOf("slabcast_quality_setting_error_measurements", "jpeg50");
-        if (n && *n > 0) {
-            jpegMeasured = metricOf("slabcast_quality_setting_error_counts", "jpeg50");
-        } else {
-            std::this_thread::sleep_for(50ms);
-        }
-    }
+    const std::optional<double> jpegMeasured = awaitMeasured("jpeg50");
     ASSERT_TRUE(jpegMeasured) << "the JPEG drag's final measured no s4r4";
     ASSERT_GT(*jpegMeasured, 2 * ladderError + 0.2) << "JPEG at quality 50 loses more than s4r4 does";
 
     // A raw session on the same volume: its s4r4 pairs report the ladder's error.
-    auto raw = TestClient::connect(server.port());
-    ASSERT_TRUE(raw);
-    ASSERT_TRUE(raw->nextJson());
-    json rawSettings = fixedS4r4;
-    rawSettings["interactive_encoding"] = "raw";
-    raw->sendJson(rawSettings);
-    raw->sendJson({{"type", "open"}, {"volume", SMALL_PHANTOM_ID}, {"view", WIDE_VIEW}});
-    ASSERT_TRUE(waitFinal(*raw, 0));
-    const FixedDrag rawDrag = dragTo(*raw, 1, 6, 2.5);
+    const FixedDrag rawDrag = openAndDrag({{"interactive_encoding", "raw"}}, 2.5);
     ASSERT_TRUE(rawDrag.final && rawDrag.lastInteractive) << "the raw drag's last view had no pairs";
     ASSERT_FALSE(rawDrag.reportedCentiCounts.empty());
     for (const int centi : rawDrag.reportedCentiCounts) {
@@ -691,15 +673,7 @@ TEST(AdaptiveQuality, ARawSessionDoesNotReportWhatAJpegSessionMeasured) {
             << *jpegMeasured;
     }
     // Its final measured its own s4r4, which the JPEG series does not take.
-    std::optional<double> rawMeasured;
-    for (int i = 0; i < 100 && !rawMeasured; ++i) {
-        const auto n = metricOf("slabcast_quality_setting_error_measurements", "lossless");
-        if (n && *n > 0) {
-            rawMeasured = metricOf("slabcast_quality_setting_error_counts", "lossless");
-        } else {
-            std::this_thread::sleep_for(50ms);
-        }
-    }
+    const std::optional<double> rawMeasured = awaitMeasured("lossless");
     ASSERT_TRUE(rawMeasured) << "the raw drag's final measured no s4r4";
     const bool mono = (rawDrag.final->header.flags & proto::FRAME_MONO) != 0;
     const auto independent =
