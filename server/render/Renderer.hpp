@@ -37,6 +37,15 @@ struct RenderOptions {
     // the view's planes. Bypasses the projection cache, so an accurate render never gets a knot
     // projection.
     bool slicePlanes = false;
+    // The knots' bound on drift: a render whose rays move sideways more than this many voxels between
+    // two slices (cpu/SliceKnots.hpp's sliceDriftVoxels) casts its planes instead, since the knots'
+    // error grows with the drift. Measured on the phantom in the quality bench's views (512x512 mip,
+    // N = 9 and 45, lung, mediastinum and bone windows, left eyes, knots against planes): straight
+    // (1.13 voxels at the perspective's corners) 0.57 to 0.67 counts, 40.9 to 41.2 dB; rotated 3
+    // degrees (1.27) 39.2 to 40.8 dB; 5 to 6 degrees (1.48) 38.7 to 40.3 dB; 10 degrees (1.8 to 1.9)
+    // 36 to 38 dB; the bench's rotated view (20, 30 degrees: 4.9) 1.8 to 2.6 counts, 29.6 to 31.2 dB.
+    // Infinity: knots whatever the drift.
+    double sliceKnotsMaxDriftVoxels = 1.3;
     // Window culling (QualitySetting's "w", cpu/CastPlan.hpp's cullTiles), for the cpu backend's mip
     // and minip without falloff: a ray skips the planes whose samples the window cannot show (all
     // below its bottom, none above the ray's maximum so far, or the ray saturated already), bounded by

@@ -10,12 +10,14 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <limits>
 #include <string>
 
 #include "CpuKernelTargetTest.hpp"
 #include "RenderComparison.hpp"
 #include "render/cpu/CpuRenderer.hpp"
 #include "render/cpu/RayCastKernel.hpp"
+#include "render/cpu/SliceKnots.hpp"
 
 using namespace slabcast;
 using namespace slabcast::rendertest;
@@ -28,10 +30,14 @@ using render::RenderStats;
 
 namespace {
 
+// Knots whatever the rays' drift (RenderOptions::sliceKnotsMaxDriftVoxels infinite), so that the
+// tests below see the knots' reconstruction in every view; KnotsStepAsideWhereTheRaysDriftTooFar
+// tests the bound.
 RenderOptions knots(bool cache = false) {
     RenderOptions o;
     o.useProjectionCache = cache;
     o.slicePlanes = true;
+    o.sliceKnotsMaxDriftVoxels = std::numeric_limits<double>::infinity();
     return o;
 }
 
@@ -169,6 +175,54 @@ TEST_P(SliceKnotsTest, TheCacheNeverServesAKnotProjection) {
     const StereoPair cached = renderIt(v, {}, &stats);
     EXPECT_TRUE(stats.fromProjectionCache);
     EXPECT_EQ(cached.left.pixels, accurate.left.pixels);
+}
+
+// By default knots are cast only where the rays drift at most 1.3 voxels between slices: a rotated
+// view (several voxels) gets the accurate render bit for bit, a straight one (the perspective's
+// fraction of a voxel here) its knots.
+TEST_P(SliceKnotsTest, KnotsStepAsideWhereTheRaysDriftTooFar) {
+    View rotated = baseView();
+    rotated.slab.thicknessMm = 40;
+    rotated.rotation = {20, 30};
+    View straight = rotated;
+    straight.rotation = {0, 0};
+    RenderOptions bounded = knots();
+    bounded.sliceKnotsMaxDriftVoxels = RenderOptions{}.sliceKnotsMaxDriftVoxels;
+    ASSERT_EQ(bounded.sliceKnotsMaxDriftVoxels, 1.3);
+
+    const StereoPair accurate = renderIt(rotated, {.useProjectionCache = false});
+    const StereoPair stepped = renderIt(rotated, bounded);
+    EXPECT_EQ(stepped.left.pixels, accurate.left.pixels);
+    EXPECT_EQ(stepped.right.pixels, accurate.right.pixels);
+    EXPECT_NE(renderIt(rotated, knots()).left.pixels, accurate.left.pixels) << "unbounded knots drift";
+
+    const StereoPair straightAccurate = renderIt(straight, {.useProjectionCache = false});
+    const StereoPair straightKnots = renderIt(straight, bounded);
+    EXPECT_NE(straightKnots.left.pixels, straightAccurate.left.pixels) << "a straight view keeps its knots";
+    EXPECT_EQ(straightKnots.left.pixels, renderIt(straight, knots()).left.pixels);
+}
+
+// The drift measure itself: the corner rays' sideways run over one slice gap, in voxels.
+TEST(SliceDrift, IsTheCornerRaysSidewaysRunOverOneGapInVoxels) {
+    render::cpu::CastPlan p;
+    p.width = p.height = 2;
+    p.sx = 0.5;
+    p.sy = 1.0;
+    for (render::cpu::CastEye& e : p.eyes) {
+        // Pixel (u, v)'s ray is (u + 0.5 - 1, v + 0.5 - 1, 10) * (1, 1, 1): corners at x, y = +-0.5.
+        e.rayOrigin[0] = -1;
+        e.rayOrigin[1] = -1;
+        e.rayOrigin[2] = 10;
+        e.stepU[0] = 1;
+        e.stepV[1] = 1;
+    }
+    // Over a 2 mm gap a corner ray runs 0.5 / 10 * 2 = 0.1 mm sideways: 0.2 voxels of x, 0.1 of y.
+    EXPECT_NEAR(render::cpu::sliceDriftVoxels(p, 2.0), 0.2, 1e-12);
+    p.eyes[1].rayOrigin[2] = 0;  // rays parallel to the slices
+    EXPECT_EQ(render::cpu::sliceDriftVoxels(p, 2.0), std::numeric_limits<double>::infinity());
+    p.eyes[1].rayOrigin[2] = -10;
+    p.eyes[1].stepV[2] = 15;  // rays running both ways in z (d.z -2.5 and 12.5)
+    EXPECT_EQ(render::cpu::sliceDriftVoxels(p, 2.0), std::numeric_limits<double>::infinity());
 }
 
 TEST_P(SliceKnotsTest, OnePixelAndThousandsOfPlanes) {

@@ -18,14 +18,29 @@ namespace HWY_NAMESPACE {
 namespace hn = hwy::HWY_NAMESPACE;
 
 void InterpolateCellRowImpl(const float* left, const float* step, const std::uint8_t* flags, int width,
-                            int scale, bool sampleRow, int bits, std::uint16_t* pixels) {
+                            int scale, bool sampleRow, int bits, const KeptPixels& kept,
+                            std::uint16_t* pixels) {
     const float countScale = bits == 16 ? 65535.0f : 255.0f;
+    // A kept pixel's count: windowMap's expression and order (this file is compiled without FMA
+    // contraction, as WindowMap.cpp is for the baseline target, so that the products round alike).
+    const auto keptCount = [&](int x) {
+        const float v = kept.cast[x];
+        if (kept.display) {
+            return static_cast<std::uint16_t>(static_cast<int>(v * countScale + 0.5f));
+        }
+        float g = (v - kept.level) * kept.invWidth + 0.5f;
+        g = std::max(0.0f, g);
+        g = std::min(g, 1.0f);
+        const float s = v > -1.0e29f ? countScale : 0.0f;
+        return static_cast<std::uint16_t>(static_cast<int>(g * s + 0.5f));
+    };
     // The scalar form, for the row's tail (and the whole row where a vector holds no whole cells);
     // the vectors below compute the same expression (their MulAdd unfused where the target has no
     // FMA, so a pixel may round a count apart: interpolated pixels need only lie within their cell).
     const auto one = [&](int x) {
         const int i = x / scale, k = x - i * scale;
         if (flags[x] != 0 || (sampleRow && k == 0)) {
+            pixels[x] = keptCount(x);
             return;
         }
         const float g = std::clamp(std::fma(static_cast<float>(k), step[i], left[i]), 0.0f, 1.0f);
@@ -47,6 +62,20 @@ void InterpolateCellRowImpl(const float* left, const float* step, const std::uin
         const auto sample = hn::RebindMask(df, hn::Eq(k, hn::Zero(di)));
         const auto zero = hn::Zero(df), unit = hn::Set(df, 1.0f), countV = hn::Set(df, countScale);
         const auto half = hn::Set(df, 0.5f);
+        const auto level = hn::Set(df, kept.level), invWidth = hn::Set(df, kept.invWidth);
+        const auto noSample = hn::Set(df, -1.0e29f);
+        // keptCount's arithmetic a vector at a time: its std::max(0, g) and std::min(g, 1) as the
+        // same comparisons (a NaN g takes 0, as there), Mul and Add unfused.
+        const auto keptCounts = [&](hn::Vec<decltype(df)> v) HWY_ATTR {
+            if (kept.display) {
+                return hn::ConvertTo(di, hn::Add(hn::Mul(v, countV), half));
+            }
+            auto g = hn::Add(hn::Mul(hn::Sub(v, level), invWidth), half);
+            g = hn::IfThenElse(hn::Lt(zero, g), g, zero);
+            g = hn::IfThenElse(hn::Lt(unit, g), unit, g);
+            const auto s = hn::IfThenElseZero(hn::Gt(v, noSample), countV);
+            return hn::ConvertTo(di, hn::Add(hn::Mul(g, s), half));
+        };
         for (; x + lanes <= width; x += lanes) {
             const int i = x / scale;
             const auto l = hn::TableLookupLanes(hn::LoadU(df, left + i), cellOfLane);
@@ -57,8 +86,8 @@ void InterpolateCellRowImpl(const float* left, const float* step, const std::uin
             if (sampleRow) {
                 keep = hn::Or(keep, sample);
             }
-            const auto old = hn::PromoteTo(di, hn::LoadU(d16, pixels + x));
-            const auto merged = hn::IfThenElse(hn::RebindMask(di, keep), old, counts);
+            const auto merged =
+                hn::IfThenElse(hn::RebindMask(di, keep), keptCounts(hn::LoadU(df, kept.cast + x)), counts);
             hn::StoreU(hn::DemoteTo(d16, merged), d16, pixels + x);
         }
     }
@@ -78,8 +107,9 @@ namespace slabcast::render::cpu {
 HWY_EXPORT(InterpolateCellRowImpl);
 
 void interpolateCellRow(const float* left, const float* step, const std::uint8_t* flags, int width, int scale,
-                        bool sampleRow, int bits, std::uint16_t* pixels) {
-    HWY_DYNAMIC_DISPATCH(InterpolateCellRowImpl)(left, step, flags, width, scale, sampleRow, bits, pixels);
+                        bool sampleRow, int bits, const KeptPixels& kept, std::uint16_t* pixels) {
+    HWY_DYNAMIC_DISPATCH(InterpolateCellRowImpl)
+    (left, step, flags, width, scale, sampleRow, bits, kept, pixels);
 }
 
 }  // namespace slabcast::render::cpu

@@ -340,19 +340,9 @@ long long CpuRenderer::castRefined(const CastPlan& plan, int eyes, int scale, in
             castRows(plan, eye, v0, v1, eyeFull, mask);
             exactRays.fetch_add(flagged, std::memory_order_relaxed);
         }
-        // Every pixel is windowed (the cast ones exactly as an accurate render windows them); the
-        // interpolated ones are then overwritten.
-        const std::size_t first = static_cast<std::size_t>(v0) * plan.width;
-        const std::size_t count = static_cast<std::size_t>(v1 - v0) * plan.width;
-        const std::span<const float> in(eyeFull + first, count);
-        uint16_t* pixels = images[eye]->pixels.data();
-        const std::span<uint16_t> out(pixels + first, count);
-        if (display) {
-            quantizeDisplay(in, view.image.bits, out);
-        } else {
-            windowMap(in, view.window, view.image.bits, out);
-        }
-        interpolateCells(grid, coarseDisplay, mask, view.image.bits, v0, v1, pixels);
+        // The cast pixels windowed exactly as an accurate render windows them, the rest interpolated.
+        interpolateCells(grid, coarseDisplay, mask, eyeFull, display, view.window, view.image.bits, v0, v1,
+                         images[eye]->pixels.data());
     });
     return static_cast<long long>(coarsePixels) * eyes + exactRays.load();
 }
@@ -444,7 +434,8 @@ proto::Result<StereoPair> CpuRenderer::renderOrThrow(int volumeId, const proto::
         castAndWindow(nullptr, eyes, target, view, pair);
     } else if (target) {
         CastPlan plan = makePlan(g, view, it->second.voxels(), mFootprintScratch);
-        if (options.slicePlanes) {
+        if (options.slicePlanes &&
+            sliceDriftVoxels(plan, g.volume.spacingMm.z) <= options.sliceKnotsMaxDriftVoxels) {
             toSliceKnots(plan, g.volume.spacingMm.z);
         }
         // Mip with falloff casts display values, never cached, so its accurate render culls too.

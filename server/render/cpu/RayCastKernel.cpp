@@ -302,8 +302,19 @@ void CastRowsMode(const CastPlan& p, int eyeIndex, int v0, int v1, float* HWY_RE
         for (int r = 0; r < rows; ++r) {
             const std::uint8_t* flags = castMask + static_cast<std::size_t>(v0 + r) * p.width;
             int32_t* cols = &band.columns[static_cast<std::size_t>(r) * stride];
-            int n = 0;
-            for (int u = 0; u < p.width; ++u) {
+            // A vector of flags at a time: each vector's flagged columns compressed to the front and
+            // stored whole (its tail is overwritten next, and n + lanes <= u + lanes <= stride keeps
+            // the store in the row). The scalar loop cost 0.07 of a refined N = 9 pair.
+            int n = 0, u = 0;
+#if HWY_TARGET != HWY_SCALAR
+            const hn::Rebind<std::uint8_t, decltype(di)> d8;
+            for (; u + lanes <= p.width; u += lanes) {
+                const auto flagged = hn::Ne(hn::PromoteTo(di, hn::LoadU(d8, flags + u)), hn::Zero(di));
+                hn::StoreU(hn::Compress(hn::Iota(di, u), flagged), di, cols + n);
+                n += static_cast<int>(hn::CountTrue(di, flagged));
+            }
+#endif
+            for (; u < p.width; ++u) {
                 cols[n] = u;
                 n += flags[u] != 0 ? 1 : 0;
             }

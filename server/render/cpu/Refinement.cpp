@@ -79,11 +79,14 @@ int markExactCasts(const CoarseGrid& grid, const float* coarseCast, const float*
     return flagged;
 }
 
-void interpolateCells(const CoarseGrid& grid, const float* coarseDisplay, const std::uint8_t* mask, int bits,
-                      int v0, int v1, std::uint16_t* out) {
+void interpolateCells(const CoarseGrid& grid, const float* coarseDisplay, const std::uint8_t* mask,
+                      const float* full, bool display, const proto::View::Window& window, int bits, int v0,
+                      int v1, std::uint16_t* out) {
     const int s = grid.scale, w = grid.width;
     const int cw = grid.coarseWidth(), ch = grid.coarseHeight();
     const float invS = 1.0f / static_cast<float>(s);
+    const float level = static_cast<float>(window.level);  // windowMap's uniforms
+    const float invWidth = static_cast<float>(1.0 / window.width);
     // Each row interpolates the coarse rows in y first, once a cell (a loop the compiler vectorizes),
     // then each cell's pixels in x from those values and the cell's step (interpolateCellRow):
     // measured 12.9 % of a coarse-only s4 render when every pixel interpolated in x twice and then
@@ -106,7 +109,8 @@ void interpolateCells(const CoarseGrid& grid, const float* coarseDisplay, const 
             st[i] = (col[i + 1] - col[i]) * invS;
         }
         st[cw - 1] = 0.0f;  // the last cell has no right neighbour: its samples' value
-        interpolateCellRow(col, st, mask + static_cast<std::size_t>(y) * w, w, s, y % s == 0, bits,
+        const KeptPixels kept{full + static_cast<std::size_t>(y) * w, display, level, invWidth};
+        interpolateCellRow(col, st, mask + static_cast<std::size_t>(y) * w, w, s, y % s == 0, bits, kept,
                            out + static_cast<std::size_t>(y) * w);
     }
 }

@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <cmath>
 #include <cstddef>
+#include <limits>
 
 namespace slabcast::render::cpu {
 
@@ -101,6 +102,30 @@ bool toSliceKnots(CastPlan& p, double sliceSpacingMm) {
         c.frontHi = std::ceil(cross) - 1;
     }
     return true;
+}
+
+double sliceDriftVoxels(const CastPlan& p, double sliceSpacingMm) {
+    double drift = 0;
+    for (const CastEye& e : p.eyes) {
+        int sign = 0;
+        for (const int v : {0, p.height - 1}) {
+            for (const int u : {0, p.width - 1}) {
+                double d[3];
+                for (int a = 0; a < 3; ++a) {
+                    d[a] = e.rayOrigin[a] + (u + 0.5) * e.stepU[a] + (v + 0.5) * e.stepV[a];
+                }
+                const double len = std::sqrt(d[0] * d[0] + d[1] * d[1] + d[2] * d[2]);
+                const int s = d[2] > 1e-9 * len ? 1 : d[2] < -1e-9 * len ? -1 : 0;
+                if (s == 0 || (sign != 0 && s != sign)) {
+                    return std::numeric_limits<double>::infinity();
+                }
+                sign = s;
+                const double gap = sliceSpacingMm / std::abs(d[2]);
+                drift = std::max({drift, gap * std::abs(d[0]) / p.sx, gap * std::abs(d[1]) / p.sy});
+            }
+        }
+    }
+    return drift;
 }
 
 }  // namespace slabcast::render::cpu

@@ -25,4 +25,11 @@ namespace slabcast::render::cpu {
 // planes than slices). sliceSpacingMm: the volume's slice spacing.
 bool toSliceKnots(CastPlan& plan, double sliceSpacingMm);
 
+// How far (voxels of x or y, the larger) the plan's rays move sideways between two slices, at most:
+// the knots' error grows with it. Over every pixel of both eyes, from the corner pixels' rays (the
+// sideways slope d.x / d.z of a pixel's ray is a ratio of affine functions of (u, v), monotone along
+// each row and column where d.z keeps its sign, so its extremes are at the corners); infinity where
+// some ray runs parallel to the slices or the rays run both ways in z.
+double sliceDriftVoxels(const CastPlan& plan, double sliceSpacingMm);
+
 }  // namespace slabcast::render::cpu
