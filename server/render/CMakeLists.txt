@@ -33,6 +33,10 @@ add_library(slabcast::render ALIAS slabcast_render)
 # The window loop is worth vectorizing at -O2 too (GCC's default "very cheap" model declines it).
 set_source_files_properties(WindowMap.cpp PROPERTIES
   COMPILE_OPTIONS "$<$<CXX_COMPILER_ID:GNU>:-fvect-cost-model=dynamic>")
+# A refined render's image-side loops (its cells' decisions, their rows' interpolation in y) are
+# worth vectorizing at -O2 too, as the window loop is.
+set_source_files_properties(cpu/Refinement.cpp PROPERTIES
+  COMPILE_OPTIONS "$<$<CXX_COMPILER_ID:GNU>:-fvect-cost-model=dynamic>")
 # A refined render windows its cast pixels in the cell interpolation's loop: bit for bit as
 # WindowMap.cpp does, so its products must not be contracted into FMAs (CellRowInterpolation.hpp).
 set_source_files_properties(cpu/CellRowInterpolation.cpp PROPERTIES

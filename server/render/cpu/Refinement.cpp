@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <cassert>
 #include <cstddef>
+#include <cstring>
 #include <vector>
 
 #include "render/cpu/CellRowInterpolation.hpp"
@@ -38,8 +39,9 @@ int markExactCasts(const CoarseGrid& grid, const float* coarseCast, const float*
     // The s rows of a cell row share their flags: decided once a cell row into a row of pixels
     // (rowFlags), then copied; measured 5.6 % of a coarse-only s4 render when every pixel row
     // decided its cells again.
-    thread_local std::vector<std::uint8_t> rowFlags;
+    thread_local std::vector<std::uint8_t> rowFlags, cellFlags;
     rowFlags.resize(static_cast<std::size_t>(w));
+    cellFlags.resize(static_cast<std::size_t>(cw));
     int decided = -1, perRow = 0, perSampleRow = 0;
     int flagged = 0;
     for (int y = v0; y < v1; ++y) {
@@ -49,17 +51,47 @@ int markExactCasts(const CoarseGrid& grid, const float* coarseCast, const float*
             const int j1 = std::min(j + 1, ch - 1);
             const float* row0 = coarseDisplay + static_cast<std::size_t>(j) * cw;
             const float* row1 = coarseDisplay + static_cast<std::size_t>(j1) * cw;
-            perRow = perSampleRow = 0;
-            for (int i = 0; i < cw; ++i) {
-                const int i1 = std::min(i + 1, cw - 1);
-                const float lo = std::min(std::min(row0[i], row0[i1]), std::min(row1[i], row1[i1]));
-                const float hi = std::max(std::max(row0[i], row0[i1]), std::max(row1[i], row1[i1]));
-                const std::uint8_t exact = hi - lo > threshold ? 1 : 0;
-                const int x0 = i * s, x1 = std::min(x0 + s, w);
-                std::fill(rowFlags.begin() + x0, rowFlags.begin() + x1, exact);
-                perRow += exact * (x1 - x0);
-                perSampleRow += exact * (x1 - x0 - 1);
+            // The cells' decisions first, in a loop of their own that the compiler vectorizes (the
+            // last cell, whose right neighbour is itself, after it); then spread to their pixels.
+            // One loop doing both, with a fill a cell, was 0.065 of a refined N = 9 pair.
+            std::uint8_t* exact = cellFlags.data();
+            for (int i = 0; i + 1 < cw; ++i) {
+                const float lo = std::min(std::min(row0[i], row0[i + 1]), std::min(row1[i], row1[i + 1]));
+                const float hi = std::max(std::max(row0[i], row0[i + 1]), std::max(row1[i], row1[i + 1]));
+                exact[i] = hi - lo > threshold ? 1 : 0;
             }
+            {
+                const int i = cw - 1;
+                exact[i] = std::max(row0[i], row1[i]) - std::min(row0[i], row1[i]) > threshold ? 1 : 0;
+            }
+            int cells = 0;
+            for (int i = 0; i < cw; ++i) {
+                cells += exact[i];
+            }
+            std::uint8_t* flags = rowFlags.data();
+            const int whole = w / s;  // cells of s pixels; the last may be narrower
+            // A cell's s flags as one 2- or 4-byte word (a byte loop of s did not vectorize).
+            if (s == 4) {
+                for (int i = 0; i < whole; ++i) {
+                    const std::uint32_t word = exact[i] * 0x01010101u;
+                    std::memcpy(flags + 4 * i, &word, 4);
+                }
+            } else if (s == 2) {
+                for (int i = 0; i < whole; ++i) {
+                    const std::uint16_t word = static_cast<std::uint16_t>(exact[i] * 0x0101u);
+                    std::memcpy(flags + 2 * i, &word, 2);
+                }
+            } else {
+                for (int i = 0; i < whole; ++i) {
+                    std::fill(flags + i * s, flags + (i + 1) * s, exact[i]);
+                }
+            }
+            for (int x = whole * s; x < w; ++x) {
+                flags[x] = exact[whole];
+            }
+            const int lastWidth = w - (cw - 1) * s;  // the last cell's pixels
+            perRow = (cells - exact[cw - 1]) * s + exact[cw - 1] * lastWidth;
+            perSampleRow = perRow - cells;
         }
         std::uint8_t* flags = mask + static_cast<std::size_t>(y) * w;
         std::copy(rowFlags.begin(), rowFlags.end(), flags);
