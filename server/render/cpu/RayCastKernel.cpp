@@ -801,6 +801,14 @@ void CastRowsMode(const CastPlan& p, int eyeIndex, int v0, int v1, float* HWY_RE
                     mLast = liveLast;
                     buildLo = liveLo;
                     buildHi = liveHi;
+                } else if (packed || pixelStride > 1) {
+                    // A sparse row's lanes read only the voxels between its first and last lanes'
+                    // crossings (hullBox): its plane rows are built over those alone.
+                    int i0, i1, j0, j1;
+                    if (hullBox(row0, rowPixels(r), mFirst, mLast, i0, i1, j0, j1)) {
+                        buildLo = i0;
+                        buildHi = i1;
+                    }
                 }
                 for (int m = mFirst; m <= mLast; ++m) {
                     // The same float arithmetic as the vector path: cy = clamp(ay + m by).
