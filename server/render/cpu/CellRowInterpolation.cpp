@@ -76,18 +76,28 @@ void InterpolateCellRowImpl(const float* left, const float* step, const std::uin
             const auto s = hn::IfThenElseZero(hn::Gt(v, noSample), countV);
             return hn::ConvertTo(di, hn::Add(hn::Mul(g, s), half));
         };
-        for (; x + lanes <= width; x += lanes) {
-            const int i = x / scale;
+        const auto interpolated = [&](int x0) HWY_ATTR {
+            const int i = x0 / scale;
             const auto l = hn::TableLookupLanes(hn::LoadU(df, left + i), cellOfLane);
             const auto s = hn::TableLookupLanes(hn::LoadU(df, step + i), cellOfLane);
             const auto g = hn::Min(hn::Max(hn::MulAdd(kf, s, l), zero), unit);
-            const auto counts = hn::ConvertTo(di, hn::MulAdd(g, countV, half));
+            return hn::ConvertTo(di, hn::MulAdd(g, countV, half));
+        };
+        // Most vectors are all interpolated or (a flagged run) all kept: each does only its own part.
+        for (; x + lanes <= width; x += lanes) {
             auto keep = hn::RebindMask(df, hn::Ne(hn::PromoteTo(di, hn::LoadU(d8, flags + x)), hn::Zero(di)));
             if (sampleRow) {
                 keep = hn::Or(keep, sample);
             }
-            const auto merged =
-                hn::IfThenElse(hn::RebindMask(di, keep), keptCounts(hn::LoadU(df, kept.cast + x)), counts);
+            hn::Vec<decltype(di)> merged;
+            if (hn::AllFalse(df, keep)) {
+                merged = interpolated(x);
+            } else if (hn::AllTrue(df, keep)) {
+                merged = keptCounts(hn::LoadU(df, kept.cast + x));
+            } else {
+                merged = hn::IfThenElse(hn::RebindMask(di, keep), keptCounts(hn::LoadU(df, kept.cast + x)),
+                                        interpolated(x));
+            }
             hn::StoreU(hn::DemoteTo(d16, merged), d16, pixels + x);
         }
     }
