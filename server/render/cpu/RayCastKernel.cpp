@@ -723,7 +723,9 @@ void CastRowsMode(const CastPlan& p, int eyeIndex, int v0, int v1, float* HWY_RE
             const int passEnd = pass + PLANES_PER_PASS - 1;
             for (int r = 0; r < rows; ++r) {
                 int mFirst, mLast;
-                if (!visiblePlanes(r, r + 1, 0, rowVectors, pass, passEnd, mFirst, mLast)) {
+                // A packed row's vectors past its pixels see nothing: its own vectors only.
+                const int liveVectors = (rowPixels(r) + lanes - 1) / lanes;
+                if (!visiblePlanes(r, r + 1, 0, liveVectors, pass, passEnd, mFirst, mLast)) {
                     continue;
                 }
                 const std::size_t row0 = static_cast<std::size_t>(r) * stride;
@@ -762,7 +764,7 @@ void CastRowsMode(const CastPlan& p, int eyeIndex, int v0, int v1, float* HWY_RE
                     skipVector.assign(static_cast<std::size_t>(rowVectors), 0);
                     int liveFirst = mLast + 1, liveLast = mFirst - 1;
                     int liveLo = p.nx - 1, liveHi = 0;  // the live vectors' voxels (hullBox), for the build
-                    for (int k = 0; k < rowVectors; ++k) {
+                    for (int k = 0; k < liveVectors; ++k) {
                         int mBegin, mEnd;
                         const std::size_t at = row0 + static_cast<std::size_t>(k) * lanes;
                         if (!visiblePlanes(r, r + 1, k, k + 1, mFirst, mLast, mBegin, mEnd)) {
@@ -852,7 +854,7 @@ void CastRowsMode(const CastPlan& p, int eyeIndex, int v0, int v1, float* HWY_RE
                     }
                     built[p.nx] = built[p.nx - 1];
                 }
-                for (int k = 0; k < rowVectors; ++k) {
+                for (int k = 0; k < liveVectors; ++k) {
                     int mBegin, mEnd;
                     if ((culling && skipVector[static_cast<std::size_t>(k)] != 0) ||
                         !visiblePlanes(r, r + 1, k, k + 1, mFirst, mLast, mBegin, mEnd)) {
@@ -946,10 +948,15 @@ void CastRowsMode(const CastPlan& p, int eyeIndex, int v0, int v1, float* HWY_RE
         // of four int16 pairs); a grazing footprint, or the portable scalar target, reads the four
         // int16 pairs straight from the volume.
         const int chunkVectors = std::max(1, CHUNK_PIXELS / lanes);
+        // The vectors any row of the band fills (a packed band's rows hold their pixels first).
+        int bandVectors = 0;
+        for (int r = 0; r < rows; ++r) {
+            bandVectors = std::max(bandVectors, (rowPixels(r) + lanes - 1) / lanes);
+        }
         for (int pass = static_cast<int>(bandLo); pass <= static_cast<int>(bandHi); pass += PLANES_PER_PASS) {
             const int passEnd = pass + PLANES_PER_PASS - 1;
-            for (int c0 = 0; c0 < rowVectors; c0 += chunkVectors) {
-                const int c1 = std::min(rowVectors, c0 + chunkVectors);
+            for (int c0 = 0; c0 < bandVectors; c0 += chunkVectors) {
+                const int c1 = std::min(bandVectors, c0 + chunkVectors);
                 int mFirst, mLast;
                 if (!visiblePlanes(0, rows, c0, c1, pass, passEnd, mFirst, mLast)) {
                     continue;
