@@ -883,8 +883,15 @@ void CastRowsMode(const CastPlan& p, int eyeIndex, int v0, int v1, float* HWY_RE
                         VF unused;
                         const VI first = cellOf(hn::Set(df, static_cast<float>(mBegin)), unused);
                         const VI last = cellOf(hn::Set(df, static_cast<float>(mEnd)), unused);
-                        base = hn::GetLane(hn::MinOfLanes(di, hn::Min(first, last)));
-                        span = hn::GetLane(hn::MaxOfLanes(di, hn::Max(first, last))) + 2 - base;
+                        // Only the lanes that hold pixels: a packed row's last vector has empty
+                        // lanes past them (tables 0, so i0 0), which would stretch its window.
+                        const auto filled = hn::FirstN(
+                            di, static_cast<std::size_t>(std::min(lanes, rowPixels(r) - k * lanes)));
+                        base = hn::GetLane(hn::MinOfLanes(
+                            di, hn::IfThenElse(filled, hn::Min(first, last), hn::Set(di, p.nx))));
+                        span = hn::GetLane(hn::MaxOfLanes(
+                                   di, hn::IfThenElse(filled, hn::Max(first, last), hn::Set(di, 0)))) +
+                               2 - base;
                     }
 #endif
                     // The pass's planes with the row's floats base .. base + K lanes - 1 in K
