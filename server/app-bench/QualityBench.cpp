@@ -147,11 +147,16 @@ std::vector<PairSetting> settingsFor(bool primary, bool refines) {
                                          {2, 2, 8}}) {
             out.push_back({q});
         }
-        // Slice knots, alone and with refinement and scale.
+        // Slice knots, alone and with refinement and scale (knots where the rays drift at most 1.3
+        // voxels between slices, so planes in the rotated views: s4r12k .. s4r24k are the mip front
+        // around 40 dB).
         for (render::QualitySetting q : {render::QualitySetting{1, 1, 0, true},
                                          {2, 1, 8, true},
                                          {4, 1, 8, true},
+                                         {4, 1, 12, true},
+                                         {4, 1, 14, true},
                                          {4, 1, 16, true},
+                                         {4, 1, 24, true},
                                          {2, 1, 0, true}}) {
             out.push_back({q});
         }

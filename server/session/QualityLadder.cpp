@@ -9,19 +9,19 @@ namespace slabcast::session {
 QualityLadder QualityLadder::builtIn() {
     QualityLadder l;
     // slabcast-bench quality --seconds 0.4 (server/app-bench/README.md, "The quality table";
-    // results/quality.csv, one run of every setting, 2026-12-21, the second of that day): the
-    // phantom 512x512x100, 512x512 per eye, mip, the lung, mediastinum and bone windows, N = 9 and
-    // 45, straight and rotated, gl on llvmpipe. relativeCost is 1 / the bench's speedup, the geometric mean
-    // over the four geometries of the accurate setting's ms over this one's; the errors are over every pixel
-    // of both eyes of all 12 views (the cpu backend's are the same to 0.001 count). The raw 8-bit scale and
-    // plane-step settings, the ones every backend renders as measured, most accurate first. s2p1, s2p4 and
-    // s4p1 are just off gl's front (gl/half's s2p1 and gl/nearest's s2p2 beat them, by 0.6 % and more) but
+    // results/quality.csv, one run of every setting, 2026-12-22): the phantom 512x512x100, 512x512
+    // per eye, mip, the lung, mediastinum and bone windows, N = 9 and 45, straight and rotated, gl
+    // on llvmpipe. relativeCost is 1 / the bench's speedup, the geometric mean over the four
+    // geometries of the accurate setting's ms over this one's; the errors are over every pixel of
+    // both eyes of all 12 views (the cpu backend's are the same to 0.001 count). The raw 8-bit scale
+    // and plane-step settings, the ones every backend renders as measured, most accurate first.
+    // s2p1 and s2p4 are just off gl's front (gl/half's s2p1 and gl/nearest's s2p2 beat them) but
     // stay: a ladder of the default filter's own settings.
     l.mSteps = {
-        {{1, 1}, 1.000, 0.000, 1, 88.6},   {{1, 2}, 0.632, 1.135, 204, 35.1},
-        {{2, 1}, 0.266, 2.314, 158, 31.5}, {{2, 2}, 0.170, 2.566, 162, 30.7},
-        {{2, 3}, 0.129, 3.487, 178, 28.3}, {{2, 4}, 0.109, 4.127, 220, 26.4},
-        {{4, 1}, 0.079, 4.168, 183, 27.1}, {{4, 2}, 0.052, 4.314, 183, 26.9},
+        {{1, 1}, 1.000, 0.000, 1, 88.6},   {{1, 2}, 0.629, 1.135, 204, 35.1},
+        {{2, 1}, 0.266, 2.314, 158, 31.5}, {{2, 2}, 0.171, 2.566, 162, 30.7},
+        {{2, 3}, 0.130, 3.487, 178, 28.3}, {{2, 4}, 0.110, 4.127, 220, 26.4},
+        {{4, 1}, 0.079, 4.168, 183, 27.1}, {{4, 2}, 0.053, 4.314, 183, 26.9},
         {{4, 3}, 0.041, 4.902, 190, 25.9}, {{4, 4}, 0.035, 5.435, 212, 24.9},
     };
     return l;
@@ -34,35 +34,37 @@ QualityLadder QualityLadder::builtIn(std::string_view backend) {
     QualityLadder l;
     // The same run's cpu rows: every raw 8-bit setting on the cpu front, by mean error, with costs
     // as above. s1p1w is as exact as s1p1 and cheaper. The refined steps run from 51 dB (s2r4) to
-    // 36 dB (s4r48) at 0.82 to 0.42 of the accurate cost; s4r16 (0.50, 42 dB) and s4r32 (0.45,
-    // 38 dB) took the places of s1p2 (0.58, 35 dB), s2r8p2 and s1p1k, which they beat in both
-    // error and cost. The slice-knot steps buy speed at 30 to 33 dB. One step is off the front:
-    // s2p1 (s4r8k and s4r16k are cheaper and more accurate). It stays because it is the half-size
+    // 42 dB (s4r16) at 0.69 to 0.44 of the accurate cost; the refined knot steps (knots where the
+    // rays drift at most 1.3 voxels between slices: the straight views; planes in the rotated ones)
+    // from 43 dB (s2r8k) to 38.5 dB (s4r24k) at 0.45 to 0.29, s4r14k at 0.325 and 40.3 dB. They
+    // took the places of s4r24 .. s4r48, which they beat in both error and cost. One step is off
+    // the front: s2p1 (s2p1w is as accurate and cheaper). It stays because it is the half-size
     // setting a reader asks for as a fixed interactive_scale, whose pairs then name their step and
     // report its measured error; the picker never chooses it, since a step before it is cheaper.
     // (QualitySetting: {scale, planeStep, refineCounts, slicePlanes, windowCulled}.)
     l.mSteps = {
         {{1, 1}, 1.000, 0.000, 1, 88.6},
-        {{1, 1, 0, false, true}, 0.899, 0.000, 1, 88.6},
-        {{2, 1, 4}, 0.816, 0.196, 101, 50.9},
-        {{4, 1, 4}, 0.610, 0.254, 132, 46.0},
-        {{4, 1, 8}, 0.546, 0.360, 132, 44.4},
-        {{4, 1, 16}, 0.504, 0.541, 132, 41.9},
-        {{4, 1, 24}, 0.467, 0.756, 132, 39.8},
-        {{4, 1, 32}, 0.449, 0.908, 132, 38.4},
-        {{4, 1, 48}, 0.420, 1.201, 132, 36.2},
-        {{2, 1, 8, true}, 0.386, 1.532, 211, 32.8},
-        {{4, 1, 8, true}, 0.280, 1.584, 211, 32.6},
-        {{4, 1, 16, true}, 0.260, 1.690, 211, 32.4},
-        {{2, 1}, 0.301, 2.314, 158, 31.5},
-        {{2, 2}, 0.183, 2.566, 162, 30.7},
-        {{2, 1, 0, true}, 0.136, 2.764, 168, 30.2},
-        {{2, 3}, 0.134, 3.487, 178, 28.3},
-        {{2, 4}, 0.109, 4.127, 220, 26.4},
-        {{4, 1}, 0.098, 4.168, 183, 27.1},
-        {{4, 2}, 0.063, 4.314, 183, 26.9},
-        {{4, 3}, 0.047, 4.902, 190, 25.9},
-        {{4, 4}, 0.039, 5.435, 212, 24.9},
+        {{1, 1, 0, false, true}, 0.901, 0.000, 1, 88.6},
+        {{2, 1, 4}, 0.692, 0.196, 101, 50.9},
+        {{4, 1, 4}, 0.540, 0.254, 132, 46.0},
+        {{4, 1, 8}, 0.476, 0.360, 132, 44.4},
+        {{2, 1, 8, true}, 0.452, 0.530, 101, 42.8},
+        {{4, 1, 16}, 0.435, 0.541, 132, 41.9},
+        {{4, 1, 8, true}, 0.351, 0.594, 132, 41.3},
+        {{4, 1, 12, true}, 0.333, 0.669, 132, 40.6},
+        {{4, 1, 14, true}, 0.325, 0.708, 132, 40.3},
+        {{4, 1, 16, true}, 0.316, 0.756, 132, 39.9},
+        {{4, 1, 24, true}, 0.291, 0.958, 132, 38.5},
+        {{2, 1}, 0.302, 2.314, 158, 31.5},
+        {{2, 1, 0, false, true}, 0.289, 2.314, 158, 31.5},
+        {{2, 1, 0, true}, 0.223, 2.345, 158, 31.5},
+        {{2, 2}, 0.180, 2.566, 162, 30.7},
+        {{2, 3}, 0.133, 3.487, 178, 28.3},
+        {{2, 4}, 0.108, 4.127, 220, 26.4},
+        {{4, 1}, 0.099, 4.168, 183, 27.1},
+        {{4, 2}, 0.064, 4.314, 183, 26.9},
+        {{4, 3}, 0.048, 4.902, 190, 25.9},
+        {{4, 4}, 0.038, 5.435, 212, 24.9},
     };
     return l;
 }

@@ -140,7 +140,7 @@ TEST(ErrorCalibration, RefinedKnotAndCulledStepsAreKindsOfTheirOwn) {
     EXPECT_EQ(c.nextToMeasure(l), at("s2r4")) << "s1p1w, step 1, is exact: the first to measure is s2r4";
     c.observe(at("s4r4"), 3 * ladderError("s4r4"));
     EXPECT_NEAR(error(c, "s2r4"), 3 * ladderError("s2r4"), 1e-9);  // refined too, at either scale
-    EXPECT_NEAR(error(c, "s4r48"), 3 * ladderError("s4r48"), 1e-9);
+    EXPECT_NEAR(error(c, "s4r16"), 3 * ladderError("s4r16"), 1e-9);
     EXPECT_EQ(error(c, "s2p1k"), ladderError("s2p1k")) << "knots do not take refinement's factor";
     EXPECT_EQ(error(c, "s4p4"), ladderError("s4p4")) << "nor does a scale and plane-step step";
     EXPECT_EQ(error(c, "s1p1w"), 0.0);
@@ -186,7 +186,8 @@ TEST(ErrorCalibration, RefinedKnotAndCulledStepsAreKindsOfTheirOwn) {
 // the steps between 2.2 to 1.5; one factor for the kind (the geometric mean of the measured ones)
 // put s4r16 .. s4r48 34 to 48 % high. A refined step takes the factor interpolated between the
 // measured steps on either side of it, and idle calibration measures both ends of each refined kind,
-// the far end in its first round.
+// the far end in its first round. (The ladder's refined steps now end at s4r16, and its refined knot
+// steps run from s2r8k to s4r24k.)
 TEST(ErrorCalibration, ARefinedStepTakesItsKindsFactorAlongTheThreshold) {
     const QualityLadder l = QualityLadder::builtIn("cpu");
     auto at = [&](const char* name) { return *l.find(*render::parseName(name)); };
@@ -198,30 +199,36 @@ TEST(ErrorCalibration, ARefinedStepTakesItsKindsFactorAlongTheThreshold) {
     };
     ErrorCalibration ends;
     ends.observe(at("s2r4"), 2.58 * ladderError("s2r4"));
-    ends.observe(at("s4r48"), 1.51 * ladderError("s4r48"));
+    ends.observe(at("s4r16"), 1.51 * ladderError("s4r16"));
     double previous = 2.58;
-    for (const char* between : {"s4r4", "s4r8", "s4r16", "s4r24", "s4r32"}) {
+    for (const char* between : {"s4r4", "s4r8"}) {
         const double f = factor(ends, between);
         EXPECT_LT(f, previous) << between;
         EXPECT_GT(f, 1.51) << between;
         previous = f;
     }
-    // Log-linear in the ladder's error: s4r16 (0.541 on the ladder) between s2r4 (0.196) and
-    // s4r48 (1.201).
-    const double t = std::log(ladderError("s4r16") / ladderError("s2r4")) /
-                     std::log(ladderError("s4r48") / ladderError("s2r4"));
-    EXPECT_NEAR(factor(ends, "s4r16"), std::exp(std::log(2.58) + t * (std::log(1.51) - std::log(2.58))),
-                1e-9);
+    // Log-linear in the ladder's error: s4r8 (0.360 on the ladder) between s2r4 (0.196) and
+    // s4r16 (0.541).
+    const double t = std::log(ladderError("s4r8") / ladderError("s2r4")) /
+                     std::log(ladderError("s4r16") / ladderError("s2r4"));
+    EXPECT_NEAR(factor(ends, "s4r8"), std::exp(std::log(2.58) + t * (std::log(1.51) - std::log(2.58))), 1e-9);
     EXPECT_GT(factor(ends, "s4r4"), std::sqrt(2.58 * 1.51)) << "near s2r4, above the kind's mean";
-    EXPECT_LT(factor(ends, "s4r32"), std::sqrt(2.58 * 1.51)) << "near s4r48, below it";
+    EXPECT_LT(factor(ends, "s4r8"), std::sqrt(2.58 * 1.51)) << "nearer s4r16, below it";
     // Refinement with knots is a kind of its own: with none of it measured, the single knobs'
     // factors, as before (refinement's mean).
     EXPECT_NEAR(factor(ends, "s4r8k"), std::sqrt(2.58 * 1.51), 1e-9);
+    // Within that kind too, the factor follows the threshold between its measured steps.
+    ErrorCalibration knots;
+    knots.observe(at("s2r8k"), 2.0 * ladderError("s2r8k"));
+    knots.observe(at("s4r24k"), 1.2 * ladderError("s4r24k"));
+    EXPECT_LT(factor(knots, "s4r14k"), 2.0);
+    EXPECT_GT(factor(knots, "s4r14k"), 1.2);
+    EXPECT_GT(factor(knots, "s4r8k"), factor(knots, "s4r16k"));
     // One measured step: the nearest, on either side.
     ErrorCalibration one;
     one.observe(at("s4r8"), 1.94 * ladderError("s4r8"));
     EXPECT_NEAR(factor(one, "s2r4"), 1.94, 1e-9);
-    EXPECT_NEAR(factor(one, "s4r48"), 1.94, 1e-9);
+    EXPECT_NEAR(factor(one, "s4r16"), 1.94, 1e-9);
 
     // The idle worker's order: each kind's most accurate step, then the far end of each refined kind.
     ErrorCalibration idle;
@@ -237,17 +244,17 @@ TEST(ErrorCalibration, ARefinedStepTakesItsKindsFactorAlongTheThreshold) {
     ASSERT_FALSE(order.empty());
     EXPECT_EQ(order.front(), at("s2r4"));
     EXPECT_FALSE(idle.nextToMeasure(l)) << "every kind and far end measured";
-    for (const char* measuredStep : {"s2r4", "s4r48", "s2r8k", "s4r16k", "s2p1", "s2p2"}) {
+    for (const char* measuredStep : {"s2r4", "s4r16", "s2r8k", "s4r24k", "s2p1", "s2p2", "s2p1k"}) {
         EXPECT_EQ(idle.samples(at(measuredStep)), ErrorCalibration::IDLE_SAMPLES_PER_KIND) << measuredStep;
     }
-    for (const char* between : {"s1p1w", "s4r4", "s4r16", "s4r8k", "s4p4"}) {
+    for (const char* between : {"s1p1w", "s4r4", "s4r8", "s4r8k", "s4r14k", "s2p1w", "s4p4"}) {
         EXPECT_EQ(idle.samples(at(between)), 0) << between;
     }
     // In rounds: the seven (five kinds, two far ends) each once before any twice, in ladder order.
     ASSERT_GE(order.size(), 7u);
     const std::vector<int> round(order.begin(), order.begin() + 7);
-    EXPECT_EQ(round, (std::vector<int>{at("s2r4"), at("s4r48"), at("s2r8k"), at("s4r16k"), at("s2p1"),
-                                       at("s2p2"), at("s2p1k")}));
+    EXPECT_EQ(round, (std::vector<int>{at("s2r4"), at("s2r8k"), at("s4r16"), at("s4r24k"), at("s2p1"),
+                                       at("s2p1k"), at("s2p2")}));
 }
 
 // A window that maps nearly every pixel to black or white hides the error (CT5N: 0.11 counts

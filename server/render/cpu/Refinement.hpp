@@ -40,6 +40,24 @@
 // the build is 0.6 of its cost). Building a packed row's planes only over the 16-voxel blocks its
 // lanes read (0.63 of them) was tried: marking the blocks on every pass cost more than the build
 // saved (s4r16 at 5.0 to 5.1 ms against 4.1 to 4.3, one probe, the two binaries alternated).
+//
+// What was cut since (one probe of CpuRenderer renders, mip, mediastinum window, median of 201;
+// the setting's time before and after): the image side windowed every pixel and then overwrote
+// three quarters of them (now interpolateCellRow windows only the kept ones), packed the flagged
+// columns one at a time, decided the cells in a loop that did not vectorize (s4r16 N = 9 straight
+// 1.13 -> 0.975 ms, rotated 1.50 -> 1.36); a sparse row built its plane rows over the whole row
+// (now between its first and last lanes' crossings) and walked every vector of the row, and a
+// packed row's last vector took its empty lanes (voxel 0) into its window, which put it on gathers
+// (s4r14k N = 45 straight 1.71 -> 1.53 ms). With knots where the rays do not drift
+// (RenderOptions::sliceKnotsMaxDriftVoxels) the straight views' refined casts sample 16 slices
+// instead of 45 planes, and s4r14k is at 3x the accurate pair in the quality table.
+// Tried and not kept: sparse rows sampling their cells straight from the voxel rows, by gathers
+// (s4r16 N = 45 straight 3.7 -> 6.8 ms) or by 16-bit permutations of voxel-row registers
+// (vpermw, vpermi2w; s4r14k 1.53 -> 2.52 ms); the rotated grid reading a footprint scratch, with
+// chunks of 16 to 64 coarse columns (0.40 -> 0.66 to 0.77 ms); a y-paired copy of the volume, so
+// that a rotated sparse sample gathers half the elements (64-bit 2x2 cells: within 0 to 5 %, the
+// gathers' latency, not their width, is what a sparse rotated cast waits on); the simple
+// partitioner; passes of 12 planes (N = 9 rotated 4 % faster, N = 45 13 % slower).
 
 #include <cstdint>
 #include <span>
