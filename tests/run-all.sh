@@ -52,13 +52,13 @@ run_stage() {
 prebuild() {
   local stage
   for stage in $stages; do
-    SLABCAST_STAGE_BUILD_ONLY=1 run_stage "$stage" > "$build-prebuild-$stage.log" 2>&1 || true
-    touch "$build-prebuild-$stage.done"
+    SLABCAST_STAGE_BUILD_ONLY=1 run_stage "$stage" > "$build/prebuild-$stage.log" 2>&1 || true
+    touch "$build/prebuild-$stage.done"
   done
 }
 
 wait_for_prebuild() {
-  local marker="$build-prebuild-$1.done"
+  local marker="$build/prebuild-$1.done"
   while [ -n "$prebuilder" ] && [ ! -e "$marker" ] && kill -0 "$prebuilder" 2> /dev/null; do
     sleep 2
   done
@@ -76,7 +76,7 @@ stop_prebuild() {
 
 for stage in $stages; do
   case "$stage" in
-    asan | tsan | fuzz) rm -f "$build-prebuild-$stage.done" ;;
+    asan | tsan | fuzz) rm -f "$build/prebuild-$stage.done" ;;
     *) echo "run-all: unknown stage $stage (asan, tsan, fuzz)" >&2; exit 2 ;;
   esac
 done
