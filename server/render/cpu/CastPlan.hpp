@@ -8,6 +8,7 @@
 // which is axial in volume space; on it the z interpolation is one weight between two slices.
 
 #include <atomic>
+#include <cmath>
 #include <cstdint>
 #include <vector>
 
@@ -42,6 +43,20 @@ struct CastEye {
     double frontLo = 0;  // the first m in front of an eye whose rays run up z (d.z > 0)
     double frontHi = 0;  // the last m in front of an eye whose rays run down z (d.z < 0)
 };
+
+// Pixel (x, y)'s ray direction d (mm, volume space, from the eye), in float64: the formula above,
+// x and y pixels of the view (a coarse plan's pixel times its stride).
+inline void pixelRay(const CastEye& e, double x, double y, double d[3]) {
+    for (int a = 0; a < 3; ++a) {
+        d[a] = e.rayOrigin[a] + (x + 0.5) * e.stepU[a] + (y + 0.5) * e.stepV[a];
+    }
+}
+
+// The sign of d.z: +1 or -1, or 0 where d is within `share` of |d| of parallel to the planes.
+inline int zDirection(const double d[3], double share) {
+    const double len = std::sqrt(d[0] * d[0] + d[1] * d[1] + d[2] * d[2]);
+    return d[2] > share * len ? 1 : d[2] < -share * len ? -1 : 0;
+}
 
 struct CastPlan {
     const int16_t* voxels = nullptr;  // nx * ny * nz, i fastest; nx >= 2 (see CpuRenderer)

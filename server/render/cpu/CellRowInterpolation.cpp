@@ -9,7 +9,9 @@
 
 #include <algorithm>
 #include <cstdint>
+#include <span>
 
+#include "render/WindowMap.hpp"
 #include "render/cpu/CellRowInterpolation.hpp"
 
 HWY_BEFORE_NAMESPACE();
@@ -21,18 +23,15 @@ void InterpolateCellRowImpl(const float* left, const float* step, const std::uin
                             int scale, bool sampleRow, int bits, const KeptPixels& kept,
                             std::uint16_t* pixels) {
     const float countScale = bits == 16 ? 65535.0f : 255.0f;
-    // A kept pixel's count: windowMap's expression and order (this file is compiled without FMA
-    // contraction, as WindowMap.cpp is for the baseline target, so that the products round alike).
+    // A kept pixel's count: windowMap's own (or a display value rounded as quantizeDisplay does).
     const auto keptCount = [&](int x) {
         const float v = kept.cast[x];
         if (kept.display) {
             return static_cast<std::uint16_t>(static_cast<int>(v * countScale + 0.5f));
         }
-        float g = (v - kept.level) * kept.invWidth + 0.5f;
-        g = std::max(0.0f, g);
-        g = std::min(g, 1.0f);
-        const float s = v > -1.0e29f ? countScale : 0.0f;
-        return static_cast<std::uint16_t>(static_cast<int>(g * s + 0.5f));
+        std::uint16_t count = 0;
+        windowMap(std::span<const float>(&v, 1), kept.window, bits, std::span<std::uint16_t>(&count, 1));
+        return count;
     };
     // The scalar form, for the row's tail (and the whole row where a vector holds no whole cells);
     // the vectors below compute the same expression (their MulAdd unfused where the target has no
@@ -62,10 +61,13 @@ void InterpolateCellRowImpl(const float* left, const float* step, const std::uin
         const auto sample = hn::RebindMask(df, hn::Eq(k, hn::Zero(di)));
         const auto zero = hn::Zero(df), unit = hn::Set(df, 1.0f), countV = hn::Set(df, countScale);
         const auto half = hn::Set(df, 0.5f);
-        const auto level = hn::Set(df, kept.level), invWidth = hn::Set(df, kept.invWidth);
+        // windowMap's arithmetic a vector at a time (WindowMap.cpp): the same float level and
+        // 1 / width, its std::max(0, g) and std::min(g, 1) as the same comparisons (a NaN g takes 0,
+        // as there), Mul and Add unfused (this file is compiled without FMA contraction, as
+        // WindowMap.cpp is for the baseline target, so that the products round alike).
+        const auto level = hn::Set(df, static_cast<float>(kept.window.level));
+        const auto invWidth = hn::Set(df, static_cast<float>(1.0 / kept.window.width));
         const auto noSample = hn::Set(df, -1.0e29f);
-        // keptCount's arithmetic a vector at a time: its std::max(0, g) and std::min(g, 1) as the
-        // same comparisons (a NaN g takes 0, as there), Mul and Add unfused.
         const auto keptCounts = [&](hn::Vec<decltype(df)> v) HWY_ATTR {
             if (kept.display) {
                 return hn::ConvertTo(di, hn::Add(hn::Mul(v, countV), half));

@@ -7,6 +7,8 @@
 
 #include <cstdint>
 
+#include "slabcast/proto/View.hpp"
+
 namespace slabcast::render::cpu {
 
 // The pixels a row keeps (cast exactly, or coarse samples): windowed from the row's cast values
@@ -16,7 +18,7 @@ namespace slabcast::render::cpu {
 struct KeptPixels {
     const float* cast = nullptr;  // the row's cast values (HU, or display values), width of them
     bool display = false;
-    float level = 0, invWidth = 1;  // the window, as windowMap rounds it to float
+    proto::View::Window window;  // for HU
 };
 
 // For x in [0, width): cell i = x / scale, k = x - i scale; pixel x becomes

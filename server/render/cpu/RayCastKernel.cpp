@@ -110,12 +110,8 @@ inline bool footprintIsConvex(const CastEye& e, int pixelStride, int va, int vb,
     for (int v : {va, vb}) {
         for (int u : {ua, ub}) {
             double d[3];
-            for (int a = 0; a < 3; ++a) {
-                d[a] = e.rayOrigin[a] + (u * pixelStride + 0.5) * e.stepU[a] +
-                       (v * pixelStride + 0.5) * e.stepV[a];
-            }
-            const double len = std::sqrt(d[0] * d[0] + d[1] * d[1] + d[2] * d[2]);
-            const int s = d[2] > 1e-6 * len ? 1 : d[2] < -1e-6 * len ? -1 : 0;
+            pixelRay(e, static_cast<double>(u) * pixelStride, static_cast<double>(v) * pixelStride, d);
+            const int s = zDirection(d, 1e-6);
             if (s == 0 || (sign != 0 && s != sign)) {
                 return false;
             }

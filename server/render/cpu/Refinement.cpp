@@ -117,8 +117,6 @@ void interpolateCells(const CoarseGrid& grid, const float* coarseDisplay, const 
     const int s = grid.scale, w = grid.width;
     const int cw = grid.coarseWidth(), ch = grid.coarseHeight();
     const float invS = 1.0f / static_cast<float>(s);
-    const float level = static_cast<float>(window.level);  // windowMap's uniforms
-    const float invWidth = static_cast<float>(1.0 / window.width);
     // Each row interpolates the coarse rows in y first, once a cell (a loop the compiler vectorizes),
     // then each cell's pixels in x from those values and the cell's step (interpolateCellRow):
     // measured 12.9 % of a coarse-only s4 render when every pixel interpolated in x twice and then
@@ -141,7 +139,7 @@ void interpolateCells(const CoarseGrid& grid, const float* coarseDisplay, const 
             st[i] = (col[i + 1] - col[i]) * invS;
         }
         st[cw - 1] = 0.0f;  // the last cell has no right neighbour: its samples' value
-        const KeptPixels kept{full + static_cast<std::size_t>(y) * w, display, level, invWidth};
+        const KeptPixels kept{full + static_cast<std::size_t>(y) * w, display, window};
         interpolateCellRow(col, st, mask + static_cast<std::size_t>(y) * w, w, s, y % s == 0, bits, kept,
                            out + static_cast<std::size_t>(y) * w);
     }

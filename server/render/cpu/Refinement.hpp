@@ -89,7 +89,7 @@ int markExactCasts(const CoarseGrid& grid, const float* coarseCast, const float*
 // nor flagged in mask becomes its cell's bilinear interpolation of coarseDisplay, rounded as
 // windowMap rounds; the others the window of their value in `full` (the view's projection, as
 // markExactCasts and the exact casts filled it), exactly as windowMap (or, display: quantizing)
-// gives it. level and invWidth: the window as windowMap rounds it to float.
+// gives it.
 void interpolateCells(const CoarseGrid& grid, const float* coarseDisplay, const std::uint8_t* mask,
                       const float* full, bool display, const proto::View::Window& window, int bits, int v0,
                       int v1, std::uint16_t* out);

@@ -111,11 +111,8 @@ double sliceDriftVoxels(const CastPlan& p, double sliceSpacingMm) {
         for (const int v : {0, p.height - 1}) {
             for (const int u : {0, p.width - 1}) {
                 double d[3];
-                for (int a = 0; a < 3; ++a) {
-                    d[a] = e.rayOrigin[a] + (u + 0.5) * e.stepU[a] + (v + 0.5) * e.stepV[a];
-                }
-                const double len = std::sqrt(d[0] * d[0] + d[1] * d[1] + d[2] * d[2]);
-                const int s = d[2] > 1e-9 * len ? 1 : d[2] < -1e-9 * len ? -1 : 0;
+                pixelRay(e, u, v, d);
+                const int s = zDirection(d, 1e-9);
                 if (s == 0 || (sign != 0 && s != sign)) {
                     return std::numeric_limits<double>::infinity();
                 }
