@@ -19,6 +19,8 @@
 #include <spdlog/spdlog.h>
 #include <CLI/CLI.hpp>
 
+#include "access/AuditLog.hpp"
+#include "access/TokenTable.hpp"
 #include "net/StreamServer.hpp"
 #include "render/Backends.hpp"
 #include "render/RendererFactory.hpp"
@@ -102,16 +104,6 @@ proto::Result<WorkerPlacement> placeWorkers(const std::string& devices, int rend
     return placement;
 }
 
-std::string readTokenFile(const std::string& path) {
-    std::ifstream in(path);
-    std::string token;
-    std::getline(in, token);
-    while (!token.empty() && (token.back() == '\r' || token.back() == ' ' || token.back() == '\t')) {
-        token.pop_back();
-    }
-    return token;
-}
-
 bool isLoopback(const std::string& address) {
     return address == "127.0.0.1" || address == "::1" || address == "localhost";
 }
@@ -135,8 +127,9 @@ int runServerCommand(int argc, char** argv) {
 #endif
     std::string backend{render::AUTO_BACKEND};
     std::string glApi = "auto";
-    std::string tokenFile;
+    std::string token;
     bool allowNoToken = false;
+    std::string auditLogPath;
     std::string logLevel = "info";
     std::string finalEncoding = "zstd_delta";
     std::string interactiveEncoding = "jpeg";
@@ -182,10 +175,19 @@ int runServerCommand(int argc, char** argv) {
                    "Bound on the host memory of loaded volumes, MiB (0: none); the least recently used "
                    "volume no session has open is dropped")
         ->check(CLI::Range(0.0, 1e9));
-    app.add_option("--token", config.token,
-                   "Token clients must present (?token= or subprotocol slabcast.token.T)");
-    app.add_option("--token-file", tokenFile, "Read the token from the first line of this file")
+    app.add_option("--token", token,
+                   "Token clients must present (?token=, Authorization: Bearer or subprotocol "
+                   "slabcast.token.T); its name is 'default'");
+    app.add_option("--token-file", config.tokenFile,
+                   "Named tokens, a NAME:TOKEN a line (a bare TOKEN is named 'default'; # comments); "
+                   "others may not read it; re-read on SIGHUP")
         ->check(CLI::ExistingFile);
+    app.add_option("--audit-log", auditLogPath,
+                   "Append a JSON line per connect, open, open_failed, close and token_reload to this file "
+                   "(reopened on SIGHUP); sessions are refused while it cannot be written");
+    app.add_flag(
+        "--trust-proxy", config.trustProxy,
+        "Audit lines name X-Forwarded-For's first hop (behind a proxy that sets it), not the socket's peer");
     app.add_flag("--allow-no-token", allowNoToken, "Serve a non-loopback address without a token");
     app.add_option("--allow-origin", config.allowedOrigins,
                    "Allowed browser Origin (repeatable; default: any)");
@@ -284,16 +286,30 @@ int runServerCommand(int argc, char** argv) {
             return usageError(r.error().message);
         }
     }
-    if (!tokenFile.empty()) {
-        config.token = readTokenFile(tokenFile);
-        if (config.token.empty()) {
-            return usageError("--token-file " + tokenFile + " holds no token on its first line");
+    if (!token.empty() && !config.tokenFile.empty()) {
+        return usageError("--token and --token-file go one at a time");
+    }
+    if (!token.empty()) {
+        config.tokens = access::TokenTable::single(token);
+    } else if (!config.tokenFile.empty()) {
+        auto read = access::TokenTable::readFile(config.tokenFile);
+        if (!read) {
+            return usageError(read.error().message);
         }
+        config.tokens = std::move(read.value());
+    }
+    std::unique_ptr<access::AuditLog> auditLog;
+    if (!auditLogPath.empty()) {
+        auto opened = access::AuditLog::open(auditLogPath);
+        if (!opened) {
+            return usageError(opened.error().message);
+        }
+        auditLog = std::move(opened.value());
     }
     if (config.tlsCertPath.empty() != config.tlsKeyPath.empty()) {
         return usageError("--tls-cert and --tls-key go together");
     }
-    if (config.token.empty() && !isLoopback(config.bindAddress) && !allowNoToken) {
+    if (config.tokens.empty() && !isLoopback(config.bindAddress) && !allowNoToken) {
         return usageError("--bind " + config.bindAddress +
                           " is not loopback: give --token or --token-file (or --allow-no-token)");
     }
@@ -336,12 +352,13 @@ int runServerCommand(int argc, char** argv) {
         volumes.push_back("phantom");
     }
 
-    // SIGINT and SIGTERM are taken by one thread with sigwait; every other thread blocks them, so a
-    // signal never interrupts lws or the renderer.
+    // SIGINT, SIGTERM and SIGHUP are taken by one thread with sigwait; every other thread blocks
+    // them, so a signal never interrupts lws or the renderer.
     sigset_t signals;
     sigemptyset(&signals);
     sigaddset(&signals, SIGINT);
     sigaddset(&signals, SIGTERM);
+    sigaddset(&signals, SIGHUP);
     pthread_sigmask(SIG_BLOCK, &signals, nullptr);
     ::signal(SIGPIPE, SIG_IGN);
 
@@ -460,6 +477,7 @@ int runServerCommand(int argc, char** argv) {
         }
     });
     net::StreamServer server(config, catalog.value(), render, metrics, started.value());
+    server.setAuditLog(auditLog.get());
     serverPointer = &server;
     auto port = server.listen();
     if (!port) {
@@ -474,6 +492,10 @@ int runServerCommand(int argc, char** argv) {
         const timespec poll{0, 200'000'000};
         while (!done.load()) {
             const int s = sigtimedwait(&signals, nullptr, &poll);
+            if (s == SIGHUP) {
+                server.requestReload();  // tokens and audit log, on the service thread
+                continue;
+            }
             if (s == SIGINT || s == SIGTERM) {
                 spdlog::info("signal {}: stopping", s);
                 server.markNotReady("stopping (signal " + std::to_string(s) + ")");

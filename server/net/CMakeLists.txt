@@ -10,7 +10,7 @@ add_library(slabcast::net_protocol ALIAS slabcast_net_protocol)
 set(net_private_headers StaticFiles.hpp Connection.hpp)
 slabcast_export_headers(slabcast_net_protocol net PRIVATE ${net_private_headers})
 target_link_libraries(slabcast_net_protocol
-  PUBLIC slabcast::session
+  PUBLIC slabcast::session slabcast::access
   PRIVATE slabcast_warnings)
 
 add_library(slabcast_net STATIC

@@ -8,14 +8,19 @@
 
 #include <nlohmann/json.hpp>
 
+#include "access/TokenTable.hpp"
 #include "session/StreamSettings.hpp"
 
 namespace slabcast::net {
 
 struct ServerConfig {
     std::string bindAddress = "127.0.0.1";
-    int port = 8765;    // 0: any free port (the readiness line says which)
-    std::string token;  // empty: no token required (only allowed on loopback unless told otherwise)
+    int port = 8765;  // 0: any free port (the readiness line says which)
+    // Empty: no token required (only allowed on loopback unless told otherwise); else each session
+    // and /metrics must present one of them, and the session's identity is its name.
+    access::TokenTable tokens;
+    std::string tokenFile;    // where tokens came from, re-read on SIGHUP (empty: --token, or none)
+    bool trustProxy = false;  // audit lines name X-Forwarded-For's first hop, not the socket's peer
     std::vector<std::string> allowedOrigins;  // empty: any Origin
     std::string tlsCertPath;
     std::string tlsKeyPath;

@@ -1,7 +1,12 @@
 #include "net/SessionProtocol.hpp"
 
 #include <algorithm>
+#include <cctype>
+#include <cmath>
+#include <cstdio>
+#include <random>
 
+#include "access/PeerAddress.hpp"
 #include "slabcast/proto/ProtocolDefinition.hpp"
 #include "slabcast/proto/ViewCodec.hpp"
 
@@ -12,14 +17,6 @@ using proto::ErrorCode;
 using proto::makeError;
 
 namespace {
-
-bool equalConstantTime(const std::string& a, const std::string& b) {
-    unsigned char diff = a.size() == b.size() ? 0 : 1;
-    for (std::size_t i = 0; i < a.size(); ++i) {
-        diff |= static_cast<unsigned char>(a[i] ^ (i < b.size() ? b[i] : 0));
-    }
-    return diff == 0;
-}
 
 // Catalogue ids are [a-z0-9_-]+ (session/Catalog.hpp) and at most 128 characters (messages.json
 // open.volume): only such a string is echoed back in a refusal's body.
@@ -33,6 +30,27 @@ std::string trimmed(const std::string& s) {
     const auto b = s.find_first_not_of(' ');
     const auto e = s.find_last_not_of(' ');
     return b == std::string::npos ? std::string() : s.substr(b, e - b + 1);
+}
+
+std::string randomInstanceId() {
+    std::random_device random;
+    char text[16];
+    std::snprintf(text, sizeof text, "%08x", static_cast<unsigned>(random()));
+    return text;
+}
+
+// "Bearer T" (the scheme in any case, RFC 6750) as T; "" for anything else.
+std::string bearerToken(const std::string& authorization) {
+    const std::string scheme = "bearer ";
+    if (authorization.size() <= scheme.size()) {
+        return {};
+    }
+    for (std::size_t i = 0; i < scheme.size(); ++i) {
+        if (std::tolower(static_cast<unsigned char>(authorization[i])) != scheme[i]) {
+            return {};
+        }
+    }
+    return trimmed(authorization.substr(scheme.size()));
 }
 
 }  // namespace
@@ -49,11 +67,16 @@ SessionProtocol::SessionProtocol(ServerConfig config, const session::Catalog& ca
       mRateLimitedReason("commands must come at most " +
                          std::to_string(static_cast<int>(mConfig.maxCommandsPerS)) + " a second (bursts of " +
                          std::to_string(static_cast<int>(mConfig.commandBurst)) + "); this one was dropped"),
-      mOpensByVolume(catalog.entries().size(), 0) {}
+      mOpensByVolume(catalog.entries().size(), 0),
+      mTokens(mConfig.tokens),
+      mInstance(randomInstanceId()) {}
 
 std::string SessionProtocol::presentedToken(const Handshake& handshake) {
     if (!handshake.tokenArgument.empty()) {
         return handshake.tokenArgument;
+    }
+    if (std::string bearer = bearerToken(handshake.authorization); !bearer.empty()) {
+        return bearer;
     }
     // "slabcast, slabcast.token.T" in Sec-WebSocket-Protocol: browsers cannot set other headers.
     std::string presented;
@@ -72,8 +95,9 @@ std::string SessionProtocol::presentedToken(const Handshake& handshake) {
     return presented;
 }
 
-std::optional<SessionProtocol::Refusal> SessionProtocol::admit(const Handshake& handshake, int openSessions,
-                                                               const std::string& notReadyReason) {
+std::optional<SessionProtocol::Refusal> SessionProtocol::check(const Handshake& handshake, int openSessions,
+                                                               const std::string& notReadyReason,
+                                                               std::string& identity) const {
     // The handshake is still HTTP, so a refusal is an HTTP answer with a reason (a router can try
     // another backend on a 503; a client can say why), not a closed socket.
     auto refuse = [&](int status, std::string why, bool full = false) {
@@ -98,11 +122,15 @@ std::optional<SessionProtocol::Refusal> SessionProtocol::admit(const Handshake& 
             return refuse(403, "origin not allowed");
         }
     }
-    if (!mConfig.token.empty()) {
+    if (!mTokens.empty()) {
         const std::string presented = presentedToken(handshake);
-        if (!equalConstantTime(presented, mConfig.token)) {
+        auto name = mTokens.identityOf(presented);
+        if (!name) {
             return refuse(401, presented.empty() ? "no token" : "wrong token");
         }
+        identity = std::move(*name);
+    } else {
+        identity = ANONYMOUS;
     }
     if (!notReadyReason.empty()) {
         return refuse(503, "not ready: " + notReadyReason);
@@ -121,9 +149,52 @@ std::optional<SessionProtocol::Refusal> SessionProtocol::admit(const Handshake& 
     return std::nullopt;
 }
 
-void SessionProtocol::start(SessionState& s, uint64_t id, std::string urlVolume,
-                            Clock::time_point now) const {
+std::optional<SessionProtocol::Refusal> SessionProtocol::admit(const Handshake& handshake, int openSessions,
+                                                               const std::string& notReadyReason) {
+    return admitAs(handshake, openSessions, notReadyReason).refusal;
+}
+
+SessionProtocol::Admission SessionProtocol::admitAs(const Handshake& handshake, int openSessions,
+                                                    const std::string& notReadyReason) {
+    Admission a;
+    a.peer = access::auditPeer(handshake.socketPeer, handshake.forwardedFor, mConfig.trustProxy);
+    a.refusal = check(handshake, openSessions, notReadyReason, a.identity);
+    if (!a.refusal) {
+        a.session = mInstance + "-" + std::to_string(mNextAuditSession++);
+    }
+    if (!mAudit) {
+        return a;
+    }
+    json line = {{"event", "connect"},
+                 {"identity", a.identity.empty() ? json() : json(a.identity)},
+                 {"peer", a.peer},
+                 {"session", a.session.empty() ? json() : json(a.session)},
+                 {"status", a.refusal ? a.refusal->httpStatus : 101}};
+    // The URL's volume only when it is one of ours: anything else a client sent is not logged.
+    if (!handshake.volumeArgument.empty() && mCatalog.find(handshake.volumeArgument)) {
+        line["volume"] = handshake.volumeArgument;
+    }
+    if (a.refusal) {
+        line["reason"] = a.refusal->reason;
+    }
+    if (!mAudit->record(std::move(line)) && !a.refusal) {
+        // Never a session without its record: the action waits for the log (or another server).
+        mMetrics.refusedConnections++;
+        a.refusal = Refusal{503, "audit log unavailable", false};
+        a.session.clear();
+    }
+    return a;
+}
+
+void SessionProtocol::start(SessionState& s, uint64_t id, std::string urlVolume, Clock::time_point now,
+                            const Admission& admitted) {
     s.id = id;
+    s.identity = admitted.identity.empty() ? std::string(ANONYMOUS) : admitted.identity;
+    s.auditSession = admitted.session;
+    s.peer = admitted.peer;
+    auto& counters = mByIdentity[s.identity];
+    counters.sessions++;
+    counters.sessionsTotal++;
     s.request.view = proto::View::defaults();
     s.request.settings = mConfig.defaults;
     s.tokens = mConfig.commandBurst;
@@ -204,6 +275,7 @@ void SessionProtocol::onOpen(SessionState& s, const proto::ClientMessage& m, std
             ids += (ids.empty() ? "" : ", ") + e.id;
         }
         const json shown = id;
+        audit(s, {{"event", "open_failed"}, {"reason", "not a catalogue id"}});
         queueError(s,
                    makeError(ErrorCode::UnknownVolume,
                              "open.volume must be a catalogue id (" + ids + "), got " +
@@ -213,6 +285,7 @@ void SessionProtocol::onOpen(SessionState& s, const proto::ClientMessage& m, std
     }
     if (!s.urlVolume.empty() && id != s.urlVolume) {
         // The router placed this session by the URL's volume; another would defeat it.
+        audit(s, {{"event", "open_failed"}, {"volume", id}, {"reason", "not the URL's volume"}});
         queueError(s,
                    makeError(ErrorCode::UnknownVolume,
                              "open.volume must be the volume the URL named (" + s.urlVolume + "), got " + id),
@@ -222,11 +295,22 @@ void SessionProtocol::onOpen(SessionState& s, const proto::ClientMessage& m, std
     if (m.body.contains("view")) {
         proto::View updated = s.request.view;
         if (auto r = applyViewChecked(updated, m); !r) {
+            audit(s, {{"event", "open_failed"}, {"volume", id}, {"reason", r.error().message}});
             queueError(s, r.error(), seq);
             return;
         }
         s.request.view = updated;
     }
+    if (!audit(s, {{"event", "open"}, {"volume", id}})) {
+        queueError(
+            s,
+            makeError(ErrorCode::IoError,
+                      "audit log unavailable: the volume is not opened without a record; try again later"),
+            seq);
+        return;
+    }
+    mByIdentity[s.identity].opensTotal++;
+    s.auditVolume = id;
     mOpensByVolume[static_cast<std::size_t>(*index)]++;
     s.request.volumeIndex = *index;
     s.request.seq = seq.value_or(s.request.seq);
@@ -343,10 +427,123 @@ void SessionProtocol::pairSent(SessionState& s, const proto::FrameHeader& h, std
     s.stats.encodeUs += h.encodeUs;
 }
 
+bool SessionProtocol::audit(const SessionState& s, json event) const {
+    if (!mAudit) {
+        return true;
+    }
+    event["identity"] = s.identity;
+    event["peer"] = s.peer;
+    event["session"] = s.auditSession;
+    return mAudit->record(std::move(event)).hasValue();
+}
+
+void SessionProtocol::closed(const SessionState& s, Clock::time_point now) {
+    if (auto it = mByIdentity.find(s.identity); it != mByIdentity.end()) {
+        it->second.sessions--;
+    }
+    const double seconds = std::chrono::duration<double>(now - s.started).count();
+    json line = {{"event", "close"},
+                 {"duration_s", std::round(seconds * 1000) / 1000},
+                 {"pairs_sent", s.stats.pairsFinal + s.stats.pairsInteractive}};
+    if (!s.auditVolume.empty()) {
+        line["volume"] = s.auditVolume;
+    }
+    audit(s, std::move(line));  // a close is not answered: a line that fails is kept and retried
+}
+
+proto::Result<std::size_t> SessionProtocol::reloadTokens() {
+    if (mConfig.tokenFile.empty()) {
+        return makeError(ErrorCode::NotFound, "no --token-file to re-read");
+    }
+    auto read = access::TokenTable::readFile(mConfig.tokenFile);
+    json line = {{"event", "token_reload"}, {"result", read ? "ok" : "refused"}};
+    if (read) {
+        line["names"] = read->size();
+        mTokens = std::move(read.value());
+    } else {
+        // The reason without the file's path (the server log has it): "line 3: ...".
+        std::string reason = read.error().message;
+        const std::string prefix = "token file " + mConfig.tokenFile + ": ";
+        if (reason.rfind(prefix, 0) == 0) {
+            reason.erase(0, prefix.size());
+        }
+        const std::string path = mConfig.tokenFile;
+        for (auto at = reason.find(path); at != std::string::npos; at = reason.find(path)) {
+            reason.replace(at, path.size(), "the token file");
+        }
+        line["reason"] = std::move(reason);
+        line["names"] = mTokens.size();
+    }
+    if (mAudit) {
+        (void)mAudit->record(std::move(line));
+    }
+    if (!read) {
+        return read.error();
+    }
+    return mTokens.size();
+}
+
+proto::Result<void> SessionProtocol::reopenAuditLog() {
+    if (!mAudit) {
+        return {};
+    }
+    return mAudit->reopen();
+}
+
+bool SessionProtocol::metricsAuthorized(const std::string& authorizationHeader) const {
+    return mTokens.empty() || mTokens.identityOf(bearerToken(authorizationHeader)).has_value();
+}
+
+std::string SessionProtocol::auditUnavailableReason() {
+    if (!mAudit || mAudit->unavailableReason().empty()) {
+        return {};
+    }
+    return mAudit->retry() ? std::string() : mAudit->unavailableReason();
+}
+
+std::string SessionProtocol::identityMetricsText() const {
+    std::string out;
+    auto series = [&](const char* name, const char* type, const char* help, auto valueOf) {
+        out += std::string("# HELP ") + name + " " + help + "\n# TYPE " + name + " " + type + "\n";
+        for (const auto& [identity, counters] : mByIdentity) {
+            out += std::string(name) + "{identity=\"" + identity + "\"} " +
+                   std::to_string(valueOf(counters)) + "\n";
+        }
+    };
+    series("slabcast_identity_sessions", "gauge", "Open sessions by the name of the token they presented.",
+           [](const IdentityCounters& c) { return c.sessions; });
+    series("slabcast_identity_sessions_total", "counter", "Sessions admitted, by the name of their token.",
+           [](const IdentityCounters& c) { return c.sessionsTotal; });
+    series("slabcast_identity_opens_total", "counter", "Open messages accepted, by the name of the token.",
+           [](const IdentityCounters& c) { return c.opensTotal; });
+    if (mAudit) {
+        out +=
+            "# HELP slabcast_audit_lines_total Lines written to the audit log.\n"
+            "# TYPE slabcast_audit_lines_total counter\nslabcast_audit_lines_total " +
+            std::to_string(mAudit->linesWritten()) + "\n";
+        out +=
+            "# HELP slabcast_audit_lines_dropped_total Audit lines dropped after failed writes.\n"
+            "# TYPE slabcast_audit_lines_dropped_total counter\nslabcast_audit_lines_dropped_total " +
+            std::to_string(mAudit->linesDropped()) + "\n";
+        out +=
+            "# HELP slabcast_audit_available 1 while every audit line has been written.\n"
+            "# TYPE slabcast_audit_available gauge\nslabcast_audit_available " +
+            std::string(mAudit->unavailableReason().empty() ? "1" : "0") + "\n";
+    }
+    return out;
+}
+
 std::string SessionProtocol::helloMessage() const {
     json presets = json::array();
     for (const auto& p : proto::windowPresets()) {
-        presets.push_back({{"name", p.name}, {"level", p.level}, {"width", p.width}});
+        json preset = {{"name", p.name}, {"level", p.level}, {"width", p.width}};
+        if (p.mode) {
+            preset["mode"] = *p.mode;
+        }
+        if (p.thicknessMm) {
+            preset["thickness_mm"] = *p.thicknessMm;
+        }
+        presets.push_back(std::move(preset));
     }
     json encodings = json::array();
     for (int i = 0; i < proto::ENCODING_COUNT; ++i) {

@@ -19,6 +19,9 @@
 
 #include <nlohmann/json.hpp>
 
+#include <map>
+
+#include "access/AuditLog.hpp"
 #include "net/ServerConfig.hpp"
 #include "net/SessionState.hpp"
 #include "session/Catalog.hpp"
@@ -55,6 +58,9 @@ class SessionProtocol {
         std::string tokenArgument;   // ?token= (empty: none)
         std::string protocolHeader;  // the whole Sec-WebSocket-Protocol list
         std::string volumeArgument;  // ?volume= (empty: none)
+        std::string authorization;   // the Authorization header ("Bearer T"; empty: none)
+        std::string socketPeer;      // the socket's peer address
+        std::string forwardedFor;    // X-Forwarded-For (read only with --trust-proxy)
     };
     struct Refusal {
         int httpStatus = 0;  // 400, 401, 403, 404 or 503
@@ -73,13 +79,46 @@ class SessionProtocol {
     SessionProtocol(ServerConfig config, const session::Catalog& catalog, session::ServerMetrics& metrics,
                     std::string backendName, RenderHooks render);
 
+    // What admission decided: a refusal, or who the session is.
+    struct Admission {
+        std::optional<Refusal> refusal;
+        std::string identity;  // the token's name; ANONYMOUS on a server without tokens
+        std::string session;   // the audit log's id for the session ("<server instance>-<n>")
+        std::string peer;      // as the audit line names it
+    };
+    static constexpr const char* ANONYMOUS = "anonymous";
+
     // Nothing when the handshake may become a session, else the HTTP answer (counted in the
     // metrics). openSessions: sessions open now; notReadyReason: empty when the server is ready.
     std::optional<Refusal> admit(const Handshake& handshake, int openSessions,
                                  const std::string& notReadyReason);
+    // admit, and the connect line in the audit log (when there is one) written before the answer: a
+    // handshake that would be admitted is refused 503 when its line cannot be written.
+    Admission admitAs(const Handshake& handshake, int openSessions, const std::string& notReadyReason);
 
     // A session admitted and established: its state made, hello queued.
-    void start(SessionState& s, uint64_t id, std::string urlVolume, Clock::time_point now) const;
+    void start(SessionState& s, uint64_t id, std::string urlVolume, Clock::time_point now,
+               const Admission& admitted = {});
+    // A session gone: its close line in the audit log, its identity's session count.
+    void closed(const SessionState& s, Clock::time_point now);
+
+    // The audit log written from now on (nullptr: none); not owned.
+    void setAuditLog(access::AuditLog* audit) { mAudit = audit; }
+    // Replaces the tokens (sessions already admitted keep going).
+    void setTokens(access::TokenTable tokens) { mTokens = std::move(tokens); }
+    // Re-reads --token-file (SIGHUP): the new tokens, or an error naming the file and line while the
+    // old ones stay in force; either way a token_reload line. Returns the number of names.
+    proto::Result<std::size_t> reloadTokens();
+    // Reopens the audit log at its path (SIGHUP, after a rotation moved it); nothing without one.
+    proto::Result<void> reopenAuditLog();
+    // Whether /metrics may be answered: always on a server without tokens, else only to an
+    // Authorization: Bearer header with one of them.
+    bool metricsAuthorized(const std::string& authorizationHeader) const;
+    // /readyz's reason from the audit log (empty: fine); when unavailable, first tries its kept lines
+    // again, so a log whose disk has room again recovers without a session having to be refused.
+    std::string auditUnavailableReason();
+    // Sessions by identity (the per-identity counters of /metrics, Prometheus text).
+    std::string identityMetricsText() const;
 
     // Dispatches a whole client message; replies and errors go to s.textOut.
     void receive(SessionState& s, const Received& message, Clock::time_point now);
@@ -109,8 +148,21 @@ class SessionProtocol {
     bool takeCommandToken(SessionState& s, Clock::time_point now) const;
     // A view or open message's preset and partial view, within the image size limit; all or nothing.
     proto::Result<void> applyViewChecked(proto::View& view, const proto::ClientMessage& m) const;
-    // The token the handshake presented: ?token=, else a "slabcast.token.T" subprotocol.
+    // The token the handshake presented: ?token=, else Authorization: Bearer, else a
+    // "slabcast.token.T" subprotocol.
     static std::string presentedToken(const Handshake& handshake);
+    // The checks of admit; `identity` is set when the token check passed.
+    std::optional<Refusal> check(const Handshake& handshake, int openSessions,
+                                 const std::string& notReadyReason, std::string& identity) const;
+    // Writes an audit line (true when there is no log); the event's identity, peer and session come
+    // from the session.
+    bool audit(const SessionState& s, nlohmann::json event) const;
+
+    struct IdentityCounters {
+        int64_t sessions = 0;
+        uint64_t sessionsTotal = 0;
+        uint64_t opensTotal = 0;
+    };
 
     const ServerConfig mConfig;
     const session::Catalog& mCatalog;
@@ -120,6 +172,11 @@ class SessionProtocol {
     const std::string mFullReason;  // the 503's text at the session limit
     const std::string mRateLimitedReason;
     std::vector<uint64_t> mOpensByVolume;  // by catalogue index
+    access::TokenTable mTokens;
+    access::AuditLog* mAudit = nullptr;
+    const std::string mInstance;  // random, so that audit session ids differ across restarts
+    uint64_t mNextAuditSession = 1;
+    std::map<std::string, IdentityCounters> mByIdentity;
 };
 
 }  // namespace slabcast::net

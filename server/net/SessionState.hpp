@@ -19,6 +19,12 @@ namespace slabcast::net {
 struct SessionState {
     uint64_t id = 0;  // RenderService session id
 
+    // Who and where, for the audit log and the per-identity counters (never for other logs).
+    std::string identity;      // the token's name ("anonymous" on a server without tokens)
+    std::string auditSession;  // this session's id in the audit log
+    std::string peer;          // the socket's address, or the trusted proxy's X-Forwarded-For hop
+    std::string auditVolume;   // the id of the volume open (empty: none yet)
+
     std::deque<std::string> textOut;  // replies and errors, bounded (SessionProtocol::MAX_QUEUED_TEXT)
 
     session::SessionRequest request;

@@ -20,9 +20,22 @@ using proto::makeError;
 
 namespace {
 
+// lws allocates (zeroed) and frees it; what admission decided is kept here from the handshake's
+// FILTER callback to ESTABLISHED, as plain characters so that a handshake that never establishes
+// leaves nothing to free.
 struct WsData {
     Connection* connection;
+    char identity[access::TokenTable::MAX_NAME_LENGTH + 1];
+    char auditSession[40];
+    char peer[72];
 };
+
+template <std::size_t N>
+void copyInto(char (&to)[N], const std::string& from) {
+    const std::size_t n = std::min(from.size(), N - 1);
+    std::memcpy(to, from.data(), n);
+    to[n] = '\0';
+}
 
 struct HttpData {
     std::string* body;
@@ -229,7 +242,7 @@ int StreamServer::callback(lws* wsi, int reasonValue, void* user, void* in, std:
                 }
                 return 0;
             case LWS_CALLBACK_FILTER_PROTOCOL_CONNECTION:
-                return onFilter(wsi);
+                return onFilter(wsi, user);
             case LWS_CALLBACK_ESTABLISHED:
                 return onEstablished(wsi, user);
             case LWS_CALLBACK_RECEIVE: {
@@ -258,27 +271,37 @@ int StreamServer::callback(lws* wsi, int reasonValue, void* user, void* in, std:
 }
 
 int StreamServer::onHttp(lws* wsi, void* user, const char* uri) {
-    auto* data = static_cast<HttpData*>(user);
     const std::string path = uri ? uri : "";
     if (lws_hdr_total_length(wsi, WSI_TOKEN_GET_URI) <= 0) {
         lws_return_http_status(wsi, HTTP_STATUS_METHOD_NOT_ALLOWED, nullptr);
         return lws_http_transaction_completed(wsi) ? -1 : 0;
     }
-    std::string body;
-    const char* type = "text/plain; charset=utf-8";
-    unsigned status = HTTP_STATUS_OK;
+    const char* text = "text/plain; charset=utf-8";
     if (path == "/healthz") {
-        body = "ok\n";
-    } else if (path == "/readyz") {
+        return answerHttp(wsi, user, HTTP_STATUS_OK, text, "ok\n");
+    }
+    if (path == "/readyz") {
         // Liveness (/healthz) says the process serves HTTP; readiness says it can take sessions, so
-        // a balancer or Kubernetes sends none before the volumes are resident or while it stops.
-        const std::string why = notReadyReason();
-        body = why.empty() ? "ready\n" : "not ready: " + why + "\n";
-        status = why.empty() ? HTTP_STATUS_OK : HTTP_STATUS_SERVICE_UNAVAILABLE;
-    } else if (path == "/metrics") {
-        body = mMetrics.prometheusText() + volumeMetricsText();
-        type = "text/plain; version=0.0.4; charset=utf-8";
-    } else if (!mConfig.webRoot.empty()) {
+        // a balancer or Kubernetes sends none before the volumes are resident, while it stops, or
+        // while the audit log cannot be written.
+        std::string why = notReadyReason();
+        if (why.empty()) {
+            why = mProtocol.auditUnavailableReason();
+        }
+        return answerHttp(wsi, user, why.empty() ? HTTP_STATUS_OK : HTTP_STATUS_SERVICE_UNAVAILABLE, text,
+                          why.empty() ? "ready\n" : "not ready: " + why + "\n");
+    }
+    if (path == "/metrics") {
+        // Volume ids, identities and load are for the operator: with tokens, only to a bearer of one.
+        if (!mProtocol.metricsAuthorized(header(wsi, WSI_TOKEN_HTTP_AUTHORIZATION))) {
+            return answerHttp(wsi, user, HTTP_STATUS_UNAUTHORIZED, text,
+                              "/metrics needs the header Authorization: Bearer TOKEN\n",
+                              "www-authenticate:", "Bearer realm=\"slabcast\"");
+        }
+        return answerHttp(wsi, user, HTTP_STATUS_OK, "text/plain; version=0.0.4; charset=utf-8",
+                          mMetrics.prometheusText() + volumeMetricsText() + mProtocol.identityMetricsText());
+    }
+    if (!mConfig.webRoot.empty()) {
         const auto file = resolveStaticPath(mConfig.webRoot, path);
         if (!file) {
             lws_return_http_status(wsi, HTTP_STATUS_NOT_FOUND, nullptr);
@@ -286,20 +309,28 @@ int StreamServer::onHttp(lws* wsi, void* user, const char* uri) {
         }
         const int n = lws_serve_http_file(wsi, file->c_str(), mimeTypeFor(*file), nullptr, 0);
         return n < 0 ? -1 : 0;
-    } else if (path == "/" || path == "/index.html") {
-        body = PLACEHOLDER_PAGE;
-        type = "text/html; charset=utf-8";
-    } else {
-        lws_return_http_status(wsi, HTTP_STATUS_NOT_FOUND, nullptr);
-        return lws_http_transaction_completed(wsi) ? -1 : 0;
     }
+    if (path == "/" || path == "/index.html") {
+        return answerHttp(wsi, user, HTTP_STATUS_OK, "text/html; charset=utf-8", PLACEHOLDER_PAGE);
+    }
+    lws_return_http_status(wsi, HTTP_STATUS_NOT_FOUND, nullptr);
+    return lws_http_transaction_completed(wsi) ? -1 : 0;
+}
+
+int StreamServer::answerHttp(lws* wsi, void* user, unsigned status, const char* type, std::string body,
+                             const char* extraName, const char* extraValue) {
+    auto* data = static_cast<HttpData*>(user);
     unsigned char buffer[LWS_PRE + 1024];
     unsigned char* start = buffer + LWS_PRE;
     unsigned char* p = start;
     unsigned char* end = buffer + sizeof buffer - 1;
+    auto add = [&](const char* name, const char* value) {
+        return lws_add_http_header_by_name(wsi, reinterpret_cast<const unsigned char*>(name),
+                                           reinterpret_cast<const unsigned char*>(value),
+                                           static_cast<int>(std::strlen(value)), &p, end) != 0;
+    };
     if (lws_add_http_common_headers(wsi, status, type, body.size(), &p, end) ||
-        lws_add_http_header_by_name(wsi, reinterpret_cast<const unsigned char*>("cache-control:"),
-                                    reinterpret_cast<const unsigned char*>("no-store"), 8, &p, end) ||
+        add("cache-control:", "no-store") || (extraName && add(extraName, extraValue)) ||
         lws_finalize_write_http_header(wsi, start, &p, end)) {
         return 1;
     }
@@ -325,7 +356,7 @@ int StreamServer::onHttpWriteable(lws* wsi, void* user) {
     return lws_http_transaction_completed(wsi) ? -1 : 0;
 }
 
-int StreamServer::onFilter(lws* wsi) {
+int StreamServer::onFilter(lws* wsi, void* user) {
     const lws_protocols* protocol = lws_get_protocol(wsi);
     SessionProtocol::Handshake handshake;
     handshake.subprotocol = protocol && protocol->name ? protocol->name : "";
@@ -334,12 +365,27 @@ int StreamServer::onFilter(lws* wsi) {
     handshake.tokenArgument = urlArgument(wsi, proto::endpoint().tokenQueryParameter);
     handshake.protocolHeader = header(wsi, WSI_TOKEN_PROTOCOL);
     handshake.volumeArgument = urlArgument(wsi, proto::endpoint().volumeQueryParameter);
-    const auto refusal = mProtocol.admit(handshake, static_cast<int>(mConnections.size()), notReadyReason());
-    if (!refusal) {
-        return 0;
-    }
+    handshake.authorization = header(wsi, WSI_TOKEN_HTTP_AUTHORIZATION);
     char peer[64] = "?";
     lws_get_peer_simple(wsi, peer, sizeof peer);
+    handshake.socketPeer = peer;
+    if (mConfig.trustProxy) {
+        handshake.forwardedFor = header(wsi, WSI_TOKEN_X_FORWARDED_FOR);
+    }
+    const auto admitted =
+        mProtocol.admitAs(handshake, static_cast<int>(mConnections.size()), notReadyReason());
+    const auto& refusal = admitted.refusal;
+    if (!refusal) {
+        auto* data = static_cast<WsData*>(user);
+        if (!data) {
+            return -1;
+        }
+        copyInto(data->identity, admitted.identity);
+        copyInto(data->auditSession, admitted.session);
+        copyInto(data->peer, admitted.peer);
+        return 0;
+    }
+    // The path only: the query may hold a token.
     spdlog::warn("refused websocket from {} for {}: {}", peer, handshake.path, refusal->reason);
     lws_return_http_status(wsi, static_cast<unsigned>(refusal->httpStatus), refusal->reason.c_str());
     return -1;
@@ -349,9 +395,13 @@ int StreamServer::onEstablished(lws* wsi, void* user) {
     auto* data = static_cast<WsData*>(user);
     auto connection = std::make_unique<Connection>();
     connection->wsi = wsi;
+    SessionProtocol::Admission admitted;
+    admitted.identity = data->identity;
+    admitted.session = data->auditSession;
+    admitted.peer = data->peer;
     mProtocol.start(connection->session, mRender.addSession(),
                     urlArgument(wsi, proto::endpoint().volumeQueryParameter),
-                    std::chrono::steady_clock::now());
+                    std::chrono::steady_clock::now(), admitted);
     data->connection = connection.get();
     mConnections[connection->session.id] = connection.get();
     mMetrics.sessions++;
@@ -368,13 +418,36 @@ void StreamServer::onClosed(void* user) {
     }
     Connection* c = data->connection;
     data->connection = nullptr;
+    mProtocol.closed(c->session, std::chrono::steady_clock::now());
     mRender.removeSession(c->session.id);
     mConnections.erase(c->session.id);
     mMetrics.sessions--;
     delete c;
 }
 
+void StreamServer::requestReload() {
+    mReload = true;
+    wake();
+}
+
+void StreamServer::reload() {
+    if (!mConfig.tokenFile.empty()) {
+        auto names = mProtocol.reloadTokens();
+        if (names) {
+            spdlog::info("SIGHUP: token file re-read, {} name(s)", names.value());
+        } else {
+            spdlog::error("SIGHUP: {}; the tokens read before stay in force", names.error().message);
+        }
+    }
+    if (auto reopened = mProtocol.reopenAuditLog(); !reopened) {
+        spdlog::error("SIGHUP: {}", reopened.error().message);
+    }
+}
+
 void StreamServer::onWakeUp() {
+    if (mReload.exchange(false)) {
+        reload();
+    }
     for (uint64_t id : mRender.takeReady()) {
         const auto it = mConnections.find(id);
         if (it != mConnections.end()) {

@@ -60,6 +60,11 @@ class StreamServer {
     // catalogue volume is resident, and not ready again when it stops. Any thread.
     void markReady();
     void markNotReady(std::string reason);
+    // SIGHUP: the service thread re-reads --token-file (a bad file leaves the old tokens in force,
+    // logged with its line number) and reopens the audit log. Any thread.
+    void requestReload();
+    // The audit log the protocol writes from listen() on (nullptr: none); not owned, outlives this.
+    void setAuditLog(access::AuditLog* audit) { mProtocol.setAuditLog(audit); }
 
     // The lws protocol callback; public only so that the C callback table can reach it.
     int callback(lws* wsi, int reason, void* user, void* in, std::size_t len);
@@ -67,12 +72,16 @@ class StreamServer {
   private:
     int onHttp(lws* wsi, void* user, const char* uri);
     int onHttpWriteable(lws* wsi, void* user);
-    int onFilter(lws* wsi);
+    int onFilter(lws* wsi, void* user);
     int onEstablished(lws* wsi, void* user);
     int onReceive(Connection& c, const void* in, std::size_t len);
     int onWriteable(Connection& c);
     void onClosed(void* user);
     void onWakeUp();
+    void reload();
+    // Answers an HTTP request with a small body (and the extra header line, when given).
+    int answerHttp(lws* wsi, void* user, unsigned status, const char* type, std::string body,
+                   const char* extraName = nullptr, const char* extraValue = nullptr);
     void closeSessions(lws_context* ctx);
     std::string stopReason() const;
 
@@ -93,6 +102,7 @@ class StreamServer {
     std::mutex mContextMutex;  // held by wake() while it uses mContext, and by the destructor to clear it
     lws_vhost* mVhost = nullptr;
     std::atomic<bool> mStop{false};
+    std::atomic<bool> mReload{false};
     std::map<uint64_t, Connection*> mConnections;  // service thread only
 
     mutable std::mutex mReadinessMutex;

@@ -45,16 +45,20 @@ TEST_P(ShippedConfig, StartsTheServerWithItsPathsOverridden) {
     Scratch s;
     fs::create_directories(s.dir / "catalog");
     const fs::path token = s.write("token", "s3cret\n");
-    // The file's bind, port, catalog, token-file and web-root are the deployment's; here they are
-    // loopback, any port, an empty catalogue folder and a scratch token. Every other key is the file's.
+    fs::permissions(token, fs::perms::owner_read | fs::perms::owner_write);  // others may not read it
+    // The file's bind, port, catalog, token-file, audit-log and web-root are the deployment's; here
+    // they are loopback, any port, an empty catalogue folder, a scratch token and log. Every other key
+    // is the file's.
     ServerProcess server({"--config", config.string(), "--catalog", (s.dir / "catalog").string(),
-                          "--token-file", token.string(), "--web-root", s.dir.string(), "--volume",
-                          "phantom:32x32x8", "--backend", "cpu"});
+                          "--token-file", token.string(), "--audit-log", (s.dir / "audit.log").string(),
+                          "--web-root", s.dir.string(), "--volume", "phantom:32x32x8", "--backend", "cpu"});
     ASSERT_GT(server.port(), 0);
     EXPECT_EQ(httpGet(server.port(), "/readyz").status, 200);
-    EXPECT_NE(
-        httpGet(server.port(), "/metrics").body.find("slabcast_volume_sessions{volume=\"phantom-32x32x8\"}"),
-        std::string::npos);
+    EXPECT_EQ(httpGet(server.port(), "/metrics").status, 401)
+        << "a server with tokens shows /metrics to bearers only";
+    EXPECT_NE(httpGetBearer(server.port(), "/metrics", "s3cret")
+                  .body.find("slabcast_volume_sessions{volume=\"phantom-32x32x8\"}"),
+              std::string::npos);
 }
 
 INSTANTIATE_TEST_SUITE_P(Deploy, ShippedConfig,

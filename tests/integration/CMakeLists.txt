@@ -35,3 +35,10 @@ slabcast_add_gtest(FaultsTest SOURCES FaultsTest.cpp
   LIBS slabcast_test_net slabcast::payload slabcast::render slabcast::volume
   LABELS integration TIMEOUT 240)
 add_dependencies(FaultsTest slabcast-server)
+
+# Named tokens, /metrics behind them, and the audit log (its lines, an unwritable log, rotation under
+# load, token files refused at start and on SIGHUP) against the real server.
+slabcast_add_gtest(AuditTrailTest SOURCES AuditTrailTest.cpp
+  LIBS slabcast_test_net slabcast::payload slabcast::render slabcast::volume
+  LABELS integration TIMEOUT 180)
+add_dependencies(AuditTrailTest slabcast-server)

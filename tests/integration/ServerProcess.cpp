@@ -181,6 +181,13 @@ HttpReply httpGet(int port, const std::string& path, std::chrono::milliseconds t
     return httpRequest(port, "GET " + path + " HTTP/1.0\r\nHost: 127.0.0.1\r\n\r\n", timeout);
 }
 
+HttpReply httpGetBearer(int port, const std::string& path, const std::string& token,
+                        std::chrono::milliseconds timeout) {
+    return httpRequest(
+        port, "GET " + path + " HTTP/1.0\r\nHost: 127.0.0.1\r\nAuthorization: Bearer " + token + "\r\n\r\n",
+        timeout);
+}
+
 HttpReply httpRequest(int port, const std::string& request, std::chrono::milliseconds timeout) {
     HttpReply reply;
     const int fd = socket(AF_INET, SOCK_STREAM, 0);

@@ -57,6 +57,9 @@ struct HttpReply {
 };
 HttpReply httpGet(int port, const std::string& path,
                   std::chrono::milliseconds timeout = std::chrono::seconds(10));
+// httpGet with Authorization: Bearer token (/metrics on a server with tokens).
+HttpReply httpGetBearer(int port, const std::string& path, const std::string& token,
+                        std::chrono::milliseconds timeout = std::chrono::seconds(10));
 // Sends a whole request as given (e.g. a websocket upgrade) and reads the reply until the server
 // closes or the timeout passes.
 HttpReply httpRequest(int port, const std::string& request,

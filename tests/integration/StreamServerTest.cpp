@@ -30,8 +30,8 @@ std::vector<std::string> withArgs(std::vector<std::string> extra) {
 
 const json SMALL_VIEW = {{"image", {{"width", 48}, {"height", 40}}}};
 
-uint64_t metric(int port, const std::string& name) {
-    const auto reply = httpGet(port, "/metrics");
+uint64_t metric(int port, const std::string& name, const std::string& token = "") {
+    const auto reply = token.empty() ? httpGet(port, "/metrics") : httpGetBearer(port, "/metrics", token);
     std::smatch m;
     if (std::regex_search(reply.body, m, std::regex("\n" + name + " (\\d+)"))) {
         return std::stoull(m[1]);
@@ -525,7 +525,9 @@ TEST(StreamServer, TokenIsRequiredWhenConfigured) {
     auto b = TestClient::connect(server.port(), subprotocol, &error);
     ASSERT_TRUE(b) << error;
     EXPECT_EQ(b->nextJson()->at("type"), "hello");
-    EXPECT_GE(metric(server.port(), "slabcast_refused_connections_total"), 2u);
+    EXPECT_EQ(httpGet(server.port(), "/metrics").status, 401)
+        << "a server with a token shows /metrics to bearers";
+    EXPECT_GE(metric(server.port(), "slabcast_refused_connections_total", "s3cret"), 2u);
 }
 
 TEST(StreamServer, WrongPathSubprotocolAndOriginAreRefused) {

@@ -123,7 +123,7 @@ TEST_F(SessionProtocolTest, OriginMustBeListedWhenOriginsAreConfigured) {
 }
 
 TEST_F(SessionProtocolTest, TokenComesAsQueryArgumentOrSubprotocolAndIsChecked) {
-    mConfig.token = "s3cret";
+    mConfig.tokens = access::TokenTable::single("s3cret");
     makeProtocol();
     auto h = goodHandshake();
     auto r = mProtocol->admit(h, 0, "");
