@@ -13,6 +13,8 @@ packages=(
   libgdcm-dev libnifti2-dev libteem-dev zlib1g-dev
   # images, protocol, server
   libopenimageio-dev openimageio-tools nlohmann-json3-dev libwebsockets-dev libzstd-dev
+  # access: catalogue ids are short SHA-256 digests of the source (OpenSSL, which lws uses for TLS)
+  libssl-dev
   # command lines and logs
   libcli11-dev libspdlog-dev
   # the format check (ctest FormatCheck)

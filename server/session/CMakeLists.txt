@@ -17,7 +17,8 @@ add_library(slabcast_session STATIC
   FaultInjection.cpp)
 add_library(slabcast::session ALIAS slabcast_session)
 slabcast_export_headers(slabcast_session session)
+find_package(OpenSSL REQUIRED)  # Catalog's opaque ids (SHA-256)
 target_link_libraries(slabcast_session
   PUBLIC slabcast::stream_settings slabcast::proto slabcast::volume slabcast::render slabcast::payload Threads::Threads
-  PRIVATE slabcast::quality
+  PRIVATE slabcast::quality OpenSSL::Crypto
   PRIVATE slabcast_warnings)

@@ -13,8 +13,11 @@
 namespace slabcast::session {
 
 struct CatalogEntry {
-    std::string id;       // [a-z0-9_-]+, unique, derived from the file name ("phantom" for the phantom)
-    std::string name;     // display name until the volume is loaded (then the volume's own); the id
+    // [a-z0-9_-]+, unique: the phantom's spec ("phantom-64x64x16"), else opaque ("v" and 12 hex digits
+    // of a SHA-256 of the name in the catalogue folder, or of the --volume path): never a file name,
+    // since ids go into metrics, URLs and logs.
+    std::string id;
+    std::string name;     // display name (hello only) until the volume is loaded: the file or folder name
     std::string source;   // what volume::loadVolume reads: "phantom...", a file or a DICOM folder; never sent
     bool listed = false;  // found in --catalog (loaded lazily), not named by --volume (loaded at start)
 };
@@ -22,7 +25,8 @@ struct CatalogEntry {
 class Catalog {
   public:
     // Lists each source ("phantom", "phantom:64x64x16", a file or DICOM folder) and every entry of
-    // catalogDir (when not empty) that looks like a volume: a folder (a DICOM series), .nii, .nii.gz,
+    // catalogDir (when not empty; ids and names from its catalog.json where it has one, an error
+    // when that file is malformed) that looks like a volume: a folder (a DICOM series), .nii, .nii.gz,
     // .nrrd or .nhdr; other files are skipped with a warning through `warn`. Nothing is read but the
     // folder's listing; an unreadable catalogDir is an error.
     static proto::Result<Catalog> list(const std::vector<std::string>& sources, const std::string& catalogDir,
@@ -31,8 +35,13 @@ class Catalog {
     const std::vector<CatalogEntry>& entries() const { return mEntries; }
     std::optional<int> find(const std::string& id) const;
 
-    // Adds an entry with an id made unique ("-2", "-3" appended); returns its index.
-    int add(std::string id, std::string source, bool listed);
+    // Adds an entry with an id made unique ("-2", "-3" appended) and a display name (empty: the file
+    // or folder name); returns its index.
+    int add(std::string id, std::string source, bool listed, std::string name = {});
+
+    // In a catalogue folder, the optional file that gives entries their ids and display names:
+    // {"volumes": {"ENTRY": {"id": "chest-01", "name": "Chest CT, follow-up"}}} by file or folder name.
+    static constexpr const char* CATALOG_FILE = "catalog.json";
 
   private:
     std::vector<CatalogEntry> mEntries;

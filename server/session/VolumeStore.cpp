@@ -9,17 +9,25 @@ namespace slabcast::session {
 
 namespace {
 
-// The loaders' messages name the file by its full path; a client is told the file's name within the
-// catalogue (e.g. "series-2/IM0004"), never where the server keeps it.
-std::string withoutFolder(std::string message, const std::string& source) {
-    const std::string folder = std::filesystem::path(source).parent_path().string();
-    if (folder.empty()) {
-        return message;
+// The loaders' messages name the file by its full path; a client (and the log) is told the file's
+// name within the volume's folder (e.g. "IM0004"), or the volume's id for the volume itself, never
+// the source's path or name, which may be a patient's (Catalog.hpp).
+std::string withoutPath(std::string message, const std::string& source, const std::string& id) {
+    auto replaceAll = [&message](const std::string& what, const std::string& with) {
+        if (what.empty()) {
+            return;
+        }
+        for (std::size_t at = message.find(what); at != std::string::npos;
+             at = message.find(what, at + with.size())) {
+            message.replace(at, what.size(), with);
+        }
+    };
+    std::string path = source;
+    while (path.size() > 1 && path.back() == '/') {
+        path.pop_back();
     }
-    const std::string prefix = folder + "/";
-    for (std::size_t at = message.find(prefix); at != std::string::npos; at = message.find(prefix, at)) {
-        message.erase(at, prefix.size());
-    }
+    replaceAll(path + "/", "");
+    replaceAll(path, id);
     return message;
 }
 
@@ -82,8 +90,8 @@ proto::Result<void> VolumeStore::loadUnlocked(int index) {
         proto::Error error = loaded
                                  ? proto::makeError(proto::ErrorCode::Internal, "the loader returned nothing")
                                  : loaded.error();
-        error.message =
-            "volume " + entry.id + " could not be loaded: " + withoutFolder(error.message, entry.source);
+        error.message = "volume " + entry.id +
+                        " could not be loaded: " + withoutPath(error.message, entry.source, entry.id);
         e.failure = error;
         e.failureCount++;
         mCounts.failures++;

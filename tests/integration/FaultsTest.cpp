@@ -165,10 +165,12 @@ TEST(Faults, ACatalogueFileDeletedOrUnreadableAfterStartIsACleanErrorAndTheOther
     auto client = TestClient::connect(server.port());
     ASSERT_TRUE(client);
     askRawFinal(*client);
-    ASSERT_TRUE(client->nextJson());  // hello
+    const auto hello = client->nextJson();
+    ASSERT_TRUE(hello);
     ASSERT_TRUE(client->nextJson());  // settings
     uint32_t seq = 1;
-    for (const std::string id : {"gone", "locked"}) {
+    for (const std::string name : {"gone", "locked"}) {
+        const std::string id = volumeIdNamed(*hello, name);
         client->sendJson({{"type", "open"}, {"volume", id}, {"seq", seq}});
         auto opened = client->nextJson();
         ASSERT_TRUE(opened);
@@ -178,12 +180,14 @@ TEST(Faults, ACatalogueFileDeletedOrUnreadableAfterStartIsACleanErrorAndTheOther
         ASSERT_EQ(error->at("type"), "error") << error->dump();
         EXPECT_EQ(error->value("seq", 0u), seq);
         const std::string message = error->at("message");
-        EXPECT_NE(message.find(id + ".nrrd"), std::string::npos) << message;
+        EXPECT_NE(message.find(id), std::string::npos) << message;
+        EXPECT_EQ(message.find(name + ".nrrd"), std::string::npos)
+            << "the id, not the file name: " << message;
         EXPECT_EQ(message.find(dir.path.string()), std::string::npos) << "the server's folder is not told";
         ++seq;
     }
     EXPECT_EQ(httpGet(server.port(), "/healthz").status, 200);
-    client->sendJson({{"type", "open"}, {"volume", "kept"}, {"seq", seq}});
+    client->sendJson({{"type", "open"}, {"volume", volumeIdNamed(*hello, "kept")}, {"seq", seq}});
     expectPairFor(*client, seq);
     // Once resident, a volume is served from memory even if its file goes.
     fs::remove(dir.path / "kept.nrrd");

@@ -68,6 +68,17 @@ inline std::optional<DecodedPair> waitFinal(TestClient& client, uint32_t seq, in
     return std::nullopt;
 }
 
+// The id hello lists for the volume of this display name (a file's or folder's id is opaque:
+// session/Catalog.hpp); "" when hello lists none of that name.
+inline std::string volumeIdNamed(const nlohmann::json& hello, const std::string& name) {
+    for (const auto& v : hello.value("volumes", nlohmann::json::array())) {
+        if (v.value("name", "") == name) {
+            return v.at("id");
+        }
+    }
+    return {};
+}
+
 // Reads hello, opens the volume, reads opened; leaves the first pair unread.
 inline void openVolume(TestClient& client, const std::string& id = SMALL_PHANTOM_ID) {
     auto hello = client.nextJson();

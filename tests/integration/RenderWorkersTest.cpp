@@ -217,12 +217,14 @@ TEST(LazyCatalogue, AVolumeThatFailsToLoadAnswersOpenWithAnErrorAndTheOthersAreS
     for (const auto& v : hello->at("volumes")) {
         listed[v.at("id")] = v;
     }
-    ASSERT_TRUE(listed.count("broken")) << hello->dump();
-    EXPECT_EQ(listed.at("broken").at("resident"), false);
+    const std::string broken = volumeIdNamed(*hello, "broken");
+    ASSERT_TRUE(listed.count(broken)) << hello->dump();
+    EXPECT_EQ(broken.find("broken"), std::string::npos) << "a file's id is opaque";
+    EXPECT_EQ(listed.at(broken).at("resident"), false);
     EXPECT_EQ(listed.at(SMALL_PHANTOM_ID).at("resident"), true);
     EXPECT_EQ(listed.at(SMALL_PHANTOM_ID).at("dims"), json::array({64, 64, 16}));
 
-    client->sendJson({{"type", "open"}, {"volume", "broken"}, {"seq", 5}});
+    client->sendJson({{"type", "open"}, {"volume", broken}, {"seq", 5}});
     auto opened = client->nextJson();
     ASSERT_TRUE(opened);
     EXPECT_EQ(opened->at("type"), "opened");
@@ -232,9 +234,11 @@ TEST(LazyCatalogue, AVolumeThatFailsToLoadAnswersOpenWithAnErrorAndTheOthersAreS
     const std::string code = error->at("code");
     EXPECT_TRUE(code == "corrupt_data" || code == "io_error" || code == "unsupported") << error->dump();
     const std::string message = error->at("message");
-    EXPECT_NE(message.find("broken.nii"), std::string::npos) << message;
+    EXPECT_NE(message.find(broken), std::string::npos) << message;
     EXPECT_EQ(message.find(dir.string()), std::string::npos)
         << "the server's folder is not told: " << message;
+    EXPECT_EQ(message.find("broken.nii"), std::string::npos)
+        << "nor the file's name, but its id: " << message;
     EXPECT_EQ(error->value("seq", 0), 5);
 
     // The server is up and serves the others, on the same connection and on another.
@@ -246,7 +250,7 @@ TEST(LazyCatalogue, AVolumeThatFailsToLoadAnswersOpenWithAnErrorAndTheOthersAreS
         auto second = TestClient::connect(server.port());
         ASSERT_TRUE(second);
         second->sendJson({{"type", "settings"}, {"encoding", "raw"}, {"interactive", false}});
-        openVolume(*second, "ct5n");
+        openVolume(*second, volumeIdNamed(*hello, "ct5n"));
         auto pair = waitFinal(*second, 0);
         ASSERT_TRUE(pair);
         const auto metrics = httpGet(server.port(), "/metrics").body;

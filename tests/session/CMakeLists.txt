@@ -8,3 +8,4 @@ target_include_directories(VolumeResidencyTest PRIVATE ${CMAKE_CURRENT_SOURCE_DI
 slabcast_add_gtest(QualityLadderTest SOURCES QualityLadderTest.cpp LIBS slabcast::session LABELS unit)
 slabcast_add_gtest(ErrorCalibrationTest SOURCES ErrorCalibrationTest.cpp LIBS slabcast::session LABELS unit)
 slabcast_add_gtest(FaultInjectionTest SOURCES FaultInjectionTest.cpp LIBS slabcast::session LABELS unit TIMEOUT 60)
+slabcast_add_gtest(CatalogTest SOURCES CatalogTest.cpp LIBS slabcast::session LABELS unit TIMEOUT 60)
