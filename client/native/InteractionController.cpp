@@ -128,8 +128,9 @@ void InteractionController::preset(const std::string& name) {
     if (!p) {
         return;
     }
-    // Sent as the preset's window, so the command is complete even for a server that ignores presets.
-    change({{"window", {{"level", p->level}, {"width", p->width}}}});
+    // Sent as the preset's view (window, and mode and slab where it sets them), so the command is
+    // complete even for a server that ignores presets.
+    change(proto::presetViewPatch(*p));
     mPending->preset = name;
 }
 

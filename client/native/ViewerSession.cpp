@@ -17,6 +17,9 @@ ViewerSession::ViewerSession(Config config, Sender send)
     : mConfig(std::move(config)), mSend(std::move(send)), mView(mConfig.view) {}
 
 void ViewerSession::onConnected() {
+    if (!mConnectedAt) {
+        mConnectedAt = std::chrono::steady_clock::now();
+    }
     mHello = json();
     mOpened = false;
     mSentAt.clear();
@@ -118,8 +121,9 @@ proto::Result<uint32_t> ViewerSession::changeView(const json& patchIn, const std
         if (!p) {
             return makeError(ErrorCode::BadField, "no window preset named " + preset);
         }
-        updated.window.level = p->level;
-        updated.window.width = p->width;
+        if (auto r = proto::applyViewPatch(updated, proto::presetViewPatch(*p)); !r) {
+            return r.error();
+        }
     }
     if (auto r = proto::applyViewPatch(updated, patch); !r) {
         return r.error();
@@ -168,6 +172,11 @@ proto::Result<ShownPair> ViewerSession::decodePair(const std::vector<uint8_t>& m
         shown.latencyMs =
             std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - it->second).count();
         mSentAt.erase(mSentAt.begin(), std::next(it));  // older commands are answered by this pair too
+    }
+    if (!mFirstPairMs && mConnectedAt) {
+        mFirstPairMs =
+            std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - *mConnectedAt)
+                .count();
     }
     return shown;
 }

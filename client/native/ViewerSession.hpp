@@ -62,6 +62,9 @@ class ViewerSession {
     const nlohmann::json& volumeInfo() const { return mVolumeInfo; }
     const nlohmann::json& hello() const { return mHello; }
     uint32_t lastSeq() const { return mSeq; }
+    // From the first connection to the first pair decoded, ms (the time to a first picture); empty
+    // until then.
+    std::optional<double> firstPairMs() const { return mFirstPairMs; }
     const std::optional<proto::Error>& fatalError() const { return mFatal; }
     // The newest error reply (cleared when taken).
     std::optional<std::string> takeLastError();
@@ -81,6 +84,8 @@ class ViewerSession {
     std::map<uint32_t, std::chrono::steady_clock::time_point> mSentAt;  // bounded: oldest dropped
     std::optional<proto::Error> mFatal;
     std::optional<std::string> mLastError;
+    std::optional<std::chrono::steady_clock::time_point> mConnectedAt;
+    std::optional<double> mFirstPairMs;
 };
 
 }  // namespace slabcast::viewer

@@ -270,6 +270,9 @@ std::string overlayText(const WindowState& s, const ViewerSession& session, doub
           << (shown->header.isFinal() ? " final" : " interactive")
           << qualityText(shown->header, session.hello());
     }
+    if (const auto first = session.firstPairMs()) {
+        t << "   first pair " << fixed(*first, 0) << " ms";
+    }
     t << "\n" << s.status;
     if (!s.lastError.empty()) {
         t << "\n" << s.lastError;

@@ -226,14 +226,24 @@ export function createProtocol(definition) {
     return r;
   }
 
-  // A checked "view" message applied to a view: its preset's window, then its partial view.
+  // The partial view a preset stands for: its window, and its mode and slab thickness where it
+  // sets them (the C++ proto::presetViewPatch).
+  function presetViewPatch(preset) {
+    const patch = { window: { level: preset.level, width: preset.width } };
+    if (preset.mode !== undefined) patch.mode = preset.mode;
+    if (preset.thickness_mm !== undefined) patch.slab = { thickness_mm: preset.thickness_mm };
+    return patch;
+  }
+
+  // A checked "view" message applied to a view: its preset's view, then its partial view.
   function applyViewCommand(view, message) {
     let updated = structuredClone(view);
     if (message.type === "view" && "preset" in message) {
       const p = presets.find((x) => x.name === message.preset);
       if (!p) return fail("out_of_range", `view.preset must be one of ${presets.map((x) => `"${x.name}"`).join(" ")}, got ${show(message.preset)}`);
-      updated.window.level = p.level;
-      updated.window.width = p.width;
+      const r = applyViewPatch(updated, presetViewPatch(p));
+      if (!r.ok) return r;
+      updated = r.view;
     }
     if ("view" in message) {
       const r = applyViewPatch(updated, message.view);
@@ -311,6 +321,7 @@ export function createProtocol(definition) {
     errorCodes: definition.error_codes,
     encodingNames,
     presets,
+    presetViewPatch,
     frameFields: fieldOffset,
     defaultView,
     applyViewPatch,

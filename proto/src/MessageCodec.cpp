@@ -258,8 +258,9 @@ Result<void> applyViewCommand(View& view, const ClientMessage& message) {
             return makeError(ErrorCode::OutOfRange,
                              "view.preset must be one of" + names + ", got " + it->dump());
         }
-        updated.window.level = preset->level;
-        updated.window.width = preset->width;
+        if (auto r = applyViewPatch(updated, presetViewPatch(*preset)); !r) {
+            return r;
+        }
     }
     if (const auto it = message.body.find("view"); it != message.body.end()) {
         if (auto r = applyViewPatch(updated, *it); !r) {

@@ -30,7 +30,15 @@ const Parsed& parsed() {
         p.endpoint = {e.at("path"), e.at("subprotocol"), e.at("token_query_parameter"),
                       e.at("token_subprotocol_prefix"), e.at("volume_query_parameter")};
         for (const auto& preset : p.doc.at("presets")) {
-            p.presets.push_back({preset.at("name"), preset.at("level"), preset.at("width")});
+            WindowPreset w{preset.at("name"), preset.at("level"), preset.at("width"), std::nullopt,
+                           std::nullopt};
+            if (preset.contains("mode")) {
+                w.mode = preset.at("mode").get<std::string>();
+            }
+            if (preset.contains("thickness_mm")) {
+                w.thicknessMm = preset.at("thickness_mm").get<double>();
+            }
+            p.presets.push_back(std::move(w));
         }
         for (const auto& [name, value] : p.doc.at("limits").items()) {
             if (!value.is_object()) {
@@ -105,6 +113,17 @@ bool encodingIsLossless(Encoding encoding) {
 
 const std::vector<WindowPreset>& windowPresets() {
     return parsed().presets;
+}
+
+json presetViewPatch(const WindowPreset& preset) {
+    json patch = {{"window", {{"level", preset.level}, {"width", preset.width}}}};
+    if (preset.mode) {
+        patch["mode"] = *preset.mode;
+    }
+    if (preset.thicknessMm) {
+        patch["slab"] = {{"thickness_mm", *preset.thicknessMm}};
+    }
+    return patch;
 }
 
 std::optional<WindowPreset> findWindowPreset(std::string_view name) {

@@ -6,6 +6,7 @@
 
 #include "StreamClient.hpp"
 #include "ViewerSession.hpp"
+#include "slabcast/proto/FrameHeader.hpp"
 #include "slabcast/proto/ViewCodec.hpp"
 
 namespace slabcast::viewer {
@@ -71,6 +72,39 @@ TEST(ViewerSessionTest, ViewChangesAreCheckedLocallyAndCarryIncreasingSeqs) {
     const auto before = f.sent.size();
     EXPECT_FALSE(f.session.changeView({{"zoom", -3}}));
     EXPECT_EQ(f.sent.size(), before) << "an invalid patch is not sent";
+}
+
+TEST(ViewerSessionTest, APresetWithASlabSetsItsModeAndThicknessToo) {
+    Fixture f;
+    f.session.onText(hello().dump());
+    f.session.onText(json{{"type", "opened"}, {"volume", "a"}}.dump());
+    ASSERT_TRUE(f.session.changeView({}, "emphysema"));
+    EXPECT_EQ(f.session.view().mode, proto::ProjectionMode::MinIp);
+    ASSERT_TRUE(f.session.view().slab.thicknessMm);
+    EXPECT_LT(*f.session.view().slab.thicknessMm, 10) << "emphysema: a thin MinIP";
+    ASSERT_TRUE(f.session.changeView({}, "bone"));
+    EXPECT_EQ(f.session.view().mode, proto::ProjectionMode::MinIp) << "a window-only preset keeps the mode";
+}
+
+TEST(ViewerSessionTest, TheFirstPairsTimeIsMeasuredFromTheFirstConnection) {
+    Fixture f;
+    EXPECT_FALSE(f.session.firstPairMs());
+    f.session.onConnected();
+    f.session.onText(hello().dump());
+    proto::FrameHeader h;
+    h.width = 2;
+    h.height = 1;
+    h.leftBytes = 2;
+    h.rightBytes = 2;
+    h.flags = proto::FRAME_FINAL;
+    const std::vector<uint8_t> eye{10, 20};
+    ASSERT_TRUE(f.session.decodePair(proto::encodeFrame(h, eye, eye)));
+    ASSERT_TRUE(f.session.firstPairMs());
+    EXPECT_GE(*f.session.firstPairMs(), 0.0);
+    const double first = *f.session.firstPairMs();
+    f.session.onConnected();
+    ASSERT_TRUE(f.session.decodePair(proto::encodeFrame(h, eye, eye)));
+    EXPECT_EQ(*f.session.firstPairMs(), first) << "a reconnection does not start it again";
 }
 
 TEST(ViewerSessionTest, ReconnectionRestoresTheView) {

@@ -168,6 +168,9 @@ try {
   const pod = byKind(objects, 'Deployment')[0]?.spec.template;
   const selected = Object.entries(monitors[0]?.spec.selector.matchLabels || {}).every(([k, v]) => pod?.metadata.labels?.[k] === v);
   check(selected && monitors[0]?.spec.podMetricsEndpoints?.[0]?.port === 'http', 'the PodMonitor selects the pods and scrapes port http');
+  const auth = monitors[0]?.spec.podMetricsEndpoints?.[0]?.authorization;
+  check(auth?.type === 'Bearer' && auth?.credentials?.name === 'slabcast-token' && auth?.credentials?.key === 'metrics-token',
+    'the PodMonitor sends the metrics token from Secret slabcast-token as a bearer token');
 } finally {
   rmSync(scratch, { recursive: true, force: true });
 }

@@ -74,7 +74,7 @@ try {
   page.on('console', (m) => m.type() === 'error' && consoleErrors.push(m.text()));
   page.on('pageerror', (e) => consoleErrors.push(String(e)));
 
-  await page.goto(`http://127.0.0.1:${server.port}/?token=${TOKEN}&stereo=left&size=96&view=${encodeURIComponent(VIEW)}`);
+  await page.goto(`http://127.0.0.1:${server.port}/?stereo=left&size=96&view=${encodeURIComponent(VIEW)}#token=${TOKEN}`);
   // A final pair of the last command sent, on the canvas.
   const settled = () =>
     page.waitForFunction(() => {
@@ -88,6 +88,7 @@ try {
   check(stateText.includes('streaming'), `the connection state is visible ("${stateText}")`);
   const presetButtons = await page.locator('#presets button').count();
   check(presetButtons >= 5, `preset buttons from hello (${presetButtons})`);
+  check(!page.url().includes(TOKEN), `the token is taken out of the address (${page.url()})`);
 
   const box = await page.locator('#view').boundingBox();
   const shot = async () => {
@@ -206,9 +207,44 @@ try {
   check(/pairs\/s/.test(readout) && /latency \d+ ms/.test(readout), `fps and latency readout ("${readout.slice(0, 60)}...")`);
   check(consoleErrors.length === 0, `no errors in the page's console (${consoleErrors.join(' | ')})`);
 
+  // The first picture, with nothing but the token: the default view is a thick slab whose two eyes
+  // differ (a depth cue), and the readout says how long it took.
+  const first = await browser.newPage({ viewport: { width: 640, height: 480 }, deviceScaleFactor: 1 });
+  await first.goto(`http://127.0.0.1:${server.port}/?stereo=left#token=${TOKEN}`);
+  await first.waitForFunction(() => window.slabcast?.shown?.final && window.slabcast.compositions > 0);
+  const firstBox = await first.locator('#view').boundingBox();
+  const firstShot = async () => {
+    await first.evaluate(() => new Promise((r) => requestAnimationFrame(() => requestAnimationFrame(r))));
+    return readPng(await first.screenshot({ clip: firstBox }));
+  };
+  const firstLeft = await firstShot();
+  await first.selectOption('#stereo', 'right');
+  await first.waitForFunction(() => window.slabcast.stereo === 'right');
+  const firstRight = await firstShot();
+  const firstDiffer = maxDiff(firstLeft, 0, firstRight, 0);
+  check(firstDiffer > 20, `the first picture's eyes differ with the default view (max difference ${firstDiffer})`);
+  const firstView = await first.evaluate(() => window.slabcast.input.host.view());
+  check(firstView.slab.thickness_mm >= 10 && firstView.mode === 'mip',
+    `the default view is a thick MIP slab (${firstView.slab.thickness_mm} mm, ${firstView.mode})`);
+  const firstReadout = await first.textContent('#readout');
+  const firstMs = /first pair (\d+) ms/.exec(firstReadout);
+  check(firstMs !== null, `the readout shows the time to the first pair ("${firstMs ? firstMs[0] : firstReadout}")`);
+  if (firstMs) console.log(`first pair: ${firstMs[1]} ms from the connection's open`);
+  await first.close();
+
+  // A page without a token, on a server that wants one: the token form appears.
+  const noToken = await browser.newPage();
+  await noToken.goto(`http://127.0.0.1:${server.port}/`);
+  await noToken.waitForSelector('#token-form:not([hidden])');
+  await noToken.fill('#token-input', TOKEN);
+  await noToken.click('#token-form button');
+  await noToken.waitForFunction(() => window.slabcast?.state === 'streaming');
+  check(true, 'a token entered in the form connects the page');
+  await noToken.close();
+
   // A wrong token: the state says so.
   const refused = await browser.newPage();
-  await refused.goto(`http://127.0.0.1:${server.port}/?token=wrong`);
+  await refused.goto(`http://127.0.0.1:${server.port}/#token=wrong`);
   // The page retries with back-off, so the state moves on: take the text while it says "disconnected".
   const refusedHandle = await refused.waitForFunction(() => {
     const text = document.querySelector('#state')?.textContent || '';

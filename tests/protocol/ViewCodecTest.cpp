@@ -16,7 +16,8 @@ TEST(ViewCodec, DefaultsComeFromTheSchema) {
     const View& v = View::defaults();
     EXPECT_EQ(v.window.level, -600);
     EXPECT_EQ(v.window.width, 1500);
-    EXPECT_FALSE(v.slab.thicknessMm.has_value());
+    ASSERT_TRUE(v.slab.thicknessMm.has_value()) << "a first picture with depth: a thick slab";
+    EXPECT_EQ(*v.slab.thicknessMm, 15);
     EXPECT_EQ(v.slab.centerMm, 0);
     EXPECT_EQ(v.slab.samplesPerSlice, 3);
     EXPECT_EQ(v.rotation.xDeg, 0);
@@ -38,7 +39,7 @@ TEST(ViewCodec, EverySchemaFieldRoundTrips) {
     ASSERT_TRUE(applyViewPatch(v, j));
     EXPECT_EQ(v, View::defaults());
     EXPECT_EQ(j.at("window").at("level"), -600);
-    EXPECT_TRUE(j.at("slab").at("thickness_mm").is_null());
+    EXPECT_EQ(j.at("slab").at("thickness_mm"), 15);
     EXPECT_EQ(j.at("mode"), "mip");
     EXPECT_EQ(viewFieldSpecs().size(), 16u);
 }
@@ -55,7 +56,7 @@ TEST(ViewCodec, APartialObjectChangesOnlyWhatItNames) {
     ASSERT_TRUE(applyViewPatchText(v, R"({"slab": {"thickness_mm": 37.5}})"));
     EXPECT_EQ(v.slab.thicknessMm.value(), 37.5);
     ASSERT_TRUE(applyViewPatchText(v, R"({"slab": {"thickness_mm": null}})"));
-    EXPECT_FALSE(v.slab.thicknessMm.has_value());
+    EXPECT_FALSE(v.slab.thicknessMm.has_value()) << "null: one slice";
 }
 
 TEST(ViewCodec, IntegersAcceptIntegralFloats) {

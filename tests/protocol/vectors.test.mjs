@@ -63,7 +63,9 @@ test("defaults and presets come from messages.json", () => {
   const v = proto.defaultView();
   assert.equal(v.window.level, -600);
   assert.equal(v.image.width, 512);
-  assert.equal(v.slab.thickness_mm, null);
+  assert.equal(v.slab.thickness_mm, 15);
+  const emphysema = proto.presets.find((p) => p.name === "emphysema");
+  assert.deepEqual([emphysema.mode, emphysema.thickness_mm], ["minip", 8]);
   const bone = proto.presets.find((p) => p.name === "bone");
   assert.deepEqual([bone.level, bone.width], [400, 1800]);
   assert.deepEqual(proto.encodingNames, ["raw", "zstd", "zstd_delta", "png", "jpeg"]);

@@ -6,7 +6,7 @@
 //   pair   {frame, latencyMs}  (frame from parsePairFrame)
 //   error  {code, message, seq}
 
-import { applyViewPatch, endpoint, parsePairFrame, protocolDefinition } from './protocol.js';
+import { applyViewPatch, endpoint, parsePairFrame, presetViewPatch, protocolDefinition } from './protocol.js';
 
 const FIRST_BACKOFF_MS = 250;
 const MAX_BACKOFF_MS = 8000;
@@ -42,8 +42,24 @@ export class SlabcastConnection extends EventTarget {
     this.fatal = null;
   }
 
+  /** A new token (the page's form): the next connection presents it, at once. */
+  setToken(token) {
+    this.token = token;
+    this.fatal = null;
+    clearTimeout(this.retryTimer);
+    this.backoffMs = FIRST_BACKOFF_MS;
+    if (this.socket) this.socket.close();
+    else this.connect();
+  }
+
+  /** The subprotocols offered: slabcast, and the token as slabcast.token.T (browsers can set no header). */
+  subprotocols() {
+    const e = endpoint();
+    return this.token ? [e.subprotocol, `${e.token_subprotocol_prefix}${this.token}`] : [e.subprotocol];
+  }
+
   /**
-   * The stream's address: the token, and the volume when known (the page's ?volume=, or after a
+   * The stream's address: the volume when known (the page's ?volume=, or after a
    * first open the volume it opened), so that a router in front of several servers can send the
    * session to one that holds that volume before the websocket opens.
    */
@@ -51,7 +67,6 @@ export class SlabcastConnection extends EventTarget {
     const scheme = this.location.protocol === 'https:' ? 'wss:' : 'ws:';
     const e = endpoint();
     const params = new URLSearchParams();
-    if (this.token) params.set(e.token_query_parameter, this.token);
     const volume = this.volumeWanted || this.volume?.id;
     if (volume) params.set(e.volume_query_parameter, volume);
     const query = params.toString();
@@ -66,7 +81,7 @@ export class SlabcastConnection extends EventTarget {
     this.emit('state', { state: 'connecting', message: `connecting to ${this.location.host}` });
     let socket;
     try {
-      socket = new WebSocket(this.url(), endpoint().subprotocol);
+      socket = new WebSocket(this.url(), this.subprotocols());
     } catch (e) {
       this.fail(`cannot open a websocket: ${e.message}`);
       return;
@@ -92,7 +107,7 @@ export class SlabcastConnection extends EventTarget {
       const why = wasOpen
         ? `connection closed (code ${event.code}${event.reason ? ': ' + event.reason : ''})`
         : 'the server refused the connection or is not reachable' +
-          (this.token ? ' (is the token right?)' : ' (does it require a token? add ?token=... to the page address)');
+          (this.token ? ' (is the token right?)' : ' (does it require a token? enter it above, or add #token=... to the page address)');
       const delay = this.backoffMs;
       this.backoffMs = Math.min(this.backoffMs * 2, MAX_BACKOFF_MS);
       this.emit('state', { state: 'disconnected', message: `${why}; retrying in ${(delay / 1000).toFixed(1)} s` });
@@ -195,7 +210,7 @@ export class SlabcastConnection extends EventTarget {
     let view = this.view;
     if (preset) {
       const p = (this.hello?.presets || []).find((x) => x.name === preset);
-      if (p) view = mergeView(view, { window: { level: p.level, width: p.width } });
+      if (p) view = mergeView(view, presetViewPatch(p));
     }
     const checked = applyViewPatch(view, patch);
     if (!checked.ok) {

@@ -1,6 +1,9 @@
 // The slabcast browser client: wires the connection, the decoder, the compositor and the controls to
-// the page. Page parameters: ?token=T &volume=ID &stereo=MODE &swap=1 &size=N &encoding=E
-// &interactive_encoding=E &view=JSON (a partial view for the first open). window.slabcast exposes the state for tests and the curious.
+// the page. Page parameters: ?volume=ID &stereo=MODE &swap=1 &size=N &encoding=E
+// &interactive_encoding=E &view=JSON (a partial view for the first open). The token comes in the
+// address' fragment (#token=T), which no server or proxy sees or logs, or from the form the page
+// shows when the server asks for one; it is kept for the tab (sessionStorage) and taken out of the
+// address, and it travels in the websocket's subprotocol list, never in a URL. window.slabcast exposes the state for tests and the curious.
 
 import { compose, layout, STEREO_MODES } from './compose.js';
 import { mergeView, SlabcastConnection } from './connection.js';
@@ -9,6 +12,21 @@ import { decodeEye } from './decode.js';
 import { loadDefinition } from './protocol.js';
 
 const params = new URLSearchParams(window.location.search);
+const TOKEN_KEY = 'slabcast.token';
+
+// The token: #token= (then removed from the address and the history), else this tab's stored one.
+function pageToken() {
+  const fragment = new URLSearchParams(window.location.hash.slice(1));
+  const fromFragment = fragment.get('token');
+  if (fromFragment) {
+    sessionStorage.setItem(TOKEN_KEY, fromFragment);
+    fragment.delete('token');
+    const rest = fragment.toString();
+    history.replaceState(null, '', window.location.pathname + window.location.search + (rest ? `#${rest}` : ''));
+    return fromFragment;
+  }
+  return sessionStorage.getItem(TOKEN_KEY) || '';
+}
 const $ = (id) => document.getElementById(id);
 const canvas = $('view');
 const context = canvas.getContext('2d', { willReadFrequently: true });
@@ -26,6 +44,8 @@ const page = {
   errors: [],
   latencies: [],
   shownTimes: [],
+  connectedAt: null, // performance.now() when the first connection opened
+  firstPairMs: null, // from then to the first pair on the canvas
 };
 window.slabcast = page;
 
@@ -122,6 +142,8 @@ async function drain() {
       page.shown = { seq: h.seq, frameId: h.frameId, final: frame.final, encoding: frame.encoding, width: h.width, height: h.height, bits: h.bits, setting: h.setting, errorCounts: h.error_centicounts };
       page.pairsShown += 1;
       const now = performance.now();
+      // The time to a first picture: from the connection's open to its pair on the canvas.
+      if (page.firstPairMs === null && page.connectedAt !== null) page.firstPairMs = now - page.connectedAt;
       page.shownTimes.push(now);
       while (page.shownTimes.length && now - page.shownTimes[0] > 1000) page.shownTimes.shift();
       if (latencyMs !== null) {
@@ -167,7 +189,8 @@ function updateReadout() {
     `  parallax ${fmt(v.stereo.parallax_deg, 2)}°  zoom ${fmt(v.zoom, 2)}` +
     `  |  ${page.shownTimes.length} pairs/s  latency ${fmt(last)} ms (mean ${fmt(mean)})` +
     (s ? `  |  ${s.width}x${s.height} ${s.encoding} ${s.final ? 'final' : 'interactive'}${qualityText(s)}` : '') +
-    `  |  ${page.stereo}${page.swap ? ' (swapped)' : ''}`;
+    `  |  ${page.stereo}${page.swap ? ' (swapped)' : ''}` +
+    (page.firstPairMs !== null ? `  |  first pair ${fmt(page.firstPairMs)} ms` : '');
 }
 
 function setStereo(mode) {
@@ -220,13 +243,29 @@ async function start() {
   }
   const settings = {};
   for (const key of ['encoding', 'interactive_encoding']) if (params.get(key)) settings[key] = params.get(key);
+  if (params.has('token')) {
+    showError('?token= is ignored: a query string is logged by proxies and servers; give the token as #token=... or in the form');
+  }
   connection = new SlabcastConnection({
-    token: params.get('token') || '',
+    token: pageToken(),
     volume: params.get('volume') || '',
     settings: Object.keys(settings).length ? settings : null,
   });
   const size = Number(params.get('size'));
-  connection.addEventListener('state', (e) => setState(e.detail.state, e.detail.message));
+  connection.addEventListener('state', (e) => {
+    setState(e.detail.state, e.detail.message);
+    if (e.detail.state === 'open' && page.connectedAt === null) page.connectedAt = performance.now();
+    // Refused before it opened: the server may want a token (or another one).
+    if (e.detail.state === 'disconnected' && !connection.everOpened) $('token-form').hidden = false;
+  });
+  $('token-form').addEventListener('submit', (e) => {
+    e.preventDefault();
+    const token = $('token-input').value.trim();
+    $('token-input').value = '';
+    $('token-form').hidden = true;
+    if (token) sessionStorage.setItem(TOKEN_KEY, token);
+    connection.setToken(token);
+  });
   connection.addEventListener('hello', (e) => {
     buildPresetButtons(e.detail.hello.presets || []);
     if (firstHello) {

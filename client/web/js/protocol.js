@@ -62,3 +62,11 @@ export function clampField(path, value) {
 export function endpoint() {
   return protocolDefinition().endpoint;
 }
+
+/**
+ * The partial view a preset of hello stands for: its window, and its mode and slab thickness where
+ * it sets them (proto/js's, as the C++ proto::presetViewPatch: server, viewer and page agree).
+ */
+export function presetViewPatch(preset) {
+  return protocol.presetViewPatch(preset);
+}

@@ -21,7 +21,9 @@ spec:
       labels:
         app.kubernetes.io/name: slabcast
       annotations:
-        # Prometheus' kubernetes_sd "pod" role with the usual relabelling reads these.
+        # Prometheus' kubernetes_sd "pod" role with the usual relabelling reads these. /metrics wants
+        # a bearer token: give that scrape job `authorization: {credentials_file: ...}` holding the
+        # Secret's metrics-token (annotations cannot carry it; the PodMonitor component does).
         prometheus.io/scrape: "true"
         prometheus.io/port: "8765"
         prometheus.io/path: /metrics
@@ -96,6 +98,10 @@ spec:
               readOnly: true
             - name: tmp
               mountPath: /tmp
+            # The audit log (slabcast.conf audit-log): ship it from here with a log agent (a sidecar
+            # or the node's), or make this volume a PersistentVolumeClaim to keep it with the pod.
+            - name: audit
+              mountPath: /var/log/slabcast
       volumes:
         - name: config
           configMap:
@@ -111,3 +117,6 @@ spec:
         - name: tmp
           emptyDir:
             sizeLimit: 256Mi
+        - name: audit
+          emptyDir:
+            sizeLimit: 1Gi

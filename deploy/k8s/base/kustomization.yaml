@@ -1,7 +1,10 @@
 # slabcast on Kubernetes: the parts every cluster shares. Build an overlay, not this:
 #   kubectl kustomize deploy/k8s/overlays/cpu    (or overlays/gpu)
-# Created outside git, before applying (the token never goes into a manifest):
-#   kubectl create secret generic slabcast-token --from-file=token=/path/to/token
+# Created outside git, before applying (no token ever goes into a manifest): the token file (lines of
+# NAME:TOKEN, one name per reader or service, and one named metrics) and, for Prometheus, the bare
+# token of the metrics line:
+#   kubectl create secret generic slabcast-token --from-file=token=/path/to/tokens \
+#     --from-literal=metrics-token="$(sed -n 's/^metrics://p' /path/to/tokens)"
 apiVersion: kustomize.config.k8s.io/v1beta1
 kind: Kustomization
 labels:

@@ -41,11 +41,18 @@ std::optional<Encoding> encodingFromName(std::string_view name);
 std::optional<Encoding> encodingFromId(int id);
 bool encodingIsLossless(Encoding encoding);
 
+// A named starting point of a reading: its window, and for some a projection mode and a slab
+// thickness (emphysema: a thin MinIP; angio: a thick MIP) that it sets too.
 struct WindowPreset {
     std::string name;
-    double level = 0;  // HU
-    double width = 0;  // HU
+    double level = 0;                   // HU
+    double width = 0;                   // HU
+    std::optional<std::string> mode;    // "mip", "minip" or "mean"; empty: the mode is kept
+    std::optional<double> thicknessMm;  // empty: the slab is kept
 };
+// The partial view (messages.json "view") a preset stands for: {"window": ..., ["mode"], ["slab"]},
+// applied with applyViewPatch wherever a preset is applied (server, clients), so all agree.
+nlohmann::json presetViewPatch(const WindowPreset& preset);
 const std::vector<WindowPreset>& windowPresets();
 std::optional<WindowPreset> findWindowPreset(std::string_view name);
 
