@@ -8,7 +8,8 @@ add_library(slabcast_proto STATIC
   src/Geometry.cpp
   src/ProtocolDefinition.cpp
   src/FrameHeader.cpp
-  src/MessageCodec.cpp)
+  src/MessageCodec.cpp
+  src/ServerMessageSchema.cpp)
 add_library(slabcast::proto ALIAS slabcast_proto)
 target_include_directories(slabcast_proto PUBLIC include)
 target_link_libraries(slabcast_proto

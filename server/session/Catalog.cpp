@@ -136,10 +136,11 @@ int Catalog::add(std::string id, std::string source, bool listed, std::string na
     for (int n = 2; find(unique); ++n) {
         unique = id + "-" + std::to_string(n);
     }
-    if (name.empty()) {
+    const bool named = !name.empty();
+    if (!named) {
         name = displayNameFor(source);
     }
-    mEntries.push_back({unique, std::move(name), std::move(source), listed});
+    mEntries.push_back({unique, std::move(name), std::move(source), listed, named});
     return static_cast<int>(mEntries.size()) - 1;
 }
 

@@ -20,6 +20,7 @@ struct CatalogEntry {
     std::string name;     // display name (hello only) until the volume is loaded: the file or folder name
     std::string source;   // what volume::loadVolume reads: "phantom...", a file or a DICOM folder; never sent
     bool listed = false;  // found in --catalog (loaded lazily), not named by --volume (loaded at start)
+    bool named = false;   // catalog.json gave the name: it stays once the volume is loaded
 };
 
 class Catalog {

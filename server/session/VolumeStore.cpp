@@ -230,7 +230,7 @@ nlohmann::json VolumeStore::toJson() const {
         nlohmann::json v = {{"id", c.id}, {"name", c.name}, {"resident", e.volume != nullptr}};
         if (e.known) {
             const Known& k = *e.known;
-            if (!k.name.empty()) {
+            if (!k.name.empty() && !c.named) {
                 v["name"] = k.name;
             }
             v["dims"] = {k.dims.x, k.dims.y, k.dims.z};

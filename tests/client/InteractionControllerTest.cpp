@@ -29,13 +29,22 @@ TEST(InteractionControllerTest, ABurstOfDragsIsOneCommandBuiltOnItself) {
 
 TEST(InteractionControllerTest, WheelStepsBySliceAndThicknessStartsFromOneSlice) {
     InteractionController c;
-    c.setContext(proto::View::defaults(), VOLUME, 500);
+    proto::View oneSlice = proto::View::defaults();
+    oneSlice.slab.thicknessMm.reset();  // null: one slice of the volume
+    c.setContext(oneSlice, VOLUME, 500);
     c.slabSteps(2);
     c.thicknessSteps(1);
     auto command = c.take();
     ASSERT_TRUE(command);
     EXPECT_DOUBLE_EQ(command->patch["slab"]["center_mm"].get<double>(), 5.0);
     EXPECT_DOUBLE_EQ(command->patch["slab"]["thickness_mm"].get<double>(), 2.5 * 1.15);
+
+    c.setContext(proto::View::defaults(), VOLUME, 500);
+    c.thicknessSteps(1);
+    command = c.take();
+    ASSERT_TRUE(command);
+    EXPECT_DOUBLE_EQ(command->patch["slab"]["thickness_mm"].get<double>(), 15 * 1.15)
+        << "from the default slab";
 }
 
 TEST(InteractionControllerTest, ValuesStayInTheirDocumentedRanges) {

@@ -59,6 +59,7 @@ const server = await startServer(serverPath, ['--volume', 'phantom:64x64x16', '-
   '--web-root', webRoot, '--token', TOKEN]);
 let browser;
 let page;
+let defaultServer = null;
 try {
   // launch() gives Chromium a new empty profile of its own (a fresh --user-data-dir).
   browser = await chromium.launch({
@@ -207,10 +208,13 @@ try {
   check(/pairs\/s/.test(readout) && /latency \d+ ms/.test(readout), `fps and latency readout ("${readout.slice(0, 60)}...")`);
   check(consoleErrors.length === 0, `no errors in the page's console (${consoleErrors.join(' | ')})`);
 
-  // The first picture, with nothing but the token: the default view is a thick slab whose two eyes
-  // differ (a depth cue), and the readout says how long it took.
+  // The first picture, with nothing but the token, of the built-in default volume (the full-size
+  // phantom, as the quick start serves it): the default view is a thick slab whose two eyes differ (a
+  // depth cue), and the readout says how long it took.
+  defaultServer = await startServer(serverPath, ['--volume', 'phantom', '--backend', 'cpu', '--web-root', webRoot,
+    '--token', TOKEN]);
   const first = await browser.newPage({ viewport: { width: 640, height: 480 }, deviceScaleFactor: 1 });
-  await first.goto(`http://127.0.0.1:${server.port}/?stereo=left#token=${TOKEN}`);
+  await first.goto(`http://127.0.0.1:${defaultServer.port}/?stereo=left#token=${TOKEN}`);
   await first.waitForFunction(() => window.slabcast?.shown?.final && window.slabcast.compositions > 0);
   const firstBox = await first.locator('#view').boundingBox();
   const firstShot = async () => {
@@ -223,6 +227,10 @@ try {
   const firstRight = await firstShot();
   const firstDiffer = maxDiff(firstLeft, 0, firstRight, 0);
   check(firstDiffer > 20, `the first picture's eyes differ with the default view (max difference ${firstDiffer})`);
+  await first.selectOption('#stereo', 'anaglyph');
+  await first.waitForFunction(() => window.slabcast.stereo === 'anaglyph');
+  const firstAnaglyph = await firstShot();
+  check(maxDiff(firstAnaglyph, 0, firstAnaglyph, 1) > 20, 'the first anaglyph is not grey: red and cyan differ');
   const firstView = await first.evaluate(() => window.slabcast.input.host.view());
   check(firstView.slab.thickness_mm >= 10 && firstView.mode === 'mip',
     `the default view is a thick MIP slab (${firstView.slab.thickness_mm} mm, ${firstView.mode})`);
@@ -263,6 +271,7 @@ try {
 } finally {
   if (browser) await browser.close();
   await server.stop();
+  if (defaultServer) await defaultServer.stop();
 }
 console.log(`${passed} passed, ${failed} failed`);
 process.exit(failed === 0 ? 0 : 1);

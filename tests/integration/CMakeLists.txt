@@ -42,3 +42,9 @@ slabcast_add_gtest(AuditTrailTest SOURCES AuditTrailTest.cpp
   LIBS slabcast_test_net slabcast::payload slabcast::render slabcast::volume
   LABELS integration TIMEOUT 180)
 add_dependencies(AuditTrailTest slabcast-server)
+
+# Every kind of reply the real server sends, against messages.json "messages.server".
+slabcast_add_gtest(ServerRepliesMatchSchemaTest SOURCES ServerRepliesMatchSchemaTest.cpp
+  LIBS slabcast_test_net slabcast::payload slabcast::render slabcast::volume
+  LABELS integration protocol TIMEOUT 120)
+add_dependencies(ServerRepliesMatchSchemaTest slabcast-server)

@@ -30,7 +30,10 @@ TEST(Geometry, PlaneCountFollowsThePaper) {
     // 15 slices of 2.5 mm with 3 samples per slice: the paper's 45 images.
     EXPECT_EQ(slabPlanes(withThickness(37.5), PAPER).count, 45);
     EXPECT_EQ(slabPlanes(withThickness(7.5), PAPER).count, 9);
-    EXPECT_EQ(slabPlanes(View::defaults(), PAPER).count, 3);  // one slice thick
+    EXPECT_EQ(slabPlanes(View::defaults(), PAPER).count, 18);  // the default 15 mm slab
+    View slice = View::defaults();
+    slice.slab.thicknessMm.reset();
+    EXPECT_EQ(slabPlanes(slice, PAPER).count, 3);  // null: one slice thick
     View one = withThickness(2.5);
     one.slab.samplesPerSlice = 0.01;
     EXPECT_EQ(slabPlanes(one, PAPER).count, 1);  // never fewer than one plane

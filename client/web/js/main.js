@@ -46,6 +46,7 @@ const page = {
   shownTimes: [],
   connectedAt: null, // performance.now() when the first connection opened
   firstPairMs: null, // from then to the first pair on the canvas
+  firstPairArrivedMs: null, // from then to the first pair's arrival (before its decoding)
 };
 window.slabcast = page;
 
@@ -287,6 +288,7 @@ async function start() {
     updateReadout();
   });
   connection.addEventListener('pair', (e) => {
+    if (page.firstPairArrivedMs === null && page.connectedAt !== null) page.firstPairArrivedMs = performance.now() - page.connectedAt;
     if (pending) page.pairsSkipped += 1; // newest only: the older one is never decoded
     pending = e.detail;
     if (!decoding) drain();
