@@ -9,7 +9,8 @@ add_library(slabcast_proto STATIC
   src/ProtocolDefinition.cpp
   src/FrameHeader.cpp
   src/MessageCodec.cpp
-  src/ServerMessageSchema.cpp)
+  src/ServerMessageSchema.cpp
+  src/SettingsSchema.cpp)
 add_library(slabcast::proto ALIAS slabcast_proto)
 target_include_directories(slabcast_proto PUBLIC include)
 target_link_libraries(slabcast_proto

@@ -3,6 +3,7 @@
 #include <pthread.h>
 #include <signal.h>
 
+#include <algorithm>
 #include <atomic>
 #include <cstdio>
 #include <cstdlib>
@@ -10,6 +11,7 @@
 #include <filesystem>
 #include <fstream>
 #include <iostream>
+#include <map>
 #include <mutex>
 #include <sstream>
 #include <thread>
@@ -29,6 +31,7 @@
 #include "session/FaultInjection.hpp"
 #include "session/RenderService.hpp"
 #include "slabcast/proto/ProtocolDefinition.hpp"
+#include "slabcast/proto/SettingsSchema.hpp"
 
 namespace slabcast::server {
 
@@ -104,6 +107,28 @@ proto::Result<WorkerPlacement> placeWorkers(const std::string& devices, int rend
     return placement;
 }
 
+// "--max-sessions" for "max_sessions": the options are named as the schema's fields.
+std::string optionName(std::string_view field) {
+    std::string name = "--" + std::string(field);
+    std::replace(name.begin(), name.end(), '_', '-');
+    return name;
+}
+
+// A settings field's range or choices, as messages.json gives them.
+CLI::Validator settingCheck(const char* field) {
+    const auto& spec = proto::settingSpec(field);
+    if (!spec.names.empty()) {
+        return CLI::IsMember(spec.names);
+    }
+    if (!spec.allowedIntegers.empty()) {
+        return CLI::IsMember(spec.allowedIntegers);
+    }
+    if (spec.type == "integer") {
+        return CLI::Range(static_cast<int>(spec.min), static_cast<int>(spec.max));
+    }
+    return CLI::Range(spec.min, spec.max);
+}
+
 bool isLoopback(const std::string& address) {
     return address == "127.0.0.1" || address == "::1" || address == "localhost";
 }
@@ -131,8 +156,10 @@ int runServerCommand(int argc, char** argv) {
     bool allowNoToken = false;
     std::string auditLogPath;
     std::string logLevel = "info";
-    std::string finalEncoding = "zstd_delta";
-    std::string interactiveEncoding = "jpeg";
+    // The settings' defaults and ranges are messages.json's (proto/SettingsSchema.hpp), as
+    // StreamSettings::serverDefaults() holds them; config.defaults starts as that.
+    std::string finalEncoding{proto::encodingName(config.defaults.finalEncoding)};
+    std::string interactiveEncoding{proto::encodingName(config.defaults.interactiveEncoding)};
     bool noInteractive = false;
     std::string devices = "auto";
     int renderWorkers = 0;
@@ -140,15 +167,13 @@ int runServerCommand(int argc, char** argv) {
     double residentMb = 0;
     render::RendererTuning tuning;
     std::string qualityLadderFile;
-    double interactiveTargetMs = 33;  // 30 pairs/s: server/app-bench/README.md, "Defaults"
-    double maxErrorCounts = -1;
-    auto limit = [](const char* name) { return proto::limitSpec(name).defaultValue; };
-    config.maxSessions = static_cast<int>(limit("max_sessions"));
-    config.maxMessageBytes = static_cast<std::size_t>(limit("max_message_bytes"));
-    config.maxImagePixels = static_cast<int64_t>(limit("max_image_pixels"));
-    config.maxCommandsPerS = limit("max_commands_per_s");
-    config.commandBurst = limit("command_burst");
-    config.idleFinalMs = static_cast<int>(limit("idle_final_ms"));
+    // 0 and -1: none (33 ms, 30 pairs/s, is the schema's default: server/app-bench/README.md, "Defaults").
+    double interactiveTargetMs = config.defaults.interactiveTargetMs.value_or(0);
+    double maxErrorCounts = config.defaults.maxErrorCounts.value_or(-1);
+    std::map<std::string, double> limits;  // by messages.json name
+    for (const auto& f : net::limitFields()) {
+        limits[f.name] = f.get(config);
+    }
 
     app.add_option("--volume", volumes,
                    "A volume to serve: phantom, phantom:NXxNYxNZ, a NIfTI/NRRD file or a "
@@ -197,31 +222,29 @@ int runServerCommand(int argc, char** argv) {
     app.add_option("--tls-key", config.tlsKeyPath, "TLS private key (PEM)")->check(CLI::ExistingFile);
     app.add_option("--web-root", config.webRoot, "Serve the browser client's files from this folder at /")
         ->check(CLI::ExistingDirectory);
-    app.add_option("--max-sessions", config.maxSessions, proto::limitSpec("max_sessions").doc);
-    app.add_option("--max-message-bytes", config.maxMessageBytes, proto::limitSpec("max_message_bytes").doc);
-    app.add_option("--max-image-pixels", config.maxImagePixels, proto::limitSpec("max_image_pixels").doc);
-    app.add_option("--max-commands-per-s", config.maxCommandsPerS,
-                   proto::limitSpec("max_commands_per_s").doc);
-    app.add_option("--command-burst", config.commandBurst, proto::limitSpec("command_burst").doc);
-    app.add_option("--idle-final-ms", config.idleFinalMs, proto::limitSpec("idle_final_ms").doc);
+    for (const auto& f : net::limitFields()) {
+        app.add_option(optionName(f.name), limits[f.name], proto::limitSpec(f.name).doc)
+            ->type_name("NUMBER")
+            ->capture_default_str();
+    }
     app.add_option("--encoding", finalEncoding, "Default encoding of final pairs")
         ->check(CLI::IsMember(proto::encodingNames()));
     app.add_option("--interactive-encoding", interactiveEncoding, "Default encoding of interactive pairs")
         ->check(CLI::IsMember(proto::encodingNames()));
     app.add_option("--jpeg-quality", config.defaults.jpegQuality, "Default JPEG quality")
-        ->check(CLI::Range(1, 100));
+        ->check(settingCheck("jpeg_quality"));
     app.add_option("--interactive-scale", config.defaults.interactiveScale,
                    "Default downscale of interactive pairs (1, 2 or 4; 2 measured best)")
-        ->check(CLI::IsMember({1, 2, 4}));
+        ->check(settingCheck("interactive_scale"));
     app.add_flag("--no-interactive", noInteractive, "Send only final-quality pairs by default");
     app.add_option("--interactive-plane-step", config.defaults.interactivePlaneStep,
                    "Default plane step of interactive pairs (every k-th plane), without a target")
-        ->check(CLI::Range(1, 8));
+        ->check(settingCheck("interactive_plane_step"));
     app.add_option("--interactive-refine-counts", config.defaults.interactiveRefineCounts,
                    "Default refinement of interactive pairs, without a target (cpu: full size, a grid of "
                    "every --interactive-scale-th pixel, exact casts where it spreads over this many "
                    "display counts; 0: off)")
-        ->check(CLI::Range(0, 255));
+        ->check(settingCheck("interactive_refine_counts"));
     app.add_flag("--interactive-slice-knots", config.defaults.interactiveSliceKnots,
                  "Default slice knots for interactive pairs, without a target (cpu: each slice the slab "
                  "reads sampled once, the planes between reconstructed from it; mip, minip and mean)");
@@ -232,11 +255,11 @@ int runServerCommand(int argc, char** argv) {
     app.add_option("--interactive-target-ms", interactiveTargetMs,
                    "Default frame-time target of interactive pairs (adaptive quality; 0: none, the fixed "
                    "--interactive-scale and --interactive-plane-step)")
-        ->check(CLI::Range(0.0, 10000.0));
+        ->check(CLI::Range(0.0, proto::settingSpec("interactive_target_ms").max));
     app.add_option("--max-error-counts", maxErrorCounts,
                    "Default error budget of interactive pairs in 8-bit display counts (adaptive quality; "
                    "negative: none)")
-        ->check(CLI::Range(-1.0, 255.0));
+        ->check(CLI::Range(-1.0, proto::settingSpec("max_error_counts").max));
     bool noIdleCalibration = false;
     app.add_flag("--no-idle-calibration", noIdleCalibration,
                  "Measure quality steps only on the pairs sessions were shown (default: an idle worker "
@@ -275,16 +298,11 @@ int runServerCommand(int argc, char** argv) {
                   << " [OPTIONS]; see --help\n";
         return 2;
     };
-    for (const auto& [name, value] : std::vector<std::pair<const char*, double>>{
-             {"max_sessions", config.maxSessions},
-             {"max_message_bytes", static_cast<double>(config.maxMessageBytes)},
-             {"max_image_pixels", static_cast<double>(config.maxImagePixels)},
-             {"max_commands_per_s", config.maxCommandsPerS},
-             {"command_burst", config.commandBurst},
-             {"idle_final_ms", config.idleFinalMs}}) {
-        if (auto r = proto::checkLimit(name, value); !r) {
+    for (const auto& f : net::limitFields()) {
+        if (auto r = proto::checkLimit(f.name, limits.at(f.name)); !r) {
             return usageError(r.error().message);
         }
+        f.set(config, limits.at(f.name));
     }
     if (!token.empty() && !config.tokenFile.empty()) {
         return usageError("--token and --token-file go one at a time");
@@ -316,20 +334,19 @@ int runServerCommand(int argc, char** argv) {
     config.defaults.finalEncoding = *proto::encodingFromName(finalEncoding);
     config.defaults.interactiveEncoding = *proto::encodingFromName(interactiveEncoding);
     config.defaults.interactive = !noInteractive;
-    // A fixed --interactive-scale, --interactive-plane-step, --interactive-refine-counts or
-    // --interactive-slice-knots or --interactive-window-cull without a target means the fixed setting.
-    if ((app.count("--interactive-scale") + app.count("--interactive-plane-step") +
-         app.count("--interactive-refine-counts") + app.count("--interactive-slice-knots") +
-         app.count("--interactive-window-cull")) > 0 &&
-        app.count("--interactive-target-ms") == 0) {
+    // A fixed knob (--interactive-scale, ...) without a target means the fixed setting: the rule of
+    // the settings message (proto::clearsTargets), over the options given.
+    if (proto::clearsTargets([&app](std::string_view key) {
+            const auto& spec = proto::settingSpec(key);
+            return (spec.fixedKnob || spec.target) && app.count(optionName(key)) > 0;
+        })) {
         interactiveTargetMs = 0;
+        maxErrorCounts = -1;
     }
-    if (interactiveTargetMs > 0) {
-        config.defaults.interactiveTargetMs = interactiveTargetMs;
-    }
-    if (maxErrorCounts >= 0) {
-        config.defaults.maxErrorCounts = maxErrorCounts;
-    }
+    config.defaults.interactiveTargetMs =
+        interactiveTargetMs > 0 ? std::optional<double>(interactiveTargetMs) : std::nullopt;
+    config.defaults.maxErrorCounts =
+        maxErrorCounts >= 0 ? std::optional<double>(maxErrorCounts) : std::nullopt;
     // The quality ladder is the chosen backend's (QualityLadder::builtIn(backend), or its rows of a
     // --quality-ladder file); auto's choice is known once the first worker is up
     // (RenderServiceOptions::chooseLadder), so a file is checked here against cpu's rows, which auto

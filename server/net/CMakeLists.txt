@@ -4,7 +4,7 @@ pkg_check_modules(LWS REQUIRED IMPORTED_TARGET libwebsockets)
 find_package(spdlog CONFIG REQUIRED)
 
 # The protocol without the socket (SessionProtocol): no libwebsockets, so its unit tests need none.
-add_library(slabcast_net_protocol STATIC SessionProtocol.cpp)
+add_library(slabcast_net_protocol STATIC ServerConfig.cpp SessionProtocol.cpp)
 add_library(slabcast::net_protocol ALIAS slabcast_net_protocol)
 # Both libraries of this folder export its headers but the socket side's own two.
 set(net_private_headers StaticFiles.hpp Connection.hpp)

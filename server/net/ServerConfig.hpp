@@ -3,6 +3,7 @@
 // limits' defaults and ranges come from proto/messages.json "limits".
 
 #include <cstdint>
+#include <functional>
 #include <string>
 #include <vector>
 
@@ -10,6 +11,7 @@
 
 #include "access/TokenTable.hpp"
 #include "session/StreamSettings.hpp"
+#include "slabcast/proto/ProtocolDefinition.hpp"
 
 namespace slabcast::net {
 
@@ -26,19 +28,33 @@ struct ServerConfig {
     std::string tlsKeyPath;
     std::string webRoot;  // empty: a built-in placeholder page at /
 
-    int maxSessions = 32;
-    std::size_t maxMessageBytes = 65536;
-    int64_t maxImagePixels = 4194304;
-    double maxCommandsPerS = 240;
-    double commandBurst = 120;
-    int idleFinalMs = 150;
+    // The limits, defaults from messages.json "limits"; limitFields() reads and writes them by name.
+    int maxSessions = static_cast<int>(proto::limitSpec("max_sessions").defaultValue);
+    std::size_t maxMessageBytes =
+        static_cast<std::size_t>(proto::limitSpec("max_message_bytes").defaultValue);
+    int64_t maxImagePixels = static_cast<int64_t>(proto::limitSpec("max_image_pixels").defaultValue);
+    double maxCommandsPerS = proto::limitSpec("max_commands_per_s").defaultValue;
+    double commandBurst = proto::limitSpec("command_burst").defaultValue;
+    int idleFinalMs = static_cast<int>(proto::limitSpec("idle_final_ms").defaultValue);
 
-    session::StreamSettings defaults;
+    session::StreamSettings defaults = session::StreamSettings::serverDefaults();
     std::string serverVersion;
     // For hello: the measured steps interactive pairs are chosen from (session/QualityLadder.hpp
     // toJson) and the renderer's construction-time knobs ({filter, texture_precision}).
     nlohmann::json qualityLadder = nlohmann::json::array();
     nlohmann::json rendererOptions = nlohmann::json::object();
 };
+
+// One limit of ServerConfig by its messages.json name: the command line's options, their checks and
+// hello's "limits" go through this table, so no list of names is written twice.
+struct LimitField {
+    std::string name;  // as in messages.json "limits"
+    std::function<double(const ServerConfig&)> get;
+    std::function<void(ServerConfig&, double)> set;
+};
+// Every limit of messages.json, in its order; throws std::logic_error when the two disagree.
+const std::vector<LimitField>& limitFields();
+// hello's "limits": each limit in force by name.
+nlohmann::json limitsJson(const ServerConfig& config);
 
 }  // namespace slabcast::net

@@ -1,71 +1,136 @@
 #include "session/StreamSettings.hpp"
 
+#include <functional>
+#include <set>
+#include <stdexcept>
+#include <string>
+#include <vector>
+
 #include <nlohmann/json.hpp>
+
+#include "slabcast/proto/SettingsSchema.hpp"
 
 namespace slabcast::session {
 
-void applySettings(StreamSettings& s, const nlohmann::json& m) {
-    // A fixed interactive scale or plane step asked for without a target replaces the targets (the
-    // server's default one included): the last thing the client asked for wins.
-    if ((m.contains("interactive_scale") || m.contains("interactive_plane_step") ||
-         m.contains("interactive_refine_counts") || m.contains("interactive_slice_knots") ||
-         m.contains("interactive_window_cull")) &&
-        !m.contains("interactive_target_ms") && !m.contains("max_error_counts")) {
+using nlohmann::json;
+
+namespace {
+
+// Where each field of the settings message goes: the schema says what is valid, this table only
+// says which member holds it. Checked against the schema on first use (every field, no other).
+struct Binding {
+    const char* key;
+    std::function<void(StreamSettings&, const json&)> set;
+    std::function<json(const StreamSettings&)> get;
+};
+
+template <class T>
+Binding plain(const char* key, T StreamSettings::*member) {
+    return {key, [member](StreamSettings& s, const json& v) { s.*member = static_cast<T>(v.get<double>()); },
+            [member](const StreamSettings& s) { return json(s.*member); }};
+}
+
+Binding flag(const char* key, bool StreamSettings::*member) {
+    return {key, [member](StreamSettings& s, const json& v) { s.*member = v.get<bool>(); },
+            [member](const StreamSettings& s) { return json(s.*member); }};
+}
+
+Binding encoding(const char* key, proto::Encoding StreamSettings::*member) {
+    return {key,
+            [member](StreamSettings& s, const json& v) {
+                s.*member = proto::encodingFromName(v.get<std::string>()).value_or(s.*member);
+            },
+            [member](const StreamSettings& s) { return json(std::string(proto::encodingName(s.*member))); }};
+}
+
+Binding optional(const char* key, std::optional<double> StreamSettings::*member) {
+    return {key,
+            [member](StreamSettings& s, const json& v) {
+                s.*member = v.is_null() ? std::nullopt : std::optional<double>(v.get<double>());
+            },
+            [member](const StreamSettings& s) { return (s.*member) ? json(*(s.*member)) : json(); }};
+}
+
+const std::vector<Binding>& bindings() {
+    static const std::vector<Binding> table = [] {
+        std::vector<Binding> t{encoding("encoding", &StreamSettings::finalEncoding),
+                               encoding("interactive_encoding", &StreamSettings::interactiveEncoding),
+                               plain("jpeg_quality", &StreamSettings::jpegQuality),
+                               flag("interactive", &StreamSettings::interactive),
+                               plain("interactive_scale", &StreamSettings::interactiveScale),
+                               plain("interactive_plane_step", &StreamSettings::interactivePlaneStep),
+                               plain("interactive_refine_counts", &StreamSettings::interactiveRefineCounts),
+                               flag("interactive_slice_knots", &StreamSettings::interactiveSliceKnots),
+                               flag("interactive_window_cull", &StreamSettings::interactiveWindowCull),
+                               optional("interactive_target_ms", &StreamSettings::interactiveTargetMs),
+                               optional("max_error_counts", &StreamSettings::maxErrorCounts)};
+        std::set<std::string> bound;
+        for (const auto& b : t) {
+            bound.insert(b.key);
+        }
+        std::set<std::string> declared;
+        for (const auto& spec : proto::settingSpecs()) {
+            declared.insert(spec.name);
+        }
+        if (bound != declared) {
+            throw std::logic_error(
+                "session/StreamSettings.cpp binds other settings than messages.json declares");
+        }
+        return t;
+    }();
+    return table;
+}
+
+}  // namespace
+
+proto::Encoding defaultEncoding(const char* name) {
+    const auto e = proto::encodingFromName(proto::settingSpec(name).defaultValue.get<std::string>());
+    if (!e) {
+        throw std::logic_error(std::string("messages.json: the default of ") + name + " is no encoding");
+    }
+    return *e;
+}
+
+int defaultInteger(const char* name) {
+    return proto::settingSpec(name).defaultValue.get<int>();
+}
+
+bool defaultBoolean(const char* name) {
+    return proto::settingSpec(name).defaultValue.get<bool>();
+}
+
+StreamSettings StreamSettings::serverDefaults() {
+    StreamSettings s;
+    json all = json::object();
+    for (const auto& spec : proto::settingSpecs()) {
+        all[spec.name] = spec.defaultValue;
+    }
+    for (const auto& b : bindings()) {
+        b.set(s, all.at(b.key));
+    }
+    return s;
+}
+
+void applySettings(StreamSettings& s, const json& m) {
+    // A fixed interactive knob asked for without a target replaces the targets (the server's default
+    // one included): the last thing the client asked for wins.
+    if (proto::clearsTargets([&m](std::string_view key) { return m.contains(std::string(key)); })) {
         s.interactiveTargetMs.reset();
         s.maxErrorCounts.reset();
     }
-    if (m.contains("encoding")) {
-        s.finalEncoding =
-            proto::encodingFromName(m.at("encoding").get<std::string>()).value_or(s.finalEncoding);
-    }
-    if (m.contains("interactive_encoding")) {
-        s.interactiveEncoding = proto::encodingFromName(m.at("interactive_encoding").get<std::string>())
-                                    .value_or(s.interactiveEncoding);
-    }
-    if (m.contains("jpeg_quality")) {
-        s.jpegQuality = static_cast<int>(m.at("jpeg_quality").get<double>());
-    }
-    if (m.contains("interactive")) {
-        s.interactive = m.at("interactive").get<bool>();
-    }
-    if (m.contains("interactive_scale")) {
-        s.interactiveScale = static_cast<int>(m.at("interactive_scale").get<double>());
-    }
-    if (m.contains("interactive_plane_step")) {
-        s.interactivePlaneStep = static_cast<int>(m.at("interactive_plane_step").get<double>());
-    }
-    if (m.contains("interactive_refine_counts")) {
-        s.interactiveRefineCounts = static_cast<int>(m.at("interactive_refine_counts").get<double>());
-    }
-    if (m.contains("interactive_slice_knots")) {
-        s.interactiveSliceKnots = m.at("interactive_slice_knots").get<bool>();
-    }
-    if (m.contains("interactive_window_cull")) {
-        s.interactiveWindowCull = m.at("interactive_window_cull").get<bool>();
-    }
-    auto optionalNumber = [&](const char* name, std::optional<double>& out) {
-        if (m.contains(name)) {
-            const auto& v = m.at(name);
-            out = v.is_null() ? std::nullopt : std::optional<double>(v.get<double>());
+    for (const auto& b : bindings()) {
+        if (const auto it = m.find(b.key); it != m.end()) {
+            b.set(s, *it);
         }
-    };
-    optionalNumber("interactive_target_ms", s.interactiveTargetMs);
-    optionalNumber("max_error_counts", s.maxErrorCounts);
+    }
 }
 
-nlohmann::json settingsToJson(const StreamSettings& s) {
-    return {{"encoding", std::string(proto::encodingName(s.finalEncoding))},
-            {"interactive_encoding", std::string(proto::encodingName(s.interactiveEncoding))},
-            {"jpeg_quality", s.jpegQuality},
-            {"interactive", s.interactive},
-            {"interactive_scale", s.interactiveScale},
-            {"interactive_plane_step", s.interactivePlaneStep},
-            {"interactive_refine_counts", s.interactiveRefineCounts},
-            {"interactive_slice_knots", s.interactiveSliceKnots},
-            {"interactive_window_cull", s.interactiveWindowCull},
-            {"interactive_target_ms",
-             s.interactiveTargetMs ? nlohmann::json(*s.interactiveTargetMs) : nlohmann::json()},
-            {"max_error_counts", s.maxErrorCounts ? nlohmann::json(*s.maxErrorCounts) : nlohmann::json()}};
+json settingsToJson(const StreamSettings& s) {
+    json out = json::object();
+    for (const auto& b : bindings()) {
+        out[b.key] = b.get(s);
+    }
+    return out;
 }
 
 }  // namespace slabcast::session

@@ -1,5 +1,8 @@
 #pragma once
-// How one session's pairs are made and encoded (the "settings" message). Plain data.
+// How one session's pairs are made and encoded (the "settings" message). Plain data. Every field's
+// default is messages.json's (proto/SettingsSchema.hpp), but the targets: a plain StreamSettings has
+// none, and serverDefaults() has the schema's (a 33 ms frame-time target), which a server without
+// options starts its sessions with.
 
 #include <optional>
 
@@ -9,19 +12,29 @@
 
 namespace slabcast::session {
 
+// A setting's default in messages.json, as the member's type (the settings' table checks each).
+proto::Encoding defaultEncoding(const char* name);
+int defaultInteger(const char* name);
+bool defaultBoolean(const char* name);
+
 struct StreamSettings {
-    proto::Encoding finalEncoding = proto::Encoding::ZstdDelta;
-    proto::Encoding interactiveEncoding = proto::Encoding::Jpeg;
-    int jpegQuality = 85;                // [1, 100]
-    bool interactive = true;             // false: every pair is final quality
-    int interactiveScale = 2;            // 1, 2 or 4: interactive pairs at 1/scale of the view's image size
-    int interactivePlaneStep = 1;        // interactive pairs cast every k-th plane
-    int interactiveRefineCounts = 0;     // > 0: refined interactive pairs (render/QualitySetting.hpp)
-    bool interactiveSliceKnots = false;  // interactive pairs sample each slice once (cpu/SliceKnots.hpp)
-    bool interactiveWindowCull = false;  // interactive casts skip what the window hides (cpu/CastPlan.hpp)
+    proto::Encoding finalEncoding = defaultEncoding("encoding");
+    proto::Encoding interactiveEncoding = defaultEncoding("interactive_encoding");
+    int jpegQuality = defaultInteger("jpeg_quality");
+    bool interactive = defaultBoolean("interactive");  // false: every pair is final quality
+    int interactiveScale =
+        defaultInteger("interactive_scale");  // interactive pairs at 1/scale of the image size
+    int interactivePlaneStep = defaultInteger("interactive_plane_step");  // every k-th plane
+    int interactiveRefineCounts =
+        defaultInteger("interactive_refine_counts");                         // > 0: render/QualitySetting.hpp
+    bool interactiveSliceKnots = defaultBoolean("interactive_slice_knots");  // cpu/SliceKnots.hpp
+    bool interactiveWindowCull = defaultBoolean("interactive_window_cull");  // cpu/CastPlan.hpp
     // Adaptive interactive quality (session/QualityLadder.hpp); unset: the fixed scale and step above.
     std::optional<double> interactiveTargetMs;
     std::optional<double> maxErrorCounts;
+
+    // The schema's defaults, targets included: what a server without options starts sessions with.
+    static StreamSettings serverDefaults();
 
     bool operator==(const StreamSettings&) const = default;
 };

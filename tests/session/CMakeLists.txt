@@ -9,3 +9,4 @@ slabcast_add_gtest(QualityLadderTest SOURCES QualityLadderTest.cpp LIBS slabcast
 slabcast_add_gtest(ErrorCalibrationTest SOURCES ErrorCalibrationTest.cpp LIBS slabcast::session LABELS unit)
 slabcast_add_gtest(FaultInjectionTest SOURCES FaultInjectionTest.cpp LIBS slabcast::session LABELS unit TIMEOUT 60)
 slabcast_add_gtest(CatalogTest SOURCES CatalogTest.cpp LIBS slabcast::session LABELS unit TIMEOUT 60)
+slabcast_add_gtest(StreamSettingsTest SOURCES StreamSettingsTest.cpp LIBS slabcast::stream_settings LABELS unit TIMEOUT 60)
