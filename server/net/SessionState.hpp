@@ -11,8 +11,8 @@
 #include <deque>
 #include <string>
 
-#include "session/RenderService.hpp"
 #include "session/ServerMetrics.hpp"
+#include "session/SessionRequest.hpp"
 
 namespace slabcast::net {
 

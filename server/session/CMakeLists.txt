@@ -6,13 +6,20 @@ slabcast_export_headers(slabcast_stream_settings session)
 target_link_libraries(slabcast_stream_settings PUBLIC slabcast::proto PRIVATE slabcast_warnings)
 
 # slabcast_session: the volume catalogue and the store that loads it lazily, per-session stream
-# settings, the render workers with their latest-wins session slots, and the server's metrics. No networking here (that is server/net).
+# settings, the render workers with their latest-wins session slots, and the server's metrics. No networking here
+# (that is server/net). The render service's rooms: README.md.
 add_library(slabcast_session STATIC
   Catalog.cpp
   ErrorCalibration.cpp
   QualityLadder.cpp
   ServerMetrics.cpp
   VolumeStore.cpp
+  EncodedPairCache.cpp
+  WorkerPlacement.cpp
+  VolumeCalibrations.cpp
+  IdleCalibrator.cpp
+  SessionSlots.cpp
+  RenderWorker.cpp
   RenderService.cpp
   FaultInjection.cpp)
 add_library(slabcast::session ALIAS slabcast_session)
