@@ -8,3 +8,7 @@ target_include_directories(VolumeResidencyTest PRIVATE ${CMAKE_CURRENT_SOURCE_DI
 slabcast_add_gtest(QualityLadderTest SOURCES QualityLadderTest.cpp LIBS slabcast::session LABELS unit)
 slabcast_add_gtest(ErrorCalibrationTest SOURCES ErrorCalibrationTest.cpp LIBS slabcast::session LABELS unit)
 slabcast_add_gtest(FaultInjectionTest SOURCES FaultInjectionTest.cpp LIBS slabcast::session LABELS unit TIMEOUT 60)
+# The render service's rooms, each on its own (server/session/README.md).
+slabcast_add_gtest(EncodedPairCacheTest SOURCES EncodedPairCacheTest.cpp LIBS slabcast::session LABELS unit TIMEOUT 60)
+slabcast_add_gtest(WorkerPlacementTest SOURCES WorkerPlacementTest.cpp LIBS slabcast::session LABELS unit TIMEOUT 60)
+slabcast_add_gtest(SessionSlotsTest SOURCES SessionSlotsTest.cpp LIBS slabcast::session LABELS unit TIMEOUT 60)
