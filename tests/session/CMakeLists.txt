@@ -12,3 +12,8 @@ slabcast_add_gtest(FaultInjectionTest SOURCES FaultInjectionTest.cpp LIBS slabca
 slabcast_add_gtest(EncodedPairCacheTest SOURCES EncodedPairCacheTest.cpp LIBS slabcast::session LABELS unit TIMEOUT 60)
 slabcast_add_gtest(WorkerPlacementTest SOURCES WorkerPlacementTest.cpp LIBS slabcast::session LABELS unit TIMEOUT 60)
 slabcast_add_gtest(SessionSlotsTest SOURCES SessionSlotsTest.cpp LIBS slabcast::session LABELS unit TIMEOUT 60)
+slabcast_add_gtest(VolumeCalibrationsTest SOURCES VolumeCalibrationsTest.cpp LIBS slabcast::session LABELS unit TIMEOUT 60)
+slabcast_add_gtest(IdleCalibratorTest SOURCES IdleCalibratorTest.cpp LIBS slabcast::session LABELS unit TIMEOUT 60)
+target_include_directories(IdleCalibratorTest PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
+slabcast_add_gtest(RenderWorkerTest SOURCES RenderWorkerTest.cpp LIBS slabcast::session LABELS unit TIMEOUT 120)
+target_include_directories(RenderWorkerTest PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
