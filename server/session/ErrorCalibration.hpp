@@ -35,8 +35,8 @@
 //   interactive pairs are measured like the others', and errors(ladder, true) reports that.
 // With nothing measured, the ladder's error.
 //
-// Not thread-safe: RenderService holds one per volume and interactive encoding (lossless, or a JPEG
-// quality: a JPEG'd pair's error holds the encoding's loss) under its mutex.
+// Not thread-safe: VolumeCalibrations holds one per volume and interactive encoding (lossless, or a JPEG
+// quality: a JPEG'd pair's error holds the encoding's loss), under the RenderService's mutex.
 
 #include <optional>
 #include <span>
@@ -73,7 +73,7 @@ class ErrorCalibration {
     // Every step's error: measured where it has been, the ladder's scaled elsewhere. Step 0 is 0
     // unless lossyEncoding (then its measurement, 0 until one comes).
     std::vector<double> errors(const QualityLadder& ladder, bool lossyEncoding = false) const;
-    // The step an idle worker should measure next (RenderService's idle calibration): the most
+    // The step an idle worker should measure next (IdleCalibrator): the most
     // accurate step (from 1) of a kind of step (the set of knobs it moves, as above) whose steps
     // have fewer than IDLE_SAMPLES_PER_KIND measurements in all, so that every kind is scaled from
     // its own kind, and from more than one view; and the least accurate step of each refined kind,

@@ -67,7 +67,7 @@ class QualityLadder {
     std::vector<LadderStep> mSteps;
 };
 
-// One session's adaptive state. Not thread-safe (RenderService holds it under its mutex).
+// One session's adaptive state. Not thread-safe (SessionSlots holds it, under the RenderService's mutex).
 class InteractiveQuality {
   public:
     struct Target {

@@ -34,7 +34,7 @@ class Histogram {
     std::atomic<uint64_t> mSumNs{0};
 };
 
-// One render worker's share (RenderService.hpp), labelled worker="N" and device="..." in /metrics.
+// One render worker's share (RenderWorker.hpp), labelled worker="N" and device="..." in /metrics.
 struct WorkerMetrics {
     std::atomic<uint64_t> renders{0};
     std::atomic<uint64_t> busyNs{0};         // time spent in Renderer::render and uploads

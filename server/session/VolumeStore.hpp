@@ -11,8 +11,8 @@
 // Threads: every public call is safe from any thread (one mutex). The loader thread (and loadNow)
 // calls the onChange callback, with no lock of the store held, after each load ends (loaded or
 // failed, with any eviction it caused), so that whoever waits on a volume can look again. The store owns the
-// volumes it holds; a renderer that made one resident keeps its own reference until it lets go (RenderService
-// drops a worker's copies of evicted volumes).
+// volumes it holds; a renderer that made one resident keeps its own reference until it lets go (RenderWorker
+// drops its copies of evicted volumes).
 
 #include <condition_variable>
 #include <cstdint>

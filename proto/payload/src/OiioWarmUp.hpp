@@ -4,7 +4,7 @@
 // OpenImageIO builds some of its tables on a format's first use: the metadata tag maps a JPEG
 // reader and writer look EXIF names up in are function-local statics of an uninstrumented library.
 // The server encodes and decodes on more than one thread (each worker's encode thread, and its
-// render thread for an idle calibration's pair, RenderService::measureIdle). The CI's TSan stage
+// render thread for an idle calibration's pair, IdleCalibrator::measure). The CI's TSan stage
 // saw one thread's first JPEG construct such a map while another's looked a tag up (SoakTest; TSan
 // halted the server). So warmUpOiio() writes and reads back one tiny JPEG and PNG (8 and 16 bits)
 // under a once flag, and every OpenImageIO encode and decode of a pair comes after a call to it:
