@@ -14,6 +14,8 @@
 // renderer, which only that thread touches. The pending final pair is this object's; its images are
 // shared with nobody.
 
+#include <atomic>
+#include <cstdint>
 #include <memory>
 #include <optional>
 
