@@ -19,7 +19,9 @@
 // plane step, or with a target the step of the quality ladder its InteractiveQuality picks from the
 // render times it measured: QualityLadder.hpp); once idleFinal passes without a command, the worker
 // makes the final pair: the accurate setting, full size, final encoding. Each pair's header names
-// the ladder step that made it and that step's measured error (VolumeCalibrations).
+// the ladder step that made it and that step's measured error: measured on this volume once a final
+// pair has shown the view an interactive pair of that step showed (VolumeCalibrations,
+// ErrorCalibration), the ladder's until then.
 //
 // Not thread-safe: the RenderService holds it under its one mutex, and every caller holds that:
 // the service thread (add, remove, submit, take, takeReady), the render threads (pickJobs,
