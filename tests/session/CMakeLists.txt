@@ -5,9 +5,6 @@ target_include_directories(RenderServiceTest PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}
 slabcast_add_gtest(VolumeResidencyTest SOURCES VolumeResidencyTest.cpp
   LIBS slabcast::session LABELS unit TIMEOUT 120)
 target_include_directories(VolumeResidencyTest PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
-slabcast_add_gtest(QualityLadderTest SOURCES QualityLadderTest.cpp LIBS slabcast::session LABELS unit)
-slabcast_add_gtest(ErrorCalibrationTest SOURCES ErrorCalibrationTest.cpp LIBS slabcast::session LABELS unit)
-slabcast_add_gtest(FaultInjectionTest SOURCES FaultInjectionTest.cpp LIBS slabcast::session LABELS unit TIMEOUT 60)
 # The render service's rooms, each on its own (server/session/README.md).
 slabcast_add_gtest(EncodedPairCacheTest SOURCES EncodedPairCacheTest.cpp LIBS slabcast::session LABELS unit TIMEOUT 60)
 slabcast_add_gtest(WorkerPlacementTest SOURCES WorkerPlacementTest.cpp LIBS slabcast::session LABELS unit TIMEOUT 60)
@@ -17,3 +14,6 @@ slabcast_add_gtest(IdleCalibratorTest SOURCES IdleCalibratorTest.cpp LIBS slabca
 target_include_directories(IdleCalibratorTest PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
 slabcast_add_gtest(RenderWorkerTest SOURCES RenderWorkerTest.cpp LIBS slabcast::session LABELS unit TIMEOUT 120)
 target_include_directories(RenderWorkerTest PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
+slabcast_add_gtest(QualityLadderTest SOURCES QualityLadderTest.cpp LIBS slabcast::session LABELS unit)
+slabcast_add_gtest(ErrorCalibrationTest SOURCES ErrorCalibrationTest.cpp LIBS slabcast::session LABELS unit)
+slabcast_add_gtest(FaultInjectionTest SOURCES FaultInjectionTest.cpp LIBS slabcast::session LABELS unit TIMEOUT 60)
