@@ -5,6 +5,15 @@ target_include_directories(RenderServiceTest PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}
 slabcast_add_gtest(VolumeResidencyTest SOURCES VolumeResidencyTest.cpp
   LIBS slabcast::session LABELS unit TIMEOUT 120)
 target_include_directories(VolumeResidencyTest PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
+# The render service's rooms, each on its own (server/session/README.md).
+slabcast_add_gtest(EncodedPairCacheTest SOURCES EncodedPairCacheTest.cpp LIBS slabcast::session LABELS unit TIMEOUT 60)
+slabcast_add_gtest(WorkerPlacementTest SOURCES WorkerPlacementTest.cpp LIBS slabcast::session LABELS unit TIMEOUT 60)
+slabcast_add_gtest(SessionSlotsTest SOURCES SessionSlotsTest.cpp LIBS slabcast::session LABELS unit TIMEOUT 60)
+slabcast_add_gtest(VolumeCalibrationsTest SOURCES VolumeCalibrationsTest.cpp LIBS slabcast::session LABELS unit TIMEOUT 60)
+slabcast_add_gtest(IdleCalibratorTest SOURCES IdleCalibratorTest.cpp LIBS slabcast::session LABELS unit TIMEOUT 60)
+target_include_directories(IdleCalibratorTest PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
+slabcast_add_gtest(RenderWorkerTest SOURCES RenderWorkerTest.cpp LIBS slabcast::session LABELS unit TIMEOUT 120)
+target_include_directories(RenderWorkerTest PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
 slabcast_add_gtest(QualityLadderTest SOURCES QualityLadderTest.cpp LIBS slabcast::session LABELS unit)
 slabcast_add_gtest(ErrorCalibrationTest SOURCES ErrorCalibrationTest.cpp LIBS slabcast::session LABELS unit)
 slabcast_add_gtest(FaultInjectionTest SOURCES FaultInjectionTest.cpp LIBS slabcast::session LABELS unit TIMEOUT 60)
