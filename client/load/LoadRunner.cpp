@@ -2,7 +2,6 @@
 
 #include <algorithm>
 #include <chrono>
-#include <cstring>
 #include <deque>
 #include <filesystem>
 #include <fstream>
@@ -11,8 +10,10 @@
 #include <optional>
 #include <string_view>
 
-#include <libwebsockets.h>
-
+#include "slabcast/connection/ClientContext.hpp"
+#include "slabcast/connection/ClientTimer.hpp"
+#include "slabcast/connection/ServerAddress.hpp"
+#include "slabcast/connection/WebSocketConnection.hpp"
 #include "slabcast/proto/FrameHeader.hpp"
 #include "slabcast/proto/ProtocolDefinition.hpp"
 #include "slabcast/proto/ReconnectBackoff.hpp"
@@ -23,15 +24,18 @@ namespace slabcast::load {
 namespace {
 
 using Clock = std::chrono::steady_clock;
+using connection::WebSocketConnection;
 using nlohmann::json;
 
 struct Runner;
 
 struct Client {
-    lws_sorted_usec_list_t sul;  // first: lws_container_of needs no offset games
     Runner* runner = nullptr;
     int index = 0;
-    lws* wsi = nullptr;
+    std::unique_ptr<connection::ClientTimer> timer;  // the next command, or the end of the drain
+    // Reconnects itself after proto::ReconnectBackoff's wait, at most options.reconnects attempts a
+    // loss; the attempts start afresh when a session gets its first pair (connectionWorked).
+    std::unique_ptr<WebSocketConnection> socket;
     enum class Phase {
         Connecting,
         Hello,
@@ -42,10 +46,6 @@ struct Client {
         Done
     } phase = Phase::Connecting;
     std::string volume;  // empty until known (from --volume, or the first hello)
-    std::string path;    // of the connection being made: lws may read it until the handshake is done
-    std::deque<std::string> outbox;
-    std::vector<unsigned char> rx;
-    std::vector<unsigned char> writeBuffer;
     long startIndex = 0;
     uint32_t lastSent = 0;
     Clock::time_point started{};
@@ -64,14 +64,13 @@ struct Client {
     // An established connection was lost then, and no pair has come since (a first connection that
     // never opened is no outage).
     std::optional<Clock::time_point> lostAt;
-    int attemptsLeft = 0;  // reconnection attempts left for the current loss
-    proto::ReconnectBackoff backoff;
     ClientResult result;
 };
 
 struct Runner {
     LoadOptions options;
-    lws_context* context = nullptr;
+    // Before the clients: their timers and connections go first.
+    std::unique_ptr<connection::ClientContext> context;
     std::vector<std::unique_ptr<Client>> clients;
     int done = 0;
     std::string volume;
@@ -98,20 +97,19 @@ void finish(Client& c) {
     c.result.endS = std::chrono::duration<double>(c.lastPairAt - c.runner->runStart).count();
     c.result.unanswered = c.pending.size();
     c.runner->done++;
-    lws_sul_cancel(&c.sul);
-    if (c.wsi) {
-        lws_callback_on_writable(c.wsi);  // WRITEABLE in Done closes it
-    }
+    c.timer->cancel();
+    c.socket->close();
 }
 
 void send(Client& c, std::string text) {
-    c.outbox.push_back(std::move(text));
-    if (c.wsi) {
-        lws_callback_on_writable(c.wsi);
-    }
+    c.socket->sendText(std::move(text));
 }
 
-void tick(lws_sorted_usec_list_t* sul);
+void tick(Client& c);
+
+std::chrono::microseconds seconds(double s) {
+    return std::chrono::microseconds(static_cast<int64_t>(s * 1e6));
+}
 
 void scheduleNext(Client& c) {
     const LoadOptions& o = c.runner->options;
@@ -127,7 +125,7 @@ void scheduleNext(Client& c) {
             finish(c);
             return;
         }
-        lws_sul_schedule(c.runner->context, 0, &c.sul, tick, static_cast<lws_usec_t>(o.drainS * 1e6));
+        c.timer->start(seconds(o.drainS), [&c] { tick(c); });
         return;
     }
     // Drift-free: command n goes out at started + n / rate.
@@ -135,17 +133,10 @@ void scheduleNext(Client& c) {
                      std::chrono::duration_cast<Clock::duration>(
                          std::chrono::duration<double>(static_cast<double>(c.lastSent) / o.commandsPerS));
     const auto waitUs = std::chrono::duration_cast<std::chrono::microseconds>(due - now).count();
-    lws_sul_schedule(c.runner->context, 0, &c.sul, tick, waitUs > 0 ? waitUs : 1);
+    c.timer->start(std::chrono::microseconds(waitUs), [&c] { tick(c); });
 }
 
-void connect(Client& c);
-
-void tick(lws_sorted_usec_list_t* sul) {
-    Client& c = *lws_container_of(sul, Client, sul);
-    if (c.phase == Client::Phase::Reconnecting) {
-        connect(c);
-        return;
-    }
+void tick(Client& c) {
     if (c.phase == Client::Phase::Draining) {
         finish(c);  // the drain time is over
         return;
@@ -291,8 +282,7 @@ void onPair(Client& c, std::span<const uint8_t> message) {
     }
     if (c.phase == Client::Phase::Opening) {
         // A session got its first pair: the connection works, so the next loss starts afresh.
-        c.attemptsLeft = c.runner->options.reconnects;
-        c.backoff.reset();
+        c.socket->connectionWorked();
         if (c.lostAt) {  // a reopened session: the outage ends here
             c.result.outagesMs.push_back(std::chrono::duration<double, std::milli>(now - *c.lostAt).count());
             c.lostAt.reset();
@@ -310,8 +300,7 @@ void onPair(Client& c, std::span<const uint8_t> message) {
                 if (c.pending.empty() && c.finalForLast) {
                     finish(c);
                 } else {
-                    lws_sul_schedule(c.runner->context, 0, &c.sul, tick,
-                                     static_cast<lws_usec_t>(c.runner->options.drainS * 1e6));
+                    c.timer->start(seconds(c.runner->options.drainS), [&c] { tick(c); });
                 }
             } else {
                 c.phase = Client::Phase::Running;
@@ -382,147 +371,49 @@ void onText(Client& c, const std::string& text) {
     }
 }
 
-// The connection failed or closed: reopen it after the back-off while attempts are left, else the
-// client is done (a failure). A session being drained reopens too: it still owes the last final pair.
-void lost(Client& c, const std::string& why) {
-    c.wsi = nullptr;
-    if (c.phase == Client::Phase::Done) {
-        return;
-    }
-    if (c.attemptsLeft <= 0) {
-        c.result.failure = why;
-        finish(c);
-        return;
-    }
-    c.attemptsLeft--;
-    if (!c.lostAt && c.connections > 0) {
-        c.lostAt = Clock::now();
-    }
-    c.phase = Client::Phase::Reconnecting;
-    c.outbox.clear();
-    c.rx.clear();
-    const auto wait = std::chrono::duration_cast<std::chrono::microseconds>(c.backoff.next()).count();
-    lws_sul_schedule(c.runner->context, 0, &c.sul, tick, wait);
-}
-
-int callback(lws* wsi, lws_callback_reasons reason, void* user, void* in, size_t len) {
-    auto* c = static_cast<Client*>(user);
-    switch (reason) {
-        case LWS_CALLBACK_CLIENT_ESTABLISHED:
-            c->result.connected = true;
-            c->phase = Client::Phase::Hello;
-            if (c->connections++ > 0) {
-                c->result.reconnects++;
-            }
-            return 0;
-        case LWS_CALLBACK_CLIENT_CONNECTION_ERROR:
-            if (c) {
-                lost(*c, in && len ? std::string(static_cast<const char*>(in),
-                                                 strnlen(static_cast<const char*>(in), len))
-                                   : "connection error");
-            }
-            return 0;
-        case LWS_CALLBACK_CLIENT_CLOSED:
-            if (c) {
-                lost(*c, "closed by the server");
-            }
-            return 0;
-        case LWS_CALLBACK_CLIENT_RECEIVE: {
-            if (lws_is_first_fragment(wsi)) {
-                c->rx.clear();
-            }
-            const auto* p = static_cast<const unsigned char*>(in);
-            c->rx.insert(c->rx.end(), p, p + len);
-            if (lws_is_final_fragment(wsi)) {
-                if (lws_frame_is_binary(wsi)) {
-                    onPair(*c, c->rx);
-                } else {
-                    onText(*c, std::string(c->rx.begin(), c->rx.end()));
-                }
-            }
-            return 0;
-        }
-        case LWS_CALLBACK_CLIENT_WRITEABLE: {
-            if (c->phase == Client::Phase::Done) {
-                return -1;
-            }
-            if (c->outbox.empty()) {
-                return 0;
-            }
-            // The size is taken before pop_front destroys the message (ASan: heap-use-after-free).
-            const std::string& text = c->outbox.front();
-            const std::size_t bytes = text.size();
-            c->writeBuffer.resize(LWS_PRE + bytes);
-            std::memcpy(c->writeBuffer.data() + LWS_PRE, text.data(), bytes);
-            const int n = lws_write(wsi, c->writeBuffer.data() + LWS_PRE, bytes, LWS_WRITE_TEXT);
-            c->outbox.pop_front();
-            if (n < static_cast<int>(bytes)) {
-                return -1;
-            }
-            if (!c->outbox.empty()) {
-                lws_callback_on_writable(wsi);
-            }
-            return 0;
-        }
-        default:
-            return 0;
-    }
-}
-
-const lws_protocols PROTOCOLS[] = {
-    {"slabcast", callback, 0, 65536, 0, nullptr, 0},
-    {nullptr, nullptr, 0, 0, 0, nullptr, 0},
-};
-
-void globalTimeout(lws_sorted_usec_list_t* sul);
-
 // /stream, with ?token= and ?volume= when known (the volume so that a router can place the session).
 std::string streamPath(const LoadOptions& o, const std::string& volume) {
     const proto::Endpoint& e = proto::endpoint();
     std::string path = e.path;
-    char separator = '?';
     if (!o.token.empty()) {
-        path += separator + e.tokenQueryParameter + "=" + o.token;
-        separator = '&';
+        path = connection::pathWithQuery(path, e.tokenQueryParameter, o.token);
     }
     if (!volume.empty()) {
-        path += separator + e.volumeQueryParameter + "=" + volume;
+        path = connection::pathWithVolume(path, volume);
     }
     return path;
 }
 
-void connect(Client& c) {
-    Runner& r = *c.runner;
-    c.phase = Client::Phase::Connecting;
-    c.path = streamPath(r.options, c.volume);
-    lws_client_connect_info ci;
-    std::memset(&ci, 0, sizeof ci);
-    ci.context = r.context;
-    ci.address = r.options.host.c_str();
-    ci.port = r.options.port;
-    ci.path = c.path.c_str();
-    ci.host = r.options.host.c_str();
-    ci.protocol = "slabcast";
-    ci.local_protocol_name = "slabcast";
-    ci.userdata = &c;
-    ci.pwsi = &c.wsi;
-    if (!lws_client_connect_via_info(&ci)) {
-        // lws has already called CONNECTION_ERROR (which handles the loss) when it fails this way
-        // after creating the wsi; when it failed before, nothing has: handle it here once.
-        if (c.phase == Client::Phase::Connecting) {
-            lost(c, "lws_client_connect_via_info failed");
-        }
+// The connection failed or closed. While attempts are left the connection reopens itself after the
+// back-off (the next attempt's path names the volume, known by now); else the client is done (a
+// failure). A session being drained reopens too: it still owes the last final pair.
+void lost(Client& c, const WebSocketConnection::Loss& loss) {
+    if (c.phase == Client::Phase::Done) {
+        return;
+    }
+    if (!loss.retrying) {
+        c.result.failure = loss.failedToConnect ? loss.why : "closed by the server";
+        finish(c);
+        return;
+    }
+    if (!c.lostAt && c.connections > 0) {
+        c.lostAt = Clock::now();
+    }
+    c.phase = Client::Phase::Reconnecting;
+    c.timer->cancel();  // no commands (nor the drain's end) until the session is reopened
+    c.socket->setPath(streamPath(c.runner->options, c.volume));
+}
+
+void opened(Client& c) {
+    c.result.connected = true;
+    c.phase = Client::Phase::Hello;
+    if (c.connections++ > 0) {
+        c.result.reconnects++;
     }
 }
 
-struct Watchdog {
-    lws_sorted_usec_list_t sul;
-    Runner* runner = nullptr;
-};
-
-void globalTimeout(lws_sorted_usec_list_t* sul) {
-    Watchdog& w = *lws_container_of(sul, Watchdog, sul);
-    for (auto& c : w.runner->clients) {
+void globalTimeout(Runner& runner) {
+    for (auto& c : runner.clients) {
         if (c->phase != Client::Phase::Done) {
             if (c->result.failure.empty()) {
                 c->result.failure = "did not finish in time";
@@ -537,33 +428,41 @@ void globalTimeout(lws_sorted_usec_list_t* sul) {
 proto::Result<LoadReport> runLoad(const LoadOptions& options) {
     Runner runner;
     runner.options = options;
-    lws_set_log_level(LLL_ERR, nullptr);
-    lws_context_creation_info info;
-    std::memset(&info, 0, sizeof info);
-    info.port = CONTEXT_PORT_NO_LISTEN;
-    info.protocols = PROTOCOLS;
+    connection::ClientContext::logErrorsOnly();
     // lws reads the socket in chunks of this size (4 KiB by default): 128 reads a 512 KiB pair.
-    info.pt_serv_buf_size = 256 * 1024;
-    runner.context = lws_create_context(&info);
-    if (!runner.context) {
-        return proto::makeError(proto::ErrorCode::Internal, "lws_create_context failed");
+    auto context = connection::ClientContext::create({.serviceBufferBytes = 256 * 1024});
+    if (!context) {
+        return context.error();
     }
+    runner.context = std::move(context.value());
     runner.runStart = Clock::now();
     for (int i = 0; i < options.clients; ++i) {
         auto c = std::make_unique<Client>();
-        std::memset(&c->sul, 0, sizeof c->sul);
         c->runner = &runner;
         c->index = i;
         c->result.client = i;
         c->startIndex = options.firstIndex + static_cast<long>(i) * options.stagger;
         c->started = c->scheduleOrigin = Clock::now();
-        c->attemptsLeft = options.reconnects;
         if (!options.volumes.empty()) {
             c->volume = options.volumes[static_cast<std::size_t>(i) % options.volumes.size()];
             c->result.volume = c->volume;
         }
+        c->timer = std::make_unique<connection::ClientTimer>(*runner.context);
+        WebSocketConnection::Options o;
+        o.host = options.host;
+        o.port = options.port;
+        o.path = streamPath(options, c->volume);
+        o.reconnect.attempts = std::max(0, options.reconnects);
+        o.reconnect.resetWhenOpened = false;  // a connection works once its session has a pair
+        Client& client = *c;
+        WebSocketConnection::Handler h;
+        h.opened = [&client] { opened(client); };
+        h.text = [&client](std::string_view text) { onText(client, std::string(text)); };
+        h.binary = [&client](std::span<const uint8_t> message) { onPair(client, message); };
+        h.lost = [&client](const WebSocketConnection::Loss& loss) { lost(client, loss); };
+        c->socket = std::make_unique<WebSocketConnection>(*runner.context, std::move(o), std::move(h));
         runner.clients.push_back(std::move(c));
-        connect(*runner.clients.back());
+        runner.clients.back()->socket->open();
     }
     // Each loss may add its attempts' back-off and connection time to the run (the schedule resumes
     // after an outage): the watchdog allows for every attempt of one loss.
@@ -572,20 +471,23 @@ proto::Result<LoadReport> runLoad(const LoadOptions& options) {
     for (int i = 0; i < options.reconnects; ++i) {
         reconnectBudgetS += std::chrono::duration<double>(budget.next()).count() + options.connectTimeoutS;
     }
-    Watchdog watchdog;
-    std::memset(&watchdog.sul, 0, sizeof watchdog.sul);
-    watchdog.runner = &runner;
-    lws_sul_schedule(
-        runner.context, 0, &watchdog.sul, globalTimeout,
-        static_cast<lws_usec_t>(
-            (options.connectTimeoutS + options.durationS + options.drainS + reconnectBudgetS + 10) * 1e6));
-    while (runner.done < options.clients) {
-        if (lws_service(runner.context, 0) < 0) {
-            break;
+    {
+        connection::ClientTimer watchdog(*runner.context);
+        watchdog.start(
+            seconds(options.connectTimeoutS + options.durationS + options.drainS + reconnectBudgetS + 10),
+            [&runner] { globalTimeout(runner); });
+        while (runner.done < options.clients) {
+            if (runner.context->service() < 0) {
+                break;
+            }
         }
     }
-    lws_sul_cancel(&watchdog.sul);
-    lws_context_destroy(runner.context);
+    // Closes the connections (after their timers and handlers are gone).
+    for (auto& c : runner.clients) {
+        c->timer.reset();
+        c->socket.reset();
+    }
+    runner.context.reset();
 
     // The total rate is over the union of the clients' windows (they start one after another), so
     // that pairs are not counted over a shorter time than they took.

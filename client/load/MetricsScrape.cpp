@@ -2,10 +2,10 @@
 
 #include <chrono>
 #include <cstdlib>
-#include <cstring>
 #include <sstream>
 
-#include <libwebsockets.h>
+#include "slabcast/connection/ClientContext.hpp"
+#include "slabcast/connection/HttpFetch.hpp"
 
 namespace slabcast::load {
 
@@ -55,103 +55,24 @@ std::map<std::string, double> parsePrometheusText(std::string_view text) {
     return values;
 }
 
-namespace {
-
-struct Fetch {
-    std::string body;
-    int status = 0;
-    bool done = false;
-    std::string failure;
-};
-
-int httpCallback(lws* wsi, lws_callback_reasons reason, void* /*user*/, void* in, std::size_t len) {
-    auto* f = static_cast<Fetch*>(lws_get_opaque_user_data(wsi));
-    switch (reason) {
-        case LWS_CALLBACK_CLIENT_CONNECTION_ERROR:
-            if (f) {
-                f->failure = in ? std::string(static_cast<const char*>(in), len) : "connection error";
-                f->done = true;
-            }
-            return 0;
-        case LWS_CALLBACK_ESTABLISHED_CLIENT_HTTP:
-            if (f) {
-                f->status = static_cast<int>(lws_http_client_http_response(wsi));
-            }
-            return 0;
-        case LWS_CALLBACK_RECEIVE_CLIENT_HTTP_READ:
-            if (f && f->body.size() + len <= (16u << 20)) {  // a metrics page is a few KiB
-                f->body.append(static_cast<const char*>(in), len);
-            }
-            return 0;
-        case LWS_CALLBACK_RECEIVE_CLIENT_HTTP: {
-            char buffer[LWS_PRE + 4096];
-            char* p = buffer + LWS_PRE;
-            int n = sizeof buffer - LWS_PRE;
-            return lws_http_client_read(wsi, &p, &n) < 0 ? -1 : 0;
-        }
-        case LWS_CALLBACK_COMPLETED_CLIENT_HTTP:
-        case LWS_CALLBACK_CLOSED_CLIENT_HTTP:
-            if (f) {
-                f->done = true;
-            }
-            return 0;
-        default:
-            return lws_callback_http_dummy(wsi, reason, nullptr, in, len);
-    }
-}
-
-const lws_protocols HTTP_PROTOCOLS[] = {
-    {"slabcast-load-http", httpCallback, 0, 0, 0, nullptr, 0},
-    {nullptr, nullptr, 0, 0, 0, nullptr, 0},
-};
-
-}  // namespace
-
 proto::Result<std::map<std::string, double>> scrapeMetrics(const std::string& host, int port,
                                                            double timeoutS) {
-    lws_set_log_level(LLL_ERR, nullptr);
-    lws_context_creation_info info;
-    std::memset(&info, 0, sizeof info);
-    info.port = CONTEXT_PORT_NO_LISTEN;
-    info.protocols = HTTP_PROTOCOLS;
-    lws_context* context = lws_create_context(&info);
-    if (!context) {
-        return makeError(ErrorCode::Internal, "lws_create_context failed (metrics)");
-    }
-    Fetch fetch;
-    lws_client_connect_info ci;
-    std::memset(&ci, 0, sizeof ci);
-    ci.context = context;
-    ci.address = host.c_str();
-    ci.port = port;
-    ci.path = "/metrics";
-    ci.host = host.c_str();
-    ci.origin = host.c_str();
-    ci.method = "GET";
-    ci.protocol = HTTP_PROTOCOLS[0].name;
-    ci.opaque_user_data = &fetch;
-    if (!lws_client_connect_via_info(&ci)) {
-        fetch.failure = "lws_client_connect_via_info failed";
-        fetch.done = true;
-    }
-    const auto deadline = std::chrono::steady_clock::now() + std::chrono::duration<double>(timeoutS);
-    while (!fetch.done && std::chrono::steady_clock::now() < deadline) {
-        if (lws_service(context, 50) < 0) {
-            break;
-        }
-    }
-    lws_context_destroy(context);
+    connection::ClientContext::logErrorsOnly();
+    connection::HttpRequest request;
+    request.host = host;
+    request.port = port;
+    request.path = "/metrics";
+    request.origin = host;
+    request.timeout = std::chrono::milliseconds(static_cast<int64_t>(timeoutS * 1000));
+    auto response = connection::fetchHttp(request);
     const std::string where = "http://" + host + ":" + std::to_string(port) + "/metrics";
-    if (!fetch.failure.empty()) {
-        return makeError(ErrorCode::IoError, where + ": " + fetch.failure);
+    if (!response) {
+        return makeError(response.error().code, where + ": " + response.error().message);
     }
-    if (!fetch.done) {
-        return makeError(ErrorCode::IoError, where + ": no answer in " + std::to_string(timeoutS) + " s");
+    if (response->status != 200) {
+        return makeError(ErrorCode::IoError, where + ": HTTP status " + std::to_string(response->status));
     }
-    if (fetch.status != 200) {
-        return makeError(ErrorCode::IoError, where + ": HTTP status " + std::to_string(fetch.status));
-    }
-    return parsePrometheusText(fetch.body);
+    return parsePrometheusText(response->body);
 }
 
 }  // namespace slabcast::load

@@ -17,9 +17,9 @@ namespace slabcast::load {
 // lines that do not parse are skipped.
 std::map<std::string, double> parsePrometheusText(std::string_view text);
 
-// GET http://host:port/metrics with libwebsockets' HTTP client, in a context of its own (a few
-// milliseconds; called outside the run). Fails on a connection error, a status other than 200 or
-// after timeoutS.
+// GET http://host:port/metrics (connection::fetchHttp: libwebsockets' HTTP client in a context of
+// its own, a few milliseconds; called outside the run). Fails on a connection error, a status other than 200
+// or after timeoutS.
 proto::Result<std::map<std::string, double>> scrapeMetrics(const std::string& host, int port,
                                                            double timeoutS = 5);
 

@@ -1,6 +1,5 @@
-# slabcast-view: the native stereo viewer (libwebsockets client; GLFW + OpenGL window when GLFW is
-# found, else --snapshot only). A library plus a thin main, so tests link the library.
-pkg_check_modules(LWS REQUIRED IMPORTED_TARGET libwebsockets)
+# slabcast-view: the native stereo viewer (its websocket through slabcast::connection; GLFW + OpenGL
+# window when GLFW is found, else --snapshot only). A library plus a thin main, so tests link the library.
 pkg_check_modules(GLFW QUIET IMPORTED_TARGET glfw3)
 find_package(CLI11 CONFIG QUIET)
 
@@ -19,8 +18,8 @@ include(InteractionConstants)
 slabcast_interaction_constants(CXX ${CMAKE_CURRENT_BINARY_DIR}/generated/InteractionConstants.hpp)
 target_include_directories(slabcast_viewer PUBLIC ${CMAKE_CURRENT_SOURCE_DIR} ${CMAKE_CURRENT_BINARY_DIR}/generated)
 target_link_libraries(slabcast_viewer
-  PUBLIC slabcast::proto slabcast::payload nlohmann_json::nlohmann_json Threads::Threads
-  PRIVATE PkgConfig::LWS slabcast::oiio $<TARGET_NAME_IF_EXISTS:CLI11::CLI11> slabcast_warnings)
+  PUBLIC slabcast::proto slabcast::payload slabcast::connection nlohmann_json::nlohmann_json Threads::Threads
+  PRIVATE slabcast::oiio $<TARGET_NAME_IF_EXISTS:CLI11::CLI11> slabcast_warnings)
 
 if(GLFW_FOUND)
   slabcast_embed_files(slabcast_viewer_shaders slabcast::viewer::shaders

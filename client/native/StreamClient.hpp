@@ -1,11 +1,14 @@
 #pragma once
-// The viewer's websocket connection to slabcast-server: one libwebsockets client context served by its
-// own thread. It only moves bytes: control messages in and out as text, pair frames in as binary. The
-// protocol (hello, open, view) is ViewerSession's, on the caller's thread.
+// The viewer's websocket connection to slabcast-server: a connection::WebSocketConnection in a
+// context of its own, serviced by a connection::ServiceThread. It only moves bytes: control messages
+// in and out as text, pair frames in as binary. The protocol (hello, open, view) is ViewerSession's,
+// on the caller's thread.
 //
 // Threads: start(), sendText(), takeEvents(), takeLatestPair() and waitForActivity() may be called
-// from any one other thread; the lws thread hands what arrives over through a locked inbox and is
-// woken for outgoing text with lws_cancel_service(), the only lws call that is safe from outside.
+// from any one other thread; the service thread hands what arrives over through a locked inbox, and
+// outgoing text goes to it with ClientContext::post() (lws_cancel_service(), the only lws call that
+// is safe from outside). The connection lives on the service thread; this class owns the context,
+// the connection and the thread, and stops the thread before the other two go.
 // Newest pair only: a pair that arrives before the previous one was taken replaces it (and is counted
 // in pairsReplaced), so a slow viewer never builds a backlog.
 
@@ -14,33 +17,23 @@
 #include <cstdint>
 #include <deque>
 #include <functional>
+#include <memory>
 #include <mutex>
 #include <optional>
 #include <string>
-#include <string_view>
-#include <thread>
 #include <vector>
 
-#include "slabcast/proto/ReconnectBackoff.hpp"
+#include "slabcast/connection/ClientContext.hpp"
+#include "slabcast/connection/ServerAddress.hpp"
+#include "slabcast/connection/ServiceThread.hpp"
+#include "slabcast/connection/WebSocketConnection.hpp"
 #include "slabcast/proto/Result.hpp"
-
-struct lws;
-struct lws_context;
 
 namespace slabcast::viewer {
 
-// ws://HOST:PORT[/PATH] or wss://...; the path defaults to the protocol's endpoint (/stream).
-struct ServerAddress {
-    std::string host;
-    int port = 0;
-    bool tls = false;
-    std::string path;
-};
-proto::Result<ServerAddress> parseServerAddress(std::string_view url);
-// The path with the protocol's ?volume=ID added (percent-encoded; &volume= when it has a query
-// already), so that a router in front of several servers can send the session to one that holds
-// the volume before the websocket opens (proto/PROTOCOL.md "Transport").
-std::string pathWithVolume(const std::string& path, const std::string& volumeId);
+using connection::parseServerAddress;
+using connection::pathWithVolume;
+using connection::ServerAddress;
 
 class StreamClient {
   public:
@@ -61,12 +54,12 @@ class StreamClient {
     StreamClient(const StreamClient&) = delete;
     StreamClient& operator=(const StreamClient&) = delete;
 
-    // Creates the lws context and starts connecting. `notify` (optional) runs on the lws thread
+    // Creates the context and starts connecting. `notify` (optional) runs on the service thread
     // whenever an event or a pair arrives, e.g. to wake a GUI event loop.
     proto::Result<void> start(std::function<void()> notify = {});
 
-    // Queued and sent in order while connected; dropped when the connection closes (the session
-    // restores its state on the next connection).
+    // Sent in order while connected; dropped when the connection closes (the session restores its
+    // state on the next connection).
     void sendText(std::string text);
     std::vector<Event> takeEvents();
     std::optional<std::vector<uint8_t>> takeLatestPair();
@@ -76,40 +69,28 @@ class StreamClient {
     uint64_t pairsReceived() const;
     uint64_t pairsReplaced() const;
     // The back-off before the next reconnection attempt: 250 ms, doubling to 8 s, reset by a success
-    // (proto::ReconnectBackoff).
+    // (proto::ReconnectBackoff), as the connection had it at the last event.
     std::chrono::milliseconds currentBackoff() const;
 
-    // lws callbacks; public for the C tables only.
-    int callback(lws* wsi, int reason, void* in, std::size_t len);
-    void onReconnectTimer();
-
   private:
-    void serviceLoop();
-    void connectNow();
-    void scheduleReconnect(const std::string& why);
     void pushEvent(Event event);
+    void onLost(const connection::WebSocketConnection::Loss& loss);
 
     Options mOptions;
     std::function<void()> mNotify;
-    lws_context* mContext = nullptr;
-    lws* mWsi = nullptr;  // lws thread only
-    std::thread mThread;
-    struct Timer;
-    std::unique_ptr<Timer> mTimer;
-    std::string mSubprotocols;
-    std::vector<unsigned char> mRx;           // lws thread only
-    std::vector<unsigned char> mWriteBuffer;  // lws thread only
-    proto::ReconnectBackoff mBackoff;
+    // Destroyed in reverse: the thread stops first, then the connection goes, then the context.
+    std::unique_ptr<connection::ClientContext> mContext;
+    std::unique_ptr<connection::WebSocketConnection> mConnection;  // service thread only
+    std::unique_ptr<connection::ServiceThread> mThread;
 
     mutable std::mutex mMutex;
     std::condition_variable mActivity;
     std::deque<Event> mEvents;
     std::optional<std::vector<uint8_t>> mLatestPair;
-    std::deque<std::string> mOutbox;
-    bool mOpen = false;
-    bool mStop = false;
+    bool mOpen = false;  // as the service thread last said
     uint64_t mPairsReceived = 0;
     uint64_t mPairsReplaced = 0;
+    std::chrono::milliseconds mBackoff{0};
 };
 
 }  // namespace slabcast::viewer

@@ -4,13 +4,13 @@
 #include <iostream>
 #include <sstream>
 
-#include <libwebsockets.h>
 #include <CLI/CLI.hpp>
 
 #include "KeyHelp.hpp"
 #include "SnapshotRunner.hpp"
 #include "StereoMode.hpp"
 #include "WindowOptions.hpp"
+#include "slabcast/connection/ClientContext.hpp"
 #include "slabcast/proto/ViewCodec.hpp"
 
 namespace slabcast::viewer {
@@ -152,7 +152,7 @@ int runViewerCommand(int argc, char** argv) {
     }
     clientOptions.token = token;
     clientOptions.allowSelfSigned = insecure;
-    lws_set_log_level(LLL_ERR, [](int, const char* line) { std::cerr << "lws: " << line; });
+    connection::ClientContext::logErrorsOnly([](int, const char* line) { std::cerr << "lws: " << line; });
 
     if (!snapshotDir.empty()) {
         SnapshotOptions o;

@@ -1,6 +1,6 @@
 #include "ViewerSession.hpp"
 
-#include "slabcast/payload/ImageDecoder.hpp"
+#include "slabcast/connection/PairDecoder.hpp"
 #include "slabcast/proto/ViewCodec.hpp"
 
 namespace slabcast::viewer {
@@ -147,23 +147,14 @@ void ViewerSession::sendSettings(const json& settings) {
 }
 
 proto::Result<ShownPair> ViewerSession::decodePair(const std::vector<uint8_t>& message) {
-    auto frame = proto::decodeFrame(message);
-    if (!frame) {
-        return frame.error();
+    auto pair = connection::decodePair(message);
+    if (!pair) {
+        return pair.error();
     }
-    const auto& h = frame->header;
+    const auto& h = pair->header;
     ShownPair shown;
     shown.header = h;
-    for (int eye = 0; eye < 2; ++eye) {
-        auto image =
-            payload::ImageDecoder::decode(eye == 0 ? frame->left : frame->right, h.encoding,
-                                          static_cast<int>(h.width), static_cast<int>(h.height), h.bits);
-        if (!image) {
-            return makeError(image.error().code,
-                             std::string(eye == 0 ? "left" : "right") + " eye: " + image.error().message);
-        }
-        (eye == 0 ? shown.images.left : shown.images.right) = std::move(image.value());
-    }
+    shown.images = std::move(pair->images);
     if (const auto it = mSentAt.find(h.seq); it != mSentAt.end()) {
         shown.latencyMs =
             std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - it->second).count();

@@ -4,7 +4,6 @@
 #include <gtest/gtest.h>
 #include <nlohmann/json.hpp>
 
-#include "StreamClient.hpp"
 #include "ViewerSession.hpp"
 #include "slabcast/proto/ViewCodec.hpp"
 
@@ -94,17 +93,6 @@ TEST(ViewerSessionTest, ServerErrorsAreKeptAndOtherTypesIgnored) {
     ASSERT_TRUE(e);
     EXPECT_NE(e->find("not JSON"), std::string::npos);
     EXPECT_FALSE(f.session.fatalError());
-}
-
-// --volume ID puts the volume in the URL for routers (proto/PROTOCOL.md), percent-encoded, after any
-// query the address already had.
-TEST(ServerAddressTest, TheVolumeGoesIntoThePathsQuery) {
-    EXPECT_EQ(pathWithVolume("/stream", "chest-ct_1"), "/stream?volume=chest-ct_1");
-    EXPECT_EQ(pathWithVolume("/stream?token=t", "a"), "/stream?token=t&volume=a");
-    EXPECT_EQ(pathWithVolume("/stream", "a b&c"), "/stream?volume=a%20b%26c");
-    auto address = parseServerAddress("ws://127.0.0.1:8770");
-    ASSERT_TRUE(address);
-    EXPECT_EQ(pathWithVolume(address->path, "x"), "/stream?volume=x");
 }
 
 }  // namespace

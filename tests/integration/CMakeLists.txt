@@ -1,11 +1,10 @@
-# Integration tests: the real slabcast-server process on 127.0.0.1, real libwebsockets clients.
-pkg_check_modules(LWS REQUIRED IMPORTED_TARGET libwebsockets)
-
+# Integration tests: the real slabcast-server process on 127.0.0.1, real libwebsockets clients (the
+# clients' own connection library, client/connection).
 add_library(slabcast_test_net STATIC HandshakeStorm.cpp ServerProcess.cpp TestClient.cpp)
 target_include_directories(slabcast_test_net PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
 target_link_libraries(slabcast_test_net
-  PUBLIC slabcast::proto GTest::gtest nlohmann_json::nlohmann_json Threads::Threads
-  PRIVATE PkgConfig::LWS slabcast_warnings)
+  PUBLIC slabcast::proto slabcast::connection GTest::gtest nlohmann_json::nlohmann_json Threads::Threads
+  PRIVATE slabcast_warnings)
 target_compile_definitions(slabcast_test_net PUBLIC SLABCAST_SERVER_PATH="$<TARGET_FILE:slabcast-server>"
                                                     SLABCAST_LOAD_PATH="$<TARGET_FILE:slabcast-load>")
 

@@ -9,7 +9,7 @@
 
 #include "TestClient.hpp"
 #include "render/ReferenceRenderer.hpp"
-#include "slabcast/payload/ImageDecoder.hpp"
+#include "slabcast/connection/PairDecoder.hpp"
 #include "slabcast/proto/FrameHeader.hpp"
 #include "slabcast/proto/ViewCodec.hpp"
 #include "volume/VolumeLoader.hpp"
@@ -25,21 +25,12 @@ struct DecodedPair {
 };
 
 inline std::optional<DecodedPair> decodePair(const TestClient::Message& m) {
-    auto frame = proto::decodeFrame(m.data);
-    EXPECT_TRUE(frame.hasValue()) << (frame ? "" : frame.error().message);
-    if (!frame) {
+    auto pair = connection::decodePair(m.data);
+    EXPECT_TRUE(pair.hasValue()) << (pair ? "" : pair.error().message);
+    if (!pair) {
         return std::nullopt;
     }
-    const auto& h = frame->header;
-    auto left = payload::ImageDecoder::decode(frame->left, h.encoding, static_cast<int>(h.width),
-                                              static_cast<int>(h.height), h.bits);
-    auto right = payload::ImageDecoder::decode(frame->right, h.encoding, static_cast<int>(h.width),
-                                               static_cast<int>(h.height), h.bits);
-    EXPECT_TRUE(left.hasValue() && right.hasValue());
-    if (!left || !right) {
-        return std::nullopt;
-    }
-    return DecodedPair{h, {std::move(left.value()), std::move(right.value())}};
+    return DecodedPair{pair->header, std::move(pair->images)};
 }
 
 // Reads pairs until a final one with this seq; counts every pair read (also the final one).

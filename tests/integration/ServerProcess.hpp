@@ -17,10 +17,11 @@ class ServerProcess {
         std::chrono::milliseconds timeout = std::chrono::seconds(60);
         std::string logPath;                                           // the server's log (stderr) goes here
         std::vector<std::pair<std::string, std::string>> environment;  // set in the server's environment
+        int port = 0;  // 0: any free one; a fixed one brings a server back where its clients reconnect
     };
-    // args are appended to: slabcast-server --port 0 --bind 127.0.0.1 (and --log-level warn unless
-    // args name a --log-level). Fails the test (ADD_FAILURE) and leaves port() == 0 when the readiness
-    // line does not come within the timeout.
+    // args are appended to: slabcast-server --port 0 --bind 127.0.0.1 (Options::port for another) (and
+    // --log-level warn unless args name a --log-level). Fails the test (ADD_FAILURE) and leaves port() == 0
+    // when the readiness line does not come within the timeout.
     explicit ServerProcess(const std::vector<std::string>& args,
                            std::chrono::milliseconds timeout = std::chrono::seconds(60));
     ServerProcess(const std::vector<std::string>& args, const Options& options);

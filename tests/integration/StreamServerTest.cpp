@@ -13,6 +13,7 @@
 #include "HandshakeStorm.hpp"
 #include "IntegrationSupport.hpp"
 #include "ServerProcess.hpp"
+#include "slabcast/payload/ImageDecoder.hpp"
 
 namespace slabcast::testing {
 namespace {

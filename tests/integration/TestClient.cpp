@@ -1,68 +1,61 @@
 #include "TestClient.hpp"
 
-#include <cstring>
-
-#include <libwebsockets.h>
-
 namespace slabcast::testing {
-
-namespace {
-
-int trampoline(lws* wsi, lws_callback_reasons reason, void* user, void* in, size_t len) {
-    (void)user;
-    auto* client = static_cast<TestClient*>(lws_context_user(lws_get_context(wsi)));
-    return client ? client->callback(wsi, static_cast<int>(reason), in, len) : 0;
-}
-
-const lws_protocols CLIENT_PROTOCOLS[] = {
-    {"slabcast", trampoline, 0, 65536, 0, nullptr, 0},
-    {nullptr, nullptr, 0, 0, 0, nullptr, 0},
-};
-
-}  // namespace
 
 std::unique_ptr<TestClient> TestClient::connect(int port, const Options& options, std::string* error,
                                                 std::chrono::milliseconds timeout) {
     std::unique_ptr<TestClient> client(new TestClient());
-    lws_set_log_level(LLL_ERR, nullptr);
-    lws_context_creation_info info;
-    std::memset(&info, 0, sizeof info);
-    info.port = CONTEXT_PORT_NO_LISTEN;
-    info.protocols = CLIENT_PROTOCOLS;
-    info.user = client.get();
-    if (options.tls) {
-        info.options |= LWS_SERVER_OPTION_DO_SSL_GLOBAL_INIT;
-    }
-    client->mContext = lws_create_context(&info);
-    if (!client->mContext) {
+    TestClient* c = client.get();
+    connection::ClientContext::logErrorsOnly();
+    auto context = connection::ClientContext::create({.tls = options.tls});
+    if (!context) {
         if (error) {
-            *error = "lws_create_context failed";
+            *error = context.error().message;
         }
         return nullptr;
     }
-    lws_client_connect_info ci;
-    std::memset(&ci, 0, sizeof ci);
-    ci.context = client->mContext;
-    ci.address = "127.0.0.1";
-    ci.port = port;
-    ci.path = options.path.c_str();
-    ci.host = "127.0.0.1";
-    ci.origin = options.origin.empty() ? nullptr : options.origin.c_str();
-    ci.protocol = options.subprotocols.c_str();
-    ci.local_protocol_name = "slabcast";
-    ci.pwsi = &client->mWsi;
-    if (options.tls) {
-        ci.ssl_connection = LCCSCF_USE_SSL | LCCSCF_ALLOW_SELFSIGNED | LCCSCF_SKIP_SERVER_CERT_HOSTNAME_CHECK;
-    }
-    if (!lws_client_connect_via_info(&ci)) {
-        if (error) {
-            *error = "lws_client_connect_via_info failed";
+    client->mContext = std::move(context.value());
+    connection::WebSocketConnection::Options o;
+    o.host = "127.0.0.1";
+    o.port = port;
+    o.path = options.path;
+    o.subprotocols = options.subprotocols;
+    o.origin = options.origin;
+    o.tls = options.tls;
+    o.allowSelfSigned = options.tls;
+    connection::WebSocketConnection::Handler h;
+    h.opened = [c] {
+        std::lock_guard lock(c->mMutex);
+        c->mState = State::Open;
+        c->mChanged.notify_all();
+    };
+    auto deliver = [c](Message m) {
+        std::lock_guard lock(c->mMutex);
+        c->mInbox.push_back(std::move(m));
+        c->mChanged.notify_all();
+    };
+    h.text = [deliver](std::string_view text) { deliver({false, std::string(text), {}}); };
+    h.binary = [deliver](std::span<const uint8_t> data) {
+        deliver({true, {}, std::vector<uint8_t>(data.begin(), data.end())});
+    };
+    h.lost = [c](const connection::WebSocketConnection::Loss& loss) {
+        std::lock_guard lock(c->mMutex);
+        if (loss.failedToConnect) {
+            c->mState = State::Failed;
+            c->mFailure = loss.why;
+        } else {
+            c->mState = State::Closed;
+            c->mCloseStatus = loss.closeStatus;
+            c->mCloseReason = loss.closeReason;
+            c->mTorn = c->mTorn || loss.tornMessage;
         }
-        lws_context_destroy(client->mContext);
-        client->mContext = nullptr;
-        return nullptr;
-    }
-    client->mThread = std::thread([c = client.get()] { c->serviceLoop(); });
+        c->mChanged.notify_all();
+    };
+    client->mConnection =
+        std::make_unique<connection::WebSocketConnection>(*client->mContext, std::move(o), std::move(h));
+    client->mConnection->open();  // before the service thread: this thread is the only one yet
+    client->mThread = std::make_unique<connection::ServiceThread>(*client->mContext);
+    client->mThread->start();
     std::unique_lock lock(client->mMutex);
     const bool decided =
         client->mChanged.wait_for(lock, timeout, [&] { return client->mState != State::Connecting; });
@@ -77,57 +70,30 @@ std::unique_ptr<TestClient> TestClient::connect(int port, const Options& options
 }
 
 TestClient::~TestClient() {
-    {
-        std::lock_guard lock(mMutex);
-        mStop = true;
+    if (mThread) {
+        mThread->stop();
     }
-    if (mContext) {
-        lws_cancel_service(mContext);
-    }
-    if (mThread.joinable()) {
-        mThread.join();
-    }
-    if (mContext) {
-        lws_context_destroy(mContext);
-    }
+    mConnection.reset();
 }
 
-void TestClient::serviceLoop() {
-    while (true) {
-        {
-            std::lock_guard lock(mMutex);
-            if (mStop) {
-                return;
-            }
-        }
-        if (lws_service(mContext, 0) < 0) {
-            return;
-        }
-    }
+void TestClient::post(std::function<void(connection::WebSocketConnection&)> work) {
+    mContext->post([this, work = std::move(work)] { work(*mConnection); });
 }
 
 void TestClient::sendText(std::string text) {
-    {
-        std::lock_guard lock(mMutex);
-        mOutbox.push_back({false, std::move(text), {}});
-    }
-    lws_cancel_service(mContext);
+    post([text = std::move(text)](connection::WebSocketConnection& c) mutable {
+        c.sendText(std::move(text));
+    });
 }
 
 void TestClient::sendBinary(std::vector<uint8_t> data) {
-    {
-        std::lock_guard lock(mMutex);
-        mOutbox.push_back({true, {}, std::move(data)});
-    }
-    lws_cancel_service(mContext);
+    post([data = std::move(data)](connection::WebSocketConnection& c) mutable {
+        c.sendBinary(std::move(data));
+    });
 }
 
 void TestClient::setReading(bool reading) {
-    {
-        std::lock_guard lock(mMutex);
-        mWantReading = reading;
-    }
-    lws_cancel_service(mContext);
+    post([reading](connection::WebSocketConnection& c) { c.setReading(reading); });
 }
 
 bool TestClient::closed() const {
@@ -212,104 +178,6 @@ std::optional<TestClient::Message> TestClient::nextPair(std::chrono::millisecond
         if (texts) {
             texts->push_back(m->text);
         }
-    }
-}
-
-int TestClient::callback(lws* wsi, int reasonValue, void* in, std::size_t len) {
-    const auto reason = static_cast<lws_callback_reasons>(reasonValue);
-    switch (reason) {
-        case LWS_CALLBACK_CLIENT_ESTABLISHED: {
-            std::lock_guard lock(mMutex);
-            mState = State::Open;
-            mChanged.notify_all();
-            return 0;
-        }
-        case LWS_CALLBACK_CLIENT_CONNECTION_ERROR: {
-            std::lock_guard lock(mMutex);
-            mState = State::Failed;
-            mFailure = in ? std::string(static_cast<const char*>(in), len) : "connection error";
-            mChanged.notify_all();
-            return 0;
-        }
-        case LWS_CALLBACK_WS_PEER_INITIATED_CLOSE: {
-            // The close frame's payload: a 2-byte status, then the reason.
-            const auto* p = static_cast<const unsigned char*>(in);
-            std::lock_guard lock(mMutex);
-            if (p && len >= 2) {
-                mCloseStatus = (p[0] << 8) | p[1];
-                mCloseReason.assign(reinterpret_cast<const char*>(p) + 2, len - 2);
-            }
-            return 0;
-        }
-        case LWS_CALLBACK_CLIENT_CLOSED: {
-            std::lock_guard lock(mMutex);
-            mTorn = mTorn || mInMessage;
-            mState = State::Closed;
-            mWsi = nullptr;
-            mChanged.notify_all();
-            return 0;
-        }
-        case LWS_CALLBACK_CLIENT_RECEIVE: {
-            if (lws_is_first_fragment(wsi)) {
-                mRx.clear();
-            }
-            const auto* p = static_cast<const unsigned char*>(in);
-            mRx.insert(mRx.end(), p, p + len);
-            mInMessage = !lws_is_final_fragment(wsi);
-            if (lws_is_final_fragment(wsi)) {
-                Message m;
-                m.binary = lws_frame_is_binary(wsi) != 0;
-                if (m.binary) {
-                    m.data.assign(mRx.begin(), mRx.end());
-                } else {
-                    m.text.assign(mRx.begin(), mRx.end());
-                }
-                std::lock_guard lock(mMutex);
-                mInbox.push_back(std::move(m));
-                mChanged.notify_all();
-            }
-            return 0;
-        }
-        case LWS_CALLBACK_CLIENT_WRITEABLE: {
-            Message m;
-            bool more = false;
-            {
-                std::lock_guard lock(mMutex);
-                if (mOutbox.empty()) {
-                    return 0;
-                }
-                m = std::move(mOutbox.front());
-                mOutbox.pop_front();
-                more = !mOutbox.empty();
-            }
-            const std::size_t n = m.binary ? m.data.size() : m.text.size();
-            mWriteBuffer.resize(LWS_PRE + n);
-            std::memcpy(mWriteBuffer.data() + LWS_PRE,
-                        m.binary ? static_cast<const void*>(m.data.data()) : m.text.data(), n);
-            if (lws_write(wsi, mWriteBuffer.data() + LWS_PRE, n,
-                          m.binary ? LWS_WRITE_BINARY : LWS_WRITE_TEXT) < static_cast<int>(n)) {
-                return -1;
-            }
-            if (more) {
-                lws_callback_on_writable(wsi);
-            }
-            return 0;
-        }
-        case LWS_CALLBACK_EVENT_WAIT_CANCELLED: {
-            std::lock_guard lock(mMutex);
-            if (mWsi && mState == State::Open) {
-                if (!mOutbox.empty()) {
-                    lws_callback_on_writable(mWsi);
-                }
-                if (mWantReading != mReading) {
-                    mReading = mWantReading;
-                    lws_rx_flow_control(mWsi, mReading ? 1 : 0);
-                }
-            }
-            return 0;
-        }
-        default:
-            return 0;
     }
 }
 

@@ -1,25 +1,30 @@
 #pragma once
 // A real libwebsockets client for the tests, with a synchronous face: connect, send, and wait (with a
-// timeout) for the next message. It runs its own lws context on its own service thread; the test
-// thread hands it work through a locked queue and lws_cancel_service().
+// timeout) for the next message. It is the clients' own connection (client/connection: a
+// WebSocketConnection in a context of its own, on a ServiceThread), so the tests exercise what
+// slabcast-view and slabcast-load use.
+//
+// Threads: the test's thread calls everything; the connection and its handlers live on the service
+// thread, which fills the locked inbox and state, and gets its work through ClientContext::post().
+// This class owns the context, the connection and the thread, and stops the thread first.
 
 #include <chrono>
 #include <condition_variable>
 #include <cstdint>
 #include <deque>
+#include <functional>
 #include <memory>
 #include <mutex>
 #include <optional>
 #include <string>
-#include <thread>
 #include <vector>
 
 #include <nlohmann/json.hpp>
 
+#include "slabcast/connection/ClientContext.hpp"
+#include "slabcast/connection/ServiceThread.hpp"
+#include "slabcast/connection/WebSocketConnection.hpp"
 #include "slabcast/proto/FrameHeader.hpp"
-
-struct lws;
-struct lws_context;
 
 namespace slabcast::testing {
 
@@ -65,32 +70,23 @@ class TestClient {
     // The connection closed in the middle of a message (a torn pair or text): never dropped silently.
     bool tornMessage() const;
 
-    // lws callback; public for the C table only.
-    int callback(lws* wsi, int reason, void* in, std::size_t len);
-
   private:
     TestClient() = default;
-    void serviceLoop();
+    void post(std::function<void(connection::WebSocketConnection&)> work);
 
-    lws_context* mContext = nullptr;
-    lws* mWsi = nullptr;
-    std::thread mThread;
+    // Destroyed in reverse: the thread stops first, then the connection goes, then the context.
+    std::unique_ptr<connection::ClientContext> mContext;
+    std::unique_ptr<connection::WebSocketConnection> mConnection;  // service thread only
+    std::unique_ptr<connection::ServiceThread> mThread;
 
     mutable std::mutex mMutex;
     std::condition_variable mChanged;
     enum class State { Connecting, Open, Failed, Closed } mState = State::Connecting;
     std::string mFailure;
     std::deque<Message> mInbox;
-    std::deque<Message> mOutbox;
-    bool mWantReading = true;
-    bool mReading = true;
-    bool mStop = false;
     int mCloseStatus = 0;
     std::string mCloseReason;
-    bool mInMessage = false;  // service thread only
     bool mTorn = false;
-    std::vector<unsigned char> mRx;
-    std::vector<unsigned char> mWriteBuffer;
 };
 
 }  // namespace slabcast::testing
