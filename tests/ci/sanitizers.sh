@@ -36,8 +36,8 @@ case "$kind" in
     # Chosen by measurement (tests/run-all.sh's comment): the threaded code and the tests that
     # drive it through the real server process.
     targets=(slabcast-server slabcast-load slabcast-render StreamServerTest LoadToolTest SoakTest
-      RenderServiceTest VolumeResidencyTest RenderWorkersTest)
-    tests=(-R '^(StreamServerTest|LoadToolTest|SoakTest|RenderServiceTest|VolumeResidencyTest|RenderWorkersTest)$')
+      RenderServiceTest VolumeResidencyTest RenderWorkersTest ClientContextTest)
+    tests=(-R '^(StreamServerTest|LoadToolTest|SoakTest|RenderServiceTest|VolumeResidencyTest|RenderWorkersTest|ClientContextTest)$')
     export TSAN_OPTIONS="suppressions=$root/tests/ci/tsan.supp:halt_on_error=1:second_deadlock_stack=1:report_signal_unsafe=0"
     ;;
   *)

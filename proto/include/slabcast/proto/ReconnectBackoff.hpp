@@ -1,7 +1,8 @@
 #pragma once
 // How a client waits before reopening a lost connection: 250 ms, doubling to 8 s, and back to 250 ms
-// once a connection succeeds. slabcast-view (client/native StreamClient) and slabcast-load share it;
-// the browser client (client/web/js/connection.js) uses the same numbers. Plain value; one thread.
+// once a connection succeeds. slabcast-view and slabcast-load share it through client/connection's
+// WebSocketConnection; the browser client (client/web/js/connection.js) uses the same numbers. Plain
+// value; one thread.
 
 #include <algorithm>
 #include <chrono>
