@@ -9,6 +9,10 @@ slabcast_add_gtest(InteractionConstantsTest SOURCES InteractionConstantsTest.cpp
 target_compile_definitions(InteractionConstantsTest PRIVATE
   SLABCAST_INTERACTION_JSON="${CMAKE_SOURCE_DIR}/proto/interaction.json")
 
+# slabcast-load's reading of /metrics, and the soak's leak rule on made-up RSS series (no server).
+slabcast_add_gtest(PrometheusTextTest SOURCES PrometheusTextTest.cpp LIBS slabcast::load LABELS unit)
+slabcast_add_gtest(SoakReportTest SOURCES SoakReportTest.cpp LIBS slabcast::load LABELS unit)
+
 # slabcast-view and slabcast-load built in a tree of proto/ and client/ only (client-builds-alone.sh),
 # with this build's compiler launcher (ccache, where set), so a repeat costs little.
 add_test(NAME ClientBuildsAlone

@@ -15,7 +15,6 @@ add_dependencies(StreamServerTest slabcast-server slabcast-render)
 target_compile_definitions(StreamServerTest PRIVATE SLABCAST_RENDER_PATH="$<TARGET_FILE:slabcast-render>")
 
 slabcast_add_gtest(LoadToolTest SOURCES LoadToolTest.cpp LIBS slabcast_test_net LABELS integration TIMEOUT 180)
-slabcast_add_gtest(PrometheusTextTest SOURCES PrometheusTextTest.cpp LIBS slabcast::load LABELS unit)
 add_dependencies(LoadToolTest slabcast-server slabcast-load)
 
 slabcast_add_gtest(AdaptiveQualityTest SOURCES AdaptiveQualityTest.cpp
@@ -34,3 +33,8 @@ slabcast_add_gtest(FaultsTest SOURCES FaultsTest.cpp
   LIBS slabcast_test_net slabcast::payload slabcast::render slabcast::volume
   LABELS integration TIMEOUT 240)
 add_dependencies(FaultsTest slabcast-server)
+
+# The soak: slabcast-load --soak against the real server (60 s; client/load/README.md has a
+# 20-minute run). Label integration: it needs no GPU, only the loopback.
+slabcast_add_gtest(SoakTest SOURCES SoakTest.cpp LIBS slabcast_test_net LABELS integration TIMEOUT 300)
+add_dependencies(SoakTest slabcast-server slabcast-load)

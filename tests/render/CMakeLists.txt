@@ -1,3 +1,6 @@
+# The float64 reference renderer against closed-form expectations, and the extremes of every field.
+slabcast_add_gtest(ReferenceRendererTest SOURCES ReferenceRendererTest.cpp LIBS slabcast::render LABELS render)
+slabcast_add_gtest(ReferenceExtremesTest SOURCES ReferenceExtremesTest.cpp LIBS slabcast::render LABELS render)
 # Every renderer (GL on EGL and OSMesa and its variants, CPU and its kernel targets) against the
 # float64 reference on generated volumes, one suite over one list of renderers (Mesa llvmpipe in CI).
 slabcast_add_gtest(RendererConformanceTest SOURCES RendererConformanceTest.cpp LIBS slabcast::render

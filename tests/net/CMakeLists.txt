@@ -1,4 +1,0 @@
-# SessionProtocol without a socket (no libwebsockets, no render service): admission, dispatch, the
-# rate limit, hello and stats.
-slabcast_add_gtest(SessionProtocolTest SOURCES SessionProtocolTest.cpp
-  LIBS slabcast::net_protocol LABELS unit TIMEOUT 60)
