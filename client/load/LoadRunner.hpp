@@ -2,7 +2,8 @@
 // Runs N concurrent libwebsockets clients against a slabcast-server, each replaying the load script
 // at a fixed command rate (open loop: commands go out on schedule whether or not pairs come back,
 // like a hand dragging a mouse), for a bounded time and count, then waits for each client's final
-// pair and reports. One lws context, one thread: every client is serviced by the caller's thread.
+// pair and reports. One lws context, one thread: every client is a connection::WebSocketConnection
+// (client/connection) in one ClientContext, serviced by the caller's thread.
 //
 // Each client names its volume in the URL (/stream?volume=ID) when it knows it, so that a router in
 // front of several servers can place it. With reconnects > 0 a lost connection is reopened after

@@ -102,7 +102,14 @@ void ClientContext::runPosted() {
         tasks.swap(mPosted);
     }
     for (auto& task : tasks) {
-        task();
+        // One task's failure is its own: the others still run, and the service goes on.
+        try {
+            task();
+        } catch (const std::exception& e) {
+            lwsl_err("slabcast client task: %s\n", e.what());
+        } catch (...) {
+            lwsl_err("slabcast client task: unknown exception\n");
+        }
     }
 }
 

@@ -76,7 +76,11 @@ proto::Result<HttpResponse> fetchHttp(const HttpRequest& request) {
     connect.path = request.path;
     connect.origin = request.origin;
     connect.method = "GET";
-    if (!connectLink(*context, connect, link, &link.failure)) {
+    std::string why;
+    if (!connectLink(*context, connect, link, &why)) {
+        if (link.failure.empty()) {  // else CONNECTION_ERROR has said more already
+            link.failure = why;
+        }
         link.done = true;
     }
     bool timedOut = false;

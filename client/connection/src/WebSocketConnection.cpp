@@ -207,6 +207,9 @@ WebSocketConnection::WebSocketConnection(ClientContext& context, Options options
 WebSocketConnection::~WebSocketConnection() = default;
 
 void WebSocketConnection::open() {
+    if (mImpl->connecting || mImpl->open) {
+        return;  // one attempt or websocket at a time
+    }
     mImpl->closing = false;
     mImpl->reconnectTimer.cancel();
     mImpl->connectNow();

@@ -70,7 +70,8 @@ class WebSocketConnection {
     WebSocketConnection(const WebSocketConnection&) = delete;
     WebSocketConnection& operator=(const WebSocketConnection&) = delete;
 
-    // Starts connecting; a failure is reported to `lost` (never from a throw).
+    // Starts connecting (nothing while connecting or open); a failure is reported to `lost`, never
+    // thrown.
     void open();
     // Closes at the next WRITEABLE, and reconnects no more.
     void close();
