@@ -107,7 +107,7 @@ void send(Client& c, std::string text) {
 
 void tick(Client& c);
 
-std::chrono::microseconds seconds(double s) {
+std::chrono::microseconds microsecondsOf(double s) {
     return std::chrono::microseconds(static_cast<int64_t>(s * 1e6));
 }
 
@@ -125,7 +125,7 @@ void scheduleNext(Client& c) {
             finish(c);
             return;
         }
-        c.timer->start(seconds(o.drainS), [&c] { tick(c); });
+        c.timer->start(microsecondsOf(o.drainS), [&c] { tick(c); });
         return;
     }
     // Drift-free: command n goes out at started + n / rate.
@@ -300,7 +300,7 @@ void onPair(Client& c, std::span<const uint8_t> message) {
                 if (c.pending.empty() && c.finalForLast) {
                     finish(c);
                 } else {
-                    c.timer->start(seconds(c.runner->options.drainS), [&c] { tick(c); });
+                    c.timer->start(microsecondsOf(c.runner->options.drainS), [&c] { tick(c); });
                 }
             } else {
                 c.phase = Client::Phase::Running;
@@ -473,9 +473,9 @@ proto::Result<LoadReport> runLoad(const LoadOptions& options) {
     }
     {
         connection::ClientTimer watchdog(*runner.context);
-        watchdog.start(
-            seconds(options.connectTimeoutS + options.durationS + options.drainS + reconnectBudgetS + 10),
-            [&runner] { globalTimeout(runner); });
+        watchdog.start(microsecondsOf(options.connectTimeoutS + options.durationS + options.drainS +
+                                      reconnectBudgetS + 10),
+                       [&runner] { globalTimeout(runner); });
         while (runner.done < options.clients) {
             if (runner.context->service() < 0) {
                 break;
