@@ -26,7 +26,8 @@ class ClientTimer {
 
   private:
     struct Impl;
-    std::unique_ptr<Impl> mImpl;
+    std::unique_ptr<Impl> mImpl;  // lws's list node, which lws hands back to the callback
+    std::function<void()> mRun;
 };
 
 }  // namespace slabcast::connection
