@@ -1,11 +1,10 @@
-# Integration tests: the real slabcast-server process on 127.0.0.1, real libwebsockets clients.
-pkg_check_modules(LWS REQUIRED IMPORTED_TARGET libwebsockets)
-
+# Integration tests: the real slabcast-server process on 127.0.0.1, real libwebsockets clients (the
+# clients' own connection library, client/connection).
 add_library(slabcast_test_net STATIC HandshakeStorm.cpp ServerProcess.cpp TestClient.cpp)
 target_include_directories(slabcast_test_net PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
 target_link_libraries(slabcast_test_net
-  PUBLIC slabcast::proto GTest::gtest nlohmann_json::nlohmann_json Threads::Threads
-  PRIVATE PkgConfig::LWS slabcast_warnings)
+  PUBLIC slabcast::proto slabcast::connection GTest::gtest nlohmann_json::nlohmann_json Threads::Threads
+  PRIVATE slabcast_warnings)
 target_compile_definitions(slabcast_test_net PUBLIC SLABCAST_SERVER_PATH="$<TARGET_FILE:slabcast-server>"
                                                     SLABCAST_LOAD_PATH="$<TARGET_FILE:slabcast-load>")
 
@@ -16,7 +15,6 @@ add_dependencies(StreamServerTest slabcast-server slabcast-render)
 target_compile_definitions(StreamServerTest PRIVATE SLABCAST_RENDER_PATH="$<TARGET_FILE:slabcast-render>")
 
 slabcast_add_gtest(LoadToolTest SOURCES LoadToolTest.cpp LIBS slabcast_test_net LABELS integration TIMEOUT 180)
-slabcast_add_gtest(PrometheusTextTest SOURCES PrometheusTextTest.cpp LIBS slabcast::load LABELS unit)
 add_dependencies(LoadToolTest slabcast-server slabcast-load)
 
 slabcast_add_gtest(AdaptiveQualityTest SOURCES AdaptiveQualityTest.cpp
@@ -48,3 +46,8 @@ slabcast_add_gtest(ServerRepliesMatchSchemaTest SOURCES ServerRepliesMatchSchema
   LIBS slabcast_test_net slabcast::payload slabcast::render slabcast::volume
   LABELS integration protocol TIMEOUT 120)
 add_dependencies(ServerRepliesMatchSchemaTest slabcast-server)
+
+# The soak: slabcast-load --soak against the real server (60 s; client/load/README.md has a
+# 20-minute run). Label integration: it needs no GPU, only the loopback.
+slabcast_add_gtest(SoakTest SOURCES SoakTest.cpp LIBS slabcast_test_net LABELS integration TIMEOUT 300)
+add_dependencies(SoakTest slabcast-server slabcast-load)

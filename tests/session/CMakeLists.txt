@@ -19,3 +19,10 @@ slabcast_add_gtest(ErrorCalibrationTest SOURCES ErrorCalibrationTest.cpp LIBS sl
 slabcast_add_gtest(FaultInjectionTest SOURCES FaultInjectionTest.cpp LIBS slabcast::session LABELS unit TIMEOUT 60)
 slabcast_add_gtest(CatalogTest SOURCES CatalogTest.cpp LIBS slabcast::session LABELS unit TIMEOUT 60)
 slabcast_add_gtest(StreamSettingsTest SOURCES StreamSettingsTest.cpp LIBS slabcast::stream_settings LABELS unit TIMEOUT 60)
+# SessionProtocol without a socket (no libwebsockets, no render service): admission, dispatch, the
+# rate limit, hello and stats.
+slabcast_add_gtest(SessionProtocolTest SOURCES SessionProtocolTest.cpp
+  LIBS slabcast::net_protocol LABELS unit TIMEOUT 60)
+# Named tokens, /metrics' bearer check and the audit lines of the protocol, without a socket.
+slabcast_add_gtest(AccessProtocolTest SOURCES AccessProtocolTest.cpp
+  LIBS slabcast::net_protocol LABELS unit TIMEOUT 60)
