@@ -125,9 +125,12 @@ int runSnapshot(const SnapshotOptions& options) {
             }
         }
         const auto& h = pair->header;
-        std::printf("saved %s %s frame=%u seq=%u %ux%u bits=%u encoding=%s\n", left.c_str(), right.c_str(),
-                    h.frameId, h.seq, h.width, h.height, static_cast<unsigned>(h.bits),
-                    std::string(proto::encodingName(h.encoding)).c_str());
+        // first_pair_ms: from the first connection to the first pair decoded (ViewerSession), as the
+        // window's overlay shows it.
+        std::printf("saved %s %s frame=%u seq=%u %ux%u bits=%u encoding=%s first_pair_ms=%.1f\n",
+                    left.c_str(), right.c_str(), h.frameId, h.seq, h.width, h.height,
+                    static_cast<unsigned>(h.bits), std::string(proto::encodingName(h.encoding)).c_str(),
+                    session.firstPairMs().value_or(-1));
         std::fflush(stdout);
         if (saved < options.count) {
             const std::size_t next =

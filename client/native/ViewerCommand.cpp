@@ -11,6 +11,8 @@
 #include "StereoMode.hpp"
 #include "WindowOptions.hpp"
 #include "slabcast/connection/ClientContext.hpp"
+#include "slabcast/proto/ProtocolDefinition.hpp"
+#include "slabcast/proto/SettingsSchema.hpp"
 #include "slabcast/proto/ViewCodec.hpp"
 
 namespace slabcast::viewer {
@@ -78,13 +80,16 @@ int runViewerCommand(int argc, char** argv) {
     app.add_option(
         "--view", views,
         "Partial view JSON, or @FILE (repeatable: with --snapshot, pair i is of the views up to i)");
-    const std::vector<std::string> encodings{"raw", "zstd", "zstd_delta", "png", "jpeg"};
+    // The choices and ranges are messages.json's settings fields (proto/SettingsSchema.hpp).
+    const std::vector<std::string>& encodings = proto::encodingNames();
+    const proto::SettingSpec& quality = proto::settingSpec("jpeg_quality");
     app.add_option("--encoding", encoding, "Ask for this encoding of final pairs")
         ->check(CLI::IsMember(encodings));
     app.add_option("--interactive-encoding", interactiveEncoding,
                    "Ask for this encoding of interactive pairs")
         ->check(CLI::IsMember(encodings));
-    app.add_option("--jpeg-quality", jpegQuality, "JPEG quality to ask for")->check(CLI::Range(1, 100));
+    app.add_option("--jpeg-quality", jpegQuality, "JPEG quality to ask for")
+        ->check(CLI::Range(static_cast<int>(quality.min), static_cast<int>(quality.max)));
     app.add_flag("--no-interactive", noInteractive, "Ask for final-quality pairs only");
     app.add_option("--snapshot", snapshotDir,
                    "No window: save pairs as DIR/pair-NNNN-left.png and -right.png");

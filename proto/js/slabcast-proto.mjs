@@ -36,10 +36,8 @@ function allFinite(v) {
   return true;
 }
 
-// Nesting deeper than this is refused before parsing, as the C++ codec does.
-const MAX_JSON_DEPTH = 32;
-
-function tooDeep(text) {
+// Nesting deeper than messages.json's max_json_depth is refused before parsing, as the C++ codec does.
+function tooDeep(text, maxDepth) {
   let depth = 0;
   let inString = false;
   for (let i = 0; i < text.length; ++i) {
@@ -49,7 +47,7 @@ function tooDeep(text) {
       else if (c === '"') inString = false;
     } else if (c === '"') inString = true;
     else if (c === "[" || c === "{") {
-      if (++depth > MAX_JSON_DEPTH) return true;
+      if (++depth > maxDepth) return true;
     } else if (c === "]" || c === "}") --depth;
   }
   return false;
@@ -198,7 +196,8 @@ export function createProtocol(definition) {
   }
 
   function parseClientMessage(text) {
-    if (tooDeep(text)) return fail("bad_message", `a message may nest arrays and objects at most ${MAX_JSON_DEPTH} deep`);
+    const maxDepth = definition.messages.max_json_depth;
+    if (tooDeep(text, maxDepth)) return fail("bad_message", `a message may nest arrays and objects at most ${maxDepth} deep`);
     let doc;
     try {
       doc = JSON.parse(text);

@@ -27,8 +27,13 @@ const Parsed& parsed() {
         Parsed p;
         p.doc = json::parse(embedded::messages_json);
         const json& e = p.doc.at("endpoint");
-        p.endpoint = {e.at("path"), e.at("subprotocol"), e.at("token_query_parameter"),
-                      e.at("token_subprotocol_prefix"), e.at("volume_query_parameter")};
+        p.endpoint = {e.at("path"),
+                      e.at("subprotocol"),
+                      e.at("token_query_parameter"),
+                      e.at("token_subprotocol_prefix"),
+                      e.at("volume_query_parameter"),
+                      e.at("reconnect_first_ms"),
+                      e.at("reconnect_max_ms")};
         for (const auto& preset : p.doc.at("presets")) {
             WindowPreset w{preset.at("name"), preset.at("level"), preset.at("width"), std::nullopt,
                            std::nullopt};

@@ -36,6 +36,8 @@ inline constexpr std::array<BackendSpec, 3> GL_APIS = {{
 // A renderer's construction-time quality knobs (RendererFactory.hpp RendererTuning; messages.json
 // "renderer_options" names the same values). Fixed per renderer, not per pair: each value is its own
 // resident copy of the volume or its own shader variant.
+// The choices are messages.json "renderer_options" (BackendsMatchSchemaTest holds them to it); this
+// table adds each one's help line.
 inline constexpr std::array<BackendSpec, 4> FILTERS = {{
     {"auto", "gl: hardware on Mesa's software rasterizers, exact on GPUs; cpu: exact", false},
     {"hardware", "gl: the texture unit's trilinear filter (GPUs quantise its weights to 8 bits)", false},

@@ -30,3 +30,4 @@ slabcast_add_gtest(SlabScreenRectTest SOURCES SlabScreenRectTest.cpp LIBS slabca
 slabcast_add_gtest(RefinedRenderTest SOURCES RefinedRenderTest.cpp LIBS slabcast::render LABELS unit render TIMEOUT 300)
 slabcast_add_gtest(SliceKnotsTest SOURCES SliceKnotsTest.cpp LIBS slabcast::render LABELS unit render TIMEOUT 300)
 slabcast_add_gtest(WindowCullingTest SOURCES WindowCullingTest.cpp LIBS slabcast::render LABELS unit render TIMEOUT 300)
+slabcast_add_gtest(BackendsMatchSchemaTest SOURCES BackendsMatchSchemaTest.cpp LIBS slabcast::render LABELS unit TIMEOUT 60)

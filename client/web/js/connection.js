@@ -8,8 +8,9 @@
 
 import { applyViewPatch, endpoint, parsePairFrame, presetViewPatch, protocolDefinition } from './protocol.js';
 
-const FIRST_BACKOFF_MS = 250;
-const MAX_BACKOFF_MS = 8000;
+// The reconnection's back-off, messages.json's endpoint (as the C++ clients' proto::ReconnectBackoff).
+const firstBackoffMs = () => endpoint().reconnect_first_ms;
+const maxBackoffMs = () => endpoint().reconnect_max_ms;
 const MAX_TRACKED_SEQS = 512;
 
 function isObject(v) {
@@ -37,7 +38,7 @@ export class SlabcastConnection extends EventTarget {
     this.hello = null;
     this.volume = null; // the open volume's catalogue entry
     this.opened = false;
-    this.backoffMs = FIRST_BACKOFF_MS;
+    this.backoffMs = firstBackoffMs();
     this.everOpened = false;
     this.fatal = null;
   }
@@ -47,7 +48,7 @@ export class SlabcastConnection extends EventTarget {
     this.token = token;
     this.fatal = null;
     clearTimeout(this.retryTimer);
-    this.backoffMs = FIRST_BACKOFF_MS;
+    this.backoffMs = firstBackoffMs();
     if (this.socket) this.socket.close();
     else this.connect();
   }
@@ -92,7 +93,7 @@ export class SlabcastConnection extends EventTarget {
     socket.onopen = () => {
       wasOpen = true;
       this.everOpened = true;
-      this.backoffMs = FIRST_BACKOFF_MS;
+      this.backoffMs = firstBackoffMs();
       this.opened = false;
       this.hello = null;
       this.sentAt.clear();
@@ -109,7 +110,7 @@ export class SlabcastConnection extends EventTarget {
         : 'the server refused the connection or is not reachable' +
           (this.token ? ' (is the token right?)' : ' (does it require a token? enter it above, or add #token=... to the page address)');
       const delay = this.backoffMs;
-      this.backoffMs = Math.min(this.backoffMs * 2, MAX_BACKOFF_MS);
+      this.backoffMs = Math.min(this.backoffMs * 2, maxBackoffMs());
       this.emit('state', { state: 'disconnected', message: `${why}; retrying in ${(delay / 1000).toFixed(1)} s` });
       this.retryTimer = setTimeout(() => this.connect(), delay);
     };

@@ -27,6 +27,8 @@ struct Endpoint {
     std::string tokenQueryParameter;
     std::string tokenSubprotocolPrefix;
     std::string volumeQueryParameter;
+    int reconnectFirstMs = 0;  // a lost connection's first wait, doubling to reconnectMaxMs
+    int reconnectMaxMs = 0;
 };
 const Endpoint& endpoint();
 

@@ -26,18 +26,14 @@ else
 fi
 backend=()
 [ -n "${BACKEND:-}" ] && backend=(--backend "$BACKEND")
-server=$build/server/app-server/slabcast-server
 load=$build/client/load/slabcast-load
 render=$build/server/app/slabcast-render
 
 # The command-rate limit is raised so that the 1000 commands/s drag below is not refused.
-"${on_server[@]}" "$server" "${backend[@]}" --port 0 --volume phantom --log-level warn --max-commands-per-s 5000 --command-burst 500 \
-  >"$out/server.out" 2>"$out/server.err" &
-pid=$!
+source "$(dirname "$0")/../../server/scripts/start-server.sh"
+ON_SERVER=("${on_server[@]}")
+start_server "$build" "$out/server" "${backend[@]}" --volume phantom --max-commands-per-s 5000 --command-burst 500
 trap 'kill $pid 2>/dev/null || true' EXIT
-for _ in $(seq 600); do grep -q "ready port=" "$out/server.out" 2>/dev/null && break; sleep 0.1; done
-port=$(sed -n 's/.*ready port=\([0-9]*\).*/\1/p' "$out/server.out")
-[ -n "$port" ] || { echo "server did not start"; cat "$out/server.err"; exit 1; }
 echo "server on port $port: $(head -1 "$out/server.out")"
 
 for n in 9 45; do

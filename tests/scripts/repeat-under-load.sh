@@ -7,7 +7,7 @@
 # many busy shell loops. Every run has a 150 s timeout (ctest's for this test) and the load stops with
 # the script, however it ends.
 set -euo pipefail
-root=$(cd "$(dirname "$0")/../.." && pwd)
+root=$(cd "$(dirname "$0")/../.." && pwd)  # tests/scripts/ -> the repository
 build=$(cd "${1:?usage: $0 BUILD_DIR [RUNS] [LOAD_WORKERS]}" && pwd)
 runs=${2:-20}
 workers=${3:-0}

@@ -9,12 +9,12 @@
 #   BACKENDS: e.g. "cpu gl" (the default); SPLIT_CORES=1 pins the server to the first half of the
 #   cores and the load testers to the other half (default 0: all share every core).
 set -euo pipefail
+source "$(dirname "$0")/start-server.sh"
 build=${1:?usage: bench-workers.sh BUILD_DIR [SECONDS] [BACKENDS] [OUT_DIR]}
 seconds=${2:-8}
 backends=${3:-cpu gl}
 out=${4:-$build/workers-bench}
 mkdir -p "$out"
-server=$build/server/app-server/slabcast-server
 load=$build/client/load/slabcast-load
 ncpu=$(nproc)
 on_server=()
@@ -30,12 +30,9 @@ echo "|---|---:|---:|---:|---:|---:|---|---|---|"
 for backend in $backends; do
   for workers in 1 2; do
     tag="$backend-w$workers"
-    "${on_server[@]}" "$server" --backend "$backend" --render-workers "$workers" --port 0 --log-level warn \
-      --volume phantom --volume phantom:512x512x100:2 >"$out/$tag.server.out" 2>"$out/$tag.server.err" &
-    pid=$!
-    for _ in $(seq 600); do grep -q "ready port=" "$out/$tag.server.out" 2>/dev/null && break; sleep 0.1; done
-    port=$(sed -n 's/.*ready port=\([0-9]*\).*/\1/p' "$out/$tag.server.out")
-    [ -n "$port" ] || { echo "server did not start"; cat "$out/$tag.server.err"; kill $pid; exit 1; }
+    ON_SERVER=("${on_server[@]}")
+    start_server "$build" "$out/$tag.server" --backend "$backend" --render-workers "$workers" \
+      --volume phantom --volume phantom:512x512x100:2
     curl -s "http://127.0.0.1:$port/metrics" >"$out/$tag.before.prom"
     t0=$(date +%s.%N)
     args=(--port "$port" --clients 2 --rate 30 --duration "$seconds" --script rotate --thickness 7.5 --samples-per-slice 3
