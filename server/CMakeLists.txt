@@ -2,9 +2,7 @@
 # library; the executables are thin mains over them so tests link the libraries.
 add_subdirectory(volume)
 add_subdirectory(render)
-add_subdirectory(app)
-add_subdirectory(encode)
-add_subdirectory(quality)
+add_subdirectory(app-render)
 add_subdirectory(access)
 add_subdirectory(session)
 add_subdirectory(net)

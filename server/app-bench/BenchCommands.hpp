@@ -36,4 +36,13 @@ struct VerifyPairsOptions {
 };
 int runVerifyPairs(const VerifyPairsOptions& options);
 
+// encode: each pair encoding's size and encode/decode time on a rendered pair (EncodeBench.md).
+struct EncodeOptions {
+    std::string volume = "phantom";
+    std::string backend = "auto";  // render/Backends.hpp
+    std::string view = "{}";       // a partial view
+    int repeat = 20;               // encodings timed per case
+};
+int runEncode(const EncodeOptions& options);
+
 }  // namespace slabcast::bench

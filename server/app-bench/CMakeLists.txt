@@ -1,10 +1,12 @@
 # slabcast-bench: quality (every knob's error and speed, the measured front), paper (the reference
-# paper's tables and pre-render figure) and scale (cost against N, image and volume size). A library of
+# paper's tables and pre-render figure), scale (cost against N, image and volume size), encode (each
+# pair encoding's size and speed) and render (slabcast-render --bench). A library of
 # its parts, so tests can reach ImageError and ParetoFront, plus a thin main.
 find_package(CLI11 CONFIG QUIET)
 
 add_library(slabcast_bench STATIC
   BenchRenderers.cpp
+  EncodeBench.cpp
   Gnuplot.cpp
   PaperBench.cpp
   ParetoFront.cpp
@@ -18,4 +20,4 @@ target_link_libraries(slabcast_bench
   PRIVATE slabcast::app slabcast::payload slabcast::oiio slabcast_warnings)
 
 add_executable(slabcast-bench bench_main.cpp)
-target_link_libraries(slabcast-bench PRIVATE slabcast::bench $<TARGET_NAME_IF_EXISTS:CLI11::CLI11> slabcast_warnings)
+target_link_libraries(slabcast-bench PRIVATE slabcast::bench slabcast::app $<TARGET_NAME_IF_EXISTS:CLI11::CLI11> slabcast_warnings)

@@ -15,7 +15,7 @@
 #include "BenchCommands.hpp"
 #include "BenchRenderers.hpp"
 #include "Gnuplot.hpp"
-#include "app/Benchmark.hpp"
+#include "app-render/Benchmark.hpp"
 #include "volume/VolumeLoader.hpp"
 
 namespace slabcast::bench {

@@ -16,7 +16,7 @@
 #include <nlohmann/json.hpp>
 
 #include "BenchCommands.hpp"
-#include "quality/ImageError.hpp"
+#include "render/ImageError.hpp"
 #include "render/ReferenceRenderer.hpp"
 #include "slabcast/payload/ImageDecoder.hpp"
 #include "slabcast/proto/ViewCodec.hpp"

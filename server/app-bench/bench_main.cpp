@@ -3,12 +3,18 @@
 //   slabcast-bench paper   [--volume V] [--backend B]... --out DIR [--quick]
 //   slabcast-bench scale   [--volume V] [--backend B]... --out DIR [--quick]
 //   slabcast-bench verify-pairs --volume V --pairs DIR [--out FILE]
-// Each prints a table and writes JSON, CSV and a gnuplot PNG into DIR.
+//   slabcast-bench encode  [--volume V] [--backend B] [--view JSON] [--repeat N]
+//   slabcast-bench render  [slabcast-render's options]: slabcast-render --bench (the one render bench)
+// quality, paper and scale print a table and write JSON, CSV and a gnuplot PNG into DIR.
+#include <algorithm>
 #include <cstdio>
+#include <string>
+#include <vector>
 
 #include <CLI/CLI.hpp>
 
 #include "BenchCommands.hpp"
+#include "app-render/RenderCommand.hpp"
 #include "render/Backends.hpp"
 
 int main(int argc, char** argv) {
@@ -65,10 +71,47 @@ int main(int argc, char** argv) {
         ->capture_default_str();
     verifyPairs->add_option("--pairs", verify.pairs, "The --save-pairs folder")->required();
     verifyPairs->add_option("--out", verify.out, "Write the table as JSON here");
+    bench::EncodeOptions encodeOptions;
+    CLI::App* encode = app.add_subcommand("encode", "Size and encode/decode time of each pair encoding");
+    encode->add_option("--volume", encodeOptions.volume, "Volume source")->capture_default_str();
+    encode->add_option("--backend", encodeOptions.backend, "Renderer:" + render::specHelp(render::BACKENDS))
+        ->check(CLI::IsMember(render::backendNames()))
+        ->capture_default_str();
+    encode->add_option("--view", encodeOptions.view, "Partial view JSON")->capture_default_str();
+    encode->add_option("--repeat", encodeOptions.repeat, "Encodings timed per case")
+        ->check(CLI::Range(1, 10000))
+        ->capture_default_str();
+    CLI::App* renderBench = app.add_subcommand(
+        "render", "slabcast-render --bench with the options given (slabcast-render --help lists them)");
+    renderBench->allow_extras();
+    renderBench->prefix_command();
     try {
         app.parse(argc, argv);
     } catch (const CLI::ParseError& e) {
         return app.exit(e) == 0 ? 0 : 2;
+    }
+    if (encode->parsed()) {
+        return bench::runEncode(encodeOptions);
+    }
+    if (renderBench->parsed()) {
+        // slabcast-render's own parser and bench: one render bench, two ways to call it.
+        std::vector<std::string> args{"slabcast-bench render"};
+        for (const auto& a : renderBench->remaining()) {
+            args.push_back(a);
+        }
+        // Which bench: --bench unless one of the others is asked for (--bench-seconds is an option).
+        const bool benchAsked = std::any_of(args.begin(), args.end(), [](const std::string& a) {
+            return a == "--bench" || a == "--bench-window" || a == "--bench-tables" ||
+                   a.rfind("--bench-views", 0) == 0;
+        });
+        if (!benchAsked) {
+            args.emplace_back("--bench");
+        }
+        std::vector<char*> argvRender;
+        for (auto& a : args) {
+            argvRender.push_back(a.data());
+        }
+        return app::runRenderCommand(static_cast<int>(argvRender.size()), argvRender.data());
     }
     if (quality->parsed()) {
         options.out = out.empty() ? "bench-out/quality" : out;

@@ -41,8 +41,19 @@ set_source_files_properties(cpu/Refinement.cpp PROPERTIES
 # WindowMap.cpp does, so its products must not be contracted into FMAs (CellRowInterpolation.hpp).
 set_source_files_properties(cpu/CellRowInterpolation.cpp PROPERTIES
   COMPILE_OPTIONS "$<$<CXX_COMPILER_ID:GNU,Clang>:-ffp-contract=off>")
-slabcast_export_headers(slabcast_render render PRIVATE
-  HeapTuning.hpp RenderChecks.hpp cpu/TbbHandOver.hpp gl/PinDriversForLeakCheck.hpp)
+# The folder's private headers, for both of its libraries (slabcast_render, slabcast_quality).
+set(render_private_headers HeapTuning.hpp RenderChecks.hpp cpu/TbbHandOver.hpp gl/PinDriversForLeakCheck.hpp)
+slabcast_export_headers(slabcast_render render PRIVATE ${render_private_headers})
 target_link_libraries(slabcast_render
   PUBLIC slabcast::proto slabcast::payload slabcast::volume Threads::Threads
   PRIVATE PkgConfig::EGL PkgConfig::OSMESA TBB::tbb hwy::hwy slabcast::shaders slabcast_warnings)
+
+# slabcast_quality: how far an image is from a reference, in display counts (ImageError): the one
+# measurement slabcast-bench's quality table and the server's calibration of its interactive
+# settings share. Its own library so that the renderers do not link OpenImageIO for it.
+add_library(slabcast_quality STATIC ImageError.cpp)
+add_library(slabcast::quality ALIAS slabcast_quality)
+slabcast_export_headers(slabcast_quality render PRIVATE ${render_private_headers})
+target_link_libraries(slabcast_quality
+  PUBLIC slabcast::render slabcast::proto
+  PRIVATE slabcast::oiio slabcast_warnings)

@@ -4,7 +4,7 @@
 #include <cmath>
 #include <iterator>
 
-#include "quality/ImageError.hpp"
+#include "render/ImageError.hpp"
 
 namespace slabcast::session {
 

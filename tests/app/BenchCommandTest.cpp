@@ -22,7 +22,7 @@
 #include "RunCommand.hpp"
 
 #include "ParetoFront.hpp"
-#include "quality/ImageError.hpp"
+#include "render/ImageError.hpp"
 
 namespace fs = std::filesystem;
 using namespace slabcast;
@@ -213,6 +213,36 @@ TEST(BenchCommand, ScaleQuickFitsAnExponentPerSweep) {
     }
     EXPECT_TRUE(isPng(out / "scale.png"));
     fs::remove_all(out);
+}
+
+TEST(BenchCommand, EncodeMeasuresEveryEncodingAtBothDepths) {
+    const auto r = run("encode --volume phantom:32x32x8 --backend cpu --repeat 1");
+    ASSERT_EQ(r.exitCode, 0) << r.output;
+    const std::string last = r.output.substr(r.output.rfind('['));
+    const json rows = json::parse(last);
+    std::set<std::string> seen;
+    for (const auto& row : rows) {
+        seen.insert(row.at("encoding").get<std::string>() + "/" + std::to_string(row.at("bits").get<int>()));
+        EXPECT_GT(row.at("bytes_per_eye").get<double>(), 0) << row.dump();
+    }
+    for (const char* e : {"raw/8", "zstd_delta/8", "png/16", "jpeg/8"}) {
+        EXPECT_TRUE(seen.count(e)) << e << " missing from " << last;
+    }
+    EXPECT_EQ(rows.size(), 2u * (4 + 3)) << "5 encodings, JPEG at 3 qualities, 8 and 16 bits";
+}
+
+TEST(BenchCommand, RenderIsSlabcastRendersBench) {
+    const auto r = run("render --volume phantom:32x32x8 --backend cpu --bench-seconds 0.2 --quiet");
+    ASSERT_EQ(r.exitCode, 0) << r.output;
+    std::string out = r.output;
+    while (!out.empty() && out.back() == '\n') {
+        out.pop_back();
+    }
+    const json last = json::parse(out.substr(out.rfind('\n') + 1));  // --bench's last line
+    EXPECT_GT(last.at("pairs_per_s").get<double>(), 0) << r.output;
+    EXPECT_GT(last.at("ms_per_pair").get<double>(), 0);
+    EXPECT_NE(run("render --volume phantom:32x32x8 --zoom-typo 3").exitCode, 0)
+        << "its options are slabcast-render's";
 }
 
 TEST(BenchCommand, BadInputExits2WithAMessage) {

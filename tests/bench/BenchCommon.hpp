@@ -9,7 +9,7 @@
 #include <cstdlib>
 #include <string>
 
-#include "app/Benchmark.hpp"
+#include "app-render/Benchmark.hpp"
 #include "slabcast/proto/View.hpp"
 #include "volume/Volume.hpp"
 
@@ -33,7 +33,7 @@ inline bool hasFlag(int argc, char** argv, const std::string& name) {
     return false;
 }
 
-// The views of the paper's tables come from app::paperSlabView (server/app/Benchmark.hpp), the same
+// The views of the paper's tables come from app::paperSlabView (server/app-render/Benchmark.hpp), the same
 // function slabcast-render --bench-tables uses, on the default 512x512 8-bit stereo view.
 inline proto::View slabView(const volume::Volume& vol, int planes, bool rotated, proto::ProjectionMode mode) {
     return app::paperSlabView(proto::View::defaults(), vol.spacingMm.z, planes, rotated, mode);

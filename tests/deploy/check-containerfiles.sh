@@ -70,7 +70,7 @@ check_file "$root/deploy/container/Containerfile.cpu" no
 check_file "$root/deploy/container/Containerfile.gpu" yes
 
 # The staging step, for real, on this machine's build.
-if [ ! -x "$build/server/app/slabcast-render" ] || [ ! -x "$build/server/app-server/slabcast-server" ] ||
+if [ ! -x "$build/server/app-render/slabcast-render" ] || [ ! -x "$build/server/app-server/slabcast-server" ] ||
    [ ! -x "$build/client/load/slabcast-load" ]; then
   fail "the build in $build lacks slabcast-server, slabcast-render or slabcast-load"
 else

@@ -58,7 +58,7 @@ fi
 
 # The programs: the renderer, the accuracy bench, and every gpu-label test's executable (ctest
 # knows them; names and arguments go to tests.tsv for device-check.sh).
-programs=("$build/server/app/slabcast-render" "$build/tests/bench/slabcast-accuracy-bench")
+programs=("$build/server/app-render/slabcast-render" "$build/tests/bench/slabcast-accuracy-bench")
 tests_tsv=$(mktemp)
 stub_work=$(mktemp -d)
 trap 'rm -rf "$tests_tsv" "$stub_work"' EXIT

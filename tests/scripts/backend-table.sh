@@ -12,7 +12,7 @@ build=${1:?usage: backend-table.sh BUILD_DIR [VOLUME] [SECONDS] [BACKENDS]}
 volume=${2:-phantom}
 seconds=${3:-2}
 read -r -a backends <<<"${4:-cpu gl}"
-render=$build/server/app/slabcast-render
+render=$build/server/app-render/slabcast-render
 
 # Slice spacing of the volume, for N = thickness * 3 / spacing.
 spacing=$("$render" --volume "$volume" --view '{}' --bench --bench-pairs 1 --bench-seconds 0.01 --quiet 2>/dev/null |

@@ -11,7 +11,7 @@ build=${1:?usage: gl-screen-rect.sh BUILD_DIR [VOLUME] [SECONDS] [ROUNDS]}
 volume=${2:-phantom}
 seconds=${3:-1}
 rounds=${4:-3}
-render=$build/server/app/slabcast-render
+render=$build/server/app-render/slabcast-render
 
 spacing=$("$render" --volume "$volume" --view '{}' --bench --bench-pairs 1 --bench-seconds 0.01 --quiet 2>/dev/null |
   tail -1 | python3 -c 'import json,sys; d=json.load(sys.stdin); print(d["volume"]["spacing_mm"][2])')

@@ -1,4 +1,4 @@
-#include "app/Benchmark.hpp"
+#include "app-render/Benchmark.hpp"
 
 #include <algorithm>
 #include <chrono>

@@ -6,7 +6,7 @@ add_library(slabcast_app STATIC
   ImageFiles.cpp
   RenderCommand.cpp)
 add_library(slabcast::app ALIAS slabcast_app)
-slabcast_export_headers(slabcast_app app PRIVATE ImageFiles.hpp)
+slabcast_export_headers(slabcast_app app-render PRIVATE ImageFiles.hpp)
 target_link_libraries(slabcast_app
   PUBLIC slabcast::render slabcast::volume slabcast::proto slabcast::payload
   PRIVATE $<TARGET_NAME_IF_EXISTS:CLI11::CLI11> slabcast_warnings)

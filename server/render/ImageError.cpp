@@ -1,4 +1,4 @@
-#include "quality/ImageError.hpp"
+#include "render/ImageError.hpp"
 
 #include <algorithm>
 #include <cmath>

@@ -1,4 +1,4 @@
-#include "app/ImageFiles.hpp"
+#include "app-render/ImageFiles.hpp"
 
 #include <vector>
 

@@ -1,4 +1,4 @@
-#include "app/RenderCommand.hpp"
+#include "app-render/RenderCommand.hpp"
 
 #include <unistd.h>
 
@@ -12,8 +12,8 @@
 #include <CLI/CLI.hpp>
 #include <nlohmann/json.hpp>
 
-#include "app/Benchmark.hpp"
-#include "app/ImageFiles.hpp"
+#include "app-render/Benchmark.hpp"
+#include "app-render/ImageFiles.hpp"
 #include "render/Backends.hpp"
 #include "render/RendererFactory.hpp"
 #include "slabcast/payload/ImageFileWriter.hpp"
