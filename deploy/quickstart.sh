@@ -21,7 +21,7 @@ cmake -S "$root" -B "$build" -DCMAKE_BUILD_TYPE=RelWithDebInfo >/dev/null
 cmake --build "$build" -j "$(nproc)" --target slabcast-render slabcast-server slabcast-view slabcast-web
 
 mkdir -p "$out"
-"$build/server/app/slabcast-render" --quiet --volume phantom \
+"$build/server/app-render/slabcast-render" --quiet --volume phantom \
   --view '{"slab": {"thickness_mm": 37.5}}' \
   --left "$out/left.png" --right "$out/right.png" --anaglyph "$out/anaglyph.png" --side-by-side "$out/side-by-side.png"
 

@@ -27,7 +27,7 @@ fi
 backend=()
 [ -n "${BACKEND:-}" ] && backend=(--backend "$BACKEND")
 load=$build/client/load/slabcast-load
-render=$build/server/app/slabcast-render
+render=$build/server/app-render/slabcast-render
 
 # The command-rate limit is raised so that the 1000 commands/s drag below is not refused.
 source "$(dirname "$0")/../../server/scripts/start-server.sh"

@@ -12,7 +12,7 @@ build=${1:?usage: stage-runtime.sh BUILD_DIR STAGE_DIR}
 stage=${2:?usage: stage-runtime.sh BUILD_DIR STAGE_DIR}
 here=$(cd "$(dirname "$0")" && pwd)
 # slabcast-dicom-reader reads DICOM (GDCM) in a child process of the server, found beside it.
-programs=(server/app-server/slabcast-server server/volume/slabcast-dicom-reader server/app/slabcast-render client/load/slabcast-load)
+programs=(server/app-server/slabcast-server server/volume/slabcast-dicom-reader server/app-render/slabcast-render client/load/slabcast-load)
 
 mkdir -p "$stage/usr/local/bin" "$stage/usr/share/slabcast" "$stage/etc/slabcast"
 for p in "${programs[@]}"; do
