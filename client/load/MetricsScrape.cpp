@@ -12,8 +12,12 @@ namespace slabcast::load {
 using proto::ErrorCode;
 using proto::makeError;
 
-std::map<std::string, double> parsePrometheusText(std::string_view text) {
-    std::map<std::string, double> values;
+namespace {
+
+// Calls sample(name, series, value) for each line that is a sample: `series` is the name with its
+// {labels} as written, or the name alone.
+template <class Sample>
+void forEachSample(std::string_view text, Sample&& sample) {
     std::istringstream lines{std::string(text)};
     std::string line;
     while (std::getline(lines, line)) {
@@ -50,13 +54,27 @@ std::map<std::string, double> parsePrometheusText(std::string_view text) {
         if (end == begin) {
             continue;
         }
-        values[line.substr(0, nameEnd)] += v;
+        sample(line.substr(0, nameEnd), line.substr(0, valueStart), v);
     }
+}
+
+}  // namespace
+
+std::map<std::string, double> parsePrometheusText(std::string_view text) {
+    std::map<std::string, double> values;
+    forEachSample(text,
+                  [&](std::string name, const std::string&, double v) { values[std::move(name)] += v; });
     return values;
 }
 
-proto::Result<std::map<std::string, double>> scrapeMetrics(const std::string& host, int port,
-                                                           double timeoutS) {
+std::map<std::string, double> parsePrometheusSeries(std::string_view text) {
+    std::map<std::string, double> values;
+    forEachSample(text,
+                  [&](const std::string&, std::string series, double v) { values[std::move(series)] += v; });
+    return values;
+}
+
+proto::Result<std::string> fetchMetricsText(const std::string& host, int port, double timeoutS) {
     connection::ClientContext::logErrorsOnly();
     connection::HttpRequest request;
     request.host = host;
@@ -72,7 +90,16 @@ proto::Result<std::map<std::string, double>> scrapeMetrics(const std::string& ho
     if (response->status != 200) {
         return makeError(ErrorCode::IoError, where + ": HTTP status " + std::to_string(response->status));
     }
-    return parsePrometheusText(response->body);
+    return std::move(response->body);
+}
+
+proto::Result<std::map<std::string, double>> scrapeMetrics(const std::string& host, int port,
+                                                           double timeoutS) {
+    auto text = fetchMetricsText(host, port, timeoutS);
+    if (!text) {
+        return text.error();
+    }
+    return parsePrometheusText(*text);
 }
 
 }  // namespace slabcast::load

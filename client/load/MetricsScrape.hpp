@@ -17,9 +17,17 @@ namespace slabcast::load {
 // lines that do not parse are skipped.
 std::map<std::string, double> parsePrometheusText(std::string_view text);
 
-// GET http://host:port/metrics (connection::fetchHttp: libwebsockets' HTTP client in a context of
-// its own, a few milliseconds; called outside the run). Fails on a connection error, a status other than 200
-// or after timeoutS.
+// Each sample's value by its series: the name with its labels as the server wrote them
+// (`slabcast_pairs_sent_total{quality="final"}`), or the name alone where it has none. What
+// parsePrometheusText skips, this skips too.
+std::map<std::string, double> parsePrometheusSeries(std::string_view text);
+
+// The text of GET http://host:port/metrics (connection::fetchHttp: libwebsockets' HTTP client in a
+// context of its own, a few milliseconds). Fails on a connection error, a status other than 200 or
+// after timeoutS.
+proto::Result<std::string> fetchMetricsText(const std::string& host, int port, double timeoutS = 5);
+
+// fetchMetricsText read with parsePrometheusText (called outside the run).
 proto::Result<std::map<std::string, double>> scrapeMetrics(const std::string& host, int port,
                                                            double timeoutS = 5);
 

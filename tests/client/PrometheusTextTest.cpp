@@ -1,9 +1,10 @@
 // slabcast-load's reading of /metrics: samples summed over labels, histograms by suffixed name,
-// comments and malformed lines skipped.
+// comments and malformed lines skipped; and each labelled series on its own.
 #include <gtest/gtest.h>
 
 #include "MetricsScrape.hpp"
 
+using slabcast::load::parsePrometheusSeries;
 using slabcast::load::parsePrometheusText;
 
 TEST(PrometheusText, SumsLabelledSeriesAndSkipsWhatDoesNotParse) {
@@ -28,5 +29,23 @@ TEST(PrometheusText, SumsLabelledSeriesAndSkipsWhatDoesNotParse) {
     EXPECT_EQ(v.count("no_value"), 0u);
     EXPECT_EQ(v.count("broken"), 0u);
     EXPECT_DOUBLE_EQ(v.at("label_with_brace"), 2);  // braces and an escaped quote inside the value
+    EXPECT_EQ(v.size(), 5u);
+}
+
+TEST(PrometheusText, SeriesKeepTheirLabelsAsWritten) {
+    const auto v = parsePrometheusSeries(
+        "# TYPE slabcast_pairs_sent_total counter\n"
+        "slabcast_pairs_sent_total{quality=\"final\"} 12\n"
+        "slabcast_pairs_sent_total{quality=\"interactive\"} 30\n"
+        "slabcast_error_counts{setting=\"s2p2\",volume=\"v\"} 0.25 1700000000000\n"
+        "process_cpu_seconds_total 1.25\n"
+        "broken{label=\"x\" 3\n"
+        "label_with_brace{path=\"}\\\"{\"} 2\n");
+    EXPECT_DOUBLE_EQ(v.at("slabcast_pairs_sent_total{quality=\"final\"}"), 12);
+    EXPECT_DOUBLE_EQ(v.at("slabcast_pairs_sent_total{quality=\"interactive\"}"), 30);
+    EXPECT_DOUBLE_EQ(v.at("slabcast_error_counts{setting=\"s2p2\",volume=\"v\"}"), 0.25);
+    EXPECT_DOUBLE_EQ(v.at("process_cpu_seconds_total"), 1.25);
+    EXPECT_DOUBLE_EQ(v.at("label_with_brace{path=\"}\\\"{\"}"), 2);
+    EXPECT_EQ(v.count("slabcast_pairs_sent_total"), 0u) << "a labelled series is not its name's sum";
     EXPECT_EQ(v.size(), 5u);
 }

@@ -13,6 +13,7 @@
 #include <cmath>
 #include <filesystem>
 #include <fstream>
+#include <functional>
 #include <thread>
 
 #include "IntegrationSupport.hpp"
@@ -26,6 +27,127 @@ using nlohmann::json;
 using namespace std::chrono_literals;
 
 const json WIDE_VIEW = {{"image", {{"width", 96}, {"height", 64}}}};
+
+// slabcast-server's arguments for the small phantom on the cpu backend, and these flags.
+std::vector<std::string> cpuServer(const std::vector<std::string>& flags) {
+    std::vector<std::string> args{"--volume", SMALL_PHANTOM, "--backend", "cpu"};
+    args.insert(args.end(), flags.begin(), flags.end());
+    return args;
+}
+
+// A client of the server on `port` and the hello it read; a null client, with the failure recorded,
+// when it cannot connect or no hello comes.
+struct Greeted {
+    std::unique_ptr<TestClient> client;
+    json hello;
+};
+Greeted connectAndGreet(int port) {
+    Greeted out{TestClient::connect(port), json()};
+    auto hello = out.client ? out.client->nextJson() : std::nullopt;
+    if (!hello) {
+        ADD_FAILURE() << (out.client ? "no hello" : "cannot connect");
+        out.client.reset();
+        return out;
+    }
+    out.hello = std::move(*hello);
+    return out;
+}
+
+// The next text message of this type (messages of other types before it are skipped).
+std::optional<json> nextOfType(TestClient& client, const std::string& type,
+                               std::chrono::milliseconds timeout = 30s) {
+    const auto deadline = std::chrono::steady_clock::now() + timeout;
+    while (std::chrono::steady_clock::now() < deadline) {
+        auto m = client.nextJson(std::chrono::duration_cast<std::chrono::milliseconds>(
+            deadline - std::chrono::steady_clock::now()));
+        if (!m || m->value("type", "") == type) {
+            return m;
+        }
+    }
+    return std::nullopt;
+}
+
+// The index of the step with this setting name in hello's ladder; -1 when it has none.
+int stepNamed(const json& ladder, const std::string& setting) {
+    for (std::size_t i = 0; i < ladder.size(); ++i) {
+        if (ladder[i].at("setting") == setting) {
+            return static_cast<int>(i);
+        }
+    }
+    return -1;
+}
+
+// A quality-setting series of /metrics: the step's, on the small phantom, in one interactive
+// encoding's calibration ("lossless", "jpeg50").
+std::string stepSeries(const std::string& name, const std::string& setting,
+                       const std::string& encoding = "lossless") {
+    return name + "{setting=\"" + setting + "\",volume=\"" + SMALL_PHANTOM_ID + "\",encoding=\"" + encoding +
+           "\"}";
+}
+const std::string ERROR_COUNTS = "slabcast_quality_setting_error_counts";
+const std::string ERROR_MEASUREMENTS = "slabcast_quality_setting_error_measurements";
+
+// Scrapes /metrics until `ready` holds of it, bounded by the timeout. The server's measurements
+// (idle calibration, a final pair's) end in no message a client sees, so this polls; the pause
+// between scrapes only spares the server, the wait is for the condition.
+std::optional<std::map<std::string, double>> awaitMetrics(
+    int port, const std::function<bool(const std::map<std::string, double>&)>& ready,
+    std::chrono::milliseconds timeout = 20s) {
+    const auto deadline = std::chrono::steady_clock::now() + timeout;
+    do {
+        auto series = metricSeries(port);
+        if (ready(series)) {
+            return series;
+        }
+        std::this_thread::sleep_for(20ms);
+    } while (std::chrono::steady_clock::now() < deadline);
+    return std::nullopt;
+}
+
+// The metrics once `encoding`'s calibration has measured this step at least once.
+std::optional<std::map<std::string, double>> awaitMeasured(int port, const std::string& setting,
+                                                           const std::string& encoding = "lossless") {
+    return awaitMetrics(port, [&](const std::map<std::string, double>& series) {
+        return seriesValue(series, stepSeries(ERROR_MEASUREMENTS, setting, encoding)).value_or(0) > 0;
+    });
+}
+
+// Sends the views in turn as seqs firstSeq, firstSeq + 1, ..., each once the first pair of the one
+// before has come, then reads to the final pair of the last; every pair read goes to `read`. Each
+// view is rendered, and each command goes out a render after the one before, well inside the
+// servers' --idle-final-ms, so the pairs between are interactive: a pair, not the clock, paces the
+// drag. False, with the failure recorded, when a pair did not come within its timeout.
+bool dragThrough(TestClient& client, uint32_t firstSeq, const std::vector<json>& views,
+                 const std::function<void(DecodedPair&)>& read) {
+    const uint32_t lastSeq = firstSeq + static_cast<uint32_t>(views.size()) - 1;
+    bool lastFinal = false;
+    const auto readUntil = [&](uint32_t seq) {
+        return readPairs(client, [&](DecodedPair& pair) {
+            const bool ofSeq = pair.header.seq == seq;
+            lastFinal = lastFinal || (pair.header.isFinal() && pair.header.seq == lastSeq);
+            read(pair);
+            return ofSeq && (seq != lastSeq || lastFinal);
+        });
+    };
+    for (std::size_t i = 0; i + 1 < views.size(); ++i) {
+        const uint32_t seq = firstSeq + static_cast<uint32_t>(i);
+        client.sendJson({{"type", "view"}, {"seq", seq}, {"view", views[i]}});
+        if (!readUntil(seq)) {
+            return false;
+        }
+    }
+    client.sendJson({{"type", "view"}, {"seq", lastSeq}, {"view", views.back()}});
+    return readUntil(lastSeq);
+}
+
+// Slab positions -10 + i mm for i < views.
+std::vector<json> slabViews(int views) {
+    std::vector<json> out;
+    for (int i = 0; i < views; ++i) {
+        out.push_back({{"slab", {{"center_mm", -10.0 + i}}}});
+    }
+    return out;
+}
 
 struct Seen {
     int interactive = 0;
@@ -52,91 +174,176 @@ struct ExpectedErrors {
     }
 };
 
-// Sends `views` view commands 15 ms apart (well inside --idle-final-ms 400, so the pairs between are
-// interactive), reading every pair, then waits for the final pair of the last one.
+// Drags the slab through `views` positions (seqs firstSeq + 1 ..) and checks every pair: a final
+// is the accurate setting at full size, and measures the step of the interactive pair of its view;
+// an interactive pair is its ladder step's size and reports the step's expected error.
 Seen drag(TestClient& client, uint32_t firstSeq, int views, const json& ladder, ExpectedErrors& expected) {
     Seen seen;
-    uint32_t seq = firstSeq;
-    auto readAvailable = [&](std::chrono::milliseconds wait) {
-        while (auto m = client.nextPair(wait)) {
-            auto pair = decodePair(*m);
-            if (!pair) {
-                ADD_FAILURE() << "undecodable pair";
-                return;
-            }
-            const proto::FrameHeader& h = pair->header;
-            if (h.isFinal()) {
-                EXPECT_EQ(h.setting, 0) << "a final pair is the accurate setting";
-                EXPECT_EQ(h.errorCentiCounts, 0);
-                EXPECT_EQ(h.width, 96u);
-                // The final of the view the last interactive pair showed measures that pair's step.
-                auto& last = expected.lastInteractive;
-                if (last && last->header.seq == h.seq) {
-                    const bool mono = (h.flags & proto::FRAME_MONO) != 0;
-                    auto e = session::shownPairError(last->images, pair->images, mono);
-                    EXPECT_TRUE(e.hasValue());
-                    if (e) {
-                        expected.measured.observe(last->header.setting, *e);
-                    }
-                }
-                last.reset();
-                seen.finalAfterLast = h.seq == seq;
-                if (seen.finalAfterLast) {
-                    return;
-                }
-                continue;
-            }
-            seen.interactive++;
-            seen.bySetting[h.setting]++;
-            seen.last = h;
-            if (h.setting != proto::FRAME_SETTING_UNMEASURED) {
-                EXPECT_LT(h.setting, ladder.size());
-                const json& step = ladder.at(h.setting);
-                // Refined steps are full size; their scale is the grid's.
-                const unsigned scale = step.at("refine_counts") > 0 ? 1u : step.at("scale").get<unsigned>();
-                EXPECT_EQ(h.width, 96u / scale);
-                seen.maxReportedCounts = std::max(seen.maxReportedCounts, h.errorCentiCounts / 100.0);
-                const auto measured = expected.measured.measured(h.setting);
-                seen.measuredReports += measured ? 1 : 0;
-                const double want = expected.reported(h.setting);
-                EXPECT_NEAR(h.errorCentiCounts, std::round(100 * want), 1.0)
-                    << "step " << int(h.setting) << (measured ? ", measured" : ", the ladder's, scaled");
-                if (h.setting > 0 || expected.lossy) {
-                    expected.lastInteractive = std::move(*pair);
+    const uint32_t lastSeq = firstSeq + static_cast<uint32_t>(views);
+    dragThrough(client, firstSeq + 1, slabViews(views), [&](DecodedPair& pair) {
+        const proto::FrameHeader& h = pair.header;
+        if (h.isFinal()) {
+            EXPECT_EQ(h.setting, 0) << "a final pair is the accurate setting";
+            EXPECT_EQ(h.errorCentiCounts, 0);
+            EXPECT_EQ(h.width, 96u);
+            // The final of the view the last interactive pair showed measures that pair's step.
+            auto& last = expected.lastInteractive;
+            if (last && last->header.seq == h.seq) {
+                const bool mono = (h.flags & proto::FRAME_MONO) != 0;
+                auto e = session::shownPairError(last->images, pair.images, mono);
+                EXPECT_TRUE(e.hasValue());
+                if (e) {
+                    expected.measured.observe(last->header.setting, *e);
                 }
             }
-            wait = 1ms;
+            last.reset();
+            seen.finalAfterLast = h.seq == lastSeq;
+            return;
         }
-    };
-    for (int i = 0; i < views; ++i) {
-        ++seq;
-        client.sendJson({{"type", "view"}, {"seq", seq}, {"view", {{"slab", {{"center_mm", -10.0 + i}}}}}});
-        std::this_thread::sleep_for(15ms);
-        readAvailable(1ms);
-    }
-    const auto until = std::chrono::steady_clock::now() + 30s;
-    while (!seen.finalAfterLast && std::chrono::steady_clock::now() < until) {
-        readAvailable(2s);
-    }
+        seen.interactive++;
+        seen.bySetting[h.setting]++;
+        seen.last = h;
+        if (h.setting == proto::FRAME_SETTING_UNMEASURED) {
+            return;
+        }
+        EXPECT_LT(h.setting, ladder.size());
+        const json& step = ladder.at(h.setting);
+        // Refined steps are full size; their scale is the grid's.
+        const unsigned scale = step.at("refine_counts") > 0 ? 1u : step.at("scale").get<unsigned>();
+        EXPECT_EQ(h.width, 96u / scale);
+        seen.maxReportedCounts = std::max(seen.maxReportedCounts, h.errorCentiCounts / 100.0);
+        const auto measured = expected.measured.measured(h.setting);
+        seen.measuredReports += measured ? 1 : 0;
+        const double want = expected.reported(h.setting);
+        EXPECT_NEAR(h.errorCentiCounts, std::round(100 * want), 1.0)
+            << "step " << int(h.setting) << (measured ? ", measured" : ", the ladder's, scaled");
+        if (h.setting > 0 || expected.lossy) {
+            expected.lastInteractive = std::move(pair);
+        }
+    });
     return seen;
 }
 
+// A fixed-setting drag of `views` slab positions (seqs firstSeq ..), ending at `lastCentreMm`: the
+// interactive pairs' settings and reported errors (centicounts), and the last view's interactive and
+// final pairs.
+struct FixedDrag {
+    std::vector<int> settings, reportedCentiCounts;  // per interactive pair, as they came
+    std::optional<DecodedPair> lastInteractive, final;
+};
+FixedDrag dragTo(TestClient& client, uint32_t firstSeq, int views, double lastCentreMm) {
+    FixedDrag out;
+    std::vector<json> centres;
+    for (int i = 0; i < views; ++i) {
+        const double centre = i == views - 1 ? lastCentreMm : lastCentreMm - views + i;
+        centres.push_back({{"slab", {{"center_mm", centre}}}});
+    }
+    const uint32_t lastSeq = firstSeq + static_cast<uint32_t>(views) - 1;
+    dragThrough(client, firstSeq, centres, [&](DecodedPair& pair) {
+        if (pair.header.isFinal()) {
+            if (pair.header.seq == lastSeq) {
+                out.final = std::move(pair);
+            }
+            return;
+        }
+        out.settings.push_back(pair.header.setting);
+        out.reportedCentiCounts.push_back(pair.header.errorCentiCounts);
+        if (pair.header.seq == lastSeq) {
+            out.lastInteractive = std::move(pair);
+        }
+    });
+    return out;
+}
+
+// Raw encodings both ways, then opens the small phantom and waits for its first final pair.
+void openRaw(TestClient& client) {
+    client.sendJson({{"type", "settings"}, {"encoding", "raw"}, {"interactive_encoding", "raw"}});
+    client.sendJson({{"type", "open"}, {"volume", SMALL_PHANTOM_ID}});
+    auto opened = client.nextJson();
+    while (opened && opened->value("type", "") == "settings") {
+        opened = client.nextJson();
+    }
+    ASSERT_TRUE(opened);
+    ASSERT_EQ(opened->at("type"), "opened") << opened->dump();
+    ASSERT_TRUE(waitFinal(client, 0));
+}
+
+// How the interactive-knob tests start: a client of the server on `port` whose hello's defaults give
+// `knob` the server's flag value, and which opened the small phantom with raw pairs. Null, with the
+// failure recorded, when a step fails.
+std::unique_ptr<TestClient> openRawWithDefault(int port, const std::string& knob, const json& value) {
+    auto [client, hello] = connectAndGreet(port);
+    if (!client) {
+        return nullptr;
+    }
+    EXPECT_EQ(hello.at("defaults").at(knob), value);
+    openRaw(*client);
+    return ::testing::Test::HasFatalFailure() ? nullptr : std::move(client);
+}
+
+// The settings message turns the knob to `value`, and its reply echoes it.
+void expectKnobEchoed(TestClient& client, const std::string& knob, const json& value) {
+    client.sendJson({{"type", "settings"}, {knob, value}});
+    const auto reply = nextOfType(client, "settings");
+    ASSERT_TRUE(reply);
+    EXPECT_EQ(reply->at(knob), value);
+}
+
+// The interactive and the final pair of seq, read up to the final one (or only up to the
+// interactive one).
+struct ViewPairs {
+    std::optional<DecodedPair> interactive, final;
+};
+ViewPairs pairsOfSeq(TestClient& client, uint32_t seq, bool untilFinal = true) {
+    ViewPairs out;
+    readPairs(client, [&](DecodedPair& pair) {
+        if (pair.header.seq == seq) {
+            (pair.header.isFinal() ? out.final : out.interactive) = std::move(pair);
+        }
+        return untilFinal ? out.final.has_value() : out.interactive.has_value();
+    });
+    return out;
+}
+
+// The float64 reference's left image of this view patch on the small phantom.
+payload::GreyImage referenceLeft(const json& patch) {
+    ExpectedRenders expected;
+    return expected.render(viewFrom(patch)).left;
+}
+
+// The mean absolute difference in counts of two images of one size (a size mismatch fails).
+double meanAbsCounts(const payload::GreyImage& got, const payload::GreyImage& ref) {
+    EXPECT_EQ(got.pixels.size(), ref.pixels.size());
+    double sum = 0;
+    for (std::size_t i = 0; i < std::min(got.pixels.size(), ref.pixels.size()); ++i) {
+        sum += std::abs(int(got.pixels[i]) - int(ref.pixels[i]));
+    }
+    return sum / static_cast<double>(std::max<std::size_t>(ref.pixels.size(), 1));
+}
+
+// The share of pixels more than a count off the reference (a size mismatch fails).
+double shareOffByMoreThanOne(const payload::GreyImage& got, const payload::GreyImage& ref) {
+    EXPECT_EQ(got.pixels.size(), ref.pixels.size());
+    std::size_t over = 0;
+    for (std::size_t i = 0; i < std::min(got.pixels.size(), ref.pixels.size()); ++i) {
+        over += std::abs(int(got.pixels[i]) - int(ref.pixels[i])) > 1 ? 1 : 0;
+    }
+    return static_cast<double>(over) / static_cast<double>(std::max<std::size_t>(ref.pixels.size(), 1));
+}
+
 TEST(AdaptiveQuality, LadderStepsForInteractivePairsAndTheAccurateSettingForFinals) {
-    ServerProcess server(
-        {"--volume", SMALL_PHANTOM, "--backend", "cpu", "--idle-final-ms", "400", "--no-idle-calibration"});
+    ServerProcess server(cpuServer({"--idle-final-ms", "400", "--no-idle-calibration"}));
     ASSERT_GT(server.port(), 0);
-    auto client = TestClient::connect(server.port());
+    auto [client, hello] = connectAndGreet(server.port());
     ASSERT_TRUE(client);
-    auto hello = client->nextJson();
-    ASSERT_TRUE(hello);
-    const json ladder = hello->at("quality_ladder");
+    const json ladder = hello.at("quality_ladder");
     ASSERT_GE(ladder.size(), 3u);
     ASSERT_EQ(ladder, session::QualityLadder::builtIn("cpu").toJson())
         << "ExpectedErrors models the cpu backend's built-in ladder";
     EXPECT_EQ(ladder[0].at("setting"), "s1p1");
     EXPECT_EQ(ladder[0].at("relative_cost"), 1.0);
-    EXPECT_TRUE(hello->at("renderer_options").contains("filter"));
-    EXPECT_TRUE(hello->at("defaults").contains("interactive_target_ms"));
+    EXPECT_TRUE(hello.at("renderer_options").contains("filter"));
+    EXPECT_TRUE(hello.at("defaults").contains("interactive_target_ms"));
 
     // A 1 ms target: the steps whose time, predicted from the open's final pair (an accurate cast)
     // and the renders since, meets it. Every pair names its ladder step and reports its error.
@@ -193,51 +400,34 @@ TEST(AdaptiveQuality, LadderStepsForInteractivePairsAndTheAccurateSettingForFina
     // encoded-pair cache's) and measures s2p2 in the server as here.
     Seen fixed = drag(*client, 200, 23, ladder, expected);
     ASSERT_GT(fixed.interactive, 0);
-    int s2p2 = -1;
-    for (std::size_t i = 0; i < ladder.size(); ++i) {
-        if (ladder[i].at("setting") == "s2p2") {
-            s2p2 = static_cast<int>(i);
-        }
-    }
+    const int s2p2 = stepNamed(ladder, "s2p2");
     ASSERT_GE(s2p2, 0);
     EXPECT_EQ(fixed.bySetting.size(), 1u);
     EXPECT_GT(fixed.bySetting[s2p2], 0);
 
     client->sendJson({{"type", "stats"}});
-    std::optional<json> stats;
-    for (int i = 0; i < 20 && !stats; ++i) {
-        auto m = client->nextJson(5s);
-        ASSERT_TRUE(m);
-        if (m->at("type") == "stats") {
-            stats = m;
-        }
-    }
+    const auto stats = nextOfType(*client, "stats");
     ASSERT_TRUE(stats);
     EXPECT_GT(
         stats->at("interactive_by_setting").at(ladder[cheapest].at("setting").get<std::string>()).get<int>(),
         0);
     EXPECT_EQ(stats->at("last_setting"), 0);  // the last pair was a final
-    const auto metrics = httpGet(server.port(), "/metrics").body;
-    EXPECT_NE(metrics.find("slabcast_interactive_pairs_total{setting=\"s2p2\"}"), std::string::npos);
-    EXPECT_NE(metrics.find("slabcast_quality_setting_ladder_error_counts{setting=\"s1p1\"} 0"),
-              std::string::npos);
+    const auto metrics = metricSeries(server.port());
+    EXPECT_EQ(metrics.count("slabcast_interactive_pairs_total{setting=\"s2p2\"}"), 1u);
+    EXPECT_EQ(seriesValue(metrics, "slabcast_quality_setting_ladder_error_counts{setting=\"s1p1\"}"), 0.0);
     // Each step's error as reported on this volume: the measured cheapest step, the others scaled.
     for (int i = 0; i < static_cast<int>(ladder.size()); ++i) {
-        const std::string labels = "{setting=\"" + ladder[i].at("setting").get<std::string>() +
-                                   "\",volume=\"" + std::string(SMALL_PHANTOM_ID) +
-                                   "\",encoding=\"lossless\"} ";
-        const auto at = metrics.find("slabcast_quality_setting_error_counts" + labels);
-        ASSERT_NE(at, std::string::npos) << labels << "\n" << metrics;
-        const double shown = std::stod(metrics.substr(at + labels.size() + 37));
-        EXPECT_NEAR(shown, expected.reported(i), 1e-3 * std::max(1.0, expected.reported(i))) << labels;
-        const auto count = metrics.find("slabcast_quality_setting_error_measurements" + labels);
-        ASSERT_NE(count, std::string::npos) << labels;
+        const std::string setting = ladder[i].at("setting");
+        const auto shown = seriesValue(metrics, stepSeries(ERROR_COUNTS, setting));
+        ASSERT_TRUE(shown) << stepSeries(ERROR_COUNTS, setting);
+        EXPECT_NEAR(*shown, expected.reported(i), 1e-3 * std::max(1.0, expected.reported(i))) << setting;
+        const auto count = seriesValue(metrics, stepSeries(ERROR_MEASUREMENTS, setting));
+        ASSERT_TRUE(count) << stepSeries(ERROR_MEASUREMENTS, setting);
         // A final the server answers from its encoded-pair cache (a drag that ends on a view an
         // earlier one ended on) measures nothing there, though this client measures it: the counts
         // agree on whether the step was measured, and the server's is no larger.
-        const int shownCount = std::stoi(metrics.substr(count + labels.size() + 43));
-        EXPECT_EQ(shownCount > 0, expected.measured.samples(i) > 0) << labels;
-        EXPECT_LE(shownCount, expected.measured.samples(i)) << labels;
+        EXPECT_EQ(*count > 0, expected.measured.samples(i) > 0) << setting;
+        EXPECT_LE(*count, expected.measured.samples(i)) << setting;
     }
 }
 
@@ -246,14 +436,11 @@ TEST(AdaptiveQuality, LadderStepsForInteractivePairsAndTheAccurateSettingForFina
 // render meets, the exact step is the cheapest of the exact ones, s1p1w; with the fixed accurate
 // setting it is step 0.
 TEST(AdaptiveQuality, TheExactStepsInALossyInteractiveEncodingReportTheirMeasuredLoss) {
-    ServerProcess server(
-        {"--volume", SMALL_PHANTOM, "--backend", "cpu", "--idle-final-ms", "400", "--no-idle-calibration"});
+    ServerProcess server(cpuServer({"--idle-final-ms", "400", "--no-idle-calibration"}));
     ASSERT_GT(server.port(), 0);
-    auto client = TestClient::connect(server.port());
+    auto [client, hello] = connectAndGreet(server.port());
     ASSERT_TRUE(client);
-    auto hello = client->nextJson();
-    ASSERT_TRUE(hello);
-    const json ladder = hello->at("quality_ladder");
+    const json ladder = hello.at("quality_ladder");
     ASSERT_EQ(ladder, session::QualityLadder::builtIn("cpu").toJson());
     ASSERT_EQ(ladder[1].at("setting"), "s1p1w");
     // A target every render meets: s1p1w once the first render has been timed.
@@ -297,96 +484,26 @@ TEST(AdaptiveQuality, TheExactStepsInALossyInteractiveEncodingReportTheirMeasure
     EXPECT_GT(fixedAgain.maxReportedCounts, 0.0) << "step 0 in JPEG reported as exact";
 }
 
-}  // namespace
-}  // namespace slabcast::testing
-
-namespace slabcast::testing {
-namespace {
-
-// Raw encodings both ways, then opens the small phantom and waits for its first final pair.
-void openRaw(TestClient& client) {
-    client.sendJson({{"type", "settings"}, {"encoding", "raw"}, {"interactive_encoding", "raw"}});
-    client.sendJson({{"type", "open"}, {"volume", SMALL_PHANTOM_ID}});
-    auto opened = client.nextJson();
-    while (opened && opened->value("type", "") == "settings") {
-        opened = client.nextJson();
-    }
-    ASSERT_TRUE(opened);
-    ASSERT_EQ(opened->at("type"), "opened") << opened->dump();
-    ASSERT_TRUE(waitFinal(client, 0));
-}
-
-// The interactive and the final pair of seq, up to its final pair (at most 20 pairs).
-void pairsOfSeq(TestClient& client, uint32_t seq, std::optional<DecodedPair>& interactive,
-                std::optional<DecodedPair>& final) {
-    for (int i = 0; i < 20 && !final; ++i) {
-        auto m = client.nextPair(std::chrono::seconds(30));
-        ASSERT_TRUE(m) << "no pair for the view";
-        auto pair = decodePair(*m);
-        ASSERT_TRUE(pair);
-        if (pair->header.seq == seq) {
-            (pair->header.isFinal() ? final : interactive) = std::move(pair);
-        }
-    }
-}
-
-// The settings message that answers the one just sent (other messages before it are skipped).
-std::optional<json> settingsReply(TestClient& client) {
-    auto reply = client.nextJson();
-    while (reply && reply->value("type", "") != "settings") {
-        reply = client.nextJson();
-    }
-    return reply;
-}
-
 // interactive_refine_counts through the settings message and the server's flag: the settings reply
 // echoes it, and the cpu server's interactive pairs are then full size (refined, not upscaled) and
 // within the threshold-bounded error of the float64 reference (RefinedRenderTest holds the renderer
 // itself to its exact-where-cast rule).
 TEST(AdaptiveQuality, RefinedInteractivePairsAreFullSizeAndNearTheReference) {
-    ServerProcess server({"--volume", SMALL_PHANTOM, "--backend", "cpu", "--idle-final-ms", "2000",
-                          "--interactive-scale", "2", "--interactive-refine-counts", "8"});
+    ServerProcess server(cpuServer(
+        {"--idle-final-ms", "2000", "--interactive-scale", "2", "--interactive-refine-counts", "8"}));
     ASSERT_GT(server.port(), 0);
-    auto client = TestClient::connect(server.port());
+    auto client = openRawWithDefault(server.port(), "interactive_refine_counts", 8);
     ASSERT_TRUE(client);
-    auto hello = client->nextJson();
-    ASSERT_TRUE(hello);
-    EXPECT_EQ(hello->at("defaults").at("interactive_refine_counts"), 8);
-    openRaw(*client);
-    if (::testing::Test::HasFatalFailure()) {
-        return;
-    }
     const json patch = {{"image", {{"width", 64}, {"height", 48}}}, {"slab", {{"center_mm", 3.0}}}};
     client->sendJson({{"type", "view"}, {"seq", 1}, {"view", patch}});
-    std::optional<DecodedPair> interactive;
-    for (int i = 0; i < 20 && !interactive; ++i) {
-        auto m = client->nextPair(std::chrono::seconds(30));
-        ASSERT_TRUE(m) << "no pair for the view";
-        auto pair = decodePair(*m);
-        ASSERT_TRUE(pair);
-        if (!pair->header.isFinal() && pair->header.seq == 1) {
-            interactive = std::move(pair);
-        }
-    }
-    ASSERT_TRUE(interactive) << "no interactive pair for seq 1";
-    EXPECT_EQ(interactive->header.width, 64u) << "a refined pair is full size";
-    EXPECT_EQ(interactive->header.height, 48u);
-    ExpectedRenders expected;
-    proto::View want = viewFrom(json::object());
-    ASSERT_TRUE(proto::applyViewPatch(want, patch).hasValue());
-    const payload::GreyImage& ref = expected.render(want).left;
-    const payload::GreyImage& got = interactive->images.left;
-    ASSERT_EQ(got.pixels.size(), ref.pixels.size());
-    double sum = 0;
-    for (std::size_t i = 0; i < ref.pixels.size(); ++i) {
-        sum += std::abs(int(got.pixels[i]) - int(ref.pixels[i]));
-    }
-    EXPECT_LE(sum / static_cast<double>(ref.pixels.size()), 8.0)
+    // The interactive pair alone: the final comes 2 s later.
+    const ViewPairs pairs = pairsOfSeq(*client, 1, false);
+    ASSERT_TRUE(pairs.interactive) << "no interactive pair for seq 1";
+    EXPECT_EQ(pairs.interactive->header.width, 64u) << "a refined pair is full size";
+    EXPECT_EQ(pairs.interactive->header.height, 48u);
+    EXPECT_LE(meanAbsCounts(pairs.interactive->images.left, referenceLeft(patch)), 8.0)
         << "mean error of the refined pair against the reference";
-    client->sendJson({{"type", "settings"}, {"interactive_refine_counts", 0}});
-    const auto reply = settingsReply(*client);
-    ASSERT_TRUE(reply);
-    EXPECT_EQ(reply->at("interactive_refine_counts"), 0);
+    expectKnobEchoed(*client, "interactive_refine_counts", 0);
 }
 
 // interactive_slice_knots through the server's flag and the settings message: the hello's defaults
@@ -394,55 +511,25 @@ TEST(AdaptiveQuality, RefinedInteractivePairsAreFullSizeAndNearTheReference) {
 // (SliceKnotsTest holds the renderer to exactness for parallel rays), and the final pair of the same
 // view is the accurate one (knot and accurate renders never share a render key).
 TEST(AdaptiveQuality, SliceKnotInteractivePairsAreNearTheReferenceAndFinalsExact) {
-    ServerProcess server({"--volume", SMALL_PHANTOM, "--backend", "cpu", "--idle-final-ms", "300",
-                          "--interactive-scale", "1", "--interactive-slice-knots"});
+    ServerProcess server(
+        cpuServer({"--idle-final-ms", "300", "--interactive-scale", "1", "--interactive-slice-knots"}));
     ASSERT_GT(server.port(), 0);
-    auto client = TestClient::connect(server.port());
+    auto client = openRawWithDefault(server.port(), "interactive_slice_knots", true);
     ASSERT_TRUE(client);
-    auto hello = client->nextJson();
-    ASSERT_TRUE(hello);
-    EXPECT_EQ(hello->at("defaults").at("interactive_slice_knots"), true);
-    openRaw(*client);
-    if (::testing::Test::HasFatalFailure()) {
-        return;
-    }
     // Three samples a slice: knots sample each slice once.
     const json patch = {{"image", {{"width", 64}, {"height", 48}}},
                         {"slab", {{"center_mm", 3.0}, {"thickness_mm", 20.0}, {"samples_per_slice", 3}}}};
     client->sendJson({{"type", "view"}, {"seq", 1}, {"view", patch}});
-    std::optional<DecodedPair> interactive, final;
-    pairsOfSeq(*client, 1, interactive, final);
-    if (::testing::Test::HasFatalFailure()) {
-        return;
-    }
-    ASSERT_TRUE(interactive) << "no interactive pair for seq 1";
-    ASSERT_TRUE(final) << "no final pair for seq 1";
-    EXPECT_EQ(interactive->header.width, 64u) << "a knot pair is full size at scale 1";
-    ExpectedRenders expected;
-    proto::View want = viewFrom(json::object());
-    ASSERT_TRUE(proto::applyViewPatch(want, patch).hasValue());
-    const payload::GreyImage& ref = expected.render(want).left;
-    const auto meanAgainstReference = [&](const payload::GreyImage& got) {
-        EXPECT_EQ(got.pixels.size(), ref.pixels.size());
-        double sum = 0;
-        for (std::size_t i = 0; i < std::min(got.pixels.size(), ref.pixels.size()); ++i) {
-            sum += std::abs(int(got.pixels[i]) - int(ref.pixels[i]));
-        }
-        return sum / static_cast<double>(std::max<std::size_t>(ref.pixels.size(), 1));
-    };
-    EXPECT_LE(meanAgainstReference(interactive->images.left), 4.0) << "the knot pair against the reference";
-    const payload::GreyImage& exact = final->images.left;
-    ASSERT_EQ(exact.pixels.size(), ref.pixels.size());
-    std::size_t over = 0;
-    for (std::size_t i = 0; i < ref.pixels.size(); ++i) {
-        over += std::abs(int(exact.pixels[i]) - int(ref.pixels[i])) > 1 ? 1 : 0;
-    }
-    EXPECT_LE(static_cast<double>(over), 0.001 * static_cast<double>(ref.pixels.size()))
+    const ViewPairs pairs = pairsOfSeq(*client, 1);
+    ASSERT_TRUE(pairs.interactive) << "no interactive pair for seq 1";
+    ASSERT_TRUE(pairs.final) << "no final pair for seq 1";
+    EXPECT_EQ(pairs.interactive->header.width, 64u) << "a knot pair is full size at scale 1";
+    const payload::GreyImage ref = referenceLeft(patch);
+    EXPECT_LE(meanAbsCounts(pairs.interactive->images.left, ref), 4.0)
+        << "the knot pair against the reference";
+    EXPECT_LE(shareOffByMoreThanOne(pairs.final->images.left, ref), 0.001)
         << "the final pair is the accurate render, not the knots'";
-    client->sendJson({{"type", "settings"}, {"interactive_slice_knots", false}});
-    const auto reply = settingsReply(*client);
-    ASSERT_TRUE(reply);
-    EXPECT_EQ(reply->at("interactive_slice_knots"), false);
+    expectKnobEchoed(*client, "interactive_slice_knots", false);
 }
 
 // interactive_window_cull through the server's flag and the settings message: the hello's defaults
@@ -450,92 +537,27 @@ TEST(AdaptiveQuality, SliceKnotInteractivePairsAreNearTheReferenceAndFinalsExact
 // of a mip view (full size at scale 1, raw) equals the final pair of the same view pixel for pixel,
 // and the float64 reference to within a count.
 TEST(AdaptiveQuality, WindowCulledInteractivePairsEqualTheFinalPairs) {
-    ServerProcess server({"--volume", SMALL_PHANTOM, "--backend", "cpu", "--idle-final-ms", "300",
-                          "--interactive-scale", "1", "--interactive-window-cull"});
+    ServerProcess server(
+        cpuServer({"--idle-final-ms", "300", "--interactive-scale", "1", "--interactive-window-cull"}));
     ASSERT_GT(server.port(), 0);
-    auto client = TestClient::connect(server.port());
+    auto client = openRawWithDefault(server.port(), "interactive_window_cull", true);
     ASSERT_TRUE(client);
-    auto hello = client->nextJson();
-    ASSERT_TRUE(hello);
-    EXPECT_EQ(hello->at("defaults").at("interactive_window_cull"), true);
-    openRaw(*client);
-    if (::testing::Test::HasFatalFailure()) {
-        return;
-    }
     // The mediastinum window hides the phantom's air and lungs.
     const json patch = {{"image", {{"width", 64}, {"height", 48}}},
                         {"mode", "mip"},
                         {"window", {{"level", 40}, {"width", 400}}},
                         {"slab", {{"center_mm", 3.0}, {"thickness_mm", 20.0}, {"samples_per_slice", 3}}}};
     client->sendJson({{"type", "view"}, {"seq", 1}, {"view", patch}});
-    std::optional<DecodedPair> interactive, final;
-    pairsOfSeq(*client, 1, interactive, final);
-    if (::testing::Test::HasFatalFailure()) {
-        return;
-    }
-    ASSERT_TRUE(interactive) << "no interactive pair for seq 1";
-    ASSERT_TRUE(final) << "no final pair for seq 1";
-    EXPECT_EQ(interactive->header.width, 64u) << "a culled pair is full size at scale 1";
-    EXPECT_EQ(interactive->images.left.pixels, final->images.left.pixels);
-    EXPECT_EQ(interactive->images.right.pixels, final->images.right.pixels);
+    const ViewPairs pairs = pairsOfSeq(*client, 1);
+    ASSERT_TRUE(pairs.interactive) << "no interactive pair for seq 1";
+    ASSERT_TRUE(pairs.final) << "no final pair for seq 1";
+    EXPECT_EQ(pairs.interactive->header.width, 64u) << "a culled pair is full size at scale 1";
+    EXPECT_EQ(pairs.interactive->images.left.pixels, pairs.final->images.left.pixels);
+    EXPECT_EQ(pairs.interactive->images.right.pixels, pairs.final->images.right.pixels);
     // And the pair is the float64 reference's, to the conformance suite's one count.
-    ExpectedRenders expected;
-    proto::View want = viewFrom(json::object());
-    ASSERT_TRUE(proto::applyViewPatch(want, patch).hasValue());
-    const payload::GreyImage& ref = expected.render(want).left;
-    ASSERT_EQ(interactive->images.left.pixels.size(), ref.pixels.size());
-    std::size_t over = 0;
-    for (std::size_t i = 0; i < ref.pixels.size(); ++i) {
-        over += std::abs(int(interactive->images.left.pixels[i]) - int(ref.pixels[i])) > 1 ? 1 : 0;
-    }
-    EXPECT_LE(static_cast<double>(over), 0.001 * static_cast<double>(ref.pixels.size()))
+    EXPECT_LE(shareOffByMoreThanOne(pairs.interactive->images.left, referenceLeft(patch)), 0.001)
         << "the culled pair against the reference";
-    client->sendJson({{"type", "settings"}, {"interactive_window_cull", false}});
-    const auto reply = settingsReply(*client);
-    ASSERT_TRUE(reply);
-    EXPECT_EQ(reply->at("interactive_window_cull"), false);
-}
-
-// A fixed-setting drag of `views` slab positions (seqs firstSeq ..), 15 ms apart, ending at
-// `lastCentreMm`: the interactive pairs' reported errors (centicounts), and the last view's
-// interactive and final pairs.
-struct FixedDrag {
-    std::vector<int> settings, reportedCentiCounts;  // per interactive pair, as they came
-    std::optional<DecodedPair> lastInteractive, final;
-};
-FixedDrag dragTo(TestClient& client, uint32_t firstSeq, int views, double lastCentreMm) {
-    FixedDrag out;
-    const uint32_t lastSeq = firstSeq + static_cast<uint32_t>(views) - 1;
-    for (int i = 0; i < views; ++i) {
-        const double centre = i == views - 1 ? lastCentreMm : lastCentreMm - views + i;
-        client.sendJson({{"type", "view"},
-                         {"seq", firstSeq + static_cast<uint32_t>(i)},
-                         {"view", {{"slab", {{"center_mm", centre}}}}}});
-        std::this_thread::sleep_for(15ms);
-    }
-    const auto until = std::chrono::steady_clock::now() + 30s;
-    while (!out.final && std::chrono::steady_clock::now() < until) {
-        auto m = client.nextPair(2s);
-        if (!m) {
-            continue;
-        }
-        auto pair = decodePair(*m);
-        if (!pair) {
-            break;
-        }
-        if (pair->header.isFinal()) {
-            if (pair->header.seq == lastSeq) {
-                out.final = std::move(pair);
-            }
-            continue;
-        }
-        out.settings.push_back(pair->header.setting);
-        out.reportedCentiCounts.push_back(pair->header.errorCentiCounts);
-        if (pair->header.seq == lastSeq) {
-            out.lastInteractive = std::move(pair);
-        }
-    }
-    return out;
+    expectKnobEchoed(*client, "interactive_window_cull", false);
 }
 
 // Idle calibration: after the open's final pair the idle worker measures the ladder's most accurate
@@ -545,36 +567,23 @@ FixedDrag dragTo(TestClient& client, uint32_t firstSeq, int views, double lastCe
 // against the final of the same view (the issue's bar; here the drag ends on the view the
 // calibration measured, so they agree closely).
 TEST(AdaptiveQuality, IdleCalibrationMeasuresAKindOfStepNoPairShowed) {
-    ServerProcess server({"--volume", SMALL_PHANTOM, "--backend", "cpu", "--idle-final-ms", "300"});
+    ServerProcess server(cpuServer({"--idle-final-ms", "300"}));
     ASSERT_GT(server.port(), 0);
-    auto client = TestClient::connect(server.port());
+    auto [client, hello] = connectAndGreet(server.port());
     ASSERT_TRUE(client);
-    auto hello = client->nextJson();
-    ASSERT_TRUE(hello);
-    const json ladder = hello->at("quality_ladder");
+    const json ladder = hello.at("quality_ladder");
     ASSERT_GE(ladder.size(), 3u);
     ASSERT_EQ(ladder[1].at("setting"), "s1p1w");
     ASSERT_EQ(ladder[2].at("setting"), "s2r4");
     client->sendJson({{"type", "settings"}, {"encoding", "raw"}, {"interactive_encoding", "raw"}});
     client->sendJson({{"type", "open"}, {"volume", SMALL_PHANTOM_ID}, {"view", WIDE_VIEW}});
     ASSERT_TRUE(waitFinal(*client, 0));
-    const std::string s2r4 =
-        "{setting=\"s2r4\",volume=\"" + std::string(SMALL_PHANTOM_ID) + "\",encoding=\"lossless\"} ";
-    double calibrated = -1;
-    for (int i = 0; i < 100 && calibrated < 0; ++i) {
-        const auto metrics = httpGet(server.port(), "/metrics").body;
-        const auto count = metrics.find("slabcast_quality_setting_error_measurements" + s2r4);
-        if (count != std::string::npos && std::stoi(metrics.substr(count + s2r4.size() + 43)) > 0) {
-            EXPECT_EQ(metrics.find("slabcast_idle_calibrations_total 0"), std::string::npos);
-            const auto at = metrics.find("slabcast_quality_setting_error_counts" + s2r4);
-            ASSERT_NE(at, std::string::npos);
-            calibrated = std::stod(metrics.substr(at + s2r4.size() + 37));
-        } else {
-            std::this_thread::sleep_for(50ms);
-        }
-    }
-    ASSERT_GE(calibrated, 0.0) << "no idle calibration of s2r4 after the open's final";
-    EXPECT_GT(calibrated, 0.0);
+    const auto metrics = awaitMeasured(server.port(), "s2r4");
+    ASSERT_TRUE(metrics) << "no idle calibration of s2r4 after the open's final";
+    EXPECT_GT(seriesValue(*metrics, "slabcast_idle_calibrations_total").value_or(0), 0.0);
+    const auto calibrated = seriesValue(*metrics, stepSeries(ERROR_COUNTS, "s2r4"));
+    ASSERT_TRUE(calibrated);
+    EXPECT_GT(*calibrated, 0.0);
 
     // Fixed s2r4 interactive pairs; a drag that ends on the opened view.
     client->sendJson({{"type", "settings"}, {"interactive_scale", 2}, {"interactive_refine_counts", 4}});
@@ -584,7 +593,7 @@ TEST(AdaptiveQuality, IdleCalibrationMeasuresAKindOfStepNoPairShowed) {
     for (std::size_t i = 0; i < drag.settings.size(); ++i) {
         EXPECT_EQ(drag.settings[i], 2) << "a fixed s2r4 pair is step 2";
         // Every s2r4 pair reports the idle measurement: none was shown before this drag's final.
-        EXPECT_NEAR(drag.reportedCentiCounts[i], std::round(100 * calibrated), 1.0);
+        EXPECT_NEAR(drag.reportedCentiCounts[i], std::round(100 * *calibrated), 1.0);
     }
     ASSERT_TRUE(drag.lastInteractive) << "the last view had no interactive pair";
     const bool mono = (drag.final->header.flags & proto::FRAME_MONO) != 0;
@@ -601,65 +610,41 @@ TEST(AdaptiveQuality, IdleCalibrationMeasuresAKindOfStepNoPairShowed) {
 // measurement of s4r4 on the same volume, and its own final then measures its own (/metrics: one
 // series per encoding).
 TEST(AdaptiveQuality, ARawSessionDoesNotReportWhatAJpegSessionMeasured) {
-    ServerProcess server({"--volume", SMALL_PHANTOM, "--backend", "cpu", "--no-idle-calibration"});
+    ServerProcess server(cpuServer({"--no-idle-calibration"}));
     ASSERT_GT(server.port(), 0);
-    const std::string prefix =
-        "{setting=\"s4r4\",volume=\"" + std::string(SMALL_PHANTOM_ID) + "\",encoding=\"";
-    auto metricOf = [&](const std::string& name, const std::string& encoding) -> std::optional<double> {
-        const std::string key = name + prefix + encoding + "\"} ";
-        const auto body = httpGet(server.port(), "/metrics").body;
-        const auto at = body.find(key);
-        return at == std::string::npos ? std::nullopt
-                                       : std::optional(std::stod(body.substr(at + key.size())));
+    // The s4r4 error measured in `encoding`'s calibration, once its first measurement is in.
+    const auto measuredIn = [&](const std::string& encoding) -> std::optional<double> {
+        const auto metrics = awaitMeasured(server.port(), "s4r4", encoding);
+        return metrics ? seriesValue(*metrics, stepSeries(ERROR_COUNTS, "s4r4", encoding)) : std::nullopt;
     };
     const json fixedS4r4 = {{"type", "settings"},
                             {"encoding", "raw"},
                             {"interactive_scale", 4},
                             {"interactive_refine_counts", 4},
                             {"interactive_window_cull", false}};
-
-    // The s4r4 error measured in `encoding`'s calibration, once its first measurement is in.
-    auto awaitMeasured = [&](const std::string& encoding) -> std::optional<double> {
-        for (int i = 0; i < 100; ++i) {
-            const auto n = metricOf("slabcast_quality_setting_error_measurements", encoding);
-            if (n && *n > 0) {
-                return metricOf("slabcast_quality_setting_error_counts", encoding);
-            }
-            std::this_thread::sleep_for(50ms);
-        }
-        return std::nullopt;
-    };
     // A session with these interactive encoding settings opens the volume and drags to lastCentreMm.
     json ladder;
     auto openAndDrag = [&](const json& encoding, double lastCentreMm) {
-        auto client = TestClient::connect(server.port());
-        EXPECT_TRUE(client);
-        if (!client) {
+        auto greeted = connectAndGreet(server.port());
+        if (!greeted.client) {
             return FixedDrag{};
         }
-        auto hello = client->nextJson();
-        EXPECT_TRUE(hello);
-        if (hello) {
-            ladder = hello->at("quality_ladder");
-        }
+        ladder = greeted.hello.at("quality_ladder");
         json settings = fixedS4r4;
         settings.update(encoding);
-        client->sendJson(settings);
-        client->sendJson({{"type", "open"}, {"volume", SMALL_PHANTOM_ID}, {"view", WIDE_VIEW}});
-        EXPECT_TRUE(waitFinal(*client, 0));
-        return dragTo(*client, 1, 6, lastCentreMm);
+        greeted.client->sendJson(settings);
+        greeted.client->sendJson({{"type", "open"}, {"volume", SMALL_PHANTOM_ID}, {"view", WIDE_VIEW}});
+        EXPECT_TRUE(waitFinal(*greeted.client, 0));
+        return dragTo(*greeted.client, 1, 6, lastCentreMm);
     };
 
     // A JPEG (quality 50) session measures s4r4 with its drag's final.
     const FixedDrag jpegDrag = openAndDrag({{"interactive_encoding", "jpeg"}, {"jpeg_quality", 50}}, 1.5);
     ASSERT_TRUE(jpegDrag.final && jpegDrag.lastInteractive) << "the JPEG drag's last view had no pairs";
-    int s4r4 = -1;
-    for (std::size_t i = 0; i < ladder.size(); ++i) {
-        s4r4 = ladder[i].at("setting") == "s4r4" ? static_cast<int>(i) : s4r4;
-    }
+    const int s4r4 = stepNamed(ladder, "s4r4");
     ASSERT_GE(s4r4, 0);
     const double ladderError = ladder[static_cast<std::size_t>(s4r4)].at("mean_error_counts").get<double>();
-    const std::optional<double> jpegMeasured = awaitMeasured("jpeg50");
+    const std::optional<double> jpegMeasured = measuredIn("jpeg50");
     ASSERT_TRUE(jpegMeasured) << "the JPEG drag's final measured no s4r4";
     ASSERT_GT(*jpegMeasured, 2 * ladderError + 0.2) << "JPEG at quality 50 loses more than s4r4 does";
 
@@ -673,7 +658,7 @@ TEST(AdaptiveQuality, ARawSessionDoesNotReportWhatAJpegSessionMeasured) {
             << *jpegMeasured;
     }
     // Its final measured its own s4r4, which the JPEG series does not take.
-    const std::optional<double> rawMeasured = awaitMeasured("lossless");
+    const std::optional<double> rawMeasured = measuredIn("lossless");
     ASSERT_TRUE(rawMeasured) << "the raw drag's final measured no s4r4";
     const bool mono = (rawDrag.final->header.flags & proto::FRAME_MONO) != 0;
     const auto independent =
@@ -681,14 +666,20 @@ TEST(AdaptiveQuality, ARawSessionDoesNotReportWhatAJpegSessionMeasured) {
     ASSERT_TRUE(independent);
     EXPECT_NEAR(*rawMeasured, independent->meanAbsCounts, 1e-3 + 1e-3 * independent->meanAbsCounts);
     EXPECT_LT(*rawMeasured, *jpegMeasured);
-    EXPECT_EQ(metricOf("slabcast_quality_setting_error_counts", "jpeg50"), jpegMeasured);
+    EXPECT_EQ(seriesValue(metricSeries(server.port()), stepSeries(ERROR_COUNTS, "s4r4", "jpeg50")),
+              jpegMeasured);
 }
 
-}  // namespace
-}  // namespace slabcast::testing
-
-namespace slabcast::testing {
-namespace {
+// Each step of hello's ladder has its ladder-error series in /metrics.
+void expectLadderInMetrics(int port, const json& ladder) {
+    const auto metrics = metricSeries(port);
+    for (const auto& step : ladder) {
+        const std::string setting = step.at("setting");
+        EXPECT_EQ(metrics.count("slabcast_quality_setting_ladder_error_counts{setting=\"" + setting + "\"}"),
+                  1u)
+            << setting;
+    }
+}
 
 // hello's ladder is the serving backend's: gl (llvmpipe here) renders the cpu backend's refined,
 // slice-knot and window-culled settings accurately, at the accurate cost, so its ladder has none;
@@ -697,25 +688,16 @@ TEST(AdaptiveQuality, TheLadderIsTheServingBackends) {
     for (const std::string backend : {"gl", "auto"}) {
         ServerProcess server({"--volume", SMALL_PHANTOM, "--backend", backend, "--no-idle-calibration"});
         ASSERT_GT(server.port(), 0) << backend;
-        auto client = TestClient::connect(server.port());
+        auto [client, hello] = connectAndGreet(server.port());
         ASSERT_TRUE(client);
-        auto hello = client->nextJson();
-        ASSERT_TRUE(hello);
-        const std::string serving = hello->at("backend").get<std::string>();
+        const std::string serving = hello.at("backend").get<std::string>();
         const std::string chosen = serving.rfind("cpu", 0) == 0 ? "cpu" : "gl";
         if (backend == "gl") {
             EXPECT_EQ(chosen, "gl") << serving;
         }
-        EXPECT_EQ(hello->at("quality_ladder"), session::QualityLadder::builtIn(chosen).toJson())
+        EXPECT_EQ(hello.at("quality_ladder"), session::QualityLadder::builtIn(chosen).toJson())
             << backend << " chose " << serving;
-        // The metrics name the same steps.
-        const auto metrics = httpGet(server.port(), "/metrics").body;
-        for (const auto& step : hello->at("quality_ladder")) {
-            EXPECT_NE(metrics.find("slabcast_quality_setting_ladder_error_counts{setting=\"" +
-                                   step.at("setting").get<std::string>() + "\"}"),
-                      std::string::npos)
-                << step.at("setting");
-        }
+        expectLadderInMetrics(server.port(), hello.at("quality_ladder"));
     }
 }
 
@@ -742,72 +724,50 @@ TEST(AdaptiveQuality, ALadderFileGivesTheServingBackendItsOwnRows) {
         ServerProcess server({"--volume", SMALL_PHANTOM, "--backend", backend, "--no-idle-calibration",
                               "--quality-ladder", file.string()});
         ASSERT_GT(server.port(), 0) << backend;
-        auto client = TestClient::connect(server.port());
+        auto [client, hello] = connectAndGreet(server.port());
         ASSERT_TRUE(client);
-        auto hello = client->nextJson();
-        ASSERT_TRUE(hello);
-        const bool cpu = hello->at("backend").get<std::string>().rfind("cpu", 0) == 0;
-        const json& ladder = hello->at("quality_ladder");
+        const bool cpu = hello.at("backend").get<std::string>().rfind("cpu", 0) == 0;
+        const json& ladder = hello.at("quality_ladder");
         ASSERT_EQ(ladder.size(), 2u) << ladder.dump();
         EXPECT_EQ(ladder[1].at("setting"), cpu ? "s1p3" : "s2p3") << backend << ": " << ladder.dump();
     }
     std::filesystem::remove(file);
 }
 
-}  // namespace
-}  // namespace slabcast::testing
-
-namespace slabcast::testing {
-namespace {
-
 // Window drags re-window cached projections, which say nothing about a cast's cost, so a session
 // whose every render was one measured nothing and kept its first, cheapest step for the whole drag
 // (verify-drag.sh's second drag on CT5N: 483 pairs at s4p4). A session now starts from the accurate
 // cost its volume's other sessions measured, and from its own final pairs.
 TEST(AdaptiveQuality, ASessionThatOnlyReWindowsStartsFromWhatOthersMeasured) {
-    ServerProcess server(
-        {"--volume", SMALL_PHANTOM, "--backend", "cpu", "--idle-final-ms", "400", "--no-idle-calibration"});
+    ServerProcess server(cpuServer({"--idle-final-ms", "400", "--no-idle-calibration"}));
     ASSERT_GT(server.port(), 0);
+    // Twelve window levels (seqs firstSeq + 1 ..): the interactive pairs by step.
     auto windowDrag = [&](TestClient& client, uint32_t firstSeq) {
-        std::map<int, int> bySetting;
+        std::vector<json> views;
         for (int i = 1; i <= 12; ++i) {
-            client.sendJson({{"type", "view"},
-                             {"seq", firstSeq + i},
-                             {"view", {{"window", {{"level", -600 + 10 * i}, {"width", 1500}}}}}});
-            std::this_thread::sleep_for(15ms);
+            views.push_back({{"window", {{"level", -600 + 10 * i}, {"width", 1500}}}});
         }
-        for (int i = 0; i < 40; ++i) {
-            auto m = client.nextPair(3s);
-            if (!m) {
-                break;
+        std::map<int, int> bySetting;
+        dragThrough(client, firstSeq + 1, views, [&](DecodedPair& pair) {
+            if (!pair.header.isFinal()) {
+                bySetting[pair.header.setting]++;
             }
-            auto pair = decodePair(*m);
-            EXPECT_TRUE(pair);
-            if (!pair) {
-                break;
-            }
-            if (pair->header.isFinal()) {
-                if (pair->header.seq == firstSeq + 12) {
-                    break;
-                }
-                continue;
-            }
-            bySetting[pair->header.setting]++;
-        }
+        });
         return bySetting;
     };
     auto session = [&] {
-        auto client = TestClient::connect(server.port());
-        EXPECT_TRUE(client);
-        EXPECT_TRUE(client->nextJson());  // hello
-        client->sendJson({{"type", "settings"},
-                          {"encoding", "raw"},
-                          {"interactive_encoding", "raw"},
-                          {"interactive_target_ms", 33}});
-        EXPECT_TRUE(client->nextJson());
-        client->sendJson({{"type", "open"}, {"volume", SMALL_PHANTOM_ID}, {"view", WIDE_VIEW}});
-        EXPECT_TRUE(waitFinal(*client, 0));
-        return client;
+        auto greeted = connectAndGreet(server.port());
+        if (!greeted.client) {
+            return std::move(greeted.client);
+        }
+        greeted.client->sendJson({{"type", "settings"},
+                                  {"encoding", "raw"},
+                                  {"interactive_encoding", "raw"},
+                                  {"interactive_target_ms", 33}});
+        EXPECT_TRUE(greeted.client->nextJson());
+        greeted.client->sendJson({{"type", "open"}, {"volume", SMALL_PHANTOM_ID}, {"view", WIDE_VIEW}});
+        EXPECT_TRUE(waitFinal(*greeted.client, 0));
+        return std::move(greeted.client);
     };
     // The first session's open renders its final pair: the accurate cast's cost is known.
     auto first = session();

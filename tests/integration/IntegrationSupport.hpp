@@ -1,12 +1,16 @@
 #pragma once
 // Shared helpers of the integration tests: opening a session, decoding pairs, the expected images.
 
+#include <chrono>
+#include <functional>
+#include <map>
 #include <optional>
 #include <string>
 
 #include <gtest/gtest.h>
 #include <nlohmann/json.hpp>
 
+#include "MetricsScrape.hpp"
 #include "TestClient.hpp"
 #include "render/ReferenceRenderer.hpp"
 #include "slabcast/connection/PairDecoder.hpp"
@@ -57,6 +61,45 @@ inline std::optional<DecodedPair> waitFinal(TestClient& client, uint32_t seq, in
         }
     }
     return std::nullopt;
+}
+
+// Reads pairs, handing each to `read`, until `read` says that one ended the wait (true); false, with
+// the failure recorded, when no pair came within the timeout or one did not decode.
+inline bool readPairs(TestClient& client, const std::function<bool(DecodedPair&)>& read,
+                      std::chrono::milliseconds timeout = std::chrono::seconds(30)) {
+    const auto deadline = std::chrono::steady_clock::now() + timeout;
+    while (std::chrono::steady_clock::now() < deadline) {
+        auto m = client.nextPair(std::chrono::duration_cast<std::chrono::milliseconds>(
+            deadline - std::chrono::steady_clock::now()));
+        if (!m) {
+            break;
+        }
+        auto pair = decodePair(*m);
+        if (!pair) {
+            return false;
+        }
+        if (read(*pair)) {
+            return true;
+        }
+    }
+    ADD_FAILURE() << "no pair ended the wait within " << timeout.count() << " ms";
+    return false;
+}
+
+// The server's /metrics by series, `name{labels}` as the server writes them (slabcast-load's reading,
+// load::parsePrometheusSeries, over connection::fetchHttp); empty, with the failure recorded, when
+// the GET fails.
+inline std::map<std::string, double> metricSeries(int port) {
+    auto text = load::fetchMetricsText("127.0.0.1", port);
+    EXPECT_TRUE(text.hasValue()) << (text ? "" : text.error().message);
+    return text ? load::parsePrometheusSeries(*text) : std::map<std::string, double>{};
+}
+
+// A series' value in metricSeries' map; empty when it has none.
+inline std::optional<double> seriesValue(const std::map<std::string, double>& series,
+                                         const std::string& key) {
+    const auto at = series.find(key);
+    return at == series.end() ? std::nullopt : std::optional(at->second);
 }
 
 // The id hello lists for the volume of this display name (a file's or folder's id is opaque:
