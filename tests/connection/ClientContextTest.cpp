@@ -9,35 +9,13 @@
 
 #include <gtest/gtest.h>
 
-#include "slabcast/connection/ClientContext.hpp"
-#include "slabcast/connection/ClientTimer.hpp"
+#include "ConnectionTestSupport.hpp"
 #include "slabcast/connection/ServiceThread.hpp"
 
 namespace slabcast::connection {
 namespace {
 
 using namespace std::chrono_literals;
-
-std::unique_ptr<ClientContext> makeContext() {
-    ClientContext::logErrorsOnly();
-    auto context = ClientContext::create({});
-    EXPECT_TRUE(context.hasValue()) << (context ? "" : context.error().message);
-    return context ? std::move(context.value()) : nullptr;
-}
-
-// Services the context on this thread until `done` or the timeout (a timer bounds every wait).
-bool serviceUntil(ClientContext& context, const std::function<bool()>& done,
-                  std::chrono::milliseconds timeout) {
-    bool late = false;
-    ClientTimer deadline(context);
-    deadline.start(timeout, [&] { late = true; });
-    while (!done() && !late) {
-        if (context.service() < 0) {
-            break;
-        }
-    }
-    return done();
-}
 
 TEST(ClientContextTest, PostedWorkRunsOnTheServiceThreadInOrder) {
     auto context = makeContext();

@@ -16,14 +16,21 @@ using namespace std::chrono_literals;
 
 const std::vector<std::string> BASE_ARGS = {"--volume", "phantom:64x64x16", "--backend", "reference"};
 
+// GET path from 127.0.0.1:port, with this Origin (none when empty) and timeout.
+proto::Result<HttpResponse> get(int port, const std::string& path = "/", const std::string& origin = {},
+                                std::chrono::milliseconds timeout = 5s) {
+    HttpRequest request;
+    request.port = port;
+    request.path = path;
+    request.origin = origin;
+    request.timeout = timeout;
+    return fetchHttp(request);
+}
+
 TEST(HttpFetchTest, MetricsAnswerWithTheirText) {
     ServerProcess server(BASE_ARGS);
     ASSERT_GT(server.port(), 0);
-    HttpRequest request;
-    request.port = server.port();
-    request.path = "/metrics";
-    request.origin = "127.0.0.1";
-    auto response = fetchHttp(request);
+    auto response = get(server.port(), "/metrics", "127.0.0.1");
     ASSERT_TRUE(response.hasValue()) << response.error().message;
     EXPECT_EQ(response->status, 200);
     EXPECT_NE(response->body.find("slabcast_"), std::string::npos) << response->body;
@@ -32,10 +39,7 @@ TEST(HttpFetchTest, MetricsAnswerWithTheirText) {
 TEST(HttpFetchTest, AnUnknownPathIsAnAnswerWithItsStatus) {
     ServerProcess server(BASE_ARGS);
     ASSERT_GT(server.port(), 0);
-    HttpRequest request;
-    request.port = server.port();
-    request.path = "/no-such-page";
-    auto response = fetchHttp(request);
+    auto response = get(server.port(), "/no-such-page");
     ASSERT_TRUE(response.hasValue()) << response.error().message;
     EXPECT_EQ(response->status, 404);
 }
@@ -43,9 +47,7 @@ TEST(HttpFetchTest, AnUnknownPathIsAnAnswerWithItsStatus) {
 TEST(HttpFetchTest, NoServerIsAnError) {
     LoopbackPort refusing(false);
     ASSERT_GT(refusing.port(), 0);
-    HttpRequest request;
-    request.port = refusing.port();
-    auto response = fetchHttp(request);
+    auto response = get(refusing.port());
     ASSERT_FALSE(response.hasValue());
     EXPECT_EQ(response.error().code, proto::ErrorCode::IoError);
     EXPECT_FALSE(response.error().message.empty());
@@ -54,10 +56,7 @@ TEST(HttpFetchTest, NoServerIsAnError) {
 TEST(HttpFetchTest, ASilentServerIsAnErrorAtTheTimeout) {
     LoopbackPort silent(true);
     ASSERT_GT(silent.port(), 0);
-    HttpRequest request;
-    request.port = silent.port();
-    request.timeout = 300ms;
-    auto response = fetchHttp(request);
+    auto response = get(silent.port(), "/", {}, 300ms);
     ASSERT_FALSE(response.hasValue());
     EXPECT_NE(response.error().message.find("no answer in"), std::string::npos) << response.error().message;
 }

@@ -9,18 +9,23 @@ namespace slabcast::connection {
 namespace {
 
 TEST(ServerAddressTest, UrlsGiveHostPortTlsAndPath) {
-    auto a = parseServerAddress("ws://127.0.0.1:8770");
-    ASSERT_TRUE(a.hasValue());
-    EXPECT_EQ(a->host, "127.0.0.1");
-    EXPECT_EQ(a->port, 8770);
-    EXPECT_FALSE(a->tls);
-    EXPECT_EQ(a->path, "/stream");
-    auto b = parseServerAddress("wss://[::1]/elsewhere?x=1");
-    ASSERT_TRUE(b.hasValue());
-    EXPECT_EQ(b->host, "::1");
-    EXPECT_EQ(b->port, 443);
-    EXPECT_TRUE(b->tls);
-    EXPECT_EQ(b->path, "/elsewhere?x=1");
+    struct Case {
+        const char* url;
+        const char* host;
+        int port;
+        bool tls;
+        const char* path;
+    };
+    for (const Case& c : {Case{"ws://127.0.0.1:8770", "127.0.0.1", 8770, false, "/stream"},
+                          Case{"wss://[::1]/elsewhere?x=1", "::1", 443, true, "/elsewhere?x=1"}}) {
+        SCOPED_TRACE(c.url);
+        auto address = parseServerAddress(c.url);
+        ASSERT_TRUE(address.hasValue());
+        EXPECT_EQ(address->host, c.host);
+        EXPECT_EQ(address->port, c.port);
+        EXPECT_EQ(address->tls, c.tls);
+        EXPECT_EQ(address->path, c.path);
+    }
 }
 
 TEST(ServerAddressTest, BadUrlsNameWhatIsWrong) {

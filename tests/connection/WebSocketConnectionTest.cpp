@@ -28,11 +28,30 @@ std::vector<std::string> withArgs(std::vector<std::string> extra) {
     return a;
 }
 
-WebSocketConnection::Options optionsFor(int port) {
-    WebSocketConnection::Options o;
-    o.port = port;
-    return o;
-}
+// A context of its own and one connection in it to 127.0.0.1:port, with the options `adjust` sets,
+// opened; `r` records what its handler is told. The test's thread services the context (until()).
+class OneConnection {
+  public:
+    explicit OneConnection(int port, const std::function<void(WebSocketConnection::Options&)>& adjust = {})
+        : context(makeContext()) {
+        if (!context) {
+            return;
+        }
+        WebSocketConnection::Options o;
+        o.port = port;
+        if (adjust) {
+            adjust(o);
+        }
+        c = std::make_unique<WebSocketConnection>(*context, o, r.handler());
+        c->open();
+    }
+    bool made() const { return c != nullptr; }
+    bool until(const std::function<bool()>& done) { return serviceUntil(*context, done); }
+
+    Recorder r;  // before the connection, whose handler points into it
+    std::unique_ptr<ClientContext> context;
+    std::unique_ptr<WebSocketConnection> c;
+};
 
 std::string openMessage(int width, int height) {
     return json{{"type", "open"},
@@ -44,20 +63,16 @@ std::string openMessage(int width, int height) {
 TEST(WebSocketConnectionTest, TheTokenTravelsAsASubprotocolAndPairsDecode) {
     ServerProcess server(withArgs({"--token", "s3cret"}));
     ASSERT_GT(server.port(), 0);
-    auto context = makeContext();
-    ASSERT_TRUE(context);
-    Recorder r;
-    auto o = optionsFor(server.port());
-    o.subprotocols = subprotocolsWithToken("s3cret");
-    WebSocketConnection c(*context, o, r.handler());
-    c.open();
-    ASSERT_TRUE(serviceUntil(*context, [&] { return !r.texts.empty() || !r.losses.empty(); }));
+    OneConnection one(server.port(), [](auto& o) { o.subprotocols = subprotocolsWithToken("s3cret"); });
+    ASSERT_TRUE(one.made());
+    auto& r = one.r;
+    ASSERT_TRUE(one.until([&] { return !r.texts.empty() || !r.losses.empty(); }));
     ASSERT_EQ(r.opened, 1);
-    ASSERT_TRUE(c.isOpen());
+    ASSERT_TRUE(one.c->isOpen());
     EXPECT_EQ(json::parse(r.texts.front()).at("type"), "hello");
-    c.sendText(json{{"type", "settings"}, {"encoding", "png"}, {"interactive", false}}.dump());
-    c.sendText(openMessage(48, 40));
-    ASSERT_TRUE(serviceUntil(*context, [&] { return !r.messages.empty() || !r.losses.empty(); }));
+    one.c->sendText(json{{"type", "settings"}, {"encoding", "png"}, {"interactive", false}}.dump());
+    one.c->sendText(openMessage(48, 40));
+    ASSERT_TRUE(one.until([&] { return !r.messages.empty() || !r.losses.empty(); }));
     ASSERT_FALSE(r.messages.empty());
     auto pair = decodePair(r.messages.front());
     ASSERT_TRUE(pair.hasValue()) << pair.error().message;
@@ -71,32 +86,24 @@ TEST(WebSocketConnectionTest, TheTokenTravelsAsASubprotocolAndPairsDecode) {
 TEST(WebSocketConnectionTest, AWrongTokenIsAFailureThatIsNotRetriedWithoutAttempts) {
     ServerProcess server(withArgs({"--token", "s3cret"}));
     ASSERT_GT(server.port(), 0);
-    auto context = makeContext();
-    ASSERT_TRUE(context);
-    Recorder r;
-    auto o = optionsFor(server.port());
-    o.subprotocols = subprotocolsWithToken("guess");
-    WebSocketConnection c(*context, o, r.handler());
-    c.open();
-    ASSERT_TRUE(serviceUntil(*context, [&] { return !r.losses.empty(); }));
+    OneConnection one(server.port(), [](auto& o) { o.subprotocols = subprotocolsWithToken("guess"); });
+    ASSERT_TRUE(one.made());
+    const auto& r = one.r;
+    ASSERT_TRUE(one.until([&] { return !r.losses.empty(); }));
     EXPECT_EQ(r.opened, 0);
     EXPECT_TRUE(r.losses.front().failedToConnect);
     EXPECT_FALSE(r.losses.front().why.empty());
     EXPECT_FALSE(r.losses.front().retrying);
-    EXPECT_FALSE(c.isOpen());
+    EXPECT_FALSE(one.c->isOpen());
 }
 
 TEST(WebSocketConnectionTest, ARefusedHandshakeCarriesItsHttpStatus) {
     ServerProcess server(BASE_ARGS);
     ASSERT_GT(server.port(), 0);
-    auto context = makeContext();
-    ASSERT_TRUE(context);
-    Recorder r;
-    auto o = optionsFor(server.port());
-    o.path = pathWithVolume("/stream", "no-such-volume");
-    WebSocketConnection c(*context, o, r.handler());
-    c.open();
-    ASSERT_TRUE(serviceUntil(*context, [&] { return !r.losses.empty(); }));
+    OneConnection one(server.port(), [](auto& o) { o.path = pathWithVolume("/stream", "no-such-volume"); });
+    ASSERT_TRUE(one.made());
+    const auto& r = one.r;
+    ASSERT_TRUE(one.until([&] { return !r.losses.empty(); }));
     EXPECT_TRUE(r.losses.front().failedToConnect);
     EXPECT_EQ(r.losses.front().httpStatus, 404u) << r.losses.front().why;
 }
@@ -108,7 +115,8 @@ TEST(WebSocketConnectionTest, TheOriginIsSent) {
     ASSERT_TRUE(context);
     Recorder good;
     Recorder evil;
-    auto o = optionsFor(server.port());
+    WebSocketConnection::Options o;
+    o.port = server.port();
     o.origin = "viewer.example";  // lws's client writes Origin: http://<this>
     WebSocketConnection a(*context, o, good.handler());
     o.origin = "evil.example";
@@ -124,18 +132,16 @@ TEST(WebSocketConnectionTest, TheOriginIsSent) {
 TEST(WebSocketConnectionTest, AMessageOverTheLimitClosesTheConnection) {
     ServerProcess server(BASE_ARGS);
     ASSERT_GT(server.port(), 0);
-    auto context = makeContext();
-    ASSERT_TRUE(context);
-    Recorder r;
-    auto o = optionsFor(server.port());
-    o.maxMessageBytes = 64 * 1024;  // hello fits; a raw pair of two 256 x 256 eyes does not
-    WebSocketConnection c(*context, o, r.handler());
-    c.open();
-    ASSERT_TRUE(serviceUntil(*context, [&] { return !r.texts.empty() || !r.losses.empty(); }));
+    OneConnection one(server.port(), [](auto& o) {
+        o.maxMessageBytes = 64 * 1024;  // hello fits; a raw pair of two 256 x 256 eyes does not
+    });
+    ASSERT_TRUE(one.made());
+    const auto& r = one.r;
+    ASSERT_TRUE(one.until([&] { return !r.texts.empty() || !r.losses.empty(); }));
     ASSERT_EQ(r.opened, 1);
-    c.sendText(json{{"type", "settings"}, {"encoding", "raw"}, {"interactive", false}}.dump());
-    c.sendText(openMessage(256, 256));
-    ASSERT_TRUE(serviceUntil(*context, [&] { return !r.losses.empty(); }));
+    one.c->sendText(json{{"type", "settings"}, {"encoding", "raw"}, {"interactive", false}}.dump());
+    one.c->sendText(openMessage(256, 256));
+    ASSERT_TRUE(one.until([&] { return !r.losses.empty(); }));
     EXPECT_TRUE(r.messages.empty());
     EXPECT_FALSE(r.losses.front().failedToConnect);
     EXPECT_TRUE(r.losses.front().tornMessage);
@@ -144,16 +150,12 @@ TEST(WebSocketConnectionTest, AMessageOverTheLimitClosesTheConnection) {
 TEST(WebSocketConnectionTest, CloseIsFinalAndSaysSo) {
     ServerProcess server(BASE_ARGS);
     ASSERT_GT(server.port(), 0);
-    auto context = makeContext();
-    ASSERT_TRUE(context);
-    Recorder r;
-    auto o = optionsFor(server.port());
-    o.reconnect.attempts = -1;
-    WebSocketConnection c(*context, o, r.handler());
-    c.open();
-    ASSERT_TRUE(serviceUntil(*context, [&] { return r.opened == 1; }));
-    c.close();
-    ASSERT_TRUE(serviceUntil(*context, [&] { return !r.losses.empty(); }));
+    OneConnection one(server.port(), [](auto& o) { o.reconnect.attempts = -1; });
+    ASSERT_TRUE(one.made());
+    const auto& r = one.r;
+    ASSERT_TRUE(one.until([&] { return r.opened == 1; }));
+    one.c->close();
+    ASSERT_TRUE(one.until([&] { return !r.losses.empty(); }));
     EXPECT_TRUE(r.losses.front().closedByUs);
     EXPECT_FALSE(r.losses.front().retrying);
     EXPECT_EQ(r.opened, 1);
@@ -162,14 +164,10 @@ TEST(WebSocketConnectionTest, CloseIsFinalAndSaysSo) {
 TEST(WebSocketConnectionTest, AttemptsAreCountedPerLossWithTheBackoffDoubling) {
     LoopbackPort refusing(false);
     ASSERT_GT(refusing.port(), 0);
-    auto context = makeContext();
-    ASSERT_TRUE(context);
-    Recorder r;
-    auto o = optionsFor(refusing.port());
-    o.reconnect.attempts = 2;
-    WebSocketConnection c(*context, o, r.handler());
-    c.open();
-    ASSERT_TRUE(serviceUntil(*context, [&] { return !r.losses.empty() && !r.losses.back().retrying; }));
+    OneConnection one(refusing.port(), [](auto& o) { o.reconnect.attempts = 2; });
+    ASSERT_TRUE(one.made());
+    const auto& r = one.r;
+    ASSERT_TRUE(one.until([&] { return !r.losses.empty() && !r.losses.back().retrying; }));
     ASSERT_EQ(r.losses.size(), 3u);
     for (const auto& loss : r.losses) {
         EXPECT_TRUE(loss.failedToConnect);
@@ -184,18 +182,14 @@ TEST(WebSocketConnectionTest, ItReconnectsUntilTheServerIsBackAndStartsTheBackof
     auto first = std::make_unique<ServerProcess>(BASE_ARGS);
     const int port = first->port();
     ASSERT_GT(port, 0);
-    auto context = makeContext();
-    ASSERT_TRUE(context);
-    Recorder r;
-    auto o = optionsFor(port);
-    o.reconnect.attempts = -1;
-    WebSocketConnection c(*context, o, r.handler());
-    c.open();
-    ASSERT_TRUE(serviceUntil(*context, [&] { return !r.texts.empty(); }));
+    OneConnection one(port, [](auto& o) { o.reconnect.attempts = -1; });
+    ASSERT_TRUE(one.made());
+    const auto& r = one.r;
+    ASSERT_TRUE(one.until([&] { return !r.texts.empty(); }));
     first->stop();
     first.reset();
     // The close, then at least one failed attempt while nothing listens: the wait doubles.
-    ASSERT_TRUE(serviceUntil(*context, [&] { return r.losses.size() >= 2; }));
+    ASSERT_TRUE(one.until([&] { return r.losses.size() >= 2; }));
     EXPECT_FALSE(r.losses[0].failedToConnect);
     EXPECT_TRUE(r.losses[0].retrying);
     EXPECT_EQ(r.losses[0].retryIn, proto::ReconnectBackoff::FIRST);
@@ -206,9 +200,9 @@ TEST(WebSocketConnectionTest, ItReconnectsUntilTheServerIsBackAndStartsTheBackof
     again.port = port;
     ServerProcess second(BASE_ARGS, again);
     ASSERT_EQ(second.port(), port);
-    ASSERT_TRUE(serviceUntil(*context, [&] { return r.opened == 2 && r.texts.size() == 2; }));
+    ASSERT_TRUE(one.until([&] { return r.opened == 2 && r.texts.size() == 2; }));
     EXPECT_EQ(json::parse(r.texts.back()).at("type"), "hello");
-    EXPECT_EQ(c.currentBackoff(), proto::ReconnectBackoff::FIRST);
+    EXPECT_EQ(one.c->currentBackoff(), proto::ReconnectBackoff::FIRST);
     for (const auto& loss : r.losses) {
         EXPECT_TRUE(loss.retrying);
     }
