@@ -3,7 +3,6 @@
 // logrotate's copytruncate truncates it between two lines.
 
 #include <gtest/gtest.h>
-#include <unistd.h>
 
 #include <filesystem>
 #include <fstream>
@@ -14,6 +13,7 @@
 
 #include <nlohmann/json.hpp>
 
+#include "ScratchDir.hpp"
 #include "access/AuditLog.hpp"
 
 namespace slabcast::access {
@@ -41,13 +41,7 @@ std::string readAll(const fs::path& path) {
 
 class AuditLogTest : public ::testing::Test {
   protected:
-    void SetUp() override {
-        mDir = fs::temp_directory_path() / ("slabcast-audit-" + std::to_string(::getpid()));
-        fs::remove_all(mDir);
-        fs::create_directories(mDir);
-        mPath = mDir / "audit.log";
-    }
-    void TearDown() override { fs::remove_all(mDir); }
+    void SetUp() override { mPath = mDir / "audit.log"; }
 
     std::unique_ptr<AuditLog> openLog() {
         auto log = AuditLog::open(mPath.string());
@@ -70,7 +64,8 @@ class AuditLogTest : public ::testing::Test {
         EXPECT_EQ(*seqs.rbegin(), count);
     }
 
-    fs::path mDir;
+    slabcast::testing::ScratchDir mScratch{"audit"};
+    const fs::path mDir = mScratch.path();
     fs::path mPath;
 };
 

@@ -7,8 +7,8 @@
 #include <iterator>
 
 #include <gtest/gtest.h>
-#include <unistd.h>
 
+#include "ScratchDir.hpp"
 #include "slabcast/payload/ImageDecoder.hpp"
 #include "slabcast/payload/ImageFileWriter.hpp"
 
@@ -19,13 +19,6 @@ namespace fs = std::filesystem;
 
 class ImageFileWriter : public ::testing::Test {
   protected:
-    void SetUp() override {
-        mDir = fs::temp_directory_path() / ("slabcast-writer-" + std::to_string(::getpid()));
-        fs::remove_all(mDir);
-        fs::create_directories(mDir);
-    }
-    void TearDown() override { fs::remove_all(mDir); }
-
     std::vector<std::string> filesInDir() const {
         std::vector<std::string> names;
         for (const auto& entry : fs::directory_iterator(mDir)) {
@@ -40,7 +33,8 @@ class ImageFileWriter : public ::testing::Test {
         return {std::istreambuf_iterator<char>(in), std::istreambuf_iterator<char>()};
     }
 
-    fs::path mDir;
+    slabcast::testing::ScratchDir mScratch{"writer"};
+    const fs::path mDir = mScratch.path();
 };
 
 GreyImage ramp(int width, int height, int bits) {

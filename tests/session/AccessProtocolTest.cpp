@@ -5,7 +5,6 @@
 // tokens.
 
 #include <gtest/gtest.h>
-#include <unistd.h>
 
 #include <filesystem>
 #include <fstream>
@@ -15,6 +14,7 @@
 
 #include <nlohmann/json.hpp>
 
+#include "ScratchDir.hpp"
 #include "access/AuditLog.hpp"
 #include "access/TokenTable.hpp"
 #include "net/SessionProtocol.hpp"
@@ -34,9 +34,6 @@ constexpr const char* BOB_TOKEN = "bob-Secret-42";
 class AccessProtocolTest : public ::testing::Test {
   protected:
     void SetUp() override {
-        mDir = fs::temp_directory_path() / ("slabcast-access-" + std::to_string(::getpid()));
-        fs::remove_all(mDir);
-        fs::create_directories(mDir);
         mTokenFile = mDir / "tokens";
         writeTokens(std::string("alice:") + ALICE_TOKEN + "\nbob:" + BOB_TOKEN + "\n");
         // A listed volume whose source is a path: ids, never the path, go in audit lines.
@@ -55,7 +52,6 @@ class AccessProtocolTest : public ::testing::Test {
                                                        [] { return json::array(); }});
         mProtocol->setAuditLog(mAudit.get());
     }
-    void TearDown() override { fs::remove_all(mDir); }
 
     void writeTokens(const std::string& text) {
         std::ofstream(mTokenFile) << text;
@@ -94,7 +90,8 @@ class AccessProtocolTest : public ::testing::Test {
     }
     std::string listedId() const { return mCatalog.entries().at(1).id; }
 
-    fs::path mDir;
+    slabcast::testing::ScratchDir mScratch{"access"};
+    const fs::path mDir = mScratch.path();
     fs::path mTokenFile;
     ServerConfig mConfig;
     session::Catalog mCatalog;

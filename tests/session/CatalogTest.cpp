@@ -3,13 +3,13 @@
 // gives entries ids and display names of its own, and a malformed one is an error.
 
 #include <gtest/gtest.h>
-#include <unistd.h>
 
 #include <filesystem>
 #include <fstream>
 #include <string>
 #include <vector>
 
+#include "ScratchDir.hpp"
 #include "session/Catalog.hpp"
 
 namespace slabcast::session {
@@ -20,14 +20,11 @@ namespace fs = std::filesystem;
 class CatalogTest : public ::testing::Test {
   protected:
     void SetUp() override {
-        mDir = fs::temp_directory_path() / ("slabcast-catalog-" + std::to_string(::getpid()));
-        fs::remove_all(mDir);
         for (const char* mount : {"a", "b"}) {
             fs::create_directories(mDir / mount / "SMITH_JOHN_19700101");
             std::ofstream(mDir / mount / "DOE_JANE.nii.gz") << "not read by listing";
         }
     }
-    void TearDown() override { fs::remove_all(mDir); }
 
     Catalog list(const std::string& dir, std::vector<std::string>* warnings = nullptr) const {
         auto c = Catalog::list({}, (mDir / dir).string(), [&](const std::string& w) {
@@ -39,7 +36,8 @@ class CatalogTest : public ::testing::Test {
         return c ? c.value() : Catalog{};
     }
 
-    fs::path mDir;
+    slabcast::testing::ScratchDir mScratch{"catalog"};
+    const fs::path mDir = mScratch.path();
 };
 
 TEST_F(CatalogTest, ThePhantomsIdIsItsSpec) {
