@@ -83,12 +83,7 @@ TEST(ConfigFile, ValuesFromTheFileTakeEffect) {
     auto first = TestClient::connect(server.port());
     ASSERT_TRUE(first);
     ASSERT_TRUE(first->nextJson());
-    const HttpReply second =
-        httpRequest(server.port(),
-                    "GET /stream HTTP/1.1\r\nHost: 127.0.0.1\r\nConnection: Upgrade\r\nUpgrade: websocket\r\n"
-                    "Sec-WebSocket-Version: 13\r\nSec-WebSocket-Key: "
-                    "dGhlIHNhbXBsZSBub25jZQ==\r\nSec-WebSocket-Protocol: slabcast\r\n\r\n",
-                    5s);
+    const HttpReply second = httpRequest(server.port(), websocketUpgradeRequest(), 5s);
     EXPECT_EQ(second.status, 503);
     EXPECT_NE(second.body.find("all 1 sessions"), std::string::npos) << second.body;
 }

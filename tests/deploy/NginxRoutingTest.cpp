@@ -133,12 +133,7 @@ TEST(NginxRouting, EachVolumeOnOneBackendAndClientsSurviveABackendKill) {
     // A volume that no server holds: each answers 404 (not held here), nginx tries the others, and
     // the last 404 with its reason reaches the client.
     const HttpReply missing =
-        httpRequest(nginx.port(),
-                    "GET /stream?volume=no-such-volume HTTP/1.1\r\nHost: 127.0.0.1\r\n"
-                    "Connection: Upgrade\r\nUpgrade: websocket\r\nSec-WebSocket-Version: 13\r\n"
-                    "Sec-WebSocket-Key: dGhlIHNhbXBsZSBub25jZQ==\r\n"
-                    "Sec-WebSocket-Protocol: slabcast\r\n\r\n",
-                    5s);
+        httpRequest(nginx.port(), websocketUpgradeRequest("/stream?volume=no-such-volume"), 5s);
     EXPECT_EQ(missing.status, 404) << missing.body;
     EXPECT_NE(missing.body.find("volume no-such-volume is not held by this server"), std::string::npos)
         << missing.body;

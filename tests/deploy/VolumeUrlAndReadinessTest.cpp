@@ -19,13 +19,6 @@ using namespace std::chrono_literals;
 const std::vector<std::string> SERVER_ARGS = {"--backend",       "cpu",      "--volume",
                                               "phantom:32x32x8", "--volume", "phantom:40x40x8"};
 
-std::string upgrade(const std::string& path) {
-    return "GET " + path +
-           " HTTP/1.1\r\nHost: 127.0.0.1\r\nConnection: Upgrade\r\nUpgrade: websocket\r\n"
-           "Sec-WebSocket-Version: 13\r\nSec-WebSocket-Key: dGhlIHNhbXBsZSBub25jZQ==\r\n"
-           "Sec-WebSocket-Protocol: slabcast\r\n\r\n";
-}
-
 TEST(VolumeUrlAndReadiness, ReadyzAnswersOnceVolumesAreResidentAndHealthzStaysLiveness) {
     ServerProcess server(SERVER_ARGS);
     ASSERT_GT(server.port(), 0);
@@ -40,17 +33,20 @@ TEST(VolumeUrlAndReadiness, ReadyzAnswersOnceVolumesAreResidentAndHealthzStaysLi
 TEST(VolumeUrlAndReadiness, AVolumeTheServerDoesNotHoldIsRefusedWith404AndAReason) {
     ServerProcess server(SERVER_ARGS);
     ASSERT_GT(server.port(), 0);
-    const HttpReply other = httpRequest(server.port(), upgrade("/stream?volume=elsewhere"), 5s);
+    const HttpReply other =
+        httpRequest(server.port(), websocketUpgradeRequest("/stream?volume=elsewhere"), 5s);
     EXPECT_EQ(other.status, 404);
     EXPECT_NE(other.body.find("volume elsewhere is not held by this server"), std::string::npos)
         << other.body;
     // Not a catalogue id: refused without echoing it.
-    const HttpReply odd = httpRequest(server.port(), upgrade("/stream?volume=%3Cscript%3E"), 5s);
+    const HttpReply odd =
+        httpRequest(server.port(), websocketUpgradeRequest("/stream?volume=%3Cscript%3E"), 5s);
     EXPECT_EQ(odd.status, 404);
     EXPECT_EQ(odd.body.find("script"), std::string::npos) << odd.body;
     EXPECT_NE(odd.body.find("must be a catalogue id"), std::string::npos) << odd.body;
     // A volume it holds: the websocket opens.
-    const HttpReply held = httpRequest(server.port(), upgrade("/stream?volume=phantom-40x40x8"), 2s);
+    const HttpReply held =
+        httpRequest(server.port(), websocketUpgradeRequest("/stream?volume=phantom-40x40x8"), 2s);
     EXPECT_EQ(held.status, 101);
 }
 

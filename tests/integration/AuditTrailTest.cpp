@@ -24,6 +24,7 @@
 #include <nlohmann/json.hpp>
 
 #include "IntegrationSupport.hpp"
+#include "ScratchDir.hpp"
 #include "ServerProcess.hpp"
 #include "TestClient.hpp"
 
@@ -41,12 +42,8 @@ constexpr const char* BOB = "bob-Audit-91c2";
 class AuditTrailTest : public ::testing::Test {
   protected:
     void SetUp() override {
-        mDir = fs::temp_directory_path() / ("slabcast-audit-trail-" + std::to_string(::getpid()));
-        fs::remove_all(mDir);
-        fs::create_directories(mDir);
         writeTokens(std::string("# reading room\nalice:") + ALICE + "\nbob:" + BOB + "\n");
     }
-    void TearDown() override { fs::remove_all(mDir); }
 
     void writeTokens(const std::string& text) const {
         const fs::path tmp = mDir / "tokens.new";
@@ -92,7 +89,8 @@ class AuditTrailTest : public ::testing::Test {
         return false;
     }
 
-    fs::path mDir;
+    slabcast::testing::ScratchDir mScratch{"audit-trail"};
+    const fs::path mDir = mScratch.path();
 };
 
 TEST_F(AuditTrailTest, MetricsNeedABearerTokenAndTheLogNamesWhoOpenedWhat) {
@@ -141,11 +139,7 @@ TEST_F(AuditTrailTest, AnAuditLogThatCannotBeWrittenRefusesSessionsAndReadyzSays
     std::string error;
     EXPECT_FALSE(TestClient::connect(server.port(), withToken(ALICE), &error));
     const HttpReply raw = httpRequest(
-        server.port(), std::string("GET /stream HTTP/1.1\r\nHost: 127.0.0.1\r\nUpgrade: websocket\r\n"
-                                   "Connection: Upgrade\r\nSec-WebSocket-Key: dGhlIHNhbXBsZSBub25jZQ==\r\n"
-                                   "Sec-WebSocket-Version: 13\r\nSec-WebSocket-Protocol: slabcast, "
-                                   "slabcast.token.") +
-                           ALICE + "\r\n\r\n");
+        server.port(), websocketUpgradeRequest("/stream", std::string("slabcast, slabcast.token.") + ALICE));
     EXPECT_EQ(raw.status, 503);
     EXPECT_NE(raw.body.find("audit log unavailable"), std::string::npos) << raw.body;
     const HttpReply ready = httpGet(server.port(), "/readyz");

@@ -9,16 +9,13 @@
 #include <algorithm>
 #include <regex>
 
+#include "ServerProcess.hpp"
+
 namespace slabcast::testing {
 
 namespace {
 
 using Clock = std::chrono::steady_clock;
-
-const char* const UPGRADE =
-    "GET /stream HTTP/1.1\r\nHost: 127.0.0.1\r\nConnection: Upgrade\r\nUpgrade: websocket\r\n"
-    "Sec-WebSocket-Version: 13\r\nSec-WebSocket-Key: dGhlIHNhbXBsZSBub25jZQ==\r\n"
-    "Sec-WebSocket-Protocol: slabcast\r\n\r\n";
 
 int connectAndAsk(int port) {
     const int fd = socket(AF_INET, SOCK_STREAM, 0);
@@ -29,7 +26,7 @@ int connectAndAsk(int port) {
     addr.sin_family = AF_INET;
     addr.sin_port = htons(static_cast<uint16_t>(port));
     addr.sin_addr.s_addr = htonl(INADDR_LOOPBACK);
-    const std::string request = UPGRADE;
+    const std::string request = websocketUpgradeRequest();
     if (connect(fd, reinterpret_cast<sockaddr*>(&addr), sizeof addr) != 0 ||
         send(fd, request.data(), request.size(), MSG_NOSIGNAL) != static_cast<ssize_t>(request.size())) {
         close(fd);

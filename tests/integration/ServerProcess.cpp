@@ -189,6 +189,14 @@ HttpReply httpGetBearer(int port, const std::string& path, const std::string& to
         timeout);
 }
 
+std::string websocketUpgradeRequest(const std::string& path, const std::string& subprotocols) {
+    return "GET " + path +
+           " HTTP/1.1\r\nHost: 127.0.0.1\r\nConnection: Upgrade\r\nUpgrade: websocket\r\n"
+           "Sec-WebSocket-Version: 13\r\nSec-WebSocket-Key: dGhlIHNhbXBsZSBub25jZQ==\r\n"
+           "Sec-WebSocket-Protocol: " +
+           subprotocols + "\r\n\r\n";
+}
+
 HttpReply httpRequest(int port, const std::string& request, std::chrono::milliseconds timeout) {
     HttpReply reply;
     const int fd = socket(AF_INET, SOCK_STREAM, 0);

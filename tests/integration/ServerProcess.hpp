@@ -65,5 +65,9 @@ HttpReply httpGetBearer(int port, const std::string& path, const std::string& to
 // closes or the timeout passes.
 HttpReply httpRequest(int port, const std::string& request,
                       std::chrono::milliseconds timeout = std::chrono::seconds(10));
+// The websocket upgrade a browser sends for `path`, offering these subprotocols, as the text of a
+// request for httpRequest: a test reads a refused handshake's status and reason with it.
+std::string websocketUpgradeRequest(const std::string& path = "/stream",
+                                    const std::string& subprotocols = "slabcast");
 
 }  // namespace slabcast::testing

@@ -557,12 +557,7 @@ TEST(StreamServer, SessionAndRateLimits) {
     EXPECT_FALSE(TestClient::connect(server.port(), {}, &error));
     // A full server answers the handshake with 503 and a reason (a router can try another backend),
     // and counts it.
-    const HttpReply full = httpRequest(server.port(),
-                                       "GET /stream HTTP/1.1\r\nHost: 127.0.0.1\r\nConnection: Upgrade\r\n"
-                                       "Upgrade: websocket\r\nSec-WebSocket-Version: 13\r\n"
-                                       "Sec-WebSocket-Key: dGhlIHNhbXBsZSBub25jZQ==\r\n"
-                                       "Sec-WebSocket-Protocol: slabcast\r\n\r\n",
-                                       5s);
+    const HttpReply full = httpRequest(server.port(), websocketUpgradeRequest(), 5s);
     EXPECT_EQ(full.status, 503);
     EXPECT_NE(full.body.find("the server is full: all 2 sessions"), std::string::npos) << full.body;
     EXPECT_EQ(metric(server.port(), "slabcast_refused_full_total"), 2u);
