@@ -211,11 +211,8 @@ TEST_P(ContextLost, TheWorkerMakesItsRendererAgainAndTheClientGetsItsPair) {
         {"--volume", SMALL_PHANTOM, "--backend", backend, "--render-workers", std::to_string(workers)},
         options);
     ASSERT_GT(server.port(), 0);
-    auto client = TestClient::connect(server.port());
+    auto client = openRawFinalSession(server.port());
     ASSERT_TRUE(client);
-    askRawFinal(*client);
-    openVolume(*client);
-    ASSERT_TRUE(waitFinal(*client, 0));
     for (uint32_t seq = 1; seq <= 4; ++seq) {
         client->sendJson({{"type", "view"}, {"seq", seq}, {"view", {{"window", {{"level", 100.0 * seq}}}}}});
         expectPairFor(*client, seq);
@@ -272,11 +269,8 @@ TEST(Faults, AnEncoderFailureIsAnErrorForThatSeqAndTheServerGoesOn) {
     options.environment = {{"SLABCAST_FAULTS", "encode_failure=2"}};
     ServerProcess server({"--volume", SMALL_PHANTOM, "--backend", "reference"}, options);
     ASSERT_GT(server.port(), 0);
-    auto client = TestClient::connect(server.port());
+    auto client = openRawFinalSession(server.port());
     ASSERT_TRUE(client);
-    askRawFinal(*client);
-    openVolume(*client);
-    ASSERT_TRUE(waitFinal(*client, 0));
     client->sendJson({{"type", "view"}, {"seq", 1}, {"view", {{"zoom", 1.25}}}});
     int pairs = 0;
     auto error = client->nextJson(60s, &pairs);

@@ -133,7 +133,8 @@ std::optional<TestClient::Message> TestClient::next(std::chrono::milliseconds ti
     return m;
 }
 
-std::optional<nlohmann::json> TestClient::nextJson(std::chrono::milliseconds timeout, int* skippedPairs) {
+std::optional<TestClient::Message> TestClient::nextOfKind(bool binary, std::chrono::milliseconds timeout,
+                                                          const std::function<void(Message&)>& passed) {
     const auto deadline = std::chrono::steady_clock::now() + timeout;
     while (true) {
         const auto left = std::chrono::duration_cast<std::chrono::milliseconds>(
@@ -142,43 +143,36 @@ std::optional<nlohmann::json> TestClient::nextJson(std::chrono::milliseconds tim
             return std::nullopt;
         }
         auto m = next(left);
-        if (!m) {
-            return std::nullopt;
+        if (!m || m->binary == binary) {
+            return m;
         }
-        if (m->binary) {
-            if (skippedPairs) {
-                ++*skippedPairs;
-            }
-            continue;
+        passed(*m);
+    }
+}
+
+std::optional<nlohmann::json> TestClient::nextJson(std::chrono::milliseconds timeout, int* skippedPairs) {
+    auto m = nextOfKind(false, timeout, [&](Message&) {
+        if (skippedPairs) {
+            ++*skippedPairs;
         }
-        try {
-            return nlohmann::json::parse(m->text);
-        } catch (const nlohmann::json::exception&) {
-            return nlohmann::json{{"type", "unparsable"}, {"text", m->text}};
-        }
+    });
+    if (!m) {
+        return std::nullopt;
+    }
+    try {
+        return nlohmann::json::parse(m->text);
+    } catch (const nlohmann::json::exception&) {
+        return nlohmann::json{{"type", "unparsable"}, {"text", m->text}};
     }
 }
 
 std::optional<TestClient::Message> TestClient::nextPair(std::chrono::milliseconds timeout,
                                                         std::vector<std::string>* texts) {
-    const auto deadline = std::chrono::steady_clock::now() + timeout;
-    while (true) {
-        const auto left = std::chrono::duration_cast<std::chrono::milliseconds>(
-            deadline - std::chrono::steady_clock::now());
-        if (left.count() <= 0) {
-            return std::nullopt;
-        }
-        auto m = next(left);
-        if (!m) {
-            return std::nullopt;
-        }
-        if (m->binary) {
-            return m;
-        }
+    return nextOfKind(true, timeout, [&](Message& text) {
         if (texts) {
-            texts->push_back(m->text);
+            texts->push_back(std::move(text.text));
         }
-    }
+    });
 }
 
 }  // namespace slabcast::testing

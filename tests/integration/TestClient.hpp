@@ -73,6 +73,10 @@ class TestClient {
   private:
     TestClient() = default;
     void post(std::function<void(connection::WebSocketConnection&)> work);
+    // The next message that is (binary) or is not a pair; each of the other kind before it goes to
+    // `passed`.
+    std::optional<Message> nextOfKind(bool binary, std::chrono::milliseconds timeout,
+                                      const std::function<void(Message&)>& passed);
 
     // Destroyed in reverse: the thread stops first, then the connection goes, then the context.
     std::unique_ptr<connection::ClientContext> mContext;
