@@ -126,8 +126,7 @@ TEST(DicomReaderProcess, LoadsASeriesWithProgressAndWarningsFromTheChild) {
     std::ofstream(dir / "notes.txt") << "not DICOM\n";
     std::vector<std::string> warnings;
     int progress = 0;
-    LoadOptions o;
-    o.warn = [&](const std::string& m) { warnings.push_back(m); };
+    LoadOptions o = warningsInto(warnings);
     o.progress = [&](double, const std::string&) { ++progress; };
     auto v = loadVolume(dir.path().string(), o);
     ASSERT_TRUE(v) << v.error().message;
@@ -185,11 +184,8 @@ TEST(DicomReaderProcess, GarbageFromTheReaderIsABadReply) {
     writeDicomSeries(dir.path(), layOut(makeTruth({4, 4, 2}), {}));
     LoadOptions o;
     o.dicomReader = fakeReader(dir, "/series/b.dcm", "printf 'Zgarbage'");
-    auto v = loadVolume(dir.path().string(), o);
-    ASSERT_FALSE(v);
-    EXPECT_EQ(v.error().code, ErrorCode::Internal);
-    EXPECT_NE(v.error().message.find("/series/b.dcm: the DICOM reader sent a bad reply"), std::string::npos)
-        << v.error().message;
+    expectLoadError(dir.path().string(), ErrorCode::Internal,
+                    {"/series/b.dcm: the DICOM reader sent a bad reply"}, o);
 }
 
 TEST(DicomReaderProcess, FallsBackToTheBuildTreesReader) {

@@ -86,21 +86,15 @@ TEST(DicomRealData, Ct2IrregularGapIsAnErrorNamingFilesAndGaps) {
 
 TEST(DicomRealData, TruncatedPixelDataIsAnError) {
     REQUIRE_TEST_DATA();
-    auto v = loadVolume(path("MR_truncated.dcm"));
-    ASSERT_FALSE(v);
-    EXPECT_EQ(v.error().code, ErrorCode::CorruptData);
-    EXPECT_NE(v.error().message.find("pixel data cut short"), std::string::npos) << v.error().message;
+    expectLoadError(path("MR_truncated.dcm"), ErrorCode::CorruptData, {"pixel data cut short"});
 }
 
 TEST(DicomRealData, FolderOfDicomdirsIsAnErrorNotACrash) {
     REQUIRE_TEST_DATA();
     // DICOMDIR-nooffset makes GDCM abort on an assertion if it is ever handed to it.
     std::vector<std::string> warnings;
-    LoadOptions o;
-    o.warn = [&](const std::string& m) { warnings.push_back(m); };
-    auto v = loadVolume(path("dicomdirtests"), o);
-    ASSERT_FALSE(v);
-    EXPECT_EQ(v.error().code, ErrorCode::NotFound);
+    LoadOptions o = warningsInto(warnings);
+    expectLoadError(path("dicomdirtests"), ErrorCode::NotFound, {}, o);
     EXPECT_TRUE(std::any_of(warnings.begin(), warnings.end(), [](const std::string& w) {
         return w.find("DICOMDIR-nooffset: a DICOMDIR") != std::string::npos;
     }));

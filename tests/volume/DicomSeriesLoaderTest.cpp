@@ -197,10 +197,7 @@ TEST(DicomSeriesLoader, RefusesAGantryTiltedStack) {
     FileGrid g = layOut(axialTruth(), {});
     g.stepLpsMm[2] = {0.0, 2.5 * std::tan(10 * M_PI / 180.0), 2.5};  // each slice shifted along y
     writeDicomSeries(dir.path(), g);
-    auto v = loadVolume(dir.path().string());
-    ASSERT_FALSE(v);
-    EXPECT_EQ(v.error().code, ErrorCode::Unsupported);
-    EXPECT_NE(v.error().message.find("axis k is 10.0 deg"), std::string::npos) << v.error().message;
+    expectLoadError(dir.path().string(), ErrorCode::Unsupported, {"axis k is 10.0 deg"});
 }
 
 TEST(DicomSeriesLoader, IrregularGapIsAnErrorNamingFilesAndGaps) {
@@ -230,10 +227,7 @@ TEST(DicomSeriesLoader, TwoSlicesAtOnePositionIsAnError) {
     TempDir dir;
     const auto files = writeDicomSeries(dir.path(), layOut(makeTruth({3, 3, 3}), {}));
     std::filesystem::copy_file(files[1], dir / "copy.dcm");
-    auto v = loadVolume(dir.path().string());
-    ASSERT_FALSE(v);
-    EXPECT_EQ(v.error().code, ErrorCode::CorruptData);
-    EXPECT_NE(v.error().message.find("same position"), std::string::npos) << v.error().message;
+    expectLoadError(dir.path().string(), ErrorCode::CorruptData, {"same position"});
 }
 
 TEST(DicomSeriesLoader, MixedSeriesLoadsTheLargestWithAWarning) {
@@ -279,10 +273,7 @@ TEST(DicomSeriesLoader, DifferingSliceSizeIsAnErrorNamingTheFile) {
     odd.positionLpsMm = {0, 0, 7.5};
     odd.stored.assign(24, 0);
     writeDicomSlice(dir / "wide.dcm", odd);
-    auto v = loadVolume(dir.path().string());
-    ASSERT_FALSE(v);
-    EXPECT_EQ(v.error().code, ErrorCode::CorruptData);
-    EXPECT_NE(v.error().message.find("wide.dcm is 6x4"), std::string::npos) << v.error().message;
+    expectLoadError(dir.path().string(), ErrorCode::CorruptData, {"wide.dcm is 6x4"});
 }
 
 TEST(DicomSeriesLoader, NonDicomFilesAreSkippedWithAWarning) {
@@ -302,21 +293,14 @@ TEST(DicomSeriesLoader, NonDicomFilesAreSkippedWithAWarning) {
 TEST(DicomSeriesLoader, FolderWithoutSlicesIsAnError) {
     TempDir dir;
     std::ofstream(dir / "readme.txt") << "nothing here\n";
-    auto v = loadVolume(dir.path().string());
-    ASSERT_FALSE(v);
-    EXPECT_EQ(v.error().code, ErrorCode::NotFound);
-    EXPECT_NE(v.error().message.find("no DICOM image slices"), std::string::npos) << v.error().message;
+    expectLoadError(dir.path().string(), ErrorCode::NotFound, {"no DICOM image slices"});
 }
 
 TEST(DicomSeriesLoader, TruncatedSliceIsAnErrorNamingTheFile) {
     TempDir dir;
     const auto files = writeDicomSeries(dir.path(), layOut(makeTruth({8, 8, 3}), {}));
     std::filesystem::resize_file(files[1], std::filesystem::file_size(files[1]) - 20);
-    auto v = loadVolume(dir.path().string());
-    ASSERT_FALSE(v);
-    EXPECT_EQ(v.error().code, ErrorCode::CorruptData);
-    EXPECT_NE(v.error().message.find("slice1.dcm"), std::string::npos) << v.error().message;
-    EXPECT_NE(v.error().message.find("pixel data cut short"), std::string::npos) << v.error().message;
+    expectLoadError(dir.path().string(), ErrorCode::CorruptData, {"slice1.dcm", "pixel data cut short"});
 }
 
 TEST(DicomSeriesLoader, NeverCrashesOnAFileCutShortAnywhere) {
@@ -341,10 +325,7 @@ TEST(DicomSeriesLoader, MissingPixelDataIsAnErrorNamingTheFile) {
     s.positionLpsMm = {0, 0, 5.0};
     s.writePixelData = false;
     writeDicomSlice(dir / "nopixels.dcm", s);
-    auto v = loadVolume(dir.path().string());
-    ASSERT_FALSE(v);
-    EXPECT_EQ(v.error().code, ErrorCode::CorruptData);
-    EXPECT_NE(v.error().message.find("nopixels.dcm"), std::string::npos) << v.error().message;
+    expectLoadError(dir.path().string(), ErrorCode::CorruptData, {"nopixels.dcm"});
 }
 
 TEST(DicomSeriesLoader, OtherModalityLoadsWithAWarning) {
@@ -407,8 +388,5 @@ TEST(DicomSeriesLoader, PixelDataShorterThanTheImageIsAnError) {
     DicomSliceSpec s;  // 5 x 4 pixels declared
     s.stored.assign(10, 0);
     writeDicomSlice(dir / "short.dcm", s);
-    auto v = loadVolume(dir / "short.dcm");
-    ASSERT_FALSE(v);
-    EXPECT_EQ(v.error().code, ErrorCode::CorruptData);
-    EXPECT_NE(v.error().message.find("short.dcm"), std::string::npos) << v.error().message;
+    expectLoadError(dir / "short.dcm", ErrorCode::CorruptData, {"short.dcm"});
 }

@@ -57,8 +57,7 @@ TEST(NiftiLoader, NoTransformUsesPixdimWithAWarning) {
     const Volume truth = makeTruth();
     writeNifti(dir / "p.nii", layOut(truth, {}), {NiftiTransform::None, DT_INT16});
     std::vector<std::string> warnings;
-    LoadOptions o;
-    o.warn = [&](const std::string& m) { warnings.push_back(m); };
+    LoadOptions o = warningsInto(warnings);
     auto v = loadVolume(dir / "p.nii", o);
     ASSERT_TRUE(v) << v.error().message;
     EXPECT_EQ((*v)->dims, truth.dims);
@@ -72,10 +71,8 @@ TEST(NiftiLoader, TruncatedFileIsAnError) {
     for (const std::string name : {"t.nii", "t.nii.gz"}) {
         writeNifti(dir / name, layOut(makeTruth({20, 20, 20}), {}));
         std::filesystem::resize_file(dir / name, std::filesystem::file_size(dir / name) - 30);
-        auto v = loadVolume(dir / name);
-        ASSERT_FALSE(v) << name;
-        EXPECT_EQ(v.error().code, ErrorCode::CorruptData);
-        EXPECT_NE(v.error().message.find(dir / name), std::string::npos) << v.error().message;
+        SCOPED_TRACE(name);
+        expectLoadError(dir / name, ErrorCode::CorruptData, {dir / name});
     }
 }
 
@@ -86,11 +83,7 @@ TEST(NiftiLoader, ObliqueAffineIsRefusedNamingFileAndAngle) {
     g.stepLpsMm[1] = glm::dvec3(0, std::cos(r), std::sin(r)) * 0.9;
     g.stepLpsMm[2] = glm::dvec3(0, -std::sin(r), std::cos(r)) * 2.5;
     writeNifti(dir / "tilted.nii", g);
-    auto v = loadVolume(dir / "tilted.nii");
-    ASSERT_FALSE(v);
-    EXPECT_EQ(v.error().code, ErrorCode::Unsupported);
-    EXPECT_NE(v.error().message.find("tilted.nii: oblique"), std::string::npos) << v.error().message;
-    EXPECT_NE(v.error().message.find("8.0 deg"), std::string::npos) << v.error().message;
+    expectLoadError(dir / "tilted.nii", ErrorCode::Unsupported, {"tilted.nii: oblique", "8.0 deg"});
 }
 
 TEST(NiftiLoader, FourDimensionalFileGivesItsFirstVolumeWithAWarning) {
@@ -118,8 +111,7 @@ TEST(NiftiLoader, FourDimensionalFileGivesItsFirstVolumeWithAWarning) {
     nifti_image_write(nim);
     nifti_image_free(nim);
     std::vector<std::string> warnings;
-    LoadOptions o;
-    o.warn = [&](const std::string& m) { warnings.push_back(m); };
+    LoadOptions o = warningsInto(warnings);
     auto v = loadVolume(dir / "four.nii", o);
     ASSERT_TRUE(v) << v.error().message;
     EXPECT_EQ((*v)->hu, truth.hu);

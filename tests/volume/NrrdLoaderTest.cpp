@@ -62,8 +62,7 @@ TEST(NrrdLoader, NoSpaceUsesSpacingsWithAWarning) {
     spec.withSpace = false;
     writeNrrd(dir / "s.nrrd", layOut(truth, {}), spec);
     std::vector<std::string> warnings;
-    LoadOptions o;
-    o.warn = [&](const std::string& m) { warnings.push_back(m); };
+    LoadOptions o = warningsInto(warnings);
     auto v = loadVolume(dir / "s.nrrd", o);
     ASSERT_TRUE(v) << v.error().message;
     EXPECT_EQ((*v)->hu, truth.hu);
@@ -78,10 +77,7 @@ TEST(NrrdLoader, MissingDetachedDataIsAnErrorNamingTheHeader) {
     spec.detached = true;
     writeNrrd(dir / "d.nhdr", layOut(makeTruth(), {}), spec);
     std::filesystem::remove(dir / "d.raw");
-    auto v = loadVolume(dir / "d.nhdr");
-    ASSERT_FALSE(v);
-    EXPECT_EQ(v.error().code, ErrorCode::CorruptData);
-    EXPECT_NE(v.error().message.find("d.nhdr"), std::string::npos) << v.error().message;
+    expectLoadError(dir / "d.nhdr", ErrorCode::CorruptData, {"d.nhdr"});
 }
 
 TEST(NrrdLoader, ObliqueSpaceDirectionsAreRefused) {
@@ -89,10 +85,7 @@ TEST(NrrdLoader, ObliqueSpaceDirectionsAreRefused) {
     FileGrid g = layOut(makeTruth(), {});
     g.stepLpsMm[0] = glm::dvec3(0.7 * std::cos(0.2), 0.7 * std::sin(0.2), 0);  // 11.5 deg
     writeNrrd(dir / "o.nrrd", g);
-    auto v = loadVolume(dir / "o.nrrd");
-    ASSERT_FALSE(v);
-    EXPECT_EQ(v.error().code, ErrorCode::Unsupported);
-    EXPECT_NE(v.error().message.find("11.5 deg"), std::string::npos) << v.error().message;
+    expectLoadError(dir / "o.nrrd", ErrorCode::Unsupported, {"11.5 deg"});
 }
 
 TEST(NrrdLoader, TwoDimensionalImageIsOneSlice) {

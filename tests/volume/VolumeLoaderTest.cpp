@@ -14,21 +14,14 @@ using slabcast::proto::ErrorCode;
 TEST(VolumeLoader, MissingPathIsNotFoundNamingIt) {
     TempDir dir;
     for (const std::string name : {"nothing.nii", "nothing.nrrd", "nothing", "nothing.dcm"}) {
-        auto v = loadVolume(dir / name);
-        ASSERT_FALSE(v);
-        EXPECT_EQ(v.error().code, ErrorCode::NotFound);
-        EXPECT_NE(v.error().message.find(dir / name), std::string::npos) << v.error().message;
+        expectLoadError(dir / name, ErrorCode::NotFound, {dir / name});
     }
 }
 
 TEST(VolumeLoader, UnknownFileTypeIsUnsupportedNamingIt) {
     TempDir dir;
     std::ofstream(dir / "volume.xyz") << "some bytes that are not a volume";
-    auto v = loadVolume(dir / "volume.xyz");
-    ASSERT_FALSE(v);
-    EXPECT_EQ(v.error().code, ErrorCode::Unsupported);
-    EXPECT_NE(v.error().message.find(dir / "volume.xyz"), std::string::npos) << v.error().message;
-    EXPECT_NE(v.error().message.find(".nii"), std::string::npos) << v.error().message;
+    expectLoadError(dir / "volume.xyz", ErrorCode::Unsupported, {dir / "volume.xyz", ".nii"});
 }
 
 TEST(VolumeLoader, GarbageWithAKnownExtensionIsAnError) {

@@ -15,6 +15,7 @@
 
 #include "volume/Orientation.hpp"
 #include "volume/Volume.hpp"
+#include "volume/VolumeLoader.hpp"
 
 namespace slabcast::volume::test {
 
@@ -125,6 +126,24 @@ inline void expectSameGrid(const Volume& expected, const Volume& actual, double 
         differing += expected.hu[n] != actual.hu[n] ? 1 : 0;
     }
     EXPECT_EQ(differing, 0u) << "voxels differ";
+}
+
+// Load options whose warnings go into `warnings`.
+inline LoadOptions warningsInto(std::vector<std::string>& warnings) {
+    LoadOptions o;
+    o.warn = [&warnings](const std::string& m) { warnings.push_back(m); };
+    return o;
+}
+
+// Loads a source that must fail with `code`, with a message that names each of `mentions`.
+inline void expectLoadError(const std::string& source, proto::ErrorCode code,
+                            const std::vector<std::string>& mentions, const LoadOptions& options = {}) {
+    auto v = loadVolume(source, options);
+    ASSERT_FALSE(v) << source << " loaded";
+    EXPECT_EQ(v.error().code, code) << v.error().message;
+    for (const auto& mention : mentions) {
+        EXPECT_NE(v.error().message.find(mention), std::string::npos) << v.error().message;
+    }
 }
 
 }  // namespace slabcast::volume::test
