@@ -66,6 +66,16 @@ struct FakeLog {
     }
 };
 
+// A grey 8-bit image whose every pixel holds `value`.
+inline payload::GreyImage uniformImage(int width, int height, uint16_t value) {
+    payload::GreyImage image;
+    image.width = width;
+    image.height = height;
+    image.bits = 8;
+    image.pixels.assign(static_cast<std::size_t>(width) * height, value);
+    return image;
+}
+
 class FakeRenderer final : public render::Renderer {
   public:
     FakeRenderer(int worker, FakeLog& log) : mWorker(worker), mLog(log) {}
@@ -104,12 +114,8 @@ class FakeRenderer final : public render::Renderer {
         if (stats) {
             *stats = {};
         }
-        payload::GreyImage image;
-        image.width = view.image.width;
-        image.height = view.image.height;
-        image.bits = 8;
-        image.pixels.assign(static_cast<std::size_t>(image.width) * image.height,
-                            static_cast<uint16_t>(static_cast<int>(view.window.level) & 0xff));
+        const auto image = uniformImage(view.image.width, view.image.height,
+                                        static_cast<uint16_t>(static_cast<int>(view.window.level) & 0xff));
         return payload::StereoPair{image, image};
     }
 
@@ -118,6 +124,36 @@ class FakeRenderer final : public render::Renderer {
     FakeLog& mLog;
     std::vector<std::shared_ptr<const volume::Volume>> mVolumes;
 };
+
+// What makes the renderers of a test: a FakeRenderer per call, each make counted in the log, failing
+// where log.failMake says.
+inline session::RendererMaker fakeRendererMaker(FakeLog& log) {
+    return [&log](int worker) -> proto::Result<std::unique_ptr<render::Renderer>> {
+        std::lock_guard lock(log.mutex);
+        log.made[worker]++;
+        if (log.failMake) {
+            if (auto e = log.failMake(worker)) {
+                return *e;
+            }
+        }
+        return std::unique_ptr<render::Renderer>(std::make_unique<FakeRenderer>(worker, log));
+    };
+}
+
+// A request the fakes answer: a 16 x 8 view of window level `level` (which the fake pair's pixels
+// hold), raw, every pair final (a test's pairs are exactly its requests).
+inline session::SessionRequest fakeRequest(int volumeIndex, double level, uint32_t seq) {
+    session::SessionRequest r;
+    r.volumeIndex = volumeIndex;
+    r.view = proto::View::defaults();
+    r.view.window.level = level;
+    r.view.image.width = 16;
+    r.view.image.height = 8;
+    r.seq = seq;
+    r.settings.finalEncoding = proto::Encoding::Raw;
+    r.settings.interactive = false;
+    return r;
+}
 
 // A RenderService over fake renderers, on a catalogue of the given names (listed: as if found by
 // --catalog, so loaded on first open) at /data/catalogue/NAME; the loader makes a small uniform
@@ -158,21 +194,7 @@ struct ServiceHarness {
             return std::shared_ptr<const volume::Volume>(
                 testvol::uniformVolume({32, 32, 8}, {1.0, 1.0, 2.0}, 100));  // 16 KiB of HU
         };
-        service = std::make_unique<session::RenderService>(
-            catalog, metrics,
-            [this](int worker) -> proto::Result<std::unique_ptr<render::Renderer>> {
-                {
-                    std::lock_guard lock(log.mutex);
-                    log.made[worker]++;
-                    if (log.failMake) {
-                        if (auto e = log.failMake(worker)) {
-                            return *e;
-                        }
-                    }
-                }
-                return std::unique_ptr<render::Renderer>(std::make_unique<FakeRenderer>(worker, log));
-            },
-            options);
+        service = std::make_unique<session::RenderService>(catalog, metrics, fakeRendererMaker(log), options);
     }
     ~ServiceHarness() { service->stop(); }
 
@@ -192,16 +214,7 @@ struct ServiceHarness {
     }
 
     static session::SessionRequest request(int volumeIndex, double level, uint32_t seq) {
-        session::SessionRequest r;
-        r.volumeIndex = volumeIndex;
-        r.view = proto::View::defaults();
-        r.view.window.level = level;
-        r.view.image.width = 16;
-        r.view.image.height = 8;
-        r.seq = seq;
-        r.settings.finalEncoding = proto::Encoding::Raw;
-        r.settings.interactive = false;  // every pair final: a test's pairs are exactly its requests
-        return r;
+        return fakeRequest(volumeIndex, level, seq);
     }
 
     // The session's next delivery (a pair or an error), waiting for the service's wake-ups; nullopt

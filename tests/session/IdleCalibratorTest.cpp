@@ -17,15 +17,6 @@ using session::IdleCalibrator;
 using session::PairQuality;
 using session::RenderJob;
 
-payload::GreyImage uniform(int width, int height, uint16_t value) {
-    payload::GreyImage image;
-    image.width = width;
-    image.height = height;
-    image.bits = 8;
-    image.pixels.assign(static_cast<std::size_t>(width) * height, value);
-    return image;
-}
-
 struct Calibrator {
     session::Catalog catalog;
     session::ServerMetrics metrics;
@@ -45,8 +36,8 @@ struct Calibrator {
         job.volume = volume;
         job.effectiveView = job.request.view;
         w.jobs.push_back(job);
-        const auto image = uniform(job.request.view.image.width, job.request.view.image.height,
-                                   static_cast<uint16_t>(level));
+        const auto image = uniformImage(job.request.view.image.width, job.request.view.image.height,
+                                        static_cast<uint16_t>(level));
         w.images = payload::StereoPair{image, image};
         return w;
     }

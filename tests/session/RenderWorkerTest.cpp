@@ -35,17 +35,7 @@ struct WorkerRig : OneVolume {
                                 ladder, metrics,   std::chrono::milliseconds(30)};
     session::EncodedPairCache cache;
     FakeLog log;
-    session::RendererMaker makeRenderer =
-        [this](int worker) -> proto::Result<std::unique_ptr<render::Renderer>> {
-        std::lock_guard lock(log.mutex);
-        log.made[worker]++;
-        if (log.failMake) {
-            if (auto e = log.failMake(worker)) {
-                return *e;
-            }
-        }
-        return std::unique_ptr<render::Renderer>(std::make_unique<FakeRenderer>(worker, log));
-    };
+    session::RendererMaker makeRenderer = fakeRendererMaker(log);
     std::mutex mutex;
     bool running = true;
     std::mutex warnMutex;

@@ -8,6 +8,7 @@
 #include <chrono>
 #include <memory>
 
+#include "FakeRendering.hpp"
 #include "TestVolumes.hpp"
 #include "session/Catalog.hpp"
 #include "session/SessionSlots.hpp"
@@ -52,14 +53,7 @@ struct Slots {
     }
 
     static SessionRequest request(int volumeIndex, double level, uint32_t seq, bool interactive = false) {
-        SessionRequest r;
-        r.volumeIndex = volumeIndex;
-        r.view = proto::View::defaults();
-        r.view.window.level = level;
-        r.view.image.width = 16;
-        r.view.image.height = 8;
-        r.seq = seq;
-        r.settings.finalEncoding = proto::Encoding::Raw;
+        SessionRequest r = testing::fakeRequest(volumeIndex, level, seq);
         r.settings.interactiveEncoding = proto::Encoding::Raw;
         r.settings.interactive = interactive;
         return r;

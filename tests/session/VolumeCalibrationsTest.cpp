@@ -3,11 +3,14 @@
 
 #include <gtest/gtest.h>
 
+#include "FakeRendering.hpp"
 #include "session/VolumeCalibrations.hpp"
 #include "slabcast/payload/ImageEncoder.hpp"
 
 namespace slabcast::session {
 namespace {
+
+using slabcast::testing::uniformImage;
 
 struct Calibrations {
     Catalog catalog;
@@ -24,15 +27,6 @@ struct Calibrations {
         metrics.setQualityLadder(std::move(steps));  // /metrics lists the steps it knows
     }
 };
-
-payload::GreyImage uniform(int width, int height, uint16_t value) {
-    payload::GreyImage image;
-    image.width = width;
-    image.height = height;
-    image.bits = 8;
-    image.pixels.assign(static_cast<std::size_t>(width) * height, value);
-    return image;
-}
 
 // The image encoded as a session's pair would be, in both eyes.
 EncodedPair encoded(const payload::GreyImage& image, proto::Encoding encoding, int quality = 0) {
@@ -104,7 +98,7 @@ TEST(VolumeCalibrationsTest, IdleMeasurementsAreAskedForUntilEveryKindIsMeasured
 }
 
 TEST(VolumeCalibrationsTest, AShownPairIsComparedAsItsClientDecodesIt) {
-    const payload::GreyImage accurate = uniform(16, 8, 100);
+    const payload::GreyImage accurate = uniformImage(16, 8, 100);
     const payload::StereoPair accuratePair{accurate, accurate};
     const EncodedPair same = encoded(accurate, proto::Encoding::Png);
     auto e = VolumeCalibrations::measureShown(same, accuratePair, false);
@@ -112,14 +106,14 @@ TEST(VolumeCalibrationsTest, AShownPairIsComparedAsItsClientDecodesIt) {
     EXPECT_DOUBLE_EQ(e->meanAbsCounts, 0);
     EXPECT_DOUBLE_EQ(e->unsaturatedShare, 1);
     // Half the size, 20 counts off: upscaled to the accurate size, every pixel is 20 off.
-    const EncodedPair off = encoded(uniform(8, 4, 120), proto::Encoding::Raw);
+    const EncodedPair off = encoded(uniformImage(8, 4, 120), proto::Encoding::Raw);
     e = VolumeCalibrations::measureShown(off, accuratePair, true);
     ASSERT_TRUE(e);
     EXPECT_NEAR(e->meanAbsCounts, 20, 1e-9);
 }
 
 TEST(VolumeCalibrationsTest, AShownPairThatDoesNotDecodeMeasuresNothing) {
-    const payload::GreyImage accurate = uniform(16, 8, 100);
+    const payload::GreyImage accurate = uniformImage(16, 8, 100);
     EncodedPair broken = encoded(accurate, proto::Encoding::Png);
     broken.left.resize(broken.left.size() / 2);
     EXPECT_FALSE(VolumeCalibrations::measureShown(broken, payload::StereoPair{accurate, accurate}, false));
