@@ -41,11 +41,12 @@ TEST(PrometheusText, SeriesKeepTheirLabelsAsWritten) {
         "process_cpu_seconds_total 1.25\n"
         "broken{label=\"x\" 3\n"
         "label_with_brace{path=\"}\\\"{\"} 2\n");
-    EXPECT_DOUBLE_EQ(v.at("slabcast_pairs_sent_total{quality=\"final\"}"), 12);
-    EXPECT_DOUBLE_EQ(v.at("slabcast_pairs_sent_total{quality=\"interactive\"}"), 30);
-    EXPECT_DOUBLE_EQ(v.at("slabcast_error_counts{setting=\"s2p2\",volume=\"v\"}"), 0.25);
-    EXPECT_DOUBLE_EQ(v.at("process_cpu_seconds_total"), 1.25);
-    EXPECT_DOUBLE_EQ(v.at("label_with_brace{path=\"}\\\"{\"}"), 2);
-    EXPECT_EQ(v.count("slabcast_pairs_sent_total"), 0u) << "a labelled series is not its name's sum";
-    EXPECT_EQ(v.size(), 5u);
+    // No sum by name beside the series; what does not parse is skipped as by parsePrometheusText.
+    const std::map<std::string, double> want = {
+        {"slabcast_pairs_sent_total{quality=\"final\"}", 12},
+        {"slabcast_pairs_sent_total{quality=\"interactive\"}", 30},
+        {"slabcast_error_counts{setting=\"s2p2\",volume=\"v\"}", 0.25},
+        {"process_cpu_seconds_total", 1.25},
+        {"label_with_brace{path=\"}\\\"{\"}", 2}};
+    EXPECT_EQ(v, want);
 }
