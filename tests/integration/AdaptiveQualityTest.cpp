@@ -67,6 +67,17 @@ std::optional<json> nextOfType(TestClient& client, const std::string& type,
     return std::nullopt;
 }
 
+// Sends a settings message with these fields and reads its reply: false, with the failure recorded,
+// when the next message is not a settings reply.
+bool changeSettings(TestClient& client, json fields) {
+    fields["type"] = "settings";
+    client.sendJson(fields);
+    const auto reply = client.nextJson();
+    const bool ok = reply && reply->value("type", "") == "settings";
+    EXPECT_TRUE(ok) << (reply ? reply->dump() : "no reply to " + fields.dump());
+    return ok;
+}
+
 // The index of the step with this setting name in hello's ladder; -1 when it has none.
 int stepNamed(const json& ladder, const std::string& setting) {
     for (std::size_t i = 0; i < ladder.size(); ++i) {
@@ -366,10 +377,7 @@ TEST(AdaptiveQuality, LadderStepsForInteractivePairsAndTheAccurateSettingForFina
     // A budget no step exceeds: the cheapest step for every interactive pair. The drag's final shows
     // the view of its last interactive pair: the step is measured now, and the next drag's pairs of
     // it report the measurement.
-    client->sendJson({{"type", "settings"}, {"interactive_target_ms", nullptr}, {"max_error_counts", 255}});
-    auto budgetAll = client->nextJson();
-    ASSERT_TRUE(budgetAll);
-    ASSERT_EQ(budgetAll->at("type"), "settings") << budgetAll->dump();
+    ASSERT_TRUE(changeSettings(*client, {{"interactive_target_ms", nullptr}, {"max_error_counts", 255}}));
     Seen calibrating = drag(*client, 50, 10, ladder, expected);
     EXPECT_EQ(calibrating.bySetting.size(), 1u);
     EXPECT_GT(calibrating.bySetting[cheapest], 0) << "the cheapest step was not the one used";
@@ -381,9 +389,7 @@ TEST(AdaptiveQuality, LadderStepsForInteractivePairsAndTheAccurateSettingForFina
     // budget is the next step's error).
     const double budget = ladder[2].at("mean_error_counts").get<double>();
     ASSERT_GT(budget, 0.0);
-    client->sendJson(
-        {{"type", "settings"}, {"interactive_target_ms", nullptr}, {"max_error_counts", budget}});
-    ASSERT_TRUE(client->nextJson());
+    ASSERT_TRUE(changeSettings(*client, {{"interactive_target_ms", nullptr}, {"max_error_counts", budget}}));
     Seen budgeted = drag(*client, 100, 20, ladder, expected);
     ASSERT_GT(budgeted.interactive, 0);
     // Each pair's step was within the budget by its error as known when it was picked (measured on
@@ -391,11 +397,8 @@ TEST(AdaptiveQuality, LadderStepsForInteractivePairsAndTheAccurateSettingForFina
     EXPECT_LE(budgeted.maxReportedCounts, budget + 0.01);
 
     // No target: the fixed scale and plane step, named by their ladder step when it has one.
-    client->sendJson({{"type", "settings"},
-                      {"max_error_counts", nullptr},
-                      {"interactive_scale", 2},
-                      {"interactive_plane_step", 2}});
-    ASSERT_TRUE(client->nextJson());
+    ASSERT_TRUE(changeSettings(
+        *client, {{"max_error_counts", nullptr}, {"interactive_scale", 2}, {"interactive_plane_step", 2}}));
     // 23 views: it ends on a view no earlier drag ended on, so its final is rendered (not the
     // encoded-pair cache's) and measures s2p2 in the server as here.
     Seen fixed = drag(*client, 200, 23, ladder, expected);
@@ -444,11 +447,8 @@ TEST(AdaptiveQuality, TheExactStepsInALossyInteractiveEncodingReportTheirMeasure
     ASSERT_EQ(ladder, session::QualityLadder::builtIn("cpu").toJson());
     ASSERT_EQ(ladder[1].at("setting"), "s1p1w");
     // A target every render meets: s1p1w once the first render has been timed.
-    client->sendJson({{"type", "settings"},
-                      {"encoding", "raw"},
-                      {"interactive_encoding", "jpeg"},
-                      {"interactive_target_ms", 10000}});
-    ASSERT_TRUE(client->nextJson());
+    ASSERT_TRUE(changeSettings(
+        *client, {{"encoding", "raw"}, {"interactive_encoding", "jpeg"}, {"interactive_target_ms", 10000}}));
     client->sendJson({{"type", "open"}, {"volume", SMALL_PHANTOM_ID}, {"view", WIDE_VIEW}});
     ASSERT_TRUE(waitFinal(*client, 0));
     ExpectedErrors expected;
@@ -469,11 +469,9 @@ TEST(AdaptiveQuality, TheExactStepsInALossyInteractiveEncodingReportTheirMeasure
     }();
     EXPECT_GT(again.maxReportedCounts, 0.0) << "s1p1w in JPEG reported as exact";
     // The fixed accurate setting: step 0, measured and reported alike.
-    client->sendJson({{"type", "settings"},
-                      {"interactive_target_ms", nullptr},
-                      {"interactive_scale", 1},
-                      {"interactive_plane_step", 1}});
-    ASSERT_TRUE(client->nextJson());
+    ASSERT_TRUE(changeSettings(
+        *client,
+        {{"interactive_target_ms", nullptr}, {"interactive_scale", 1}, {"interactive_plane_step", 1}}));
     // 13 and 16 views: each ends on a view no earlier drag ended on, so its final is rendered, not
     // the encoded-pair cache's, and measures step 0 in the server as here.
     Seen fixed = drag(*client, 60, 13, ladder, expected);
@@ -760,11 +758,8 @@ TEST(AdaptiveQuality, ASessionThatOnlyReWindowsStartsFromWhatOthersMeasured) {
         if (!greeted.client) {
             return std::move(greeted.client);
         }
-        greeted.client->sendJson({{"type", "settings"},
-                                  {"encoding", "raw"},
-                                  {"interactive_encoding", "raw"},
-                                  {"interactive_target_ms", 33}});
-        EXPECT_TRUE(greeted.client->nextJson());
+        changeSettings(*greeted.client,
+                       {{"encoding", "raw"}, {"interactive_encoding", "raw"}, {"interactive_target_ms", 33}});
         greeted.client->sendJson({{"type", "open"}, {"volume", SMALL_PHANTOM_ID}, {"view", WIDE_VIEW}});
         EXPECT_TRUE(waitFinal(*greeted.client, 0));
         return std::move(greeted.client);
