@@ -20,11 +20,6 @@
 using namespace slabcast;
 using namespace slabcast::rendertest;
 using payload::GreyImage;
-using payload::StereoPair;
-using proto::ProjectionMode;
-using proto::View;
-using render::RenderOptions;
-using render::RenderStats;
 
 namespace {
 

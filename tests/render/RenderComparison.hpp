@@ -20,10 +20,18 @@
 
 #include "TestVolumes.hpp"
 #include "render/ReferenceRenderer.hpp"
+#include "render/Renderer.hpp"
 #include "slabcast/payload/StereoPair.hpp"
 #include "slabcast/proto/View.hpp"
 
 namespace slabcast::rendertest {
+
+// The names the render tests speak in, for the files that say `using namespace slabcast::rendertest`.
+using payload::StereoPair;
+using proto::ProjectionMode;
+using proto::View;
+using render::RenderOptions;
+using render::RenderStats;
 
 constexpr double MAX_SHARE_OVER_ONE_COUNT = 0.001;
 

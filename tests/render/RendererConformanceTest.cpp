@@ -30,11 +30,6 @@
 
 using namespace slabcast;
 using namespace slabcast::rendertest;
-using payload::StereoPair;
-using proto::ProjectionMode;
-using proto::View;
-using render::RenderOptions;
-using render::RenderStats;
 
 namespace {
 
