@@ -55,6 +55,14 @@ std::string fakeReader(const TempDir& dir, const std::string& file, const std::s
     return script;
 }
 
+// A small series in dir, and load options that read it with fakeReader(dir, file, then).
+LoadOptions seriesWithFakeReader(const TempDir& dir, const std::string& file, const std::string& then) {
+    writeDicomSeries(dir.path(), layOut(makeTruth({4, 4, 2}), {}));
+    LoadOptions o;
+    o.dicomReader = fakeReader(dir, file, then);
+    return o;
+}
+
 // Byte offset of the pixel data element (7FE0,0010) in explicit little endian, or the file's size.
 std::size_t pixelDataOffset(const std::string& bytes) {
     const std::string tag("\xe0\x7f\x10\x00", 4);
@@ -139,9 +147,7 @@ TEST(DicomReaderProcess, LoadsASeriesWithProgressAndWarningsFromTheChild) {
 
 TEST(DicomReaderProcess, AReaderThatCrashesIsAnErrorNamingItsFile) {
     TempDir dir;
-    writeDicomSeries(dir.path(), layOut(makeTruth({4, 4, 2}), {}));
-    LoadOptions o;
-    o.dicomReader = fakeReader(dir, "/series/slice7.dcm", "kill -ABRT $$");
+    LoadOptions o = seriesWithFakeReader(dir, "/series/slice7.dcm", "kill -ABRT $$");
     auto v = loadVolume(dir.path().string(), o);
     ASSERT_FALSE(v);
     EXPECT_EQ(v.error().code, ErrorCode::CorruptData);
@@ -152,9 +158,7 @@ TEST(DicomReaderProcess, AReaderThatCrashesIsAnErrorNamingItsFile) {
 
 TEST(DicomReaderProcess, AReaderThatHangsIsStoppedAtTheTimeLimit) {
     TempDir dir;
-    writeDicomSeries(dir.path(), layOut(makeTruth({4, 4, 2}), {}));
-    LoadOptions o;
-    o.dicomReader = fakeReader(dir, "/series/slow.dcm", "exec sleep 60");
+    LoadOptions o = seriesWithFakeReader(dir, "/series/slow.dcm", "exec sleep 60");
     o.dicomTimeLimitS = 0.5;
     const auto start = std::chrono::steady_clock::now();
     auto v = loadVolume(dir.path().string(), o);
@@ -168,9 +172,7 @@ TEST(DicomReaderProcess, AReaderThatHangsIsStoppedAtTheTimeLimit) {
 
 TEST(DicomReaderProcess, AReaderThatExitsWithoutAReplyIsAnError) {
     TempDir dir;
-    writeDicomSeries(dir.path(), layOut(makeTruth({4, 4, 2}), {}));
-    LoadOptions o;
-    o.dicomReader = fakeReader(dir, "/series/a.dcm", "echo 'gdcm said no' >&2; exit 3");
+    LoadOptions o = seriesWithFakeReader(dir, "/series/a.dcm", "echo 'gdcm said no' >&2; exit 3");
     auto v = loadVolume(dir.path().string(), o);
     ASSERT_FALSE(v);
     EXPECT_NE(v.error().message.find(
@@ -181,9 +183,7 @@ TEST(DicomReaderProcess, AReaderThatExitsWithoutAReplyIsAnError) {
 
 TEST(DicomReaderProcess, GarbageFromTheReaderIsABadReply) {
     TempDir dir;
-    writeDicomSeries(dir.path(), layOut(makeTruth({4, 4, 2}), {}));
-    LoadOptions o;
-    o.dicomReader = fakeReader(dir, "/series/b.dcm", "printf 'Zgarbage'");
+    LoadOptions o = seriesWithFakeReader(dir, "/series/b.dcm", "printf 'Zgarbage'");
     expectLoadError(dir.path().string(), ErrorCode::Internal,
                     {"/series/b.dcm: the DICOM reader sent a bad reply"}, o);
 }

@@ -81,9 +81,7 @@ TEST(DicomSeriesLoader, EveryOrientationLoadsToTheCanonicalGrid) {
                      std::to_string(layout.reversed[1]) + std::to_string(layout.reversed[2]));
         TempDir dir;
         writeDicomSeries(dir.path(), layOut(truth, layout));
-        auto v = loadVolume(dir.path().string());
-        ASSERT_TRUE(v) << v.error().message;
-        expectSameGrid(truth, **v);
+        expectLoadsAs(truth, dir.path().string());
     }
 }
 
@@ -95,9 +93,7 @@ TEST(DicomSeriesLoader, RowDirectionMinusXIsFlipped) {
     const FileGrid g = layOut(truth, layout);
     ASSERT_LT(g.stepLpsMm[0].x, 0.0);
     writeDicomSeries(dir.path(), g);
-    auto v = loadVolume(dir.path().string());
-    ASSERT_TRUE(v) << v.error().message;
-    expectSameGrid(truth, **v);
+    expectLoadsAs(truth, dir.path().string());
 }
 
 TEST(DicomSeriesLoader, AppliesRescaleSlopeAndIntercept) {
@@ -108,9 +104,7 @@ TEST(DicomSeriesLoader, AppliesRescaleSlopeAndIntercept) {
     base.intercept = -1024;
     base.isSigned = false;  // stored = 2 (HU + 1024): 48 .. 1000, unsigned
     const auto files = writeDicomSeries(dir.path(), layOut(truth, {}), base);
-    auto v = loadVolume(dir.path().string());
-    ASSERT_TRUE(v) << v.error().message;
-    expectSameGrid(truth, **v);
+    expectLoadsAs(truth, dir.path().string());
 }
 
 TEST(DicomSeriesLoader, MasksUnusedHighBitsOfUnsignedStorage) {
@@ -283,9 +277,7 @@ TEST(DicomSeriesLoader, NonDicomFilesAreSkippedWithAWarning) {
     std::ofstream(dir / "notes.txt") << "not a DICOM file, just some text that is long enough to look at\n";
     std::ofstream(dir / "empty.dcm");
     Collected c;
-    auto v = loadVolume(dir.path().string(), c.options());
-    ASSERT_TRUE(v) << v.error().message;
-    expectSameGrid(truth, **v);
+    expectLoadsAs(truth, dir.path().string(), c.options());
     EXPECT_TRUE(c.warned("notes.txt: not a DICOM file"));
     EXPECT_TRUE(c.warned("empty.dcm: not a DICOM file"));
 }

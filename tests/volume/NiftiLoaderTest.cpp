@@ -22,9 +22,7 @@ TEST(NiftiLoader, EveryVoxelOrderWithSformComesBack) {
     for (const FileLayout& layout : allLayouts()) {
         const std::string path = dir / ("v" + std::to_string(n++) + ".nii");
         writeNifti(path, layOut(truth, layout));
-        auto v = loadVolume(path);
-        ASSERT_TRUE(v) << v.error().message;
-        expectSameGrid(truth, **v);
+        expectLoadsAs(truth, path);
     }
 }
 
@@ -47,9 +45,7 @@ TEST(NiftiLoader, AppliesSclSlopeAndInter) {
     TempDir dir;
     const Volume truth = makeTruth();
     writeNifti(dir / "u.nii", layOut(truth, {}), {NiftiTransform::Sform, DT_UINT16});
-    auto v = loadVolume(dir / "u.nii");
-    ASSERT_TRUE(v) << v.error().message;
-    expectSameGrid(truth, **v);
+    expectLoadsAs(truth, dir / "u.nii");
 }
 
 TEST(NiftiLoader, NoTransformUsesPixdimWithAWarning) {

@@ -25,9 +25,8 @@ TEST(NrrdLoader, EveryVoxelOrderInEverySpaceComesBack) {
             NrrdSpec spec;
             spec.space = space;
             writeNrrd(path, layOut(truth, layout), spec);
-            auto v = loadVolume(path);
-            ASSERT_TRUE(v) << space << ": " << v.error().message;
-            expectSameGrid(truth, **v);
+            SCOPED_TRACE(space);
+            expectLoadsAs(truth, path);
         }
     }
 }
@@ -49,9 +48,8 @@ TEST(NrrdLoader, GzipAndDetachedHeaders) {
         spec.detached = c.detached;
         spec.space = "right-anterior-superior";
         writeNrrd(dir / c.name, layOut(truth, layout), spec);
-        auto v = loadVolume(dir / c.name);
-        ASSERT_TRUE(v) << c.name << ": " << v.error().message;
-        expectSameGrid(truth, **v);
+        SCOPED_TRACE(c.name);
+        expectLoadsAs(truth, dir / c.name);
     }
 }
 

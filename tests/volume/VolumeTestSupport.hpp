@@ -128,6 +128,13 @@ inline void expectSameGrid(const Volume& expected, const Volume& actual, double 
     EXPECT_EQ(differing, 0u) << "voxels differ";
 }
 
+// Loads a source that must hold `truth`'s voxels on its grid (expectSameGrid).
+inline void expectLoadsAs(const Volume& truth, const std::string& source, const LoadOptions& options = {}) {
+    auto v = loadVolume(source, options);
+    ASSERT_TRUE(v) << source << ": " << v.error().message;
+    expectSameGrid(truth, **v);
+}
+
 // Load options whose warnings go into `warnings`.
 inline LoadOptions warningsInto(std::vector<std::string>& warnings) {
     LoadOptions o;
