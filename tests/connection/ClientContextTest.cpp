@@ -17,9 +17,16 @@ namespace {
 
 using namespace std::chrono_literals;
 
-TEST(ClientContextTest, PostedWorkRunsOnTheServiceThreadInOrder) {
-    auto context = makeContext();
-    ASSERT_TRUE(context);
+// Each test's own context, serviced on the test's thread unless the test starts a ServiceThread.
+class ClientContextTest : public ::testing::Test {
+  protected:
+    void SetUp() override { ASSERT_TRUE(context); }
+
+    std::unique_ptr<ClientContext> context = makeContext();
+    std::vector<char> ran;  // the timers that ran, in order
+};
+
+TEST_F(ClientContextTest, PostedWorkRunsOnTheServiceThreadInOrder) {
     ServiceThread thread(*context);
     thread.start();
     std::mutex mutex;
@@ -45,10 +52,7 @@ TEST(ClientContextTest, PostedWorkRunsOnTheServiceThreadInOrder) {
     }
 }
 
-TEST(ClientContextTest, TimersRunInTheOrderOfTheirDelays) {
-    auto context = makeContext();
-    ASSERT_TRUE(context);
-    std::vector<char> ran;
+TEST_F(ClientContextTest, TimersRunInTheOrderOfTheirDelays) {
     ClientTimer a(*context);
     ClientTimer b(*context);
     ClientTimer c(*context);
@@ -61,10 +65,7 @@ TEST(ClientContextTest, TimersRunInTheOrderOfTheirDelays) {
     EXPECT_EQ(ran, (std::vector<char>{'b', 'a'}));
 }
 
-TEST(ClientContextTest, StartingATimerAgainReplacesWhatWasPending) {
-    auto context = makeContext();
-    ASSERT_TRUE(context);
-    std::vector<char> ran;
+TEST_F(ClientContextTest, StartingATimerAgainReplacesWhatWasPending) {
     ClientTimer timer(*context);
     ClientTimer later(*context);
     timer.start(10ms, [&] { ran.push_back('x'); });

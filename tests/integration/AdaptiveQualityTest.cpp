@@ -16,6 +16,7 @@
 #include <functional>
 #include <thread>
 
+#include "BenchRows.hpp"
 #include "IntegrationSupport.hpp"
 #include "ServerProcess.hpp"
 #include "session/ErrorCalibration.hpp"
@@ -300,12 +301,14 @@ void expectKnobEchoed(TestClient& client, const std::string& knob, const json& v
     EXPECT_EQ(reply->at(knob), value);
 }
 
-// The interactive and the final pair of seq, read up to the final one (or only up to the
-// interactive one).
+// Sends the view patch as seq 1 and reads its interactive and final pair, up to the final one (or
+// only up to the interactive one).
 struct ViewPairs {
     std::optional<DecodedPair> interactive, final;
 };
-ViewPairs pairsOfSeq(TestClient& client, uint32_t seq, bool untilFinal = true) {
+ViewPairs pairsOfView(TestClient& client, const json& patch, bool untilFinal = true) {
+    constexpr uint32_t seq = 1;
+    client.sendJson({{"type", "view"}, {"seq", seq}, {"view", patch}});
     ViewPairs out;
     readPairs(client, [&](DecodedPair& pair) {
         if (pair.header.seq == seq) {
@@ -493,9 +496,8 @@ TEST(AdaptiveQuality, RefinedInteractivePairsAreFullSizeAndNearTheReference) {
     auto client = openRawWithDefault(server.port(), "interactive_refine_counts", 8);
     ASSERT_TRUE(client);
     const json patch = {{"image", {{"width", 64}, {"height", 48}}}, {"slab", {{"center_mm", 3.0}}}};
-    client->sendJson({{"type", "view"}, {"seq", 1}, {"view", patch}});
     // The interactive pair alone: the final comes 2 s later.
-    const ViewPairs pairs = pairsOfSeq(*client, 1, false);
+    const ViewPairs pairs = pairsOfView(*client, patch, false);
     ASSERT_TRUE(pairs.interactive) << "no interactive pair for seq 1";
     EXPECT_EQ(pairs.interactive->header.width, 64u) << "a refined pair is full size";
     EXPECT_EQ(pairs.interactive->header.height, 48u);
@@ -517,8 +519,7 @@ TEST(AdaptiveQuality, SliceKnotInteractivePairsAreNearTheReferenceAndFinalsExact
     // Three samples a slice: knots sample each slice once.
     const json patch = {{"image", {{"width", 64}, {"height", 48}}},
                         {"slab", {{"center_mm", 3.0}, {"thickness_mm", 20.0}, {"samples_per_slice", 3}}}};
-    client->sendJson({{"type", "view"}, {"seq", 1}, {"view", patch}});
-    const ViewPairs pairs = pairsOfSeq(*client, 1);
+    const ViewPairs pairs = pairsOfView(*client, patch);
     ASSERT_TRUE(pairs.interactive) << "no interactive pair for seq 1";
     ASSERT_TRUE(pairs.final) << "no final pair for seq 1";
     EXPECT_EQ(pairs.interactive->header.width, 64u) << "a knot pair is full size at scale 1";
@@ -545,8 +546,7 @@ TEST(AdaptiveQuality, WindowCulledInteractivePairsEqualTheFinalPairs) {
                         {"mode", "mip"},
                         {"window", {{"level", 40}, {"width", 400}}},
                         {"slab", {{"center_mm", 3.0}, {"thickness_mm", 20.0}, {"samples_per_slice", 3}}}};
-    client->sendJson({{"type", "view"}, {"seq", 1}, {"view", patch}});
-    const ViewPairs pairs = pairsOfSeq(*client, 1);
+    const ViewPairs pairs = pairsOfView(*client, patch);
     ASSERT_TRUE(pairs.interactive) << "no interactive pair for seq 1";
     ASSERT_TRUE(pairs.final) << "no final pair for seq 1";
     EXPECT_EQ(pairs.interactive->header.width, 64u) << "a culled pair is full size at scale 1";
@@ -705,14 +705,7 @@ TEST(AdaptiveQuality, ALadderFileGivesTheServingBackendItsOwnRows) {
     const std::filesystem::path file = std::filesystem::temp_directory_path() /
                                        ("slabcast-two-ladders-" + std::to_string(::getpid()) + ".json");
     const auto row = [](const char* variant, int scale, int planeStep, double speedup, double mean) {
-        return json{{"variant", variant},
-                    {"encoding", "raw"},
-                    {"bits", 8},
-                    {"scale", scale},
-                    {"plane_step", planeStep},
-                    {"on_front", true},
-                    {"speedup", speedup},
-                    {"error", {{"mean_abs_counts", mean}, {"max_counts", 10 * mean}, {"psnr_db", 40.0}}}};
+        return BenchRow{variant, scale, planeStep, speedup, mean, 10 * mean}.toJson();
     };
     std::ofstream(file) << json{{"settings",
                                  {row("cpu", 1, 1, 1, 0), row("cpu", 1, 3, 2.5, 2.0), row("gl", 1, 1, 1, 0),

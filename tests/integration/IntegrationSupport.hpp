@@ -127,6 +127,17 @@ inline void openVolume(TestClient& client, const std::string& id = SMALL_PHANTOM
     ASSERT_EQ(opened->at("type"), "opened") << opened->dump();
 }
 
+// Connects and opens the volume (openVolume); null, with the failure recorded, when a step fails.
+inline std::unique_ptr<TestClient> connectAndOpen(int port, const std::string& id = SMALL_PHANTOM_ID) {
+    auto client = TestClient::connect(port);
+    if (!client) {
+        ADD_FAILURE() << "cannot connect to 127.0.0.1:" << port;
+        return nullptr;
+    }
+    openVolume(*client, id);
+    return ::testing::Test::HasFatalFailure() ? nullptr : std::move(client);
+}
+
 // Connects, asks for raw final pairs only, opens the small phantom and reads the pair of the default
 // view: how every test that compares pairs bit for bit starts. Null, with the failure recorded, when
 // a step fails.

@@ -89,9 +89,8 @@ TEST(StreamServer, DefaultBackendIsTheProbesChoiceAndNamedEverywhere) {
               std::string::npos)
         << metrics;
     // It renders (a second session: openVolume reads the hello itself).
-    auto second = TestClient::connect(server.port());
+    auto second = connectAndOpen(server.port());
     ASSERT_TRUE(second);
-    openVolume(*second);
     EXPECT_TRUE(waitFinal(*second, 0));
 }
 
@@ -160,9 +159,8 @@ TEST(StreamServer, RawPairIsBitIdenticalToSlabcastRender) {
 TEST(StreamServer, LosslessEncodingsDecodeToTheRawImages) {
     ServerProcess server(BASE_ARGS);
     ASSERT_GT(server.port(), 0);
-    auto client = TestClient::connect(server.port());
+    auto client = connectAndOpen(server.port());
     ASSERT_TRUE(client);
-    openVolume(*client);
     ExpectedRenders expected;
     uint32_t seq = 1;
     for (const char* encoding : {"zstd", "zstd_delta", "png", "jpeg"}) {
@@ -490,9 +488,8 @@ TEST(StreamServer, EveryKindOfBadMessageGetsAnErrorAndTheSessionStaysOpen) {
     ASSERT_TRUE(waitFinal(*client, 99));
     EXPECT_FALSE(client->closed());
     // Another session was never disturbed.
-    auto other = TestClient::connect(server.port());
+    auto other = connectAndOpen(server.port());
     ASSERT_TRUE(other);
-    openVolume(*other);
     ASSERT_TRUE(other->nextPair());
     // /metrics counts each of those errors under its code.
     std::map<std::string, int> expected = {{"bad_message", 2}};  // view before open, binary
@@ -648,9 +645,8 @@ TEST(StreamServer, ServesWssWithACertificateAndKey) {
 TEST(StreamServer, StopsGracefullyOnSigterm) {
     ServerProcess server(BASE_ARGS);
     ASSERT_GT(server.port(), 0);
-    auto client = TestClient::connect(server.port());
+    auto client = connectAndOpen(server.port());
     ASSERT_TRUE(client);
-    openVolume(*client);
     EXPECT_EQ(server.stop(), 0);
 }
 

@@ -11,6 +11,7 @@
 
 #include <nlohmann/json.hpp>
 
+#include "BenchRows.hpp"
 #include "session/ErrorCalibration.hpp"
 
 using namespace slabcast;
@@ -45,15 +46,7 @@ QualityLadder ladderOf(std::initializer_list<std::array<double, 3>> steps) {
 QualityLadder threeSteps() {
     nlohmann::json q = {{"settings", nlohmann::json::array()}};
     auto add = [&](int scale, int step, double speedup, double mean) {
-        q["settings"].push_back(
-            {{"variant", "cpu"},
-             {"encoding", "raw"},
-             {"bits", 8},
-             {"scale", scale},
-             {"plane_step", step},
-             {"speedup", speedup},
-             {"on_front", true},
-             {"error", {{"mean_abs_counts", mean}, {"max_counts", 10}, {"psnr_db", 40}}}});
+        q["settings"].push_back(slabcast::testing::BenchRow{"cpu", scale, step, speedup, mean}.toJson());
     };
     add(1, 1, 1, 0);
     add(1, 2, 2, 0.5);

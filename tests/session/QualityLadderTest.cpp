@@ -7,6 +7,7 @@
 
 #include <nlohmann/json.hpp>
 
+#include "BenchRows.hpp"
 #include "session/QualityLadder.hpp"
 
 using namespace slabcast;
@@ -20,28 +21,14 @@ QualityLadder roundLadder() {
     nlohmann::json q = {{"settings", nlohmann::json::array()}};
     auto add = [&](int scale, int step, double speedup, double mean, bool front) {
         q["settings"].push_back(
-            {{"variant", "cpu"},
-             {"encoding", "raw"},
-             {"bits", 8},
-             {"scale", scale},
-             {"plane_step", step},
-             {"speedup", speedup},
-             {"on_front", front},
-             {"error", {{"mean_abs_counts", mean}, {"max_counts", 10 * mean}, {"psnr_db", 40}}}});
+            slabcast::testing::BenchRow{"cpu", scale, step, speedup, mean, 10 * mean, 40, front}.toJson());
     };
     add(2, 2, 4, 1.5, true);
     add(1, 1, 1, 0, true);
     add(4, 4, 10, 3, true);
     add(1, 2, 2, 0.5, true);
     add(4, 1, 3, 5, false);  // off the front: left out
-    q["settings"].push_back({{"variant", "gl"},
-                             {"encoding", "raw"},
-                             {"bits", 8},
-                             {"scale", 1},
-                             {"plane_step", 3},
-                             {"speedup", 3},
-                             {"on_front", true},
-                             {"error", {{"mean_abs_counts", 0.1}, {"max_counts", 1}, {"psnr_db", 50}}}});
+    q["settings"].push_back(slabcast::testing::BenchRow{"gl", 1, 3, 3, 0.1, 1, 50}.toJson());
     auto l = QualityLadder::fromBenchJson(q, "cpu");
     EXPECT_TRUE(l.hasValue()) << l.error().message;
     return *l;

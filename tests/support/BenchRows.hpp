@@ -1,0 +1,34 @@
+#pragma once
+// A row of the bench's quality table, as `slabcast-bench quality` writes it and --quality-ladder
+// (QualityLadder::fromBenchJson) reads it: one raw 8-bit setting of a backend, its speed-up over the
+// accurate render and its error against the reference.
+
+#include <string>
+
+#include <nlohmann/json.hpp>
+
+namespace slabcast::testing {
+
+struct BenchRow {
+    std::string variant = "cpu";
+    int scale = 1;
+    int planeStep = 1;
+    double speedup = 1;
+    double meanCounts = 0;
+    double maxCounts = 10;
+    double psnrDb = 40;
+    bool onFront = true;
+
+    nlohmann::json toJson() const {
+        return {{"variant", variant},
+                {"encoding", "raw"},
+                {"bits", 8},
+                {"scale", scale},
+                {"plane_step", planeStep},
+                {"speedup", speedup},
+                {"on_front", onFront},
+                {"error", {{"mean_abs_counts", meanCounts}, {"max_counts", maxCounts}, {"psnr_db", psnrDb}}}};
+    }
+};
+
+}  // namespace slabcast::testing
