@@ -705,7 +705,7 @@ TEST(AdaptiveQuality, ALadderFileGivesTheServingBackendItsOwnRows) {
     const std::filesystem::path file = std::filesystem::temp_directory_path() /
                                        ("slabcast-two-ladders-" + std::to_string(::getpid()) + ".json");
     const auto row = [](const char* variant, int scale, int planeStep, double speedup, double mean) {
-        return BenchRow{variant, scale, planeStep, speedup, mean, 10 * mean}.toJson();
+        return benchRow(variant, scale, planeStep, speedup, mean, 10 * mean);
     };
     std::ofstream(file) << json{{"settings",
                                  {row("cpu", 1, 1, 1, 0), row("cpu", 1, 3, 2.5, 2.0), row("gl", 1, 1, 1, 0),

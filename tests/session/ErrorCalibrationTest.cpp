@@ -46,7 +46,7 @@ QualityLadder ladderOf(std::initializer_list<std::array<double, 3>> steps) {
 QualityLadder threeSteps() {
     nlohmann::json q = {{"settings", nlohmann::json::array()}};
     auto add = [&](int scale, int step, double speedup, double mean) {
-        q["settings"].push_back(slabcast::testing::BenchRow{"cpu", scale, step, speedup, mean}.toJson());
+        q["settings"].push_back(slabcast::testing::benchRow("cpu", scale, step, speedup, mean));
     };
     add(1, 1, 1, 0);
     add(1, 2, 2, 0.5);

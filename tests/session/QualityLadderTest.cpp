@@ -21,14 +21,14 @@ QualityLadder roundLadder() {
     nlohmann::json q = {{"settings", nlohmann::json::array()}};
     auto add = [&](int scale, int step, double speedup, double mean, bool front) {
         q["settings"].push_back(
-            slabcast::testing::BenchRow{"cpu", scale, step, speedup, mean, 10 * mean, 40, front}.toJson());
+            slabcast::testing::benchRow("cpu", scale, step, speedup, mean, 10 * mean, 40, front));
     };
     add(2, 2, 4, 1.5, true);
     add(1, 1, 1, 0, true);
     add(4, 4, 10, 3, true);
     add(1, 2, 2, 0.5, true);
     add(4, 1, 3, 5, false);  // off the front: left out
-    q["settings"].push_back(slabcast::testing::BenchRow{"gl", 1, 3, 3, 0.1, 1, 50}.toJson());
+    q["settings"].push_back(slabcast::testing::benchRow("gl", 1, 3, 3, 0.1, 1, 50));
     auto l = QualityLadder::fromBenchJson(q, "cpu");
     EXPECT_TRUE(l.hasValue()) << l.error().message;
     return *l;

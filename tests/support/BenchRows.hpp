@@ -1,7 +1,7 @@
 #pragma once
 // A row of the bench's quality table, as `slabcast-bench quality` writes it and --quality-ladder
-// (QualityLadder::fromBenchJson) reads it: one raw 8-bit setting of a backend, its speed-up over the
-// accurate render and its error against the reference.
+// (QualityLadder::fromBenchJson) reads it: one raw 8-bit setting of a backend (variant), its speed-up
+// over the accurate render and its error against the reference in display counts.
 
 #include <string>
 
@@ -9,26 +9,17 @@
 
 namespace slabcast::testing {
 
-struct BenchRow {
-    std::string variant = "cpu";
-    int scale = 1;
-    int planeStep = 1;
-    double speedup = 1;
-    double meanCounts = 0;
-    double maxCounts = 10;
-    double psnrDb = 40;
-    bool onFront = true;
-
-    nlohmann::json toJson() const {
-        return {{"variant", variant},
-                {"encoding", "raw"},
-                {"bits", 8},
-                {"scale", scale},
-                {"plane_step", planeStep},
-                {"speedup", speedup},
-                {"on_front", onFront},
-                {"error", {{"mean_abs_counts", meanCounts}, {"max_counts", maxCounts}, {"psnr_db", psnrDb}}}};
-    }
-};
+inline nlohmann::json benchRow(const std::string& variant, int scale, int planeStep, double speedup,
+                               double meanCounts, double maxCounts = 10, double psnrDb = 40,
+                               bool onFront = true) {
+    return {{"variant", variant},
+            {"encoding", "raw"},
+            {"bits", 8},
+            {"scale", scale},
+            {"plane_step", planeStep},
+            {"speedup", speedup},
+            {"on_front", onFront},
+            {"error", {{"mean_abs_counts", meanCounts}, {"max_counts", maxCounts}, {"psnr_db", psnrDb}}}};
+}
 
 }  // namespace slabcast::testing
