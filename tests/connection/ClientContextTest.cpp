@@ -9,8 +9,7 @@
 
 #include <gtest/gtest.h>
 
-#include "slabcast/connection/ClientContext.hpp"
-#include "slabcast/connection/ClientTimer.hpp"
+#include "ConnectionTestSupport.hpp"
 #include "slabcast/connection/ServiceThread.hpp"
 
 namespace slabcast::connection {
@@ -18,30 +17,16 @@ namespace {
 
 using namespace std::chrono_literals;
 
-std::unique_ptr<ClientContext> makeContext() {
-    ClientContext::logErrorsOnly();
-    auto context = ClientContext::create({});
-    EXPECT_TRUE(context.hasValue()) << (context ? "" : context.error().message);
-    return context ? std::move(context.value()) : nullptr;
-}
+// Each test's own context, serviced on the test's thread unless the test starts a ServiceThread.
+class ClientContextTest : public ::testing::Test {
+  protected:
+    void SetUp() override { ASSERT_TRUE(context); }
 
-// Services the context on this thread until `done` or the timeout (a timer bounds every wait).
-bool serviceUntil(ClientContext& context, const std::function<bool()>& done,
-                  std::chrono::milliseconds timeout) {
-    bool late = false;
-    ClientTimer deadline(context);
-    deadline.start(timeout, [&] { late = true; });
-    while (!done() && !late) {
-        if (context.service() < 0) {
-            break;
-        }
-    }
-    return done();
-}
+    std::unique_ptr<ClientContext> context = makeContext();
+    std::vector<char> ran;  // the timers that ran, in order
+};
 
-TEST(ClientContextTest, PostedWorkRunsOnTheServiceThreadInOrder) {
-    auto context = makeContext();
-    ASSERT_TRUE(context);
+TEST_F(ClientContextTest, PostedWorkRunsOnTheServiceThreadInOrder) {
     ServiceThread thread(*context);
     thread.start();
     std::mutex mutex;
@@ -67,10 +52,7 @@ TEST(ClientContextTest, PostedWorkRunsOnTheServiceThreadInOrder) {
     }
 }
 
-TEST(ClientContextTest, TimersRunInTheOrderOfTheirDelays) {
-    auto context = makeContext();
-    ASSERT_TRUE(context);
-    std::vector<char> ran;
+TEST_F(ClientContextTest, TimersRunInTheOrderOfTheirDelays) {
     ClientTimer a(*context);
     ClientTimer b(*context);
     ClientTimer c(*context);
@@ -83,10 +65,7 @@ TEST(ClientContextTest, TimersRunInTheOrderOfTheirDelays) {
     EXPECT_EQ(ran, (std::vector<char>{'b', 'a'}));
 }
 
-TEST(ClientContextTest, StartingATimerAgainReplacesWhatWasPending) {
-    auto context = makeContext();
-    ASSERT_TRUE(context);
-    std::vector<char> ran;
+TEST_F(ClientContextTest, StartingATimerAgainReplacesWhatWasPending) {
     ClientTimer timer(*context);
     ClientTimer later(*context);
     timer.start(10ms, [&] { ran.push_back('x'); });

@@ -1,12 +1,16 @@
 #pragma once
 // Shared helpers of the integration tests: opening a session, decoding pairs, the expected images.
 
+#include <chrono>
+#include <functional>
+#include <map>
 #include <optional>
 #include <string>
 
 #include <gtest/gtest.h>
 #include <nlohmann/json.hpp>
 
+#include "MetricsScrape.hpp"
 #include "TestClient.hpp"
 #include "render/ReferenceRenderer.hpp"
 #include "slabcast/connection/PairDecoder.hpp"
@@ -59,6 +63,45 @@ inline std::optional<DecodedPair> waitFinal(TestClient& client, uint32_t seq, in
     return std::nullopt;
 }
 
+// Reads pairs, handing each to `read`, until `read` says that one ended the wait (true); false, with
+// the failure recorded, when no pair came within the timeout or one did not decode.
+inline bool readPairs(TestClient& client, const std::function<bool(DecodedPair&)>& read,
+                      std::chrono::milliseconds timeout = std::chrono::seconds(30)) {
+    const auto deadline = std::chrono::steady_clock::now() + timeout;
+    while (std::chrono::steady_clock::now() < deadline) {
+        auto m = client.nextPair(std::chrono::duration_cast<std::chrono::milliseconds>(
+            deadline - std::chrono::steady_clock::now()));
+        if (!m) {
+            break;
+        }
+        auto pair = decodePair(*m);
+        if (!pair) {
+            return false;
+        }
+        if (read(*pair)) {
+            return true;
+        }
+    }
+    ADD_FAILURE() << "no pair ended the wait within " << timeout.count() << " ms";
+    return false;
+}
+
+// The server's /metrics by series, `name{labels}` as the server writes them (slabcast-load's reading,
+// load::parsePrometheusSeries, over connection::fetchHttp); empty, with the failure recorded, when
+// the GET fails.
+inline std::map<std::string, double> metricSeries(int port) {
+    auto text = load::fetchMetricsText("127.0.0.1", port);
+    EXPECT_TRUE(text.hasValue()) << (text ? "" : text.error().message);
+    return text ? load::parsePrometheusSeries(*text) : std::map<std::string, double>{};
+}
+
+// A series' value in metricSeries' map; empty when it has none.
+inline std::optional<double> seriesValue(const std::map<std::string, double>& series,
+                                         const std::string& key) {
+    const auto at = series.find(key);
+    return at == series.end() ? std::nullopt : std::optional(at->second);
+}
+
 // The id hello lists for the volume of this display name (a file's or folder's id is opaque:
 // session/Catalog.hpp); "" when hello lists none of that name.
 inline std::string volumeIdNamed(const nlohmann::json& hello, const std::string& name) {
@@ -82,6 +125,17 @@ inline void openVolume(TestClient& client, const std::string& id = SMALL_PHANTOM
     }
     ASSERT_TRUE(opened.has_value());
     ASSERT_EQ(opened->at("type"), "opened") << opened->dump();
+}
+
+// Connects and opens the volume (openVolume); null, with the failure recorded, when a step fails.
+inline std::unique_ptr<TestClient> connectAndOpen(int port, const std::string& id = SMALL_PHANTOM_ID) {
+    auto client = TestClient::connect(port);
+    if (!client) {
+        ADD_FAILURE() << "cannot connect to 127.0.0.1:" << port;
+        return nullptr;
+    }
+    openVolume(*client, id);
+    return ::testing::Test::HasFatalFailure() ? nullptr : std::move(client);
 }
 
 // Connects, asks for raw final pairs only, opens the small phantom and reads the pair of the default

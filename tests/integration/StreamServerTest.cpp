@@ -89,9 +89,8 @@ TEST(StreamServer, DefaultBackendIsTheProbesChoiceAndNamedEverywhere) {
               std::string::npos)
         << metrics;
     // It renders (a second session: openVolume reads the hello itself).
-    auto second = TestClient::connect(server.port());
+    auto second = connectAndOpen(server.port());
     ASSERT_TRUE(second);
-    openVolume(*second);
     EXPECT_TRUE(waitFinal(*second, 0));
 }
 
@@ -160,9 +159,8 @@ TEST(StreamServer, RawPairIsBitIdenticalToSlabcastRender) {
 TEST(StreamServer, LosslessEncodingsDecodeToTheRawImages) {
     ServerProcess server(BASE_ARGS);
     ASSERT_GT(server.port(), 0);
-    auto client = TestClient::connect(server.port());
+    auto client = connectAndOpen(server.port());
     ASSERT_TRUE(client);
-    openVolume(*client);
     ExpectedRenders expected;
     uint32_t seq = 1;
     for (const char* encoding : {"zstd", "zstd_delta", "png", "jpeg"}) {
@@ -490,9 +488,8 @@ TEST(StreamServer, EveryKindOfBadMessageGetsAnErrorAndTheSessionStaysOpen) {
     ASSERT_TRUE(waitFinal(*client, 99));
     EXPECT_FALSE(client->closed());
     // Another session was never disturbed.
-    auto other = TestClient::connect(server.port());
+    auto other = connectAndOpen(server.port());
     ASSERT_TRUE(other);
-    openVolume(*other);
     ASSERT_TRUE(other->nextPair());
     // /metrics counts each of those errors under its code.
     std::map<std::string, int> expected = {{"bad_message", 2}};  // view before open, binary
@@ -557,12 +554,7 @@ TEST(StreamServer, SessionAndRateLimits) {
     EXPECT_FALSE(TestClient::connect(server.port(), {}, &error));
     // A full server answers the handshake with 503 and a reason (a router can try another backend),
     // and counts it.
-    const HttpReply full = httpRequest(server.port(),
-                                       "GET /stream HTTP/1.1\r\nHost: 127.0.0.1\r\nConnection: Upgrade\r\n"
-                                       "Upgrade: websocket\r\nSec-WebSocket-Version: 13\r\n"
-                                       "Sec-WebSocket-Key: dGhlIHNhbXBsZSBub25jZQ==\r\n"
-                                       "Sec-WebSocket-Protocol: slabcast\r\n\r\n",
-                                       5s);
+    const HttpReply full = httpRequest(server.port(), websocketUpgradeRequest(), 5s);
     EXPECT_EQ(full.status, 503);
     EXPECT_NE(full.body.find("the server is full: all 2 sessions"), std::string::npos) << full.body;
     EXPECT_EQ(metric(server.port(), "slabcast_refused_full_total"), 2u);
@@ -653,9 +645,8 @@ TEST(StreamServer, ServesWssWithACertificateAndKey) {
 TEST(StreamServer, StopsGracefullyOnSigterm) {
     ServerProcess server(BASE_ARGS);
     ASSERT_GT(server.port(), 0);
-    auto client = TestClient::connect(server.port());
+    auto client = connectAndOpen(server.port());
     ASSERT_TRUE(client);
-    openVolume(*client);
     EXPECT_EQ(server.stop(), 0);
 }
 

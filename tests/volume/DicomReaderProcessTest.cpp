@@ -55,6 +55,14 @@ std::string fakeReader(const TempDir& dir, const std::string& file, const std::s
     return script;
 }
 
+// A small series in dir, and load options that read it with fakeReader(dir, file, then).
+LoadOptions seriesWithFakeReader(const TempDir& dir, const std::string& file, const std::string& then) {
+    writeDicomSeries(dir.path(), layOut(makeTruth({4, 4, 2}), {}));
+    LoadOptions o;
+    o.dicomReader = fakeReader(dir, file, then);
+    return o;
+}
+
 // Byte offset of the pixel data element (7FE0,0010) in explicit little endian, or the file's size.
 std::size_t pixelDataOffset(const std::string& bytes) {
     const std::string tag("\xe0\x7f\x10\x00", 4);
@@ -126,8 +134,7 @@ TEST(DicomReaderProcess, LoadsASeriesWithProgressAndWarningsFromTheChild) {
     std::ofstream(dir / "notes.txt") << "not DICOM\n";
     std::vector<std::string> warnings;
     int progress = 0;
-    LoadOptions o;
-    o.warn = [&](const std::string& m) { warnings.push_back(m); };
+    LoadOptions o = warningsInto(warnings);
     o.progress = [&](double, const std::string&) { ++progress; };
     auto v = loadVolume(dir.path().string(), o);
     ASSERT_TRUE(v) << v.error().message;
@@ -140,9 +147,7 @@ TEST(DicomReaderProcess, LoadsASeriesWithProgressAndWarningsFromTheChild) {
 
 TEST(DicomReaderProcess, AReaderThatCrashesIsAnErrorNamingItsFile) {
     TempDir dir;
-    writeDicomSeries(dir.path(), layOut(makeTruth({4, 4, 2}), {}));
-    LoadOptions o;
-    o.dicomReader = fakeReader(dir, "/series/slice7.dcm", "kill -ABRT $$");
+    LoadOptions o = seriesWithFakeReader(dir, "/series/slice7.dcm", "kill -ABRT $$");
     auto v = loadVolume(dir.path().string(), o);
     ASSERT_FALSE(v);
     EXPECT_EQ(v.error().code, ErrorCode::CorruptData);
@@ -153,9 +158,7 @@ TEST(DicomReaderProcess, AReaderThatCrashesIsAnErrorNamingItsFile) {
 
 TEST(DicomReaderProcess, AReaderThatHangsIsStoppedAtTheTimeLimit) {
     TempDir dir;
-    writeDicomSeries(dir.path(), layOut(makeTruth({4, 4, 2}), {}));
-    LoadOptions o;
-    o.dicomReader = fakeReader(dir, "/series/slow.dcm", "exec sleep 60");
+    LoadOptions o = seriesWithFakeReader(dir, "/series/slow.dcm", "exec sleep 60");
     o.dicomTimeLimitS = 0.5;
     const auto start = std::chrono::steady_clock::now();
     auto v = loadVolume(dir.path().string(), o);
@@ -169,9 +172,7 @@ TEST(DicomReaderProcess, AReaderThatHangsIsStoppedAtTheTimeLimit) {
 
 TEST(DicomReaderProcess, AReaderThatExitsWithoutAReplyIsAnError) {
     TempDir dir;
-    writeDicomSeries(dir.path(), layOut(makeTruth({4, 4, 2}), {}));
-    LoadOptions o;
-    o.dicomReader = fakeReader(dir, "/series/a.dcm", "echo 'gdcm said no' >&2; exit 3");
+    LoadOptions o = seriesWithFakeReader(dir, "/series/a.dcm", "echo 'gdcm said no' >&2; exit 3");
     auto v = loadVolume(dir.path().string(), o);
     ASSERT_FALSE(v);
     EXPECT_NE(v.error().message.find(
@@ -182,14 +183,9 @@ TEST(DicomReaderProcess, AReaderThatExitsWithoutAReplyIsAnError) {
 
 TEST(DicomReaderProcess, GarbageFromTheReaderIsABadReply) {
     TempDir dir;
-    writeDicomSeries(dir.path(), layOut(makeTruth({4, 4, 2}), {}));
-    LoadOptions o;
-    o.dicomReader = fakeReader(dir, "/series/b.dcm", "printf 'Zgarbage'");
-    auto v = loadVolume(dir.path().string(), o);
-    ASSERT_FALSE(v);
-    EXPECT_EQ(v.error().code, ErrorCode::Internal);
-    EXPECT_NE(v.error().message.find("/series/b.dcm: the DICOM reader sent a bad reply"), std::string::npos)
-        << v.error().message;
+    LoadOptions o = seriesWithFakeReader(dir, "/series/b.dcm", "printf 'Zgarbage'");
+    expectLoadError(dir.path().string(), ErrorCode::Internal,
+                    {"/series/b.dcm: the DICOM reader sent a bad reply"}, o);
 }
 
 TEST(DicomReaderProcess, FallsBackToTheBuildTreesReader) {

@@ -81,9 +81,7 @@ TEST(DicomSeriesLoader, EveryOrientationLoadsToTheCanonicalGrid) {
                      std::to_string(layout.reversed[1]) + std::to_string(layout.reversed[2]));
         TempDir dir;
         writeDicomSeries(dir.path(), layOut(truth, layout));
-        auto v = loadVolume(dir.path().string());
-        ASSERT_TRUE(v) << v.error().message;
-        expectSameGrid(truth, **v);
+        expectLoadsAs(truth, dir.path().string());
     }
 }
 
@@ -95,9 +93,7 @@ TEST(DicomSeriesLoader, RowDirectionMinusXIsFlipped) {
     const FileGrid g = layOut(truth, layout);
     ASSERT_LT(g.stepLpsMm[0].x, 0.0);
     writeDicomSeries(dir.path(), g);
-    auto v = loadVolume(dir.path().string());
-    ASSERT_TRUE(v) << v.error().message;
-    expectSameGrid(truth, **v);
+    expectLoadsAs(truth, dir.path().string());
 }
 
 TEST(DicomSeriesLoader, AppliesRescaleSlopeAndIntercept) {
@@ -108,9 +104,7 @@ TEST(DicomSeriesLoader, AppliesRescaleSlopeAndIntercept) {
     base.intercept = -1024;
     base.isSigned = false;  // stored = 2 (HU + 1024): 48 .. 1000, unsigned
     const auto files = writeDicomSeries(dir.path(), layOut(truth, {}), base);
-    auto v = loadVolume(dir.path().string());
-    ASSERT_TRUE(v) << v.error().message;
-    expectSameGrid(truth, **v);
+    expectLoadsAs(truth, dir.path().string());
 }
 
 TEST(DicomSeriesLoader, MasksUnusedHighBitsOfUnsignedStorage) {
@@ -197,10 +191,7 @@ TEST(DicomSeriesLoader, RefusesAGantryTiltedStack) {
     FileGrid g = layOut(axialTruth(), {});
     g.stepLpsMm[2] = {0.0, 2.5 * std::tan(10 * M_PI / 180.0), 2.5};  // each slice shifted along y
     writeDicomSeries(dir.path(), g);
-    auto v = loadVolume(dir.path().string());
-    ASSERT_FALSE(v);
-    EXPECT_EQ(v.error().code, ErrorCode::Unsupported);
-    EXPECT_NE(v.error().message.find("axis k is 10.0 deg"), std::string::npos) << v.error().message;
+    expectLoadError(dir.path().string(), ErrorCode::Unsupported, {"axis k is 10.0 deg"});
 }
 
 TEST(DicomSeriesLoader, IrregularGapIsAnErrorNamingFilesAndGaps) {
@@ -230,10 +221,7 @@ TEST(DicomSeriesLoader, TwoSlicesAtOnePositionIsAnError) {
     TempDir dir;
     const auto files = writeDicomSeries(dir.path(), layOut(makeTruth({3, 3, 3}), {}));
     std::filesystem::copy_file(files[1], dir / "copy.dcm");
-    auto v = loadVolume(dir.path().string());
-    ASSERT_FALSE(v);
-    EXPECT_EQ(v.error().code, ErrorCode::CorruptData);
-    EXPECT_NE(v.error().message.find("same position"), std::string::npos) << v.error().message;
+    expectLoadError(dir.path().string(), ErrorCode::CorruptData, {"same position"});
 }
 
 TEST(DicomSeriesLoader, MixedSeriesLoadsTheLargestWithAWarning) {
@@ -279,10 +267,7 @@ TEST(DicomSeriesLoader, DifferingSliceSizeIsAnErrorNamingTheFile) {
     odd.positionLpsMm = {0, 0, 7.5};
     odd.stored.assign(24, 0);
     writeDicomSlice(dir / "wide.dcm", odd);
-    auto v = loadVolume(dir.path().string());
-    ASSERT_FALSE(v);
-    EXPECT_EQ(v.error().code, ErrorCode::CorruptData);
-    EXPECT_NE(v.error().message.find("wide.dcm is 6x4"), std::string::npos) << v.error().message;
+    expectLoadError(dir.path().string(), ErrorCode::CorruptData, {"wide.dcm is 6x4"});
 }
 
 TEST(DicomSeriesLoader, NonDicomFilesAreSkippedWithAWarning) {
@@ -292,9 +277,7 @@ TEST(DicomSeriesLoader, NonDicomFilesAreSkippedWithAWarning) {
     std::ofstream(dir / "notes.txt") << "not a DICOM file, just some text that is long enough to look at\n";
     std::ofstream(dir / "empty.dcm");
     Collected c;
-    auto v = loadVolume(dir.path().string(), c.options());
-    ASSERT_TRUE(v) << v.error().message;
-    expectSameGrid(truth, **v);
+    expectLoadsAs(truth, dir.path().string(), c.options());
     EXPECT_TRUE(c.warned("notes.txt: not a DICOM file"));
     EXPECT_TRUE(c.warned("empty.dcm: not a DICOM file"));
 }
@@ -302,21 +285,14 @@ TEST(DicomSeriesLoader, NonDicomFilesAreSkippedWithAWarning) {
 TEST(DicomSeriesLoader, FolderWithoutSlicesIsAnError) {
     TempDir dir;
     std::ofstream(dir / "readme.txt") << "nothing here\n";
-    auto v = loadVolume(dir.path().string());
-    ASSERT_FALSE(v);
-    EXPECT_EQ(v.error().code, ErrorCode::NotFound);
-    EXPECT_NE(v.error().message.find("no DICOM image slices"), std::string::npos) << v.error().message;
+    expectLoadError(dir.path().string(), ErrorCode::NotFound, {"no DICOM image slices"});
 }
 
 TEST(DicomSeriesLoader, TruncatedSliceIsAnErrorNamingTheFile) {
     TempDir dir;
     const auto files = writeDicomSeries(dir.path(), layOut(makeTruth({8, 8, 3}), {}));
     std::filesystem::resize_file(files[1], std::filesystem::file_size(files[1]) - 20);
-    auto v = loadVolume(dir.path().string());
-    ASSERT_FALSE(v);
-    EXPECT_EQ(v.error().code, ErrorCode::CorruptData);
-    EXPECT_NE(v.error().message.find("slice1.dcm"), std::string::npos) << v.error().message;
-    EXPECT_NE(v.error().message.find("pixel data cut short"), std::string::npos) << v.error().message;
+    expectLoadError(dir.path().string(), ErrorCode::CorruptData, {"slice1.dcm", "pixel data cut short"});
 }
 
 TEST(DicomSeriesLoader, NeverCrashesOnAFileCutShortAnywhere) {
@@ -341,10 +317,7 @@ TEST(DicomSeriesLoader, MissingPixelDataIsAnErrorNamingTheFile) {
     s.positionLpsMm = {0, 0, 5.0};
     s.writePixelData = false;
     writeDicomSlice(dir / "nopixels.dcm", s);
-    auto v = loadVolume(dir.path().string());
-    ASSERT_FALSE(v);
-    EXPECT_EQ(v.error().code, ErrorCode::CorruptData);
-    EXPECT_NE(v.error().message.find("nopixels.dcm"), std::string::npos) << v.error().message;
+    expectLoadError(dir.path().string(), ErrorCode::CorruptData, {"nopixels.dcm"});
 }
 
 TEST(DicomSeriesLoader, OtherModalityLoadsWithAWarning) {
@@ -407,8 +380,5 @@ TEST(DicomSeriesLoader, PixelDataShorterThanTheImageIsAnError) {
     DicomSliceSpec s;  // 5 x 4 pixels declared
     s.stored.assign(10, 0);
     writeDicomSlice(dir / "short.dcm", s);
-    auto v = loadVolume(dir / "short.dcm");
-    ASSERT_FALSE(v);
-    EXPECT_EQ(v.error().code, ErrorCode::CorruptData);
-    EXPECT_NE(v.error().message.find("short.dcm"), std::string::npos) << v.error().message;
+    expectLoadError(dir / "short.dcm", ErrorCode::CorruptData, {"short.dcm"});
 }
