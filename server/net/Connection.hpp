@@ -7,6 +7,7 @@
 #include <string>
 #include <vector>
 
+#include "net/LinkEstimator.hpp"
 #include "net/SessionState.hpp"
 
 struct lws;
@@ -23,8 +24,11 @@ struct Connection {
     bool rxTooLarge = false;
     std::size_t rxBytes = 0;
 
-    bool pairReady = false;  // RenderService has something for this session
-    bool closing = false;    // the server stops: close it at its next WRITEABLE
+    bool pairReady = false;             // RenderService has something for this session
+    bool pairHeld = false;              // ... and it waits in the outbox for the link to drain
+    LinkEstimator link;                 // what the socket says (congestion control)
+    double reportedBytesPerSecond = 0;  // the rate last given to RenderService::setLinkRate
+    bool closing = false;               // the server stops: close it at its next WRITEABLE
     std::vector<unsigned char> writeBuffer;
 };
 

@@ -413,6 +413,9 @@ void SessionProtocol::pairSent(SessionState& s, const proto::FrameHeader& h, std
         const std::size_t slot = std::min<std::size_t>(h.setting, session::ServerMetrics::MAX_LADDER_STEPS);
         mMetrics.interactiveBySetting[slot]++;
         s.stats.interactiveBySetting[std::min<std::size_t>(slot, s.stats.interactiveBySetting.size() - 1)]++;
+        if (h.encoding == proto::Encoding::Jpeg && h.quality > 0) {
+            s.stats.lastJpegQuality = h.quality;
+        }
     }
     s.stats.lastSetting = h.setting == proto::FRAME_SETTING_UNMEASURED ? -1 : h.setting;
     s.stats.lastErrorCounts =
@@ -567,6 +570,23 @@ std::string SessionProtocol::helloMessage() const {
         .dump();
 }
 
+namespace {
+
+json linkJson(const SessionState& s) {
+    const auto& l = s.link;
+    return json{
+        {"rate_bytes_per_s", l.bytesPerSecond},
+        {"queued_bytes", l.queuedBytes},
+        {"max_queued_bytes", l.maxQueuedBytes},
+        {"queue_delay_ms", l.queueDelayMs},
+        {"rtt_ms", l.rttMs},
+        {"min_rtt_ms", l.minRttMs},
+        {"pairs_held", l.pairsHeld},
+        {"interactive_jpeg_quality", s.stats.lastJpegQuality < 0 ? json() : json(s.stats.lastJpegQuality)}};
+}
+
+}  // namespace
+
 std::string SessionProtocol::statsMessage(const SessionState& s, Clock::time_point now) const {
     const auto& st = s.stats;
     const uint64_t pairs = st.pairsFinal + st.pairsInteractive;
@@ -599,7 +619,8 @@ std::string SessionProtocol::statsMessage(const SessionState& s, Clock::time_poi
                 {"last_error_counts", st.lastErrorCounts < 0 ? json() : json(st.lastErrorCounts)},
                 {"render_ms_mean", meanMs(st.renderUs)},
                 {"encode_ms_mean", meanMs(st.encodeUs)},
-                {"uptime_s", uptime}}
+                {"uptime_s", uptime},
+                {"link", linkJson(s)}}
         .dump();
 }
 

@@ -56,7 +56,19 @@ struct SessionState {
         uint64_t encodeUs = 0;
         uint32_t lastSeqSent = 0;
         bool sentAny = false;
+        int lastJpegQuality = -1;  // of the last interactive JPEG pair (-1: none yet)
     } stats;
+
+    // The link as the socket reports it (LinkEstimator), copied here by StreamServer for stats.
+    struct Link {
+        double bytesPerSecond = 0;  // 0: not measured yet
+        uint64_t queuedBytes = 0;
+        uint64_t maxQueuedBytes = 0;
+        double queueDelayMs = 0;
+        double rttMs = 0;
+        double minRttMs = 0;
+        uint64_t pairsHeld = 0;  // times a ready pair waited for the link to drain
+    } link;
 };
 
 }  // namespace slabcast::net

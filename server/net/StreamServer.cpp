@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <chrono>
+#include <cmath>
 #include <cstring>
 #include <exception>
 
@@ -9,6 +10,7 @@
 #include <spdlog/spdlog.h>
 
 #include "net/Connection.hpp"
+#include "net/SocketProbe.hpp"
 #include "net/StaticFiles.hpp"
 #include "slabcast/proto/FrameHeader.hpp"
 #include "slabcast/proto/ProtocolDefinition.hpp"
@@ -36,6 +38,9 @@ void copyInto(char (&to)[N], const std::string& from) {
     std::memcpy(to, from.data(), n);
     to[n] = '\0';
 }
+
+// While a session's socket has bytes queued, it is sampled this often (µs).
+constexpr int64_t LINK_SAMPLE_US = 10000;
 
 struct HttpData {
     std::string* body;
@@ -253,6 +258,13 @@ int StreamServer::callback(lws* wsi, int reasonValue, void* user, void* in, std:
                 auto* data = static_cast<WsData*>(user);
                 return data && data->connection ? onWriteable(*data->connection) : -1;
             }
+            case LWS_CALLBACK_TIMER: {
+                auto* data = static_cast<WsData*>(user);
+                if (data && data->connection) {
+                    onTimer(*data->connection);
+                }
+                return 0;
+            }
             case LWS_CALLBACK_CLOSED:
                 onClosed(user);
                 return 0;
@@ -299,7 +311,8 @@ int StreamServer::onHttp(lws* wsi, void* user, const char* uri) {
                               "www-authenticate:", "Bearer realm=\"slabcast\"");
         }
         return answerHttp(wsi, user, HTTP_STATUS_OK, "text/plain; version=0.0.4; charset=utf-8",
-                          mMetrics.prometheusText() + volumeMetricsText() + mProtocol.identityMetricsText());
+                          mMetrics.prometheusText() + volumeMetricsText() + linkMetricsText() +
+                              mProtocol.identityMetricsText());
     }
     if (!mConfig.webRoot.empty()) {
         const auto file = resolveStaticPath(mConfig.webRoot, path);
@@ -502,24 +515,11 @@ int StreamServer::onWriteable(Connection& c) {
     }
     SessionState& s = c.session;
     if (s.textOut.empty() && c.pairReady) {
-        c.pairReady = false;
-        auto delivery = mRender.take(s.id);
-        if (delivery.error) {
-            mProtocol.renderFailed(s, *delivery.error);
-        } else if (delivery.pair) {
-            const session::EncodedPair& pair = *delivery.pair->pair;
-            const proto::FrameHeader h = mProtocol.frameHeaderFor(s, *delivery.pair);
-            const auto head = proto::encodeFrameHeader(h);
-            const std::size_t size = head.size() + pair.left.size() + pair.right.size();
-            c.writeBuffer.resize(LWS_PRE + size);
-            unsigned char* p = c.writeBuffer.data() + LWS_PRE;
-            std::memcpy(p, head.data(), head.size());
-            std::memcpy(p + head.size(), pair.left.data(), pair.left.size());
-            std::memcpy(p + head.size() + pair.left.size(), pair.right.data(), pair.right.size());
-            if (lws_write(c.wsi, p, size, LWS_WRITE_BINARY) < static_cast<int>(size)) {
-                return -1;
-            }
-            mProtocol.pairSent(s, h, size);
+        bool wrote = false;
+        if (!writePairIfLinkAllows(c, wrote)) {
+            return -1;
+        }
+        if (wrote) {
             wantWriteIfQueued(c);
             return 0;
         }
@@ -537,10 +537,80 @@ int StreamServer::onWriteable(Connection& c) {
     if (n < static_cast<int>(bytes)) {
         return -1;
     }
-    if (!s.textOut.empty() || c.pairReady) {
+    if (!s.textOut.empty() || (c.pairReady && !c.pairHeld)) {
         lws_callback_on_writable(c.wsi);
     }
     return 0;
+}
+
+bool StreamServer::writePairIfLinkAllows(Connection& c, bool& wrote) {
+    SessionState& s = c.session;
+    sampleLink(c);
+    if (const LinkEstimator::Decision d = c.link.mayWrite(); !d.write) {
+        // Latest wins at the socket: the pair waits in its outbox, where a newer one replaces it,
+        // rather than behind what the link has not delivered yet.
+        if (!c.pairHeld) {
+            c.pairHeld = true;
+            s.link.pairsHeld++;
+            mPairsHeld++;
+        }
+        lws_set_timer_usecs(c.wsi, d.retryIn.count());
+        return true;
+    }
+    c.pairReady = false;
+    c.pairHeld = false;
+    auto delivery = mRender.take(s.id);
+    if (delivery.error) {
+        mProtocol.renderFailed(s, *delivery.error);
+        return true;
+    }
+    if (!delivery.pair) {
+        return true;
+    }
+    const session::EncodedPair& pair = *delivery.pair->pair;
+    const proto::FrameHeader h = mProtocol.frameHeaderFor(s, *delivery.pair);
+    const auto head = proto::encodeFrameHeader(h);
+    const std::size_t size = head.size() + pair.left.size() + pair.right.size();
+    c.writeBuffer.resize(LWS_PRE + size);
+    unsigned char* p = c.writeBuffer.data() + LWS_PRE;
+    std::memcpy(p, head.data(), head.size());
+    std::memcpy(p + head.size(), pair.left.data(), pair.left.size());
+    std::memcpy(p + head.size() + pair.left.size(), pair.right.data(), pair.right.size());
+    if (lws_write(c.wsi, p, size, LWS_WRITE_BINARY) < static_cast<int>(size)) {
+        return false;
+    }
+    c.link.wrote(size);
+    mProtocol.pairSent(s, h, size);
+    wrote = true;
+    // Sample while it drains: the rate is measured over busy time.
+    lws_set_timer_usecs(c.wsi, LINK_SAMPLE_US);
+    return true;
+}
+
+void StreamServer::onTimer(Connection& c) {
+    sampleLink(c);
+    if (c.pairReady) {
+        lws_callback_on_writable(c.wsi);
+    } else if (c.link.queuedBytes() > 0) {
+        lws_set_timer_usecs(c.wsi, LINK_SAMPLE_US);
+    }
+}
+
+void StreamServer::sampleLink(Connection& c) {
+    c.link.observe(probeSocket(lws_get_socket_fd(c.wsi)));
+    SessionState::Link& l = c.session.link;
+    l.bytesPerSecond = c.link.bytesPerSecond();
+    l.queuedBytes = c.link.queuedBytes();
+    l.maxQueuedBytes = c.link.maxQueuedBytes();
+    l.queueDelayMs = c.link.queueDelayMs();
+    l.rttMs = c.link.rttMs();
+    l.minRttMs = c.link.minRttMs();
+    // The render side picks interactive pairs that fit the link: tell it when the rate moved.
+    const double rate = l.bytesPerSecond;
+    if (rate > 0 && std::abs(rate - c.reportedBytesPerSecond) > 0.1 * c.reportedBytesPerSecond) {
+        c.reportedBytesPerSecond = rate;
+        mRender.setLinkRate(c.session.id, rate);
+    }
 }
 
 std::string StreamServer::volumeMetricsText() const {
@@ -568,6 +638,35 @@ std::string StreamServer::volumeMetricsText() const {
         "# TYPE slabcast_ready gauge\nslabcast_ready " +
         std::string(notReadyReason().empty() ? "1" : "0") + "\n";
     return out;
+}
+
+std::string StreamServer::linkMetricsText() const {
+    uint64_t queued = 0;
+    double worstDelayMs = 0;
+    double slowest = 0;
+    for (const auto& [id, c] : mConnections) {
+        queued += c->session.link.queuedBytes;
+        worstDelayMs = std::max(worstDelayMs, c->session.link.queueDelayMs);
+        const double rate = c->session.link.bytesPerSecond;
+        if (rate > 0 && (slowest == 0 || rate < slowest)) {
+            slowest = rate;
+        }
+    }
+    auto line = [](const char* name, const char* type, const char* help, const std::string& value) {
+        return std::string("# HELP ") + name + " " + help + "\n# TYPE " + name + " " + type + "\n" + name +
+               " " + value + "\n";
+    };
+    return line("slabcast_link_queued_bytes", "gauge",
+                "Bytes written to the sessions' sockets and not yet acknowledged, summed.",
+                std::to_string(queued)) +
+           line("slabcast_link_queue_delay_max_ms", "gauge",
+                "The longest any session's queued bytes take its link to deliver.",
+                std::to_string(worstDelayMs)) +
+           line("slabcast_link_rate_min_bytes_per_second", "gauge",
+                "The slowest measured session link (0: none measured).", std::to_string(slowest)) +
+           line("slabcast_link_pairs_held_total", "counter",
+                "Ready pairs that waited in their outbox for a session's link to drain.",
+                std::to_string(mPairsHeld));
 }
 
 }  // namespace slabcast::net

@@ -76,6 +76,13 @@ class StreamServer {
     int onEstablished(lws* wsi, void* user);
     int onReceive(Connection& c, const void* in, std::size_t len);
     int onWriteable(Connection& c);
+    // Writes the session's ready pair if the link has drained enough (else arms a timer to look
+    // again; the pair stays in the outbox, where a newer one replaces it). False: the write failed.
+    bool writePairIfLinkAllows(Connection& c, bool& wrote);
+    void onTimer(Connection& c);
+    // Samples the socket into the session's LinkEstimator and its stats, and tells the render side
+    // the link's rate when it changed.
+    void sampleLink(Connection& c);
     void onClosed(void* user);
     void onWakeUp();
     void reload();
@@ -91,6 +98,8 @@ class StreamServer {
     std::string notReadyReason() const;
     // Prometheus lines the service thread knows: sessions and opens by volume, readiness.
     std::string volumeMetricsText() const;
+    // Prometheus lines on the sessions' links (LinkEstimator).
+    std::string linkMetricsText() const;
 
     ServerConfig mConfig;
     const session::Catalog& mCatalog;
@@ -104,6 +113,7 @@ class StreamServer {
     std::atomic<bool> mStop{false};
     std::atomic<bool> mReload{false};
     std::map<uint64_t, Connection*> mConnections;  // service thread only
+    uint64_t mPairsHeld = 0;                       // service thread only: pairs that waited for a link
 
     mutable std::mutex mReadinessMutex;
     std::string mNotReadyReason = "starting: the render service has not started yet";

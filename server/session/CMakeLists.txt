@@ -11,6 +11,7 @@ target_link_libraries(slabcast_stream_settings PUBLIC slabcast::proto PRIVATE sl
 add_library(slabcast_session STATIC
   Catalog.cpp
   ErrorCalibration.cpp
+  LinkFit.cpp
   QualityLadder.cpp
   ServerMetrics.cpp
   VolumeStore.cpp

@@ -215,6 +215,11 @@ RenderService::Delivery RenderService::take(uint64_t id) {
     return d;
 }
 
+void RenderService::setLinkRate(uint64_t id, double bytesPerSecond) {
+    std::lock_guard lock(mMutex);
+    mSlots.setLinkRate(id, bytesPerSecond);
+}
+
 std::vector<uint64_t> RenderService::takeReady() {
     std::lock_guard lock(mMutex);
     return mSlots.takeReady();

@@ -103,6 +103,8 @@ class RenderService {
     Delivery take(uint64_t id);
     // Sessions that got something to take since the last call.
     std::vector<uint64_t> takeReady();
+    // The session's link rate as its socket measured it (SessionSlots::setLinkRate).
+    void setLinkRate(uint64_t id, double bytesPerSecond);
 
     // The hello message's "volumes" (VolumeStore::toJson).
     nlohmann::json volumesJson() const;

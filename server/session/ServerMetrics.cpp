@@ -257,6 +257,9 @@ std::string ServerMetrics::prometheusText() const {
             "View commands superseded by a later one before rendering.", pairsCoalesced.load());
     counter(out, "slabcast_pairs_replaced_total", "Rendered pairs replaced by a newer one before sending.",
             pairsReplaced.load());
+    counter(out, "slabcast_pairs_link_limited_total",
+            "Interactive pairs given a lower JPEG quality or scale to fit their session's measured link.",
+            pairsLinkLimited.load());
     counter(out, "slabcast_renders_total", "Renders run.", renders.load());
     counter(out, "slabcast_render_shares_total",
             "Pairs that reused a render or encoding made for the same state.", renderShares.load());

@@ -4,6 +4,7 @@
 
 #include <nlohmann/json.hpp>
 
+#include "session/LinkFit.hpp"
 #include "slabcast/proto/ProtocolDefinition.hpp"
 #include "slabcast/proto/ViewCodec.hpp"
 
@@ -175,12 +176,46 @@ void SessionSlots::chooseInteractive(Slot& slot, RenderJob& job) {
     } else {
         job.ladderStep = mLadder.find(setting).value_or(-1);
     }
+    job.jpegQuality = s.interactiveEncoding == Encoding::Jpeg ? s.jpegQuality : 0;
+    std::vector<double> fitErrors;
+    if (fitLink(slot, job)) {
+        setting = mLadder.steps()[static_cast<std::size_t>(job.ladderStep)].setting;
+        fitErrors = mCalibrations.errors(
+            CalibrationKey::of(slot.request.volumeIndex, s.interactiveEncoding, job.jpegQuality), lossy);
+    }
+    const std::vector<double>& shownErrors = fitErrors.empty() ? errors : fitErrors;
     if (job.ladderStep >= 0) {
-        job.errorCounts = errors[static_cast<std::size_t>(job.ladderStep)];
+        job.errorCounts = shownErrors[static_cast<std::size_t>(job.ladderStep)];
     }
     job.effectiveView = render::applySetting(slot.request.view, setting);
     job.renderOptions = render::renderOptions(setting);
     job.encoding = s.interactiveEncoding;
+}
+
+bool SessionSlots::fitLink(Slot& slot, RenderJob& job) {
+    const StreamSettings& s = slot.request.settings;
+    if (job.jpegQuality <= 0 || job.ladderStep < 0 || slot.linkBytesPerSecond <= 0) {
+        return false;
+    }
+    const proto::View::Image& image = slot.request.view.image;
+    const int64_t pixels =
+        int64_t{image.width} * image.height * (job.request.view.stereo.parallaxDeg == 0 ? 1 : 2);
+    const LinkFit fit =
+        fitToLink(mLadder, job.ladderStep, s.jpegQuality, slot.pairBytes, slot.linkBytesPerSecond,
+                  s.interactiveTargetMs.value_or(LINK_FRAME_MS), pixels);
+    if (!fit.limited) {
+        return false;
+    }
+    job.ladderStep = fit.step;
+    job.jpegQuality = fit.jpegQuality;
+    mMetrics.pairsLinkLimited++;
+    return true;
+}
+
+void SessionSlots::setLinkRate(uint64_t id, double bytesPerSecond) {
+    if (const auto it = mSlots.find(id); it != mSlots.end()) {
+        it->second.linkBytesPerSecond = bytesPerSecond;
+    }
 }
 
 RenderJob SessionSlots::makeJob(const Candidate& c) {
@@ -197,8 +232,8 @@ RenderJob SessionSlots::makeJob(const Candidate& c) {
         chooseInteractive(slot, job);
     } else {
         job.encoding = s.finalEncoding;
+        job.jpegQuality = job.encoding == Encoding::Jpeg ? s.jpegQuality : 0;
     }
-    job.jpegQuality = job.encoding == Encoding::Jpeg ? s.jpegQuality : 0;
     job.calibrationKey =
         std::to_string(slot.request.volumeIndex) + "|" + proto::viewToJson(slot.request.view).dump();
     // A refined, slice-knot or culled pair has the view's size and samples: the key tells it from
@@ -302,6 +337,12 @@ void SessionSlots::deliverOne(Slot& slot, const RenderJob& job, const EncodeWork
         (job.ladderStep > 0 || (job.ladderStep == 0 && !proto::encodingIsLossless(job.encoding)))) {
         slot.lastInteractive = ShownInteractive{job.request.volumeIndex, job.calibrationKey, job.ladderStep,
                                                 work.encoded.at(job.encodeKey)};
+    }
+    // What the link fit predicts from: this JPEG pair's measured bytes.
+    if (job.quality == PairQuality::Interactive && job.encoding == Encoding::Jpeg) {
+        const EncodedPair& pair = *work.encoded.at(job.encodeKey);
+        const int64_t pixels = int64_t{pair.header.width} * pair.header.height * (job.mono() ? 1 : 2);
+        slot.pairBytes.observe(job.jpegQuality, pixels, pair.left.size() + pair.right.size());
     }
     // (A cached pair's header has the error reported when it was encoded; the one now is sent.)
     slot.outbox = OutgoingPair{work.encoded.at(job.encodeKey), job.request.seq, job.reportedCentiCounts()};

@@ -37,6 +37,7 @@
 #include <utility>
 #include <vector>
 
+#include "session/LinkFit.hpp"
 #include "session/QualityLadder.hpp"
 #include "session/RenderJob.hpp"
 #include "session/ServerMetrics.hpp"
@@ -79,6 +80,11 @@ class SessionSlots {
     SessionDelivery take(uint64_t id, int& wake);
     // Sessions that got something to take since the last call.
     std::vector<uint64_t> takeReady();
+    // The session's link delivers this many bytes a second (net/LinkEstimator): its interactive
+    // JPEG pairs are fitted to it (LinkFit.hpp).
+    void setLinkRate(uint64_t id, double bytesPerSecond);
+    // The pair interval links are fitted to when the session has no interactive_target_ms.
+    static constexpr double LINK_FRAME_MS = 33;
 
     // The jobs of the worker's most overdue render key, or none; `wakeAt` gets the next time a
     // final pair falls due. Sessions whose volume failed to load get the error here (`woke`: some did).
@@ -116,6 +122,8 @@ class SessionSlots {
         InteractiveQuality quality;  // the adaptive pick's measured costs
         uint64_t retriedAt = 0;      // the version last moved to another worker after a backend_error
         std::optional<ShownInteractive> lastInteractive;
+        double linkBytesPerSecond = 0;  // 0: not measured
+        PairBytesModel pairBytes;       // its interactive JPEG pairs' measured sizes
     };
     struct Candidate {
         uint64_t id;
@@ -130,6 +138,9 @@ class SessionSlots {
     RenderJob makeJob(const Candidate& c);
     // The interactive setting for the job (ladder step, error, view and options).
     void chooseInteractive(Slot& slot, RenderJob& job);
+    // Lowers the job's JPEG quality (then its scale) until its pair fits the session's link; true
+    // if it did.
+    bool fitLink(Slot& slot, RenderJob& job);
     // The delivery of one job's outcome to its slot.
     void deliverOne(Slot& slot, const RenderJob& job, const EncodeWork& work,
                     const std::optional<proto::Error>& failure);

@@ -47,6 +47,12 @@ slabcast_add_gtest(ServerRepliesMatchSchemaTest SOURCES ServerRepliesMatchSchema
   LABELS integration protocol TIMEOUT 120)
 add_dependencies(ServerRepliesMatchSchemaTest slabcast-server)
 
+# The link test (issue 24 part 4): the server in a network namespace behind a tbf rate of 2, 5 and
+# 20 Mbit/s, a rotation drag through a delaying proxy; reports speed, asserts a bounded queue. Root
+# only (77 elsewhere).
+slabcast_add_gtest(LinkTest SOURCES LinkTest.cpp LIBS slabcast_test_net LABELS integration TIMEOUT 240)
+add_dependencies(LinkTest slabcast-server)
+
 # The soak: slabcast-load --soak against the real server (60 s; client/load/README.md has a
 # 20-minute run). Label integration: it needs no GPU, only the loopback.
 slabcast_add_gtest(SoakTest SOURCES SoakTest.cpp LIBS slabcast_test_net LABELS integration TIMEOUT 300)

@@ -85,11 +85,11 @@ std::string ServerProcess::serverPath() {
 }
 
 ServerProcess::ServerProcess(const std::vector<std::string>& args, std::chrono::milliseconds timeout)
-    : ServerProcess(args, Options{timeout, "", {}, 0}) {}
+    : ServerProcess(args, Options{timeout, "", {}, 0, "127.0.0.1"}) {}
 
 ServerProcess::ServerProcess(const std::vector<std::string>& args, const Options& options) {
     std::vector<std::string> argv = {serverPath(), "--port", std::to_string(options.port), "--bind",
-                                     "127.0.0.1"};
+                                     options.bindAddress};
     if (std::find(args.begin(), args.end(), "--log-level") == args.end()) {
         argv.insert(argv.end(), {"--log-level", "warn"});
     }

@@ -18,8 +18,10 @@ class ServerProcess {
         std::string logPath;                                           // the server's log (stderr) goes here
         std::vector<std::pair<std::string, std::string>> environment;  // set in the server's environment
         int port = 0;  // 0: any free one; a fixed one brings a server back where its clients reconnect
+        std::string bindAddress = "127.0.0.1";  // another only inside a network namespace of the test's
     };
-    // args are appended to: slabcast-server --port 0 --bind 127.0.0.1 (Options::port for another) (and
+    // args are appended to: slabcast-server --port 0 --bind 127.0.0.1 (Options::port and bindAddress for
+    // others) (and
     // --log-level warn unless args name a --log-level). Fails the test (ADD_FAILURE) and leaves port() == 0
     // when the readiness line does not come within the timeout.
     explicit ServerProcess(const std::vector<std::string>& args,

@@ -15,6 +15,7 @@ target_include_directories(IdleCalibratorTest PRIVATE ${CMAKE_CURRENT_SOURCE_DIR
 slabcast_add_gtest(RenderWorkerTest SOURCES RenderWorkerTest.cpp LIBS slabcast::session LABELS unit TIMEOUT 120)
 target_include_directories(RenderWorkerTest PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
 slabcast_add_gtest(QualityLadderTest SOURCES QualityLadderTest.cpp LIBS slabcast::session LABELS unit)
+slabcast_add_gtest(LinkFitTest SOURCES LinkFitTest.cpp LIBS slabcast::session LABELS unit TIMEOUT 60)
 slabcast_add_gtest(ErrorCalibrationTest SOURCES ErrorCalibrationTest.cpp LIBS slabcast::session LABELS unit)
 slabcast_add_gtest(FaultInjectionTest SOURCES FaultInjectionTest.cpp LIBS slabcast::session LABELS unit TIMEOUT 60)
 slabcast_add_gtest(CatalogTest SOURCES CatalogTest.cpp LIBS slabcast::session LABELS unit TIMEOUT 60)
@@ -22,6 +23,9 @@ slabcast_add_gtest(StreamSettingsTest SOURCES StreamSettingsTest.cpp LIBS slabca
 # SessionProtocol without a socket (no libwebsockets, no render service): admission, dispatch, the
 # rate limit, hello and stats.
 slabcast_add_gtest(SessionProtocolTest SOURCES SessionProtocolTest.cpp
+  LIBS slabcast::net_protocol LABELS unit TIMEOUT 60)
+# The link estimate and the write gate of congestion control, from synthetic socket samples.
+slabcast_add_gtest(LinkEstimatorTest SOURCES LinkEstimatorTest.cpp
   LIBS slabcast::net_protocol LABELS unit TIMEOUT 60)
 # Named tokens, /metrics' bearer check and the audit lines of the protocol, without a socket.
 slabcast_add_gtest(AccessProtocolTest SOURCES AccessProtocolTest.cpp

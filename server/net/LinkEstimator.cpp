@@ -1,0 +1,69 @@
+#include "net/LinkEstimator.hpp"
+
+#include <algorithm>
+#include <cmath>
+
+namespace slabcast::net {
+
+void LinkEstimator::observe(const Sample& s) {
+    if (mHave && s.at > mLast.at) {
+        const double dt = std::chrono::duration<double>(s.at - mLast.at).count();
+        const double acked = s.bytesAcked >= mLast.bytesAcked ? double(s.bytesAcked - mLast.bytesAcked) : 0;
+        const bool busyBefore = mLast.queuedBytes + mWrittenSince > 0;
+        const bool busyAfter = s.queuedBytes > 0;
+        if (busyBefore) {
+            const double decay = std::exp(-dt / std::chrono::duration<double>(RATE_WINDOW).count());
+            const double known = bytesPerSecond();
+            // Busy all along: the interval measures the link. Drained within it: the link was idle
+            // for part of it, so it is only a lower bound, taken when it says more than we know.
+            if (busyAfter || known <= 0 || acked / dt > known) {
+                mBusyBytes = mBusyBytes * decay + acked;
+                mBusySeconds = mBusySeconds * decay + dt;
+            }
+        }
+    }
+    mLast = s;
+    mHave = true;
+    mWrittenSince = 0;
+    mMaxQueued = std::max(mMaxQueued, queuedBytes());
+}
+
+void LinkEstimator::wrote(std::size_t bytes) {
+    mWrittenSince += bytes;
+    mLastPairBytes = bytes;
+    mMaxQueued = std::max(mMaxQueued, queuedBytes());
+}
+
+double LinkEstimator::bytesPerSecond() const {
+    // A few ms of samples say little: wait for 20 ms of busy time.
+    return mBusySeconds >= 0.02 ? mBusyBytes / mBusySeconds : 0;
+}
+
+double LinkEstimator::queueDelayMs() const {
+    const double rate = bytesPerSecond();
+    return rate > 0 ? 1000.0 * static_cast<double>(queuedBytes()) / rate : 0;
+}
+
+uint64_t LinkEstimator::allowedQueueBytes() const {
+    const double rate = bytesPerSecond();
+    if (rate <= 0) {
+        return std::max<uint64_t>(MIN_QUEUE_BYTES, mLastPairBytes);
+    }
+    const double seconds = mLast.minRttUs / 1e6 + std::chrono::duration<double>(QUEUE_SLACK).count();
+    return std::max<uint64_t>(MIN_QUEUE_BYTES, static_cast<uint64_t>(rate * seconds));
+}
+
+LinkEstimator::Decision LinkEstimator::mayWrite() const {
+    const uint64_t queued = queuedBytes();
+    const uint64_t allowed = allowedQueueBytes();
+    if (!mHave || queued <= allowed) {
+        return {true, {}};
+    }
+    const double rate = bytesPerSecond();
+    // Sample again when the excess should have drained (unknown rate: soon).
+    double us = rate > 0 ? 1e6 * static_cast<double>(queued - allowed) / rate : 5000;
+    us = std::clamp(us, 1000.0, 1000.0 * static_cast<double>(MAX_RETRY.count()));
+    return {false, std::chrono::microseconds(static_cast<int64_t>(us))};
+}
+
+}  // namespace slabcast::net

@@ -1,0 +1,37 @@
+#include "net/SocketProbe.hpp"
+
+#include <linux/sockios.h>
+#include <linux/tcp.h>
+#include <netinet/in.h>
+#include <sys/ioctl.h>
+#include <sys/socket.h>
+
+namespace slabcast::net {
+
+LinkEstimator::Sample probeSocket(int fd) {
+    LinkEstimator::Sample s;
+    s.at = LinkEstimator::Clock::now();
+    if (fd < 0) {
+        return s;
+    }
+    int bytes = 0;
+    if (ioctl(fd, SIOCOUTQ, &bytes) == 0 && bytes > 0) {
+        s.queuedBytes = static_cast<uint64_t>(bytes);
+    }
+    bytes = 0;
+    if (ioctl(fd, SIOCOUTQNSD, &bytes) == 0 && bytes > 0) {
+        s.unsentBytes = static_cast<uint64_t>(bytes);
+    }
+    tcp_info info{};
+    socklen_t size = sizeof info;
+    if (getsockopt(fd, IPPROTO_TCP, TCP_INFO, &info, &size) == 0 &&
+        size >= offsetof(tcp_info, tcpi_bytes_acked) + sizeof info.tcpi_bytes_acked) {
+        s.bytesAcked = info.tcpi_bytes_acked;
+        s.rttUs = info.tcpi_rtt;
+        s.minRttUs =
+            size >= offsetof(tcp_info, tcpi_min_rtt) + sizeof info.tcpi_min_rtt ? info.tcpi_min_rtt : 0;
+    }
+    return s;
+}
+
+}  // namespace slabcast::net

@@ -1,0 +1,108 @@
+#include "session/LinkFit.hpp"
+
+#include <algorithm>
+#include <array>
+#include <cmath>
+#include <utility>
+
+namespace slabcast::session {
+
+namespace {
+
+// Relative JPEG size by quality (libjpeg's tables on smooth medical images; 80 = 1): only for
+// qualities not yet measured, which are measured once used.
+constexpr std::array<std::pair<int, double>, 10> JPEG_SIZE_CURVE{{{1, 0.15},
+                                                                  {30, 0.43},
+                                                                  {40, 0.52},
+                                                                  {50, 0.60},
+                                                                  {60, 0.68},
+                                                                  {70, 0.80},
+                                                                  {80, 1.00},
+                                                                  {85, 1.20},
+                                                                  {90, 1.50},
+                                                                  {100, 4.00}}};
+
+double relativeSize(int quality) {
+    const int q = std::clamp(quality, 1, 100);
+    for (std::size_t i = 1; i < JPEG_SIZE_CURVE.size(); ++i) {
+        const auto [q1, s1] = JPEG_SIZE_CURVE[i];
+        if (q <= q1) {
+            const auto [q0, s0] = JPEG_SIZE_CURVE[i - 1];
+            return s0 + (s1 - s0) * (q - q0) / static_cast<double>(q1 - q0);
+        }
+    }
+    return JPEG_SIZE_CURVE.back().second;
+}
+
+}  // namespace
+
+void PairBytesModel::observe(int quality, int64_t pixels, std::size_t bytes) {
+    if (pixels <= 0 || bytes == 0) {
+        return;
+    }
+    const double perPixel = static_cast<double>(bytes) / static_cast<double>(pixels);
+    const auto [it, added] = mBytesPerPixel.try_emplace(quality, perPixel);
+    if (!added) {
+        it->second = 0.7 * it->second + 0.3 * perPixel;
+    }
+}
+
+std::optional<double> PairBytesModel::predict(int quality, int64_t pixels) const {
+    if (mBytesPerPixel.empty()) {
+        return std::nullopt;
+    }
+    if (const auto it = mBytesPerPixel.find(quality); it != mBytesPerPixel.end()) {
+        return it->second * static_cast<double>(pixels);
+    }
+    const auto nearest = std::min_element(
+        mBytesPerPixel.begin(), mBytesPerPixel.end(), [quality](const auto& a, const auto& b) {
+            return std::abs(a.first - quality) < std::abs(b.first - quality);
+        });
+    return nearest->second * relativeSize(quality) / relativeSize(nearest->first) *
+           static_cast<double>(pixels);
+}
+
+LinkFit fitToLink(const QualityLadder& ladder, int step, int jpegQuality, const PairBytesModel& bytes,
+                  double bytesPerSecond, double frameMs, int64_t fullPixels) {
+    LinkFit out{step, jpegQuality, false};
+    const auto& steps = ladder.steps();
+    if (bytesPerSecond <= 0 || frameMs <= 0 || step < 0 || step >= static_cast<int>(steps.size())) {
+        return out;
+    }
+    const double budget = LINK_SHARE * bytesPerSecond * frameMs / 1000.0;
+    const auto pixelsAt = [&](int i) {
+        const int scale = std::max(1, steps[static_cast<std::size_t>(i)].setting.scale);
+        return fullPixels / (int64_t{scale} * scale);
+    };
+    const auto fits = [&](int i, int q) {
+        const auto predicted = bytes.predict(q, pixelsAt(i));
+        return !predicted || *predicted <= budget;
+    };
+    if (fits(step, jpegQuality)) {
+        return out;
+    }
+    // The pick's step at lower qualities, then the cheaper steps of a larger scale.
+    const LadderStep& picked = steps[static_cast<std::size_t>(step)];
+    int last = step;
+    int lastQuality = jpegQuality;
+    for (int i = step; i < static_cast<int>(steps.size()); ++i) {
+        const LadderStep& s = steps[static_cast<std::size_t>(i)];
+        if (i != step && (s.setting.scale <= picked.setting.scale || s.relativeCost > picked.relativeCost)) {
+            continue;
+        }
+        for (const int q : LINK_JPEG_QUALITIES) {
+            if (q > jpegQuality) {
+                continue;
+            }
+            last = i;
+            lastQuality = q;
+            if (fits(i, q)) {
+                return {i, q, true};
+            }
+        }
+    }
+    // Nothing fits: the cheapest tried, which is the least late.
+    return {last, lastQuality, true};
+}
+
+}  // namespace slabcast::session

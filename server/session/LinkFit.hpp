@@ -1,0 +1,50 @@
+#pragma once
+// Interactive pairs that fit the session's link (congestion control, issue 24): from the bytes its
+// JPEG pairs measured, the quality and ladder step whose pair the link delivers within the frame
+// time. PairBytesModel keeps each JPEG quality's measured bytes a pixel (smoothed); a quality not
+// yet measured is predicted from the nearest measured one by the usual JPEG size curve
+// (JPEG_SIZE_CURVE), then measured once used. fitToLink keeps the adaptive pick's step and the
+// session's jpeg_quality when they fit, else lowers the quality first (the pair stays full size),
+// then takes the ladder's cheaper steps of a larger scale. Final pairs are never chosen here: they are
+// the accurate, lossless ones whatever the link.
+//
+// Plain data and arithmetic, not thread-safe: SessionSlots holds one per session under the
+// RenderService's mutex.
+
+#include <cstddef>
+#include <cstdint>
+#include <map>
+#include <optional>
+
+#include "session/QualityLadder.hpp"
+
+namespace slabcast::session {
+
+class PairBytesModel {
+  public:
+    // A JPEG pair of `pixels` (both eyes) at `quality` was `bytes`.
+    void observe(int quality, int64_t pixels, std::size_t bytes);
+    // The predicted bytes of such a pair; none before anything was measured.
+    std::optional<double> predict(int quality, int64_t pixels) const;
+
+  private:
+    std::map<int, double> mBytesPerPixel;
+};
+
+struct LinkFit {
+    int step = 0;
+    int jpegQuality = 0;
+    bool limited = false;  // the link made the choice cheaper than the adaptive pick's
+};
+
+// The JPEG qualities the link may lower an interactive pair to, best first.
+inline constexpr int LINK_JPEG_QUALITIES[] = {90, 85, 80, 75, 70, 60, 50, 40};
+// The share of the measured rate interactive pairs are sized for (headroom for headers and replies,
+// and for the rate estimate's error).
+inline constexpr double LINK_SHARE = 0.8;
+
+// `fullPixels`: both eyes' pixels at scale 1; frameMs: the pair interval the link must keep up with.
+LinkFit fitToLink(const QualityLadder& ladder, int step, int jpegQuality, const PairBytesModel& bytes,
+                  double bytesPerSecond, double frameMs, int64_t fullPixels);
+
+}  // namespace slabcast::session

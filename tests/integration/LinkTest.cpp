@@ -1,0 +1,394 @@
+// A link you can test on (issue 24 part 4): slabcast-server in a network namespace of its own, the
+// client in another, joined by a veth pair with addresses of the test's own (10.200.K.1/30 and .2)
+// and a `tc tbf` rate on the server's side. A forwarding proxy in the client's namespace adds 20 ms
+// each way (netem is not available), so the client sees 40 ms of round trip on top of the link; the
+// server's TCP sees the bottleneck but not that delay (its peer is the proxy).
+//
+// A rotation drag at 30 commands/s (view slab 37.5 mm, N = 45 on the default phantom, 512 x 512 an
+// eye, the server's defaults) runs at 2, 5 and 20 Mbit/s. Printed, never asserted: pairs/s,
+// command-to-pair latency p50 and p99, the interactive pairs' bytes, error and JPEG quality, when
+// the last command's final pair arrived, and the server's link estimate. Asserted: that final pair
+// arrives, seqs never go backwards, and the server's queue stays bounded (stats link
+// max_queued_bytes at most two pairs and the slack).
+//
+// Traffic goes only to loopback or to the addresses inside the two namespaces this test makes; it
+// deletes them at the end, also on failure. Skipped (77) where a namespace cannot be made (not
+// root, no ip or tc, no tbf).
+
+#include <gtest/gtest.h>
+
+#include <arpa/inet.h>
+#include <fcntl.h>
+#include <netinet/in.h>
+#include <poll.h>
+#include <sched.h>
+#include <sys/socket.h>
+#include <unistd.h>
+
+#include <algorithm>
+#include <atomic>
+#include <chrono>
+#include <cstdio>
+#include <deque>
+#include <map>
+#include <string>
+#include <thread>
+#include <vector>
+
+#include <nlohmann/json.hpp>
+
+#include "ServerProcess.hpp"
+#include "TestClient.hpp"
+#include "slabcast/proto/FrameHeader.hpp"
+
+namespace slabcast::testing {
+namespace {
+
+using Clock = std::chrono::steady_clock;
+using namespace std::chrono_literals;
+
+std::string findTool(const char* name) {
+    for (const char* dir : {"/usr/sbin/", "/sbin/", "/usr/bin/", "/bin/"}) {
+        const std::string path = std::string(dir) + name;
+        if (access(path.c_str(), X_OK) == 0) {
+            return path;
+        }
+    }
+    return {};
+}
+
+// The two namespaces and the veth pair between them; deleted on destruction.
+class LinkNamespaces {
+  public:
+    LinkNamespaces() {
+        const int k = static_cast<int>(getpid() % 250) + 1;
+        const std::string id = std::to_string(getpid());
+        server = "slabcast-link-s-" + id;
+        client = "slabcast-link-c-" + id;
+        serverIf = "slcs" + std::to_string(getpid() % 100000);
+        clientIf = "slcc" + std::to_string(getpid() % 100000);
+        serverIp = "10.200." + std::to_string(k) + ".1";
+        clientIp = "10.200." + std::to_string(k) + ".2";
+        mIp = findTool("ip");
+        mTc = findTool("tc");
+        if (geteuid() != 0) {
+            why = "not root: a network namespace cannot be made";
+            return;
+        }
+        if (mIp.empty() || mTc.empty()) {
+            why = "ip or tc is not installed";
+            return;
+        }
+        mMade = ip({"netns", "add", server});
+        ok = mMade && ip({"netns", "add", client}) &&
+             ip({"link", "add", serverIf, "type", "veth", "peer", "name", clientIf}) &&
+             ip({"link", "set", serverIf, "netns", server}) &&
+             ip({"link", "set", clientIf, "netns", client}) &&
+             in(server, {mIp, "addr", "add", serverIp + "/30", "dev", serverIf}) &&
+             in(client, {mIp, "addr", "add", clientIp + "/30", "dev", clientIf}) &&
+             in(server, {mIp, "link", "set", serverIf, "up"}) &&
+             in(client, {mIp, "link", "set", clientIf, "up"}) &&
+             in(server, {mIp, "link", "set", "lo", "up"}) && in(client, {mIp, "link", "set", "lo", "up"}) &&
+             setRate(20);
+        if (!ok) {
+            why = "cannot make the namespaces, the veth pair or a tbf qdisc";
+        }
+    }
+    ~LinkNamespaces() {
+        if (mMade) {
+            ip({"netns", "del", client});
+            ip({"netns", "del", server});  // takes the veth pair with it
+        }
+    }
+    LinkNamespaces(const LinkNamespaces&) = delete;
+    LinkNamespaces& operator=(const LinkNamespaces&) = delete;
+
+    // The server's side of the link sends at most this rate.
+    bool setRate(int mbit) {
+        return in(server, {mTc, "qdisc", "replace", "dev", serverIf, "root", "tbf", "rate",
+                           std::to_string(mbit) + "mbit", "burst", "16kb", "latency", "200ms"});
+    }
+    // The calling thread (and the threads and processes it starts from now on) enters `name`.
+    static bool enter(const std::string& name) {
+        const int fd = open(("/var/run/netns/" + name).c_str(), O_RDONLY | O_CLOEXEC);
+        const bool entered = fd >= 0 && setns(fd, CLONE_NEWNET) == 0;
+        if (fd >= 0) {
+            close(fd);
+        }
+        return entered;
+    }
+
+    bool ok = false;
+    std::string why;
+    std::string server, client, serverIf, clientIf, serverIp, clientIp;
+
+  private:
+    bool ip(std::vector<std::string> args) {
+        args.insert(args.begin(), mIp);
+        return runProgram(args, 10s).status == 0;
+    }
+    bool in(const std::string& ns, std::vector<std::string> args) {
+        args.insert(args.begin(), {mIp, "netns", "exec", ns});
+        return runProgram(args, 10s).status == 0;
+    }
+    std::string mIp, mTc;
+    bool mMade = false;
+};
+
+// Forwards one TCP connection at a time from 127.0.0.1:port() to target, each byte delayed by
+// oneWay in each direction. Its thread lives in the namespace of the thread that made it.
+class DelayProxy {
+  public:
+    DelayProxy(const std::string& targetIp, int targetPort, std::chrono::milliseconds oneWay)
+        : mDelay(oneWay) {
+        mTarget.sin_family = AF_INET;
+        mTarget.sin_port = htons(static_cast<uint16_t>(targetPort));
+        inet_pton(AF_INET, targetIp.c_str(), &mTarget.sin_addr);
+        mListen = socket(AF_INET, SOCK_STREAM | SOCK_CLOEXEC, 0);
+        sockaddr_in local{};
+        local.sin_family = AF_INET;
+        local.sin_addr.s_addr = htonl(INADDR_LOOPBACK);
+        socklen_t n = sizeof local;
+        if (bind(mListen, reinterpret_cast<sockaddr*>(&local), sizeof local) == 0 &&
+            ::listen(mListen, 4) == 0 && getsockname(mListen, reinterpret_cast<sockaddr*>(&local), &n) == 0) {
+            mPort = ntohs(local.sin_port);
+        }
+        mThread = std::thread([this] { run(); });
+    }
+    ~DelayProxy() {
+        mStop = true;
+        mThread.join();
+        close(mListen);
+    }
+    DelayProxy(const DelayProxy&) = delete;
+    DelayProxy& operator=(const DelayProxy&) = delete;
+    int port() const { return mPort; }
+
+  private:
+    struct Direction {
+        int from = -1;
+        int to = -1;
+        std::deque<std::pair<Clock::time_point, std::string>> queue;
+    };
+
+    void run() {
+        while (!mStop) {
+            pollfd p{mListen, POLLIN, 0};
+            if (poll(&p, 1, 10) <= 0) {
+                continue;
+            }
+            const int a = accept4(mListen, nullptr, nullptr, SOCK_CLOEXEC);
+            const int b = socket(AF_INET, SOCK_STREAM | SOCK_CLOEXEC, 0);
+            if (a >= 0 && b >= 0 &&
+                connect(b, reinterpret_cast<const sockaddr*>(&mTarget), sizeof mTarget) == 0) {
+                forward(a, b);
+            }
+            close(a);
+            close(b);
+        }
+    }
+
+    // Until either side closes or the proxy stops.
+    void forward(int a, int b) {
+        fcntl(a, F_SETFL, O_NONBLOCK);
+        fcntl(b, F_SETFL, O_NONBLOCK);
+        Direction dirs[2] = {{a, b, {}}, {b, a, {}}};
+        while (!mStop) {
+            pollfd fds[2] = {{a, POLLIN, 0}, {b, POLLIN, 0}};
+            if (poll(fds, 2, 2) < 0) {
+                return;
+            }
+            const auto now = Clock::now();
+            for (Direction& d : dirs) {
+                char buffer[65536];
+                const ssize_t n = read(d.from, buffer, sizeof buffer);
+                if (n == 0) {
+                    return;
+                }
+                if (n > 0) {
+                    d.queue.emplace_back(now + mDelay, std::string(buffer, static_cast<std::size_t>(n)));
+                }
+                while (!d.queue.empty() && d.queue.front().first <= now) {
+                    std::string& data = d.queue.front().second;
+                    const ssize_t w = write(d.to, data.data(), data.size());
+                    if (w < 0) {
+                        break;  // full (EAGAIN): later; a closed peer ends the read side
+                    }
+                    data.erase(0, static_cast<std::size_t>(w));
+                    if (!data.empty()) {
+                        break;
+                    }
+                    d.queue.pop_front();
+                }
+            }
+        }
+    }
+
+    std::chrono::milliseconds mDelay;
+    sockaddr_in mTarget{};
+    int mListen = -1;
+    int mPort = 0;
+    std::atomic<bool> mStop{false};
+    std::thread mThread;
+};
+
+struct DragResult {
+    double pairsPerS = 0;
+    double p50Ms = 0;
+    double p99Ms = 0;
+    std::size_t interactivePairs = 0;
+    double interactiveBytesMean = 0;
+    double interactiveErrorMean = 0;
+    std::map<int, int> jpegQualities;  // interactive pairs by JPEG quality
+    std::size_t maxPairBytes = 0;
+    double finalAfterMs = -1;  // the last command's final pair, after that command
+    bool seqsInOrder = true;
+    nlohmann::json stats;
+};
+
+double percentile(std::vector<double> v, double p) {
+    if (v.empty()) {
+        return 0;
+    }
+    std::sort(v.begin(), v.end());
+    return v[std::min(v.size() - 1, static_cast<std::size_t>(p * static_cast<double>(v.size())))];
+}
+
+constexpr int COMMANDS = 90;  // 3 s at 30 a second
+constexpr auto COMMAND_INTERVAL = std::chrono::microseconds(1000000 / 30);
+
+DragResult drag(TestClient& client) {
+    DragResult r;
+    auto hello = client.nextJson();
+    EXPECT_TRUE(hello && hello->value("type", "") == "hello");
+    client.sendJson(
+        {{"type", "open"},
+         {"volume", "phantom"},
+         {"view", {{"image", {{"width", 512}, {"height", 512}}}, {"slab", {{"thickness_mm", 37.5}}}}}});
+    std::vector<Clock::time_point> sent(COMMANDS + 1);
+    std::vector<double> latencies;
+    int answered = 0;  // commands 1..answered have their latency
+    uint32_t lastSeq = 0;
+    double bytesSum = 0;
+    double errorSum = 0;
+    const auto start = Clock::now() + 500ms;  // the open's first pair comes first
+    const auto deadline = start + COMMAND_INTERVAL * COMMANDS + 20s;
+    Clock::time_point firstPair{};
+    Clock::time_point lastPair{};
+    std::size_t pairs = 0;
+    int next = 1;
+    while (Clock::now() < deadline && r.finalAfterMs < 0) {
+        const auto due = start + COMMAND_INTERVAL * (next - 1);
+        if (next <= COMMANDS && Clock::now() >= due) {
+            client.sendJson(
+                {{"type", "view"}, {"seq", next}, {"view", {{"rotation", {{"y_deg", 2.0 * next}}}}}});
+            sent[static_cast<std::size_t>(next)] = Clock::now();
+            ++next;
+            continue;
+        }
+        const auto wait = next <= COMMANDS ? std::max(due - Clock::now(), Clock::duration(1ms)) : 200ms;
+        auto m = client.next(std::chrono::duration_cast<std::chrono::milliseconds>(wait) + 1ms);
+        if (!m || !m->binary) {
+            continue;
+        }
+        const auto now = Clock::now();
+        auto frame = proto::decodeFrame(m->data);
+        EXPECT_TRUE(frame.hasValue());
+        if (!frame) {
+            continue;
+        }
+        const proto::FrameHeader& h = frame->header;
+        r.seqsInOrder = r.seqsInOrder && h.seq >= lastSeq;
+        lastSeq = h.seq;
+        r.maxPairBytes = std::max(r.maxPairBytes, m->data.size());
+        if (h.seq == 0) {
+            continue;  // the open's pair
+        }
+        firstPair = pairs++ == 0 ? now : firstPair;
+        lastPair = now;
+        while (answered < static_cast<int>(h.seq) && answered + 1 < next) {
+            ++answered;
+            latencies.push_back(
+                std::chrono::duration<double, std::milli>(now - sent[static_cast<std::size_t>(answered)])
+                    .count());
+        }
+        if (!h.isFinal()) {
+            r.interactivePairs++;
+            bytesSum += static_cast<double>(m->data.size());
+            errorSum += h.errorCentiCounts == proto::FRAME_ERROR_UNMEASURED ? 0 : h.errorCentiCounts / 100.0;
+            r.jpegQualities[h.quality]++;
+        } else if (h.seq == COMMANDS) {
+            r.finalAfterMs = std::chrono::duration<double, std::milli>(now - sent[COMMANDS]).count();
+        }
+    }
+    const double seconds = std::chrono::duration<double>(lastPair - firstPair).count();
+    r.pairsPerS = seconds > 0 ? static_cast<double>(pairs - 1) / seconds : 0;
+    r.p50Ms = percentile(latencies, 0.50);
+    r.p99Ms = percentile(latencies, 0.99);
+    if (r.interactivePairs) {
+        r.interactiveBytesMean = bytesSum / static_cast<double>(r.interactivePairs);
+        r.interactiveErrorMean = errorSum / static_cast<double>(r.interactivePairs);
+    }
+    client.sendJson({{"type", "stats"}});
+    for (int i = 0; i < 10 && r.stats.is_null(); ++i) {
+        auto reply = client.nextJson(10s);
+        if (reply && reply->value("type", "") == "stats") {
+            r.stats = *reply;
+        }
+    }
+    return r;
+}
+
+void report(int mbit, const DragResult& r) {
+    const nlohmann::json link = r.stats.value("link", nlohmann::json::object());
+    std::string qualities;
+    for (const auto& [q, n] : r.jpegQualities) {
+        qualities += " q" + std::to_string(q) + ":" + std::to_string(n);
+    }
+    std::printf(
+        "link %2d Mbit/s: %.1f pairs/s, latency p50 %.0f ms p99 %.0f ms, %zu interactive pairs of %.0f bytes "
+        "mean, error %.2f counts,%s; last command's final pair after %.0f ms; server's link estimate %.2f "
+        "Mbit/s, rtt %.1f ms, max queued %llu bytes, pairs held %llu\n",
+        mbit, r.pairsPerS, r.p50Ms, r.p99Ms, r.interactivePairs, r.interactiveBytesMean,
+        r.interactiveErrorMean, qualities.c_str(), r.finalAfterMs,
+        link.value("rate_bytes_per_s", 0.0) * 8 / 1e6, link.value("rtt_ms", 0.0),
+        static_cast<unsigned long long>(link.value("max_queued_bytes", 0ULL)),
+        static_cast<unsigned long long>(link.value("pairs_held", 0ULL)));
+    std::fflush(stdout);
+}
+
+TEST(LinkTest, DragsAt2And5And20MbitWithoutAGrowingQueue) {
+    LinkNamespaces net;
+    if (!net.ok) {
+        GTEST_SKIP() << net.why;
+    }
+    // The server starts in its namespace (a child inherits the thread's), listening on its
+    // addresses only (0.0.0.0 there is its loopback and its end of the veth pair).
+    ASSERT_TRUE(LinkNamespaces::enter(net.server));
+    ServerProcess::Options options;
+    options.bindAddress = "0.0.0.0";
+    options.timeout = 120s;
+    ServerProcess server({"--backend", "cpu", "--allow-no-token"}, options);
+    ASSERT_GT(server.port(), 0);
+    // The rest of the test (its proxy and its clients) runs in the client's namespace.
+    ASSERT_TRUE(LinkNamespaces::enter(net.client));
+    DelayProxy proxy(net.serverIp, server.port(), 20ms);
+    ASSERT_GT(proxy.port(), 0);
+    for (const int mbit : {2, 5, 20}) {
+        ASSERT_TRUE(net.setRate(mbit));
+        auto client = TestClient::connect(proxy.port());
+        ASSERT_TRUE(client);
+        const DragResult r = drag(*client);
+        report(mbit, r);
+        EXPECT_GE(r.finalAfterMs, 0) << "the last command's final pair did not arrive at " << mbit
+                                     << " Mbit/s";
+        EXPECT_TRUE(r.seqsInOrder);
+        ASSERT_TRUE(r.stats.contains("link"));
+        // No growing queue: at most the pair being sent, one behind it and the pipe's slack.
+        EXPECT_LE(r.stats["link"].value("max_queued_bytes", 0ULL), 2 * r.maxPairBytes + 65536)
+            << "at " << mbit << " Mbit/s";
+    }
+}
+
+}  // namespace
+}  // namespace slabcast::testing

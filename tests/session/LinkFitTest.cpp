@@ -1,0 +1,71 @@
+// LinkFit: interactive JPEG pairs sized to the link from their measured bytes. A link with room
+// keeps the adaptive pick; a slow one lowers the quality first (the pair stays full size), then
+// takes a larger scale; unmeasured qualities are predicted from measured ones.
+
+#include <gtest/gtest.h>
+
+#include "session/LinkFit.hpp"
+
+namespace slabcast::session {
+namespace {
+
+constexpr int64_t FULL = 2 * 512 * 512;  // both eyes at 512 x 512
+
+TEST(PairBytesModel, PredictsFromWhatItMeasured) {
+    PairBytesModel m;
+    EXPECT_FALSE(m.predict(85, FULL));
+    m.observe(85, FULL, 36000);
+    EXPECT_NEAR(*m.predict(85, FULL), 36000, 1);
+    EXPECT_NEAR(*m.predict(85, FULL / 4), 9000, 1);
+    // A lower quality, not measured: smaller by the size curve.
+    const double q60 = *m.predict(60, FULL);
+    EXPECT_LT(q60, 36000);
+    EXPECT_GT(q60, 10000);
+    m.observe(60, FULL, 15000);
+    EXPECT_NEAR(*m.predict(60, FULL), 15000, 1);
+}
+
+TEST(LinkFit, ALinkWithRoomKeepsThePick) {
+    const QualityLadder ladder = QualityLadder::builtIn();
+    PairBytesModel m;
+    m.observe(85, FULL, 36000);
+    // 20 Mbit/s: 2.5 MB/s x 33 ms x 0.8 = 66 KB a pair.
+    const LinkFit fit = fitToLink(ladder, 0, 85, m, 2.5e6, 33, FULL);
+    EXPECT_FALSE(fit.limited);
+    EXPECT_EQ(fit.step, 0);
+    EXPECT_EQ(fit.jpegQuality, 85);
+}
+
+TEST(LinkFit, ASlowLinkLowersTheQualityFirst) {
+    const QualityLadder ladder = QualityLadder::builtIn();
+    PairBytesModel m;
+    m.observe(85, FULL, 36000);
+    // 5 Mbit/s: 625 kB/s x 33 ms x 0.8 = 16.5 KB a pair.
+    const LinkFit fit = fitToLink(ladder, 0, 85, m, 625e3, 33, FULL);
+    EXPECT_TRUE(fit.limited);
+    EXPECT_EQ(fit.step, 0);  // still full size
+    EXPECT_LT(fit.jpegQuality, 85);
+    EXPECT_LE(*m.predict(fit.jpegQuality, FULL), 0.8 * 625e3 * 0.033);
+}
+
+TEST(LinkFit, AVerySlowLinkTakesALargerScale) {
+    const QualityLadder ladder = QualityLadder::builtIn();
+    PairBytesModel m;
+    m.observe(85, FULL, 36000);
+    // 1 Mbit/s: 3.3 KB a pair, less than the lowest quality at full size.
+    const LinkFit fit = fitToLink(ladder, 0, 85, m, 125e3, 33, FULL);
+    EXPECT_TRUE(fit.limited);
+    EXPECT_GT(ladder.steps()[static_cast<std::size_t>(fit.step)].setting.scale, 1);
+}
+
+TEST(LinkFit, NothingMeasuredOrNoRateKeepsThePick) {
+    const QualityLadder ladder = QualityLadder::builtIn();
+    PairBytesModel m;
+    EXPECT_FALSE(fitToLink(ladder, 0, 85, m, 125e3, 33, FULL).limited);
+    m.observe(85, FULL, 36000);
+    EXPECT_FALSE(fitToLink(ladder, 0, 85, m, 0, 33, FULL).limited);
+    EXPECT_FALSE(fitToLink(ladder, -1, 85, m, 125e3, 33, FULL).limited);
+}
+
+}  // namespace
+}  // namespace slabcast::session
