@@ -40,26 +40,32 @@ void PairBytesModel::observe(int quality, int64_t pixels, std::size_t bytes) {
     if (pixels <= 0 || bytes == 0) {
         return;
     }
-    const double perPixel = static_cast<double>(bytes) / static_cast<double>(pixels);
-    const auto [it, added] = mBytesPerPixel.try_emplace(quality, perPixel);
+    const auto [it, added] = mBytes.try_emplace({quality, pixels}, static_cast<double>(bytes));
     if (!added) {
-        it->second = 0.7 * it->second + 0.3 * perPixel;
+        it->second = 0.7 * it->second + 0.3 * static_cast<double>(bytes);
     }
 }
 
 std::optional<double> PairBytesModel::predict(int quality, int64_t pixels) const {
-    if (mBytesPerPixel.empty()) {
+    if (mBytes.empty()) {
         return std::nullopt;
     }
-    if (const auto it = mBytesPerPixel.find(quality); it != mBytesPerPixel.end()) {
-        return it->second * static_cast<double>(pixels);
+    if (const auto it = mBytes.find({quality, pixels}); it != mBytes.end()) {
+        return it->second;
     }
-    const auto nearest = std::min_element(
-        mBytesPerPixel.begin(), mBytesPerPixel.end(), [quality](const auto& a, const auto& b) {
-            return std::abs(a.first - quality) < std::abs(b.first - quality);
-        });
-    return nearest->second * relativeSize(quality) / relativeSize(nearest->first) *
-           static_cast<double>(pixels);
+    // The nearest quality measured at this size; else at any size, by bytes a pixel (a small image
+    // takes more a pixel, so this errs towards smaller pairs).
+    const Key* best = nullptr;
+    for (const auto& [key, bytes] : mBytes) {
+        const bool sameSize = key.second == pixels;
+        const bool bestSameSize = best && best->second == pixels;
+        if (!best || (sameSize && !bestSameSize) ||
+            (sameSize == bestSameSize && std::abs(key.first - quality) < std::abs(best->first - quality))) {
+            best = &key;
+        }
+    }
+    return mBytes.at(*best) * relativeSize(quality) / relativeSize(best->first) *
+           static_cast<double>(pixels) / static_cast<double>(best->second);
 }
 
 LinkFit fitToLink(const QualityLadder& ladder, int step, int jpegQuality, const PairBytesModel& bytes,
@@ -70,10 +76,12 @@ LinkFit fitToLink(const QualityLadder& ladder, int step, int jpegQuality, const 
         return out;
     }
     const double budget = LINK_SHARE * bytesPerSecond * frameMs / 1000.0;
-    const auto pixelsAt = [&](int i) {
-        const int scale = std::max(1, steps[static_cast<std::size_t>(i)].setting.scale);
-        return fullPixels / (int64_t{scale} * scale);
+    // A refined setting renders at its scale but sends the full size (render::applySetting).
+    const auto imageScale = [&](int i) {
+        const render::QualitySetting& q = steps[static_cast<std::size_t>(i)].setting;
+        return q.refines() ? 1 : std::max(1, q.scale);
     };
+    const auto pixelsAt = [&](int i) { return fullPixels / (int64_t{imageScale(i)} * imageScale(i)); };
     const auto fits = [&](int i, int q) {
         const auto predicted = bytes.predict(q, pixelsAt(i));
         return !predicted || *predicted <= budget;
@@ -87,7 +95,7 @@ LinkFit fitToLink(const QualityLadder& ladder, int step, int jpegQuality, const 
     int lastQuality = jpegQuality;
     for (int i = step; i < static_cast<int>(steps.size()); ++i) {
         const LadderStep& s = steps[static_cast<std::size_t>(i)];
-        if (i != step && (s.setting.scale <= picked.setting.scale || s.relativeCost > picked.relativeCost)) {
+        if (i != step && (imageScale(i) <= imageScale(step) || s.relativeCost > picked.relativeCost)) {
             continue;
         }
         for (const int q : LINK_JPEG_QUALITIES) {

@@ -1,12 +1,12 @@
 #pragma once
 // Interactive pairs that fit the session's link (congestion control, issue 24): from the bytes its
 // JPEG pairs measured, the quality and ladder step whose pair the link delivers within the frame
-// time. PairBytesModel keeps each JPEG quality's measured bytes a pixel (smoothed); a quality not
-// yet measured is predicted from the nearest measured one by the usual JPEG size curve
-// (JPEG_SIZE_CURVE), then measured once used. fitToLink keeps the adaptive pick's step and the
-// session's jpeg_quality when they fit, else lowers the quality first (the pair stays full size),
-// then takes the ladder's cheaper steps of a larger scale. Final pairs are never chosen here: they are
-// the accurate, lossless ones whatever the link.
+// time. PairBytesModel keeps the measured bytes of each JPEG quality and image size (smoothed); one
+// not yet measured is predicted from the nearest measured quality (of the same size if any) by the
+// usual JPEG size curve (JPEG_SIZE_CURVE) and the pixel ratio, then measured once used. fitToLink keeps the
+// adaptive pick's step and the session's jpeg_quality when they fit, else lowers the quality first (the pair
+// stays full size), then takes the ladder's cheaper steps of a smaller image (a larger scale, not refined).
+// Final pairs are never chosen here: they are the accurate, lossless ones whatever the link.
 //
 // Plain data and arithmetic, not thread-safe: SessionSlots holds one per session under the
 // RenderService's mutex.
@@ -15,6 +15,7 @@
 #include <cstdint>
 #include <map>
 #include <optional>
+#include <utility>
 
 #include "session/QualityLadder.hpp"
 
@@ -28,7 +29,8 @@ class PairBytesModel {
     std::optional<double> predict(int quality, int64_t pixels) const;
 
   private:
-    std::map<int, double> mBytesPerPixel;
+    using Key = std::pair<int, int64_t>;  // quality, pixels
+    std::map<Key, double> mBytes;         // smoothed bytes of a pair
 };
 
 struct LinkFit {
