@@ -243,8 +243,9 @@ void SessionProtocol::dispatch(SessionState& s, const std::string& text, Clock::
     // view of a fast drag or a burst is never lost and nothing queues. The token bucket limits what
     // costs more than a merge: open, settings, ping, stats (each a reply or a fresh render) and
     // messages that do not parse (each an error reply).
-    const bool view = parsed && parsed.value().type == "view";
-    if (!view && !takeCommandToken(s, now)) {
+    // An ack costs no reply either (unless it lies), one a pair: never limited.
+    const bool cheap = parsed && (parsed.value().type == "view" || parsed.value().type == "ack");
+    if (!cheap && !takeCommandToken(s, now)) {
         queueError(s, makeError(ErrorCode::RateLimited, mRateLimitedReason), seq);
         return;
     }
@@ -263,7 +264,28 @@ void SessionProtocol::dispatch(SessionState& s, const std::string& text, Clock::
         onPing(s, m);
     } else if (m.type == "stats") {
         queueText(s, statsMessage(s, now));
+    } else if (m.type == "ack") {
+        onAck(s, m, now);
     }
+}
+
+void SessionProtocol::onAck(SessionState& s, const proto::ClientMessage& m, Clock::time_point now) const {
+    const auto seq = m.body.at("seq").get<uint32_t>();
+    const auto it =
+        std::find_if(s.unacked.begin(), s.unacked.end(), [seq](const auto& e) { return e.first == seq; });
+    if (it == s.unacked.end()) {
+        const std::string last = s.stats.sentAny ? std::to_string(s.stats.lastSeqSent) : "none";
+        queueError(s,
+                   makeError(ErrorCode::BadField,
+                             "ack.seq must be the seq of a pair sent and not yet acknowledged "
+                             "(the last pair sent has seq " +
+                                 last + "), got " + std::to_string(seq)),
+                   seq);
+        return;
+    }
+    s.link.acks++;
+    s.link.ackDelayMs = std::chrono::duration<double, std::milli>(now - it->second).count();
+    s.unacked.erase(s.unacked.begin(), std::next(it));
 }
 
 void SessionProtocol::onOpen(SessionState& s, const proto::ClientMessage& m, std::optional<uint32_t> seq) {
@@ -405,7 +427,12 @@ proto::FrameHeader SessionProtocol::frameHeaderFor(SessionState& s, const sessio
     return h;
 }
 
-void SessionProtocol::pairSent(SessionState& s, const proto::FrameHeader& h, std::size_t bytes) const {
+void SessionProtocol::pairSent(SessionState& s, const proto::FrameHeader& h, std::size_t bytes,
+                               Clock::time_point now) const {
+    s.unacked.emplace_back(h.seq, now);
+    if (s.unacked.size() > MAX_UNACKED_PAIRS) {
+        s.unacked.pop_front();
+    }
     mMetrics.bytesSent += bytes;
     (h.isFinal() ? mMetrics.pairsFinal : mMetrics.pairsInteractive)++;
     (h.isFinal() ? s.stats.pairsFinal : s.stats.pairsInteractive)++;
@@ -582,6 +609,8 @@ json linkJson(const SessionState& s) {
         {"rtt_ms", l.rttMs},
         {"min_rtt_ms", l.minRttMs},
         {"pairs_held", l.pairsHeld},
+        {"acks", l.acks},
+        {"ack_delay_ms", l.ackDelayMs < 0 ? json() : json(l.ackDelayMs)},
         {"interactive_jpeg_quality", s.stats.lastJpegQuality < 0 ? json() : json(s.stats.lastJpegQuality)}};
 }
 

@@ -128,7 +128,10 @@ class SessionProtocol {
     // The header a pair goes out with: this session's next frame id and the pair's seq.
     proto::FrameHeader frameHeaderFor(SessionState& s, const session::OutgoingPair& pair) const;
     // Counts a pair written (bytes: the whole frame).
-    void pairSent(SessionState& s, const proto::FrameHeader& header, std::size_t bytes) const;
+    void pairSent(SessionState& s, const proto::FrameHeader& header, std::size_t bytes,
+                  Clock::time_point now = Clock::now()) const;
+    // Pairs remembered for acks; older ones are forgotten (an ack of one is an error).
+    static constexpr std::size_t MAX_UNACKED_PAIRS = 64;
 
     // Queues a reply unless MAX_QUEUED_TEXT are waiting (then it is dropped and counted).
     void queueText(SessionState& s, std::string text) const;
@@ -145,6 +148,8 @@ class SessionProtocol {
     void onView(SessionState& s, const proto::ClientMessage& m, std::optional<uint32_t> seq) const;
     void onSettings(SessionState& s, const proto::ClientMessage& m) const;
     void onPing(SessionState& s, const proto::ClientMessage& m) const;
+    // An acknowledgement: the pair of that seq was received (messages.json "ack").
+    void onAck(SessionState& s, const proto::ClientMessage& m, Clock::time_point now) const;
     bool takeCommandToken(SessionState& s, Clock::time_point now) const;
     // A view or open message's preset and partial view, within the image size limit; all or nothing.
     proto::Result<void> applyViewChecked(proto::View& view, const proto::ClientMessage& m) const;

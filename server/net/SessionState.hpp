@@ -10,6 +10,7 @@
 #include <cstdint>
 #include <deque>
 #include <string>
+#include <utility>
 
 #include "session/ServerMetrics.hpp"
 #include "session/SessionRequest.hpp"
@@ -68,7 +69,13 @@ struct SessionState {
         double rttMs = 0;
         double minRttMs = 0;
         uint64_t pairsHeld = 0;  // times a ready pair waited for the link to drain
+        uint64_t acks = 0;
+        double ackDelayMs = -1;  // -1: no ack yet
     } link;
+
+    // The seqs of the pairs written and not yet acknowledged, oldest first, with when each was
+    // written; bounded (SessionProtocol::MAX_UNACKED_PAIRS: a client that never acks loses nothing).
+    std::deque<std::pair<uint32_t, std::chrono::steady_clock::time_point>> unacked;
 };
 
 }  // namespace slabcast::net

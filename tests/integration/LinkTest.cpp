@@ -288,6 +288,11 @@ DragResult drag(TestClient& client) {
         }
         const auto wait = next <= COMMANDS ? std::max(due - Clock::now(), Clock::duration(1ms)) : 200ms;
         auto m = client.next(std::chrono::duration_cast<std::chrono::milliseconds>(wait) + 1ms);
+        if (m && !m->binary) {
+            const auto reply = nlohmann::json::parse(m->text, nullptr, false);
+            EXPECT_FALSE(reply.is_object() && reply.value("type", "") == "error")
+                << m->text;  // an ack refused
+        }
         if (!m || !m->binary) {
             continue;
         }
@@ -301,6 +306,7 @@ DragResult drag(TestClient& client) {
         r.seqsInOrder = r.seqsInOrder && h.seq >= lastSeq;
         lastSeq = h.seq;
         r.maxPairBytes = std::max(r.maxPairBytes, m->data.size());
+        client.sendJson({{"type", "ack"}, {"seq", h.seq}});
         if (h.seq == 0) {
             continue;  // the open's pair
         }
@@ -335,6 +341,7 @@ DragResult drag(TestClient& client) {
         if (reply && reply->value("type", "") == "stats") {
             r.stats = *reply;
         }
+        EXPECT_FALSE(reply && reply->value("type", "") == "error") << reply->dump();
     }
     return r;
 }
@@ -348,12 +355,14 @@ void report(int mbit, const DragResult& r) {
     std::printf(
         "link %2d Mbit/s: %.1f pairs/s, latency p50 %.0f ms p99 %.0f ms, %zu interactive pairs of %.0f bytes "
         "mean, error %.2f counts,%s; last command's final pair after %.0f ms; server's link estimate %.2f "
-        "Mbit/s, rtt %.1f ms, max queued %llu bytes, pairs held %llu\n",
+        "Mbit/s, rtt %.1f ms, max queued %llu bytes, pairs held %llu, last ack after %.0f ms\n",
         mbit, r.pairsPerS, r.p50Ms, r.p99Ms, r.interactivePairs, r.interactiveBytesMean,
         r.interactiveErrorMean, qualities.c_str(), r.finalAfterMs,
         link.value("rate_bytes_per_s", 0.0) * 8 / 1e6, link.value("rtt_ms", 0.0),
         static_cast<unsigned long long>(link.value("max_queued_bytes", 0ULL)),
-        static_cast<unsigned long long>(link.value("pairs_held", 0ULL)));
+        static_cast<unsigned long long>(link.value("pairs_held", 0ULL)),
+        link.contains("ack_delay_ms") && link["ack_delay_ms"].is_number() ? link["ack_delay_ms"].get<double>()
+                                                                          : -1.0);
     std::fflush(stdout);
 }
 
@@ -383,10 +392,12 @@ TEST(LinkTest, DragsAt2And5And20MbitWithoutAGrowingQueue) {
         EXPECT_GE(r.finalAfterMs, 0) << "the last command's final pair did not arrive at " << mbit
                                      << " Mbit/s";
         EXPECT_TRUE(r.seqsInOrder);
-        ASSERT_TRUE(r.stats.contains("link"));
         // No growing queue: at most the pair being sent, one behind it and the pipe's slack.
-        EXPECT_LE(r.stats["link"].value("max_queued_bytes", 0ULL), 2 * r.maxPairBytes + 65536)
-            << "at " << mbit << " Mbit/s";
+        EXPECT_TRUE(r.stats.contains("link"));
+        if (r.stats.contains("link")) {
+            EXPECT_LE(r.stats["link"].value("max_queued_bytes", 0ULL), 2 * r.maxPairBytes + 65536)
+                << "at " << mbit << " Mbit/s";
+        }
     }
 }
 

@@ -467,6 +467,45 @@ TEST_F(SessionProtocolTest, PairsGetTheSessionsFrameIdsAndTheirSeqAndAreCountedI
     EXPECT_EQ(mMetrics.interactiveBySetting[1].load(), 1u);
 }
 
+TEST_F(SessionProtocolTest, AcksMeasureTheDeliveryAndALyingAckIsAnErrorAndTheSessionGoesOn) {
+    SessionState s = startSession();
+    send(s, {{"type", "open"}, {"volume", "phantom-64x64x16"}});
+    replies(s);
+    send(s, {{"type", "view"}, {"seq", 2}, {"view", {{"zoom", 1.5}}}});
+    auto encoded = std::make_shared<session::EncodedPair>();
+    mProtocol->pairSent(s, mProtocol->frameHeaderFor(s, {encoded, 2, 0}), 1000, mNow);
+    mNow += 40ms;
+    send(s, {{"type", "ack"}, {"seq", 2}});
+    EXPECT_TRUE(s.textOut.empty()) << "an honest ack has no reply";
+    // Acknowledged already, and one from the future: errors naming the field; the session goes on.
+    for (const int lie : {2, 99}) {
+        send(s, {{"type", "ack"}, {"seq", lie}});
+        const json error = onlyReply(s);
+        EXPECT_EQ(error.at("type"), "error");
+        EXPECT_EQ(error.at("code"), "bad_field");
+        EXPECT_EQ(error.at("seq"), lie);
+        EXPECT_NE(error.at("message").get<std::string>().find("ack.seq"), std::string::npos);
+    }
+    send(s, {{"type", "stats"}});
+    const json stats = onlyReply(s);
+    EXPECT_EQ(stats.at("link").at("acks"), 1);
+    EXPECT_DOUBLE_EQ(stats.at("link").at("ack_delay_ms").get<double>(), 40.0);
+    EXPECT_EQ(mSubmitted.back().request.seq, 2u) << "the session still renders";
+}
+
+TEST_F(SessionProtocolTest, AClientThatNeverAcksCostsABoundedMemory) {
+    SessionState s = startSession();
+    send(s, {{"type", "open"}, {"volume", "phantom-64x64x16"}});
+    replies(s);
+    auto encoded = std::make_shared<session::EncodedPair>();
+    for (int i = 0; i < 200; ++i) {
+        mProtocol->pairSent(s, mProtocol->frameHeaderFor(s, {encoded, 0, 0}), 1000, mNow);
+    }
+    EXPECT_EQ(s.unacked.size(), SessionProtocol::MAX_UNACKED_PAIRS);
+    send(s, {{"type", "stats"}});
+    EXPECT_TRUE(onlyReply(s).at("link").at("ack_delay_ms").is_null());
+}
+
 TEST_F(SessionProtocolTest, ARenderFailureIsAnErrorForTheSessionsLastSeq) {
     SessionState s = startSession();
     send(s, {{"type", "open"}, {"volume", "phantom-64x64x16"}, {"seq", 9}});
