@@ -29,7 +29,9 @@
 #include <atomic>
 #include <chrono>
 #include <cstdio>
+#include <cstring>
 #include <deque>
+#include <filesystem>
 #include <map>
 #include <string>
 #include <thread>
@@ -79,6 +81,7 @@ class LinkNamespaces {
             why = "ip or tc is not installed";
             return;
         }
+        removeStale();
         mMade = ip({"netns", "add", server});
         ok = mMade && ip({"netns", "add", client}) &&
              ip({"link", "add", serverIf, "type", "veth", "peer", "name", clientIf}) &&
@@ -123,6 +126,22 @@ class LinkNamespaces {
     std::string server, client, serverIf, clientIf, serverIp, clientIp;
 
   private:
+    // The namespaces of an earlier run that was killed before it could delete them (its pid gone).
+    void removeStale() {
+        std::error_code ec;
+        for (const auto& entry : std::filesystem::directory_iterator("/var/run/netns", ec)) {
+            const std::string name = entry.path().filename().string();
+            for (const char* prefix : {"slabcast-link-s-", "slabcast-link-c-"}) {
+                if (name.rfind(prefix, 0) != 0) {
+                    continue;
+                }
+                const std::string pid = name.substr(std::strlen(prefix));
+                if (!std::filesystem::exists("/proc/" + pid, ec)) {
+                    ip({"netns", "del", name});
+                }
+            }
+        }
+    }
     bool ip(std::vector<std::string> args) {
         args.insert(args.begin(), mIp);
         return runProgram(args, 10s).status == 0;

@@ -58,6 +58,28 @@ TEST(LinkFit, AVerySlowLinkTakesALargerScale) {
     EXPECT_GT(ladder.steps()[static_cast<std::size_t>(fit.step)].setting.scale, 1);
 }
 
+TEST(LinkFit, ARefinedStepIsNotASmallerImage) {
+    // The cpu ladder's refined steps render at a scale but send the full size.
+    const QualityLadder ladder = QualityLadder::builtIn("cpu");
+    PairBytesModel m;
+    m.observe(85, FULL, 36000);
+    for (int step = 0; step < static_cast<int>(ladder.steps().size()); ++step) {
+        const LinkFit fit = fitToLink(ladder, step, 85, m, 125e3, 33, FULL);
+        const render::QualitySetting& chosen = ladder.steps()[static_cast<std::size_t>(fit.step)].setting;
+        if (fit.step != step) {
+            EXPECT_FALSE(chosen.refines()) << "step " << step << " -> " << fit.step;
+            EXPECT_GT(chosen.scale, 1);
+        }
+    }
+}
+
+TEST(PairBytesModel, PrefersAMeasurementOfTheSameSize) {
+    PairBytesModel m;
+    m.observe(85, FULL, 36000);
+    m.observe(80, FULL / 16, 5000);  // a small image takes more a pixel
+    EXPECT_NEAR(*m.predict(80, FULL), 36000 * 1.0 / 1.2, 1);
+}
+
 TEST(LinkFit, NothingMeasuredOrNoRateKeepsThePick) {
     const QualityLadder ladder = QualityLadder::builtIn();
     PairBytesModel m;
