@@ -74,9 +74,10 @@ struct Runner {
     std::vector<std::unique_ptr<Client>> clients;
     int done = 0;
     std::string volume;
-    // (volume, script index, final, encoding, quality setting) -> hash of both payloads: every client
-    // must get the same bytes, from whichever server.
-    std::map<std::tuple<std::string, long, bool, int, int>, std::size_t> contentByState;
+    // (volume, script index, final, encoding, quality setting, JPEG quality) -> hash of both payloads:
+    // every client must get the same bytes, from whichever server. (The JPEG quality is per session:
+    // the server lowers it to fit a slow client's link.)
+    std::map<std::tuple<std::string, long, bool, int, int, int>, std::size_t> contentByState;
     nlohmann::json qualityLadder = nlohmann::json::array();  // hello's: interactive pairs' sizes by step
     std::map<std::pair<bool, int>, std::pair<int, int>> savedBySetting;  // (final, setting) -> seen, saved
     Clock::time_point runStart{};
@@ -250,7 +251,8 @@ void onPair(Client& c, std::span<const uint8_t> message) {
                                 frame->left.size() + frame->right.size());
     const std::size_t hash = std::hash<std::string_view>{}(both);
     const auto key = std::make_tuple(c.volume, c.startIndex + static_cast<long>(h.seq), h.isFinal(),
-                                     static_cast<int>(h.encoding), static_cast<int>(h.setting));
+                                     static_cast<int>(h.encoding), static_cast<int>(h.setting),
+                                     static_cast<int>(h.quality));
     const auto [it, inserted] = c.runner->contentByState.emplace(key, hash);
     if (!inserted) {
         c.result.comparedPairs++;

@@ -11,15 +11,14 @@ void LinkEstimator::observe(const Sample& s) {
         const double acked = s.bytesAcked >= mLast.bytesAcked ? double(s.bytesAcked - mLast.bytesAcked) : 0;
         const bool busyBefore = mLast.queuedBytes + mWrittenSince > 0;
         const bool busyAfter = s.queuedBytes > 0;
-        if (busyBefore) {
+        // Busy all along: the interval measures the link. One that drained within it was idle for
+        // part of it, and its acknowledgements may have come in a burst, so it says nothing: a fast
+        // link that drains every pair between samples is never the bottleneck, and its rate stays
+        // unmeasured (nothing is fitted to it).
+        if (busyBefore && busyAfter && dt > 0) {
             const double decay = std::exp(-dt / std::chrono::duration<double>(RATE_WINDOW).count());
-            const double known = bytesPerSecond();
-            // Busy all along: the interval measures the link. Drained within it: the link was idle
-            // for part of it, so it is only a lower bound, taken when it says more than we know.
-            if (busyAfter || known <= 0 || acked / dt > known) {
-                mBusyBytes = mBusyBytes * decay + acked;
-                mBusySeconds = mBusySeconds * decay + dt;
-            }
+            mBusyBytes = mBusyBytes * decay + acked;
+            mBusySeconds = mBusySeconds * decay + dt;
         }
     }
     mLast = s;

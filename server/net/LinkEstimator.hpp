@@ -6,7 +6,9 @@
 // SIOCOUTQNSD: of those, not yet sent; TCP_INFO: bytes acknowledged, round trip) before each pair it
 // could write and on a timer while bytes are queued, and feeds the samples here. The rate is the
 // acknowledged bytes over the time the socket had bytes queued, both decaying with a time constant
-// of RATE_WINDOW, so an idle link (nothing to send) does not lower it. A pair may be written when
+// of RATE_WINDOW, so an idle link (nothing to send) does not lower it. A link that drains every
+// write before the next sample is never the bottleneck: its rate stays 0 (unmeasured), and the
+// render side fits nothing to it. A pair may be written when
 // what is still queued is no more than the pipe holds (rate x the smallest round trip) plus
 // QUEUE_SLACK of data: the bottleneck's queue stays about empty and at most about one pair is in
 // flight beyond the one being written. Until the rate is known, one pair (the last written) may be
@@ -52,7 +54,8 @@ class LinkEstimator {
     // Whether the next pair may go into the socket now, from the last sample.
     Decision mayWrite() const;
 
-    // Bytes a second the link delivered while it had something to deliver; 0: not measured yet.
+    // Bytes a second the link delivered while it had something to deliver; 0: not measured (the
+    // link never stayed busy from one sample to the next).
     double bytesPerSecond() const;
     // What is queued in the socket now (as last sampled, and written since), and the ms it takes the link to
     // deliver it.

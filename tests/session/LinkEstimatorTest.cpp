@@ -97,6 +97,24 @@ TEST(LinkEstimatorTest, AnIdleLinkKeepsItsRate) {
     EXPECT_TRUE(link.mayWrite().write);
 }
 
+TEST(LinkEstimatorTest, AFastLinkThatDrainsBetweenSamplesStaysUnmeasured) {
+    // Loopback or a LAN: every pair is acknowledged before the next sample, so the link is never the
+    // bottleneck and nothing is fitted to it (a rate from such samples would be the pair rate).
+    LinkEstimator link;
+    uint64_t acked = 0;
+    std::chrono::microseconds t{0};
+    link.observe(at(t, 0, 0));
+    for (int i = 0; i < 100; ++i) {
+        ASSERT_TRUE(link.mayWrite().write);
+        link.wrote(30000);
+        acked += 30000;
+        t += 10ms;
+        link.observe(at(t, acked, 0));
+    }
+    EXPECT_EQ(link.bytesPerSecond(), 0);
+    EXPECT_EQ(link.queueDelayMs(), 0);
+}
+
 TEST(LinkEstimatorTest, GateAllowsThePipeAndSlack) {
     LinkEstimator link;
     uint64_t acked = 0;
