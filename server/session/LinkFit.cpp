@@ -1,0 +1,116 @@
+#include "session/LinkFit.hpp"
+
+#include <algorithm>
+#include <array>
+#include <cmath>
+#include <utility>
+
+namespace slabcast::session {
+
+namespace {
+
+// Relative JPEG size by quality (libjpeg's tables on smooth medical images; 80 = 1): only for
+// qualities not yet measured, which are measured once used.
+constexpr std::array<std::pair<int, double>, 10> JPEG_SIZE_CURVE{{{1, 0.15},
+                                                                  {30, 0.43},
+                                                                  {40, 0.52},
+                                                                  {50, 0.60},
+                                                                  {60, 0.68},
+                                                                  {70, 0.80},
+                                                                  {80, 1.00},
+                                                                  {85, 1.20},
+                                                                  {90, 1.50},
+                                                                  {100, 4.00}}};
+
+double relativeSize(int quality) {
+    const int q = std::clamp(quality, 1, 100);
+    for (std::size_t i = 1; i < JPEG_SIZE_CURVE.size(); ++i) {
+        const auto [q1, s1] = JPEG_SIZE_CURVE[i];
+        if (q <= q1) {
+            const auto [q0, s0] = JPEG_SIZE_CURVE[i - 1];
+            return s0 + (s1 - s0) * (q - q0) / static_cast<double>(q1 - q0);
+        }
+    }
+    return JPEG_SIZE_CURVE.back().second;
+}
+
+}  // namespace
+
+void PairBytesModel::observe(int quality, int64_t pixels, std::size_t bytes) {
+    if (pixels <= 0 || bytes == 0) {
+        return;
+    }
+    const auto [it, added] = mBytes.try_emplace({quality, pixels}, static_cast<double>(bytes));
+    if (!added) {
+        it->second = 0.7 * it->second + 0.3 * static_cast<double>(bytes);
+    }
+}
+
+std::optional<double> PairBytesModel::predict(int quality, int64_t pixels) const {
+    if (mBytes.empty()) {
+        return std::nullopt;
+    }
+    if (const auto it = mBytes.find({quality, pixels}); it != mBytes.end()) {
+        return it->second;
+    }
+    // The nearest quality measured at this size; else at any size, by bytes a pixel (a small image
+    // takes more a pixel, so this errs towards smaller pairs).
+    const Key* best = nullptr;
+    for (const auto& [key, bytes] : mBytes) {
+        const bool sameSize = key.second == pixels;
+        const bool bestSameSize = best && best->second == pixels;
+        if (!best || (sameSize && !bestSameSize) ||
+            (sameSize == bestSameSize && std::abs(key.first - quality) < std::abs(best->first - quality))) {
+            best = &key;
+        }
+    }
+    return mBytes.at(*best) * relativeSize(quality) / relativeSize(best->first) *
+           static_cast<double>(pixels) / static_cast<double>(best->second);
+}
+
+LinkFit fitToLink(const QualityLadder& ladder, int step, int jpegQuality, const PairBytesModel& bytes,
+                  double bytesPerSecond, double frameMs, int64_t fullPixels) {
+    LinkFit out{step, jpegQuality, false};
+    const auto& steps = ladder.steps();
+    if (bytesPerSecond <= 0 || frameMs <= 0 || step < 0 || step >= static_cast<int>(steps.size())) {
+        return out;
+    }
+    const double budget = LINK_SHARE * bytesPerSecond * frameMs / 1000.0;
+    // A refined setting renders at its scale but sends the full size (render::applySetting).
+    const auto imageScale = [&](int i) {
+        const render::QualitySetting& q = steps[static_cast<std::size_t>(i)].setting;
+        return q.refines() ? 1 : std::max(1, q.scale);
+    };
+    const auto pixelsAt = [&](int i) { return fullPixels / (int64_t{imageScale(i)} * imageScale(i)); };
+    const auto fits = [&](int i, int q) {
+        const auto predicted = bytes.predict(q, pixelsAt(i));
+        return !predicted || *predicted <= budget;
+    };
+    if (fits(step, jpegQuality)) {
+        return out;
+    }
+    // The pick's step at lower qualities, then the cheaper steps of a larger scale.
+    const LadderStep& picked = steps[static_cast<std::size_t>(step)];
+    int last = step;
+    int lastQuality = jpegQuality;
+    for (int i = step; i < static_cast<int>(steps.size()); ++i) {
+        const LadderStep& s = steps[static_cast<std::size_t>(i)];
+        if (i != step && (imageScale(i) <= imageScale(step) || s.relativeCost > picked.relativeCost)) {
+            continue;
+        }
+        for (const int q : LINK_JPEG_QUALITIES) {
+            if (q > jpegQuality) {
+                continue;
+            }
+            last = i;
+            lastQuality = q;
+            if (fits(i, q)) {
+                return {i, q, true};
+            }
+        }
+    }
+    // Nothing fits: the cheapest tried, which is the least late.
+    return {last, lastQuality, true};
+}
+
+}  // namespace slabcast::session
