@@ -1,0 +1,174 @@
+// A chunk's footprint on a plane (ChunkPath-inl.h, and its culling in WindowCull-inl.h): where a
+// chunk's samples on one plane can fall, the plane's z interpolation over it in a float scratch,
+// and a sample from that scratch. Per Highway target (see CastContext-inl.h).
+
+#include <algorithm>
+#include <cmath>
+#include <cstddef>
+#include <cstdint>
+#include <vector>
+
+#include "render/cpu/CastPlan.hpp"
+
+#if defined(SLABCAST_RENDER_CPU_KERNEL_CHUNK_FOOTPRINT_INL_H_) == defined(HWY_TARGET_TOGGLE)
+#ifdef SLABCAST_RENDER_CPU_KERNEL_CHUNK_FOOTPRINT_INL_H_
+#undef SLABCAST_RENDER_CPU_KERNEL_CHUNK_FOOTPRINT_INL_H_
+#else
+#define SLABCAST_RENDER_CPU_KERNEL_CHUNK_FOOTPRINT_INL_H_
+#endif
+
+#include <hwy/highway.h>
+
+#include "render/cpu/kernel/CastContext-inl.h"
+
+HWY_BEFORE_NAMESPACE();
+namespace slabcast::render::cpu {
+namespace HWY_NAMESPACE {
+
+// The voxel-index box [x0, x1] x [y0, y1] that a chunk's samples on one plane can fall in, clamped to
+// the volume; the scratch holds one more column and row (the +1 neighbours).
+struct Footprint {
+    int x0 = 0, x1 = 0, y0 = 0, y1 = 0;
+    int width() const { return x1 - x0 + 2; }
+    int height() const { return y1 - y0 + 2; }
+};
+
+// Whether every ray of rows [va, vb] x columns [ua, ub] runs the same way in z, well away from
+// parallel to the planes: then each plane meets the rays in the projective image of the rectangle, a
+// convex quadrilateral whose corners are the corner pixels' crossings.
+// (Pixels of the plan: the view's pixels times the plan's pixelStride.)
+inline bool footprintIsConvex(const CastEye& e, int pixelStride, int va, int vb, int ua, int ub) {
+    int sign = 0;
+    for (int v : {va, vb}) {
+        for (int u : {ua, ub}) {
+            double d[3];
+            pixelRay(e, static_cast<double>(u) * pixelStride, static_cast<double>(v) * pixelStride, d);
+            const int s = zDirection(d, 1e-6);
+            if (s == 0 || (sign != 0 && s != sign)) {
+                return false;
+            }
+            sign = s;
+        }
+    }
+    return true;
+}
+
+// The footprint of a convex chunk (the band's rows x columns [ua, ub]) on plane m, from its corner
+// pixels' ray tables (the same float arithmetic as the lanes', with a margin for the interior's
+// rounding); false when it misses the box.
+inline bool chunkFootprint(const CastContext& c, int ua, int ub, int m, Footprint& fp) {
+    constexpr float MARGIN = 0.01f;
+    const CastPlan& p = c.p;
+    float xMin = BIG, xMax = -BIG, yMin = BIG, yMax = -BIG;
+    const float mf = static_cast<float>(m);
+    for (int r : {0, c.rows - 1}) {
+        for (int u : {ua, ub}) {
+            const std::size_t at = static_cast<std::size_t>(r) * c.stride + static_cast<std::size_t>(u);
+            const float x = std::fma(mf, c.band.bx[at], c.band.ax[at]);
+            const float y = std::fma(mf, c.band.by[at], c.band.ay[at]);
+            xMin = std::min(xMin, x), xMax = std::max(xMax, x);
+            yMin = std::min(yMin, y), yMax = std::max(yMax, y);
+        }
+    }
+    if (xMax < -0.5f - MARGIN || yMax < -0.5f - MARGIN || xMin > static_cast<float>(p.nx) - 0.5f + MARGIN ||
+        yMin > static_cast<float>(p.ny) - 0.5f + MARGIN) {
+        return false;
+    }
+    const auto clampIndex = [](float v, int n) {
+        return std::clamp(static_cast<int>(std::floor(std::clamp(v, 0.0f, static_cast<float>(n - 1)))), 0,
+                          n - 1);
+    };
+    fp.x0 = clampIndex(xMin - MARGIN, p.nx);
+    fp.x1 = clampIndex(xMax + MARGIN, p.nx);
+    fp.y0 = clampIndex(yMin - MARGIN, p.ny);
+    fp.y1 = clampIndex(yMax + MARGIN, p.ny);
+    return true;
+}
+
+#if HWY_TARGET != HWY_SCALAR
+// Plane m's z interpolation over the footprint (and one more column and row, clamped at the
+// volume's edge), row-major with the footprint's width.
+inline void buildScratch(const CastPlan& p, int m, const Footprint& fp, std::vector<float>& scratch) {
+    const DF df;
+    const DI di;
+    const hn::Rebind<int16_t, DF> d16;
+    const int lanes = static_cast<int>(hn::Lanes(df));
+    const int sw = fp.width(), sh = fp.height();
+    scratch.resize(static_cast<std::size_t>(sw) * sh);
+    const float fz = p.sliceWeight[static_cast<std::size_t>(m)];
+    const auto fzv = hn::Set(df, fz);
+    const int16_t* s0 = p.voxels + p.slice0[static_cast<std::size_t>(m)];
+    const int16_t* s1 = p.voxels + p.slice1[static_cast<std::size_t>(m)];
+    const int inside = std::min(sw, p.nx - fp.x0);  // columns x0 .. x0 + inside - 1 exist
+    const auto load = [&](const int16_t* q)
+                          HWY_ATTR { return hn::ConvertTo(df, hn::PromoteTo(di, hn::LoadU(d16, q))); };
+    for (int j = 0; j < sh; ++j) {
+        const std::size_t row = static_cast<std::size_t>(std::min(fp.y0 + j, p.ny - 1)) * p.nx + fp.x0;
+        const int16_t* a = s0 + row;
+        const int16_t* b = s1 + row;
+        float* out = &scratch[static_cast<std::size_t>(j) * sw];
+        int i = 0;
+        if (fz != 0.0f) {
+            for (; i + lanes <= inside; i += lanes) {
+                const auto lo = load(a + i);
+                hn::StoreU(hn::MulAdd(fzv, hn::Sub(load(b + i), lo), lo), df, out + i);
+            }
+            // The tail with the vectors' own MulAdd (one lane): an FMA where the target has one, a
+            // multiply and an add where it has not (SSE4), so every column rounds alike.
+            const hn::CappedTag<float, 1> d1;
+            for (; i < inside; ++i) {
+                const auto lo = hn::Set(d1, static_cast<float>(a[i]));
+                out[i] = hn::GetLane(
+                    hn::MulAdd(hn::Set(d1, fz), hn::Sub(hn::Set(d1, static_cast<float>(b[i])), lo), lo));
+            }
+        } else {
+            for (; i + lanes <= inside; i += lanes) {
+                hn::StoreU(load(a + i), df, out + i);
+            }
+            for (; i < inside; ++i) {
+                out[i] = a[i];
+            }
+        }
+        for (; i < sw; ++i) {
+            out[i] = out[inside - 1];  // past the volume's last column: its copy
+        }
+    }
+}
+
+// One sample a lane, bilinear in the scratch: the x-pairs (i0, i0 + 1) of rows j0 and j0 + 1 as
+// 64-bit gathers, split into their first and second floats. Lanes without a sample are clamped into
+// the scratch (their value is masked out later).
+HWY_INLINE VF scratchSample(const std::vector<float>& scratch, const Footprint& fp, VF cx, VF cy, VI nxm2i) {
+    const DF df;
+    const DI di;
+    const hn::Repartition<int64_t, DF> d64;
+    const hn::Half<DI> dh;
+    const VI x0 = hn::Set(di, fp.x0), x1 = hn::Set(di, fp.x1), y0 = hn::Set(di, fp.y0),
+             y1 = hn::Set(di, fp.y1);
+    const VI i0 = hn::Min(hn::Max(hn::Min(hn::ConvertTo(di, cx), nxm2i), x0), x1);
+    const VF fx = hn::Sub(cx, hn::ConvertTo(df, i0));
+    const VI j0 = hn::Min(hn::Max(hn::ConvertTo(di, cy), y0), y1);
+    const VF fy = hn::Sub(cy, hn::ConvertTo(df, j0));
+    const VI offset =
+        hn::ShiftLeft<2>(hn::Add(hn::Mul(hn::Sub(j0, y0), hn::Set(di, fp.width())), hn::Sub(i0, x0)));
+    const auto lo = hn::PromoteTo(d64, hn::LowerHalf(dh, offset));
+    const auto hi = hn::PromoteTo(d64, hn::UpperHalf(dh, offset));
+    const auto next = hn::Set(d64, static_cast<int64_t>(fp.width()) * 4);
+    const int64_t* base = reinterpret_cast<const int64_t*>(scratch.data());
+    const auto row = [&](hn::Vec<decltype(d64)> l, hn::Vec<decltype(d64)> h) HWY_ATTR {
+        const VF pl = hn::BitCast(df, hn::GatherOffset(d64, base, l));
+        const VF ph = hn::BitCast(df, hn::GatherOffset(d64, base, h));
+        const VF a = hn::ConcatEven(df, ph, pl), b = hn::ConcatOdd(df, ph, pl);
+        return hn::MulAdd(fx, hn::Sub(b, a), a);
+    };
+    const VF r0 = row(lo, hi);
+    const VF r1 = row(hn::Add(lo, next), hn::Add(hi, next));
+    return hn::MulAdd(fy, hn::Sub(r1, r0), r0);
+}
+#endif
+
+}  // namespace HWY_NAMESPACE
+}  // namespace slabcast::render::cpu
+HWY_AFTER_NAMESPACE();
+
+#endif  // SLABCAST_RENDER_CPU_KERNEL_CHUNK_FOOTPRINT_INL_H_
