@@ -2,7 +2,7 @@
 // adjacent pixels of one row walks the slab's planes front to back with its accumulator, ray tables
 // and plane range in registers, as the GL shader does per fragment.
 //
-// Why this shape (measured; server/render/cpu/README.md has the numbers):
+// Why this shape (measured; server/render/README.md has the numbers):
 // - Planes are axial in volume space, so on plane m the z interpolation is one weight between two
 //   slices (no per-sample z index), and the crossing is affine in m: ix = ax + m bx per pixel, one
 //   FMA a sample whatever the rotation (the "homography" costs one division a pixel, not a sample).

@@ -70,25 +70,68 @@ inline void packCastMask(CastContext& c, const std::uint8_t* castMask) {
     }
 }
 
-// A row's ray base in float64, then float: d = ray + (u + 0.5) stepU, the screen point likewise.
-struct RowBase {
-    float ray[3];
-    float screen[3];
+// The set-up's floats: the plan's and the eye's constants, worked out once a call, and one row's
+// ray base (in float64, then float: d = ray + (u + 0.5) stepU, the screen point likewise).
+struct RayConstants {
+    float invSx, invSy, centreX, centreY, z0, dzx, dzy, boxHiX, boxHiY, frontLo, frontHi, lastM;
+    float stepU[3];
+    float pixelStride;
+    float ray[3], screen[3];  // the row's
 };
+
+inline RayConstants rayConstants(const CastPlan& p, const CastEye& e) {
+    RayConstants k{};
+    k.invSx = static_cast<float>(1.0 / p.sx);
+    k.invSy = static_cast<float>(1.0 / p.sy);
+    k.centreX = static_cast<float>(p.nx * 0.5 - 0.5);
+    k.centreY = static_cast<float>(p.ny * 0.5 - 0.5);
+    k.z0 = static_cast<float>(p.planeZ0);
+    k.dzx = static_cast<float>(p.dz / p.sx);
+    k.dzy = static_cast<float>(p.dz / p.sy);
+    k.boxHiX = static_cast<float>(p.nx - 0.5);
+    k.boxHiY = static_cast<float>(p.ny - 0.5);
+    k.frontLo = static_cast<float>(e.frontLo);
+    k.frontHi = static_cast<float>(e.frontHi);
+    k.lastM = static_cast<float>(p.planeCount - 1);
+    for (int i = 0; i < 3; ++i) {
+        k.stepU[i] = static_cast<float>(e.stepU[i]);
+    }
+    k.pixelStride = static_cast<float>(p.pixelStride);
+    return k;
+}
+
+// Vector k's plane interval per lane from its tables: in the box in x and y, in front of the eye
+// (t = zeta_m / d.z > 0), within the slab's planes; [BIG, -BIG] for lanes that are not live.
+template <class M>
+HWY_INLINE void planeRange(const RayConstants& k, VF ax, VF bx, VF ay, VF by, VF dzv, M live, VF& mLo,
+                           VF& mHi) {
+    const DF df;
+    const VF zero = hn::Zero(df), big = hn::Set(df, BIG), negBig = hn::Set(df, -BIG);
+    VF xLo, xHi, yLo, yHi;
+    const VF boxLo = hn::Set(df, -0.5f);
+    axisRange(ax, bx, boxLo, hn::Set(df, k.boxHiX), xLo, xHi);
+    axisRange(ay, by, boxLo, hn::Set(df, k.boxHiY), yLo, yHi);
+    const auto upZ = hn::Gt(dzv, zero);
+    mLo = hn::Max(hn::Max(xLo, yLo), hn::Max(hn::IfThenElse(upZ, hn::Set(df, k.frontLo), negBig), zero));
+    mHi = hn::Min(hn::Min(xHi, yHi),
+                  hn::Min(hn::IfThenElse(upZ, big, hn::Set(df, k.frontHi)), hn::Set(df, k.lastM)));
+    mLo = hn::IfThenElse(live, hn::Ceil(mLo), big);
+    mHi = hn::IfThenElse(live, hn::Floor(mHi), negBig);
+}
 
 // Index-space mapping of the crossing of plane m: ix = ax + m bx with
 // ax = (S.x + (z0 - S.z) qx) / sx + nx/2 - 0.5, bx = dz qx / sx, q = d.xy / d.z (the same in y),
 // S the pixel's screen point. Anchored at S, not at the eye: both S and z0 are near the volume,
 // so nothing cancels however far the eye is (distance_mm 1e7 with 5 degrees of parallax puts the
 // eye 875 m off axis, where eye.x + zeta q.x would lose the voxel in float).
-// Sets up vector k of row r: its lanes' tables and plane ranges, and its own range (vecLo, vecHi).
+// Sets up vector k of row r: its lanes' tables and plane ranges, and its own range (vecLo, vecHi),
+// which widens [bandLo, bandHi]. laneStride: lane l's l pixelStride (an unpacked lane's offset).
 template <CastMode MODE>
-HWY_INLINE void setUpVector(CastContext& c, const RowBase& row, int r, int k) {
+HWY_INLINE void setUpVector(CastContext& c, const RayConstants& kc, VF laneStride, int r, int k,
+                            float& bandLo, float& bandHi) {
     const DF df;
     const DI di;
     const int lanes = CastContext::lanes();
-    const CastPlan& p = c.p;
-    const CastEye& e = c.e;
     BandState& band = c.band;
     const int u0 = k * lanes;
     const std::size_t at = c.at(r, k);
@@ -99,8 +142,7 @@ HWY_INLINE void setUpVector(CastContext& c, const RowBase& row, int r, int k) {
         return;
     }
     const VF zero = hn::Zero(df), one = hn::Set(df, 1.0f);
-    const VF big = hn::Set(df, BIG), negBig = hn::Set(df, -BIG);
-    const VF pixelStride = hn::Set(df, static_cast<float>(p.pixelStride));
+    const VF pixelStride = hn::Set(df, kc.pixelStride);
     // Lane l of vector k is pixel u = stride (k lanes + l) of the view, u + 0.5 = l stride + (stride k
     // lanes + 0.5): small integers and halves, exact in float whatever the stride, so a coarse plan's
     // lane has the bits of the full-size plan's lane for the same pixel.
@@ -108,45 +150,30 @@ HWY_INLINE void setUpVector(CastContext& c, const RowBase& row, int r, int k) {
     // integers and halves again, exact in float. (No caller casts a packed plan of stride 2 or more
     // today; a hierarchical refinement tried for issue 9 did, and found that columns alone put its
     // rays on the wrong pixels.)
-    const VF uc = c.packed ? hn::MulAdd(hn::ConvertTo(df, hn::LoadU(di, &band.columns[at])), pixelStride,
-                                        hn::Set(df, 0.5f))
-                           : hn::Add(hn::Mul(hn::Iota(df, 0.0f), pixelStride),
-                                     hn::Set(df, static_cast<float>(u0 * p.pixelStride) + 0.5f));
-    const VF stepUx = hn::Set(df, static_cast<float>(e.stepU[0]));
-    const VF stepUy = hn::Set(df, static_cast<float>(e.stepU[1]));
-    const VF stepUz = hn::Set(df, static_cast<float>(e.stepU[2]));
-    const VF dx = hn::MulAdd(uc, stepUx, hn::Set(df, row.ray[0]));
-    const VF dy = hn::MulAdd(uc, stepUy, hn::Set(df, row.ray[1]));
-    const VF dzv = hn::MulAdd(uc, stepUz, hn::Set(df, row.ray[2]));
+    const VF uc =
+        c.packed
+            ? hn::MulAdd(hn::ConvertTo(df, hn::LoadU(di, &band.columns[at])), pixelStride, hn::Set(df, 0.5f))
+            : hn::Add(laneStride, hn::Set(df, static_cast<float>(u0 * c.p.pixelStride) + 0.5f));
+    const VF stepUx = hn::Set(df, kc.stepU[0]), stepUy = hn::Set(df, kc.stepU[1]),
+             stepUz = hn::Set(df, kc.stepU[2]);
+    const VF dx = hn::MulAdd(uc, stepUx, hn::Set(df, kc.ray[0]));
+    const VF dy = hn::MulAdd(uc, stepUy, hn::Set(df, kc.ray[1]));
+    const VF dzv = hn::MulAdd(uc, stepUz, hn::Set(df, kc.ray[2]));
     const VF len2 = hn::MulAdd(dx, dx, hn::MulAdd(dy, dy, hn::Mul(dzv, dzv)));
     // Rays parallel to the planes (|d.z| <= 1e-12 |d|) and lanes past the row's end: none.
     const auto live = hn::And(hn::Gt(hn::Mul(dzv, dzv), hn::Mul(hn::Set(df, 1.0e-24f), len2)),
                               hn::FirstN(df, static_cast<std::size_t>(c.rowPixels(r) - u0)));
     const VF invZ = hn::Div(one, dzv);
     const VF qx = hn::Mul(dx, invZ), qy = hn::Mul(dy, invZ);
-    const VF sxv = hn::MulAdd(uc, stepUx, hn::Set(df, row.screen[0]));
-    const VF syv = hn::MulAdd(uc, stepUy, hn::Set(df, row.screen[1]));
-    const VF toPlane = hn::Sub(hn::Set(df, static_cast<float>(p.planeZ0)),
-                               hn::MulAdd(uc, stepUz, hn::Set(df, row.screen[2])));
-    const VF ax = hn::MulAdd(hn::MulAdd(toPlane, qx, sxv), hn::Set(df, static_cast<float>(1.0 / p.sx)),
-                             hn::Set(df, static_cast<float>(p.nx * 0.5 - 0.5)));
-    const VF bx = hn::Mul(hn::Set(df, static_cast<float>(p.dz / p.sx)), qx);
-    const VF ay = hn::MulAdd(hn::MulAdd(toPlane, qy, syv), hn::Set(df, static_cast<float>(1.0 / p.sy)),
-                             hn::Set(df, static_cast<float>(p.ny * 0.5 - 0.5)));
-    const VF by = hn::Mul(hn::Set(df, static_cast<float>(p.dz / p.sy)), qy);
-    VF xLo, xHi, yLo, yHi;
-    const VF boxLo = hn::Set(df, -0.5f);
-    axisRange(ax, bx, boxLo, hn::Set(df, static_cast<float>(p.nx - 0.5)), xLo, xHi);
-    axisRange(ay, by, boxLo, hn::Set(df, static_cast<float>(p.ny - 0.5)), yLo, yHi);
-    // In front of the eye: t = zeta_m / d.z > 0.
-    const auto upZ = hn::Gt(dzv, zero);
-    const VF frontLo = hn::Set(df, static_cast<float>(e.frontLo));
-    const VF frontHi = hn::Set(df, static_cast<float>(e.frontHi));
-    const VF lastM = hn::Set(df, static_cast<float>(p.planeCount - 1));
-    VF mLo = hn::Max(hn::Max(xLo, yLo), hn::Max(hn::IfThenElse(upZ, frontLo, negBig), zero));
-    VF mHi = hn::Min(hn::Min(xHi, yHi), hn::Min(hn::IfThenElse(upZ, big, frontHi), lastM));
-    mLo = hn::IfThenElse(live, hn::Ceil(mLo), big);
-    mHi = hn::IfThenElse(live, hn::Floor(mHi), negBig);
+    const VF sxv = hn::MulAdd(uc, stepUx, hn::Set(df, kc.screen[0]));
+    const VF syv = hn::MulAdd(uc, stepUy, hn::Set(df, kc.screen[1]));
+    const VF toPlane = hn::Sub(hn::Set(df, kc.z0), hn::MulAdd(uc, stepUz, hn::Set(df, kc.screen[2])));
+    const VF ax = hn::MulAdd(hn::MulAdd(toPlane, qx, sxv), hn::Set(df, kc.invSx), hn::Set(df, kc.centreX));
+    const VF bx = hn::Mul(hn::Set(df, kc.dzx), qx);
+    const VF ay = hn::MulAdd(hn::MulAdd(toPlane, qy, syv), hn::Set(df, kc.invSy), hn::Set(df, kc.centreY));
+    const VF by = hn::Mul(hn::Set(df, kc.dzy), qy);
+    VF mLo, mHi;
+    planeRange(kc, ax, bx, ay, by, dzv, live, mLo, mHi);
     // Lanes without samples still compute addresses (masked out later): zero their tables so
     // that no NaN (0 / 0 of a parallel ray) can reach the float -> int conversion.
     hn::StoreU(hn::IfThenElseZero(live, ax), df, &band.ax[at]);
@@ -163,8 +190,8 @@ HWY_INLINE void setUpVector(CastContext& c, const RowBase& row, int r, int k) {
     band.vecLo[vec] = lo;
     band.vecHi[vec] = hi;
     if (lo <= hi) {
-        c.bandLo = std::min(c.bandLo, lo);
-        c.bandHi = std::max(c.bandHi, hi);
+        bandLo = std::min(bandLo, lo);
+        bandHi = std::max(bandHi, hi);
     }
 }
 
@@ -172,17 +199,23 @@ HWY_INLINE void setUpVector(CastContext& c, const RowBase& row, int r, int k) {
 template <CastMode MODE>
 void setUpRays(CastContext& c) {
     const CastEye& e = c.e;
+    RayConstants kc = rayConstants(c.p, e);
+    // Once a call: Iota is no single instruction on every target.
+    const DF df;
+    const VF laneStride = hn::Mul(hn::Iota(df, 0.0f), hn::Set(df, kc.pixelStride));
+    float bandLo = BIG, bandHi = -BIG;
     for (int r = 0; r < c.rows; ++r) {
         const double vc = static_cast<double>(c.v0 + r) * c.p.pixelStride + 0.5;
-        RowBase row;
         for (int i = 0; i < 3; ++i) {
-            row.ray[i] = static_cast<float>(e.rayOrigin[i] + vc * e.stepV[i]);
-            row.screen[i] = static_cast<float>(e.screenOrigin[i] + vc * e.stepV[i]);
+            kc.ray[i] = static_cast<float>(e.rayOrigin[i] + vc * e.stepV[i]);
+            kc.screen[i] = static_cast<float>(e.screenOrigin[i] + vc * e.stepV[i]);
         }
         for (int k = 0; k < c.rowVectors; ++k) {
-            setUpVector<MODE>(c, row, r, k);
+            setUpVector<MODE>(c, kc, laneStride, r, k, bandLo, bandHi);
         }
     }
+    c.bandLo = bandLo;
+    c.bandHi = bandHi;
 }
 
 }  // namespace HWY_NAMESPACE
