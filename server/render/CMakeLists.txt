@@ -18,6 +18,17 @@ add_library(slabcast_render STATIC
   WindowMap.cpp
   cpu/CpuRenderer.cpp
   cpu/RayCastKernel.cpp
+  # The kernel's Highway parts, compiled once per target through RayCastKernel.cpp; private to the
+  # library (slabcast_export_headers exports *.hpp only).
+  cpu/kernel/Accumulate-inl.h
+  cpu/kernel/CastContext-inl.h
+  cpu/kernel/CastRows-inl.h
+  cpu/kernel/ChunkFootprint-inl.h
+  cpu/kernel/ChunkPath-inl.h
+  cpu/kernel/RaySetup-inl.h
+  cpu/kernel/RowPath-inl.h
+  cpu/kernel/VolumeSample-inl.h
+  cpu/kernel/WindowCull-inl.h
   cpu/Refinement.cpp
   cpu/CellRowInterpolation.cpp
   cpu/SliceKnots.cpp

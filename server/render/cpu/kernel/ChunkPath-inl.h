@@ -69,19 +69,15 @@ inline void planChunkReads(CastContext& c, int c0, int c1, int pass, int mFirst,
 }
 
 // The vector at `at` walks planes [mBegin, mEnd] of the pass with its accumulators in registers.
+// nxm1, nym1, nxm2i, nym1i, nxi: the volume's bounds as its samples clamp to them (nx - 1, ny - 1,
+// nx - 2 but at least 0, ny - 1, nx), passed in so that they are set once a chunk, not a vector.
 template <CastMode MODE>
-HWY_INLINE void walkChunkVector(CastContext& c, const ChunkPlanes& planes, std::size_t at, int pass,
-                                int mBegin, int mEnd) {
+HWY_INLINE void walkChunkVector(CastContext& c, const ChunkPlanes& planes, VF nxm1, VF nym1, VI nxm2i,
+                                VI nym1i, VI nxi, std::size_t at, int pass, int mBegin, int mEnd) {
     const DF df;
-    const DI di;
     const CastPlan& p = c.p;
     const BandState& band = c.band;
     const VF zero = hn::Zero(df);
-    const VF nxm1 = hn::Set(df, static_cast<float>(p.nx - 1));
-    const VF nym1 = hn::Set(df, static_cast<float>(p.ny - 1));
-    const VI nxm2i = hn::Set(di, std::max(p.nx - 2, 0));
-    const VI nym1i = hn::Set(di, p.ny - 1);
-    const VI nxi = hn::Set(di, p.nx);
     const VF ax = hn::LoadU(df, &band.ax[at]), bx = hn::LoadU(df, &band.bx[at]);
     const VF ay = hn::LoadU(df, &band.ay[at]), by = hn::LoadU(df, &band.by[at]);
     const VF mLo = hn::LoadU(df, &band.mLo[at]), mHi = hn::LoadU(df, &band.mHi[at]);
@@ -126,6 +122,14 @@ void castChunkPass(CastContext& c, int c0, int c1, int pass) {
     }
     ChunkPlanes planes;
     planChunkReads(c, c0, c1, pass, mFirst, mLast, planes);
+    const DF df;
+    const DI di;
+    const CastPlan& p = c.p;
+    const VF nxm1 = hn::Set(df, static_cast<float>(p.nx - 1));
+    const VF nym1 = hn::Set(df, static_cast<float>(p.ny - 1));
+    const VI nxm2i = hn::Set(di, std::max(p.nx - 2, 0));
+    const VI nym1i = hn::Set(di, p.ny - 1);
+    const VI nxi = hn::Set(di, p.nx);
     const int chunkWidth = c1 - c0;
     for (int r = 0; r < c.rows; ++r) {
         for (int k = c0; k < c1; ++k) {
@@ -134,7 +138,7 @@ void castChunkPass(CastContext& c, int c0, int c1, int pass) {
                 !visiblePlanes(c, r, r + 1, k, k + 1, mFirst, mLast, mBegin, mEnd)) {
                 continue;
             }
-            walkChunkVector<MODE>(c, planes, c.at(r, k), pass, mBegin, mEnd);
+            walkChunkVector<MODE>(c, planes, nxm1, nym1, nxm2i, nym1i, nxi, c.at(r, k), pass, mBegin, mEnd);
         }
     }
 }

@@ -89,12 +89,12 @@ inline void buildPlaneRows(CastContext& c, int r, int pass, int mFirst, int mLas
 }
 
 // A lane's cell on plane mf: its voxel i0 (<= nx - 2, so that i0 + 1 exists) and weight fx.
-HWY_INLINE VI cellOf(const CastPlan& p, VF mf, VF ax, VF bx, VF& fx) {
+// nxm1, nxm2i: nx - 1 and nx - 2 (at least 0), set once a row (castRowPass), not once a vector.
+HWY_INLINE VI cellOf(VF nxm1, VI nxm2i, VF mf, VF ax, VF bx, VF& fx) {
     const DF df;
     const DI di;
-    const VF cx =
-        hn::Min(hn::Max(hn::MulAdd(mf, bx, ax), hn::Zero(df)), hn::Set(df, static_cast<float>(p.nx - 1)));
-    const VI i0 = hn::Min(hn::ConvertTo(di, cx), hn::Set(di, std::max(p.nx - 2, 0)));
+    const VF cx = hn::Min(hn::Max(hn::MulAdd(mf, bx, ax), hn::Zero(df)), nxm1);
+    const VI i0 = hn::Min(hn::ConvertTo(di, cx), nxm2i);
     fx = hn::Sub(cx, hn::ConvertTo(df, i0));
     return i0;
 }
@@ -111,8 +111,8 @@ struct RowWalk {
 // The pass's planes with the row's floats base .. base + K lanes - 1 in K registers: a lane's float
 // i comes from register i / lanes by a lookup of i % lanes.
 template <CastMode MODE, int K>
-HWY_INLINE void walkWindow(const CastPlan& p, const RowWalk& w, int base, VF ax, VF bx, VF mLo, VF mHi,
-                           VF& acc, VF& acc2, VF& weight) {
+HWY_INLINE void walkWindow(const CastPlan& p, const RowWalk& w, VF nxm1, VI nxm2i, int base, VF ax, VF bx,
+                           VF mLo, VF mHi, VF& acc, VF& acc2, VF& weight) {
     const DF df;
     const DI di;
     const int lanes = CastContext::lanes();
@@ -120,7 +120,7 @@ HWY_INLINE void walkWindow(const CastPlan& p, const RowWalk& w, int base, VF ax,
     for (int m = w.mBegin; m <= w.mEnd; ++m) {
         const VF mf = hn::Set(df, static_cast<float>(m));
         VF fx;
-        const VI index = hn::Sub(cellOf(p, mf, ax, bx, fx), baseV);
+        const VI index = hn::Sub(cellOf(nxm1, nxm2i, mf, ax, bx, fx), baseV);
         const float* from =
             w.planeRows + static_cast<std::size_t>(m - w.pass) * w.rowLength + static_cast<std::size_t>(base);
         VF table[K];
@@ -144,14 +144,14 @@ HWY_INLINE void walkWindow(const CastPlan& p, const RowWalk& w, int base, VF ax,
 
 // The pass's planes with each lane's two neighbours gathered from its plane row.
 template <CastMode MODE>
-HWY_INLINE void walkGathering(const CastPlan& p, const RowWalk& w, VF ax, VF bx, VF mLo, VF mHi, VF& acc,
-                              VF& acc2, VF& weight) {
+HWY_INLINE void walkGathering(const CastPlan& p, const RowWalk& w, VF nxm1, VI nxm2i, VF ax, VF bx, VF mLo,
+                              VF mHi, VF& acc, VF& acc2, VF& weight) {
     const DF df;
     const DI di;
     for (int m = w.mBegin; m <= w.mEnd; ++m) {
         const VF mf = hn::Set(df, static_cast<float>(m));
         VF fx;
-        const VI i0 = cellOf(p, mf, ax, bx, fx);
+        const VI i0 = cellOf(nxm1, nxm2i, mf, ax, bx, fx);
         const float* planeRow = w.planeRows + static_cast<std::size_t>(m - w.pass) * w.rowLength;
         const VF a = hn::GatherIndex(df, planeRow, i0);
         const VF b = hn::GatherIndex(df, planeRow, hn::Add(i0, hn::Set(di, 1)));
@@ -161,7 +161,7 @@ HWY_INLINE void walkGathering(const CastPlan& p, const RowWalk& w, VF ax, VF bx,
 
 // Vector k of row r walks planes [w.mBegin, w.mEnd] of the pass from the row's plane rows.
 template <CastMode MODE>
-HWY_INLINE void walkRowVector(CastContext& c, const RowWalk& w, int r, int k) {
+HWY_INLINE void walkRowVector(CastContext& c, const RowWalk& w, VF nxm1, VI nxm2i, int r, int k) {
     const DF df;
     const int lanes = CastContext::lanes();
     const CastPlan& p = c.p;
@@ -180,8 +180,8 @@ HWY_INLINE void walkRowVector(CastContext& c, const RowWalk& w, int r, int k) {
     {
         const DI di;
         VF unused;
-        const VI first = cellOf(p, hn::Set(df, static_cast<float>(w.mBegin)), ax, bx, unused);
-        const VI last = cellOf(p, hn::Set(df, static_cast<float>(w.mEnd)), ax, bx, unused);
+        const VI first = cellOf(nxm1, nxm2i, hn::Set(df, static_cast<float>(w.mBegin)), ax, bx, unused);
+        const VI last = cellOf(nxm1, nxm2i, hn::Set(df, static_cast<float>(w.mEnd)), ax, bx, unused);
         // Only the lanes that hold pixels: a packed row's last vector has empty lanes past them
         // (tables 0, so i0 0), which would stretch its window.
         const auto filled =
@@ -193,11 +193,11 @@ HWY_INLINE void walkRowVector(CastContext& c, const RowWalk& w, int r, int k) {
     }
 #endif
     if (span <= 2 * lanes) {
-        walkWindow<MODE, 2>(p, w, base, ax, bx, mLo, mHi, acc, acc2, weight);
+        walkWindow<MODE, 2>(p, w, nxm1, nxm2i, base, ax, bx, mLo, mHi, acc, acc2, weight);
     } else if (span <= WINDOW_REGISTERS * lanes) {
-        walkWindow<MODE, WINDOW_REGISTERS>(p, w, base, ax, bx, mLo, mHi, acc, acc2, weight);
+        walkWindow<MODE, WINDOW_REGISTERS>(p, w, nxm1, nxm2i, base, ax, bx, mLo, mHi, acc, acc2, weight);
     } else {
-        walkGathering<MODE>(p, w, ax, bx, mLo, mHi, acc, acc2, weight);
+        walkGathering<MODE>(p, w, nxm1, nxm2i, ax, bx, mLo, mHi, acc, acc2, weight);
     }
     storeAccumulators<MODE>(c.band, at, acc, acc2, weight);
 }
@@ -229,12 +229,14 @@ void castRowPass(CastContext& c, RowBoundsCache& cache, int r, int pass) {
     }
     buildPlaneRows(c, r, pass, mFirst, mLast, buildLo, buildHi);
     RowWalk w{c.band.planeRows.data(), planeRowLength(c.p), pass, 0, 0};
+    const VF nxm1 = hn::Set(DF(), static_cast<float>(c.p.nx - 1));
+    const VI nxm2i = hn::Set(DI(), std::max(c.p.nx - 2, 0));
     for (int k = 0; k < c.liveVectors(r); ++k) {
         if ((culling && c.band.skipVector[static_cast<std::size_t>(k)] != 0) ||
             !visiblePlanes(c, r, r + 1, k, k + 1, mFirst, mLast, w.mBegin, w.mEnd)) {
             continue;
         }
-        walkRowVector<MODE>(c, w, r, k);
+        walkRowVector<MODE>(c, w, nxm1, nxm2i, r, k);
     }
 }
 
