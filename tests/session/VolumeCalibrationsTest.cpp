@@ -114,7 +114,9 @@ TEST(VolumeCalibrationsTest, AShownPairIsComparedAsItsClientDecodesIt) {
 
 TEST(VolumeCalibrationsTest, AShownPairThatDoesNotDecodeMeasuresNothing) {
     const payload::GreyImage accurate = uniformImage(16, 8, 100);
-    EncodedPair broken = encoded(accurate, proto::Encoding::Png);
+    // zstd, not PNG: OpenImageIO's PNG reader leaks its error text when libpng longjmps out of a
+    // truncated file (a library defect LeakSanitizer reports in the ASan stage).
+    EncodedPair broken = encoded(accurate, proto::Encoding::Zstd);
     broken.left.resize(broken.left.size() / 2);
     EXPECT_FALSE(VolumeCalibrations::measureShown(broken, payload::StereoPair{accurate, accurate}, false));
 }
