@@ -20,6 +20,7 @@
 #include "IntegrationSupport.hpp"
 #include "ServerProcess.hpp"
 #include "session/ErrorCalibration.hpp"
+#include "session/VolumeCalibrations.hpp"
 
 namespace slabcast::testing {
 namespace {
@@ -172,16 +173,52 @@ struct Seen {
 
 // What the server should report for each step: the ladder's error until a final pair has measured
 // it, then the measurement, tracked here from the pairs this client received with the server's own
-// model (ErrorCalibration: unmeasured steps scaled per knob by the measured ones). The server here
-// runs the cpu backend's built-in ladder, which hello lists, and no idle calibration (whose measurements no
-// client sees; IdleCalibrationMeasuresAKindOfStepNoPairShowed covers it).
+// model (ErrorCalibration: unmeasured steps scaled per knob by the measured ones), kept as the server
+// keeps it: one calibration per JPEG quality (CalibrationKey), since a link fit may lower a pair's.
+// The server here runs the cpu backend's built-in ladder, which hello lists, and no idle calibration
+// (whose measurements no client sees; IdleCalibrationMeasuresAKindOfStepNoPairShowed covers it).
+// Its --idle-final-ms (MODELLED_IDLE_FINAL_MS) is far longer than a drag's round trip even under
+// the sanitizers: a final rendered mid-drag would be replaced in the outbox by the next interactive
+// pair unseen, and the server's measurement of it would be one this client never made.
+constexpr const char* MODELLED_IDLE_FINAL_MS = "1500";
 struct ExpectedErrors {
-    session::ErrorCalibration measured;
+    std::map<int, session::ErrorCalibration> byLoss;  // CalibrationKey::loss: 0, or the JPEG quality
     std::optional<DecodedPair> lastInteractive;
     bool lossy = false;  // the interactive encoding loses something: step 0 is measured too
 
-    double reported(int step) const {
-        return measured.errors(session::QualityLadder::builtIn("cpu"), lossy)
+    static int lossOf(const proto::FrameHeader& h) {
+        return session::CalibrationKey::of(0, h.encoding, h.quality).loss;
+    }
+    session::ErrorCalibration& of(const proto::FrameHeader& h) { return byLoss[lossOf(h)]; }
+    double reported(const proto::FrameHeader& h) const {
+        const auto it = byLoss.find(lossOf(h));
+        const session::ErrorCalibration none;
+        return (it == byLoss.end() ? none : it->second)
+            .errors(session::QualityLadder::builtIn("cpu"), lossy)
+            .at(h.setting);
+    }
+    // Measured at some quality (the session's own, unless a link fit lowered it).
+    std::optional<double> measured(int step) const {
+        for (const auto& [loss, calibration] : byLoss) {
+            if (auto m = calibration.measured(step)) {
+                return m;
+            }
+        }
+        return std::nullopt;
+    }
+    int samples(int step) const {
+        int n = 0;
+        for (const auto& [loss, calibration] : byLoss) {
+            n += calibration.samples(step);
+        }
+        return n;
+    }
+    // Each step's error as the server's metrics show it for a lossless interactive encoding.
+    double reportedLossless(int step) const {
+        const auto it = byLoss.find(0);
+        const session::ErrorCalibration none;
+        return (it == byLoss.end() ? none : it->second)
+            .errors(session::QualityLadder::builtIn("cpu"), lossy)
             .at(static_cast<std::size_t>(step));
     }
 };
@@ -205,7 +242,7 @@ Seen drag(TestClient& client, uint32_t firstSeq, int views, const json& ladder, 
                 auto e = session::shownPairError(last->images, pair.images, mono);
                 EXPECT_TRUE(e.hasValue());
                 if (e) {
-                    expected.measured.observe(last->header.setting, *e);
+                    expected.of(last->header).observe(last->header.setting, *e);
                 }
             }
             last.reset();
@@ -224,11 +261,12 @@ Seen drag(TestClient& client, uint32_t firstSeq, int views, const json& ladder, 
         const unsigned scale = step.at("refine_counts") > 0 ? 1u : step.at("scale").get<unsigned>();
         EXPECT_EQ(h.width, 96u / scale);
         seen.maxReportedCounts = std::max(seen.maxReportedCounts, h.errorCentiCounts / 100.0);
-        const auto measured = expected.measured.measured(h.setting);
+        const auto measured = expected.of(h).measured(h.setting);
         seen.measuredReports += measured ? 1 : 0;
-        const double want = expected.reported(h.setting);
+        const double want = expected.reported(h);
         EXPECT_NEAR(h.errorCentiCounts, std::round(100 * want), 1.0)
-            << "step " << int(h.setting) << (measured ? ", measured" : ", the ladder's, scaled");
+            << "seq " << h.seq << " step " << int(h.setting) << " quality " << int(h.quality)
+            << (measured ? ", measured" : ", the ladder's, scaled");
         if (h.setting > 0 || expected.lossy) {
             expected.lastInteractive = std::move(pair);
         }
@@ -346,7 +384,7 @@ double shareOffByMoreThanOne(const payload::GreyImage& got, const payload::GreyI
 }
 
 TEST(AdaptiveQuality, LadderStepsForInteractivePairsAndTheAccurateSettingForFinals) {
-    ServerProcess server(cpuServer({"--idle-final-ms", "400", "--no-idle-calibration"}));
+    ServerProcess server(cpuServer({"--idle-final-ms", MODELLED_IDLE_FINAL_MS, "--no-idle-calibration"}));
     ASSERT_GT(server.port(), 0);
     auto [client, hello] = connectAndGreet(server.port());
     ASSERT_TRUE(client);
@@ -384,7 +422,7 @@ TEST(AdaptiveQuality, LadderStepsForInteractivePairsAndTheAccurateSettingForFina
     Seen calibrating = drag(*client, 50, 10, ladder, expected);
     EXPECT_EQ(calibrating.bySetting.size(), 1u);
     EXPECT_GT(calibrating.bySetting[cheapest], 0) << "the cheapest step was not the one used";
-    ASSERT_TRUE(expected.measured.measured(cheapest)) << "no final pair measured the cheapest step";
+    ASSERT_TRUE(expected.measured(cheapest)) << "no final pair measured the cheapest step";
     Seen again = drag(*client, 70, 10, ladder, expected);
     EXPECT_EQ(again.measuredReports, again.interactive);
 
@@ -426,14 +464,15 @@ TEST(AdaptiveQuality, LadderStepsForInteractivePairsAndTheAccurateSettingForFina
         const std::string setting = ladder[i].at("setting");
         const auto shown = seriesValue(metrics, stepSeries(ERROR_COUNTS, setting));
         ASSERT_TRUE(shown) << stepSeries(ERROR_COUNTS, setting);
-        EXPECT_NEAR(*shown, expected.reported(i), 1e-3 * std::max(1.0, expected.reported(i))) << setting;
+        EXPECT_NEAR(*shown, expected.reportedLossless(i), 1e-3 * std::max(1.0, expected.reportedLossless(i)))
+            << setting;
         const auto count = seriesValue(metrics, stepSeries(ERROR_MEASUREMENTS, setting));
         ASSERT_TRUE(count) << stepSeries(ERROR_MEASUREMENTS, setting);
         // A final the server answers from its encoded-pair cache (a drag that ends on a view an
         // earlier one ended on) measures nothing there, though this client measures it: the counts
         // agree on whether the step was measured, and the server's is no larger.
-        EXPECT_EQ(*count > 0, expected.measured.samples(i) > 0) << setting;
-        EXPECT_LE(*count, expected.measured.samples(i)) << setting;
+        EXPECT_EQ(*count > 0, expected.samples(i) > 0) << setting;
+        EXPECT_LE(*count, expected.samples(i)) << setting;
     }
 }
 
@@ -442,7 +481,7 @@ TEST(AdaptiveQuality, LadderStepsForInteractivePairsAndTheAccurateSettingForFina
 // render meets, the exact step is the cheapest of the exact ones, s1p1w; with the fixed accurate
 // setting it is step 0.
 TEST(AdaptiveQuality, TheExactStepsInALossyInteractiveEncodingReportTheirMeasuredLoss) {
-    ServerProcess server(cpuServer({"--idle-final-ms", "400", "--no-idle-calibration"}));
+    ServerProcess server(cpuServer({"--idle-final-ms", MODELLED_IDLE_FINAL_MS, "--no-idle-calibration"}));
     ASSERT_GT(server.port(), 0);
     auto [client, hello] = connectAndGreet(server.port());
     ASSERT_TRUE(client);
@@ -460,8 +499,8 @@ TEST(AdaptiveQuality, TheExactStepsInALossyInteractiveEncodingReportTheirMeasure
     EXPECT_TRUE(first.finalAfterLast);
     EXPECT_GT(first.bySetting[1], 0) << "s1p1w was never used";
     EXPECT_EQ(first.bySetting[0], 0) << "s1p1 is as exact as s1p1w and dearer";
-    ASSERT_TRUE(expected.measured.measured(1)) << "no final measured s1p1w's JPEG pair";
-    EXPECT_GT(*expected.measured.measured(1), 0.0);
+    ASSERT_TRUE(expected.measured(1)) << "no final measured s1p1w's JPEG pair";
+    EXPECT_GT(*expected.measured(1), 0.0);
     Seen again = drag(*client, 30, 10, ladder, expected);
     EXPECT_GT(again.bySetting[1], 0) << [&] {
         std::string steps;
@@ -479,8 +518,8 @@ TEST(AdaptiveQuality, TheExactStepsInALossyInteractiveEncodingReportTheirMeasure
     // the encoded-pair cache's, and measures step 0 in the server as here.
     Seen fixed = drag(*client, 60, 13, ladder, expected);
     EXPECT_GT(fixed.bySetting[0], 0) << "the accurate step was never used";
-    ASSERT_TRUE(expected.measured.measured(0)) << "no final measured the accurate step's JPEG pair";
-    EXPECT_GT(*expected.measured.measured(0), 0.0);
+    ASSERT_TRUE(expected.measured(0)) << "no final measured the accurate step's JPEG pair";
+    EXPECT_GT(*expected.measured(0), 0.0);
     Seen fixedAgain = drag(*client, 90, 16, ladder, expected);
     EXPECT_GT(fixedAgain.maxReportedCounts, 0.0) << "step 0 in JPEG reported as exact";
 }
