@@ -94,7 +94,9 @@ inline void buildScratch(const CastPlan& p, int m, const Footprint& fp, std::vec
     const hn::Rebind<int16_t, DF> d16;
     const int lanes = static_cast<int>(hn::Lanes(df));
     const int sw = fp.width(), sh = fp.height();
-    scratch.resize(static_cast<std::size_t>(sw) * sh);
+    // Two vectors of slack past the last row: a windowed sample (scratchSample) loads two vectors
+    // from a row's start, and the last row's may run past the footprint (never selected).
+    scratch.resize(static_cast<std::size_t>(sw) * sh + 2 * static_cast<std::size_t>(lanes));
     const float fz = p.sliceWeight[static_cast<std::size_t>(m)];
     const auto fzv = hn::Set(df, fz);
     const int16_t* s0 = p.voxels + p.slice0[static_cast<std::size_t>(m)];
@@ -135,20 +137,69 @@ inline void buildScratch(const CastPlan& p, int m, const Footprint& fp, std::vec
     }
 }
 
-// One sample a lane, bilinear in the scratch: the x-pairs (i0, i0 + 1) of rows j0 and j0 + 1 as
-// 64-bit gathers, split into their first and second floats. Lanes without a sample are clamped into
-// the scratch (their value is masked out later).
+// Lane i of the pair of registers (lo, hi): lo's lane i below `lanes`, else hi's lane i - lanes.
+// The same floats as a gather of them, bit for bit. AVX-512 has one instruction for it.
+HWY_INLINE VF pickOfTwo(VF lo, VF hi, VI index) {
+#if HWY_ARCH_X86 && HWY_TARGET <= HWY_AVX3
+    return VF{_mm512_permutex2var_ps(lo.raw, index.raw, hi.raw)};
+#else
+    const DF df;
+    const DI di;
+    const int lanes = static_cast<int>(hn::Lanes(df));
+    const auto in = hn::IndicesFromVec(df, hn::And(index, hn::Set(di, lanes - 1)));
+    return hn::IfThenElse(hn::RebindMask(df, hn::Gt(index, hn::Set(di, lanes - 1))),
+                          hn::TableLookupLanes(hi, in), hn::TableLookupLanes(lo, in));
+#endif
+}
+
+// Scratch row `row`'s x interpolation for every lane: its floats from `from` .. `from` + 2 lanes - 1
+// in two registers, each lane's pair (i, i + 1) picked by `index` (i - from).
+HWY_INLINE VF windowRow(const float* from, VI index, VF fx) {
+    const DF df;
+    const DI di;
+    const VF lo = hn::LoadU(df, from), hi = hn::LoadU(df, from + hn::Lanes(df));
+    const VF a = pickOfTwo(lo, hi, index);
+    const VF b = pickOfTwo(lo, hi, hn::Add(index, hn::Set(di, 1)));
+    return hn::MulAdd(fx, hn::Sub(b, a), a);
+}
+
+// One sample a lane, bilinear in the scratch. A rotated view's row of lanes crosses a plane along a
+// short line: where its cells (i0 and i0 + 1) fit in two vectors of a scratch row and its rows j0 in
+// two neighbouring rows (a row's y drifts about a voxel over a vector), the x-pairs come from
+// contiguous loads by lane permutation, as the row path's do; otherwise as 64-bit gathers of the
+// x-pairs (i0, i0 + 1) of rows j0 and j0 + 1, split into their first and second floats. Both give
+// the same floats and the same arithmetic. Lanes without a sample are clamped into the scratch
+// (their value is masked out later).
 HWY_INLINE VF scratchSample(const std::vector<float>& scratch, const Footprint& fp, VF cx, VF cy, VI nxm2i) {
     const DF df;
     const DI di;
     const hn::Repartition<int64_t, DF> d64;
     const hn::Half<DI> dh;
+    const int lanes = static_cast<int>(hn::Lanes(df));
     const VI x0 = hn::Set(di, fp.x0), x1 = hn::Set(di, fp.x1), y0 = hn::Set(di, fp.y0),
              y1 = hn::Set(di, fp.y1);
     const VI i0 = hn::Min(hn::Max(hn::Min(hn::ConvertTo(di, cx), nxm2i), x0), x1);
     const VF fx = hn::Sub(cx, hn::ConvertTo(df, i0));
     const VI j0 = hn::Min(hn::Max(hn::ConvertTo(di, cy), y0), y1);
     const VF fy = hn::Sub(cy, hn::ConvertTo(df, j0));
+    const VI iLo = hn::MinOfLanes(di, i0), jLo = hn::MinOfLanes(di, j0);
+    const VI index = hn::Sub(i0, iLo), rowStep = hn::Sub(j0, jLo);
+    if (hn::AllTrue(di, hn::Lt(index, hn::Set(di, 2 * lanes - 1))) &&
+        hn::AllTrue(di, hn::Lt(rowStep, hn::Set(di, 2)))) {
+        const std::size_t width = static_cast<std::size_t>(fp.width());
+        const float* first = scratch.data() + static_cast<std::size_t>(hn::GetLane(jLo) - fp.y0) * width +
+                             static_cast<std::size_t>(hn::GetLane(iLo) - fp.x0);
+        const VF rowA = windowRow(first, index, fx);
+        const VF rowB = windowRow(first + width, index, fx);
+        VF r0 = rowA, r1 = rowB;
+        const auto lower = hn::RebindMask(df, hn::Eq(rowStep, hn::Zero(di)));
+        if (!hn::AllTrue(df, lower)) {
+            const VF rowC = windowRow(first + 2 * width, index, fx);
+            r0 = hn::IfThenElse(lower, rowA, rowB);
+            r1 = hn::IfThenElse(lower, rowB, rowC);
+        }
+        return hn::MulAdd(fy, hn::Sub(r1, r0), r0);
+    }
     const VI offset =
         hn::ShiftLeft<2>(hn::Add(hn::Mul(hn::Sub(j0, y0), hn::Set(di, fp.width())), hn::Sub(i0, x0)));
     const auto lo = hn::PromoteTo(d64, hn::LowerHalf(dh, offset));
