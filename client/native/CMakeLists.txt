@@ -7,6 +7,7 @@ add_library(slabcast_viewer STATIC
   ConnectionMessages.cpp
   InteractionController.cpp
   KeyHelp.cpp
+  LinkReadout.cpp
   SnapshotRunner.cpp
   StereoMode.cpp
   StreamClient.cpp

@@ -66,8 +66,10 @@ void ViewerSession::onText(const std::string& text) {
             mFatal = makeError(ErrorCode::UnknownVolume, "the server refused the volume: " + message);
         }
         mLastError = code + ": " + message;
+    } else if (type == "stats") {
+        mLink = m.value("link", json());
     }
-    // pong, stats, settings: nothing to do (unknown types are ignored: the protocol may grow).
+    // pong, settings: nothing to do (unknown types are ignored: the protocol may grow).
 }
 
 void ViewerSession::answerHello(const json& hello) {
@@ -156,6 +158,7 @@ proto::Result<ShownPair> ViewerSession::decodePair(const std::vector<uint8_t>& m
         return pair.error();
     }
     const auto& h = pair->header;
+    mReceived.emplace_back(std::chrono::steady_clock::now(), message.size());
     ShownPair shown;
     shown.header = h;
     shown.images = std::move(pair->images);
@@ -170,6 +173,29 @@ proto::Result<ShownPair> ViewerSession::decodePair(const std::vector<uint8_t>& m
                 .count();
     }
     return shown;
+}
+
+void ViewerSession::pollStats(std::chrono::steady_clock::time_point now) {
+    // Once a second: well within the server's command rate, and a stats reply renders nothing.
+    if (!mOpened || (mLastStatsRequest && now - *mLastStatsRequest < std::chrono::seconds(1))) {
+        return;
+    }
+    mLastStatsRequest = now;
+    mSend(json{{"type", "stats"}}.dump());
+}
+
+std::optional<ViewerSession::Received> ViewerSession::received(std::chrono::steady_clock::time_point now) {
+    while (!mReceived.empty() && now - mReceived.front().first > std::chrono::seconds(1)) {
+        mReceived.pop_front();
+    }
+    if (mReceived.empty()) {
+        return std::nullopt;
+    }
+    double total = 0;
+    for (const auto& [at, bytes] : mReceived) {
+        total += static_cast<double>(bytes);
+    }
+    return Received{total / static_cast<double>(mReceived.size()), total * 8};
 }
 
 std::optional<std::string> ViewerSession::takeLastError() {

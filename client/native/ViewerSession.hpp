@@ -9,6 +9,7 @@
 
 #include <chrono>
 #include <cstdint>
+#include <deque>
 #include <functional>
 #include <map>
 #include <optional>
@@ -69,6 +70,17 @@ class ViewerSession {
     // The newest error reply (cleared when taken).
     std::optional<std::string> takeLastError();
 
+    // The link readout: asks for the server's stats once a second while a volume is open (call it
+    // from the loop); link() is the last reply's link object (null before one), receivedBytes() the
+    // pair frames received over the last second.
+    void pollStats(std::chrono::steady_clock::time_point now);
+    const nlohmann::json& link() const { return mLink; }
+    struct Received {
+        double bytesPerPair = 0;
+        double bitsPerSecond = 0;
+    };
+    std::optional<Received> received(std::chrono::steady_clock::time_point now);
+
   private:
     void answerHello(const nlohmann::json& hello);
     uint32_t nextSeq();
@@ -86,6 +98,9 @@ class ViewerSession {
     std::optional<std::string> mLastError;
     std::optional<std::chrono::steady_clock::time_point> mConnectedAt;
     std::optional<double> mFirstPairMs;
+    nlohmann::json mLink;
+    std::optional<std::chrono::steady_clock::time_point> mLastStatsRequest;
+    std::deque<std::pair<std::chrono::steady_clock::time_point, std::size_t>> mReceived;  // the last second's
 };
 
 }  // namespace slabcast::viewer

@@ -20,6 +20,7 @@
 #include "InteractionConstants.hpp"
 #include "InteractionController.hpp"
 #include "KeyHelp.hpp"
+#include "LinkReadout.hpp"
 #include "OverlayText.hpp"
 #include "StereoPresenter.hpp"
 #include "ViewerSession.hpp"
@@ -251,7 +252,8 @@ std::string qualityText(const proto::FrameHeader& h, const nlohmann::json& hello
 }
 
 std::string overlayText(const WindowState& s, const ViewerSession& session, double pairsPerS,
-                        const std::optional<double>& latencyMs, const std::optional<ShownPair>& shown) {
+                        const std::optional<double>& latencyMs, const std::optional<ShownPair>& shown,
+                        const std::string& link) {
     const auto& v = session.view();
     std::ostringstream t;
     t << "W/L " << fixed(v.window.width, 0) << "/" << fixed(v.window.level, 0) << "   slab "
@@ -272,6 +274,9 @@ std::string overlayText(const WindowState& s, const ViewerSession& session, doub
     }
     if (const auto first = session.firstPairMs()) {
         t << "   first pair " << fixed(*first, 0) << " ms";
+    }
+    if (!link.empty()) {
+        t << "\n" << link;
     }
     t << "\n" << s.status;
     if (!s.lastError.empty()) {
@@ -452,8 +457,21 @@ int runInWindow(GLFWwindow* window, const GlApi* gl, const WindowOptions& option
                 std::max(1, std::min(fbW, fbH * static_cast<int>(shown->header.width) /
                                               std::max(1, static_cast<int>(shown->header.height))));
         }
+        session.pollStats(now);
+        // The quality this session asked for: its settings', else the server's default.
+        const auto qualityIn = [](const json& o) {
+            return o.is_object() && o.contains("jpeg_quality") && o["jpeg_quality"].is_number_integer()
+                       ? o["jpeg_quality"].get<int>()
+                       : 0;
+        };
+        const int asked = qualityIn(options.settings);
+        const int jpegQuality =
+            asked > 0
+                ? asked
+                : (session.hello().is_object() ? qualityIn(session.hello().value("defaults", json())) : 0);
         const std::string text =
-            overlayText(s, session, static_cast<double>(shownTimes.size()), latencyMs, shown);
+            overlayText(s, session, static_cast<double>(shownTimes.size()), latencyMs, shown,
+                        linkReadoutText(session.link(), session.received(now), jpegQuality));
         // Without a font for the overlay, its first line goes to the title.
         const std::string title =
             "slabcast-view: " + s.status +

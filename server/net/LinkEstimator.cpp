@@ -11,11 +11,17 @@ void LinkEstimator::observe(const Sample& s) {
         const double acked = s.bytesAcked >= mLast.bytesAcked ? double(s.bytesAcked - mLast.bytesAcked) : 0;
         const bool busyBefore = mLast.queuedBytes + mWrittenSince > 0;
         const bool busyAfter = s.queuedBytes > 0;
+        // TCP held bytes back at one end of the interval (the window or the pacing, not the
+        // application, limited it): only then do its acknowledgements come at the link's rate.
+        const bool heldBack = mLast.unsentBytes > 0 || s.unsentBytes > 0;
         // Busy all along: the interval measures the link. One that drained within it was idle for
         // part of it, and its acknowledgements may have come in a burst, so it says nothing: a fast
         // link that drains every pair between samples is never the bottleneck, and its rate stays
-        // unmeasured (nothing is fitted to it).
-        if (busyBefore && busyAfter && dt > 0) {
+        // unmeasured (nothing is fitted to it). Nor does one whose bytes were all sent and only
+        // await their acknowledgement: a small pair on a fast link waits out the reader's delayed
+        // ACK (up to 40 ms on Linux), which measured a loopback browser session at 50 KB/s and
+        // made the link fit send it JPEG at quality 40.
+        if (busyBefore && busyAfter && heldBack && dt > 0) {
             const double decay = std::exp(-dt / std::chrono::duration<double>(RATE_WINDOW).count());
             mBusyBytes = mBusyBytes * decay + acked;
             mBusySeconds = mBusySeconds * decay + dt;

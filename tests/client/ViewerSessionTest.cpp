@@ -4,6 +4,7 @@
 #include <gtest/gtest.h>
 #include <nlohmann/json.hpp>
 
+#include "LinkReadout.hpp"
 #include "ViewerSession.hpp"
 #include "slabcast/proto/FrameHeader.hpp"
 #include "slabcast/proto/ViewCodec.hpp"
@@ -127,6 +128,65 @@ TEST(ViewerSessionTest, ServerErrorsAreKeptAndOtherTypesIgnored) {
     ASSERT_TRUE(e);
     EXPECT_NE(e->find("not JSON"), std::string::npos);
     EXPECT_FALSE(f.session.fatalError());
+}
+
+TEST(ViewerSessionTest, StatsAreAskedForOnceASecondWhileOpenAndTheirLinkIsKept) {
+    Fixture f;
+    const auto t0 = std::chrono::steady_clock::now();
+    f.session.pollStats(t0);
+    EXPECT_TRUE(f.sent.empty()) << "nothing before a volume is open";
+    f.session.onText(hello().dump());
+    f.session.onText(json{{"type", "opened"}, {"volume", "a"}}.dump());
+    const std::size_t before = f.sent.size();
+    f.session.pollStats(t0);
+    f.session.pollStats(t0 + std::chrono::milliseconds(500));
+    ASSERT_EQ(f.sent.size(), before + 1);
+    EXPECT_EQ(f.sent.back(), json({{"type", "stats"}}));
+    f.session.pollStats(t0 + std::chrono::milliseconds(1001));
+    EXPECT_EQ(f.sent.size(), before + 2);
+    EXPECT_TRUE(f.session.link().is_null());
+    const json link = {{"rate_bytes_per_s", 600000},
+                       {"queue_delay_ms", 12.4},
+                       {"rtt_ms", 41.2},
+                       {"interactive_jpeg_quality", 60}};
+    f.session.onText(json{{"type", "stats"}, {"link", link}}.dump());
+    EXPECT_EQ(f.session.link(), link);
+}
+
+TEST(ViewerSessionTest, TheLinkLineSaysWhatTheServerMeasuredAndWhatCame) {
+    const json link = {{"rate_bytes_per_s", 600000},
+                       {"queue_delay_ms", 12.4},
+                       {"rtt_ms", 41.2},
+                       {"interactive_jpeg_quality", 60}};
+    EXPECT_EQ(
+        linkReadoutText(link, ViewerSession::Received{148000, 3.1e6}, 85),
+        "link 4.8 Mbit/s, queue 12 ms, rtt 41 ms, interactive jpeg q60 (link-limited)   received 148 kB a "
+        "pair, 3.1 Mbit/s");
+    EXPECT_EQ(linkReadoutText({{"rate_bytes_per_s", 0}, {"rtt_ms", 0.05}, {"interactive_jpeg_quality", 85}},
+                              std::nullopt, 85),
+              "link not measured yet, rtt 0.1 ms, interactive jpeg q85");
+    EXPECT_EQ(linkReadoutText(json(), std::nullopt, 85), "");
+}
+
+TEST(ViewerSessionTest, ReceivedBytesCoverTheLastSecond) {
+    Fixture f;
+    f.session.onText(hello().dump());
+    proto::FrameHeader h;
+    h.width = 2;
+    h.height = 1;
+    h.leftBytes = 2;
+    h.rightBytes = 2;
+    h.flags = proto::FRAME_FINAL;
+    const std::vector<uint8_t> eye{10, 20};
+    const auto frame = proto::encodeFrame(h, eye, eye);
+    ASSERT_TRUE(f.session.decodePair(frame));
+    ASSERT_TRUE(f.session.decodePair(frame));
+    const auto now = std::chrono::steady_clock::now();
+    const auto r = f.session.received(now);
+    ASSERT_TRUE(r);
+    EXPECT_EQ(r->bytesPerPair, static_cast<double>(frame.size()));
+    EXPECT_EQ(r->bitsPerSecond, 2.0 * 8 * static_cast<double>(frame.size()));
+    EXPECT_FALSE(f.session.received(now + std::chrono::seconds(2)));
 }
 
 }  // namespace

@@ -206,6 +206,15 @@ try {
 
   const readout = await page.textContent('#readout');
   check(/pairs\/s/.test(readout) && /latency \d+ ms/.test(readout), `fps and latency readout ("${readout.slice(0, 60)}...")`);
+  // The link readout: the server's congestion-control measurements from the stats reply the page
+  // asks for once a second, and the bytes a pair this page received.
+  await page.waitForFunction(() => window.slabcast.link !== null, null, { timeout: 5000 });
+  const linkReadout = await page.textContent('#readout');
+  check(/link (not measured yet|[\d.]+ [kM]bit\/s, queue \d+ ms)/.test(linkReadout) && /received \d+ kB a pair/.test(linkReadout),
+    `the readout shows the link and the bytes a pair ("${linkReadout.slice(linkReadout.indexOf('link'))}")`);
+  // Loopback is never the bottleneck: a small pair waiting out the page's delayed ACK once made the
+  // server fit its interactive JPEG quality to a 400 kbit/s "link".
+  check(!/link-limited/.test(linkReadout), 'on loopback the link limits nothing');
   check(consoleErrors.length === 0, `no errors in the page's console (${consoleErrors.join(' | ')})`);
 
   // The first picture, with nothing but the token, of the built-in default volume (the full-size

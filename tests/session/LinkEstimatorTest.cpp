@@ -115,6 +115,31 @@ TEST(LinkEstimatorTest, AFastLinkThatDrainsBetweenSamplesStaysUnmeasured) {
     EXPECT_EQ(link.queueDelayMs(), 0);
 }
 
+TEST(LinkEstimatorTest, APairAwaitingADelayedAckLeavesTheRateUnmeasured) {
+    // A small pair on a fast link, all of it sent (nothing unsent), waits 40 ms for the reader's
+    // delayed ACK: the link was never the bottleneck, so its "rate" (the pair over the ACK delay)
+    // must not be fitted to.
+    LinkEstimator link;
+    uint64_t acked = 0;
+    std::chrono::microseconds t{0};
+    link.observe(at(t, 0, 0));
+    for (int i = 0; i < 50; ++i) {
+        ASSERT_TRUE(link.mayWrite().write);
+        link.wrote(2000);
+        for (int k = 1; k <= 8; ++k) {
+            t += 5ms;
+            Sample s = at(t, acked, k < 8 ? 2000 : 0);
+            s.unsentBytes = 0;
+            if (k == 8) {
+                acked += 2000;
+                s.bytesAcked = acked;
+            }
+            link.observe(s);
+        }
+    }
+    EXPECT_EQ(link.bytesPerSecond(), 0);
+}
+
 TEST(LinkEstimatorTest, GateAllowsThePipeAndSlack) {
     LinkEstimator link;
     uint64_t acked = 0;

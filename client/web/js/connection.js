@@ -3,7 +3,8 @@
 // restores it), keeps the view and the command seq, and reconnects with back-off. Emits events:
 //   state  {state: 'connecting'|'open'|'disconnected'|'failed', message}
 //   hello  {hello}        opened {volume, view}
-//   pair   {frame, latencyMs}  (frame from parsePairFrame)
+//   pair   {frame, latencyMs, bytes}  (frame from parsePairFrame; bytes: the whole message's)
+//   stats  the server's stats reply
 //   error  {code, message, seq}
 
 import { applyViewPatch, endpoint, parsePairFrame, presetViewPatch, protocolDefinition } from './protocol.js';
@@ -148,7 +149,7 @@ export class SlabcastConnection extends EventTarget {
         latencyMs = performance.now() - sent;
         for (const k of [...this.sentAt.keys()]) if (k <= frame.header.seq) this.sentAt.delete(k);
       }
-      this.emit('pair', { frame, latencyMs });
+      this.emit('pair', { frame, latencyMs, bytes: data.byteLength });
       return;
     }
     let m;
@@ -171,8 +172,11 @@ export class SlabcastConnection extends EventTarget {
         if (m.code === 'unknown_volume' && !this.opened) this.fail(`the server refused the volume: ${m.message}`);
         this.emit('error', m);
         break;
+      case 'stats':
+        this.emit('stats', m);
+        break;
       default:
-        break; // pong, stats, settings, and types of later versions
+        break; // pong, settings, and types of later versions
     }
   }
 

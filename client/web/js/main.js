@@ -9,6 +9,7 @@ import { compose, layout, STEREO_MODES } from './compose.js';
 import { mergeView, SlabcastConnection } from './connection.js';
 import { InputController } from './controls.js';
 import { decodeEye } from './decode.js';
+import { linkText, ReceivedBytes } from './linkReadout.js';
 import { loadDefinition } from './protocol.js';
 
 const params = new URLSearchParams(window.location.search);
@@ -47,6 +48,8 @@ const page = {
   connectedAt: null, // performance.now() when the first connection opened
   firstPairMs: null, // from then to the first pair on the canvas
   firstPairArrivedMs: null, // from then to the first pair's arrival (before its decoding)
+  link: null, // the last stats reply's link (congestion control's measurements)
+  received: new ReceivedBytes(),
 };
 window.slabcast = page;
 
@@ -191,7 +194,14 @@ function updateReadout() {
     `  |  ${page.shownTimes.length} pairs/s  latency ${fmt(last)} ms (mean ${fmt(mean)})` +
     (s ? `  |  ${s.width}x${s.height} ${s.encoding} ${s.final ? 'final' : 'interactive'}${qualityText(s)}` : '') +
     `  |  ${page.stereo}${page.swap ? ' (swapped)' : ''}` +
-    (page.firstPairMs !== null ? `  |  first pair ${fmt(page.firstPairMs)} ms` : '');
+    (page.firstPairMs !== null ? `  |  first pair ${fmt(page.firstPairMs)} ms` : '') +
+    linkPart();
+}
+
+function linkPart() {
+  const quality = connection?.settings?.jpeg_quality ?? connection?.hello?.defaults?.jpeg_quality;
+  const text = linkText(page.link, page.received.summary(performance.now()), quality);
+  return text ? `  |  ${text}` : '';
 }
 
 function setStereo(mode) {
@@ -289,11 +299,21 @@ async function start() {
   });
   connection.addEventListener('pair', (e) => {
     if (page.firstPairArrivedMs === null && page.connectedAt !== null) page.firstPairArrivedMs = performance.now() - page.connectedAt;
+    page.received.add(performance.now(), e.detail.bytes);
     if (pending) page.pairsSkipped += 1; // newest only: the older one is never decoded
     pending = e.detail;
     if (!decoding) drain();
   });
   connection.addEventListener('error', (e) => showError(`${e.detail.code}: ${e.detail.message}`));
+  connection.addEventListener('stats', (e) => {
+    page.link = e.detail.link || null;
+    updateReadout();
+  });
+  // The link readout: one stats request a second while a volume is open (within the server's
+  // command rate; a stats reply costs no render).
+  setInterval(() => {
+    if (connection.opened) connection.send({ type: 'stats' });
+  }, 1000);
 
   const host = {
     view: () => connection.view,
