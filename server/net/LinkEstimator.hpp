@@ -5,7 +5,8 @@
 // StreamServer samples the session's TCP socket (SIOCOUTQ: bytes written and not yet acknowledged;
 // SIOCOUTQNSD: of those, not yet sent; TCP_INFO: bytes acknowledged, round trip) before each pair it
 // could write and on a timer while bytes are queued, and feeds the samples here. The rate is the
-// acknowledged bytes over the time the socket had bytes queued, both decaying with a time constant
+// acknowledged bytes over the time the socket had bytes queued and TCP held some of them back
+// (unsent: the window or the pacing limited it, not a delayed ACK), both decaying with a time constant
 // of RATE_WINDOW, so an idle link (nothing to send) does not lower it. A link that drains every
 // write before the next sample is never the bottleneck: its rate stays 0 (unmeasured), and the
 // render side fits nothing to it. A pair may be written when
