@@ -94,9 +94,10 @@ inline void buildScratch(const CastPlan& p, int m, const Footprint& fp, std::vec
     const hn::Rebind<int16_t, DF> d16;
     const int lanes = static_cast<int>(hn::Lanes(df));
     const int sw = fp.width(), sh = fp.height();
-    // Two vectors of slack past the last row: a windowed sample (scratchSample) loads two vectors
-    // from a row's start, and the last row's may run past the footprint (never selected).
-    scratch.resize(static_cast<std::size_t>(sw) * sh + 2 * static_cast<std::size_t>(lanes));
+    // A row and two vectors of slack past the last row: a windowed sample (scratchSample) loads two
+    // vectors from the starts of three rows, the last of which may lie past the footprint (never
+    // selected).
+    scratch.resize(static_cast<std::size_t>(sw) * (sh + 1) + 2 * static_cast<std::size_t>(lanes));
     const float fz = p.sliceWeight[static_cast<std::size_t>(m)];
     const auto fzv = hn::Set(df, fz);
     const int16_t* s0 = p.voxels + p.slice0[static_cast<std::size_t>(m)];
@@ -164,41 +165,45 @@ HWY_INLINE VF windowRow(const float* from, VI index, VF fx) {
 }
 
 // One sample a lane, bilinear in the scratch. A rotated view's row of lanes crosses a plane along a
-// short line: where its cells (i0 and i0 + 1) fit in two vectors of a scratch row and its rows j0 in
-// two neighbouring rows (a row's y drifts about a voxel over a vector), the x-pairs come from
-// contiguous loads by lane permutation, as the row path's do; otherwise as 64-bit gathers of the
-// x-pairs (i0, i0 + 1) of rows j0 and j0 + 1, split into their first and second floats. Both give
-// the same floats and the same arithmetic. Lanes without a sample are clamped into the scratch
-// (their value is masked out later).
-HWY_INLINE VF scratchSample(const std::vector<float>& scratch, const Footprint& fp, VF cx, VF cy, VI nxm2i) {
+// short line: where its cells (i0 and i0 + 1) fit in two vectors of a scratch row from `xBase` (the
+// vector's least i0 over the pass, ChunkPath-inl.h; negative: they do not) and its rows j0 in two
+// neighbouring rows (a row's y drifts about a voxel over a vector), the x-pairs come from contiguous
+// loads by lane permutation, as the row path's do; otherwise as 64-bit gathers of the x-pairs
+// (i0, i0 + 1) of rows j0 and j0 + 1, split into their first and second floats. Both give the same
+// floats and the same arithmetic for every lane with a sample. Lanes without one are clamped into
+// the scratch, or pick any float of the window (their value is masked out later).
+HWY_INLINE VF scratchSample(const std::vector<float>& scratch, const Footprint& fp, VF cx, VF cy, VI nxm2i,
+                            int xBase) {
     const DF df;
     const DI di;
     const hn::Repartition<int64_t, DF> d64;
     const hn::Half<DI> dh;
-    const int lanes = static_cast<int>(hn::Lanes(df));
     const VI x0 = hn::Set(di, fp.x0), x1 = hn::Set(di, fp.x1), y0 = hn::Set(di, fp.y0),
              y1 = hn::Set(di, fp.y1);
     const VI i0 = hn::Min(hn::Max(hn::Min(hn::ConvertTo(di, cx), nxm2i), x0), x1);
     const VF fx = hn::Sub(cx, hn::ConvertTo(df, i0));
     const VI j0 = hn::Min(hn::Max(hn::ConvertTo(di, cy), y0), y1);
     const VF fy = hn::Sub(cy, hn::ConvertTo(df, j0));
-    const VI iLo = hn::MinOfLanes(di, i0), jLo = hn::MinOfLanes(di, j0);
-    const VI index = hn::Sub(i0, iLo), rowStep = hn::Sub(j0, jLo);
-    if (hn::AllTrue(di, hn::Lt(index, hn::Set(di, 2 * lanes - 1))) &&
-        hn::AllTrue(di, hn::Lt(rowStep, hn::Set(di, 2)))) {
-        const std::size_t width = static_cast<std::size_t>(fp.width());
-        const float* first = scratch.data() + static_cast<std::size_t>(hn::GetLane(jLo) - fp.y0) * width +
-                             static_cast<std::size_t>(hn::GetLane(iLo) - fp.x0);
-        const VF rowA = windowRow(first, index, fx);
-        const VF rowB = windowRow(first + width, index, fx);
-        VF r0 = rowA, r1 = rowB;
-        const auto lower = hn::RebindMask(df, hn::Eq(rowStep, hn::Zero(di)));
-        if (!hn::AllTrue(df, lower)) {
+    if (xBase >= 0) {
+        // A lane with a sample has x0 <= i0 and xBase <= i0, so its index is within the window;
+        // the clamp keeps the loads inside the scratch and its slack.
+        const int base = std::clamp(xBase, fp.x0, fp.x1);
+        const VI index = hn::Sub(i0, hn::Set(di, base));
+        const VI jLo = hn::MinOfLanes(di, j0);
+        const VI rowStep = hn::Sub(j0, jLo);
+        if (hn::AllTrue(di, hn::Lt(rowStep, hn::Set(di, 2)))) {
+            const std::size_t width = static_cast<std::size_t>(fp.width());
+            const float* first = scratch.data() + static_cast<std::size_t>(hn::GetLane(jLo) - fp.y0) * width +
+                                 static_cast<std::size_t>(base - fp.x0);
+            // All three rows, whether or not a lane is on the third: no branch to mispredict.
+            const VF rowA = windowRow(first, index, fx);
+            const VF rowB = windowRow(first + width, index, fx);
             const VF rowC = windowRow(first + 2 * width, index, fx);
-            r0 = hn::IfThenElse(lower, rowA, rowB);
-            r1 = hn::IfThenElse(lower, rowB, rowC);
+            const auto lower = hn::RebindMask(df, hn::Eq(rowStep, hn::Zero(di)));
+            const VF r0 = hn::IfThenElse(lower, rowA, rowB);
+            const VF r1 = hn::IfThenElse(lower, rowB, rowC);
+            return hn::MulAdd(fy, hn::Sub(r1, r0), r0);
         }
-        return hn::MulAdd(fy, hn::Sub(r1, r0), r0);
     }
     const VI offset =
         hn::ShiftLeft<2>(hn::Add(hn::Mul(hn::Sub(j0, y0), hn::Set(di, fp.width())), hn::Sub(i0, x0)));

@@ -83,6 +83,26 @@ HWY_INLINE void walkChunkVector(CastContext& c, const ChunkPlanes& planes, VF nx
     const VF mLo = hn::LoadU(df, &band.mLo[at]), mHi = hn::LoadU(df, &band.mHi[at]);
     VF acc, acc2, weight;
     loadAccumulators(band, at, acc, acc2, weight);
+    // The least i0 of the vector's lanes over the pass, when every lane's cells on every plane of it
+    // fit two vectors from there (scratchSample): each lane's i0 is monotone in m, so its extremes
+    // are at mBegin and mEnd.
+    [[maybe_unused]] int xBase = -1;
+#if HWY_TARGET != HWY_SCALAR
+    {
+        const DI di;
+        const auto cell = [&](int m) HWY_ATTR {
+            const VF cx =
+                hn::Min(hn::Max(hn::MulAdd(hn::Set(df, static_cast<float>(m)), bx, ax), zero), nxm1);
+            return hn::Min(hn::ConvertTo(di, cx), nxm2i);
+        };
+        const VI first = cell(mBegin), last = cell(mEnd);
+        const int lo = hn::GetLane(hn::MinOfLanes(di, hn::Min(first, last)));
+        const int hi = hn::GetLane(hn::MaxOfLanes(di, hn::Max(first, last)));
+        if (hi + 1 - lo <= 2 * CastContext::lanes() - 1) {
+            xBase = lo;
+        }
+    }
+#endif
     for (int m = mBegin; m <= mEnd; ++m) {
         const int i = m - pass;
         if (planes.read[i] == ChunkRead::Skip) {
@@ -94,8 +114,8 @@ HWY_INLINE void walkChunkVector(CastContext& c, const ChunkPlanes& planes, VF nx
         VF value;
 #if HWY_TARGET != HWY_SCALAR
         if (planes.read[i] == ChunkRead::Scratch) {
-            value =
-                scratchSample(band.scratch[static_cast<std::size_t>(i)], planes.footprints[i], cx, cy, nxm2i);
+            value = scratchSample(band.scratch[static_cast<std::size_t>(i)], planes.footprints[i], cx, cy,
+                                  nxm2i, xBase);
         } else
 #endif
         {
