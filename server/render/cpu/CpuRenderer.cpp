@@ -34,6 +34,9 @@ constexpr std::size_t CACHE_BYTES = 256u << 20;
 // large enough that a task's set-up and TBB's own cost stay under 1 % (measured: 4 to 16 rows are
 // within noise of each other at 512x512; 1 row is 5 % slower).
 constexpr int ROWS_PER_TASK = 8;
+// The chunk path's (rotated views') band: its chunks are the band's rows tall, and a taller chunk
+// casts more samples from each scratch it builds (kernel/CastContext-inl.h, CHUNK_PIXELS).
+constexpr int CHUNK_ROWS_PER_TASK = 32;
 // The largest image side the renderer accepts (the view's own limit is lower; this guards the
 // arithmetic and the allocation).
 constexpr int MAX_IMAGE_SIDE = 16384;
@@ -267,14 +270,15 @@ void CpuRenderer::runTasks(int count, const Task& task) {
 void CpuRenderer::castAndWindow(const CastPlan* plan, int eyes, float* hu, const proto::View& view,
                                 StereoPair& pair) {
     const int width = view.image.width, height = view.image.height;
-    const int bands = (height + ROWS_PER_TASK - 1) / ROWS_PER_TASK;
+    const int rowsPerTask = plan && !plan->rowsAlongX ? CHUNK_ROWS_PER_TASK : ROWS_PER_TASK;
+    const int bands = (height + rowsPerTask - 1) / rowsPerTask;
     const std::size_t eyePixels = static_cast<std::size_t>(width) * height;
     const bool display = plan && plan->mode == CastMode::WeightedMaxDisplay;
     GreyImage* images[2] = {&pair.left, &pair.right};
     runTasks(eyes * bands, [&](int task) {
         const int eye = task / bands;
-        const int v0 = (task % bands) * ROWS_PER_TASK;
-        const int v1 = std::min(v0 + ROWS_PER_TASK, height);
+        const int v0 = (task % bands) * rowsPerTask;
+        const int v1 = std::min(v0 + rowsPerTask, height);
         float* eyeHu = hu + static_cast<std::size_t>(eye) * eyePixels;
         if (plan) {
             castRows(*plan, eye, v0, v1, eyeHu);

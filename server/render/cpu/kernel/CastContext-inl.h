@@ -50,8 +50,13 @@ constexpr float CULL_MARGIN = 0.05f;
 
 // The chunk path's chunks (ChunkPath-inl.h): columns a chunk, and the largest scratch it builds for
 // a plane, in pixels of the chunk (beyond it, a grazing footprint, the samples read the volume
-// directly).
-constexpr int CHUNK_PIXELS = 64;
+// directly). A chunk is its band's rows (CpuRenderer's CHUNK_ROWS_PER_TASK, 32) by 128 columns: a
+// rotated row of pixels drifts in y across its chunk, so a wider and taller chunk's scratch box
+// holds fewer voxels a sample, and its per-plane set-up is shared by more of them. Measured
+// (2026-12-24, one thread, 512x512 stereo mip rotated 20/15, N = 45, median of 5): 8 x 64 24.8 ms a
+// pair, 16 x 64 23.3, 16 x 128 22.3, 32 x 128 21.3, 64 x 128 21.0, 32 x 256 20.7 (its scratch no
+// longer fits L2 on smaller caches than this Zen 5's).
+constexpr int CHUNK_PIXELS = 128;
 constexpr int SCRATCH_AREA = 4;
 
 // Per-thread state of one band of rows: per pixel the ray tables (ax, bx, ay, by: the crossing of

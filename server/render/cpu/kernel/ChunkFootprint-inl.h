@@ -189,11 +189,14 @@ HWY_INLINE VF scratchSample(const std::vector<float>& scratch, const Footprint& 
         // the clamp keeps the loads inside the scratch and its slack.
         const int base = std::clamp(xBase, fp.x0, fp.x1);
         const VI index = hn::Sub(i0, hn::Set(di, base));
-        const VI jLo = hn::MinOfLanes(di, j0);
-        const VI rowStep = hn::Sub(j0, jLo);
-        if (hn::AllTrue(di, hn::Lt(rowStep, hn::Set(di, 2)))) {
+        // The lanes cross the plane in order along a line, so their least j0 is the first's or the
+        // last's (no reduction); the check below makes it exact whatever the rounding did.
+        const int jLo = std::min(hn::GetLane(j0), hn::ExtractLane(j0, hn::Lanes(di) - 1));
+        const VI rowStep = hn::Sub(j0, hn::Set(di, jLo));
+        const hn::RebindToUnsigned<DI> du;
+        if (hn::AllTrue(du, hn::Lt(hn::BitCast(du, rowStep), hn::Set(du, 2u)))) {
             const std::size_t width = static_cast<std::size_t>(fp.width());
-            const float* first = scratch.data() + static_cast<std::size_t>(hn::GetLane(jLo) - fp.y0) * width +
+            const float* first = scratch.data() + static_cast<std::size_t>(jLo - fp.y0) * width +
                                  static_cast<std::size_t>(base - fp.x0);
             // All three rows, whether or not a lane is on the third: no branch to mispredict.
             const VF rowA = windowRow(first, index, fx);
