@@ -19,7 +19,10 @@ namespace {
 
 struct Summary {
     uint64_t commands = 0, pairs = 0, finals = 0, interactives = 0, distinct = 0, bytes = 0, errors = 0,
-             wrong = 0, unanswered = 0, reconnects = 0, compared = 0;
+             wrong = 0, unanswered = 0, reconnects = 0, compared = 0, bytesFinal = 0, bytesInteractive = 0;
+    // Over the sessions whose link the server measured: their estimates and the rates they received.
+    int linkReported = 0, linkMeasured = 0;
+    double linkBytesPerS = 0, linkUsedBytesPerS = 0;
     double seconds = 0;
     std::vector<double> outagesMs;
     double renderMs = 0, encodeMs = 0;
@@ -36,6 +39,14 @@ Summary summarise(const std::vector<const ClientResult*>& clients) {
         s.interactives += c->pairsInteractive;
         s.distinct += c->distinctSeqs;
         s.bytes += c->bytes;
+        s.bytesFinal += c->bytesFinal;
+        s.bytesInteractive += c->bytesInteractive;
+        s.linkReported += c->linkReported ? 1 : 0;
+        if (c->linkBytesPerS > 0 && c->seconds > 0) {
+            s.linkMeasured++;
+            s.linkBytesPerS += c->linkBytesPerS;
+            s.linkUsedBytesPerS += static_cast<double>(c->bytes) / c->seconds;
+        }
         s.errors += c->errors + (c->connected ? 0 : 1);
         s.wrong += c->wrongPairs;
         s.compared += c->comparedPairs;
@@ -52,6 +63,23 @@ Summary summarise(const std::vector<const ClientResult*>& clients) {
     return s;
 }
 
+double mean(uint64_t sum, uint64_t n) {
+    return n ? static_cast<double>(sum) / static_cast<double>(n) : 0.0;
+}
+
+// The share of the link the run used: what the sessions received a second (over each one's own
+// window, from its first command to its last pair) over what the server measured their links to
+// deliver while busy. A few tenths on a link the drag does not fill; about 1 where the link is the
+// bottleneck. null where no session's link was measured (loopback usually: every pair drains at once).
+nlohmann::json linkJson(const Summary& s) {
+    return {{"sessions_reported", s.linkReported},
+            {"sessions_measured", s.linkMeasured},
+            {"rate_bytes_per_s", s.linkBytesPerS},
+            {"used_bytes_per_s", s.linkUsedBytesPerS},
+            {"share_used",
+             s.linkMeasured ? nlohmann::json(s.linkUsedBytesPerS / s.linkBytesPerS) : nlohmann::json()}};
+}
+
 nlohmann::json summaryJson(const Summary& s, double seconds) {
     const double t = seconds > 0 ? seconds : 1;
     return {{"commands", s.commands},
@@ -61,6 +89,10 @@ nlohmann::json summaryJson(const Summary& s, double seconds) {
             {"pairs_per_s", static_cast<double>(s.pairs) / t},
             {"bytes", s.bytes},
             {"bytes_per_s", static_cast<double>(s.bytes) / t},
+            {"bytes_per_pair", mean(s.bytes, s.pairs)},
+            {"bytes_per_final_pair", mean(s.bytesFinal, s.finals)},
+            {"bytes_per_interactive_pair", mean(s.bytesInteractive, s.interactives)},
+            {"link", linkJson(s)},
             // 1 - (commands that got a pair of their own) / commands
             {"coalescing_ratio",
              s.commands ? 1.0 - static_cast<double>(s.distinct) / static_cast<double>(s.commands) : 0.0},
@@ -139,21 +171,25 @@ std::string LoadReport::table() const {
     const auto j = toJson();
     std::string out;
     char line[256];
-    std::snprintf(line, sizeof line, "%-7s %8s %7s %8s %6s %6s %9s %8s %8s %8s %8s %6s %5s\n", "client",
-                  "commands", "pairs", "pairs/s", "final", "inter", "MB/s", "p50 ms", "p95 ms", "p99 ms",
-                  "max ms", "coal", "err");
+    std::snprintf(line, sizeof line, "%-7s %8s %7s %8s %6s %6s %9s %8s %6s %8s %8s %8s %8s %6s %5s\n",
+                  "client", "commands", "pairs", "pairs/s", "final", "inter", "MB/s", "KB/pair", "link%",
+                  "p50 ms", "p95 ms", "p99 ms", "max ms", "coal", "err");
     out += line;
     auto row = [&](const std::string& name, const nlohmann::json& s) {
-        std::snprintf(line, sizeof line,
-                      "%-7s %8llu %7llu %8.1f %6llu %6llu %9.2f %8.1f %8.1f %8.1f %8.1f %6.2f %5llu\n",
-                      name.c_str(), s["commands"].get<unsigned long long>(),
-                      s["pairs"].get<unsigned long long>(), s["pairs_per_s"].get<double>(),
-                      s["pairs_final"].get<unsigned long long>(),
-                      s["pairs_interactive"].get<unsigned long long>(), s["bytes_per_s"].get<double>() / 1e6,
-                      s["latency_ms"]["p50"].get<double>(), s["latency_ms"]["p95"].get<double>(),
-                      s["latency_ms"]["p99"].get<double>(), s["latency_ms"]["max"].get<double>(),
-                      s["coalescing_ratio"].get<double>(),
-                      s["errors"].get<unsigned long long>() + s["wrong_pairs"].get<unsigned long long>());
+        const auto& share = s["link"]["share_used"];
+        const std::string linkPercent =
+            share.is_null() ? "-" : std::to_string(std::lround(100 * share.get<double>()));
+        std::snprintf(
+            line, sizeof line,
+            "%-7s %8llu %7llu %8.1f %6llu %6llu %9.2f %8.1f %6s %8.1f %8.1f %8.1f %8.1f %6.2f %5llu\n",
+            name.c_str(), s["commands"].get<unsigned long long>(), s["pairs"].get<unsigned long long>(),
+            s["pairs_per_s"].get<double>(), s["pairs_final"].get<unsigned long long>(),
+            s["pairs_interactive"].get<unsigned long long>(), s["bytes_per_s"].get<double>() / 1e6,
+            s["bytes_per_pair"].get<double>() / 1e3, linkPercent.c_str(),
+            s["latency_ms"]["p50"].get<double>(), s["latency_ms"]["p95"].get<double>(),
+            s["latency_ms"]["p99"].get<double>(), s["latency_ms"]["max"].get<double>(),
+            s["coalescing_ratio"].get<double>(),
+            s["errors"].get<unsigned long long>() + s["wrong_pairs"].get<unsigned long long>());
         out += line;
     };
     for (const auto& c : j["clients"]) {
@@ -177,6 +213,22 @@ std::string LoadReport::table() const {
                       t["outage_ms_max"].get<double>());
         out += line;
     }
+    const auto& link = t["link"];
+    std::string linkText = "no session's link measured (a link that drains every pair at once is not)";
+    if (!link["share_used"].is_null()) {
+        char buffer[160];
+        std::snprintf(buffer, sizeof buffer, "%.0f %% of the %.2f MB/s the server measured for %d session(s)",
+                      100 * link["share_used"].get<double>(), link["rate_bytes_per_s"].get<double>() / 1e6,
+                      link["sessions_measured"].get<int>());
+        linkText = buffer;
+    } else if (link["sessions_reported"].get<int>() == 0) {
+        linkText = "the server reported no link estimate";
+    }
+    std::snprintf(line, sizeof line,
+                  "bytes a pair %.1f KB (final %.1f KB, interactive %.1f KB); link used: %s\n",
+                  t["bytes_per_pair"].get<double>() / 1e3, t["bytes_per_final_pair"].get<double>() / 1e3,
+                  t["bytes_per_interactive_pair"].get<double>() / 1e3, linkText.c_str());
+    out += line;
     const auto& beyond = t["latency_beyond_two_renders_ms"];
     std::snprintf(line, sizeof line,
                   "latency beyond the answering pair's render and the one before it: p50 %.1f, p99 %.1f, "
@@ -206,18 +258,26 @@ std::string LoadReport::csv() const {
     std::string out =
         "client,commands,pairs,pairs_per_s,pairs_final,pairs_interactive,bytes_per_s,coalescing_ratio,p50_ms,"
         "p95_ms,"
-        "p99_ms,max_ms,errors,wrong_pairs,unanswered_commands\n";
+        "p99_ms,max_ms,errors,wrong_pairs,unanswered_commands,bytes_per_pair,bytes_per_final_pair,"
+        "bytes_per_interactive_pair,link_rate_bytes_per_s,link_share_used\n";
     auto row = [&](const std::string& name, const nlohmann::json& s) {
         char line[512];
-        std::snprintf(
-            line, sizeof line, "%s,%llu,%llu,%.3f,%llu,%llu,%.1f,%.4f,%.3f,%.3f,%.3f,%.3f,%llu,%llu,%llu\n",
-            name.c_str(), s["commands"].get<unsigned long long>(), s["pairs"].get<unsigned long long>(),
-            s["pairs_per_s"].get<double>(), s["pairs_final"].get<unsigned long long>(),
-            s["pairs_interactive"].get<unsigned long long>(), s["bytes_per_s"].get<double>(),
-            s["coalescing_ratio"].get<double>(), s["latency_ms"]["p50"].get<double>(),
-            s["latency_ms"]["p95"].get<double>(), s["latency_ms"]["p99"].get<double>(),
-            s["latency_ms"]["max"].get<double>(), s["errors"].get<unsigned long long>(),
-            s["wrong_pairs"].get<unsigned long long>(), s["unanswered_commands"].get<unsigned long long>());
+        const auto& share = s["link"]["share_used"];
+        const std::string shareText = share.is_null() ? "" : std::to_string(share.get<double>());
+        std::snprintf(line, sizeof line,
+                      "%s,%llu,%llu,%.3f,%llu,%llu,%.1f,%.4f,%.3f,%.3f,%.3f,%.3f,%llu,%llu,%llu,%.1f,%.1f,%."
+                      "1f,%.1f,%s\n",
+                      name.c_str(), s["commands"].get<unsigned long long>(),
+                      s["pairs"].get<unsigned long long>(), s["pairs_per_s"].get<double>(),
+                      s["pairs_final"].get<unsigned long long>(),
+                      s["pairs_interactive"].get<unsigned long long>(), s["bytes_per_s"].get<double>(),
+                      s["coalescing_ratio"].get<double>(), s["latency_ms"]["p50"].get<double>(),
+                      s["latency_ms"]["p95"].get<double>(), s["latency_ms"]["p99"].get<double>(),
+                      s["latency_ms"]["max"].get<double>(), s["errors"].get<unsigned long long>(),
+                      s["wrong_pairs"].get<unsigned long long>(),
+                      s["unanswered_commands"].get<unsigned long long>(), s["bytes_per_pair"].get<double>(),
+                      s["bytes_per_final_pair"].get<double>(), s["bytes_per_interactive_pair"].get<double>(),
+                      s["link"]["rate_bytes_per_s"].get<double>(), shareText.c_str());
         out += line;
     };
     for (const auto& c : j["clients"]) {

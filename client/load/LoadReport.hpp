@@ -19,7 +19,9 @@ struct ClientResult {
     uint64_t pairsFinal = 0;
     uint64_t pairsInteractive = 0;
     uint64_t distinctSeqs = 0;  // commands that got a pair of their own
-    uint64_t bytes = 0;
+    uint64_t bytes = 0;         // pair frames as received (header and both payloads)
+    uint64_t bytesFinal = 0;
+    uint64_t bytesInteractive = 0;
     uint64_t errors = 0;
     uint64_t wrongPairs = 0;     // bad frame, seq out of order or never sent, wrong size, content mismatch
     uint64_t comparedPairs = 0;  // pairs whose bytes were compared with an earlier pair of the same state
@@ -33,6 +35,11 @@ struct ClientResult {
     std::vector<double> beyondTwoRendersMs;
     double renderMsSum = 0;
     double encodeMsSum = 0;
+    // The server's estimate of this session's link at the end of the run (stats link
+    // rate_bytes_per_s): 0 when it had none (a link that drains every pair at once is never the
+    // bottleneck, so it is not measured) or no link object came (linkReported false).
+    bool linkReported = false;
+    double linkBytesPerS = 0;
     double seconds = 0;  // from the first command to the last pair
     double startS = 0;   // the first command, in seconds since the run started
     double endS = 0;     // the last pair, in seconds since the run started

@@ -61,6 +61,7 @@ struct Client {
     bool everOpened = false;      // a session of this client got its first pair
     int connections = 0;          // websockets established, the first one included
     bool commandsDone = false;    // every command was sent; waiting for the last one's final pair
+    bool statsAsked = false;      // the last final pair came; waiting for the session's stats reply
     // An established connection was lost then, and no pair has come since (a first connection that
     // never opened is no outage).
     std::optional<Clock::time_point> lostAt;
@@ -112,6 +113,18 @@ std::chrono::microseconds microsecondsOf(double s) {
     return std::chrono::microseconds(static_cast<int64_t>(s * 1e6));
 }
 
+// The last command's final pair came: ask the session for its stats, for the server's estimate of
+// the link (what share of it the run used), and finish on the reply (onText), or when the drain
+// time runs out without one (a server whose stats the reply is lost to still gives a report).
+void askStatsThenFinish(Client& c) {
+    if (c.statsAsked) {
+        return;
+    }
+    c.statsAsked = true;
+    send(c, json{{"type", "stats"}}.dump());
+    c.timer->start(microsecondsOf(c.runner->options.drainS), [&c] { tick(c); });
+}
+
 void scheduleNext(Client& c) {
     const LoadOptions& o = c.runner->options;
     const auto now = Clock::now();
@@ -123,7 +136,7 @@ void scheduleNext(Client& c) {
         c.drainUntil =
             now + std::chrono::duration_cast<Clock::duration>(std::chrono::duration<double>(o.drainS));
         if (c.pending.empty() && c.finalForLast) {
-            finish(c);
+            askStatsThenFinish(c);
             return;
         }
         c.timer->start(microsecondsOf(o.drainS), [&c] { tick(c); });
@@ -218,6 +231,7 @@ void onPair(Client& c, std::span<const uint8_t> message) {
     }
     const proto::FrameHeader& h = frame->header;
     (h.isFinal() ? c.result.pairsFinal : c.result.pairsInteractive)++;
+    (h.isFinal() ? c.result.bytesFinal : c.result.bytesInteractive) += message.size();
     c.result.renderMsSum += h.renderUs / 1000.0;
     c.result.encodeMsSum += h.encodeUs / 1000.0;
     if (h.seq > c.lastSent) {
@@ -300,7 +314,7 @@ void onPair(Client& c, std::span<const uint8_t> message) {
             if (c.commandsDone) {
                 c.phase = Client::Phase::Draining;
                 if (c.pending.empty() && c.finalForLast) {
-                    finish(c);
+                    askStatsThenFinish(c);
                 } else {
                     c.timer->start(microsecondsOf(c.runner->options.drainS), [&c] { tick(c); });
                 }
@@ -313,7 +327,7 @@ void onPair(Client& c, std::span<const uint8_t> message) {
             }
         }
     } else if (c.phase == Client::Phase::Draining && c.pending.empty() && c.finalForLast) {
-        finish(c);
+        askStatsThenFinish(c);
     }
 }
 
@@ -362,6 +376,13 @@ void onText(Client& c, const std::string& text) {
         c.phase = Client::Phase::Opening;
     } else if (type == "opened" && m.contains("view") && m["view"].is_object()) {
         c.openedView = m["view"];
+    } else if (type == "stats" && c.statsAsked && c.phase == Client::Phase::Draining) {
+        // A server without congestion control has no link object: the report says so.
+        if (m.contains("link") && m["link"].is_object()) {
+            c.result.linkReported = true;
+            c.result.linkBytesPerS = m["link"].value("rate_bytes_per_s", 0.0);
+        }
+        finish(c);
     } else if (type == "error") {
         c.result.errors++;
         if (c.result.errorSamples.size() < 5) {
@@ -402,7 +423,8 @@ void lost(Client& c, const WebSocketConnection::Loss& loss) {
         c.lostAt = Clock::now();
     }
     c.phase = Client::Phase::Reconnecting;
-    c.timer->cancel();  // no commands (nor the drain's end) until the session is reopened
+    c.statsAsked = false;  // a stats request the lost session did not answer is asked again
+    c.timer->cancel();     // no commands (nor the drain's end) until the session is reopened
     c.socket->setPath(streamPath(c.runner->options, c.volume));
 }
 

@@ -12,6 +12,8 @@ target_compile_definitions(InteractionConstantsTest PRIVATE
 # slabcast-load's reading of /metrics, and the soak's leak rule on made-up RSS series (no server).
 slabcast_add_gtest(PrometheusTextTest SOURCES PrometheusTextTest.cpp LIBS slabcast::load LABELS unit)
 slabcast_add_gtest(SoakReportTest SOURCES SoakReportTest.cpp LIBS slabcast::load LABELS unit)
+# slabcast-load's report: bytes a pair and the link's share used, on made-up results.
+slabcast_add_gtest(LoadReportTest SOURCES LoadReportTest.cpp LIBS slabcast::load LABELS unit)
 
 # slabcast-view and slabcast-load built in a tree of proto/ and client/ only (client-builds-alone.sh),
 # with this build's compiler launcher (ccache, where set), so a repeat costs little.

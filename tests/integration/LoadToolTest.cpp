@@ -1,8 +1,10 @@
 // slabcast-load against a real server: a short bounded run must be clean (no lost, wrong or
-// unanswered pairs, no errors) and report what it measured.
+// unanswered pairs, no errors) and report what it measured, bytes a pair and the link's share used
+// among it.
 
 #include <unistd.h>
 
+#include <cmath>
 #include <filesystem>
 #include <fstream>
 #include <sstream>
@@ -60,6 +62,37 @@ TEST(LoadTool, BoundedRunIsCleanAndReported) {
     EXPECT_EQ(total.at("errors"), 0);
     EXPECT_GT(total.at("latency_ms").at("samples").get<int>(), 0);
     EXPECT_GE(total.at("latency_ms").at("p99").get<double>(), total.at("latency_ms").at("p50").get<double>());
+    // Bytes a pair, final and interactive apart: means that add back up to the bytes received.
+    const double pairs = total.at("pairs").get<double>();
+    EXPECT_NEAR(total.at("bytes_per_pair").get<double>() * pairs, total.at("bytes").get<double>(), 1.0);
+    EXPECT_NEAR(total.at("bytes_per_final_pair").get<double>() * total.at("pairs_final").get<double>() +
+                    total.at("bytes_per_interactive_pair").get<double>() *
+                        total.at("pairs_interactive").get<double>(),
+                total.at("bytes").get<double>(), 1.0);
+    // A header and two 32x32 8-bit eyes, zstd_delta: more than the header, less than the raw eyes' room.
+    EXPECT_GT(total.at("bytes_per_final_pair").get<double>(), 48.0);
+    EXPECT_LT(total.at("bytes_per_final_pair").get<double>(), 2.0 * 32 * 32 + 1024);
+    // The link: every session's stats reply carried the server's estimate. On loopback a link that
+    // drains each pair at once is usually not measured (share null); where it is, the share is a
+    // positive fraction of the estimate.
+    const auto& link = total.at("link");
+    EXPECT_EQ(link.at("sessions_reported").get<int>(), 3) << link.dump();
+    const int measured = link.at("sessions_measured").get<int>();
+    EXPECT_GE(measured, 0);
+    EXPECT_LE(measured, 3);
+    if (measured == 0) {
+        EXPECT_TRUE(link.at("share_used").is_null()) << link.dump();
+    } else {
+        EXPECT_GT(link.at("rate_bytes_per_s").get<double>(), 0) << link.dump();
+        EXPECT_GT(link.at("share_used").get<double>(), 0) << link.dump();
+        EXPECT_TRUE(std::isfinite(link.at("share_used").get<double>())) << link.dump();
+    }
+    for (const auto& client : report.at("clients")) {
+        EXPECT_TRUE(client.at("link").contains("share_used")) << client.dump();
+        EXPECT_GT(client.at("bytes_per_pair").get<double>(), 0) << client.dump();
+    }
+    EXPECT_NE(run.out.find("KB/pair"), std::string::npos) << run.out;
+    EXPECT_NE(run.out.find("bytes a pair"), std::string::npos) << run.out;
     // What the run cost, from the server's /metrics: every pair the clients got was sent by it (and
     // no other client used this server), and it spent CPU on them.
     const auto& resources = report.at("resources");
@@ -75,6 +108,10 @@ TEST(LoadTool, BoundedRunIsCleanAndReported) {
     std::string header;
     std::getline(csvIn, header);
     EXPECT_EQ(header.rfind("client,commands,pairs", 0), 0u);
+    EXPECT_NE(header.find(",bytes_per_pair,bytes_per_final_pair,bytes_per_interactive_pair,"),
+              std::string::npos)
+        << header;
+    EXPECT_NE(header.find(",link_share_used"), std::string::npos) << header;
     std::filesystem::remove(json);
     std::filesystem::remove(csv);
 }
