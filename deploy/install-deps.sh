@@ -24,8 +24,8 @@ packages=(
   clang-14 libfuzzer-14-dev libclang-rt-14-dev gnuplot-nox
   # the CPU renderer: thread pool and portable SIMD with runtime dispatch
   libtbb-dev libhwy-dev
-  # tests and benchmarks
-  libgtest-dev libgmock-dev libbenchmark-dev
+  # tests and benchmarks; JPEG-LS (CharLS) for slabcast-bench encode's lossless candidates
+  libgtest-dev libgmock-dev libbenchmark-dev libcharls-dev
   # slabcast-bench draws its plots with gnuplot
   gnuplot-nox
   # clients: slabcast-view's window (GLFW, DejaVu for its overlay text); their e2e tests (Chromium for

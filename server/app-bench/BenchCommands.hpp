@@ -41,7 +41,11 @@ struct EncodeOptions {
     std::string volume = "phantom";
     std::string backend = "auto";  // render/Backends.hpp
     std::string view = "{}";       // a partial view
-    int repeat = 20;               // encodings timed per case
+    // Applied after `view` for the rotated cases: an oblique view's rows cross the volume's planes,
+    // so its pixels correlate less along a row than a straight view's.
+    std::string rotated = R"({"rotation": {"x_deg": 25, "y_deg": 35}})";
+    std::vector<int> zstdLevels{1, 3, 6, 9, 12, 15, 19};  // zstd and zstd_delta rows
+    int repeat = 20;                                      // encodings timed per case (median)
 };
 int runEncode(const EncodeOptions& options);
 

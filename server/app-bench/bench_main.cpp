@@ -3,7 +3,8 @@
 //   slabcast-bench paper   [--volume V] [--backend B]... --out DIR [--quick]
 //   slabcast-bench scale   [--volume V] [--backend B]... --out DIR [--quick]
 //   slabcast-bench verify-pairs --volume V --pairs DIR [--out FILE]
-//   slabcast-bench encode  [--volume V] [--backend B] [--view JSON] [--repeat N]
+//   slabcast-bench encode  [--volume V] [--backend B] [--view JSON] [--rotated JSON] [--levels L,..]
+//                          [--repeat N]
 //   slabcast-bench render  [slabcast-render's options]: slabcast-render --bench (the one render bench)
 // quality, paper and scale print a table and write JSON, CSV and a gnuplot PNG into DIR.
 #include <algorithm>
@@ -78,7 +79,17 @@ int main(int argc, char** argv) {
         ->check(CLI::IsMember(render::backendNames()))
         ->capture_default_str();
     encode->add_option("--view", encodeOptions.view, "Partial view JSON")->capture_default_str();
-    encode->add_option("--repeat", encodeOptions.repeat, "Encodings timed per case")
+    encode
+        ->add_option("--rotated", encodeOptions.rotated,
+                     "View patch applied after --view for the rotated cases")
+        ->capture_default_str();
+    encode
+        ->add_option("--levels", encodeOptions.zstdLevels,
+                     "zstd levels measured, with and without the row delta (comma-separated)")
+        ->delimiter(',')
+        ->check(CLI::Range(1, 22))
+        ->capture_default_str();
+    encode->add_option("--repeat", encodeOptions.repeat, "Encodings timed per case (the median is shown)")
         ->check(CLI::Range(1, 10000))
         ->capture_default_str();
     CLI::App* renderBench = app.add_subcommand(

@@ -215,20 +215,32 @@ TEST(BenchCommand, ScaleQuickFitsAnExponentPerSweep) {
     fs::remove_all(out);
 }
 
-TEST(BenchCommand, EncodeMeasuresEveryEncodingAtBothDepths) {
-    const auto r = run("encode --volume phantom:32x32x8 --backend cpu --repeat 1");
+TEST(BenchCommand, EncodeMeasuresEveryEncodingAtBothDepthsAndViews) {
+    const auto r = run("encode --volume phantom:32x32x8 --backend cpu --repeat 1 --levels 1,3");
     ASSERT_EQ(r.exitCode, 0) << r.output;
     const std::string last = r.output.substr(r.output.rfind('['));
     const json rows = json::parse(last);
     std::set<std::string> seen;
     for (const auto& row : rows) {
-        seen.insert(row.at("encoding").get<std::string>() + "/" + std::to_string(row.at("bits").get<int>()));
+        const std::string encoding = row.at("encoding").get<std::string>();
+        seen.insert(row.at("view").get<std::string>() + "/" + encoding + "/" +
+                    std::to_string(row.at("level").get<int>()) + "/" +
+                    std::to_string(row.at("bits").get<int>()));
         EXPECT_GT(row.at("bytes_per_eye").get<double>(), 0) << row.dump();
+        EXPECT_GT(row.at("ratio").get<double>(), 0) << row.dump();
+        EXPECT_GE(row.at("encode_ms_per_pair").get<double>(), 0) << row.dump();
+        // The bench fails the run on a lossless row that does not round-trip; the field says so too.
+        if (encoding != "jpeg") {
+            EXPECT_TRUE(row.at("lossless").get<bool>()) << row.dump();
+        }
     }
-    for (const char* e : {"raw/8", "zstd_delta/8", "png/16", "jpeg/8"}) {
+    for (const char* e :
+         {"straight/raw/0/8", "straight/zstd_delta/1/8", "rotated/zstd_delta/3/16", "straight/zstd/3/8",
+          "rotated/png/0/16", "straight/jpeg_ls/0/8", "rotated/jpeg_ls/0/16", "rotated/jpeg/85/8"}) {
         EXPECT_TRUE(seen.count(e)) << e << " missing from " << last;
     }
-    EXPECT_EQ(rows.size(), 2u * (4 + 3)) << "5 encodings, JPEG at 3 qualities, 8 and 16 bits";
+    EXPECT_EQ(rows.size(), 2u * 2u * (1 + 2 * 2 + 1 + 1 + 3))
+        << "2 views x 2 depths x (raw, zstd and zstd_delta at 2 levels, PNG, JPEG-LS, JPEG at 3 qualities)";
 }
 
 TEST(BenchCommand, RenderIsSlabcastRendersBench) {

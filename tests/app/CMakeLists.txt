@@ -7,3 +7,5 @@ slabcast_add_gtest(BenchCommandTest SOURCES BenchCommandTest.cpp
   LIBS slabcast::bench nlohmann_json::nlohmann_json LABELS integration render TIMEOUT 600)
 add_dependencies(BenchCommandTest slabcast-bench)
 target_compile_definitions(BenchCommandTest PRIVATE SLABCAST_BENCH_EXE="$<TARGET_FILE:slabcast-bench>")
+
+slabcast_add_gtest(JpegLsCodecTest SOURCES JpegLsCodecTest.cpp LIBS slabcast::bench LABELS unit TIMEOUT 60)
