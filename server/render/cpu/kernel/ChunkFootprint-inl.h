@@ -170,31 +170,32 @@ HWY_INLINE VF windowRow(const float* from, VI index, VF fx) {
 // neighbouring rows (a row's y drifts about a voxel over a vector), the x-pairs come from contiguous
 // loads by lane permutation, as the row path's do; otherwise as 64-bit gathers of the x-pairs
 // (i0, i0 + 1) of rows j0 and j0 + 1, split into their first and second floats. Both give the same
-// floats and the same arithmetic for every lane with a sample. Lanes without one are clamped into
-// the scratch, or pick any float of the window (their value is masked out later).
+// floats and the same arithmetic for every lane with a sample, whose cell lies in the footprint.
+// Lanes without one pick any float of the window, or are clamped into the scratch for the gathers
+// (their value is masked out later).
 HWY_INLINE VF scratchSample(const std::vector<float>& scratch, const Footprint& fp, VF cx, VF cy, VI nxm2i,
                             int xBase) {
     const DF df;
     const DI di;
     const hn::Repartition<int64_t, DF> d64;
     const hn::Half<DI> dh;
-    const VI x0 = hn::Set(di, fp.x0), x1 = hn::Set(di, fp.x1), y0 = hn::Set(di, fp.y0),
-             y1 = hn::Set(di, fp.y1);
-    const VI i0 = hn::Min(hn::Max(hn::Min(hn::ConvertTo(di, cx), nxm2i), x0), x1);
-    const VF fx = hn::Sub(cx, hn::ConvertTo(df, i0));
-    const VI j0 = hn::Min(hn::Max(hn::ConvertTo(di, cy), y0), y1);
-    const VF fy = hn::Sub(cy, hn::ConvertTo(df, j0));
     if (xBase >= 0) {
-        // A lane with a sample has x0 <= i0 and xBase <= i0, so its index is within the window;
-        // the clamp keeps the loads inside the scratch and its slack.
-        const int base = std::clamp(xBase, fp.x0, fp.x1);
-        const VI index = hn::Sub(i0, hn::Set(di, base));
+        const VI i0 = hn::Min(hn::ConvertTo(di, cx), nxm2i);
+        const VI j0 = hn::ConvertTo(di, cy);
         // The lanes cross the plane in order along a line, so their least j0 is the first's or the
-        // last's (no reduction); the check below makes it exact whatever the rounding did.
+        // last's (no reduction); the check makes it exact whatever the rounding did, and keeps the
+        // rows read inside the scratch.
         const int jLo = std::min(hn::GetLane(j0), hn::ExtractLane(j0, hn::Lanes(di) - 1));
         const VI rowStep = hn::Sub(j0, hn::Set(di, jLo));
         const hn::RebindToUnsigned<DI> du;
-        if (hn::AllTrue(du, hn::Lt(hn::BitCast(du, rowStep), hn::Set(du, 2u)))) {
+        if (jLo >= fp.y0 && jLo <= fp.y1 &&
+            hn::AllTrue(du, hn::Lt(hn::BitCast(du, rowStep), hn::Set(du, 2u)))) {
+            // A lane with a sample has x0 <= i0 and xBase <= i0, so its index is within the window;
+            // the clamp keeps the loads inside the scratch and its slack.
+            const int base = std::clamp(xBase, fp.x0, fp.x1);
+            const VI index = hn::Sub(i0, hn::Set(di, base));
+            const VF fx = hn::Sub(cx, hn::ConvertTo(df, i0));
+            const VF fy = hn::Sub(cy, hn::ConvertTo(df, j0));
             const std::size_t width = static_cast<std::size_t>(fp.width());
             const float* first = scratch.data() + static_cast<std::size_t>(jLo - fp.y0) * width +
                                  static_cast<std::size_t>(base - fp.x0);
@@ -208,6 +209,12 @@ HWY_INLINE VF scratchSample(const std::vector<float>& scratch, const Footprint& 
             return hn::MulAdd(fy, hn::Sub(r1, r0), r0);
         }
     }
+    const VI x0 = hn::Set(di, fp.x0), x1 = hn::Set(di, fp.x1), y0 = hn::Set(di, fp.y0),
+             y1 = hn::Set(di, fp.y1);
+    const VI i0 = hn::Min(hn::Max(hn::Min(hn::ConvertTo(di, cx), nxm2i), x0), x1);
+    const VF fx = hn::Sub(cx, hn::ConvertTo(df, i0));
+    const VI j0 = hn::Min(hn::Max(hn::ConvertTo(di, cy), y0), y1);
+    const VF fy = hn::Sub(cy, hn::ConvertTo(df, j0));
     const VI offset =
         hn::ShiftLeft<2>(hn::Add(hn::Mul(hn::Sub(j0, y0), hn::Set(di, fp.width())), hn::Sub(i0, x0)));
     const auto lo = hn::PromoteTo(d64, hn::LowerHalf(dh, offset));
