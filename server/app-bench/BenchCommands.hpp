@@ -22,6 +22,8 @@ struct CommonOptions {
     // quality: only these settings (by name, e.g. s4r8, s1p1k), beside each variant's accurate one;
     // empty: all of them.
     std::vector<std::string> settings;
+    // scale: only these sweeps (planes, image, volume, reading-room); empty: all of them.
+    std::vector<std::string> sweeps;
 };
 
 int runQuality(CommonOptions options);
@@ -35,6 +37,16 @@ struct VerifyPairsOptions {
     std::filesystem::path out;       // JSON of the table; empty: none
 };
 int runVerifyPairs(const VerifyPairsOptions& options);
+
+// skip: the cpu backend's brick skip, off and on alternating (SkipBench.cpp).
+struct SkipOptions {
+    std::vector<std::string> volumes = {"phantom"};  // loadVolume sources, one table row group each
+    std::filesystem::path out = "bench-out/skip";
+    int size = 512;               // image width and height per eye
+    double secondsPerCell = 1.0;  // timing limit per cell (both variants)
+    int maxRounds = 41;           // (plain, skip) rounds per cell at most
+};
+int runSkip(const SkipOptions& options);
 
 // encode: each pair encoding's size and encode/decode time on a rendered pair (EncodeBench.md).
 struct EncodeOptions {

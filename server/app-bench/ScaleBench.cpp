@@ -4,7 +4,10 @@
 // ms / d log x; 1 is linear), fits one exponent per sweep by least squares on log-log, writes scale.json,
 // scale.csv and scale.png (log-log, one panel a sweep). Where the local exponent leaves 1, the table
 // says so; server/app-bench/README.md explains the measured bends (fixed per-pair costs at small sizes,
-// reading a larger footprint of each plane from memory at large volumes).
+// reading a larger footprint of each plane from memory at large volumes). Then the reading-room
+// table: 512, 1024 and 2048 per eye, straight and rotated, N = 9 and 45, each pixel's cost against
+// 512's. --sweeps planes,image,volume,reading-room runs only those (default: all).
+#include <algorithm>
 #include <cmath>
 #include <cstdio>
 #include <fstream>
@@ -75,6 +78,52 @@ void printSweep(const std::string& label, const Sweep& s, double exponent) {
                 s.xName.c_str());
 }
 
+// The reading-room table: 512, 1024 and 2048 per eye, straight and rotated (20/15 degrees, the
+// issue's), N = 9 and 45, with the cost a pixel against 512's (1.00 is linear in pixels). Few pairs
+// at the large sizes, so that it ends in bounded time (2048 rotated at N = 45 is a few pairs/s).
+bool readingRoomTable(render::Renderer& renderer, int id, const volume::Volume& vol, bool quick,
+                      double seconds, const std::string& label, nlohmann::json& out) {
+    const std::vector<int> sizes = quick ? std::vector<int>{32, 64} : std::vector<int>{512, 1024, 2048};
+    std::printf(
+        "\n| %s: per eye | view | N | ms a pair | pairs/s | ns a pixel | a pixel's cost against %d's |\n"
+        "|---|---|---:|---:|---:|---:|---:|\n",
+        label.c_str(), sizes.front());
+    nlohmann::json rows = nlohmann::json::array();
+    for (const bool rotated : {false, true}) {
+        for (const int planes : {9, 45}) {
+            double firstNs = 0;
+            for (const int size : sizes) {
+                proto::View v = app::paperSlabView(proto::View::defaults(), vol.spacingMm.z, planes, false,
+                                                   proto::ProjectionMode::Mip);
+                v.rotation = rotated ? proto::View::Rotation{20, 15} : proto::View::Rotation{0, 0};
+                v.image.width = v.image.height = size;
+                const double scale = double(size) / sizes.front();
+                const app::BenchLimits limits{.maxPairs = quick ? 3 : std::max(5, int(40 / (scale * scale))),
+                                              .maxSeconds = seconds * 2,
+                                              .warmupPairs = 1};
+                auto ms = medianMs(renderer, id, v, limits);
+                if (!ms) {
+                    std::fprintf(stderr, "slabcast-bench scale: %s\n", ms.error().message.c_str());
+                    return false;
+                }
+                const double ns = *ms * 1e6 / (2.0 * size * size);
+                firstNs = firstNs > 0 ? firstNs : ns;
+                std::printf("| %d | %s | %d | %.2f | %.1f | %.2f | %.2f |\n", size,
+                            rotated ? "rotated" : "straight", planes, *ms, 1000 / *ms, ns, ns / firstNs);
+                std::fflush(stdout);
+                rows.push_back(
+                    {{"size", size}, {"rotated", rotated}, {"planes", planes}, {"ms_per_pair", *ms}});
+            }
+        }
+    }
+    out["reading_room"] = rows;
+    return true;
+}
+
+bool wanted(const CommonOptions& o, const std::string& sweep) {
+    return o.sweeps.empty() || std::find(o.sweeps.begin(), o.sweeps.end(), sweep) != o.sweeps.end();
+}
+
 }  // namespace
 
 int runScale(CommonOptions o) {
@@ -88,6 +137,15 @@ int runScale(CommonOptions o) {
         volumes = {"phantom:32x32x8", "phantom:64x64x16"};
         o.secondsPerCell = std::min(o.secondsPerCell, 0.05);
         o.volume = o.volume == "phantom" ? "phantom:64x64x16" : o.volume;
+    }
+    if (!wanted(o, "planes")) {
+        planeCounts.clear();
+    }
+    if (!wanted(o, "image")) {
+        imageSizes.clear();
+    }
+    if (!wanted(o, "volume")) {
+        volumes.clear();
     }
     const int baseSize = o.quick ? 48 : std::min(o.size, 512);
     auto loaded = volume::loadVolume(o.volume);
@@ -171,8 +229,15 @@ int runScale(CommonOptions o) {
             sweeps[2].points.push_back({mvox, *ms});
         }
         nlohmann::json b = {{"backend", label}, {"renderer", made->renderer->name()}};
+        if (wanted(o, "reading-room") &&
+            !readingRoomTable(*made->renderer, *id, vol, o.quick, o.secondsPerCell, label, b)) {
+            return 1;
+        }
         ++series;
         for (std::size_t s = 0; s < sweeps.size(); ++s) {
+            if (sweeps[s].points.empty()) {
+                continue;
+            }
             const double k = fitExponent(sweeps[s].points);
             printSweep(label, sweeps[s], k);
             nlohmann::json pts = nlohmann::json::array();
@@ -210,6 +275,11 @@ int runScale(CommonOptions o) {
         "set xlabel 'planes per slab N'\nplot " +
         panels[0] + "\nset xlabel 'image Mpixels an eye (N = 9)'\nplot " + panels[1] +
         "\nset xlabel 'volume Mvoxels (N = 9)'\nplot " + panels[2] + "\nunset multiplot\n";
+    if (planeCounts.empty() || imageSizes.empty() || volumes.empty()) {
+        std::printf("# wrote %s/scale.json, scale.csv (no plot: not every sweep ran)\n",
+                    dir.string().c_str());
+        return 0;
+    }
     if (auto p = plotWithGnuplot(dir / "scale.png", script); !p) {
         std::fprintf(stderr, "slabcast-bench scale: %s\n", p.error().message.c_str());
         return 1;

@@ -2,6 +2,7 @@
 //   slabcast-bench quality [--volume V] [--backend B]... --out DIR [--quick]
 //   slabcast-bench paper   [--volume V] [--backend B]... --out DIR [--quick]
 //   slabcast-bench scale   [--volume V] [--backend B]... --out DIR [--quick]
+//   slabcast-bench skip    [--volume V]... [--size S] [--seconds T] [--out DIR]
 //   slabcast-bench verify-pairs --volume V --pairs DIR [--out FILE]
 //   slabcast-bench encode  [--volume V] [--backend B] [--view JSON] [--repeat N]
 //   slabcast-bench render  [slabcast-render's options]: slabcast-render --bench (the one render bench)
@@ -62,6 +63,23 @@ int main(int argc, char** argv) {
     CLI::App* scale =
         app.add_subcommand("scale", "Cost against N, image size and volume size; fitted exponents");
     common(scale, "bench-out/scale");
+    scale
+        ->add_option("--sweeps", options.sweeps,
+                     "Run only these (comma-separated): planes, image, volume, reading-room (default: all)")
+        ->delimiter(',')
+        ->check(CLI::IsMember({"planes", "image", "volume", "reading-room"}));
+    bench::SkipOptions skipOptions;
+    CLI::App* skip = app.add_subcommand(
+        "skip", "The cpu brick skip's share of passes skipped and pairs/s, off and on alternating");
+    skip->add_option("--volume", skipOptions.volumes, "Volume sources (repeatable), as for quality")
+        ->capture_default_str();
+    skip->add_option("--size", skipOptions.size, "Image width and height per eye")
+        ->check(CLI::Range(16, 4096))
+        ->capture_default_str();
+    skip->add_option("--seconds", skipOptions.secondsPerCell, "Timing limit per cell (s)")
+        ->check(CLI::Range(0.0, 60.0))
+        ->capture_default_str();
+    skip->add_option("--out", skipOptions.out, "Output folder")->capture_default_str();
     bench::VerifyPairsOptions verify;
     CLI::App* verifyPairs = app.add_subcommand(
         "verify-pairs",
@@ -116,6 +134,9 @@ int main(int argc, char** argv) {
     if (quality->parsed()) {
         options.out = out.empty() ? "bench-out/quality" : out;
         return bench::runQuality(options);
+    }
+    if (skip->parsed()) {
+        return bench::runSkip(skipOptions);
     }
     if (verifyPairs->parsed()) {
         return bench::runVerifyPairs(verify);

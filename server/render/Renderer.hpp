@@ -55,6 +55,13 @@ struct RenderOptions {
     // sample is bounded by the pass's greatest weight times the window of the bound). Mean and the
     // other backends render the view as they would without it.
     bool windowCulled = false;
+    // The brick skip (cpu/CastPlan.hpp's brickSkip), for the cpu backend's mip and minip without
+    // falloff: a ray skips the planes whose samples cannot pass its maximum so far (mip: every voxel
+    // they read at most that maximum, by the same per-tile voxel extremes; minip: at least its
+    // minimum). Independent of the window and exact (the HU projection is the same bits), so the
+    // accurate render skips and its projection is cached. Off only to measure it
+    // (SLABCAST_CPU_BRICK_SKIP=0 turns it off for a whole process); other backends ignore it.
+    bool brickSkip = true;
 };
 
 struct RenderStats {
@@ -63,6 +70,8 @@ struct RenderStats {
     int eyesCast = 0;                  // 1 when parallax is 0, else 2
     long long raysCast = 0;            // a refined render's rays, coarse and exact, both eyes (else 0)
     long long passesCulled = 0;        // window culling: the (vector of pixels, pass of planes) skipped
+    long long passesSkipped = 0;       // the brick skip (no window culling): the same, skipped
+    long long passesTested = 0;        // the (vector, pass) that culling or the skip decided on
 };
 
 class Renderer {

@@ -103,6 +103,16 @@ struct CastPlan {
     float cullFloor = 0, cullTop = 0;                   // HU: display 0 at or below, full scale at or above
     std::vector<int> sliceIndex0, sliceIndex1;          // per plane, slice0 and slice1 as slice numbers
     std::atomic<std::int64_t>* culledPasses = nullptr;  // when set, counts the (vector, pass) skips
+    std::atomic<std::int64_t>* testedPasses = nullptr;  // when set, counts the (vector, pass) decided on
+    // The brick skip (RenderOptions::brickSkip; MaxHu and MinHu): every vector tests its lanes'
+    // running maximum (minimum) against the tiles' bound, even where no tile lies wholly outside the
+    // window (where culling alone tests saturation only, which is cheaper). With cullFloor -inf and
+    // cullTop +inf (no window culling) it skips only planes whose every sample is at most each
+    // lane's maximum so far (mip; at least its minimum for minip), which leaves each lane's result
+    // as it was, bit for bit, for any window: a lane with no sample yet (PROJECTION_NO_SAMPLE, or BIG
+    // for minip) is below (above) every bound, so it never skips, and a skipped minip lane keeps its
+    // minimum (min(acc, +inf) is acc).
+    bool brickSkip = false;
     CastEye eyes[2];
 };
 

@@ -118,6 +118,17 @@ CastPlan makePlan(const proto::StereoGeometry& g, const proto::View& view, const
 // Window culling only where the window hides at least this share of the slab's tiles whole.
 constexpr double CULL_LEAST_HIDDEN_SHARE = 0.1;
 
+// Each plane's two slices as slice numbers (CastPlan::sliceIndex0, sliceIndex1), for the tiles.
+void setSliceIndices(CastPlan& p) {
+    const std::int64_t sliceSize = static_cast<std::int64_t>(p.nx) * p.ny;
+    p.sliceIndex0.resize(p.slice0.size());
+    p.sliceIndex1.resize(p.slice1.size());
+    for (std::size_t m = 0; m < p.slice0.size(); ++m) {
+        p.sliceIndex0[m] = static_cast<int>(p.slice0[m] / sliceSize);
+        p.sliceIndex1[m] = static_cast<int>(p.slice1[m] / sliceSize);
+    }
+}
+
 // Turns window culling on for a mip or minip plan (CastPlan::cullTiles): the window's ends as the HU
 // at and below which windowMap gives 0 and at and above which it gives full scale (its count is
 // monotone in v, so one value each bounds the rest), and each plane's slice numbers.
@@ -143,22 +154,35 @@ void cullForWindow(CastPlan& p, const TileExtremes& tiles, const proto::View& vi
     for (int i = 0; i < 64 && displayCount(top) != scale; ++i) {
         top = std::nextafter(top, INFINITY);
     }
-    p.cullFloor = std::isfinite(bottom) && displayCount(bottom) == 0 ? bottom : -INFINITY;
-    p.cullTop = std::isfinite(top) && displayCount(top) == scale ? top : INFINITY;
-    const std::int64_t sliceSize = static_cast<std::int64_t>(p.nx) * p.ny;
-    p.sliceIndex0.resize(p.slice0.size());
-    p.sliceIndex1.resize(p.slice1.size());
-    for (std::size_t m = 0; m < p.slice0.size(); ++m) {
-        p.sliceIndex0[m] = static_cast<int>(p.slice0[m] / sliceSize);
-        p.sliceIndex1[m] = static_cast<int>(p.slice1[m] / sliceSize);
-    }
+    const float floor = std::isfinite(bottom) && displayCount(bottom) == 0 ? bottom : -INFINITY;
+    const float ceiling = std::isfinite(top) && displayCount(top) == scale ? top : INFINITY;
+    setSliceIndices(p);
     // Where the window hides almost nothing (the lung window's bottom is below air), culling finds
     // little to skip and its tests cost up to a fifth of the cast (server/render/README.md): off.
     const int k0 = *std::min_element(p.sliceIndex0.begin(), p.sliceIndex0.end());
     const int k1 = *std::max_element(p.sliceIndex1.begin(), p.sliceIndex1.end());
-    if (tiles.hiddenShare(k0, k1, p.cullFloor, p.cullTop) < CULL_LEAST_HIDDEN_SHARE) {
+    if (tiles.hiddenShare(k0, k1, floor, ceiling) < CULL_LEAST_HIDDEN_SHARE) {
         return;
     }
+    p.cullFloor = floor;
+    p.cullTop = ceiling;
+    p.cullTiles = &tiles;
+}
+
+// Turns the brick skip on for a mip or minip plan without window culling (CastPlan::brickSkip):
+// the culling's tests with a floor and top that no sample reaches, so that only each lane's own
+// maximum (minimum) so far lets it skip, whatever the window.
+void skipBricks(CastPlan& p, const TileExtremes& tiles) {
+    if (p.mode != CastMode::MaxHu && p.mode != CastMode::MinHu) {
+        return;
+    }
+    p.brickSkip = true;
+    if (p.cullTiles != nullptr) {
+        return;  // window culling: its floor and top, with the running tests made everywhere
+    }
+    setSliceIndices(p);
+    p.cullFloor = -INFINITY;
+    p.cullTop = INFINITY;
     p.cullTiles = &tiles;
 }
 
@@ -190,6 +214,12 @@ bool footprintScratchFromEnvironment() {
     return !(env && std::string(env) == "0");
 }
 
+// SLABCAST_CPU_BRICK_SKIP=0: no brick skip, whatever RenderOptions::brickSkip says (for measurements).
+bool brickSkipFromEnvironment() {
+    const char* env = std::getenv("SLABCAST_CPU_BRICK_SKIP");
+    return !(env && std::string(env) == "0");
+}
+
 void simdFromEnvironment() {
     if (const char* env = std::getenv("SLABCAST_CPU_SIMD"); env && *env) {
         forceKernelTarget(env);  // an unknown or unsupported name leaves the best target
@@ -211,7 +241,8 @@ CpuRenderer::CpuRenderer(int threads)
       mArena(std::make_unique<Arena>(mThreads)),
       mCache(CACHE_ENTRIES, CACHE_BYTES),
       mFootprintScratch(footprintScratchFromEnvironment()),
-      mCullWeighted(cullWeightedFromEnvironment()) {
+      mCullWeighted(cullWeightedFromEnvironment()),
+      mBrickSkip(brickSkipFromEnvironment()) {
     keepFrameBuffersOnHeap();
     simdFromEnvironment();
 }
@@ -245,6 +276,9 @@ proto::Result<int> CpuRenderer::addVolume(std::shared_ptr<const volume::Volume> 
         resident.padded.assign(volume->hu.begin(), volume->hu.end());
         resident.padded.push_back(0);
     }
+    // The brick skip's and culling's bounds, once at load (1/32 of the volume's bytes, one pass).
+    resident.tiles =
+        std::make_unique<TileExtremes>(resident.voxels(), volume->dims.x, volume->dims.y, volume->dims.z);
     mVolumes.emplace(id, std::move(resident));
     return id;
 }
@@ -354,6 +388,7 @@ proto::Result<StereoPair> CpuRenderer::render(int volumeId, const proto::View& v
     try {
         return renderOrThrow(volumeId, view, options, stats);
     } catch (const std::bad_alloc&) {
+        mLastCast = {};
         mUncached = {};
         mCoarseCast = {};
         mCoarseDisplay = {};
@@ -364,6 +399,7 @@ proto::Result<StereoPair> CpuRenderer::render(int volumeId, const proto::View& v
                                                   std::to_string(view.image.width) + "x" +
                                                   std::to_string(view.image.height) + " pair");
     } catch (const std::exception& e) {
+        mLastCast = {};
         std::vector<HostProjection> evicted;
         mCache.clear(evicted);  // an entry may hold a half-cast projection
         return makeError(ErrorCode::Internal, std::string("cpu renderer: ") + e.what());
@@ -419,6 +455,9 @@ proto::Result<StereoPair> CpuRenderer::renderOrThrow(int volumeId, const proto::
     StereoPair pair;
     long long raysCast = 0;
     mCulledPasses.store(0, std::memory_order_relaxed);
+    mSkippedPasses.store(0, std::memory_order_relaxed);
+    mTestedPasses.store(0, std::memory_order_relaxed);
+    mLastCast = {};
     GreyImage* images[2] = {&pair.left, &pair.right};
     for (int e = 0; e < 2; ++e) {
         images[e]->width = w;
@@ -433,21 +472,25 @@ proto::Result<StereoPair> CpuRenderer::renderOrThrow(int volumeId, const proto::
         std::fill(target, target + n * static_cast<std::size_t>(eyes), PROJECTION_NO_SAMPLE);
         castAndWindow(nullptr, eyes, target, view, pair);
     } else if (target) {
+        mLastCast = {target, n * static_cast<std::size_t>(eyes)};
         CastPlan plan = makePlan(g, view, it->second.voxels(), mFootprintScratch);
         if (options.slicePlanes &&
             sliceDriftVoxels(plan, g.volume.spacingMm.z) <= options.sliceKnotsMaxDriftVoxels) {
             toSliceKnots(plan, g.volume.spacingMm.z);
         }
         // Mip with falloff casts display values, never cached, so its accurate render culls too.
+        const TileExtremes& tiles = *it->second.tiles;
         if (options.windowCulled || (plan.mode == CastMode::WeightedMaxDisplay && mCullWeighted)) {
-            ResidentVolume& resident = it->second;
-            if (!resident.tiles) {
-                const glm::ivec3 dims = resident.volume->dims;
-                resident.tiles = std::make_unique<TileExtremes>(resident.voxels(), dims.x, dims.y, dims.z);
-            }
-            cullForWindow(plan, *resident.tiles, view);
-            plan.culledPasses = &mCulledPasses;
+            cullForWindow(plan, tiles, view);
         }
+        // What window culling skips counts as culled (it includes the brick skip's tests), the rest
+        // as skipped.
+        const bool culled = plan.cullTiles != nullptr;
+        if (mBrickSkip && options.brickSkip) {
+            skipBricks(plan, tiles);
+        }
+        plan.culledPasses = culled ? &mCulledPasses : &mSkippedPasses;
+        plan.testedPasses = &mTestedPasses;
         if (refine) {
             raysCast = castRefined(plan, eyes, options.refineScale, options.refineCounts, target, view, pair);
         } else {
@@ -460,6 +503,8 @@ proto::Result<StereoPair> CpuRenderer::renderOrThrow(int volumeId, const proto::
     if (stats) {
         stats->raysCast = raysCast;
         stats->passesCulled = mCulledPasses.exchange(0);
+        stats->passesSkipped = mSkippedPasses.exchange(0);
+        stats->passesTested = mTestedPasses.exchange(0);
     }
     return pair;
 }

@@ -13,6 +13,7 @@
 #include <cstdint>
 #include <map>
 #include <memory>
+#include <span>
 #include <vector>
 
 #include "render/ProjectionCache.hpp"
@@ -37,6 +38,11 @@ class CpuRenderer final : public Renderer {
 
     int threads() const { return mThreads; }
 
+    // What the last render cast, before its window (eyes x width x height floats: HU, or display
+    // values for mip with falloff); empty when it cast nothing (a window-only change, an empty
+    // slab). Valid until the next render; for tests that compare projections bit for bit.
+    std::span<const float> lastCast() const { return mLastCast; }
+
   private:
     struct ResidentVolume {
         std::shared_ptr<const volume::Volume> volume;
@@ -44,7 +50,7 @@ class CpuRenderer final : public Renderer {
         // last voxel needs one more int16 after it (nx >= 2 volumes read at most to their last voxel).
         std::vector<int16_t> padded;
         const int16_t* voxels() const { return padded.empty() ? volume->hu.data() : padded.data(); }
-        // Window culling's bounds, built on the first render that culls.
+        // The brick skip's and window culling's bounds, built at load.
         std::unique_ptr<TileExtremes> tiles;
     };
     // A cache entry: eyes x width x height HU (left eye rows, then right).
@@ -79,9 +85,13 @@ class CpuRenderer final : public Renderer {
     // the exact casts' mask (eyes x width x height).
     std::vector<float> mCoarseCast, mCoarseDisplay;
     std::vector<std::uint8_t> mCastMask;
-    bool mFootprintScratch;                      // CastPlan::footprintScratch (SLABCAST_CPU_SCRATCH=0: off)
-    bool mCullWeighted;                          // mip with falloff culls (SLABCAST_CPU_CULL=0: not)
-    std::atomic<std::int64_t> mCulledPasses{0};  // this render's CastPlan::culledPasses
+    bool mFootprintScratch;                       // CastPlan::footprintScratch (SLABCAST_CPU_SCRATCH=0: off)
+    bool mCullWeighted;                           // mip with falloff culls (SLABCAST_CPU_CULL=0: not)
+    bool mBrickSkip;                              // RenderOptions::brickSkip (SLABCAST_CPU_BRICK_SKIP=0: off)
+    std::atomic<std::int64_t> mCulledPasses{0};   // this render's CastPlan::culledPasses, culling it
+    std::atomic<std::int64_t> mSkippedPasses{0};  // the same, the brick skip without window culling
+    std::atomic<std::int64_t> mTestedPasses{0};   // this render's CastPlan::testedPasses
+    std::span<const float> mLastCast;             // lastCast()
 };
 
 }  // namespace slabcast::render::cpu

@@ -94,6 +94,7 @@ struct CastContext {
     bool planesOnOneSide = false;       // every plane lies on one side of the eye (hullBox)
     float bandLo = BIG, bandHi = -BIG;  // the planes some vector of the band can see
     std::int64_t culled = 0;            // vectors x passes skipped by culling
+    std::int64_t tested = 0;            // vectors x passes culling decided on
 
     static int lanes() { return static_cast<int>(hn::Lanes(DF())); }
     // Pixels (lanes) in row r: all of them, or its packed ones.

@@ -56,6 +56,9 @@ void castRowsMode(const CastPlan& p, int eyeIndex, int v0, int v1, float* HWY_RE
     if (c.culled > 0 && p.culledPasses != nullptr) {
         p.culledPasses->fetch_add(c.culled, std::memory_order_relaxed);
     }
+    if (c.tested > 0 && p.testedPasses != nullptr) {
+        p.testedPasses->fetch_add(c.tested, std::memory_order_relaxed);
+    }
     writeResults<MODE>(c, out);
 }
 

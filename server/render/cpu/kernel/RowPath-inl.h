@@ -74,15 +74,22 @@ inline void buildPlaneRows(CastContext& c, int r, int pass, int mFirst, int mLas
             }
             hn::StoreU(value, df, built + i);
         }
+        // The tail with the vectors' own MulAdd (one lane): an FMA where the target has one, a
+        // multiply and an add where it has not (SSE4), so that a voxel's float is the same whether
+        // it falls in a vector or the tail. Culling narrows [buildLo, buildHi], and the brick skip
+        // must leave the samples of the vectors that do not skip as they were, bit for bit.
+        const hn::CappedTag<float, 1> d1;
+        const auto lerp = [&](float w, float from, float to) HWY_ATTR {
+            return hn::MulAdd(hn::Set(d1, w), hn::Set(d1, to - from), hn::Set(d1, from));
+        };
         for (; i <= buildHi; ++i) {
             const float top = a0[i];
-            float value = std::fma(fy, static_cast<float>(a1[i]) - top, top);
+            auto value = lerp(fy, top, a1[i]);
             if (fz != 0.0f) {
-                const float top1 = b0[i];
-                const float upper = std::fma(fy, static_cast<float>(b1[i]) - top1, top1);
-                value = std::fma(fz, upper - value, value);
+                const auto upper = lerp(fy, b0[i], b1[i]);
+                value = hn::MulAdd(hn::Set(d1, fz), hn::Sub(upper, value), value);
             }
-            built[i] = value;
+            built[i] = hn::GetLane(value);
         }
         built[p.nx] = built[p.nx - 1];
     }

@@ -196,11 +196,15 @@ HWY_INLINE bool hullBox(const CastContext& c, std::size_t at, int liveLanes, int
 }
 
 // Whether no tile of a map lies wholly at or below the window's bottom (mip; at or above its top
-// for minip): then only a lane's saturation can let a vector skip, and a row or chunk tests only
-// that (no box, no bound). What keeps culling nearly free where the window hides nothing (the
-// lung window's bottom is below air).
+// for minip): then a row or chunk tests only its lanes' saturation (no box, no bound), though a
+// lane's maximum so far could still let it skip. What keeps culling nearly free where the window
+// hides nothing (the lung window's bottom is below air). Never with the brick skip, whose point
+// is the test against each lane's maximum (minimum) so far.
 template <CastMode MODE>
 bool hidesNothing(const CastPlan& p, const std::vector<float>& map) {
+    if (p.brickSkip) {
+        return false;
+    }
     if constexpr (BOUND_ABOVE<MODE>) {
         return *std::min_element(map.begin(), map.end()) > p.cullFloor;
     } else {
@@ -285,6 +289,7 @@ bool cullRow(CastContext& c, RowBoundsCache& cache, int r, int& mFirst, int& mLa
             band.skipVector[static_cast<std::size_t>(k)] = 1;
             continue;
         }
+        ++c.tested;
         VF acc = hn::LoadU(df, &band.acc[at]);
         const VF mLo = hn::LoadU(df, &band.mLo[at]), mHi = hn::LoadU(df, &band.mHi[at]);
         int i0, i1, j0, j1;
@@ -355,6 +360,7 @@ HWY_INLINE bool cullChunkVector(CastContext& c, const BoundsMap* map, bool satur
     BandState& band = c.band;
     const int lanes = CastContext::lanes();
     const std::size_t at = c.at(r, k);
+    ++c.tested;
     VF acc = hn::LoadU(df, &band.acc[at]);
     const VF mLo = hn::LoadU(df, &band.mLo[at]), mHi = hn::LoadU(df, &band.mHi[at]);
     int i0, i1, j0, j1;
