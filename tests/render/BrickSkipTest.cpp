@@ -30,6 +30,25 @@ std::shared_ptr<const volume::Volume> structured() {
     return vol;
 }
 
+// The structured volume with bright (mip: +1500 HU) or dark (minip: -1500 HU) slices at both ends:
+// a ray that has crossed one sees nothing past it that could pass it, so the skip skips (the
+// structured volume alone, a sphere in noise, gives it too little: its bands stop testing).
+std::shared_ptr<const volume::Volume> layered(ProjectionMode mode) {
+    static const auto make = [](int hu) {
+        auto v = std::make_shared<volume::Volume>(*structuredVolume());
+        for (const int k : {0, 1, v->dims.z - 2, v->dims.z - 1}) {
+            for (int j = 0; j < v->dims.y; ++j) {
+                for (int i = 0; i < v->dims.x; ++i) {
+                    v->hu[v->index(i, j, k)] = static_cast<int16_t>(hu);
+                }
+            }
+        }
+        return std::shared_ptr<const volume::Volume>(std::move(v));
+    };
+    static const auto bright = make(1500), dark = make(-1500);
+    return mode == ProjectionMode::MinIp ? dark : bright;
+}
+
 std::shared_ptr<const volume::Volume> randomVol(glm::ivec3 dims, glm::dvec3 spacing, uint32_t seed) {
     static std::map<std::tuple<int, int, int, uint32_t>, std::shared_ptr<const volume::Volume>> made;
     auto& v = made[{dims.x, dims.y, dims.z, seed}];
@@ -416,7 +435,8 @@ class BrickSkipTest : public CpuKernelTargetTest {
         const Cast plain = cast(c, false);
         const Cast skipped = cast(c, true);
         EXPECT_EQ(plain.stats.passesSkipped, 0) << c.name << ": skipped with the skip off";
-        EXPECT_EQ(skipped.stats.passesCulled, 0) << c.name << ": culled without window culling";
+        // (Mip with falloff culls its accurate render by the window, with the skip or without.)
+        EXPECT_EQ(skipped.stats.passesCulled, plain.stats.passesCulled) << c.name << ": the skip culled";
         EXPECT_EQ(plain.projection.size(), skipped.projection.size()) << c.name;
         // Bytes, not values: the same bits (a -0 for a 0, or another NaN, would differ here).
         EXPECT_TRUE(plain.projection.size() == skipped.projection.size() &&
@@ -429,23 +449,37 @@ class BrickSkipTest : public CpuKernelTargetTest {
     }
 };
 
+// Each view of the structured volume is also cast on its layered copy (layered()), where the skip
+// skips much: there it must have skipped something.
 TEST_P(BrickSkipTest, EveryConformanceViewIsTheSameBitsWithAndWithoutTheSkip) {
     std::map<ProjectionMode, long long> skipped;
     int cases = 0;
     conformanceViews([&](const Case& c) {
-        skipped[c.view.mode] += expectIdentical(c);
+        expectIdentical(c);
         ++cases;
+        if (c.volume == structured()) {
+            Case layeredCase = c;
+            layeredCase.volume = layered(c.view.mode);
+            layeredCase.name += " (layered)";
+            skipped[c.view.mode] += expectIdentical(layeredCase);
+        }
     });
     EXPECT_GT(cases, 350);
-    // The structured volume's sphere peaks at its centre: rays past it skip (mip).
     EXPECT_GT(skipped[ProjectionMode::Mip], 0) << "the skip skipped nothing in mip";
     EXPECT_EQ(skipped[ProjectionMode::Mean], 0) << "mean has no skip";
 }
 
 TEST_P(BrickSkipTest, TheSameViewsInMinipAndRefinedAreTheSameBitsToo) {
     std::map<ProjectionMode, long long> skipped;
-    mirroredViews([&](const Case& c) { skipped[c.view.mode] += expectIdentical(c); });
-    // Its shell falls to -800 HU and less: rays past its low edge skip (minip).
+    mirroredViews([&](const Case& c) {
+        expectIdentical(c);
+        if (c.volume == structured()) {
+            Case layeredCase = c;
+            layeredCase.volume = layered(c.view.mode);
+            layeredCase.name += " (layered)";
+            skipped[c.view.mode] += expectIdentical(layeredCase);
+        }
+    });
     EXPECT_GT(skipped[ProjectionMode::MinIp], 0) << "the skip skipped nothing in minip";
     EXPECT_GT(skipped[ProjectionMode::Mip], 0);
 }
@@ -454,16 +488,17 @@ TEST_P(BrickSkipTest, TheSameViewsInMinipAndRefinedAreTheSameBitsToo) {
 // into the images the plain cast gives at that window.
 TEST_P(BrickSkipTest, ItsProjectionIsCachedAndReWindowedAsThePlainOne) {
     for (ProjectionMode mode : {ProjectionMode::Mip, ProjectionMode::MinIp}) {
+        auto id = mRenderer->addVolume(layered(mode));
+        ASSERT_TRUE(id);
+        mId = *id;
         View v = baseView();
         v.mode = mode;
         v.rotation = {10, 15};
-        v.zoom = 3;  // a vector of pixels over few tiles: its rays skip past the sphere
+        v.slab.thicknessMm = 30;  // the whole volume, its end slices too
         RenderStats stats;
         renderIt(v, {}, &stats);
         EXPECT_FALSE(stats.fromProjectionCache);
-        if (mode == ProjectionMode::Mip) {
-            EXPECT_GT(stats.passesSkipped, 0);
-        }
+        EXPECT_GT(stats.passesSkipped, 0);
         for (View::Window w : {View::Window{-600, 1500}, View::Window{400, 1800}, View::Window{40, 80}}) {
             v.window = w;
             const StereoPair cached = renderIt(v, {}, &stats);
@@ -495,11 +530,14 @@ TEST_P(BrickSkipTest, TheEnvironmentTurnsItOffForAWholeRenderer) {
     setenv("SLABCAST_CPU_BRICK_SKIP", "0", 1);
     render::cpu::CpuRenderer off(2);
     unsetenv("SLABCAST_CPU_BRICK_SKIP");
-    auto id = off.addVolume(structured());
+    auto id = off.addVolume(layered(ProjectionMode::Mip));
     ASSERT_TRUE(id);
+    auto here = mRenderer->addVolume(layered(ProjectionMode::Mip));
+    ASSERT_TRUE(here);
+    mId = *here;
     View v = baseView();
     v.rotation = {10, 15};
-    v.zoom = 3;
+    v.slab.thicknessMm = 30;
     RenderStats stats;
     auto pair = off.render(*id, v, {.useProjectionCache = false}, &stats);
     ASSERT_TRUE(pair);

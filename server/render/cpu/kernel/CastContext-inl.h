@@ -95,6 +95,12 @@ struct CastContext {
     float bandLo = BIG, bandHi = -BIG;  // the planes some vector of the band can see
     std::int64_t culled = 0;            // vectors x passes skipped by culling
     std::int64_t tested = 0;            // vectors x passes culling decided on
+    std::int64_t probed = 0;            // of those, tested against the tiles (WindowCull-inl.h)
+    // The brick skip's probe of the pass it is in (WindowCull-inl.h's skipNotTested): its first
+    // plane, the counts when it began, and whether the rest of the pass goes untested.
+    int skipPass = -1;
+    std::int64_t passProbed0 = 0, passCulled0 = 0;
+    bool passUntested = false;
 
     static int lanes() { return static_cast<int>(hn::Lanes(DF())); }
     // Pixels (lanes) in row r: all of them, or its packed ones.

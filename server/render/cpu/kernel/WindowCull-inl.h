@@ -195,6 +195,67 @@ HWY_INLINE bool hullBox(const CastContext& c, std::size_t at, int liveLanes, int
     return true;
 }
 
+// The brick skip alone (no window culling: cullFloor -inf, cullTop +inf), where a lane without a
+// sample never skips.
+inline bool skipOnly(const CastPlan& p) {
+    return p.brickSkip && p.cullFloor == -INFINITY && p.cullTop == INFINITY;
+}
+
+// The brick skip alone probes each pass of a band: once SKIP_PROBES vectors (at least a row's
+// worth) were tested against the tiles in the pass and fewer than one in SKIP_LEAST_SHARE of them
+// skipped, the rest of the pass walks untested. A test costs a fair share of a walk of the pass,
+// and where a ray seldom passes its maximum (CT noise keeps a tile's greatest voxel above a
+// soft-tissue ray's maximum) the tests find next to nothing (server/render/README.md's table);
+// probing again each pass keeps the skip where rays do pass their maxima (after bone, say). Each
+// band decides from its own data, so the images are the same either way.
+constexpr std::int64_t SKIP_LEAST_SHARE = 16;
+constexpr std::int64_t SKIP_PROBES = 32;
+
+// True when the band's vectors walk the pass of planes [mFirst, ...] without a test: the brick skip
+// alone in the band's first pass (no lane has a sample yet, so none can skip), or after the pass's
+// probe found too little. This call's `vectors` are then cleared in skipVector.
+inline bool skipNotTested(CastContext& c, int mFirst, int vectors) {
+    if (!skipOnly(c.p)) {
+        return false;
+    }
+    const int pass = (mFirst - static_cast<int>(c.bandLo)) / PLANES_PER_PASS;
+    if (pass != c.skipPass) {
+        c.skipPass = pass;
+        c.passProbed0 = c.probed;
+        c.passCulled0 = c.culled;
+        c.passUntested = false;
+    }
+    const std::int64_t probed = c.probed - c.passProbed0, culled = c.culled - c.passCulled0;
+    if (!c.passUntested && probed >= std::max<std::int64_t>(c.rowVectors, SKIP_PROBES) &&
+        culled * SKIP_LEAST_SHARE < probed) {
+        c.passUntested = true;
+    }
+    if (pass == 0 || c.passUntested) {
+        c.band.skipVector.assign(static_cast<std::size_t>(vectors), 0);
+        return true;
+    }
+    return false;
+}
+
+// Whether the brick skip alone cannot let the vector skip planes [mBegin, mEnd]: some lane seeing
+// them has no sample yet (cheaper than the tiles' test, and every vector's answer in its first pass).
+template <CastMode MODE>
+HWY_INLINE bool cannotSkip(const CastContext& c, VF acc, VF mLo, VF mHi, int mBegin, int mEnd) {
+    if constexpr (MODE == CastMode::MaxHu || MODE == CastMode::MinHu) {
+        if (!skipOnly(c.p)) {
+            return false;
+        }
+        const DF df;
+        const auto active = hn::And(hn::Le(mLo, hn::Set(df, static_cast<float>(mEnd))),
+                                    hn::Ge(mHi, hn::Set(df, static_cast<float>(mBegin))));
+        const auto empty =
+            MODE == CastMode::MaxHu ? hn::Le(acc, hn::Set(df, -1.0e29f)) : hn::Ge(acc, hn::Set(df, 1.0e29f));
+        return !hn::AllFalse(df, hn::And(active, empty));
+    } else {
+        return false;
+    }
+}
+
 // Whether no tile of a map lies wholly at or below the window's bottom (mip; at or above its top
 // for minip): then a row or chunk tests only its lanes' saturation (no box, no bound), though a
 // lane's maximum so far could still let it skip. What keeps culling nearly free where the window
@@ -267,6 +328,9 @@ bool cullRow(CastContext& c, RowBoundsCache& cache, int r, int& mFirst, int& mLa
     const int tilesX = p.cullTiles->tilesX();
     const int k0 = p.sliceIndex0[static_cast<std::size_t>(mFirst)];
     const int k1 = p.sliceIndex1[static_cast<std::size_t>(mLast)];
+    if (skipNotTested(c, mFirst, c.rowVectors)) {
+        return true;
+    }
     // Neighbouring rows of a pass mostly share their tile rows and slices.
     if (tyA != cache.key[0] || tyB != cache.key[1] || k0 != cache.key[2] || k1 != cache.key[3]) {
         band.tileBounds.resize(static_cast<std::size_t>(tilesX));
@@ -293,11 +357,14 @@ bool cullRow(CastContext& c, RowBoundsCache& cache, int r, int& mFirst, int& mLa
         VF acc = hn::LoadU(df, &band.acc[at]);
         const VF mLo = hn::LoadU(df, &band.mLo[at]), mHi = hn::LoadU(df, &band.mHi[at]);
         int i0, i1, j0, j1;
+        const bool tests = !cannotSkip<MODE>(c, acc, mLo, mHi, mBegin, mEnd);
+        c.probed += tests ? 1 : 0;
         const bool boxed =
-            !cache.saturationOnly &&
+            tests && !cache.saturationOnly &&
             hullBox(c, at, std::min(lanes, c.rowPixels(r) - k * lanes), mBegin, mEnd, i0, i1, j0, j1);
         const bool skip =
-            cache.saturationOnly ? cullBy<MODE>(p, acc, mLo, mHi, NO_BOUND<MODE>, mBegin, mEnd)
+            !tests                 ? false
+            : cache.saturationOnly ? cullBy<MODE>(p, acc, mLo, mHi, NO_BOUND<MODE>, mBegin, mEnd)
             : boxed ? cullBy<MODE>(p, acc, mLo, mHi, mapBound<MODE>(map, i0, i1, 0, 0), mBegin, mEnd)
                     : cullPassAt<MODE>(c, acc, mLo, mHi, at, mBegin, mEnd);
         if (skip) {
@@ -363,6 +430,10 @@ HWY_INLINE bool cullChunkVector(CastContext& c, const BoundsMap* map, bool satur
     ++c.tested;
     VF acc = hn::LoadU(df, &band.acc[at]);
     const VF mLo = hn::LoadU(df, &band.mLo[at]), mHi = hn::LoadU(df, &band.mHi[at]);
+    if (cannotSkip<MODE>(c, acc, mLo, mHi, mBegin, mEnd)) {
+        return false;
+    }
+    ++c.probed;
     int i0, i1, j0, j1;
     bool skip;
     if (saturationOnly) {
@@ -394,6 +465,9 @@ template <CastMode MODE>
 bool cullChunk(CastContext& c, int c0, int c1, int& mFirst, int& mLast) {
     BandState& band = c.band;
     const int chunkWidth = c1 - c0;
+    if (skipNotTested(c, mFirst, c.rows * chunkWidth)) {
+        return true;
+    }
     BoundsMap map;
     const bool mapped = chunkBoundsMap<MODE>(c, c0, c1, mFirst, mLast, map);
     const bool saturationOnly = mapped && hidesNothing<MODE>(c.p, band.tileBounds);
