@@ -14,6 +14,7 @@
 
 #include <nlohmann/json.hpp>
 
+#include "BenchClock.hpp"
 #include "BenchCommands.hpp"
 #include "BenchRenderers.hpp"
 #include "Gnuplot.hpp"
@@ -85,13 +86,15 @@ bool readingRoomTable(render::Renderer& renderer, int id, const volume::Volume& 
                       double seconds, const std::string& label, nlohmann::json& out) {
     const std::vector<int> sizes = quick ? std::vector<int>{32, 64} : std::vector<int>{512, 1024, 2048};
     std::printf(
-        "\n| %s: per eye | view | N | ms a pair | pairs/s | ns a pixel | a pixel's cost against %d's |\n"
-        "|---|---|---:|---:|---:|---:|---:|\n",
-        label.c_str(), sizes.front());
+        "\n| %s: per eye | view | N | ms a pair | pairs/s | ns a pixel | a pixel's cost against %d's | CPU "
+        "ms a "
+        "pair | CPU ns a pixel | its cost against %d's |\n"
+        "|---|---|---:|---:|---:|---:|---:|---:|---:|---:|\n",
+        label.c_str(), sizes.front(), sizes.front());
     nlohmann::json rows = nlohmann::json::array();
     for (const bool rotated : {false, true}) {
         for (const int planes : {9, 45}) {
-            double firstNs = 0;
+            double firstNs = 0, firstCpuNs = 0;
             for (const int size : sizes) {
                 proto::View v = app::paperSlabView(proto::View::defaults(), vol.spacingMm.z, planes, false,
                                                    proto::ProjectionMode::Mip);
@@ -101,18 +104,28 @@ bool readingRoomTable(render::Renderer& renderer, int id, const volume::Volume& 
                 const app::BenchLimits limits{.maxPairs = quick ? 3 : std::max(5, int(40 / (scale * scale))),
                                               .maxSeconds = seconds * 2,
                                               .warmupPairs = 1};
-                auto ms = medianMs(renderer, id, v, limits);
-                if (!ms) {
-                    std::fprintf(stderr, "slabcast-bench scale: %s\n", ms.error().message.c_str());
+                const double c0 = cpuSeconds();
+                auto r = app::benchmarkView(renderer, id, v, false, limits);
+                if (!r) {
+                    std::fprintf(stderr, "slabcast-bench scale: %s\n", r.error().message.c_str());
                     return false;
                 }
-                const double ns = *ms * 1e6 / (2.0 * size * size);
+                const double* ms = &r->medianMs;
+                // Process CPU over every pair it rendered (its warm-up too): a loaded machine's other
+                // work stretches the wall time, less the CPU time.
+                const double cpuMs = 1000 * (cpuSeconds() - c0) / (r->pairs + limits.warmupPairs);
+                const double ns = *ms * 1e6 / (2.0 * size * size), cpuNs = cpuMs * 1e6 / (2.0 * size * size);
                 firstNs = firstNs > 0 ? firstNs : ns;
-                std::printf("| %d | %s | %d | %.2f | %.1f | %.2f | %.2f |\n", size,
-                            rotated ? "rotated" : "straight", planes, *ms, 1000 / *ms, ns, ns / firstNs);
+                firstCpuNs = firstCpuNs > 0 ? firstCpuNs : cpuNs;
+                std::printf("| %d | %s | %d | %.2f | %.1f | %.2f | %.2f | %.2f | %.2f | %.2f |\n", size,
+                            rotated ? "rotated" : "straight", planes, *ms, 1000 / *ms, ns, ns / firstNs,
+                            cpuMs, cpuNs, cpuNs / firstCpuNs);
                 std::fflush(stdout);
-                rows.push_back(
-                    {{"size", size}, {"rotated", rotated}, {"planes", planes}, {"ms_per_pair", *ms}});
+                rows.push_back({{"size", size},
+                                {"rotated", rotated},
+                                {"planes", planes},
+                                {"ms_per_pair", *ms},
+                                {"cpu_ms_per_pair", cpuMs}});
             }
         }
     }

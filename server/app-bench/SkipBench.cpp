@@ -30,8 +30,9 @@ double median(std::vector<double> v) {
 }
 
 struct Cell {
-    double share = 0;  // of the (vector, pass) pairs decided on, skipped
-    double plainMs = 0, skipMs = 0;
+    double share = 0;                      // of the (vector, pass) pairs decided on, skipped
+    double plainMs = 0, skipMs = 0;        // wall, medians
+    double plainCpuMs = 0, skipCpuMs = 0;  // CPU time of all threads, medians (steadier on a loaded machine)
     int rounds = 0;
     bool identical = true;
 };
@@ -54,20 +55,23 @@ proto::Result<Cell> measure(render::cpu::CpuRenderer& renderer, int id, const pr
     cell.identical =
         plain->left.pixels == skipped->left.pixels && plain->right.pixels == skipped->right.pixels;
     cell.share = stats.passesTested > 0 ? double(stats.passesSkipped) / double(stats.passesTested) : 0.0;
-    std::vector<double> plainMs, skipMs;
+    std::vector<double> plainMs, skipMs, plainCpu, skipCpu;
     const double end = nowSeconds() + seconds;
     while (cell.rounds < maxRounds && (cell.rounds < 3 || nowSeconds() < end)) {
         for (const bool skip : {false, true}) {
-            const double t0 = nowSeconds();
+            const double t0 = nowSeconds(), c0 = cpuSeconds();
             auto r = renderer.render(id, v, skip ? skipOptions : plainOptions);
             if (!r) {
                 return r.error();
             }
             (skip ? skipMs : plainMs).push_back(1000 * (nowSeconds() - t0));
+            (skip ? skipCpu : plainCpu).push_back(1000 * (cpuSeconds() - c0));
         }
         ++cell.rounds;
     }
     cell.plainMs = median(plainMs);
+    cell.plainCpuMs = median(plainCpu);
+    cell.skipCpuMs = median(skipCpu);
     cell.skipMs = median(skipMs);
     return cell;
 }
@@ -81,9 +85,9 @@ int runSkip(const SkipOptions& o) {
         "alternating (median of each)\n\n",
         o.size, o.size);
     std::printf(
-        "| volume | mode | view | N | passes skipped | pairs/s without | pairs/s with | gain | same images "
-        "|\n"
-        "|---|---|---|---:|---:|---:|---:|---:|---|\n");
+        "| volume | mode | view | N | passes skipped | pairs/s without | pairs/s with | gain | CPU ms "
+        "without | CPU ms with | CPU gain | same images |\n"
+        "|---|---|---|---:|---:|---:|---:|---:|---:|---:|---:|---|\n");
     for (const std::string& source : o.volumes) {
         auto loaded = volume::loadVolume(source);
         if (!loaded) {
@@ -110,10 +114,12 @@ int runSkip(const SkipOptions& o) {
                     }
                     const std::string modeName(proto::projectionModeName(mode));
                     const char* view = rotated ? "rotated 20/15" : "straight";
-                    std::printf("| %s | %s | %s | %d | %.1f %% | %.1f | %.1f | %.2fx | %s |\n",
-                                source.c_str(), modeName.c_str(), view, planes, 100 * cell->share,
-                                1000 / cell->plainMs, 1000 / cell->skipMs, cell->plainMs / cell->skipMs,
-                                cell->identical ? "yes" : "NO");
+                    std::printf(
+                        "| %s | %s | %s | %d | %.1f %% | %.1f | %.1f | %.2fx | %.2f | %.2f | %.2fx | %s |\n",
+                        source.c_str(), modeName.c_str(), view, planes, 100 * cell->share,
+                        1000 / cell->plainMs, 1000 / cell->skipMs, cell->plainMs / cell->skipMs,
+                        cell->plainCpuMs, cell->skipCpuMs, cell->plainCpuMs / cell->skipCpuMs,
+                        cell->identical ? "yes" : "NO");
                     std::fflush(stdout);
                     rows.push_back({{"volume", source},
                                     {"mode", modeName},
@@ -122,6 +128,8 @@ int runSkip(const SkipOptions& o) {
                                     {"share_skipped", cell->share},
                                     {"ms_without", cell->plainMs},
                                     {"ms_with", cell->skipMs},
+                                    {"cpu_ms_without", cell->plainCpuMs},
+                                    {"cpu_ms_with", cell->skipCpuMs},
                                     {"rounds", cell->rounds},
                                     {"identical", cell->identical}});
                     if (!cell->identical) {

@@ -57,11 +57,12 @@ struct RenderOptions {
     bool windowCulled = false;
     // The brick skip (cpu/CastPlan.hpp's brickSkip), for the cpu backend's mip and minip without
     // falloff: a ray skips the planes whose samples cannot pass its maximum so far (mip: every voxel
-    // they read at most that maximum, by the same per-tile voxel extremes; minip: at least its
-    // minimum). Independent of the window and exact (the HU projection is the same bits), so the
-    // accurate render skips and its projection is cached. Off only to measure it
-    // (SLABCAST_CPU_BRICK_SKIP=0 turns it off for a whole process); other backends ignore it.
-    bool brickSkip = true;
+    // they read at most that maximum, by window culling's per-tile voxel extremes; minip: at least
+    // its minimum). Independent of the window and exact (the HU projection is the same bits), so it
+    // may serve accurate, cached renders. Off by default: on the phantom and a brain MRI it skipped
+    // 0 to 5 % of the passes and cost 2 to 11 % more CPU time (server/render/README.md).
+    // SLABCAST_CPU_BRICK_SKIP=1 (or 0) turns it on (off) for a whole process; other backends ignore it.
+    bool brickSkip = false;
 };
 
 struct RenderStats {

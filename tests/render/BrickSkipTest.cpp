@@ -1,11 +1,12 @@
 // The CPU renderer's brick skip (RenderOptions::brickSkip, render/cpu/CastPlan.hpp): mip and minip
 // casts skip the planes whose samples cannot pass a ray's maximum (minimum) so far, bounded by
-// per-tile voxel extremes. It is exact and independent of the window, so with it on and off every
+// per-tile voxel extremes (off by default: it costs more than it skips on the data at hand). It is
+// exact and independent of the window, so with it on and off every
 // view of the conformance suite (RendererConformanceTest.cpp's views, listed again here, on its
 // volumes) must give the same HU projection, float for float, and the same images, byte for byte,
 // on every kernel target. It must also skip something where a ray has passed its maximum (else the
 // equality would prove nothing), fill and re-window the projection cache as the plain cast does,
-// and leave the other modes and SLABCAST_CPU_BRICK_SKIP=0 renders without a skip.
+// leave the other modes without a skip, and follow SLABCAST_CPU_BRICK_SKIP.
 #include <gtest/gtest.h>
 
 #include <cmath>
@@ -496,12 +497,12 @@ TEST_P(BrickSkipTest, ItsProjectionIsCachedAndReWindowedAsThePlainOne) {
         v.rotation = {10, 15};
         v.slab.thicknessMm = 30;  // the whole volume, its end slices too
         RenderStats stats;
-        renderIt(v, {}, &stats);
+        renderIt(v, {.brickSkip = true}, &stats);
         EXPECT_FALSE(stats.fromProjectionCache);
         EXPECT_GT(stats.passesSkipped, 0);
         for (View::Window w : {View::Window{-600, 1500}, View::Window{400, 1800}, View::Window{40, 80}}) {
             v.window = w;
-            const StereoPair cached = renderIt(v, {}, &stats);
+            const StereoPair cached = renderIt(v, {.brickSkip = true}, &stats);
             EXPECT_TRUE(stats.fromProjectionCache);
             const StereoPair plain = renderIt(v, {.useProjectionCache = false, .brickSkip = false});
             EXPECT_EQ(cached.left.pixels, plain.left.pixels) << proto::projectionModeName(mode);
@@ -517,7 +518,8 @@ TEST_P(BrickSkipTest, WithWindowCullingTheSkipsCountAsCulled) {
     v.rotation = {20, 30};
     v.window = {40, 400};
     RenderStats stats;
-    const StereoPair culled = renderIt(v, {.useProjectionCache = false, .windowCulled = true}, &stats);
+    const StereoPair culled =
+        renderIt(v, {.useProjectionCache = false, .windowCulled = true, .brickSkip = true}, &stats);
     EXPECT_GT(stats.passesCulled, 0);
     EXPECT_EQ(stats.passesSkipped, 0);
     EXPECT_GE(stats.passesTested, stats.passesCulled);
@@ -526,26 +528,37 @@ TEST_P(BrickSkipTest, WithWindowCullingTheSkipsCountAsCulled) {
     EXPECT_EQ(culled.right.pixels, plain.right.pixels);
 }
 
-TEST_P(BrickSkipTest, TheEnvironmentTurnsItOffForAWholeRenderer) {
-    setenv("SLABCAST_CPU_BRICK_SKIP", "0", 1);
-    render::cpu::CpuRenderer off(2);
-    unsetenv("SLABCAST_CPU_BRICK_SKIP");
-    auto id = off.addVolume(layered(ProjectionMode::Mip));
-    ASSERT_TRUE(id);
-    auto here = mRenderer->addVolume(layered(ProjectionMode::Mip));
-    ASSERT_TRUE(here);
-    mId = *here;
+// SLABCAST_CPU_BRICK_SKIP=0 keeps a renderer from skipping where a render asks for it, and =1 skips
+// where a render does not ask; the images stay the same.
+TEST_P(BrickSkipTest, TheEnvironmentTurnsItOffOrOnForAWholeRenderer) {
     View v = baseView();
     v.rotation = {10, 15};
     v.slab.thicknessMm = 30;
+    auto here = mRenderer->addVolume(layered(ProjectionMode::Mip));
+    ASSERT_TRUE(here);
+    mId = *here;
     RenderStats stats;
-    auto pair = off.render(*id, v, {.useProjectionCache = false}, &stats);
-    ASSERT_TRUE(pair);
-    EXPECT_EQ(stats.passesSkipped, 0);
-    EXPECT_EQ(stats.passesTested, 0);
-    const StereoPair skipped = renderIt(v, {.useProjectionCache = false}, &stats);
-    EXPECT_GT(stats.passesSkipped, 0);
-    EXPECT_EQ(skipped.left.pixels, pair->left.pixels);
+    const StereoPair plain = renderIt(v, {.useProjectionCache = false}, &stats);
+    EXPECT_EQ(stats.passesSkipped, 0) << "skipped without being asked";
+    for (const char* setting : {"0", "1"}) {
+        setenv("SLABCAST_CPU_BRICK_SKIP", setting, 1);
+        render::cpu::CpuRenderer renderer(2);
+        unsetenv("SLABCAST_CPU_BRICK_SKIP");
+        auto id = renderer.addVolume(layered(ProjectionMode::Mip));
+        ASSERT_TRUE(id);
+        // Asked for where the environment says 0; not asked for where it says 1.
+        const bool on = setting[0] == '1';
+        auto pair = renderer.render(*id, v, {.useProjectionCache = false, .brickSkip = !on}, &stats);
+        ASSERT_TRUE(pair);
+        if (on) {
+            EXPECT_GT(stats.passesSkipped, 0);
+        } else {
+            EXPECT_EQ(stats.passesSkipped, 0);
+            EXPECT_EQ(stats.passesTested, 0);
+        }
+        EXPECT_EQ(pair->left.pixels, plain.left.pixels) << setting;
+        EXPECT_EQ(pair->right.pixels, plain.right.pixels) << setting;
+    }
 }
 
 // Every target this build and CPU have ("best" is AVX3 on a CPU with AVX-512; elsewhere "avx3"

@@ -214,10 +214,11 @@ bool footprintScratchFromEnvironment() {
     return !(env && std::string(env) == "0");
 }
 
-// SLABCAST_CPU_BRICK_SKIP=0: no brick skip, whatever RenderOptions::brickSkip says (for measurements).
-bool brickSkipFromEnvironment() {
+// SLABCAST_CPU_BRICK_SKIP=1 or 0: the brick skip on or off for every render, whatever
+// RenderOptions::brickSkip says (for measurements and for serving with it); otherwise unset (-1).
+int brickSkipFromEnvironment() {
     const char* env = std::getenv("SLABCAST_CPU_BRICK_SKIP");
-    return !(env && std::string(env) == "0");
+    return env && std::string(env) == "1" ? 1 : env && std::string(env) == "0" ? 0 : -1;
 }
 
 void simdFromEnvironment() {
@@ -486,7 +487,7 @@ proto::Result<StereoPair> CpuRenderer::renderOrThrow(int volumeId, const proto::
         // What window culling skips counts as culled (it includes the brick skip's tests), the rest
         // as skipped.
         const bool culled = plan.cullTiles != nullptr;
-        if (mBrickSkip && options.brickSkip) {
+        if (mBrickSkip == 1 || (mBrickSkip != 0 && options.brickSkip)) {
             skipBricks(plan, tiles);
         }
         plan.culledPasses = culled ? &mCulledPasses : &mSkippedPasses;

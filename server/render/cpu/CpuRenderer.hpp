@@ -85,9 +85,9 @@ class CpuRenderer final : public Renderer {
     // the exact casts' mask (eyes x width x height).
     std::vector<float> mCoarseCast, mCoarseDisplay;
     std::vector<std::uint8_t> mCastMask;
-    bool mFootprintScratch;                       // CastPlan::footprintScratch (SLABCAST_CPU_SCRATCH=0: off)
-    bool mCullWeighted;                           // mip with falloff culls (SLABCAST_CPU_CULL=0: not)
-    bool mBrickSkip;                              // RenderOptions::brickSkip (SLABCAST_CPU_BRICK_SKIP=0: off)
+    bool mFootprintScratch;  // CastPlan::footprintScratch (SLABCAST_CPU_SCRATCH=0: off)
+    bool mCullWeighted;      // mip with falloff culls (SLABCAST_CPU_CULL=0: not)
+    int mBrickSkip;          // SLABCAST_CPU_BRICK_SKIP: 1 on, 0 off, -1 as RenderOptions::brickSkip says
     std::atomic<std::int64_t> mCulledPasses{0};   // this render's CastPlan::culledPasses, culling it
     std::atomic<std::int64_t> mSkippedPasses{0};  // the same, the brick skip without window culling
     std::atomic<std::int64_t> mTestedPasses{0};   // this render's CastPlan::testedPasses

@@ -1,8 +1,8 @@
 #pragma once
 // Per slice, the least and greatest voxel of each TILE x TILE tile of voxels: bounds on every sample
 // that a box of voxels can give, since a trilinear sample is a convex combination of its eight
-// voxels (the kernel's window culling, CastPlan::cullTiles). Built once per volume, on the first render
-// that culls, in one pass over the voxels.
+// voxels (the kernel's window culling and brick skip, CastPlan::cullTiles). Built once per volume,
+// at load (CpuRenderer::addVolume), in one pass over the voxels.
 
 #include <cstddef>
 #include <cstdint>
