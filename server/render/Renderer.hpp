@@ -55,6 +55,14 @@ struct RenderOptions {
     // sample is bounded by the pass's greatest weight times the window of the bound). Mean and the
     // other backends render the view as they would without it.
     bool windowCulled = false;
+    // The brick skip (cpu/CastPlan.hpp's brickSkip), for the cpu backend's mip and minip without
+    // falloff: a ray skips the planes whose samples cannot pass its maximum so far (mip: every voxel
+    // they read at most that maximum, by window culling's per-tile voxel extremes; minip: at least
+    // its minimum). Independent of the window and exact (the HU projection is the same bits), so it
+    // may serve accurate, cached renders. Off by default: on the phantom and a brain MRI it skipped
+    // 0 to 5 % of the passes and cost 2 to 11 % more CPU time (server/render/README.md).
+    // SLABCAST_CPU_BRICK_SKIP=1 (or 0) turns it on (off) for a whole process; other backends ignore it.
+    bool brickSkip = false;
 };
 
 struct RenderStats {
@@ -63,6 +71,8 @@ struct RenderStats {
     int eyesCast = 0;                  // 1 when parallax is 0, else 2
     long long raysCast = 0;            // a refined render's rays, coarse and exact, both eyes (else 0)
     long long passesCulled = 0;        // window culling: the (vector of pixels, pass of planes) skipped
+    long long passesSkipped = 0;       // the brick skip (no window culling): the same, skipped
+    long long passesTested = 0;        // the (vector, pass) that culling or the skip decided on
 };
 
 class Renderer {
