@@ -112,9 +112,18 @@ inline void buildScratch(const CastPlan& p, int m, const Footprint& fp, std::vec
         float* out = &scratch[static_cast<std::size_t>(j) * sw];
         int i = 0;
         if (fz != 0.0f) {
+            const auto interpolate = [&](int at) HWY_ATTR {
+                const auto lo = load(a + at);
+                hn::StoreU(hn::MulAdd(fzv, hn::Sub(load(b + at), lo), lo), df, out + at);
+            };
             for (; i + lanes <= inside; i += lanes) {
-                const auto lo = load(a + i);
-                hn::StoreU(hn::MulAdd(fzv, hn::Sub(load(b + i), lo), lo), df, out + i);
+                interpolate(i);
+            }
+            // A row of at least a vector ends with one more vector over its last columns: the columns
+            // it shares with the one before get the same floats again.
+            if (i < inside && inside >= lanes) {
+                interpolate(inside - lanes);
+                i = inside;
             }
             // The tail with the vectors' own MulAdd (one lane): an FMA where the target has one, a
             // multiply and an add where it has not (SSE4), so every column rounds alike.
@@ -127,6 +136,10 @@ inline void buildScratch(const CastPlan& p, int m, const Footprint& fp, std::vec
         } else {
             for (; i + lanes <= inside; i += lanes) {
                 hn::StoreU(load(a + i), df, out + i);
+            }
+            if (i < inside && inside >= lanes) {
+                hn::StoreU(load(a + inside - lanes), df, out + inside - lanes);
+                i = inside;
             }
             for (; i < inside; ++i) {
                 out[i] = a[i];
