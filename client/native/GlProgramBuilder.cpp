@@ -1,5 +1,6 @@
 #include "GlProgramBuilder.hpp"
 
+#include <optional>
 #include <vector>
 
 namespace slabcast::viewer {
@@ -9,19 +10,31 @@ using proto::makeError;
 
 namespace {
 
+// After glCompileShader or glLinkProgram: the object's info log when the step failed (the object is
+// then deleted), nullopt when it succeeded. GL gives shaders and programs getters of their own.
+template <typename GetStatus, typename GetLog, typename Delete>
+std::optional<std::string> failureLog(GLuint object, GLenum status, GetStatus getStatus, GetLog getLog,
+                                      Delete remove) {
+    GLint ok = GL_FALSE;
+    getStatus(object, status, &ok);
+    if (ok == GL_TRUE) {
+        return std::nullopt;
+    }
+    std::vector<char> log(4096);
+    getLog(object, static_cast<GLsizei>(log.size()), nullptr, log.data());
+    remove(object);
+    return std::string(log.data());
+}
+
 proto::Result<GLuint> compile(const GlApi& gl, GLenum type, std::string_view name, std::string_view source) {
     const GLuint shader = gl.CreateShader(type);
     const GLchar* text = source.data();
     const GLint length = static_cast<GLint>(source.size());
     gl.ShaderSource(shader, 1, &text, &length);
     gl.CompileShader(shader);
-    GLint ok = GL_FALSE;
-    gl.GetShaderiv(shader, GL_COMPILE_STATUS, &ok);
-    if (ok != GL_TRUE) {
-        std::vector<char> log(4096);
-        gl.GetShaderInfoLog(shader, static_cast<GLsizei>(log.size()), nullptr, log.data());
-        gl.DeleteShader(shader);
-        return makeError(ErrorCode::BackendError, "glCompileShader " + std::string(name) + ": " + log.data());
+    if (auto log =
+            failureLog(shader, GL_COMPILE_STATUS, gl.GetShaderiv, gl.GetShaderInfoLog, gl.DeleteShader)) {
+        return makeError(ErrorCode::BackendError, "glCompileShader " + std::string(name) + ": " + *log);
     }
     return shader;
 }
@@ -46,14 +59,10 @@ proto::Result<GLuint> buildProgram(const GlApi& gl, std::string_view vertexName,
     gl.LinkProgram(program);
     gl.DeleteShader(vs.value());
     gl.DeleteShader(fs.value());
-    GLint ok = GL_FALSE;
-    gl.GetProgramiv(program, GL_LINK_STATUS, &ok);
-    if (ok != GL_TRUE) {
-        std::vector<char> log(4096);
-        gl.GetProgramInfoLog(program, static_cast<GLsizei>(log.size()), nullptr, log.data());
-        gl.DeleteProgram(program);
+    if (auto log =
+            failureLog(program, GL_LINK_STATUS, gl.GetProgramiv, gl.GetProgramInfoLog, gl.DeleteProgram)) {
         return makeError(ErrorCode::BackendError, "glLinkProgram " + std::string(vertexName) + " + " +
-                                                      std::string(fragmentName) + ": " + log.data());
+                                                      std::string(fragmentName) + ": " + *log);
     }
     return program;
 }

@@ -7,6 +7,7 @@
 #include <OpenImageIO/imagebufalgo.h>
 
 #include "GlProgramBuilder.hpp"
+#include "GlTexture.hpp"
 #include "slabcast_viewer_shaders.hpp"
 
 namespace slabcast::viewer {
@@ -26,12 +27,7 @@ proto::Result<std::unique_ptr<OverlayText>> OverlayText::create(const GlApi& gl,
     }
     o->mProgram = program.value();
     gl.GenVertexArrays(1, &o->mVao);
-    gl.GenTextures(1, &o->mTexture);
-    gl.BindTexture(GL_TEXTURE_2D, o->mTexture);
-    gl.TexParameteri(GL_TEXTURE_2D, GL_TEXTURE_MIN_FILTER, GL_NEAREST);
-    gl.TexParameteri(GL_TEXTURE_2D, GL_TEXTURE_MAG_FILTER, GL_NEAREST);
-    gl.TexParameteri(GL_TEXTURE_2D, GL_TEXTURE_WRAP_S, GL_CLAMP_TO_EDGE);
-    gl.TexParameteri(GL_TEXTURE_2D, GL_TEXTURE_WRAP_T, GL_CLAMP_TO_EDGE);
+    o->mTexture = newClampedTexture(gl, GL_NEAREST);
     gl.UseProgram(o->mProgram);
     gl.Uniform1i(gl.GetUniformLocation(o->mProgram, "uText"), 0);
     o->mAvailable = OIIO::ImageBufAlgo::text_size("Wg", fontPx, FONT).defined();

@@ -25,24 +25,36 @@ constexpr std::array<std::pair<AnaglyphMask, std::string_view>, 3> MASK_NAMES{{
     {AnaglyphMask::AmberBlue, "amber-blue"},
 }};
 
-}  // namespace
-
-std::string_view stereoModeName(StereoMode mode) {
-    for (const auto& [m, name] : MODE_NAMES) {
-        if (m == mode) {
+// Both tables are read both ways: an enum's name for the overlay and --help, and the enum a
+// command-line name means.
+template <typename E, std::size_t N>
+std::string_view nameIn(const std::array<std::pair<E, std::string_view>, N>& table, E value) {
+    for (const auto& [v, name] : table) {
+        if (v == value) {
             return name;
         }
     }
     return "?";
 }
 
-std::optional<StereoMode> stereoModeFromName(std::string_view name) {
-    for (const auto& [m, n] : MODE_NAMES) {
+template <typename E, std::size_t N>
+std::optional<E> valueIn(const std::array<std::pair<E, std::string_view>, N>& table, std::string_view name) {
+    for (const auto& [v, n] : table) {
         if (n == name) {
-            return m;
+            return v;
         }
     }
     return std::nullopt;
+}
+
+}  // namespace
+
+std::string_view stereoModeName(StereoMode mode) {
+    return nameIn(MODE_NAMES, mode);
+}
+
+std::optional<StereoMode> stereoModeFromName(std::string_view name) {
+    return valueIn(MODE_NAMES, name);
 }
 
 const std::vector<StereoMode>& allStereoModes() {
@@ -57,21 +69,11 @@ const std::vector<StereoMode>& allStereoModes() {
 }
 
 std::string_view anaglyphMaskName(AnaglyphMask mask) {
-    for (const auto& [m, name] : MASK_NAMES) {
-        if (m == mask) {
-            return name;
-        }
-    }
-    return "?";
+    return nameIn(MASK_NAMES, mask);
 }
 
 std::optional<AnaglyphMask> anaglyphMaskFromName(std::string_view name) {
-    for (const auto& [m, n] : MASK_NAMES) {
-        if (n == name) {
-            return m;
-        }
-    }
-    return std::nullopt;
+    return valueIn(MASK_NAMES, name);
 }
 
 }  // namespace slabcast::viewer

@@ -2,9 +2,11 @@
 
 #include <algorithm>
 #include <cmath>
+#include <utility>
 #include <vector>
 
 #include "GlProgramBuilder.hpp"
+#include "GlTexture.hpp"
 #include "slabcast_viewer_shaders.hpp"
 
 namespace slabcast::viewer {
@@ -39,13 +41,8 @@ proto::Result<std::unique_ptr<StereoPresenter>> StereoPresenter::create(const Gl
     }
     p->mProgram = program.value();
     gl.GenVertexArrays(1, &p->mVao);
-    gl.GenTextures(2, p->mTextures);
-    for (GLuint t : p->mTextures) {
-        gl.BindTexture(GL_TEXTURE_2D, t);
-        gl.TexParameteri(GL_TEXTURE_2D, GL_TEXTURE_MIN_FILTER, GL_LINEAR);
-        gl.TexParameteri(GL_TEXTURE_2D, GL_TEXTURE_MAG_FILTER, GL_LINEAR);
-        gl.TexParameteri(GL_TEXTURE_2D, GL_TEXTURE_WRAP_S, GL_CLAMP_TO_EDGE);
-        gl.TexParameteri(GL_TEXTURE_2D, GL_TEXTURE_WRAP_T, GL_CLAMP_TO_EDGE);
+    for (GLuint& t : p->mTextures) {
+        t = newClampedTexture(gl, GL_LINEAR);
     }
     gl.UseProgram(p->mProgram);
     gl.Uniform1i(gl.GetUniformLocation(p->mProgram, "uLeft"), 0);
@@ -106,6 +103,23 @@ void StereoPresenter::drawArea(ShaderMode mode, bool swapEyes, AnaglyphMask mask
     mGl.DrawArrays(GL_TRIANGLES, 0, 3);
 }
 
+StereoPresenter::ShaderMode StereoPresenter::wholeFrameShader(StereoMode mode) {
+    constexpr std::pair<StereoMode, ShaderMode> SHADERS[] = {
+        {StereoMode::Anaglyph, ShaderMode::Anaglyph},
+        {StereoMode::RowInterlaced, ShaderMode::Rows},
+        {StereoMode::ColumnInterlaced, ShaderMode::Columns},
+        {StereoMode::Checkerboard, ShaderMode::Checkerboard},
+        {StereoMode::LeftOnly, ShaderMode::Left},
+        {StereoMode::RightOnly, ShaderMode::Right},
+    };
+    for (const auto& [m, shader] : SHADERS) {
+        if (m == mode) {
+            return shader;
+        }
+    }
+    return ShaderMode::Left;
+}
+
 void StereoPresenter::draw(StereoMode mode, bool swapEyes, AnaglyphMask mask, int fbWidth, int fbHeight,
                            bool stereoContext) {
     mGl.DrawBuffer(stereoContext ? GL_BACK_LEFT : GL_BACK);
@@ -123,15 +137,14 @@ void StereoPresenter::draw(StereoMode mode, bool swapEyes, AnaglyphMask mask, in
     mGl.BindVertexArray(mVao);
     const int W = fbWidth;
     const int H = fbHeight;
+    const auto whole = [&](ShaderMode shader) { drawArea(shader, swapEyes, mask, 0, 0, W, H, W, H); };
     switch (mode) {
         case StereoMode::QuadBuffer:
+            whole(ShaderMode::Left);
             if (stereoContext) {
-                drawArea(ShaderMode::Left, swapEyes, mask, 0, 0, W, H, W, H);
                 mGl.DrawBuffer(GL_BACK_RIGHT);
-                drawArea(ShaderMode::Right, swapEyes, mask, 0, 0, W, H, W, H);
+                whole(ShaderMode::Right);
                 mGl.DrawBuffer(GL_BACK_LEFT);
-            } else {
-                drawArea(ShaderMode::Left, swapEyes, mask, 0, 0, W, H, W, H);
             }
             break;
         case StereoMode::SideBySide:
@@ -143,22 +156,12 @@ void StereoPresenter::draw(StereoMode mode, bool swapEyes, AnaglyphMask mask, in
             drawArea(ShaderMode::Right, swapEyes, mask, 0, 0, W, H - H / 2, W, H);
             break;
         case StereoMode::Anaglyph:
-            drawArea(ShaderMode::Anaglyph, swapEyes, mask, 0, 0, W, H, W, H);
-            break;
         case StereoMode::RowInterlaced:
-            drawArea(ShaderMode::Rows, swapEyes, mask, 0, 0, W, H, W, H);
-            break;
         case StereoMode::ColumnInterlaced:
-            drawArea(ShaderMode::Columns, swapEyes, mask, 0, 0, W, H, W, H);
-            break;
         case StereoMode::Checkerboard:
-            drawArea(ShaderMode::Checkerboard, swapEyes, mask, 0, 0, W, H, W, H);
-            break;
         case StereoMode::LeftOnly:
-            drawArea(ShaderMode::Left, swapEyes, mask, 0, 0, W, H, W, H);
-            break;
         case StereoMode::RightOnly:
-            drawArea(ShaderMode::Right, swapEyes, mask, 0, 0, W, H, W, H);
+            whole(wholeFrameShader(mode));
             break;
     }
     mGl.Viewport(0, 0, W, H);

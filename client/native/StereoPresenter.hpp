@@ -32,6 +32,9 @@ class StereoPresenter {
   private:
     explicit StereoPresenter(const GlApi& gl) : mGl(gl) {}
     enum class ShaderMode { Left = 0, Right = 1, Anaglyph = 2, Rows = 3, Columns = 4, Checkerboard = 5 };
+    // The shader of a mode that draws one over the whole framebuffer (all but quad-buffer,
+    // side-by-side and top-bottom).
+    static ShaderMode wholeFrameShader(StereoMode mode);
     // Draws into the viewport (x, y, w, h; GL's bottom-left origin) with the image fitted to
     // aspectW x aspectH pixels and then squeezed into the viewport.
     void drawArea(ShaderMode mode, bool swapEyes, AnaglyphMask mask, int x, int y, int w, int h, int aspectW,

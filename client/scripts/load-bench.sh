@@ -24,13 +24,12 @@ else
   on_load=()
   echo "server, benches and slabcast-load share all $ncpu cores"
 fi
-backend=()
-[ -n "${BACKEND:-}" ] && backend=(--backend "$BACKEND")
 load=$build/client/load/slabcast-load
 render=$build/server/app-render/slabcast-render
 
 # The command-rate limit is raised so that the 1000 commands/s drag below is not refused.
 source "$(dirname "$0")/../../server/scripts/start-server.sh"
+backend_from_env
 ON_SERVER=("${on_server[@]}")
 start_server "$build" "$out/server" "${backend[@]}" --volume phantom --max-commands-per-s 5000 --command-burst 500
 trap 'kill $pid 2>/dev/null || true' EXIT

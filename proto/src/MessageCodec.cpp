@@ -4,6 +4,7 @@
 #include <map>
 #include <vector>
 
+#include "OneOfText.hpp"
 #include "slabcast/proto/ProtocolDefinition.hpp"
 #include "slabcast/proto/ViewCodec.hpp"
 
@@ -66,18 +67,10 @@ std::string number(double v) {
 
 std::string describe(const MessageField& f) {
     if (f.type == "enum") {
-        std::string s = "one of";
-        for (const auto& n : f.names) {
-            s += " \"" + n + "\"";
-        }
-        return s;
+        return detail::oneOfText(f.names, detail::quoted);
     }
     if (!f.allowed.empty()) {
-        std::string s = "one of";
-        for (double n : f.allowed) {
-            s += " " + number(n);
-        }
-        return s;
+        return detail::oneOfText(f.allowed, number);
     }
     if (f.type == "integer" || f.type == "number") {
         std::string s = f.type == "integer" ? "an integer" : "a number";

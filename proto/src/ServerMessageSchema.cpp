@@ -44,6 +44,16 @@ json allowedValues(const json& values) {
     return names;
 }
 
+// The first key of `actual` that `declared` does not have: the reply has gained an undeclared field.
+Result<void> noUndeclaredKey(const json& declared, const json& actual, const std::string& path) {
+    for (const auto& [key, value] : actual.items()) {
+        if (!declared.contains(key)) {
+            return wrong(path + "." + key, "is not declared in messages.json");
+        }
+    }
+    return {};
+}
+
 // The same keys at every depth as the default view's JSON (a full view, nothing more).
 Result<void> sameKeys(const json& expected, const json& actual, const std::string& path) {
     if (!expected.is_object()) {
@@ -60,12 +70,7 @@ Result<void> sameKeys(const json& expected, const json& actual, const std::strin
             return r;
         }
     }
-    for (const auto& [key, value] : actual.items()) {
-        if (!expected.contains(key)) {
-            return wrong(path + "." + key, "is not declared in messages.json");
-        }
-    }
-    return {};
+    return noUndeclaredKey(expected, actual, path);
 }
 
 Result<void> checkValue(const json& spec, const json& value, const std::string& path);
@@ -112,12 +117,7 @@ Result<void> checkObject(const json& spec, const json& value, const std::string&
             return r;
         }
     }
-    for (const auto& [key, v] : value.items()) {
-        if (!fields.contains(key)) {
-            return wrong(path + "." + key, "is not declared in messages.json");
-        }
-    }
-    return {};
+    return noUndeclaredKey(fields, value, path);
 }
 
 Result<void> checkNumber(const json& spec, const json& value, const std::string& path, bool integer) {

@@ -8,6 +8,7 @@
 
 #include <nlohmann/json.hpp>
 
+#include "OneOfText.hpp"
 #include "slabcast_proto_embedded.hpp"
 
 namespace slabcast::proto {
@@ -134,18 +135,10 @@ std::string formatNumber(double v) {
 
 std::string rangeText(const FieldSpec& spec) {
     if (spec.type == "enum") {
-        std::string s = "one of";
-        for (const auto& n : spec.names) {
-            s += " \"" + n + "\"";
-        }
-        return s;
+        return detail::oneOfText(spec.names, detail::quoted);
     }
     if (!spec.allowedIntegers.empty()) {
-        std::string s = "one of";
-        for (int n : spec.allowedIntegers) {
-            s += " " + std::to_string(n);
-        }
-        return s;
+        return detail::oneOfText(spec.allowedIntegers, [](int n) { return std::to_string(n); });
     }
     std::string s = (spec.type == "integer" ? "an integer in [" : "a number in [") + formatNumber(spec.min) +
                     ", " + formatNumber(spec.max) + "]";

@@ -45,28 +45,36 @@ proto::Result<BenchRenderer> makeBenchRenderer(const std::string& label, const s
     return out;
 }
 
-ReadyRenderer readyRenderer(const std::string& command, const std::string& label, const std::string& glApi,
-                            const std::shared_ptr<const volume::Volume>& volume) {
-    ReadyRenderer out;
-    auto made =
-        makeBenchRenderer(label, glApi, [](const std::string& s) { std::printf("# %s\n", s.c_str()); });
-    if (!made && made.error().code == proto::ErrorCode::OutOfRange) {
-        std::fprintf(stderr, "slabcast-bench %s: %s\n", command.c_str(), made.error().message.c_str());
-        out.exitCode = 2;  // a misspelt --backend
-        return out;
+int forEachReadyRenderer(const std::string& command, const std::vector<std::string>& labels,
+                         const std::string& glApi, const std::shared_ptr<const volume::Volume>& volume,
+                         const EachRenderer& each) {
+    int ran = 0;
+    for (const std::string& label : labels) {
+        auto made =
+            makeBenchRenderer(label, glApi, [](const std::string& s) { std::printf("# %s\n", s.c_str()); });
+        if (!made && made.error().code == proto::ErrorCode::OutOfRange) {
+            std::fprintf(stderr, "slabcast-bench %s: %s\n", command.c_str(), made.error().message.c_str());
+            return 2;  // a misspelt --backend
+        }
+        if (!made) {
+            std::printf("# %s: skipped: %s\n", label.c_str(), made.error().message.c_str());
+            continue;
+        }
+        auto id = made->renderer->addVolume(volume);
+        if (!id) {
+            std::printf("# %s: skipped: %s\n", label.c_str(), id.error().message.c_str());
+            continue;
+        }
+        if (const int failed = each(label, *made, *id); failed != 0) {
+            return failed;
+        }
+        ++ran;
     }
-    if (!made) {
-        std::printf("# %s: skipped: %s\n", label.c_str(), made.error().message.c_str());
-        return out;
+    if (ran == 0) {
+        std::fprintf(stderr, "slabcast-bench %s: no renderer could be made\n", command.c_str());
+        return 1;
     }
-    auto id = made->renderer->addVolume(volume);
-    if (!id) {
-        std::printf("# %s: skipped: %s\n", label.c_str(), id.error().message.c_str());
-        return out;
-    }
-    out.volumeId = *id;
-    out.made = std::move(*made);
-    return out;
+    return 0;
 }
 
 }  // namespace slabcast::bench

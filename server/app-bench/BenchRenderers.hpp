@@ -6,7 +6,6 @@
 
 #include <functional>
 #include <memory>
-#include <optional>
 #include <string>
 #include <vector>
 
@@ -31,16 +30,14 @@ std::vector<std::string> defaultBackendLabels();
 proto::Result<BenchRenderer> makeBenchRenderer(const std::string& label, const std::string& glApi,
                                                const std::function<void(const std::string&)>& log);
 
-// What each sub-command does per --backend: the renderer with `volume` resident (its id in
-// `volumeId`). A label that names no backend or knob is bad input: `exitCode` 2, the message on
-// stderr. A renderer that cannot be made here, or cannot hold the volume, is skipped with a "#"
-// line on stdout: no value, exitCode 0.
-struct ReadyRenderer {
-    std::optional<BenchRenderer> made;
-    int volumeId = 0;
-    int exitCode = 0;
-};
-ReadyRenderer readyRenderer(const std::string& command, const std::string& label, const std::string& glApi,
-                            const std::shared_ptr<const volume::Volume>& volume);
+// The loop each sub-command runs over its --backend labels: `each` gets every label's renderer in
+// turn, with `volume` resident (its id in `volumeId`). A label that names no backend or knob is bad
+// input: the message on stderr and exit code 2. A renderer that cannot be made here, or cannot hold
+// the volume, is skipped with a "#" line on stdout; when every label is skipped that is exit code 1.
+// The first non-zero exit code, that 2 or one that `each` returns, ends the loop and is returned.
+using EachRenderer = std::function<int(const std::string& label, BenchRenderer& made, int volumeId)>;
+int forEachReadyRenderer(const std::string& command, const std::vector<std::string>& labels,
+                         const std::string& glApi, const std::shared_ptr<const volume::Volume>& volume,
+                         const EachRenderer& each);
 
 }  // namespace slabcast::bench

@@ -6,6 +6,7 @@ find_package(CLI11 CONFIG QUIET)
 
 add_library(slabcast_bench STATIC
   BenchRenderers.cpp
+  BenchSteps.cpp
   EncodeBench.cpp
   Gnuplot.cpp
   PaperBench.cpp

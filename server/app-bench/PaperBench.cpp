@@ -14,6 +14,7 @@
 #include "BenchClock.hpp"
 #include "BenchCommands.hpp"
 #include "BenchRenderers.hpp"
+#include "BenchSteps.hpp"
 #include "Gnuplot.hpp"
 #include "app-render/Benchmark.hpp"
 #include "volume/VolumeLoader.hpp"
@@ -55,16 +56,13 @@ proto::Result<Prerender> prerender(render::Renderer& renderer, int volumeId, con
 
 int runPaper(CommonOptions o) {
     if (o.quick) {
-        o.volume = o.volume == "phantom" ? "phantom:128x128x24" : o.volume;
-        o.size = std::min(o.size, 64);
-        o.secondsPerCell = std::min(o.secondsPerCell, 0.05);
+        quickSizes(o, "phantom:128x128x24", 64);
     }
-    auto loaded = volume::loadVolume(o.volume);
+    const std::shared_ptr<const volume::Volume> loaded = loadBenchVolume("paper", o.volume);
     if (!loaded) {
-        std::fprintf(stderr, "slabcast-bench paper: %s\n", loaded.error().message.c_str());
         return 2;
     }
-    const volume::Volume& vol = **loaded;
+    const volume::Volume& vol = *loaded;
     const std::vector<std::string> labels = o.backends.empty() ? defaultBackendLabels() : o.backends;
     proto::View base = proto::View::defaults();
     base.image.width = base.image.height = o.size;
@@ -84,65 +82,57 @@ int runPaper(CommonOptions o) {
     csv << "backend,planes,paper_gpu,paper_cpu,mip,mip_rotated,mean,mean_rotated,window_only\n";
     std::string plots;
     int series = 0;
-    for (const std::string& label : labels) {
-        ReadyRenderer ready = readyRenderer("paper", label, o.glApi, *loaded);
-        if (ready.exitCode != 0) {
-            return ready.exitCode;
-        }
-        if (!ready.made) {
-            continue;
-        }
-        BenchRenderer* made = &*ready.made;
-        const int* id = &ready.volumeId;
-        std::printf("\n## %s: %s\n", label.c_str(), made->renderer->name().c_str());
-        auto tables = app::paperTables(*made->renderer, *id, vol.spacingMm.z, base, limits);
-        if (!tables) {
-            std::fprintf(stderr, "slabcast-bench paper: %s\n", tables.error().message.c_str());
-            return 1;
-        }
-        const std::filesystem::path dat = dir / ("table1-" + label + ".dat");
-        std::ofstream d(dat);
-        for (const auto& row : (*tables)["rows"]) {
-            auto num = [](const nlohmann::json& v) { return v.is_null() ? std::string("") : v.dump(); };
-            csv << label << "," << row["planes"] << "," << num(row["paper_gpu"]) << ","
-                << num(row["paper_cpu"]) << "," << row["mip"] << "," << row["mip_rotated"] << ","
-                << row["mean"] << "," << row["mean_rotated"] << "," << row["window_only"] << "\n";
-            d << row["planes"] << " " << row["mip"] << " " << row["mean"] << " " << row["mip_rotated"]
-              << "\n";
-        }
-        std::printf("\n| pre-render, %s | positions | seconds | pairs/s |\n|---|---|---|---|\n",
-                    label.c_str());
-        nlohmann::json pre = nlohmann::json::array();
-        double total = 0;
-        int totalPairs = 0;
-        for (int planes : PRERENDER_SIZES) {
-            auto p = prerender(*made->renderer, *id, vol, base, planes, o.quick ? 4 : 100000);
-            if (!p) {
-                std::fprintf(stderr, "slabcast-bench paper: %s\n", p.error().message.c_str());
+    const int failed = forEachReadyRenderer(
+        "paper", labels, o.glApi, loaded, [&](const std::string& label, BenchRenderer& made, int id) -> int {
+            std::printf("\n## %s: %s\n", label.c_str(), made.renderer->name().c_str());
+            auto tables = app::paperTables(*made.renderer, id, vol.spacingMm.z, base, limits);
+            if (!tables) {
+                std::fprintf(stderr, "slabcast-bench paper: %s\n", tables.error().message.c_str());
                 return 1;
             }
-            total += p->seconds;
-            totalPairs += p->positions;
-            std::printf("| N = %-2d | %d | %.2f | %.1f |\n", planes, p->positions, p->seconds,
-                        p->positions / p->seconds);
-            pre.push_back({{"planes", planes}, {"positions", p->positions}, {"seconds", p->seconds}});
-        }
-        std::printf("| all six sizes | %d | **%.1f** | %.1f |\n", totalPairs, total, totalPairs / total);
-        std::printf("# the paper: under 60 s on its GPU, over 1200 s on its CPU (512x512x100)\n");
-        std::fflush(stdout);
-        backends.push_back({{"backend", label},
-                            {"renderer", made->renderer->name()},
-                            {"tables", *tables},
-                            {"prerender", {{"sizes", pre}, {"pairs", totalPairs}, {"seconds", total}}}});
-        ++series;
-        plots += ", '" + dat.string() + "' using 1:2 with linespoints lw 2 pt 7 lc " +
-                 std::to_string(series + 2) + " title '" + label + " mip', '" + dat.string() +
-                 "' using 1:3 with linespoints dt 2 pt 6 lc " + std::to_string(series + 2) + " title '" +
-                 label + " mean'";
-    }
-    if (backends.empty()) {
-        std::fprintf(stderr, "slabcast-bench paper: no renderer could be made\n");
-        return 1;
+            const std::filesystem::path dat = dir / ("table1-" + label + ".dat");
+            std::ofstream d(dat);
+            for (const auto& row : (*tables)["rows"]) {
+                auto num = [](const nlohmann::json& v) { return v.is_null() ? std::string("") : v.dump(); };
+                csv << label << "," << row["planes"] << "," << num(row["paper_gpu"]) << ","
+                    << num(row["paper_cpu"]) << "," << row["mip"] << "," << row["mip_rotated"] << ","
+                    << row["mean"] << "," << row["mean_rotated"] << "," << row["window_only"] << "\n";
+                d << row["planes"] << " " << row["mip"] << " " << row["mean"] << " " << row["mip_rotated"]
+                  << "\n";
+            }
+            std::printf("\n| pre-render, %s | positions | seconds | pairs/s |\n|---|---|---|---|\n",
+                        label.c_str());
+            nlohmann::json pre = nlohmann::json::array();
+            double total = 0;
+            int totalPairs = 0;
+            for (int planes : PRERENDER_SIZES) {
+                auto p = prerender(*made.renderer, id, vol, base, planes, o.quick ? 4 : 100000);
+                if (!p) {
+                    std::fprintf(stderr, "slabcast-bench paper: %s\n", p.error().message.c_str());
+                    return 1;
+                }
+                total += p->seconds;
+                totalPairs += p->positions;
+                std::printf("| N = %-2d | %d | %.2f | %.1f |\n", planes, p->positions, p->seconds,
+                            p->positions / p->seconds);
+                pre.push_back({{"planes", planes}, {"positions", p->positions}, {"seconds", p->seconds}});
+            }
+            std::printf("| all six sizes | %d | **%.1f** | %.1f |\n", totalPairs, total, totalPairs / total);
+            std::printf("# the paper: under 60 s on its GPU, over 1200 s on its CPU (512x512x100)\n");
+            std::fflush(stdout);
+            backends.push_back({{"backend", label},
+                                {"renderer", made.renderer->name()},
+                                {"tables", *tables},
+                                {"prerender", {{"sizes", pre}, {"pairs", totalPairs}, {"seconds", total}}}});
+            ++series;
+            plots += ", '" + dat.string() + "' using 1:2 with linespoints lw 2 pt 7 lc " +
+                     std::to_string(series + 2) + " title '" + label + " mip', '" + dat.string() +
+                     "' using 1:3 with linespoints dt 2 pt 6 lc " + std::to_string(series + 2) + " title '" +
+                     label + " mean'";
+            return 0;
+        });
+    if (failed != 0) {
+        return failed;
     }
     {
         std::ofstream paperDat(dir / "table1-paper.dat");
@@ -165,12 +155,7 @@ int runPaper(CommonOptions o) {
                                                         {"backends", backends}}
                                              .dump(2)
                                       << "\n";
-    if (auto p = plotWithGnuplot(dir / "table1.png", script); !p) {
-        std::fprintf(stderr, "slabcast-bench paper: %s\n", p.error().message.c_str());
-        return 1;
-    }
-    std::printf("# wrote %s/paper.json, paper.csv, table1.png\n", dir.string().c_str());
-    return 0;
+    return reportWritten("paper", dir, "table1.png", plotWithGnuplot(dir / "table1.png", script));
 }
 
 }  // namespace slabcast::bench

@@ -23,6 +23,7 @@
 #include "BenchClock.hpp"
 #include "BenchCommands.hpp"
 #include "BenchRenderers.hpp"
+#include "BenchSteps.hpp"
 #include "Gnuplot.hpp"
 #include "ParetoFront.hpp"
 #include "app-render/Benchmark.hpp"
@@ -363,9 +364,7 @@ proto::Result<void> plotQuality(const std::filesystem::path& dir, const std::vec
 
 int runQuality(CommonOptions o) {
     if (o.quick) {
-        o.volume = o.volume == "phantom" ? "phantom:64x64x20" : o.volume;
-        o.size = std::min(o.size, 48);
-        o.secondsPerCell = std::min(o.secondsPerCell, 0.05);
+        quickSizes(o, "phantom:64x64x20", 48);
     }
     const int maxPairs = o.quick ? 2 : 30;
     std::vector<PairSetting> wanted;
@@ -382,16 +381,15 @@ int runQuality(CommonOptions o) {
         }
         wanted.push_back(*parsed);
     }
-    auto loaded = volume::loadVolume(o.volume);
+    const std::shared_ptr<const volume::Volume> loaded = loadBenchVolume("quality", o.volume);
     if (!loaded) {
-        std::fprintf(stderr, "slabcast-bench quality: %s\n", loaded.error().message.c_str());
         return 2;
     }
-    const volume::Volume& vol = **loaded;
+    const volume::Volume& vol = *loaded;
     const std::vector<std::string> labels = o.backends.empty() ? defaultQualityLabels() : o.backends;
 
     render::ReferenceRenderer reference;
-    auto refId = reference.addVolume(*loaded);
+    auto refId = reference.addVolume(loaded);
     if (!refId) {
         std::fprintf(stderr, "slabcast-bench quality: %s\n", refId.error().message.c_str());
         return 1;
@@ -428,116 +426,111 @@ int runQuality(CommonOptions o) {
                 vol.spacingMm.z, o.size, o.size, o.mode.c_str());
     std::vector<SettingResult> results;
     nlohmann::json renderers = nlohmann::json::array();
-    for (const std::string& label : labels) {
-        ReadyRenderer ready = readyRenderer("quality", label, o.glApi, *loaded);
-        if (ready.exitCode != 0) {
-            return ready.exitCode;
-        }
-        if (!ready.made) {
-            continue;
-        }
-        BenchRenderer* made = &*ready.made;
-        const int* id = &ready.volumeId;
-        renderers.push_back({{"variant", label}, {"renderer", made->renderer->name()}});
-        std::printf("# %s: %s\n", label.c_str(), made->renderer->name().c_str());
-        std::fflush(stdout);
-        payload::ImageEncoder encoder;
-        const bool primary = label.find('/') == std::string::npos;
-        std::vector<PairSetting> settings = settingsFor(primary, label == "cpu");
-        if (!wanted.empty()) {
-            // The accurate setting first (the speedups' base), then the named ones this variant has.
-            settings = {PairSetting{}};
-            for (const PairSetting& s : wanted) {
-                if (!s.accurate() &&
-                    (label == "cpu" || (!s.q.refines() && !s.q.slicePlanes && !s.q.windowCulled))) {
-                    settings.push_back(s);
+    const int failed = forEachReadyRenderer(
+        "quality", labels, o.glApi, loaded,
+        [&](const std::string& label, BenchRenderer& made, int id) -> int {
+            renderers.push_back({{"variant", label}, {"renderer", made.renderer->name()}});
+            std::printf("# %s: %s\n", label.c_str(), made.renderer->name().c_str());
+            std::fflush(stdout);
+            payload::ImageEncoder encoder;
+            const bool primary = label.find('/') == std::string::npos;
+            std::vector<PairSetting> settings = settingsFor(primary, label == "cpu");
+            if (!wanted.empty()) {
+                // The accurate setting first (the speedups' base), then the named ones this variant has.
+                settings = {PairSetting{}};
+                for (const PairSetting& s : wanted) {
+                    if (!s.accurate() &&
+                        (label == "cpu" || (!s.q.refines() && !s.q.slicePlanes && !s.q.windowCulled))) {
+                        settings.push_back(s);
+                    }
                 }
             }
-        }
-        const std::size_t firstResult = results.size();
-        for (const PairSetting& s : settings) {
-            SettingResult r;
-            r.variant = label;
-            r.setting = s;
-            for (const Geometry& g : geometries) {
-                for (const Window& w : WINDOWS) {
-                    const proto::View exact = viewAt(w, g, s.bits);
-                    auto ref = referenceOf(exact);
-                    auto pair =
-                        made->renderer->render(*id, render::applySetting(exact, s.q),
-                                               render::renderOptions(s.q, {.useProjectionCache = false}));
-                    if (!ref || !pair) {
-                        std::fprintf(stderr, "slabcast-bench quality: %s\n",
-                                     (!ref ? ref.error() : pair.error()).message.c_str());
-                        return 1;
-                    }
-                    auto shown = throughEncoding(encoder, *pair, s);
-                    if (!shown) {
-                        std::fprintf(stderr, "slabcast-bench quality: %s\n", shown.error().message.c_str());
-                        return 1;
-                    }
-                    std::vector<ImageError> eyes;
-                    for (int eye = 0; eye < 2; ++eye) {
-                        auto e = compareToReference(eye == 0 ? shown->left : shown->right,
-                                                    eye == 0 ? (*ref)->left : (*ref)->right);
-                        if (!e) {
-                            std::fprintf(stderr, "slabcast-bench quality: %s\n", e.error().message.c_str());
+            const std::size_t firstResult = results.size();
+            for (const PairSetting& s : settings) {
+                SettingResult r;
+                r.variant = label;
+                r.setting = s;
+                for (const Geometry& g : geometries) {
+                    for (const Window& w : WINDOWS) {
+                        const proto::View exact = viewAt(w, g, s.bits);
+                        auto ref = referenceOf(exact);
+                        auto pair =
+                            made.renderer->render(id, render::applySetting(exact, s.q),
+                                                  render::renderOptions(s.q, {.useProjectionCache = false}));
+                        if (!ref || !pair) {
+                            std::fprintf(stderr, "slabcast-bench quality: %s\n",
+                                         (!ref ? ref.error() : pair.error()).message.c_str());
                             return 1;
                         }
-                        eyes.push_back(*e);
+                        auto shown = throughEncoding(encoder, *pair, s);
+                        if (!shown) {
+                            std::fprintf(stderr, "slabcast-bench quality: %s\n",
+                                         shown.error().message.c_str());
+                            return 1;
+                        }
+                        std::vector<ImageError> eyes;
+                        for (int eye = 0; eye < 2; ++eye) {
+                            auto e = compareToReference(eye == 0 ? shown->left : shown->right,
+                                                        eye == 0 ? (*ref)->left : (*ref)->right);
+                            if (!e) {
+                                std::fprintf(stderr, "slabcast-bench quality: %s\n",
+                                             e.error().message.c_str());
+                                return 1;
+                            }
+                            eyes.push_back(*e);
+                        }
+                        r.cells.push_back({w.name, g.planes, g.rotated, combine(eyes)});
                     }
-                    r.cells.push_back({w.name, g.planes, g.rotated, combine(eyes)});
                 }
-            }
-            std::vector<ImageError> all;
-            for (const CellResult& c : r.cells) {
-                all.push_back(c.error);
-            }
-            r.error = combine(all);
-            results.push_back(std::move(r));
-        }
-        // Speeds, every setting of this variant interleaved, per geometry and window; a geometry's
-        // time is the geometric mean of its windows' medians (a refined cast's cost follows the
-        // window's edges).
-        for (const Geometry& g : geometries) {
-            std::vector<double> logMs(settings.size(), 0), cpuMs(settings.size(), 0);
-            for (const Window& w : WINDOWS) {
-                std::vector<proto::View> views;
-                for (const PairSetting& s : settings) {
-                    views.push_back(render::applySetting(viewAt(w, g, s.bits), s.q));
+                std::vector<ImageError> all;
+                for (const CellResult& c : r.cells) {
+                    all.push_back(c.error);
                 }
-                auto speeds = timeSettings(*made->renderer, *id, views, settings,
-                                           o.secondsPerCell / std::size(WINDOWS), maxPairs);
-                if (!speeds) {
-                    std::fprintf(stderr, "slabcast-bench quality: %s: %s\n", label.c_str(),
-                                 speeds.error().message.c_str());
-                    return 1;
+                r.error = combine(all);
+                results.push_back(std::move(r));
+            }
+            // Speeds, every setting of this variant interleaved, per geometry and window; a geometry's
+            // time is the geometric mean of its windows' medians (a refined cast's cost follows the
+            // window's edges).
+            for (const Geometry& g : geometries) {
+                std::vector<double> logMs(settings.size(), 0), cpuMs(settings.size(), 0);
+                for (const Window& w : WINDOWS) {
+                    std::vector<proto::View> views;
+                    for (const PairSetting& s : settings) {
+                        views.push_back(render::applySetting(viewAt(w, g, s.bits), s.q));
+                    }
+                    auto speeds = timeSettings(*made.renderer, id, views, settings,
+                                               o.secondsPerCell / std::size(WINDOWS), maxPairs);
+                    if (!speeds) {
+                        std::fprintf(stderr, "slabcast-bench quality: %s: %s\n", label.c_str(),
+                                     speeds.error().message.c_str());
+                        return 1;
+                    }
+                    for (std::size_t k = 0; k < settings.size(); ++k) {
+                        logMs[k] += std::log(std::max((*speeds)[k].msPerPair, 1e-6)) / std::size(WINDOWS);
+                        cpuMs[k] += (*speeds)[k].cpuMsPerPair / std::size(WINDOWS);
+                    }
                 }
                 for (std::size_t k = 0; k < settings.size(); ++k) {
-                    logMs[k] += std::log(std::max((*speeds)[k].msPerPair, 1e-6)) / std::size(WINDOWS);
-                    cpuMs[k] += (*speeds)[k].cpuMsPerPair / std::size(WINDOWS);
+                    SettingResult& r = results[firstResult + k];
+                    SpeedResult sp;
+                    sp.msPerPair = std::exp(logMs[k]);
+                    sp.cpuMsPerPair = cpuMs[k];
+                    sp.planes = g.planes;
+                    sp.rotated = g.rotated;
+                    r.speeds.push_back(sp);
+                    if (!sp.rotated && sp.planes == 45) {
+                        r.pairsPerS45 = sp.pairsPerS();
+                        r.cpuMs45 = sp.cpuMsPerPair;
+                    } else if (!sp.rotated && sp.planes == 9) {
+                        r.pairsPerS9 = sp.pairsPerS();
+                    }
                 }
             }
-            for (std::size_t k = 0; k < settings.size(); ++k) {
-                SettingResult& r = results[firstResult + k];
-                SpeedResult sp;
-                sp.msPerPair = std::exp(logMs[k]);
-                sp.cpuMsPerPair = cpuMs[k];
-                sp.planes = g.planes;
-                sp.rotated = g.rotated;
-                r.speeds.push_back(sp);
-                if (!sp.rotated && sp.planes == 45) {
-                    r.pairsPerS45 = sp.pairsPerS();
-                    r.cpuMs45 = sp.cpuMsPerPair;
-                } else if (!sp.rotated && sp.planes == 9) {
-                    r.pairsPerS9 = sp.pairsPerS();
-                }
-            }
-        }
-    }
-    if (results.empty()) {
-        std::fprintf(stderr, "slabcast-bench quality: no renderer could be made\n");
-        return 1;
+            return 0;
+        });
+    if (failed != 0) {
+        return failed;
     }
     // Speedups against each backend's accurate setting, and each backend's front (speedup, mean error).
     std::map<std::string, std::vector<std::size_t>> byBackend;
@@ -625,12 +618,7 @@ int runQuality(CommonOptions o) {
                                 {"renderers", renderers},    {"settings", rows}};
     std::ofstream(dir / "quality.json") << doc.dump(2) << "\n";
     writeCsv(dir / "quality.csv", results);
-    if (auto p = plotQuality(dir, results, o.mode, o.size); !p) {
-        std::fprintf(stderr, "slabcast-bench quality: %s\n", p.error().message.c_str());
-        return 1;
-    }
-    std::printf("# wrote %s/quality.json, quality.csv, quality.png\n", dir.string().c_str());
-    return 0;
+    return reportWritten("quality", dir, "quality.png", plotQuality(dir, results, o.mode, o.size));
 }
 
 }  // namespace slabcast::bench

@@ -13,6 +13,7 @@
 
 #include "BenchCommands.hpp"
 #include "BenchRenderers.hpp"
+#include "BenchSteps.hpp"
 #include "Gnuplot.hpp"
 #include "app-render/Benchmark.hpp"
 #include "volume/VolumeLoader.hpp"
@@ -90,12 +91,11 @@ int runScale(CommonOptions o) {
         o.volume = o.volume == "phantom" ? "phantom:64x64x16" : o.volume;
     }
     const int baseSize = o.quick ? 48 : std::min(o.size, 512);
-    auto loaded = volume::loadVolume(o.volume);
+    const std::shared_ptr<const volume::Volume> loaded = loadBenchVolume("scale", o.volume);
     if (!loaded) {
-        std::fprintf(stderr, "slabcast-bench scale: %s\n", loaded.error().message.c_str());
         return 2;
     }
-    const volume::Volume& vol = **loaded;
+    const volume::Volume& vol = *loaded;
     const std::vector<std::string> labels = o.backends.empty() ? defaultBackendLabels() : o.backends;
     const app::BenchLimits limits{
         .maxPairs = o.quick ? 3 : 40, .maxSeconds = o.secondsPerCell * 2, .warmupPairs = 1};
@@ -109,93 +109,85 @@ int runScale(CommonOptions o) {
     nlohmann::json out = nlohmann::json::array();
     std::string panels[3];
     int series = 0;
-    for (const std::string& label : labels) {
-        ReadyRenderer ready = readyRenderer("scale", label, o.glApi, *loaded);
-        if (ready.exitCode != 0) {
-            return ready.exitCode;
-        }
-        if (!ready.made) {
-            continue;
-        }
-        BenchRenderer* made = &*ready.made;
-        const int* id = &ready.volumeId;
-        std::printf("\n## %s: %s\n", label.c_str(), made->renderer->name().c_str());
-        auto viewOf = [&](const volume::Volume& v, int planes, int size) {
-            proto::View view = app::paperSlabView(proto::View::defaults(), v.spacingMm.z, planes, false,
-                                                  proto::ProjectionMode::Mip);
-            view.image.width = view.image.height = size;
-            return view;
-        };
-        std::vector<Sweep> sweeps = {
-            {"planes", "N", {}}, {"image", "Mpixels an eye", {}}, {"volume", "Mvoxels", {}}};
-        for (int n : planeCounts) {
-            auto ms = medianMs(*made->renderer, *id, viewOf(vol, n, baseSize), limits);
-            if (!ms) {
-                std::fprintf(stderr, "slabcast-bench scale: %s\n", ms.error().message.c_str());
-                return 1;
+    const int failed = forEachReadyRenderer(
+        "scale", labels, o.glApi, loaded, [&](const std::string& label, BenchRenderer& made, int id) -> int {
+            std::printf("\n## %s: %s\n", label.c_str(), made.renderer->name().c_str());
+            auto viewOf = [&](const volume::Volume& v, int planes, int size) {
+                proto::View view = app::paperSlabView(proto::View::defaults(), v.spacingMm.z, planes, false,
+                                                      proto::ProjectionMode::Mip);
+                view.image.width = view.image.height = size;
+                return view;
+            };
+            std::vector<Sweep> sweeps = {
+                {"planes", "N", {}}, {"image", "Mpixels an eye", {}}, {"volume", "Mvoxels", {}}};
+            for (int n : planeCounts) {
+                auto ms = medianMs(*made.renderer, id, viewOf(vol, n, baseSize), limits);
+                if (!ms) {
+                    std::fprintf(stderr, "slabcast-bench scale: %s\n", ms.error().message.c_str());
+                    return 1;
+                }
+                sweeps[0].points.push_back({double(n), *ms});
             }
-            sweeps[0].points.push_back({double(n), *ms});
-        }
-        for (int size : imageSizes) {
-            auto ms = medianMs(*made->renderer, *id, viewOf(vol, 9, size), limits);
-            if (!ms) {
-                std::fprintf(stderr, "slabcast-bench scale: %s\n", ms.error().message.c_str());
-                return 1;
+            for (int size : imageSizes) {
+                auto ms = medianMs(*made.renderer, id, viewOf(vol, 9, size), limits);
+                if (!ms) {
+                    std::fprintf(stderr, "slabcast-bench scale: %s\n", ms.error().message.c_str());
+                    return 1;
+                }
+                sweeps[1].points.push_back({double(size) * size / 1e6, *ms});
             }
-            sweeps[1].points.push_back({double(size) * size / 1e6, *ms});
-        }
-        for (const std::string& source : volumes) {
-            auto other = volume::loadVolume(source);
-            if (!other) {
-                std::fprintf(stderr, "slabcast-bench scale: %s\n", other.error().message.c_str());
-                return 1;
+            for (const std::string& source : volumes) {
+                auto other = volume::loadVolume(source);
+                if (!other) {
+                    std::fprintf(stderr, "slabcast-bench scale: %s\n", other.error().message.c_str());
+                    return 1;
+                }
+                // A fresh renderer per grid, so that only one volume is resident at a time.
+                auto fresh = makeBenchRenderer(label, o.glApi, {});
+                if (!fresh) {
+                    std::fprintf(stderr, "slabcast-bench scale: %s\n", fresh.error().message.c_str());
+                    return 1;
+                }
+                auto otherId = fresh->renderer->addVolume(*other);
+                if (!otherId) {
+                    std::printf("# %s %s: skipped: %s\n", label.c_str(), source.c_str(),
+                                otherId.error().message.c_str());
+                    continue;
+                }
+                auto ms = medianMs(*fresh->renderer, *otherId, viewOf(**other, 9, baseSize), limits);
+                if (!ms) {
+                    std::fprintf(stderr, "slabcast-bench scale: %s\n", ms.error().message.c_str());
+                    return 1;
+                }
+                const double mvox = double((*other)->dims.x) * (*other)->dims.y * (*other)->dims.z / 1e6;
+                sweeps[2].points.push_back({mvox, *ms});
             }
-            // A fresh renderer per grid, so that only one volume is resident at a time.
-            auto fresh = makeBenchRenderer(label, o.glApi, {});
-            if (!fresh) {
-                std::fprintf(stderr, "slabcast-bench scale: %s\n", fresh.error().message.c_str());
-                return 1;
+            nlohmann::json b = {{"backend", label}, {"renderer", made.renderer->name()}};
+            ++series;
+            for (std::size_t s = 0; s < sweeps.size(); ++s) {
+                const double k = fitExponent(sweeps[s].points);
+                printSweep(label, sweeps[s], k);
+                nlohmann::json pts = nlohmann::json::array();
+                const std::filesystem::path dat = dir / ("scale-" + label + "-" + sweeps[s].name + ".dat");
+                std::ofstream d(dat);
+                for (const Point& p : sweeps[s].points) {
+                    pts.push_back({{"x", p.x}, {"ms_per_pair", p.ms}});
+                    csv << label << "," << sweeps[s].name << "," << p.x << "," << p.ms << "\n";
+                    d << p.x << " " << p.ms << "\n";
+                }
+                b[sweeps[s].name] = {{"points", pts}, {"exponent", k}};
+                char title[96];
+                std::snprintf(title, sizeof title, "%s (k = %.2f)", label.c_str(), k);
+                panels[s] += std::string(panels[s].empty() ? "" : ", ") + "'" + dat.string() +
+                             "' using 1:2 with linespoints lw 2 pt 7 lc " + std::to_string(series) +
+                             " title '" + title + "'";
             }
-            auto otherId = fresh->renderer->addVolume(*other);
-            if (!otherId) {
-                std::printf("# %s %s: skipped: %s\n", label.c_str(), source.c_str(),
-                            otherId.error().message.c_str());
-                continue;
-            }
-            auto ms = medianMs(*fresh->renderer, *otherId, viewOf(**other, 9, baseSize), limits);
-            if (!ms) {
-                std::fprintf(stderr, "slabcast-bench scale: %s\n", ms.error().message.c_str());
-                return 1;
-            }
-            const double mvox = double((*other)->dims.x) * (*other)->dims.y * (*other)->dims.z / 1e6;
-            sweeps[2].points.push_back({mvox, *ms});
-        }
-        nlohmann::json b = {{"backend", label}, {"renderer", made->renderer->name()}};
-        ++series;
-        for (std::size_t s = 0; s < sweeps.size(); ++s) {
-            const double k = fitExponent(sweeps[s].points);
-            printSweep(label, sweeps[s], k);
-            nlohmann::json pts = nlohmann::json::array();
-            const std::filesystem::path dat = dir / ("scale-" + label + "-" + sweeps[s].name + ".dat");
-            std::ofstream d(dat);
-            for (const Point& p : sweeps[s].points) {
-                pts.push_back({{"x", p.x}, {"ms_per_pair", p.ms}});
-                csv << label << "," << sweeps[s].name << "," << p.x << "," << p.ms << "\n";
-                d << p.x << " " << p.ms << "\n";
-            }
-            b[sweeps[s].name] = {{"points", pts}, {"exponent", k}};
-            char title[96];
-            std::snprintf(title, sizeof title, "%s (k = %.2f)", label.c_str(), k);
-            panels[s] += std::string(panels[s].empty() ? "" : ", ") + "'" + dat.string() +
-                         "' using 1:2 with linespoints lw 2 pt 7 lc " + std::to_string(series) + " title '" +
-                         title + "'";
-        }
-        out.push_back(b);
-        std::fflush(stdout);
-    }
-    if (out.empty()) {
-        std::fprintf(stderr, "slabcast-bench scale: no renderer could be made\n");
-        return 1;
+            out.push_back(b);
+            std::fflush(stdout);
+            return 0;
+        });
+    if (failed != 0) {
+        return failed;
     }
     std::ofstream(dir / "scale.json") << nlohmann::json{{"bench", "scale"},
                                                         {"volume", o.volume},
@@ -210,12 +202,7 @@ int runScale(CommonOptions o) {
         "set xlabel 'planes per slab N'\nplot " +
         panels[0] + "\nset xlabel 'image Mpixels an eye (N = 9)'\nplot " + panels[1] +
         "\nset xlabel 'volume Mvoxels (N = 9)'\nplot " + panels[2] + "\nunset multiplot\n";
-    if (auto p = plotWithGnuplot(dir / "scale.png", script); !p) {
-        std::fprintf(stderr, "slabcast-bench scale: %s\n", p.error().message.c_str());
-        return 1;
-    }
-    std::printf("# wrote %s/scale.json, scale.csv, scale.png\n", dir.string().c_str());
-    return 0;
+    return reportWritten("scale", dir, "scale.png", plotWithGnuplot(dir / "scale.png", script));
 }
 
 }  // namespace slabcast::bench

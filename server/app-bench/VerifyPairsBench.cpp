@@ -16,6 +16,7 @@
 #include <nlohmann/json.hpp>
 
 #include "BenchCommands.hpp"
+#include "BenchSteps.hpp"
 #include "render/ImageError.hpp"
 #include "render/ReferenceRenderer.hpp"
 #include "slabcast/payload/ImageDecoder.hpp"
@@ -83,13 +84,12 @@ proto::Result<quality::ImageError> measure(const std::filesystem::path& dir, con
 }  // namespace
 
 int runVerifyPairs(const VerifyPairsOptions& o) {
-    auto loaded = volume::loadVolume(o.volume);
+    const std::shared_ptr<const volume::Volume> loaded = loadBenchVolume("verify-pairs", o.volume);
     if (!loaded) {
-        std::fprintf(stderr, "slabcast-bench verify-pairs: %s\n", loaded.error().message.c_str());
         return 2;
     }
     render::ReferenceRenderer reference;
-    auto refId = reference.addVolume(*loaded);
+    auto refId = reference.addVolume(loaded);
     if (!refId) {
         std::fprintf(stderr, "slabcast-bench verify-pairs: %s\n", refId.error().message.c_str());
         return 1;

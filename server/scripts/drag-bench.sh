@@ -13,8 +13,7 @@ script=${4:-slab-scroll}
 out=$(mktemp -d)
 trap 'kill $pid 2>/dev/null || true; rm -rf "$out"' EXIT
 source "$(dirname "$0")/start-server.sh"
-backend=()
-[ -n "${BACKEND:-}" ] && backend=(--backend "$BACKEND")
+backend_from_env
 start_server "$build" "$out/server" "${backend[@]}" --volume "$volume"
 # N = 45 at the default 3 planes a slice: thickness = 15 slices of the volume's z spacing. The
 # load tester takes mm; 2.5 mm is the phantom's spacing.

@@ -24,3 +24,13 @@ start_server() {
     exit 1
   }
 }
+
+# Sets the array backend to (--backend "$BACKEND") when BACKEND is set, else empties it: how the
+# scripts hand their BACKEND=cpu|gl to the server and the benches.
+backend_from_env() {
+  backend=()
+  if [ -n "${BACKEND:-}" ]; then
+    # shellcheck disable=SC2034  # read by the scripts that source this file
+    backend=(--backend "$BACKEND")
+  fi
+}

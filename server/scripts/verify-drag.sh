@@ -22,8 +22,7 @@ out=${5:-$(mktemp -d)}
 mkdir -p "$out"
 trap 'kill $pid 2>/dev/null || true' EXIT
 source "$(dirname "$0")/start-server.sh"
-backend=()
-[ -n "${BACKEND:-}" ] && backend=(--backend "$BACKEND")
+backend_from_env
 start_server "$build" "$out/server" "${backend[@]}" --volume "$volume"
 # N = 45 at 3 planes a slice: a 15-slice slab; THICKNESS_MM is 15 slice spacings of the volume.
 thickness=${THICKNESS_MM:-37.5}

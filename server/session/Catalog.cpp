@@ -186,12 +186,8 @@ proto::Result<Catalog> Catalog::list(const std::vector<std::string>& sources, co
 }
 
 std::optional<int> Catalog::find(const std::string& id) const {
-    for (std::size_t i = 0; i < mEntries.size(); ++i) {
-        if (mEntries[i].id == id) {
-            return static_cast<int>(i);
-        }
-    }
-    return std::nullopt;
+    const auto it = std::ranges::find(mEntries, id, &CatalogEntry::id);
+    return it == mEntries.end() ? std::nullopt : std::optional<int>(static_cast<int>(it - mEntries.begin()));
 }
 
 }  // namespace slabcast::session

@@ -113,12 +113,8 @@ proto::Result<QualityLadder> QualityLadder::fromBenchJson(const nlohmann::json& 
 }
 
 std::optional<int> QualityLadder::find(const render::QualitySetting& s) const {
-    for (std::size_t i = 0; i < mSteps.size(); ++i) {
-        if (mSteps[i].setting == s) {
-            return static_cast<int>(i);
-        }
-    }
-    return std::nullopt;
+    const auto it = std::ranges::find(mSteps, s, &LadderStep::setting);
+    return it == mSteps.end() ? std::nullopt : std::optional<int>(static_cast<int>(it - mSteps.begin()));
 }
 
 nlohmann::json QualityLadder::toJson() const {

@@ -54,11 +54,6 @@ struct Loader {
     std::string path;
     const LoadOptions& options;
 
-    void warn(const std::string& m) const {
-        if (options.warn) {
-            options.warn(m);
-        }
-    }
     void reading(const std::filesystem::path& file) const {
         if (options.reading) {
             options.reading(file.string());
@@ -107,7 +102,7 @@ proto::Result<std::vector<DicomSlice>> Loader::scanFolder() const {
         if (slice.error().code != ErrorCode::Unsupported) {
             return slice.error();
         }
-        warn("skipping " + slice.error().message);
+        options.warning("skipping " + slice.error().message);
         if (firstSkip.empty()) {
             firstSkip = slice.error().message;
         }
@@ -152,9 +147,9 @@ std::vector<DicomSlice> Loader::pickSeries(std::vector<DicomSlice> slices) const
         counts += (counts.empty() ? "" : ", ") + describe(it->front()) + ": " + std::to_string(it->size()) +
                   (it->size() == 1 ? " slice" : " slices");
     }
-    warn(path + ": the folder holds " + std::to_string(groups.size()) + " series or orientations (" + counts +
-         "); loading the largest, " + describe(best->front()) + " with " + std::to_string(best->size()) +
-         " slices");
+    options.warning(path + ": the folder holds " + std::to_string(groups.size()) +
+                    " series or orientations (" + counts + "); loading the largest, " +
+                    describe(best->front()) + " with " + std::to_string(best->size()) + " slices");
     return std::move(*best);
 }
 
@@ -176,11 +171,12 @@ proto::Result<void> Loader::checkConsistent(const std::vector<DicomSlice>& serie
         }
     }
     if (!ref.hasPixelSpacing) {
-        warn(path + ": no PixelSpacing; assuming 1 mm pixels");
+        options.warning(path + ": no PixelSpacing; assuming 1 mm pixels");
     }
     if (ref.modality != "CT") {
-        warn(path + ": modality is " + (ref.modality.empty() ? std::string("missing") : ref.modality) +
-             ", not CT: the values are loaded as stored (after rescale) and are not HU");
+        options.warning(path + ": modality is " +
+                        (ref.modality.empty() ? std::string("missing") : ref.modality) +
+                        ", not CT: the values are loaded as stored (after rescale) and are not HU");
     }
     return {};
 }

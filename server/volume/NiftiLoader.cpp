@@ -97,11 +97,6 @@ bool convert(int datatype, const void* data, std::size_t n, double slope, double
 proto::Result<std::shared_ptr<const Volume>> loadNifti(const std::string& path, const LoadOptions& options) {
     using proto::ErrorCode;
     using proto::makeError;
-    const auto warn = [&](const std::string& m) {
-        if (options.warn) {
-            options.warn(m);
-        }
-    };
 
     // Header first: a 4-D file would otherwise be read whole only to keep one volume of it.
     NiftiImagePtr nim(nifti_image_read(path.c_str(), 0));
@@ -118,8 +113,8 @@ proto::Result<std::shared_ptr<const Volume>> loadNifti(const std::string& path, 
                                                      "x" + std::to_string(nz) + " hold no voxels");
     }
     if (nim->dim[0] > 3 && nim->nvox > static_cast<std::size_t>(nx) * ny * nz) {
-        warn(path + ": NIfTI file has " + std::to_string(nim->dim[0]) +
-             " dimensions; using its first volume");
+        options.warning(path + ": NIfTI file has " + std::to_string(nim->dim[0]) +
+                        " dimensions; using its first volume");
     }
     if (!voxelDataComplete(*nim)) {
         return makeError(ErrorCode::CorruptData,
@@ -152,7 +147,8 @@ proto::Result<std::shared_ptr<const Volume>> loadNifti(const std::string& path, 
     } else if (nim->qform_code > 0) {
         m = nim->qto_xyz;
     } else {
-        warn(path + ": NIfTI file has neither sform nor qform; using pixdim and assuming RAS voxel order");
+        options.warning(
+            path + ": NIfTI file has neither sform nor qform; using pixdim and assuming RAS voxel order");
         m.m[0][0] = nim->dx;
         m.m[1][1] = nim->dy;
         m.m[2][2] = nim->dz;

@@ -97,11 +97,6 @@ bool spaceToLps(int space, glm::dvec3& flip) {
 proto::Result<std::shared_ptr<const Volume>> loadNrrd(const std::string& path, const LoadOptions& options) {
     using proto::ErrorCode;
     using proto::makeError;
-    const auto warn = [&](const std::string& m) {
-        if (options.warn) {
-            options.warn(m);
-        }
-    };
 
     NrrdPtr nrrd(nrrdNew());
     {
@@ -152,7 +147,7 @@ proto::Result<std::shared_ptr<const Volume>> loadNrrd(const std::string& path, c
             grid.originLpsMm = glm::dvec3(o[0], o[1], o[2]) * flip;
         }
     } else if (nrrd->spaceDim == 0) {
-        warn(path + ": NRRD has no space; using its spacings and assuming LPS voxel order");
+        options.warning(path + ": NRRD has no space; using its spacings and assuming LPS voxel order");
         for (unsigned a = 0; a < dim; ++a) {
             const double s = nrrd->axis[a].spacing;
             grid.stepLpsMm[a][static_cast<int>(a)] = std::isfinite(s) && s != 0 ? std::abs(s) : 1.0;

@@ -27,6 +27,13 @@ struct LoadOptions {
     std::function<void(const std::string& file)> reading;
     std::string dicomReader;     // slabcast-dicom-reader's path; empty: found (DicomReaderProcess.hpp)
     double dicomTimeLimitS = 0;  // 0: DEFAULT_DICOM_TIME_LIMIT_S or the environment's
+
+    // What every loader does with a warning: passes it to `warn`, when one is set.
+    void warning(const std::string& message) const {
+        if (warn) {
+            warn(message);
+        }
+    }
 };
 
 proto::Result<std::shared_ptr<const Volume>> loadVolume(const std::string& source,

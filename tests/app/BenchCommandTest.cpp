@@ -55,6 +55,23 @@ json readJson(const fs::path& p) {
     return json::parse(in);
 }
 
+// `slabcast-bench <command> <args> --out DIR` into a fresh folder, which must exit 0 and print
+// `says`: the folder and the <command>.json written there (null after a test failure).
+struct BenchRun {
+    fs::path out;
+    json doc;
+};
+BenchRun runInto(const std::string& command, const std::string& args, const std::string& says) {
+    BenchRun b{freshDir(command), nullptr};
+    const auto r = run(command + " " + args + " --out " + b.out.string());
+    if (r.exitCode != 0 || r.output.find(says) == std::string::npos) {
+        ADD_FAILURE() << command << " exited " << r.exitCode << " without \"" << says << "\":\n" << r.output;
+        return b;
+    }
+    b.doc = readJson(b.out / (command + ".json"));
+    return b;
+}
+
 std::size_t lines(const fs::path& p) {
     std::ifstream in(p);
     std::size_t n = 0;
@@ -118,12 +135,9 @@ TEST(ParetoFront, KeepsOnlyPointsNoOtherBeatsOnBothAxes) {
 }
 
 TEST(BenchCommand, QualityQuickWritesItsTableJsonCsvAndPlot) {
-    const fs::path out = freshDir("quality");
-    const auto r =
-        run("quality --quick --backend cpu --backend gl --backend gl/u8_windowed --out " + out.string());
-    ASSERT_EQ(r.exitCode, 0) << r.output;
-    EXPECT_NE(r.output.find("| cpu "), std::string::npos) << r.output;
-    const json q = readJson(out / "quality.json");
+    const auto [out, q] =
+        runInto("quality", "--quick --backend cpu --backend gl --backend gl/u8_windowed", "| cpu ");
+    ASSERT_FALSE(q.is_null());
     std::map<std::string, int> perVariant;
     int front = 0;
     for (const json& s : q.at("settings")) {
@@ -180,11 +194,8 @@ TEST(BenchCommand, QualitySettingsMeasuresOnlyTheNamedOnesBesideTheAccurate) {
 }
 
 TEST(BenchCommand, PaperQuickWritesBothTablesAndThePrerenderFigure) {
-    const fs::path out = freshDir("paper");
-    const auto r = run("paper --quick --backend cpu --out " + out.string());
-    ASSERT_EQ(r.exitCode, 0) << r.output;
-    EXPECT_NE(r.output.find("paper GPU"), std::string::npos) << r.output;
-    const json p = readJson(out / "paper.json");
+    const auto [out, p] = runInto("paper", "--quick --backend cpu", "paper GPU");
+    ASSERT_FALSE(p.is_null());
     ASSERT_EQ(p.at("backends").size(), 1u);
     const json& b = p.at("backends")[0];
     EXPECT_EQ(b.at("tables").at("rows").size(), 8u);
@@ -201,11 +212,8 @@ TEST(BenchCommand, PaperQuickWritesBothTablesAndThePrerenderFigure) {
 }
 
 TEST(BenchCommand, ScaleQuickFitsAnExponentPerSweep) {
-    const fs::path out = freshDir("scale");
-    const auto r = run("scale --quick --backend cpu --out " + out.string());
-    ASSERT_EQ(r.exitCode, 0) << r.output;
-    EXPECT_NE(r.output.find("fitted exponent"), std::string::npos) << r.output;
-    const json s = readJson(out / "scale.json");
+    const auto [out, s] = runInto("scale", "--quick --backend cpu", "fitted exponent");
+    ASSERT_FALSE(s.is_null());
     const json& b = s.at("backends").at(0);
     for (const char* sweep : {"planes", "image", "volume"}) {
         EXPECT_GE(b.at(sweep).at("points").size(), 2u) << sweep;

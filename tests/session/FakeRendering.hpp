@@ -237,6 +237,37 @@ struct ServiceHarness {
         }
     }
 
+    // The session's next delivery when it is a pair of the view level `level`; nullopt, and a test
+    // failure saying what came instead, when it is not.
+    std::optional<session::OutgoingPair> nextPair(uint64_t id, int level) {
+        auto d = next(id);
+        if (!d || !d->pair) {
+            ADD_FAILURE() << "session " << id
+                          << " got no pair: " << (d && d->error ? d->error->message : "nothing");
+            return std::nullopt;
+        }
+        if (levelOf(*d->pair) != level) {
+            ADD_FAILURE() << "session " << id << " got a pair of level " << levelOf(*d->pair) << ", not "
+                          << level;
+            return std::nullopt;
+        }
+        return d->pair;
+    }
+
+    // The session's next delivery when it is an error of `code`; nullopt, and a test failure, when
+    // it is not.
+    std::optional<proto::Error> nextError(uint64_t id, proto::ErrorCode code) {
+        auto d = next(id);
+        if (!d || !d->error || d->error->code != code) {
+            ADD_FAILURE() << "session " << id << " got no " << proto::errorCodeName(code) << " error: "
+                          << (d && d->error ? d->error->message
+                              : d           ? "a pair"
+                                            : "nothing");
+            return std::nullopt;
+        }
+        return d->error;
+    }
+
     // Deliveries until one answers seq `last` (a pair with that seq or an error), at most `limit`.
     std::vector<session::RenderService::Delivery> until(uint64_t id, uint32_t last, int limit = 1000) {
         std::vector<session::RenderService::Delivery> out;

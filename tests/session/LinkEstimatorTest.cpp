@@ -27,23 +27,34 @@ Sample at(std::chrono::microseconds t, uint64_t acked, uint64_t queued, uint32_t
     return s;
 }
 
-// A link of `rate` bytes/s kept busy by 30 KB pairs: writes when the gate allows, samples every 5 ms.
-void drive(LinkEstimator& link, double rate, std::chrono::milliseconds duration, uint64_t& acked,
-           uint64_t& queued, std::chrono::microseconds& t) {
-    const auto end = t + duration;
-    while (t < end) {
-        if (link.mayWrite().write) {
-            link.wrote(30000);
-            queued += 30000;
+// A socket under a LinkEstimator: what it has acknowledged and still holds, and the time, from a
+// first sample of an empty link (with minRttUs as its minimum RTT).
+struct SimLink {
+    LinkEstimator link;
+    uint64_t acked = 0;
+    uint64_t queued = 0;
+    std::chrono::microseconds t{0};
+
+    explicit SimLink(uint32_t minRttUs = 0) { link.observe(at(t, 0, 0, minRttUs)); }
+
+    // A link of `rate` bytes/s kept busy by 30 KB pairs: writes when the gate allows, samples every
+    // 5 ms.
+    void drive(double rate, std::chrono::milliseconds duration) {
+        const auto end = t + duration;
+        while (t < end) {
+            if (link.mayWrite().write) {
+                link.wrote(30000);
+                queued += 30000;
+            }
+            t += 5ms;
+            const auto delivered = static_cast<uint64_t>(rate * 0.005);
+            const uint64_t d = std::min(delivered, queued);
+            queued -= d;
+            acked += d;
+            link.observe(at(t, acked, queued));
         }
-        t += 5ms;
-        const auto delivered = static_cast<uint64_t>(rate * 0.005);
-        const uint64_t d = std::min(delivered, queued);
-        queued -= d;
-        acked += d;
-        link.observe(at(t, acked, queued));
     }
-}
+};
 
 TEST(LinkEstimatorTest, UnknownRateAllowsOnePairQueued) {
     LinkEstimator link;
@@ -63,38 +74,30 @@ TEST(LinkEstimatorTest, UnknownRateAllowsOnePairQueued) {
 }
 
 TEST(LinkEstimatorTest, MeasuresABusyLinksRate) {
-    LinkEstimator link;
-    uint64_t acked = 0;
-    uint64_t queued = 0;
-    std::chrono::microseconds t{0};
-    link.observe(at(t, 0, 0));
-    drive(link, 625000.0, 2000ms, acked, queued, t);  // 5 Mbit/s
-    EXPECT_NEAR(link.bytesPerSecond(), 625000.0, 625000.0 * 0.1);
+    SimLink s;
+    s.drive(625000.0, 2000ms);  // 5 Mbit/s
+    EXPECT_NEAR(s.link.bytesPerSecond(), 625000.0, 625000.0 * 0.1);
     // The queue never grew beyond about two pairs (one being sent, one allowed behind it).
-    EXPECT_LE(link.maxQueuedBytes(), 60000u);
+    EXPECT_LE(s.link.maxQueuedBytes(), 60000u);
 }
 
 TEST(LinkEstimatorTest, AnIdleLinkKeepsItsRate) {
-    LinkEstimator link;
-    uint64_t acked = 0;
-    uint64_t queued = 0;
-    std::chrono::microseconds t{0};
-    link.observe(at(t, 0, 0));
-    drive(link, 250000.0, 1000ms, acked, queued, t);  // 2 Mbit/s
-    const double rate = link.bytesPerSecond();
+    SimLink s;
+    s.drive(250000.0, 1000ms);  // 2 Mbit/s
+    const double rate = s.link.bytesPerSecond();
     ASSERT_GT(rate, 0);
     // Let it drain, then a second of nothing to send: samples with nothing queued say nothing.
-    acked += queued;
-    queued = 0;
-    t += 200ms;
-    link.observe(at(t, acked, 0));
+    s.acked += s.queued;
+    s.queued = 0;
+    s.t += 200ms;
+    s.link.observe(at(s.t, s.acked, 0));
     for (int i = 0; i < 100; ++i) {
-        t += 10ms;
-        link.observe(at(t, acked, 0));
+        s.t += 10ms;
+        s.link.observe(at(s.t, s.acked, 0));
     }
-    EXPECT_NEAR(link.bytesPerSecond(), rate, rate * 0.15);
-    EXPECT_EQ(link.queueDelayMs(), 0);
-    EXPECT_TRUE(link.mayWrite().write);
+    EXPECT_NEAR(s.link.bytesPerSecond(), rate, rate * 0.15);
+    EXPECT_EQ(s.link.queueDelayMs(), 0);
+    EXPECT_TRUE(s.link.mayWrite().write);
 }
 
 TEST(LinkEstimatorTest, AFastLinkThatDrainsBetweenSamplesStaysUnmeasured) {
@@ -116,46 +119,38 @@ TEST(LinkEstimatorTest, AFastLinkThatDrainsBetweenSamplesStaysUnmeasured) {
 }
 
 TEST(LinkEstimatorTest, GateAllowsThePipeAndSlack) {
-    LinkEstimator link;
-    uint64_t acked = 0;
-    uint64_t queued = 0;
-    std::chrono::microseconds t{0};
-    link.observe(at(t, 0, 0, 20000));
-    drive(link, 1e6, 1000ms, acked, queued, t);
-    const double rate = link.bytesPerSecond();
+    SimLink s(20000);
+    s.drive(1e6, 1000ms);
+    const double rate = s.link.bytesPerSecond();
     ASSERT_GT(rate, 0.9e6);
     // 20 ms of pipe plus 10 ms of slack at about 1 MB/s: about 30 KB.
-    link.observe(at(t + 1ms, acked, 0, 20000));
-    EXPECT_NEAR(static_cast<double>(link.allowedQueueBytes()), rate * 0.030, 1000);
-    link.observe(at(t + 2ms, acked, 100000, 20000));
-    EXPECT_NEAR(link.queueDelayMs(), 100000 / rate * 1000, 1);
-    const auto d = link.mayWrite();
+    s.link.observe(at(s.t + 1ms, s.acked, 0, 20000));
+    EXPECT_NEAR(static_cast<double>(s.link.allowedQueueBytes()), rate * 0.030, 1000);
+    s.link.observe(at(s.t + 2ms, s.acked, 100000, 20000));
+    EXPECT_NEAR(s.link.queueDelayMs(), 100000 / rate * 1000, 1);
+    const auto d = s.link.mayWrite();
     EXPECT_FALSE(d.write);
     EXPECT_EQ(d.retryIn, LinkEstimator::MAX_RETRY);  // 70 ms of excess, clamped
-    link.observe(at(t + 3ms, acked, 20000, 20000));
-    EXPECT_TRUE(link.mayWrite().write);
+    s.link.observe(at(s.t + 3ms, s.acked, 20000, 20000));
+    EXPECT_TRUE(s.link.mayWrite().write);
 }
 
 TEST(LinkEstimatorTest, AStoppedReaderStopsTheWrites) {
-    LinkEstimator link;
-    uint64_t acked = 0;
-    uint64_t queued = 0;
-    std::chrono::microseconds t{0};
-    link.observe(at(t, 0, 0));
-    drive(link, 625000.0, 500ms, acked, queued, t);
+    SimLink s;
+    s.drive(625000.0, 500ms);
     // The reader stops: nothing is acknowledged any more. At most one more pair goes in.
     int writes = 0;
     for (int i = 0; i < 200; ++i) {
-        if (link.mayWrite().write) {
-            link.wrote(30000);
-            queued += 30000;
+        if (s.link.mayWrite().write) {
+            s.link.wrote(30000);
+            s.queued += 30000;
             ++writes;
         }
-        t += 5ms;
-        link.observe(at(t, acked, queued));
+        s.t += 5ms;
+        s.link.observe(at(s.t, s.acked, s.queued));
     }
     EXPECT_LE(writes, 1);
-    EXPECT_LE(link.maxQueuedBytes(), 60000u);
+    EXPECT_LE(s.link.maxQueuedBytes(), 60000u);
 }
 
 }  // namespace

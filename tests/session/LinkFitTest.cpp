@@ -11,6 +11,14 @@ namespace {
 
 constexpr int64_t FULL = 2 * 512 * 512;  // both eyes at 512 x 512
 
+// The built-in ladder's step 0 at JPEG quality 85, with a full-size pair at 85 measured at 36 KB,
+// fitted to a link of `bytesPerSecond` at 33 ms a pair.
+LinkFit fitFullPickTo(double bytesPerSecond) {
+    PairBytesModel m;
+    m.observe(85, FULL, 36000);
+    return fitToLink(QualityLadder::builtIn(), 0, 85, m, bytesPerSecond, 33, FULL);
+}
+
 TEST(PairBytesModel, PredictsFromWhatItMeasured) {
     PairBytesModel m;
     EXPECT_FALSE(m.predict(85, FULL));
@@ -26,36 +34,29 @@ TEST(PairBytesModel, PredictsFromWhatItMeasured) {
 }
 
 TEST(LinkFit, ALinkWithRoomKeepsThePick) {
-    const QualityLadder ladder = QualityLadder::builtIn();
-    PairBytesModel m;
-    m.observe(85, FULL, 36000);
     // 20 Mbit/s: 2.5 MB/s x 33 ms x 0.8 = 66 KB a pair.
-    const LinkFit fit = fitToLink(ladder, 0, 85, m, 2.5e6, 33, FULL);
+    const LinkFit fit = fitFullPickTo(2.5e6);
     EXPECT_FALSE(fit.limited);
     EXPECT_EQ(fit.step, 0);
     EXPECT_EQ(fit.jpegQuality, 85);
 }
 
 TEST(LinkFit, ASlowLinkLowersTheQualityFirst) {
-    const QualityLadder ladder = QualityLadder::builtIn();
-    PairBytesModel m;
-    m.observe(85, FULL, 36000);
     // 5 Mbit/s: 625 kB/s x 33 ms x 0.8 = 16.5 KB a pair.
-    const LinkFit fit = fitToLink(ladder, 0, 85, m, 625e3, 33, FULL);
+    const LinkFit fit = fitFullPickTo(625e3);
     EXPECT_TRUE(fit.limited);
     EXPECT_EQ(fit.step, 0);  // still full size
     EXPECT_LT(fit.jpegQuality, 85);
+    PairBytesModel m;
+    m.observe(85, FULL, 36000);
     EXPECT_LE(*m.predict(fit.jpegQuality, FULL), 0.8 * 625e3 * 0.033);
 }
 
 TEST(LinkFit, AVerySlowLinkTakesALargerScale) {
-    const QualityLadder ladder = QualityLadder::builtIn();
-    PairBytesModel m;
-    m.observe(85, FULL, 36000);
     // 1 Mbit/s: 3.3 KB a pair, less than the lowest quality at full size.
-    const LinkFit fit = fitToLink(ladder, 0, 85, m, 125e3, 33, FULL);
+    const LinkFit fit = fitFullPickTo(125e3);
     EXPECT_TRUE(fit.limited);
-    EXPECT_GT(ladder.steps()[static_cast<std::size_t>(fit.step)].setting.scale, 1);
+    EXPECT_GT(QualityLadder::builtIn().steps()[static_cast<std::size_t>(fit.step)].setting.scale, 1);
 }
 
 TEST(LinkFit, ARefinedStepIsNotASmallerImage) {

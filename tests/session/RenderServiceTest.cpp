@@ -156,9 +156,7 @@ TEST(RenderServiceTest, AFailingRenderIsNotRetriedForever) {
     const uint64_t bad = h.service->addSession();
     const uint64_t good = h.service->addSession();
     h.service->submit(bad, ServiceHarness::request(0, 666, 1), false);
-    auto d = h.next(bad);
-    ASSERT_TRUE(d && d->error);
-    EXPECT_EQ(d->error->code, proto::ErrorCode::TooLarge);
+    ASSERT_TRUE(h.nextError(bad, proto::ErrorCode::TooLarge));
     // The worker goes on: another session is served, and its renders are the only ones after.
     for (uint32_t seq = 1; seq <= 5; ++seq) {
         h.service->submit(good, ServiceHarness::request(0, seq, seq), false);
@@ -168,7 +166,7 @@ TEST(RenderServiceTest, AFailingRenderIsNotRetriedForever) {
     EXPECT_EQ(h.log.rendersOf([](const FakeRender& r) { return r.level == 666; }), 1);
     // A new request of the failed session is rendered.
     h.service->submit(bad, ServiceHarness::request(0, 7, 2), true);
-    d = h.next(bad);
+    auto d = h.next(bad);
     ASSERT_TRUE(d && d->pair);
     EXPECT_EQ(d->pair->seq, 2u);
     EXPECT_EQ(h.service->workersUp(), 1);  // a bad request does not take the worker out
@@ -288,9 +286,7 @@ TEST(RenderServiceTest, AFailingWorkerIsTakenOutAndItsSessionsMove) {
     const uint64_t s = h.service->addSession();
     h.service->submit(s, ServiceHarness::request(0, 1, 1), false);
     // The failed render is tried on worker 1: the client gets its pair and no error.
-    auto d = h.next(s);
-    ASSERT_TRUE(d && d->pair) << (d && d->error ? d->error->message : "nothing");
-    EXPECT_EQ(ServiceHarness::levelOf(*d->pair), 1);
+    ASSERT_TRUE(h.nextPair(s, 1));
     EXPECT_EQ(h.log.rendersOf([](const FakeRender& r) { return r.worker == 0 && r.level == 1; }), 1);
     EXPECT_EQ(h.service->workerOf(s), 1);
     // Two more sessions land on worker 0 (now the least loaded) and fail there: the third failure in a
@@ -299,9 +295,7 @@ TEST(RenderServiceTest, AFailingWorkerIsTakenOutAndItsSessionsMove) {
     for (int i = 0; i < 2; ++i) {
         more.push_back(h.service->addSession());
         h.service->submit(more.back(), ServiceHarness::request(1, 10 + i, 1), false);
-        auto m = h.next(more.back());
-        ASSERT_TRUE(m && m->pair) << (m && m->error ? m->error->message : "nothing");
-        EXPECT_EQ(ServiceHarness::levelOf(*m->pair), 10 + i);
+        ASSERT_TRUE(h.nextPair(more.back(), 10 + i));
     }
     EXPECT_EQ(h.service->workersUp(), 1);
     EXPECT_EQ(h.metrics.worker(0).up.load(), 0);
@@ -348,10 +342,9 @@ TEST(RenderServiceTest, ALostContextIsMadeAgainAndTheSessionGetsItsPair) {
     ASSERT_TRUE(h.start());
     const uint64_t s = h.service->addSession();
     h.service->submit(s, ServiceHarness::request(0, 1, 1), false);
-    auto d = h.next(s);
-    ASSERT_TRUE(d && d->pair) << (d && d->error ? d->error->message : "nothing");
-    EXPECT_EQ(ServiceHarness::levelOf(*d->pair), 1);
-    EXPECT_EQ(d->pair->seq, 1u);
+    const auto p = h.nextPair(s, 1);
+    ASSERT_TRUE(p);
+    EXPECT_EQ(p->seq, 1u);
     {
         std::lock_guard lock(h.log.mutex);
         EXPECT_EQ(h.log.made[0], 2) << "made at start, and again after the loss";
@@ -359,9 +352,7 @@ TEST(RenderServiceTest, ALostContextIsMadeAgainAndTheSessionGetsItsPair) {
     EXPECT_EQ(h.service->workersUp(), 1);
     EXPECT_EQ(h.metrics.worker(0).failures.load(), 1u);
     h.service->submit(s, ServiceHarness::request(0, 2, 2), false);
-    d = h.next(s);
-    ASSERT_TRUE(d && d->pair);
-    EXPECT_EQ(ServiceHarness::levelOf(*d->pair), 2);
+    EXPECT_TRUE(h.nextPair(s, 2));
 }
 
 TEST(RenderServiceTest, AFailedEncodingFailsOnlyTheSessionsThatWantedIt) {

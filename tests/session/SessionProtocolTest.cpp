@@ -76,6 +76,13 @@ class SessionProtocolTest : public ::testing::Test {
         return r.empty() ? json() : r.front();
     }
 
+    // What the server answers a handshake: "status reason" when it refuses it, else "admitted".
+    std::string answer(const SessionProtocol::Handshake& h, int openSessions = 0,
+                       const std::string& notReady = "") {
+        const auto r = mProtocol->admit(h, openSessions, notReady);
+        return r ? std::to_string(r->httpStatus) + " " + r->reason : "admitted";
+    }
+
     SessionProtocol::Handshake goodHandshake() const {
         SessionProtocol::Handshake h;
         h.subprotocol = "slabcast";
@@ -95,15 +102,11 @@ TEST_F(SessionProtocolTest, AdmitsAPlainHandshakeAndRefusesWrongSubprotocolOrPat
     EXPECT_FALSE(mProtocol->admit(goodHandshake(), 0, ""));
     auto h = goodHandshake();
     h.subprotocol = "";
-    auto r = mProtocol->admit(h, 0, "");
-    ASSERT_TRUE(r);
-    EXPECT_EQ(r->httpStatus, 400);
-    EXPECT_EQ(r->reason, "subprotocol slabcast not requested");
+    EXPECT_EQ(answer(h), "400 subprotocol slabcast not requested");
     h = goodHandshake();
     h.path = "/other";
-    r = mProtocol->admit(h, 0, "");
-    ASSERT_TRUE(r);
-    EXPECT_EQ(r->httpStatus, 404);
+    const std::string other = answer(h);
+    EXPECT_EQ(other.substr(0, 4), "404 ") << other;
     EXPECT_EQ(mMetrics.refusedConnections.load(), 2u);
     EXPECT_EQ(mMetrics.refusedFull.load(), 0u);
 }
@@ -116,33 +119,23 @@ TEST_F(SessionProtocolTest, OriginMustBeListedWhenOriginsAreConfigured) {
     h.origin = "https://viewer.example";
     EXPECT_FALSE(mProtocol->admit(h, 0, ""));
     h.origin = "https://evil.example";
-    auto r = mProtocol->admit(h, 0, "");
-    ASSERT_TRUE(r);
-    EXPECT_EQ(r->httpStatus, 403);
-    EXPECT_EQ(r->reason, "origin not allowed");
+    EXPECT_EQ(answer(h), "403 origin not allowed");
 }
 
 TEST_F(SessionProtocolTest, TokenComesAsQueryArgumentOrSubprotocolAndIsChecked) {
     mConfig.tokens = access::TokenTable::single("s3cret");
     makeProtocol();
     auto h = goodHandshake();
-    auto r = mProtocol->admit(h, 0, "");
-    ASSERT_TRUE(r);
-    EXPECT_EQ(r->httpStatus, 401);
-    EXPECT_EQ(r->reason, "no token");
+    EXPECT_EQ(answer(h), "401 no token");
     h.tokenArgument = "s3cre";
-    r = mProtocol->admit(h, 0, "");
-    ASSERT_TRUE(r);
-    EXPECT_EQ(r->reason, "wrong token");
+    EXPECT_EQ(answer(h), "401 wrong token");
     h.tokenArgument = "s3cret";
-    EXPECT_FALSE(mProtocol->admit(h, 0, ""));
+    EXPECT_EQ(answer(h), "admitted");
     h.tokenArgument = "";
     h.protocolHeader = "slabcast,  slabcast.token.s3cret ";
-    EXPECT_FALSE(mProtocol->admit(h, 0, ""));
+    EXPECT_EQ(answer(h), "admitted");
     h.protocolHeader = "slabcast, slabcast.token.s3cretX";
-    r = mProtocol->admit(h, 0, "");
-    ASSERT_TRUE(r);
-    EXPECT_EQ(r->reason, "wrong token");
+    EXPECT_EQ(answer(h), "401 wrong token");
 }
 
 TEST_F(SessionProtocolTest, NotReadyUnknownUrlVolumeAndAFullServerAreRefusedWithReasons) {
@@ -154,16 +147,11 @@ TEST_F(SessionProtocolTest, NotReadyUnknownUrlVolumeAndAFullServerAreRefusedWith
 
     auto h = goodHandshake();
     h.volumeArgument = "phantom-32x32x8";
-    EXPECT_FALSE(mProtocol->admit(h, 0, ""));
+    EXPECT_EQ(answer(h), "admitted");
     h.volumeArgument = "lung-7";
-    r = mProtocol->admit(h, 0, "");
-    ASSERT_TRUE(r);
-    EXPECT_EQ(r->httpStatus, 404);
-    EXPECT_EQ(r->reason, "volume lung-7 is not held by this server");
+    EXPECT_EQ(answer(h), "404 volume lung-7 is not held by this server");
     h.volumeArgument = "<script>";
-    r = mProtocol->admit(h, 0, "");
-    ASSERT_TRUE(r);
-    EXPECT_EQ(r->reason.find("<script>"), std::string::npos) << "only a catalogue-like id is echoed";
+    EXPECT_EQ(answer(h).find("<script>"), std::string::npos) << "only a catalogue-like id is echoed";
 
     EXPECT_FALSE(mProtocol->admit(goodHandshake(), mConfig.maxSessions - 1, ""));
     r = mProtocol->admit(goodHandshake(), mConfig.maxSessions, "");

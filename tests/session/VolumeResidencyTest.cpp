@@ -96,19 +96,17 @@ TEST(VolumeResidencyTest, AFailingLoadAnswersTheOpenWithAnErrorNamingTheFile) {
     const uint64_t bad = h.service->addSession();
     const uint64_t good = h.service->addSession();
     h.service->submit(bad, ServiceHarness::request(1, 1, 7), false);
-    auto d = h.next(bad);
-    ASSERT_TRUE(d && d->error);
-    EXPECT_EQ(d->error->code, proto::ErrorCode::CorruptData);
-    EXPECT_NE(d->error->message.find("bad.nii: truncated pixel data"), std::string::npos)
-        << d->error->message;
-    EXPECT_EQ(d->error->message.find("/data/catalogue"), std::string::npos) << d->error->message;
+    const auto e = h.nextError(bad, proto::ErrorCode::CorruptData);
+    ASSERT_TRUE(e);
+    EXPECT_NE(e->message.find("bad.nii: truncated pixel data"), std::string::npos) << e->message;
+    EXPECT_EQ(e->message.find("/data/catalogue"), std::string::npos) << e->message;
     // The others are served.
     h.service->submit(good, ServiceHarness::request(0, 2, 1), false);
     auto g = h.next(good);
     ASSERT_TRUE(g && g->pair);
     // A view command of the failed volume is told again without another load; a new open tries again.
     h.service->submit(bad, ServiceHarness::request(1, 3, 8), true);
-    d = h.next(bad);
+    auto d = h.next(bad);
     ASSERT_TRUE(d && d->error);
     EXPECT_EQ(h.loadsOf("bad.nii"), 1);
     h.service->submit(bad, ServiceHarness::request(1, 4, 9), false);

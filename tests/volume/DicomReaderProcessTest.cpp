@@ -173,12 +173,8 @@ TEST(DicomReaderProcess, AReaderThatHangsIsStoppedAtTheTimeLimit) {
 TEST(DicomReaderProcess, AReaderThatExitsWithoutAReplyIsAnError) {
     TempDir dir;
     LoadOptions o = seriesWithFakeReader(dir, "/series/a.dcm", "echo 'gdcm said no' >&2; exit 3");
-    auto v = loadVolume(dir.path().string(), o);
-    ASSERT_FALSE(v);
-    EXPECT_NE(v.error().message.find(
-                  "/series/a.dcm: the DICOM reader exited (status 3) before it replied: gdcm said no"),
-              std::string::npos)
-        << v.error().message;
+    expectLoadError(dir.path().string(), ErrorCode::Internal,
+                    {"/series/a.dcm: the DICOM reader exited (status 3) before it replied: gdcm said no"}, o);
 }
 
 TEST(DicomReaderProcess, GarbageFromTheReaderIsABadReply) {

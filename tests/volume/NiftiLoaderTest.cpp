@@ -17,7 +17,7 @@ using slabcast::proto::ErrorCode;
 
 TEST(NiftiLoader, EveryVoxelOrderWithSformComesBack) {
     TempDir dir;
-    const Volume truth = makeTruth({4, 3, 5}, {0.75, 0.5, 2.0}, {-10.0, 20.0, -30.5});
+    const Volume truth = voxelOrderTruth();
     int n = 0;
     for (const FileLayout& layout : allLayouts()) {
         const std::string path = dir / ("v" + std::to_string(n++) + ".nii");
@@ -52,14 +52,10 @@ TEST(NiftiLoader, NoTransformUsesPixdimWithAWarning) {
     TempDir dir;
     const Volume truth = makeTruth();
     writeNifti(dir / "p.nii", layOut(truth, {}), {NiftiTransform::None, DT_INT16});
-    std::vector<std::string> warnings;
-    LoadOptions o = warningsInto(warnings);
-    auto v = loadVolume(dir / "p.nii", o);
-    ASSERT_TRUE(v) << v.error().message;
-    EXPECT_EQ((*v)->dims, truth.dims);
-    EXPECT_NEAR((*v)->spacingMm.z, truth.spacingMm.z, 1e-6);
-    ASSERT_EQ(warnings.size(), 1u);
-    EXPECT_NE(warnings[0].find("neither sform nor qform"), std::string::npos) << warnings[0];
+    const auto v = loadWithOneWarning(dir / "p.nii", "neither sform nor qform");
+    ASSERT_TRUE(v);
+    EXPECT_EQ(v->dims, truth.dims);
+    EXPECT_NEAR(v->spacingMm.z, truth.spacingMm.z, 1e-6);
 }
 
 TEST(NiftiLoader, TruncatedFileIsAnError) {

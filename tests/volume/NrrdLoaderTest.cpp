@@ -16,7 +16,7 @@ using slabcast::proto::ErrorCode;
 
 TEST(NrrdLoader, EveryVoxelOrderInEverySpaceComesBack) {
     TempDir dir;
-    const Volume truth = makeTruth({4, 3, 5}, {0.75, 0.5, 2.0}, {-10.0, 20.0, -30.5});
+    const Volume truth = voxelOrderTruth();
     int n = 0;
     for (const char* space :
          {"left-posterior-superior", "right-anterior-superior", "left-anterior-superior"}) {
@@ -59,14 +59,10 @@ TEST(NrrdLoader, NoSpaceUsesSpacingsWithAWarning) {
     NrrdSpec spec;
     spec.withSpace = false;
     writeNrrd(dir / "s.nrrd", layOut(truth, {}), spec);
-    std::vector<std::string> warnings;
-    LoadOptions o = warningsInto(warnings);
-    auto v = loadVolume(dir / "s.nrrd", o);
-    ASSERT_TRUE(v) << v.error().message;
-    EXPECT_EQ((*v)->hu, truth.hu);
-    EXPECT_NEAR((*v)->spacingMm.y, truth.spacingMm.y, 1e-9);
-    ASSERT_EQ(warnings.size(), 1u);
-    EXPECT_NE(warnings[0].find("no space"), std::string::npos) << warnings[0];
+    const auto v = loadWithOneWarning(dir / "s.nrrd", "no space");
+    ASSERT_TRUE(v);
+    EXPECT_EQ(v->hu, truth.hu);
+    EXPECT_NEAR(v->spacingMm.y, truth.spacingMm.y, 1e-9);
 }
 
 TEST(NrrdLoader, MissingDetachedDataIsAnErrorNamingTheHeader) {

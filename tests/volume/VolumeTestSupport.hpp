@@ -6,6 +6,7 @@
 #include <array>
 #include <cstdint>
 #include <filesystem>
+#include <memory>
 #include <random>
 #include <string>
 #include <vector>
@@ -62,6 +63,12 @@ inline Volume makeTruth(glm::ivec3 dims = {5, 4, 3}, glm::dvec3 spacingMm = {0.7
         }
     }
     return v;
+}
+
+// The truth the file formats' every-voxel-order round trips write: odd sizes, spacings that differ on
+// each axis and an origin off zero, so that a swapped or reversed axis cannot come back unnoticed.
+inline Volume voxelOrderTruth() {
+    return makeTruth({4, 3, 5}, {0.75, 0.5, 2.0}, {-10.0, 20.0, -30.5});
 }
 
 // A file order: file axis a runs along canonical axis `axis[a]`, backwards when `reversed[a]`.
@@ -140,6 +147,22 @@ inline LoadOptions warningsInto(std::vector<std::string>& warnings) {
     LoadOptions o;
     o.warn = [&warnings](const std::string& m) { warnings.push_back(m); };
     return o;
+}
+
+// Loads a source that must load with one warning, which names `mention`: the volume, or null (and a
+// test failure) when it does not load.
+inline std::shared_ptr<const Volume> loadWithOneWarning(const std::string& source,
+                                                        const std::string& mention) {
+    std::vector<std::string> warnings;
+    auto v = loadVolume(source, warningsInto(warnings));
+    if (!v) {
+        ADD_FAILURE() << source << ": " << v.error().message;
+        return nullptr;
+    }
+    EXPECT_EQ(warnings.size(), 1u);
+    EXPECT_TRUE(!warnings.empty() && warnings[0].find(mention) != std::string::npos)
+        << (warnings.empty() ? std::string("no warning") : warnings[0]);
+    return *v;
 }
 
 // Loads a source that must fail with `code`, with a message that names each of `mentions`.
