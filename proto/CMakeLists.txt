@@ -12,7 +12,10 @@ add_library(slabcast_proto STATIC
   src/ServerMessageSchema.cpp
   src/SettingsSchema.cpp)
 add_library(slabcast::proto ALIAS slabcast_proto)
-target_include_directories(slabcast_proto PUBLIC include)
+# The metric table (proto/metrics.json) as slabcast/proto/MetricNames.hpp.
+include(MetricNames)
+slabcast_metric_names(${CMAKE_CURRENT_BINARY_DIR}/generated/include/slabcast/proto/MetricNames.hpp)
+target_include_directories(slabcast_proto PUBLIC include ${CMAKE_CURRENT_BINARY_DIR}/generated/include)
 target_link_libraries(slabcast_proto
   PUBLIC nlohmann_json::nlohmann_json $<TARGET_NAME_IF_EXISTS:glm::glm>
   PRIVATE slabcast_proto_embedded slabcast_warnings)

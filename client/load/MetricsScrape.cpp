@@ -102,4 +102,11 @@ proto::Result<std::map<std::string, double>> scrapeMetrics(const std::string& ho
     return parsePrometheusText(*text);
 }
 
+double metricDelta(const std::map<std::string, double>& before, const std::map<std::string, double>& after,
+                   const proto::MetricSpec& metric) {
+    const std::string name(metric.name);
+    const auto a = after.find(name), b = before.find(name);
+    return a == after.end() || b == before.end() ? 0.0 : a->second - b->second;
+}
+
 }  // namespace slabcast::load

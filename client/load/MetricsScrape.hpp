@@ -8,6 +8,7 @@
 #include <string>
 #include <string_view>
 
+#include "slabcast/proto/MetricNames.hpp"
 #include "slabcast/proto/Result.hpp"
 
 namespace slabcast::load {
@@ -30,5 +31,9 @@ proto::Result<std::string> fetchMetricsText(const std::string& host, int port, d
 // fetchMetricsText read with parsePrometheusText (called outside the run).
 proto::Result<std::map<std::string, double>> scrapeMetrics(const std::string& host, int port,
                                                            double timeoutS = 5);
+
+// What a metric (summed over its labels) grew by between two scrapes; 0 when either lacks it.
+double metricDelta(const std::map<std::string, double>& before, const std::map<std::string, double>& after,
+                   const proto::MetricSpec& metric);
 
 }  // namespace slabcast::load

@@ -406,11 +406,7 @@ proto::Result<SoakReport> runSoak(const SoakOptions& o) {
     const auto metricsAfter = scrapeMetrics(o.load.host, o.load.port);
     r.serverAliveAtEnd = alive && static_cast<bool>(metricsAfter);
     if (metricsBefore && metricsAfter) {
-        const auto a = metricsAfter->find("slabcast_pairs_sent_total");
-        const auto b = metricsBefore->find("slabcast_pairs_sent_total");
-        if (a != metricsAfter->end() && b != metricsBefore->end()) {
-            r.serverPairsSent = a->second - b->second;
-        }
+        r.serverPairsSent = metricDelta(*metricsBefore, *metricsAfter, proto::metric::PAIRS_SENT);
     }
     r.episodes = tally.episodes;
     r.slowReaderPairs = tally.slowReaderPairs;

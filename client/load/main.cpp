@@ -227,17 +227,17 @@ int main(int argc, char** argv) {
     report->resources.loadCpuS = processCpuSeconds() - cpuBefore;
     const auto after = slabcast::load::scrapeMetrics(o.host, o.port);
     if (before && after) {
-        auto delta = [&](const char* name) {
-            const auto a = after.value().find(name), b = before.value().find(name);
-            return a == after.value().end() || b == before.value().end() ? 0.0 : a->second - b->second;
+        namespace metric = slabcast::proto::metric;
+        auto delta = [&](const slabcast::proto::MetricSpec& m) {
+            return slabcast::load::metricDelta(before.value(), after.value(), m);
         };
         auto& r = report->resources;
         r.serverKnown = true;
-        r.serverCpuS = delta("process_cpu_seconds_total");
-        r.serverPairs = delta("slabcast_pairs_sent_total");
-        r.serverRenders = delta("slabcast_renders_total");
-        r.serverProjectionCacheHits = delta("slabcast_projection_cache_hits_total");
-        r.serverCoalesced = delta("slabcast_pairs_coalesced_total");
+        r.serverCpuS = delta(metric::PROCESS_CPU_SECONDS);
+        r.serverPairs = delta(metric::PAIRS_SENT);
+        r.serverRenders = delta(metric::RENDERS);
+        r.serverProjectionCacheHits = delta(metric::PROJECTION_CACHE_HITS);
+        r.serverCoalesced = delta(metric::PAIRS_COALESCED);
     } else {
         report->resources.serverUnavailable = !before ? before.error().message : after.error().message;
     }

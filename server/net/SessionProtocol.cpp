@@ -7,6 +7,7 @@
 #include <random>
 
 #include "access/PeerAddress.hpp"
+#include "slabcast/proto/MetricNames.hpp"
 #include "slabcast/proto/ProtocolDefinition.hpp"
 #include "slabcast/proto/ViewCodec.hpp"
 
@@ -533,32 +534,21 @@ std::string SessionProtocol::auditUnavailableReason() {
 
 std::string SessionProtocol::identityMetricsText() const {
     std::string out;
-    auto series = [&](const char* name, const char* type, const char* help, auto valueOf) {
-        out += std::string("# HELP ") + name + " " + help + "\n# TYPE " + name + " " + type + "\n";
+    auto series = [&](const proto::MetricSpec& m, auto valueOf) {
+        out += proto::metricHead(m);
         for (const auto& [identity, counters] : mByIdentity) {
-            out += std::string(name) + "{identity=\"" + identity + "\"} " +
+            out += std::string(m.name) + "{identity=\"" + identity + "\"} " +
                    std::to_string(valueOf(counters)) + "\n";
         }
     };
-    series("slabcast_identity_sessions", "gauge", "Open sessions by the name of the token they presented.",
-           [](const IdentityCounters& c) { return c.sessions; });
-    series("slabcast_identity_sessions_total", "counter", "Sessions admitted, by the name of their token.",
-           [](const IdentityCounters& c) { return c.sessionsTotal; });
-    series("slabcast_identity_opens_total", "counter", "Open messages accepted, by the name of the token.",
-           [](const IdentityCounters& c) { return c.opensTotal; });
+    series(proto::metric::IDENTITY_SESSIONS, [](const IdentityCounters& c) { return c.sessions; });
+    series(proto::metric::IDENTITY_SESSIONS_TOTAL, [](const IdentityCounters& c) { return c.sessionsTotal; });
+    series(proto::metric::IDENTITY_OPENS, [](const IdentityCounters& c) { return c.opensTotal; });
     if (mAudit) {
-        out +=
-            "# HELP slabcast_audit_lines_total Lines written to the audit log.\n"
-            "# TYPE slabcast_audit_lines_total counter\nslabcast_audit_lines_total " +
-            std::to_string(mAudit->linesWritten()) + "\n";
-        out +=
-            "# HELP slabcast_audit_lines_dropped_total Audit lines dropped after failed writes.\n"
-            "# TYPE slabcast_audit_lines_dropped_total counter\nslabcast_audit_lines_dropped_total " +
-            std::to_string(mAudit->linesDropped()) + "\n";
-        out +=
-            "# HELP slabcast_audit_available 1 while every audit line has been written.\n"
-            "# TYPE slabcast_audit_available gauge\nslabcast_audit_available " +
-            std::string(mAudit->unavailableReason().empty() ? "1" : "0") + "\n";
+        out += proto::metricText(proto::metric::AUDIT_LINES, std::to_string(mAudit->linesWritten()));
+        out += proto::metricText(proto::metric::AUDIT_LINES_DROPPED, std::to_string(mAudit->linesDropped()));
+        out += proto::metricText(proto::metric::AUDIT_AVAILABLE,
+                                 mAudit->unavailableReason().empty() ? "1" : "0");
     }
     return out;
 }

@@ -13,6 +13,7 @@
 #include "net/SocketProbe.hpp"
 #include "net/StaticFiles.hpp"
 #include "slabcast/proto/FrameHeader.hpp"
+#include "slabcast/proto/MetricNames.hpp"
 #include "slabcast/proto/ProtocolDefinition.hpp"
 
 namespace slabcast::net {
@@ -622,21 +623,16 @@ std::string StreamServer::volumeMetricsText() const {
     }
     const std::vector<uint64_t>& opens = mProtocol.opensByVolume();
     std::string out;
-    auto series = [&](const char* name, const char* type, const char* help, auto valueOf) {
-        out += std::string("# HELP ") + name + " " + help + "\n# TYPE " + name + " " + type + "\n";
+    auto series = [&](const proto::MetricSpec& m, auto valueOf) {
+        out += proto::metricHead(m);
         for (std::size_t i = 0; i < mCatalog.entries().size(); ++i) {
-            out += std::string(name) + "{volume=\"" + mCatalog.entries()[i].id + "\"} " +
+            out += std::string(m.name) + "{volume=\"" + mCatalog.entries()[i].id + "\"} " +
                    std::to_string(valueOf(i)) + "\n";
         }
     };
-    series("slabcast_volume_sessions", "gauge", "Open sessions by the volume they opened.",
-           [&](std::size_t i) { return open[i]; });
-    series("slabcast_volume_opens_total", "counter", "Open messages accepted, by volume.",
-           [&](std::size_t i) { return opens[i]; });
-    out +=
-        "# HELP slabcast_ready 1 when the server takes sessions (/readyz answers 200).\n"
-        "# TYPE slabcast_ready gauge\nslabcast_ready " +
-        std::string(notReadyReason().empty() ? "1" : "0") + "\n";
+    series(proto::metric::VOLUME_SESSIONS, [&](std::size_t i) { return open[i]; });
+    series(proto::metric::VOLUME_OPENS, [&](std::size_t i) { return opens[i]; });
+    out += proto::metricText(proto::metric::READY, notReadyReason().empty() ? "1" : "0");
     return out;
 }
 
@@ -652,21 +648,10 @@ std::string StreamServer::linkMetricsText() const {
             slowest = rate;
         }
     }
-    auto line = [](const char* name, const char* type, const char* help, const std::string& value) {
-        return std::string("# HELP ") + name + " " + help + "\n# TYPE " + name + " " + type + "\n" + name +
-               " " + value + "\n";
-    };
-    return line("slabcast_link_queued_bytes", "gauge",
-                "Bytes written to the sessions' sockets and not yet acknowledged, summed.",
-                std::to_string(queued)) +
-           line("slabcast_link_queue_delay_max_ms", "gauge",
-                "The longest any session's queued bytes take its link to deliver.",
-                std::to_string(worstDelayMs)) +
-           line("slabcast_link_rate_min_bytes_per_second", "gauge",
-                "The slowest measured session link (0: none measured).", std::to_string(slowest)) +
-           line("slabcast_link_pairs_held_total", "counter",
-                "Ready pairs that waited in their outbox for a session's link to drain.",
-                std::to_string(mPairsHeld));
+    return proto::metricText(proto::metric::LINK_QUEUED_BYTES, std::to_string(queued)) +
+           proto::metricText(proto::metric::LINK_QUEUE_DELAY_MAX, std::to_string(worstDelayMs)) +
+           proto::metricText(proto::metric::LINK_RATE_MIN, std::to_string(slowest)) +
+           proto::metricText(proto::metric::LINK_PAIRS_HELD, std::to_string(mPairsHeld));
 }
 
 }  // namespace slabcast::net

@@ -15,6 +15,7 @@
 #include <vector>
 
 #include "session/QualityLadder.hpp"
+#include "slabcast/proto/MetricSpec.hpp"
 #include "slabcast/proto/Result.hpp"
 
 namespace slabcast::session {
@@ -24,8 +25,8 @@ class Histogram {
     static constexpr std::array<double, 12> BOUNDS_S = {0.001, 0.002, 0.005, 0.01, 0.02, 0.05,
                                                         0.1,   0.2,   0.5,   1,    2,    5};
     void observe(double seconds);
-    // Appends the _bucket, _sum and _count lines of a Prometheus histogram.
-    void write(std::string& out, const std::string& name, const std::string& help) const;
+    // Appends the head, _bucket, _sum and _count lines of a Prometheus histogram.
+    void write(std::string& out, const proto::MetricSpec& metric) const;
     double meanSeconds() const;
 
   private:

@@ -42,3 +42,7 @@ if(SLABCAST_NODE)
 else()
   message(STATUS "node not found: K8sManifestsCheck is not registered")
 endif()
+
+# The metric table against the server's /metrics text and the HPA manifest's names.
+slabcast_add_gtest(MetricNamesTest SOURCES MetricNamesTest.cpp LIBS slabcast::session LABELS unit TIMEOUT 60)
+target_compile_definitions(MetricNamesTest PRIVATE SLABCAST_SOURCE_DIR="${CMAKE_SOURCE_DIR}")

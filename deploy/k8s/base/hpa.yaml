@@ -1,7 +1,8 @@
 # Scales on how busy the render workers are, not on CPU (a GPU server's CPU idles while its GPU is
-# saturated). Assumes the server exports slabcast_render_busy_seconds_total (seconds its render
-# workers spent rendering, by worker) and a prometheus-adapter rule that serves, per pod,
-#   slabcast_render_busy_ratio = sum by (pod) (rate(slabcast_render_busy_seconds_total[1m])) / workers
+# saturated). It reads the server's slabcast_worker_busy_seconds_total (seconds each render worker
+# spent rendering and uploading; proto/metrics.json, which ctest MetricNamesTest checks these
+# names against) through a prometheus-adapter rule that serves, per pod,
+#   slabcast_render_busy_ratio = sum by (pod) (rate(slabcast_worker_busy_seconds_total[1m])) / workers
 # (0..1; deploy/README.md has the rule). Scaling down ends sessions (they reconnect), so it is slow.
 apiVersion: autoscaling/v2
 kind: HorizontalPodAutoscaler
