@@ -23,6 +23,7 @@ function(slabcast_add_gtest name)
   set_tests_properties(${name} PROPERTIES LABELS "${T_LABELS}" TIMEOUT ${T_TIMEOUT} SKIP_RETURN_CODE 77)
 endfunction()
 
+add_subdirectory(support)
 add_subdirectory(volume)
 add_subdirectory(render)
 add_subdirectory(app)

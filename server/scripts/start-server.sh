@@ -1,5 +1,5 @@
 # The one place the shell scripts start slabcast-server and read its readiness line (the C++ tests:
-# tests/integration/ServerProcess.cpp; the JavaScript ones: tests/e2e/ServerLauncher.mjs). Sourced.
+# tests/support/ServerProcess.cpp; the JavaScript ones: tests/e2e/ServerLauncher.mjs). Sourced.
 #   start_server BUILD_DIR OUT_PREFIX [SERVER_ARGS...]
 # starts BUILD_DIR/server/app-server/slabcast-server --port 0 --log-level warn SERVER_ARGS on a free
 # loopback port (prefixed with "${ON_SERVER[@]}", e.g. taskset, when that array is set), its stdout

@@ -1,6 +1,6 @@
 # The clients' connection library (client/connection): its pure parts as unit tests, its context and
 # timers without a server, and its websocket and HTTP fetch against a real slabcast-server on
-# 127.0.0.1 (tests/integration's ServerProcess: --port 0 and the readiness line).
+# 127.0.0.1 (tests/support's ServerProcess: --port 0 and the readiness line).
 slabcast_add_gtest(ServerAddressTest SOURCES ServerAddressTest.cpp LIBS slabcast::connection LABELS unit TIMEOUT 60)
 slabcast_add_gtest(PairDecoderTest SOURCES PairDecoderTest.cpp LIBS slabcast::connection LABELS unit TIMEOUT 60)
 slabcast_add_gtest(ClientContextTest SOURCES ClientContextTest.cpp LIBS slabcast::connection LABELS unit TIMEOUT 60)

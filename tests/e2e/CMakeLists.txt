@@ -2,7 +2,7 @@
 # snapshot mode against slabcast-render, its window under Xvfb and the browser client in Chromium.
 # Label e2e; the viewer's unit tests are in tests/client.
 
-# The server launcher is the integration tests' (tests/integration: ServerProcess).
+# The server launcher is the integration tests' (tests/support: ServerProcess).
 if(TARGET slabcast_test_net)
   slabcast_add_gtest(ViewerSnapshotTest SOURCES ViewerSnapshotTest.cpp
     LIBS slabcast_test_net slabcast::payload LABELS e2e TIMEOUT 180)

@@ -16,11 +16,13 @@
 #include <functional>
 #include <thread>
 
+#include "AdaptiveQualitySupport.hpp"
 #include "BenchRows.hpp"
 #include "IntegrationSupport.hpp"
 #include "ServerProcess.hpp"
 #include "session/ErrorCalibration.hpp"
 #include "session/VolumeCalibrations.hpp"
+#include "slabcast/proto/MetricNames.hpp"
 
 namespace slabcast::testing {
 namespace {
@@ -29,45 +31,6 @@ using nlohmann::json;
 using namespace std::chrono_literals;
 
 const json WIDE_VIEW = {{"image", {{"width", 96}, {"height", 64}}}};
-
-// slabcast-server's arguments for the small phantom on the cpu backend, and these flags.
-std::vector<std::string> cpuServer(const std::vector<std::string>& flags) {
-    std::vector<std::string> args{"--volume", SMALL_PHANTOM, "--backend", "cpu"};
-    args.insert(args.end(), flags.begin(), flags.end());
-    return args;
-}
-
-// A client of the server on `port` and the hello it read; a null client, with the failure recorded,
-// when it cannot connect or no hello comes.
-struct Greeted {
-    std::unique_ptr<TestClient> client;
-    json hello;
-};
-Greeted connectAndGreet(int port) {
-    Greeted out{TestClient::connect(port), json()};
-    auto hello = out.client ? out.client->nextJson() : std::nullopt;
-    if (!hello) {
-        ADD_FAILURE() << (out.client ? "no hello" : "cannot connect");
-        out.client.reset();
-        return out;
-    }
-    out.hello = std::move(*hello);
-    return out;
-}
-
-// The next text message of this type (messages of other types before it are skipped).
-std::optional<json> nextOfType(TestClient& client, const std::string& type,
-                               std::chrono::milliseconds timeout = 30s) {
-    const auto deadline = std::chrono::steady_clock::now() + timeout;
-    while (std::chrono::steady_clock::now() < deadline) {
-        auto m = client.nextJson(std::chrono::duration_cast<std::chrono::milliseconds>(
-            deadline - std::chrono::steady_clock::now()));
-        if (!m || m->value("type", "") == type) {
-            return m;
-        }
-    }
-    return std::nullopt;
-}
 
 // Sends a settings message with these fields and reads its reply: false, with the failure recorded,
 // when the next message is not a settings reply.
@@ -97,8 +60,8 @@ std::string stepSeries(const std::string& name, const std::string& setting,
     return name + "{setting=\"" + setting + "\",volume=\"" + SMALL_PHANTOM_ID + "\",encoding=\"" + encoding +
            "\"}";
 }
-const std::string ERROR_COUNTS = "slabcast_quality_setting_error_counts";
-const std::string ERROR_MEASUREMENTS = "slabcast_quality_setting_error_measurements";
+const std::string ERROR_COUNTS(proto::metric::ERROR_COUNTS.name);
+const std::string ERROR_MEASUREMENTS(proto::metric::ERROR_MEASUREMENTS.name);
 
 // Scrapes /metrics until `ready` holds of it, bounded by the timeout. The server's measurements
 // (idle calibration, a final pair's) end in no message a client sees, so this polls; the pause
@@ -305,93 +268,32 @@ FixedDrag dragTo(TestClient& client, uint32_t firstSeq, int views, double lastCe
     return out;
 }
 
-// Raw encodings both ways, then opens the small phantom and waits for its first final pair.
-void openRaw(TestClient& client) {
-    client.sendJson({{"type", "settings"}, {"encoding", "raw"}, {"interactive_encoding", "raw"}});
-    client.sendJson({{"type", "open"}, {"volume", SMALL_PHANTOM_ID}});
-    auto opened = client.nextJson();
-    while (opened && opened->value("type", "") == "settings") {
-        opened = client.nextJson();
-    }
-    ASSERT_TRUE(opened);
-    ASSERT_EQ(opened->at("type"), "opened") << opened->dump();
-    ASSERT_TRUE(waitFinal(client, 0));
-}
+// The server the modelling tests drag against: the cpu backend's built-in ladder (which
+// ExpectedErrors models), finals only after MODELLED_IDLE_FINAL_MS and no idle calibration; and a
+// greeted client of it.
+struct ModelledServer {
+    ServerProcess server{cpuServer({"--idle-final-ms", MODELLED_IDLE_FINAL_MS, "--no-idle-calibration"})};
+    Greeted greeted = server.port() > 0 ? connectAndGreet(server.port()) : Greeted{};
 
-// How the interactive-knob tests start: a client of the server on `port` whose hello's defaults give
-// `knob` the server's flag value, and which opened the small phantom with raw pairs. Null, with the
-// failure recorded, when a step fails.
-std::unique_ptr<TestClient> openRawWithDefault(int port, const std::string& knob, const json& value) {
-    auto [client, hello] = connectAndGreet(port);
-    if (!client) {
-        return nullptr;
-    }
-    EXPECT_EQ(hello.at("defaults").at(knob), value);
-    openRaw(*client);
-    return ::testing::Test::HasFatalFailure() ? nullptr : std::move(client);
-}
-
-// The settings message turns the knob to `value`, and its reply echoes it.
-void expectKnobEchoed(TestClient& client, const std::string& knob, const json& value) {
-    client.sendJson({{"type", "settings"}, {knob, value}});
-    const auto reply = nextOfType(client, "settings");
-    ASSERT_TRUE(reply);
-    EXPECT_EQ(reply->at(knob), value);
-}
-
-// Sends the view patch as seq 1 and reads its interactive and final pair, up to the final one (or
-// only up to the interactive one).
-struct ViewPairs {
-    std::optional<DecodedPair> interactive, final;
-};
-ViewPairs pairsOfView(TestClient& client, const json& patch, bool untilFinal = true) {
-    constexpr uint32_t seq = 1;
-    client.sendJson({{"type", "view"}, {"seq", seq}, {"view", patch}});
-    ViewPairs out;
-    readPairs(client, [&](DecodedPair& pair) {
-        if (pair.header.seq == seq) {
-            (pair.header.isFinal() ? out.final : out.interactive) = std::move(pair);
+    // Whether it started, greeted and listed the modelled ladder (a test failure says what did not).
+    bool ready() const {
+        if (server.port() <= 0 || !greeted.client) {
+            ADD_FAILURE() << "no server or no greeted client";
+            return false;
         }
-        return untilFinal ? out.final.has_value() : out.interactive.has_value();
-    });
-    return out;
-}
-
-// The float64 reference's left image of this view patch on the small phantom.
-payload::GreyImage referenceLeft(const json& patch) {
-    ExpectedRenders expected;
-    return expected.render(viewFrom(patch)).left;
-}
-
-// The mean absolute difference in counts of two images of one size (a size mismatch fails).
-double meanAbsCounts(const payload::GreyImage& got, const payload::GreyImage& ref) {
-    EXPECT_EQ(got.pixels.size(), ref.pixels.size());
-    double sum = 0;
-    for (std::size_t i = 0; i < std::min(got.pixels.size(), ref.pixels.size()); ++i) {
-        sum += std::abs(int(got.pixels[i]) - int(ref.pixels[i]));
+        const bool modelled =
+            greeted.hello.at("quality_ladder") == session::QualityLadder::builtIn("cpu").toJson();
+        EXPECT_TRUE(modelled) << "ExpectedErrors models the cpu backend's built-in ladder";
+        return modelled;
     }
-    return sum / static_cast<double>(std::max<std::size_t>(ref.pixels.size(), 1));
-}
-
-// The share of pixels more than a count off the reference (a size mismatch fails).
-double shareOffByMoreThanOne(const payload::GreyImage& got, const payload::GreyImage& ref) {
-    EXPECT_EQ(got.pixels.size(), ref.pixels.size());
-    std::size_t over = 0;
-    for (std::size_t i = 0; i < std::min(got.pixels.size(), ref.pixels.size()); ++i) {
-        over += std::abs(int(got.pixels[i]) - int(ref.pixels[i])) > 1 ? 1 : 0;
-    }
-    return static_cast<double>(over) / static_cast<double>(std::max<std::size_t>(ref.pixels.size(), 1));
-}
+};
 
 TEST(AdaptiveQuality, LadderStepsForInteractivePairsAndTheAccurateSettingForFinals) {
-    ServerProcess server(cpuServer({"--idle-final-ms", MODELLED_IDLE_FINAL_MS, "--no-idle-calibration"}));
-    ASSERT_GT(server.port(), 0);
-    auto [client, hello] = connectAndGreet(server.port());
-    ASSERT_TRUE(client);
+    ModelledServer m;
+    ASSERT_TRUE(m.ready());
+    auto& [client, hello] = m.greeted;
     const json ladder = hello.at("quality_ladder");
     ASSERT_GE(ladder.size(), 3u);
-    ASSERT_EQ(ladder, session::QualityLadder::builtIn("cpu").toJson())
-        << "ExpectedErrors models the cpu backend's built-in ladder";
     EXPECT_EQ(ladder[0].at("setting"), "s1p1");
     EXPECT_EQ(ladder[0].at("relative_cost"), 1.0);
     EXPECT_TRUE(hello.at("renderer_options").contains("filter"));
@@ -456,7 +358,7 @@ TEST(AdaptiveQuality, LadderStepsForInteractivePairsAndTheAccurateSettingForFina
         stats->at("interactive_by_setting").at(ladder[cheapest].at("setting").get<std::string>()).get<int>(),
         0);
     EXPECT_EQ(stats->at("last_setting"), 0);  // the last pair was a final
-    const auto metrics = metricSeries(server.port());
+    const auto metrics = metricSeries(m.server.port());
     EXPECT_EQ(metrics.count("slabcast_interactive_pairs_total{setting=\"s2p2\"}"), 1u);
     EXPECT_EQ(seriesValue(metrics, "slabcast_quality_setting_ladder_error_counts{setting=\"s1p1\"}"), 0.0);
     // Each step's error as reported on this volume: the measured cheapest step, the others scaled.
@@ -481,12 +383,10 @@ TEST(AdaptiveQuality, LadderStepsForInteractivePairsAndTheAccurateSettingForFina
 // render meets, the exact step is the cheapest of the exact ones, s1p1w; with the fixed accurate
 // setting it is step 0.
 TEST(AdaptiveQuality, TheExactStepsInALossyInteractiveEncodingReportTheirMeasuredLoss) {
-    ServerProcess server(cpuServer({"--idle-final-ms", MODELLED_IDLE_FINAL_MS, "--no-idle-calibration"}));
-    ASSERT_GT(server.port(), 0);
-    auto [client, hello] = connectAndGreet(server.port());
-    ASSERT_TRUE(client);
+    ModelledServer m;
+    ASSERT_TRUE(m.ready());
+    auto& [client, hello] = m.greeted;
     const json ladder = hello.at("quality_ladder");
-    ASSERT_EQ(ladder, session::QualityLadder::builtIn("cpu").toJson());
     ASSERT_EQ(ladder[1].at("setting"), "s1p1w");
     // A target every render meets: s1p1w once the first render has been timed.
     ASSERT_TRUE(changeSettings(
@@ -522,79 +422,6 @@ TEST(AdaptiveQuality, TheExactStepsInALossyInteractiveEncodingReportTheirMeasure
     EXPECT_GT(*expected.measured(0), 0.0);
     Seen fixedAgain = drag(*client, 90, 16, ladder, expected);
     EXPECT_GT(fixedAgain.maxReportedCounts, 0.0) << "step 0 in JPEG reported as exact";
-}
-
-// interactive_refine_counts through the settings message and the server's flag: the settings reply
-// echoes it, and the cpu server's interactive pairs are then full size (refined, not upscaled) and
-// within the threshold-bounded error of the float64 reference (RefinedRenderTest holds the renderer
-// itself to its exact-where-cast rule).
-TEST(AdaptiveQuality, RefinedInteractivePairsAreFullSizeAndNearTheReference) {
-    ServerProcess server(cpuServer(
-        {"--idle-final-ms", "2000", "--interactive-scale", "2", "--interactive-refine-counts", "8"}));
-    ASSERT_GT(server.port(), 0);
-    auto client = openRawWithDefault(server.port(), "interactive_refine_counts", 8);
-    ASSERT_TRUE(client);
-    const json patch = {{"image", {{"width", 64}, {"height", 48}}}, {"slab", {{"center_mm", 3.0}}}};
-    // The interactive pair alone: the final comes 2 s later.
-    const ViewPairs pairs = pairsOfView(*client, patch, false);
-    ASSERT_TRUE(pairs.interactive) << "no interactive pair for seq 1";
-    EXPECT_EQ(pairs.interactive->header.width, 64u) << "a refined pair is full size";
-    EXPECT_EQ(pairs.interactive->header.height, 48u);
-    EXPECT_LE(meanAbsCounts(pairs.interactive->images.left, referenceLeft(patch)), 8.0)
-        << "mean error of the refined pair against the reference";
-    expectKnobEchoed(*client, "interactive_refine_counts", 0);
-}
-
-// interactive_slice_knots through the server's flag and the settings message: the hello's defaults
-// and the settings reply carry it; the interactive pair is full size and near the float64 reference
-// (SliceKnotsTest holds the renderer to exactness for parallel rays), and the final pair of the same
-// view is the accurate one (knot and accurate renders never share a render key).
-TEST(AdaptiveQuality, SliceKnotInteractivePairsAreNearTheReferenceAndFinalsExact) {
-    ServerProcess server(
-        cpuServer({"--idle-final-ms", "300", "--interactive-scale", "1", "--interactive-slice-knots"}));
-    ASSERT_GT(server.port(), 0);
-    auto client = openRawWithDefault(server.port(), "interactive_slice_knots", true);
-    ASSERT_TRUE(client);
-    // Three samples a slice: knots sample each slice once.
-    const json patch = {{"image", {{"width", 64}, {"height", 48}}},
-                        {"slab", {{"center_mm", 3.0}, {"thickness_mm", 20.0}, {"samples_per_slice", 3}}}};
-    const ViewPairs pairs = pairsOfView(*client, patch);
-    ASSERT_TRUE(pairs.interactive) << "no interactive pair for seq 1";
-    ASSERT_TRUE(pairs.final) << "no final pair for seq 1";
-    EXPECT_EQ(pairs.interactive->header.width, 64u) << "a knot pair is full size at scale 1";
-    const payload::GreyImage ref = referenceLeft(patch);
-    EXPECT_LE(meanAbsCounts(pairs.interactive->images.left, ref), 4.0)
-        << "the knot pair against the reference";
-    EXPECT_LE(shareOffByMoreThanOne(pairs.final->images.left, ref), 0.001)
-        << "the final pair is the accurate render, not the knots'";
-    expectKnobEchoed(*client, "interactive_slice_knots", false);
-}
-
-// interactive_window_cull through the server's flag and the settings message: the hello's defaults
-// and the settings reply carry it, and since culling is exact in display counts the interactive pair
-// of a mip view (full size at scale 1, raw) equals the final pair of the same view pixel for pixel,
-// and the float64 reference to within a count.
-TEST(AdaptiveQuality, WindowCulledInteractivePairsEqualTheFinalPairs) {
-    ServerProcess server(
-        cpuServer({"--idle-final-ms", "300", "--interactive-scale", "1", "--interactive-window-cull"}));
-    ASSERT_GT(server.port(), 0);
-    auto client = openRawWithDefault(server.port(), "interactive_window_cull", true);
-    ASSERT_TRUE(client);
-    // The mediastinum window hides the phantom's air and lungs.
-    const json patch = {{"image", {{"width", 64}, {"height", 48}}},
-                        {"mode", "mip"},
-                        {"window", {{"level", 40}, {"width", 400}}},
-                        {"slab", {{"center_mm", 3.0}, {"thickness_mm", 20.0}, {"samples_per_slice", 3}}}};
-    const ViewPairs pairs = pairsOfView(*client, patch);
-    ASSERT_TRUE(pairs.interactive) << "no interactive pair for seq 1";
-    ASSERT_TRUE(pairs.final) << "no final pair for seq 1";
-    EXPECT_EQ(pairs.interactive->header.width, 64u) << "a culled pair is full size at scale 1";
-    EXPECT_EQ(pairs.interactive->images.left.pixels, pairs.final->images.left.pixels);
-    EXPECT_EQ(pairs.interactive->images.right.pixels, pairs.final->images.right.pixels);
-    // And the pair is the float64 reference's, to the conformance suite's one count.
-    EXPECT_LE(shareOffByMoreThanOne(pairs.interactive->images.left, referenceLeft(patch)), 0.001)
-        << "the culled pair against the reference";
-    expectKnobEchoed(*client, "interactive_window_cull", false);
 }
 
 // Idle calibration: after the open's final pair the idle worker measures the ladder's most accurate
@@ -712,7 +539,8 @@ void expectLadderInMetrics(int port, const json& ladder) {
     const auto metrics = metricSeries(port);
     for (const auto& step : ladder) {
         const std::string setting = step.at("setting");
-        EXPECT_EQ(metrics.count("slabcast_quality_setting_ladder_error_counts{setting=\"" + setting + "\"}"),
+        EXPECT_EQ(metrics.count(std::string(proto::metric::LADDER_ERROR_COUNTS.name) + "{setting=\"" +
+                                setting + "\"}"),
                   1u)
             << setting;
     }

@@ -1,13 +1,5 @@
 # Integration tests: the real slabcast-server process on 127.0.0.1, real libwebsockets clients (the
-# clients' own connection library, client/connection).
-add_library(slabcast_test_net STATIC HandshakeStorm.cpp ServerProcess.cpp TestClient.cpp)
-target_include_directories(slabcast_test_net PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
-target_link_libraries(slabcast_test_net
-  PUBLIC slabcast::proto slabcast::connection slabcast::load GTest::gtest nlohmann_json::nlohmann_json Threads::Threads
-  PRIVATE slabcast_warnings)
-target_compile_definitions(slabcast_test_net PUBLIC SLABCAST_SERVER_PATH="$<TARGET_FILE:slabcast-server>"
-                                                    SLABCAST_LOAD_PATH="$<TARGET_FILE:slabcast-load>")
-
+# clients' own connection library, client/connection), through tests/support's slabcast_test_net.
 slabcast_add_gtest(StreamServerTest SOURCES StreamServerTest.cpp
   LIBS slabcast_test_net slabcast::payload slabcast::render slabcast::volume
   LABELS integration TIMEOUT 240)
@@ -21,6 +13,10 @@ slabcast_add_gtest(AdaptiveQualityTest SOURCES AdaptiveQualityTest.cpp
   LIBS slabcast_test_net slabcast::payload slabcast::render slabcast::volume slabcast::session LABELS integration
   TIMEOUT 180)
 add_dependencies(AdaptiveQualityTest slabcast-server)
+
+slabcast_add_gtest(InteractiveKnobsTest SOURCES InteractiveKnobsTest.cpp
+  LIBS slabcast_test_net slabcast::payload slabcast::render slabcast::volume LABELS integration TIMEOUT 180)
+add_dependencies(InteractiveKnobsTest slabcast-server)
 
 slabcast_add_gtest(RenderWorkersTest SOURCES RenderWorkersTest.cpp
   LIBS slabcast_test_net slabcast::payload slabcast::render slabcast::volume
