@@ -10,6 +10,7 @@ pkg_check_modules(ZSTD REQUIRED IMPORTED_TARGET libzstd)
 
 add_library(slabcast_bench STATIC
   BenchRenderers.cpp
+  BenchSteps.cpp
   EncodeBench.cpp
   EncodeCandidates.cpp
   Gnuplot.cpp

@@ -1,5 +1,5 @@
 # The one place the shell scripts start slabcast-server and read its readiness line (the C++ tests:
-# tests/integration/ServerProcess.cpp; the JavaScript ones: tests/e2e/ServerLauncher.mjs). Sourced.
+# tests/support/ServerProcess.cpp; the JavaScript ones: tests/e2e/ServerLauncher.mjs). Sourced.
 #   start_server BUILD_DIR OUT_PREFIX [SERVER_ARGS...]
 # starts BUILD_DIR/server/app-server/slabcast-server --port 0 --log-level warn SERVER_ARGS on a free
 # loopback port (prefixed with "${ON_SERVER[@]}", e.g. taskset, when that array is set), its stdout
@@ -23,4 +23,14 @@ start_server() {
     kill "$pid" 2> /dev/null || true
     exit 1
   }
+}
+
+# Sets the array backend to (--backend "$BACKEND") when BACKEND is set, else empties it: how the
+# scripts hand their BACKEND=cpu|gl to the server and the benches.
+backend_from_env() {
+  backend=()
+  if [ -n "${BACKEND:-}" ]; then
+    # shellcheck disable=SC2034  # read by the scripts that source this file
+    backend=(--backend "$BACKEND")
+  fi
 }
