@@ -22,6 +22,18 @@ json hello(int version = 1) {
                                      {{"id", "b"}, {"dims", {4, 4, 4}}, {"spacing_mm", {1, 1, 1}}}})}};
 }
 
+// A final pair frame of two raw 2x1 eyes.
+std::vector<uint8_t> tinyFinalFrame() {
+    proto::FrameHeader h;
+    h.width = 2;
+    h.height = 1;
+    h.leftBytes = 2;
+    h.rightBytes = 2;
+    h.flags = proto::FRAME_FINAL;
+    const std::vector<uint8_t> eye{10, 20};
+    return proto::encodeFrame(h, eye, eye);
+}
+
 struct Fixture {
     std::vector<json> sent;
     ViewerSession session;
@@ -91,19 +103,12 @@ TEST(ViewerSessionTest, TheFirstPairsTimeIsMeasuredFromTheFirstConnection) {
     EXPECT_FALSE(f.session.firstPairMs());
     f.session.onConnected();
     f.session.onText(hello().dump());
-    proto::FrameHeader h;
-    h.width = 2;
-    h.height = 1;
-    h.leftBytes = 2;
-    h.rightBytes = 2;
-    h.flags = proto::FRAME_FINAL;
-    const std::vector<uint8_t> eye{10, 20};
-    ASSERT_TRUE(f.session.decodePair(proto::encodeFrame(h, eye, eye)));
+    ASSERT_TRUE(f.session.decodePair(tinyFinalFrame()));
     ASSERT_TRUE(f.session.firstPairMs());
     EXPECT_GE(*f.session.firstPairMs(), 0.0);
     const double first = *f.session.firstPairMs();
     f.session.onConnected();
-    ASSERT_TRUE(f.session.decodePair(proto::encodeFrame(h, eye, eye)));
+    ASSERT_TRUE(f.session.decodePair(tinyFinalFrame()));
     EXPECT_EQ(*f.session.firstPairMs(), first) << "a reconnection does not start it again";
 }
 
@@ -171,14 +176,7 @@ TEST(ViewerSessionTest, TheLinkLineSaysWhatTheServerMeasuredAndWhatCame) {
 TEST(ViewerSessionTest, ReceivedBytesCoverTheLastSecond) {
     Fixture f;
     f.session.onText(hello().dump());
-    proto::FrameHeader h;
-    h.width = 2;
-    h.height = 1;
-    h.leftBytes = 2;
-    h.rightBytes = 2;
-    h.flags = proto::FRAME_FINAL;
-    const std::vector<uint8_t> eye{10, 20};
-    const auto frame = proto::encodeFrame(h, eye, eye);
+    const auto frame = tinyFinalFrame();
     ASSERT_TRUE(f.session.decodePair(frame));
     ASSERT_TRUE(f.session.decodePair(frame));
     const auto now = std::chrono::steady_clock::now();

@@ -54,6 +54,21 @@ struct SimLink {
             link.observe(at(t, acked, queued));
         }
     }
+
+    // One pair of `bytes`, written when the gate allows, then `samples` samples `every` apart: all of
+    // it sent at once and queued unacknowledged until the last, which acknowledges it.
+    void writeUntilAcked(uint64_t bytes, int samples, std::chrono::milliseconds every) {
+        ASSERT_TRUE(link.mayWrite().write);
+        link.wrote(bytes);
+        for (int k = 1; k <= samples; ++k) {
+            t += every;
+            const bool ackedNow = k == samples;
+            acked += ackedNow ? bytes : 0;
+            Sample s = at(t, acked, ackedNow ? 0 : bytes);
+            s.unsentBytes = 0;
+            link.observe(s);
+        }
+    }
 };
 
 TEST(LinkEstimatorTest, UnknownRateAllowsOnePairQueued) {
@@ -103,44 +118,23 @@ TEST(LinkEstimatorTest, AnIdleLinkKeepsItsRate) {
 TEST(LinkEstimatorTest, AFastLinkThatDrainsBetweenSamplesStaysUnmeasured) {
     // Loopback or a LAN: every pair is acknowledged before the next sample, so the link is never the
     // bottleneck and nothing is fitted to it (a rate from such samples would be the pair rate).
-    LinkEstimator link;
-    uint64_t acked = 0;
-    std::chrono::microseconds t{0};
-    link.observe(at(t, 0, 0));
+    SimLink s;
     for (int i = 0; i < 100; ++i) {
-        ASSERT_TRUE(link.mayWrite().write);
-        link.wrote(30000);
-        acked += 30000;
-        t += 10ms;
-        link.observe(at(t, acked, 0));
+        s.writeUntilAcked(30000, 1, 10ms);
     }
-    EXPECT_EQ(link.bytesPerSecond(), 0);
-    EXPECT_EQ(link.queueDelayMs(), 0);
+    EXPECT_EQ(s.link.bytesPerSecond(), 0);
+    EXPECT_EQ(s.link.queueDelayMs(), 0);
 }
 
 TEST(LinkEstimatorTest, APairAwaitingADelayedAckLeavesTheRateUnmeasured) {
     // A small pair on a fast link, all of it sent (nothing unsent), waits 40 ms for the reader's
     // delayed ACK: the link was never the bottleneck, so its "rate" (the pair over the ACK delay)
     // must not be fitted to.
-    LinkEstimator link;
-    uint64_t acked = 0;
-    std::chrono::microseconds t{0};
-    link.observe(at(t, 0, 0));
+    SimLink s;
     for (int i = 0; i < 50; ++i) {
-        ASSERT_TRUE(link.mayWrite().write);
-        link.wrote(2000);
-        for (int k = 1; k <= 8; ++k) {
-            t += 5ms;
-            Sample s = at(t, acked, k < 8 ? 2000 : 0);
-            s.unsentBytes = 0;
-            if (k == 8) {
-                acked += 2000;
-                s.bytesAcked = acked;
-            }
-            link.observe(s);
-        }
+        s.writeUntilAcked(2000, 8, 5ms);
     }
-    EXPECT_EQ(link.bytesPerSecond(), 0);
+    EXPECT_EQ(s.link.bytesPerSecond(), 0);
 }
 
 TEST(LinkEstimatorTest, GateAllowsThePipeAndSlack) {
