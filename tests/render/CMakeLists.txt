@@ -3,7 +3,7 @@ slabcast_add_gtest(ReferenceRendererTest SOURCES ReferenceRendererTest.cpp LIBS 
 slabcast_add_gtest(ReferenceExtremesTest SOURCES ReferenceExtremesTest.cpp LIBS slabcast::render LABELS render)
 # Every renderer (GL on EGL and OSMesa and its variants, CPU and its kernel targets) against the
 # float64 reference on generated volumes, one suite over one list of renderers (Mesa llvmpipe in CI).
-slabcast_add_gtest(RendererConformanceTest SOURCES RendererConformanceTest.cpp LIBS slabcast::render
+slabcast_add_gtest(RendererConformanceTest SOURCES RendererConformanceTest.cpp ConformanceViews.cpp LIBS slabcast::render
                    LABELS render TIMEOUT 600)
 # What only GL has (names, flags, limits, EGL platforms, shader errors) and the factory.
 slabcast_add_gtest(GlRendererTest SOURCES GlRendererTest.cpp LIBS slabcast::render LABELS render TIMEOUT 300)
@@ -31,5 +31,5 @@ slabcast_add_gtest(RefinedRenderTest SOURCES RefinedRenderTest.cpp LIBS slabcast
 slabcast_add_gtest(SliceKnotsTest SOURCES SliceKnotsTest.cpp LIBS slabcast::render LABELS unit render TIMEOUT 300)
 slabcast_add_gtest(WindowCullingTest SOURCES WindowCullingTest.cpp LIBS slabcast::render LABELS unit render TIMEOUT 300)
 # The CPU renderer's brick skip: every conformance view the same bits with and without it.
-slabcast_add_gtest(BrickSkipTest SOURCES BrickSkipTest.cpp LIBS slabcast::render LABELS unit render TIMEOUT 600)
+slabcast_add_gtest(BrickSkipTest SOURCES BrickSkipTest.cpp ConformanceViews.cpp LIBS slabcast::render LABELS unit render TIMEOUT 600)
 slabcast_add_gtest(BackendsMatchSchemaTest SOURCES BackendsMatchSchemaTest.cpp LIBS slabcast::render LABELS unit TIMEOUT 60)

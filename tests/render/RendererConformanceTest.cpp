@@ -20,6 +20,7 @@
 
 #include <nlohmann/json.hpp>
 
+#include "ConformanceViews.hpp"
 #include "GlTestRenderers.hpp"
 #include "RenderComparison.hpp"
 #include "TestVolumes.hpp"
@@ -84,19 +85,8 @@ StereoPair referencePair(const std::shared_ptr<const volume::Volume>& vol, const
     return it->second;
 }
 
-// The structured volume, one instance for the run (so the reference pairs above are shared).
 std::shared_ptr<const volume::Volume> structured() {
-    static const auto vol = structuredVolume();
-    return vol;
-}
-
-std::shared_ptr<const volume::Volume> randomVol(glm::ivec3 dims, glm::dvec3 spacing, uint32_t seed) {
-    static std::map<std::tuple<int, int, int, uint32_t>, std::shared_ptr<const volume::Volume>> made;
-    auto& v = made[{dims.x, dims.y, dims.z, seed}];
-    if (!v) {
-        v = testvol::randomVolume(dims, spacing, -1000, 1000, seed);
-    }
-    return v;
+    return structuredForRun();
 }
 
 class RendererConformanceTest : public ::testing::TestWithParam<RendererCase> {
@@ -167,155 +157,69 @@ class RendererConformanceTest : public ::testing::TestWithParam<RendererCase> {
         }
     }
 
+    void expectAllMatch(ConformanceViewList views) {
+        views([&](const ConformanceView& c) { expectMatches(c.volume, c.view, c.name, c.options); });
+    }
+
+    // The uniform volumes' views that `which(hu, bits)` picks, with the cache and without: every
+    // sample is exactly hu, so every pixel must be the reference's value exactly.
+    void expectUniformExact(const std::function<bool(int, int)>& which) {
+        uniformVolumeViews([&](const ConformanceView& c) {
+            const int hu = c.volume->hu[0], bits = c.view.image.bits;
+            if (!which(hu, bits)) {
+                return;
+            }
+            const int expected =
+                proto::quantize(proto::displayValue(hu, c.view.window.level, c.view.window.width), bits);
+            for (bool cache : {false, true}) {
+                const StereoPair p = renderIt(c.volume, c.view, {.useProjectionCache = cache});
+                ASSERT_EQ(p.left.pixels.size(), size_t(c.view.image.width) * size_t(c.view.image.height));
+                for (auto px : p.left.pixels) {
+                    ASSERT_EQ(px, expected) << c.name << " cache " << cache;
+                }
+            }
+        });
+    }
+
     std::unique_ptr<render::Renderer> mRenderer;
     bool mForced = false;
     std::string mEnvironment;
 };
 
-std::string rotationText(View::Rotation r) {
-    return "rotation " + std::to_string(r.xDeg) + "," + std::to_string(r.yDeg);
-}
-
 }  // namespace
 
+// The views each of these tests matches are listed in ConformanceViews.cpp (BrickSkipTest casts them
+// too), one list a test.
 TEST_P(RendererConformanceTest, AllModesFalloffRotationBitsParallaxMatchReference) {
-    const auto vol = structured();
-    for (ProjectionMode mode : {ProjectionMode::Mip, ProjectionMode::MinIp, ProjectionMode::Mean}) {
-        for (double falloff : {0.0, 0.08}) {
-            for (int rot = 0; rot < 2; ++rot) {
-                for (int bits : {8, 16}) {
-                    for (double parallax : {0.0, 10.0}) {
-                        View v = baseView();
-                        v.mode = mode;
-                        v.depthFalloffPerMm = falloff;
-                        v.rotation = rot ? View::Rotation{20, 30} : View::Rotation{0, 0};
-                        v.image.bits = bits;
-                        v.stereo.parallaxDeg = parallax;
-                        expectMatches(vol, v,
-                                      std::string(proto::projectionModeName(mode)) +
-                                          " b=" + std::to_string(falloff) + " rot=" + std::to_string(rot) +
-                                          " bits=" + std::to_string(bits) +
-                                          " parallax=" + std::to_string(parallax),
-                                      {.useProjectionCache = false});
-                    }
-                }
-            }
-        }
-    }
+    expectAllMatch(allModesFalloffRotationBitsParallaxViews);
 }
 
 TEST_P(RendererConformanceTest, ZoomPanAndSlabPositionMatchReference) {
-    const auto vol = structured();
-    struct Case {
-        double zoom, panX, panY, centre, thickness;
-    };
-    for (const Case& c : {Case{2.5, 3, -2, 4, 7}, Case{0.4, -10, 5, -12, 40}, Case{1, 0, 0, 14, 5},
-                          Case{7, 1.3, 0.7, 0, 2.5}}) {
-        for (ProjectionMode mode : {ProjectionMode::Mip, ProjectionMode::Mean}) {
-            View v = baseView();
-            v.mode = mode;
-            v.zoom = c.zoom;
-            v.panMm = {c.panX, c.panY};
-            v.slab.centerMm = c.centre;
-            v.slab.thicknessMm = c.thickness;
-            v.rotation = {-15, 40};
-            v.stereo.parallaxDeg = 3;
-            expectMatches(vol, v, "zoom " + std::to_string(c.zoom) + " centre " + std::to_string(c.centre));
-        }
-    }
+    expectAllMatch(zoomPanAndSlabPositionViews);
 }
 
 // Zoomed far out and far in, and panned partly and wholly off the volume, straight and rotated.
 TEST_P(RendererConformanceTest, ExtremeZoomAndPanOffTheVolumeMatchReference) {
-    const auto vol = structured();
-    struct Case {
-        double zoom, panX, panY;
-    };
-    for (const Case& c : {Case{0.3, 0, 0}, Case{6, 0, 0}, Case{6, 9, -8}, Case{1, 15, -10}, Case{1, 400, 0},
-                          Case{0.3, -1000, 1000}}) {
-        for (View::Rotation r : {View::Rotation{0, 0}, View::Rotation{25, -35}}) {
-            View v = baseView();
-            v.zoom = c.zoom;
-            v.panMm = {c.panX, c.panY};
-            v.rotation = r;
-            v.stereo.parallaxDeg = 2;
-            expectMatches(vol, v,
-                          "zoom " + std::to_string(c.zoom) + " pan " + std::to_string(c.panX) + "," +
-                              std::to_string(c.panY) + " " + rotationText(r));
-        }
-    }
+    expectAllMatch(extremeZoomAndPanOffTheVolumeViews);
 }
 
 TEST_P(RendererConformanceTest, SteepRotationsMatchReference) {
-    const auto vol = structured();
-    for (View::Rotation r : {View::Rotation{90, 0}, View::Rotation{0, 90}, View::Rotation{180, 0},
-                             View::Rotation{135, -60}, View::Rotation{-89.9, 0.5}}) {
-        View v = baseView();
-        v.rotation = r;
-        v.stereo.parallaxDeg = 1;
-        v.slab.thicknessMm = 12;
-        expectMatches(vol, v, rotationText(r));
-    }
+    expectAllMatch(steepRotationsViews);
 }
 
-// Rotation about x alone keeps image rows along volume x (the CPU kernel's row path); rotation about
-// y alone, or both, does not (its general path). Every mode, with and without falloff.
+// Rotation about x alone (the CPU kernel's row path) and about y alone or both (its general path).
 TEST_P(RendererConformanceTest, RotationAboutXOnlyAndAboutYMatchReference) {
-    const auto vol = structured();
-    for (View::Rotation r : {View::Rotation{15, 0}, View::Rotation{-35, 0}, View::Rotation{60, 0},
-                             View::Rotation{0, 15}, View::Rotation{0, -35}, View::Rotation{0, 60}}) {
-        for (ProjectionMode mode : {ProjectionMode::Mip, ProjectionMode::MinIp, ProjectionMode::Mean}) {
-            for (double falloff : {0.0, 0.05}) {
-                View v = baseView();
-                v.rotation = r;
-                v.mode = mode;
-                v.depthFalloffPerMm = falloff;
-                v.stereo.parallaxDeg = 3;
-                expectMatches(vol, v,
-                              rotationText(r) + " " + std::string(proto::projectionModeName(mode)) +
-                                  " b=" + std::to_string(falloff),
-                              {.useProjectionCache = false});
-            }
-        }
-    }
+    expectAllMatch(rotationAboutXOnlyAndAboutYViews);
 }
 
 // Volumes one voxel wide, one row high or one slice deep: the edges are everywhere.
 TEST_P(RendererConformanceTest, OneVoxelThickVolumesMatchReference) {
-    for (glm::ivec3 dims : {glm::ivec3{1, 5, 4}, glm::ivec3{5, 1, 4}, glm::ivec3{5, 4, 1}}) {
-        const auto vol = randomVol(dims, {1.5, 1.25, 2}, 11);
-        for (View::Rotation r : {View::Rotation{0, 0}, View::Rotation{30, 0}, View::Rotation{20, 30}}) {
-            for (ProjectionMode mode : {ProjectionMode::Mip, ProjectionMode::Mean}) {
-                View v = baseView();
-                v.image = {24, 20, 8};
-                v.window = {0, 2000};
-                v.mode = mode;
-                v.rotation = r;
-                v.zoom = 3;
-                v.slab.thicknessMm = 6;
-                v.stereo.parallaxDeg = 2;
-                expectMatches(vol, v,
-                              std::to_string(dims.x) + "x" + std::to_string(dims.y) + "x" +
-                                  std::to_string(dims.z) + " " + rotationText(r) + " " +
-                                  std::string(proto::projectionModeName(mode)));
-            }
-        }
-    }
+    expectAllMatch(oneVoxelThickVolumesViews);
 }
 
 // Image widths that are not a multiple of any SIMD width, and the one-pixel-wide image.
 TEST_P(RendererConformanceTest, ImageWidthsNotAMultipleOfTheVectorMatchReference) {
-    const auto vol = structured();
-    for (int width : {17, 33, 1}) {
-        for (View::Rotation r : {View::Rotation{0, 0}, View::Rotation{30, 0}, View::Rotation{20, 30}}) {
-            View v = baseView();
-            v.image.width = width;
-            v.image.height = 13;
-            v.rotation = r;
-            v.stereo.parallaxDeg = 2;
-            expectMatches(vol, v, "width " + std::to_string(width) + " " + rotationText(r));
-        }
-    }
+    expectAllMatch(imageWidthsNotAMultipleOfTheVectorViews);
 }
 
 TEST_P(RendererConformanceTest, WindowOnlyChangeComesFromCacheAndEqualsFullCast) {
@@ -425,110 +329,53 @@ TEST_P(RendererConformanceTest, RefusesANullVolumeAndAnUnknownId) {
 }
 
 TEST_P(RendererConformanceTest, ExtremeValuesAndWindowsStayFinite) {
-    for (int16_t hu : {int16_t(-32768), int16_t(32767)}) {
-        static std::map<int, std::shared_ptr<const volume::Volume>> volumes;  // shared by every case
-        auto& vol = volumes[hu];
-        if (!vol) {
-            vol = testvol::uniformVolume({5, 4, 3}, {1, 1, 1}, hu);
-        }
-        for (View::Window w :
-             {View::Window{0, 1e-6}, View::Window{0, 1e-3}, View::Window{0, 1e5}, View::Window{1e4, 100},
-              View::Window{-1e4, 100}, View::Window{double(hu), 1e-6}}) {
-            for (ProjectionMode mode : {ProjectionMode::Mip, ProjectionMode::MinIp, ProjectionMode::Mean}) {
-                View v = baseView();
-                v.image.width = 9;
-                v.image.height = 7;
-                v.window = w;
-                v.mode = mode;
-                v.stereo.parallaxDeg = 0;
-                v.slab.thicknessMm = 2;
-                expectMatches(vol, v,
-                              "hu " + std::to_string(hu) + " window " + std::to_string(w.level) + "/" +
-                                  std::to_string(w.width));
-            }
-        }
-    }
+    expectAllMatch(extremeValuesAndWindowsViews);
 }
 
 TEST_P(RendererConformanceTest, TinyVolumesAndImages) {
-    static const auto one = testvol::uniformVolume({1, 1, 1}, {0.5, 0.7, 3}, 300);
-    View v = baseView();
-    v.window = {0, 1000};
-    expectMatches(one, v, "1x1x1 volume");
-    v.image.width = 1;
-    v.image.height = 1;
-    v.stereo.parallaxDeg = 0;
-    expectMatches(structured(), v, "1x1 image");
+    expectAllMatch(tinyVolumesAndImagesViews);
 }
 
 TEST_P(RendererConformanceTest, BigImageOfATinyVolume) {
-    auto vol = testvol::blobVolume({4, 4, 2}, {1, 1, 1}, {1, 2, 0}, 0);
-    View v = baseView();
-    v.image.width = 4096;
-    v.image.height = 4096;
-    v.stereo.parallaxDeg = 0;
-    v.window = {0, 2000};
-    v.slab.thicknessMm = 2;
-    RenderStats stats;
-    const StereoPair mine = renderIt(vol, v, {}, &stats);
-    ASSERT_EQ(mine.left.pixels.size(), 4096u * 4096u);
-    // Every 64th pixel against the reference (the whole image would take the reference too long).
-    const auto geometry = proto::stereoGeometry(v, vol->shape());
-    ASSERT_TRUE(geometry);
-    int worst = 0, overOne = 0, n = 0;
-    for (int y = 13; y < 4096; y += 64) {
-        for (int x = 29; x < 4096; x += 64, ++n) {
-            const double g =
-                render::ReferenceRenderer::pixelValue(*vol, *geometry, v, proto::Eye::Left, x, y);
-            const int diff = std::abs(int(mine.left.at(x, y)) - proto::quantize(g, 8));
-            worst = std::max(worst, diff);
-            overOne += diff > 1 ? 1 : 0;
+    bigImageOfATinyVolumeViews([&](const ConformanceView& c) {
+        RenderStats stats;
+        const StereoPair mine = renderIt(c.volume, c.view, c.options, &stats);
+        const int width = c.view.image.width, height = c.view.image.height;
+        ASSERT_EQ(mine.left.pixels.size(), size_t(width) * size_t(height));
+        // Every 64th pixel against the reference (the whole image would take the reference too long).
+        const auto geometry = proto::stereoGeometry(c.view, c.volume->shape());
+        ASSERT_TRUE(geometry);
+        int worst = 0, overOne = 0, n = 0;
+        for (int y = 13; y < height; y += 64) {
+            for (int x = 29; x < width; x += 64, ++n) {
+                const double g = render::ReferenceRenderer::pixelValue(*c.volume, *geometry, c.view,
+                                                                       proto::Eye::Left, x, y);
+                const int diff = std::abs(int(mine.left.at(x, y)) - proto::quantize(g, 8));
+                worst = std::max(worst, diff);
+                overOne += diff > 1 ? 1 : 0;
+            }
         }
-    }
-    EXPECT_LE(overOne, n / 1000) << "max " << worst;
-    EXPECT_EQ(stats.eyesCast, 1);
+        EXPECT_LE(overOne, n / 1000) << "max " << worst;
+        EXPECT_EQ(stats.eyesCast, 1);
+    });
 }
 
 // round(255 g), not truncation: with W = 1000 around L = 0, hu = 1 gives 255 g = 127.755 (128, where
 // truncation gives 127) and hu = -1 gives 127.245 (127); likewise at 16 bits. A uniform volume makes
 // every sample exactly hu, so a renderer must equal the reference exactly here, through both paths.
 TEST_P(RendererConformanceTest, RoundsToNearestLikeTheReference) {
-    for (int hu = -3; hu <= 3; ++hu) {
-        auto vol = testvol::uniformVolume({6, 5, 4}, {1, 1, 1}, static_cast<int16_t>(hu));
-        for (int bits : {8, 16}) {
-            for (ProjectionMode mode : {ProjectionMode::Mip, ProjectionMode::MinIp, ProjectionMode::Mean}) {
-                for (bool cache : {false, true}) {
-                    View v = baseView();
-                    v.image = {8, 6, bits};
-                    v.window = {0, 1000};
-                    v.mode = mode;
-                    v.zoom = 2;  // every pixel inside the volume
-                    v.stereo.parallaxDeg = 0;
-                    v.slab.thicknessMm = 2;
-                    const int expected = proto::quantize(proto::displayValue(hu, 0, 1000), bits);
-                    const StereoPair p = renderIt(vol, v, {.useProjectionCache = cache});
-                    for (auto px : p.left.pixels) {
-                        ASSERT_EQ(px, expected) << "hu " << hu << " bits " << bits << " cache " << cache;
-                    }
-                }
-            }
-        }
-    }
+    expectUniformExact([](int hu, int) { return std::abs(hu) <= 3; });
 }
 
 TEST_P(RendererConformanceTest, EmptySlabGivesBlack) {
-    const auto vol = structured();
-    View v = baseView();
-    v.slab.centerMm = 500;  // no plane meets the box
-    for (ProjectionMode mode : {ProjectionMode::Mip, ProjectionMode::MinIp, ProjectionMode::Mean}) {
-        v.mode = mode;
+    emptySlabViews([&](const ConformanceView& c) {
         RenderStats stats;
-        const StereoPair p = renderIt(vol, v, {}, &stats);
-        EXPECT_EQ(stats.planesCast, 0);
+        const StereoPair p = renderIt(c.volume, c.view, c.options, &stats);
+        EXPECT_EQ(stats.planesCast, 0) << c.name;
         for (auto px : p.left.pixels) {
-            ASSERT_EQ(px, 0);
+            ASSERT_EQ(px, 0) << c.name;
         }
-    }
+    });
 }
 
 using render::gl::VolumeFilter;
@@ -537,75 +384,26 @@ using render::gl::WindowStage;
 // The renderers: one line each.
 // ---- Numerical stability at the schema's extremes (server/render/STABILITY.md names these) --------
 
-// Windows at the limits messages.json allows: widths of 1e-6 and 1e7 HU, levels of -1e5 and 1e5, on
-// the structured volume (every mode; 8 and 16 bits).
+// Windows at the limits messages.json allows: widths of 1e-6 and 1e7 HU, levels of -1e5 and 1e5.
 TEST_P(RendererConformanceTest, StabilityWindowsAtTheSchemaLimits) {
-    const auto vol = structured();
-    for (View::Window w :
-         {View::Window{0, 1e-6}, View::Window{-300, 1e-6}, View::Window{0, 1e7}, View::Window{-1e5, 1500},
-          View::Window{1e5, 1500}, View::Window{-1e5, 1e7}, View::Window{1e5, 1e-6}}) {
-        for (ProjectionMode mode : {ProjectionMode::Mip, ProjectionMode::MinIp, ProjectionMode::Mean}) {
-            for (int bits : {8, 16}) {
-                View v = baseView();
-                v.image = {24, 18, bits};
-                v.window = w;
-                v.mode = mode;
-                v.rotation = {20, 30};
-                expectMatches(vol, v,
-                              std::string(proto::projectionModeName(mode)) + " window " +
-                                  std::to_string(w.level) + "/" + std::to_string(w.width) + " bits " +
-                                  std::to_string(bits));
-            }
-        }
-    }
+    expectAllMatch(stabilityWindowsAtTheSchemaLimitsViews);
 }
 
-// Depth falloff of 0, a gentle one and the schema's 1000/mm (exp(-b t/N) underflows at once: a mip
-// then shows nothing, a mean only its first valid plane), with and without the cache.
+// Depth falloff of 0, a gentle one and the schema's 1000/mm, with and without the cache.
 TEST_P(RendererConformanceTest, StabilityFalloffFromZeroToTheSchemaMaximum) {
-    const auto vol = structured();
-    for (double falloff : {0.0, 0.01, 1.0, 1000.0}) {
-        for (ProjectionMode mode : {ProjectionMode::Mip, ProjectionMode::Mean}) {
-            for (bool cache : {false, true}) {
-                View v = baseView();
-                v.image = {32, 24, 8};
-                v.mode = mode;
-                v.depthFalloffPerMm = falloff;
-                v.rotation = {10, -15};
-                expectMatches(vol, v,
-                              std::string(proto::projectionModeName(mode)) + " falloff " +
-                                  std::to_string(falloff) + (cache ? " cached" : ""),
-                              {.useProjectionCache = cache});
-            }
-        }
-    }
+    expectAllMatch(stabilityFalloffViews);
 }
 
-// One plane, and 16384 (proto::MAX_SLAB_PLANES) planes all inside the box: 64 a slice through 256
-// slices, so a mean sums 16384 samples in float; one plane more is refused.
+// One plane, and 16384 (proto::MAX_SLAB_PLANES) planes all inside the box; one plane more is refused.
 TEST_P(RendererConformanceTest, StabilityOnePlaneAndTheMostPlanes) {
-    static const auto tall = randomVol({8, 6, 256}, {1.5, 2, 0.5}, 11);
-    for (ProjectionMode mode : {ProjectionMode::Mip, ProjectionMode::MinIp, ProjectionMode::Mean}) {
-        View v = baseView();
-        v.image = {12, 10, 16};
-        v.mode = mode;
-        v.window = {0, 2000};
-        v.stereo.parallaxDeg = 0;
-        v.slab.samplesPerSlice = 64;
-        v.slab.thicknessMm = 128;  // the whole volume: 128 mm * 64 / 0.5 mm = 16384 planes
+    std::shared_ptr<const volume::Volume> tall;
+    onePlaneAndTheMostPlanesViews([&](const ConformanceView& c) {
+        tall = c.volume;
         RenderStats stats;
-        const StereoPair mine = renderIt(tall, v, {.useProjectionCache = false}, &stats);
-        EXPECT_EQ(stats.planesCast, proto::MAX_SLAB_PLANES);
-        const StereoPair ref = referencePair(tall, v);
-        EXPECT_LE(compare(mine.left, ref.left).shareOverOne, MAX_SHARE_OVER_ONE_COUNT)
-            << proto::projectionModeName(mode) << " 16384 planes: max "
-            << compare(mine.left, ref.left).maxCounts;
-        v.slab.samplesPerSlice = 0.01;
-        v.slab.thicknessMm = 0.01;  // one plane
-        renderIt(tall, v, {.useProjectionCache = false}, &stats);
-        EXPECT_EQ(stats.planesCast, 1);
-        expectMatches(tall, v, std::string(proto::projectionModeName(mode)) + " one plane");
-    }
+        renderIt(c.volume, c.view, c.options, &stats);
+        EXPECT_EQ(stats.planesCast, c.view.slab.samplesPerSlice > 1 ? proto::MAX_SLAB_PLANES : 1) << c.name;
+        expectMatches(c.volume, c.view, c.name, c.options);
+    });
     auto id = mRenderer->addVolume(tall);
     ASSERT_TRUE(id);
     View over = baseView();
@@ -616,88 +414,26 @@ TEST_P(RendererConformanceTest, StabilityOnePlaneAndTheMostPlanes) {
     EXPECT_EQ(refused.error().code, proto::ErrorCode::OutOfRange) << refused.error().message;
 }
 
-// Rays grazing the planes (rotations a hair from 90 degrees) and parallel to them (exactly 90: no
-// sample, GEOMETRY.md), and the zero-parallax plane turned edge-on.
+// Rays grazing the planes (a hair from 90 degrees) and parallel to them (exactly 90: no sample).
 TEST_P(RendererConformanceTest, StabilityGrazingAndParallelRays) {
-    const auto vol = structured();
-    for (View::Rotation r : {View::Rotation{89.999, 0}, View::Rotation{0, 89.999}, View::Rotation{-89.99, 30},
-                             View::Rotation{90, 0}, View::Rotation{0, -90}, View::Rotation{270, 90}}) {
-        for (ProjectionMode mode : {ProjectionMode::Mip, ProjectionMode::Mean}) {
-            View v = baseView();
-            v.image = {32, 24, 8};
-            v.rotation = r;
-            v.mode = mode;
-            v.slab.thicknessMm = 20;
-            expectMatches(vol, v, std::string(proto::projectionModeName(mode)) + " " + rotationText(r));
-        }
-    }
+    expectAllMatch(stabilityGrazingAndParallelRaysViews);
 }
 
 // Zoom at the schema's limits: 1e-3 (the volume is a speck in the image) and 1e3 (a voxel fills it).
 TEST_P(RendererConformanceTest, StabilityZoomAtTheSchemaLimits) {
-    const auto vol = structured();
-    for (double zoom : {0.001, 1000.0}) {
-        for (View::Rotation r : {View::Rotation{0, 0}, View::Rotation{20, 30}}) {
-            for (double panX : {0.0, 0.37}) {
-                View v = baseView();
-                v.image = {40, 30, 16};
-                v.zoom = zoom;
-                v.panMm = {panX, -0.21};
-                v.rotation = r;
-                expectMatches(
-                    vol, v,
-                    "zoom " + std::to_string(zoom) + " pan " + std::to_string(panX) + " " + rotationText(r));
-            }
-        }
-    }
+    expectAllMatch(stabilityZoomAtTheSchemaLimitsViews);
 }
 
-// The eye almost on the slab's centre (0.001 mm: most planes behind it) and 1e7 mm away (rays all
-// but parallel to each other), with parallax.
+// The eye almost on the slab's centre (0.001 mm) and 1e7 mm away, with parallax.
 TEST_P(RendererConformanceTest, StabilityEyeDistanceAtTheSchemaLimits) {
-    const auto vol = structured();
-    for (double distance : {0.001, 5.0, 1e7}) {
-        for (View::Rotation r : {View::Rotation{0, 0}, View::Rotation{20, 30}}) {
-            View v = baseView();
-            v.image = {32, 24, 8};
-            v.stereo.distanceMm = distance;
-            v.stereo.parallaxDeg = 5;
-            v.rotation = r;
-            v.mode = ProjectionMode::Mean;
-            expectMatches(vol, v, "distance " + std::to_string(distance) + " " + rotationText(r));
-        }
-    }
+    expectAllMatch(stabilityEyeDistanceViews);
 }
 
 // 16-bit output at the window's edges (L -+ W/2 = -+500 HU): a uniform volume at and beyond an edge
 // gives exactly 0 or 65535, and one HU inside it the next counts (65.535 a HU), on every backend and
 // through the cache.
 TEST_P(RendererConformanceTest, StabilitySixteenBitsAtTheWindowEdges) {
-    for (int hu : {-501, -500, -499, 499, 500, 501}) {
-        static std::map<int, std::shared_ptr<const volume::Volume>> volumes;
-        auto& vol = volumes[hu];
-        if (!vol) {
-            vol = testvol::uniformVolume({6, 5, 4}, {1, 1, 1}, static_cast<int16_t>(hu));
-        }
-        for (bool cache : {false, true}) {
-            for (ProjectionMode mode : {ProjectionMode::Mip, ProjectionMode::MinIp, ProjectionMode::Mean}) {
-                View v = baseView();
-                v.image = {8, 6, 16};
-                v.window = {0, 1000};
-                v.mode = mode;
-                v.zoom = 2;  // every pixel inside the volume
-                v.stereo.parallaxDeg = 0;
-                v.slab.thicknessMm = 2;
-                const int expected = proto::quantize(proto::displayValue(hu, 0, 1000), 16);
-                const StereoPair p = renderIt(vol, v, {.useProjectionCache = cache});
-                ASSERT_EQ(p.left.pixels.size(), 48u);
-                for (auto px : p.left.pixels) {
-                    ASSERT_EQ(px, expected)
-                        << "hu " << hu << " cache " << cache << " " << proto::projectionModeName(mode);
-                }
-            }
-        }
-    }
+    expectUniformExact([](int hu, int bits) { return std::abs(hu) >= 499 && bits == 16; });
 }
 
 INSTANTIATE_TEST_SUITE_P(
