@@ -310,23 +310,31 @@ void CpuRenderer::castAndWindow(const CastPlan* plan, int eyes, float* hu, const
     const std::size_t eyePixels = static_cast<std::size_t>(width) * height;
     const bool display = plan && plan->mode == CastMode::WeightedMaxDisplay;
     GreyImage* images[2] = {&pair.left, &pair.right};
-    runTasks(eyes * bands, [&](int task) {
-        const int eye = task / bands;
+    // A rotated view's band casts both eyes in one task, which share their plane interpolations
+    // (castRowsOfBothEyes); other views cast an eye a task.
+    const bool bothEyes = plan && !plan->rowsAlongX && eyes == 2;
+    const int eyesPerTask = bothEyes ? 2 : 1;
+    runTasks(eyes / eyesPerTask * bands, [&](int task) {
+        const int firstEye = task / bands;
         const int v0 = (task % bands) * rowsPerTask;
         const int v1 = std::min(v0 + rowsPerTask, height);
-        float* eyeHu = hu + static_cast<std::size_t>(eye) * eyePixels;
-        if (plan) {
-            castRows(*plan, eye, v0, v1, eyeHu);
+        const auto eyeHu = [&](int eye) { return hu + static_cast<std::size_t>(eye) * eyePixels; };
+        if (bothEyes) {
+            castRowsOfBothEyes(*plan, v0, v1, eyeHu(0), eyeHu(1));
+        } else if (plan) {
+            castRows(*plan, firstEye, v0, v1, eyeHu(firstEye));
         }
         // Windowed while the band's projection is still in cache, on the same core.
         const std::size_t first = static_cast<std::size_t>(v0) * width;
         const std::size_t count = static_cast<std::size_t>(v1 - v0) * width;
-        const std::span<const float> in(eyeHu + first, count);
-        const std::span<uint16_t> out(images[eye]->pixels.data() + first, count);
-        if (display) {
-            quantizeDisplay(in, view.image.bits, out);
-        } else {
-            windowMap(in, view.window, view.image.bits, out);
+        for (int eye = firstEye; eye < firstEye + eyesPerTask; ++eye) {
+            const std::span<const float> in(eyeHu(eye) + first, count);
+            const std::span<uint16_t> out(images[eye]->pixels.data() + first, count);
+            if (display) {
+                quantizeDisplay(in, view.image.bits, out);
+            } else {
+                windowMap(in, view.window, view.image.bits, out);
+            }
         }
     });
 }

@@ -60,6 +60,27 @@ void CastRowsImpl(const CastPlan& p, int eye, int v0, int v1, float* out, const 
     }
 }
 
+void CastBothEyesImpl(const CastPlan& p, int v0, int v1, float* left, float* right) {
+    switch (p.mode) {
+        case CastMode::MaxHu:
+            return castBothEyesMode<CastMode::MaxHu>(p, v0, v1, left, right);
+        case CastMode::MinHu:
+            return castBothEyesMode<CastMode::MinHu>(p, v0, v1, left, right);
+        case CastMode::MeanHu:
+            return castBothEyesMode<CastMode::MeanHu>(p, v0, v1, left, right);
+        case CastMode::WeightedMeanHu:
+            return castBothEyesMode<CastMode::WeightedMeanHu>(p, v0, v1, left, right);
+        case CastMode::WeightedMaxDisplay:
+            return castBothEyesMode<CastMode::WeightedMaxDisplay>(p, v0, v1, left, right);
+        case CastMode::KnotMaxHu:
+            return castBothEyesMode<CastMode::KnotMaxHu>(p, v0, v1, left, right);
+        case CastMode::KnotMinHu:
+            return castBothEyesMode<CastMode::KnotMinHu>(p, v0, v1, left, right);
+        case CastMode::KnotMeanHu:
+            return castBothEyesMode<CastMode::KnotMeanHu>(p, v0, v1, left, right);
+    }
+}
+
 int64_t TargetImpl() {
     return HWY_TARGET;
 }
@@ -73,9 +94,14 @@ namespace slabcast::render::cpu {
 
 HWY_EXPORT(CastRowsImpl);
 HWY_EXPORT(TargetImpl);
+HWY_EXPORT(CastBothEyesImpl);
 
 void castRows(const CastPlan& plan, int eye, int v0, int v1, float* out, const std::uint8_t* castMask) {
     HWY_DYNAMIC_DISPATCH(CastRowsImpl)(plan, eye, v0, v1, out, castMask);
+}
+
+void castRowsOfBothEyes(const CastPlan& plan, int v0, int v1, float* left, float* right) {
+    HWY_DYNAMIC_DISPATCH(CastBothEyesImpl)(plan, v0, v1, left, right);
 }
 
 std::string kernelTarget() {

@@ -19,6 +19,11 @@ namespace slabcast::render::cpu {
 void castRows(const CastPlan& plan, int eye, int v0, int v1, float* out,
               const std::uint8_t* castMask = nullptr);
 
+// castRows of rows [v0, v1) of both eyes, in one call: the same images as two calls, but a rotated
+// view's chunks of the two eyes share the plane interpolations they read (ChunkPath-inl.h), so it
+// costs less. left, right: each eye's width x height image.
+void castRowsOfBothEyes(const CastPlan& plan, int v0, int v1, float* left, float* right);
+
 // The SIMD target castRows runs on, e.g. "AVX3" (AVX-512) or "AVX2".
 std::string kernelTarget();
 

@@ -29,37 +29,73 @@ HWY_BEFORE_NAMESPACE();
 namespace slabcast::render::cpu {
 namespace HWY_NAMESPACE {
 
-// castRows (RayCastKernel.hpp) for plan mode MODE.
+// One eye's band of rows [v0, v1): its context over the thread's band state, rays set up.
 template <CastMode MODE>
-void castRowsMode(const CastPlan& p, int eyeIndex, int v0, int v1, float* HWY_RESTRICT out,
-                  const std::uint8_t* castMask) {
+void setUpBand(CastContext& c, int v0, int v1, const std::uint8_t* castMask) {
     const int lanes = CastContext::lanes();
-    thread_local BandState band;
-    CastContext c{p, p.eyes[eyeIndex], band};
     c.v0 = v0;
     c.rows = v1 - v0;
-    c.rowVectors = (p.width + lanes - 1) / lanes;
+    c.rowVectors = (c.p.width + lanes - 1) / lanes;
     c.stride = static_cast<std::size_t>(c.rowVectors) * lanes;
     c.packed = castMask != nullptr;
-    c.culling = CULLABLE<MODE> && p.cullTiles != nullptr;
-    c.planesOnOneSide = c.e.frontLo <= 0 || c.e.frontHi >= p.planeCount - 1;
-    band.resize(c.stride * c.rows, static_cast<std::size_t>(c.rowVectors) * c.rows);
+    c.culling = CULLABLE<MODE> && c.p.cullTiles != nullptr;
+    c.planesOnOneSide = c.e.frontLo <= 0 || c.e.frontHi >= c.p.planeCount - 1;
+    c.band.resize(c.stride * c.rows, static_cast<std::size_t>(c.rowVectors) * c.rows);
     if (c.packed) {
         packCastMask(c, castMask);
     }
     setUpRays<MODE>(c);
+}
+
+// The eye's counts into the plan's, and its results into out.
+template <CastMode MODE>
+void finishBand(CastContext& c, float* HWY_RESTRICT out) {
+    if (c.culled > 0 && c.p.culledPasses != nullptr) {
+        c.p.culledPasses->fetch_add(c.culled, std::memory_order_relaxed);
+    }
+    if (c.tested > 0 && c.p.testedPasses != nullptr) {
+        c.p.testedPasses->fetch_add(c.tested, std::memory_order_relaxed);
+    }
+    writeResults<MODE>(c, out);
+}
+
+// castRows (RayCastKernel.hpp) for plan mode MODE.
+template <CastMode MODE>
+void castRowsMode(const CastPlan& p, int eyeIndex, int v0, int v1, float* HWY_RESTRICT out,
+                  const std::uint8_t* castMask) {
+    thread_local BandState band;
+    CastContext c{p, p.eyes[eyeIndex], band};
+    setUpBand<MODE>(c, v0, v1, castMask);
     if (c.bandLo <= c.bandHi && p.rowsAlongX) {
         castRowsAlongX<MODE>(c);
     } else if (c.bandLo <= c.bandHi) {
-        castChunks<MODE>(c);
+        CastContext* const contexts[1] = {&c};
+        castChunks<MODE>(contexts, 1);
     }
-    if (c.culled > 0 && p.culledPasses != nullptr) {
-        p.culledPasses->fetch_add(c.culled, std::memory_order_relaxed);
+    finishBand<MODE>(c, out);
+}
+
+// castRowsOfBothEyes (RayCastKernel.hpp) for plan mode MODE: the chunk path walks both eyes' bands
+// together, so that they share their scratches.
+template <CastMode MODE>
+void castBothEyesMode(const CastPlan& p, int v0, int v1, float* HWY_RESTRICT left,
+                      float* HWY_RESTRICT right) {
+    thread_local BandState bands[2];
+    CastContext l{p, p.eyes[0], bands[0]}, r{p, p.eyes[1], bands[1]};
+    setUpBand<MODE>(l, v0, v1, nullptr);
+    setUpBand<MODE>(r, v0, v1, nullptr);
+    if (p.rowsAlongX) {
+        for (CastContext* c : {&l, &r}) {
+            if (c->bandLo <= c->bandHi) {
+                castRowsAlongX<MODE>(*c);
+            }
+        }
+    } else {
+        CastContext* const contexts[2] = {&l, &r};
+        castChunks<MODE>(contexts, 2);
     }
-    if (c.tested > 0 && p.testedPasses != nullptr) {
-        p.testedPasses->fetch_add(c.tested, std::memory_order_relaxed);
-    }
-    writeResults<MODE>(c, out);
+    finishBand<MODE>(l, left);
+    finishBand<MODE>(r, right);
 }
 
 }  // namespace HWY_NAMESPACE

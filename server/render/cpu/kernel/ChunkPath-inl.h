@@ -31,39 +31,107 @@ HWY_BEFORE_NAMESPACE();
 namespace slabcast::render::cpu {
 namespace HWY_NAMESPACE {
 
-// How each plane of a pass is read by a chunk: skipped (no ray of the chunk meets the volume
-// there), from its scratch (built first, all of them), or from the volume.
+// How each plane of a pass is read by one eye's chunk: skipped (no ray of the chunk meets the volume
+// there), from a scratch (built first, all of them), or from the volume.
 enum class ChunkRead { Skip, Scratch, Volume };
 
 struct ChunkPlanes {
     ChunkRead read[PLANES_PER_PASS];
     Footprint footprints[PLANES_PER_PASS];
+    const std::vector<float>* scratch[PLANES_PER_PASS];
 };
 
-// How the chunk of columns [c0, c1) reads planes [mFirst, mLast] of the pass starting at `pass`;
-// builds the scratches it reads.
-inline void planChunkReads(CastContext& c, int c0, int c1, int pass, int mFirst, int mLast,
-                           ChunkPlanes& planes) {
-    const CastPlan& p = c.p;
+// One eye's chunk in a pass: the planes [mFirst, mLast] it walks (after culling), how it reads them.
+struct ChunkEye {
+    CastContext* c = nullptr;
+    bool live = false;
+    bool culling = false;
+    int mFirst = 0, mLast = -1;
+    ChunkPlanes planes;
+};
+
+// The footprint holding both a and b.
+inline Footprint footprintUnion(const Footprint& a, const Footprint& b) {
+    return {std::min(a.x0, b.x0), std::max(a.x1, b.x1), std::min(a.y0, b.y0), std::max(a.y1, b.y1)};
+}
+
+inline long long footprintArea(const Footprint& fp) {
+    return static_cast<long long>(fp.width()) * fp.height();
+}
+
+// How the eyes' chunks of columns [c0, c1) read their planes of the pass starting at `pass`; builds
+// the scratches they read. Both eyes of a stereo pair meet a plane in footprints that differ by the
+// parallax (about a voxel at the slab's faces for the default 1 degree), so where both read a plane
+// from a scratch they share one over the union of their footprints: half the scratch builds. Where
+// the union is much larger than the two (a wide parallax), each eye builds its own. The scratch's
+// floats are the plane's z interpolation of each voxel whatever the box, so a sample has the same
+// bits either way.
+inline void planChunkReads(ChunkEye* eyes, int count, int c0, int c1, int pass) {
     const int lanes = CastContext::lanes();
-    const int uA = c0 * lanes, uB = std::min(c1 * lanes, p.width) - 1;
-    // A packed chunk is no rectangle of pixels: it reads the volume.
-    const bool convex = !c.packed && footprintIsConvex(c.e, p.pixelStride, c.v0, c.v0 + c.rows - 1, uA, uB);
-    for (int m = mFirst; m <= mLast; ++m) {
-        const int i = m - pass;
-        Footprint& fp = planes.footprints[i];
-        if (convex && !chunkFootprint(c, uA, uB, m, fp)) {
-            planes.read[i] = ChunkRead::Skip;
+    int mFirst = PLANES_PER_PASS + pass, mLast = pass - 1;
+    bool convex[2] = {false, false};
+    for (int e = 0; e < count; ++e) {
+        if (!eyes[e].live) {
             continue;
         }
-        const bool compact = fp.width() * fp.height() <= SCRATCH_AREA * c.rows * (uB - uA + 1);
-        planes.read[i] = p.footprintScratch && HWY_TARGET != HWY_SCALAR && convex && compact
-                             ? ChunkRead::Scratch
-                             : ChunkRead::Volume;
-#if HWY_TARGET != HWY_SCALAR
-        if (planes.read[i] == ChunkRead::Scratch) {
-            buildScratch(p, m, fp, c.band.scratch[static_cast<std::size_t>(i)]);
+        const CastContext& c = *eyes[e].c;
+        const int uA = c0 * lanes, uB = std::min(c1 * lanes, c.p.width) - 1;
+        // A packed chunk is no rectangle of pixels: it reads the volume.
+        convex[e] = !c.packed && footprintIsConvex(c.e, c.p.pixelStride, c.v0, c.v0 + c.rows - 1, uA, uB);
+        mFirst = std::min(mFirst, eyes[e].mFirst);
+        mLast = std::max(mLast, eyes[e].mLast);
+    }
+    for (int m = mFirst; m <= mLast; ++m) {
+        const int i = m - pass;
+        int scratchEyes = 0, firstScratch = -1;
+        long long ownAreas = 0;
+        Footprint shared;
+        for (int e = 0; e < count; ++e) {
+            ChunkEye& eye = eyes[e];
+            if (!eye.live || m < eye.mFirst || m > eye.mLast) {
+                continue;
+            }
+            const CastContext& c = *eye.c;
+            const int uA = c0 * lanes, uB = std::min(c1 * lanes, c.p.width) - 1;
+            Footprint& fp = eye.planes.footprints[i];
+            if (convex[e] && !chunkFootprint(c, uA, uB, m, fp)) {
+                eye.planes.read[i] = ChunkRead::Skip;
+                continue;
+            }
+            const bool compact = footprintArea(fp) <= SCRATCH_AREA * c.rows * (uB - uA + 1);
+            eye.planes.read[i] = c.p.footprintScratch && HWY_TARGET != HWY_SCALAR && convex[e] && compact
+                                     ? ChunkRead::Scratch
+                                     : ChunkRead::Volume;
+            if (eye.planes.read[i] == ChunkRead::Scratch) {
+                shared = scratchEyes == 0 ? fp : footprintUnion(shared, fp);
+                ownAreas += footprintArea(fp);
+                firstScratch = firstScratch < 0 ? e : firstScratch;
+                ++scratchEyes;
+            }
         }
+#if HWY_TARGET != HWY_SCALAR
+        // One scratch when the union costs at most a quarter more than the eyes' own two.
+        const bool share = scratchEyes == 2 && 4 * footprintArea(shared) <= 5 * ownAreas;
+        if (share) {
+            std::vector<float>& scratch = eyes[firstScratch].c->band.scratch[static_cast<std::size_t>(i)];
+            buildScratch(eyes[firstScratch].c->p, m, shared, scratch);
+        }
+        for (int e = 0; e < count; ++e) {
+            ChunkEye& eye = eyes[e];
+            if (!eye.live || m < eye.mFirst || m > eye.mLast || eye.planes.read[i] != ChunkRead::Scratch) {
+                continue;
+            }
+            if (share) {
+                eye.planes.footprints[i] = shared;
+                eye.planes.scratch[i] = &eyes[firstScratch].c->band.scratch[static_cast<std::size_t>(i)];
+            } else {
+                std::vector<float>& scratch = eye.c->band.scratch[static_cast<std::size_t>(i)];
+                buildScratch(eye.c->p, m, eye.planes.footprints[i], scratch);
+                eye.planes.scratch[i] = &scratch;
+            }
+        }
+#else
+        (void)firstScratch;
 #endif
     }
 }
@@ -114,8 +182,7 @@ HWY_INLINE void walkChunkVector(CastContext& c, const ChunkPlanes& planes, VF nx
         VF value;
 #if HWY_TARGET != HWY_SCALAR
         if (planes.read[i] == ChunkRead::Scratch) {
-            value = scratchSample(band.scratch[static_cast<std::size_t>(i)], planes.footprints[i], cx, cy,
-                                  nxm2i, xBase);
+            value = scratchSample(*planes.scratch[i], planes.footprints[i], cx, cy, nxm2i, xBase);
         } else
 #endif
         {
@@ -126,22 +193,28 @@ HWY_INLINE void walkChunkVector(CastContext& c, const ChunkPlanes& planes, VF nx
     storeAccumulators<MODE>(c.band, at, acc, acc2, weight);
 }
 
-// The chunk of columns of vectors [c0, c1) in the pass starting at `pass`: its vectors' culling,
-// its planes' scratches, its vectors' walks.
+// Which planes of the pass starting at `pass` the eye's chunk of columns of vectors [c0, c1) walks:
+// those its vectors see, less what culling skips; false when none.
 template <CastMode MODE>
-void castChunkPass(CastContext& c, int c0, int c1, int pass) {
+bool chunkPassPlanes(ChunkEye& eye, int c0, int c1, int pass) {
+    CastContext& c = *eye.c;
     const int passEnd = pass + PLANES_PER_PASS - 1;
-    int mFirst, mLast;
-    if (!visiblePlanes(c, 0, c.rows, c0, c1, pass, passEnd, mFirst, mLast)) {
-        return;
+    if (c.bandLo > c.bandHi || !visiblePlanes(c, 0, c.rows, c0, c1, pass, passEnd, eye.mFirst, eye.mLast)) {
+        return false;
     }
     // (CULLABLE first: the other modes compile no culling.)
-    const bool culling = CULLABLE<MODE> && c.culling;
-    if (culling && !cullChunk<MODE>(c, c0, c1, mFirst, mLast)) {
-        return;
-    }
-    ChunkPlanes planes;
-    planChunkReads(c, c0, c1, pass, mFirst, mLast, planes);
+    eye.culling = CULLABLE<MODE> && c.culling;
+    return !eye.culling || cullChunk<MODE>(c, c0, c1, eye.mFirst, eye.mLast);
+}
+
+// The eye's chunk's vectors walk their planes of the pass.
+template <CastMode MODE>
+void walkChunkPass(const ChunkEye& eye, int c0, int c1, int pass) {
+    CastContext& c = *eye.c;
+    // Locals: the accumulators' stores cannot alias them, so the loop keeps them in registers.
+    const ChunkPlanes planes = eye.planes;
+    const bool culling = eye.culling;
+    const int mFirst = eye.mFirst, mLast = eye.mLast;
     const DF df;
     const DI di;
     const CastPlan& p = c.p;
@@ -163,18 +236,47 @@ void castChunkPass(CastContext& c, int c0, int c1, int pass) {
     }
 }
 
-// The chunk path over the band's plane range, PLANES_PER_PASS planes a pass.
+// The chunk path over the bands of `count` eyes (one, or both eyes' same rows), PLANES_PER_PASS
+// planes a pass: per pass and chunk, each eye's planes, their scratches (shared by the eyes where
+// they can be), each eye's walk.
 template <CastMode MODE>
-void castChunks(CastContext& c) {
+void castChunks(CastContext* const* contexts, int count) {
     const int chunkVectors = std::max(1, CHUNK_PIXELS / CastContext::lanes());
-    // The vectors any row of the band fills (a packed band's rows hold their pixels first).
+    // The vectors any row of the bands fills (a packed band's rows hold their pixels first), and the
+    // planes any of them sees.
     int bandVectors = 0;
-    for (int r = 0; r < c.rows; ++r) {
-        bandVectors = std::max(bandVectors, c.liveVectors(r));
+    float bandLo = BIG, bandHi = -BIG;
+    for (int e = 0; e < count; ++e) {
+        const CastContext& c = *contexts[e];
+        for (int r = 0; r < c.rows; ++r) {
+            bandVectors = std::max(bandVectors, c.liveVectors(r));
+        }
+        if (c.bandLo <= c.bandHi) {
+            bandLo = std::min(bandLo, c.bandLo);
+            bandHi = std::max(bandHi, c.bandHi);
+        }
     }
-    for (int pass = static_cast<int>(c.bandLo); pass <= static_cast<int>(c.bandHi); pass += PLANES_PER_PASS) {
-        for (int c0 = 0; c0 < bandVectors; c0 += chunkVectors) {
-            castChunkPass<MODE>(c, c0, std::min(bandVectors, c0 + chunkVectors), pass);
+    // Chunk by chunk, its passes in turn: a chunk's ray tables (both eyes') stay in cache over its
+    // passes (measured 2026-12-24: 17.5 ms a pair against 17.9 pass by pass, the rotated phantom).
+    ChunkEye eyes[2];
+    for (int c0 = 0; c0 < bandVectors; c0 += chunkVectors) {
+        const int c1 = std::min(bandVectors, c0 + chunkVectors);
+        for (int pass = static_cast<int>(bandLo); pass <= static_cast<int>(bandHi); pass += PLANES_PER_PASS) {
+            bool any = false;
+            for (int e = 0; e < count; ++e) {
+                eyes[e].c = contexts[e];
+                eyes[e].live = chunkPassPlanes<MODE>(eyes[e], c0, c1, pass);
+                any = any || eyes[e].live;
+            }
+            if (!any) {
+                continue;
+            }
+            planChunkReads(eyes, count, c0, c1, pass);
+            for (int e = 0; e < count; ++e) {
+                if (eyes[e].live) {
+                    walkChunkPass<MODE>(eyes[e], c0, c1, pass);
+                }
+            }
         }
     }
 }
