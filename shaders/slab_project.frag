@@ -31,7 +31,9 @@ uniform float uWeight0;        // log2 of the first sampled plane's weight base 
 uniform float uLog2Decay;      // -falloffPerPlane / ln 2: w_n = exp2(uWeight0 + uLog2Decay n')
 uniform vec2 uWindow;          // level (HU), 1 / width (1/HU)
 uniform float uScale;          // 255 or 65535
-uniform vec3 uDims;            // volume size in voxels (MANUAL_FILTER)
+uniform vec3 uDims;            // volume size in voxels (MANUAL_FILTER, the brick skip)
+uniform bool uBrickSkip;       // mip and minip: skip samples whose brick cannot change the result
+uniform sampler3D uBricks;     // RG32F per brick of 16x16x8 voxels: greatest, least texel (GlBrickBounds.hpp)
 
 out vec4 fragColor;
 
@@ -71,6 +73,13 @@ float sampleVolume(vec3 tc) {
 #else
     return textureLod(uVolume, tc, 0.0).r;
 #endif
+}
+
+// The brick bounds of the cell a sample at tc reads (its first voxel's brick; bounds include the
+// next voxel along each axis).
+vec2 brickBounds(vec3 tc) {
+    ivec3 i0 = ivec3(floor(clamp(tc * uDims - 0.5, vec3(0.0), uDims - 1.0)));
+    return texelFetch(uBricks, i0 / ivec3(16, 16, 8), 0).rg;
 }
 
 float display(float hu) {
@@ -130,7 +139,10 @@ void main() {
     float acc = -BIG;  // texels may be negative HU (R16F)
     vec3 tc = tc0;
     for (int k = 0; k < count; ++k) {
-        acc = max(acc, sampleVolume(tc));
+        // A sample is a convex mix of its cell's texels: at most the brick's greatest.
+        if (!uBrickSkip || brickBounds(tc).r > acc) {
+            acc = max(acc, sampleVolume(tc));
+        }
         tc += dtc;
     }
     float t = acc;
@@ -138,7 +150,9 @@ void main() {
     float acc = BIG;
     vec3 tc = tc0;
     for (int k = 0; k < count; ++k) {
-        acc = min(acc, sampleVolume(tc));
+        if (!uBrickSkip || brickBounds(tc).g < acc) {
+            acc = min(acc, sampleVolume(tc));
+        }
         tc += dtc;
     }
     float t = acc;

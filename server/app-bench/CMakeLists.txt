@@ -20,6 +20,7 @@ add_library(slabcast_bench STATIC
   QualityBench.cpp
   ScaleBench.cpp
   SkipBench.cpp
+  RaySkipShare.cpp
   VerifyPairsBench.cpp)
 add_library(slabcast::bench ALIAS slabcast_bench)
 target_include_directories(slabcast_bench PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})

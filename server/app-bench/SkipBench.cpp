@@ -2,7 +2,8 @@
 // volume, mode (mip, minip), view (straight, rotated 20/15 degrees) and N (9, 45): the share of the
 // (vector, pass) pairs it skipped, and pairs/s with and without it, the two alternating render by
 // render in one run (medians), every cache off. Each cell also checks that both give the same
-// images. Prints one table; writes skip.json into the output folder.
+// images, and gives the share of samples a per-ray skip could skip at most (RaySkipShare.hpp: what
+// bounds a GL shader's skip). Prints one table; writes skip.json into the output folder.
 #include <algorithm>
 #include <cstdio>
 #include <fstream>
@@ -12,6 +13,7 @@
 
 #include "BenchClock.hpp"
 #include "BenchCommands.hpp"
+#include "RaySkipShare.hpp"
 #include "app-render/Benchmark.hpp"
 #include "render/cpu/CpuRenderer.hpp"
 #include "volume/VolumeLoader.hpp"
@@ -86,8 +88,8 @@ int runSkip(const SkipOptions& o) {
         o.size, o.size);
     std::printf(
         "| volume | mode | view | N | passes skipped | pairs/s without | pairs/s with | gain | CPU ms "
-        "without | CPU ms with | CPU gain | same images |\n"
-        "|---|---|---|---:|---:|---:|---:|---:|---:|---:|---:|---|\n");
+        "without | CPU ms with | CPU gain | same images | per-ray skippable (16x16x8 bricks) |\n"
+        "|---|---|---|---:|---:|---:|---:|---:|---:|---:|---:|---|---:|\n");
     for (const std::string& source : o.volumes) {
         auto loaded = volume::loadVolume(source);
         if (!loaded) {
@@ -112,14 +114,17 @@ int runSkip(const SkipOptions& o) {
                         std::fprintf(stderr, "slabcast-bench skip: %s\n", cell.error().message.c_str());
                         return 1;
                     }
+                    // Every 4th ray of each row and column of the left eye.
+                    const RaySkipShare perRay = raySkipShare(**loaded, v, 4);
                     const std::string modeName(proto::projectionModeName(mode));
                     const char* view = rotated ? "rotated 20/15" : "straight";
                     std::printf(
-                        "| %s | %s | %s | %d | %.1f %% | %.1f | %.1f | %.2fx | %.2f | %.2f | %.2fx | %s |\n",
+                        "| %s | %s | %s | %d | %.1f %% | %.1f | %.1f | %.2fx | %.2f | %.2f | %.2fx | %s | "
+                        "%.1f %% |\n",
                         source.c_str(), modeName.c_str(), view, planes, 100 * cell->share,
                         1000 / cell->plainMs, 1000 / cell->skipMs, cell->plainMs / cell->skipMs,
                         cell->plainCpuMs, cell->skipCpuMs, cell->plainCpuMs / cell->skipCpuMs,
-                        cell->identical ? "yes" : "NO");
+                        cell->identical ? "yes" : "NO", 100 * perRay.skippable);
                     std::fflush(stdout);
                     rows.push_back({{"volume", source},
                                     {"mode", modeName},
@@ -131,7 +136,8 @@ int runSkip(const SkipOptions& o) {
                                     {"cpu_ms_without", cell->plainCpuMs},
                                     {"cpu_ms_with", cell->skipCpuMs},
                                     {"rounds", cell->rounds},
-                                    {"identical", cell->identical}});
+                                    {"identical", cell->identical},
+                                    {"per_ray_skippable", perRay.skippable}});
                     if (!cell->identical) {
                         std::fprintf(stderr, "slabcast-bench skip: the images differ with the skip\n");
                         return 1;

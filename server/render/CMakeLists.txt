@@ -37,6 +37,7 @@ add_library(slabcast_render STATIC
   gl/GlFunctions.cpp
   gl/GlProgram.cpp
   gl/GlRenderer.cpp
+  gl/GlBrickBounds.cpp
   gl/OsMesaContext.cpp
   gl/PinDriversForLeakCheck.cpp
   gl/SlabScreenRect.cpp)

@@ -55,13 +55,14 @@ struct RenderOptions {
     // sample is bounded by the pass's greatest weight times the window of the bound). Mean and the
     // other backends render the view as they would without it.
     bool windowCulled = false;
-    // The brick skip (cpu/CastPlan.hpp's brickSkip), for the cpu backend's mip and minip without
-    // falloff: a ray skips the planes whose samples cannot pass its maximum so far (mip: every voxel
-    // they read at most that maximum, by window culling's per-tile voxel extremes; minip: at least
-    // its minimum). Independent of the window and exact (the HU projection is the same bits), so it
-    // may serve accurate, cached renders. Off by default: on the phantom and a brain MRI it skipped
-    // 0 to 5 % of the passes and cost 2 to 11 % more CPU time (server/render/README.md).
-    // SLABCAST_CPU_BRICK_SKIP=1 (or 0) turns it on (off) for a whole process; other backends ignore it.
+    // The brick skip (cpu/CastPlan.hpp's brickSkip; gl/GlBrickBounds.hpp), for mip and minip
+    // without falloff: a ray skips the samples that cannot pass its maximum so far (mip: every voxel
+    // they read at most that maximum, by per-tile or per-brick voxel extremes; minip: at least its
+    // minimum). Independent of the window and exact (the HU projection is the same bits), so it may
+    // serve accurate, cached renders. Off by default: on the phantom and a brain MRI it skipped
+    // 0 to 5 % of the cpu backend's passes and cost it 2 to 11 % more CPU time, and llvmpipe 3 to 4 %
+    // more in mip (server/render/README.md). SLABCAST_CPU_BRICK_SKIP=1 and SLABCAST_GL_BRICK_SKIP=1
+    // (or 0) turn it on (off) for a whole process; the reference ignores it.
     bool brickSkip = false;
 };
 

@@ -4,18 +4,19 @@
 #
 # Usage: tests/gpu/device-check.sh [BUNDLE_DIR]        (default: .gpu-bundle in the repo's root)
 #
-# Steps, each bounded by `timeout`, all within SLABCAST_CHECK_TOTAL_S (default 360) seconds:
+# Steps, each bounded by `timeout`, all within SLABCAST_CHECK_TOTAL_S (default 480) seconds:
 #   env         the card (nvidia-smi), the NVIDIA EGL vendor, whether the programs load
 #   gpu-tests   the gpu-label tests (GlDeviceTest: EGL device vs the float64 reference; 77 = skipped)
 #   tables-gl   slabcast-render --bench-tables --backend gl --gl egl
 #   tables-cpu  the same with --backend cpu (skipped, saying so, where this build refuses it)
 #   auto        slabcast-render with no --backend: which backend the start-up probe picks (gl on a GPU)
 #   accuracy    slabcast-accuracy-bench --gl egl on the phantom and the bundle's real DICOM data
+#   tables-gl-1024, tables-cpu-1024  both tables again at 1024 x 1024 an eye (appended to their logs)
 # Every step's output goes to stdout and to a file in $OUT (the device tool's folder; otherwise
 # SLABCAST_CHECK_OUT, default /tmp/slabcast-gpu-check): at most 7 files. A summary table ends it.
 # Exit 0 when no step failed, 1 when one did, 2 when the bundle is missing.
 #
-# Settings (environment): SLABCAST_CHECK_STEPS (comma list, default all six), SLABCAST_CHECK_TOTAL_S,
+# Settings (environment): SLABCAST_CHECK_STEPS (comma list, default all eight), SLABCAST_CHECK_TOTAL_S,
 # SLABCAST_CHECK_BENCH_SECONDS (per benchmark cell, default 1), SLABCAST_CHECK_ACCURACY_SIZE (pixels a
 # side, default 512), SLABCAST_CHECK_LOADER (auto: the system's glibc loader, else the bundle's; system;
 # bundle).
@@ -33,8 +34,8 @@ bundle=$(cd "$bundle" && pwd)
 for f in "$bundle"/bin/* "$bundle"/glibc/ld-linux-x86-64.so.2; do
     [ -x "$f" ] || chmod +x "$f" 2>/dev/null || echo "device-check: cannot make $f executable" >&2
 done
-steps=${SLABCAST_CHECK_STEPS:-env,gpu-tests,tables-gl,tables-cpu,auto,accuracy}
-total_s=${SLABCAST_CHECK_TOTAL_S:-360}
+steps=${SLABCAST_CHECK_STEPS:-env,gpu-tests,tables-gl,tables-cpu,auto,accuracy,tables-gl-1024,tables-cpu-1024}
+total_s=${SLABCAST_CHECK_TOTAL_S:-480}
 bench_seconds=${SLABCAST_CHECK_BENCH_SECONDS:-1}
 accuracy_size=${SLABCAST_CHECK_ACCURACY_SIZE:-512}
 outdir=${OUT:-${SLABCAST_CHECK_OUT:-/tmp/slabcast-gpu-check}}
@@ -237,8 +238,9 @@ fi
 tables() {  # STEP BACKEND BUDGET ARGS...
     local step=$1 backend=$2 budget=$3
     shift 3
-    local log=$outdir/$step.log
-    : >"$log"
+    # The 1024 x 1024 tables append to the 512 ones' log (the device tool returns at most 8 files).
+    local log=$outdir/${step%-1024}.log
+    [[ $step == *-1024 ]] || : >"$log"
     run "$budget" "$log" slabcast-render --bench-tables --bench-seconds "$bench_seconds" --backend "$backend" "$@"
     local renderer
     renderer=$(sed -n 's/^volume .*; renderer //p' "$log" | tail -1)
@@ -302,6 +304,12 @@ if wanted accuracy && [ "$env_rc" -eq 0 ]; then
         record accuracy FAIL "$took" "exit $rc: $(grep -m1 -E 'accuracy-bench:|# render' "$log")"
     fi
 fi
+
+# ---- tables-gl-1024, tables-cpu-1024: a reading room's viewport ------------------------------------
+# Last, so that a short budget cuts these rather than the accuracy check. 1024 x 1024 an eye: 1024 x 1024 an eye, the same rows (straight and rotated, N = 1 to 45).
+big='{"image": {"width": 1024, "height": 1024}}'
+wanted tables-gl-1024 && [ "$env_rc" -eq 0 ] && tables tables-gl-1024 gl 90 --gl egl --view "$big"
+wanted tables-cpu-1024 && [ "$env_rc" -eq 0 ] && tables tables-cpu-1024 cpu 90 --view "$big"
 
 # ---- summary --------------------------------------------------------------------------------------
 failed=0

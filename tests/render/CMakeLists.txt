@@ -6,7 +6,7 @@ slabcast_add_gtest(ReferenceExtremesTest SOURCES ReferenceExtremesTest.cpp LIBS 
 slabcast_add_gtest(RendererConformanceTest SOURCES RendererConformanceTest.cpp ConformanceViews.cpp LIBS slabcast::render
                    LABELS render TIMEOUT 600)
 # What only GL has (names, flags, limits, EGL platforms, shader errors) and the factory.
-slabcast_add_gtest(GlRendererTest SOURCES GlRendererTest.cpp LIBS slabcast::render LABELS render TIMEOUT 300)
+slabcast_add_gtest(GlRendererTest SOURCES GlRendererTest.cpp ConformanceViews.cpp LIBS slabcast::render LABELS render TIMEOUT 300)
 # --backend auto's choice on fake candidates and a fake clock, then the real probe.
 slabcast_add_gtest(BackendProbeTest SOURCES BackendProbeTest.cpp LIBS slabcast::render LABELS render TIMEOUT 120)
 # The factory's EGL -> OSMesa fallback: glvnd pointed at no EGL vendor makes EGL fail as it does on a

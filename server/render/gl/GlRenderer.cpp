@@ -1,5 +1,7 @@
 #include "render/gl/GlRenderer.hpp"
 
+#include "render/gl/GlBrickBounds.hpp"
+
 #include <algorithm>
 #include <cmath>
 #include <cstdlib>
@@ -35,6 +37,16 @@ constexpr float NO_SAMPLE_HU = -1.0e30f;
 bool screenRectFromEnvironment() {
     const char* env = std::getenv("SLABCAST_GL_SCREEN_RECT");
     return !(env && std::string(env) == "0");
+}
+
+// SLABCAST_GL_BRICK_SKIP=1 skips by the bricks where a render does not ask, =0 never (as the cpu
+// backend's SLABCAST_CPU_BRICK_SKIP); read once a render.
+std::optional<bool> brickSkipFromEnvironment() {
+    const char* env = std::getenv("SLABCAST_GL_BRICK_SKIP");
+    if (!env || !*env) {
+        return std::nullopt;
+    }
+    return std::string(env) != "0";
 }
 
 int castIndex(ProjectionMode mode, bool weighted, bool hu) {
@@ -206,6 +218,8 @@ proto::Result<void> GlRenderer::init(VolumeFilter filter, WindowStage window, Te
                 c.window = p.uniform("uWindow");
                 c.scale = p.uniform("uScale");
                 c.dims = p.uniform("uDims");
+                c.brickSkip = p.uniform("uBrickSkip");
+                c.bricks = p.uniform("uBricks");
             }
         }
     }
@@ -236,6 +250,9 @@ GlRenderer::~GlRenderer() {
     }
     for (const auto& [id, v] : mVolumes) {
         textures.push_back(v.texture);
+        if (v.bricks != 0) {
+            textures.push_back(v.bricks);
+        }
     }
     if (mDisplayTexture) {
         textures.push_back(mDisplayTexture);
@@ -307,8 +324,17 @@ proto::Result<int> GlRenderer::addVolume(std::shared_ptr<const volume::Volume> v
         mGl.DeleteTextures(1, &texture);
         return r.error();
     }
+    GLuint bricks = 0;
+    if (mPrecision == TexturePrecision::Unorm16) {
+        auto made = uploadBrickBounds(mGl, *volume);
+        if (!made) {
+            mGl.DeleteTextures(1, &texture);
+            return made.error();
+        }
+        bricks = *made;
+    }
     const int id = mVolumes.empty() ? 1 : mVolumes.rbegin()->first + 1;
-    mVolumes[id] = ResidentVolume{std::move(volume), texture, std::nullopt};
+    mVolumes[id] = ResidentVolume{std::move(volume), texture, std::nullopt, bricks};
     return id;
 }
 
@@ -371,8 +397,8 @@ proto::Result<GLuint> GlRenderer::makeProjectionTexture(int width, int height) {
     return texture;
 }
 
-void GlRenderer::cast(const CastProgram& c, GLuint volumeTexture, const proto::StereoGeometry& g,
-                      const proto::View& view, Eye eye, bool hu) {
+void GlRenderer::cast(const CastProgram& c, GLuint volumeTexture, GLuint bricks,
+                      const proto::StereoGeometry& g, const proto::View& view, Eye eye, bool hu) {
     const proto::EyeRays& rays = g.eye(eye);
     const proto::SlabPlanes& planes = g.planes;
     const glm::dvec3 half = g.volume.extentMm() * 0.5;
@@ -415,6 +441,12 @@ void GlRenderer::cast(const CastProgram& c, GLuint volumeTexture, const proto::S
     mGl.Uniform2f(c.window, float(view.window.level), float(1.0 / view.window.width));
     mGl.Uniform1f(c.scale, view.image.bits == 16 ? 65535.0f : 255.0f);
     mGl.Uniform3f(c.dims, float(g.volume.dims.x), float(g.volume.dims.y), float(g.volume.dims.z));
+    mGl.Uniform1i(c.brickSkip, bricks != 0 ? 1 : 0);
+    mGl.Uniform1i(c.bricks, 2);
+    if (bricks != 0) {
+        mGl.ActiveTexture(GL_TEXTURE2);
+        mGl.BindTexture(GL_TEXTURE_3D, bricks);
+    }
     mGl.ActiveTexture(GL_TEXTURE0);
     mGl.BindTexture(GL_TEXTURE_3D, volumeTexture);
     mGl.Viewport(0, 0, view.image.width, view.image.height);
@@ -548,6 +580,11 @@ proto::Result<StereoPair> GlRenderer::render(int volumeId, const proto::View& vi
     const bool useCache =
         options.useProjectionCache && projectionCacheable(view.mode, g.planes.falloffPerPlane);
     const bool weighted = g.planes.falloffPerPlane != 0.0 && view.mode != ProjectionMode::MinIp;
+    // The brick skip: exact, so an accurate and cacheable render may use it (mip and minip without
+    // falloff, on the R16 volume's bounds).
+    const bool skip = brickSkipFromEnvironment().value_or(options.brickSkip) && !weighted &&
+                      view.mode != ProjectionMode::Mean;
+    const GLuint bricks = skip ? it->second.bricks : 0;
     bool fromCache = false;
 
     StereoPair pair;
@@ -590,7 +627,7 @@ proto::Result<StereoPair> GlRenderer::render(int volumeId, const proto::View& vi
                     dropCache();  // the new entry holds no projection
                     return r.error();
                 }
-                cast(c, it->second.texture, g, view, static_cast<Eye>(e), true);
+                cast(c, it->second.texture, bricks, g, view, static_cast<Eye>(e), true);
             }
         }
         if (fromCache || mHostWindow) {
@@ -620,7 +657,7 @@ proto::Result<StereoPair> GlRenderer::render(int volumeId, const proto::View& vi
         }
         const CastProgram& c = mCastPrograms[static_cast<std::size_t>(castIndex(view.mode, weighted, false))];
         for (int e = 0; e < eyes; ++e) {
-            cast(c, it->second.texture, g, view, static_cast<Eye>(e), false);
+            cast(c, it->second.texture, bricks, g, view, static_cast<Eye>(e), false);
             readDisplay(*images[e]);
         }
     }

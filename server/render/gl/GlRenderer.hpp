@@ -98,12 +98,13 @@ class GlRenderer final : public Renderer {
         std::shared_ptr<const volume::Volume> volume;
         GLuint texture = 0;
         std::optional<proto::View::Window> windowedAs;  // U8Windowed: the window the texture holds
+        GLuint bricks = 0;  // Unorm16: the brick skip's bounds (GlBrickBounds.hpp); 0: none
     };
     // Cast programs, by mode (mip, minip, mean) x weighted x HU output.
     struct CastProgram {
         GlProgram program;
         GLint volume, ray0, stepU, stepV, screen0, halfExtent, invExtent, plane0Z, dz, lastM, frontM, texToHu,
-            weight0, log2Decay, window, scale, dims;
+            weight0, log2Decay, window, scale, dims, brickSkip, bricks;
     };
     struct WindowProgram {
         GlProgram program;
@@ -120,7 +121,9 @@ class GlRenderer final : public Renderer {
     proto::Result<void> bindTarget(GLuint texture, int layer);
     // One eye into the bound target (HU when `hu`), only over the slab's screen rectangle
     // (SlabScreenRect.hpp); the rest of the target is cleared to "no sample".
-    void cast(const CastProgram& program, GLuint volumeTexture, const proto::StereoGeometry& g,
+    // bricks: the volume's brick bounds when the cast skips by them (mip and minip without falloff),
+    // else 0.
+    void cast(const CastProgram& program, GLuint volumeTexture, GLuint bricks, const proto::StereoGeometry& g,
               const proto::View& view, proto::Eye eye, bool hu);
     void windowPass(GLuint projection, int layer, const proto::View& view);
     void readDisplay(GreyImage& image);
