@@ -8,6 +8,8 @@
 
 #include <sys/resource.h>
 
+#include "slabcast/payload/ImageEncoder.hpp"
+
 namespace slabcast::app {
 
 namespace {
@@ -56,13 +58,19 @@ std::string cell(double v) {
 
 namespace {
 
+// Does nothing with a rendered pair.
+struct KeepNothing {
+    proto::Result<void> operator()(const payload::StereoPair& /*pair*/, bool /*mono*/) const { return {}; }
+};
+
 // Warms up on viewAt(0), then renders viewAt(i) for i = 0, 1, ... until the limits, timing each
-// pair (milliseconds, in order); cpuMs, if given, gets the process CPU time of the timed pairs.
-template <class ViewAt>
+// pair with `after(pair, mono)` (milliseconds, in order); cpuMs, if given, gets the process CPU time
+// of the timed pairs.
+template <class ViewAt, class After = KeepNothing>
 proto::Result<std::vector<double>> timeRenders(render::Renderer& renderer, int volumeId,
                                                const render::RenderOptions& options,
                                                const BenchLimits& limits, ViewAt viewAt,
-                                               double* cpuMs = nullptr) {
+                                               double* cpuMs = nullptr, After after = {}) {
     for (int i = 0; i < limits.warmupPairs; ++i) {
         if (auto pair = renderer.render(volumeId, viewAt(0), options); !pair) {
             return pair.error();
@@ -75,10 +83,13 @@ proto::Result<std::vector<double>> timeRenders(render::Renderer& renderer, int v
         const proto::View& v = viewAt(i);
         const auto t0 = Clock::now();
         auto pair = renderer.render(volumeId, v, options);
-        const auto t1 = Clock::now();
         if (!pair) {
             return pair.error();
         }
+        if (auto done = after(*pair, v.stereo.parallaxDeg == 0); !done) {
+            return done.error();
+        }
+        const auto t1 = Clock::now();
         ms.push_back(std::chrono::duration<double, std::milli>(t1 - t0).count());
         if (std::chrono::duration<double>(t1 - start).count() > limits.maxSeconds && ms.size() >= 3) {
             break;
@@ -115,8 +126,8 @@ proto::Result<BenchResult> benchmarkView(render::Renderer& renderer, int volumeI
 }
 
 proto::Result<SequenceResult> benchmarkViews(render::Renderer& renderer, int volumeId,
-                                             const std::vector<proto::View>& views,
-                                             const BenchLimits& limits) {
+                                             const std::vector<proto::View>& views, const BenchLimits& limits,
+                                             std::optional<proto::Encoding> encoding) {
     if (views.empty()) {
         return proto::makeError(proto::ErrorCode::BadMessage, "no views to benchmark");
     }
@@ -129,14 +140,34 @@ proto::Result<SequenceResult> benchmarkViews(render::Renderer& renderer, int vol
         ++stride;
     }
     double cpuMs = 0;
+    SequenceResult r;
+    payload::ImageEncoder encoder;
+    // The server's encoder thread's work for a final pair: both eyes, or the left one of a mono view.
+    auto encode = [&](const payload::StereoPair& pair, bool mono) -> proto::Result<void> {
+        if (!encoding) {
+            return {};
+        }
+        const auto t0 = Clock::now();
+        for (const payload::GreyImage* eye : {&pair.left, &pair.right}) {
+            auto bytes = encoder.encode(*eye, *encoding, 85);
+            if (!bytes) {
+                return bytes.error();
+            }
+            r.bytes += static_cast<double>(bytes->bytes.size());
+            if (mono) {
+                break;
+            }
+        }
+        r.encodeMs += std::chrono::duration<double, std::milli>(Clock::now() - t0).count();
+        return {};
+    };
     auto ms = timeRenders(
         renderer, volumeId, render::RenderOptions{.useProjectionCache = false}, limits,
         [&](int i) -> const proto::View& { return views[(static_cast<std::size_t>(i) * stride) % n]; },
-        &cpuMs);
+        &cpuMs, encode);
     if (!ms) {
         return ms.error();
     }
-    SequenceResult r;
     r.cpuMs = cpuMs;
     r.pairs = static_cast<int>(ms->size());
     r.distinctViews = static_cast<int>(std::min(ms->size(), n));

@@ -2,12 +2,14 @@
 // Render benchmarks: a view rendered repeatedly (both eyes, read back) after a warm-up, timed per
 // pair; medians, not means, because the machines are shared and noisy. Bounded in pairs and seconds.
 
+#include <optional>
 #include <string>
 #include <vector>
 
 #include <nlohmann/json.hpp>
 
 #include "render/Renderer.hpp"
+#include "slabcast/proto/ProtocolDefinition.hpp"
 
 namespace slabcast::app {
 
@@ -41,12 +43,17 @@ struct SequenceResult {
     int distinctViews = 0;
     double totalMs = 0;
     double medianMs = 0;
-    double cpuMs = 0;  // process CPU time over the timed pairs, every thread (llvmpipe's too)
+    double cpuMs = 0;     // process CPU time over the timed pairs, every thread (llvmpipe's too)
+    double encodeMs = 0;  // with an encoding: the time spent encoding (in totalMs too)
+    double bytes = 0;     // with an encoding: both eyes' payload bytes, summed over the pairs
     double pairsPerS() const { return totalMs > 0 ? 1000.0 * pairs / totalMs : 0; }
 };
+// With `encoding`, each pair's eyes (one for a mono view) are encoded after its render, on the same
+// thread, as the server's encoder does: the CPU time then counts the encode too (its wall time is
+// not overlapped with the next render, as the server's is).
 proto::Result<SequenceResult> benchmarkViews(render::Renderer& renderer, int volumeId,
-                                             const std::vector<proto::View>& views,
-                                             const BenchLimits& limits);
+                                             const std::vector<proto::View>& views, const BenchLimits& limits,
+                                             std::optional<proto::Encoding> encoding = std::nullopt);
 
 nlohmann::json benchToJson(const BenchResult& result);
 

@@ -39,6 +39,7 @@ struct Options {
     bool benchWindow = false;
     bool benchTables = false;
     std::string benchViews;
+    std::string benchEncoding;
     int benchPairs = 200;
     double benchSeconds = 5;
     bool quiet = false;
@@ -132,6 +133,10 @@ int runRenderCommand(int argc, char** argv) {
                    "benchmark a sequence of views: FILE of JSON lines, each a view patch on --view "
                    "(e.g. slabcast-load --print-views); last line JSON")
         ->check(CLI::ExistingFile);
+    app.add_option("--bench-encoding", o.benchEncoding,
+                   "--bench-views: also encode each pair's eyes in this encoding, on the render thread "
+                   "after its render (the CPU time a pair then includes what a server's encoder spends)")
+        ->check(CLI::IsMember(proto::encodingNames()));
     app.add_option("--bench-pairs", o.benchPairs, "most pairs per benchmark")->check(CLI::Range(1, 100000));
     app.add_option("--bench-seconds", o.benchSeconds, "most seconds per benchmark")
         ->check(CLI::Range(0.01, 3600.0));
@@ -266,20 +271,24 @@ int runRenderCommand(int argc, char** argv) {
         std::printf("%s\n", tables->dump().c_str());
     }
     if (!benchViews.empty()) {
-        auto r = benchmarkViews(renderer, *id, benchViews, limits);
+        auto r = benchmarkViews(renderer, *id, benchViews, limits, proto::encodingFromName(o.benchEncoding));
         if (!r) {
             return fail(EXIT_RENDER_FAILED, r.error().message);
         }
-        nlohmann::json j = {{"pairs", r->pairs},
-                            {"views", benchViews.size()},
-                            {"distinct_views_rendered", r->distinctViews},
-                            {"pairs_per_s", r->pairsPerS()},
-                            {"ms_per_pair_mean", r->pairs ? r->totalMs / r->pairs : 0.0},
-                            {"ms_per_pair_median", r->medianMs},
-                            {"cpu_ms_per_pair", r->pairs ? r->cpuMs / r->pairs : 0.0},
-                            {"renderer", renderer.name()},
-                            {"backend", made->backend},
-                            {"bench_views", o.benchViews}};
+        nlohmann::json j = {
+            {"pairs", r->pairs},
+            {"views", benchViews.size()},
+            {"distinct_views_rendered", r->distinctViews},
+            {"pairs_per_s", r->pairsPerS()},
+            {"ms_per_pair_mean", r->pairs ? r->totalMs / r->pairs : 0.0},
+            {"ms_per_pair_median", r->medianMs},
+            {"cpu_ms_per_pair", r->pairs ? r->cpuMs / r->pairs : 0.0},
+            {"encoding", o.benchEncoding.empty() ? nlohmann::json() : nlohmann::json(o.benchEncoding)},
+            {"encode_ms_per_pair_mean", r->pairs ? r->encodeMs / r->pairs : 0.0},
+            {"bytes_per_pair_mean", r->pairs ? r->bytes / r->pairs : 0.0},
+            {"renderer", renderer.name()},
+            {"backend", made->backend},
+            {"bench_views", o.benchViews}};
         std::printf("%s\n", j.dump().c_str());
     }
     for (bool windowOnly : {false, true}) {

@@ -55,9 +55,16 @@ int trampoline(lws* wsi, lws_callback_reasons reason, void* user, void* in, size
     return server->callback(wsi, static_cast<int>(reason), user, in, len);
 }
 
+// The most one send() of a session is given. lws's default (tx_packet_size 0) is the protocol's
+// 4 KiB rx buffer: a 260 KB zstd_delta pair then went out in 64 sends, each after a poll() of its
+// own, with the rest copied into lws's buffer first, which cost the service thread more than half
+// as much CPU as the encoder (server/app-server/README.md, "The server's own cost"). With this, a
+// pair goes to the kernel in one send; what the socket does not take lws keeps and sends when it can.
+constexpr std::size_t TX_PACKET_BYTES = std::size_t{1} << 24;
+
 const lws_protocols PROTOCOLS[] = {
     {"http", trampoline, sizeof(HttpData), 0, 0, nullptr, 0},
-    {"slabcast", trampoline, sizeof(WsData), 4096, 1, nullptr, 0},
+    {"slabcast", trampoline, sizeof(WsData), 4096, 1, nullptr, TX_PACKET_BYTES},
     {nullptr, nullptr, 0, 0, 0, nullptr, 0},
 };
 

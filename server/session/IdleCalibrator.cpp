@@ -22,10 +22,8 @@ bool IdleCalibrator::offer(const EncodeWork& work) {
                 CalibrationKey::of(job.request.volumeIndex, s.interactiveEncoding, s.jpegQuality))) {
             continue;
         }
-        mPending =
-            FinalPair{job.request.volumeIndex, job.volume,
-                      job.request.view,        s.interactiveEncoding,
-                      s.jpegQuality,           std::make_shared<const payload::StereoPair>(*work.images)};
+        mPending = FinalPair{job.request.volumeIndex, job.volume,    job.request.view,
+                             s.interactiveEncoding,   s.jpegQuality, work.images};
         return true;
     }
     return false;

@@ -12,7 +12,8 @@
 // thread, all under the RenderService's one mutex (which also guards the VolumeCalibrations they
 // read and fill). measure is called by the render thread without it: it renders on the worker's
 // renderer, which only that thread touches. The pending final pair is this object's; its images are
-// shared with nobody.
+// the rendered group's, shared read-only (nobody writes them once rendered), so keeping them copies
+// nothing.
 
 #include <atomic>
 #include <cstdint>

@@ -55,7 +55,9 @@ struct RenderJob {
 struct EncodeWork {
     std::vector<RenderJob> jobs;
     std::map<std::string, std::shared_ptr<const EncodedPair>> encoded;
-    std::optional<payload::StereoPair> images;
+    // Shared, read-only, with the worker's idle calibration, which keeps the newest final's (a copy
+    // of every final pair cost the encoder thread 1 MB of memcpy and fresh pages).
+    std::shared_ptr<const payload::StereoPair> images;
     render::RenderStats stats;
     uint32_t renderUs = 0;
     std::optional<proto::Error> failure;

@@ -3,6 +3,8 @@
 #include <algorithm>
 #include <future>
 
+#include "session/ThreadName.hpp"
+
 namespace slabcast::session {
 
 namespace {
@@ -40,6 +42,7 @@ proto::Result<std::string> RenderWorker::start(const std::function<void()>& onUp
     std::promise<proto::Result<std::string>> ready;
     auto readyFuture = ready.get_future();
     mRenderThread = std::thread([this, &ready, &onUp] {
+        nameThisThread("render-" + std::to_string(mIndex));
         // Made here, on the thread that uses it: a GL context is bound to the thread that created it.
         auto renderer = mCtx.makeRenderer(mIndex);
         if (!renderer) {
@@ -62,7 +65,10 @@ proto::Result<std::string> RenderWorker::start(const std::function<void()>& onUp
     });
     auto result = readyFuture.get();
     if (result) {
-        mEncodeThread = std::thread([this] { encodeLoop(); });
+        mEncodeThread = std::thread([this] {
+            nameThisThread("encode-" + std::to_string(mIndex));
+            encodeLoop();
+        });
     }
     return result;
 }
@@ -165,7 +171,7 @@ EncodeWork RenderWorker::renderGroup(std::vector<RenderJob> jobs) {
             work.failure = r.error();
             break;
         }
-        work.images = std::move(r.value());
+        work.images = std::make_shared<const payload::StereoPair>(std::move(r.value()));
         work.renderUs = microseconds(dt);
         mCtx.metrics.renders++;
         mMetrics.renders++;
@@ -222,10 +228,12 @@ void RenderWorker::calibrateIdle(std::unique_lock<std::mutex>& lock) {
         return;
     }
     lock.unlock();
+    const auto t0 = Clock::now();
     std::optional<PairError> e;
     if (auto id = residentId(task->pair.volumeIndex, task->pair.volume)) {
         e = mIdle.measure(*mRenderer, *id, *task, mMetrics.busyNs);
     }
+    mCtx.metrics.calibrationIdleNs += nanoseconds(Clock::now() - t0);
     lock.lock();
     if (e) {
         mIdle.record(*task, *e);
@@ -257,12 +265,16 @@ void RenderWorker::encodeLoop() {
         EncodeWork work = std::move(*mEncodeSlot);
         mEncodeSlot.reset();
         // Being encoded now: the render thread may render these sessions' next requests meanwhile.
-        const auto shown = mCtx.slots.beginEncoding(work.jobs, work.images.has_value());
+        const auto shown = mCtx.slots.beginEncoding(work.jobs, work.images != nullptr);
         mEncoderFree.notify_one();
         mCtx.notifyRenderers();
         lock.unlock();
 
+        const auto calibrationStart = Clock::now();
         const auto calibrated = measureShown(shown, work);
+        if (!shown.empty()) {
+            mCtx.metrics.calibrationShownNs += nanoseconds(Clock::now() - calibrationStart);
+        }
         const auto encodeFailures = encodeGroup(work, encoder);
         if (work.failure || !encodeFailures.empty()) {
             mCtx.metrics.renderErrors++;

@@ -235,6 +235,12 @@ std::string ServerMetrics::prometheusText() const {
     single(out, metric::RENDER_SHARES, renderShares.load());
     single(out, metric::PROJECTION_CACHE_HITS, projectionCacheHits.load());
     single(out, metric::IDLE_CALIBRATIONS, idleCalibrations.load());
+    out += proto::metricHead(metric::CALIBRATION_SECONDS);
+    for (const auto& [kind, ns] :
+         {std::pair{"shown", &calibrationShownNs}, std::pair{"idle", &calibrationIdleNs}}) {
+        out += sample(metric::CALIBRATION_SECONDS, std::string("kind=\"") + kind + "\"",
+                      std::to_string(static_cast<double>(ns->load()) * 1e-9));
+    }
     single(out, metric::BYTES_SENT, bytesSent.load());
     out += proto::metricHead(metric::ERRORS);
     for (std::size_t i = 0; i < errors.size(); ++i) {

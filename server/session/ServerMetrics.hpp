@@ -59,6 +59,11 @@ struct ServerMetrics {
     std::atomic<uint64_t> renderShares{0};  // pairs that reused another session's render or encoding
     std::atomic<uint64_t> projectionCacheHits{0};
     std::atomic<uint64_t> idleCalibrations{0};  // idle renders that measured an unmeasured kind of step
+    // The error calibration's time on the thread that did it (VolumeCalibrations): shown pairs decoded
+    // and compared on an encoder thread, idle calibrations rendered, encoded, decoded and compared on
+    // a render thread. Against renderSeconds' sum, what calibrating costs the pairs.
+    std::atomic<uint64_t> calibrationShownNs{0};
+    std::atomic<uint64_t> calibrationIdleNs{0};
     std::atomic<uint64_t> bytesSent{0};
     std::array<std::atomic<uint64_t>, static_cast<std::size_t>(proto::ErrorCode::Internal) + 1> errors{};
     std::atomic<uint64_t> renderErrors{0};

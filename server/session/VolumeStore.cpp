@@ -5,6 +5,8 @@
 
 #include <nlohmann/json.hpp>
 
+#include "session/ThreadName.hpp"
+
 namespace slabcast::session {
 
 namespace {
@@ -54,7 +56,10 @@ void VolumeStore::startLoader() {
         return;
     }
     mLoaderRunning = true;
-    mLoaderThread = std::thread([this] { loaderLoop(); });
+    mLoaderThread = std::thread([this] {
+        nameThisThread("volume-loader");
+        loaderLoop();
+    });
 }
 
 void VolumeStore::stopLoader() {

@@ -38,7 +38,7 @@ struct Calibrator {
         w.jobs.push_back(job);
         const auto image = uniformImage(job.request.view.image.width, job.request.view.image.height,
                                         static_cast<uint16_t>(level));
-        w.images = payload::StereoPair{image, image};
+        w.images = std::make_shared<const payload::StereoPair>(payload::StereoPair{image, image});
         return w;
     }
 };

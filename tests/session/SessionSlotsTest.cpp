@@ -70,7 +70,7 @@ struct Slots {
     static EncodeWork rendered(std::vector<RenderJob> jobs) {
         EncodeWork work;
         work.jobs = std::move(jobs);
-        work.images = payload::StereoPair{};
+        work.images = std::make_shared<const payload::StereoPair>();
         for (const RenderJob& j : work.jobs) {
             work.encoded[j.encodeKey] = std::make_shared<EncodedPair>();
         }

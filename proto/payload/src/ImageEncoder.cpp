@@ -6,6 +6,9 @@
 
 #include <OpenImageIO/filesystem.h>
 #include <OpenImageIO/imageio.h>
+// For ZSTD_c_literalCompressionMode (in zstd.h's experimental part since 1.4.5; the setter is the
+// stable ZSTD_CCtx_setParameter, so it links against the shared library).
+#define ZSTD_STATIC_LINKING_ONLY
 #include <zstd.h>
 
 #include "OiioWarmUp.hpp"
@@ -16,9 +19,38 @@ using proto::Encoding;
 using proto::ErrorCode;
 using proto::makeError;
 
+namespace {
+
+// zstd_delta's parameters. A row delta of a rendered slab is mostly literals (noise leaves few
+// matches), so the time goes into looking for matches that are not there: with level 1 half the
+// encode found nothing. Measured on 512 x 512 phantom MIPs (straight, rotated, soft-tissue window,
+// noise-free, 16 bits; server/app-server/README.md), these take 0.55 to 0.9 times level 1's time for
+// sizes within 0.2 % of it: a faster match search (acceleration 2, 4 KiB hash table, matches of 7
+// bytes or more, a 128 KiB window) with Huffman-coded literals kept on (negative levels turn them off
+// by default, which makes a delta image 40 % larger). Any zstd decoder reads the result.
+void setDeltaParameters(ZSTD_CCtx* c) {
+    (void)ZSTD_CCtx_setParameter(c, ZSTD_c_compressionLevel, -2);
+    (void)ZSTD_CCtx_setParameter(c, ZSTD_c_literalCompressionMode, ZSTD_ps_enable);
+    (void)ZSTD_CCtx_setParameter(c, ZSTD_c_hashLog, 12);
+    (void)ZSTD_CCtx_setParameter(c, ZSTD_c_minMatch, 7);
+    (void)ZSTD_CCtx_setParameter(c, ZSTD_c_windowLog, 17);
+}
+
+}  // namespace
+
 struct ImageEncoder::Contexts {
-    ZSTD_CCtx* zstd = ZSTD_createCCtx();
-    ~Contexts() { ZSTD_freeCCtx(zstd); }
+    ZSTD_CCtx* zstd = ZSTD_createCCtx();       // plain zstd: level 1
+    ZSTD_CCtx* zstdDelta = ZSTD_createCCtx();  // zstd_delta: setDeltaParameters
+    Contexts() {
+        (void)ZSTD_CCtx_setParameter(zstd, ZSTD_c_compressionLevel, 1);
+        setDeltaParameters(zstdDelta);
+    }
+    ~Contexts() {
+        ZSTD_freeCCtx(zstd);
+        ZSTD_freeCCtx(zstdDelta);
+    }
+    Contexts(const Contexts&) = delete;
+    Contexts& operator=(const Contexts&) = delete;
 };
 
 // OpenImageIO's first use is made here (OiioWarmUp.hpp), when an encode thread starts, so that the
@@ -61,23 +93,55 @@ void ImageEncoder::rawBytes(const GreyImage& image, std::vector<uint8_t>& out) {
     }
 }
 
+namespace {
+
+// Row by row, each value minus its left neighbour; restrict pointers and no branch inside the loop,
+// so that GCC vectorizes it (the per-pixel loop it replaced was a third of a zstd_delta encode).
+void delta8(const uint16_t* __restrict in, uint8_t* __restrict out, std::size_t w) {
+    out[0] = static_cast<uint8_t>(in[0]);
+    for (std::size_t col = 1; col < w; ++col) {
+        out[col] = static_cast<uint8_t>(in[col] - in[col - 1]);
+    }
+}
+
+void delta16(const uint16_t* __restrict in, uint16_t* __restrict out, std::size_t w) {
+    out[0] = in[0];
+    for (std::size_t col = 1; col < w; ++col) {
+        out[col] = static_cast<uint16_t>(in[col] - in[col - 1]);
+    }
+}
+
+}  // namespace
+
 void ImageEncoder::rowDelta(const GreyImage& image, std::vector<uint8_t>& out) {
     const std::size_t w = static_cast<std::size_t>(image.width);
+    const std::size_t h = static_cast<std::size_t>(image.height);
     const bool wide = image.bits == 16;
     out.resize(image.pixels.size() * (wide ? 2 : 1));
-    for (std::size_t row = 0; row < static_cast<std::size_t>(image.height); ++row) {
+    const uint16_t* in = image.pixels.data();
+    if (!wide) {
+        for (std::size_t row = 0; row < h; ++row) {
+            delta8(in + row * w, out.data() + row * w, w);
+        }
+        return;
+    }
+    if constexpr (std::endian::native == std::endian::little) {
+        // The wire's little-endian order already: the deltas go straight into the payload.
+        std::vector<uint16_t> d(w);
+        for (std::size_t row = 0; row < h; ++row) {
+            delta16(in + row * w, d.data(), w);
+            std::memcpy(out.data() + 2 * row * w, d.data(), 2 * w);
+        }
+        return;
+    }
+    for (std::size_t row = 0; row < h; ++row) {
         uint16_t previous = 0;
         for (std::size_t col = 0; col < w; ++col) {
-            const std::size_t i = row * w + col;
-            const uint16_t v = image.pixels[i];
+            const uint16_t v = in[row * w + col];
             const auto d = static_cast<uint16_t>(v - previous);
             previous = v;
-            if (wide) {
-                out[2 * i] = static_cast<uint8_t>(d);
-                out[2 * i + 1] = static_cast<uint8_t>(d >> 8);
-            } else {
-                out[i] = static_cast<uint8_t>(d);
-            }
+            out[2 * (row * w + col)] = static_cast<uint8_t>(d);
+            out[2 * (row * w + col) + 1] = static_cast<uint8_t>(d >> 8);
         }
     }
 }
@@ -151,11 +215,11 @@ proto::Result<EncodedImage> ImageEncoder::encode(const GreyImage& image, Encodin
             EncodedImage result;
             result.bits = image.bits;
             result.bytes.resize(ZSTD_compressBound(mScratch.size()));
-            const std::size_t n = ZSTD_compressCCtx(mContexts->zstd, result.bytes.data(), result.bytes.size(),
-                                                    mScratch.data(), mScratch.size(), 1);
+            ZSTD_CCtx* c = encoding == Encoding::Zstd ? mContexts->zstd : mContexts->zstdDelta;
+            const std::size_t n =
+                ZSTD_compress2(c, result.bytes.data(), result.bytes.size(), mScratch.data(), mScratch.size());
             if (ZSTD_isError(n)) {
-                return makeError(ErrorCode::Internal,
-                                 std::string("ZSTD_compressCCtx: ") + ZSTD_getErrorName(n));
+                return makeError(ErrorCode::Internal, std::string("ZSTD_compress2: ") + ZSTD_getErrorName(n));
             }
             result.bytes.resize(n);
             return result;

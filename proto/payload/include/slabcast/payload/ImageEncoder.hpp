@@ -25,7 +25,8 @@ class ImageEncoder {
     ImageEncoder(const ImageEncoder&) = delete;
     ImageEncoder& operator=(const ImageEncoder&) = delete;
 
-    // jpegQuality in [1, 100]; zstd runs at its fastest level (1), which measured best for frames.
+    // jpegQuality in [1, 100]; zstd runs at level 1, zstd_delta with a faster match search that keeps
+    // its size (ImageEncoder.cpp's setDeltaParameters).
     proto::Result<EncodedImage> encode(const GreyImage& image, proto::Encoding encoding, int jpegQuality);
 
     // The raw payload (rows from the top; 16 bits little-endian), which every other encoding starts from.
