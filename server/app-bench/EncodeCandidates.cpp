@@ -29,7 +29,9 @@ EncodeCandidate protocolCandidate(Encoding encoding, int quality) {
     auto encoder = std::make_shared<payload::ImageEncoder>();
     EncodeCandidate c;
     c.encoding = std::string(proto::encodingName(encoding));
-    c.level = encoding == Encoding::Zstd || encoding == Encoding::ZstdDelta ? 1 : quality;
+    c.level = encoding == Encoding::ZstdDelta ? payload::ImageEncoder::ZSTD_DELTA_LEVEL
+              : encoding == Encoding::Zstd    ? 1
+                                              : quality;
     c.lossless = encoding != Encoding::Jpeg;
     c.encode = [encoder, encoding, quality](const GreyImage& image) -> proto::Result<std::vector<uint8_t>> {
         auto e = encoder->encode(image, encoding, quality);
@@ -89,8 +91,14 @@ std::vector<EncodeCandidate> encodeCandidates(const std::vector<int>& zstdLevels
     std::vector<EncodeCandidate> all;
     all.push_back(protocolCandidate(Encoding::Raw, 0));
     for (Encoding e : {Encoding::Zstd, Encoding::ZstdDelta}) {
+        // zstd_delta's own row has its level and faster match search (ImageEncoder.cpp); level 1,
+        // which it replaced, is measured beside it like the other levels.
+        if (e == Encoding::ZstdDelta) {
+            all.push_back(protocolCandidate(e, 0));
+        }
         for (int level : zstdLevels) {
-            all.push_back(level == 1 ? protocolCandidate(e, 0) : zstdAtLevel(e, level));
+            all.push_back(level == 1 && e == Encoding::Zstd ? protocolCandidate(e, 0)
+                                                            : zstdAtLevel(e, level));
         }
     }
     all.push_back(protocolCandidate(Encoding::Png, 0));

@@ -26,8 +26,9 @@ struct EncodeCandidate {
         decode;
 };
 
-// raw, zstd and zstd_delta at each of zstdLevels (level 1 is the protocol's encoder itself), PNG
-// (OIIO, zlib level 1 as the server writes it), JPEG-LS, and JPEG at each quality.
+// raw, zstd and zstd_delta at each of zstdLevels (zstd's level 1 is the protocol's encoder itself),
+// the server's zstd_delta (its level, ImageEncoder::ZSTD_DELTA_LEVEL, with a faster match search),
+// PNG (OIIO, zlib level 1 as the server writes it), JPEG-LS, and JPEG at each quality.
 std::vector<EncodeCandidate> encodeCandidates(const std::vector<int>& zstdLevels,
                                               const std::vector<int>& jpegQualities);
 

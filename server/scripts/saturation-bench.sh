@@ -7,8 +7,11 @@
 # shared machine's other work moves them little. Prints pairs/s of both, their ratio, CPU ms a pair
 # of both, their ratio, and where the server's CPU went by thread.
 # Usage: server/scripts/saturation-bench.sh BUILD_DIR [SECONDS] [ROUNDS] [OUT_DIR]
-#   SERVERS="LABEL=BUILD_DIR ..." compares several servers' builds in the same run, each after the
-#   bench in every round (default "this=BUILD_DIR"); the bench and slabcast-load are BUILD_DIR's.
+#   SERVERS="LABEL=BUILD_DIR[:OPTION,...] ..." compares several servers' builds (or options, comma
+#   separated) in the same run, each after the benches in every round (default "this=BUILD_DIR");
+#   the benches and slabcast-load are BUILD_DIR's.
+#   INTERACTIVE=1: the server's default interactive pairs and the reading-room script instead
+#   (final pairs only after a pause), where the error calibration has pairs to measure.
 #   VOLUME (default phantom:512x512x108, the issue's head CT's grid), N (planes, default 9),
 #   CLIENTS (8), RATE (commands a second per client, 150), WIDTH (512), BACKEND (cpu),
 #   SERVER_ARGS (more slabcast-server options, e.g. "--no-idle-calibration"),
@@ -45,8 +48,13 @@ spacing=$("$render" "${backend[@]}" --volume "$volume" --view '{}' --bench --ben
   --quiet 2>/dev/null | tail -1 | python3 -c 'import json,sys; print(json.load(sys.stdin)["volume"]["spacing_mm"][2])')
 thickness=$(python3 -c "print($planes * $spacing / 3)")
 view="{\"image\": {\"width\": $width, \"height\": $width}}"
-args=(--clients "$clients" --rate "$rate" --duration "$seconds" --script slab-scroll --thickness "$thickness"
-  --samples-per-slice 3 --width "$width" --height "$width" --no-interactive --encoding zstd_delta)
+args=(--clients "$clients" --rate "$rate" --duration "$seconds" --thickness "$thickness"
+  --samples-per-slice 3 --width "$width" --height "$width" --encoding zstd_delta)
+if [ "${INTERACTIVE:-0}" = 1 ]; then
+  args+=(--script reading-room)
+else
+  args+=(--script slab-scroll --no-interactive)
+fi
 
 read -r -a servers <<<"${SERVERS:-this=$build}"
 ON_SERVER=("${on_server[@]}")
@@ -76,10 +84,18 @@ for round in $(seq "$rounds"); do
   "$load" "${args[@]}" --first-index "$first" --print-views >"$out/views-$round.jsonl"
   "${on_server[@]}" "$render" "${backend[@]}" --volume "$volume" --view "$view" --bench-views "$out/views-$round.jsonl" \
     --bench-seconds "$seconds" --bench-pairs 100000 --quiet 2>/dev/null | tail -1 >"$out/bench-$round.json"
+  # The same with each pair encoded as the server's encoder does: the CPU a pair the server cannot avoid.
+  "${on_server[@]}" "$render" "${backend[@]}" --volume "$volume" --view "$view" --bench-views "$out/views-$round.jsonl" \
+    --bench-seconds "$seconds" --bench-pairs 100000 --bench-encoding zstd_delta --quiet 2>/dev/null |
+    tail -1 >"$out/bench-encoded-$round.json"
   for entry in "${servers[@]}"; do
     label=${entry%%=*}
-    start_server "${entry#*=}" "$out/server-$label" "${backend[@]}" --volume "$volume" --max-commands-per-s 5000 \
-      --command-burst 500 "${server_args[@]}"
+    spec=${entry#*=}
+    dir=${spec%%:*}
+    extra=()
+    [ "$spec" != "$dir" ] && IFS=, read -r -a extra <<<"${spec#*:}"
+    start_server "$dir" "$out/server-$label" "${backend[@]}" --volume "$volume" --max-commands-per-s 5000 \
+      --command-burst 500 "${server_args[@]}" "${extra[@]}"
     threads >"$out/threads-before-$label-$round.txt"
     "${on_load[@]}" "$load" --port "$port" "${args[@]}" --first-index "$first" --json "$out/load-$label-$round.json" \
       >"$out/load-$label-$round.txt" || echo "round $round, $label: slabcast-load was not clean ($out/load-$label-$round.txt)"
@@ -103,16 +119,17 @@ def ticks(path):
         t[tid] = (comm, int(n))
     return t
 
-def metric(path, name):
+def metric(path, name, labels=""):
     total = 0.0
     for line in open(path):
-        if re.match(name + r"(\{| )", line):
+        if re.match(name + r"(\{| )", line) and labels in line:
             total += float(line.split()[-1])
     return total
 
 rows, by_thread = [], {}
 for r in range(1, rounds + 1):
     b = json.load(open(f"{out}/bench-{r}.json"))
+    be = json.load(open(f"{out}/bench-encoded-{r}.json"))
     for label in labels:
         j = json.load(open(f"{out}/load-{label}-{r}.json"))
         before = ticks(f"{out}/threads-before-{label}-{r}.txt")
@@ -126,21 +143,26 @@ for r in range(1, rounds + 1):
             by_thread.setdefault(label, {}).setdefault(comm, []).append(ms / max(pairs, 1))
         m = f"{out}/metrics-{label}-{r}.txt"
         render_s = metric(m, "slabcast_render_seconds_sum")
-        calib_s = metric(m, "slabcast_calibration_seconds_total")
+        shown_s = metric(m, "slabcast_calibration_seconds_total", 'kind="shown"')
+        idle_s = metric(m, "slabcast_calibration_seconds_total", 'kind="idle"')
         rows.append({"label": label, "round": r, "bench_pps": b["pairs_per_s"], "bench_cpu": b["cpu_ms_per_pair"],
+                     "bench_enc_cpu": be["cpu_ms_per_pair"],
                      "server_pps": j["total"]["pairs_per_s"], "server_cpu": total / max(pairs, 1),
                      "wrong": j["total"]["wrong_pairs"], "errors": j["total"]["errors"],
                      "encode_ms": j["total"]["encode_ms_mean"], "render_ms": j["total"]["render_ms_mean"],
                      "kb": j["total"].get("bytes_per_pair", 0) / 1e3,
-                     "calib": 100 * calib_s / render_s if render_s > 0 else 0.0,
+                     "shown": 100 * shown_s / render_s if render_s > 0 else 0.0,
+                     "idle": 100 * idle_s / render_s if render_s > 0 else 0.0,
                      "load_cpu": j["resources"].get("load_cpu_ms_per_pair", float("nan"))})
 print("| server | round | bench pairs/s | server pairs/s | ratio | bench CPU ms a pair | server CPU ms a pair | ratio "
-      "| render / encode ms (headers) | KB a pair | calibration % of render | slabcast-load CPU ms a pair | wrong / errors |")
-print("|---|---:|---:|---:|---:|---:|---:|---:|---|---:|---:|---:|---|")
+      "| bench + encode CPU ms a pair | server's ratio to it "
+      "| render / encode ms (headers) | KB a pair | calibration % of render time: shown / idle | slabcast-load CPU ms a pair | wrong / errors |")
+print("|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|---|---:|---:|---:|---|")
 def line(x, name):
     print(f"| {x['label']} | {name} | {x['bench_pps']:.1f} | {x['server_pps']:.1f} | {x['server_pps'] / x['bench_pps']:.2f} "
           f"| {x['bench_cpu']:.2f} | {x['server_cpu']:.2f} | {x['server_cpu'] / x['bench_cpu']:.2f} "
-          f"| {x['render_ms']:.2f} / {x['encode_ms']:.2f} | {x['kb']:.1f} | {x['calib']:.2f} | {x['load_cpu']:.2f} "
+          f"| {x['bench_enc_cpu']:.2f} | {x['server_cpu'] / x['bench_enc_cpu']:.2f} "
+          f"| {x['render_ms']:.2f} / {x['encode_ms']:.2f} | {x['kb']:.1f} | {x['shown']:.2f} / {x['idle']:.2f} | {x['load_cpu']:.2f} "
           f"| {x['wrong']} / {x['errors']} |")
 for x in rows:
     line(x, str(x["round"]))
@@ -152,8 +174,9 @@ for label in labels:
     med["wrong"], med["errors"] = sum(x["wrong"] for x in mine), sum(x["errors"] for x in mine)
     ratio_pps = statistics.median(x["server_pps"] / x["bench_pps"] for x in mine)
     ratio_cpu = statistics.median(x["server_cpu"] / x["bench_cpu"] for x in mine)
+    ratio_enc = statistics.median(x["server_cpu"] / x["bench_enc_cpu"] for x in mine)
     line(med, "median")
-    print(f"|   | median of the rounds' ratios | | | {ratio_pps:.2f} | | | {ratio_cpu:.2f} | | | | | |")
+    print(f"|   | median of the rounds' ratios | | | {ratio_pps:.2f} | | | {ratio_cpu:.2f} | | {ratio_enc:.2f} | | | | | |")
 for label in labels:
     v = by_thread[label]
     print(f"{label}: server CPU ms a pair by thread (median over rounds): " + ", ".join(

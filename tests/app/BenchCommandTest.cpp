@@ -242,13 +242,15 @@ TEST(BenchCommand, EncodeMeasuresEveryEncodingAtBothDepthsAndViews) {
             EXPECT_TRUE(row.at("lossless").get<bool>()) << row.dump();
         }
     }
-    for (const char* e :
-         {"straight/raw/0/8", "straight/zstd_delta/1/8", "rotated/zstd_delta/3/16", "straight/zstd/3/8",
-          "rotated/png/0/16", "straight/jpeg_ls/0/8", "rotated/jpeg_ls/0/16", "rotated/jpeg/85/8"}) {
+    for (const char* e : {"straight/raw/0/8", "straight/zstd_delta/1/8", "straight/zstd_delta/-2/8",
+                          "rotated/zstd_delta/3/16", "straight/zstd/3/8", "rotated/png/0/16",
+                          "straight/jpeg_ls/0/8", "rotated/jpeg_ls/0/16", "rotated/jpeg/85/8"}) {
         EXPECT_TRUE(seen.count(e)) << e << " missing from " << last;
     }
-    EXPECT_EQ(rows.size(), 2u * 2u * (1 + 2 * 2 + 1 + 1 + 3))
-        << "2 views x 2 depths x (raw, zstd and zstd_delta at 2 levels, PNG, JPEG-LS, JPEG at 3 qualities)";
+    EXPECT_EQ(rows.size(), 2u * 2u * (1 + 2 * 2 + 1 + 1 + 1 + 3))
+        << "2 views x 2 depths x (raw, zstd and zstd_delta at 2 levels, the server's zstd_delta, PNG, "
+           "JPEG-LS, "
+           "JPEG at 3 qualities)";
 }
 
 TEST(BenchCommand, RenderIsSlabcastRendersBench) {

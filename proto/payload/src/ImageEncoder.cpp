@@ -29,7 +29,7 @@ namespace {
 // bytes or more, a 128 KiB window) with Huffman-coded literals kept on (negative levels turn them off
 // by default, which makes a delta image 40 % larger). Any zstd decoder reads the result.
 void setDeltaParameters(ZSTD_CCtx* c) {
-    (void)ZSTD_CCtx_setParameter(c, ZSTD_c_compressionLevel, -2);
+    (void)ZSTD_CCtx_setParameter(c, ZSTD_c_compressionLevel, ImageEncoder::ZSTD_DELTA_LEVEL);
     (void)ZSTD_CCtx_setParameter(c, ZSTD_c_literalCompressionMode, ZSTD_ps_enable);
     (void)ZSTD_CCtx_setParameter(c, ZSTD_c_hashLog, 12);
     (void)ZSTD_CCtx_setParameter(c, ZSTD_c_minMatch, 7);

@@ -20,6 +20,9 @@ struct EncodedImage {
 
 class ImageEncoder {
   public:
+    // zstd_delta's zstd level; its other parameters are ImageEncoder.cpp's (setDeltaParameters).
+    static constexpr int ZSTD_DELTA_LEVEL = -2;
+
     ImageEncoder();
     ~ImageEncoder();
     ImageEncoder(const ImageEncoder&) = delete;
