@@ -57,8 +57,9 @@ else
 fi
 
 read -r -a servers <<<"${SERVERS:-this=$build}"
+# shellcheck disable=SC2034  # read by start_server
 ON_SERVER=("${on_server[@]}")
-# shellcheck source=start-server.sh
+# shellcheck source=server/scripts/start-server.sh
 source "$here/start-server.sh"
 pid=
 trap 'if [ -n "$pid" ]; then kill "$pid" 2>/dev/null || true; fi' EXIT
