@@ -46,6 +46,42 @@ TEST(ImageCodec, LosslessEncodingsRoundTrip) {
     }
 }
 
+// The row delta (vectorized in ImageEncoder.cpp) against its definition, at widths around the vector
+// lengths and at both depths; and zstd_delta round-trips a pair-sized image (several zstd blocks
+// and more than its 128 KiB window).
+TEST(ImageCodec, RowDeltaIsEachValueLessItsLeftNeighbour) {
+    for (int bits : {8, 16}) {
+        for (int w : {1, 2, 15, 16, 17, 33, 64, 513}) {
+            SCOPED_TRACE(std::to_string(bits) + " bits, width " + std::to_string(w));
+            const auto image = testImage(w, 5, bits);
+            std::vector<uint8_t> got;
+            ImageEncoder::rowDelta(image, got);
+            std::vector<uint8_t> want;
+            for (int v = 0; v < image.height; ++v) {
+                uint16_t left = 0;
+                for (int u = 0; u < w; ++u) {
+                    const uint16_t value = image.pixels[static_cast<std::size_t>(v) * w + u];
+                    const auto d = static_cast<uint16_t>(value - left);
+                    left = value;
+                    want.push_back(static_cast<uint8_t>(d));
+                    if (bits == 16) {
+                        want.push_back(static_cast<uint8_t>(d >> 8));
+                    }
+                }
+            }
+            EXPECT_EQ(got, want);
+        }
+        ImageEncoder encoder;
+        const auto large = testImage(512, 512, bits);
+        auto encoded = encoder.encode(large, proto::Encoding::ZstdDelta, 0);
+        ASSERT_TRUE(encoded.hasValue()) << encoded.error().message;
+        auto decoded =
+            ImageDecoder::decode(encoded->bytes, proto::Encoding::ZstdDelta, large.width, large.height, bits);
+        ASSERT_TRUE(decoded.hasValue()) << decoded.error().message;
+        EXPECT_EQ(decoded->pixels, large.pixels);
+    }
+}
+
 TEST(ImageCodec, RawLayoutIsLittleEndianRowsFromTheTop) {
     payload::GreyImage image{2, 1, 16, {0x0102, 0xa0b0}};
     std::vector<uint8_t> raw;
