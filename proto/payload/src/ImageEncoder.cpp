@@ -22,12 +22,13 @@ using proto::makeError;
 namespace {
 
 // zstd_delta's parameters. A row delta of a rendered slab is mostly literals (noise leaves few
-// matches), so the time goes into looking for matches that are not there: with level 1 half the
-// encode found nothing. Measured on 512 x 512 phantom MIPs (straight, rotated, soft-tissue window,
-// noise-free, 16 bits; server/app-server/README.md), these take 0.55 to 0.9 times level 1's time for
-// sizes within 0.2 % of it: a faster match search (acceleration 2, 4 KiB hash table, matches of 7
-// bytes or more, a 128 KiB window) with Huffman-coded literals kept on (negative levels turn them off
-// by default, which makes a delta image 40 % larger). Any zstd decoder reads the result.
+// matches), so level 1 spent half its time looking for matches that are not there. Measured on
+// 512 x 512 phantom MIPs (straight, rotated, soft-tissue window, noise-free, 16 bits;
+// server/app-server/README.md), these take 0.4 to 0.9 times level 1's time (the least gain at 16
+// bits) at sizes from 1.5 % smaller to 0.05 % larger: a faster match search (acceleration 2, a 4 KiB
+// hash table, matches of 7 bytes or more, a 128 KiB window) with Huffman-coded literals kept on
+// (negative levels turn them off by default, which makes a delta image 40 % larger). Level -5 is
+// a tenth faster again but 4 % larger on the noise-free view. Any zstd decoder reads the result.
 void setDeltaParameters(ZSTD_CCtx* c) {
     (void)ZSTD_CCtx_setParameter(c, ZSTD_c_compressionLevel, ImageEncoder::ZSTD_DELTA_LEVEL);
     (void)ZSTD_CCtx_setParameter(c, ZSTD_c_literalCompressionMode, ZSTD_ps_enable);
