@@ -324,17 +324,8 @@ proto::Result<int> GlRenderer::addVolume(std::shared_ptr<const volume::Volume> v
         mGl.DeleteTextures(1, &texture);
         return r.error();
     }
-    GLuint bricks = 0;
-    if (mPrecision == TexturePrecision::Unorm16) {
-        auto made = uploadBrickBounds(mGl, *volume);
-        if (!made) {
-            mGl.DeleteTextures(1, &texture);
-            return made.error();
-        }
-        bricks = *made;
-    }
     const int id = mVolumes.empty() ? 1 : mVolumes.rbegin()->first + 1;
-    mVolumes[id] = ResidentVolume{std::move(volume), texture, std::nullopt, bricks};
+    mVolumes[id] = ResidentVolume{std::move(volume), texture, std::nullopt, 0};
     return id;
 }
 
@@ -583,7 +574,15 @@ proto::Result<StereoPair> GlRenderer::render(int volumeId, const proto::View& vi
     // The brick skip: exact, so an accurate and cacheable render may use it (mip and minip without
     // falloff, on the R16 volume's bounds).
     const bool skip = brickSkipFromEnvironment().value_or(options.brickSkip) && !weighted &&
-                      view.mode != ProjectionMode::Mean;
+                      view.mode != ProjectionMode::Mean && mPrecision == TexturePrecision::Unorm16;
+    if (skip && it->second.bricks == 0) {
+        // Made at the first render that skips (a pass over the volume, so not at every load).
+        auto made = uploadBrickBounds(mGl, *it->second.volume);
+        if (!made) {
+            return made.error();
+        }
+        it->second.bricks = *made;
+    }
     const GLuint bricks = skip ? it->second.bricks : 0;
     bool fromCache = false;
 

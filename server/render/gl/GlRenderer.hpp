@@ -98,7 +98,8 @@ class GlRenderer final : public Renderer {
         std::shared_ptr<const volume::Volume> volume;
         GLuint texture = 0;
         std::optional<proto::View::Window> windowedAs;  // U8Windowed: the window the texture holds
-        GLuint bricks = 0;  // Unorm16: the brick skip's bounds (GlBrickBounds.hpp); 0: none
+        GLuint bricks =
+            0;  // Unorm16: the brick skip's bounds (GlBrickBounds.hpp), made when first asked; 0: none
     };
     // Cast programs, by mode (mip, minip, mean) x weighted x HU output.
     struct CastProgram {
