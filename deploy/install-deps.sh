@@ -13,6 +13,8 @@ packages=(
   libgdcm-dev libnifti2-dev libteem-dev zlib1g-dev
   # images, protocol, server
   libopenimageio-dev openimageio-tools nlohmann-json3-dev libwebsockets-dev libzstd-dev
+  # the h264 interactive stream: x264 encodes (server), libavcodec decodes (clients, tests)
+  libx264-dev libavcodec-dev libavutil-dev
   # access: catalogue ids are short SHA-256 digests of the source (OpenSSL, which lws uses for TLS)
   libssl-dev
   # command lines and logs

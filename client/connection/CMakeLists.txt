@@ -1,8 +1,9 @@
 # slabcast_connection: the clients' one way into libwebsockets (client/connection/README.md). The
 # websocket to slabcast-server (connect with subprotocol, token and origin, text and binary out,
 # whole messages in, reconnection with proto::ReconnectBackoff), the HTTP GET of /metrics, the
-# context with its service thread and timers, and the decoding of a received pair. slabcast-view,
-# slabcast-load and the integration tests' client link it; it links proto/ only.
+# context with its service thread and timers, and the decoding of a received pair (StreamDecoder:
+# one per connection, for the h264 stream). slabcast-view, slabcast-load and the integration tests'
+# client link it; it links proto/ only.
 pkg_check_modules(LWS REQUIRED IMPORTED_TARGET libwebsockets)
 
 add_library(slabcast_connection STATIC
@@ -10,6 +11,7 @@ add_library(slabcast_connection STATIC
   src/ClientTimer.cpp
   src/HttpFetch.cpp
   src/PairDecoder.cpp
+  src/StreamDecoder.cpp
   src/ServerAddress.cpp
   src/ServiceThread.cpp
   src/WebSocketConnection.cpp)

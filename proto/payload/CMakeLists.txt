@@ -1,14 +1,19 @@
 # slabcast_payload: what travels in a pair frame and what either side makes of it. The grey images and
 # stereo pairs, the payload encoders (raw, zstd, zstd with a row-delta filter, PNG, JPEG) and the
-# matching decoder, and the one atomic image file writer. The server encodes with it; the clients,
-# slabcast-load and the tests decode with it.
+# matching decoder, the H.264 stream's encoder (x264) and decoder (libavcodec), and the one atomic
+# image file writer. The server encodes with it; the clients, slabcast-load and the tests decode with it.
 pkg_check_modules(ZSTD REQUIRED IMPORTED_TARGET libzstd)
+# The h264 interactive stream: libx264 encodes (server, bench), libavcodec decodes (clients, tests).
+pkg_check_modules(X264 REQUIRED IMPORTED_TARGET x264)
+pkg_check_modules(AVCODEC REQUIRED IMPORTED_TARGET libavcodec libavutil)
 
 add_library(slabcast_payload STATIC
   src/ImageDecoder.cpp
   src/ImageEncoder.cpp
   src/ImageFileWriter.cpp
-  src/OiioWarmUp.cpp)
+  src/OiioWarmUp.cpp
+  src/VideoDecoder.cpp
+  src/VideoEncoder.cpp)
 add_library(slabcast::payload ALIAS slabcast_payload)
 # The raw narrowing loop is worth vectorizing at -O2 too (GCC's default "very cheap" model declines it).
 set_source_files_properties(src/ImageEncoder.cpp PROPERTIES
@@ -16,4 +21,4 @@ set_source_files_properties(src/ImageEncoder.cpp PROPERTIES
 target_include_directories(slabcast_payload PUBLIC include)
 target_link_libraries(slabcast_payload
   PUBLIC slabcast::proto
-  PRIVATE slabcast::oiio PkgConfig::ZSTD slabcast_warnings)
+  PRIVATE slabcast::oiio PkgConfig::ZSTD PkgConfig::X264 PkgConfig::AVCODEC slabcast_warnings)

@@ -267,6 +267,8 @@ void SessionProtocol::dispatch(SessionState& s, const std::string& text, Clock::
         queueText(s, statsMessage(s, now));
     } else if (m.type == "ack") {
         onAck(s, m, now);
+    } else if (m.type == "keyframe" && mRender.keyframe) {
+        mRender.keyframe(s.id);  // no reply; a spam is bounded by the bucket and keyframe_interval_ms
     }
 }
 

@@ -48,6 +48,8 @@ class SessionProtocol {
         std::function<void(uint64_t session, const session::SessionRequest& request, bool isCommand)> submit;
         // hello's "volumes" (RenderService::volumesJson).
         std::function<nlohmann::json()> volumes;
+        // The session's client asked for an h264 keyframe (RenderService::requestKeyframe); may be empty.
+        std::function<void(uint64_t session)> keyframe;
     };
 
     // What a websocket handshake presented, as read from its HTTP headers.

@@ -102,7 +102,8 @@ StreamServer::StreamServer(ServerConfig config, const session::Catalog& catalog,
           mConfig, catalog, metrics, std::move(backendName),
           SessionProtocol::RenderHooks{[this](uint64_t id, const session::SessionRequest& request,
                                               bool isCommand) { mRender.submit(id, request, isCommand); },
-                                       [this] { return mRender.volumesJson(); }}) {}
+                                       [this] { return mRender.volumesJson(); },
+                                       [this](uint64_t id) { mRender.requestKeyframe(id); }}) {}
 
 StreamServer::~StreamServer() {
     lws_context* ctx = nullptr;

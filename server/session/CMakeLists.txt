@@ -22,7 +22,8 @@ add_library(slabcast_session STATIC
   SessionSlots.cpp
   RenderWorker.cpp
   RenderService.cpp
-  FaultInjection.cpp)
+  FaultInjection.cpp
+  SessionVideo.cpp)
 add_library(slabcast::session ALIAS slabcast_session)
 slabcast_export_headers(slabcast_session session)
 find_package(OpenSSL REQUIRED)  # Catalog's opaque ids (SHA-256)

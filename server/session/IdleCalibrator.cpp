@@ -2,6 +2,7 @@
 
 #include <chrono>
 
+#include "session/SessionVideo.hpp"
 #include "slabcast/payload/ImageDecoder.hpp"
 #include "slabcast/payload/ImageEncoder.hpp"
 
@@ -61,6 +62,15 @@ std::optional<PairError> IdleCalibrator::measure(render::Renderer& renderer, int
     }
     // Through the session's interactive encoding and back, as its client would show the pair.
     const bool mono = c.view.stereo.parallaxDeg == 0;
+    if (c.encoding == proto::Encoding::H264) {
+        // A stream's frame: through a fresh stream, as a still view settles (SessionVideo.hpp).
+        const auto seen = videoRoundTrip(*pair, mono, SessionVideo::DEFAULT_KBPS);
+        if (!seen) {
+            return std::nullopt;
+        }
+        auto e = shownPairError(*seen, *c.accurate, mono);
+        return e ? std::optional<PairError>(*e) : std::nullopt;
+    }
     payload::ImageEncoder encoder;
     payload::StereoPair shown;
     for (int eye = 0; eye < (mono ? 1 : 2); ++eye) {

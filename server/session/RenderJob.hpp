@@ -14,6 +14,7 @@
 
 #include "render/Renderer.hpp"
 #include "session/SessionRequest.hpp"
+#include "session/SessionVideo.hpp"
 #include "slabcast/payload/StereoPair.hpp"
 #include "volume/Volume.hpp"
 
@@ -36,6 +37,10 @@ struct RenderJob {
     int ladderStep = 0;          // the quality ladder step rendered; -1: a fixed setting not on the ladder
     double errorCounts = 0;      // the step's error reported in the header (ErrorCalibration or the ladder's)
     std::string calibrationKey;  // the volume and the full-quality view: which final measures which pair
+    // h264: the session's stream (its encode key is the session's own: never shared nor cached) and
+    // the bitrate its link allows.
+    std::shared_ptr<SessionVideo> video;
+    int videoKbps = 0;
 
     bool mono() const { return effectiveView.stereo.parallaxDeg == 0; }
     // The header's error_centicounts: 0 for the accurate step, the step's error, or

@@ -220,6 +220,11 @@ void RenderService::setLinkRate(uint64_t id, double bytesPerSecond) {
     mSlots.setLinkRate(id, bytesPerSecond);
 }
 
+void RenderService::requestKeyframe(uint64_t id) {
+    std::lock_guard lock(mMutex);
+    mSlots.requestKeyframe(id);
+}
+
 std::vector<uint64_t> RenderService::takeReady() {
     std::lock_guard lock(mMutex);
     return mSlots.takeReady();

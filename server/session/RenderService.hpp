@@ -105,6 +105,8 @@ class RenderService {
     std::vector<uint64_t> takeReady();
     // The session's link rate as its socket measured it (SessionSlots::setLinkRate).
     void setLinkRate(uint64_t id, double bytesPerSecond);
+    // The session's client asked for an h264 keyframe (SessionSlots::requestKeyframe).
+    void requestKeyframe(uint64_t id);
 
     // The hello message's "volumes" (VolumeStore::toJson).
     nlohmann::json volumesJson() const;

@@ -310,12 +310,14 @@ std::map<std::string, proto::Error> RenderWorker::encodeGroup(EncodeWork& work,
             !work.images) {
             continue;
         }
-        auto pair = encodeJob(job, work, encoder);
+        auto pair = job.video ? encodeVideoJob(job, work) : encodeJob(job, work, encoder);
         if (!pair) {
             encodeFailures.emplace(job.encodeKey, pair.error());
             continue;
         }
-        mCtx.cache.put(job.encodeKey, pair.value());
+        if (!job.video) {
+            mCtx.cache.put(job.encodeKey, pair.value());
+        }
         work.encoded[job.encodeKey] = std::move(pair.value());
     }
     return encodeFailures;
@@ -344,26 +346,55 @@ proto::Result<std::shared_ptr<EncodedPair>> RenderWorker::encodeJob(const Render
         pair->right = std::move(right.value().bytes);
     }
     pair->left = std::move(left.value().bytes);
-    const auto encodeDt = Clock::now() - t0;
+    fillHeader(job, work, left.value().bits, Clock::now() - t0, *pair);
+    return pair;
+}
+
+proto::Result<std::shared_ptr<EncodedPair>> RenderWorker::encodeVideoJob(const RenderJob& job,
+                                                                         const EncodeWork& work) {
+    const auto t0 = Clock::now();
+    const auto injected = mCtx.faults ? mCtx.faults->beforeEncode() : std::nullopt;
+    if (injected) {
+        return *injected;
+    }
+    auto frame = job.video->encode(*work.images, job.mono(), job.videoKbps);
+    if (!frame) {
+        return frame.error();
+    }
+    auto pair = std::make_shared<EncodedPair>();
+    pair->left = std::move(frame->bytes);
+    if (frame->shown) {
+        pair->shown = std::make_shared<const payload::StereoPair>(std::move(*frame->shown));
+    }
+    fillHeader(job, work, 8, Clock::now() - t0, *pair);
+    if (frame->keyframe) {
+        pair->header.flags |= proto::FRAME_KEYFRAME;
+        mCtx.metrics.videoKeyframes++;
+    }
+    return pair;
+}
+
+void RenderWorker::fillHeader(const RenderJob& job, const EncodeWork& work, int bits,
+                              std::chrono::steady_clock::duration encodeDt, EncodedPair& pair) {
+    const payload::StereoPair& images = *work.images;
     mCtx.metrics.encodeSeconds.observe(seconds(encodeDt));
-    proto::FrameHeader& h = pair->header;
+    proto::FrameHeader& h = pair.header;
     h.width = static_cast<uint32_t>(images.left.width);
     h.height = static_cast<uint32_t>(images.left.height);
-    h.bits = static_cast<uint8_t>(left.value().bits);
+    h.bits = static_cast<uint8_t>(bits);
     h.encoding = job.encoding;
     h.flags = static_cast<uint8_t>((job.quality == PairQuality::Final ? proto::FRAME_FINAL : 0) |
-                                   (mono ? proto::FRAME_MONO : 0) |
+                                   (job.mono() ? proto::FRAME_MONO : 0) |
                                    (work.stats.fromProjectionCache ? proto::FRAME_CACHED_PROJECTION : 0));
     h.quality = static_cast<uint8_t>(job.jpegQuality);
-    h.leftBytes = static_cast<uint32_t>(pair->left.size());
-    h.rightBytes = static_cast<uint32_t>(pair->right.size());
+    h.leftBytes = static_cast<uint32_t>(pair.left.size());
+    h.rightBytes = static_cast<uint32_t>(pair.right.size());
     h.renderUs = work.renderUs;
     h.encodeUs = microseconds(encodeDt);
     // The ladder step (0, the accurate setting, for final pairs) and its measured mean error.
     const int step = job.quality == PairQuality::Final ? 0 : job.ladderStep;
     h.setting = step < 0 ? proto::FRAME_SETTING_UNMEASURED : static_cast<uint8_t>(step);
     h.errorCentiCounts = job.reportedCentiCounts();
-    return pair;
 }
 
 proto::Result<int> RenderWorker::residentId(int volumeIndex, const std::shared_ptr<const volume::Volume>& v) {

@@ -128,6 +128,12 @@ class RenderWorker {
     std::map<std::string, proto::Error> encodeGroup(EncodeWork& work, payload::ImageEncoder& encoder);
     proto::Result<std::shared_ptr<EncodedPair>> encodeJob(const RenderJob& job, const EncodeWork& work,
                                                           payload::ImageEncoder& encoder);
+    // An h264 job's pair as the next frame of its session's stream (never cached: no other session
+    // may be sent it).
+    proto::Result<std::shared_ptr<EncodedPair>> encodeVideoJob(const RenderJob& job, const EncodeWork& work);
+    // The header of a pair encoded from the work's images.
+    void fillHeader(const RenderJob& job, const EncodeWork& work, int bits,
+                    std::chrono::steady_clock::duration encodeDt, EncodedPair& pair);
 
     // Render thread: the renderer's id for the volume, uploading it first if need be.
     proto::Result<int> residentId(int volumeIndex, const std::shared_ptr<const volume::Volume>& v);

@@ -231,6 +231,8 @@ std::string ServerMetrics::prometheusText() const {
     single(out, metric::PAIRS_COALESCED, pairsCoalesced.load());
     single(out, metric::PAIRS_REPLACED, pairsReplaced.load());
     single(out, metric::PAIRS_LINK_LIMITED, pairsLinkLimited.load());
+    single(out, metric::VIDEO_KEYFRAMES, videoKeyframes.load());
+    single(out, metric::VIDEO_FRAMES_REPLACED, videoFramesReplaced.load());
     single(out, metric::RENDERS, renders.load());
     single(out, metric::RENDER_SHARES, renderShares.load());
     single(out, metric::PROJECTION_CACHE_HITS, projectionCacheHits.load());

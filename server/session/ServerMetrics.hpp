@@ -52,9 +52,11 @@ struct ServerMetrics {
     std::atomic<uint64_t> commands{0};
     std::atomic<uint64_t> pairsFinal{0};
     std::atomic<uint64_t> pairsInteractive{0};
-    std::atomic<uint64_t> pairsCoalesced{0};    // view commands superseded before they were rendered
-    std::atomic<uint64_t> pairsReplaced{0};     // rendered pairs replaced by a newer one before sending
-    std::atomic<uint64_t> pairsLinkLimited{0};  // interactive pairs made cheaper to fit a session's link
+    std::atomic<uint64_t> pairsCoalesced{0};       // view commands superseded before they were rendered
+    std::atomic<uint64_t> pairsReplaced{0};        // rendered pairs replaced by a newer one before sending
+    std::atomic<uint64_t> pairsLinkLimited{0};     // interactive pairs made cheaper to fit a session's link
+    std::atomic<uint64_t> videoKeyframes{0};       // h264 IDRs made
+    std::atomic<uint64_t> videoFramesReplaced{0};  // h264 frames lost before sending (0 by design)
     std::atomic<uint64_t> renders{0};
     std::atomic<uint64_t> renderShares{0};  // pairs that reused another session's render or encoding
     std::atomic<uint64_t> projectionCacheHits{0};

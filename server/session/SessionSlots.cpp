@@ -52,6 +52,9 @@ SessionSlots::Submitted SessionSlots::submit(uint64_t id, const SessionRequest& 
         slot.firstUnrendered = now;
     }
     const int before = slot.request.volumeIndex;
+    if (request.settings.interactiveEncoding != Encoding::H264) {
+        slot.video.reset();  // left the stream: a return starts a new one, with an IDR
+    }
     slot.request = request;
     mPlacement.setVolume(id, request.volumeIndex);
     ++slot.version;
@@ -114,8 +117,8 @@ std::vector<SessionSlots::Candidate> SessionSlots::candidates(int worker, Clock:
     for (auto& [id, slot] : mSlots) {
         // Not while one of its renders is in progress or waiting for the encoder, nor while the
         // client has not taken its last pair (a slow reader costs no renders).
-        if (slot.request.volumeIndex < 0 || slot.rendering || slot.outbox || slot.error ||
-            mPlacement.workerOf(id) != worker) {
+        if (slot.request.volumeIndex < 0 || slot.rendering || slot.videoInFlight || slot.outbox ||
+            slot.error || mPlacement.workerOf(id) != worker) {
             continue;
         }
         const bool wantsRender = slot.version != slot.pickedVersion || slot.finalOwed;
@@ -190,6 +193,30 @@ void SessionSlots::chooseInteractive(Slot& slot, RenderJob& job) {
     job.effectiveView = render::applySetting(slot.request.view, setting);
     job.renderOptions = render::renderOptions(setting);
     job.encoding = s.interactiveEncoding;
+    if (job.encoding == Encoding::H264) {
+        chooseVideo(slot, job);
+    }
+}
+
+void SessionSlots::chooseVideo(Slot& slot, RenderJob& job) {
+    const StreamSettings& s = slot.request.settings;
+    if (slot.request.view.image.bits != 8) {
+        // h264 carries 8 bits: a 16-bit view's interactive pairs go in its final encoding.
+        job.encoding = s.finalEncoding;
+        job.jpegQuality = job.encoding == Encoding::Jpeg ? s.jpegQuality : 0;
+        return;
+    }
+    if (!slot.video) {
+        slot.video = std::make_shared<SessionVideo>();
+    }
+    job.video = slot.video;
+    job.videoKbps = SessionVideo::bitrateKbps(slot.linkBytesPerSecond);
+}
+
+void SessionSlots::requestKeyframe(uint64_t id) {
+    if (const auto it = mSlots.find(id); it != mSlots.end() && it->second.video) {
+        it->second.video->requestKeyframe();
+    }
 }
 
 bool SessionSlots::fitLink(Slot& slot, RenderJob& job) {
@@ -248,6 +275,10 @@ RenderJob SessionSlots::makeJob(const Candidate& c) {
                     (job.renderOptions.windowCulled ? "|w" : "");
     job.encodeKey = job.renderKey + "|" + std::to_string(static_cast<int>(job.encoding)) + "|" +
                     std::to_string(job.jpegQuality) + "|" + (c.quality == PairQuality::Final ? "f" : "i");
+    if (job.video) {
+        // A frame of this session's stream only: never shared, never found in the cache.
+        job.encodeKey += "|s" + std::to_string(c.id) + "v" + std::to_string(job.version);
+    }
     return job;
 }
 
@@ -295,6 +326,7 @@ std::vector<SessionSlots::ShownInteractive> SessionSlots::beginEncoding(const st
         if (const auto it = mSlots.find(job.sessionId); it != mSlots.end()) {
             Slot& slot = it->second;
             slot.rendering = false;
+            slot.videoInFlight = job.video != nullptr;
             if (job.quality == PairQuality::Final && rendered && slot.lastInteractive &&
                 slot.lastInteractive->viewKey == job.calibrationKey) {
                 toCalibrate.push_back(std::move(*slot.lastInteractive));
@@ -308,9 +340,18 @@ std::vector<SessionSlots::ShownInteractive> SessionSlots::beginEncoding(const st
 
 void SessionSlots::deliverOne(Slot& slot, const RenderJob& job, const EncodeWork& work,
                               const std::optional<proto::Error>& failure) {
+    if (job.video) {
+        slot.videoInFlight = false;
+    }
     // The newest result replaces an older one the client has not taken, pair or error alike.
     if (slot.outbox) {
         mMetrics.pairsReplaced++;
+        // A lost h264 frame breaks its stream: the next frame must be an IDR. (Not reached by
+        // design: a video session's next job waits for its frame's delivery.)
+        if (slot.outbox->pair->header.encoding == Encoding::H264 && slot.video) {
+            mMetrics.videoFramesReplaced++;
+            slot.video->droppedFrame();
+        }
         slot.outbox.reset();
     }
     slot.error.reset();

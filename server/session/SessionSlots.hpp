@@ -12,7 +12,8 @@
 // encoded (never while another of its renders is waiting for the encoder): `rendering` is set when a
 // job is picked and cleared when its encoding begins. At most three of a session's pairs exist at
 // once: in the outbox, in encoding, in rendering. An encoded pair that finds the outbox still full
-// replaces the older pair there (metric pairs_replaced).
+// replaces the older pair there (metric pairs_replaced). Not so for a session streaming h264, whose
+// frames each need the one before: its next job is picked only once its h264 frame is delivered.
 //
 // Interactive and final quality: while a session's commands keep coming (less than idleFinal apart)
 // its pairs are interactive (its settings' interactive encoding, and its fixed interactive scale and
@@ -83,6 +84,8 @@ class SessionSlots {
     // The session's link delivers this many bytes a second (net/LinkEstimator): its interactive
     // JPEG pairs are fitted to it (LinkFit.hpp).
     void setLinkRate(uint64_t id, double bytesPerSecond);
+    // The client asked for an h264 keyframe (nothing if the session has no stream).
+    void requestKeyframe(uint64_t id);
     // The pair interval links are fitted to when the session has no interactive_target_ms.
     static constexpr double LINK_FRAME_MS = 33;
 
@@ -124,6 +127,11 @@ class SessionSlots {
         std::optional<ShownInteractive> lastInteractive;
         double linkBytesPerSecond = 0;  // 0: not measured
         PairBytesModel pairBytes;       // its interactive JPEG pairs' measured sizes
+        // Its h264 stream, from its first h264 pair until it asks for another interactive encoding.
+        std::shared_ptr<SessionVideo> video;
+        // An h264 frame of its is being encoded: nothing else is picked for it until that frame is in
+        // the outbox, so that no frame is replaced there (SessionVideo.hpp).
+        bool videoInFlight = false;
     };
     struct Candidate {
         uint64_t id;
@@ -138,6 +146,8 @@ class SessionSlots {
     RenderJob makeJob(const Candidate& c);
     // The interactive setting for the job (ladder step, error, view and options).
     void chooseInteractive(Slot& slot, RenderJob& job);
+    // An h264 job's stream and bitrate (or, for a 16-bit view, the final encoding).
+    void chooseVideo(Slot& slot, RenderJob& job);
     // Lowers the job's JPEG quality (then its scale) until its pair fits the session's link; true
     // if it did.
     bool fitLink(Slot& slot, RenderJob& job);

@@ -51,6 +51,9 @@ proto::Result<GreyImage> ImageDecoder::decode(std::span<const uint8_t> payload, 
         return makeError(ErrorCode::CorruptData, "bad image shape");
     }
     switch (encoding) {
+        case Encoding::H264:
+            // A stream: a frame decodes only after the ones before it (payload/VideoDecoder.hpp).
+            return makeError(ErrorCode::Unsupported, "ImageDecoder: h264 is decoded by a VideoDecoder");
         case Encoding::Raw:
             return fromRaw(payload, width, height, bits, false);
         case Encoding::Zstd:

@@ -164,6 +164,9 @@ proto::Result<EncodedImage> ImageEncoder::encode(const GreyImage& image, Encodin
             return writeWithOiio(image, "pair.png", image.bits, jpegQuality);
         case Encoding::Jpeg:
             return writeWithOiio(image, "pair.jpg", 8, jpegQuality);
+        case Encoding::H264:
+            // A stream, not an image: each frame needs the ones before it (payload/VideoEncoder.hpp).
+            return makeError(ErrorCode::Unsupported, "ImageEncoder: h264 is encoded by a VideoEncoder");
     }
     return makeError(ErrorCode::Internal, "ImageEncoder: unknown encoding");
 }

@@ -24,6 +24,7 @@ enum FrameFlags : uint8_t {
     FRAME_FINAL = 1,              // full quality, losslessly encoded unless the client asked otherwise
     FRAME_MONO = 2,               // parallax 0: both payloads show the same image
     FRAME_CACHED_PROJECTION = 4,  // only the window/level pass ran
+    FRAME_KEYFRAME = 8,           // h264: an IDR, where a decoder may start
 };
 
 struct FrameHeader {

@@ -1,0 +1,67 @@
+#pragma once
+// One H.264 stream of stereo pairs through libx264 (messages.json encoding "h264"): each pair becomes
+// one side-by-side frame (left eye left, 2W x H; a mono pair W x H), one Annex B access unit, in a
+// low-latency configuration: no B-frames, no lookahead, tune zerolatency, few threads, VBV-bounded
+// bitrate, SPS/PPS with every IDR. The first frame, the first of a new size and any frame asked for
+// with `keyframe` is an IDR; every other frame is a P-frame that needs all frames before it since the
+// last IDR, so the caller must deliver every frame it encodes, in order (session/SessionVideo.hpp).
+//
+// 8 bits only: the display values go in as luma (full range, flagged in the VUI) with flat chroma.
+// Odd sizes are padded to even by repeating the last column and row; the decoder crops.
+//
+// Owns its x264 encoder; not thread-safe (one stream, one caller at a time).
+
+#include <cstdint>
+#include <memory>
+#include <optional>
+#include <string>
+#include <vector>
+
+#include "slabcast/payload/StereoPair.hpp"
+#include "slabcast/proto/Result.hpp"
+
+namespace slabcast::payload {
+
+struct VideoOptions {
+    std::string preset = "superfast";  // x264's --preset (the tune is always zerolatency)
+    int bitrateKbps = 1500;            // target and VBV maximum rate
+    double vbvFrames = 2;              // the VBV buffer in frames at fps: how much one frame may exceed
+    int fps = 30;                      // the frame rate rate control plans for
+    int threads = 1;                   // x264 threads (sliced threads when more than one)
+    bool reconstruct = false;          // also return the decoded picture (what a client will see)
+};
+
+struct VideoFrame {
+    std::vector<uint8_t> bytes;       // one access unit, Annex B
+    bool keyframe = false;            // an IDR: a decoder may start here
+    std::optional<StereoPair> shown;  // with VideoOptions::reconstruct: the frame as decoded
+};
+
+class VideoEncoder {
+  public:
+    explicit VideoEncoder(VideoOptions options = {});
+    ~VideoEncoder();
+    VideoEncoder(const VideoEncoder&) = delete;
+    VideoEncoder& operator=(const VideoEncoder&) = delete;
+
+    // Encodes the pair (8-bit images of one size; `mono`: the left image only). A new frame size opens
+    // a new x264 encoder, whose first frame is an IDR; `keyframe` forces one.
+    proto::Result<VideoFrame> encode(const StereoPair& pair, bool mono, bool keyframe);
+    // Takes effect at the next frame (x264_encoder_reconfig: the VBV rates; no IDR).
+    void setBitrateKbps(int kbps);
+    int bitrateKbps() const { return mOptions.bitrateKbps; }
+    uint64_t frames() const { return mFrames; }
+
+  private:
+    struct X264;
+    proto::Result<void> open(int width, int height);
+
+    VideoOptions mOptions;
+    std::unique_ptr<X264> mX264;
+    int mWidth = 0;  // the frame's size as padded
+    int mHeight = 0;
+    bool mReconfigure = false;
+    uint64_t mFrames = 0;
+};
+
+}  // namespace slabcast::payload
