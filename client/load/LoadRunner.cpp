@@ -13,6 +13,7 @@
 #include "slabcast/connection/ClientContext.hpp"
 #include "slabcast/connection/ClientTimer.hpp"
 #include "slabcast/connection/ServerAddress.hpp"
+#include "slabcast/connection/StreamDecoder.hpp"
 #include "slabcast/connection/WebSocketConnection.hpp"
 #include "slabcast/proto/FrameHeader.hpp"
 #include "slabcast/proto/ProtocolDefinition.hpp"
@@ -65,6 +66,8 @@ struct Client {
     // An established connection was lost then, and no pair has come since (a first connection that
     // never opened is no outage).
     std::optional<Clock::time_point> lostAt;
+    // The session's h264 stream, decoded to check that every frame decodes (reset at each connection).
+    connection::StreamDecoder video;
     ClientResult result;
 };
 
@@ -213,6 +216,8 @@ void savePair(Client& c, const proto::DecodedFrame& frame) {
     write(stem + ".json", text.data(), text.size());
 }
 
+void afterPair(Client& c, const proto::FrameHeader& h, Clock::time_point now);
+
 void onPair(Client& c, std::span<const uint8_t> message) {
     const auto now = Clock::now();
     auto frame = proto::decodeFrame(message);
@@ -260,6 +265,18 @@ void onPair(Client& c, std::span<const uint8_t> message) {
         wrong("size " + std::to_string(h.width) + "x" + std::to_string(h.height) + ", expected " +
               std::to_string(wantW) + "x" + std::to_string(wantH));
     }
+    // An h264 frame depends on its session's stream, so its bytes are not comparable across clients:
+    // it must decode (the lossless finals of the same state are still compared byte for byte).
+    if (h.encoding == proto::Encoding::H264) {
+        if (auto decoded = c.video.decode(message); !decoded) {
+            wrong("seq " + std::to_string(h.seq) + ": " + decoded.error().message);
+            if (auto request = c.video.keyframeRequest(now)) {
+                send(c, *request);
+            }
+        }
+        savePair(c, *frame);
+        return afterPair(c, h, now);
+    }
     // Same script index, same quality and encoding: the same bytes for every client.
     const std::string_view both(reinterpret_cast<const char*>(frame->left.data()),
                                 frame->left.size() + frame->right.size());
@@ -276,6 +293,11 @@ void onPair(Client& c, std::span<const uint8_t> message) {
         }
     }
     savePair(c, *frame);
+    afterPair(c, h, now);
+}
+
+// What every pair that arrived in order tells: distinct seqs, latencies, the final of the last command.
+void afterPair(Client& c, const proto::FrameHeader& h, Clock::time_point now) {
     if (!c.lastDistinctSeq || *c.lastDistinctSeq != h.seq) {
         c.lastDistinctSeq = h.seq;
         if (h.seq > 0) {
@@ -431,6 +453,7 @@ void lost(Client& c, const WebSocketConnection::Loss& loss) {
 void opened(Client& c) {
     c.result.connected = true;
     c.phase = Client::Phase::Hello;
+    c.video.reset();
     if (c.connections++ > 0) {
         c.result.reconnects++;
     }

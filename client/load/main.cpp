@@ -83,6 +83,10 @@ int main(int argc, char** argv) {
     app.add_option("--interactive-encoding", interactiveEncoding, "Interactive pairs' encoding")
         ->check(CLI::IsMember(slabcast::proto::encodingNames()));
     app.add_option("--jpeg-quality", jpegQuality, "JPEG quality")->check(CLI::Range(1, 100));
+    bool video = false;
+    app.add_flag("--video", video,
+                 "Offer the h264 stream for interactive pairs (--interactive-encoding h264); each frame must "
+                 "decode, and only the finals are compared across clients");
     app.add_option("--interactive-scale", o.interactiveScale, "Interactive downscale (default: the server's)")
         ->check(CLI::IsMember({1, 2, 4}));
     app.add_flag("--no-interactive", noInteractive, "Ask for final-quality pairs only");
@@ -169,6 +173,9 @@ int main(int argc, char** argv) {
     }
     if (!encoding.empty()) {
         o.settings["encoding"] = encoding;
+    }
+    if (video) {
+        interactiveEncoding = "h264";
     }
     if (!interactiveEncoding.empty()) {
         o.settings["interactive_encoding"] = interactiveEncoding;

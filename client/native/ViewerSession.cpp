@@ -23,6 +23,7 @@ void ViewerSession::onConnected() {
     mHello = json();
     mOpened = false;
     mSentAt.clear();
+    mDecoder.reset();  // a new session's h264 stream starts at its own keyframe
 }
 
 uint32_t ViewerSession::nextSeq() {
@@ -153,8 +154,12 @@ void ViewerSession::sendSettings(const json& settings) {
 }
 
 proto::Result<ShownPair> ViewerSession::decodePair(const std::vector<uint8_t>& message) {
-    auto pair = connection::decodePair(message);
+    auto pair = mDecoder.decode(message);
     if (!pair) {
+        // An h264 frame that did not decode: the server sends a keyframe when asked.
+        if (auto request = mDecoder.keyframeRequest(std::chrono::steady_clock::now())) {
+            mSend(*request);
+        }
         return pair.error();
     }
     const auto& h = pair->header;

@@ -18,6 +18,7 @@
 
 #include <nlohmann/json.hpp>
 
+#include "slabcast/connection/StreamDecoder.hpp"
 #include "slabcast/payload/StereoPair.hpp"
 #include "slabcast/proto/FrameHeader.hpp"
 #include "slabcast/proto/ProtocolDefinition.hpp"
@@ -98,6 +99,7 @@ class ViewerSession {
     std::optional<std::string> mLastError;
     std::optional<std::chrono::steady_clock::time_point> mConnectedAt;
     std::optional<double> mFirstPairMs;
+    connection::StreamDecoder mDecoder;  // one per connection: the h264 stream's decoder
     nlohmann::json mLink;
     std::optional<std::chrono::steady_clock::time_point> mLastStatsRequest;
     std::deque<std::pair<std::chrono::steady_clock::time_point, std::size_t>> mReceived;  // the last second's

@@ -61,4 +61,18 @@ struct EncodeOptions {
 };
 int runEncode(const EncodeOptions& options);
 
+// video: the h264 stream's settings on a rotation drag (VideoBench.cpp, EncodeBench.md).
+struct VideoBenchOptions {
+    std::string volume = "phantom";
+    std::string backend = "auto";
+    // The drag's view: N = 45 on the phantom's slices, 512 x 512 an eye (LinkTest's drag).
+    std::string view = R"({"slab": {"thickness_mm": 37.5}})";
+    int frames = 60;
+    double stepDeg = 2;  // rotation about y between frames (LinkTest's 2 degrees a command)
+    std::vector<std::string> presets{"superfast", "ultrafast", "veryfast"};
+    std::vector<int> bitratesKbps{500, 1000, 1500, 2000};
+    int referenceEvery = 10;  // frames between float64 reference renders (0: none)
+};
+int runVideo(const VideoBenchOptions& options);
+
 }  // namespace slabcast::bench

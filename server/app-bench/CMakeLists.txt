@@ -1,6 +1,6 @@
 # slabcast-bench: quality (every knob's error and speed, the measured front), paper (the reference
 # paper's tables and pre-render figure), scale (cost against N, image and volume size), encode (each
-# pair encoding's size and speed) and render (slabcast-render --bench). A library of
+# pair encoding's size and speed), video (the h264 stream's settings) and render (slabcast-render --bench). A library of
 # its parts, so tests can reach ImageError and ParetoFront, plus a thin main.
 find_package(CLI11 CONFIG QUIET)
 # encode's JPEG-LS rows (a candidate for the final pair, measured, not a protocol encoding).
@@ -20,7 +20,8 @@ add_library(slabcast_bench STATIC
   QualityBench.cpp
   ScaleBench.cpp
   SkipBench.cpp
-  VerifyPairsBench.cpp)
+  VerifyPairsBench.cpp
+  VideoBench.cpp)
 add_library(slabcast::bench ALIAS slabcast_bench)
 target_include_directories(slabcast_bench PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
 target_link_libraries(slabcast_bench

@@ -6,6 +6,7 @@
 //   slabcast-bench verify-pairs --volume V --pairs DIR [--out FILE]
 //   slabcast-bench encode  [--volume V] [--backend B] [--view JSON] [--rotated JSON] [--levels L,..]
 //                          [--repeat N]
+//   slabcast-bench video   [--volume V] [--backend B] [--view JSON] [--frames N] [--presets P,..] [--kbps K,..]
 //   slabcast-bench render  [slabcast-render's options]: slabcast-render --bench (the one render bench)
 // quality, paper and scale print a table and write JSON, CSV and a gnuplot PNG into DIR.
 #include <algorithm>
@@ -110,6 +111,24 @@ int main(int argc, char** argv) {
     encode->add_option("--repeat", encodeOptions.repeat, "Encodings timed per case (the median is shown)")
         ->check(CLI::Range(1, 10000))
         ->capture_default_str();
+    bench::VideoBenchOptions videoOptions;
+    CLI::App* video = app.add_subcommand(
+        "video", "The h264 stream's settings on a rotation drag: bytes, ms and error a pair");
+    video->add_option("--volume", videoOptions.volume, "Volume source")->capture_default_str();
+    video->add_option("--backend", videoOptions.backend, "Renderer:" + render::specHelp(render::BACKENDS))
+        ->check(CLI::IsMember(render::backendNames()))
+        ->capture_default_str();
+    video->add_option("--view", videoOptions.view, "Partial view JSON")->capture_default_str();
+    video->add_option("--frames", videoOptions.frames, "Frames of the drag")->check(CLI::Range(2, 10000));
+    video->add_option("--presets", videoOptions.presets, "x264 presets")
+        ->delimiter(',')
+        ->capture_default_str();
+    video->add_option("--kbps", videoOptions.bitratesKbps, "Bitrates in kbit/s")
+        ->delimiter(',')
+        ->check(CLI::Range(50, 100000))
+        ->capture_default_str();
+    video->add_option("--reference-every", videoOptions.referenceEvery, "Frames between float64 references")
+        ->capture_default_str();
     CLI::App* renderBench = app.add_subcommand(
         "render", "slabcast-render --bench with the options given (slabcast-render --help lists them)");
     renderBench->allow_extras();
@@ -121,6 +140,9 @@ int main(int argc, char** argv) {
     }
     if (encode->parsed()) {
         return bench::runEncode(encodeOptions);
+    }
+    if (video->parsed()) {
+        return bench::runVideo(videoOptions);
     }
     if (renderBench->parsed()) {
         // slabcast-render's own parser and bench: one render bench, two ways to call it.

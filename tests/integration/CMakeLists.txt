@@ -42,6 +42,10 @@ slabcast_add_gtest(ServerRepliesMatchSchemaTest SOURCES ServerRepliesMatchSchema
   LIBS slabcast_test_net slabcast::payload slabcast::render slabcast::volume
   LABELS integration protocol TIMEOUT 120)
 add_dependencies(ServerRepliesMatchSchemaTest slabcast-server)
+# The h264 interactive stream against the real server (issue 24 part 2).
+slabcast_add_gtest(VideoStreamTest SOURCES VideoStreamTest.cpp
+  LIBS slabcast_test_net slabcast::payload slabcast::render slabcast::volume LABELS integration TIMEOUT 180)
+add_dependencies(VideoStreamTest slabcast-server)
 
 # The link test (issue 24 part 4): the server in a network namespace behind a tbf rate of 2, 5 and
 # 20 Mbit/s, a rotation drag through a delaying proxy; reports speed, asserts a bounded queue. Root

@@ -5,7 +5,9 @@
 // server's TCP sees the bottleneck but not that delay (its peer is the proxy).
 //
 // A rotation drag at 30 commands/s (view slab 37.5 mm, N = 45 on the default phantom, 512 x 512 an
-// eye, the server's defaults) runs at 2, 5 and 20 Mbit/s. Printed, never asserted: pairs/s,
+// eye, the server's defaults) runs at 2, 5 and 20 Mbit/s, and at 2 Mbit/s by a client that offers the
+// h264 stream (it decodes every pair in order, and measures the last command's interactive pair
+// against its final). Printed, never asserted: pairs/s,
 // command-to-pair latency p50 and p99, the interactive pairs' bytes, error and JPEG quality, when
 // the last command's final pair arrived, and the server's link estimate. Asserted: that final pair
 // arrives, seqs never go backwards, and the server's queue stays bounded (stats link
@@ -29,10 +31,12 @@
 #include <atomic>
 #include <chrono>
 #include <cstdio>
+#include <cstdlib>
 #include <cstring>
 #include <deque>
 #include <filesystem>
 #include <map>
+#include <optional>
 #include <string>
 #include <thread>
 #include <vector>
@@ -41,6 +45,7 @@
 
 #include "ServerProcess.hpp"
 #include "TestClient.hpp"
+#include "slabcast/connection/StreamDecoder.hpp"
 #include "slabcast/proto/FrameHeader.hpp"
 
 namespace slabcast::testing {
@@ -263,6 +268,11 @@ struct DragResult {
     double finalAfterMs = -1;  // the last command's final pair, after that command
     bool seqsInOrder = true;
     nlohmann::json stats;
+    // A video drag (the client offers h264): every pair decoded in order by the client library.
+    std::size_t fullSizePairs = 0;     // interactive pairs of 512 x 512 an eye
+    std::size_t undecoded = 0;         // pairs that did not decode
+    std::size_t keyframes = 0;         // h264 IDRs
+    double lastInteractiveError = -1;  // the last command's interactive pair against its final, counts
 };
 
 double percentile(std::vector<double> v, double p) {
@@ -276,10 +286,45 @@ double percentile(std::vector<double> v, double p) {
 constexpr int COMMANDS = 90;  // 3 s at 30 a second
 constexpr auto COMMAND_INTERVAL = std::chrono::microseconds(1000000 / 30);
 
-DragResult drag(TestClient& client) {
+double meanAbs(const payload::GreyImage& a, const payload::GreyImage& b) {
+    double sum = 0;
+    for (std::size_t i = 0; i < std::min(a.pixels.size(), b.pixels.size()); ++i) {
+        sum += std::abs(static_cast<int>(a.pixels[i]) - static_cast<int>(b.pixels[i]));
+    }
+    return a.pixels.size() == b.pixels.size() && !a.pixels.empty()
+               ? sum / static_cast<double>(a.pixels.size())
+               : -1;
+}
+
+// A video client decodes every pair (the h264 stream in order); for the others, nothing is decoded.
+void decodeVideo(DragResult& r, connection::StreamDecoder& decoder, const std::vector<uint8_t>& message,
+                 const proto::FrameHeader& h, std::optional<payload::StereoPair>& lastInteractive) {
+    r.fullSizePairs += !h.isFinal() && h.width == 512 && h.height == 512;
+    r.keyframes += (h.flags & proto::FRAME_KEYFRAME) != 0;
+    auto pair = decoder.decode(message);
+    if (!pair) {
+        r.undecoded++;
+        ADD_FAILURE() << "seq " << h.seq << ": " << pair.error().message;
+        return;
+    }
+    if (!h.isFinal() && h.seq == COMMANDS) {
+        lastInteractive = std::move(pair->images);
+    } else if (h.isFinal() && h.seq == COMMANDS && lastInteractive) {
+        r.lastInteractiveError = (meanAbs(lastInteractive->left, pair->images.left) +
+                                  meanAbs(lastInteractive->right, pair->images.right)) /
+                                 2;
+    }
+}
+
+DragResult drag(TestClient& client, bool video) {
     DragResult r;
     auto hello = client.nextJson();
     EXPECT_TRUE(hello && hello->value("type", "") == "hello");
+    connection::StreamDecoder decoder;
+    std::optional<payload::StereoPair> lastInteractive;
+    if (video) {
+        client.sendJson({{"type", "settings"}, {"interactive_encoding", "h264"}});
+    }
     client.sendJson(
         {{"type", "open"},
          {"volume", "phantom"},
@@ -326,6 +371,9 @@ DragResult drag(TestClient& client) {
         lastSeq = h.seq;
         r.maxPairBytes = std::max(r.maxPairBytes, m->data.size());
         client.sendJson({{"type", "ack"}, {"seq", h.seq}});
+        if (video) {
+            decodeVideo(r, decoder, m->data, h, lastInteractive);
+        }
         if (h.seq == 0) {
             continue;  // the open's pair
         }
@@ -365,7 +413,7 @@ DragResult drag(TestClient& client) {
     return r;
 }
 
-void report(int mbit, const DragResult& r) {
+void report(int mbit, const DragResult& r, bool video) {
     const nlohmann::json link = r.stats.value("link", nlohmann::json::object());
     std::string qualities;
     for (const auto& [q, n] : r.jpegQualities) {
@@ -382,6 +430,12 @@ void report(int mbit, const DragResult& r) {
         static_cast<unsigned long long>(link.value("pairs_held", 0ULL)),
         link.contains("ack_delay_ms") && link["ack_delay_ms"].is_number() ? link["ack_delay_ms"].get<double>()
                                                                           : -1.0);
+    if (video) {
+        std::printf(
+            "  video: %zu of %zu pairs full size, %zu keyframes, %zu did not decode, the last command's "
+            "interactive pair %.2f counts from its final\n",
+            r.fullSizePairs, r.interactivePairs, r.keyframes, r.undecoded, r.lastInteractiveError);
+    }
     std::fflush(stdout);
 }
 
@@ -402,12 +456,14 @@ TEST(LinkTest, DragsAt2And5And20MbitWithoutAGrowingQueue) {
     ASSERT_TRUE(LinkNamespaces::enter(net.client));
     DelayProxy proxy(net.serverIp, server.port(), 20ms);
     ASSERT_GT(proxy.port(), 0);
-    for (const int mbit : {2, 5, 20}) {
+    // The three rates with the server's defaults, then 2 Mbit/s by a client that offers h264.
+    for (const auto& [mbit, video] : {std::pair{2, false}, {5, false}, {20, false}, {2, true}}) {
         ASSERT_TRUE(net.setRate(mbit));
         auto client = TestClient::connect(proxy.port());
         ASSERT_TRUE(client);
-        const DragResult r = drag(*client);
-        report(mbit, r);
+        const DragResult r = drag(*client, video);
+        report(mbit, r, video);
+        EXPECT_EQ(r.undecoded, 0u);
         EXPECT_GE(r.finalAfterMs, 0) << "the last command's final pair did not arrive at " << mbit
                                      << " Mbit/s";
         EXPECT_TRUE(r.seqsInOrder);

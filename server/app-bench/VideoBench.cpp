@@ -1,0 +1,212 @@
+// slabcast-bench video: the h264 stream's settings as rows (x264 preset, bitrate, the pair side by
+// side in one stream or as two streams) on a rotation drag rendered at the accurate setting: bytes a
+// pair, the bitrate at 30 pairs/s, encode and decode ms a pair, and the mean error of what a client
+// decodes against the accurate render (every frame) and against the float64 reference (every
+// --reference-every-th frame). The measurement behind SessionVideo's defaults (EncodeBench.md).
+
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <cstdio>
+#include <memory>
+#include <optional>
+#include <string>
+#include <vector>
+
+#include <nlohmann/json.hpp>
+
+#include "BenchCommands.hpp"
+#include "render/ReferenceRenderer.hpp"
+#include "render/RendererFactory.hpp"
+#include "slabcast/payload/VideoDecoder.hpp"
+#include "slabcast/payload/VideoEncoder.hpp"
+#include "slabcast/proto/ViewCodec.hpp"
+#include "volume/VolumeLoader.hpp"
+
+namespace slabcast::bench {
+
+namespace {
+
+using Clock = std::chrono::steady_clock;
+
+double msSince(Clock::time_point t0) {
+    return std::chrono::duration<double, std::milli>(Clock::now() - t0).count();
+}
+
+double meanAbs(const payload::GreyImage& a, const payload::GreyImage& b) {
+    double sum = 0;
+    for (std::size_t i = 0; i < a.pixels.size(); ++i) {
+        sum += std::abs(static_cast<int>(a.pixels[i]) - static_cast<int>(b.pixels[i]));
+    }
+    return sum / static_cast<double>(a.pixels.size());
+}
+
+double squared(const payload::GreyImage& a, const payload::GreyImage& b) {
+    double sum = 0;
+    for (std::size_t i = 0; i < a.pixels.size(); ++i) {
+        const double d = static_cast<double>(a.pixels[i]) - static_cast<double>(b.pixels[i]);
+        sum += d * d;
+    }
+    return sum / static_cast<double>(a.pixels.size());
+}
+
+struct Row {
+    std::string preset;
+    int kbps = 0;
+    bool twoStreams = false;
+};
+
+// One eye as a stereo pair's left (a stream of one eye: the "two streams" layout, mono frames).
+payload::StereoPair eyeAlone(const payload::GreyImage& eye) {
+    return {eye, {}};
+}
+
+struct Measured {
+    double bytes = 0, maxBytes = 0, encodeMs = 0, decodeMs = 0, error = 0, referenceError = 0, mse = 0;
+    int referenceFrames = 0;
+};
+
+proto::Result<Measured> measure(const Row& row, const std::vector<payload::StereoPair>& frames,
+                                const std::vector<std::optional<payload::StereoPair>>& references) {
+    payload::VideoOptions options;
+    options.preset = row.preset;
+    options.bitrateKbps = row.twoStreams ? row.kbps / 2 : row.kbps;  // the same total rate either way
+    const int streams = row.twoStreams ? 2 : 1;
+    std::vector<std::unique_ptr<payload::VideoEncoder>> encoders;
+    std::vector<std::unique_ptr<payload::VideoDecoder>> decoders;
+    for (int s = 0; s < streams; ++s) {
+        encoders.push_back(std::make_unique<payload::VideoEncoder>(options));
+        decoders.push_back(std::make_unique<payload::VideoDecoder>());
+    }
+    Measured m;
+    const int width = frames.front().left.width;
+    const int height = frames.front().left.height;
+    for (std::size_t f = 0; f < frames.size(); ++f) {
+        payload::StereoPair shown;
+        double bytes = 0;
+        for (int s = 0; s < streams; ++s) {
+            const auto t0 = Clock::now();
+            auto frame =
+                row.twoStreams
+                    ? encoders[s]->encode(eyeAlone(s == 0 ? frames[f].left : frames[f].right), true, false)
+                    : encoders[s]->encode(frames[f], false, false);
+            m.encodeMs += msSince(t0);
+            if (!frame) {
+                return frame.error();
+            }
+            bytes += static_cast<double>(frame->bytes.size());
+            const auto t1 = Clock::now();
+            auto decoded = decoders[s]->decode(frame->bytes, frame->keyframe, width, height, row.twoStreams);
+            m.decodeMs += msSince(t1);
+            if (!decoded) {
+                return decoded.error();
+            }
+            if (!row.twoStreams) {
+                shown = std::move(decoded.value());
+            } else {
+                (s == 0 ? shown.left : shown.right) = std::move(decoded->left);
+            }
+        }
+        m.bytes += bytes;
+        m.maxBytes = std::max(m.maxBytes, bytes);
+        m.error += (meanAbs(shown.left, frames[f].left) + meanAbs(shown.right, frames[f].right)) / 2;
+        m.mse += (squared(shown.left, frames[f].left) + squared(shown.right, frames[f].right)) / 2;
+        if (references[f]) {
+            m.referenceError +=
+                (meanAbs(shown.left, references[f]->left) + meanAbs(shown.right, references[f]->right)) / 2;
+            m.referenceFrames++;
+        }
+    }
+    const auto n = static_cast<double>(frames.size());
+    m.bytes /= n;
+    m.encodeMs /= n;
+    m.decodeMs /= n;
+    m.error /= n;
+    m.mse /= n;
+    m.referenceError /= std::max(1, m.referenceFrames);
+    return m;
+}
+
+}  // namespace
+
+int runVideo(const VideoBenchOptions& options) {
+    auto volume = volume::loadVolume(options.volume);
+    if (!volume) {
+        std::fprintf(stderr, "%s\n", volume.error().message.c_str());
+        return 1;
+    }
+    auto renderer = render::makeRenderer(options.backend, "auto");
+    if (!renderer) {
+        std::fprintf(stderr, "%s\n", renderer.error().message.c_str());
+        return 1;
+    }
+    render::ReferenceRenderer reference;
+    const int id = renderer.value()->addVolume(volume.value()).value();
+    const int referenceId = reference.addVolume(volume.value()).value();
+    proto::View view = proto::View::defaults();
+    if (auto r = proto::applyViewPatchText(view, options.view); !r) {
+        std::fprintf(stderr, "%s\n", r.error().message.c_str());
+        return 2;
+    }
+    // The drag, rendered first so that the rows time the codec alone.
+    std::vector<payload::StereoPair> frames;
+    std::vector<std::optional<payload::StereoPair>> references;
+    for (int f = 0; f < options.frames; ++f) {
+        view.rotation.yDeg = options.stepDeg * f;
+        auto pair = renderer.value()->render(id, view, render::RenderOptions{});
+        if (!pair) {
+            std::fprintf(stderr, "%s\n", pair.error().message.c_str());
+            return 1;
+        }
+        frames.push_back(std::move(pair.value()));
+        references.emplace_back();
+        if (options.referenceEvery > 0 && f % options.referenceEvery == options.referenceEvery - 1) {
+            auto exact = reference.render(referenceId, view, render::RenderOptions{});
+            if (exact) {
+                references.back() = std::move(exact.value());
+            }
+        }
+    }
+    std::vector<Row> rows;
+    for (const std::string& preset : options.presets) {
+        for (const int kbps : options.bitratesKbps) {
+            rows.push_back({preset, kbps, false});
+        }
+    }
+    // The layout's decision: one side-by-side stream against two streams of an eye each, at the
+    // same total rate.
+    for (const int kbps : options.bitratesKbps) {
+        rows.push_back({options.presets.front(), kbps, true});
+    }
+    std::printf("%-10s %-6s %-12s %10s %10s %10s %8s %8s %8s %8s %8s\n", "preset", "kbit/s", "layout",
+                "bytes/pair", "max bytes", "kbit/s@30", "enc ms", "dec ms", "err", "err f64", "PSNR");
+    nlohmann::json results = nlohmann::json::array();
+    for (const Row& row : rows) {
+        auto m = measure(row, frames, references);
+        if (!m) {
+            std::fprintf(stderr, "%s: %s\n", row.preset.c_str(), m.error().message.c_str());
+            return 1;
+        }
+        const double psnr = 10 * std::log10(255.0 * 255.0 / std::max(m->mse, 1e-9));
+        const double kbpsAt30 = m->bytes * 8 * 30 / 1000;
+        const char* layout = row.twoStreams ? "two streams" : "side by side";
+        std::printf("%-10s %-6d %-12s %10.0f %10.0f %10.0f %8.2f %8.2f %8.2f %8.2f %8.1f\n",
+                    row.preset.c_str(), row.kbps, layout, m->bytes, m->maxBytes, kbpsAt30, m->encodeMs,
+                    m->decodeMs, m->error, m->referenceError, psnr);
+        results.push_back({{"preset", row.preset},
+                           {"target_kbps", row.kbps},
+                           {"layout", layout},
+                           {"bytes_per_pair", m->bytes},
+                           {"max_bytes", m->maxBytes},
+                           {"kbps_at_30", kbpsAt30},
+                           {"encode_ms_per_pair", m->encodeMs},
+                           {"decode_ms_per_pair", m->decodeMs},
+                           {"mean_error_counts", m->error},
+                           {"reference_error_counts", m->referenceError},
+                           {"psnr_db", psnr}});
+    }
+    std::printf("%s\n", results.dump().c_str());
+    return 0;
+}
+
+}  // namespace slabcast::bench
