@@ -38,6 +38,9 @@ MESSAGES = [
     ("ping without id", '{"type": "ping"}', "ok", None, None),
     ("stats", '{"type": "stats"}', "ok", None, None),
     ("ack", '{"type": "ack", "seq": 7}', "ok", 7, None),
+    ("keyframe", '{"type": "keyframe"}', "ok", None, None),
+    ("settings offering h264", '{"type": "settings", "interactive_encoding": "h264"}', "ok", None, None),
+    ("h264 is no final encoding", '{"type": "settings", "seq": 31, "encoding": "h264"}', "out_of_range", 31, None),
     ("not JSON", '{"type": "view",', "bad_json", None, None),
     ("empty text", '', "bad_json", None, None),
     ("number out of double range", '{"type": "ping", "x": 1e400}', "bad_json", None, None),
@@ -121,6 +124,8 @@ FRAMES = [
     valid("raw 16-bit 2x2 interactive", {"bits": 16, "flags": 0, "frame_id": 9, "seq": 4294967295}, raw16, raw16),
     valid("jpeg payloads of any size", {"encoding": 4, "quality": 85, "width": 640, "height": 480, "flags": 3},
           b"\xff\xd8\xff\xd9", b"\xff\xd8\xff\xd9"),
+    valid("h264: one access unit on the left, none on the right",
+          {"encoding": 5, "width": 512, "height": 512, "flags": 8}, b"\x00\x00\x00\x01\x67", b""),
     valid("zstd_delta", {"encoding": 2, "width": 512, "height": 512}, b"\x28\xb5\x2f\xfd", b"\x28\xb5\x2f\xfd\x00"),
     valid("a longer header of a later version", {"version": 2, "header_bytes": 48}, raw8, raw8, extra=b"\x07\x00\x00\x00"),
 ]

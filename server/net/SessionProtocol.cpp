@@ -287,8 +287,22 @@ void SessionProtocol::onAck(SessionState& s, const proto::ClientMessage& m, Cloc
         return;
     }
     s.link.acks++;
+    s.videoUnacked = 0;
     s.link.ackDelayMs = std::chrono::duration<double, std::milli>(now - it->second).count();
     s.unacked.erase(s.unacked.begin(), std::next(it));
+}
+
+void SessionProtocol::videoUnacknowledged(SessionState& s) const {
+    s.videoUnacked = 0;
+    s.request.settings.interactiveEncoding = proto::Encoding::Jpeg;
+    queueSettings(s);
+    mRender.submit(s.id, s.request, false);
+}
+
+void SessionProtocol::queueSettings(SessionState& s) const {
+    json reply = session::settingsToJson(s.request.settings);
+    reply["type"] = "settings";
+    queueText(s, reply.dump());
 }
 
 void SessionProtocol::onOpen(SessionState& s, const proto::ClientMessage& m, std::optional<uint32_t> seq) {
@@ -366,9 +380,7 @@ void SessionProtocol::onView(SessionState& s, const proto::ClientMessage& m,
 
 void SessionProtocol::onSettings(SessionState& s, const proto::ClientMessage& m) const {
     session::applySettings(s.request.settings, m.body);
-    json reply = session::settingsToJson(s.request.settings);
-    reply["type"] = "settings";
-    queueText(s, reply.dump());
+    queueSettings(s);
     if (s.opened) {
         mRender.submit(s.id, s.request, false);
     }
@@ -435,6 +447,9 @@ void SessionProtocol::pairSent(SessionState& s, const proto::FrameHeader& h, std
     s.unacked.emplace_back(h.seq, now);
     if (s.unacked.size() > MAX_UNACKED_PAIRS) {
         s.unacked.pop_front();
+    }
+    if (h.encoding == proto::Encoding::H264 && s.link.acks > 0 && ++s.videoUnacked >= VIDEO_UNACKED_LIMIT) {
+        videoUnacknowledged(s);
     }
     mMetrics.bytesSent += bytes;
     (h.isFinal() ? mMetrics.pairsFinal : mMetrics.pairsInteractive)++;

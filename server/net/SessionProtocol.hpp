@@ -134,6 +134,10 @@ class SessionProtocol {
                   Clock::time_point now = Clock::now()) const;
     // Pairs remembered for acks; older ones are forgotten (an ack of one is an error).
     static constexpr std::size_t MAX_UNACKED_PAIRS = 64;
+    // h264 pairs written without an ack, from a client that has acked before, after which its
+    // interactive pairs go back to jpeg (and a settings message tells it): about a second at 30
+    // pairs/s, far more than the one pair in flight that congestion control allows.
+    static constexpr uint32_t VIDEO_UNACKED_LIMIT = 30;
 
     // Queues a reply unless MAX_QUEUED_TEXT are waiting (then it is dropped and counted).
     void queueText(SessionState& s, std::string text) const;
@@ -152,6 +156,10 @@ class SessionProtocol {
     void onPing(SessionState& s, const proto::ClientMessage& m) const;
     // An acknowledgement: the pair of that seq was received (messages.json "ack").
     void onAck(SessionState& s, const proto::ClientMessage& m, Clock::time_point now) const;
+    // The session's client stopped acking its h264 frames: jpeg from now on.
+    void videoUnacknowledged(SessionState& s) const;
+    // The session's settings as a settings message.
+    void queueSettings(SessionState& s) const;
     bool takeCommandToken(SessionState& s, Clock::time_point now) const;
     // A view or open message's preset and partial view, within the image size limit; all or nothing.
     proto::Result<void> applyViewChecked(proto::View& view, const proto::ClientMessage& m) const;

@@ -76,6 +76,9 @@ struct SessionState {
     // The seqs of the pairs written and not yet acknowledged, oldest first, with when each was
     // written; bounded (SessionProtocol::MAX_UNACKED_PAIRS: a client that never acks loses nothing).
     std::deque<std::pair<uint32_t, std::chrono::steady_clock::time_point>> unacked;
+    // h264 pairs written since the last ack: a client that acked and then stops acking while its
+    // frames keep coming is taken not to decode them (SessionProtocol::VIDEO_UNACKED_LIMIT).
+    uint32_t videoUnacked = 0;
 };
 
 }  // namespace slabcast::net

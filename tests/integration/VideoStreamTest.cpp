@@ -48,7 +48,7 @@ std::unique_ptr<TestClient> openWith(int port, const std::string& interactive, i
                       {"volume", SMALL_PHANTOM_ID},
                       {"view", {{"image", {{"width", 128}, {"height", 128}, {"bits", bits}}}}}});
     EXPECT_TRUE(waitFinal(*client, 0));
-    return client;
+    return std::move(client);
 }
 
 // A pair as the client's connection library decodes it (the h264 stream in order).

@@ -47,9 +47,10 @@ class AccessProtocolTest : public ::testing::Test {
         auto log = access::AuditLog::open((mDir / "audit.log").string());
         ASSERT_TRUE(log.hasValue());
         mAudit = std::move(log.value());
-        mProtocol.emplace(mConfig, mCatalog, mMetrics, "fake",
-                          SessionProtocol::RenderHooks{[](uint64_t, const session::SessionRequest&, bool) {},
-                                                       [] { return json::array(); }});
+        mProtocol.emplace(
+            mConfig, mCatalog, mMetrics, "fake",
+            SessionProtocol::RenderHooks{
+                [](uint64_t, const session::SessionRequest&, bool) {}, [] { return json::array(); }, {}});
         mProtocol->setAuditLog(mAudit.get());
     }
 

@@ -44,7 +44,8 @@ class SessionProtocolTest : public ::testing::Test {
             },
             [] {
                 return json::array({{{"id", "phantom-64x64x16"}}, {{"id", "phantom-32x32x8"}}});
-            }};
+            },
+            [this](uint64_t id) { mKeyframes.push_back(id); }};
         mProtocol.emplace(mConfig, mCatalog, mMetrics, "fake", hooks);
     }
 
@@ -94,6 +95,7 @@ class SessionProtocolTest : public ::testing::Test {
     session::Catalog mCatalog;
     session::ServerMetrics mMetrics;
     std::vector<Submitted> mSubmitted;
+    std::vector<uint64_t> mKeyframes;
     std::optional<SessionProtocol> mProtocol;
     Clock::time_point mNow = Clock::time_point{} + 1000s;
 };
@@ -299,6 +301,21 @@ TEST_F(SessionProtocolTest, PingIsAnsweredWithItsId) {
     EXPECT_EQ(pong.at("type"), "pong");
     EXPECT_EQ(pong.at("id"), 77);
     EXPECT_TRUE(pong.at("server_time_ms").is_number_integer());
+}
+
+// A keyframe request reaches the render side and is not answered; a flood of them meets the bucket.
+TEST_F(SessionProtocolTest, KeyframeRequestsGoToTheRenderSideUnansweredAndAreRateLimited) {
+    mConfig.maxCommandsPerS = 5;
+    mConfig.commandBurst = 3;
+    makeProtocol();
+    SessionState s = startSession();
+    for (int i = 0; i < 10; ++i) {
+        send(s, {{"type", "keyframe"}});
+    }
+    EXPECT_EQ(mKeyframes, std::vector<uint64_t>(3, 7));  // the burst; the clock stands still
+    for (const json& reply : replies(s)) {
+        EXPECT_EQ(reply.at("code"), "rate_limited") << reply.dump();
+    }
 }
 
 TEST_F(SessionProtocolTest, BinaryOversizedAndUnparsableMessagesAreErrorsAndTheSessionGoesOn) {
