@@ -30,9 +30,9 @@ ServerProcess videoServer() {
     return ServerProcess(cpuServer({"--idle-final-ms", "400", "--interactive-scale", "1"}));
 }
 
-// Greets, asks for `interactive` (empty: the defaults) and opens the small phantom at 128 x 128 an
+// Greets, asks for `interactive` (empty: the defaults) and opens the small phantom at size x size an
 // eye, up to its first final pair.
-std::unique_ptr<TestClient> openWith(int port, const std::string& interactive, int bits = 8) {
+std::unique_ptr<TestClient> openWith(int port, const std::string& interactive, int bits = 8, int size = 128) {
     auto [client, hello] = connectAndGreet(port);
     if (!client) {
         return nullptr;
@@ -46,7 +46,7 @@ std::unique_ptr<TestClient> openWith(int port, const std::string& interactive, i
     }
     client->sendJson({{"type", "open"},
                       {"volume", SMALL_PHANTOM_ID},
-                      {"view", {{"image", {{"width", 128}, {"height", 128}, {"bits", bits}}}}}});
+                      {"view", {{"image", {{"width", size}, {"height", size}, {"bits", bits}}}}}});
     EXPECT_TRUE(waitFinal(*client, 0));
     return std::move(client);
 }
@@ -235,31 +235,35 @@ TEST(VideoStreamTest, SixteenBitViewsGetTheirFinalEncoding) {
 TEST(VideoStreamTest, AReaderThatStopsStillDecodesEveryFrameItGets) {
     ServerProcess server = videoServer();
     ASSERT_GT(server.port(), 0);
-    auto client = openWith(server.port(), "h264");
+    auto client = openWith(server.port(), "h264", 8, 512);
     ASSERT_TRUE(client);
     connection::StreamDecoder decoder;
     (void)drag(*client, decoder, 1, 3);
     // Frames pile up unread: each command is sent once the server has rendered the one before (its
-    // renders_total moved), so the socket and the outbox fill while the client reads nothing.
+    // renders_total moved), until the link has held a ready pair in the outbox (the socket full) and
+    // ten more commands came after that: a frame encoded meanwhile would have found the outbox full.
     client->setReading(false);
-    const auto renders = [&] {
-        return seriesValue(metricSeries(server.port()), "slabcast_renders_total").value_or(0);
+    const auto metric = [&](const char* name) {
+        return seriesValue(metricSeries(server.port()), name).value_or(0);
     };
-    for (uint32_t seq = 4; seq < 24; ++seq) {
-        const double before = renders();
+    const double heldBefore = metric("slabcast_link_pairs_held_total");
+    uint32_t seq = 4;
+    for (int after = 0; seq < 600 && after < 10; ++seq) {
+        const double before = metric("slabcast_renders_total");
         client->sendJson({{"type", "view"}, {"seq", seq}, {"view", {{"rotation", {{"x_deg", 2.0 * seq}}}}}});
-        for (int poll = 0; poll < 200 && renders() <= before; ++poll) {
+        for (int poll = 0; poll < 200 && metric("slabcast_renders_total") <= before; ++poll) {
         }
+        after += metric("slabcast_link_pairs_held_total") > heldBefore ? 1 : 0;
     }
+    EXPECT_GT(metric("slabcast_link_pairs_held_total"), heldBefore) << "the link never held a pair";
     client->setReading(true);
-    const auto pairs = drag(*client, decoder, 24, 6);
+    const auto pairs = drag(*client, decoder, seq, 6);
     ASSERT_FALSE(pairs.empty());
     for (const Received& r : pairs) {
         EXPECT_TRUE(r.images) << "seq " << r.header.seq << " did not decode";
     }
     EXPECT_EQ(decoder.videoErrors(), 0u);
-    EXPECT_EQ(seriesValue(metricSeries(server.port()), "slabcast_video_frames_replaced_total").value_or(-1),
-              0);
+    EXPECT_EQ(metric("slabcast_video_frames_replaced_total"), 0);
 }
 
 }  // namespace
