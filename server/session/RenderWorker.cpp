@@ -357,7 +357,8 @@ proto::Result<std::shared_ptr<EncodedPair>> RenderWorker::encodeVideoJob(const R
     if (injected) {
         return *injected;
     }
-    auto frame = job.video->encode(*work.images, job.mono(), job.videoKbps);
+    const proto::View::Image& size = job.request.view.image;
+    auto frame = job.video->encode(*work.images, job.mono(), job.videoKbps, size.width, size.height);
     if (!frame) {
         return frame.error();
     }
@@ -367,6 +368,8 @@ proto::Result<std::shared_ptr<EncodedPair>> RenderWorker::encodeVideoJob(const R
         pair->shown = std::make_shared<const payload::StereoPair>(std::move(*frame->shown));
     }
     fillHeader(job, work, 8, Clock::now() - t0, *pair);
+    pair->header.width = static_cast<uint32_t>(size.width);  // the stream's size (SessionVideo::encode)
+    pair->header.height = static_cast<uint32_t>(size.height);
     if (frame->keyframe) {
         pair->header.flags |= proto::FRAME_KEYFRAME;
         mCtx.metrics.videoKeyframes++;

@@ -160,7 +160,12 @@ std::vector<SessionSlots::Candidate> SessionSlots::candidates(int worker, Clock:
 
 void SessionSlots::chooseInteractive(Slot& slot, RenderJob& job) {
     const StreamSettings& s = slot.request.settings;
-    const InteractiveQuality::Target target{s.interactiveTargetMs, s.maxErrorCounts};
+    InteractiveQuality::Target target{s.interactiveTargetMs, s.maxErrorCounts};
+    if (target.frameMs && s.interactiveEncoding == Encoding::H264) {
+        // A video session's encode is not overlapped with its next render (SessionVideo.hpp): the
+        // render gets the frame time less the encode's.
+        *target.frameMs = std::max(1.0, *target.frameMs - slot.videoEncodeMs);
+    }
     render::QualitySetting setting{s.interactiveScale, s.interactivePlaneStep, s.interactiveRefineCounts,
                                    s.interactiveSliceKnots, s.interactiveWindowCull};
     // A lossy interactive encoding makes even the accurate step's interactive pairs inexact.
@@ -342,6 +347,10 @@ void SessionSlots::deliverOne(Slot& slot, const RenderJob& job, const EncodeWork
                               const std::optional<proto::Error>& failure) {
     if (job.video) {
         slot.videoInFlight = false;
+        if (!failure) {
+            const double ms = work.encoded.at(job.encodeKey)->header.encodeUs / 1000.0;
+            slot.videoEncodeMs = slot.videoEncodeMs > 0 ? 0.8 * slot.videoEncodeMs + 0.2 * ms : ms;
+        }
     }
     // The newest result replaces an older one the client has not taken, pair or error alike.
     if (slot.outbox) {

@@ -132,6 +132,7 @@ class SessionSlots {
         // An h264 frame of its is being encoded: nothing else is picked for it until that frame is in
         // the outbox, so that no frame is replaced there (SessionVideo.hpp).
         bool videoInFlight = false;
+        double videoEncodeMs = 0;  // its h264 frames' mean encode time (0: none yet)
     };
     struct Candidate {
         uint64_t id;

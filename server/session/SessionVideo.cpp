@@ -11,11 +11,59 @@ namespace slabcast::session {
 
 namespace {
 
+// Where output pixel i of n samples a line of `size` (bilinear, pixel centres on pixel centres,
+// edges clamped): the two source pixels and the second one's weight.
+struct Tap {
+    int a, b;
+    float w;
+};
+std::vector<Tap> taps(int size, int n) {
+    std::vector<Tap> out(static_cast<std::size_t>(n));
+    const double scale = static_cast<double>(size) / n;
+    for (int i = 0; i < n; ++i) {
+        const double f = std::clamp((i + 0.5) * scale - 0.5, 0.0, size - 1.0);
+        const int a = static_cast<int>(f);
+        out[static_cast<std::size_t>(i)] = {a, std::min(a + 1, size - 1), static_cast<float>(f - a)};
+    }
+    return out;
+}
+
+// Bilinear, separable: each source row across, then the rows down (per frame: keep it cheap).
+payload::GreyImage upscaled(const payload::GreyImage& image, int width, int height) {
+    payload::GreyImage out{width, height, image.bits,
+                           std::vector<uint16_t>(static_cast<std::size_t>(width) * height)};
+    const std::vector<Tap> across = taps(image.width, width);
+    const std::vector<Tap> down = taps(image.height, height);
+    std::vector<float> rows(static_cast<std::size_t>(width) * image.height);
+    for (int y = 0; y < image.height; ++y) {
+        const uint16_t* src = image.pixels.data() + static_cast<std::size_t>(y) * image.width;
+        float* dst = rows.data() + static_cast<std::size_t>(y) * width;
+        for (int x = 0; x < width; ++x) {
+            const Tap& t = across[static_cast<std::size_t>(x)];
+            dst[x] = static_cast<float>(src[t.a]) + t.w * static_cast<float>(src[t.b] - src[t.a]);
+        }
+    }
+    for (int y = 0; y < height; ++y) {
+        const Tap& t = down[static_cast<std::size_t>(y)];
+        const float* a = rows.data() + static_cast<std::size_t>(t.a) * width;
+        const float* b = rows.data() + static_cast<std::size_t>(t.b) * width;
+        uint16_t* dst = out.pixels.data() + static_cast<std::size_t>(y) * width;
+        for (int x = 0; x < width; ++x) {
+            dst[x] = static_cast<uint16_t>(a[x] + t.w * (b[x] - a[x]) + 0.5f);
+        }
+    }
+    return out;
+}
+
 payload::VideoOptions options(int kbps) {
     payload::VideoOptions o;
     o.bitrateKbps = kbps;
     // The decoded picture, for measuring what the client is shown (VolumeCalibrations::measureShown).
     o.reconstruct = true;
+    o.realTime = true;
+    // Sliced threads on both cores: a video session's encode runs between its renders, not beside
+    // them (SessionSlots), so the cores the renderer uses are free then.
+    o.threads = 2;
     return o;
 }
 
@@ -56,13 +104,18 @@ uint64_t SessionVideo::keyframes() const {
     return mKeyframes;
 }
 
-proto::Result<payload::VideoFrame> SessionVideo::encode(const payload::StereoPair& pair, bool mono,
-                                                        int kbps) {
+proto::Result<payload::VideoFrame> SessionVideo::encode(const payload::StereoPair& pair, bool mono, int kbps,
+                                                        int width, int height) {
     std::lock_guard lock(mMutex);
     const auto now = Clock::now();
     const bool key = mDropped || (mRequested && now - mLastKeyframe >= keyframeInterval());
     mEncoder.setBitrateKbps(kbps);
-    auto frame = mEncoder.encode(pair, mono, key);
+    const bool smaller = pair.left.width != width || pair.left.height != height;
+    auto frame = smaller
+                     ? mEncoder.encode({upscaled(pair.left, width, height),
+                                        mono ? payload::GreyImage{} : upscaled(pair.right, width, height)},
+                                       mono, key)
+                     : mEncoder.encode(pair, mono, key);
     if (frame && frame->keyframe) {
         // A new size's IDR serves a pending request too.
         mRequested = false;
@@ -73,9 +126,28 @@ proto::Result<payload::VideoFrame> SessionVideo::encode(const payload::StereoPai
     return frame;
 }
 
+namespace {
+
+// The pair moved by `columns` (each row shifted right, its first column repeated): a drag's frame
+// before this one, so that a P-frame of the pair costs what one of a drag does.
+payload::StereoPair shifted(const payload::StereoPair& pair, int columns) {
+    payload::StereoPair out = pair;
+    for (payload::GreyImage* image : {&out.left, &out.right}) {
+        for (int y = 0; y < image->height; ++y) {
+            auto row = image->pixels.begin() + static_cast<std::ptrdiff_t>(y) * image->width;
+            std::shift_right(row, row + image->width, std::min(columns, image->width - 1));
+        }
+    }
+    return out;
+}
+
+}  // namespace
+
 std::optional<payload::StereoPair> videoRoundTrip(const payload::StereoPair& pair, bool mono, int kbps) {
-    payload::VideoEncoder encoder(options(kbps));
-    auto first = encoder.encode(pair, mono, true);
+    payload::VideoOptions o = options(kbps);
+    o.realTime = false;  // two frames at once: by the clock the second would get no time's bits
+    payload::VideoEncoder encoder(o);
+    auto first = encoder.encode(shifted(pair, 2), mono, true);
     auto second = first ? encoder.encode(pair, mono, false) : first;
     if (!second || !second->shown) {
         return std::nullopt;

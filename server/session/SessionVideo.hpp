@@ -29,9 +29,10 @@ class SessionVideo {
     // The rate asked of x264 when the link is not measured: 30 pairs/s of a 1024 x 512 drag at
     // superfast measured about 45 dB at 1 Mbit/s and 47 dB at 1.4 (issue 24, slabcast-bench encode).
     static constexpr int DEFAULT_KBPS = 1500;
-    // The share of the measured link given to the stream: the rest is left for the final pair, the
-    // replies and the estimate's error.
-    static constexpr double LINK_SHARE = 0.6;
+    // The share of the measured link asked of x264: its ABR spends about 0.85 of what it is asked
+    // (slabcast-bench video), so the stream takes about 0.7 of the link, and the rest is left for the
+    // replies and the estimate's error (a final pair waits for the link to drain anyway).
+    static constexpr double LINK_SHARE = 0.85;
     static constexpr int MIN_KBPS = 150;
     static constexpr int MAX_KBPS = 8000;
     // The bitrate for a link of this many bytes a second (0: not measured).
@@ -43,8 +44,11 @@ class SessionVideo {
     void requestKeyframe();
     // A frame of the stream was lost before it was sent: the next frame is an IDR.
     void droppedFrame();
-    // The pair as the next frame of the stream, at kbps.
-    proto::Result<payload::VideoFrame> encode(const payload::StereoPair& pair, bool mono, int kbps);
+    // The pair as the next frame of the stream, at kbps, at width x height an eye: a smaller pair (an
+    // interactive step at 1/scale) is upscaled bilinearly first, as a client would show it, so that
+    // the ladder's steps do not change the stream's size (each new size costs an IDR).
+    proto::Result<payload::VideoFrame> encode(const payload::StereoPair& pair, bool mono, int kbps, int width,
+                                              int height);
 
     uint64_t keyframes() const;
 
@@ -57,9 +61,9 @@ class SessionVideo {
     uint64_t mKeyframes = 0;
 };
 
-// The pair through a fresh h264 stream and back, as a client of the stream would see a still view
-// (an IDR, then one P-frame of the same picture), at kbps: for calibrating the ladder's errors in
-// h264 (IdleCalibrator). None if it does not encode.
+// The pair through a fresh h264 stream and back as a drag's frame (an IDR of the pair moved by two
+// columns, then a P-frame of the pair), at kbps: for calibrating the ladder's errors in h264
+// (IdleCalibrator). None if it does not encode.
 std::optional<payload::StereoPair> videoRoundTrip(const payload::StereoPair& pair, bool mono, int kbps);
 
 }  // namespace slabcast::session

@@ -264,6 +264,9 @@ struct DragResult {
     double interactiveBytesMean = 0;
     double interactiveErrorMean = 0;
     std::map<int, int> jpegQualities;  // interactive pairs by JPEG quality
+    std::map<int, int> settings;       // interactive pairs by quality ladder step
+    double interactivePerS = 0;        // interactive pairs a second while they came
+    double renderMsSum = 0, encodeMsSum = 0;
     std::size_t maxPairBytes = 0;
     double finalAfterMs = -1;  // the last command's final pair, after that command
     bool seqsInOrder = true;
@@ -335,10 +338,26 @@ DragResult drag(TestClient& client, bool video) {
     uint32_t lastSeq = 0;
     double bytesSum = 0;
     double errorSum = 0;
-    const auto start = Clock::now() + 500ms;  // the open's first pair comes first
+    // The drag starts once the open's final pair is in (at 2 Mbit/s it takes about a second): the
+    // latencies are the drag's, not the open's.
+    for (const auto openBy = Clock::now() + 20s; Clock::now() < openBy;) {
+        auto m = client.next(1s);
+        auto frame =
+            m && m->binary ? proto::decodeFrame(m->data) : proto::Result<proto::DecodedFrame>(proto::Error{});
+        if (frame) {
+            client.sendJson({{"type", "ack"}, {"seq", frame->header.seq}});
+            if (video) {
+                decodeVideo(r, decoder, m->data, frame->header, lastInteractive);
+            }
+            break;
+        }
+    }
+    const auto start = Clock::now();
     const auto deadline = start + COMMAND_INTERVAL * COMMANDS + 20s;
     Clock::time_point firstPair{};
     Clock::time_point lastPair{};
+    Clock::time_point firstInteractive{};
+    Clock::time_point lastInteractiveAt{};
     std::size_t pairs = 0;
     int next = 1;
     while (Clock::now() < deadline && r.finalAfterMs < 0) {
@@ -386,6 +405,11 @@ DragResult drag(TestClient& client, bool video) {
                     .count());
         }
         if (!h.isFinal()) {
+            firstInteractive = r.interactivePairs == 0 ? now : firstInteractive;
+            lastInteractiveAt = now;
+            r.renderMsSum += h.renderUs / 1000.0;
+            r.encodeMsSum += h.encodeUs / 1000.0;
+            r.settings[h.setting]++;
             r.interactivePairs++;
             bytesSum += static_cast<double>(m->data.size());
             errorSum += h.errorCentiCounts == proto::FRAME_ERROR_UNMEASURED ? 0 : h.errorCentiCounts / 100.0;
@@ -396,6 +420,8 @@ DragResult drag(TestClient& client, bool video) {
     }
     const double seconds = std::chrono::duration<double>(lastPair - firstPair).count();
     r.pairsPerS = seconds > 0 ? static_cast<double>(pairs - 1) / seconds : 0;
+    const double dragSeconds = std::chrono::duration<double>(lastInteractiveAt - firstInteractive).count();
+    r.interactivePerS = dragSeconds > 0 ? static_cast<double>(r.interactivePairs - 1) / dragSeconds : 0;
     r.p50Ms = percentile(latencies, 0.50);
     r.p99Ms = percentile(latencies, 0.99);
     if (r.interactivePairs) {
@@ -430,6 +456,14 @@ void report(int mbit, const DragResult& r, bool video) {
         static_cast<unsigned long long>(link.value("pairs_held", 0ULL)),
         link.contains("ack_delay_ms") && link["ack_delay_ms"].is_number() ? link["ack_delay_ms"].get<double>()
                                                                           : -1.0);
+    std::string steps;
+    for (const auto& [step, n] : r.settings) {
+        steps += " s" + std::to_string(step) + ":" + std::to_string(n);
+    }
+    const double n = std::max<double>(1, static_cast<double>(r.interactivePairs));
+    std::printf(
+        "  interactive: %.1f pairs/s while they came, render %.1f ms and encode %.1f ms mean, steps%s\n",
+        r.interactivePerS, r.renderMsSum / n, r.encodeMsSum / n, steps.c_str());
     if (video) {
         std::printf(
             "  video: %zu of %zu pairs full size, %zu keyframes, %zu did not decode, the last command's "

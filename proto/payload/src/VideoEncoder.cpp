@@ -1,6 +1,8 @@
 #include "slabcast/payload/VideoEncoder.hpp"
 
 #include <algorithm>
+#include <cmath>
+#include <cstdlib>
 #include <cstring>
 #include <string>
 
@@ -37,11 +39,11 @@ int even(int n) {
 
 // The VBV rates: the buffer bounds how far one frame may go over the frame's share, so that a frame
 // never takes longer than about vbvFrames frame times on a link of the target rate.
-void setRates(x264_param_t& p, const VideoOptions& o) {
+void setRates(x264_param_t& p, int kbps, const VideoOptions& o) {
     p.rc.i_rc_method = X264_RC_ABR;
-    p.rc.i_bitrate = o.bitrateKbps;
-    p.rc.i_vbv_max_bitrate = o.bitrateKbps;
-    p.rc.i_vbv_buffer_size = std::max(1, static_cast<int>(o.bitrateKbps * o.vbvFrames / o.fps));
+    p.rc.i_bitrate = kbps;
+    p.rc.i_vbv_max_bitrate = kbps;
+    p.rc.i_vbv_buffer_size = std::max(1, static_cast<int>(kbps * o.vbvFrames / o.fps));
 }
 
 // The side-by-side luma, padded to even by repeating the last column and row.
@@ -111,7 +113,8 @@ proto::Result<void> VideoEncoder::open(int width, int height) {
     p.b_annexb = 1;
     p.vui.b_fullrange = 1;  // display values 0..255, not video's 16..235
     p.b_full_recon = mOptions.reconstruct ? 1 : 0;
-    setRates(p, mOptions);
+    mAppliedKbps = paceKbps();
+    setRates(p, mAppliedKbps, mOptions);
     if (x264_param_apply_profile(&p, "high") < 0) {
         return makeError(ErrorCode::Internal, "x264_param_apply_profile(high) failed");
     }
@@ -132,16 +135,29 @@ proto::Result<void> VideoEncoder::open(int width, int height) {
     mX264 = std::move(x);
     mWidth = width;
     mHeight = height;
-    mReconfigure = false;
     return {};
 }
 
-void VideoEncoder::setBitrateKbps(int kbps) {
-    kbps = std::max(1, kbps);
-    if (kbps != mOptions.bitrateKbps) {
-        mOptions.bitrateKbps = kbps;
-        mReconfigure = true;
+int VideoEncoder::paceKbps() const {
+    const double scale = mOptions.realTime && mIntervalMs > 0
+                             ? std::clamp(mIntervalMs * mOptions.fps / 1000, 1.0, MAX_PACE_SCALE)
+                             : 1.0;
+    return static_cast<int>(std::lround(mOptions.bitrateKbps * scale));
+}
+
+void VideoEncoder::observePace() {
+    const auto now = std::chrono::steady_clock::now();
+    if (mOptions.realTime && mFrames > 0) {
+        // A pause (the reader stopped dragging) is not the pace: intervals count up to 250 ms.
+        const double dt =
+            std::clamp(std::chrono::duration<double, std::milli>(now - mLastFrameAt).count(), 0.0, 250.0);
+        mIntervalMs = mIntervalMs > 0 ? 0.8 * mIntervalMs + 0.2 * dt : dt;
     }
+    mLastFrameAt = now;
+}
+
+void VideoEncoder::setBitrateKbps(int kbps) {
+    mOptions.bitrateKbps = std::max(1, kbps);
 }
 
 proto::Result<VideoFrame> VideoEncoder::encode(const StereoPair& pair, bool mono, bool keyframe) {
@@ -160,13 +176,15 @@ proto::Result<VideoFrame> VideoEncoder::encode(const StereoPair& pair, bool mono
         }
         keyframe = true;
     }
-    if (mReconfigure) {
+    observePace();
+    // A new rate (asked for, or the pace moved it by more than 5 %) at the next frame, without an IDR.
+    if (const int kbps = paceKbps(); std::abs(kbps - mAppliedKbps) * 20 > mAppliedKbps) {
         x264_param_t p = mX264->param;
-        setRates(p, mOptions);
+        setRates(p, kbps, mOptions);
         if (x264_encoder_reconfig(mX264->encoder, &p) == 0) {
             mX264->param = p;
+            mAppliedKbps = kbps;
         }
-        mReconfigure = false;
     }
     x264_picture_t& in = mX264->picture;
     fillLuma(pair, mono, in.img.plane[0], in.img.i_stride[0], width, height);

@@ -11,6 +11,7 @@
 //
 // Owns its x264 encoder; not thread-safe (one stream, one caller at a time).
 
+#include <chrono>
 #include <cstdint>
 #include <memory>
 #include <optional>
@@ -29,6 +30,10 @@ struct VideoOptions {
     int fps = 30;                      // the frame rate rate control plans for
     int threads = 1;                   // x264 threads (sliced threads when more than one)
     bool reconstruct = false;          // also return the decoded picture (what a client will see)
+    // Frames come at the pace the renderer and the link allow, often below fps: x264 plans
+    // bitrateKbps / fps a frame, so the rate asked of it is scaled by fps over the measured frame
+    // rate (at most 4x) to spend bitrateKbps a second of real time. false: frames at fps (a bench).
+    bool realTime = false;
 };
 
 struct VideoFrame {
@@ -47,7 +52,8 @@ class VideoEncoder {
     // Encodes the pair (8-bit images of one size; `mono`: the left image only). A new frame size opens
     // a new x264 encoder, whose first frame is an IDR; `keyframe` forces one.
     proto::Result<VideoFrame> encode(const StereoPair& pair, bool mono, bool keyframe);
-    // Takes effect at the next frame (x264_encoder_reconfig: the VBV rates; no IDR).
+    // Takes effect at the next frame (x264_encoder_reconfig: the VBV rates; no IDR) when it moves the
+    // rate by more than 5 %.
     void setBitrateKbps(int kbps);
     int bitrateKbps() const { return mOptions.bitrateKbps; }
     uint64_t frames() const { return mFrames; }
@@ -55,13 +61,19 @@ class VideoEncoder {
   private:
     struct X264;
     proto::Result<void> open(int width, int height);
+    // The rate asked of x264: bitrateKbps, scaled to the measured pace (VideoOptions::realTime).
+    int paceKbps() const;
+    void observePace();
+    static constexpr double MAX_PACE_SCALE = 4;
 
     VideoOptions mOptions;
     std::unique_ptr<X264> mX264;
     int mWidth = 0;  // the frame's size as padded
     int mHeight = 0;
-    bool mReconfigure = false;
     uint64_t mFrames = 0;
+    int mAppliedKbps = 0;    // the rate x264 was last given
+    double mIntervalMs = 0;  // the frames' mean interval (realTime), 0 before a second frame
+    std::chrono::steady_clock::time_point mLastFrameAt{};
 };
 
 }  // namespace slabcast::payload
