@@ -2,7 +2,6 @@
 
 #include <chrono>
 
-#include "session/SessionVideo.hpp"
 #include "slabcast/payload/ImageDecoder.hpp"
 #include "slabcast/payload/ImageEncoder.hpp"
 
@@ -23,10 +22,12 @@ bool IdleCalibrator::offer(const EncodeWork& work) {
                 CalibrationKey::of(job.request.volumeIndex, s.interactiveEncoding, s.jpegQuality))) {
             continue;
         }
-        mPending =
-            FinalPair{job.request.volumeIndex, job.volume,
-                      job.request.view,        s.interactiveEncoding,
-                      s.jpegQuality,           std::make_shared<const payload::StereoPair>(*work.images)};
+        mPending = FinalPair{
+            job.request.volumeIndex, job.volume,
+            // h264's loss is measured per frame: its steps are calibrated lossless.
+            job.request.view,
+            s.interactiveEncoding == proto::Encoding::H264 ? proto::Encoding::Raw : s.interactiveEncoding,
+            s.jpegQuality, std::make_shared<const payload::StereoPair>(*work.images)};
         return true;
     }
     return false;
@@ -62,15 +63,6 @@ std::optional<PairError> IdleCalibrator::measure(render::Renderer& renderer, int
     }
     // Through the session's interactive encoding and back, as its client would show the pair.
     const bool mono = c.view.stereo.parallaxDeg == 0;
-    if (c.encoding == proto::Encoding::H264) {
-        // A stream's frame: through a fresh stream, as a still view settles (SessionVideo.hpp).
-        const auto seen = videoRoundTrip(*pair, mono, SessionVideo::DEFAULT_KBPS);
-        if (!seen) {
-            return std::nullopt;
-        }
-        auto e = shownPairError(*seen, *c.accurate, mono);
-        return e ? std::optional<PairError>(*e) : std::nullopt;
-    }
     payload::ImageEncoder encoder;
     payload::StereoPair shown;
     for (int eye = 0; eye < (mono ? 1 : 2); ++eye) {

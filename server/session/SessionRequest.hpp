@@ -8,7 +8,6 @@
 #include <vector>
 
 #include "session/StreamSettings.hpp"
-#include "slabcast/payload/StereoPair.hpp"
 #include "slabcast/proto/FrameHeader.hpp"
 #include "slabcast/proto/Result.hpp"
 #include "slabcast/proto/View.hpp"
@@ -21,9 +20,6 @@ struct EncodedPair {
     proto::FrameHeader header;
     std::vector<uint8_t> left;
     std::vector<uint8_t> right;
-    // An h264 pair's picture as its client decodes it (a frame needs the stream before it, so it
-    // cannot be decoded alone): what VolumeCalibrations::measureShown compares. Null otherwise.
-    std::shared_ptr<const payload::StereoPair> shown;
 };
 
 struct OutgoingPair {

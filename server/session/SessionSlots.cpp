@@ -169,7 +169,9 @@ void SessionSlots::chooseInteractive(Slot& slot, RenderJob& job) {
     render::QualitySetting setting{s.interactiveScale, s.interactivePlaneStep, s.interactiveRefineCounts,
                                    s.interactiveSliceKnots, s.interactiveWindowCull};
     // A lossy interactive encoding makes even the accurate step's interactive pairs inexact.
-    const bool lossy = !proto::encodingIsLossless(s.interactiveEncoding);
+    // (h264 adds each frame's measured loss to its step's error when it is encoded.)
+    const bool lossy =
+        !proto::encodingIsLossless(s.interactiveEncoding) && s.interactiveEncoding != Encoding::H264;
     const std::vector<double> errors = mCalibrations.errors(
         CalibrationKey::of(slot.request.volumeIndex, s.interactiveEncoding, s.jpegQuality), lossy);
     if (target.any()) {
@@ -383,7 +385,8 @@ void SessionSlots::deliverOne(Slot& slot, const RenderJob& job, const EncodeWork
         mAccurateMsByVolume[job.request.volumeIndex] = slot.quality.accurateMsEstimate();
     }
     // Step 0 is measured too when its encoding lost something.
-    if (job.quality == PairQuality::Interactive &&
+    // (Not an h264 frame: it cannot be decoded alone, and its loss is measured as it is encoded.)
+    if (job.quality == PairQuality::Interactive && !job.video &&
         (job.ladderStep > 0 || (job.ladderStep == 0 && !proto::encodingIsLossless(job.encoding)))) {
         slot.lastInteractive = ShownInteractive{job.request.volumeIndex, job.calibrationKey, job.ladderStep,
                                                 work.encoded.at(job.encodeKey)};
@@ -395,7 +398,10 @@ void SessionSlots::deliverOne(Slot& slot, const RenderJob& job, const EncodeWork
         slot.pairBytes.observe(job.jpegQuality, pixels, pair.left.size() + pair.right.size());
     }
     // (A cached pair's header has the error reported when it was encoded; the one now is sent.)
-    slot.outbox = OutgoingPair{work.encoded.at(job.encodeKey), job.request.seq, job.reportedCentiCounts()};
+    const auto& pair = work.encoded.at(job.encodeKey);
+    // An h264 frame's header has its own measured loss in (RenderWorker::encodeVideoJob).
+    slot.outbox = OutgoingPair{pair, job.request.seq,
+                               job.video ? pair->header.errorCentiCounts : job.reportedCentiCounts()};
 }
 
 bool SessionSlots::deliver(const EncodeWork& work,

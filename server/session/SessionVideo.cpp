@@ -58,12 +58,12 @@ payload::GreyImage upscaled(const payload::GreyImage& image, int width, int heig
 payload::VideoOptions options(int kbps) {
     payload::VideoOptions o;
     o.bitrateKbps = kbps;
-    // The decoded picture, for measuring what the client is shown (VolumeCalibrations::measureShown).
-    o.reconstruct = true;
+    // Each frame's loss, which its header's error adds to its step's (RenderWorker::encodeVideoJob).
+    o.measureLoss = true;
     o.realTime = true;
     // Sliced threads on both cores: a video session's encode runs between its renders, not beside
     // them (SessionSlots), so the cores the renderer uses are free then.
-    o.threads = 2;
+    o.threads = 1;
     return o;
 }
 
@@ -124,35 +124,6 @@ proto::Result<payload::VideoFrame> SessionVideo::encode(const payload::StereoPai
         ++mKeyframes;
     }
     return frame;
-}
-
-namespace {
-
-// The pair moved by `columns` (each row shifted right, its first column repeated): a drag's frame
-// before this one, so that a P-frame of the pair costs what one of a drag does.
-payload::StereoPair shifted(const payload::StereoPair& pair, int columns) {
-    payload::StereoPair out = pair;
-    for (payload::GreyImage* image : {&out.left, &out.right}) {
-        for (int y = 0; y < image->height; ++y) {
-            auto row = image->pixels.begin() + static_cast<std::ptrdiff_t>(y) * image->width;
-            std::shift_right(row, row + image->width, std::min(columns, image->width - 1));
-        }
-    }
-    return out;
-}
-
-}  // namespace
-
-std::optional<payload::StereoPair> videoRoundTrip(const payload::StereoPair& pair, bool mono, int kbps) {
-    payload::VideoOptions o = options(kbps);
-    o.realTime = false;  // two frames at once: by the clock the second would get no time's bits
-    payload::VideoEncoder encoder(o);
-    auto first = encoder.encode(shifted(pair, 2), mono, true);
-    auto second = first ? encoder.encode(pair, mono, false) : first;
-    if (!second || !second->shown) {
-        return std::nullopt;
-    }
-    return std::move(second->shown);
 }
 
 }  // namespace slabcast::session

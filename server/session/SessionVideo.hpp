@@ -61,9 +61,4 @@ class SessionVideo {
     uint64_t mKeyframes = 0;
 };
 
-// The pair through a fresh h264 stream and back as a drag's frame (an IDR of the pair moved by two
-// columns, then a P-frame of the pair), at kbps: for calibrating the ladder's errors in h264
-// (IdleCalibrator). None if it does not encode.
-std::optional<payload::StereoPair> videoRoundTrip(const payload::StereoPair& pair, bool mono, int kbps);
-
 }  // namespace slabcast::session

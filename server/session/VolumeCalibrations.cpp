@@ -8,15 +8,17 @@
 namespace slabcast::session {
 
 CalibrationKey CalibrationKey::of(int volumeIndex, proto::Encoding interactiveEncoding, int jpegQuality) {
+    // An h264 frame's loss is measured as it is encoded and added to its step's error in the header
+    // (RenderWorker::encodeVideoJob): its steps are the lossless calibration's.
     if (interactiveEncoding == proto::Encoding::H264) {
-        return {volumeIndex, H264_LOSS};
+        return {volumeIndex, 0};
     }
     return {volumeIndex,
             proto::encodingIsLossless(interactiveEncoding) ? 0 : std::clamp(jpegQuality, 1, 100)};
 }
 
 std::string CalibrationKey::label() const {
-    return loss == 0 ? "lossless" : loss == H264_LOSS ? "h264" : "jpeg" + std::to_string(loss);
+    return loss == 0 ? "lossless" : "jpeg" + std::to_string(loss);
 }
 
 VolumeCalibrations::VolumeCalibrations(const Catalog& catalog, const QualityLadder& ladder,
@@ -45,10 +47,6 @@ void VolumeCalibrations::observe(const CalibrationKey& key, int step, const Pair
 std::optional<PairError> VolumeCalibrations::measureShown(const EncodedPair& shown,
                                                           const payload::StereoPair& accurate, bool mono) {
     // Decoded as the client decodes it, once a drag (here, not for every interactive pair).
-    if (shown.shown) {
-        auto e = shownPairError(*shown.shown, accurate, mono);
-        return e ? std::optional<PairError>(*e) : std::nullopt;
-    }
     const proto::FrameHeader& h = shown.header;
     auto decode = [&](const std::vector<uint8_t>& bytes) {
         return payload::ImageDecoder::decode(bytes, h.encoding, static_cast<int>(h.width),

@@ -22,13 +22,13 @@
 namespace slabcast::session {
 
 // Which calibration a measurement or a reported error belongs to: the volume, and what the
-// interactive encoding loses (0: nothing, H264_LOSS: the h264 stream, else the JPEG quality). A JPEG'd pair's
+// interactive encoding loses (0: nothing, and h264, whose loss each frame measures; else the JPEG
+// quality). A JPEG'd pair's
 // error holds the encoding's loss (s4r4 on a phantom drag: 1.60 counts in JPEG 85, 0.61 raw), so one
 // calibration for both made a raw session report the JPEG sessions' errors.
 struct CalibrationKey {
     int volumeIndex = -1;
     int loss = 0;
-    static constexpr int H264_LOSS = 264;  // h264's stream, whatever its bitrate (beyond JPEG's 1..100)
     auto operator<=>(const CalibrationKey&) const = default;
     static CalibrationKey of(int volumeIndex, proto::Encoding interactiveEncoding, int jpegQuality);
     // "lossless", or "jpeg" and the quality: /metrics' encoding label.

@@ -13,6 +13,9 @@
 // arrives, seqs never go backwards, and the server's queue stays bounded (stats link
 // max_queued_bytes at most two pairs and the slack).
 //
+// SLABCAST_LINK_VOLUME and SLABCAST_LINK_VIEW run the drags on another volume and view (the
+// issue's bars are for a real CT: e.g. the ch2 brain MRI, tests/integration/README or EncodeBench.md).
+//
 // Traffic goes only to loopback or to the addresses inside the two namespaces this test makes; it
 // deletes them at the end, also on failure. Skipped (77) where a namespace cannot be made (not
 // root, no ip or tc, no tbf).
@@ -328,10 +331,11 @@ DragResult drag(TestClient& client, bool video) {
     if (video) {
         client.sendJson({{"type", "settings"}, {"interactive_encoding", "h264"}});
     }
-    client.sendJson(
-        {{"type", "open"},
-         {"volume", "phantom"},
-         {"view", {{"image", {{"width", 512}, {"height", 512}}}, {"slab", {{"thickness_mm", 37.5}}}}}});
+    nlohmann::json view = {{"image", {{"width", 512}, {"height", 512}}}, {"slab", {{"thickness_mm", 37.5}}}};
+    view.merge_patch(
+        nlohmann::json::parse(std::getenv("SLABCAST_LINK_VIEW") ? std::getenv("SLABCAST_LINK_VIEW") : "{}"));
+    const std::string volume = hello ? hello->at("volumes").at(0).value("id", "phantom") : "phantom";
+    client.sendJson({{"type", "open"}, {"volume", volume}, {"view", view}});
     std::vector<Clock::time_point> sent(COMMANDS + 1);
     std::vector<double> latencies;
     int answered = 0;  // commands 1..answered have their latency
@@ -484,7 +488,13 @@ TEST(LinkTest, DragsAt2And5And20MbitWithoutAGrowingQueue) {
     ServerProcess::Options options;
     options.bindAddress = "0.0.0.0";
     options.timeout = 120s;
-    ServerProcess server({"--backend", "cpu", "--allow-no-token"}, options);
+    // SLABCAST_LINK_VOLUME (a volume source) replaces the phantom, SLABCAST_LINK_VIEW (a partial view)
+    // is applied to the drag's: e.g. /tmp/ch2.nii.gz and {"window": {"level": 100, "width": 200}}.
+    std::vector<std::string> args{"--backend", "cpu", "--allow-no-token"};
+    if (const char* volume = std::getenv("SLABCAST_LINK_VOLUME")) {
+        args.insert(args.end(), {"--volume", volume});
+    }
+    ServerProcess server(args, options);
     ASSERT_GT(server.port(), 0);
     // The rest of the test (its proxy and its clients) runs in the client's namespace.
     ASSERT_TRUE(LinkNamespaces::enter(net.client));

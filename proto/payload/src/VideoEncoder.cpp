@@ -82,6 +82,19 @@ StereoPair shownPair(const x264_image_t& img, int eyeWidth, int eyeHeight, bool 
     return out;
 }
 
+// The luma planes' mean absolute difference over width x height (the picture without its padding).
+double loss(const x264_image_t& given, const x264_image_t& decoded, int width, int height) {
+    uint64_t sum = 0;
+    for (int y = 0; y < height; ++y) {
+        const uint8_t* a = given.plane[0] + static_cast<std::ptrdiff_t>(y) * given.i_stride[0];
+        const uint8_t* b = decoded.plane[0] + static_cast<std::ptrdiff_t>(y) * decoded.i_stride[0];
+        for (int x = 0; x < width; ++x) {
+            sum += static_cast<uint64_t>(std::abs(static_cast<int>(a[x]) - static_cast<int>(b[x])));
+        }
+    }
+    return static_cast<double>(sum) / (static_cast<double>(width) * height);
+}
+
 }  // namespace
 
 VideoEncoder::VideoEncoder(VideoOptions options) : mOptions(std::move(options)) {}
@@ -112,7 +125,7 @@ proto::Result<void> VideoEncoder::open(int width, int height) {
     p.b_repeat_headers = 1;  // SPS and PPS before every IDR: each keyframe starts a stream
     p.b_annexb = 1;
     p.vui.b_fullrange = 1;  // display values 0..255, not video's 16..235
-    p.b_full_recon = mOptions.reconstruct ? 1 : 0;
+    p.b_full_recon = mOptions.reconstruct || mOptions.measureLoss ? 1 : 0;
     mAppliedKbps = paceKbps();
     setRates(p, mAppliedKbps, mOptions);
     if (x264_param_apply_profile(&p, "high") < 0) {
@@ -209,6 +222,9 @@ proto::Result<VideoFrame> VideoEncoder::encode(const StereoPair& pair, bool mono
     frame.keyframe = out.b_keyframe != 0;
     if (mOptions.reconstruct) {
         frame.shown = shownPair(out.img, pair.left.width, pair.left.height, mono);
+    }
+    if (mOptions.measureLoss) {
+        frame.lossCounts = loss(in.img, out.img, (mono ? 1 : 2) * pair.left.width, pair.left.height);
     }
     return frame;
 }

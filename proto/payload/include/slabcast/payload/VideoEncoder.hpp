@@ -30,6 +30,7 @@ struct VideoOptions {
     int fps = 30;                      // the frame rate rate control plans for
     int threads = 1;                   // x264 threads (sliced threads when more than one)
     bool reconstruct = false;          // also return the decoded picture (what a client will see)
+    bool measureLoss = false;          // also measure the frame's loss (VideoFrame::lossCounts)
     // Frames come at the pace the renderer and the link allow, often below fps: x264 plans
     // bitrateKbps / fps a frame, so the rate asked of it is scaled by fps over the measured frame
     // rate (at most 4x) to spend bitrateKbps a second of real time. false: frames at fps (a bench).
@@ -40,6 +41,9 @@ struct VideoFrame {
     std::vector<uint8_t> bytes;       // one access unit, Annex B
     bool keyframe = false;            // an IDR: a decoder may start here
     std::optional<StereoPair> shown;  // with VideoOptions::reconstruct: the frame as decoded
+    // With VideoOptions::measureLoss: the mean absolute difference, in counts, between the frame as
+    // decoded and as given (its padding aside): what the codec lost in this frame.
+    double lossCounts = 0;
 };
 
 class VideoEncoder {
