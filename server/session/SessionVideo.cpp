@@ -61,8 +61,8 @@ payload::VideoOptions options(int kbps) {
     // Each frame's loss, which its header's error adds to its step's (RenderWorker::encodeVideoJob).
     o.measureLoss = true;
     o.realTime = true;
-    // Sliced threads on both cores: a video session's encode runs between its renders, not beside
-    // them (SessionSlots), so the cores the renderer uses are free then.
+    // One thread: two sliced threads were slower in LinkTest on a loaded 2-core machine, and slices
+    // cost compression (server/app-bench/EncodeBench.md).
     o.threads = 1;
     return o;
 }
