@@ -1,6 +1,7 @@
 // The browser client in Debian's Chromium (headless, driven by playwright-core) against a real
 // slabcast-server on 127.0.0.1: the page loads, connects and shows a pair; a drag changes the window
-// and the pair; stereo modes compose the eyes as they should, checked on screenshot pixels.
+// and the pair; stereo modes compose the eyes as they should, checked on screenshot pixels; the h264
+// stream decodes with WebCodecs, and a browser without it gets jpeg (BrowserVideoChecks.mjs).
 // Usage: node BrowserClientTest.mjs SERVER_PATH WEB_ROOT. Exits 0 when every check passes, 1 when
 // one fails, 77 (ctest's skip) when Chromium or playwright-core is not installed.
 import { execFileSync } from 'node:child_process';
@@ -8,6 +9,7 @@ import { existsSync } from 'node:fs';
 import { dirname, join } from 'node:path';
 import { fileURLToPath } from 'node:url';
 
+import { videoChecks } from './BrowserVideoChecks.mjs';
 import { readPng } from './png.mjs';
 import { startServer } from './ServerLauncher.mjs';
 
@@ -248,6 +250,8 @@ try {
   check(firstMs !== null, `the readout shows the time to the first pair ("${firstMs ? firstMs[0] : firstReadout}")`);
   if (firstMs) console.log(`first pair: ${firstMs[1]} ms from the connection's open`);
   await first.close();
+
+  await videoChecks(browser, (query) => `http://127.0.0.1:${server.port}/?${query}&stereo=left&size=96&view=${encodeURIComponent(VIEW)}#token=${TOKEN}`, check);
 
   // A page without a token, on a server that wants one: the token form appears.
   const noToken = await browser.newPage();

@@ -9,6 +9,7 @@ import { compose, layout, STEREO_MODES } from './compose.js';
 import { mergeView, SlabcastConnection } from './connection.js';
 import { InputController } from './controls.js';
 import { decodeEye } from './decode.js';
+import { VideoControl } from './video.js';
 import { linkText, ReceivedBytes } from './linkReadout.js';
 import { loadDefinition } from './protocol.js';
 
@@ -58,6 +59,9 @@ let eyes = null; // {width, height, left: Uint8ClampedArray, right}
 let pending = null;
 let decoding = false;
 let firstHello = true;
+// The h264 stream, when the page is asked for it (?video=1 or ?interactive_encoding=h264).
+const video = new VideoControl(params.get('video') === '1' || params.get('interactive_encoding') === 'h264');
+page.video = video;
 
 function setState(state, message) {
   page.state = state;
@@ -128,14 +132,18 @@ function draw() {
 async function drain() {
   decoding = true;
   while (pending) {
+    const pending0 = pending;
     const { frame, latencyMs } = pending;
     pending = null;
     const h = frame.header;
     try {
-      const [left, right] = await Promise.all([
-        decodeEye(frame.left, frame.encoding, h.width, h.height, h.bits),
-        decodeEye(frame.right, frame.encoding, h.width, h.height, h.bits),
-      ]);
+      // An h264 frame was given to the stream's decoder when it came (every one, in order).
+      const [left, right] = pending0.decoded
+        ? await pending0.decoded
+        : await Promise.all([
+            decodeEye(frame.left, frame.encoding, h.width, h.height, h.bits),
+            decodeEye(frame.right, frame.encoding, h.width, h.height, h.bits),
+          ]);
       eyes = {
         width: h.width,
         height: h.height,
@@ -195,6 +203,7 @@ function updateReadout() {
     (s ? `  |  ${s.width}x${s.height} ${s.encoding} ${s.final ? 'final' : 'interactive'}${qualityText(s)}` : '') +
     `  |  ${page.stereo}${page.swap ? ' (swapped)' : ''}` +
     (page.firstPairMs !== null ? `  |  first pair ${fmt(page.firstPairMs)} ms` : '') +
+    video.text() +
     linkPart();
 }
 
@@ -252,8 +261,9 @@ async function start() {
     setState('failed', e.message);
     return;
   }
-  const settings = {};
+  let settings = {};
   for (const key of ['encoding', 'interactive_encoding']) if (params.get(key)) settings[key] = params.get(key);
+  settings = await video.settings(settings);
   if (params.has('token')) {
     showError('?token= is ignored: a query string is logged by proxies and servers; give the token as #token=... or in the form');
   }
@@ -266,6 +276,7 @@ async function start() {
   connection.addEventListener('state', (e) => {
     setState(e.detail.state, e.detail.message);
     if (e.detail.state === 'open' && page.connectedAt === null) page.connectedAt = performance.now();
+    if (e.detail.state === 'open') video.stream.reset(); // a new session: a new stream, from its keyframe
     // Refused before it opened: the server may want a token (or another one).
     if (e.detail.state === 'disconnected' && !connection.everOpened) $('token-form').hidden = false;
   });
@@ -279,6 +290,7 @@ async function start() {
   });
   connection.addEventListener('hello', (e) => {
     buildPresetButtons(e.detail.hello.presets || []);
+    video.onHello(e.detail.hello, connection);
     if (firstHello) {
       firstHello = false; // a reconnection keeps the reader's view
       if (size >= 16 && size <= 4096) connection.view = mergeView(connection.view, { image: { width: size, height: size } });
@@ -300,7 +312,11 @@ async function start() {
   connection.addEventListener('pair', (e) => {
     if (page.firstPairArrivedMs === null && page.connectedAt !== null) page.firstPairArrivedMs = performance.now() - page.connectedAt;
     page.received.add(performance.now(), e.detail.bytes);
-    if (pending) page.pairsSkipped += 1; // newest only: the older one is never decoded
+    if (pending) page.pairsSkipped += 1; // newest only: the older one is never shown
+    if (e.detail.frame.encoding === 'h264') {
+      e.detail.decoded = video.decode(e.detail.frame, connection);
+      e.detail.decoded.catch(() => {}); // a skipped frame's failure is the stream's (VideoControl)
+    }
     pending = e.detail;
     if (!decoding) drain();
   });
