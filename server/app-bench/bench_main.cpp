@@ -6,7 +6,8 @@
 //   slabcast-bench verify-pairs --volume V --pairs DIR [--out FILE]
 //   slabcast-bench encode  [--volume V] [--backend B] [--view JSON] [--rotated JSON] [--levels L,..]
 //                          [--repeat N]
-//   slabcast-bench video   [--volume V] [--backend B] [--view JSON] [--frames N] [--presets P,..] [--kbps K,..]
+//   slabcast-bench video   [--volume V] [--backend B] [--view JSON] [--frames N] [--presets P,..]
+//                          [--kbps K,..]
 //   slabcast-bench render  [slabcast-render's options]: slabcast-render --bench (the one render bench)
 // quality, paper and scale print a table and write JSON, CSV and a gnuplot PNG into DIR.
 #include <algorithm>
