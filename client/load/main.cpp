@@ -15,6 +15,7 @@
 #include "MetricsScrape.hpp"
 #include "SoakRunner.hpp"
 #include "slabcast/proto/ProtocolDefinition.hpp"
+#include "slabcast/proto/SettingsSchema.hpp"
 
 namespace {
 
@@ -79,9 +80,9 @@ int main(int argc, char** argv) {
         ->check(CLI::NonNegativeNumber);
     app.add_option("--stagger", o.stagger, "Script offset between clients (0: all look at the same state)");
     app.add_option("--encoding", encoding, "Final pairs' encoding")
-        ->check(CLI::IsMember(slabcast::proto::encodingNames()));
+        ->check(CLI::IsMember(slabcast::proto::settingSpec("encoding").names));
     app.add_option("--interactive-encoding", interactiveEncoding, "Interactive pairs' encoding")
-        ->check(CLI::IsMember(slabcast::proto::encodingNames()));
+        ->check(CLI::IsMember(slabcast::proto::settingSpec("interactive_encoding").names));
     app.add_option("--jpeg-quality", jpegQuality, "JPEG quality")->check(CLI::Range(1, 100));
     bool video = false;
     app.add_flag("--video", video,

@@ -81,13 +81,12 @@ int runViewerCommand(int argc, char** argv) {
         "--view", views,
         "Partial view JSON, or @FILE (repeatable: with --snapshot, pair i is of the views up to i)");
     // The choices and ranges are messages.json's settings fields (proto/SettingsSchema.hpp).
-    const std::vector<std::string>& encodings = proto::encodingNames();
     const proto::SettingSpec& quality = proto::settingSpec("jpeg_quality");
     app.add_option("--encoding", encoding, "Ask for this encoding of final pairs")
-        ->check(CLI::IsMember(encodings));
+        ->check(CLI::IsMember(proto::settingSpec("encoding").names));
     app.add_option("--interactive-encoding", interactiveEncoding,
-                   "Ask for this encoding of interactive pairs")
-        ->check(CLI::IsMember(encodings));
+                   "Ask for this encoding of interactive pairs (h264: the video stream)")
+        ->check(CLI::IsMember(proto::settingSpec("interactive_encoding").names));
     app.add_option("--jpeg-quality", jpegQuality, "JPEG quality to ask for")
         ->check(CLI::Range(static_cast<int>(quality.min), static_cast<int>(quality.max)));
     app.add_flag("--no-interactive", noInteractive, "Ask for final-quality pairs only");

@@ -228,9 +228,13 @@ int runServerCommand(int argc, char** argv) {
             ->capture_default_str();
     }
     app.add_option("--encoding", finalEncoding, "Default encoding of final pairs")
-        ->check(CLI::IsMember(proto::encodingNames()));
-    app.add_option("--interactive-encoding", interactiveEncoding, "Default encoding of interactive pairs")
-        ->check(CLI::IsMember(proto::encodingNames()));
+        ->check(CLI::IsMember(proto::settingSpec("encoding").names));
+    // Not h264: a session gets it only when its client asks for it (an old client cannot decode it).
+    std::vector<std::string> interactiveEncodings = proto::settingSpec("interactive_encoding").names;
+    std::erase(interactiveEncodings, std::string(proto::encodingName(proto::Encoding::H264)));
+    app.add_option("--interactive-encoding", interactiveEncoding,
+                   "Default encoding of interactive pairs (h264 only for clients that ask for it)")
+        ->check(CLI::IsMember(interactiveEncodings));
     app.add_option("--jpeg-quality", config.defaults.jpegQuality, "Default JPEG quality")
         ->check(settingCheck("jpeg_quality"));
     app.add_option("--interactive-scale", config.defaults.interactiveScale,
