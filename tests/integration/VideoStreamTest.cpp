@@ -5,7 +5,8 @@
 // request is answered with an IDR, and a spam of them is bounded (the command bucket, and at most one
 // IDR a keyframe_interval_ms); a decoder that joins late asks for a keyframe and recovers; a client
 // that goes back to jpeg gets jpeg (and a new stream, from a keyframe, when it returns); a 16-bit view
-// gets its final encoding; a reader that stops reading for a while still decodes every frame it gets.
+// gets its final encoding; a reader that stops reading for a while still decodes every frame it gets;
+// a client whose acks stop gets jpeg.
 #include <gtest/gtest.h>
 
 #include <chrono>
@@ -218,6 +219,61 @@ TEST(VideoStreamTest, BackToJpegGetsJpegAndANewStreamStartsAtAKeyframe) {
         EXPECT_TRUE(r.images);
     }
     EXPECT_FALSE(firstVideo);
+}
+
+// One view command, then messages up to its pair: the pair's header (acked when `ack`), and whether a
+// settings message came meanwhile asking for `fallback` as the interactive encoding.
+std::optional<proto::FrameHeader> step(TestClient& client, uint32_t seq, bool ack, bool& fellBack) {
+    client.sendJson({{"type", "view"}, {"seq", seq}, {"view", {{"rotation", {{"y_deg", 3.0 * seq}}}}}});
+    const auto deadline = std::chrono::steady_clock::now() + 30s;
+    while (std::chrono::steady_clock::now() < deadline) {
+        auto m = client.next(1s);
+        if (m && !m->binary) {
+            const auto reply = json::parse(m->text, nullptr, false);
+            fellBack = fellBack || (reply.value("type", "") == "settings" &&
+                                    reply.value("interactive_encoding", "") == "jpeg");
+            continue;
+        }
+        auto frame = m ? proto::decodeFrame(m->data) : proto::Result<proto::DecodedFrame>(proto::Error{});
+        if (frame && ack) {
+            client.sendJson({{"type", "ack"}, {"seq", frame->header.seq}});
+        }
+        if (frame && frame->header.seq == seq) {
+            return frame->header;
+        }
+    }
+    return std::nullopt;
+}
+
+// A client that acked its pairs and then stops while h264 frames keep coming is taken not to decode
+// them: after SessionProtocol::VIDEO_UNACKED_LIMIT (30) frames it gets jpeg, and a settings message
+// says so.
+TEST(VideoStreamTest, AClientWhoseAcksStopGetsJpeg) {
+    ServerProcess server = videoServer();
+    ASSERT_GT(server.port(), 0);
+    auto client = openWith(server.port(), "h264");
+    ASSERT_TRUE(client);
+    bool fellBack = false;
+    uint32_t seq = 1;
+    for (; seq <= 3; ++seq) {
+        auto h = step(*client, seq, true, fellBack);
+        ASSERT_TRUE(h);
+        EXPECT_EQ(h->encoding, proto::Encoding::H264);
+    }
+    int unacked = 0;
+    for (; seq < 120 && !fellBack; ++seq) {
+        auto h = step(*client, seq, false, fellBack);
+        ASSERT_TRUE(h);
+        unacked += h->encoding == proto::Encoding::H264;
+    }
+    EXPECT_TRUE(fellBack) << "no settings message after " << unacked << " unacked h264 frames";
+    EXPECT_GE(unacked, 30);
+    EXPECT_LE(unacked, 32);
+    for (const uint32_t last = seq + 4; seq < last; ++seq) {
+        auto h = step(*client, seq, false, fellBack);
+        ASSERT_TRUE(h);
+        EXPECT_NE(h->encoding, proto::Encoding::H264) << "seq " << seq;
+    }
 }
 
 TEST(VideoStreamTest, SixteenBitViewsGetTheirFinalEncoding) {

@@ -9,6 +9,7 @@ target_include_directories(VolumeResidencyTest PRIVATE ${CMAKE_CURRENT_SOURCE_DI
 slabcast_add_gtest(EncodedPairCacheTest SOURCES EncodedPairCacheTest.cpp LIBS slabcast::session LABELS unit TIMEOUT 60)
 slabcast_add_gtest(WorkerPlacementTest SOURCES WorkerPlacementTest.cpp LIBS slabcast::session LABELS unit TIMEOUT 60)
 slabcast_add_gtest(SessionSlotsTest SOURCES SessionSlotsTest.cpp LIBS slabcast::session LABELS unit TIMEOUT 60)
+slabcast_add_gtest(SessionVideoTest SOURCES SessionVideoTest.cpp LIBS slabcast::session slabcast::payload LABELS unit TIMEOUT 60)
 slabcast_add_gtest(VolumeCalibrationsTest SOURCES VolumeCalibrationsTest.cpp LIBS slabcast::session LABELS unit TIMEOUT 60)
 slabcast_add_gtest(IdleCalibratorTest SOURCES IdleCalibratorTest.cpp LIBS slabcast::session LABELS unit TIMEOUT 60)
 target_include_directories(IdleCalibratorTest PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
