@@ -367,8 +367,9 @@ proto::Result<std::shared_ptr<EncodedPair>> RenderWorker::encodeVideoJob(const R
     fillHeader(job, work, 8, Clock::now() - t0, *pair);
     pair->header.width = static_cast<uint32_t>(size.width);  // the stream's size (SessionVideo::encode)
     pair->header.height = static_cast<uint32_t>(size.height);
-    // The step's error (lossless calibration) plus what the codec lost in this frame: a bound on the
-    // frame's error as shown (|shown - accurate| <= |shown - rendered| + |rendered - accurate|).
+    // The step's measured mean error (lossless calibration) plus what the codec lost in this very
+    // frame: the frame's error as shown, at most (|shown - accurate| <= |shown - rendered| +
+    // |rendered - accurate|) where the step's mean is this frame's.
     if (pair->header.errorCentiCounts != proto::FRAME_ERROR_UNMEASURED) {
         pair->header.errorCentiCounts = static_cast<uint16_t>(
             std::min(65534.0, pair->header.errorCentiCounts + std::round(100 * frame->lossCounts)));
