@@ -252,7 +252,8 @@ void onPair(Client& c, std::span<const uint8_t> message) {
     // A refined step keeps the view's size (its scale is its coarse grid's: render/QualitySetting.hpp).
     const json& ladder = c.runner->qualityLadder;
     const bool onLadder = h.setting != proto::FRAME_SETTING_UNMEASURED && h.setting < ladder.size();
-    const int scale = h.isFinal() ? 1
+    // An h264 frame is always the view's size (the server upscales a smaller step: SessionVideo).
+    const int scale = h.isFinal() || h.encoding == proto::Encoding::H264 ? 1
                       : onLadder
                           ? (ladder[h.setting].value("refine_counts", 0) > 0
                                  ? 1

@@ -1,6 +1,6 @@
 // slabcast-load against a real server: a short bounded run must be clean (no lost, wrong or
 // unanswered pairs, no errors) and report what it measured, bytes a pair and the link's share used
-// among it.
+// among it; a --video run (the h264 stream) is clean too.
 
 #include <unistd.h>
 
@@ -114,6 +114,43 @@ TEST(LoadTool, BoundedRunIsCleanAndReported) {
     EXPECT_NE(header.find(",link_share_used"), std::string::npos) << header;
     std::filesystem::remove(json);
     std::filesystem::remove(csv);
+}
+
+// --video: each client decodes its session's h264 stream (a frame that does not decode would be a
+// wrong pair), and the finals of the same state are still compared across clients.
+TEST(LoadTool, AVideoRunIsClean) {
+    ServerProcess server({"--volume", "phantom:64x64x16", "--backend", "cpu"});
+    ASSERT_GT(server.port(), 0);
+    const auto json = std::filesystem::temp_directory_path() /
+                      ("slabcast-load-video-" + std::to_string(getpid()) + ".json");
+    const auto run = runProgram({SLABCAST_LOAD_PATH,
+                                 "--port",
+                                 std::to_string(server.port()),
+                                 "--clients",
+                                 "2",
+                                 "--rate",
+                                 "30",
+                                 "--duration",
+                                 "1.5",
+                                 "--script",
+                                 "rotate",
+                                 "--width",
+                                 "128",
+                                 "--height",
+                                 "128",
+                                 "--stagger",
+                                 "0",
+                                 "--video",
+                                 "--json",
+                                 json.string()},
+                                90s);
+    EXPECT_EQ(run.status, 0) << run.out;
+    std::ifstream in(json);
+    ASSERT_TRUE(in.good());
+    const auto report = nlohmann::json::parse(in);
+    EXPECT_TRUE(report.at("clean").get<bool>()) << run.out;
+    EXPECT_GT(report.at("total").at("pairs_interactive").get<int>(), 3) << run.out;
+    std::filesystem::remove(json);
 }
 
 TEST(LoadTool, PrintViewsListsWhatARunSendsInterleavedByCommand) {
