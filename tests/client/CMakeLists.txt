@@ -1,6 +1,6 @@
 # The clients' own tests: their unit tests, and the check that they build without server/.
 
-slabcast_add_gtest(ViewerSessionTest SOURCES ViewerSessionTest.cpp LIBS slabcast::viewer LABELS unit TIMEOUT 60)
+slabcast_add_gtest(ViewerSessionTest SOURCES ViewerSessionTest.cpp LIBS slabcast::viewer slabcast::payload LABELS unit TIMEOUT 60)
 slabcast_add_gtest(InteractionControllerTest SOURCES InteractionControllerTest.cpp LIBS slabcast::viewer
   LABELS unit TIMEOUT 60)
 slabcast_add_gtest(KeyHelpTest SOURCES KeyHelpTest.cpp LIBS slabcast::viewer LABELS unit TIMEOUT 60)

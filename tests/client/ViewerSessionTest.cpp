@@ -1,11 +1,13 @@
 // ViewerSession without a network: what it answers to hello, how it refuses another protocol version
-// or an unknown volume, how view changes become commands and a reconnection restores the view.
+// or an unknown volume, how view changes become commands and a reconnection restores the view; the
+// h264 stream decoded in order, and a keyframe asked for when it is lost.
 
 #include <gtest/gtest.h>
 #include <nlohmann/json.hpp>
 
 #include "LinkReadout.hpp"
 #include "ViewerSession.hpp"
+#include "slabcast/payload/VideoEncoder.hpp"
 #include "slabcast/proto/FrameHeader.hpp"
 #include "slabcast/proto/ViewCodec.hpp"
 
@@ -185,6 +187,45 @@ TEST(ViewerSessionTest, ReceivedBytesCoverTheLastSecond) {
     EXPECT_EQ(r->bytesPerPair, static_cast<double>(frame.size()));
     EXPECT_EQ(r->bitsPerSecond, 2.0 * 8 * static_cast<double>(frame.size()));
     EXPECT_FALSE(f.session.received(now + std::chrono::seconds(2)));
+}
+
+// An h264 frame of a 16 x 8 pair (PROTOCOL.md "The h264 stream"), the stream's n-th frame.
+std::vector<uint8_t> videoFrame(payload::VideoEncoder& encoder, int n, uint32_t seq) {
+    payload::GreyImage eye{16, 8, 8, std::vector<uint16_t>(128)};
+    for (std::size_t i = 0; i < eye.pixels.size(); ++i) {
+        eye.pixels[i] = static_cast<uint16_t>((i * 9 + static_cast<std::size_t>(n) * 3) % 200);
+    }
+    auto frame = encoder.encode({eye, eye}, false, false);
+    EXPECT_TRUE(frame);
+    proto::FrameHeader h;
+    h.width = 16;
+    h.height = 8;
+    h.encoding = proto::Encoding::H264;
+    h.seq = seq;
+    h.flags = frame->keyframe ? proto::FRAME_KEYFRAME : 0;
+    h.leftBytes = static_cast<uint32_t>(frame->bytes.size());
+    return proto::encodeFrame(h, frame->bytes, {});
+}
+
+// The viewer decodes the stream in order; one that joins after its keyframe asks for another once.
+TEST(ViewerSessionTest, H264FramesDecodeInOrderAndALostStreamAsksForAKeyframe) {
+    payload::VideoEncoder encoder;
+    const auto keyframe = videoFrame(encoder, 0, 1);
+    const auto next = videoFrame(encoder, 1, 2);
+    Fixture f;
+    f.session.onConnected();
+    auto shown = f.session.decodePair(keyframe);
+    ASSERT_TRUE(shown) << shown.error().message;
+    EXPECT_EQ(shown->images.left.width, 16);
+    EXPECT_TRUE(f.session.decodePair(next));
+    EXPECT_TRUE(f.sent.empty());
+    // A new connection is a new stream: a P-frame of the old one does not decode, and the session
+    // asks for a keyframe (once: a second failure within the interval asks nothing).
+    f.session.onConnected();
+    EXPECT_FALSE(f.session.decodePair(videoFrame(encoder, 2, 3)));
+    EXPECT_FALSE(f.session.decodePair(videoFrame(encoder, 3, 4)));
+    ASSERT_EQ(f.sent.size(), 1u);
+    EXPECT_EQ(f.sent[0], json({{"type", "keyframe"}}));
 }
 
 }  // namespace
