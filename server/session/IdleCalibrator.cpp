@@ -22,8 +22,11 @@ bool IdleCalibrator::offer(const EncodeWork& work) {
                 CalibrationKey::of(job.request.volumeIndex, s.interactiveEncoding, s.jpegQuality))) {
             continue;
         }
-        mPending = FinalPair{job.request.volumeIndex, job.volume,    job.request.view,
-                             s.interactiveEncoding,   s.jpegQuality, work.images};
+        // h264's loss is measured per frame: its steps are calibrated lossless.
+        const proto::Encoding loss =
+            s.interactiveEncoding == proto::Encoding::H264 ? proto::Encoding::Raw : s.interactiveEncoding;
+        mPending = FinalPair{job.request.volumeIndex, job.volume, job.request.view, loss,
+                             s.jpegQuality,           work.images};
         return true;
     }
     return false;

@@ -52,6 +52,9 @@ SessionSlots::Submitted SessionSlots::submit(uint64_t id, const SessionRequest& 
         slot.firstUnrendered = now;
     }
     const int before = slot.request.volumeIndex;
+    if (request.settings.interactiveEncoding != Encoding::H264) {
+        slot.video.reset();  // left the stream: a return starts a new one, with an IDR
+    }
     slot.request = request;
     mPlacement.setVolume(id, request.volumeIndex);
     ++slot.version;
@@ -114,8 +117,8 @@ std::vector<SessionSlots::Candidate> SessionSlots::candidates(int worker, Clock:
     for (auto& [id, slot] : mSlots) {
         // Not while one of its renders is in progress or waiting for the encoder, nor while the
         // client has not taken its last pair (a slow reader costs no renders).
-        if (slot.request.volumeIndex < 0 || slot.rendering || slot.outbox || slot.error ||
-            mPlacement.workerOf(id) != worker) {
+        if (slot.request.volumeIndex < 0 || slot.rendering || slot.videoInFlight || slot.outbox ||
+            slot.error || mPlacement.workerOf(id) != worker) {
             continue;
         }
         const bool wantsRender = slot.version != slot.pickedVersion || slot.finalOwed;
@@ -157,11 +160,18 @@ std::vector<SessionSlots::Candidate> SessionSlots::candidates(int worker, Clock:
 
 void SessionSlots::chooseInteractive(Slot& slot, RenderJob& job) {
     const StreamSettings& s = slot.request.settings;
-    const InteractiveQuality::Target target{s.interactiveTargetMs, s.maxErrorCounts};
+    InteractiveQuality::Target target{s.interactiveTargetMs, s.maxErrorCounts};
+    if (target.frameMs && s.interactiveEncoding == Encoding::H264) {
+        // A video session's encode is not overlapped with its next render (SessionVideo.hpp): the
+        // render gets the frame time less the encode's.
+        *target.frameMs = std::max(1.0, *target.frameMs - slot.videoEncodeMs);
+    }
     render::QualitySetting setting{s.interactiveScale, s.interactivePlaneStep, s.interactiveRefineCounts,
                                    s.interactiveSliceKnots, s.interactiveWindowCull};
     // A lossy interactive encoding makes even the accurate step's interactive pairs inexact.
-    const bool lossy = !proto::encodingIsLossless(s.interactiveEncoding);
+    // (h264 adds each frame's measured loss to its step's error when it is encoded.)
+    const bool lossy =
+        !proto::encodingIsLossless(s.interactiveEncoding) && s.interactiveEncoding != Encoding::H264;
     const std::vector<double> errors = mCalibrations.errors(
         CalibrationKey::of(slot.request.volumeIndex, s.interactiveEncoding, s.jpegQuality), lossy);
     if (target.any()) {
@@ -190,6 +200,30 @@ void SessionSlots::chooseInteractive(Slot& slot, RenderJob& job) {
     job.effectiveView = render::applySetting(slot.request.view, setting);
     job.renderOptions = render::renderOptions(setting);
     job.encoding = s.interactiveEncoding;
+    if (job.encoding == Encoding::H264) {
+        chooseVideo(slot, job);
+    }
+}
+
+void SessionSlots::chooseVideo(Slot& slot, RenderJob& job) {
+    const StreamSettings& s = slot.request.settings;
+    if (slot.request.view.image.bits != 8) {
+        // h264 carries 8 bits: a 16-bit view's interactive pairs go in its final encoding.
+        job.encoding = s.finalEncoding;
+        job.jpegQuality = job.encoding == Encoding::Jpeg ? s.jpegQuality : 0;
+        return;
+    }
+    if (!slot.video) {
+        slot.video = std::make_shared<SessionVideo>();
+    }
+    job.video = slot.video;
+    job.videoKbps = SessionVideo::bitrateKbps(slot.linkBytesPerSecond);
+}
+
+void SessionSlots::requestKeyframe(uint64_t id) {
+    if (const auto it = mSlots.find(id); it != mSlots.end() && it->second.video) {
+        it->second.video->requestKeyframe();
+    }
 }
 
 bool SessionSlots::fitLink(Slot& slot, RenderJob& job) {
@@ -248,6 +282,10 @@ RenderJob SessionSlots::makeJob(const Candidate& c) {
                     (job.renderOptions.windowCulled ? "|w" : "");
     job.encodeKey = job.renderKey + "|" + std::to_string(static_cast<int>(job.encoding)) + "|" +
                     std::to_string(job.jpegQuality) + "|" + (c.quality == PairQuality::Final ? "f" : "i");
+    if (job.video) {
+        // A frame of this session's stream only: never shared, never found in the cache.
+        job.encodeKey += "|s" + std::to_string(c.id) + "v" + std::to_string(job.version);
+    }
     return job;
 }
 
@@ -295,6 +333,7 @@ std::vector<SessionSlots::ShownInteractive> SessionSlots::beginEncoding(const st
         if (const auto it = mSlots.find(job.sessionId); it != mSlots.end()) {
             Slot& slot = it->second;
             slot.rendering = false;
+            slot.videoInFlight = job.video != nullptr;
             if (job.quality == PairQuality::Final && rendered && slot.lastInteractive &&
                 slot.lastInteractive->viewKey == job.calibrationKey) {
                 toCalibrate.push_back(std::move(*slot.lastInteractive));
@@ -308,9 +347,22 @@ std::vector<SessionSlots::ShownInteractive> SessionSlots::beginEncoding(const st
 
 void SessionSlots::deliverOne(Slot& slot, const RenderJob& job, const EncodeWork& work,
                               const std::optional<proto::Error>& failure) {
+    if (job.video) {
+        slot.videoInFlight = false;
+        if (!failure) {
+            const double ms = work.encoded.at(job.encodeKey)->header.encodeUs / 1000.0;
+            slot.videoEncodeMs = slot.videoEncodeMs > 0 ? 0.8 * slot.videoEncodeMs + 0.2 * ms : ms;
+        }
+    }
     // The newest result replaces an older one the client has not taken, pair or error alike.
     if (slot.outbox) {
         mMetrics.pairsReplaced++;
+        // A lost h264 frame breaks its stream: the next frame must be an IDR. (Not reached by
+        // design: a video session's next job waits for its frame's delivery.)
+        if (slot.outbox->pair->header.encoding == Encoding::H264 && slot.video) {
+            mMetrics.videoFramesReplaced++;
+            slot.video->droppedFrame();
+        }
         slot.outbox.reset();
     }
     slot.error.reset();
@@ -333,7 +385,8 @@ void SessionSlots::deliverOne(Slot& slot, const RenderJob& job, const EncodeWork
         mAccurateMsByVolume[job.request.volumeIndex] = slot.quality.accurateMsEstimate();
     }
     // Step 0 is measured too when its encoding lost something.
-    if (job.quality == PairQuality::Interactive &&
+    // (Not an h264 frame: it cannot be decoded alone, and its loss is measured as it is encoded.)
+    if (job.quality == PairQuality::Interactive && !job.video &&
         (job.ladderStep > 0 || (job.ladderStep == 0 && !proto::encodingIsLossless(job.encoding)))) {
         slot.lastInteractive = ShownInteractive{job.request.volumeIndex, job.calibrationKey, job.ladderStep,
                                                 work.encoded.at(job.encodeKey)};
@@ -345,7 +398,10 @@ void SessionSlots::deliverOne(Slot& slot, const RenderJob& job, const EncodeWork
         slot.pairBytes.observe(job.jpegQuality, pixels, pair.left.size() + pair.right.size());
     }
     // (A cached pair's header has the error reported when it was encoded; the one now is sent.)
-    slot.outbox = OutgoingPair{work.encoded.at(job.encodeKey), job.request.seq, job.reportedCentiCounts()};
+    const auto& pair = work.encoded.at(job.encodeKey);
+    // An h264 frame's header has its own measured loss in (RenderWorker::encodeVideoJob).
+    slot.outbox = OutgoingPair{pair, job.request.seq,
+                               job.video ? pair->header.errorCentiCounts : job.reportedCentiCounts()};
 }
 
 bool SessionSlots::deliver(const EncodeWork& work,

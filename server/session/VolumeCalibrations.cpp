@@ -8,6 +8,11 @@
 namespace slabcast::session {
 
 CalibrationKey CalibrationKey::of(int volumeIndex, proto::Encoding interactiveEncoding, int jpegQuality) {
+    // An h264 frame's loss is measured as it is encoded and added to its step's error in the header
+    // (RenderWorker::encodeVideoJob): its steps are the lossless calibration's.
+    if (interactiveEncoding == proto::Encoding::H264) {
+        return {volumeIndex, 0};
+    }
     return {volumeIndex,
             proto::encodingIsLossless(interactiveEncoding) ? 0 : std::clamp(jpegQuality, 1, 100)};
 }

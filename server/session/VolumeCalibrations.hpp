@@ -22,8 +22,9 @@
 namespace slabcast::session {
 
 // Which calibration a measurement or a reported error belongs to: the volume, and what the
-// interactive encoding loses (0: nothing, else the JPEG quality). A JPEG'd pair's error holds
-// the encoding's loss (s4r4 on a phantom drag: 1.60 counts in JPEG 85, 0.61 raw), so one
+// interactive encoding loses (0: nothing, and h264, whose loss each frame measures; else the JPEG
+// quality). A JPEG'd pair's
+// error holds the encoding's loss (s4r4 on a phantom drag: 1.60 counts in JPEG 85, 0.61 raw), so one
 // calibration for both made a raw session report the JPEG sessions' errors.
 struct CalibrationKey {
     int volumeIndex = -1;

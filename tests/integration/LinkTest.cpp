@@ -5,11 +5,16 @@
 // server's TCP sees the bottleneck but not that delay (its peer is the proxy).
 //
 // A rotation drag at 30 commands/s (view slab 37.5 mm, N = 45 on the default phantom, 512 x 512 an
-// eye, the server's defaults) runs at 2, 5 and 20 Mbit/s. Printed, never asserted: pairs/s,
+// eye, the server's defaults) runs at 2, 5 and 20 Mbit/s, and at 2 Mbit/s by a client that offers the
+// h264 stream (it decodes every pair in order, and measures the last command's interactive pair
+// against its final). Printed, never asserted: pairs/s,
 // command-to-pair latency p50 and p99, the interactive pairs' bytes, error and JPEG quality, when
 // the last command's final pair arrived, and the server's link estimate. Asserted: that final pair
 // arrives, seqs never go backwards, and the server's queue stays bounded (stats link
 // max_queued_bytes at most two pairs and the slack).
+//
+// SLABCAST_LINK_VOLUME and SLABCAST_LINK_VIEW run the drags on another volume and view (the
+// issue's bars are for a real CT: e.g. the ch2 brain MRI, tests/integration/README or EncodeBench.md).
 //
 // Traffic goes only to loopback or to the addresses inside the two namespaces this test makes; it
 // deletes them at the end, also on failure. Skipped (77) where a namespace cannot be made (not
@@ -29,10 +34,12 @@
 #include <atomic>
 #include <chrono>
 #include <cstdio>
+#include <cstdlib>
 #include <cstring>
 #include <deque>
 #include <filesystem>
 #include <map>
+#include <optional>
 #include <string>
 #include <thread>
 #include <vector>
@@ -41,6 +48,7 @@
 
 #include "ServerProcess.hpp"
 #include "TestClient.hpp"
+#include "slabcast/connection/StreamDecoder.hpp"
 #include "slabcast/proto/FrameHeader.hpp"
 
 namespace slabcast::testing {
@@ -259,10 +267,18 @@ struct DragResult {
     double interactiveBytesMean = 0;
     double interactiveErrorMean = 0;
     std::map<int, int> jpegQualities;  // interactive pairs by JPEG quality
+    std::map<int, int> settings;       // interactive pairs by quality ladder step
+    double interactivePerS = 0;        // interactive pairs a second while they came
+    double renderMsSum = 0, encodeMsSum = 0;
     std::size_t maxPairBytes = 0;
     double finalAfterMs = -1;  // the last command's final pair, after that command
     bool seqsInOrder = true;
     nlohmann::json stats;
+    // A video drag (the client offers h264): every pair decoded in order by the client library.
+    std::size_t fullSizePairs = 0;     // interactive pairs of 512 x 512 an eye
+    std::size_t undecoded = 0;         // pairs that did not decode
+    std::size_t keyframes = 0;         // h264 IDRs
+    double lastInteractiveError = -1;  // the last command's interactive pair against its final, counts
 };
 
 double percentile(std::vector<double> v, double p) {
@@ -276,24 +292,76 @@ double percentile(std::vector<double> v, double p) {
 constexpr int COMMANDS = 90;  // 3 s at 30 a second
 constexpr auto COMMAND_INTERVAL = std::chrono::microseconds(1000000 / 30);
 
-DragResult drag(TestClient& client) {
+double meanAbs(const payload::GreyImage& a, const payload::GreyImage& b) {
+    double sum = 0;
+    for (std::size_t i = 0; i < std::min(a.pixels.size(), b.pixels.size()); ++i) {
+        sum += std::abs(static_cast<int>(a.pixels[i]) - static_cast<int>(b.pixels[i]));
+    }
+    return a.pixels.size() == b.pixels.size() && !a.pixels.empty()
+               ? sum / static_cast<double>(a.pixels.size())
+               : -1;
+}
+
+// A video client decodes every pair (the h264 stream in order); for the others, nothing is decoded.
+void decodeVideo(DragResult& r, connection::StreamDecoder& decoder, const std::vector<uint8_t>& message,
+                 const proto::FrameHeader& h, std::optional<payload::StereoPair>& lastInteractive) {
+    r.fullSizePairs += !h.isFinal() && h.width == 512 && h.height == 512;
+    r.keyframes += (h.flags & proto::FRAME_KEYFRAME) != 0;
+    auto pair = decoder.decode(message);
+    if (!pair) {
+        r.undecoded++;
+        ADD_FAILURE() << "seq " << h.seq << ": " << pair.error().message;
+        return;
+    }
+    if (!h.isFinal() && h.seq == COMMANDS) {
+        lastInteractive = std::move(pair->images);
+    } else if (h.isFinal() && h.seq == COMMANDS && lastInteractive) {
+        r.lastInteractiveError = (meanAbs(lastInteractive->left, pair->images.left) +
+                                  meanAbs(lastInteractive->right, pair->images.right)) /
+                                 2;
+    }
+}
+
+DragResult drag(TestClient& client, bool video) {
     DragResult r;
     auto hello = client.nextJson();
     EXPECT_TRUE(hello && hello->value("type", "") == "hello");
-    client.sendJson(
-        {{"type", "open"},
-         {"volume", "phantom"},
-         {"view", {{"image", {{"width", 512}, {"height", 512}}}, {"slab", {{"thickness_mm", 37.5}}}}}});
+    connection::StreamDecoder decoder;
+    std::optional<payload::StereoPair> lastInteractive;
+    if (video) {
+        client.sendJson({{"type", "settings"}, {"interactive_encoding", "h264"}});
+    }
+    nlohmann::json view = {{"image", {{"width", 512}, {"height", 512}}}, {"slab", {{"thickness_mm", 37.5}}}};
+    view.merge_patch(
+        nlohmann::json::parse(std::getenv("SLABCAST_LINK_VIEW") ? std::getenv("SLABCAST_LINK_VIEW") : "{}"));
+    const std::string volume = hello ? hello->at("volumes").at(0).value("id", "phantom") : "phantom";
+    client.sendJson({{"type", "open"}, {"volume", volume}, {"view", view}});
     std::vector<Clock::time_point> sent(COMMANDS + 1);
     std::vector<double> latencies;
     int answered = 0;  // commands 1..answered have their latency
     uint32_t lastSeq = 0;
     double bytesSum = 0;
     double errorSum = 0;
-    const auto start = Clock::now() + 500ms;  // the open's first pair comes first
+    // The drag starts once the open's final pair is in (at 2 Mbit/s it takes about a second): the
+    // latencies are the drag's, not the open's.
+    for (const auto openBy = Clock::now() + 20s; Clock::now() < openBy;) {
+        auto m = client.next(1s);
+        auto frame =
+            m && m->binary ? proto::decodeFrame(m->data) : proto::Result<proto::DecodedFrame>(proto::Error{});
+        if (frame) {
+            client.sendJson({{"type", "ack"}, {"seq", frame->header.seq}});
+            if (video) {
+                decodeVideo(r, decoder, m->data, frame->header, lastInteractive);
+            }
+            break;
+        }
+    }
+    const auto start = Clock::now();
     const auto deadline = start + COMMAND_INTERVAL * COMMANDS + 20s;
     Clock::time_point firstPair{};
     Clock::time_point lastPair{};
+    Clock::time_point firstInteractive{};
+    Clock::time_point lastInteractiveAt{};
     std::size_t pairs = 0;
     int next = 1;
     while (Clock::now() < deadline && r.finalAfterMs < 0) {
@@ -326,6 +394,9 @@ DragResult drag(TestClient& client) {
         lastSeq = h.seq;
         r.maxPairBytes = std::max(r.maxPairBytes, m->data.size());
         client.sendJson({{"type", "ack"}, {"seq", h.seq}});
+        if (video) {
+            decodeVideo(r, decoder, m->data, h, lastInteractive);
+        }
         if (h.seq == 0) {
             continue;  // the open's pair
         }
@@ -338,6 +409,11 @@ DragResult drag(TestClient& client) {
                     .count());
         }
         if (!h.isFinal()) {
+            firstInteractive = r.interactivePairs == 0 ? now : firstInteractive;
+            lastInteractiveAt = now;
+            r.renderMsSum += h.renderUs / 1000.0;
+            r.encodeMsSum += h.encodeUs / 1000.0;
+            r.settings[h.setting]++;
             r.interactivePairs++;
             bytesSum += static_cast<double>(m->data.size());
             errorSum += h.errorCentiCounts == proto::FRAME_ERROR_UNMEASURED ? 0 : h.errorCentiCounts / 100.0;
@@ -348,6 +424,8 @@ DragResult drag(TestClient& client) {
     }
     const double seconds = std::chrono::duration<double>(lastPair - firstPair).count();
     r.pairsPerS = seconds > 0 ? static_cast<double>(pairs - 1) / seconds : 0;
+    const double dragSeconds = std::chrono::duration<double>(lastInteractiveAt - firstInteractive).count();
+    r.interactivePerS = dragSeconds > 0 ? static_cast<double>(r.interactivePairs - 1) / dragSeconds : 0;
     r.p50Ms = percentile(latencies, 0.50);
     r.p99Ms = percentile(latencies, 0.99);
     if (r.interactivePairs) {
@@ -365,7 +443,7 @@ DragResult drag(TestClient& client) {
     return r;
 }
 
-void report(int mbit, const DragResult& r) {
+void report(int mbit, const DragResult& r, bool video) {
     const nlohmann::json link = r.stats.value("link", nlohmann::json::object());
     std::string qualities;
     for (const auto& [q, n] : r.jpegQualities) {
@@ -382,6 +460,20 @@ void report(int mbit, const DragResult& r) {
         static_cast<unsigned long long>(link.value("pairs_held", 0ULL)),
         link.contains("ack_delay_ms") && link["ack_delay_ms"].is_number() ? link["ack_delay_ms"].get<double>()
                                                                           : -1.0);
+    std::string steps;
+    for (const auto& [step, n] : r.settings) {
+        steps += " s" + std::to_string(step) + ":" + std::to_string(n);
+    }
+    const double n = std::max<double>(1, static_cast<double>(r.interactivePairs));
+    std::printf(
+        "  interactive: %.1f pairs/s while they came, render %.1f ms and encode %.1f ms mean, steps%s\n",
+        r.interactivePerS, r.renderMsSum / n, r.encodeMsSum / n, steps.c_str());
+    if (video) {
+        std::printf(
+            "  video: %zu of %zu pairs full size, %zu keyframes, %zu did not decode, the last command's "
+            "interactive pair %.2f counts from its final\n",
+            r.fullSizePairs, r.interactivePairs, r.keyframes, r.undecoded, r.lastInteractiveError);
+    }
     std::fflush(stdout);
 }
 
@@ -396,18 +488,26 @@ TEST(LinkTest, DragsAt2And5And20MbitWithoutAGrowingQueue) {
     ServerProcess::Options options;
     options.bindAddress = "0.0.0.0";
     options.timeout = 120s;
-    ServerProcess server({"--backend", "cpu", "--allow-no-token"}, options);
+    // SLABCAST_LINK_VOLUME (a volume source) replaces the phantom, SLABCAST_LINK_VIEW (a partial view)
+    // is applied to the drag's: e.g. /tmp/ch2.nii.gz and {"window": {"level": 100, "width": 200}}.
+    std::vector<std::string> args{"--backend", "cpu", "--allow-no-token"};
+    if (const char* volume = std::getenv("SLABCAST_LINK_VOLUME")) {
+        args.insert(args.end(), {"--volume", volume});
+    }
+    ServerProcess server(args, options);
     ASSERT_GT(server.port(), 0);
     // The rest of the test (its proxy and its clients) runs in the client's namespace.
     ASSERT_TRUE(LinkNamespaces::enter(net.client));
     DelayProxy proxy(net.serverIp, server.port(), 20ms);
     ASSERT_GT(proxy.port(), 0);
-    for (const int mbit : {2, 5, 20}) {
+    // The three rates with the server's defaults, then 2 Mbit/s by a client that offers h264.
+    for (const auto& [mbit, video] : {std::pair{2, false}, {5, false}, {20, false}, {2, true}}) {
         ASSERT_TRUE(net.setRate(mbit));
         auto client = TestClient::connect(proxy.port());
         ASSERT_TRUE(client);
-        const DragResult r = drag(*client);
-        report(mbit, r);
+        const DragResult r = drag(*client, video);
+        report(mbit, r, video);
+        EXPECT_EQ(r.undecoded, 0u);
         EXPECT_GE(r.finalAfterMs, 0) << "the last command's final pair did not arrive at " << mbit
                                      << " Mbit/s";
         EXPECT_TRUE(r.seqsInOrder);
