@@ -78,6 +78,12 @@ int protocolVersion() {
     return parsed().doc.at("protocol_version");
 }
 
+std::chrono::milliseconds keyframeInterval() {
+    static const auto interval = std::chrono::milliseconds(
+        parsed().doc.at("messages").at("client").at("keyframe").at("keyframe_interval_ms").get<int>());
+    return interval;
+}
+
 const Endpoint& endpoint() {
     return parsed().endpoint;
 }

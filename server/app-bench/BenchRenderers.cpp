@@ -3,6 +3,7 @@
 #include <cstdio>
 
 #include "render/Backends.hpp"
+#include "volume/VolumeLoader.hpp"
 
 namespace slabcast::bench {
 
@@ -75,6 +76,25 @@ int forEachReadyRenderer(const std::string& command, const std::vector<std::stri
         return 1;
     }
     return 0;
+}
+
+std::optional<LoadedRenderer> loadWithRenderer(const std::string& source, const std::string& backend) {
+    auto volume = volume::loadVolume(source);
+    if (!volume) {
+        std::fprintf(stderr, "%s\n", volume.error().message.c_str());
+        return std::nullopt;
+    }
+    auto renderer = render::makeRenderer(backend, "auto");
+    if (!renderer) {
+        std::fprintf(stderr, "%s\n", renderer.error().message.c_str());
+        return std::nullopt;
+    }
+    auto id = (*renderer)->addVolume(*volume);
+    if (!id) {
+        std::fprintf(stderr, "%s\n", id.error().message.c_str());
+        return std::nullopt;
+    }
+    return LoadedRenderer{std::move(*volume), std::move(*renderer), *id};
 }
 
 }  // namespace slabcast::bench

@@ -6,6 +6,7 @@
 
 #include <functional>
 #include <memory>
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -39,5 +40,15 @@ using EachRenderer = std::function<int(const std::string& label, BenchRenderer& 
 int forEachReadyRenderer(const std::string& command, const std::vector<std::string>& labels,
                          const std::string& glApi, const std::shared_ptr<const volume::Volume>& volume,
                          const EachRenderer& each);
+
+// For the sub-commands that take one volume and one backend (encode, video): the volume loaded and a
+// renderer of `backend` holding it, as volumeId; nothing, with the reason on stderr, where either
+// fails.
+struct LoadedRenderer {
+    std::shared_ptr<const volume::Volume> volume;
+    std::unique_ptr<render::Renderer> renderer;
+    int volumeId = -1;
+};
+std::optional<LoadedRenderer> loadWithRenderer(const std::string& source, const std::string& backend);
 
 }  // namespace slabcast::bench

@@ -13,6 +13,7 @@
 #include <nlohmann/json.hpp>
 
 #include "BenchCommands.hpp"
+#include "BenchRenderers.hpp"
 #include "EncodeCandidates.hpp"
 #include "render/Backends.hpp"
 #include "render/RendererFactory.hpp"
@@ -101,17 +102,12 @@ proto::Result<nlohmann::json> measure(EncodeCandidate& candidate, const Case& c,
 }  // namespace
 
 int runEncode(const EncodeOptions& options) {
-    auto volume = volume::loadVolume(options.volume);
-    if (!volume) {
-        std::fprintf(stderr, "%s\n", volume.error().message.c_str());
+    auto loaded = loadWithRenderer(options.volume, options.backend);
+    if (!loaded) {
         return 1;
     }
-    auto renderer = render::makeRenderer(options.backend, "auto");
-    if (!renderer) {
-        std::fprintf(stderr, "%s\n", renderer.error().message.c_str());
-        return 1;
-    }
-    const int id = renderer.value()->addVolume(volume.value()).value();
+    render::Renderer& renderer = *loaded->renderer;
+    const int id = loaded->volumeId;
     // Render every case first, so that the rows time the encoders alone.
     std::vector<payload::StereoPair> pairs;
     std::vector<Case> cases;
@@ -128,7 +124,7 @@ int runEncode(const EncodeOptions& options) {
                 }
             }
             view.image.bits = bits;
-            auto pair = renderer.value()->render(id, view, render::RenderOptions{});
+            auto pair = renderer.render(id, view, render::RenderOptions{});
             if (!pair) {
                 std::fprintf(stderr, "%s\n", pair.error().message.c_str());
                 return 1;

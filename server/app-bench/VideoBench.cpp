@@ -16,6 +16,7 @@
 #include <nlohmann/json.hpp>
 
 #include "BenchCommands.hpp"
+#include "BenchRenderers.hpp"
 #include "render/ReferenceRenderer.hpp"
 #include "render/RendererFactory.hpp"
 #include "slabcast/payload/VideoDecoder.hpp"
@@ -130,19 +131,15 @@ proto::Result<Measured> measure(const Row& row, const std::vector<payload::Stere
 }  // namespace
 
 int runVideo(const VideoBenchOptions& options) {
-    auto volume = volume::loadVolume(options.volume);
-    if (!volume) {
-        std::fprintf(stderr, "%s\n", volume.error().message.c_str());
+    auto loaded = loadWithRenderer(options.volume, options.backend);
+    if (!loaded) {
         return 1;
     }
-    auto renderer = render::makeRenderer(options.backend, "auto");
-    if (!renderer) {
-        std::fprintf(stderr, "%s\n", renderer.error().message.c_str());
-        return 1;
-    }
+    const auto& volume = loaded->volume;
+    render::Renderer& renderer = *loaded->renderer;
+    const int id = loaded->volumeId;
     render::ReferenceRenderer reference;
-    const int id = renderer.value()->addVolume(volume.value()).value();
-    const int referenceId = reference.addVolume(volume.value()).value();
+    const int referenceId = reference.addVolume(volume).value();
     proto::View view = proto::View::defaults();
     if (auto r = proto::applyViewPatchText(view, options.view); !r) {
         std::fprintf(stderr, "%s\n", r.error().message.c_str());
@@ -153,7 +150,7 @@ int runVideo(const VideoBenchOptions& options) {
     std::vector<std::optional<payload::StereoPair>> references;
     for (int f = 0; f < options.frames; ++f) {
         view.rotation.yDeg = options.stepDeg * f;
-        auto pair = renderer.value()->render(id, view, render::RenderOptions{});
+        auto pair = renderer.render(id, view, render::RenderOptions{});
         if (!pair) {
             std::fprintf(stderr, "%s\n", pair.error().message.c_str());
             return 1;

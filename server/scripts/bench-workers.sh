@@ -16,14 +16,8 @@ backends=${3:-cpu gl}
 out=${4:-$build/workers-bench}
 mkdir -p "$out"
 load=$build/client/load/slabcast-load
-ncpu=$(nproc)
-on_server=()
-on_load=()
-if [ "${SPLIT_CORES:-0}" = 1 ] && [ "$ncpu" -ge 2 ]; then
-  first=$((ncpu / 2))
-  on_server=(taskset -c "0-$((first - 1))")
-  on_load=(taskset -c "$first-$((ncpu - 1))")
-fi
+# shellcheck source=split-cores.sh
+. "$(dirname "$0")/split-cores.sh"
 echo "$(nproc) cores, load average before: $(cut -d' ' -f1-3 /proc/loadavg)"
 echo "| backend | workers | pairs/s (both runs) | p50 ms | p99 ms | server CPU ms a pair | renders by worker | busy by worker | wrong / errors |"
 echo "|---|---:|---:|---:|---:|---:|---|---|---|"

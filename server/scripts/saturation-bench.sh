@@ -33,14 +33,8 @@ here=$(dirname "$0")
 load=$build/client/load/slabcast-load
 render=$build/server/app-render/slabcast-render
 
-ncpu=$(nproc)
-on_server=()
-on_load=()
-if [ "${SPLIT_CORES:-0}" = 1 ] && [ "$ncpu" -ge 2 ]; then
-  half=$((ncpu / 2))
-  on_server=(taskset -c "0-$((half - 1))")
-  on_load=(taskset -c "$half-$((ncpu - 1))")
-fi
+# shellcheck source=split-cores.sh
+. "$(dirname "$0")/split-cores.sh"
 backend=(--backend "${BACKEND:-cpu}")
 
 # N = thickness * samples_per_slice / slice spacing, with 3 samples a slice.

@@ -70,13 +70,7 @@ payload::VideoOptions options(int kbps) {
 }  // namespace
 
 std::chrono::milliseconds SessionVideo::keyframeInterval() {
-    static const auto interval = std::chrono::milliseconds(proto::protocolDefinition()
-                                                               .at("messages")
-                                                               .at("client")
-                                                               .at("keyframe")
-                                                               .at("keyframe_interval_ms")
-                                                               .get<int>());
-    return interval;
+    return proto::keyframeInterval();
 }
 
 int SessionVideo::bitrateKbps(double linkBytesPerSecond) {

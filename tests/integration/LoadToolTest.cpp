@@ -20,38 +20,38 @@ namespace {
 
 using namespace std::chrono_literals;
 
+// slabcast-load against the server on `port`: `options` (words split at spaces), then --stagger 0,
+// --json `json` and `more`.
+ProgramResult runLoad(int port, const std::string& options, const std::filesystem::path& json,
+                      const std::vector<std::string>& more = {}) {
+    std::vector<std::string> argv = {SLABCAST_LOAD_PATH, "--port", std::to_string(port)};
+    std::istringstream words(options);
+    for (std::string w; words >> w;) {
+        argv.push_back(w);
+    }
+    argv.insert(argv.end(), {"--stagger", "0", "--json", json.string()});
+    argv.insert(argv.end(), more.begin(), more.end());
+    return runProgram(argv, 90s);
+}
+
+// slabcast-load's --json report (null when the file is missing or not JSON).
+nlohmann::json readReport(const std::filesystem::path& json) {
+    std::ifstream in(json);
+    return nlohmann::json::parse(in, nullptr, false);
+}
+
 TEST(LoadTool, BoundedRunIsCleanAndReported) {
     ServerProcess server({"--volume", "phantom:64x64x16", "--backend", "reference"});
     ASSERT_GT(server.port(), 0);
     const auto dir = std::filesystem::temp_directory_path();
     const auto json = dir / ("slabcast-load-" + std::to_string(getpid()) + ".json");
     const auto csv = dir / ("slabcast-load-" + std::to_string(getpid()) + ".csv");
-    const auto run = runProgram({SLABCAST_LOAD_PATH,
-                                 "--port",
-                                 std::to_string(server.port()),
-                                 "--clients",
-                                 "3",
-                                 "--rate",
-                                 "40",
-                                 "--duration",
-                                 "1.5",
-                                 "--count",
-                                 "50",
-                                 "--width",
-                                 "32",
-                                 "--height",
-                                 "32",
-                                 "--stagger",
-                                 "0",
-                                 "--json",
-                                 json.string(),
-                                 "--csv",
-                                 csv.string()},
-                                90s);
+    const auto run =
+        runLoad(server.port(), "--clients 3 --rate 40 --duration 1.5 --count 50 --width 32 --height 32", json,
+                {"--csv", csv.string()});
     EXPECT_EQ(run.status, 0) << run.out;
-    std::ifstream in(json);
-    ASSERT_TRUE(in.good());
-    const auto report = nlohmann::json::parse(in);
+    const auto report = readReport(json);
+    ASSERT_TRUE(report.is_object()) << run.out;
     const auto& total = report.at("total");
     EXPECT_TRUE(report.at("clean").get<bool>());
     EXPECT_EQ(report.at("clients").size(), 3u);
@@ -123,31 +123,12 @@ TEST(LoadTool, AVideoRunIsClean) {
     ASSERT_GT(server.port(), 0);
     const auto json = std::filesystem::temp_directory_path() /
                       ("slabcast-load-video-" + std::to_string(getpid()) + ".json");
-    const auto run = runProgram({SLABCAST_LOAD_PATH,
-                                 "--port",
-                                 std::to_string(server.port()),
-                                 "--clients",
-                                 "2",
-                                 "--rate",
-                                 "30",
-                                 "--duration",
-                                 "1.5",
-                                 "--script",
-                                 "rotate",
-                                 "--width",
-                                 "128",
-                                 "--height",
-                                 "128",
-                                 "--stagger",
-                                 "0",
-                                 "--video",
-                                 "--json",
-                                 json.string()},
-                                90s);
+    const auto run = runLoad(
+        server.port(),
+        "--clients 2 --rate 30 --duration 1.5 --script rotate --width 128 --height 128 --video", json);
     EXPECT_EQ(run.status, 0) << run.out;
-    std::ifstream in(json);
-    ASSERT_TRUE(in.good());
-    const auto report = nlohmann::json::parse(in);
+    const auto report = readReport(json);
+    ASSERT_TRUE(report.is_object()) << run.out;
     EXPECT_TRUE(report.at("clean").get<bool>()) << run.out;
     EXPECT_GT(report.at("total").at("pairs_interactive").get<int>(), 3) << run.out;
     std::filesystem::remove(json);

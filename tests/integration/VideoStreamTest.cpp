@@ -52,6 +52,20 @@ std::unique_ptr<TestClient> openWith(int port, const std::string& interactive, i
     return std::move(client);
 }
 
+// A video server and one client opened on it (openWith), with the decoder the client's frames go to.
+struct VideoSession {
+    ServerProcess server = videoServer();
+    std::unique_ptr<TestClient> client;
+    connection::StreamDecoder decoder;
+
+    explicit VideoSession(const std::string& interactive, int bits = 8, int size = 128) {
+        if (server.port() > 0) {
+            client = openWith(server.port(), interactive, bits, size);
+        }
+    }
+    bool ready() const { return server.port() > 0 && client != nullptr; }
+};
+
 // A pair as the client's connection library decodes it (the h264 stream in order).
 struct Received {
     proto::FrameHeader header;
@@ -100,11 +114,11 @@ std::vector<Received> drag(TestClient& client, connection::StreamDecoder& decode
 }
 
 TEST(VideoStreamTest, AClientOfferingH264GetsDecodableVideoAndLosslessFinals) {
-    ServerProcess server = videoServer();
-    ASSERT_GT(server.port(), 0);
-    auto client = openWith(server.port(), "h264");
-    ASSERT_TRUE(client);
-    connection::StreamDecoder decoder;
+    VideoSession session("h264");
+    ASSERT_TRUE(session.ready());
+    auto& server = session.server;
+    auto& client = session.client;
+    auto& decoder = session.decoder;
     const auto pairs = drag(*client, decoder, 1, 12);
     ASSERT_FALSE(pairs.empty());
     int interactive = 0;
@@ -140,11 +154,10 @@ TEST(VideoStreamTest, AClientOfferingH264GetsDecodableVideoAndLosslessFinals) {
 }
 
 TEST(VideoStreamTest, AClientNotOfferingItNeverGetsIt) {
-    ServerProcess server = videoServer();
-    ASSERT_GT(server.port(), 0);
-    auto client = openWith(server.port(), "");
-    ASSERT_TRUE(client);
-    connection::StreamDecoder decoder;
+    VideoSession session("");
+    ASSERT_TRUE(session.ready());
+    auto& client = session.client;
+    auto& decoder = session.decoder;
     const auto pairs = drag(*client, decoder, 1, 6);
     ASSERT_FALSE(pairs.empty());
     for (const Received& r : pairs) {
@@ -154,10 +167,10 @@ TEST(VideoStreamTest, AClientNotOfferingItNeverGetsIt) {
 }
 
 TEST(VideoStreamTest, KeyframeRequestsAreAnsweredBoundedAndALateDecoderRecovers) {
-    ServerProcess server = videoServer();
-    ASSERT_GT(server.port(), 0);
-    auto client = openWith(server.port(), "h264");
-    ASSERT_TRUE(client);
+    VideoSession session("h264");
+    ASSERT_TRUE(session.ready());
+    auto& server = session.server;
+    auto& client = session.client;
     connection::StreamDecoder first;
     (void)drag(*client, first, 1, 3);
     // A decoder that joins now: its first frame is a P-frame, so it asks for a keyframe (drag()
@@ -195,11 +208,10 @@ TEST(VideoStreamTest, KeyframeRequestsAreAnsweredBoundedAndALateDecoderRecovers)
 }
 
 TEST(VideoStreamTest, BackToJpegGetsJpegAndANewStreamStartsAtAKeyframe) {
-    ServerProcess server = videoServer();
-    ASSERT_GT(server.port(), 0);
-    auto client = openWith(server.port(), "h264");
-    ASSERT_TRUE(client);
-    connection::StreamDecoder decoder;
+    VideoSession session("h264");
+    ASSERT_TRUE(session.ready());
+    auto& client = session.client;
+    auto& decoder = session.decoder;
     (void)drag(*client, decoder, 1, 4);
     // The client says it cannot decode h264 (after a decoder failure, say) by asking for jpeg.
     client->sendJson({{"type", "settings"}, {"interactive_encoding", "jpeg"}});
@@ -249,10 +261,9 @@ std::optional<proto::FrameHeader> step(TestClient& client, uint32_t seq, bool ac
 // them: after SessionProtocol::VIDEO_UNACKED_LIMIT (30) frames it gets jpeg, and a settings message
 // says so.
 TEST(VideoStreamTest, AClientWhoseAcksStopGetsJpeg) {
-    ServerProcess server = videoServer();
-    ASSERT_GT(server.port(), 0);
-    auto client = openWith(server.port(), "h264");
-    ASSERT_TRUE(client);
+    VideoSession session("h264");
+    ASSERT_TRUE(session.ready());
+    auto& client = session.client;
     bool fellBack = false;
     uint32_t seq = 1;
     for (; seq <= 3; ++seq) {
@@ -277,11 +288,10 @@ TEST(VideoStreamTest, AClientWhoseAcksStopGetsJpeg) {
 }
 
 TEST(VideoStreamTest, SixteenBitViewsGetTheirFinalEncoding) {
-    ServerProcess server = videoServer();
-    ASSERT_GT(server.port(), 0);
-    auto client = openWith(server.port(), "h264", 16);
-    ASSERT_TRUE(client);
-    connection::StreamDecoder decoder;
+    VideoSession session("h264", 16);
+    ASSERT_TRUE(session.ready());
+    auto& client = session.client;
+    auto& decoder = session.decoder;
     for (const Received& r : drag(*client, decoder, 1, 4)) {
         EXPECT_EQ(r.header.encoding, proto::Encoding::ZstdDelta);
         EXPECT_EQ(r.header.bits, 16);
@@ -289,11 +299,11 @@ TEST(VideoStreamTest, SixteenBitViewsGetTheirFinalEncoding) {
 }
 
 TEST(VideoStreamTest, AReaderThatStopsStillDecodesEveryFrameItGets) {
-    ServerProcess server = videoServer();
-    ASSERT_GT(server.port(), 0);
-    auto client = openWith(server.port(), "h264", 8, 512);
-    ASSERT_TRUE(client);
-    connection::StreamDecoder decoder;
+    VideoSession session("h264", 8, 512);
+    ASSERT_TRUE(session.ready());
+    auto& server = session.server;
+    auto& client = session.client;
+    auto& decoder = session.decoder;
     (void)drag(*client, decoder, 1, 3);
     // Frames pile up unread: each command is sent once the server has rendered the one before (its
     // renders_total moved), until the link has held a ready pair in the outbox (the socket full) and

@@ -6,20 +6,6 @@
 
 namespace slabcast::connection {
 
-namespace {
-
-std::chrono::milliseconds keyframeInterval() {
-    static const auto interval = std::chrono::milliseconds(proto::protocolDefinition()
-                                                               .at("messages")
-                                                               .at("client")
-                                                               .at("keyframe")
-                                                               .at("keyframe_interval_ms")
-                                                               .get<int>());
-    return interval;
-}
-
-}  // namespace
-
 StreamDecoder::StreamDecoder() = default;
 
 StreamDecoder::~StreamDecoder() = default;
@@ -55,7 +41,7 @@ proto::Result<ReceivedPair> StreamDecoder::decode(std::span<const uint8_t> messa
 }
 
 std::optional<std::string> StreamDecoder::keyframeRequest(Clock::time_point now) {
-    if (!mNeedKeyframe || (mLastRequest && now - *mLastRequest < keyframeInterval())) {
+    if (!mNeedKeyframe || (mLastRequest && now - *mLastRequest < proto::keyframeInterval())) {
         return std::nullopt;
     }
     mLastRequest = now;

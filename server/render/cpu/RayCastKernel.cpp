@@ -31,6 +31,7 @@
 
 #include <cstdint>
 #include <string>
+#include <type_traits>
 
 #include "render/cpu/RayCastKernel.hpp"
 #include "render/cpu/kernel/CastRows-inl.h"
@@ -39,46 +40,37 @@ HWY_BEFORE_NAMESPACE();
 namespace slabcast::render::cpu {
 namespace HWY_NAMESPACE {
 
-void CastRowsImpl(const CastPlan& p, int eye, int v0, int v1, float* out, const std::uint8_t* mask) {
-    switch (p.mode) {
+// f(std::integral_constant<CastMode, M>) for the plan's mode M: one switch for both entry points.
+template <class F>
+HWY_INLINE void forMode(CastMode mode, const F& f) {
+    switch (mode) {
         case CastMode::MaxHu:
-            return castRowsMode<CastMode::MaxHu>(p, eye, v0, v1, out, mask);
+            return f(std::integral_constant<CastMode, CastMode::MaxHu>{});
         case CastMode::MinHu:
-            return castRowsMode<CastMode::MinHu>(p, eye, v0, v1, out, mask);
+            return f(std::integral_constant<CastMode, CastMode::MinHu>{});
         case CastMode::MeanHu:
-            return castRowsMode<CastMode::MeanHu>(p, eye, v0, v1, out, mask);
+            return f(std::integral_constant<CastMode, CastMode::MeanHu>{});
         case CastMode::WeightedMeanHu:
-            return castRowsMode<CastMode::WeightedMeanHu>(p, eye, v0, v1, out, mask);
+            return f(std::integral_constant<CastMode, CastMode::WeightedMeanHu>{});
         case CastMode::WeightedMaxDisplay:
-            return castRowsMode<CastMode::WeightedMaxDisplay>(p, eye, v0, v1, out, mask);
+            return f(std::integral_constant<CastMode, CastMode::WeightedMaxDisplay>{});
         case CastMode::KnotMaxHu:
-            return castRowsMode<CastMode::KnotMaxHu>(p, eye, v0, v1, out, mask);
+            return f(std::integral_constant<CastMode, CastMode::KnotMaxHu>{});
         case CastMode::KnotMinHu:
-            return castRowsMode<CastMode::KnotMinHu>(p, eye, v0, v1, out, mask);
+            return f(std::integral_constant<CastMode, CastMode::KnotMinHu>{});
         case CastMode::KnotMeanHu:
-            return castRowsMode<CastMode::KnotMeanHu>(p, eye, v0, v1, out, mask);
+            return f(std::integral_constant<CastMode, CastMode::KnotMeanHu>{});
     }
 }
 
+void CastRowsImpl(const CastPlan& p, int eye, int v0, int v1, float* out, const std::uint8_t* mask) {
+    forMode(p.mode,
+            [&](auto mode) HWY_ATTR { castRowsMode<decltype(mode)::value>(p, eye, v0, v1, out, mask); });
+}
+
 void CastBothEyesImpl(const CastPlan& p, int v0, int v1, float* left, float* right) {
-    switch (p.mode) {
-        case CastMode::MaxHu:
-            return castBothEyesMode<CastMode::MaxHu>(p, v0, v1, left, right);
-        case CastMode::MinHu:
-            return castBothEyesMode<CastMode::MinHu>(p, v0, v1, left, right);
-        case CastMode::MeanHu:
-            return castBothEyesMode<CastMode::MeanHu>(p, v0, v1, left, right);
-        case CastMode::WeightedMeanHu:
-            return castBothEyesMode<CastMode::WeightedMeanHu>(p, v0, v1, left, right);
-        case CastMode::WeightedMaxDisplay:
-            return castBothEyesMode<CastMode::WeightedMaxDisplay>(p, v0, v1, left, right);
-        case CastMode::KnotMaxHu:
-            return castBothEyesMode<CastMode::KnotMaxHu>(p, v0, v1, left, right);
-        case CastMode::KnotMinHu:
-            return castBothEyesMode<CastMode::KnotMinHu>(p, v0, v1, left, right);
-        case CastMode::KnotMeanHu:
-            return castBothEyesMode<CastMode::KnotMeanHu>(p, v0, v1, left, right);
-    }
+    forMode(p.mode,
+            [&](auto mode) HWY_ATTR { castBothEyesMode<decltype(mode)::value>(p, v0, v1, left, right); });
 }
 
 int64_t TargetImpl() {

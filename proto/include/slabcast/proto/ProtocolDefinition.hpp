@@ -4,6 +4,7 @@
 // once from the embedded copy of messages.json on first use; immutable afterwards, so any thread may
 // call these.
 
+#include <chrono>
 #include <optional>
 #include <string>
 #include <string_view>
@@ -19,6 +20,10 @@ namespace slabcast::proto {
 const nlohmann::json& protocolDefinition();
 
 int protocolVersion();
+
+// The least time between two keyframes a client may ask for (messages.client.keyframe's
+// keyframe_interval_ms): the server answers at most one request an interval, a client asks no more.
+std::chrono::milliseconds keyframeInterval();
 
 // "/stream", "slabcast", how a token travels, and the query parameter naming the volume (for routers).
 struct Endpoint {
