@@ -79,6 +79,39 @@ int ErrorCalibration::saturated(int step) const {
     return e ? e->saturated : 0;
 }
 
+// A refined kind's steps differ by their threshold (and grid), one knob that orders them by
+// error, and the factor moves along it: on a slab-scroll drag of the phantom s2r4 measured 2.6
+// times its ladder error, s4r8 1.9, s4r16 1.7 and s4r48 1.5, so one factor for the kind (their
+// geometric mean) put s4r16 .. s4r48 34 to 48 % high. An unmeasured refined step takes the
+// factor interpolated in log ladder error between the measured steps of its kind on either
+// side of it (log-linear), or the nearest one's beyond them.
+std::optional<double> ErrorCalibration::factorAlongThreshold(const std::vector<LadderStep>& steps,
+                                                             std::size_t step, int knobs) const {
+    const double at = steps[step].meanErrorCounts;
+    std::optional<std::pair<double, double>> below, above;  // (ladder error, factor), nearest
+    for (std::size_t j = 1; j < steps.size(); ++j) {
+        const auto m = measured(static_cast<int>(j));
+        const double ladderError = steps[j].meanErrorCounts;
+        if (j == step || !m || !(*m > 0) || !(ladderError > 0) || knobsMoved(steps[j].setting) != knobs) {
+            continue;
+        }
+        if (ladderError <= at && (!below || ladderError > below->first)) {
+            below = std::pair(ladderError, *m / ladderError);
+        }
+        if (ladderError >= at && (!above || ladderError < above->first)) {
+            above = std::pair(ladderError, *m / ladderError);
+        }
+    }
+    if (!below || !above) {
+        return below ? std::optional(below->second) : above ? std::optional(above->second) : std::nullopt;
+    }
+    if (above->first <= below->first || !(at > 0)) {
+        return below->second;
+    }
+    const double t = std::log(at / below->first) / std::log(above->first / below->first);
+    return std::exp(std::log(below->second) + t * (std::log(above->second) - std::log(below->second)));
+}
+
 std::vector<double> ErrorCalibration::errors(const QualityLadder& ladder, bool lossyEncoding) const {
     const auto& steps = ladder.steps();
     // How this volume's measured errors compare with the ladder's: per set of knobs moved, and over
@@ -122,37 +155,6 @@ std::vector<double> ErrorCalibration::errors(const QualityLadder& ladder, bool l
             exactLoss = measured(static_cast<int>(i));
         }
     }
-    // A refined kind's steps differ by their threshold (and grid), one knob that orders them by
-    // error, and the factor moves along it: on a slab-scroll drag of the phantom s2r4 measured 2.6
-    // times its ladder error, s4r8 1.9, s4r16 1.7 and s4r48 1.5, so one factor for the kind (their
-    // geometric mean) put s4r16 .. s4r48 34 to 48 % high. An unmeasured refined step takes the
-    // factor interpolated in log ladder error between the measured steps of its kind on either
-    // side of it (log-linear), or the nearest one's beyond them.
-    auto alongThreshold = [&](std::size_t step, int knobs) -> std::optional<double> {
-        const double at = steps[step].meanErrorCounts;
-        std::optional<std::pair<double, double>> below, above;  // (ladder error, factor), nearest
-        for (std::size_t j = 1; j < steps.size(); ++j) {
-            const auto m = measured(static_cast<int>(j));
-            const double ladderError = steps[j].meanErrorCounts;
-            if (j == step || !m || !(*m > 0) || !(ladderError > 0) || knobsMoved(steps[j].setting) != knobs) {
-                continue;
-            }
-            if (ladderError <= at && (!below || ladderError > below->first)) {
-                below = std::pair(ladderError, *m / ladderError);
-            }
-            if (ladderError >= at && (!above || ladderError < above->first)) {
-                above = std::pair(ladderError, *m / ladderError);
-            }
-        }
-        if (!below || !above) {
-            return below ? std::optional(below->second) : above ? std::optional(above->second) : std::nullopt;
-        }
-        if (above->first <= below->first || !(at > 0)) {
-            return below->second;
-        }
-        const double t = std::log(at / below->first) / std::log(above->first / below->first);
-        return std::exp(std::log(below->second) + t * (std::log(above->second) - std::log(below->second)));
-    };
     std::vector<double> out;
     out.reserve(steps.size());
     out.push_back(lossyEncoding ? exactLoss.value_or(0.0) : 0.0);
@@ -164,7 +166,8 @@ std::vector<double> ErrorCalibration::errors(const QualityLadder& ladder, bool l
         } else if (knobs == 0) {
             out.push_back(out[0]);  // window culling alone: exact, so the encoding's loss only
         } else {
-            const auto refined = (knobs & REFINE_KNOB) != 0 ? alongThreshold(i, knobs) : std::nullopt;
+            const auto refined =
+                (knobs & REFINE_KNOB) != 0 ? factorAlongThreshold(steps, i, knobs) : std::nullopt;
             // The ladder's errors are of raw pairs: in a lossy encoding a step loses at least what
             // the encoding loses on an exact one.
             out.push_back(std::max(refined.value_or(factor(knobs)) * steps[i].meanErrorCounts, out[0]));

@@ -87,6 +87,10 @@ class ErrorCalibration {
     static constexpr int MAX_SATURATED_TRIES = 4;
 
   private:
+    // An unmeasured refined step's factor (its measured error over the ladder's), from the measured
+    // steps of its kind (`knobs`) on either side of it in ladder error.
+    std::optional<double> factorAlongThreshold(const std::vector<LadderStep>& steps, std::size_t step,
+                                               int knobs) const;
     struct Estimate {
         double meanCounts = 0;
         double unsaturatedShare = 0;  // of the measurements the estimate is made of, averaged alike

@@ -169,6 +169,46 @@ void ServerMetrics::setQualityLadder(std::vector<std::pair<std::string, double>>
     mLadder = std::move(namesAndErrors);
 }
 
+// The ladder's interactive pairs and errors, and each volume's measured ones (mRendererMutex held).
+void ServerMetrics::writeQualityMetrics(std::string& out) const {
+    auto sample = [](const proto::MetricSpec& m, const std::string& labels, const std::string& value) {
+        return std::string(m.name) + "{" + labels + "} " + value + "\n";
+    };
+    if (!mLadder.empty()) {
+        out += proto::metricHead(metric::INTERACTIVE_PAIRS);
+        for (std::size_t i = 0; i < mLadder.size(); ++i) {
+            out += sample(metric::INTERACTIVE_PAIRS, "setting=\"" + labelValue(mLadder[i].first) + "\"",
+                          std::to_string(interactiveBySetting[i].load()));
+        }
+        out += sample(metric::INTERACTIVE_PAIRS, "setting=\"other\"",
+                      std::to_string(interactiveBySetting[MAX_LADDER_STEPS].load()));
+        auto number = [](double v) {
+            char buf[32];
+            std::snprintf(buf, sizeof buf, "%.4g", v);
+            return std::string(buf);
+        };
+        out += proto::metricHead(metric::LADDER_ERROR_COUNTS);
+        for (const auto& [name, error] : mLadder) {
+            out += sample(metric::LADDER_ERROR_COUNTS, "setting=\"" + labelValue(name) + "\"", number(error));
+        }
+        if (!mVolumeErrors.empty()) {
+            out += proto::metricHead(metric::ERROR_COUNTS);
+            std::string measurements = proto::metricHead(metric::ERROR_MEASUREMENTS);
+            for (const auto& [key, v] : mVolumeErrors) {
+                for (std::size_t i = 0; i < v.errors.size() && i < mLadder.size(); ++i) {
+                    const std::string labels = "setting=\"" + labelValue(mLadder[i].first) + "\",volume=\"" +
+                                               labelValue(key.first) + "\",encoding=\"" +
+                                               labelValue(key.second) + "\"";
+                    out += sample(metric::ERROR_COUNTS, labels, number(v.errors[i]));
+                    measurements += sample(metric::ERROR_MEASUREMENTS, labels,
+                                           std::to_string(i < v.measurements.size() ? v.measurements[i] : 0));
+                }
+            }
+            out += measurements;
+        }
+    }
+}
+
 std::string ServerMetrics::prometheusText() const {
     // A labelled sample: the metric's name, its labels and its value.
     auto sample = [](const proto::MetricSpec& m, const std::string& labels, const std::string& value) {
@@ -186,41 +226,7 @@ std::string ServerMetrics::prometheusText() const {
                               labelValue(mRendererName) + "\"",
                           "1");
         }
-        if (!mLadder.empty()) {
-            out += proto::metricHead(metric::INTERACTIVE_PAIRS);
-            for (std::size_t i = 0; i < mLadder.size(); ++i) {
-                out += sample(metric::INTERACTIVE_PAIRS, "setting=\"" + labelValue(mLadder[i].first) + "\"",
-                              std::to_string(interactiveBySetting[i].load()));
-            }
-            out += sample(metric::INTERACTIVE_PAIRS, "setting=\"other\"",
-                          std::to_string(interactiveBySetting[MAX_LADDER_STEPS].load()));
-            auto number = [](double v) {
-                char buf[32];
-                std::snprintf(buf, sizeof buf, "%.4g", v);
-                return std::string(buf);
-            };
-            out += proto::metricHead(metric::LADDER_ERROR_COUNTS);
-            for (const auto& [name, error] : mLadder) {
-                out += sample(metric::LADDER_ERROR_COUNTS, "setting=\"" + labelValue(name) + "\"",
-                              number(error));
-            }
-            if (!mVolumeErrors.empty()) {
-                out += proto::metricHead(metric::ERROR_COUNTS);
-                std::string measurements = proto::metricHead(metric::ERROR_MEASUREMENTS);
-                for (const auto& [key, v] : mVolumeErrors) {
-                    for (std::size_t i = 0; i < v.errors.size() && i < mLadder.size(); ++i) {
-                        const std::string labels = "setting=\"" + labelValue(mLadder[i].first) +
-                                                   "\",volume=\"" + labelValue(key.first) + "\",encoding=\"" +
-                                                   labelValue(key.second) + "\"";
-                        out += sample(metric::ERROR_COUNTS, labels, number(v.errors[i]));
-                        measurements +=
-                            sample(metric::ERROR_MEASUREMENTS, labels,
-                                   std::to_string(i < v.measurements.size() ? v.measurements[i] : 0));
-                    }
-                }
-                out += measurements;
-            }
-        }
+        writeQualityMetrics(out);
     }
     single(out, metric::SESSIONS, static_cast<uint64_t>(sessions.load()));
     single(out, metric::SESSIONS_TOTAL, sessionsTotal.load());

@@ -115,6 +115,7 @@ struct ServerMetrics {
 
   private:
     void writeWorkerMetrics(std::string& out) const;
+    void writeQualityMetrics(std::string& out) const;
 
     mutable std::mutex mRendererMutex;
     std::string mRendererBackend;
