@@ -583,8 +583,13 @@ bool StreamServer::writePairIfLinkAllows(Connection& c, bool& wrote) {
     c.writeBuffer.resize(LWS_PRE + size);
     unsigned char* p = c.writeBuffer.data() + LWS_PRE;
     std::memcpy(p, head.data(), head.size());
-    std::memcpy(p + head.size(), pair.left.data(), pair.left.size());
-    std::memcpy(p + head.size() + pair.left.size(), pair.right.data(), pair.right.size());
+    // An empty payload (h264's right eye) has no data() to copy from: memcpy of null is undefined.
+    if (!pair.left.empty()) {
+        std::memcpy(p + head.size(), pair.left.data(), pair.left.size());
+    }
+    if (!pair.right.empty()) {
+        std::memcpy(p + head.size() + pair.left.size(), pair.right.data(), pair.right.size());
+    }
     if (lws_write(c.wsi, p, size, LWS_WRITE_BINARY) < static_cast<int>(size)) {
         return false;
     }
