@@ -16,6 +16,14 @@
 // queued. A pair not written waits in its session's outbox, where a newer pair replaces it (latest
 // wins at the socket as at the render slot).
 //
+// Once the rate is measured the socket is paced at PACING_GAIN times it (SocketProbe's
+// setPacingRate). Without a cap TCP sends a large pair (a lossless final, 160 to 250 KB) at the
+// speed of the first hop, and a bottleneck whose buffer is smaller drops its tail: in LinkTest
+// (tbf, 200 ms of buffer) BBR, which measured the veth's microseconds of round trip, paced at Gbit/s,
+// lost 7 to 93 segments a drag and waited out a 364 ms retransmission timeout before the 5 Mbit/s
+// final arrived. Above 1 so that the estimate can grow when the link does (by the gain at each
+// re-measure), and low enough that the bottleneck's queue grows by at most 1 - 1/gain of a pair.
+//
 // No libwebsockets and no sockets here: plain arithmetic on samples, unit-tested alone
 // (tests/net/LinkEstimatorTest.cpp). Not thread-safe: the lws service thread owns each one.
 
@@ -33,6 +41,7 @@ class LinkEstimator {
     static constexpr std::chrono::milliseconds QUEUE_SLACK{10};
     static constexpr std::size_t MIN_QUEUE_BYTES = 4096;
     static constexpr std::chrono::milliseconds MAX_RETRY{50};
+    static constexpr double PACING_GAIN = 1.15;
 
     // What the socket reported at one moment.
     struct Sample {

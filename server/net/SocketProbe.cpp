@@ -6,6 +6,9 @@
 #include <sys/ioctl.h>
 #include <sys/socket.h>
 
+#include <algorithm>
+#include <limits>
+
 namespace slabcast::net {
 
 LinkEstimator::Sample probeSocket(int fd) {
@@ -32,6 +35,17 @@ LinkEstimator::Sample probeSocket(int fd) {
             size >= offsetof(tcp_info, tcpi_min_rtt) + sizeof info.tcpi_min_rtt ? info.tcpi_min_rtt : 0;
     }
     return s;
+}
+
+bool setPacingRate(int fd, double bytesPerSecond) {
+    if (fd < 0) {
+        return false;
+    }
+    // The 32-bit form every kernel takes; ~0U is "no cap".
+    constexpr double MAX = std::numeric_limits<unsigned>::max() - 1.0;
+    const unsigned rate = bytesPerSecond > 0 ? static_cast<unsigned>(std::clamp(bytesPerSecond, 1.0, MAX))
+                                             : std::numeric_limits<unsigned>::max();
+    return setsockopt(fd, SOL_SOCKET, SO_MAX_PACING_RATE, &rate, sizeof rate) == 0;
 }
 
 }  // namespace slabcast::net

@@ -397,6 +397,11 @@ DragResult drag(TestClient& client, bool video) {
         if (video) {
             decodeVideo(r, decoder, m->data, h, lastInteractive);
         }
+        if (std::getenv("SLABCAST_LINK_TRACE") && next > COMMANDS) {
+            std::printf("  trace +%.0f ms seq %u final %d bytes %zu render %.1f encode %.1f\n",
+                        std::chrono::duration<double, std::milli>(now - sent[COMMANDS]).count(), h.seq,
+                        h.isFinal() ? 1 : 0, m->data.size(), h.renderUs / 1000.0, h.encodeUs / 1000.0);
+        }
         if (h.seq == 0) {
             continue;  // the open's pair
         }
@@ -507,6 +512,10 @@ TEST(LinkTest, DragsAt2And5And20MbitWithoutAGrowingQueue) {
         ASSERT_TRUE(client);
         const DragResult r = drag(*client, video);
         report(mbit, r, video);
+        if (std::getenv("SLABCAST_LINK_TRACE")) {
+            std::system(("ip netns exec " + net.server + " tc -s qdisc show dev " + net.serverIf).c_str());
+            std::system(("ip netns exec " + net.server + " ss -ti").c_str());
+        }
         EXPECT_EQ(r.undecoded, 0u);
         EXPECT_GE(r.finalAfterMs, 0) << "the last command's final pair did not arrive at " << mbit
                                      << " Mbit/s";
