@@ -17,6 +17,8 @@
 #include <string>
 #include <string_view>
 
+#include <algorithm>
+
 #include "render/Renderer.hpp"
 #include "slabcast/proto/View.hpp"
 
@@ -34,6 +36,9 @@ struct QualitySetting {
 
     bool accurate() const { return scale == 1 && planeStep == 1 && !slicePlanes && !windowCulled; }
     bool refines() const { return refineCounts > 0 && scale > 1; }
+    // The image sent is 1/sentScale of the view's size in each direction (a refined setting renders
+    // at its scale but sends the full size: applySetting).
+    int sentScale() const { return refines() ? 1 : std::max(1, scale); }
     bool operator==(const QualitySetting&) const = default;
 };
 

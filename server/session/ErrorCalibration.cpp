@@ -112,6 +112,32 @@ std::optional<double> ErrorCalibration::factorAlongThreshold(const std::vector<L
     return std::exp(std::log(below->second) + t * (std::log(above->second) - std::log(below->second)));
 }
 
+void ErrorCalibration::observeCodecLoss(int scale, double meanErrorCounts) {
+    if (scale < 1 || scale > 64 || !(meanErrorCounts >= 0)) {
+        return;
+    }
+    if (mCodecLoss.size() <= static_cast<std::size_t>(scale)) {
+        mCodecLoss.resize(static_cast<std::size_t>(scale) + 1);
+    }
+    Estimate& e = mCodecLoss[static_cast<std::size_t>(scale)];
+    e.samples++;
+    e.meanCounts += (meanErrorCounts - e.meanCounts) / e.samples;  // the plain mean of the few
+}
+
+std::optional<double> ErrorCalibration::codecLoss(int scale) const {
+    if (scale < 1 || static_cast<std::size_t>(scale) >= mCodecLoss.size() ||
+        mCodecLoss[static_cast<std::size_t>(scale)].samples == 0) {
+        return std::nullopt;
+    }
+    return mCodecLoss[static_cast<std::size_t>(scale)].meanCounts;
+}
+
+int ErrorCalibration::codecLossSamples(int scale) const {
+    return scale >= 1 && static_cast<std::size_t>(scale) < mCodecLoss.size()
+               ? mCodecLoss[static_cast<std::size_t>(scale)].samples
+               : 0;
+}
+
 std::vector<double> ErrorCalibration::errors(const QualityLadder& ladder, bool lossyEncoding) const {
     const auto& steps = ladder.steps();
     // How this volume's measured errors compare with the ladder's: per set of knobs moved, and over
@@ -155,9 +181,12 @@ std::vector<double> ErrorCalibration::errors(const QualityLadder& ladder, bool l
             exactLoss = measured(static_cast<int>(i));
         }
     }
+    const auto codecAt = [&](std::size_t step) {
+        return lossyEncoding ? codecLoss(steps[step].setting.sentScale()).value_or(0.0) : 0.0;
+    };
     std::vector<double> out;
     out.reserve(steps.size());
-    out.push_back(lossyEncoding ? exactLoss.value_or(0.0) : 0.0);
+    out.push_back(lossyEncoding ? exactLoss.value_or(codecAt(0)) : 0.0);
     for (std::size_t i = 1; i < steps.size(); ++i) {
         const auto m = measured(static_cast<int>(i));
         const int knobs = knobsMoved(steps[i].setting);
@@ -170,7 +199,8 @@ std::vector<double> ErrorCalibration::errors(const QualityLadder& ladder, bool l
                 (knobs & REFINE_KNOB) != 0 ? factorAlongThreshold(steps, i, knobs) : std::nullopt;
             // The ladder's errors are of raw pairs: in a lossy encoding a step loses at least what
             // the encoding loses on an exact one.
-            out.push_back(std::max(refined.value_or(factor(knobs)) * steps[i].meanErrorCounts, out[0]));
+            out.push_back(
+                std::max({refined.value_or(factor(knobs)) * steps[i].meanErrorCounts, out[0], codecAt(i)}));
         }
     }
     return out;

@@ -33,6 +33,11 @@
 //   for both, and no unmeasured step reports less than it (the ladder's errors are of raw pairs).
 // - Step 0 (the accurate setting) is exact unless the interactive encoding is lossy; then its
 //   interactive pairs are measured like the others', and errors(ladder, true) reports that.
+// - A lossy encoding's own loss is also measured directly, on the encoder thread, from the first
+//   CODEC_LOSS_SAMPLES pairs sent at each image scale: the pair decoded against itself as rendered
+//   (observeCodecLoss). Until a final has measured a step, the step reports at least that: before,
+//   a JPEG pair at a quality no final had measured yet reported 0 counts (LinkTest's first drag at
+//   5 Mbit/s: quality 40 to 50 at 0.00 counts).
 // With nothing measured, the ladder's error.
 //
 // Not thread-safe: VolumeCalibrations holds one per volume and interactive encoding (lossless, or a JPEG
@@ -70,8 +75,15 @@ class ErrorCalibration {
     int samples(int step) const;
     // Measurements of `step` left out because their window saturated the image.
     int saturated(int step) const;
-    // Every step's error: measured where it has been, the ladder's scaled elsewhere. Step 0 is 0
-    // unless lossyEncoding (then its measurement, 0 until one comes).
+    // The encoding's own loss on a pair sent at 1/scale of the view's size (decoded against itself
+    // as rendered), and how many pairs the estimate holds.
+    void observeCodecLoss(int scale, double meanErrorCounts);
+    std::optional<double> codecLoss(int scale) const;
+    int codecLossSamples(int scale) const;
+    static constexpr int CODEC_LOSS_SAMPLES = 3;
+    // Every step's error: measured where it has been, the ladder's scaled elsewhere, and no less than
+    // the codec's measured loss at the step's scale. Step 0 is 0 unless lossyEncoding (then its
+    // measurement, else the codec's loss, 0 until one comes).
     std::vector<double> errors(const QualityLadder& ladder, bool lossyEncoding = false) const;
     // The step an idle worker should measure next (IdleCalibrator): the most
     // accurate step (from 1) of a kind of step (the set of knobs it moves, as above) whose steps
@@ -99,6 +111,7 @@ class ErrorCalibration {
     };
     const Estimate* estimate(int step) const;
     std::vector<Estimate> mSteps;
+    std::vector<Estimate> mCodecLoss;  // by the scale a pair is sent at
 };
 
 // The mean absolute error, in 8-bit display counts over both eyes, of an interactive pair as the

@@ -76,11 +76,7 @@ LinkFit fitToLink(const QualityLadder& ladder, int step, int jpegQuality, const 
         return out;
     }
     const double budget = LINK_SHARE * bytesPerSecond * frameMs / 1000.0;
-    // A refined setting renders at its scale but sends the full size (render::applySetting).
-    const auto imageScale = [&](int i) {
-        const render::QualitySetting& q = steps[static_cast<std::size_t>(i)].setting;
-        return q.refines() ? 1 : std::max(1, q.scale);
-    };
+    const auto imageScale = [&](int i) { return steps[static_cast<std::size_t>(i)].setting.sentScale(); };
     const auto pixelsAt = [&](int i) { return fullPixels / (int64_t{imageScale(i)} * imageScale(i)); };
     const auto fits = [&](int i, int q) {
         const auto predicted = bytes.predict(q, pixelsAt(i));

@@ -37,6 +37,10 @@ struct RenderJob {
     int ladderStep = 0;          // the quality ladder step rendered; -1: a fixed setting not on the ladder
     double errorCounts = 0;      // the step's error reported in the header (ErrorCalibration or the ladder's)
     std::string calibrationKey;  // the volume and the full-quality view: which final measures which pair
+    // A JPEG pair whose encoding's own loss the calibration still wants (at this sent scale): the
+    // encoder decodes it and compares (VolumeCalibrations::observeCodecLoss).
+    bool measureCodecLoss = false;
+    int sentScale = 1;
     // h264: the session's stream (its encode key is the session's own: never shared nor cached) and
     // the bitrate its link allows.
     std::shared_ptr<SessionVideo> video;

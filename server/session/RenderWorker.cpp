@@ -284,6 +284,10 @@ void RenderWorker::encodeLoop() {
         for (const auto& [key, measurement] : calibrated) {
             mCtx.calibrations.observe(key, measurement.first, measurement.second);
         }
+        for (const CodecLoss& c : mCodecLosses) {
+            mCtx.calibrations.observeCodecLoss(c.key, c.scale, c.meanCounts);
+        }
+        mCodecLosses.clear();
         // The newest final pair, for an idle calibration while some kind of step is unmeasured.
         if (mIdle.offer(work)) {
             mCtx.notifyRenderers();
@@ -359,7 +363,27 @@ proto::Result<std::shared_ptr<EncodedPair>> RenderWorker::encodeJob(const Render
     }
     pair->left = std::move(left.value().bytes);
     fillHeader(job, work, left.value().bits, Clock::now() - t0, *pair);
+    if (job.measureCodecLoss && !injected) {
+        measureCodecLoss(job, work, *pair);
+    }
     return pair;
+}
+
+void RenderWorker::measureCodecLoss(const RenderJob& job, const EncodeWork& work, EncodedPair& pair) {
+    const auto t0 = Clock::now();
+    // Against the images as rendered (same size): what the encoding alone lost.
+    const auto loss = VolumeCalibrations::measureShown(pair, *work.images, job.mono());
+    mCtx.metrics.calibrationShownNs += nanoseconds(Clock::now() - t0);
+    if (!loss) {
+        return;
+    }
+    mCodecLosses.push_back({CalibrationKey::of(job.request.volumeIndex, job.encoding, job.jpegQuality),
+                            job.sentScale, loss->meanAbsCounts});
+    uint16_t& reported = pair.header.errorCentiCounts;
+    if (reported != proto::FRAME_ERROR_UNMEASURED) {
+        reported = std::max(reported,
+                            static_cast<uint16_t>(std::min(65534.0, std::round(100 * loss->meanAbsCounts))));
+    }
 }
 
 proto::Result<std::shared_ptr<EncodedPair>> RenderWorker::encodeVideoJob(const RenderJob& job,

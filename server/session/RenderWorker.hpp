@@ -131,6 +131,10 @@ class RenderWorker {
     // An h264 job's pair as the next frame of its session's stream (never cached: no other session
     // may be sent it).
     proto::Result<std::shared_ptr<EncodedPair>> encodeVideoJob(const RenderJob& job, const EncodeWork& work);
+    // Without the mutex: a JPEG job's loss, when its calibration wants it (RenderJob::measureCodecLoss):
+    // the pair decoded against the images it was encoded from, kept for encodeLoop to hand to the
+    // calibrations under the mutex; the header reports at least that loss.
+    void measureCodecLoss(const RenderJob& job, const EncodeWork& work, EncodedPair& pair);
     // The header of a pair encoded from the work's images.
     void fillHeader(const RenderJob& job, const EncodeWork& work, int bits,
                     std::chrono::steady_clock::duration encodeDt, EncodedPair& pair);
@@ -152,7 +156,14 @@ class RenderWorker {
     std::thread mEncodeThread;
     // Under the mutex.
     std::optional<EncodeWork> mEncodeSlot;  // at most one group between render and encode
-    IdleCalibrator mIdle;                   // the newest final's, until the worker is idle
+    // Encoder thread: codec losses measured since the mutex was last held (measureCodecLoss).
+    struct CodecLoss {
+        CalibrationKey key;
+        int scale = 1;
+        double meanCounts = 0;
+    };
+    std::vector<CodecLoss> mCodecLosses;
+    IdleCalibrator mIdle;  // the newest final's, until the worker is idle
     std::condition_variable mWakeRender;
     std::condition_variable mWakeEncoder;
     std::condition_variable mEncoderFree;

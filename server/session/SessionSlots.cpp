@@ -197,6 +197,11 @@ void SessionSlots::chooseInteractive(Slot& slot, RenderJob& job) {
     if (job.ladderStep >= 0) {
         job.errorCounts = shownErrors[static_cast<std::size_t>(job.ladderStep)];
     }
+    job.sentScale = setting.sentScale();
+    job.measureCodecLoss =
+        s.interactiveEncoding == Encoding::Jpeg &&
+        mCalibrations.wantsCodecLoss(
+            CalibrationKey::of(slot.request.volumeIndex, Encoding::Jpeg, job.jpegQuality), job.sentScale);
     job.effectiveView = render::applySetting(slot.request.view, setting);
     job.renderOptions = render::renderOptions(setting);
     job.encoding = s.interactiveEncoding;
@@ -399,9 +404,13 @@ void SessionSlots::deliverOne(Slot& slot, const RenderJob& job, const EncodeWork
     }
     // (A cached pair's header has the error reported when it was encoded; the one now is sent.)
     const auto& pair = work.encoded.at(job.encodeKey);
-    // An h264 frame's header has its own measured loss in (RenderWorker::encodeVideoJob).
-    slot.outbox = OutgoingPair{pair, job.request.seq,
-                               job.video ? pair->header.errorCentiCounts : job.reportedCentiCounts()};
+    // An h264 frame's header has its own measured loss in (RenderWorker::encodeVideoJob), and so
+    // does a JPEG pair whose codec loss was measured as it was encoded (RenderWorker::measureCodecLoss).
+    uint16_t reported = job.video ? pair->header.errorCentiCounts : job.reportedCentiCounts();
+    if (job.measureCodecLoss && reported != proto::FRAME_ERROR_UNMEASURED) {
+        reported = std::max(reported, pair->header.errorCentiCounts);
+    }
+    slot.outbox = OutgoingPair{pair, job.request.seq, reported};
 }
 
 bool SessionSlots::deliver(const EncodeWork& work,

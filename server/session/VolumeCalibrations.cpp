@@ -29,6 +29,14 @@ std::vector<double> VolumeCalibrations::errors(const CalibrationKey& key, bool l
     return mCalibrations[key].errors(mLadder, lossy);
 }
 
+void VolumeCalibrations::observeCodecLoss(const CalibrationKey& key, int scale, double meanErrorCounts) {
+    mCalibrations[key].observeCodecLoss(scale, meanErrorCounts);
+}
+
+bool VolumeCalibrations::wantsCodecLoss(const CalibrationKey& key, int scale) {
+    return key.loss != 0 && mCalibrations[key].codecLossSamples(scale) < ErrorCalibration::CODEC_LOSS_SAMPLES;
+}
+
 std::optional<int> VolumeCalibrations::nextToMeasure(const CalibrationKey& key) {
     return mCalibrations[key].nextToMeasure(mLadder);
 }

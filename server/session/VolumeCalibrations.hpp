@@ -46,6 +46,10 @@ class VolumeCalibrations {
     std::optional<int> nextToMeasure(const CalibrationKey& key);
     // A measured error of step on the key's volume, and its metrics.
     void observe(const CalibrationKey& key, int step, const PairError& error);
+    // The key's lossy encoding lost this much on a pair sent at 1/scale of the view's size
+    // (ErrorCalibration::observeCodecLoss), and whether it wants more such measurements.
+    void observeCodecLoss(const CalibrationKey& key, int scale, double meanErrorCounts);
+    bool wantsCodecLoss(const CalibrationKey& key, int scale);
 
     // A shown interactive pair decoded as its client decodes it, against the final pair of the same
     // view; none if it does not decode or cannot be compared.

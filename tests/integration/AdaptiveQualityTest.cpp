@@ -227,9 +227,19 @@ Seen drag(TestClient& client, uint32_t firstSeq, int views, const json& ladder, 
         const auto measured = expected.of(h).measured(h.setting);
         seen.measuredReports += measured ? 1 : 0;
         const double want = expected.reported(h);
-        EXPECT_NEAR(h.errorCentiCounts, std::round(100 * want), 1.0)
-            << "seq " << h.seq << " step " << int(h.setting) << " quality " << int(h.quality)
-            << (measured ? ", measured" : ", the ladder's, scaled");
+        const bool jpegUnmeasured =
+            h.encoding == proto::Encoding::Jpeg && !expected.of(h).measured(h.setting);
+        if (jpegUnmeasured) {
+            // The server also knows the JPEG's own loss, measured as it encoded the first pairs of
+            // each size (ErrorCalibration::observeCodecLoss), which this client cannot see: a step no
+            // final has measured reports at least the model's error, and at most a JPEG's loss more.
+            EXPECT_GE(h.errorCentiCounts, std::round(100 * want) - 1.0) << "seq " << h.seq;
+            EXPECT_LE(h.errorCentiCounts, std::round(100 * want) + 1000.0) << "seq " << h.seq;
+        } else {
+            EXPECT_NEAR(h.errorCentiCounts, std::round(100 * want), 1.0)
+                << "seq " << h.seq << " step " << int(h.setting) << " quality " << int(h.quality)
+                << (measured ? ", measured" : ", the ladder's, scaled");
+        }
         if (h.setting > 0 || expected.lossy) {
             expected.lastInteractive = std::move(pair);
         }

@@ -50,7 +50,7 @@ add_dependencies(VideoStreamTest slabcast-server)
 # The link test (issue 24 part 4): the server in a network namespace behind a tbf rate of 2, 5 and
 # 20 Mbit/s, a rotation drag through a delaying proxy; reports speed, asserts a bounded queue. Root
 # only (77 elsewhere).
-slabcast_add_gtest(LinkTest SOURCES LinkTest.cpp LIBS slabcast_test_net LABELS integration TIMEOUT 240)
+slabcast_add_gtest(LinkTest SOURCES LinkTest.cpp LIBS slabcast_test_net slabcast_quality LABELS integration TIMEOUT 240)
 add_dependencies(LinkTest slabcast-server)
 
 # The soak: slabcast-load --soak against the real server (60 s; client/load/README.md has a

@@ -48,6 +48,7 @@
 
 #include "ServerProcess.hpp"
 #include "TestClient.hpp"
+#include "render/ImageError.hpp"
 #include "slabcast/connection/StreamDecoder.hpp"
 #include "slabcast/proto/FrameHeader.hpp"
 
@@ -292,20 +293,16 @@ double percentile(std::vector<double> v, double p) {
 constexpr int COMMANDS = 90;  // 3 s at 30 a second
 constexpr auto COMMAND_INTERVAL = std::chrono::microseconds(1000000 / 30);
 
-double meanAbs(const payload::GreyImage& a, const payload::GreyImage& b) {
-    double sum = 0;
-    for (std::size_t i = 0; i < std::min(a.pixels.size(), b.pixels.size()); ++i) {
-        sum += std::abs(static_cast<int>(a.pixels[i]) - static_cast<int>(b.pixels[i]));
-    }
-    return a.pixels.size() == b.pixels.size() && !a.pixels.empty()
-               ? sum / static_cast<double>(a.pixels.size())
-               : -1;
+// As a client shows it: upscaled bilinearly to the final's size (quality::compareToReference).
+double meanAbs(const payload::GreyImage& shown, const payload::GreyImage& accurate) {
+    const auto e = quality::compareToReference(shown, accurate, false, 1);
+    return e ? e->meanAbsCounts : -1;
 }
 
-// A video client decodes every pair (the h264 stream in order); for the others, nothing is decoded.
-void decodeVideo(DragResult& r, connection::StreamDecoder& decoder, const std::vector<uint8_t>& message,
-                 const proto::FrameHeader& h, std::optional<payload::StereoPair>& lastInteractive) {
-    r.fullSizePairs += !h.isFinal() && h.width == 512 && h.height == 512;
+// A video client decodes every pair (the h264 stream in order); the others only the last command's
+// interactive pair and its final, to measure the one against the other.
+void decodePair(DragResult& r, connection::StreamDecoder& decoder, const std::vector<uint8_t>& message,
+                const proto::FrameHeader& h, std::optional<payload::StereoPair>& lastInteractive) {
     r.keyframes += (h.flags & proto::FRAME_KEYFRAME) != 0;
     auto pair = decoder.decode(message);
     if (!pair) {
@@ -351,7 +348,7 @@ DragResult drag(TestClient& client, bool video) {
         if (frame) {
             client.sendJson({{"type", "ack"}, {"seq", frame->header.seq}});
             if (video) {
-                decodeVideo(r, decoder, m->data, frame->header, lastInteractive);
+                decodePair(r, decoder, m->data, frame->header, lastInteractive);
             }
             break;
         }
@@ -394,10 +391,10 @@ DragResult drag(TestClient& client, bool video) {
         lastSeq = h.seq;
         r.maxPairBytes = std::max(r.maxPairBytes, m->data.size());
         client.sendJson({{"type", "ack"}, {"seq", h.seq}});
-        if (video) {
-            decodeVideo(r, decoder, m->data, h, lastInteractive);
+        if (video || h.seq == COMMANDS) {
+            decodePair(r, decoder, m->data, h, lastInteractive);
         }
-        if (std::getenv("SLABCAST_LINK_TRACE") && next > COMMANDS) {
+        if (std::getenv("SLABCAST_LINK_TRACE") && (next > COMMANDS || h.isFinal())) {
             std::printf("  trace +%.0f ms seq %u final %d bytes %zu render %.1f encode %.1f\n",
                         std::chrono::duration<double, std::milli>(now - sent[COMMANDS]).count(), h.seq,
                         h.isFinal() ? 1 : 0, m->data.size(), h.renderUs / 1000.0, h.encodeUs / 1000.0);
@@ -420,6 +417,7 @@ DragResult drag(TestClient& client, bool video) {
             r.encodeMsSum += h.encodeUs / 1000.0;
             r.settings[h.setting]++;
             r.interactivePairs++;
+            r.fullSizePairs += h.width == 512 && h.height == 512;
             bytesSum += static_cast<double>(m->data.size());
             errorSum += h.errorCentiCounts == proto::FRAME_ERROR_UNMEASURED ? 0 : h.errorCentiCounts / 100.0;
             r.jpegQualities[h.quality]++;
@@ -474,11 +472,13 @@ void report(int mbit, const DragResult& r, bool video) {
         "  interactive: %.1f pairs/s while they came, render %.1f ms and encode %.1f ms mean, steps%s\n",
         r.interactivePerS, r.renderMsSum / n, r.encodeMsSum / n, steps.c_str());
     if (video) {
-        std::printf(
-            "  video: %zu of %zu pairs full size, %zu keyframes, %zu did not decode, the last command's "
-            "interactive pair %.2f counts from its final\n",
-            r.fullSizePairs, r.interactivePairs, r.keyframes, r.undecoded, r.lastInteractiveError);
+        std::printf("  video: %zu keyframes, %zu did not decode\n", r.keyframes, r.undecoded);
     }
+    std::printf(
+        "  %zu of %zu interactive pairs full size; the last command's interactive pair, as shown, %.2f "
+        "counts "
+        "from its final (measured here)\n",
+        r.fullSizePairs, r.interactivePairs, r.lastInteractiveError);
     std::fflush(stdout);
 }
 

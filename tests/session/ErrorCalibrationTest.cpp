@@ -289,6 +289,34 @@ TEST(ErrorCalibration, TheAccurateStepReportsALossyEncodingsLoss) {
     EXPECT_DOUBLE_EQ(c.errors(l, true)[1], 0.5);
 }
 
+// A lossy encoding's own loss, measured on the pairs as they are encoded, stands until a final has
+// measured a step: no JPEG step reports 0 counts for want of a final (LinkTest's first drag did).
+TEST(ErrorCalibration, TheCodecsMeasuredLossIsTheLeastAnUnmeasuredStepReports) {
+    const QualityLadder l = ladderOf({{1, 1, 0.0}, {2, 1, 0.5}, {4, 1, 1.0}});
+    ErrorCalibration c;
+    EXPECT_EQ(c.codecLossSamples(1), 0);
+    EXPECT_FALSE(c.codecLoss(2).has_value());
+    c.observeCodecLoss(1, 0.8);  // full size
+    c.observeCodecLoss(2, 1.0);  // half size: more loss a shown pixel
+    c.observeCodecLoss(2, 2.0);
+    EXPECT_EQ(c.codecLossSamples(2), 2);
+    EXPECT_DOUBLE_EQ(*c.codecLoss(2), 1.5);
+    auto e = c.errors(l, true);
+    EXPECT_DOUBLE_EQ(e[0], 0.8) << "the accurate step loses the codec's loss at full size";
+    EXPECT_DOUBLE_EQ(e[1], 1.5) << "more than the ladder's raw 0.5: the codec's loss at its scale";
+    EXPECT_DOUBLE_EQ(e[2], 1.0) << "no loss measured at scale 4: at least step 0's";
+    EXPECT_EQ(c.errors(l, false)[1], 0.5) << "a lossless encoding reports the ladder's error";
+    // A final's measurement of the shown pair (codec loss included) replaces the bound.
+    c.observe(1, 1.2);
+    c.observe(0, 0.6);
+    e = c.errors(l, true);
+    EXPECT_DOUBLE_EQ(e[0], 0.6);
+    EXPECT_DOUBLE_EQ(e[1], 1.2);
+    c.observeCodecLoss(0, 1.0);  // no such scale
+    c.observeCodecLoss(1, std::nan(""));
+    EXPECT_EQ(c.codecLossSamples(1), 1);
+}
+
 TEST(ErrorCalibration, FollowsTheNewestMeasurements) {
     ErrorCalibration c;
     c.observe(1, 1.0);
