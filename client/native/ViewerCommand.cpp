@@ -136,7 +136,9 @@ int runViewerCommand(int argc, char** argv) {
         }
         patches.push_back(patch.value());
     }
-    json settings = json::object();
+    // The viewer decodes every lossless encoding (payload::ImageDecoder): on a slow link its finals
+    // may come as jpeg_ls, smaller than zstd_delta (SessionSlots::SLOW_LINK_BYTES_PER_S).
+    json settings = {{"slow_link_encoding", "jpeg_ls"}};
     if (!encoding.empty()) {
         settings["encoding"] = encoding;
     }

@@ -1,16 +1,19 @@
 # slabcast_payload: what travels in a pair frame and what either side makes of it. The grey images and
-# stereo pairs, the payload encoders (raw, zstd, zstd with a row-delta filter, PNG, JPEG) and the
+# stereo pairs, the payload encoders (raw, zstd, zstd with a row-delta filter, PNG, JPEG, JPEG-LS) and the
 # matching decoder, the H.264 stream's encoder (x264) and decoder (libavcodec), and the one atomic
 # image file writer. The server encodes with it; the clients, slabcast-load and the tests decode with it.
 pkg_check_modules(ZSTD REQUIRED IMPORTED_TARGET libzstd)
 # The h264 interactive stream: libx264 encodes (server, bench), libavcodec decodes (clients, tests).
 pkg_check_modules(X264 REQUIRED IMPORTED_TARGET x264)
 pkg_check_modules(AVCODEC REQUIRED IMPORTED_TARGET libavcodec libavutil)
+# jpeg_ls finals (slow links): CharLS encodes (server) and decodes (clients, tests).
+pkg_check_modules(CHARLS REQUIRED IMPORTED_TARGET charls)
 
 add_library(slabcast_payload STATIC
   src/ImageDecoder.cpp
   src/ImageEncoder.cpp
   src/ImageFileWriter.cpp
+  src/JpegLsCodec.cpp
   src/OiioWarmUp.cpp
   src/VideoDecoder.cpp
   src/VideoEncoder.cpp)
@@ -21,4 +24,4 @@ set_source_files_properties(src/ImageEncoder.cpp PROPERTIES
 target_include_directories(slabcast_payload PUBLIC include)
 target_link_libraries(slabcast_payload
   PUBLIC slabcast::proto
-  PRIVATE slabcast::oiio PkgConfig::ZSTD PkgConfig::X264 PkgConfig::AVCODEC slabcast_warnings)
+  PRIVATE slabcast::oiio PkgConfig::ZSTD PkgConfig::X264 PkgConfig::AVCODEC PkgConfig::CHARLS slabcast_warnings)

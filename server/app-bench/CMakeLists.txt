@@ -4,7 +4,7 @@
 # its parts, so tests can reach ImageError and ParetoFront, plus a thin main.
 find_package(CLI11 CONFIG QUIET)
 # encode's JPEG-LS rows (a candidate for the final pair, measured, not a protocol encoding).
-pkg_check_modules(CHARLS REQUIRED IMPORTED_TARGET charls)
+
 # encode's zstd rows at other levels than the payload library's 1.
 pkg_check_modules(ZSTD REQUIRED IMPORTED_TARGET libzstd)
 
@@ -14,7 +14,6 @@ add_library(slabcast_bench STATIC
   EncodeBench.cpp
   EncodeCandidates.cpp
   Gnuplot.cpp
-  JpegLsCodec.cpp
   PaperBench.cpp
   ParetoFront.cpp
   QualityBench.cpp
@@ -27,7 +26,7 @@ add_library(slabcast::bench ALIAS slabcast_bench)
 target_include_directories(slabcast_bench PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
 target_link_libraries(slabcast_bench
   PUBLIC slabcast::render slabcast::volume slabcast::proto slabcast::quality
-  PRIVATE slabcast::app slabcast::payload slabcast::oiio PkgConfig::CHARLS PkgConfig::ZSTD slabcast_warnings)
+  PRIVATE slabcast::app slabcast::payload slabcast::oiio PkgConfig::ZSTD slabcast_warnings)
 
 add_executable(slabcast-bench bench_main.cpp)
 target_link_libraries(slabcast-bench PRIVATE slabcast::bench slabcast::app $<TARGET_NAME_IF_EXISTS:CLI11::CLI11> slabcast_warnings)

@@ -5,9 +5,9 @@
 
 #include <zstd.h>
 
-#include "JpegLsCodec.hpp"
 #include "slabcast/payload/ImageDecoder.hpp"
 #include "slabcast/payload/ImageEncoder.hpp"
+#include "slabcast/payload/JpegLsCodec.hpp"
 #include "slabcast/proto/ProtocolDefinition.hpp"
 
 namespace slabcast::bench {
@@ -79,8 +79,8 @@ EncodeCandidate zstdAtLevel(Encoding encoding, int level) {
 EncodeCandidate jpegLsCandidate() {
     EncodeCandidate c;
     c.encoding = "jpeg_ls";
-    c.encode = encodeJpegLs;
-    c.decode = [](std::span<const uint8_t> bytes, const GreyImage&) { return decodeJpegLs(bytes); };
+    c.encode = payload::encodeJpegLs;
+    c.decode = [](std::span<const uint8_t> bytes, const GreyImage&) { return payload::decodeJpegLs(bytes); };
     return c;
 }
 

@@ -237,6 +237,7 @@ std::string ServerMetrics::prometheusText() const {
     single(out, metric::PAIRS_COALESCED, pairsCoalesced.load());
     single(out, metric::PAIRS_REPLACED, pairsReplaced.load());
     single(out, metric::PAIRS_LINK_LIMITED, pairsLinkLimited.load());
+    single(out, metric::FINALS_FOR_SLOW_LINKS, finalsForSlowLinks.load());
     single(out, metric::VIDEO_KEYFRAMES, videoKeyframes.load());
     single(out, metric::VIDEO_FRAMES_REPLACED, videoFramesReplaced.load());
     single(out, metric::RENDERS, renders.load());

@@ -55,6 +55,7 @@ struct ServerMetrics {
     std::atomic<uint64_t> pairsCoalesced{0};       // view commands superseded before they were rendered
     std::atomic<uint64_t> pairsReplaced{0};        // rendered pairs replaced by a newer one before sending
     std::atomic<uint64_t> pairsLinkLimited{0};     // interactive pairs made cheaper to fit a session's link
+    std::atomic<uint64_t> finalsForSlowLinks{0};   // finals in a session's slow_link_encoding
     std::atomic<uint64_t> videoKeyframes{0};       // h264 IDRs made
     std::atomic<uint64_t> videoFramesReplaced{0};  // h264 frames lost before sending (0 by design)
     std::atomic<uint64_t> renders{0};

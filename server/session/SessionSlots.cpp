@@ -257,6 +257,16 @@ void SessionSlots::setLinkRate(uint64_t id, double bytesPerSecond) {
     }
 }
 
+proto::Encoding SessionSlots::finalEncoding(const Slot& slot) {
+    const StreamSettings& s = slot.request.settings;
+    const bool slow = slot.linkBytesPerSecond > 0 && slot.linkBytesPerSecond < SLOW_LINK_BYTES_PER_S;
+    if (slow && s.slowLinkEncoding) {
+        mMetrics.finalsForSlowLinks++;
+        return *s.slowLinkEncoding;
+    }
+    return s.finalEncoding;
+}
+
 RenderJob SessionSlots::makeJob(const Candidate& c) {
     Slot& slot = mSlots.at(c.id);
     RenderJob job;
@@ -270,7 +280,7 @@ RenderJob SessionSlots::makeJob(const Candidate& c) {
     if (c.quality == PairQuality::Interactive) {
         chooseInteractive(slot, job);
     } else {
-        job.encoding = s.finalEncoding;
+        job.encoding = finalEncoding(slot);
         job.jpegQuality = job.encoding == Encoding::Jpeg ? s.jpegQuality : 0;
     }
     job.calibrationKey =

@@ -88,6 +88,11 @@ class SessionSlots {
     void requestKeyframe(uint64_t id);
     // The pair interval links are fitted to when the session has no interactive_target_ms.
     static constexpr double LINK_FRAME_MS = 33;
+    // Below this measured rate a session that offers a slow_link_encoding gets its finals in it:
+    // JPEG-LS is 13 to 39 % smaller than zstd_delta but takes 13 to 29 ms more to encode a pair
+    // (slabcast-bench encode), so it pays where 20 % of a 160 to 250 KB final takes the link
+    // longer than that: under about 10 Mbit/s (at 10, 32 to 50 ms saved).
+    static constexpr double SLOW_LINK_BYTES_PER_S = 10e6 / 8;
 
     // The jobs of the worker's most overdue render key, or none; `wakeAt` gets the next time a
     // final pair falls due. Sessions whose volume failed to load get the error here (`woke`: some did).
@@ -146,6 +151,8 @@ class SessionSlots {
                                       std::optional<Clock::time_point>& wakeAt, bool& woke);
     RenderJob makeJob(const Candidate& c);
     // The interactive setting for the job (ladder step, error, view and options).
+    // A final pair's encoding: the settings' slow_link_encoding on a slow link, else their encoding.
+    proto::Encoding finalEncoding(const Slot& slot);
     void chooseInteractive(Slot& slot, RenderJob& job);
     // An h264 job's stream and bitrate (or, for a 16-bit view, the final encoding).
     void chooseVideo(Slot& slot, RenderJob& job);

@@ -43,6 +43,16 @@ Binding encoding(const char* key, proto::Encoding StreamSettings::*member) {
             [member](const StreamSettings& s) { return json(std::string(proto::encodingName(s.*member))); }};
 }
 
+Binding optionalEncoding(const char* key, std::optional<proto::Encoding> StreamSettings::*member) {
+    return {key,
+            [member](StreamSettings& s, const json& v) {
+                s.*member = v.is_null() ? std::nullopt : proto::encodingFromName(v.get<std::string>());
+            },
+            [member](const StreamSettings& s) {
+                return (s.*member) ? json(std::string(proto::encodingName(*(s.*member)))) : json();
+            }};
+}
+
 Binding optional(const char* key, std::optional<double> StreamSettings::*member) {
     return {key,
             [member](StreamSettings& s, const json& v) {
@@ -55,6 +65,7 @@ const std::vector<Binding>& bindings() {
     static const std::vector<Binding> table = [] {
         std::vector<Binding> t{encoding("encoding", &StreamSettings::finalEncoding),
                                encoding("interactive_encoding", &StreamSettings::interactiveEncoding),
+                               optionalEncoding("slow_link_encoding", &StreamSettings::slowLinkEncoding),
                                plain("jpeg_quality", &StreamSettings::jpegQuality),
                                flag("interactive", &StreamSettings::interactive),
                                plain("interactive_scale", &StreamSettings::interactiveScale),

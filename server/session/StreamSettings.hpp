@@ -20,6 +20,8 @@ bool defaultBoolean(const char* name);
 struct StreamSettings {
     proto::Encoding finalEncoding = defaultEncoding("encoding");
     proto::Encoding interactiveEncoding = defaultEncoding("interactive_encoding");
+    // Finals on a slow link (SessionSlots::SLOW_LINK_BYTES_PER_S), if the client decodes one.
+    std::optional<proto::Encoding> slowLinkEncoding;
     int jpegQuality = defaultInteger("jpeg_quality");
     bool interactive = defaultBoolean("interactive");  // false: every pair is final quality
     int interactiveScale =

@@ -8,4 +8,3 @@ slabcast_add_gtest(BenchCommandTest SOURCES BenchCommandTest.cpp
 add_dependencies(BenchCommandTest slabcast-bench)
 target_compile_definitions(BenchCommandTest PRIVATE SLABCAST_BENCH_EXE="$<TARGET_FILE:slabcast-bench>")
 
-slabcast_add_gtest(JpegLsCodecTest SOURCES JpegLsCodecTest.cpp LIBS slabcast::bench LABELS unit TIMEOUT 60)

@@ -273,6 +273,8 @@ struct DragResult {
     double renderMsSum = 0, encodeMsSum = 0;
     std::size_t maxPairBytes = 0;
     double finalAfterMs = -1;  // the last command's final pair, after that command
+    std::size_t finalBytes = 0;
+    proto::Encoding finalEncoding = proto::Encoding::Raw;
     bool seqsInOrder = true;
     nlohmann::json stats;
     // A video drag (the client offers h264): every pair decoded in order by the client library.
@@ -325,9 +327,16 @@ DragResult drag(TestClient& client, bool video) {
     EXPECT_TRUE(hello && hello->value("type", "") == "hello");
     connection::StreamDecoder decoder;
     std::optional<payload::StereoPair> lastInteractive;
-    if (video) {
-        client.sendJson({{"type", "settings"}, {"interactive_encoding", "h264"}});
+    // Like slabcast-view, the client decodes jpeg_ls finals for slow links (SLABCAST_LINK_NO_JPEG_LS:
+    // it does not, for an A/B).
+    nlohmann::json settings = {{"type", "settings"}};
+    if (!std::getenv("SLABCAST_LINK_NO_JPEG_LS")) {
+        settings["slow_link_encoding"] = "jpeg_ls";
     }
+    if (video) {
+        settings["interactive_encoding"] = "h264";
+    }
+    client.sendJson(settings);
     nlohmann::json view = {{"image", {{"width", 512}, {"height", 512}}}, {"slab", {{"thickness_mm", 37.5}}}};
     view.merge_patch(
         nlohmann::json::parse(std::getenv("SLABCAST_LINK_VIEW") ? std::getenv("SLABCAST_LINK_VIEW") : "{}"));
@@ -422,6 +431,8 @@ DragResult drag(TestClient& client, bool video) {
             errorSum += h.errorCentiCounts == proto::FRAME_ERROR_UNMEASURED ? 0 : h.errorCentiCounts / 100.0;
             r.jpegQualities[h.quality]++;
         } else if (h.seq == COMMANDS) {
+            r.finalBytes = m->data.size();
+            r.finalEncoding = h.encoding;
             r.finalAfterMs = std::chrono::duration<double, std::milli>(now - sent[COMMANDS]).count();
         }
     }
@@ -477,8 +488,9 @@ void report(int mbit, const DragResult& r, bool video) {
     std::printf(
         "  %zu of %zu interactive pairs full size; the last command's interactive pair, as shown, %.2f "
         "counts "
-        "from its final (measured here)\n",
-        r.fullSizePairs, r.interactivePairs, r.lastInteractiveError);
+        "from its final (measured here); that final %zu bytes of %s\n",
+        r.fullSizePairs, r.interactivePairs, r.lastInteractiveError, r.finalBytes,
+        std::string(proto::encodingName(r.finalEncoding)).c_str());
     std::fflush(stdout);
 }
 

@@ -8,6 +8,7 @@ slabcast_add_gtest(ProtocolVectorsTest SOURCES ProtocolVectorsTest.cpp LIBS slab
 target_compile_definitions(ProtocolVectorsTest PRIVATE SLABCAST_VECTORS_DIR="${CMAKE_SOURCE_DIR}/proto/vectors")
 
 slabcast_add_gtest(ImageCodecTest SOURCES ImageCodecTest.cpp LIBS slabcast::payload LABELS unit protocol TIMEOUT 60)
+slabcast_add_gtest(JpegLsCodecTest SOURCES JpegLsCodecTest.cpp LIBS slabcast::payload LABELS unit protocol TIMEOUT 60)
 slabcast_add_gtest(VideoCodecTest SOURCES VideoCodecTest.cpp LIBS slabcast::payload LABELS unit protocol TIMEOUT 60)
 slabcast_add_gtest(ImageFileWriterTest SOURCES ImageFileWriterTest.cpp LIBS slabcast::payload LABELS unit TIMEOUT 60)
 

@@ -8,6 +8,7 @@
 #include <zstd.h>
 
 #include "OiioWarmUp.hpp"
+#include "slabcast/payload/JpegLsCodec.hpp"
 
 namespace slabcast::payload {
 
@@ -56,6 +57,8 @@ proto::Result<GreyImage> ImageDecoder::decode(std::span<const uint8_t> payload, 
             return makeError(ErrorCode::Unsupported, "ImageDecoder: h264 is decoded by a VideoDecoder");
         case Encoding::Raw:
             return fromRaw(payload, width, height, bits, false);
+        case Encoding::JpegLs:
+            return decodeJpegLs(payload, JpegLsShape{width, height, bits});
         case Encoding::Zstd:
         case Encoding::ZstdDelta: {
             const std::size_t expected = static_cast<std::size_t>(width) * height * (bits / 8);

@@ -12,6 +12,7 @@
 #include <zstd.h>
 
 #include "OiioWarmUp.hpp"
+#include "slabcast/payload/JpegLsCodec.hpp"
 
 namespace slabcast::payload {
 
@@ -229,6 +230,13 @@ proto::Result<EncodedImage> ImageEncoder::encode(const GreyImage& image, Encodin
             return writeWithOiio(image, "pair.png", image.bits, jpegQuality);
         case Encoding::Jpeg:
             return writeWithOiio(image, "pair.jpg", 8, jpegQuality);
+        case Encoding::JpegLs: {
+            auto bytes = encodeJpegLs(image);
+            if (!bytes) {
+                return bytes.error();
+            }
+            return EncodedImage{std::move(*bytes), image.bits};
+        }
         case Encoding::H264:
             // A stream, not an image: each frame needs the ones before it (payload/VideoEncoder.hpp).
             return makeError(ErrorCode::Unsupported, "ImageEncoder: h264 is encoded by a VideoEncoder");

@@ -38,8 +38,8 @@ struct Endpoint {
 const Endpoint& endpoint();
 
 // The wire ids are the enum values (messages.json "encodings" ids; never renumbered).
-enum class Encoding : int { Raw = 0, Zstd = 1, ZstdDelta = 2, Png = 3, Jpeg = 4, H264 = 5 };
-inline constexpr int ENCODING_COUNT = 6;
+enum class Encoding : int { Raw = 0, Zstd = 1, ZstdDelta = 2, Png = 3, Jpeg = 4, H264 = 5, JpegLs = 6 };
+inline constexpr int ENCODING_COUNT = 7;
 
 std::string_view encodingName(Encoding encoding);
 // Every encoding's name, in id order (messages.json "encodings"): the CLIs' --encoding choices.

@@ -1,15 +1,15 @@
-#include "JpegLsCodec.hpp"
+#include "slabcast/payload/JpegLsCodec.hpp"
 
 #include <charls/charls.h>
 
 #include <string>
 
-namespace slabcast::bench {
+namespace slabcast::payload {
 
 using proto::ErrorCode;
 using proto::makeError;
 
-proto::Result<std::vector<uint8_t>> encodeJpegLs(const payload::GreyImage& image) {
+proto::Result<std::vector<uint8_t>> encodeJpegLs(const GreyImage& image) {
     if (image.bits != 8 && image.bits != 16) {
         return makeError(ErrorCode::Internal, "JPEG-LS: " + std::to_string(image.bits) + "-bit image");
     }
@@ -36,7 +36,7 @@ proto::Result<std::vector<uint8_t>> encodeJpegLs(const payload::GreyImage& image
     }
 }
 
-proto::Result<payload::GreyImage> decodeJpegLs(std::span<const uint8_t> bytes) {
+proto::Result<GreyImage> decodeJpegLs(std::span<const uint8_t> bytes, std::optional<JpegLsShape> expected) {
     try {
         charls::jpegls_decoder decoder(bytes.data(), bytes.size());
         const charls::frame_info info = decoder.frame_info();
@@ -45,7 +45,16 @@ proto::Result<payload::GreyImage> decodeJpegLs(std::span<const uint8_t> bytes) {
                              "JPEG-LS: " + std::to_string(info.component_count) + " components of " +
                                  std::to_string(info.bits_per_sample) + " bits, not one grey of 8 or 16");
         }
-        payload::GreyImage image;
+        if (expected && (static_cast<int64_t>(info.width) != expected->width ||
+                         static_cast<int64_t>(info.height) != expected->height ||
+                         info.bits_per_sample != expected->bits)) {
+            return makeError(ErrorCode::CorruptData,
+                             "JPEG-LS frame of " + std::to_string(info.width) + "x" +
+                                 std::to_string(info.height) + "x" + std::to_string(info.bits_per_sample) +
+                                 " bits, header says " + std::to_string(expected->width) + "x" +
+                                 std::to_string(expected->height) + "x" + std::to_string(expected->bits));
+        }
+        GreyImage image;
         image.width = static_cast<int>(info.width);
         image.height = static_cast<int>(info.height);
         image.bits = info.bits_per_sample;
@@ -64,4 +73,4 @@ proto::Result<payload::GreyImage> decodeJpegLs(std::span<const uint8_t> bytes) {
     }
 }
 
-}  // namespace slabcast::bench
+}  // namespace slabcast::payload

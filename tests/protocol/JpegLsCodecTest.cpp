@@ -1,4 +1,4 @@
-// slabcast-bench encode's JPEG-LS candidate (CharLS): lossless at both depths the protocol carries,
+// The jpeg_ls payload encoding (CharLS): lossless at both depths the protocol carries,
 // including the extremes of each range and noise that defeats prediction, and a stream that is not
 // JPEG-LS is an error, not a crash.
 #include <gtest/gtest.h>
@@ -7,7 +7,7 @@
 #include <random>
 #include <vector>
 
-#include "JpegLsCodec.hpp"
+#include "slabcast/payload/JpegLsCodec.hpp"
 
 using namespace slabcast;
 
@@ -41,10 +41,10 @@ payload::GreyImage testImage(int width, int height, int bits) {
 TEST(JpegLsCodec, RoundTripIsExactAt8And16Bits) {
     for (int bits : {8, 16}) {
         const payload::GreyImage image = testImage(67, 41, bits);  // odd sizes: no row padding assumed
-        auto bytes = bench::encodeJpegLs(image);
+        auto bytes = payload::encodeJpegLs(image);
         ASSERT_TRUE(bytes) << bytes.error().message;
         EXPECT_GT(bytes->size(), 0u);
-        auto back = bench::decodeJpegLs(*bytes);
+        auto back = payload::decodeJpegLs(*bytes);
         ASSERT_TRUE(back) << back.error().message;
         EXPECT_EQ(back->width, image.width) << bits;
         EXPECT_EQ(back->height, image.height) << bits;
@@ -58,22 +58,22 @@ TEST(JpegLsCodec, AFlatImageCompressesFarBelowItsRawSize) {
     flat.width = flat.height = 64;
     flat.bits = 16;
     flat.pixels.assign(64 * 64, 40000);
-    auto bytes = bench::encodeJpegLs(flat);
+    auto bytes = payload::encodeJpegLs(flat);
     ASSERT_TRUE(bytes) << bytes.error().message;
     EXPECT_LT(bytes->size(), flat.pixels.size() * 2 / 20);
-    auto back = bench::decodeJpegLs(*bytes);
+    auto back = payload::decodeJpegLs(*bytes);
     ASSERT_TRUE(back);
     EXPECT_EQ(back->pixels, flat.pixels);
 }
 
 TEST(JpegLsCodec, NotJpegLsIsAnError) {
     const std::vector<uint8_t> junk{0xFF, 0xD8, 0x00, 0x01, 0x02, 0x03};
-    auto back = bench::decodeJpegLs(junk);
+    auto back = payload::decodeJpegLs(junk);
     EXPECT_FALSE(back);
     // Cut inside its header. (Cut inside the scan of a noisy image, CharLS 2.4.1 spends seconds of
     // CPU before it fails, too slow for a unit test.)
-    auto truncated = bench::encodeJpegLs(testImage(32, 32, 8));
+    auto truncated = payload::encodeJpegLs(testImage(32, 32, 8));
     ASSERT_TRUE(truncated);
     truncated->resize(12);
-    EXPECT_FALSE(bench::decodeJpegLs(*truncated)) << "a cut header must not decode";
+    EXPECT_FALSE(payload::decodeJpegLs(*truncated)) << "a cut header must not decode";
 }
