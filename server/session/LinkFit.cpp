@@ -78,12 +78,22 @@ LinkFit fitToLink(const QualityLadder& ladder, int step, int jpegQuality, const 
     const double budget = LINK_SHARE * bytesPerSecond * frameMs / 1000.0;
     const auto imageScale = [&](int i) { return steps[static_cast<std::size_t>(i)].setting.sentScale(); };
     const auto pixelsAt = [&](int i) { return fullPixels / (int64_t{imageScale(i)} * imageScale(i)); };
-    const auto fits = [&](int i, int q) {
+    const auto fitsIn = [&](int i, int q, double bytesBudget) {
         const auto predicted = bytes.predict(q, pixelsAt(i));
-        return !predicted || *predicted <= budget;
+        return !predicted || *predicted <= bytesBudget;
     };
+    const auto fits = [&](int i, int q) { return fitsIn(i, q, budget); };
     if (fits(step, jpegQuality)) {
         return out;
+    }
+    // The pick's own size at any quality, at a slower pace (LINK_FULL_SIZE_FRAME_MS) if need be.
+    const double paced = LINK_SHARE * bytesPerSecond * std::max(frameMs, LINK_FULL_SIZE_FRAME_MS) / 1000.0;
+    for (const double b : {budget, paced}) {
+        for (const int q : LINK_JPEG_QUALITIES) {
+            if (q <= jpegQuality && fitsIn(step, q, b)) {
+                return {step, q, true};
+            }
+        }
     }
     // The pick's step at lower qualities, then the cheaper steps of a larger scale.
     const LadderStep& picked = steps[static_cast<std::size_t>(step)];

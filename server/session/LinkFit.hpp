@@ -44,6 +44,10 @@ inline constexpr int LINK_JPEG_QUALITIES[] = {90, 85, 80, 75, 70, 60, 50, 40};
 // The share of the measured rate interactive pairs are sized for (headroom for headers and replies,
 // and for the rate estimate's error).
 inline constexpr double LINK_SHARE = 0.8;
+// Before a smaller image, the pick's full-size step at any quality that fits at this pair interval
+// (24 pairs/s): a reader dragging on a 5 Mbit/s link keeps every pixel at 24 to 27 pairs/s (ch2,
+// LinkTest: quality 40 to 50 at 0.9 to 1.0 counts) rather than half of them at 30.
+inline constexpr double LINK_FULL_SIZE_FRAME_MS = 1000.0 / 24;
 
 // `fullPixels`: both eyes' pixels at scale 1; frameMs: the pair interval the link must keep up with.
 LinkFit fitToLink(const QualityLadder& ladder, int step, int jpegQuality, const PairBytesModel& bytes,

@@ -52,6 +52,21 @@ TEST(LinkFit, ASlowLinkLowersTheQualityFirst) {
     EXPECT_LE(*m.predict(fit.jpegQuality, FULL), 0.8 * 625e3 * 0.033);
 }
 
+// Full size at 24 pairs/s before a smaller image at 30 (LINK_FULL_SIZE_FRAME_MS).
+TEST(LinkFit, FullSizeAtTwentyFourPairsASecondBeforeASmallerImage) {
+    PairBytesModel m;
+    m.observe(85, FULL, 36000);
+    m.observe(40, FULL, 19000);  // the lowest quality, measured
+    // 4.5 Mbit/s: 562 kB/s x 0.8 = 14.8 KB a pair at 33 ms, 18.7 KB at 41.7 ms; 20 KB at 44 ms.
+    const LinkFit at30 = fitToLink(QualityLadder::builtIn(), 0, 85, m, 562e3, 33, FULL);
+    EXPECT_GT(QualityLadder::builtIn().steps()[static_cast<std::size_t>(at30.step)].setting.scale, 1)
+        << "19 KB fits neither 33 nor 41.7 ms: a smaller image";
+    const LinkFit at24 = fitToLink(QualityLadder::builtIn(), 0, 85, m, 610e3, 33, FULL);
+    EXPECT_TRUE(at24.limited);
+    EXPECT_EQ(at24.step, 0) << "19 KB fits 41.7 ms of 4.9 Mbit/s (20.3 KB): full size, slower";
+    EXPECT_EQ(at24.jpegQuality, 40);
+}
+
 TEST(LinkFit, AVerySlowLinkTakesALargerScale) {
     // 1 Mbit/s: 3.3 KB a pair, less than the lowest quality at full size.
     const LinkFit fit = fitFullPickTo(125e3);
