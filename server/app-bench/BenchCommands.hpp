@@ -22,6 +22,9 @@ struct CommonOptions {
     // quality: only these settings (by name, e.g. s4r8, s1p1k), beside each variant's accurate one;
     // empty: all of them.
     std::vector<std::string> settings;
+    // quality: a partial view patched onto every cell's view (proto::applyViewPatchText); a window in it
+    // replaces the lung, mediastinum and bone windows with that one (an MRI's, say).
+    std::string view = "{}";
     // scale: only these sweeps (planes, image, volume, reading-room); empty: all of them.
     std::vector<std::string> sweeps;
 };

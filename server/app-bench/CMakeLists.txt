@@ -15,14 +15,17 @@ add_library(slabcast_bench STATIC
   EncodeCandidates.cpp
   Gnuplot.cpp
   JpegLsCodec.cpp
+  PairSetting.cpp
   PaperBench.cpp
   ParetoFront.cpp
   QualityBench.cpp
+  QualityResults.cpp
   ScaleBench.cpp
   SkipBench.cpp
   RaySkipShare.cpp
   VerifyPairsBench.cpp
-  VideoBench.cpp)
+  VideoBench.cpp
+  VideoDrag.cpp)
 add_library(slabcast::bench ALIAS slabcast_bench)
 target_include_directories(slabcast_bench PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
 target_link_libraries(slabcast_bench

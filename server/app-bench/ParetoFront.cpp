@@ -2,20 +2,41 @@
 
 namespace slabcast::bench {
 
-std::vector<bool> paretoFront(const std::vector<TradePoint>& points) {
-    std::vector<bool> front(points.size(), true);
-    for (std::size_t i = 0; i < points.size(); ++i) {
-        for (std::size_t j = 0; j < points.size() && front[i]; ++j) {
-            const TradePoint& a = points[j];
-            const TradePoint& b = points[i];
-            const bool noWorse = a.pairsPerS >= b.pairsPerS && a.error <= b.error;
-            const bool better = a.pairsPerS > b.pairsPerS || a.error < b.error;
-            if (j != i && noWorse && better) {
+namespace {
+
+// a beats b: no worse on every axis, better on one.
+bool dominates(const std::vector<double>& a, const std::vector<double>& b) {
+    bool better = false;
+    for (std::size_t k = 0; k < a.size(); ++k) {
+        if (a[k] > b[k]) {
+            return false;
+        }
+        better = better || a[k] < b[k];
+    }
+    return better;
+}
+
+}  // namespace
+
+std::vector<bool> paretoFrontOfCosts(const std::vector<std::vector<double>>& costs) {
+    std::vector<bool> front(costs.size(), true);
+    for (std::size_t i = 0; i < costs.size(); ++i) {
+        for (std::size_t j = 0; j < costs.size() && front[i]; ++j) {
+            if (j != i && dominates(costs[j], costs[i])) {
                 front[i] = false;
             }
         }
     }
     return front;
+}
+
+std::vector<bool> paretoFront(const std::vector<TradePoint>& points) {
+    std::vector<std::vector<double>> costs;
+    costs.reserve(points.size());
+    for (const TradePoint& p : points) {
+        costs.push_back({-p.pairsPerS, p.error});
+    }
+    return paretoFrontOfCosts(costs);
 }
 
 }  // namespace slabcast::bench

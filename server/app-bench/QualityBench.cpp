@@ -1,22 +1,25 @@
 // slabcast-bench quality: every quality knob's error against the float64 reference and its speed,
-// measured in one run, per backend; the measured front; quality.{json,csv,png}.
+// measured in one run, per backend; the measured front; quality.{json,csv,png} and
+// quality-bitrate.png.
 //
 // A setting is a renderer variant (BenchRenderers.hpp: the filter and texture precision fixed when a
 // renderer is made) plus what a view or the settings message changes per pair: the interactive scale,
-// the plane step, the output bits and the encoding (JPEG's quality). Errors are measured on the
-// image a client shows (decoded, upscaled) at the lung, mediastinum and bone windows, N = 9 and 45,
-// straight and rotated; speed with every cache off, render and encode of both eyes, at each N,
-// rotation and window (a plain cast costs the same at every window, but a refined one casts the
-// pixels the window shows edges at: measured 0.15 to 0.36 of the rays from the bone window to the
-// lung window).
+// the plane step, the output bits and the encoding (JPEG's quality, or the h264 stream's rate).
+// Errors are measured on the image a client shows (decoded, upscaled) at the lung, mediastinum and
+// bone windows, N = 9 and 45, straight and rotated; speed with every cache off, render and encode of
+// both eyes, at each N, rotation and window (a plain cast costs the same at every window, but a
+// refined one casts the pixels the window shows edges at: measured 0.15 to 0.36 of the rays from the
+// bone window to the lung window). Bytes a pair are what the pair costs on the wire: raw, both eyes
+// at the size sent; JPEG, as encoded. An h264 row needs a sequence of frames, so each of its cells is
+// a short drag of the cell's view (VideoDrag.hpp), its error taken over the drag's frames against
+// their float64 references and its bytes the mean over the frames, the first IDR included.
 #include <algorithm>
-#include <charconv>
 #include <cmath>
 #include <cstdio>
 #include <fstream>
+#include <functional>
 #include <map>
 #include <optional>
-#include <string_view>
 
 #include <nlohmann/json.hpp>
 
@@ -24,8 +27,10 @@
 #include "BenchCommands.hpp"
 #include "BenchRenderers.hpp"
 #include "BenchSteps.hpp"
-#include "Gnuplot.hpp"
+#include "PairSetting.hpp"
 #include "ParetoFront.hpp"
+#include "QualityResults.hpp"
+#include "VideoDrag.hpp"
 #include "app-render/Benchmark.hpp"
 #include "render/ImageError.hpp"
 #include "render/QualitySetting.hpp"
@@ -40,63 +45,8 @@ namespace slabcast::bench {
 using quality::combine;
 using quality::compareToReference;
 using quality::ImageError;
-using quality::reportedPsnr;
 
 namespace {
-
-struct PairSetting {
-    render::QualitySetting q;
-    proto::Encoding encoding = proto::Encoding::Raw;
-    int jpegQuality = 0;
-    int bits = 8;
-
-    std::string name() const {
-        std::string n = render::name(q);
-        if (encoding == proto::Encoding::Jpeg) {
-            n += "-jpeg" + std::to_string(jpegQuality);
-        }
-        if (bits == 16) {
-            n += "-16bit";
-        }
-        return n;
-    }
-    bool accurate() const { return q.accurate() && encoding != proto::Encoding::Jpeg && bits == 8; }
-};
-
-// A name as PairSetting::name() writes it ("s4r16", "s1p1-jpeg85", "s1p1-16bit"); nullopt otherwise.
-std::optional<PairSetting> parsePairSetting(std::string_view text) {
-    PairSetting s;
-    const std::size_t dash = text.find('-');
-    const std::optional<render::QualitySetting> q = render::parseName(text.substr(0, dash));
-    if (!q) {
-        return std::nullopt;
-    }
-    s.q = *q;
-    if (dash == std::string_view::npos) {
-        return s;
-    }
-    const std::string_view suffix = text.substr(dash + 1);
-    if (suffix == "16bit") {
-        s.bits = 16;
-        return s;
-    }
-    constexpr std::string_view JPEG = "jpeg";
-    if (!suffix.starts_with(JPEG)) {
-        return std::nullopt;
-    }
-    const std::string_view digits = suffix.substr(JPEG.size());
-    int quality = 0;
-    const auto [end, failed] = std::from_chars(digits.data(), digits.data() + digits.size(), quality);
-    // All digits (from_chars takes no '+'), no sign or leading zero (names print 85, not 085), within JPEG's
-    // 1 .. 100.
-    if (failed != std::errc() || end != digits.data() + digits.size() || digits[0] == '0' || quality < 1 ||
-        quality > 100) {
-        return std::nullopt;
-    }
-    s.encoding = proto::Encoding::Jpeg;
-    s.jpegQuality = quality;
-    return s;
-}
 
 struct Window {
     const char* name;
@@ -131,7 +81,13 @@ std::vector<PairSetting> settingsFor(bool primary, bool refines) {
         out.push_back({render::QualitySetting{1, 1}, proto::Encoding::Jpeg, quality});
         out.push_back({render::QualitySetting{2, 1}, proto::Encoding::Jpeg, quality});
     }
-    out.push_back({render::QualitySetting{1, 1}, proto::Encoding::Raw, 0, 16});
+    out.push_back({render::QualitySetting{1, 1}, proto::Encoding::Raw, 0, 0, 16});
+    // The h264 stream the server sends for interactive pairs, at the accurate render and at half
+    // size, at rates about a link's (SessionVideo::bitrateKbps: 1.5 Mbit/s by default).
+    for (int kbps : {500, 1000, 2000}) {
+        out.push_back({render::QualitySetting{1, 1}, proto::Encoding::H264, 0, kbps});
+    }
+    out.push_back({render::QualitySetting{2, 1}, proto::Encoding::H264, 0, 1000});
     if (refines) {
         // Scale 4 refined from 4 to 48 counts: the mip front between the exact steps and the knots'
         // (s4r16 .. s4r48 made s1p2, s2r8p2 and s1p1k off the front: as fast or faster, at 36 to 42 dB
@@ -170,64 +126,56 @@ std::vector<PairSetting> settingsFor(bool primary, bool refines) {
     return out;
 }
 
-struct CellResult {
-    std::string window;
-    int planes = 0;
-    bool rotated = false;
-    ImageError error;
+struct Shown {
+    payload::StereoPair pair;
+    double bytes = 0;  // both eyes as sent
+    double encodeMs = 0, decodeMs = 0;
 };
 
-struct SpeedResult {
-    int planes = 0;
-    bool rotated = false;
-    double msPerPair = 0;  // median render + encode of both eyes
-    double cpuMsPerPair = 0;
-    double pairsPerS() const { return msPerPair > 0 ? 1000.0 / msPerPair : 0; }
-};
-
-struct SettingResult {
-    std::string variant;
-    PairSetting setting;
-    std::vector<CellResult> cells;
-    std::vector<SpeedResult> speeds;
-    ImageError error;        // combined over the cells
-    double speedup = 0;      // geometric mean over the speed cells of accurate ms / this ms
-    double pairsPerS45 = 0;  // N = 45, straight
-    double pairsPerS9 = 0;
-    double cpuMs45 = 0;
-    bool onFront = false;
-};
-
-nlohmann::json errorJson(const ImageError& e) {
-    return {{"max_counts", e.maxCounts},
-            {"mean_abs_counts", e.meanAbsCounts},
-            {"rmse_counts", e.rmseCounts},
-            {"psnr_db", reportedPsnr(e.psnrDb)},
-            {"ssim", e.ssim},
-            {"share_over_1_count", e.shareOver1}};
-}
-
-// Both eyes through the encoder and back, as the client gets them.
-proto::Result<payload::StereoPair> throughEncoding(payload::ImageEncoder& encoder,
-                                                   const payload::StereoPair& pair, const PairSetting& s) {
+// Both eyes through the encoder and back, as the client gets them (raw and JPEG; h264 rows stream
+// a drag instead, measureVideoRows).
+proto::Result<Shown> throughEncoding(payload::ImageEncoder& encoder, payload::StereoPair pair,
+                                     const PairSetting& s) {
+    Shown out;
     if (s.encoding == proto::Encoding::Raw) {
-        return pair;
+        const double bytesPerPixel = s.bits == 16 ? 2 : 1;
+        out.bytes = bytesPerPixel * static_cast<double>(pair.left.pixels.size() + pair.right.pixels.size());
+        out.pair = std::move(pair);
+        return out;
     }
-    payload::StereoPair out;
     for (int eye = 0; eye < 2; ++eye) {
         const payload::GreyImage& img = eye == 0 ? pair.left : pair.right;
+        const double t0 = nowSeconds();
         auto bytes = encoder.encode(img, s.encoding, s.jpegQuality);
+        const double t1 = nowSeconds();
         if (!bytes) {
             return bytes.error();
         }
         auto back =
             payload::ImageDecoder::decode(bytes->bytes, s.encoding, img.width, img.height, bytes->bits);
+        out.encodeMs += 1000 * (t1 - t0);
+        out.decodeMs += 1000 * (nowSeconds() - t1);
         if (!back) {
             return back.error();
         }
-        (eye == 0 ? out.left : out.right) = std::move(*back);
+        out.bytes += static_cast<double>(bytes->bytes.size());
+        (eye == 0 ? out.pair.left : out.pair.right) = std::move(*back);
     }
     return out;
+}
+
+// Both eyes of `shown` against the reference's, as one error.
+proto::Result<ImageError> pairError(const payload::StereoPair& shown, const payload::StereoPair& reference) {
+    std::vector<ImageError> eyes;
+    for (int eye = 0; eye < 2; ++eye) {
+        auto e = compareToReference(eye == 0 ? shown.left : shown.right,
+                                    eye == 0 ? reference.left : reference.right);
+        if (!e) {
+            return e.error();
+        }
+        eyes.push_back(*e);
+    }
+    return combine(eyes);
 }
 
 double medianOf(std::vector<double> v) {
@@ -258,7 +206,9 @@ proto::Result<std::vector<SpeedResult>> timeSettings(render::Renderer& renderer,
             if (!pair) {
                 return pair.error();
             }
-            if (settings[k].encoding != proto::Encoding::Raw) {
+            // An h264 row's encode is timed on its drag (a P-frame's cost depends on the motion) and
+            // added by the caller.
+            if (settings[k].encoding != proto::Encoding::Raw && !settings[k].video()) {
                 for (const payload::GreyImage* img : {&pair->left, &pair->right}) {
                     auto bytes = encoder.encode(*img, settings[k].encoding, settings[k].jpegQuality);
                     if (!bytes) {
@@ -284,80 +234,118 @@ proto::Result<std::vector<SpeedResult>> timeSettings(render::Renderer& renderer,
     return out;
 }
 
-void writeCsv(const std::filesystem::path& path, const std::vector<SettingResult>& results) {
-    std::ofstream csv(path);
-    csv << "variant,setting,scale,plane_step,encoding,jpeg_quality,bits,window,planes,rotated,max_counts,"
-           "mean_abs_counts,rmse_counts,psnr_db,ssim,share_over_1_count,pairs_per_s,cpu_ms_per_pair,on_"
-           "front,refine_counts,slice_knots,window_cull\n";
-    for (const SettingResult& r : results) {
-        for (const CellResult& c : r.cells) {
-            double pps = 0, cpuMs = 0;
-            for (const SpeedResult& s : r.speeds) {
-                if (s.planes == c.planes && s.rotated == c.rotated) {
-                    pps = s.pairsPerS();
-                    cpuMs = s.cpuMsPerPair;
-                }
+using ReferenceOf = std::function<proto::Result<const payload::StereoPair*>(const proto::View&)>;
+
+// One cell of the table: a window at a geometry.
+struct Cell {
+    Window window;
+    Geometry geometry;
+};
+
+// The h264 rows of one variant (rows[k] measures settings[k]): each cell's view dragged, rendered
+// at the row's setting and streamed at its rate through the server's encoder and a client's decoder;
+// the error of every drag.referenceEvery-th frame (the last of each referenceEvery) against its float64
+// reference. A setting's frames
+// are rendered once per cell for all its rates.
+proto::Result<void> measureVideoRows(render::Renderer& renderer, int id, const std::vector<Cell>& cells,
+                                     const std::function<proto::View(const Cell&)>& viewOf,
+                                     const ReferenceOf& referenceOf, const std::vector<SettingResult*>& rows,
+                                     const DragSpec& drag) {
+    for (const Cell& cell : cells) {
+        const std::vector<proto::View> views = dragViews(viewOf(cell), drag.frames, drag.stepDeg);
+        std::vector<const payload::StereoPair*> references(views.size(), nullptr);
+        const auto every = static_cast<std::size_t>(drag.referenceEvery);
+        for (std::size_t f = every - 1; f < views.size(); f += every) {
+            auto ref = referenceOf(views[f]);
+            if (!ref) {
+                return ref.error();
             }
-            csv << r.variant << "," << r.setting.name() << "," << r.setting.q.scale << ","
-                << r.setting.q.planeStep << "," << proto::encodingName(r.setting.encoding) << ","
-                << r.setting.jpegQuality << "," << r.setting.bits << "," << c.window << "," << c.planes << ","
-                << (c.rotated ? 1 : 0) << "," << c.error.maxCounts << "," << c.error.meanAbsCounts << ","
-                << c.error.rmseCounts << "," << reportedPsnr(c.error.psnrDb) << "," << c.error.ssim << ","
-                << c.error.shareOver1 << "," << pps << "," << cpuMs << "," << (r.onFront ? 1 : 0) << ","
-                << r.setting.q.refineCounts << "," << (r.setting.q.slicePlanes ? 1 : 0) << ","
-                << (r.setting.q.windowCulled ? 1 : 0) << "\n";
+            references[f] = *ref;
+        }
+        std::map<std::string, std::vector<payload::StereoPair>> rendered;  // by quality setting
+        for (SettingResult* row : rows) {
+            const render::QualitySetting& q = row->setting.q;
+            std::vector<payload::StereoPair>& frames = rendered[render::name(q)];
+            for (std::size_t f = frames.size(); f < views.size(); ++f) {
+                auto pair = renderer.render(id, render::applySetting(views[f], q),
+                                            render::renderOptions(q, {.useProjectionCache = false}));
+                if (!pair) {
+                    return pair.error();
+                }
+                frames.push_back(std::move(*pair));
+            }
+            std::vector<ImageError> errors;
+            std::optional<proto::Error> failed;
+            auto streamed = streamDrag(VideoRow{.kbps = row->setting.videoKbps}, frames,
+                                       [&](std::size_t f, const payload::StereoPair& shown) {
+                                           if (references[f] == nullptr || failed) {
+                                               return;
+                                           }
+                                           auto e = pairError(shown, *references[f]);
+                                           if (!e) {
+                                               failed = e.error();
+                                               return;
+                                           }
+                                           errors.push_back(*e);
+                                       });
+            if (!streamed) {
+                return streamed.error();
+            }
+            if (failed) {
+                return *failed;
+            }
+            row->cells.push_back({cell.window.name, cell.geometry.planes, cell.geometry.rotated,
+                                  combine(errors), streamed->bytes, streamed->encodeMs, streamed->decodeMs});
+            row->maxBytes = std::max(row->maxBytes, streamed->maxBytes);
+        }
+    }
+    return {};
+}
+
+// Each backend's speedups against its accurate setting and its front: no other setting of the
+// backend at least as fast, as right and as small, better in one.
+void markFronts(std::vector<SettingResult>& results) {
+    std::map<std::string, std::vector<std::size_t>> byBackend;
+    for (std::size_t i = 0; i < results.size(); ++i) {
+        byBackend[results[i].variant.substr(0, results[i].variant.find('/'))].push_back(i);
+    }
+    for (const auto& [backend, indices] : byBackend) {
+        const SettingResult* accurate = nullptr;
+        for (std::size_t i : indices) {
+            if (results[i].variant == backend && results[i].setting.accurate()) {
+                accurate = &results[i];
+            }
+        }
+        std::vector<std::vector<double>> costs;
+        for (std::size_t i : indices) {
+            SettingResult& r = results[i];
+            double logSum = 0;
+            for (std::size_t k = 0; accurate && k < r.speeds.size(); ++k) {
+                logSum += std::log(accurate->speeds[k].msPerPair / r.speeds[k].msPerPair);
+            }
+            r.speedup = accurate ? std::exp(logSum / static_cast<double>(r.speeds.size())) : 0;
+            costs.push_back({-r.speedup, r.error.meanAbsCounts, r.bytesPerPair});
+        }
+        const std::vector<bool> front = paretoFrontOfCosts(costs);
+        for (std::size_t k = 0; k < indices.size(); ++k) {
+            results[indices[k]].onFront = front[k];
         }
     }
 }
 
-// quality.png: mean error against the speedup over the accurate setting (the two axes the front is
-// found on), one series per backend, its front as a line.
-proto::Result<void> plotQuality(const std::filesystem::path& dir, const std::vector<SettingResult>& results,
-                                const std::string& mode, int size) {
-    std::map<std::string, std::vector<const SettingResult*>> byBackend;
-    for (const SettingResult& r : results) {
-        byBackend[r.variant.substr(0, r.variant.find('/'))].push_back(&r);
-    }
-    std::string plots;
-    int index = 0;
-    for (const auto& [backend, rows] : byBackend) {
-        const std::filesystem::path all = dir / ("quality-" + backend + ".dat");
-        const std::filesystem::path front = dir / ("quality-" + backend + "-front.dat");
-        std::ofstream a(all), f(front);
-        std::vector<const SettingResult*> onFront;
-        for (const SettingResult* r : rows) {
-            a << r->speedup << " " << std::max(r->error.meanAbsCounts, 1e-3) << " \"" << r->variant << " "
-              << r->setting.name() << "\"\n";
-            if (r->onFront) {
-                onFront.push_back(r);
-            }
+// A row's means over its cells: the error combined, bytes and codec ms.
+void summarise(SettingResult& r) {
+    std::vector<ImageError> all;
+    for (const CellResult& c : r.cells) {
+        all.push_back(c.error);
+        r.bytesPerPair += c.bytesPerPair / static_cast<double>(r.cells.size());
+        r.encodeMs += c.encodeMs / static_cast<double>(r.cells.size());
+        r.decodeMs += c.decodeMs / static_cast<double>(r.cells.size());
+        if (!r.setting.video()) {
+            r.maxBytes = std::max(r.maxBytes, c.bytesPerPair);
         }
-        std::sort(onFront.begin(), onFront.end(),
-                  [](const SettingResult* x, const SettingResult* y) { return x->speedup < y->speedup; });
-        for (const SettingResult* r : onFront) {
-            f << r->speedup << " " << std::max(r->error.meanAbsCounts, 1e-3) << "\n";
-        }
-        ++index;
-        plots += std::string(plots.empty() ? "" : ", ") + "'" + all.string() +
-                 "' using 1:2 with points pt 7 ps 1.3 lc " + std::to_string(index) + " title '" + backend +
-                 "', '" + all.string() + "' using 1:2:3 with labels font ',7' offset 0,0.8 notitle, '" +
-                 front.string() + "' using 1:2 with lines lw 2 lc " + std::to_string(index) + " title '" +
-                 backend + " front'";
     }
-    const std::string script =
-        "set title 'slabcast " + mode + ", " + std::to_string(size) + "x" + std::to_string(size) +
-        " stereo: error against the float64 reference (all 12 views) vs speed'\n"
-        "set xlabel 'speedup over the accurate setting (geometric mean over N = 9, 45, straight, rotated; "
-        "caches off)'\nset ylabel 'mean absolute error (8-bit counts)'\n"
-        "set logscale xy\nset grid\nset key top left\n"
-        // Issue 9's bar: 3x the accurate setting's speed at a mean error of at most 2 counts (and
-        // 40 dB, which the table says).
-        "set arrow from 3, graph 0 to 3, graph 1 nohead dt 2 lc rgb 'grey40'\n"
-        "set arrow from graph 0, first 2 to graph 1, first 2 nohead dt 2 lc rgb 'grey40'\n"
-        "set label 'bar: 3x, 2 counts' at 3.1, 2.3 font ',8' tc rgb 'grey40'\n"
-        "plot " +
-        plots + "\n";
-    return plotWithGnuplot(dir / "quality.png", script);
+    r.error = combine(all);
 }
 
 }  // namespace
@@ -367,6 +355,10 @@ int runQuality(CommonOptions o) {
         quickSizes(o, "phantom:64x64x20", 48);
     }
     const int maxPairs = o.quick ? 2 : 30;
+    // The h264 rows' drags: 30 frames at 2 degrees (LinkTest's drag, a second at 30 pairs/s), the
+    // error on every fifth frame's reference (frames 4, 9, .. 29: P-frames, as slabcast-bench video
+    // takes them; a float64 reference pair of 512 x 512 costs seconds).
+    const DragSpec drag = o.quick ? DragSpec{6, 2, 3} : DragSpec{30, 2, 5};
     std::vector<PairSetting> wanted;
     for (const std::string& text : o.settings) {
         const std::optional<PairSetting> parsed = parsePairSetting(text);
@@ -374,12 +366,23 @@ int runQuality(CommonOptions o) {
             std::fprintf(
                 stderr,
                 "slabcast-bench quality: '%s' is no setting: s{1,2,4}p{1..8}, s{2,4}r{1..255} (p{2..8}), "
-                "either with k for slice knots and w for window culling, then -jpeg{1..100} or -16bit (e.g. "
-                "s4r16, s1p1k-jpeg90, s1p1w)\n",
-                text.c_str());
+                "either with k for slice knots and w for window culling, then -jpeg{1..100}, -h264-{%d..%d} "
+                "(kbit/s at 30 pairs/s) or -16bit (e.g. s4r16, s1p1k-jpeg90, s1p1-h264-1000, s1p1w)\n",
+                text.c_str(), PairSetting::VIDEO_KBPS_MIN, PairSetting::VIDEO_KBPS_MAX);
             return 2;
         }
         wanted.push_back(*parsed);
+    }
+    // --view: patched onto every cell's view; a window in it replaces the three CT windows.
+    proto::View base = proto::View::defaults();
+    std::vector<Window> windows(std::begin(WINDOWS), std::end(WINDOWS));
+    if (auto patched = proto::applyViewPatchText(base, o.view); !patched) {
+        std::fprintf(stderr, "slabcast-bench quality: --view: %s\n", patched.error().message.c_str());
+        return 2;
+    }
+    if (const nlohmann::json patch = nlohmann::json::parse(o.view, nullptr, false);
+        patch.is_object() && patch.contains("window")) {
+        windows = {{"view", base.window.level, base.window.width}};
     }
     const std::shared_ptr<const volume::Volume> loaded = loadBenchVolume("quality", o.volume);
     if (!loaded) {
@@ -394,21 +397,26 @@ int runQuality(CommonOptions o) {
         std::fprintf(stderr, "slabcast-bench quality: %s\n", refId.error().message.c_str());
         return 1;
     }
-    std::vector<Geometry> geometries = {{9, false}, {9, true}, {45, false}, {45, true}};
+    const std::vector<Geometry> geometries = {{9, false}, {9, true}, {45, false}, {45, true}};
+    std::vector<Cell> cells;
+    for (const Geometry& g : geometries) {
+        for (const Window& w : windows) {
+            cells.push_back({w, g});
+        }
+    }
     const proto::ProjectionMode mode = o.mode == "mean"    ? proto::ProjectionMode::Mean
                                        : o.mode == "minip" ? proto::ProjectionMode::MinIp
                                                            : proto::ProjectionMode::Mip;
     auto viewAt = [&](const Window& w, const Geometry& g, int bits) {
-        proto::View v =
-            app::paperSlabView(proto::View::defaults(), vol.spacingMm.z, g.planes, g.rotated, mode);
+        proto::View v = app::paperSlabView(base, vol.spacingMm.z, g.planes, g.rotated, mode);
         v.image.width = v.image.height = o.size;
         v.image.bits = bits;
         v.window = {w.level, w.width};
         return v;
     };
-    // The reference of each (window, geometry, bits), rendered once.
+    // The reference of each view, rendered once.
     std::map<std::string, payload::StereoPair> references;
-    auto referenceOf = [&](const proto::View& v) -> proto::Result<const payload::StereoPair*> {
+    const ReferenceOf referenceOf = [&](const proto::View& v) -> proto::Result<const payload::StereoPair*> {
         const std::string key = proto::viewToJson(v).dump();
         auto it = references.find(key);
         if (it == references.end()) {
@@ -432,6 +440,10 @@ int runQuality(CommonOptions o) {
             renderers.push_back({{"variant", label}, {"renderer", made.renderer->name()}});
             std::printf("# %s: %s\n", label.c_str(), made.renderer->name().c_str());
             std::fflush(stdout);
+            auto fail = [&](const proto::Error& e) {
+                std::fprintf(stderr, "slabcast-bench quality: %s: %s\n", label.c_str(), e.message.c_str());
+                return 1;
+            };
             payload::ImageEncoder encoder;
             const bool primary = label.find('/') == std::string::npos;
             std::vector<PairSetting> settings = settingsFor(primary, label == "cpu");
@@ -446,69 +458,69 @@ int runQuality(CommonOptions o) {
                 }
             }
             const std::size_t firstResult = results.size();
+            std::vector<SettingResult*> videoRows;
             for (const PairSetting& s : settings) {
                 SettingResult r;
                 r.variant = label;
                 r.setting = s;
-                for (const Geometry& g : geometries) {
-                    for (const Window& w : WINDOWS) {
-                        const proto::View exact = viewAt(w, g, s.bits);
-                        auto ref = referenceOf(exact);
-                        auto pair =
-                            made.renderer->render(id, render::applySetting(exact, s.q),
-                                                  render::renderOptions(s.q, {.useProjectionCache = false}));
-                        if (!ref || !pair) {
-                            std::fprintf(stderr, "slabcast-bench quality: %s\n",
-                                         (!ref ? ref.error() : pair.error()).message.c_str());
-                            return 1;
-                        }
-                        auto shown = throughEncoding(encoder, *pair, s);
-                        if (!shown) {
-                            std::fprintf(stderr, "slabcast-bench quality: %s\n",
-                                         shown.error().message.c_str());
-                            return 1;
-                        }
-                        std::vector<ImageError> eyes;
-                        for (int eye = 0; eye < 2; ++eye) {
-                            auto e = compareToReference(eye == 0 ? shown->left : shown->right,
-                                                        eye == 0 ? (*ref)->left : (*ref)->right);
-                            if (!e) {
-                                std::fprintf(stderr, "slabcast-bench quality: %s\n",
-                                             e.error().message.c_str());
-                                return 1;
-                            }
-                            eyes.push_back(*e);
-                        }
-                        r.cells.push_back({w.name, g.planes, g.rotated, combine(eyes)});
-                    }
-                }
-                std::vector<ImageError> all;
-                for (const CellResult& c : r.cells) {
-                    all.push_back(c.error);
-                }
-                r.error = combine(all);
                 results.push_back(std::move(r));
+            }
+            for (std::size_t k = 0; k < settings.size(); ++k) {
+                SettingResult& r = results[firstResult + k];
+                const PairSetting& s = settings[k];
+                if (s.video()) {
+                    videoRows.push_back(&r);
+                    continue;
+                }
+                for (const Cell& cell : cells) {
+                    const proto::View exact = viewAt(cell.window, cell.geometry, s.bits);
+                    auto ref = referenceOf(exact);
+                    auto pair =
+                        made.renderer->render(id, render::applySetting(exact, s.q),
+                                              render::renderOptions(s.q, {.useProjectionCache = false}));
+                    if (!ref || !pair) {
+                        return fail(!ref ? ref.error() : pair.error());
+                    }
+                    auto shown = throughEncoding(encoder, std::move(*pair), s);
+                    if (!shown) {
+                        return fail(shown.error());
+                    }
+                    auto e = pairError(shown->pair, **ref);
+                    if (!e) {
+                        return fail(e.error());
+                    }
+                    r.cells.push_back({cell.window.name, cell.geometry.planes, cell.geometry.rotated, *e,
+                                       shown->bytes, shown->encodeMs, shown->decodeMs});
+                }
+            }
+            if (auto v = measureVideoRows(
+                    *made.renderer, id, cells, [&](const Cell& c) { return viewAt(c.window, c.geometry, 8); },
+                    referenceOf, videoRows, drag);
+                !v) {
+                return fail(v.error());
+            }
+            for (std::size_t k = 0; k < settings.size(); ++k) {
+                summarise(results[firstResult + k]);
             }
             // Speeds, every setting of this variant interleaved, per geometry and window; a geometry's
             // time is the geometric mean of its windows' medians (a refined cast's cost follows the
-            // window's edges).
+            // window's edges), plus an h264 row's mean encode on its drags.
             for (const Geometry& g : geometries) {
                 std::vector<double> logMs(settings.size(), 0), cpuMs(settings.size(), 0);
-                for (const Window& w : WINDOWS) {
+                const auto perWindow = static_cast<double>(windows.size());
+                for (const Window& w : windows) {
                     std::vector<proto::View> views;
                     for (const PairSetting& s : settings) {
                         views.push_back(render::applySetting(viewAt(w, g, s.bits), s.q));
                     }
                     auto speeds = timeSettings(*made.renderer, id, views, settings,
-                                               o.secondsPerCell / std::size(WINDOWS), maxPairs);
+                                               o.secondsPerCell / perWindow, maxPairs);
                     if (!speeds) {
-                        std::fprintf(stderr, "slabcast-bench quality: %s: %s\n", label.c_str(),
-                                     speeds.error().message.c_str());
-                        return 1;
+                        return fail(speeds.error());
                     }
                     for (std::size_t k = 0; k < settings.size(); ++k) {
-                        logMs[k] += std::log(std::max((*speeds)[k].msPerPair, 1e-6)) / std::size(WINDOWS);
-                        cpuMs[k] += (*speeds)[k].cpuMsPerPair / std::size(WINDOWS);
+                        logMs[k] += std::log(std::max((*speeds)[k].msPerPair, 1e-6)) / perWindow;
+                        cpuMs[k] += (*speeds)[k].cpuMsPerPair / perWindow;
                     }
                 }
                 for (std::size_t k = 0; k < settings.size(); ++k) {
@@ -516,6 +528,14 @@ int runQuality(CommonOptions o) {
                     SpeedResult sp;
                     sp.msPerPair = std::exp(logMs[k]);
                     sp.cpuMsPerPair = cpuMs[k];
+                    if (settings[k].video()) {
+                        for (const CellResult& c : r.cells) {
+                            if (c.planes == g.planes && c.rotated == g.rotated) {
+                                sp.msPerPair += c.encodeMs / perWindow;
+                                sp.cpuMsPerPair += c.encodeMs / perWindow;
+                            }
+                        }
+                    }
                     sp.planes = g.planes;
                     sp.rotated = g.rotated;
                     r.speeds.push_back(sp);
@@ -532,93 +552,26 @@ int runQuality(CommonOptions o) {
     if (failed != 0) {
         return failed;
     }
-    // Speedups against each backend's accurate setting, and each backend's front (speedup, mean error).
-    std::map<std::string, std::vector<std::size_t>> byBackend;
-    for (std::size_t i = 0; i < results.size(); ++i) {
-        byBackend[results[i].variant.substr(0, results[i].variant.find('/'))].push_back(i);
-    }
-    for (const auto& [backend, indices] : byBackend) {
-        const SettingResult* accurate = nullptr;
-        for (std::size_t i : indices) {
-            if (results[i].variant == backend && results[i].setting.accurate()) {
-                accurate = &results[i];
-            }
-        }
-        std::vector<TradePoint> points;
-        for (std::size_t i : indices) {
-            SettingResult& r = results[i];
-            double logSum = 0;
-            for (std::size_t k = 0; accurate && k < r.speeds.size(); ++k) {
-                logSum += std::log(accurate->speeds[k].msPerPair / r.speeds[k].msPerPair);
-            }
-            r.speedup = accurate ? std::exp(logSum / static_cast<double>(r.speeds.size())) : 0;
-            points.push_back({r.speedup, r.error.meanAbsCounts});
-        }
-        const std::vector<bool> front = paretoFront(points);
-        for (std::size_t k = 0; k < indices.size(); ++k) {
-            results[indices[k]].onFront = front[k];
-        }
-    }
+    markFronts(results);
+    printQualityTable(results);
 
-    std::printf("| %-16s | %-16s | %8s | %8s | %7s | %7s | %5s | %6s | %6s | %6s | %6s | %7s | %5s |\n",
-                "variant", "setting", "N=9 p/s", "N=45 p/s", "speedup", "cpu ms", "max", "mean", "rmse",
-                "psnr", "ssim", ">1 ct", "front");
-    std::printf(
-        "|------------------|------------------|----------|----------|---------|---------|-------|--------|"
-        "--------|--------|--------|---------|-------|\n");
-    nlohmann::json rows = nlohmann::json::array();
-    for (const SettingResult& r : results) {
-        std::printf(
-            "| %-16s | %-16s | %8.1f | %8.1f | %6.2fx | %7.1f | %5.0f | %6.3f | %6.3f | %6.1f | %6.4f | "
-            "%6.3f%% | %5s |\n",
-            r.variant.c_str(), r.setting.name().c_str(), r.pairsPerS9, r.pairsPerS45, r.speedup, r.cpuMs45,
-            r.error.maxCounts, r.error.meanAbsCounts, r.error.rmseCounts, reportedPsnr(r.error.psnrDb),
-            r.error.ssim, 100 * r.error.shareOver1, r.onFront ? "*" : "");
-        nlohmann::json cells = nlohmann::json::array();
-        for (const CellResult& c : r.cells) {
-            cells.push_back({{"window", c.window},
-                             {"planes", c.planes},
-                             {"rotated", c.rotated},
-                             {"error", errorJson(c.error)}});
-        }
-        nlohmann::json speeds = nlohmann::json::array();
-        for (const SpeedResult& s : r.speeds) {
-            speeds.push_back({{"planes", s.planes},
-                              {"rotated", s.rotated},
-                              {"pairs_per_s", s.pairsPerS()},
-                              {"ms_per_pair", s.msPerPair},
-                              {"cpu_ms_per_pair", s.cpuMsPerPair}});
-        }
-        rows.push_back({{"variant", r.variant},
-                        {"setting", r.setting.name()},
-                        {"scale", r.setting.q.scale},
-                        {"plane_step", r.setting.q.planeStep},
-                        {"refine_counts", r.setting.q.refineCounts},
-                        {"slice_knots", r.setting.q.slicePlanes},
-                        {"window_cull", r.setting.q.windowCulled},
-                        {"encoding", proto::encodingName(r.setting.encoding)},
-                        {"jpeg_quality", r.setting.jpegQuality},
-                        {"bits", r.setting.bits},
-                        {"accurate", r.setting.accurate() && r.variant.find('/') == std::string::npos},
-                        {"speedup", r.speedup},
-                        {"pairs_per_s_n9", r.pairsPerS9},
-                        {"pairs_per_s_n45", r.pairsPerS45},
-                        {"cpu_ms_per_pair_n45", r.cpuMs45},
-                        {"error", errorJson(r.error)},
-                        {"on_front", r.onFront},
-                        {"cells", cells},
-                        {"speeds", speeds}});
-    }
     const std::filesystem::path dir = o.out;
     std::error_code ec;
     std::filesystem::create_directories(dir, ec);
-    const nlohmann::json doc = {{"bench", "quality"},        {"mode", o.mode},
-                                {"volume", o.volume},        {"dims", {vol.dims.x, vol.dims.y, vol.dims.z}},
-                                {"image", {o.size, o.size}}, {"quick", o.quick},
-                                {"renderers", renderers},    {"settings", rows}};
+    const nlohmann::json doc = {{"bench", "quality"},
+                                {"mode", o.mode},
+                                {"volume", o.volume},
+                                {"view", o.view},
+                                {"dims", {vol.dims.x, vol.dims.y, vol.dims.z}},
+                                {"image", {o.size, o.size}},
+                                {"quick", o.quick},
+                                {"renderers", renderers},
+                                {"settings", qualityJsonRows(results, drag)}};
     std::ofstream(dir / "quality.json") << doc.dump(2) << "\n";
-    writeCsv(dir / "quality.csv", results);
-    return reportWritten("quality", dir, "quality.png", plotQuality(dir, results, o.mode, o.size));
+    writeQualityCsv(dir / "quality.csv", results);
+    const proto::Result<void> speedPlot = plotQuality(dir, results, o.mode, o.size);
+    return reportWritten("quality", dir, "quality.png, quality-bitrate.png",
+                         speedPlot ? plotQualityBitrate(dir, results, o.mode, o.size) : speedPlot);
 }
 
 }  // namespace slabcast::bench

@@ -5,10 +5,8 @@
 // --reference-every-th frame). The measurement behind SessionVideo's defaults (EncodeBench.md).
 
 #include <algorithm>
-#include <chrono>
 #include <cmath>
 #include <cstdio>
-#include <memory>
 #include <optional>
 #include <string>
 #include <vector>
@@ -17,22 +15,15 @@
 
 #include "BenchCommands.hpp"
 #include "BenchRenderers.hpp"
+#include "VideoDrag.hpp"
 #include "render/ReferenceRenderer.hpp"
 #include "render/RendererFactory.hpp"
-#include "slabcast/payload/VideoDecoder.hpp"
-#include "slabcast/payload/VideoEncoder.hpp"
 #include "slabcast/proto/ViewCodec.hpp"
 #include "volume/VolumeLoader.hpp"
 
 namespace slabcast::bench {
 
 namespace {
-
-using Clock = std::chrono::steady_clock;
-
-double msSince(Clock::time_point t0) {
-    return std::chrono::duration<double, std::milli>(Clock::now() - t0).count();
-}
 
 double meanAbs(const payload::GreyImage& a, const payload::GreyImage& b) {
     double sum = 0;
@@ -51,65 +42,16 @@ double squared(const payload::GreyImage& a, const payload::GreyImage& b) {
     return sum / static_cast<double>(a.pixels.size());
 }
 
-struct Row {
-    std::string preset;
-    int kbps = 0;
-    bool twoStreams = false;
-};
-
-// One eye as a stereo pair's left (a stream of one eye: the "two streams" layout, mono frames).
-payload::StereoPair eyeAlone(const payload::GreyImage& eye) {
-    return {eye, {}};
-}
-
 struct Measured {
-    double bytes = 0, maxBytes = 0, encodeMs = 0, decodeMs = 0, error = 0, referenceError = 0, mse = 0;
+    VideoStreamed streamed;
+    double error = 0, referenceError = 0, mse = 0;
     int referenceFrames = 0;
 };
 
-proto::Result<Measured> measure(const Row& row, const std::vector<payload::StereoPair>& frames,
+proto::Result<Measured> measure(const VideoRow& row, const std::vector<payload::StereoPair>& frames,
                                 const std::vector<std::optional<payload::StereoPair>>& references) {
-    payload::VideoOptions options;
-    options.preset = row.preset;
-    options.bitrateKbps = row.twoStreams ? row.kbps / 2 : row.kbps;  // the same total rate either way
-    const int streams = row.twoStreams ? 2 : 1;
-    std::vector<std::unique_ptr<payload::VideoEncoder>> encoders;
-    std::vector<std::unique_ptr<payload::VideoDecoder>> decoders;
-    for (int s = 0; s < streams; ++s) {
-        encoders.push_back(std::make_unique<payload::VideoEncoder>(options));
-        decoders.push_back(std::make_unique<payload::VideoDecoder>());
-    }
     Measured m;
-    const int width = frames.front().left.width;
-    const int height = frames.front().left.height;
-    for (std::size_t f = 0; f < frames.size(); ++f) {
-        payload::StereoPair shown;
-        double bytes = 0;
-        for (int s = 0; s < streams; ++s) {
-            const auto t0 = Clock::now();
-            auto frame =
-                row.twoStreams
-                    ? encoders[s]->encode(eyeAlone(s == 0 ? frames[f].left : frames[f].right), true, false)
-                    : encoders[s]->encode(frames[f], false, false);
-            m.encodeMs += msSince(t0);
-            if (!frame) {
-                return frame.error();
-            }
-            bytes += static_cast<double>(frame->bytes.size());
-            const auto t1 = Clock::now();
-            auto decoded = decoders[s]->decode(frame->bytes, frame->keyframe, width, height, row.twoStreams);
-            m.decodeMs += msSince(t1);
-            if (!decoded) {
-                return decoded.error();
-            }
-            if (!row.twoStreams) {
-                shown = std::move(decoded.value());
-            } else {
-                (s == 0 ? shown.left : shown.right) = std::move(decoded->left);
-            }
-        }
-        m.bytes += bytes;
-        m.maxBytes = std::max(m.maxBytes, bytes);
+    auto streamed = streamDrag(row, frames, [&](std::size_t f, const payload::StereoPair& shown) {
         m.error += (meanAbs(shown.left, frames[f].left) + meanAbs(shown.right, frames[f].right)) / 2;
         m.mse += (squared(shown.left, frames[f].left) + squared(shown.right, frames[f].right)) / 2;
         if (references[f]) {
@@ -117,11 +59,12 @@ proto::Result<Measured> measure(const Row& row, const std::vector<payload::Stere
                 (meanAbs(shown.left, references[f]->left) + meanAbs(shown.right, references[f]->right)) / 2;
             m.referenceFrames++;
         }
+    });
+    if (!streamed) {
+        return streamed.error();
     }
+    m.streamed = *streamed;
     const auto n = static_cast<double>(frames.size());
-    m.bytes /= n;
-    m.encodeMs /= n;
-    m.decodeMs /= n;
     m.error /= n;
     m.mse /= n;
     m.referenceError /= std::max(1, m.referenceFrames);
@@ -148,9 +91,10 @@ int runVideo(const VideoBenchOptions& options) {
     // The drag, rendered first so that the rows time the codec alone.
     std::vector<payload::StereoPair> frames;
     std::vector<std::optional<payload::StereoPair>> references;
+    const std::vector<proto::View> drag = dragViews(view, options.frames, options.stepDeg);
     for (int f = 0; f < options.frames; ++f) {
-        view.rotation.yDeg = options.stepDeg * f;
-        auto pair = renderer.render(id, view, render::RenderOptions{});
+        const proto::View& at = drag[static_cast<std::size_t>(f)];
+        auto pair = renderer.render(id, at, render::RenderOptions{});
         if (!pair) {
             std::fprintf(stderr, "%s\n", pair.error().message.c_str());
             return 1;
@@ -158,13 +102,13 @@ int runVideo(const VideoBenchOptions& options) {
         frames.push_back(std::move(pair.value()));
         references.emplace_back();
         if (options.referenceEvery > 0 && f % options.referenceEvery == options.referenceEvery - 1) {
-            auto exact = reference.render(referenceId, view, render::RenderOptions{});
+            auto exact = reference.render(referenceId, at, render::RenderOptions{});
             if (exact) {
                 references.back() = std::move(exact.value());
             }
         }
     }
-    std::vector<Row> rows;
+    std::vector<VideoRow> rows;
     for (const std::string& preset : options.presets) {
         for (const int kbps : options.bitratesKbps) {
             rows.push_back({preset, kbps, false});
@@ -178,26 +122,27 @@ int runVideo(const VideoBenchOptions& options) {
     std::printf("%-10s %-6s %-12s %10s %10s %10s %8s %8s %8s %8s %8s\n", "preset", "kbit/s", "layout",
                 "bytes/pair", "max bytes", "kbit/s@30", "enc ms", "dec ms", "err", "err f64", "PSNR");
     nlohmann::json results = nlohmann::json::array();
-    for (const Row& row : rows) {
+    for (const VideoRow& row : rows) {
         auto m = measure(row, frames, references);
         if (!m) {
             std::fprintf(stderr, "%s: %s\n", row.preset.c_str(), m.error().message.c_str());
             return 1;
         }
         const double psnr = 10 * std::log10(255.0 * 255.0 / std::max(m->mse, 1e-9));
-        const double kbpsAt30 = m->bytes * 8 * 30 / 1000;
+        const VideoStreamed& v = m->streamed;
+        const double kbpsAt30 = v.bytes * 8 * 30 / 1000;
         const char* layout = row.twoStreams ? "two streams" : "side by side";
         std::printf("%-10s %-6d %-12s %10.0f %10.0f %10.0f %8.2f %8.2f %8.2f %8.2f %8.1f\n",
-                    row.preset.c_str(), row.kbps, layout, m->bytes, m->maxBytes, kbpsAt30, m->encodeMs,
-                    m->decodeMs, m->error, m->referenceError, psnr);
+                    row.preset.c_str(), row.kbps, layout, v.bytes, v.maxBytes, kbpsAt30, v.encodeMs,
+                    v.decodeMs, m->error, m->referenceError, psnr);
         results.push_back({{"preset", row.preset},
                            {"target_kbps", row.kbps},
                            {"layout", layout},
-                           {"bytes_per_pair", m->bytes},
-                           {"max_bytes", m->maxBytes},
+                           {"bytes_per_pair", v.bytes},
+                           {"max_bytes", v.maxBytes},
                            {"kbps_at_30", kbpsAt30},
-                           {"encode_ms_per_pair", m->encodeMs},
-                           {"decode_ms_per_pair", m->decodeMs},
+                           {"encode_ms_per_pair", v.encodeMs},
+                           {"decode_ms_per_pair", v.decodeMs},
                            {"mean_error_counts", m->error},
                            {"reference_error_counts", m->referenceError},
                            {"psnr_db", psnr}});

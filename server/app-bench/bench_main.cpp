@@ -1,5 +1,6 @@
 // slabcast-bench: the speed/accuracy benches in one program.
-//   slabcast-bench quality [--volume V] [--backend B]... --out DIR [--quick]
+//   slabcast-bench quality [--volume V] [--backend B]... [--settings S,..] [--view JSON] --out DIR
+//                          [--quick]
 //   slabcast-bench paper   [--volume V] [--backend B]... --out DIR [--quick]
 //   slabcast-bench scale   [--volume V] [--backend B]... --out DIR [--quick]
 //   slabcast-bench skip    [--volume V]... [--size S] [--seconds T] [--out DIR]
@@ -58,8 +59,14 @@ int main(int argc, char** argv) {
     quality
         ->add_option("--settings", options.settings,
                      "Measure only these settings (comma-separated names as the table prints them, "
-                     "e.g. s4r8,s1p1k), beside the accurate one (default: all)")
+                     "e.g. s4r8,s1p1k,s1p1-jpeg85,s1p1-h264-1000), beside the accurate one (default: all)")
         ->delimiter(',');
+    quality
+        ->add_option(
+            "--view", options.view,
+            "Partial view JSON patched onto every measured view; a window in it replaces the "
+            "lung, mediastinum and bone windows, e.g. '{\"window\": {\"level\": 100, \"width\": 200}}'")
+        ->capture_default_str();
     CLI::App* paper =
         app.add_subcommand("paper", "The paper's Tables 1 and 2 and its pre-render figure, per backend");
     common(paper, "bench-out/paper");

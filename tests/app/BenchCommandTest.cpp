@@ -134,14 +134,55 @@ TEST(ParetoFront, KeepsOnlyPointsNoOtherBeatsOnBothAxes) {
     EXPECT_EQ(bench::paretoFront(points), want);
 }
 
+// Three costs (less is better on each: -speed, error, bytes): a point off the speed-error front stays
+// on when it is the smallest; one beaten on all three, or equal on two and worse on one, goes.
+TEST(ParetoFront, OfCostsKeepsPointsNoOtherBeatsOnEveryAxis) {
+    const std::vector<std::vector<double>> costs = {
+        {-1, 0, 100},  // exact and big
+        {-3, 1, 100},  // fast
+        {-2, 2, 100},  // beaten by the fast one on speed and error, equal in bytes
+        {-2, 2, 10},   // the same speed and error, but small
+        {-3, 1, 100},  // a tie with the fast one
+        {-1, 1, 100},  // beaten by the first on error, equal on the rest
+        {-1, 3, 200},  // beaten everywhere
+    };
+    const std::vector<bool> want = {true, true, false, true, true, false, false};
+    EXPECT_EQ(bench::paretoFrontOfCosts(costs), want);
+    // Two axes give the 2-D front.
+    const std::vector<std::vector<double>> flat = {{-1, 0}, {-3, 1}, {-2, 2}, {-3, 1}, {-5, 4}, {-4, 5}};
+    EXPECT_EQ(bench::paretoFrontOfCosts(flat), (std::vector<bool>{true, true, false, true, true, false}));
+}
+
 TEST(BenchCommand, QualityQuickWritesItsTableJsonCsvAndPlot) {
     const auto [out, q] =
         runInto("quality", "--quick --backend cpu --backend gl --backend gl/u8_windowed", "| cpu ");
     ASSERT_FALSE(q.is_null());
     std::map<std::string, int> perVariant;
+    std::map<std::string, int> videoRows;
     int front = 0;
     for (const json& s : q.at("settings")) {
         perVariant[s.at("variant")]++;
+        // Bytes a pair: raw, both eyes at the size sent; JPEG and h264 as measured.
+        const double bytes = s.at("bytes_per_pair").get<double>();
+        EXPECT_GT(bytes, 0) << s.dump();
+        EXPECT_NEAR(s.at("kbps_at_30").get<double>(), bytes * 8 * 30 / 1000, 1e-6);
+        const std::string encoding = s.at("encoding");
+        if (encoding == "raw") {
+            // A refined setting renders the full size; a scaled one 1/scale a side (--quick: 48).
+            const int scale = s.at("scale").get<int>();
+            const int side = s.at("refine_counts").get<int>() > 0 && scale > 1 ? 48 : 48 / scale;
+            EXPECT_EQ(bytes, 2.0 * side * side * s.at("bits").get<int>() / 8) << s.at("setting");
+        } else {
+            EXPECT_LT(bytes, 2.0 * 48 * 48) << s.at("setting");
+            EXPECT_GT(s.at("encode_ms_per_pair").get<double>(), 0) << s.at("setting");
+            EXPECT_GT(s.at("decode_ms_per_pair").get<double>(), 0) << s.at("setting");
+        }
+        if (encoding == "h264") {
+            videoRows[s.at("variant")]++;
+            EXPECT_GT(s.at("video_kbps").get<int>(), 0);
+            EXPECT_EQ(s.at("drag").at("frames").get<int>(), 6);  // --quick's drag
+            EXPECT_GE(s.at("max_bytes_per_pair").get<double>(), bytes);
+        }
         const json& e = s.at("error");
         for (const char* k :
              {"max_counts", "mean_abs_counts", "rmse_counts", "psnr_db", "ssim", "share_over_1_count"}) {
@@ -164,6 +205,11 @@ TEST(BenchCommand, QualityQuickWritesItsTableJsonCsvAndPlot) {
     EXPECT_GE(front, 2);
     EXPECT_EQ(lines(out / "quality.csv"), 1 + 12 * q.at("settings").size());
     EXPECT_TRUE(isPng(out / "quality.png"));
+    EXPECT_TRUE(isPng(out / "quality-bitrate.png"));
+    // Each backend's accurate renderer streams its h264 rows; a knob variant has none.
+    EXPECT_GE(videoRows["cpu"], 3);
+    EXPECT_GE(videoRows["gl"], 3);
+    EXPECT_EQ(videoRows["gl/u8_windowed"], 0);
     fs::remove_all(out);
 }
 
@@ -172,7 +218,8 @@ TEST(BenchCommand, QualityQuickWritesItsTableJsonCsvAndPlot) {
 TEST(BenchCommand, QualitySettingsMeasuresOnlyTheNamedOnesBesideTheAccurate) {
     const fs::path out = freshDir("settings");
     const auto r =
-        run("quality --quick --backend cpu --backend gl --settings s4r24,s2p1k-jpeg90,s1p2 --out " +
+        run("quality --quick --backend cpu --backend gl --settings s4r24,s2p1k-jpeg90,s1p2,s1p1-h264-1000 "
+            "--out " +
             out.string());
     ASSERT_EQ(r.exitCode, 0) << r.output;
     std::multiset<std::string> rows;
@@ -181,11 +228,14 @@ TEST(BenchCommand, QualitySettingsMeasuresOnlyTheNamedOnesBesideTheAccurate) {
         rows.insert(row.at("variant").get<std::string>() + " " + row.at("setting").get<std::string>());
     }
     // gl renders refined and knot settings accurately, so it measures only what it has.
-    const std::multiset<std::string> expected = {"cpu s1p1", "cpu s4r24", "cpu s2p1k-jpeg90",
-                                                 "cpu s1p2", "gl s1p1",   "gl s1p2"};
+    const std::multiset<std::string> expected = {"cpu s1p1", "cpu s4r24",          "cpu s2p1k-jpeg90",
+                                                 "cpu s1p2", "cpu s1p1-h264-1000", "gl s1p1",
+                                                 "gl s1p2",  "gl s1p1-h264-1000"};
     EXPECT_EQ(rows, expected) << r.output;
-    for (const char* bad : {"s3p1", "s4r24x", "s1p1-jpeg0", "s1p1-jpeg101", "s1p1-jpeg085", "s1p1-jpeg",
-                            "s1p1-jpeg-5", "s1p1-8bit", "fast"}) {
+    for (const char* bad :
+         {"s3p1", "s4r24x", "s1p1-jpeg0", "s1p1-jpeg101", "s1p1-jpeg085", "s1p1-jpeg", "s1p1-jpeg-5",
+          "s1p1-8bit", "fast", "s1p1-h264", "s1p1-h264-", "s1p1-h264-0", "s1p1-h264-49", "s1p1-h264-01000",
+          "s1p1-h264-1000x", "s1p1-h264-100001", "s1p1-h2641000", "s1p1-h264-+1000"}) {
         const auto b = run(std::string("quality --quick --backend cpu --settings ") + bad + " --out " +
                            freshDir("settings-bad").string());
         EXPECT_EQ(b.exitCode, 2) << bad << ": " << b.output;
