@@ -242,11 +242,10 @@ struct Cell {
     Geometry geometry;
 };
 
-// The h264 rows of one variant (rows[k] measures settings[k]): each cell's view dragged, rendered
-// at the row's setting and streamed at its rate through the server's encoder and a client's decoder;
-// the error of every drag.referenceEvery-th frame (the last of each referenceEvery) against its float64
-// reference. A setting's frames
-// are rendered once per cell for all its rates.
+// The h264 rows of one variant, a cell each per cell: the cell's view dragged, rendered at the row's
+// setting and streamed at its rate through the server's encoder and a client's decoder; the error of
+// every drag.referenceEvery-th frame (the last of each referenceEvery) against its float64 reference.
+// A quality setting's frames are rendered once per cell for all its rates.
 proto::Result<void> measureVideoRows(render::Renderer& renderer, int id, const std::vector<Cell>& cells,
                                      const std::function<proto::View(const Cell&)>& viewOf,
                                      const ReferenceOf& referenceOf, const std::vector<SettingResult*>& rows,

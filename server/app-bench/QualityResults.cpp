@@ -146,6 +146,7 @@ proto::Result<void> plotQuality(const std::filesystem::path& dir, const std::vec
     for (const SettingResult& r : results) {
         byBackend[r.variant.substr(0, r.variant.find('/'))].push_back(&r);
     }
+    const std::size_t views = results.empty() ? 0 : results.front().cells.size();
     std::string plots;
     int index = 0;
     for (const auto& [backend, rows] : byBackend) {
@@ -169,7 +170,8 @@ proto::Result<void> plotQuality(const std::filesystem::path& dir, const std::vec
     }
     const std::string script =
         "set title 'slabcast " + mode + ", " + std::to_string(size) + "x" + std::to_string(size) +
-        " stereo: error against the float64 reference (all 12 views) vs speed'\n"
+        " stereo: error against the float64 reference (all " + std::to_string(views) +
+        " views) vs speed'\n"
         "set xlabel 'speedup over the accurate setting (geometric mean over N = 9, 45, straight, rotated; "
         "caches off)'\nset ylabel 'mean absolute error (8-bit counts)'\n"
         "set logscale xy\nset grid\nset key top left\n"
