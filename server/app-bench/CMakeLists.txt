@@ -3,8 +3,6 @@
 # pair encoding's size and speed), video (the h264 stream's settings) and render (slabcast-render --bench). A library of
 # its parts, so tests can reach ImageError and ParetoFront, plus a thin main.
 find_package(CLI11 CONFIG QUIET)
-# encode's JPEG-LS rows (a candidate for the final pair, measured, not a protocol encoding).
-
 # encode's zstd rows at other levels than the payload library's 1.
 pkg_check_modules(ZSTD REQUIRED IMPORTED_TARGET libzstd)
 
@@ -14,14 +12,17 @@ add_library(slabcast_bench STATIC
   EncodeBench.cpp
   EncodeCandidates.cpp
   Gnuplot.cpp
+  PairSetting.cpp
   PaperBench.cpp
   ParetoFront.cpp
   QualityBench.cpp
+  QualityResults.cpp
   ScaleBench.cpp
   SkipBench.cpp
   RaySkipShare.cpp
   VerifyPairsBench.cpp
-  VideoBench.cpp)
+  VideoBench.cpp
+  VideoDrag.cpp)
 add_library(slabcast::bench ALIAS slabcast_bench)
 target_include_directories(slabcast_bench PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
 target_link_libraries(slabcast_bench
