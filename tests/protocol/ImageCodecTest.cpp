@@ -34,7 +34,7 @@ TEST(ImageCodec, LosslessEncodingsRoundTrip) {
     for (int bits : {8, 16}) {
         const auto image = testImage(37, 21, bits);
         for (auto e : {proto::Encoding::Raw, proto::Encoding::Zstd, proto::Encoding::ZstdDelta,
-                       proto::Encoding::Png}) {
+                       proto::Encoding::Png, proto::Encoding::JpegLs}) {
             SCOPED_TRACE(std::string(proto::encodingName(e)) + " " + std::to_string(bits));
             auto encoded = encoder.encode(image, e, 85);
             ASSERT_TRUE(encoded.hasValue()) << encoded.error().message;
@@ -111,16 +111,34 @@ TEST(ImageCodec, JpegIsCloseAndEightBits) {
     }
 }
 
+// The stream cut after its header: its scan is missing.
+std::vector<uint8_t> junkOf(std::vector<uint8_t> bytes) {
+    bytes.resize(std::min<std::size_t>(bytes.size(), 40));
+    return bytes;
+}
+
 TEST(ImageCodec, DecoderRefusesWhatDoesNotFit) {
     const std::vector<uint8_t> junk = {1, 2, 3};
     for (auto e : {proto::Encoding::Raw, proto::Encoding::Zstd, proto::Encoding::ZstdDelta,
-                   proto::Encoding::Png, proto::Encoding::Jpeg}) {
+                   proto::Encoding::Png, proto::Encoding::Jpeg, proto::Encoding::JpegLs}) {
         EXPECT_FALSE(ImageDecoder::decode(junk, e, 4, 4, 8).hasValue()) << proto::encodingName(e);
     }
     ImageEncoder encoder;
     auto png = encoder.encode(testImage(8, 8, 8), proto::Encoding::Png, 0);
     ASSERT_TRUE(png.hasValue());
     EXPECT_FALSE(ImageDecoder::decode(png->bytes, proto::Encoding::Png, 9, 8, 8).hasValue());
+}
+
+// A jpeg_ls payload must be the frame header's size and depth: checked from its own header before
+// anything is decoded (a 4-pixel frame header cannot make the decoder fill megabytes).
+TEST(ImageCodec, JpegLsMustBeTheHeadersSizeAndDepth) {
+    ImageEncoder encoder;
+    auto ls = encoder.encode(testImage(8, 6, 16), proto::Encoding::JpegLs, 0);
+    ASSERT_TRUE(ls.hasValue()) << ls.error().message;
+    EXPECT_TRUE(ImageDecoder::decode(ls->bytes, proto::Encoding::JpegLs, 8, 6, 16).hasValue());
+    EXPECT_FALSE(ImageDecoder::decode(ls->bytes, proto::Encoding::JpegLs, 6, 8, 16).hasValue());
+    EXPECT_FALSE(ImageDecoder::decode(ls->bytes, proto::Encoding::JpegLs, 8, 6, 8).hasValue());
+    EXPECT_FALSE(ImageDecoder::decode(junkOf(ls->bytes), proto::Encoding::JpegLs, 8, 6, 16).hasValue());
 }
 
 }  // namespace

@@ -173,6 +173,32 @@ TEST(SessionSlotsTest, CommandsMakeInteractivePairsAndIdleFinalMakesTheFinal) {
     EXPECT_NE(final[0].encodeKey, jobs[0].encodeKey);
 }
 
+// A client that decodes jpeg_ls gets its finals in it while its link measures under 10 Mbit/s
+// (SLOW_LINK_BYTES_PER_S); on a faster or unmeasured link, and for a client that did not offer it,
+// finals stay in the settings' encoding.
+TEST(SessionSlotsTest, ASlowLinkGetsItsFinalsInTheSlowLinkEncodingItOffered) {
+    Slots t;
+    const uint64_t offers = t.slots->add();
+    const uint64_t silent = t.slots->add();
+    SessionRequest r = Slots::request(0, 1, 1);
+    SessionRequest withLs = r;
+    withLs.settings.slowLinkEncoding = proto::Encoding::JpegLs;
+    const auto finalEncodingAt = [&](uint64_t id, const SessionRequest& request, double rate) {
+        t.slots->setLinkRate(id, rate);
+        t.submit(id, request, false);
+        const auto jobs = t.renderOnce();
+        int wake = -1;
+        (void)t.slots->take(id, wake);
+        EXPECT_EQ(jobs.size(), 1u);
+        return jobs.empty() ? proto::Encoding::Raw : jobs[0].encoding;
+    };
+    EXPECT_EQ(finalEncodingAt(offers, withLs, 0), r.settings.finalEncoding) << "unmeasured: not slow";
+    EXPECT_EQ(finalEncodingAt(offers, withLs, 5e6 / 8), proto::Encoding::JpegLs);
+    EXPECT_EQ(finalEncodingAt(offers, withLs, 20e6 / 8), r.settings.finalEncoding);
+    EXPECT_EQ(finalEncodingAt(silent, r, 5e6 / 8), r.settings.finalEncoding);
+    EXPECT_EQ(t.metrics.finalsForSlowLinks.load(), 1u);
+}
+
 TEST(SessionSlotsTest, AVolumeThatFailedToLoadIsTheSessionsErrorOnce) {
     Slots t;
     const uint64_t s = t.slots->add();
