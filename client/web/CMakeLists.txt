@@ -2,7 +2,7 @@
 # slabcast-server --web-root <build>/web serves the page together with the protocol definition it
 # reads (proto/messages.json, and proto/js when present) from the one source, never a copy in git.
 file(GLOB_RECURSE web_files CONFIGURE_DEPENDS RELATIVE ${CMAKE_CURRENT_SOURCE_DIR}
-  *.html *.js *.mjs *.css *.LICENSE.txt)
+  *.html *.js *.mjs *.css *.wasm *.LICENSE.txt)
 file(GLOB_RECURSE proto_js CONFIGURE_DEPENDS RELATIVE ${CMAKE_SOURCE_DIR}/proto ${CMAKE_SOURCE_DIR}/proto/js/*.js
   ${CMAKE_SOURCE_DIR}/proto/js/*.mjs)
 set(SLABCAST_WEB_ROOT ${CMAKE_BINARY_DIR}/web CACHE INTERNAL "The assembled browser client")

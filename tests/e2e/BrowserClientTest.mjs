@@ -124,6 +124,22 @@ try {
   const eyesDiffer = maxDiff(left, 0, right, 0);
   check(eyesDiffer > 30, `the eyes differ (parallax): max difference ${eyesDiffer}`);
 
+  // jpeg_ls finals (what a slow link gets, here asked for): the vendored CharLS decoder shows the very
+  // pixels zstd_delta's final showed of the same view.
+  const ls = await browser.newPage({ viewport: { width: 640, height: 480 }, deviceScaleFactor: 1 });
+  ls.on('pageerror', (e) => consoleErrors.push(String(e)));
+  await ls.goto(`http://127.0.0.1:${server.port}/?stereo=left&size=96&encoding=jpeg_ls&view=${encodeURIComponent(VIEW)}#token=${TOKEN}`);
+  await ls.waitForFunction(() => {
+    const s = window.slabcast;
+    return s && s.shown && s.shown.final && s.compositions > 0;
+  });
+  const lsEncoding = await ls.evaluate(() => window.slabcast.shown.encoding);
+  await ls.evaluate(() => new Promise((r) => requestAnimationFrame(() => requestAnimationFrame(r))));
+  const lsLeft = readPng(await ls.screenshot({ clip: box }));
+  const lsDiff = maxDiff(lsLeft, 0, left, 0);
+  check(lsEncoding === 'jpeg_ls' && lsDiff === 0, `a jpeg_ls final decodes to zstd_delta's pixels (${lsEncoding}, max difference ${lsDiff})`);
+  await ls.close();
+
   await setStereo('anaglyph');
   const anaglyph = await shot();
   const redVsLeft = maxDiff(anaglyph, 0, left, 0);

@@ -62,7 +62,8 @@ TEST(StreamServer, HelloDescribesTheServer) {
     EXPECT_FALSE(v.contains("path"));
     EXPECT_GT(hello->at("limits").at("max_sessions").get<int>(), 0);
     EXPECT_GT(hello->at("presets").size(), 4u);
-    EXPECT_EQ(hello->at("encodings").size(), 6u);
+    EXPECT_EQ(hello->at("encodings").size(), 7u);
+    EXPECT_EQ(hello->at("encodings").at(6), "jpeg_ls");
     EXPECT_EQ(hello->at("encodings").at(5), "h264");  // listed, so a client can offer it
     // /metrics names the backend and the renderer too.
     EXPECT_NE(httpGet(server.port(), "/metrics")

@@ -68,6 +68,6 @@ test("defaults and presets come from messages.json", () => {
   assert.deepEqual([emphysema.mode, emphysema.thickness_mm], ["minip", 8]);
   const bone = proto.presets.find((p) => p.name === "bone");
   assert.deepEqual([bone.level, bone.width], [400, 1800]);
-  assert.deepEqual(proto.encodingNames, ["raw", "zstd", "zstd_delta", "png", "jpeg", "h264"]);
+  assert.deepEqual(proto.encodingNames, ["raw", "zstd", "zstd_delta", "png", "jpeg", "h264", "jpeg_ls"]);
   assert.equal(proto.endpoint.path, "/stream");
 });

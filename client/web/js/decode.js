@@ -3,6 +3,50 @@
 
 import { decompress } from '../vendor/fzstd.mjs';
 
+// jpeg_ls: CharLS built to WebAssembly (npm @cornerstonejs/codec-charls 1.2.7, MIT, vendored as
+// vendor/charlswasm_decode.{js,wasm}: its decoder only). An Emscripten script, not a module: it is
+// loaded once, as a classic script that defines CharLSWASM, the first time it is wanted.
+let charls = null;
+function loadCharls() {
+  charls ??= new Promise((resolve, reject) => {
+    const vendor = new URL('../vendor/', import.meta.url);
+    const script = document.createElement('script');
+    script.src = new URL('charlswasm_decode.js', vendor).href;
+    script.onload = () => globalThis.CharLSWASM({ locateFile: (file) => new URL(file, vendor).href }).then(resolve, reject);
+    script.onerror = () => reject(new Error('vendor/charlswasm_decode.js did not load'));
+    document.head.append(script);
+  });
+  return charls;
+}
+
+/** Resolves to true when this page can decode jpeg_ls (the decoder loaded), else false. */
+export async function canDecodeJpegLs() {
+  try {
+    await loadCharls();
+    return true;
+  } catch {
+    charls = null;
+    return false;
+  }
+}
+
+async function jpegLsToGrey(payload, width, height, bits) {
+  const codec = await loadCharls();
+  const decoder = new codec.JpegLSDecoder();
+  try {
+    decoder.getEncodedBuffer(payload.length).set(payload);
+    decoder.decode();
+    const f = decoder.getFrameInfo();
+    if (f.width !== width || f.height !== height || f.bitsPerSample !== bits || f.componentCount !== 1) {
+      throw new Error(`jpeg_ls eye is ${f.width}x${f.height}x${f.componentCount} of ${f.bitsPerSample} bits, the header says ${width}x${height} of ${bits}`);
+    }
+    // Copied out: the decoder's memory goes with it. 16-bit samples come little-endian, as raw's.
+    return rawToGrey(decoder.getDecodedBuffer().slice(), width, height, bits);
+  } finally {
+    decoder.delete();
+  }
+}
+
 function rawToGrey(raw, width, height, bits) {
   const n = width * height;
   const expected = n * (bits / 8);
@@ -64,6 +108,8 @@ export async function decodeEye(payload, encoding, width, height, bits) {
       return imageFileToGrey(payload, 'image/png', width, height);
     case 'jpeg':
       return imageFileToGrey(payload, 'image/jpeg', width, height);
+    case 'jpeg_ls':
+      return jpegLsToGrey(payload, width, height, bits);
     default:
       throw new Error(`encoding ${encoding} is not one this client decodes`);
   }

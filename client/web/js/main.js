@@ -8,7 +8,7 @@
 import { compose, layout, STEREO_MODES } from './compose.js';
 import { mergeView, SlabcastConnection } from './connection.js';
 import { InputController } from './controls.js';
-import { decodeEye } from './decode.js';
+import { canDecodeJpegLs, decodeEye } from './decode.js';
 import { VideoControl } from './video.js';
 import { linkText, ReceivedBytes } from './linkReadout.js';
 import { loadDefinition } from './protocol.js';
@@ -264,6 +264,8 @@ async function start() {
   let settings = {};
   for (const key of ['encoding', 'interactive_encoding']) if (params.get(key)) settings[key] = params.get(key);
   settings = await video.settings(settings);
+  // Finals on a slow link may come as jpeg_ls, smaller than zstd_delta, once its decoder has loaded.
+  if (await canDecodeJpegLs()) settings.slow_link_encoding = 'jpeg_ls';
   if (params.has('token')) {
     showError('?token= is ignored: a query string is logged by proxies and servers; give the token as #token=... or in the form');
   }
