@@ -42,7 +42,7 @@ int main(int argc, char** argv) {
     LoadOptions o;
     bool allowRemote = false;
     bool printViews = false;
-    std::string jsonPath, csvPath, encoding, interactiveEncoding;
+    std::string jsonPath, csvPath, encoding, interactiveEncoding, slowLinkEncoding;
     int jpegQuality = 0;
     bool noInteractive = false;
     app.add_option("--host", o.host, "Server address (loopback unless --allow-remote)");
@@ -83,6 +83,9 @@ int main(int argc, char** argv) {
         ->check(CLI::IsMember(slabcast::proto::settingSpec("encoding").names));
     app.add_option("--interactive-encoding", interactiveEncoding, "Interactive pairs' encoding")
         ->check(CLI::IsMember(slabcast::proto::settingSpec("interactive_encoding").names));
+    app.add_option("--slow-link-encoding", slowLinkEncoding,
+                   "Offer this encoding for finals on a link under 10 Mbit/s (as slabcast-view offers jpeg_ls)")
+        ->check(CLI::IsMember(slabcast::proto::settingSpec("slow_link_encoding").names));
     app.add_option("--jpeg-quality", jpegQuality, "JPEG quality")->check(CLI::Range(1, 100));
     bool video = false;
     app.add_flag("--video", video,
@@ -180,6 +183,9 @@ int main(int argc, char** argv) {
     }
     if (!interactiveEncoding.empty()) {
         o.settings["interactive_encoding"] = interactiveEncoding;
+    }
+    if (!slowLinkEncoding.empty()) {
+        o.settings["slow_link_encoding"] = slowLinkEncoding;
     }
     if (jpegQuality > 0) {
         o.settings["jpeg_quality"] = jpegQuality;

@@ -119,7 +119,8 @@ function utf8Length(s) {
 }
 
 function checkMessageField(type, name, f, v) {
-  const err = (code) => ({ code, message: `${type}.${name} must be ${messageRange(f)}, got ${show(v)}` });
+  const err = (code) => ({ code, message: `${type}.${name} must be ${messageRange(f)}${f.nullable ? " or null" : ""}, got ${show(v)}` });
+  if (f.nullable && v === null) return null;
   switch (f.type) {
     case "string":
     case "enum":

@@ -41,6 +41,10 @@ MESSAGES = [
     ("keyframe", '{"type": "keyframe"}', "ok", None, None),
     ("settings offering h264", '{"type": "settings", "interactive_encoding": "h264"}', "ok", None, None),
     ("h264 is no final encoding", '{"type": "settings", "seq": 31, "encoding": "h264"}', "out_of_range", 31, None),
+    ("settings offering jpeg_ls for slow links", '{"type": "settings", "slow_link_encoding": "jpeg_ls"}', "ok", None, None),
+    ("slow_link_encoding back to null", '{"type": "settings", "slow_link_encoding": null}', "ok", None, None),
+    ("zstd is no slow_link_encoding", '{"type": "settings", "seq": 32, "slow_link_encoding": "zstd"}', "out_of_range", 32, None),
+    ("jpeg_ls as the final encoding", '{"type": "settings", "encoding": "jpeg_ls"}', "ok", None, None),
     ("not JSON", '{"type": "view",', "bad_json", None, None),
     ("empty text", '', "bad_json", None, None),
     ("number out of double range", '{"type": "ping", "x": 1e400}', "bad_json", None, None),
@@ -127,6 +131,8 @@ FRAMES = [
     valid("h264: one access unit on the left, none on the right",
           {"encoding": 5, "width": 512, "height": 512, "flags": 8}, b"\x00\x00\x00\x01\x67", b""),
     valid("zstd_delta", {"encoding": 2, "width": 512, "height": 512}, b"\x28\xb5\x2f\xfd", b"\x28\xb5\x2f\xfd\x00"),
+    valid("jpeg_ls 16-bit final", {"encoding": 6, "bits": 16, "width": 512, "height": 512}, b"\xff\xd8\xff\xf7",
+          b"\xff\xd8\xff\xf7\x00"),
     valid("a longer header of a later version", {"version": 2, "header_bytes": 48}, raw8, raw8, extra=b"\x07\x00\x00\x00"),
 ]
 good_head, _ = frame({}, raw8, raw8)
