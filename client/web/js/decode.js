@@ -19,14 +19,23 @@ function loadCharls() {
   return charls;
 }
 
-/** Resolves to true when this page can decode jpeg_ls (the decoder loaded), else false. */
-export async function canDecodeJpegLs() {
+/**
+ * Resolves to true when this page can decode jpeg_ls (the decoder loaded), else false; false too
+ * after timeoutMs, so that a proxy that stalls on the .wasm never keeps the page from connecting.
+ */
+export async function canDecodeJpegLs(timeoutMs = 3000) {
+  let timer;
+  const late = new Promise((_, reject) => {
+    timer = setTimeout(() => reject(new Error('the jpeg_ls decoder took too long to load')), timeoutMs);
+  });
   try {
-    await loadCharls();
+    await Promise.race([loadCharls(), late]);
     return true;
   } catch {
     charls = null;
     return false;
+  } finally {
+    clearTimeout(timer);
   }
 }
 
