@@ -70,10 +70,47 @@ TEST(JpegLsCodec, NotJpegLsIsAnError) {
     const std::vector<uint8_t> junk{0xFF, 0xD8, 0x00, 0x01, 0x02, 0x03};
     auto back = payload::decodeJpegLs(junk);
     EXPECT_FALSE(back);
-    // Cut inside its header. (Cut inside the scan of a noisy image, CharLS 2.4.1 spends seconds of
-    // CPU before it fails, too slow for a unit test.)
+    // Cut inside its header.
     auto truncated = payload::encodeJpegLs(testImage(32, 32, 8));
     ASSERT_TRUE(truncated);
     truncated->resize(12);
     EXPECT_FALSE(payload::decodeJpegLs(*truncated)) << "a cut header must not decode";
+}
+
+// Cut inside the scan of a noisy image, with or without an EOI put back: refused (CharLS 2.4 takes
+// about 5 s to refuse the one without, so decodeJpegLs refuses any stream not ending in EOI unread).
+TEST(JpegLsCodec, AStreamCutInsideItsScanIsRefused) {
+    payload::GreyImage noisy{128, 128, 8, {}};
+    std::mt19937 random(1);
+    for (int i = 0; i < 128 * 128; ++i) {
+        noisy.pixels.push_back(static_cast<uint16_t>(108 + random() % 40));
+    }
+    auto bytes = payload::encodeJpegLs(noisy);
+    ASSERT_TRUE(bytes) << bytes.error().message;
+    for (const bool eoi : {false, true}) {
+        std::vector<uint8_t> cut(bytes->begin(),
+                                 bytes->begin() + static_cast<std::ptrdiff_t>(bytes->size() / 2));
+        if (eoi) {
+            cut.insert(cut.end(), {0xFF, 0xD9});
+        }
+        EXPECT_FALSE(payload::decodeJpegLs(cut, payload::JpegLsShape{128, 128, 8}))
+            << "EOI put back: " << eoi;
+    }
+}
+
+// Noise that JPEG-LS cannot compress (uniform over every 8-bit value) is larger than CharLS's
+// estimate of the output: it still encodes, and comes back exactly.
+TEST(JpegLsCodec, IncompressibleNoiseStillEncodes) {
+    for (int bits : {8, 16}) {
+        payload::GreyImage noise{256, 256, bits, {}};
+        std::mt19937 random(2);
+        for (int i = 0; i < 256 * 256; ++i) {
+            noise.pixels.push_back(static_cast<uint16_t>(random() % (bits == 8 ? 256u : 65536u)));
+        }
+        auto bytes = payload::encodeJpegLs(noise);
+        ASSERT_TRUE(bytes) << bits << ": " << bytes.error().message;
+        auto back = payload::decodeJpegLs(*bytes);
+        ASSERT_TRUE(back) << back.error().message;
+        EXPECT_EQ(back->pixels, noise.pixels);
+    }
 }

@@ -40,6 +40,10 @@ export async function canDecodeJpegLs(timeoutMs = 3000) {
 }
 
 async function jpegLsToGrey(payload, width, height, bits) {
+  // As the C++ decoder (payload/JpegLsCodec.cpp): a stream cut inside its scan costs CharLS seconds to
+  // refuse, one that ends in its EOI marker (FF D9) does not; every whole stream does.
+  const n = payload.length;
+  if (n < 4 || payload[n - 2] !== 0xff || payload[n - 1] !== 0xd9) throw new Error('jpeg_ls eye does not end with its EOI marker (cut short?)');
   const codec = await loadCharls();
   const decoder = new codec.JpegLSDecoder();
   try {

@@ -23,20 +23,35 @@ proto::Result<std::vector<uint8_t>> encodeJpegLs(const GreyImage& image) {
         source = narrow.data();
         sourceBytes = narrow.size();
     }
-    try {
-        charls::jpegls_encoder encoder;
-        encoder.frame_info(
-            {static_cast<uint32_t>(image.width), static_cast<uint32_t>(image.height), image.bits, 1});
-        std::vector<uint8_t> out(encoder.estimated_destination_size());
-        encoder.destination(out);
-        out.resize(encoder.encode(source, sourceBytes));
-        return out;
-    } catch (const charls::jpegls_error& e) {
-        return makeError(ErrorCode::Internal, std::string("JPEG-LS encode: ") + e.what());
+    // CharLS's estimate is about the raw size, which noise can exceed (uniform 8-bit noise of 256 x 256
+    // did): then once more with room for the worst case, LIMIT = 32 bits a sample, 4 times 8 bits.
+    for (const bool worstCase : {false, true}) {
+        try {
+            charls::jpegls_encoder encoder;
+            encoder.frame_info(
+                {static_cast<uint32_t>(image.width), static_cast<uint32_t>(image.height), image.bits, 1});
+            std::vector<uint8_t> out(worstCase ? 4 * image.pixels.size() * (image.bits / 8) + 4096
+                                               : encoder.estimated_destination_size());
+            encoder.destination(out);
+            out.resize(encoder.encode(source, sourceBytes));
+            return out;
+        } catch (const charls::jpegls_error& e) {
+            if (worstCase || e.code() != charls::jpegls_errc::destination_buffer_too_small) {
+                return makeError(ErrorCode::Internal, std::string("JPEG-LS encode: ") + e.what());
+            }
+        }
     }
+    return makeError(ErrorCode::Internal, "JPEG-LS encode: unreachable");
 }
 
 proto::Result<GreyImage> decodeJpegLs(std::span<const uint8_t> bytes, std::optional<JpegLsShape> expected) {
+    // A stream cut inside the scan of a noisy image costs CharLS 2.4 seconds before it says so (4.8 s
+    // for 128 x 128 cut at half), one that still ends in its EOI marker a millisecond: so a payload
+    // must end in EOI (FF D9), as every whole stream does, or it is refused unread.
+    if (bytes.size() < 4 || bytes[bytes.size() - 2] != 0xFF || bytes[bytes.size() - 1] != 0xD9) {
+        return makeError(ErrorCode::CorruptData,
+                         "JPEG-LS: the stream does not end with its EOI marker (cut short?)");
+    }
     try {
         charls::jpegls_decoder decoder(bytes.data(), bytes.size());
         const charls::frame_info info = decoder.frame_info();
