@@ -15,6 +15,8 @@ packages=(
   libopenimageio-dev openimageio-tools nlohmann-json3-dev libwebsockets-dev libzstd-dev
   # the h264 interactive stream: x264 encodes (server), libavcodec decodes (clients, tests)
   libx264-dev libavcodec-dev libavutil-dev
+  # slabcast-bench video's VP9 rows: libvpx encodes (bench only), libavcodec decodes
+  libvpx-dev
   # access: catalogue ids are short SHA-256 digests of the source (OpenSSL, which lws uses for TLS)
   libssl-dev
   # command lines and logs

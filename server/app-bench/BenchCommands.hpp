@@ -64,7 +64,8 @@ struct EncodeOptions {
 };
 int runEncode(const EncodeOptions& options);
 
-// video: the h264 stream's settings on a rotation drag (VideoBench.cpp, EncodeBench.md).
+// video: the h264 stream's settings on a rotation drag, and VP9 rows beside them (VideoBench.cpp,
+// EncodeBench.md).
 struct VideoBenchOptions {
     std::string volume = "phantom";
     std::string backend = "auto";
@@ -75,6 +76,11 @@ struct VideoBenchOptions {
     std::vector<std::string> presets{"superfast", "ultrafast", "veryfast"};
     std::vector<int> bitratesKbps{500, 1000, 1500, 2000};
     int referenceEvery = 10;  // frames between float64 reference renders (0: none)
+    // Codecs measured: h264 (x264, every preset, and the two-stream layout) and vp9 (libvpx realtime,
+    // side by side, at each vp9CpuUsed), each at every bitrate.
+    std::vector<std::string> codecs{"h264"};
+    std::vector<int> vp9CpuUsed{8};
+    int vp9AqMode = 3;  // VP9E_SET_AQ_MODE: 0 off, 1 variance, 2 complexity, 3 cyclic refresh
 };
 int runVideo(const VideoBenchOptions& options);
 

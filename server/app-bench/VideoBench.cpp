@@ -1,6 +1,7 @@
 // slabcast-bench video: the h264 stream's settings as rows (x264 preset, bitrate, the pair side by
-// side in one stream or as two streams) on a rotation drag rendered at the accurate setting: bytes a
-// pair, the bitrate at 30 pairs/s, encode and decode ms a pair, and the mean error of what a client
+// side in one stream or as two streams), and with --codecs vp9 VP9 rows beside them (libvpx realtime
+// at each cpu-used, side by side, the same bitrates), on a rotation drag rendered at the accurate setting:
+// bytes a pair, the bitrate at 30 pairs/s, encode and decode ms a pair, and the mean error of what a client
 // decodes against the accurate render (every frame) and against the float64 reference (every
 // --reference-every-th frame). The measurement behind SessionVideo's defaults (EncodeBench.md).
 
@@ -108,34 +109,51 @@ int runVideo(const VideoBenchOptions& options) {
             }
         }
     }
+    const auto wants = [&](const char* codec) {
+        return std::find(options.codecs.begin(), options.codecs.end(), codec) != options.codecs.end();
+    };
     std::vector<VideoRow> rows;
-    for (const std::string& preset : options.presets) {
+    if (wants("h264")) {
+        for (const std::string& preset : options.presets) {
+            for (const int kbps : options.bitratesKbps) {
+                rows.push_back({preset, kbps, false});
+            }
+        }
+        // The layout's decision: one side-by-side stream against two streams of an eye each, at the
+        // same total rate.
         for (const int kbps : options.bitratesKbps) {
-            rows.push_back({preset, kbps, false});
+            rows.push_back({options.presets.front(), kbps, true});
         }
     }
-    // The layout's decision: one side-by-side stream against two streams of an eye each, at the
-    // same total rate.
-    for (const int kbps : options.bitratesKbps) {
-        rows.push_back({options.presets.front(), kbps, true});
+    if (wants("vp9")) {
+        for (const int speed : options.vp9CpuUsed) {
+            for (const int kbps : options.bitratesKbps) {
+                rows.push_back({"cpu-used " + std::to_string(speed), kbps, false, payload::VideoCodec::Vp9,
+                                speed, options.vp9AqMode});
+            }
+        }
     }
-    std::printf("%-10s %-6s %-12s %10s %10s %10s %8s %8s %8s %8s %8s\n", "preset", "kbit/s", "layout",
-                "bytes/pair", "max bytes", "kbit/s@30", "enc ms", "dec ms", "err", "err f64", "PSNR");
+    std::printf("%-6s %-11s %-6s %-12s %10s %10s %10s %8s %8s %8s %8s %8s\n", "codec", "preset", "kbit/s",
+                "layout", "bytes/pair", "max bytes", "kbit/s@30", "enc ms", "dec ms", "err", "err f64",
+                "PSNR");
     nlohmann::json results = nlohmann::json::array();
     for (const VideoRow& row : rows) {
         auto m = measure(row, frames, references);
         if (!m) {
-            std::fprintf(stderr, "%s: %s\n", row.preset.c_str(), m.error().message.c_str());
+            std::fprintf(stderr, "%s %s: %s\n", payload::videoCodecName(row.codec), row.preset.c_str(),
+                         m.error().message.c_str());
             return 1;
         }
         const double psnr = 10 * std::log10(255.0 * 255.0 / std::max(m->mse, 1e-9));
         const VideoStreamed& v = m->streamed;
         const double kbpsAt30 = v.bytes * 8 * 30 / 1000;
         const char* layout = row.twoStreams ? "two streams" : "side by side";
-        std::printf("%-10s %-6d %-12s %10.0f %10.0f %10.0f %8.2f %8.2f %8.2f %8.2f %8.1f\n",
+        const char* codec = payload::videoCodecName(row.codec);
+        std::printf("%-6s %-11s %-6d %-12s %10.0f %10.0f %10.0f %8.2f %8.2f %8.2f %8.2f %8.1f\n", codec,
                     row.preset.c_str(), row.kbps, layout, v.bytes, v.maxBytes, kbpsAt30, v.encodeMs,
                     v.decodeMs, m->error, m->referenceError, psnr);
-        results.push_back({{"preset", row.preset},
+        results.push_back({{"codec", codec},
+                           {"preset", row.preset},
                            {"target_kbps", row.kbps},
                            {"layout", layout},
                            {"bytes_per_pair", v.bytes},

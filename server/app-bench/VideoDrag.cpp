@@ -6,6 +6,7 @@
 
 #include "slabcast/payload/VideoDecoder.hpp"
 #include "slabcast/payload/VideoEncoder.hpp"
+#include "slabcast/payload/Vp9Encoder.hpp"
 
 namespace slabcast::bench {
 
@@ -20,6 +21,28 @@ double msSince(Clock::time_point t0) {
 // One eye as a stereo pair's left (a stream of one eye: the "two streams" layout, mono frames).
 payload::StereoPair eyeAlone(const payload::GreyImage& eye) {
     return {eye, {}};
+}
+
+using EncodeFn = std::function<proto::Result<payload::VideoFrame>(const payload::StereoPair&, bool mono)>;
+
+// A fresh stream's encoder at the row's codec and settings, at `kbps`.
+EncodeFn makeEncoder(const VideoRow& row, int kbps) {
+    if (row.codec == payload::VideoCodec::Vp9) {
+        payload::Vp9Options options;
+        options.bitrateKbps = kbps;
+        options.cpuUsed = row.vp9CpuUsed;
+        options.aqMode = row.vp9AqMode;
+        auto encoder = std::make_shared<payload::Vp9Encoder>(options);
+        return [encoder](const payload::StereoPair& pair, bool mono) {
+            return encoder->encode(pair, mono, false);
+        };
+    }
+    payload::VideoOptions options;
+    options.preset = row.preset;
+    options.bitrateKbps = kbps;
+    auto encoder = std::make_shared<payload::VideoEncoder>(options);
+    return
+        [encoder](const payload::StereoPair& pair, bool mono) { return encoder->encode(pair, mono, false); };
 }
 
 }  // namespace
@@ -37,15 +60,13 @@ std::vector<proto::View> dragViews(const proto::View& start, int frames, double 
 proto::Result<VideoStreamed> streamDrag(
     const VideoRow& row, const std::vector<payload::StereoPair>& frames,
     const std::function<void(std::size_t, const payload::StereoPair&)>& shown) {
-    payload::VideoOptions options;
-    options.preset = row.preset;
-    options.bitrateKbps = row.twoStreams ? row.kbps / 2 : row.kbps;  // the same total rate either way
+    const int kbps = row.twoStreams ? row.kbps / 2 : row.kbps;  // the same total rate either way
     const int streams = row.twoStreams ? 2 : 1;
-    std::vector<std::unique_ptr<payload::VideoEncoder>> encoders;
+    std::vector<EncodeFn> encoders;
     std::vector<std::unique_ptr<payload::VideoDecoder>> decoders;
     for (int s = 0; s < streams; ++s) {
-        encoders.push_back(std::make_unique<payload::VideoEncoder>(options));
-        decoders.push_back(std::make_unique<payload::VideoDecoder>());
+        encoders.push_back(makeEncoder(row, kbps));
+        decoders.push_back(std::make_unique<payload::VideoDecoder>(row.codec));
     }
     VideoStreamed m;
     if (frames.empty()) {
@@ -58,10 +79,9 @@ proto::Result<VideoStreamed> streamDrag(
         double bytes = 0;
         for (int s = 0; s < streams; ++s) {
             const auto t0 = Clock::now();
-            auto frame =
-                row.twoStreams
-                    ? encoders[s]->encode(eyeAlone(s == 0 ? frames[f].left : frames[f].right), true, false)
-                    : encoders[s]->encode(frames[f], false, false);
+            auto frame = row.twoStreams
+                             ? encoders[s](eyeAlone(s == 0 ? frames[f].left : frames[f].right), true)
+                             : encoders[s](frames[f], false);
             m.encodeMs += msSince(t0);
             if (!frame) {
                 return frame.error();

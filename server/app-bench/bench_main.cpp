@@ -8,7 +8,7 @@
 //   slabcast-bench encode  [--volume V] [--backend B] [--view JSON] [--rotated JSON] [--levels L,..]
 //                          [--repeat N]
 //   slabcast-bench video   [--volume V] [--backend B] [--view JSON] [--frames N] [--presets P,..]
-//                          [--kbps K,..]
+//                          [--kbps K,..] [--codecs h264,vp9] [--vp9-cpu-used S,..] [--vp9-aq-mode M]
 //   slabcast-bench render  [slabcast-render's options]: slabcast-render --bench (the one render bench)
 // quality, paper and scale print a table and write JSON, CSV and a gnuplot PNG into DIR.
 #include <algorithm>
@@ -136,6 +136,22 @@ int main(int argc, char** argv) {
         ->check(CLI::Range(50, 100000))
         ->capture_default_str();
     video->add_option("--reference-every", videoOptions.referenceEvery, "Frames between float64 references")
+        ->capture_default_str();
+    video
+        ->add_option("--codecs", videoOptions.codecs,
+                     "Codecs: h264 (x264 at each preset, the protocol's stream), vp9 (libvpx realtime, "
+                     "bench only)")
+        ->delimiter(',')
+        ->check(CLI::IsMember({"h264", "vp9"}))
+        ->capture_default_str();
+    video->add_option("--vp9-cpu-used", videoOptions.vp9CpuUsed, "vp9: libvpx realtime speeds (cpu-used)")
+        ->delimiter(',')
+        ->check(CLI::Range(5, 9))
+        ->capture_default_str();
+    video
+        ->add_option("--vp9-aq-mode", videoOptions.vp9AqMode,
+                     "vp9: aq-mode (0 off, 1 variance, 2 complexity, 3 cyclic)")
+        ->check(CLI::Range(0, 3))
         ->capture_default_str();
     CLI::App* renderBench = app.add_subcommand(
         "render", "slabcast-render --bench with the options given (slabcast-render --help lists them)");

@@ -9,7 +9,7 @@ target_compile_definitions(ProtocolVectorsTest PRIVATE SLABCAST_VECTORS_DIR="${C
 
 slabcast_add_gtest(ImageCodecTest SOURCES ImageCodecTest.cpp LIBS slabcast::payload LABELS unit protocol TIMEOUT 60)
 slabcast_add_gtest(JpegLsCodecTest SOURCES JpegLsCodecTest.cpp LIBS slabcast::payload LABELS unit protocol TIMEOUT 60)
-slabcast_add_gtest(VideoCodecTest SOURCES VideoCodecTest.cpp LIBS slabcast::payload LABELS unit protocol TIMEOUT 60)
+slabcast_add_gtest(VideoCodecTest SOURCES VideoCodecTest.cpp LIBS slabcast::payload slabcast::payload_vp9 LABELS unit protocol TIMEOUT 60)
 slabcast_add_gtest(ImageFileWriterTest SOURCES ImageFileWriterTest.cpp LIBS slabcast::payload LABELS unit TIMEOUT 60)
 
 find_program(SLABCAST_NODE node)

@@ -1,7 +1,8 @@
 // The h264 stream's encoder (x264) and decoder (libavcodec) together: a moving picture through a
 // stream and back within a stated error, keyframes where they must be (the first frame, on request,
 // a new size), mono and odd sizes, what the decoder refuses (a P-frame with no keyframe before it,
-// a truncated frame) and that it starts again at the next keyframe.
+// a truncated frame) and that it starts again at the next keyframe. Also the bench's VP9 stream of the
+// same layout (libvpx encodes, libavcodec's vp9 decodes): it round-trips, keyframe first.
 
 #include <gtest/gtest.h>
 
@@ -10,6 +11,7 @@
 
 #include "slabcast/payload/VideoDecoder.hpp"
 #include "slabcast/payload/VideoEncoder.hpp"
+#include "slabcast/payload/Vp9Encoder.hpp"
 
 namespace slabcast::payload {
 namespace {
@@ -145,6 +147,41 @@ TEST(VideoCodecTest, ABitrateChangeKeepsTheStreamWithoutAKeyframe) {
         EXPECT_TRUE(decoder.decode(frame->bytes, frame->keyframe, 256, 128, false)) << "frame " << t;
     }
     EXPECT_EQ(encoder.bitrateKbps(), 300);
+}
+
+TEST(VideoCodecTest, AVp9StreamDecodesWithinThreeCountsAndStartsWithAKeyframe) {
+    Vp9Options options;
+    options.bitrateKbps = 2000;
+    Vp9Encoder encoder(options);
+    VideoDecoder decoder(VideoCodec::Vp9);
+    std::vector<VideoFrame> frames;
+    for (int t = 0; t < 12; ++t) {
+        const StereoPair source = pairAt(256, 128, t);
+        auto frame = encoder.encode(source, false, false);
+        ASSERT_TRUE(frame) << frame.error().message;
+        // A keyframe at the start, none after it.
+        EXPECT_EQ(frame->keyframe, t == 0) << "frame " << t;
+        ASSERT_FALSE(frame->bytes.empty());
+        auto decoded = decoder.decode(frame->bytes, frame->keyframe, 256, 128, false);
+        ASSERT_TRUE(decoded) << "frame " << t << ": " << decoded.error().message;
+        ASSERT_EQ(decoded->left.width, 256);
+        ASSERT_EQ(decoded->right.height, 128);
+        EXPECT_LE(meanError(decoded->left, source.left), 3.0) << "frame " << t;
+        EXPECT_LE(meanError(decoded->right, source.right), 3.0) << "frame " << t;
+        frames.push_back(std::move(*frame));
+    }
+    // Odd sizes and mono are cropped back; a decoder that joins late waits for a keyframe.
+    Vp9Encoder odd;
+    VideoDecoder oddDecoder(VideoCodec::Vp9);
+    auto frame = odd.encode(StereoPair{picture(101, 57, 0, 0), {}}, true, false);
+    ASSERT_TRUE(frame) << frame.error().message;
+    auto decoded = oddDecoder.decode(frame->bytes, frame->keyframe, 101, 57, true);
+    ASSERT_TRUE(decoded) << decoded.error().message;
+    EXPECT_LE(meanError(decoded->left, picture(101, 57, 0, 0)), 4.0);
+    VideoDecoder late(VideoCodec::Vp9);
+    auto refused = late.decode(frames[3].bytes, false, 256, 128, false);
+    ASSERT_FALSE(refused);
+    EXPECT_NE(refused.error().message.find("vp9"), std::string::npos) << refused.error().message;
 }
 
 }  // namespace

@@ -38,24 +38,31 @@ std::string avError(const char* call, int code) {
 
 }  // namespace
 
-VideoDecoder::VideoDecoder() = default;
+const char* videoCodecName(VideoCodec codec) {
+    return codec == VideoCodec::Vp9 ? "vp9" : "h264";
+}
+
+VideoDecoder::VideoDecoder(VideoCodec codec) : mCodec(codec) {}
 
 VideoDecoder::~VideoDecoder() = default;
 
 proto::Result<StereoPair> VideoDecoder::decode(std::span<const uint8_t> accessUnit, bool keyframe, int width,
                                                int height, bool mono) {
+    const std::string name = videoCodecName(mCodec);
     if (!keyframe && !mSynced) {
         return makeError(ErrorCode::CorruptData,
-                         "h264: a P-frame with no keyframe before it (waiting for one)");
+                         name + ": a P-frame with no keyframe before it (waiting for one)");
     }
     if (width <= 0 || height <= 0) {
-        return makeError(ErrorCode::CorruptData, "h264: bad image shape");
+        return makeError(ErrorCode::CorruptData, name + ": bad image shape");
     }
     if (!mAv) {
         auto av = std::make_unique<AvCodec>();
-        const AVCodec* codec = avcodec_find_decoder(AV_CODEC_ID_H264);
+        // By name for vp9: libavcodec's native decoder, not the libvpx wrapper it may also carry.
+        const AVCodec* codec = mCodec == VideoCodec::Vp9 ? avcodec_find_decoder_by_name("vp9")
+                                                         : avcodec_find_decoder(AV_CODEC_ID_H264);
         if (!codec) {
-            return makeError(ErrorCode::Unsupported, "avcodec_find_decoder: no H.264 decoder");
+            return makeError(ErrorCode::Unsupported, "avcodec_find_decoder: no " + name + " decoder");
         }
         av->context = avcodec_alloc_context3(codec);
         av->packet = av_packet_alloc();
@@ -86,10 +93,10 @@ proto::Result<StereoPair> VideoDecoder::decode(std::span<const uint8_t> accessUn
     const AVFrame& f = *av.frame;
     const int frameWidth = (mono ? 1 : 2) * width;
     if (f.decode_error_flags != 0 || (f.flags & AV_FRAME_FLAG_CORRUPT) != 0) {
-        return makeError(ErrorCode::CorruptData, "h264: the picture decoded with errors");
+        return makeError(ErrorCode::CorruptData, name + ": the picture decoded with errors");
     }
     if (f.width < frameWidth || f.height < height || f.width > frameWidth + 1 || f.height > height + 1) {
-        return makeError(ErrorCode::CorruptData, "h264: a picture of " + std::to_string(f.width) + "x" +
+        return makeError(ErrorCode::CorruptData, name + ": a picture of " + std::to_string(f.width) + "x" +
                                                      std::to_string(f.height) + ", the header says " +
                                                      std::to_string(frameWidth) + "x" +
                                                      std::to_string(height));

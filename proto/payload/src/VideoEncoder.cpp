@@ -6,6 +6,8 @@
 #include <cstring>
 #include <string>
 
+#include "SideBySideLuma.hpp"
+
 extern "C" {
 #include <x264.h>
 }
@@ -44,27 +46,6 @@ void setRates(x264_param_t& p, int kbps, const VideoOptions& o) {
     p.rc.i_bitrate = kbps;
     p.rc.i_vbv_max_bitrate = kbps;
     p.rc.i_vbv_buffer_size = std::max(1, static_cast<int>(kbps * o.vbvFrames / o.fps));
-}
-
-// The side-by-side luma, padded to even by repeating the last column and row.
-void fillLuma(const StereoPair& pair, bool mono, uint8_t* luma, int stride, int width, int height) {
-    const int eyeWidth = pair.left.width;
-    const int eyes = mono ? 1 : 2;
-    for (int y = 0; y < height; ++y) {
-        const int sy = std::min(y, pair.left.height - 1);
-        uint8_t* row = luma + static_cast<std::ptrdiff_t>(y) * stride;
-        for (int eye = 0; eye < eyes; ++eye) {
-            const GreyImage& image = eye == 0 ? pair.left : pair.right;
-            const uint16_t* src = image.pixels.data() + static_cast<std::size_t>(sy) * eyeWidth;
-            uint8_t* dst = row + eye * eyeWidth;
-            for (int x = 0; x < eyeWidth; ++x) {
-                dst[x] = static_cast<uint8_t>(src[x]);
-            }
-        }
-        for (int x = eyes * eyeWidth; x < width; ++x) {
-            row[x] = row[x - 1];
-        }
-    }
 }
 
 StereoPair shownPair(const x264_image_t& img, int eyeWidth, int eyeHeight, bool mono) {
@@ -200,7 +181,7 @@ proto::Result<VideoFrame> VideoEncoder::encode(const StereoPair& pair, bool mono
         }
     }
     x264_picture_t& in = mX264->picture;
-    fillLuma(pair, mono, in.img.plane[0], in.img.i_stride[0], width, height);
+    detail::fillSideBySideLuma(pair, mono, in.img.plane[0], in.img.i_stride[0], width, height);
     in.i_type = keyframe ? X264_TYPE_IDR : X264_TYPE_AUTO;
     in.i_pts = static_cast<int64_t>(mFrames);
     x264_picture_t out;

@@ -1,0 +1,28 @@
+#include "SideBySideLuma.hpp"
+
+#include <algorithm>
+#include <cstddef>
+
+namespace slabcast::payload::detail {
+
+void fillSideBySideLuma(const StereoPair& pair, bool mono, uint8_t* luma, int stride, int width, int height) {
+    const int eyeWidth = pair.left.width;
+    const int eyes = mono ? 1 : 2;
+    for (int y = 0; y < height; ++y) {
+        const int sy = std::min(y, pair.left.height - 1);
+        uint8_t* row = luma + static_cast<std::ptrdiff_t>(y) * stride;
+        for (int eye = 0; eye < eyes; ++eye) {
+            const GreyImage& image = eye == 0 ? pair.left : pair.right;
+            const uint16_t* src = image.pixels.data() + static_cast<std::size_t>(sy) * eyeWidth;
+            uint8_t* dst = row + eye * eyeWidth;
+            for (int x = 0; x < eyeWidth; ++x) {
+                dst[x] = static_cast<uint8_t>(src[x]);
+            }
+        }
+        for (int x = eyes * eyeWidth; x < width; ++x) {
+            row[x] = row[x - 1];
+        }
+    }
+}
+
+}  // namespace slabcast::payload::detail
