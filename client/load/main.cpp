@@ -83,8 +83,9 @@ int main(int argc, char** argv) {
         ->check(CLI::IsMember(slabcast::proto::settingSpec("encoding").names));
     app.add_option("--interactive-encoding", interactiveEncoding, "Interactive pairs' encoding")
         ->check(CLI::IsMember(slabcast::proto::settingSpec("interactive_encoding").names));
-    app.add_option("--slow-link-encoding", slowLinkEncoding,
-                   "Offer this encoding for finals on a link under 10 Mbit/s (as slabcast-view offers jpeg_ls)")
+    app.add_option(
+           "--slow-link-encoding", slowLinkEncoding,
+           "Offer this encoding for finals on a link under 10 Mbit/s (as slabcast-view offers jpeg_ls)")
         ->check(CLI::IsMember(slabcast::proto::settingSpec("slow_link_encoding").names));
     app.add_option("--jpeg-quality", jpegQuality, "JPEG quality")->check(CLI::Range(1, 100));
     bool video = false;
