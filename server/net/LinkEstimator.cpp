@@ -33,7 +33,19 @@ void LinkEstimator::observe(const Sample& s) {
     mMaxQueued = std::max(mMaxQueued, queuedBytes());
 }
 
-void LinkEstimator::wrote(std::size_t bytes) {
+void LinkEstimator::wrote(std::size_t bytes, bool afterWaiting) {
+    if (afterWaiting && mLastWriteWaited && mHaveWrite && mLast.at > mWriteAt &&
+        mLast.bytesAcked >= mWriteAcked) {
+        const double dt = std::chrono::duration<double>(mLast.at - mWriteAt).count();
+        const double decay = std::exp(-dt / std::chrono::duration<double>(RATE_WINDOW).count());
+        mSustainedBytes = mSustainedBytes * decay + static_cast<double>(mLast.bytesAcked - mWriteAcked);
+        mSustainedSeconds = mSustainedSeconds * decay + dt;
+        mSustainedAt = mLast.at;
+    }
+    mLastWriteWaited = afterWaiting;
+    mHaveWrite = mHave;
+    mWriteAt = mLast.at;
+    mWriteAcked = mLast.bytesAcked;
     mWrittenSince += bytes;
     mLastPairBytes = bytes;
     mMaxQueued = std::max(mMaxQueued, queuedBytes());
@@ -41,7 +53,9 @@ void LinkEstimator::wrote(std::size_t bytes) {
 
 double LinkEstimator::bytesPerSecond() const {
     // A few ms of samples say little: wait for 20 ms of busy time.
-    return mBusySeconds >= 0.02 ? mBusyBytes / mBusySeconds : 0;
+    const double busy = mBusySeconds >= 0.02 ? mBusyBytes / mBusySeconds : 0;
+    const bool sustainedNow = mSustainedSeconds >= 0.05 && mLast.at - mSustainedAt < SUSTAINED_FOR;
+    return busy > 0 && sustainedNow ? std::min(busy, mSustainedBytes / mSustainedSeconds) : busy;
 }
 
 double LinkEstimator::queueDelayMs() const {

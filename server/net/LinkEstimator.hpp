@@ -16,6 +16,16 @@
 // queued. A pair not written waits in its session's outbox, where a newer pair replaces it (latest
 // wins at the socket as at the render slot).
 //
+// A bottleneck with a token bucket (tbf's burst, a cable modem's boost) lets the first bytes after a
+// pause through at line rate, so busy intervals alone over-read it: on LinkTest's 5 Mbit/s tbf with
+// its 16 KB burst they measured 4.7 to 6.3 Mbit/s from run to run, and the fit sized pairs for a
+// link that was not there (p99 208 ms, half of the pairs halved). So the rate is also measured from
+// pair to pair while the link is the limit: a pair written after the gate held it, following one
+// that was held too, had the link busy from the write before to this one, the bucket empty, so the
+// bytes acknowledged in between came at the sustained rate. Such a measurement caps the busy rate
+// for SUSTAINED_FOR after it; then, with nothing held, the busy rate alone stands again, the pairs
+// grow, and a held pair measures anew.
+//
 // Once the rate is measured the socket is paced at PACING_GAIN times it (SocketProbe's
 // setPacingRate). Without a cap TCP sends a large pair (a lossless final, 160 to 250 KB) at the
 // speed of the first hop, and a bottleneck whose buffer is smaller drops its tail: in LinkTest
@@ -42,6 +52,7 @@ class LinkEstimator {
     static constexpr std::size_t MIN_QUEUE_BYTES = 4096;
     static constexpr std::chrono::milliseconds MAX_RETRY{50};
     static constexpr double PACING_GAIN = 1.15;
+    static constexpr std::chrono::seconds SUSTAINED_FOR{2};
 
     // What the socket reported at one moment.
     struct Sample {
@@ -59,8 +70,9 @@ class LinkEstimator {
     };
 
     void observe(const Sample& s);
-    // A pair (or reply) of `bytes` was just written.
-    void wrote(std::size_t bytes);
+    // A pair (or reply) of `bytes` was just written; afterWaiting: the gate had held it (mayWrite
+    // said no before it said yes), so the link was the limit until now.
+    void wrote(std::size_t bytes, bool afterWaiting = false);
     // Whether the next pair may go into the socket now, from the last sample.
     Decision mayWrite() const;
 
@@ -85,6 +97,14 @@ class LinkEstimator {
     uint64_t mLastPairBytes = 0;
     double mBusyBytes = 0;  // decaying sums of acknowledged bytes and of busy seconds
     double mBusySeconds = 0;
+    // Pair to pair while the link is the limit (see the class comment).
+    bool mHaveWrite = false;
+    bool mLastWriteWaited = false;
+    Clock::time_point mWriteAt{};
+    uint64_t mWriteAcked = 0;
+    double mSustainedBytes = 0;
+    double mSustainedSeconds = 0;
+    Clock::time_point mSustainedAt{};
     uint64_t mMaxQueued = 0;
 };
 

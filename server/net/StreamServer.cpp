@@ -566,6 +566,7 @@ bool StreamServer::writePairIfLinkAllows(Connection& c, bool& wrote) {
         lws_set_timer_usecs(c.wsi, d.retryIn.count());
         return true;
     }
+    const bool waited = c.pairHeld;  // the link was the limit until now
     c.pairReady = false;
     c.pairHeld = false;
     auto delivery = mRender.take(s.id);
@@ -593,7 +594,7 @@ bool StreamServer::writePairIfLinkAllows(Connection& c, bool& wrote) {
     if (lws_write(c.wsi, p, size, LWS_WRITE_BINARY) < static_cast<int>(size)) {
         return false;
     }
-    c.link.wrote(size);
+    c.link.wrote(size, waited);
     mProtocol.pairSent(s, h, size);
     wrote = true;
     // Sample while it drains: the rate is measured over busy time.

@@ -154,6 +154,68 @@ TEST(LinkEstimatorTest, GateAllowsThePipeAndSlack) {
     EXPECT_TRUE(s.link.mayWrite().write);
 }
 
+// A bottleneck with a token bucket (tbf rate 5 Mbit/s, burst 16 KB) and a sender that offers a
+// 20 KB pair every 33 ms, more than the link carries: samples every 1 ms. Busy intervals see the
+// bursts and over-read it; the pairs written after the gate held them measure the sustained rate.
+struct BucketLink {
+    LinkEstimator link;
+    double rate, tokens, burst;
+    uint64_t acked = 0, queued = 0;
+    std::chrono::microseconds t{0};
+    bool held = false;
+    BucketLink(double bytesPerSecond, double burstBytes)
+        : rate(bytesPerSecond), tokens(burstBytes), burst(burstBytes) {
+        link.observe(at(t, 0, 0));
+    }
+    void run(std::chrono::milliseconds duration, uint64_t pairBytes, std::chrono::milliseconds every) {
+        const auto end = t + duration;
+        auto nextPair = t;
+        bool ready = false;
+        while (t < end) {
+            if (t >= nextPair) {
+                ready = true;  // latest wins: a newer pair replaces one not yet written
+                nextPair += every;
+            }
+            if (ready) {
+                if (link.mayWrite().write) {
+                    link.wrote(pairBytes, held);
+                    queued += pairBytes;
+                    ready = held = false;
+                } else {
+                    held = true;
+                }
+            }
+            t += 1ms;
+            tokens = std::min(burst, tokens + rate * 0.001);
+            const auto d = static_cast<uint64_t>(std::min<double>(tokens, static_cast<double>(queued)));
+            tokens -= static_cast<double>(d);
+            queued -= d;
+            acked += d;
+            link.observe(at(t, acked, queued));
+        }
+    }
+};
+
+TEST(LinkEstimatorTest, PairsHeldByTheLinkMeasureATokenBucketsSustainedRate) {
+    constexpr double RATE = 625000.0;  // 5 Mbit/s, burst 16 KB
+    // Pairs of 19 KB every 33 ms mostly pass: each one's first 16 KB goes at once, and the busy
+    // intervals alone read the bucket far above its rate.
+    BucketLink bursty(RATE, 16384);
+    bursty.run(400ms, 19000, 33ms);
+    EXPECT_GT(bursty.link.bytesPerSecond(), 1.5 * RATE) << "the over-read this guards against";
+    // A link held busy first (30 KB pairs: the gate holds them) measures the sustained rate from pair
+    // to pair, which then caps the bursts' reading.
+    BucketLink b(RATE, 16384);
+    b.run(1000ms, 30000, 33ms);
+    EXPECT_NEAR(b.link.bytesPerSecond(), RATE, 0.05 * RATE);
+    b.run(1500ms, 19000, 33ms);  // three RATE_WINDOWs: the bursts would be all the busy rate knows
+    EXPECT_NEAR(b.link.bytesPerSecond(), RATE, 0.05 * RATE);
+    // SUSTAINED_FOR later with nothing held, the busy rate stands alone again (the pairs then grow
+    // until one is held and measures anew).
+    b.run(1000ms, 19000, 33ms);
+    EXPECT_GT(b.link.bytesPerSecond(), 1.5 * RATE);
+}
+
 TEST(LinkEstimatorTest, AStoppedReaderStopsTheWrites) {
     SimLink s;
     s.drive(625000.0, 500ms);
