@@ -40,6 +40,11 @@ std::string linkReadoutText(const nlohmann::json& link,
             add("interactive jpeg q" + std::to_string(quality) +
                 (sessionJpegQuality > 0 && quality < sessionJpegQuality ? " (link-limited)" : ""));
         }
+        // jpeg_ls: the slow link's lossless encoding (settings slow_link_encoding) chosen for finals.
+        if (const auto f = link.find("final_encoding");
+            f != link.end() && f->is_string() && *f == "jpeg_ls") {
+            add("finals jpeg_ls (slow link)");
+        }
     }
     if (received) {
         text += (text.empty() ? "" : "   ") + std::string("received ") +

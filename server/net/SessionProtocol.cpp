@@ -454,7 +454,9 @@ void SessionProtocol::pairSent(SessionState& s, const proto::FrameHeader& h, std
     mMetrics.bytesSent += bytes;
     (h.isFinal() ? mMetrics.pairsFinal : mMetrics.pairsInteractive)++;
     (h.isFinal() ? s.stats.pairsFinal : s.stats.pairsInteractive)++;
-    if (!h.isFinal()) {
+    if (h.isFinal()) {
+        s.stats.lastFinalEncoding = static_cast<int>(h.encoding);
+    } else {
         const std::size_t slot = std::min<std::size_t>(h.setting, session::ServerMetrics::MAX_LADDER_STEPS);
         mMetrics.interactiveBySetting[slot]++;
         s.stats.interactiveBySetting[std::min<std::size_t>(slot, s.stats.interactiveBySetting.size() - 1)]++;
@@ -618,7 +620,11 @@ json linkJson(const SessionState& s) {
         {"pairs_held", l.pairsHeld},
         {"acks", l.acks},
         {"ack_delay_ms", l.ackDelayMs < 0 ? json() : json(l.ackDelayMs)},
-        {"interactive_jpeg_quality", s.stats.lastJpegQuality < 0 ? json() : json(s.stats.lastJpegQuality)}};
+        {"interactive_jpeg_quality", s.stats.lastJpegQuality < 0 ? json() : json(s.stats.lastJpegQuality)},
+        {"final_encoding", s.stats.lastFinalEncoding < 0
+                               ? json()
+                               : json(std::string(proto::encodingName(
+                                     static_cast<proto::Encoding>(s.stats.lastFinalEncoding))))}};
 }
 
 }  // namespace

@@ -57,7 +57,8 @@ struct SessionState {
         uint64_t encodeUs = 0;
         uint32_t lastSeqSent = 0;
         bool sentAny = false;
-        int lastJpegQuality = -1;  // of the last interactive JPEG pair (-1: none yet)
+        int lastJpegQuality = -1;    // of the last interactive JPEG pair (-1: none yet)
+        int lastFinalEncoding = -1;  // of the last final pair (-1: none yet)
     } stats;
 
     // The link as the socket reports it (LinkEstimator), copied here by StreamServer for stats.

@@ -173,6 +173,12 @@ TEST(ViewerSessionTest, TheLinkLineSaysWhatTheServerMeasuredAndWhatCame) {
                               std::nullopt, 85),
               "link not measured yet, rtt 0.1 ms, interactive jpeg q85");
     EXPECT_EQ(linkReadoutText(json(), std::nullopt, 85), "");
+    EXPECT_EQ(
+        linkReadoutText({{"rate_bytes_per_s", 500000}, {"queue_delay_ms", 3}, {"final_encoding", "jpeg_ls"}},
+                        std::nullopt, 85),
+        "link 4.0 Mbit/s, queue 3 ms, finals jpeg_ls (slow link)");
+    EXPECT_EQ(linkReadoutText({{"rate_bytes_per_s", 0}, {"final_encoding", "zstd_delta"}}, std::nullopt, 85),
+              "link not measured yet");
 }
 
 TEST(ViewerSessionTest, ReceivedBytesCoverTheLastSecond) {

@@ -46,6 +46,8 @@ export function linkText(link, received, sessionJpegQuality) {
     if (q !== null && q !== undefined) {
       parts.push(`interactive jpeg q${q}${sessionJpegQuality && q < sessionJpegQuality ? ' (link-limited)' : ''}`);
     }
+    // jpeg_ls: the slow link's lossless encoding (settings slow_link_encoding) chosen for finals.
+    if (link.final_encoding === 'jpeg_ls') parts.push('finals jpeg_ls (slow link)');
   }
   const text = parts.join(', ');
   if (!received) return text;
