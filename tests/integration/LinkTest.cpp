@@ -488,9 +488,10 @@ void report(int mbit, const DragResult& r, bool video) {
     std::printf(
         "  %zu of %zu interactive pairs full size; the last command's interactive pair, as shown, %.2f "
         "counts "
-        "from its final (measured here); that final %zu bytes of %s\n",
+        "from its final (measured here); that final %zu bytes of %s (stats link.final_encoding %s)\n",
         r.fullSizePairs, r.interactivePairs, r.lastInteractiveError, r.finalBytes,
-        std::string(proto::encodingName(r.finalEncoding)).c_str());
+        std::string(proto::encodingName(r.finalEncoding)).c_str(),
+        link.contains("final_encoding") ? link["final_encoding"].dump().c_str() : "absent");
     std::fflush(stdout);
 }
 
