@@ -14,6 +14,12 @@ void LinkEstimator::observe(const Sample& s) {
         // TCP held bytes back at one end of the interval (the window or the pacing, not the
         // application, limited it): only then do its acknowledgements come at the link's rate.
         const bool heldBack = mLast.unsentBytes > 0 || s.unsentBytes > 0;
+        // A reader that is not reading (its window closed) holds TCP back too, but that says nothing
+        // of the link: a stalled reader's intervals measured a rate near 0, and the socket paced at
+        // that crawled once it read again (StreamServerTest's slow reader under ASan: no final in 60 s).
+        const bool readerLimited =
+            static_cast<double>(s.rwndLimitedUs - std::min(s.rwndLimitedUs, mLast.rwndLimitedUs)) >
+            0.25e6 * dt;
         // Busy all along: the interval measures the link. One that drained within it was idle for
         // part of it, and its acknowledgements may have come in a burst, so it says nothing: a fast
         // link that drains every pair between samples is never the bottleneck, and its rate stays
@@ -21,7 +27,7 @@ void LinkEstimator::observe(const Sample& s) {
         // await their acknowledgement: a small pair on a fast link waits out the reader's delayed
         // ACK (up to 40 ms on Linux), which measured a loopback browser session at 50 KB/s and
         // made the link fit send it JPEG at quality 40.
-        if (busyBefore && busyAfter && heldBack && dt > 0) {
+        if (busyBefore && busyAfter && heldBack && !readerLimited && dt > 0) {
             const double decay = std::exp(-dt / std::chrono::duration<double>(RATE_WINDOW).count());
             mBusyBytes = mBusyBytes * decay + acked;
             mBusySeconds = mBusySeconds * decay + dt;
@@ -34,9 +40,14 @@ void LinkEstimator::observe(const Sample& s) {
 }
 
 void LinkEstimator::wrote(std::size_t bytes, bool afterWaiting) {
+    const double sinceWrite = std::chrono::duration<double>(mLast.at - mWriteAt).count();
+    // (Not while the reader held it back: that is the reader's pace, not the link's.)
+    const bool readerLimited =
+        static_cast<double>(mLast.rwndLimitedUs - std::min(mLast.rwndLimitedUs, mWriteRwndLimitedUs)) >
+        0.25e6 * sinceWrite;
     if (afterWaiting && mLastWriteWaited && mHaveWrite && mLast.at > mWriteAt &&
-        mLast.bytesAcked >= mWriteAcked) {
-        const double dt = std::chrono::duration<double>(mLast.at - mWriteAt).count();
+        mLast.bytesAcked >= mWriteAcked && !readerLimited) {
+        const double dt = sinceWrite;
         const double decay = std::exp(-dt / std::chrono::duration<double>(RATE_WINDOW).count());
         mSustainedBytes = mSustainedBytes * decay + static_cast<double>(mLast.bytesAcked - mWriteAcked);
         mSustainedSeconds = mSustainedSeconds * decay + dt;
@@ -46,6 +57,7 @@ void LinkEstimator::wrote(std::size_t bytes, bool afterWaiting) {
     mHaveWrite = mHave;
     mWriteAt = mLast.at;
     mWriteAcked = mLast.bytesAcked;
+    mWriteRwndLimitedUs = mLast.rwndLimitedUs;
     mWrittenSince += bytes;
     mLastPairBytes = bytes;
     mMaxQueued = std::max(mMaxQueued, queuedBytes());

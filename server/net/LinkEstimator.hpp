@@ -37,6 +37,7 @@
 // No libwebsockets and no sockets here: plain arithmetic on samples, unit-tested alone
 // (tests/net/LinkEstimatorTest.cpp). Not thread-safe: the lws service thread owns each one.
 
+#include <algorithm>
 #include <chrono>
 #include <cstddef>
 #include <cstdint>
@@ -52,16 +53,25 @@ class LinkEstimator {
     static constexpr std::size_t MIN_QUEUE_BYTES = 4096;
     static constexpr std::chrono::milliseconds MAX_RETRY{50};
     static constexpr double PACING_GAIN = 1.15;
+    // The least pacing rate (2 Mbit/s): an estimate that fell while nothing got through (a network
+    // outage) must not leave the socket crawling when the link comes back, since the estimate grows
+    // only by PACING_GAIN a re-measure.
+    static constexpr double PACING_FLOOR_BYTES_PER_S = 250000;
+    // The socket's pacing rate for a measured rate.
+    static double pacingRate(double bytesPerSecond) {
+        return bytesPerSecond > 0 ? std::max(PACING_GAIN * bytesPerSecond, PACING_FLOOR_BYTES_PER_S) : 0;
+    }
     static constexpr std::chrono::seconds SUSTAINED_FOR{2};
 
     // What the socket reported at one moment.
     struct Sample {
         Clock::time_point at;
-        uint64_t bytesAcked = 0;   // TCP_INFO tcpi_bytes_acked: acknowledged since the connection began
-        uint64_t queuedBytes = 0;  // SIOCOUTQ: written, not yet acknowledged (in the pipe or queued)
-        uint64_t unsentBytes = 0;  // SIOCOUTQNSD: written, not yet sent
-        uint32_t rttUs = 0;        // TCP_INFO tcpi_rtt (smoothed); 0: unknown
-        uint32_t minRttUs = 0;     // TCP_INFO tcpi_min_rtt; 0: unknown
+        uint64_t bytesAcked = 0;     // TCP_INFO tcpi_bytes_acked: acknowledged since the connection began
+        uint64_t queuedBytes = 0;    // SIOCOUTQ: written, not yet acknowledged (in the pipe or queued)
+        uint64_t unsentBytes = 0;    // SIOCOUTQNSD: written, not yet sent
+        uint32_t rttUs = 0;          // TCP_INFO tcpi_rtt (smoothed); 0: unknown
+        uint32_t minRttUs = 0;       // TCP_INFO tcpi_min_rtt; 0: unknown
+        uint64_t rwndLimitedUs = 0;  // TCP_INFO tcpi_rwnd_limited: time the reader's window held TCP back
     };
 
     struct Decision {
@@ -102,6 +112,7 @@ class LinkEstimator {
     bool mLastWriteWaited = false;
     Clock::time_point mWriteAt{};
     uint64_t mWriteAcked = 0;
+    uint64_t mWriteRwndLimitedUs = 0;
     double mSustainedBytes = 0;
     double mSustainedSeconds = 0;
     Clock::time_point mSustainedAt{};

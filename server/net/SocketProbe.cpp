@@ -33,6 +33,9 @@ LinkEstimator::Sample probeSocket(int fd) {
         s.rttUs = info.tcpi_rtt;
         s.minRttUs =
             size >= offsetof(tcp_info, tcpi_min_rtt) + sizeof info.tcpi_min_rtt ? info.tcpi_min_rtt : 0;
+        s.rwndLimitedUs = size >= offsetof(tcp_info, tcpi_rwnd_limited) + sizeof info.tcpi_rwnd_limited
+                              ? info.tcpi_rwnd_limited
+                              : 0;
     }
     return s;
 }

@@ -625,7 +625,7 @@ void StreamServer::sampleLink(Connection& c) {
     if (rate > 0 && std::abs(rate - c.reportedBytesPerSecond) > 0.1 * c.reportedBytesPerSecond) {
         c.reportedBytesPerSecond = rate;
         mRender.setLinkRate(c.session.id, rate);
-        setPacingRate(lws_get_socket_fd(c.wsi), LinkEstimator::PACING_GAIN * rate);
+        setPacingRate(lws_get_socket_fd(c.wsi), LinkEstimator::pacingRate(rate));
     }
 }
 

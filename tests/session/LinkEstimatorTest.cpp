@@ -216,6 +216,32 @@ TEST(LinkEstimatorTest, PairsHeldByTheLinkMeasureATokenBucketsSustainedRate) {
     EXPECT_GT(b.link.bytesPerSecond(), 1.5 * RATE);
 }
 
+// A reader that stops reading closes its window: TCP is held back, nothing is acknowledged, but that
+// is the reader's pace, not the link's. Its intervals (tcpi_rwnd_limited growing) measure nothing,
+// so the rate stays where the link put it (before, it fell to near 0, and the socket paced at that
+// crawled once the reader read again).
+TEST(LinkEstimatorTest, AStalledReaderDoesNotLowerTheRate) {
+    SimLink s;
+    s.drive(625000.0, 1000ms);
+    const double rate = s.link.bytesPerSecond();
+    ASSERT_NEAR(rate, 625000.0, 62500.0);
+    uint64_t rwndLimited = 0;
+    for (int i = 0; i < 300; ++i) {  // 3 s of a closed window, a pair held now and then
+        s.t += 10ms;
+        rwndLimited += 10000;
+        Sample sample = at(s.t, s.acked, s.queued + 60000);
+        sample.rwndLimitedUs = rwndLimited;
+        s.link.observe(sample);
+        if (i % 10 == 0) {
+            s.link.wrote(0, true);
+        }
+    }
+    EXPECT_NEAR(s.link.bytesPerSecond(), rate, 0.05 * rate);
+    EXPECT_GE(LinkEstimator::pacingRate(1000.0), LinkEstimator::PACING_FLOOR_BYTES_PER_S)
+        << "a rate that fell anyway leaves the socket no slower than the floor";
+    EXPECT_EQ(LinkEstimator::pacingRate(0), 0) << "unmeasured: no cap";
+}
+
 TEST(LinkEstimatorTest, AStoppedReaderStopsTheWrites) {
     SimLink s;
     s.drive(625000.0, 500ms);
