@@ -131,8 +131,14 @@ FRAMES = [
     valid("h264: one access unit on the left, none on the right",
           {"encoding": 5, "width": 512, "height": 512, "flags": 8}, b"\x00\x00\x00\x01\x67", b""),
     valid("zstd_delta", {"encoding": 2, "width": 512, "height": 512}, b"\x28\xb5\x2f\xfd", b"\x28\xb5\x2f\xfd\x00"),
-    valid("jpeg_ls 16-bit final", {"encoding": 6, "bits": 16, "width": 512, "height": 512}, b"\xff\xd8\xff\xf7",
-          b"\xff\xd8\xff\xf7\x00"),
+    # Whole JPEG-LS streams of an 8 x 6 16-bit image an eye (CharLS, NEAR 0), ending in EOI as every one must.
+    valid("jpeg_ls 16-bit final", {"encoding": 6, "bits": 16, "width": 8, "height": 6}, bytes.fromhex(
+        "ffd8fff7000b100006000801011100fff8000d01ffff0012004301140040ffda00080101000000008c8264151fa8f67f947a"
+        "a3b00005d63214fc9908c8221d1902fb8099851fb0e34793fea3c51e887201b9d201d1d28ed86da38901991004c9b0d147"
+        "1406a38d1bb0c8c8402643469a3561868ca825464640ffd9"), bytes.fromhex(
+        "ffd8fff7000b100006000801011100fff8000d01ffff0012004301140040ffda000801010000000040d320990547ea3d9fe5"
+        "1ea8ec0001758c853f26423208874640bee0266147ec38d1e4ff5478a3d10e40373a403a3a51db0db4712033220099361a"
+        "28e280d471a37619190804c868d346ac30d19504a8c8c800ffd9")),
     valid("a longer header of a later version", {"version": 2, "header_bytes": 48}, raw8, raw8, extra=b"\x07\x00\x00\x00"),
 ]
 good_head, _ = frame({}, raw8, raw8)
