@@ -2,8 +2,23 @@
 
 #include <algorithm>
 #include <cstddef>
+#include <string>
 
 namespace slabcast::payload::detail {
+
+proto::Result<PictureSize> sideBySidePicture(const StereoPair& pair, bool mono, const char* codec) {
+    if (pair.left.bits != 8 || (!mono && pair.right.bits != 8)) {
+        return proto::makeError(proto::ErrorCode::Unsupported,
+                                std::string(codec) + " carries 8-bit pairs only");
+    }
+    if (pair.left.width <= 0 || pair.left.height <= 0 ||
+        (!mono && (pair.right.width != pair.left.width || pair.right.height != pair.left.height))) {
+        return proto::makeError(proto::ErrorCode::Internal,
+                                std::string(codec) + ": the eyes' images differ in size");
+    }
+    const auto even = [](int n) { return n + (n & 1); };
+    return PictureSize{even((mono ? 1 : 2) * pair.left.width), even(pair.left.height)};
+}
 
 void fillSideBySideLuma(const StereoPair& pair, bool mono, uint8_t* luma, int stride, int width, int height) {
     const int eyeWidth = pair.left.width;

@@ -35,10 +35,6 @@ struct VideoEncoder::X264 {
 
 namespace {
 
-int even(int n) {
-    return n + (n & 1);
-}
-
 // The VBV rates: the buffer bounds how far one frame may go over the frame's share, so that a frame
 // never takes longer than about vbvFrames frame times on a link of the target rate.
 void setRates(x264_param_t& p, int kbps, const VideoOptions& o) {
@@ -155,15 +151,12 @@ void VideoEncoder::setBitrateKbps(int kbps) {
 }
 
 proto::Result<VideoFrame> VideoEncoder::encode(const StereoPair& pair, bool mono, bool keyframe) {
-    if (pair.left.bits != 8 || (!mono && pair.right.bits != 8)) {
-        return makeError(ErrorCode::Unsupported, "h264 carries 8-bit pairs only");
+    const auto picture = detail::sideBySidePicture(pair, mono, "h264");
+    if (!picture) {
+        return picture.error();
     }
-    if (pair.left.width <= 0 || pair.left.height <= 0 ||
-        (!mono && (pair.right.width != pair.left.width || pair.right.height != pair.left.height))) {
-        return makeError(ErrorCode::Internal, "h264: the eyes' images differ in size");
-    }
-    const int width = even((mono ? 1 : 2) * pair.left.width);
-    const int height = even(pair.left.height);
+    const int width = picture->width;
+    const int height = picture->height;
     if (!mX264 || width != mWidth || height != mHeight) {
         if (auto opened = open(width, height); !opened) {
             return opened.error();

@@ -36,10 +36,6 @@ struct Vp9Encoder::Vpx {
 
 namespace {
 
-int even(int n) {
-    return n + (n & 1);
-}
-
 std::string vpxError(const char* call, vpx_codec_ctx_t& codec) {
     const char* detail = vpx_codec_error_detail(&codec);
     return std::string(call) + ": " + vpx_codec_error(&codec) +
@@ -121,15 +117,12 @@ proto::Result<void> Vp9Encoder::open(int width, int height) {
 }
 
 proto::Result<VideoFrame> Vp9Encoder::encode(const StereoPair& pair, bool mono, bool keyframe) {
-    if (pair.left.bits != 8 || (!mono && pair.right.bits != 8)) {
-        return makeError(ErrorCode::Unsupported, "vp9 carries 8-bit pairs only");
+    const auto picture = detail::sideBySidePicture(pair, mono, "vp9");
+    if (!picture) {
+        return picture.error();
     }
-    if (pair.left.width <= 0 || pair.left.height <= 0 ||
-        (!mono && (pair.right.width != pair.left.width || pair.right.height != pair.left.height))) {
-        return makeError(ErrorCode::Internal, "vp9: the eyes' images differ in size");
-    }
-    const int width = even((mono ? 1 : 2) * pair.left.width);
-    const int height = even(pair.left.height);
+    const int width = picture->width;
+    const int height = picture->height;
     if (!mVpx || width != mWidth || height != mHeight) {
         if (auto opened = open(width, height); !opened) {
             return opened.error();
