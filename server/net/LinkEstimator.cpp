@@ -5,6 +5,16 @@
 
 namespace slabcast::net {
 
+namespace {
+
+// The reader's window held TCP back for more than a quarter of `seconds` (tcpi_rwnd_limited grew
+// from `before` to `now`): a reader that is not reading, whose pace says nothing of the link.
+bool readerLimited(uint64_t now, uint64_t before, double seconds) {
+    return static_cast<double>(now - std::min(now, before)) > 0.25e6 * seconds;
+}
+
+}  // namespace
+
 void LinkEstimator::observe(const Sample& s) {
     if (mHave && s.at > mLast.at) {
         const double dt = std::chrono::duration<double>(s.at - mLast.at).count();
@@ -17,9 +27,7 @@ void LinkEstimator::observe(const Sample& s) {
         // A reader that is not reading (its window closed) holds TCP back too, but that says nothing
         // of the link: a stalled reader's intervals measured a rate near 0, and the socket paced at
         // that crawled once it read again (StreamServerTest's slow reader under ASan: no final in 60 s).
-        const bool readerLimited =
-            static_cast<double>(s.rwndLimitedUs - std::min(s.rwndLimitedUs, mLast.rwndLimitedUs)) >
-            0.25e6 * dt;
+        const bool stalledReader = readerLimited(s.rwndLimitedUs, mLast.rwndLimitedUs, dt);
         // Busy all along: the interval measures the link. One that drained within it was idle for
         // part of it, and its acknowledgements may have come in a burst, so it says nothing: a fast
         // link that drains every pair between samples is never the bottleneck, and its rate stays
@@ -27,7 +35,7 @@ void LinkEstimator::observe(const Sample& s) {
         // await their acknowledgement: a small pair on a fast link waits out the reader's delayed
         // ACK (up to 40 ms on Linux), which measured a loopback browser session at 50 KB/s and
         // made the link fit send it JPEG at quality 40.
-        if (busyBefore && busyAfter && heldBack && !readerLimited && dt > 0) {
+        if (busyBefore && busyAfter && heldBack && !stalledReader && dt > 0) {
             const double decay = std::exp(-dt / std::chrono::duration<double>(RATE_WINDOW).count());
             mBusyBytes = mBusyBytes * decay + acked;
             mBusySeconds = mBusySeconds * decay + dt;
@@ -40,14 +48,9 @@ void LinkEstimator::observe(const Sample& s) {
 }
 
 void LinkEstimator::wrote(std::size_t bytes, bool afterWaiting) {
-    const double sinceWrite = std::chrono::duration<double>(mLast.at - mWriteAt).count();
-    // (Not while the reader held it back: that is the reader's pace, not the link's.)
-    const bool readerLimited =
-        static_cast<double>(mLast.rwndLimitedUs - std::min(mLast.rwndLimitedUs, mWriteRwndLimitedUs)) >
-        0.25e6 * sinceWrite;
-    if (afterWaiting && mLastWriteWaited && mHaveWrite && mLast.at > mWriteAt &&
-        mLast.bytesAcked >= mWriteAcked && !readerLimited) {
-        const double dt = sinceWrite;
+    const double dt = std::chrono::duration<double>(mLast.at - mWriteAt).count();
+    if (afterWaiting && mLastWriteWaited && mHaveWrite && dt > 0 && mLast.bytesAcked >= mWriteAcked &&
+        !readerLimited(mLast.rwndLimitedUs, mWriteRwndLimitedUs, dt)) {
         const double decay = std::exp(-dt / std::chrono::duration<double>(RATE_WINDOW).count());
         mSustainedBytes = mSustainedBytes * decay + static_cast<double>(mLast.bytesAcked - mWriteAcked);
         mSustainedSeconds = mSustainedSeconds * decay + dt;

@@ -95,13 +95,16 @@ LinkFit fitToLink(const QualityLadder& ladder, int step, int jpegQuality, const 
             }
         }
     }
-    // The pick's step at lower qualities, then the cheaper steps of a larger scale.
+    // Then the cheaper steps of a larger scale; failing those, the pick's lowest quality tried.
     const LadderStep& picked = steps[static_cast<std::size_t>(step)];
     int last = step;
     int lastQuality = jpegQuality;
-    for (int i = step; i < static_cast<int>(steps.size()); ++i) {
+    for (const int q : LINK_JPEG_QUALITIES) {
+        lastQuality = q <= jpegQuality ? q : lastQuality;
+    }
+    for (int i = step + 1; i < static_cast<int>(steps.size()); ++i) {
         const LadderStep& s = steps[static_cast<std::size_t>(i)];
-        if (i != step && (imageScale(i) <= imageScale(step) || s.relativeCost > picked.relativeCost)) {
+        if (imageScale(i) <= imageScale(step) || s.relativeCost > picked.relativeCost) {
             continue;
         }
         for (const int q : LINK_JPEG_QUALITIES) {

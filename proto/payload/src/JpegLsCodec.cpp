@@ -45,7 +45,7 @@ proto::Result<std::vector<uint8_t>> encodeJpegLs(const GreyImage& image) {
 }
 
 proto::Result<GreyImage> decodeJpegLs(std::span<const uint8_t> bytes, std::optional<JpegLsShape> expected) {
-    // A stream cut inside the scan of a noisy image costs CharLS 2.4 seconds before it says so (4.8 s
+    // A stream cut inside the scan of a noisy image costs CharLS 2.4 about 5 s before it says so (4.8 s
     // for 128 x 128 cut at half), one that still ends in its EOI marker a millisecond: so a payload
     // must end in EOI (FF D9), as every whole stream does, or it is refused unread.
     if (bytes.size() < 4 || bytes[bytes.size() - 2] != 0xFF || bytes[bytes.size() - 1] != 0xD9) {
