@@ -570,6 +570,10 @@ bool StreamServer::writePairIfLinkAllows(Connection& c, bool& wrote) {
     c.pairReady = false;
     c.pairHeld = false;
     auto delivery = mRender.take(s.id);
+    if (delivery.more) {
+        // A pair waited behind this h264 frame: it goes when the link next allows (onTimer).
+        c.pairReady = true;
+    }
     if (delivery.error) {
         mProtocol.renderFailed(s, *delivery.error);
         return true;

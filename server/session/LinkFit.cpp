@@ -90,7 +90,8 @@ LinkFit fitToLink(const QualityLadder& ladder, int step, int jpegQuality, const 
     const double paced = LINK_SHARE * bytesPerSecond * std::max(frameMs, LINK_FULL_SIZE_FRAME_MS) / 1000.0;
     for (const double b : {budget, paced}) {
         for (const int q : LINK_JPEG_QUALITIES) {
-            if (q <= jpegQuality && fitsIn(step, q, b)) {
+            const bool usual = q >= LINK_USUAL_MIN_QUALITY || b == paced;
+            if (q <= jpegQuality && usual && fitsIn(step, q, b)) {
                 return {step, q, true};
             }
         }
@@ -100,7 +101,7 @@ LinkFit fitToLink(const QualityLadder& ladder, int step, int jpegQuality, const 
     int last = step;
     int lastQuality = jpegQuality;
     for (const int q : LINK_JPEG_QUALITIES) {
-        lastQuality = q <= jpegQuality ? q : lastQuality;
+        lastQuality = q <= jpegQuality && q >= LINK_USUAL_MIN_QUALITY ? q : lastQuality;
     }
     for (int i = step + 1; i < static_cast<int>(steps.size()); ++i) {
         const LadderStep& s = steps[static_cast<std::size_t>(i)];
@@ -108,7 +109,7 @@ LinkFit fitToLink(const QualityLadder& ladder, int step, int jpegQuality, const 
             continue;
         }
         for (const int q : LINK_JPEG_QUALITIES) {
-            if (q > jpegQuality) {
+            if (q > jpegQuality || q < LINK_USUAL_MIN_QUALITY) {
                 continue;
             }
             last = i;

@@ -39,14 +39,19 @@ struct LinkFit {
     bool limited = false;  // the link made the choice cheaper than the adaptive pick's
 };
 
-// The JPEG qualities the link may lower an interactive pair to, best first.
-inline constexpr int LINK_JPEG_QUALITIES[] = {90, 85, 80, 75, 70, 60, 50, 40};
+// The JPEG qualities the link may lower an interactive pair to, best first. Below
+// LINK_USUAL_MIN_QUALITY only as the last thing before a smaller image: the full-size image at 24
+// pairs/s (LINK_FULL_SIZE_FRAME_MS). ch2's full-size pairs at quality 40 are 16 to 22 KB as a
+// rotation drag turns, and 5 Mbit/s holds 20 to 21 KB at 24 pairs/s, so with 40 the lowest some
+// drags fell to half size (9 to 15 of 90 pairs full size in 3 of 11 LinkTest runs).
+inline constexpr int LINK_JPEG_QUALITIES[] = {90, 85, 80, 75, 70, 60, 50, 40, 35, 30};
+inline constexpr int LINK_USUAL_MIN_QUALITY = 40;
 // The share of the measured rate interactive pairs are sized for (headroom for headers and replies,
 // and for the rate estimate's error).
 inline constexpr double LINK_SHARE = 0.8;
 // Before a smaller image, the pick's full-size step at any quality that fits at this pair interval
-// (24 pairs/s): a reader dragging on a 5 Mbit/s link keeps every pixel at 24 to 27 pairs/s (ch2,
-// LinkTest: quality 40 to 50 at 0.9 to 1.0 counts) rather than half of them at 30.
+// (24 pairs/s): a reader dragging on a 5 Mbit/s link keeps every pixel at 24 to 28 pairs/s (ch2,
+// LinkTest: quality 30 to 50 at 0.9 to 1.4 counts) rather than half of them at 30.
 inline constexpr double LINK_FULL_SIZE_FRAME_MS = 1000.0 / 24;
 
 // `fullPixels`: both eyes' pixels at scale 1; frameMs: the pair interval the link must keep up with.

@@ -41,10 +41,11 @@ struct RenderJob {
     // encoder decodes it and compares (VolumeCalibrations::observeCodecLoss).
     bool measureCodecLoss = false;
     int sentScale = 1;
-    // h264: the session's stream (its encode key is the session's own: never shared nor cached) and
-    // the bitrate its link allows.
+    // h264: the session's stream (its encode key is the session's own: never shared nor cached), the
+    // bitrate its link allows and the interval its frames are planned for (SessionSlots::chooseVideo).
     std::shared_ptr<SessionVideo> video;
     int videoKbps = 0;
+    double videoPaceMs = 0;
 
     bool mono() const { return effectiveView.stereo.parallaxDeg == 0; }
     // The header's error_centicounts: 0 for the accurate step, the step's error, or

@@ -394,7 +394,8 @@ proto::Result<std::shared_ptr<EncodedPair>> RenderWorker::encodeVideoJob(const R
         return *injected;
     }
     const proto::View::Image& size = job.request.view.image;
-    auto frame = job.video->encode(*work.images, job.mono(), job.videoKbps, size.width, size.height);
+    auto frame =
+        job.video->encode(*work.images, job.mono(), job.videoKbps, job.videoPaceMs, size.width, size.height);
     if (!frame) {
         return frame.error();
     }

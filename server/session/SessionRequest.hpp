@@ -42,6 +42,7 @@ struct SessionRequest {
 struct SessionDelivery {
     std::optional<OutgoingPair> pair;
     std::optional<proto::Error> error;
+    bool more = false;  // another pair waited behind this one (an h264 frame's): take again
 };
 
 }  // namespace slabcast::session

@@ -59,6 +59,11 @@ SessionSlots::Submitted SessionSlots::submit(uint64_t id, const SessionRequest& 
     mPlacement.setVolume(id, request.volumeIndex);
     ++slot.version;
     if (isCommand) {
+        if (const double ms = std::chrono::duration<double, std::milli>(now - slot.lastCommand).count();
+            ms < static_cast<double>(mIdleFinal.count())) {
+            slot.commandIntervalMs =
+                slot.commandIntervalMs > 0 ? 0.8 * slot.commandIntervalMs + 0.2 * ms : ms;
+        }
         slot.lastCommand = now;
         ++slot.commandsSinceRender;
     }
@@ -95,12 +100,15 @@ SessionDelivery SessionSlots::take(uint64_t id, int& wake) {
     if (it == mSlots.end()) {
         return d;
     }
-    d.pair = std::move(it->second.outbox);
-    d.error = std::move(it->second.error);
-    it->second.outbox.reset();
-    it->second.error.reset();
+    Slot& slot = it->second;
+    d.pair = std::move(slot.outbox);
+    d.error = std::move(slot.error);
+    slot.outbox = std::move(slot.behindFrame);
+    slot.behindFrame.reset();
+    slot.error.reset();
+    d.more = slot.outbox.has_value();
     // The outbox is empty again: the worker may make this session's next pair.
-    wake = mPlacement.workerOf(id);
+    wake = d.more ? -1 : mPlacement.workerOf(id);
     return d;
 }
 
@@ -117,8 +125,8 @@ std::vector<SessionSlots::Candidate> SessionSlots::candidates(int worker, Clock:
     for (auto& [id, slot] : mSlots) {
         // Not while one of its renders is in progress or waiting for the encoder, nor while the
         // client has not taken its last pair (a slow reader costs no renders).
-        if (slot.request.volumeIndex < 0 || slot.rendering || slot.videoInFlight || slot.outbox ||
-            slot.error || mPlacement.workerOf(id) != worker) {
+        if (slot.request.volumeIndex < 0 || slot.rendering || slot.outbox || slot.error ||
+            mPlacement.workerOf(id) != worker) {
             continue;
         }
         const bool wantsRender = slot.version != slot.pickedVersion || slot.finalOwed;
@@ -160,12 +168,7 @@ std::vector<SessionSlots::Candidate> SessionSlots::candidates(int worker, Clock:
 
 void SessionSlots::chooseInteractive(Slot& slot, RenderJob& job) {
     const StreamSettings& s = slot.request.settings;
-    InteractiveQuality::Target target{s.interactiveTargetMs, s.maxErrorCounts};
-    if (target.frameMs && s.interactiveEncoding == Encoding::H264) {
-        // A video session's encode is not overlapped with its next render (SessionVideo.hpp): the
-        // render gets the frame time less the encode's.
-        *target.frameMs = std::max(1.0, *target.frameMs - slot.videoEncodeMs);
-    }
+    const InteractiveQuality::Target target{s.interactiveTargetMs, s.maxErrorCounts};
     render::QualitySetting setting{s.interactiveScale, s.interactivePlaneStep, s.interactiveRefineCounts,
                                    s.interactiveSliceKnots, s.interactiveWindowCull};
     // A lossy interactive encoding makes even the accurate step's interactive pairs inexact.
@@ -223,6 +226,9 @@ void SessionSlots::chooseVideo(Slot& slot, RenderJob& job) {
     }
     job.video = slot.video;
     job.videoKbps = SessionVideo::bitrateKbps(slot.linkBytesPerSecond);
+    // Frames planned for the pace the reader asks for, or the renderer's if slower: not the pace they
+    // are delivered at, which a saturated link slows (bigger frames would slow it further).
+    job.videoPaceMs = slot.commandIntervalMs > 0 ? std::max(slot.commandIntervalMs, slot.videoRenderMs) : 0;
 }
 
 void SessionSlots::requestKeyframe(uint64_t id) {
@@ -348,7 +354,6 @@ std::vector<SessionSlots::ShownInteractive> SessionSlots::beginEncoding(const st
         if (const auto it = mSlots.find(job.sessionId); it != mSlots.end()) {
             Slot& slot = it->second;
             slot.rendering = false;
-            slot.videoInFlight = job.video != nullptr;
             if (job.quality == PairQuality::Final && rendered && slot.lastInteractive &&
                 slot.lastInteractive->viewKey == job.calibrationKey) {
                 toCalibrate.push_back(std::move(*slot.lastInteractive));
@@ -360,31 +365,38 @@ std::vector<SessionSlots::ShownInteractive> SessionSlots::beginEncoding(const st
     return toCalibrate;
 }
 
+void SessionSlots::replaced(Slot& slot, const OutgoingPair& lost) {
+    mMetrics.pairsReplaced++;
+    if (lost.pair->header.encoding == Encoding::H264 && slot.video) {
+        // A lost h264 frame breaks its stream: the next frame must be an IDR. (Not reached by
+        // design: a frame in the outbox is never replaced, place() puts what follows behind it.)
+        mMetrics.videoFramesReplaced++;
+        slot.video->droppedFrame();
+    }
+}
+
+void SessionSlots::place(Slot& slot, OutgoingPair pair) {
+    const bool frameWaits = slot.outbox && slot.outbox->pair->header.encoding == Encoding::H264 && slot.video;
+    std::optional<OutgoingPair>& into = frameWaits ? slot.behindFrame : slot.outbox;
+    if (into) {
+        replaced(slot, *into);
+    }
+    into = std::move(pair);
+}
+
 void SessionSlots::deliverOne(Slot& slot, const RenderJob& job, const EncodeWork& work,
                               const std::optional<proto::Error>& failure) {
-    if (job.video) {
-        slot.videoInFlight = false;
-        if (!failure) {
-            const double ms = work.encoded.at(job.encodeKey)->header.encodeUs / 1000.0;
-            slot.videoEncodeMs = slot.videoEncodeMs > 0 ? 0.8 * slot.videoEncodeMs + 0.2 * ms : ms;
-        }
-    }
-    // The newest result replaces an older one the client has not taken, pair or error alike.
-    if (slot.outbox) {
-        mMetrics.pairsReplaced++;
-        // A lost h264 frame breaks its stream: the next frame must be an IDR. (Not reached by
-        // design: a video session's next job waits for its frame's delivery.)
-        if (slot.outbox->pair->header.encoding == Encoding::H264 && slot.video) {
-            mMetrics.videoFramesReplaced++;
-            slot.video->droppedFrame();
-        }
-        slot.outbox.reset();
-    }
     slot.error.reset();
     if (failure) {
         // Not retried until the client changes the request (pickedVersion is its version
         // already), so a bad view cannot spin; nor is a final owed for it, unless a newer
-        // job has been picked since.
+        // job has been picked since. The error replaces whatever the client has not taken.
+        for (auto* untaken : {&slot.behindFrame, &slot.outbox}) {
+            if (*untaken) {
+                replaced(slot, **untaken);
+                untaken->reset();
+            }
+        }
         slot.error = failure;
         if (slot.pickedVersion == job.version) {
             slot.finalOwed = false;
@@ -395,6 +407,10 @@ void SessionSlots::deliverOne(Slot& slot, const RenderJob& job, const EncodeWork
     // cached projection says nothing about a cast's cost).
     // A final pair is a cast at step 0.
     const int castStep = job.quality == PairQuality::Final ? 0 : job.ladderStep;
+    if (job.video) {
+        const double ms = work.renderUs / 1000.0;
+        slot.videoRenderMs = slot.videoRenderMs > 0 ? 0.8 * slot.videoRenderMs + 0.2 * ms : ms;
+    }
     if (castStep >= 0 && work.images && !work.stats.fromProjectionCache) {
         slot.quality.observe(mLadder, castStep, work.renderUs / 1000.0);
         mAccurateMsByVolume[job.request.volumeIndex] = slot.quality.accurateMsEstimate();
@@ -420,7 +436,7 @@ void SessionSlots::deliverOne(Slot& slot, const RenderJob& job, const EncodeWork
     if (job.measureCodecLoss && reported != proto::FRAME_ERROR_UNMEASURED) {
         reported = std::max(reported, pair->header.errorCentiCounts);
     }
-    slot.outbox = OutgoingPair{pair, job.request.seq, reported};
+    place(slot, OutgoingPair{pair, job.request.seq, reported});
 }
 
 bool SessionSlots::deliver(const EncodeWork& work,
@@ -489,6 +505,7 @@ bool SessionSlots::movedOff(const std::vector<WorkerPlacement::Move>& moves, int
         }
         if (move.to < 0) {
             slot.outbox.reset();
+            slot.behindFrame.reset();
             slot.error = proto::makeError(
                 proto::ErrorCode::BackendError,
                 "no render worker is left (worker " + std::to_string(worker) + ": " + why + ")");

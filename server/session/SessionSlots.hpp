@@ -12,8 +12,9 @@
 // encoded (never while another of its renders is waiting for the encoder): `rendering` is set when a
 // job is picked and cleared when its encoding begins. At most three of a session's pairs exist at
 // once: in the outbox, in encoding, in rendering. An encoded pair that finds the outbox still full
-// replaces the older pair there (metric pairs_replaced). Not so for a session streaming h264, whose
-// frames each need the one before: its next job is picked only once its h264 frame is delivered.
+// replaces the older pair there (metric pairs_replaced). Not so an h264 frame, which the stream's
+// next frame needs: what is delivered after a frame the client has not taken waits behind it (one
+// pair at most: no job is picked while the outbox is full), so a video session is pipelined too.
 //
 // Interactive and final quality: while a session's commands keep coming (less than idleFinal apart)
 // its pairs are interactive (its settings' interactive encoding, and its fixed interactive scale and
@@ -134,10 +135,13 @@ class SessionSlots {
         PairBytesModel pairBytes;       // its interactive JPEG pairs' measured sizes
         // Its h264 stream, from its first h264 pair until it asks for another interactive encoding.
         std::shared_ptr<SessionVideo> video;
-        // An h264 frame of its is being encoded: nothing else is picked for it until that frame is in
-        // the outbox, so that no frame is replaced there (SessionVideo.hpp).
-        bool videoInFlight = false;
-        double videoEncodeMs = 0;  // its h264 frames' mean encode time (0: none yet)
+        // What was delivered after the h264 frame in the outbox, which it may not replace: it goes
+        // to the outbox when the client takes the frame (latest wins here).
+        std::optional<OutgoingPair> behindFrame;
+        // The reader's pace: the mean interval between its commands of a drag (less than idleFinal
+        // apart), and its h264 frames' mean render time (0: none yet).
+        double commandIntervalMs = 0;
+        double videoRenderMs = 0;
     };
     struct Candidate {
         uint64_t id;
@@ -162,6 +166,10 @@ class SessionSlots {
     // The delivery of one job's outcome to its slot.
     void deliverOne(Slot& slot, const RenderJob& job, const EncodeWork& work,
                     const std::optional<proto::Error>& failure);
+    // The pair into the outbox, or behind the h264 frame there.
+    void place(Slot& slot, OutgoingPair pair);
+    // An untaken pair lost to a newer result (an h264 frame's loss makes the next frame an IDR).
+    void replaced(Slot& slot, const OutgoingPair& lost);
 
     VolumeStore& mStore;
     WorkerPlacement& mPlacement;

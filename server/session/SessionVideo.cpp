@@ -99,11 +99,12 @@ uint64_t SessionVideo::keyframes() const {
 }
 
 proto::Result<payload::VideoFrame> SessionVideo::encode(const payload::StereoPair& pair, bool mono, int kbps,
-                                                        int width, int height) {
+                                                        double paceMs, int width, int height) {
     std::lock_guard lock(mMutex);
     const auto now = Clock::now();
     const bool key = mDropped || (mRequested && now - mLastKeyframe >= keyframeInterval());
     mEncoder.setBitrateKbps(kbps);
+    mEncoder.setPaceMs(paceMs);
     const bool smaller = pair.left.width != width || pair.left.height != height;
     auto frame = smaller
                      ? mEncoder.encode({upscaled(pair.left, width, height),

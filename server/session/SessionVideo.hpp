@@ -3,9 +3,9 @@
 // (payload/VideoEncoder.hpp), the client's keyframe requests, and the bitrate its link allows.
 //
 // The stream's frames depend on each other, so no frame the encoder made may be lost: SessionSlots
-// makes a video session's next pair only once its last one is delivered to the outbox (no
-// pipelining for it), so an encoded frame never finds the outbox full and is never replaced. Should
-// one be replaced all the same, droppedFrame() makes the next frame an IDR.
+// never replaces a frame in the outbox (what is delivered after it waits behind it), and the one
+// encoder thread of the session's worker encodes its frames in the order they were rendered. Should
+// one be lost all the same (a render error replaces it), droppedFrame() makes the next frame an IDR.
 //
 // Made by SessionSlots (under the RenderService's mutex) the first time a session's interactive pair
 // is h264, and shared with the jobs that encode for it: it lives as long as the session or the last
@@ -44,11 +44,12 @@ class SessionVideo {
     void requestKeyframe();
     // A frame of the stream was lost before it was sent: the next frame is an IDR.
     void droppedFrame();
-    // The pair as the next frame of the stream, at kbps, at width x height an eye: a smaller pair (an
-    // interactive step at 1/scale) is upscaled bilinearly first, as a client would show it, so that
-    // the ladder's steps do not change the stream's size (each new size costs an IDR).
-    proto::Result<payload::VideoFrame> encode(const payload::StereoPair& pair, bool mono, int kbps, int width,
-                                              int height);
+    // The pair as the next frame of the stream, at kbps for a frame every paceMs (0: as measured;
+    // VideoEncoder::setPaceMs), at width x height an eye: a smaller pair (an interactive step at
+    // 1/scale) is upscaled bilinearly first, as a client would show it, so that the ladder's steps
+    // do not change the stream's size (each new size costs an IDR).
+    proto::Result<payload::VideoFrame> encode(const payload::StereoPair& pair, bool mono, int kbps,
+                                              double paceMs, int width, int height);
 
     uint64_t keyframes() const;
 

@@ -25,6 +25,7 @@
 #include <arpa/inet.h>
 #include <fcntl.h>
 #include <netinet/in.h>
+#include <netinet/tcp.h>
 #include <poll.h>
 #include <sched.h>
 #include <sys/socket.h>
@@ -220,6 +221,13 @@ class DelayProxy {
     void forward(int a, int b) {
         fcntl(a, F_SETFL, O_NONBLOCK);
         fcntl(b, F_SETFL, O_NONBLOCK);
+        // Each message goes on when read, as the clients' and the server's own sockets send it (lws
+        // sets TCP_NODELAY): with Nagle's algorithm, a command behind an ack waited for the server's
+        // TCP acknowledgement, which queues behind the pairs in the bottleneck: 30 to 40 ms every few
+        // commands, and the server took two commands at once (a 2 Mbit/s video drag lost one pair in 6).
+        const int one = 1;
+        setsockopt(a, IPPROTO_TCP, TCP_NODELAY, &one, sizeof one);
+        setsockopt(b, IPPROTO_TCP, TCP_NODELAY, &one, sizeof one);
         Direction dirs[2] = {{a, b, {}}, {b, a, {}}};
         while (!mStop) {
             pollfd fds[2] = {{a, POLLIN, 0}, {b, POLLIN, 0}};
@@ -282,6 +290,8 @@ struct DragResult {
     std::size_t undecoded = 0;         // pairs that did not decode
     std::size_t keyframes = 0;         // h264 IDRs
     double lastInteractiveError = -1;  // the last command's interactive pair against its final, counts
+    int lateCommands = 0;              // commands sent 5 ms or more after they were due
+    double maxLateMs = 0;
 };
 
 double percentile(std::vector<double> v, double p) {
@@ -376,6 +386,10 @@ DragResult drag(TestClient& client, bool video) {
             client.sendJson(
                 {{"type", "view"}, {"seq", next}, {"view", {{"rotation", {{"y_deg", 2.0 * next}}}}}});
             sent[static_cast<std::size_t>(next)] = Clock::now();
+            const double late =
+                std::chrono::duration<double, std::milli>(sent[static_cast<std::size_t>(next)] - due).count();
+            r.lateCommands += late >= 5;
+            r.maxLateMs = std::max(r.maxLateMs, late);
             ++next;
             continue;
         }
@@ -403,10 +417,19 @@ DragResult drag(TestClient& client, bool video) {
         if (video || h.seq == COMMANDS) {
             decodePair(r, decoder, m->data, h, lastInteractive);
         }
-        if (std::getenv("SLABCAST_LINK_TRACE") && (next > COMMANDS || h.isFinal())) {
-            std::printf("  trace +%.0f ms seq %u final %d bytes %zu render %.1f encode %.1f\n",
-                        std::chrono::duration<double, std::milli>(now - sent[COMMANDS]).count(), h.seq,
-                        h.isFinal() ? 1 : 0, m->data.size(), h.renderUs / 1000.0, h.encodeUs / 1000.0);
+        // SLABCAST_LINK_TRACE=1: the drag's tail; =2: every pair, with its command's age.
+        if (const char* trace = std::getenv("SLABCAST_LINK_TRACE");
+            trace && (next > COMMANDS || h.isFinal() || std::string(trace) == "2")) {
+            const auto ms = [](Clock::duration d) {
+                return std::chrono::duration<double, std::milli>(d).count();
+            };
+            std::printf(
+                "  trace +%.0f ms seq %u (%.0f ms after its command) final %d bytes %zu render %.1f "
+                "encode %.1f step %u q %u\n",
+                ms(now - sent[COMMANDS]), h.seq,
+                h.seq ? ms(now - sent[std::min<std::size_t>(h.seq, COMMANDS)]) : 0.0, h.isFinal() ? 1 : 0,
+                m->data.size(), h.renderUs / 1000.0, h.encodeUs / 1000.0, unsigned{h.setting},
+                unsigned{h.quality});
         }
         if (h.seq == 0) {
             continue;  // the open's pair
@@ -480,8 +503,9 @@ void report(int mbit, const DragResult& r, bool video) {
     }
     const double n = std::max<double>(1, static_cast<double>(r.interactivePairs));
     std::printf(
-        "  interactive: %.1f pairs/s while they came, render %.1f ms and encode %.1f ms mean, steps%s\n",
-        r.interactivePerS, r.renderMsSum / n, r.encodeMsSum / n, steps.c_str());
+        "  interactive: %.1f pairs/s while they came, render %.1f ms and encode %.1f ms mean, steps%s; "
+        "%d commands sent 5 ms late or more (at most %.0f ms)\n",
+        r.interactivePerS, r.renderMsSum / n, r.encodeMsSum / n, steps.c_str(), r.lateCommands, r.maxLateMs);
     if (video) {
         std::printf("  video: %zu keyframes, %zu did not decode\n", r.keyframes, r.undecoded);
     }

@@ -149,6 +149,28 @@ TEST(VideoCodecTest, ABitrateChangeKeepsTheStreamWithoutAKeyframe) {
     EXPECT_EQ(encoder.bitrateKbps(), 300);
 }
 
+// realTime plans each frame for the pace given: a frame every 100 ms may take three times the bits of
+// one every 33 ms at the same bitrate (the same frames; x264 with one thread is deterministic).
+TEST(VideoCodecTest, AGivenPacePlansTheFramesBitsWhateverTheyCameAt) {
+    auto streamBytes = [](double paceMs) {
+        VideoOptions options;
+        options.realTime = true;
+        options.bitrateKbps = 400;
+        VideoEncoder encoder(options);
+        encoder.setPaceMs(paceMs);
+        std::size_t bytes = 0;
+        for (int t = 0; t < 20; ++t) {
+            auto frame = encoder.encode(pairAt(256, 128, t), false, false);
+            EXPECT_TRUE(frame);
+            bytes += frame && t > 0 ? frame->bytes.size() : 0;  // the IDR aside
+        }
+        return static_cast<double>(bytes);
+    };
+    const double atReaderPace = streamBytes(1000.0 / 30);
+    const double atThirdOfIt = streamBytes(100);
+    EXPECT_GT(atThirdOfIt, 1.5 * atReaderPace) << atReaderPace << " against " << atThirdOfIt;
+}
+
 TEST(VideoCodecTest, AVp9StreamDecodesWithinThreeCountsAndStartsWithAKeyframe) {
     Vp9Options options;
     options.bitrateKbps = 2000;

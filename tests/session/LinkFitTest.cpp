@@ -54,17 +54,29 @@ TEST(LinkFit, ASlowLinkLowersTheQualityFirst) {
 
 // Full size at 24 pairs/s before a smaller image at 30 (LINK_FULL_SIZE_FRAME_MS).
 TEST(LinkFit, FullSizeAtTwentyFourPairsASecondBeforeASmallerImage) {
+    const QualityLadder ladder = QualityLadder::builtIn();
+    const auto scaleOf = [&](const LinkFit& fit) {
+        return ladder.steps()[static_cast<std::size_t>(fit.step)].setting.scale;
+    };
     PairBytesModel m;
     m.observe(85, FULL, 36000);
-    m.observe(40, FULL, 19000);  // the lowest quality, measured
-    // 4.5 Mbit/s: 562 kB/s x 0.8 = 14.8 KB a pair at 33 ms, 18.7 KB at 41.7 ms; 20 KB at 44 ms.
-    const LinkFit at30 = fitToLink(QualityLadder::builtIn(), 0, 85, m, 562e3, 33, FULL);
-    EXPECT_GT(QualityLadder::builtIn().steps()[static_cast<std::size_t>(at30.step)].setting.scale, 1)
-        << "19 KB fits neither 33 nor 41.7 ms: a smaller image";
-    const LinkFit at24 = fitToLink(QualityLadder::builtIn(), 0, 85, m, 610e3, 33, FULL);
+    m.observe(40, FULL, 19000);
+    // 4.9 Mbit/s: 610 kB/s x 0.8 = 16.1 KB a pair at 33 ms, 20.3 KB at 41.7 ms.
+    const LinkFit at24 = fitToLink(ladder, 0, 85, m, 610e3, 33, FULL);
     EXPECT_TRUE(at24.limited);
     EXPECT_EQ(at24.step, 0) << "19 KB fits 41.7 ms of 4.9 Mbit/s (20.3 KB): full size, slower";
     EXPECT_EQ(at24.jpegQuality, 40);
+    // 4.5 Mbit/s: 14.8 KB at 33 ms, 18.7 KB at 41.7 ms; quality 35 is predicted at 17.4 KB.
+    const LinkFit lower = fitToLink(ladder, 0, 85, m, 562e3, 33, FULL);
+    EXPECT_EQ(lower.step, 0);
+    EXPECT_EQ(lower.jpegQuality, 35);
+    // Where even quality 30 at full size does not fit, a smaller image, at quality 40 or more.
+    m.observe(35, FULL, 19000);
+    m.observe(30, FULL, 19000);
+    const LinkFit smaller = fitToLink(ladder, 0, 85, m, 562e3, 33, FULL);
+    EXPECT_TRUE(smaller.limited);
+    EXPECT_GT(scaleOf(smaller), 1) << "nothing at full size fits 18.7 KB: a smaller image";
+    EXPECT_GE(smaller.jpegQuality, LINK_USUAL_MIN_QUALITY);
 }
 
 TEST(LinkFit, AVerySlowLinkTakesALargerScale) {

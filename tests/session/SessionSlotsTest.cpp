@@ -72,7 +72,9 @@ struct Slots {
         work.jobs = std::move(jobs);
         work.images = std::make_shared<const payload::StereoPair>();
         for (const RenderJob& j : work.jobs) {
-            work.encoded[j.encodeKey] = std::make_shared<EncodedPair>();
+            auto pair = std::make_shared<EncodedPair>();
+            pair->header.encoding = j.encoding;
+            work.encoded[j.encodeKey] = std::move(pair);
         }
         return work;
     }
@@ -131,6 +133,88 @@ TEST(SessionSlotsTest, ANewRequestRendersWhileTheLastIsEncodedButNotWhileTheOutb
     ASSERT_TRUE(d.pair);
     EXPECT_EQ(d.pair->seq, 2u);
     EXPECT_EQ(t.pick().size(), 1u);
+}
+
+// An h264 frame the client has not taken is never replaced (the stream's next frame needs it): a
+// video session's next frame renders while the last is encoded, as any session's does, and waits
+// behind the untaken frame; no job is picked until both are taken.
+TEST(SessionSlotsTest, AnUntakenH264FrameIsNotReplacedTheNextWaitsBehindIt) {
+    Slots t;
+    const uint64_t s = t.slots->add();
+    auto video = [](double level, uint32_t seq) {
+        SessionRequest r = Slots::request(0, level, seq, true);
+        r.settings.interactiveEncoding = proto::Encoding::H264;
+        r.view.image.bits = 8;
+        return r;
+    };
+    const auto t0 = Clock::now();  // before every command: each pick is interactive
+    t.submit(s, video(1, 1), true);
+    const auto first = t.pick(t0);
+    ASSERT_EQ(first.size(), 1u);
+    ASSERT_TRUE(first[0].video);
+    EncodeWork a = Slots::rendered(first);
+    (void)t.slots->beginEncoding(a.jobs, true);
+    t.submit(s, video(2, 2), true);
+    const auto second = t.pick(t0);  // pipelined: rendered while the first frame is encoded
+    ASSERT_EQ(second.size(), 1u);
+    EXPECT_TRUE(t.slots->deliver(a, {}));
+    EncodeWork b = Slots::rendered(second);
+    (void)t.slots->beginEncoding(b.jobs, true);
+    EXPECT_TRUE(t.slots->deliver(b, {}));
+    EXPECT_EQ(t.metrics.pairsReplaced.load(), 0u);
+    EXPECT_EQ(t.metrics.videoFramesReplaced.load(), 0u);
+    t.submit(s, video(3, 3), true);
+    EXPECT_TRUE(t.pick(t0).empty());  // two frames to take: a slow reader costs no renders
+    int wake = -1;
+    SessionDelivery d = t.slots->take(s, wake);
+    ASSERT_TRUE(d.pair);
+    EXPECT_EQ(d.pair->seq, 1u);
+    EXPECT_TRUE(d.more);
+    EXPECT_EQ(wake, -1);
+    EXPECT_TRUE(t.pick(t0).empty());
+    d = t.slots->take(s, wake);
+    ASSERT_TRUE(d.pair);
+    EXPECT_EQ(d.pair->seq, 2u);
+    EXPECT_FALSE(d.more);
+    EXPECT_EQ(wake, 0);
+    EXPECT_EQ(t.pick(t0).size(), 1u);
+}
+
+// What follows an untaken frame waits behind it where the newest wins, and a failed render replaces
+// both (the lost frame makes the stream's next frame an IDR).
+TEST(SessionSlotsTest, BehindAnUntakenFrameTheNewestWinsAndAnErrorReplacesBoth) {
+    Slots t;
+    const uint64_t s = t.slots->add();
+    SessionRequest r = Slots::request(0, 1, 1, true);
+    r.settings.interactiveEncoding = proto::Encoding::H264;
+    r.view.image.bits = 8;
+    const auto t0 = Clock::now();
+    t.submit(s, r, true);
+    const auto frame = t.pick(t0);
+    ASSERT_EQ(frame.size(), 1u);
+    EncodeWork a = Slots::rendered(frame);
+    (void)t.slots->beginEncoding(a.jobs, true);
+    t.slots->deliver(a, {});
+    // Two more results delivered behind it (as if rendered before the frame reached the outbox).
+    for (uint32_t seq : {2u, 3u}) {
+        RenderJob j = frame[0];
+        j.request.seq = seq;
+        EncodeWork w = Slots::rendered({j});
+        t.slots->deliver(w, {});
+    }
+    EXPECT_EQ(t.metrics.pairsReplaced.load(), 1u);  // seq 2, behind the frame
+    EXPECT_EQ(t.metrics.videoFramesReplaced.load(), 1u);
+    RenderJob failing = frame[0];
+    EncodeWork failed;
+    failed.jobs = {failing};
+    failed.failure = proto::makeError(proto::ErrorCode::BackendError, "lost");
+    t.slots->deliver(failed, {});
+    EXPECT_EQ(t.metrics.pairsReplaced.load(), 3u);
+    int wake = -1;
+    const SessionDelivery d = t.slots->take(s, wake);
+    EXPECT_FALSE(d.pair);
+    EXPECT_TRUE(d.error);
+    EXPECT_FALSE(d.more);
 }
 
 TEST(SessionSlotsTest, SessionsWantingTheSameRenderShareOneGroupAndTheMostOverdueLeads) {

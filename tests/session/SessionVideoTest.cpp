@@ -30,25 +30,25 @@ TEST(SessionVideoTest, TheBitrateFollowsTheLinkWithinItsBounds) {
 TEST(SessionVideoTest, KeyframesComeFirstOnRequestAtMostOnceAnIntervalAndAfterALoss) {
     SessionVideo video;
     const auto start = std::chrono::steady_clock::now();
-    auto first = video.encode(pairOf(64, 0), false, 1000, 64, 64);
+    auto first = video.encode(pairOf(64, 0), false, 1000, 0, 64, 64);
     ASSERT_TRUE(first) << first.error().message;
     EXPECT_TRUE(first->keyframe);
     // A request within the interval of the last IDR waits; a spam of them is one request.
     for (int i = 0; i < 50; ++i) {
         video.requestKeyframe();
     }
-    auto second = video.encode(pairOf(64, 1), false, 1000, 64, 64);
+    auto second = video.encode(pairOf(64, 1), false, 1000, 0, 64, 64);
     ASSERT_TRUE(second);
     if (std::chrono::steady_clock::now() - start < SessionVideo::keyframeInterval()) {
         EXPECT_FALSE(second->keyframe);
     }
     // A lost frame: an IDR at once, whatever the interval.
     video.droppedFrame();
-    auto third = video.encode(pairOf(64, 2), false, 1000, 64, 64);
+    auto third = video.encode(pairOf(64, 2), false, 1000, 0, 64, 64);
     ASSERT_TRUE(third);
     EXPECT_TRUE(third->keyframe);
     // The pending request was served by that IDR.
-    auto fourth = video.encode(pairOf(64, 3), false, 1000, 64, 64);
+    auto fourth = video.encode(pairOf(64, 3), false, 1000, 0, 64, 64);
     ASSERT_TRUE(fourth);
     EXPECT_FALSE(fourth->keyframe);
     EXPECT_EQ(video.keyframes(), 2u);
@@ -56,9 +56,9 @@ TEST(SessionVideoTest, KeyframesComeFirstOnRequestAtMostOnceAnIntervalAndAfterAL
 
 TEST(SessionVideoTest, ASmallerPairIsUpscaledToTheStreamsSizeWithoutANewKeyframe) {
     SessionVideo video;
-    auto full = video.encode(pairOf(64, 0), false, 1000, 64, 64);
+    auto full = video.encode(pairOf(64, 0), false, 1000, 0, 64, 64);
     ASSERT_TRUE(full && full->keyframe);
-    auto half = video.encode(pairOf(32, 0), false, 1000, 64, 64);
+    auto half = video.encode(pairOf(32, 0), false, 1000, 0, 64, 64);
     ASSERT_TRUE(half) << half.error().message;
     EXPECT_FALSE(half->keyframe);
     EXPECT_EQ(video.keyframes(), 1u);

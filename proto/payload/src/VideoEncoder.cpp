@@ -129,8 +129,9 @@ proto::Result<void> VideoEncoder::open(int width, int height) {
 }
 
 int VideoEncoder::paceKbps() const {
-    const double scale = mOptions.realTime && mIntervalMs > 0
-                             ? std::clamp(mIntervalMs * mOptions.fps / 1000, 1.0, MAX_PACE_SCALE)
+    const double intervalMs = mPaceMs > 0 ? mPaceMs : mIntervalMs;
+    const double scale = mOptions.realTime && intervalMs > 0
+                             ? std::clamp(intervalMs * mOptions.fps / 1000, 1.0, MAX_PACE_SCALE)
                              : 1.0;
     return static_cast<int>(std::lround(mOptions.bitrateKbps * scale));
 }
@@ -148,6 +149,10 @@ void VideoEncoder::observePace() {
 
 void VideoEncoder::setBitrateKbps(int kbps) {
     mOptions.bitrateKbps = std::max(1, kbps);
+}
+
+void VideoEncoder::setPaceMs(double ms) {
+    mPaceMs = std::max(0.0, ms);
 }
 
 proto::Result<VideoFrame> VideoEncoder::encode(const StereoPair& pair, bool mono, bool keyframe) {

@@ -31,9 +31,10 @@ struct VideoOptions {
     int threads = 1;                   // x264 threads (sliced threads when more than one)
     bool reconstruct = false;          // also return the decoded picture (what a client will see)
     bool measureLoss = false;          // also measure the frame's loss (VideoFrame::lossCounts)
-    // Frames come at the pace the renderer and the link allow, often below fps: x264 plans
-    // bitrateKbps / fps a frame, so the rate asked of it is scaled by fps over the measured frame
-    // rate (at most 4x) to spend bitrateKbps a second of real time. false: frames at fps (a bench).
+    // Frames come at the pace the reader and the renderer allow, often below fps: x264 plans
+    // bitrateKbps / fps a frame, so the rate asked of it is scaled by fps over the frame rate (at
+    // most 4x) to spend bitrateKbps a second of real time: the rate setPaceMs gives, else the rate
+    // the frames are measured to come at. false: frames at fps (a bench).
     bool realTime = false;
 };
 
@@ -59,6 +60,10 @@ class VideoEncoder {
     // Takes effect at the next frame (x264_encoder_reconfig: the VBV rates; no IDR) when it moves the
     // rate by more than 5 %.
     void setBitrateKbps(int kbps);
+    // realTime: plan for a frame every `ms` from the next frame on (0: the frames' measured interval).
+    // A server gives the pace its reader asks for: the measured one would include the link's own
+    // gaps, which bigger frames widen (LinkTest: 2 Mbit/s, 24 instead of 30 frames a second).
+    void setPaceMs(double ms);
     int bitrateKbps() const { return mOptions.bitrateKbps; }
     uint64_t frames() const { return mFrames; }
 
@@ -77,6 +82,7 @@ class VideoEncoder {
     uint64_t mFrames = 0;
     int mAppliedKbps = 0;    // the rate x264 was last given
     double mIntervalMs = 0;  // the frames' mean interval (realTime), 0 before a second frame
+    double mPaceMs = 0;      // the interval setPaceMs gave (0: none)
     std::chrono::steady_clock::time_point mLastFrameAt{};
 };
 
