@@ -177,17 +177,36 @@ HWY_INLINE VF windowRow(const float* from, VI index, VF fx) {
     return hn::MulAdd(fx, hn::Sub(b, a), a);
 }
 
+// Rows (jLo + rowStep) and (jLo + rowStep + 1)'s x interpolation for every lane, where its cells
+// fit one vector of each row from the window's start: rows jLo, jLo + 1, jLo + 2 in one register
+// each, and a lane's pair picked from its own two rows by one permutation of two of them (`index`
+// plus a vector for the lanes one row down). The same floats as windowRow's of those rows.
+HWY_INLINE void narrowRows(const float* first, std::size_t width, VI index, VI rowStep, VF fx, VF& r0,
+                           VF& r1) {
+    const DF df;
+    const DI di;
+    const VF rowA = hn::LoadU(df, first), rowB = hn::LoadU(df, first + width),
+             rowC = hn::LoadU(df, first + 2 * width);
+    const VI at = hn::Add(index, hn::Mul(rowStep, hn::Set(di, static_cast<int>(hn::Lanes(df)))));
+    const VI next = hn::Add(at, hn::Set(di, 1));
+    const VF a0 = pickOfTwo(rowA, rowB, at), b0 = pickOfTwo(rowA, rowB, next);
+    const VF a1 = pickOfTwo(rowB, rowC, at), b1 = pickOfTwo(rowB, rowC, next);
+    r0 = hn::MulAdd(fx, hn::Sub(b0, a0), a0);
+    r1 = hn::MulAdd(fx, hn::Sub(b1, a1), a1);
+}
+
 // One sample a lane, bilinear in the scratch. A rotated view's row of lanes crosses a plane along a
 // short line: where its cells (i0 and i0 + 1) fit in two vectors of a scratch row from `xBase` (the
-// vector's least i0 over the pass, ChunkPath-inl.h; negative: they do not) and its rows j0 in two
-// neighbouring rows (a row's y drifts about a voxel over a vector), the x-pairs come from contiguous
-// loads by lane permutation, as the row path's do; otherwise as 64-bit gathers of the x-pairs
+// vector's least i0 over the pass, ChunkPath-inl.h; negative: they do not; `narrow`: in one vector)
+// and its rows j0 in two neighbouring rows (a row's y drifts about a voxel over a vector), the
+// x-pairs come from contiguous loads by lane permutation, as the row path's do; otherwise as 64-bit
+// gathers of the x-pairs
 // (i0, i0 + 1) of rows j0 and j0 + 1, split into their first and second floats. Both give the same
 // floats and the same arithmetic for every lane with a sample, whose cell lies in the footprint.
 // Lanes without one pick any float of the window, or are clamped into the scratch for the gathers
 // (their value is masked out later).
-HWY_INLINE VF scratchSample(const std::vector<float>& scratch, const Footprint& fp, VF cx, VF cy, VI nxm2i,
-                            int xBase) {
+HWY_INLINE VF scratchSample(const float* scratch, const Footprint& fp, VF cx, VF cy, VI nxm2i, int xBase,
+                            bool narrow) {
     const DF df;
     const DI di;
     const hn::Repartition<int64_t, DF> d64;
@@ -210,8 +229,13 @@ HWY_INLINE VF scratchSample(const std::vector<float>& scratch, const Footprint& 
             const VF fx = hn::Sub(cx, hn::ConvertTo(df, i0));
             const VF fy = hn::Sub(cy, hn::ConvertTo(df, j0));
             const std::size_t width = static_cast<std::size_t>(fp.width());
-            const float* first = scratch.data() + static_cast<std::size_t>(jLo - fp.y0) * width +
+            const float* first = scratch + static_cast<std::size_t>(jLo - fp.y0) * width +
                                  static_cast<std::size_t>(base - fp.x0);
+            if (narrow) {
+                VF r0, r1;
+                narrowRows(first, width, index, rowStep, fx, r0, r1);
+                return hn::MulAdd(fy, hn::Sub(r1, r0), r0);
+            }
             // All three rows, whether or not a lane is on the third: no branch to mispredict.
             const VF rowA = windowRow(first, index, fx);
             const VF rowB = windowRow(first + width, index, fx);
@@ -233,7 +257,7 @@ HWY_INLINE VF scratchSample(const std::vector<float>& scratch, const Footprint& 
     const auto lo = hn::PromoteTo(d64, hn::LowerHalf(dh, offset));
     const auto hi = hn::PromoteTo(d64, hn::UpperHalf(dh, offset));
     const auto next = hn::Set(d64, static_cast<int64_t>(fp.width()) * 4);
-    const int64_t* base = reinterpret_cast<const int64_t*>(scratch.data());
+    const int64_t* base = reinterpret_cast<const int64_t*>(scratch);
     const auto row = [&](hn::Vec<decltype(d64)> l, hn::Vec<decltype(d64)> h) HWY_ATTR {
         const VF pl = hn::BitCast(df, hn::GatherOffset(d64, base, l));
         const VF ph = hn::BitCast(df, hn::GatherOffset(d64, base, h));

@@ -38,7 +38,7 @@ enum class ChunkRead { Skip, Scratch, Volume };
 struct ChunkPlanes {
     ChunkRead read[PLANES_PER_PASS];
     Footprint footprints[PLANES_PER_PASS];
-    const std::vector<float>* scratch[PLANES_PER_PASS];
+    const float* scratch[PLANES_PER_PASS];  // the scratch's floats (ChunkFootprint-inl.h)
 };
 
 // One eye's chunk in a pass: the planes [mFirst, mLast] it walks (after culling), how it reads them.
@@ -123,11 +123,12 @@ inline void planChunkReads(ChunkEye* eyes, int count, int c0, int c1, int pass) 
             }
             if (share) {
                 eye.planes.footprints[i] = shared;
-                eye.planes.scratch[i] = &eyes[firstScratch].c->band.scratch[static_cast<std::size_t>(i)];
+                eye.planes.scratch[i] =
+                    eyes[firstScratch].c->band.scratch[static_cast<std::size_t>(i)].data();
             } else {
                 std::vector<float>& scratch = eye.c->band.scratch[static_cast<std::size_t>(i)];
                 buildScratch(eye.c->p, m, eye.planes.footprints[i], scratch);
-                eye.planes.scratch[i] = &scratch;
+                eye.planes.scratch[i] = scratch.data();
             }
         }
 #else
@@ -155,6 +156,7 @@ HWY_INLINE void walkChunkVector(CastContext& c, const ChunkPlanes& planes, VF nx
     // fit two vectors from there (scratchSample): each lane's i0 is monotone in m, so its extremes
     // are at mBegin and mEnd.
     [[maybe_unused]] int xBase = -1;
+    [[maybe_unused]] bool narrow = false;  // and in one vector
 #if HWY_TARGET != HWY_SCALAR
     {
         const DI di;
@@ -168,6 +170,7 @@ HWY_INLINE void walkChunkVector(CastContext& c, const ChunkPlanes& planes, VF nx
         const int hi = hn::GetLane(hn::MaxOfLanes(di, hn::Max(first, last)));
         if (hi + 1 - lo <= 2 * CastContext::lanes() - 1) {
             xBase = lo;
+            narrow = hi + 1 - lo <= CastContext::lanes() - 1;
         }
     }
 #endif
@@ -182,7 +185,7 @@ HWY_INLINE void walkChunkVector(CastContext& c, const ChunkPlanes& planes, VF nx
         VF value;
 #if HWY_TARGET != HWY_SCALAR
         if (planes.read[i] == ChunkRead::Scratch) {
-            value = scratchSample(*planes.scratch[i], planes.footprints[i], cx, cy, nxm2i, xBase);
+            value = scratchSample(planes.scratch[i], planes.footprints[i], cx, cy, nxm2i, xBase, narrow);
         } else
 #endif
         {
