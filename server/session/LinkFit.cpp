@@ -46,9 +46,9 @@ void PairBytesModel::observe(int quality, int64_t pixels, std::size_t bytes) {
     }
 }
 
-std::optional<double> PairBytesModel::predict(int quality, int64_t pixels) const {
+double PairBytesModel::predict(int quality, int64_t pixels) const {
     if (mBytes.empty()) {
-        return std::nullopt;
+        return PRIOR_BYTES_PER_PIXEL * static_cast<double>(pixels) * relativeSize(quality) / relativeSize(85);
     }
     if (const auto it = mBytes.find({quality, pixels}); it != mBytes.end()) {
         return it->second;
@@ -79,8 +79,7 @@ LinkFit fitToLink(const QualityLadder& ladder, int step, int jpegQuality, const 
     const auto imageScale = [&](int i) { return steps[static_cast<std::size_t>(i)].setting.sentScale(); };
     const auto pixelsAt = [&](int i) { return fullPixels / (int64_t{imageScale(i)} * imageScale(i)); };
     const auto fitsIn = [&](int i, int q, double bytesBudget) {
-        const auto predicted = bytes.predict(q, pixelsAt(i));
-        return !predicted || *predicted <= bytesBudget;
+        return bytes.predict(q, pixelsAt(i)) <= bytesBudget;
     };
     const auto fits = [&](int i, int q) { return fitsIn(i, q, budget); };
     if (fits(step, jpegQuality)) {

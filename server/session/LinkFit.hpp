@@ -3,7 +3,8 @@
 // JPEG pairs measured, the quality and ladder step whose pair the link delivers within the frame
 // time. PairBytesModel keeps the measured bytes of each JPEG quality and image size (smoothed); one
 // not yet measured is predicted from the nearest measured quality (of the same size if any) by the
-// usual JPEG size curve (JPEG_SIZE_CURVE) and the pixel ratio, then measured once used. fitToLink keeps the
+// usual JPEG size curve (JPEG_SIZE_CURVE) and the pixel ratio, then measured once used; before any
+// is measured, from a prior of bytes a pixel (PRIOR_BYTES_PER_PIXEL). fitToLink keeps the
 // adaptive pick's step and the session's jpeg_quality when they fit, else lowers the quality first (the pair
 // stays full size), then takes the ladder's cheaper steps of a smaller image (a larger scale, not refined).
 // Final pairs are never chosen here: they are the accurate, lossless ones whatever the link.
@@ -14,7 +15,6 @@
 #include <cstddef>
 #include <cstdint>
 #include <map>
-#include <optional>
 #include <utility>
 
 #include "session/QualityLadder.hpp"
@@ -25,8 +25,13 @@ class PairBytesModel {
   public:
     // A JPEG pair of `pixels` (both eyes) at `quality` was `bytes`.
     void observe(int quality, int64_t pixels, std::size_t bytes);
-    // The predicted bytes of such a pair; none before anything was measured.
-    std::optional<double> predict(int quality, int64_t pixels) const;
+    // The predicted bytes of such a pair; before anything was measured, PRIOR_BYTES_PER_PIXEL.
+    double predict(int quality, int64_t pixels) const;
+    // A quality-85 JPEG's bytes a pixel before a session has measured one: a little over the
+    // phantom's 0.087 and ch2's 0.068 (LinkTest, full-size pairs at 20 Mbit/s). Without it a
+    // session's first interactive pair was q85 at full size whatever the link: 45 KB, 180 ms of a
+    // 2 Mbit/s link, which every command behind it waited for.
+    static constexpr double PRIOR_BYTES_PER_PIXEL = 0.09;
 
   private:
     using Key = std::pair<int, int64_t>;  // quality, pixels

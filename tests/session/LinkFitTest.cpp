@@ -21,16 +21,18 @@ LinkFit fitFullPickTo(double bytesPerSecond) {
 
 TEST(PairBytesModel, PredictsFromWhatItMeasured) {
     PairBytesModel m;
-    EXPECT_FALSE(m.predict(85, FULL));
+    // Nothing measured: the prior (0.09 bytes a pixel at quality 85).
+    EXPECT_NEAR(m.predict(85, FULL), 0.09 * FULL, 1);
+    EXPECT_LT(m.predict(40, FULL), m.predict(85, FULL));
     m.observe(85, FULL, 36000);
-    EXPECT_NEAR(*m.predict(85, FULL), 36000, 1);
-    EXPECT_NEAR(*m.predict(85, FULL / 4), 9000, 1);
+    EXPECT_NEAR(m.predict(85, FULL), 36000, 1);
+    EXPECT_NEAR(m.predict(85, FULL / 4), 9000, 1);
     // A lower quality, not measured: smaller by the size curve.
-    const double q60 = *m.predict(60, FULL);
+    const double q60 = m.predict(60, FULL);
     EXPECT_LT(q60, 36000);
     EXPECT_GT(q60, 10000);
     m.observe(60, FULL, 15000);
-    EXPECT_NEAR(*m.predict(60, FULL), 15000, 1);
+    EXPECT_NEAR(m.predict(60, FULL), 15000, 1);
 }
 
 TEST(LinkFit, ALinkWithRoomKeepsThePick) {
@@ -49,7 +51,7 @@ TEST(LinkFit, ASlowLinkLowersTheQualityFirst) {
     EXPECT_LT(fit.jpegQuality, 85);
     PairBytesModel m;
     m.observe(85, FULL, 36000);
-    EXPECT_LE(*m.predict(fit.jpegQuality, FULL), 0.8 * 625e3 * 0.033);
+    EXPECT_LE(m.predict(fit.jpegQuality, FULL), 0.8 * 625e3 * 0.033);
 }
 
 // Full size at 24 pairs/s before a smaller image at 30 (LINK_FULL_SIZE_FRAME_MS).
@@ -105,13 +107,18 @@ TEST(PairBytesModel, PrefersAMeasurementOfTheSameSize) {
     PairBytesModel m;
     m.observe(85, FULL, 36000);
     m.observe(80, FULL / 16, 5000);  // a small image takes more a pixel
-    EXPECT_NEAR(*m.predict(80, FULL), 36000 * 1.0 / 1.2, 1);
+    EXPECT_NEAR(m.predict(80, FULL), 36000 * 1.0 / 1.2, 1);
 }
 
-TEST(LinkFit, NothingMeasuredOrNoRateKeepsThePick) {
+TEST(LinkFit, NothingMeasuredFitsThePriorAndNoRateKeepsThePick) {
     const QualityLadder ladder = QualityLadder::builtIn();
     PairBytesModel m;
-    EXPECT_FALSE(fitToLink(ladder, 0, 85, m, 125e3, 33, FULL).limited);
+    // 2 Mbit/s, nothing measured yet: the prior's 47 KB at q85 does not fit 6.6 KB.
+    const LinkFit first = fitToLink(ladder, 0, 85, m, 250e3, 33, FULL);
+    EXPECT_TRUE(first.limited);
+    EXPECT_GT(ladder.steps()[static_cast<std::size_t>(first.step)].setting.scale, 1);
+    // 20 Mbit/s: it fits, the pick stays.
+    EXPECT_FALSE(fitToLink(ladder, 0, 85, m, 2.5e6, 33, FULL).limited);
     m.observe(85, FULL, 36000);
     EXPECT_FALSE(fitToLink(ladder, 0, 85, m, 0, 33, FULL).limited);
     EXPECT_FALSE(fitToLink(ladder, -1, 85, m, 125e3, 33, FULL).limited);
