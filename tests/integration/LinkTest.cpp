@@ -15,6 +15,8 @@
 //
 // SLABCAST_LINK_VOLUME and SLABCAST_LINK_VIEW run the drags on another volume and view (the
 // issue's bars are for a real CT: e.g. the ch2 brain MRI, tests/integration/README or EncodeBench.md).
+// SLABCAST_LINK_TRACE=1 prints each drag's tail and the qdisc's and sockets' counters, =2 every pair
+// with its command's age; SLABCAST_LINK_NO_JPEG_LS=1 makes the client offer no jpeg_ls finals.
 //
 // Traffic goes only to loopback or to the addresses inside the two namespaces this test makes; it
 // deletes them at the end, also on failure. Skipped (77) where a namespace cannot be made (not
