@@ -288,11 +288,12 @@ struct DragResult {
     bool seqsInOrder = true;
     nlohmann::json stats;
     // A video drag (the client offers h264): every pair decoded in order by the client library.
-    std::size_t fullSizePairs = 0;     // interactive pairs of 512 x 512 an eye
-    std::size_t undecoded = 0;         // pairs that did not decode
-    std::size_t keyframes = 0;         // h264 IDRs
-    double lastInteractiveError = -1;  // the last command's interactive pair against its final, counts
-    int lateCommands = 0;              // commands sent 5 ms or more after they were due
+    std::size_t fullSizePairs = 0;        // interactive pairs of 512 x 512 an eye
+    std::size_t undecoded = 0;            // pairs that did not decode
+    std::size_t keyframes = 0;            // h264 IDRs
+    double lastInteractiveError = -1;     // the last command's interactive pair against its final, counts
+    double lastInteractiveReported = -1;  // and what its header reported
+    int lateCommands = 0;                 // commands sent 5 ms or more after they were due
     double maxLateMs = 0;
 };
 
@@ -455,6 +456,10 @@ DragResult drag(TestClient& client, bool video) {
             bytesSum += static_cast<double>(m->data.size());
             errorSum += h.errorCentiCounts == proto::FRAME_ERROR_UNMEASURED ? 0 : h.errorCentiCounts / 100.0;
             r.jpegQualities[h.quality]++;
+            if (h.seq == COMMANDS) {
+                r.lastInteractiveReported =
+                    h.errorCentiCounts == proto::FRAME_ERROR_UNMEASURED ? -1 : h.errorCentiCounts / 100.0;
+            }
         } else if (h.seq == COMMANDS) {
             r.finalBytes = m->data.size();
             r.finalEncoding = h.encoding;
@@ -513,9 +518,9 @@ void report(int mbit, const DragResult& r, bool video) {
     }
     std::printf(
         "  %zu of %zu interactive pairs full size; the last command's interactive pair, as shown, %.2f "
-        "counts "
-        "from its final (measured here); that final %zu bytes of %s (stats link.final_encoding %s)\n",
-        r.fullSizePairs, r.interactivePairs, r.lastInteractiveError, r.finalBytes,
+        "counts from its final (measured here; its header reported %.2f); that final %zu bytes of %s "
+        "(stats link.final_encoding %s)\n",
+        r.fullSizePairs, r.interactivePairs, r.lastInteractiveError, r.lastInteractiveReported, r.finalBytes,
         std::string(proto::encodingName(r.finalEncoding)).c_str(),
         link.contains("final_encoding") ? link["final_encoding"].dump().c_str() : "absent");
     std::fflush(stdout);
