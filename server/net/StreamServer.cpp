@@ -571,8 +571,10 @@ bool StreamServer::writePairIfLinkAllows(Connection& c, bool& wrote) {
     c.pairHeld = false;
     auto delivery = mRender.take(s.id);
     if (delivery.more) {
-        // A pair waited behind this h264 frame: it goes when the link next allows (onTimer).
+        // A pair waited behind this h264 frame: it goes as soon as the link allows (the gate above
+        // decides at the next writable callback), not at the next link sample.
         c.pairReady = true;
+        lws_callback_on_writable(c.wsi);
     }
     if (delivery.error) {
         mProtocol.renderFailed(s, *delivery.error);
