@@ -32,4 +32,5 @@ slabcast_add_gtest(SliceKnotsTest SOURCES SliceKnotsTest.cpp LIBS slabcast::rend
 slabcast_add_gtest(WindowCullingTest SOURCES WindowCullingTest.cpp LIBS slabcast::render LABELS unit render TIMEOUT 300)
 # The CPU renderer's brick skip: every conformance view the same bits with and without it.
 slabcast_add_gtest(BrickSkipTest SOURCES BrickSkipTest.cpp ConformanceViews.cpp LIBS slabcast::render LABELS unit render TIMEOUT 600)
+slabcast_add_gtest(FootprintScratchTest SOURCES FootprintScratchTest.cpp ConformanceViews.cpp LIBS slabcast::render LABELS unit render TIMEOUT 600)
 slabcast_add_gtest(BackendsMatchSchemaTest SOURCES BackendsMatchSchemaTest.cpp LIBS slabcast::render LABELS unit TIMEOUT 60)

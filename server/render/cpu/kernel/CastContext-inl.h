@@ -64,6 +64,10 @@ constexpr int SCRATCH_AREA = 4;
 struct BandState {
     std::vector<float> ax, bx, ay, by, mLo, mHi, acc, acc2, weight;
     std::vector<float> vecLo, vecHi;  // per vector: the union of its lanes' plane ranges
+    // Per vector, on a view the chunk path casts: 1 where its lanes' crossings of every plane it sees
+    // increase with the lane (by a margin well past the float rounding), -1 where they decrease, 0
+    // where neither is sure (RaySetup-inl.h's laneOrder).
+    std::vector<std::int8_t> vecOrder;
     // With a cast mask: per row, the columns of its flagged pixels, packed from the row's first lane.
     std::vector<int32_t> columns;
     std::vector<int> counts;
@@ -81,6 +85,7 @@ struct BandState {
         }
         vecLo.resize(vectors);
         vecHi.resize(vectors);
+        vecOrder.resize(vectors);
     }
 };
 
@@ -135,6 +140,21 @@ inline bool visiblePlanes(const CastContext& c, int r0, int r1, int k0, int k1, 
     mFirst = std::max(first, static_cast<int>(std::min(lo, 1.0e9f)));
     mLast = std::min(last, static_cast<int>(std::max(hi, -1.0f)));
     return mFirst <= mLast;
+}
+
+// The integer parts of floats known to lie in [0, 2^31): cell coordinates, clamped to the volume
+// first. The target's bare truncation, without ConvertTo's fix-up of lanes out of int32's range
+// (four more instructions a vector on x86, which no lane here needs): the same integers.
+HWY_INLINE VI truncateInRange(VF v) {
+#if HWY_ARCH_X86 && HWY_TARGET <= HWY_AVX3
+    return VI{_mm512_cvttps_epi32(v.raw)};
+#elif HWY_ARCH_X86 && HWY_TARGET == HWY_AVX2
+    return VI{_mm256_cvttps_epi32(v.raw)};
+#elif HWY_ARCH_X86 && (HWY_TARGET == HWY_SSE4 || HWY_TARGET == HWY_SSSE3)
+    return VI{_mm_cvttps_epi32(v.raw)};
+#else
+    return hn::ConvertTo(DI(), v);
+#endif
 }
 
 // Whether plane mf is within each lane's plane range.

@@ -29,6 +29,8 @@ namespace HWY_NAMESPACE {
 // the volume; the scratch holds one more column and row (the +1 neighbours).
 struct Footprint {
     int x0 = 0, x1 = 0, y0 = 0, y1 = 0;
+    // Every sample on the plane lies inside [0, nx - 1] x [0, ny - 1], where clamping changes nothing.
+    bool interior = false;
     int width() const { return x1 - x0 + 2; }
     int height() const { return y1 - y0 + 2; }
 };
@@ -78,6 +80,9 @@ inline bool chunkFootprint(const CastContext& c, int ua, int ub, int m, Footprin
         return std::clamp(static_cast<int>(std::floor(std::clamp(v, 0.0f, static_cast<float>(n - 1)))), 0,
                           n - 1);
     };
+    fp.interior = xMin - MARGIN >= 0.0f && yMin - MARGIN >= 0.0f &&
+                  xMax + MARGIN <= static_cast<float>(p.nx - 1) &&
+                  yMax + MARGIN <= static_cast<float>(p.ny - 1);
     fp.x0 = clampIndex(xMin - MARGIN, p.nx);
     fp.x1 = clampIndex(xMax + MARGIN, p.nx);
     fp.y0 = clampIndex(yMin - MARGIN, p.ny);
@@ -151,6 +156,68 @@ inline void buildScratch(const CastPlan& p, int m, const Footprint& fp, std::vec
     }
 }
 
+// Planes ms[0 .. count) of the same two slices (slice0 and slice1 alike; a plane on its slice, z
+// weight 0, may join any pair starting there) over one footprint: each voxel's two int16 are loaded,
+// converted and differenced once for all of them (three planes a slice at the default sampling).
+// Every plane's floats are buildScratch's, bit for bit: the same MulAdd of the same difference
+// (its weight-0 path stores the first slice's float, which MulAdd(0, d, a) is too).
+inline void buildScratches(const CastPlan& p, const int* ms, int count, const Footprint& fp,
+                           std::vector<float>* const* outs) {
+    const DF df;
+    const DI di;
+    const hn::Rebind<int16_t, DF> d16;
+    const int lanes = static_cast<int>(hn::Lanes(df));
+    const int sw = fp.width(), sh = fp.height();
+    float* out[PLANES_PER_PASS];
+    float fz[PLANES_PER_PASS];
+    int pair = 0;  // the plane whose two slices the group reads
+    for (int k = 0; k < count; ++k) {
+        outs[k]->resize(static_cast<std::size_t>(sw) * (sh + 1) + 2 * static_cast<std::size_t>(lanes));
+        out[k] = outs[k]->data();
+        fz[k] = p.sliceWeight[static_cast<std::size_t>(ms[k])];
+        pair = fz[k] != 0.0f ? k : pair;
+    }
+    const int16_t* s0 = p.voxels + p.slice0[static_cast<std::size_t>(ms[pair])];
+    const int16_t* s1 = p.voxels + p.slice1[static_cast<std::size_t>(ms[pair])];
+    const int inside = std::min(sw, p.nx - fp.x0);
+    const auto load = [&](const int16_t* q)
+                          HWY_ATTR { return hn::ConvertTo(df, hn::PromoteTo(di, hn::LoadU(d16, q))); };
+    const hn::CappedTag<float, 1> d1;
+    for (int j = 0; j < sh; ++j) {
+        const std::size_t row = static_cast<std::size_t>(std::min(fp.y0 + j, p.ny - 1)) * p.nx + fp.x0;
+        const int16_t* a = s0 + row;
+        const int16_t* b = s1 + row;
+        const std::size_t start = static_cast<std::size_t>(j) * sw;
+        const auto interpolate = [&](int at) HWY_ATTR {
+            const auto lo = load(a + at);
+            const auto d = hn::Sub(load(b + at), lo);
+            for (int k = 0; k < count; ++k) {
+                hn::StoreU(hn::MulAdd(hn::Set(df, fz[k]), d, lo), df, out[k] + start + at);
+            }
+        };
+        int i = 0;
+        for (; i + lanes <= inside; i += lanes) {
+            interpolate(i);
+        }
+        if (i < inside && inside >= lanes) {
+            interpolate(inside - lanes);
+            i = inside;
+        }
+        for (; i < inside; ++i) {
+            const auto lo = hn::Set(d1, static_cast<float>(a[i]));
+            const auto d = hn::Sub(hn::Set(d1, static_cast<float>(b[i])), lo);
+            for (int k = 0; k < count; ++k) {
+                out[k][start + i] = hn::GetLane(hn::MulAdd(hn::Set(d1, fz[k]), d, lo));
+            }
+        }
+        for (; i < sw; ++i) {
+            for (int k = 0; k < count; ++k) {
+                out[k][start + i] = out[k][start + inside - 1];
+            }
+        }
+    }
+}
+
 // Lane i of the pair of registers (lo, hi): lo's lane i below `lanes`, else hi's lane i - lanes.
 // The same floats as a gather of them, bit for bit. AVX-512 has one instruction for it.
 HWY_INLINE VF pickOfTwo(VF lo, VF hi, VI index) {
@@ -212,8 +279,8 @@ HWY_INLINE VF scratchSample(const float* scratch, const Footprint& fp, VF cx, VF
     const hn::Repartition<int64_t, DF> d64;
     const hn::Half<DI> dh;
     if (xBase >= 0) {
-        const VI i0 = hn::Min(hn::ConvertTo(di, cx), nxm2i);
-        const VI j0 = hn::ConvertTo(di, cy);
+        const VI i0 = hn::Min(truncateInRange(cx), nxm2i);
+        const VI j0 = truncateInRange(cy);
         // The lanes cross the plane in order along a line, so their least j0 is the first's or the
         // last's (no reduction); the check makes it exact whatever the rounding did, and keeps the
         // rows read inside the scratch.
@@ -224,7 +291,8 @@ HWY_INLINE VF scratchSample(const float* scratch, const Footprint& fp, VF cx, VF
             hn::AllTrue(du, hn::Lt(hn::BitCast(du, rowStep), hn::Set(du, 2u)))) {
             // A lane with a sample has x0 <= i0 and xBase <= i0, so its index is within the window;
             // the clamp keeps the loads inside the scratch and its slack.
-            const int base = std::clamp(xBase, fp.x0, fp.x1);
+            // (By value: std::clamp's reference made the compiler pick a pointer and load through it.)
+            const int base = std::min(std::max(xBase, fp.x0), fp.x1);
             const VI index = hn::Sub(i0, hn::Set(di, base));
             const VF fx = hn::Sub(cx, hn::ConvertTo(df, i0));
             const VF fy = hn::Sub(cy, hn::ConvertTo(df, j0));
@@ -248,9 +316,9 @@ HWY_INLINE VF scratchSample(const float* scratch, const Footprint& fp, VF cx, VF
     }
     const VI x0 = hn::Set(di, fp.x0), x1 = hn::Set(di, fp.x1), y0 = hn::Set(di, fp.y0),
              y1 = hn::Set(di, fp.y1);
-    const VI i0 = hn::Min(hn::Max(hn::Min(hn::ConvertTo(di, cx), nxm2i), x0), x1);
+    const VI i0 = hn::Min(hn::Max(hn::Min(truncateInRange(cx), nxm2i), x0), x1);
     const VF fx = hn::Sub(cx, hn::ConvertTo(df, i0));
-    const VI j0 = hn::Min(hn::Max(hn::ConvertTo(di, cy), y0), y1);
+    const VI j0 = hn::Min(hn::Max(truncateInRange(cy), y0), y1);
     const VF fy = hn::Sub(cy, hn::ConvertTo(df, j0));
     const VI offset =
         hn::ShiftLeft<2>(hn::Add(hn::Mul(hn::Sub(j0, y0), hn::Set(di, fp.width())), hn::Sub(i0, x0)));

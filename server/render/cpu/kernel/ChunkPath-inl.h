@@ -33,7 +33,7 @@ namespace HWY_NAMESPACE {
 
 // How each plane of a pass is read by one eye's chunk: skipped (no ray of the chunk meets the volume
 // there), from a scratch (built first, all of them), or from the volume.
-enum class ChunkRead { Skip, Scratch, Volume };
+enum class ChunkRead { Skip, Scratch, ScratchInterior, Volume };
 
 struct ChunkPlanes {
     ChunkRead read[PLANES_PER_PASS];
@@ -52,12 +52,74 @@ struct ChunkEye {
 
 // The footprint holding both a and b.
 inline Footprint footprintUnion(const Footprint& a, const Footprint& b) {
-    return {std::min(a.x0, b.x0), std::max(a.x1, b.x1), std::min(a.y0, b.y0), std::max(a.y1, b.y1)};
+    return {std::min(a.x0, b.x0), std::max(a.x1, b.x1), std::min(a.y0, b.y0), std::max(a.y1, b.y1),
+            a.interior && b.interior};
 }
 
 inline long long footprintArea(const Footprint& fp) {
     return static_cast<long long>(fp.width()) * fp.height();
 }
+
+#if HWY_TARGET != HWY_SCALAR
+// A scratch to build: plane m's over fp, into owner's scratch for the plane's place in the pass.
+struct ScratchJob {
+    int m;
+    Footprint fp;
+    BandState* owner;
+};
+
+// Builds a pass's jobs (in plane order, `pass` its first plane): each owner's run of consecutive
+// planes between the same two slices in one sweep over the union of their footprints
+// (buildScratches), where the union costs at most a quarter more than their own boxes; the rest
+// alone. Each job's footprint becomes the one its scratch was built over.
+inline void buildScratchJobs(const CastPlan& p, ScratchJob* jobs, int count, int pass) {
+    bool done[2 * PLANES_PER_PASS] = {};
+    for (int j = 0; j < count; ++j) {
+        if (done[j]) {
+            continue;
+        }
+        int group[PLANES_PER_PASS];
+        int size = 0;
+        Footprint all = jobs[j].fp;
+        long long ownAreas = 0;
+        for (int k = j; k < count && size < PLANES_PER_PASS; ++k) {
+            if (done[k] || jobs[k].owner != jobs[j].owner) {
+                continue;
+            }
+            // (slice1 follows from slice0: the next slice, or the last.)
+            const Footprint joined = footprintUnion(all, jobs[k].fp);
+            const long long areas = ownAreas + footprintArea(jobs[k].fp);
+            if (size > 0 && (jobs[k].m != jobs[group[size - 1]].m + 1 ||
+                             p.slice0[static_cast<std::size_t>(jobs[k].m)] !=
+                                 p.slice0[static_cast<std::size_t>(jobs[j].m)] ||
+                             4 * footprintArea(joined) * (size + 1) > 5 * areas)) {
+                break;
+            }
+            all = joined;
+            ownAreas = areas;
+            group[size++] = k;
+        }
+        const auto scratchOf = [&](const ScratchJob& job) -> std::vector<float>* {
+            return &job.owner->scratch[static_cast<std::size_t>(job.m - pass)];
+        };
+        if (size == 1) {
+            buildScratch(p, jobs[j].m, jobs[j].fp, *scratchOf(jobs[j]));
+            done[j] = true;
+            continue;
+        }
+        int ms[PLANES_PER_PASS];
+        std::vector<float>* outs[PLANES_PER_PASS];
+        for (int g = 0; g < size; ++g) {
+            ScratchJob& job = jobs[group[g]];
+            job.fp = all;
+            ms[g] = job.m;
+            outs[g] = scratchOf(job);
+            done[group[g]] = true;
+        }
+        buildScratches(p, ms, size, all, outs);
+    }
+}
+#endif
 
 // How the eyes' chunks of columns [c0, c1) read their planes of the pass starting at `pass`; builds
 // the scratches they read. Both eyes of a stereo pair meet a plane in footprints that differ by the
@@ -68,6 +130,11 @@ inline long long footprintArea(const Footprint& fp) {
 // bits either way.
 inline void planChunkReads(ChunkEye* eyes, int count, int c0, int c1, int pass) {
     const int lanes = CastContext::lanes();
+#if HWY_TARGET != HWY_SCALAR
+    ScratchJob jobs[2 * PLANES_PER_PASS];
+    int jobCount = 0;
+    int jobOf[2][PLANES_PER_PASS];  // per eye and plane of the pass read from a scratch: its job
+#endif
     int mFirst = PLANES_PER_PASS + pass, mLast = pass - 1;
     bool convex[2] = {false, false};
     for (int e = 0; e < count; ++e) {
@@ -112,29 +179,40 @@ inline void planChunkReads(ChunkEye* eyes, int count, int c0, int c1, int pass) 
 #if HWY_TARGET != HWY_SCALAR
         // One scratch when the union costs at most a quarter more than the eyes' own two.
         const bool share = scratchEyes == 2 && 4 * footprintArea(shared) <= 5 * ownAreas;
-        if (share) {
-            std::vector<float>& scratch = eyes[firstScratch].c->band.scratch[static_cast<std::size_t>(i)];
-            buildScratch(eyes[firstScratch].c->p, m, shared, scratch);
-        }
         for (int e = 0; e < count; ++e) {
             ChunkEye& eye = eyes[e];
             if (!eye.live || m < eye.mFirst || m > eye.mLast || eye.planes.read[i] != ChunkRead::Scratch) {
                 continue;
             }
-            if (share) {
-                eye.planes.footprints[i] = shared;
-                eye.planes.scratch[i] =
-                    eyes[firstScratch].c->band.scratch[static_cast<std::size_t>(i)].data();
-            } else {
-                std::vector<float>& scratch = eye.c->band.scratch[static_cast<std::size_t>(i)];
-                buildScratch(eye.c->p, m, eye.planes.footprints[i], scratch);
-                eye.planes.scratch[i] = scratch.data();
+            if (share && e != firstScratch) {
+                jobOf[e][i] = jobOf[firstScratch][i];
+                continue;
             }
+            jobOf[e][i] = jobCount;
+            jobs[jobCount++] = {m, share ? shared : eye.planes.footprints[i], &eye.c->band};
         }
 #else
         (void)firstScratch;
 #endif
     }
+#if HWY_TARGET != HWY_SCALAR
+    buildScratchJobs(eyes[0].c->p, jobs, jobCount, pass);
+    for (int e = 0; e < count; ++e) {
+        ChunkEye& eye = eyes[e];
+        for (int m = std::max(mFirst, eye.mFirst); eye.live && m <= std::min(mLast, eye.mLast); ++m) {
+            const int i = m - pass;
+            if (eye.planes.read[i] != ChunkRead::Scratch) {
+                continue;
+            }
+            const ScratchJob& job = jobs[jobOf[e][i]];
+            eye.planes.footprints[i] = job.fp;
+            eye.planes.scratch[i] = job.owner->scratch[static_cast<std::size_t>(i)].data();
+            if (job.fp.interior) {
+                eye.planes.read[i] = ChunkRead::ScratchInterior;
+            }
+        }
+    }
+#endif
 }
 
 // The vector at `at` walks planes [mBegin, mEnd] of the pass with its accumulators in registers.
@@ -142,10 +220,11 @@ inline void planChunkReads(ChunkEye* eyes, int count, int c0, int c1, int pass) 
 // nx - 2 but at least 0, ny - 1, nx), passed in so that they are set once a chunk, not a vector.
 template <CastMode MODE>
 HWY_INLINE void walkChunkVector(CastContext& c, const ChunkPlanes& planes, VF nxm1, VF nym1, VI nxm2i,
-                                VI nym1i, VI nxi, std::size_t at, int pass, int mBegin, int mEnd) {
+                                VI nym1i, VI nxi, int r, int k, int pass, int mBegin, int mEnd) {
     const DF df;
     const CastPlan& p = c.p;
     const BandState& band = c.band;
+    const std::size_t at = c.at(r, k);
     const VF zero = hn::Zero(df);
     const VF ax = hn::LoadU(df, &band.ax[at]), bx = hn::LoadU(df, &band.bx[at]);
     const VF ay = hn::LoadU(df, &band.ay[at]), by = hn::LoadU(df, &band.by[at]);
@@ -163,11 +242,24 @@ HWY_INLINE void walkChunkVector(CastContext& c, const ChunkPlanes& planes, VF nx
         const auto cell = [&](int m) HWY_ATTR {
             const VF cx =
                 hn::Min(hn::Max(hn::MulAdd(hn::Set(df, static_cast<float>(m)), bx, ax), zero), nxm1);
-            return hn::Min(hn::ConvertTo(di, cx), nxm2i);
+            return hn::Min(truncateInRange(cx), nxm2i);
         };
         const VI first = cell(mBegin), last = cell(mEnd);
-        const int lo = hn::GetLane(hn::MinOfLanes(di, hn::Min(first, last)));
-        const int hi = hn::GetLane(hn::MaxOfLanes(di, hn::Max(first, last)));
+        int lo, hi;
+        const int order =
+            band.vecOrder[static_cast<std::size_t>(r) * c.rowVectors + static_cast<std::size_t>(k)];
+        if (order != 0) {
+            // Lanes in order: the extremes are the first and last lanes' (RaySetup-inl.h's laneOrder),
+            // four lanes read instead of two reductions.
+            const std::size_t end = hn::Lanes(di) - 1;
+            const int f0 = hn::GetLane(first), fEnd = hn::ExtractLane(first, end);
+            const int l0 = hn::GetLane(last), lEnd = hn::ExtractLane(last, end);
+            lo = order > 0 ? std::min(f0, l0) : std::min(fEnd, lEnd);
+            hi = order > 0 ? std::max(fEnd, lEnd) : std::max(f0, l0);
+        } else {
+            lo = hn::GetLane(hn::MinOfLanes(di, hn::Min(first, last)));
+            hi = hn::GetLane(hn::MaxOfLanes(di, hn::Max(first, last)));
+        }
         if (hi + 1 - lo <= 2 * CastContext::lanes() - 1) {
             xBase = lo;
             narrow = hi + 1 - lo <= CastContext::lanes() - 1;
@@ -180,11 +272,15 @@ HWY_INLINE void walkChunkVector(CastContext& c, const ChunkPlanes& planes, VF nx
             continue;
         }
         const VF mf = hn::Set(df, static_cast<float>(m));
-        const VF cx = hn::Min(hn::Max(hn::MulAdd(mf, bx, ax), zero), nxm1);
-        const VF cy = hn::Min(hn::Max(hn::MulAdd(mf, by, ay), zero), nym1);
         VF value;
+        VF cx = hn::MulAdd(mf, bx, ax), cy = hn::MulAdd(mf, by, ay);
+        // Where every crossing lies inside the volume the clamps would change nothing.
+        if (planes.read[i] != ChunkRead::ScratchInterior) {
+            cx = hn::Min(hn::Max(cx, zero), nxm1);
+            cy = hn::Min(hn::Max(cy, zero), nym1);
+        }
 #if HWY_TARGET != HWY_SCALAR
-        if (planes.read[i] == ChunkRead::Scratch) {
+        if (planes.read[i] == ChunkRead::Scratch || planes.read[i] == ChunkRead::ScratchInterior) {
             value = scratchSample(planes.scratch[i], planes.footprints[i], cx, cy, nxm2i, xBase, narrow);
         } else
 #endif
@@ -234,7 +330,7 @@ void walkChunkPass(const ChunkEye& eye, int c0, int c1, int pass) {
                 !visiblePlanes(c, r, r + 1, k, k + 1, mFirst, mLast, mBegin, mEnd)) {
                 continue;
             }
-            walkChunkVector<MODE>(c, planes, nxm1, nym1, nxm2i, nym1i, nxi, c.at(r, k), pass, mBegin, mEnd);
+            walkChunkVector<MODE>(c, planes, nxm1, nym1, nxm2i, nym1i, nxi, r, k, pass, mBegin, mEnd);
         }
     }
 }

@@ -3,6 +3,7 @@
 // each vector's union of its lanes' plane ranges. Per Highway target (see CastContext-inl.h).
 
 #include <algorithm>
+#include <cmath>
 #include <cstddef>
 #include <cstdint>
 
@@ -119,6 +120,44 @@ HWY_INLINE void planeRange(const RayConstants& k, VF ax, VF bx, VF ay, VF by, VF
     mHi = hn::IfThenElse(live, hn::Floor(mHi), negBig);
 }
 
+// Whether the lanes' x crossings, ax + m bx, increase (1) or decrease (-1) from each lane to the next
+// on every plane m in [lo, hi], by more than the rounding of the crossings and of this test; 0
+// otherwise (dead lanes' zeroed tables included). The gap between neighbours is linear in m, so its
+// ends decide. The chunk path then takes a vector's least and greatest cells from its first and
+// last lanes (ChunkPath-inl.h), exactly: clamping and truncation keep the order. Once a vector a
+// cast, so vectorised: a scalar loop over the lanes cost 0.4 ms of a 4 ms pair.
+HWY_INLINE std::int8_t laneOrder(const CastPlan& p, VF ax, VF bx, float lo, float hi) {
+#if HWY_TARGET == HWY_SCALAR
+    (void)p, (void)ax, (void)bx, (void)lo, (void)hi;
+    return 0;
+#else
+    const DF df;
+    const DI di;
+    const int lanes = CastContext::lanes();
+    if (!(lo <= hi)) {
+        return 0;
+    }
+    // Lane l + 1's tables in lane l (the last lane repeats itself and is left out).
+    const auto next =
+        hn::IndicesFromVec(df, hn::Min(hn::Add(hn::Iota(di, 0), hn::Set(di, 1)), hn::Set(di, lanes - 1)));
+    const VF da = hn::Sub(hn::TableLookupLanes(ax, next), ax),
+             db = hn::Sub(hn::TableLookupLanes(bx, next), bx);
+    const VF d0 = hn::MulAdd(hn::Set(df, lo), db, da), d1 = hn::MulAdd(hn::Set(df, hi), db, da);
+    // Each float here and each crossing is within a few ulps of |x| + |m b| < 4 (nx + |m|).
+    const float margin =
+        1.0e-3f + 2.0e-6f * (static_cast<float>(p.nx) + std::max(std::abs(lo), std::abs(hi)));
+    const auto pairs = hn::FirstN(df, static_cast<std::size_t>(lanes - 1));
+    const VF up = hn::Min(d0, d1), down = hn::Max(d0, d1);
+    if (hn::AllTrue(df, hn::Or(hn::Not(pairs), hn::Gt(up, hn::Set(df, margin))))) {
+        return 1;
+    }
+    if (hn::AllTrue(df, hn::Or(hn::Not(pairs), hn::Lt(down, hn::Set(df, -margin))))) {
+        return -1;
+    }
+    return 0;
+#endif
+}
+
 // Index-space mapping of the crossing of plane m: ix = ax + m bx with
 // ax = (S.x + (z0 - S.z) qx) / sx + nx/2 - 0.5, bx = dz qx / sx, q = d.xy / d.z (the same in y),
 // S the pixel's screen point. Anchored at S, not at the eye: both S and z0 are near the volume,
@@ -139,6 +178,7 @@ HWY_INLINE void setUpVector(CastContext& c, const RayConstants& kc, VF laneStrid
     if (u0 >= c.rowPixels(r)) {
         band.vecLo[vec] = BIG;  // a packed row's vectors past its pixels: nothing
         band.vecHi[vec] = -BIG;
+        band.vecOrder[vec] = 0;
         return;
     }
     const VF zero = hn::Zero(df), one = hn::Set(df, 1.0f);
@@ -189,6 +229,9 @@ HWY_INLINE void setUpVector(CastContext& c, const RayConstants& kc, VF laneStrid
     const float hi = hn::GetLane(hn::MaxOfLanes(df, mHi));
     band.vecLo[vec] = lo;
     band.vecHi[vec] = hi;
+    band.vecOrder[vec] =
+        c.p.rowsAlongX ? 0
+                       : laneOrder(c.p, hn::IfThenElseZero(live, ax), hn::IfThenElseZero(live, bx), lo, hi);
     if (lo <= hi) {
         bandLo = std::min(bandLo, lo);
         bandHi = std::max(bandHi, hi);

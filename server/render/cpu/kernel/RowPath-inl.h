@@ -99,9 +99,8 @@ inline void buildPlaneRows(CastContext& c, int r, int pass, int mFirst, int mLas
 // nxm1, nxm2i: nx - 1 and nx - 2 (at least 0), set once a row (castRowPass), not once a vector.
 HWY_INLINE VI cellOf(VF nxm1, VI nxm2i, VF mf, VF ax, VF bx, VF& fx) {
     const DF df;
-    const DI di;
     const VF cx = hn::Min(hn::Max(hn::MulAdd(mf, bx, ax), hn::Zero(df)), nxm1);
-    const VI i0 = hn::Min(hn::ConvertTo(di, cx), nxm2i);
+    const VI i0 = hn::Min(truncateInRange(cx), nxm2i);
     fx = hn::Sub(cx, hn::ConvertTo(df, i0));
     return i0;
 }

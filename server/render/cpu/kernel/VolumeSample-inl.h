@@ -30,9 +30,9 @@ namespace HWY_NAMESPACE {
 HWY_INLINE VF volumeSample(const CastPlan& p, int m, VF cx, VF cy, VI nxm2i, VI nym1i, VI nxi) {
     const DF df;
     const DI di;
-    const VI i0 = hn::Min(hn::ConvertTo(di, cx), nxm2i);
+    const VI i0 = hn::Min(truncateInRange(cx), nxm2i);
     const VF fx = hn::Sub(cx, hn::ConvertTo(df, i0));
-    const VI j0 = hn::ConvertTo(di, cy);
+    const VI j0 = truncateInRange(cy);
     const VF fy = hn::Sub(cy, hn::ConvertTo(df, j0));
     const VI j1 = hn::Min(hn::Add(j0, hn::Set(di, 1)), nym1i);
     const VI o0 = hn::ShiftLeft<1>(hn::Add(hn::Mul(j0, nxi), i0));
