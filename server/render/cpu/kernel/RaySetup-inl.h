@@ -142,10 +142,15 @@ HWY_INLINE std::int8_t laneOrder(const CastPlan& p, VF ax, VF bx, float lo, floa
         hn::IndicesFromVec(df, hn::Min(hn::Add(hn::Iota(di, 0), hn::Set(di, 1)), hn::Set(di, lanes - 1)));
     const VF da = hn::Sub(hn::TableLookupLanes(ax, next), ax),
              db = hn::Sub(hn::TableLookupLanes(bx, next), bx);
-    const VF d0 = hn::MulAdd(hn::Set(df, lo), db, da), d1 = hn::MulAdd(hn::Set(df, hi), db, da);
-    // Each float here and each crossing is within a few ulps of |x| + |m b| < 4 (nx + |m|).
-    const float margin =
-        1.0e-3f + 2.0e-6f * (static_cast<float>(p.nx) + std::max(std::abs(lo), std::abs(hi)));
+    // A plane past each end too: the walks take planes between vecLo and vecHi as integers.
+    const VF d0 = hn::MulAdd(hn::Set(df, lo - 1.0f), db, da), d1 = hn::MulAdd(hn::Set(df, hi + 1.0f), db, da);
+    // Each crossing, and each float of this test, is within a few ulps (2^-24) of the largest
+    // |a| + |m b| of the vector's lanes, even where the crossing itself is small (a steep view's
+    // far plane 0 puts |a| in the thousands); so is a crossing of the volume, < nx.
+    const float bound =
+        hn::GetLane(hn::MaxOfLanes(df, hn::Abs(ax))) +
+        (std::max(std::abs(lo), std::abs(hi)) + 1.0f) * hn::GetLane(hn::MaxOfLanes(df, hn::Abs(bx)));
+    const float margin = 1.0e-3f + 1.0e-6f * (bound + static_cast<float>(p.nx));
     const auto pairs = hn::FirstN(df, static_cast<std::size_t>(lanes - 1));
     const VF up = hn::Min(d0, d1), down = hn::Max(d0, d1);
     if (hn::AllTrue(df, hn::Or(hn::Not(pairs), hn::Gt(up, hn::Set(df, margin))))) {
