@@ -32,7 +32,9 @@ namespace slabcast::render::cpu {
 namespace HWY_NAMESPACE {
 
 // How each plane of a pass is read by one eye's chunk: skipped (no ray of the chunk meets the volume
-// there), from a scratch (built first, all of them), or from the volume.
+// there), from a scratch (built first, all of them; ScratchInterior where the scratch's footprint
+// lies inside the volume, so that the walk leaves out the clamps, which would change nothing), or
+// from the volume.
 enum class ChunkRead { Skip, Scratch, ScratchInterior, Volume };
 
 struct ChunkPlanes {
@@ -215,7 +217,8 @@ inline void planChunkReads(ChunkEye* eyes, int count, int c0, int c1, int pass) 
 #endif
 }
 
-// The vector at `at` walks planes [mBegin, mEnd] of the pass with its accumulators in registers.
+// Vector k of the band's row r walks planes [mBegin, mEnd] of the pass with its accumulators in
+// registers.
 // nxm1, nym1, nxm2i, nym1i, nxi: the volume's bounds as its samples clamp to them (nx - 1, ny - 1,
 // nx - 2 but at least 0, ny - 1, nx), passed in so that they are set once a chunk, not a vector.
 template <CastMode MODE>
