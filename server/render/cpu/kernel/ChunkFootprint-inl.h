@@ -91,76 +91,12 @@ inline bool chunkFootprint(const CastContext& c, int ua, int ub, int m, Footprin
 }
 
 #if HWY_TARGET != HWY_SCALAR
-// Plane m's z interpolation over the footprint (and one more column and row, clamped at the
-// volume's edge), row-major with the footprint's width.
-inline void buildScratch(const CastPlan& p, int m, const Footprint& fp, std::vector<float>& scratch) {
-    const DF df;
-    const DI di;
-    const hn::Rebind<int16_t, DF> d16;
-    const int lanes = static_cast<int>(hn::Lanes(df));
-    const int sw = fp.width(), sh = fp.height();
-    // A row and two vectors of slack past the last row: a windowed sample (scratchSample) loads two
-    // vectors from the starts of three rows, the last of which may lie past the footprint (never
-    // selected).
-    scratch.resize(static_cast<std::size_t>(sw) * (sh + 1) + 2 * static_cast<std::size_t>(lanes));
-    const float fz = p.sliceWeight[static_cast<std::size_t>(m)];
-    const auto fzv = hn::Set(df, fz);
-    const int16_t* s0 = p.voxels + p.slice0[static_cast<std::size_t>(m)];
-    const int16_t* s1 = p.voxels + p.slice1[static_cast<std::size_t>(m)];
-    const int inside = std::min(sw, p.nx - fp.x0);  // columns x0 .. x0 + inside - 1 exist
-    const auto load = [&](const int16_t* q)
-                          HWY_ATTR { return hn::ConvertTo(df, hn::PromoteTo(di, hn::LoadU(d16, q))); };
-    for (int j = 0; j < sh; ++j) {
-        const std::size_t row = static_cast<std::size_t>(std::min(fp.y0 + j, p.ny - 1)) * p.nx + fp.x0;
-        const int16_t* a = s0 + row;
-        const int16_t* b = s1 + row;
-        float* out = &scratch[static_cast<std::size_t>(j) * sw];
-        int i = 0;
-        if (fz != 0.0f) {
-            const auto interpolate = [&](int at) HWY_ATTR {
-                const auto lo = load(a + at);
-                hn::StoreU(hn::MulAdd(fzv, hn::Sub(load(b + at), lo), lo), df, out + at);
-            };
-            for (; i + lanes <= inside; i += lanes) {
-                interpolate(i);
-            }
-            // A row of at least a vector ends with one more vector over its last columns: the columns
-            // it shares with the one before get the same floats again.
-            if (i < inside && inside >= lanes) {
-                interpolate(inside - lanes);
-                i = inside;
-            }
-            // The tail with the vectors' own MulAdd (one lane): an FMA where the target has one, a
-            // multiply and an add where it has not (SSE4), so every column rounds alike.
-            const hn::CappedTag<float, 1> d1;
-            for (; i < inside; ++i) {
-                const auto lo = hn::Set(d1, static_cast<float>(a[i]));
-                out[i] = hn::GetLane(
-                    hn::MulAdd(hn::Set(d1, fz), hn::Sub(hn::Set(d1, static_cast<float>(b[i])), lo), lo));
-            }
-        } else {
-            for (; i + lanes <= inside; i += lanes) {
-                hn::StoreU(load(a + i), df, out + i);
-            }
-            if (i < inside && inside >= lanes) {
-                hn::StoreU(load(a + inside - lanes), df, out + inside - lanes);
-                i = inside;
-            }
-            for (; i < inside; ++i) {
-                out[i] = a[i];
-            }
-        }
-        for (; i < sw; ++i) {
-            out[i] = out[inside - 1];  // past the volume's last column: its copy
-        }
-    }
-}
-
-// Planes ms[0 .. count) of the same two slices (slice0 and slice1 alike; a plane on its slice, z
-// weight 0, may join any pair starting there) over one footprint: each voxel's two int16 are loaded,
-// converted and differenced once for all of them (three planes a slice at the default sampling).
-// Every plane's floats are buildScratch's, bit for bit: the same MulAdd of the same difference
-// (its weight-0 path stores the first slice's float, which MulAdd(0, d, a) is too).
+// The z interpolation of planes ms[0 .. count) over one footprint (and one more column and row,
+// clamped at the volume's edge), row-major with the footprint's width, one scratch a plane: planes
+// of the same two slices (slice0 alike, and so slice1; three a slice at the default sampling), so
+// that each voxel's two int16 are loaded, converted and differenced once for all of them. A voxel's
+// float is MulAdd(fz, b - a, a) whatever the group or the box (fz 0 gives a itself), so a sample has
+// the same bits however its plane was built.
 inline void buildScratches(const CastPlan& p, const int* ms, int count, const Footprint& fp,
                            std::vector<float>* const* outs) {
     const DF df;
@@ -171,6 +107,9 @@ inline void buildScratches(const CastPlan& p, const int* ms, int count, const Fo
     float* out[PLANES_PER_PASS];
     float fz[PLANES_PER_PASS];
     int pair = 0;  // the plane whose two slices the group reads
+    // A row and two vectors of slack past the last row: a windowed sample (scratchSample) loads two
+    // vectors from the starts of three rows, the last of which may lie past the footprint (never
+    // selected).
     for (int k = 0; k < count; ++k) {
         outs[k]->resize(static_cast<std::size_t>(sw) * (sh + 1) + 2 * static_cast<std::size_t>(lanes));
         out[k] = outs[k]->data();

@@ -73,7 +73,7 @@ struct ScratchJob {
 // Builds a pass's jobs (in plane order, `pass` its first plane): each owner's run of consecutive
 // planes between the same two slices in one sweep over the union of their footprints
 // (buildScratches), where the union costs at most a quarter more than their own boxes; the rest
-// alone. Each job's footprint becomes the one its scratch was built over.
+// one by one. Each job's footprint becomes the one its scratch was built over.
 inline void buildScratchJobs(const CastPlan& p, ScratchJob* jobs, int count, int pass) {
     bool done[2 * PLANES_PER_PASS] = {};
     for (int j = 0; j < count; ++j) {
@@ -104,11 +104,6 @@ inline void buildScratchJobs(const CastPlan& p, ScratchJob* jobs, int count, int
         const auto scratchOf = [&](const ScratchJob& job) -> std::vector<float>* {
             return &job.owner->scratch[static_cast<std::size_t>(job.m - pass)];
         };
-        if (size == 1) {
-            buildScratch(p, jobs[j].m, jobs[j].fp, *scratchOf(jobs[j]));
-            done[j] = true;
-            continue;
-        }
         int ms[PLANES_PER_PASS];
         std::vector<float>* outs[PLANES_PER_PASS];
         for (int g = 0; g < size; ++g) {

@@ -24,7 +24,7 @@ namespace HWY_NAMESPACE {
 
 // One sample a lane, trilinear straight from the volume's int16: x-neighbours as one 32-bit pair
 // (i0 <= nx - 2 so that the pair exists; at cx = nx - 1, fx = 1), four pairs, two when the plane
-// sits on a slice. z first, then x, then y: the order of the scratch (buildScratch, scratchSample),
+// sits on a slice. z first, then x, then y: the order of the scratch (buildScratches, scratchSample),
 // so that a sample has the same bits whichever way its chunk reads, and a pixel cast in another
 // chunk (a refined render's coarse grid or its sparse cast) equals the full-size cast's.
 HWY_INLINE VF volumeSample(const CastPlan& p, int m, VF cx, VF cy, VI nxm2i, VI nym1i, VI nxi) {
