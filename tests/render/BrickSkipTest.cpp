@@ -11,7 +11,6 @@
 
 #include <cmath>
 #include <cstdlib>
-#include <cstring>
 #include <functional>
 #include <map>
 #include <string>
@@ -109,13 +108,7 @@ class BrickSkipTest : public CpuKernelTargetTest {
         // (Mip with falloff culls its accurate render by the window, with the skip or without.)
         EXPECT_EQ(skipped.stats.passesCulled, plain.stats.passesCulled) << c.name << ": the skip culled";
         EXPECT_EQ(plain.projection.size(), skipped.projection.size()) << c.name;
-        // Bytes, not values: the same bits (a -0 for a 0, or another NaN, would differ here).
-        // (An empty projection has no data() to compare: memcmp of null is undefined, and UBSan says so.)
-        EXPECT_TRUE(
-            plain.projection.size() == skipped.projection.size() &&
-            (plain.projection.empty() || std::memcmp(plain.projection.data(), skipped.projection.data(),
-                                                     plain.projection.size() * sizeof(float)) == 0))
-            << c.name << ": the projection differs";
+        EXPECT_TRUE(sameBits(plain.projection, skipped.projection)) << c.name << ": the projection differs";
         EXPECT_EQ(plain.pair.left.pixels, skipped.pair.left.pixels) << c.name << " left";
         EXPECT_EQ(plain.pair.right.pixels, skipped.pair.right.pixels) << c.name << " right";
         return skipped.stats.passesSkipped;

@@ -10,7 +10,6 @@
 #include <gtest/gtest.h>
 
 #include <cstdlib>
-#include <cstring>
 #include <memory>
 #include <string>
 #include <vector>
@@ -95,13 +94,7 @@ class FootprintScratchTest : public CpuKernelTargetTest {
     void expectIdentical(const ConformanceView& c) {
         const Cast scratch = castWith(*mRenderer, c);
         const Cast direct = castWith(*mDirect, c);
-        // Bytes, not values: the same bits (a -0 for a 0 would differ here). (An empty projection has
-        // no data() to compare.)
-        EXPECT_TRUE(
-            scratch.projection.size() == direct.projection.size() &&
-            (scratch.projection.empty() || std::memcmp(scratch.projection.data(), direct.projection.data(),
-                                                       scratch.projection.size() * sizeof(float)) == 0))
-            << c.name << ": the projection differs";
+        EXPECT_TRUE(sameBits(scratch.projection, direct.projection)) << c.name << ": the projection differs";
         EXPECT_EQ(scratch.pair.left.pixels, direct.pair.left.pixels) << c.name << " left";
         EXPECT_EQ(scratch.pair.right.pixels, direct.pair.right.pixels) << c.name << " right";
     }

@@ -1,5 +1,6 @@
 #pragma once
-// What the render tests share: comparing two images count by count, the small structured volume
+// What the render tests share: comparing two images count by count (and two HU projections bit
+// for bit), the small structured volume
 // and the base view the comparisons use, and the float64 reference's pair of a view.
 //
 // Tolerance: a renderer evaluates the geometry in float32 and filters its own way (GL with the
@@ -16,7 +17,9 @@
 #include <algorithm>
 #include <cmath>
 #include <cstdlib>
+#include <cstring>
 #include <memory>
+#include <vector>
 
 #include "TestVolumes.hpp"
 #include "render/ReferenceRenderer.hpp"
@@ -39,6 +42,14 @@ struct Difference {
     int maxCounts = 0;
     double shareOverOne = 0;  // of pixels off by more than one (8-bit) count
 };
+
+// Whether two HU projections are the same floats: bytes, not values, so that a -0 for a 0 or
+// another NaN differs. (An empty projection has no data() to compare: memcmp of null is undefined,
+// and UBSan says so.)
+inline bool sameBits(const std::vector<float>& a, const std::vector<float>& b) {
+    return a.size() == b.size() &&
+           (a.empty() || std::memcmp(a.data(), b.data(), a.size() * sizeof(float)) == 0);
+}
 
 inline Difference compare(const payload::GreyImage& a, const payload::GreyImage& b) {
     EXPECT_EQ(a.width, b.width);
